@@ -1,0 +1,43 @@
+"""Command-line interface: ``auvcli`` (also ``python -m auvcli``)."""
+
+from __future__ import annotations
+
+import sys
+
+import typer
+
+# Command modules register themselves on ``app`` when imported.
+from auvcli.cli import cmd_linearize, cmd_trim  # noqa: E402,F401
+from auvcli.cli.app import app
+from auvcli.errors import AuvcliError
+
+__all__ = ["app", "main"]
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Run the CLI; user errors become one line on stderr and an exit status."""
+    args = sys.argv[1:] if argv is None else list(argv)
+    if not args:
+        args = ["--help"]
+    try:
+        rv = app(args=args, standalone_mode=False, prog_name="auvcli")
+    except AuvcliError as exc:
+        _fail(str(exc), exc.exit_code)
+    except typer.Exit as exc:
+        sys.exit(exc.exit_code)
+    except typer.Abort:
+        _fail("aborted", 130)
+    except KeyboardInterrupt:
+        _fail("interrupted", 130)
+    except typer.TyperException as exc:
+        # Typer's usage errors (bad option value, missing option, unknown command ...)
+        if type(exc).__name__ == "NoArgsIsHelpError":
+            sys.exit(0)
+        _fail(" ".join(exc.format_message().split()), 2)
+    else:
+        sys.exit(rv if isinstance(rv, int) else 0)
+
+
+def _fail(message: str, code: int) -> None:
+    sys.stderr.write(f"auvcli: error: {message}\n")
+    sys.exit(code)

@@ -1,0 +1,58 @@
+"""``auvcli linearize``: the linear model at trim (paper eqs. 7-10)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from auvcli.cli.app import (
+    ConfigOpt,
+    JsonOpt,
+    app,
+    check_choice,
+    check_speed,
+    emit_json,
+    fmt_matrix,
+    get_config,
+)
+from auvcli.linearize import analytic_yaw, numeric
+from auvcli.trim import trim
+
+
+@app.command("linearize")
+def linearize_cmd(
+    speed: float = typer.Option(..., "--speed", help="Surge speed u0, m/s (> 0)."),
+    method: str = typer.Option("numeric", "--method", help="numeric (linmod, eq. 10) or analytic (eqs. 7-9)."),
+    plane: str = typer.Option("yaw", "--plane", help="yaw (v, r, psi; rudder) or full (12 states, 3 inputs)."),
+    config: Path = ConfigOpt,
+    json_out: bool = JsonOpt,
+) -> None:
+    """Linear model at the straight, level trim at SPEED."""
+    u0 = check_speed(speed)
+    check_choice(method, "--method", ("numeric", "analytic"))
+    check_choice(plane, "--plane", ("yaw", "full"))
+    if method == "analytic" and plane == "full":
+        raise_usage("--plane full needs --method numeric (the analytic model is yaw-plane only)")
+    params = get_config(config).vehicle.load()
+    if method == "analytic":
+        lm = analytic_yaw(params, u0)
+    else:
+        lm = numeric(params, trim(params, u0))
+        if plane == "yaw":
+            lm = lm.yaw()
+    if json_out:
+        emit_json(lm.record(0))
+        return
+    typer.echo(f"{method} {plane}-plane model at u0 = {u0:g} m/s")
+    typer.echo("A =")
+    typer.echo(fmt_matrix(lm.A[0], lm.states, lm.states, 4 if plane == "yaw" else 3))
+    typer.echo("B =")
+    typer.echo(fmt_matrix(lm.B[0], lm.states, lm.inputs, 5 if plane == "yaw" else 3))
+
+
+def raise_usage(msg: str) -> None:
+    """Raise a usage error (exit 2)."""
+    from auvcli.errors import UsageError
+
+    raise UsageError(msg)

@@ -1,0 +1,1 @@
+"""Configuration: strict TOML readers that turn files into frozen, validated objects."""

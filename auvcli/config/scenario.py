@@ -1,0 +1,126 @@
+"""Scenario configs: a TOML file -> a frozen, validated :class:`Config`.
+
+Layout (every section optional unless stated; unknown sections and keys are errors)::
+
+    [vehicle]
+    file = "vehicles/nps_auv_ii.toml"   # relative to the config file
+    water_density_kg_m3 = 1000.0        # rho; 1000 reproduces the paper
+
+Further sections (design, simulation, ...) are parsed by the readers registered in
+``SECTION_READERS``; each reads its own table and returns a frozen dataclass.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from auvcli.config.reader import Table, load_toml
+from auvcli.errors import ConfigError
+from auvcli.resources import configs_dir
+from auvcli.vehicle.params import VehicleParams, load_vehicle
+
+
+@dataclasses.dataclass(frozen=True)
+class VehicleSection:
+    """The ``[vehicle]`` section: which data file, and the water it swims in."""
+
+    file: Path
+    water_density: float = 1000.0
+
+    def load(self) -> VehicleParams:
+        """Load and validate the vehicle data file."""
+        return load_vehicle(self.file, water_density=self.water_density)
+
+
+@dataclasses.dataclass(frozen=True)
+class Config:
+    """A validated scenario configuration (SI units inside).
+
+    Attributes
+    ----------
+    path : Path or None
+        File it came from (``None`` for the built-in defaults).
+    raw : dict
+        The parsed TOML, kept for provenance records.
+    vehicle : VehicleSection
+    sections : dict
+        Other sections by name, each a frozen dataclass from its reader.
+    """
+
+    path: Path | None
+    raw: dict
+    vehicle: VehicleSection
+    sections: dict = dataclasses.field(default_factory=dict)
+
+    def section(self, name: str) -> Any:
+        """The parsed section ``name`` (its defaults when the file did not have it)."""
+        return self.sections[name]
+
+
+def _read_vehicle(t: Table, base: Path) -> VehicleSection:
+    rel = t.string("file", "vehicles/nps_auv_ii.toml")
+    p = Path(rel)
+    if not p.is_absolute():
+        p = (base / p) if (base / p).exists() else (configs_dir() / p)
+    if not p.exists():
+        raise t.error("file", f"vehicle data file {rel!r} not found")
+    rho = t.number("water_density_kg_m3", 1000.0, gt=0.0, le=2000.0)
+    t.finish()
+    return VehicleSection(file=p, water_density=rho)
+
+
+#: name -> reader(table, base_dir) for the sections other than [vehicle].
+SECTION_READERS: dict[str, Callable[[Table, Path], Any]] = {}
+
+
+def register_section(name: str):
+    """Decorator registering a reader for config section ``name``."""
+    def deco(fn):
+        SECTION_READERS[name] = fn
+        return fn
+    return deco
+
+
+def load_config(path: str | Path | None = None) -> Config:
+    """Read and validate a scenario config (the shipped ``paper.toml`` when ``None``).
+
+    Raises
+    ------
+    ConfigError
+        On any syntax, key, type or range problem, naming the file and key.
+    """
+    from auvcli.resources import default_config_path
+
+    _import_section_readers()
+    p = Path(path) if path is not None else default_config_path()
+    raw = load_toml(p)
+    root = Table(raw, str(p))
+    base = p.resolve().parent
+    vehicle = _read_vehicle(root.table("vehicle"), base)
+    sections = {name: reader(root.table(name), base) for name, reader in SECTION_READERS.items()}
+    root.finish()
+    return Config(path=p, raw=raw, vehicle=vehicle, sections=sections)
+
+
+def _import_section_readers() -> None:
+    """Import the modules that register section readers (kept lazy to avoid cycles)."""
+    import importlib
+
+    for mod in ("auvcli.config.sections",):
+        try:
+            importlib.import_module(mod)
+        except ModuleNotFoundError as exc:  # pragma: no cover - optional during development
+            if exc.name != mod:
+                raise
+
+
+def require_positive_speed(value: float, name: str = "--speed") -> float:
+    """Validate a speed given on the command line (finite, > 0, m/s)."""
+    import math
+
+    if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+        raise ConfigError(None, name, f"value {value!r} not allowed: speed must be a finite number > 0 m/s")
+    return float(value)

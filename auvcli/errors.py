@@ -1,0 +1,55 @@
+"""Exceptions that map to the CLI's exit statuses.
+
+Exit status 2: usage or configuration error; 3: physically infeasible request;
+1: a check failed. The CLI prints ``str(exc)`` as a single line, never a traceback.
+"""
+
+from __future__ import annotations
+
+
+class AuvcliError(Exception):
+    """Base class for errors that are the user's to fix (no traceback shown)."""
+
+    exit_code: int = 2
+
+
+class UsageError(AuvcliError):
+    """A bad command-line argument (exit status 2)."""
+
+    exit_code = 2
+
+
+class ConfigError(AuvcliError):
+    """A bad configuration file or value (exit status 2).
+
+    Parameters
+    ----------
+    file : str or None
+        Path of the file concerned (``None`` for a command-line value).
+    key : str
+        Dotted key inside the file, e.g. ``design.eta``.
+    message : str
+        What is wrong and what is allowed.
+    """
+
+    exit_code = 2
+
+    def __init__(self, file: str | None, key: str, message: str) -> None:
+        self.file = file
+        self.key = key
+        self.message = message
+        where = f"{file}: " if file else ""
+        keypart = f"{key}: " if key else ""
+        super().__init__(f"{where}{keypart}{message}")
+
+
+class InfeasibleError(AuvcliError):
+    """A physically infeasible request, e.g. no trim within the actuator limits (exit 3)."""
+
+    exit_code = 3
+
+
+class CheckFailed(AuvcliError):
+    """One or more reproduced numbers are outside their tolerance (exit status 1)."""
+
+    exit_code = 1

@@ -1,0 +1,214 @@
+"""Trim for straight, level flight (paper eq. 6), vectorised over speeds.
+
+Bounds: the solver searches within wide physical bounds (fins +-90 deg, propeller up to
+20x its limit, attitude +-45 deg, |v|, |w| <= u0) and the result is then checked against
+the actuator limits of the vehicle data. A speed whose trim lies outside them is flagged
+``feasible=False`` with the reason (e.g. the rpm it would need); :func:`trim` refuses it
+with :class:`InfeasibleError` unless ``require_feasible=False``.
+
+For each commanded surge speed u0 the unknowns are the inputs (rudder, stern plane,
+propeller) and the free attitude and velocities (phi, theta, v, w); p = q = r = 0. The
+residual is nu_dot = 0 (six equations) plus level flight (z_dot = 0) and no sideslip
+(y_dot = 0 at psi = 0). All speeds are solved in one bounded least-squares problem
+(``scipy.optimize.least_squares``, TRF, block-diagonal Jacobian sparsity).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pandas as pd
+from scipy.optimize import least_squares
+from scipy.sparse import block_diag, csr_matrix
+
+from auvcli.errors import InfeasibleError, UsageError
+from auvcli.vehicle.dynamics import Model, compile_model
+from auvcli.vehicle.params import VehicleParams
+
+RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
+#: Residual norm (SI: m/s^2, rad/s^2, m/s) below which a trim is accepted.
+RESIDUAL_TOL = 1e-9
+_UNKNOWNS = ("rudder", "stern_plane", "propeller", "phi", "theta", "v", "w")
+_N_RES = 8
+#: The propeller search bound, as a multiple of the actuator limit.
+SEARCH_PROPELLER_FACTOR = 20.0
+
+
+@dataclasses.dataclass(frozen=True)
+class TrimPoint:
+    """Trim solutions for a vector of speeds (leading axis B).
+
+    Attributes
+    ----------
+    speed : ndarray, (B,)
+        Commanded surge speed u0, m/s.
+    state : ndarray, (B, 12)
+        Trim state (SI; position zero, heading zero).
+    inputs : ndarray, (B, 3)
+        Trim inputs [rudder rad, stern plane rad, propeller rad/s].
+    residual_norm : ndarray, (B,)
+        Euclidean norm of the trim residual (nu_dot, z_dot, y_dot), SI.
+    feasible : ndarray of bool, (B,)
+        Whether a trim exists within the actuator limits.
+    reason : tuple of str
+        Why a speed is infeasible ("" when feasible).
+    required_propeller : ndarray, (B,)
+        Propeller speed the trim would need without the rpm limit, rad/s.
+    """
+
+    speed: np.ndarray
+    state: np.ndarray
+    inputs: np.ndarray
+    residual_norm: np.ndarray
+    feasible: np.ndarray
+    reason: tuple[str, ...]
+    required_propeller: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.speed)
+
+    @property
+    def propeller_rpm(self) -> np.ndarray:
+        """Trim propeller speed in rpm (for display)."""
+        return self.inputs[:, 2] * RPM_PER_RAD_S
+
+    def to_pandas(self) -> pd.DataFrame:
+        """One row per speed, with display units in the column names."""
+        return pd.DataFrame({
+            "speed_mps": self.speed,
+            "rudder_rad": self.inputs[:, 0],
+            "stern_plane_rad": self.inputs[:, 1],
+            "propeller_rpm": self.propeller_rpm,
+            "theta_rad": self.state[:, 10],
+            "phi_rad": self.state[:, 9],
+            "residual_norm": self.residual_norm,
+            "feasible": self.feasible,
+            "reason": list(self.reason),
+        })
+
+    def record(self, i: int = 0) -> dict:
+        """JSON-ready dict of speed ``i``."""
+        return {
+            "speed_mps": float(self.speed[i]),
+            "rudder_rad": float(self.inputs[i, 0]),
+            "stern_plane_rad": float(self.inputs[i, 1]),
+            "propeller_rpm": float(self.propeller_rpm[i]),
+            "propeller_rad_s": float(self.inputs[i, 2]),
+            "theta_rad": float(self.state[i, 10]),
+            "phi_rad": float(self.state[i, 9]),
+            "v_mps": float(self.state[i, 1]),
+            "w_mps": float(self.state[i, 2]),
+            "residual_norm": float(self.residual_norm[i]),
+            "feasible": bool(self.feasible[i]),
+            "reason": self.reason[i],
+        }
+
+    def select(self, mask: np.ndarray) -> TrimPoint:
+        """The subset of speeds where ``mask`` is true (or at the given indices)."""
+        idx = np.arange(len(self))[mask]
+        return TrimPoint(self.speed[idx], self.state[idx], self.inputs[idx],
+                         self.residual_norm[idx], self.feasible[idx],
+                         tuple(self.reason[i] for i in idx), self.required_propeller[idx])
+
+
+def _assemble(z: np.ndarray, speeds: np.ndarray):
+    B = len(speeds)
+    x = np.zeros((B, 12))
+    x[:, 0] = speeds
+    x[:, 1] = z[:, 5]
+    x[:, 2] = z[:, 6]
+    x[:, 9] = z[:, 3]
+    x[:, 10] = z[:, 4]
+    uin = z[:, :3]
+    return x, uin
+
+
+def _solve(model: Model, speeds: np.ndarray, lo: np.ndarray, hi: np.ndarray, nmax: float):
+    B = len(speeds)
+
+    def resid(zf: np.ndarray) -> np.ndarray:
+        z = zf.reshape(B, len(_UNKNOWNS))
+        x, uin = _assemble(z, speeds)
+        xd = model.derivative(x, uin)
+        return np.concatenate([xd[:, :6], xd[:, 7:9]], axis=1).ravel()
+
+    # A neutral initial guess: half the propeller limit, everything else zero.
+    z0 = np.zeros((B, len(_UNKNOWNS)))
+    z0[:, 2] = 0.5 * nmax
+    z0 = np.clip(z0, lo, hi)
+    sparsity = block_diag([csr_matrix(np.ones((_N_RES, len(_UNKNOWNS))))] * B, format="csr")
+    sol = least_squares(
+        resid, z0.ravel(), bounds=(lo.ravel(), hi.ravel()), method="trf",
+        jac_sparsity=sparsity, x_scale="jac", xtol=1e-15, ftol=1e-15, gtol=1e-15,
+        max_nfev=100,
+    )
+    z = sol.x.reshape(B, len(_UNKNOWNS))
+    r = sol.fun.reshape(B, _N_RES)
+    return z, np.linalg.norm(r, axis=1)
+
+
+def trim(
+    params: VehicleParams,
+    speeds: float | np.ndarray,
+    *,
+    model: Model | None = None,
+    require_feasible: bool = True,
+) -> TrimPoint:
+    """Trim the vehicle for straight, level flight at each speed (paper eq. 6).
+
+    Parameters
+    ----------
+    params : VehicleParams
+        Vehicle parameters (single, or batched with batch size equal to ``len(speeds)``).
+    speeds : float or array_like
+        Commanded surge speeds u0, m/s; each must be finite and > 0.
+    model : Model, optional
+        A compiled model of ``params`` (compiled here when omitted).
+    require_feasible : bool
+        Raise :class:`InfeasibleError` (exit 3) when any speed has no trim within the
+        actuator limits; otherwise return all points with ``feasible`` flags.
+
+    Returns
+    -------
+    TrimPoint
+    """
+    sp = np.atleast_1d(np.asarray(speeds, dtype=float))
+    if sp.ndim != 1 or sp.size == 0:
+        raise UsageError("speeds must be a non-empty 1-D array")
+    if not np.all(np.isfinite(sp)) or np.any(sp <= 0):
+        bad = sp[~(np.isfinite(sp) & (sp > 0))][0]
+        raise UsageError(f"speed {bad} m/s is not allowed: must be a finite number > 0")
+    model = model or compile_model(params)
+    B = len(sp)
+    fin, nmax = params.fin_limit, params.propeller_limit
+    # Search bounds: physically meaningful, wider than the actuator limits, so that a speed
+    # beyond the limits still gets a (flagged) solution that says what it would need.
+    ang = math.radians(45.0)
+    lo = np.tile([-math.pi / 2, -math.pi / 2, 0.0, -ang, -ang, 0.0, 0.0], (B, 1))
+    hi = np.tile([math.pi / 2, math.pi / 2, SEARCH_PROPELLER_FACTOR * nmax, ang, ang, 0.0, 0.0],
+                 (B, 1))
+    lo[:, 5:] = -sp[:, None]
+    hi[:, 5:] = sp[:, None]
+    z, res = _solve(model, sp, lo, hi, nmax)
+    required = z[:, 2].copy()
+    reasons = []
+    for i in range(B):
+        msgs = []
+        if res[i] >= RESIDUAL_TOL:
+            msgs.append(f"no trim found (residual {res[i]:.2e} >= {RESIDUAL_TOL:g})")
+        if z[i, 2] > nmax * (1 + 1e-12):
+            msgs.append(f"propeller would need {z[i, 2] * RPM_PER_RAD_S:.0f} rpm > "
+                        f"{nmax * RPM_PER_RAD_S:.0f} rpm limit")
+        if np.any(np.abs(z[i, :2]) > fin * (1 + 1e-12)):
+            msgs.append(f"fins would need {math.degrees(np.abs(z[i, :2]).max()):.1f} deg > "
+                        f"{math.degrees(fin):.0f} deg limit")
+        reasons.append("; ".join(msgs))
+    feasible = np.array([not r for r in reasons])
+    x, uin = _assemble(z, sp)
+    tp = TrimPoint(sp, x, uin.copy(), res, feasible, tuple(reasons), required)
+    if require_feasible and not feasible.all():
+        i = int(np.flatnonzero(~feasible)[0])
+        raise InfeasibleError(f"no trim at {sp[i]:g} m/s within the actuator limits: {reasons[i]}")
+    return tp

@@ -1,0 +1,406 @@
+"""The 6-DOF nonlinear NPS AUV II model, vectorised over a leading batch axis.
+
+State ``x`` (shape ``(..., 12)``), SI units, NED earth frame, zyx Euler angles:
+
+===== ========= ====== ==============================================
+index name      unit   meaning
+===== ========= ====== ==============================================
+0     u         m/s    surge velocity, body frame
+1     v         m/s    sway velocity, body frame
+2     w         m/s    heave velocity, body frame
+3     p         rad/s  roll rate, body frame
+4     q         rad/s  pitch rate, body frame
+5     r         rad/s  yaw rate, body frame
+6     x         m      north position, NED
+7     y         m      east position, NED
+8     z         m      down position (depth), NED
+9     phi       rad    roll angle
+10    theta     rad    pitch angle
+11    psi       rad    yaw (heading) angle
+===== ========= ====== ==============================================
+
+Input ``u`` (shape ``(..., 3)`` or ``(..., 5)``): rudder delta_r (rad), stern plane
+delta_s (rad), propeller speed n (rad/s; rpm only at the CLI/config boundary), and
+optionally the port and starboard bow planes (rad, default 0).
+
+Equations (Healey & Lienard 1993; Fossen 2021 ch. 3 and 6; shared/reference/nps-auv-ii.md)::
+
+    (M_RB + M_A) nu_dot = -C_RB(nu) nu + tau_hydro(nu_r) + tau_ctrl(nu_r, u)
+                          + tau_crossflow(nu_r) - g(eta) + M_A nu_c_dot
+    eta_dot = diag(R_zyx, T_zyx) nu
+
+- Rigid body: ``C_RB`` in the velocity-independent parametrisation of Fossen (2021,
+  eq. 3.63), i.e. Newton-Euler about the body origin with ``r_G`` offset; skew-symmetric,
+  so with hydrodynamics, hydrostatics and controls off ``nu^T M_RB nu`` is conserved.
+- Hydrodynamics: the nondimensional derivative terms of the reference page (without the
+  rigid-body parts folded into them there), evaluated on the velocity relative to the water
+  ``nu_r = nu - [R^T v_c, 0]``.
+- Ocean current: constant and irrotational in NED; the added-mass term acts on the relative
+  acceleration, giving the rotation term ``M_A [-(omega x v_c,body), 0]``.
+
+Singular points, guarded explicitly:
+
+- u_r -> 0 in the propulsion model: the thrust term is evaluated in its regular form
+  ``r2 C_d0 (a|a| - u_r|u_r|)`` with ``a = 0.012 n`` (identical to the reference for
+  u_r > 0, no division), and the wake factor ``epsilon`` uses ``max(u_r, U_MIN)``; every
+  term that carries epsilon also carries a factor of u_r, so they vanish continuously.
+  The model is only meant for u_r > 0 (no astern running).
+- Zero cross-flow speed: the strip integrand ``D (v + x r) / U_cf`` is bounded by
+  ``C U_cf`` and is evaluated with ``U_cf`` floored at ``UCF_MIN``, so it tends to 0.
+- theta -> +-90 deg: see :func:`auvcli.vehicle.kinematics.euler_rate_matrix`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from auvcli.vehicle.kinematics import COS_THETA_MIN
+from auvcli.vehicle.params import VehicleParams
+
+STATE_NAMES: tuple[str, ...] = ("u", "v", "w", "p", "q", "r", "x", "y", "z", "phi", "theta", "psi")
+STATE_UNITS: tuple[str, ...] = ("m/s",) * 3 + ("rad/s",) * 3 + ("m",) * 3 + ("rad",) * 3
+INPUT_NAMES: tuple[str, ...] = ("rudder", "stern_plane", "propeller")
+INPUT_UNITS: tuple[str, ...] = ("rad", "rad", "rad/s")
+BOW_INPUT_NAMES: tuple[str, ...] = ("bow_port", "bow_starboard")
+
+#: Floor of u_r in the propeller wake factor epsilon (m/s).
+U_MIN = 1e-3
+#: Floor of the local cross-flow speed in the strip integrals (m/s).
+UCF_MIN = 1e-12
+#: Propeller advance coefficient of the model: prop = 0.012 n / u (n in rad/s).
+PROP_K = 0.012
+#: Thrust coefficient factor of the wake model: Ct = 0.008 L^2 |prop| prop / 2.
+CT_K = 0.008
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Model:
+    """Compiled model: dimensional coefficients and the factored mass matrix.
+
+    Build with :func:`compile_model`; evaluate with :meth:`derivative`. Arrays carry the
+    parameter batch shape ``P`` (``()`` for one vehicle); states passed to
+    :meth:`derivative` must broadcast as ``(..., *P, 12)``.
+
+    Attributes
+    ----------
+    params : VehicleParams
+        The parameters it was compiled from.
+    M : ndarray
+        Mass matrix M_RB + M_A, shape ``(*P, 6, 6)``.
+    M_inv : ndarray
+        Its inverse (computed once), shape ``(*P, 6, 6)``.
+    M_A : ndarray
+        Added-mass matrix, shape ``(*P, 6, 6)``.
+    hydrodynamics, hydrostatics, controls : bool
+        Which force groups are switched on (all on for the real vehicle).
+    """
+
+    params: VehicleParams
+    M: np.ndarray
+    M_inv: np.ndarray
+    M_A: np.ndarray
+    M_RB: np.ndarray
+    k: dict
+    hydrodynamics: bool = True
+    hydrostatics: bool = True
+    controls: bool = True
+
+    @property
+    def batch_shape(self) -> tuple[int, ...]:
+        """Parameter batch shape P."""
+        return self.M.shape[:-2]
+
+    def derivative(
+        self, x: np.ndarray, u: np.ndarray, current_ned: np.ndarray | None = None
+    ) -> np.ndarray:
+        """State derivative dx/dt of the 6-DOF model.
+
+        Parameters
+        ----------
+        x : ndarray, shape (..., 12)
+            State (see module docstring), SI.
+        u : ndarray, shape (..., 3) or (..., 5)
+            Inputs [rudder rad, stern plane rad, propeller rad/s, (bow port, bow stbd rad)].
+        current_ned : ndarray, shape (..., 3), optional
+            Ocean current velocity in NED, m/s (constant, irrotational).
+
+        Returns
+        -------
+        ndarray, shape broadcast(x, u)[..., 12]
+        """
+        return state_derivative(self, x, u, current_ned)
+
+    def generalized_forces(
+        self, x: np.ndarray, u: np.ndarray, current_ned: np.ndarray | None = None
+    ) -> np.ndarray:
+        """Right-hand side of M nu_dot = tau (all forces and moments, N and N m)."""
+        return _forces(self, np.asarray(x, float), np.asarray(u, float), current_ned)[0]
+
+
+def compile_model(
+    params: VehicleParams, *, hydrodynamics: bool = True, hydrostatics: bool = True,
+    controls: bool = True,
+) -> Model:
+    """Compute dimensional coefficients and factor the mass matrix, once.
+
+    Parameters
+    ----------
+    params : VehicleParams
+        Single or batched parameter set.
+    hydrodynamics : bool
+        Include added mass, hydrodynamic derivative terms and cross-flow drag.
+    hydrostatics : bool
+        Include weight and buoyancy (restoring forces g(eta)).
+    controls : bool
+        Include fin, propeller and propulsion forces.
+
+    Returns
+    -------
+    Model
+    """
+    P = params.batch_shape
+    f = lambda v: np.broadcast_to(np.asarray(v, dtype=float), P).copy()  # noqa: E731
+    L, rho = f(params.length), f(params.water_density)
+    r2, r3, r4, r5 = (0.5 * rho * L**n for n in (2, 3, 4, 5))
+    d = {k: f(v) for k, v in params.derivatives.items()}
+    m = f(params.mass)
+    xg, yg, zg = (f(c) for c in params.cg)
+    Ix, Iy, Iz = (f(c) for c in params.inertia)
+    Ixy, Iyz, Ixz = (f(c) for c in params.products_of_inertia)
+
+    # Rigid-body mass matrix (Fossen 2021, eq. 3.44).
+    Z = np.zeros(P)
+    S_rg = _skew(xg, yg, zg)
+    MRB = np.zeros(P + (6, 6))
+    MRB[..., 0, 0] = MRB[..., 1, 1] = MRB[..., 2, 2] = m
+    MRB[..., :3, 3:] = -m[..., None, None] * S_rg
+    MRB[..., 3:, :3] = m[..., None, None] * S_rg
+    MRB[..., 3:, 3:] = np.stack(
+        [np.stack([Ix, -Ixy, -Ixz], -1), np.stack([-Ixy, Iy, -Iyz], -1),
+         np.stack([-Ixz, -Iyz, Iz], -1)], -2)
+
+    # Added mass (reference page: r3 / r4 / r5 scaling of the acceleration derivatives).
+    MA = np.zeros(P + (6, 6))
+    if hydrodynamics:
+        MA[..., 0, 0] = -r3 * d["Xudot"]
+        MA[..., 1, 1] = -r3 * d["Yvdot"]
+        MA[..., 1, 3] = -r4 * d["Ypdot"]
+        MA[..., 1, 5] = -r4 * d["Yrdot"]
+        MA[..., 2, 2] = -r3 * d["Zwdot"]
+        MA[..., 2, 4] = -r4 * d["Zqdot"]
+        MA[..., 3, 1] = -r4 * d["Kvdot"]
+        MA[..., 3, 3] = -r5 * d["Kpdot"]
+        MA[..., 3, 5] = -r5 * d["Krdot"]
+        MA[..., 4, 2] = -r4 * d["Mwdot"]
+        MA[..., 4, 4] = -r5 * d["Mqdot"]
+        MA[..., 5, 1] = -r4 * d["Nvdot"]
+        MA[..., 5, 3] = -r5 * d["Npdot"]
+        MA[..., 5, 5] = -r5 * d["Nrdot"]
+    M = MRB + MA
+    M_inv = np.linalg.inv(M)
+
+    scale = {2: r2, 3: r3, 4: r4, 5: r5}
+    # Dimensional coefficient = nondimensional derivative x scaling r_n.
+    order = {
+        # surge
+        "Xvv": 2, "Xww": 2, "Xvr": 3, "Xwq": 3, "Xvp": 3, "Xqq": 4, "Xrr": 4, "Xpr": 4, "Xpp": 4,
+        "Xrdr": 3, "Xqds": 3, "Xqdb2": 3, "Xvdr": 2, "Xwds": 2, "Xwdb2": 2, "Xdsds": 2,
+        "Xdrdr": 2, "Xqdsn": 3, "Xwdsn": 2, "Xdsdsn": 2,
+        # sway
+        "Yv": 2, "Yvw": 2, "Yp": 3, "Yr": 3, "Yvq": 3, "Ywp": 3, "Ywr": 3, "Ypq": 4, "Yqr": 4,
+        "Ydr": 2,
+        # heave
+        "Zw": 2, "Zvv": 2, "Zq": 3, "Zvp": 3, "Zvr": 3, "Zpp": 4, "Zpr": 4, "Zrr": 4,
+        "Zds": 2, "Zdb2": 2, "Zqn": 3, "Zwn": 2, "Zdsn": 2,
+        # roll
+        "Kv": 3, "Kvw": 3, "Kp": 4, "Kr": 4, "Kvq": 4, "Kwp": 4, "Kwr": 4, "Kpq": 5, "Kqr": 5,
+        "Kpn": 4, "Kprop": 3, "Kdb2": 3,
+        # pitch
+        "Muw": 3, "Mvv": 3, "Muq": 4, "Mvp": 4, "Mvr": 4, "Mpp": 5, "Mpr": 5, "Mrr": 5,
+        "Mqn": 4, "Mwn": 3, "Mdsn": 3, "Mds": 3, "Mdb2": 3,
+        # yaw
+        "Nv": 3, "Nvw": 3, "Np": 4, "Nr": 4, "Nvq": 4, "Nwp": 4, "Nwr": 4, "Npq": 5, "Nqr": 5,
+        "Nprop": 3, "Ndr": 3,
+    }
+    hydro_on = 1.0 if hydrodynamics else 0.0
+    k = {name: scale[o] * d[name] * hydro_on for name, o in order.items()}
+    n_st = params.crossflow_stations
+    xs = L[..., None] * np.linspace(-0.5, 0.5, n_st)  # station positions, (*P, n_st)
+    dx = L / (n_st - 1)
+    k.update(
+        m=m, xg=xg, yg=yg, zg=zg, Ix=Ix, Iy=Iy, Iz=Iz, Ixy=Ixy, Iyz=Iyz, Ixz=Ixz,
+        W=f(params.weight), B=f(params.buoyancy), xb=f(params.cb[0]), yb=f(params.cb[1]),
+        zb=f(params.cb[2]), r2=r2, r3=r3,
+        thrust=r2 * f(params.hull_drag_coefficient),
+        Ct1=CT_K * L**2 / 2.0,
+        # cross-flow: station positions (*P, n) and the constant factors rho/2 * C * h * dx
+        xs=xs,
+        cfy=0.5 * rho * f(params.crossflow_drag_y) * f(params.section_height) * dx * hydro_on,
+        cfz=0.5 * rho * f(params.crossflow_drag_z) * f(params.section_width) * dx * hydro_on,
+        zero=Z,
+    )
+    return Model(params=params, M=M, M_inv=M_inv, M_A=MA, M_RB=MRB, k=k,
+                 hydrodynamics=hydrodynamics, hydrostatics=hydrostatics, controls=controls)
+
+
+def _skew(a, b, c):
+    z = np.zeros_like(a)
+    return np.stack([np.stack([z, -c, b], -1), np.stack([c, z, -a], -1),
+                     np.stack([-b, a, z], -1)], -2)
+
+
+def _forces(model: Model, x: np.ndarray, uin: np.ndarray, current_ned):
+    """Generalised forces tau (..., 6) and the trig values reused by the kinematics."""
+    k = model.k
+    u, v, w, p, q, r = (x[..., i] for i in range(6))
+    phi, theta, psi = x[..., 9], x[..., 10], x[..., 11]
+    cf, sf = np.cos(phi), np.sin(phi)
+    ct, st = np.cos(theta), np.sin(theta)
+    cp, sp = np.cos(psi), np.sin(psi)
+
+    # Velocity relative to the water (current given in NED, rotated into the body).
+    if current_ned is not None:
+        c = np.asarray(current_ned, dtype=float)
+        cN, cE, cD = c[..., 0], c[..., 1], c[..., 2]
+        # R^T v_c (rows of R^T are the columns of R)
+        ucb = cp * ct * cN + sp * ct * cE - st * cD
+        vcb = (-sp * cf + cp * st * sf) * cN + (cp * cf + sf * st * sp) * cE + ct * sf * cD
+        wcb = (sp * sf + cp * cf * st) * cN + (-cp * sf + st * sp * cf) * cE + ct * cf * cD
+        ur, vr, wr = u - ucb, v - vcb, w - wcb
+    else:
+        ucb = vcb = wcb = None
+        ur, vr, wr = u, v, w
+
+    m, xg, yg, zg = k["m"], k["xg"], k["yg"], k["zg"]
+    # --- rigid body: -C_RB(nu) nu --------------------------------------------------
+    c1, c2, c3 = q * w - r * v, r * u - p * w, p * v - q * u          # omega x nu1
+    d1, d2, d3 = q * zg - r * yg, r * xg - p * zg, p * yg - q * xg    # omega x r_G
+    e1, e2, e3 = q * d3 - r * d2, r * d1 - p * d3, p * d2 - q * d1    # omega x (omega x r_G)
+    f1, f2, f3 = yg * c3 - zg * c2, zg * c1 - xg * c3, xg * c2 - yg * c1  # r_G x (omega x nu1)
+    h1 = k["Ix"] * p - k["Ixy"] * q - k["Ixz"] * r                    # I_g omega
+    h2 = -k["Ixy"] * p + k["Iy"] * q - k["Iyz"] * r
+    h3 = -k["Ixz"] * p - k["Iyz"] * q + k["Iz"] * r
+    g1, g2, g3 = q * h3 - r * h2, r * h1 - p * h3, p * h2 - q * h1    # omega x (I_g omega)
+    X = -m * (c1 + e1)
+    Y = -m * (c2 + e2)
+    Zf = -m * (c3 + e3)
+    K = -(m * f1 + g1)
+    Mm = -(m * f2 + g2)
+    N = -(m * f3 + g3)
+
+    if model.hydrodynamics:
+        pp, qq, rr, pq, pr, qr = p * p, q * q, r * r, p * q, p * r, q * r
+        vv, ww, uv, uw, vw = vr * vr, wr * wr, ur * vr, ur * wr, vr * wr
+        X = X + (k["Xvv"] * vv + k["Xww"] * ww + k["Xvr"] * vr * r + k["Xwq"] * wr * q
+                 + k["Xvp"] * vr * p + k["Xqq"] * qq + k["Xrr"] * rr + k["Xpr"] * pr + k["Xpp"] * pp)
+        Y = Y + (k["Yv"] * uv + k["Yvw"] * vw + k["Yp"] * ur * p + k["Yr"] * ur * r
+                 + k["Yvq"] * vr * q + k["Ywp"] * wr * p + k["Ywr"] * wr * r + k["Ypq"] * pq
+                 + k["Yqr"] * qr)
+        Zf = Zf + (k["Zw"] * uw + k["Zvv"] * vv + k["Zq"] * ur * q + k["Zvp"] * vr * p
+                   + k["Zvr"] * vr * r + k["Zpp"] * pp + k["Zpr"] * pr + k["Zrr"] * rr)
+        K = K + (k["Kv"] * uv + k["Kvw"] * vw + k["Kp"] * ur * p + k["Kr"] * ur * r
+                 + k["Kvq"] * vr * q + k["Kwp"] * wr * p + k["Kwr"] * wr * r + k["Kpq"] * pq
+                 + k["Kqr"] * qr)
+        Mm = Mm + (k["Muw"] * uw + k["Mvv"] * vv + k["Muq"] * ur * q + k["Mvp"] * vr * p
+                   + k["Mvr"] * vr * r + k["Mpp"] * pp + k["Mpr"] * pr + k["Mrr"] * rr)
+        N = N + (k["Nv"] * uv + k["Nvw"] * vw + k["Np"] * ur * p + k["Nr"] * ur * r
+                 + k["Nvq"] * vr * q + k["Nwp"] * wr * p + k["Nwr"] * wr * r + k["Npq"] * pq
+                 + k["Nqr"] * qr)
+        # --- cross-flow drag, strip theory over the hull --------------------------
+        xs = k["xs"]                                   # (*P, n)
+        vx = vr[..., None] + xs * r[..., None]          # local sway flow
+        wx = wr[..., None] - xs * q[..., None]          # local heave flow
+        vx2, wx2 = vx * vx, wx * wx
+        ucf = np.maximum(np.sqrt(vx2 + wx2), UCF_MIN)
+        dd = (k["cfy"][..., None] * vx2 + k["cfz"][..., None] * wx2) / ucf
+        dv, dw = dd * vx, dd * wx
+        Y = Y - dv.sum(-1)
+        Zf = Zf - dw.sum(-1)
+        Mm = Mm + (dw * xs).sum(-1)
+        N = N - (dv * xs).sum(-1)
+
+    if model.hydrostatics:
+        W, B = k["W"], k["B"]
+        wb = W - B
+        gx, gy, gz = xg * W - k["xb"] * B, yg * W - k["yb"] * B, zg * W - k["zb"] * B
+        X = X - wb * st
+        Y = Y + wb * ct * sf
+        Zf = Zf + wb * ct * cf
+        K = K - (-gy * ct * cf + gz * ct * sf)
+        Mm = Mm - (gz * st + gx * ct * cf)
+        N = N - (-gx * ct * sf - gy * st)
+
+    if model.controls:
+        dr, ds, n = uin[..., 0], uin[..., 1], uin[..., 2]
+        if uin.shape[-1] >= 5:
+            db = uin[..., 3] + uin[..., 4]
+        else:
+            db = 0.0
+        uu = ur * ur
+        a = PROP_K * n
+        us = np.maximum(ur, U_MIN)
+        prop = a / us
+        ct_ = k["Ct1"] * np.abs(prop) * prop
+        eps = -1.0 + np.sign(n) * (np.sqrt(np.abs(ct_) + 1.0) - 1.0) / (np.sqrt(k["Ct1"] + 1.0) - 1.0)
+        X = X + (k["Xrdr"] * ur * r * dr + (k["Xqds"] * ds + k["Xqdb2"] * db) * ur * q
+                 + k["Xvdr"] * ur * vr * dr + (k["Xwds"] * ds + k["Xwdb2"] * db) * ur * wr
+                 + (k["Xdsds"] * ds * ds + k["Xdrdr"] * dr * dr) * uu
+                 + (k["Xqdsn"] * ur * q * ds + k["Xwdsn"] * ur * wr * ds
+                    + k["Xdsdsn"] * uu * ds * ds) * eps
+                 + k["thrust"] * (a * np.abs(a) - ur * np.abs(ur)))
+        Y = Y + k["Ydr"] * uu * dr
+        Zf = Zf + (k["Zds"] * ds + k["Zdb2"] * db) * uu + (k["Zqn"] * ur * q + k["Zwn"] * ur * wr
+                                                         + k["Zdsn"] * uu * ds) * eps
+        K = K + k["Kpn"] * ur * p * eps + k["Kprop"] * uu + k["Kdb2"] * uu * db
+        Mm = Mm + (k["Mqn"] * ur * q + k["Mwn"] * ur * wr + k["Mdsn"] * uu * ds) * eps + (
+            k["Mds"] * ds + k["Mdb2"] * db) * uu
+        N = N + k["Nprop"] * uu + k["Ndr"] * uu * dr
+
+    tau = np.stack(np.broadcast_arrays(X, Y, Zf, K, Mm, N), -1)
+    if current_ned is not None and model.hydrodynamics:
+        # Added mass acts on the relative acceleration: + M_A nu_c_dot, nu_c_dot = -omega x v_c.
+        acc = np.stack(np.broadcast_arrays(-(q * wcb - r * vcb), -(r * ucb - p * wcb),
+                                           -(p * vcb - q * ucb)), -1)
+        tau = tau + _matvec(model.M_A[..., :, :3], acc)
+    trig = (cf, sf, ct, st, cp, sp)
+    return tau, trig
+
+
+def _matvec(Mx: np.ndarray, vec: np.ndarray) -> np.ndarray:
+    if Mx.ndim == 2:
+        return vec @ Mx.T
+    return np.einsum("...ij,...j->...i", Mx, vec)
+
+
+def state_derivative(
+    model: Model, x: np.ndarray, u: np.ndarray, current_ned: np.ndarray | None = None
+) -> np.ndarray:
+    """dx/dt of the 6-DOF model; see :meth:`Model.derivative`."""
+    x = np.asarray(x, dtype=float)
+    u = np.asarray(u, dtype=float)
+    tau, (cf, sf, ct, st, cp, sp) = _forces(model, x, u, current_ned)
+    nu_dot = _matvec(model.M_inv, tau)
+    uu, v, w, p, q, r = (x[..., i] for i in range(6))
+    # Kinematics: position rates R_zyx nu1, Euler rates T_zyx nu2 (Fossen 2021, eqs. 2.18, 2.29)
+    xd = cp * ct * uu + (-sp * cf + cp * st * sf) * v + (sp * sf + cp * cf * st) * w
+    yd = sp * ct * uu + (cp * cf + sf * st * sp) * v + (-cp * sf + st * sp * cf) * w
+    zd = -st * uu + ct * sf * v + ct * cf * w
+    cts = np.where(np.abs(ct) < COS_THETA_MIN, np.where(ct < 0, -COS_THETA_MIN, COS_THETA_MIN), ct)
+    phid = p + (sf * q + cf * r) * st / cts
+    thetad = cf * q - sf * r
+    psid = (sf * q + cf * r) / cts
+    eta_dot = np.stack(np.broadcast_arrays(xd, yd, zd, phid, thetad, psid), -1)
+    shape = np.broadcast_shapes(nu_dot.shape[:-1], eta_dot.shape[:-1]) + (12,)
+    out = np.empty(shape)
+    out[..., :6] = nu_dot
+    out[..., 6:] = eta_dot
+    return out
+
+
+def kinetic_energy(model: Model, x: np.ndarray, rigid_only: bool = True) -> np.ndarray:
+    """Kinetic energy 1/2 nu^T M nu, J (rigid-body mass only by default)."""
+    nu = np.asarray(x, float)[..., :6]
+    Mx = model.M_RB if rigid_only else model.M
+    return 0.5 * np.einsum("...i,...i->...", nu, _matvec(Mx, nu))

@@ -1,0 +1,288 @@
+"""Vehicle parameters: constants and nondimensional hydrodynamic derivatives.
+
+Loaded from a TOML data file (``configs/vehicles/nps_auv_ii.toml``) whose keys carry their
+units, and validated into an immutable :class:`VehicleParams`. Every numeric field may be a
+scalar or an array with one leading batch axis (for Monte Carlo over coefficients); use
+:meth:`VehicleParams.stack` or :meth:`VehicleParams.replace` to build batches.
+
+Scaling of the nondimensional derivatives (paper eq. 8, Healey & Lienard 1993):
+``r2 = rho L^2/2``, ``r3 = rho L^3/2``, ``r4 = rho L^4/2``, ``r5 = rho L^5/2``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+
+from auvcli.config.reader import Table, load_toml
+from auvcli.errors import ConfigError
+
+#: Nondimensional derivatives per axis, as named in the vehicle data file.
+DERIVATIVE_GROUPS: dict[str, tuple[str, ...]] = {
+    "surge": ("Xpp", "Xqq", "Xrr", "Xpr", "Xudot", "Xwq", "Xvp", "Xvr", "Xqds", "Xqdb2",
+              "Xrdr", "Xvv", "Xww", "Xvdr", "Xwds", "Xwdb2", "Xdsds", "Xdrdr", "Xqdsn",
+              "Xwdsn", "Xdsdsn"),
+    "sway": ("Ypdot", "Yrdot", "Ypq", "Yqr", "Yvdot", "Yp", "Yr", "Yvq", "Ywp", "Ywr", "Yv",
+             "Yvw", "Ydr"),
+    "heave": ("Zqdot", "Zpp", "Zpr", "Zrr", "Zwdot", "Zq", "Zvp", "Zvr", "Zw", "Zvv", "Zds",
+              "Zdb2", "Zqn", "Zwn", "Zdsn"),
+    "roll": ("Kpdot", "Krdot", "Kpq", "Kqr", "Kvdot", "Kp", "Kr", "Kvq", "Kwp", "Kwr", "Kv",
+             "Kvw", "Kdb2", "Kpn", "Kprop"),
+    "pitch": ("Mqdot", "Mpp", "Mpr", "Mrr", "Mwdot", "Muq", "Mvp", "Mvr", "Muw", "Mvv", "Mds",
+              "Mdb2", "Mqn", "Mwn", "Mdsn"),
+    "yaw": ("Npdot", "Nrdot", "Npq", "Nqr", "Nvdot", "Np", "Nr", "Nvq", "Nwp", "Nwr", "Nv",
+            "Nvw", "Ndr", "Nprop"),
+}
+DERIVATIVE_NAMES: tuple[str, ...] = tuple(n for g in DERIVATIVE_GROUPS.values() for n in g)
+#: Added-mass derivatives (the ones that enter the mass matrix).
+ADDED_MASS_NAMES: tuple[str, ...] = tuple(n for n in DERIVATIVE_NAMES if n.endswith("dot"))
+
+Number = float | np.ndarray
+
+
+@dataclasses.dataclass(frozen=True)
+class VehicleParams:
+    """Physical parameters of the vehicle and its water (SI units).
+
+    Attributes
+    ----------
+    name : str
+        Vehicle name.
+    length : float
+        L, m; reference length of the nondimensional derivatives.
+    weight, buoyancy : float
+        W and B, N.
+    gravity : float
+        g, m/s^2.
+    cg, cb : tuple of 3 floats
+        Centre of gravity r_G and of buoyancy r_B in the body frame, m.
+    inertia : tuple of 3 floats
+        (I_x, I_y, I_z) about the body origin, kg m^2.
+    products_of_inertia : tuple of 3 floats
+        (I_xy, I_yz, I_xz), kg m^2; the inertia tensor holds their negatives off-diagonal.
+    crossflow_drag_y, crossflow_drag_z : float
+        C_dy and C_dz, nondimensional.
+    section_height, section_width : float
+        h(x) and b(x) of the cross-flow strips, m (constant approximation).
+    crossflow_stations : int
+        Number of strip-theory stations over [-L/2, L/2].
+    hull_drag_coefficient : float
+        C_d0 of the propulsion model.
+    fin_limit : float
+        Fin (rudder / plane) deflection limit, rad.
+    propeller_limit : float
+        Propeller speed limit, rad/s.
+    actuator_time_constant : float
+        First-order actuator lag, s.
+    water_density : float
+        rho, kg/m^3 (1000 reproduces the paper; 1025 is sea water).
+    derivatives : Mapping[str, float]
+        Nondimensional hydrodynamic derivatives by name (see ``DERIVATIVE_NAMES``).
+    source : str
+        Citation of the data.
+    """
+
+    name: str
+    length: Number
+    weight: Number
+    buoyancy: Number
+    gravity: Number
+    cg: tuple[Number, Number, Number]
+    cb: tuple[Number, Number, Number]
+    inertia: tuple[Number, Number, Number]
+    products_of_inertia: tuple[Number, Number, Number]
+    crossflow_drag_y: Number
+    crossflow_drag_z: Number
+    section_height: Number
+    section_width: Number
+    crossflow_stations: int
+    hull_drag_coefficient: Number
+    fin_limit: float
+    propeller_limit: float
+    actuator_time_constant: float
+    water_density: Number
+    derivatives: Mapping[str, Number]
+    source: str = ""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "derivatives", MappingProxyType(dict(self.derivatives)))
+        missing = set(DERIVATIVE_NAMES) - set(self.derivatives)
+        extra = set(self.derivatives) - set(DERIVATIVE_NAMES)
+        if missing or extra:
+            raise ValueError(f"derivatives: missing {sorted(missing)}, unknown {sorted(extra)}")
+
+    @property
+    def mass(self) -> Number:
+        """m = W / g, kg."""
+        return self.weight / self.gravity
+
+    @property
+    def batch_shape(self) -> tuple[int, ...]:
+        """Broadcast shape of all numeric fields (``()`` for a single vehicle)."""
+        shapes = [np.shape(v) for v in self._numeric_values()]
+        return np.broadcast_shapes(*shapes) if shapes else ()
+
+    def _numeric_values(self) -> list[Any]:
+        vals: list[Any] = [self.length, self.weight, self.buoyancy, self.gravity,
+                           *self.cg, *self.cb, *self.inertia, *self.products_of_inertia,
+                           self.crossflow_drag_y, self.crossflow_drag_z, self.section_height,
+                           self.section_width, self.hull_drag_coefficient, self.water_density]
+        vals.extend(self.derivatives.values())
+        return vals
+
+    def replace(self, **changes: Any) -> VehicleParams:
+        """A copy with fields changed; ``derivatives`` may be a partial mapping to update."""
+        if "derivatives" in changes:
+            d = dict(self.derivatives)
+            for k in changes["derivatives"]:
+                if k not in d:
+                    raise KeyError(f"unknown derivative {k!r}")
+            d.update(changes["derivatives"])
+            changes["derivatives"] = d
+        return dataclasses.replace(self, **changes)
+
+    def without_products_of_inertia(self, which: tuple[str, ...] = ("xy", "yz")) -> VehicleParams:
+        """A copy with the named products of inertia (``"xy"``, ``"yz"``, ``"xz"``) set to 0."""
+        idx = {"xy": 0, "yz": 1, "xz": 2}
+        poi = list(self.products_of_inertia)
+        for w in which:
+            poi[idx[w]] = 0.0
+        return self.replace(products_of_inertia=tuple(poi))
+
+    def map_numeric(self, fn) -> VehicleParams:
+        """A copy with ``fn`` applied to every numeric field (scalars and derivatives)."""
+        return dataclasses.replace(
+            self,
+            length=fn(self.length), weight=fn(self.weight), buoyancy=fn(self.buoyancy),
+            gravity=fn(self.gravity), cg=tuple(fn(v) for v in self.cg),
+            cb=tuple(fn(v) for v in self.cb), inertia=tuple(fn(v) for v in self.inertia),
+            products_of_inertia=tuple(fn(v) for v in self.products_of_inertia),
+            crossflow_drag_y=fn(self.crossflow_drag_y),
+            crossflow_drag_z=fn(self.crossflow_drag_z),
+            section_height=fn(self.section_height), section_width=fn(self.section_width),
+            hull_drag_coefficient=fn(self.hull_drag_coefficient),
+            water_density=fn(self.water_density),
+            derivatives={k: fn(v) for k, v in self.derivatives.items()},
+        )
+
+    @staticmethod
+    def stack(items: list[VehicleParams]) -> VehicleParams:
+        """Stack single-vehicle parameter sets into one batched set (leading axis)."""
+        if not items:
+            raise ValueError("nothing to stack")
+        first = items[0]
+        for it in items[1:]:
+            if (it.crossflow_stations, it.fin_limit, it.propeller_limit) != (
+                first.crossflow_stations, first.fin_limit, first.propeller_limit
+            ):
+                raise ValueError("stations and actuator limits must agree across the batch")
+        flat = [_flatten(it) for it in items]
+        cols = np.array(flat, dtype=float).T  # (n_fields, B)
+        it_cols = iter(cols)
+        return first.map_numeric(lambda _v: next(it_cols).copy())
+
+    def broadcast(self, batch: int) -> VehicleParams:
+        """A batched copy of a single-vehicle set, repeated ``batch`` times."""
+        return self.map_numeric(lambda v: np.full(batch, float(v)) if np.ndim(v) == 0 else v)
+
+    def index(self, i: int) -> VehicleParams:
+        """Vehicle ``i`` of a batched parameter set, as a single-vehicle set."""
+        return self.map_numeric(lambda v: float(np.asarray(v)[i]) if np.ndim(v) else v)
+
+    def select(self, idx) -> VehicleParams:
+        """The vehicles at indices (or boolean mask) ``idx`` of a batched set."""
+        return self.map_numeric(lambda v: np.asarray(v)[idx] if np.ndim(v) else v)
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-friendly dict of a single-vehicle parameter set (SI units)."""
+        d = dataclasses.asdict(self)
+        d["derivatives"] = dict(self.derivatives)
+        return d
+
+
+def _flatten(p: VehicleParams) -> list[float]:
+    out: list[float] = []
+    p.map_numeric(lambda v: out.append(float(v)) or v)
+    return out
+
+
+def load_vehicle(path: str | Path, water_density: float = 1000.0) -> VehicleParams:
+    """Load and validate a vehicle data file.
+
+    Parameters
+    ----------
+    path : str or Path
+        TOML file with ``[source]``, ``[constants]``, ``[actuators]`` and
+        ``[derivatives.<axis>]`` tables; every key is required and no other is allowed.
+    water_density : float
+        rho, kg/m^3, an environment parameter supplied by the scenario config.
+
+    Returns
+    -------
+    VehicleParams
+    """
+    file = str(path)
+    root = Table(load_toml(path), file)
+    src = root.table("source", required=True)
+    citation = src.string("citation", required=True)
+    name = src.string("name", required=True)
+    src.finish()
+
+    c = root.table("constants", required=True)
+    pos = dict(gt=0.0)
+    length = c.number("length_m", required=True, **pos)
+    weight = c.number("weight_N", required=True, **pos)
+    buoyancy = c.number("buoyancy_N", required=True, ge=0.0)
+    gravity = c.number("gravity_m_s2", required=True, **pos)
+    cg = c.numbers("cg_m", required=True, length=3)
+    cb = c.numbers("cb_m", required=True, length=3)
+    inertia = c.numbers("inertia_kg_m2", required=True, length=3)
+    if min(inertia) <= 0:
+        raise c.error("inertia_kg_m2", "moments of inertia must be > 0")
+    poi = c.numbers("products_of_inertia_kg_m2", required=True, length=3)
+    cdy = c.number("crossflow_drag_y", required=True, ge=0.0)
+    cdz = c.number("crossflow_drag_z", required=True, ge=0.0)
+    hh = c.number("section_height_m", required=True, ge=0.0)
+    bb = c.number("section_width_m", required=True, ge=0.0)
+    stations = c.integer("crossflow_stations", required=True, ge=2, le=1001)
+    cd0 = c.number("hull_drag_coefficient", required=True, ge=0.0)
+    c.finish()
+
+    a = root.table("actuators", required=True)
+    fin_deg = a.number("fin_limit_deg", required=True, gt=0.0, le=90.0)
+    rpm = a.number("propeller_limit_rpm", required=True, gt=0.0)
+    tau = a.number("time_constant_s", required=True, ge=0.0)
+    a.finish()
+
+    dt = root.table("derivatives", required=True)
+    derivs: dict[str, float] = {}
+    for group, names in DERIVATIVE_GROUPS.items():
+        g = dt.table(group, required=True)
+        for n in names:
+            derivs[n] = g.number(n, required=True)
+        g.finish()
+    dt.finish()
+    root.finish()
+    if not (math.isfinite(water_density) and water_density > 0):
+        raise ConfigError(None, "water_density_kg_m3", f"value {water_density} must be > 0")
+    return VehicleParams(
+        name=name, length=length, weight=weight, buoyancy=buoyancy, gravity=gravity,
+        cg=cg, cb=cb, inertia=inertia, products_of_inertia=poi, crossflow_drag_y=cdy,
+        crossflow_drag_z=cdz, section_height=hh, section_width=bb, crossflow_stations=stations,
+        hull_drag_coefficient=cd0, fin_limit=math.radians(fin_deg),
+        propeller_limit=rpm * 2.0 * math.pi / 60.0, actuator_time_constant=tau,
+        water_density=water_density, derivatives=derivs, source=citation,
+    )
+
+
+def default_vehicle_path() -> Path:
+    """Path of the NPS AUV II data file shipped with the package."""
+    from auvcli.resources import configs_dir
+
+    return configs_dir() / "vehicles" / "nps_auv_ii.toml"
