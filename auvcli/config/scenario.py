@@ -106,15 +106,14 @@ def load_config(path: str | Path | None = None) -> Config:
 
 
 def _import_section_readers() -> None:
-    """Import the modules that register section readers (kept lazy to avoid cycles)."""
+    """Import every module of :mod:`auvcli.config.sections` (each registers its readers)."""
     import importlib
+    import pkgutil
 
-    for mod in ("auvcli.config.sections",):
-        try:
-            importlib.import_module(mod)
-        except ModuleNotFoundError as exc:  # pragma: no cover - optional during development
-            if exc.name != mod:
-                raise
+    import auvcli.config.sections as pkg
+
+    for info in sorted(pkgutil.iter_modules(pkg.__path__), key=lambda m: m.name):
+        importlib.import_module(f"{pkg.__name__}.{info.name}")
 
 
 def require_positive_speed(value: float, name: str = "--speed") -> float:
