@@ -1,0 +1,280 @@
+"""Provenance records: what produced an output (config, software, revision, seed).
+
+A record has two parts:
+
+``deterministic``
+    The resolved config (the scenario's parsed TOML, every section with its defaults
+    applied, the config and vehicle files with their SHA-256), the package versions and the
+    seed. Identical for identical inputs on the same installation, so it may go into
+    outputs that must be byte-identical between runs (``--json``, CSV side files).
+``volatile``
+    Date, hostname, platform, git revision (+ dirty flag) and the command line. Put it in
+    human-facing reports (``index.html``, ``provenance.json``), never in outputs that tests
+    compare byte for byte.
+
+Use::
+
+    from auvcli.provenance import deterministic_provenance, provenance
+
+    rec = provenance(cfg, seed=1, command=["montecarlo", "--samples", "1000"])
+    od.write_json("provenance.json", rec)                 # both parts
+    result["provenance"] = deterministic_provenance(cfg, seed=1)   # for --json
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import datetime as _dt
+import functools
+import hashlib
+import math
+import os
+import platform
+import socket
+import subprocess
+import sys
+from collections.abc import Sequence
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+__all__ = [
+    "PACKAGES",
+    "provenance",
+    "deterministic_provenance",
+    "volatile_provenance",
+    "package_versions",
+    "git_revision",
+    "file_sha256",
+    "resolved_config",
+]
+
+#: Distributions whose versions are recorded (besides Python itself).
+PACKAGES: tuple[str, ...] = (
+    "auvcli", "numpy", "scipy", "control", "pandas", "matplotlib", "mcap", "typer",
+)
+
+
+def file_sha256(path: str | os.PathLike[str] | None) -> str | None:
+    """SHA-256 hex digest of a file's bytes, or ``None`` when it cannot be read."""
+    if path is None:
+        return None
+    h = hashlib.sha256()
+    try:
+        with open(path, "rb") as fh:
+            for chunk in iter(lambda: fh.read(1 << 16), b""):
+                h.update(chunk)
+    except OSError:
+        return None
+    return h.hexdigest()
+
+
+@functools.lru_cache(maxsize=1)
+def _versions() -> tuple[tuple[str, str | None], ...]:
+    out: list[tuple[str, str | None]] = [("python", platform.python_version())]
+    for name in PACKAGES:
+        try:
+            v: str | None = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            v = None
+        if name == "auvcli" and v is None:
+            from auvcli import __version__
+
+            v = __version__
+        out.append((name, v))
+    return tuple(out)
+
+
+def package_versions() -> dict[str, str | None]:
+    """Versions of Python and of :data:`PACKAGES` (``None`` for a package not installed)."""
+    return dict(_versions())
+
+
+def _git(args: Sequence[str], cwd: Path) -> str | None:
+    try:
+        res = subprocess.run(
+            ["git", *args], cwd=cwd, capture_output=True, text=True, timeout=5,
+            env={**os.environ, "GIT_OPTIONAL_LOCKS": "0", "LC_ALL": "C"},
+        )
+    except (OSError, subprocess.SubprocessError, ValueError):
+        return None
+    return res.stdout.strip() if res.returncode == 0 else None
+
+
+@functools.lru_cache(maxsize=1)
+def _git_info() -> tuple[str | None, bool | None]:
+    pkg = Path(__file__).resolve().parent
+    top = _git(["rev-parse", "--show-toplevel"], pkg.parent)
+    # Only a source checkout of auvcli counts (not an installed copy that happens to sit
+    # inside some other repository).
+    if not top or Path(top).resolve() != pkg.parent:
+        return None, None
+    rev = _git(["rev-parse", "HEAD"], pkg.parent)
+    if not rev:
+        return None, None
+    status = _git(["status", "--porcelain", "--untracked-files=no"], pkg.parent)
+    return rev, (None if status is None else bool(status))
+
+
+def git_revision() -> dict[str, Any]:
+    """Git revision of the auvcli source checkout.
+
+    Returns
+    -------
+    dict
+        ``{"revision": "<40 hex>" | None, "dirty": bool | None}``; both ``None`` when the
+        package is not running from a git checkout or git is unavailable. Never raises.
+    """
+    try:
+        rev, dirty = _git_info()
+    except Exception:  # noqa: BLE001 - provenance must never fail a command
+        rev, dirty = None, None
+    return {"revision": rev, "dirty": dirty}
+
+
+def _plain(o: Any) -> Any:
+    """Convert a section value into JSON-ready plain data (dicts, lists, str, numbers)."""
+    if dataclasses.is_dataclass(o) and not isinstance(o, type):
+        return {f.name: _plain(getattr(o, f.name)) for f in dataclasses.fields(o)}
+    if isinstance(o, dict):
+        return {str(k): _plain(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple, set, frozenset)):
+        seq = sorted(o, key=repr) if isinstance(o, (set, frozenset)) else o
+        return [_plain(v) for v in seq]
+    if isinstance(o, (Path, os.PathLike)):
+        return os.fspath(o)
+    if isinstance(o, (_dt.datetime, _dt.date, _dt.time)):
+        return o.isoformat()
+    try:
+        import numpy as np
+
+        if isinstance(o, np.ndarray):
+            return _plain(o.tolist())
+        if isinstance(o, np.bool_):
+            return bool(o)
+        if isinstance(o, np.generic):
+            o = o.item()
+    except ImportError:  # pragma: no cover
+        pass
+    if isinstance(o, complex):
+        return {"re": _plain(o.real), "im": _plain(o.imag)}
+    if isinstance(o, float) and not math.isfinite(o):
+        return None
+    if o is None or isinstance(o, (bool, int, float, str)):
+        return o
+    return repr(o)
+
+
+def resolved_config(config: Any) -> dict[str, Any]:
+    """The config part of a provenance record.
+
+    Parameters
+    ----------
+    config : auvcli.config.scenario.Config
+        A loaded config.
+
+    Returns
+    -------
+    dict
+        ``file`` (path of the scenario), ``sha256`` (of its bytes), ``vehicle``
+        (``file``, ``sha256``, ``water_density_kg_m3``), ``scenario`` (the parsed TOML as
+        written) and ``sections`` (every section reader's result, defaults applied).
+    """
+    path = getattr(config, "path", None)
+    vehicle = getattr(config, "vehicle", None)
+    vfile = getattr(vehicle, "file", None)
+    sections = getattr(config, "sections", {}) or {}
+    return {
+        "file": None if path is None else os.fspath(Path(path).resolve()),
+        "sha256": file_sha256(path),
+        "vehicle": {
+            "file": None if vfile is None else os.fspath(Path(vfile).resolve()),
+            "sha256": file_sha256(vfile),
+            "water_density_kg_m3": _plain(getattr(vehicle, "water_density", None)),
+        },
+        "scenario": _plain(getattr(config, "raw", {})),
+        "sections": {name: _plain(sections[name]) for name in sorted(sections)},
+    }
+
+
+def deterministic_provenance(config: Any, seed: int | None = None) -> dict[str, Any]:
+    """The part of the provenance that is the same for the same inputs.
+
+    Parameters
+    ----------
+    config : auvcli.config.scenario.Config or None
+        The loaded config (``None`` when the command used none).
+    seed : int, optional
+        Random seed of the run.
+
+    Returns
+    -------
+    dict
+        ``{"config": ..., "versions": ..., "seed": ...}`` (JSON-ready, key order fixed).
+    """
+    return {
+        "config": None if config is None else resolved_config(config),
+        "versions": package_versions(),
+        "seed": None if seed is None else int(seed),
+    }
+
+
+def volatile_provenance(command: str | Sequence[str] | None = None) -> dict[str, Any]:
+    """The part that changes from run to run: date, host, platform, git revision, command.
+
+    Parameters
+    ----------
+    command : str or sequence of str, optional
+        The command line; default ``["auvcli", *sys.argv[1:]]``.
+
+    Returns
+    -------
+    dict
+        ``{"date": ISO-8601 UTC, "hostname", "platform", "git": {"revision", "dirty"},
+        "command": [...]}``.
+    """
+    if command is None:
+        cmd = ["auvcli", *sys.argv[1:]]
+    elif isinstance(command, str):
+        cmd = [command]
+    else:
+        cmd = [str(c) for c in command]
+    try:
+        host = socket.gethostname()
+    except OSError:  # pragma: no cover
+        host = None
+    return {
+        "date": _dt.datetime.now(_dt.UTC).replace(microsecond=0).isoformat(),
+        "hostname": host,
+        "platform": platform.platform(),
+        "git": git_revision(),
+        "command": cmd,
+    }
+
+
+def provenance(config: Any, seed: int | None = None, command: str | Sequence[str] | None = None) -> dict[str, Any]:
+    """A full provenance record for an output.
+
+    Parameters
+    ----------
+    config : auvcli.config.scenario.Config or None
+        The loaded config.
+    seed : int, optional
+        Random seed of the run.
+    command : str or sequence of str, optional
+        The command line (default: this process's arguments).
+
+    Returns
+    -------
+    dict
+        ``{"deterministic": deterministic_provenance(config, seed),
+        "volatile": volatile_provenance(command)}``. Write it with
+        :func:`auvcli.output.dumps_json` / :meth:`auvcli.output.OutputDir.write_json`.
+        Outputs that must be byte-identical between runs take only ``["deterministic"]``.
+
+    Notes
+    -----
+    Never raises for a missing git, an uninstalled package or an unreadable file: the
+    field concerned is ``None``.
+    """
+    return {"deterministic": deterministic_provenance(config, seed), "volatile": volatile_provenance(command)}
