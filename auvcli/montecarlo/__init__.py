@@ -1,0 +1,1 @@
+"""Monte Carlo robustness analysis of the sliding-mode yaw law."""
