@@ -7,7 +7,7 @@ import sys
 import typer
 
 # Command modules register themselves on ``app`` when imported.
-from auvcli.cli import cmd_linearize, cmd_trim  # noqa: E402,F401
+from auvcli.cli import cmd_linearize, cmd_sweep, cmd_trim  # noqa: E402,F401
 from auvcli.cli.app import app
 from auvcli.errors import AuvcliError
 
@@ -29,6 +29,10 @@ def main(argv: list[str] | None = None) -> None:
         _fail("aborted", 130)
     except KeyboardInterrupt:
         _fail("interrupted", 130)
+    except BrokenPipeError:
+        # stdout closed early (e.g. `auvcli ... | head`): not an error of ours, no traceback.
+        _quiet_stdout()
+        sys.exit(141)
     except typer.TyperException as exc:
         # Typer's usage errors (bad option value, missing option, unknown command ...)
         if type(exc).__name__ == "NoArgsIsHelpError":
@@ -39,5 +43,16 @@ def main(argv: list[str] | None = None) -> None:
 
 
 def _fail(message: str, code: int) -> None:
-    sys.stderr.write(f"auvcli: error: {message}\n")
+    one_line = " ".join(part.strip() for part in str(message).splitlines() if part.strip())
+    sys.stderr.write(f"auvcli: error: {one_line}\n")
     sys.exit(code)
+
+
+def _quiet_stdout() -> None:
+    import os
+
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass

@@ -75,26 +75,27 @@ class Table:
         """Whether the table holds ``name``."""
         return name in self.data
 
-    def _get(self, name: str, default: Any, required: bool) -> Any:
+    def _get(self, name: str, default: Any, required: bool, expect: str = "") -> Any:
         self._used.add(name)
         if name not in self.data:
             if required:
-                raise self.error(name, "missing required key")
+                raise self.error(name, f"missing required key{f' (expected {expect})' if expect else ''}")
             return default
         return self.data[name]
 
     def table(self, name: str, required: bool = False) -> Table:
         """Sub-table ``name`` (an empty one when absent and not required)."""
-        value = self._get(name, {}, required)
+        value = self._get(name, {}, required, "a table")
         if not isinstance(value, dict):
-            raise self.error(name, f"expected a table, got {_tname(value)}")
+            raise self.error(name, f"expected a table [{self.key(name)}], got {_tname(value)} {_short(value)}")
         return Table(value, self.file, self.key(name))
 
     def tables(self, name: str) -> list[Table]:
         """Array of tables ``name`` (``[[name]]``); empty when absent."""
         value = self._get(name, [], False)
         if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
-            raise self.error(name, f"expected an array of tables, got {_tname(value)}")
+            raise self.error(name, f"expected an array of tables [[{self.key(name)}]], got {_tname(value)} "
+                                   f"{_short(value)}")
         return [Table(v, self.file, f"{self.key(name)}[{i}]") for i, v in enumerate(value)]
 
     def number(
@@ -108,18 +109,19 @@ class Table:
         lt: float | None = None,
         le: float | None = None,
     ) -> float:
-        """A finite real number, range-checked."""
-        value = self._get(name, default, required or default is None)
+        """A finite real number (integers accepted, booleans, NaN and infinity not), range-checked."""
+        value = self._get(name, default, required or default is None, _expect_number(gt, ge, lt, le))
         return check_number(value, self.file, self.key(name), gt=gt, ge=ge, lt=lt, le=le)
 
     def integer(
         self, name: str, default: int | None = None, *, required: bool = False,
         ge: int | None = None, le: int | None = None,
     ) -> int:
-        """An integer, range-checked."""
-        value = self._get(name, default, required or default is None)
+        """An integer (not a boolean, not a float such as ``3.0``), range-checked."""
+        allowed = "an integer" + (f" {_rng(ge, le)}" if ge is not None or le is not None else "")
+        value = self._get(name, default, required or default is None, allowed)
         if isinstance(value, bool) or not isinstance(value, int):
-            raise self.error(name, f"expected an integer, got {_tname(value)} {value!r}")
+            raise self.error(name, f"expected {allowed}, got {_tname(value)} {_short(value)}")
         if ge is not None and value < ge or le is not None and value > le:
             raise self.error(name, f"value {value} outside the allowed range {_rng(ge, le)}")
         return value
@@ -129,40 +131,98 @@ class Table:
         choices: tuple[str, ...] | None = None,
     ) -> str:
         """A string, optionally one of ``choices``."""
-        value = self._get(name, default, required or default is None)
+        allowed = f"one of {', '.join(choices)}" if choices is not None else "a string"
+        value = self._get(name, default, required or default is None, allowed)
         if not isinstance(value, str):
-            raise self.error(name, f"expected a string, got {_tname(value)} {value!r}")
+            raise self.error(name, f"expected {allowed}, got {_tname(value)} {_short(value)}")
         if choices is not None and value not in choices:
-            raise self.error(name, f"value {value!r} not one of {', '.join(choices)}")
+            hint = _suggest(value, choices)
+            raise self.error(name, f"value {_short(value)} not one of {', '.join(choices)}{hint}")
         return value
 
     def boolean(self, name: str, default: bool | None = None, *, required: bool = False) -> bool:
         """A boolean."""
-        value = self._get(name, default, required or default is None)
+        value = self._get(name, default, required or default is None, "true or false")
         if not isinstance(value, bool):
-            raise self.error(name, f"expected true or false, got {_tname(value)} {value!r}")
+            raise self.error(name, f"expected true or false, got {_tname(value)} {_short(value)}")
         return value
 
     def numbers(
         self, name: str, default: list[float] | None = None, *, required: bool = False,
-        length: int | None = None, min_length: int = 0,
+        length: int | None = None, min_length: int = 0, max_length: int | None = None,
+        gt: float | None = None, ge: float | None = None, lt: float | None = None, le: float | None = None,
     ) -> tuple[float, ...]:
-        """An array of finite real numbers."""
-        value = self._get(name, default, required or default is None)
+        """An array of finite real numbers, each range-checked (``gt``/``ge``/``lt``/``le``)."""
+        if length is not None:
+            size = f"{length}"
+        elif max_length is not None:
+            size = f"{min_length} to {max_length}"
+        else:
+            size = f"at least {min_length}" if min_length else ""
+        each = _rng(ge, le, gt, lt)
+        allowed = f"an array of {size + ' ' if size else ''}numbers" + (f", each {each}" if each != "any" else "")
+        value = self._get(name, default, required or default is None, allowed)
         if not isinstance(value, list):
-            raise self.error(name, f"expected an array of numbers, got {_tname(value)}")
-        if length is not None and len(value) != length:
-            raise self.error(name, f"expected {length} numbers, got {len(value)}")
-        if len(value) < min_length:
-            raise self.error(name, f"expected at least {min_length} numbers, got {len(value)}")
-        return tuple(check_number(v, self.file, f"{self.key(name)}[{i}]") for i, v in enumerate(value))
+            raise self.error(name, f"expected {allowed}, got {_tname(value)} {_short(value)}")
+        n = len(value)
+        if (length is not None and n != length) or n < min_length or (max_length is not None and n > max_length):
+            raise self.error(name, f"expected {allowed}, got {n} value{'s' if n != 1 else ''} {_short(value)}")
+        return tuple(check_number(v, self.file, f"{self.key(name)}[{i}]", gt=gt, ge=ge, lt=lt, le=le)
+                     for i, v in enumerate(value))
+
+    def path(
+        self, name: str, base: str | Path, default: str | None = None, *, required: bool = False,
+        must_exist: bool = True, kind: str = "file", fallback: str | Path | None = None,
+    ) -> Path:
+        """A file or folder path; relative paths are taken relative to ``base`` (the config's folder).
+
+        Parameters
+        ----------
+        name : str
+            Key.
+        base : str or Path
+            Folder that relative paths are relative to.
+        default : str, optional
+            Value when the key is absent.
+        must_exist : bool
+            Require the path to exist (as a ``kind``).
+        kind : {"file", "folder"}
+            What the path must be when it exists.
+        fallback : str or Path, optional
+            Second folder tried for a relative path not found under ``base`` (e.g. the
+            shipped configs folder).
+
+        Returns
+        -------
+        Path
+            Absolute, resolved path.
+        """
+        rel = self.string(name, default, required=required)
+        if not rel.strip():
+            raise self.error(name, f"empty path not allowed: expected a {kind} path")
+        p = Path(rel).expanduser()
+        cands = [p] if p.is_absolute() else [Path(base) / p] + ([Path(fallback) / p] if fallback is not None else [])
+        check = Path.is_file if kind == "file" else Path.is_dir
+        for c in cands:
+            if check(c):
+                return c.resolve()
+        if not must_exist:
+            return cands[0].resolve()
+        tried = " or ".join(repr(str(c)) for c in cands)
+        what = "is not a " + kind if any(c.exists() for c in cands) else "not found"
+        raise self.error(name, f"{kind} {rel!r} {what} (looked for {tried})")
 
     def finish(self) -> None:
         """Raise on keys that no reader consumed (misspelled or unknown keys)."""
         extra = [k for k in self.data if k not in self._used]
         if extra:
+            k = extra[0]
             known = ", ".join(sorted(self._used)) or "none"
-            raise self.error(extra[0], f"unknown key (allowed here: {known})")
+            hint = _suggest(k, sorted(self._used))
+            if not self.prefix and isinstance(self.data[k], dict):
+                raise self.error(k, f"unknown section [{k}]{hint}; allowed sections: {known}")
+            where = "top-level key" if not self.prefix else "key"
+            raise self.error(k, f"unknown {where} (value {_short(self.data[k])}){hint}; allowed here: {known}")
 
 
 def check_number(
@@ -171,10 +231,13 @@ def check_number(
 ) -> float:
     """Validate a finite real number and its range, or raise :class:`ConfigError`."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ConfigError(file, key, f"expected a number, got {_tname(value)} {value!r}")
-    v = float(value)
+        raise ConfigError(file, key, f"expected {_expect_number(gt, ge, lt, le)}, got {_tname(value)} {_short(value)}")
+    try:
+        v = float(value)
+    except OverflowError:  # an integer too large for a float
+        v = math.inf
     if not math.isfinite(v):
-        raise ConfigError(file, key, f"expected a finite number, got {value!r}")
+        raise ConfigError(file, key, f"expected {_expect_number(gt, ge, lt, le)}, got {_short(value)}")
     bad = (
         (gt is not None and not v > gt) or (ge is not None and not v >= ge)
         or (lt is not None and not v < lt) or (le is not None and not v <= le)
@@ -184,9 +247,33 @@ def check_number(
     return v
 
 
+def _expect_number(gt=None, ge=None, lt=None, le=None) -> str:
+    r = _rng(ge, le, gt, lt)
+    return "a finite number" + (f" {r}" if r != "any" else "")
+
+
+def _short(value: Any, limit: int = 60) -> str:
+    """``repr(value)`` on one line, cut to ``limit`` characters."""
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _suggest(word: str, options) -> str:
+    import difflib
+
+    close = difflib.get_close_matches(str(word), [str(o) for o in options], n=1, cutoff=0.6)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def _fmt(x: float) -> str:
+    if isinstance(x, int) or (float(x).is_integer() and abs(x) < 1e16):
+        return str(int(x))
+    return f"{x:g}"
+
+
 def _rng(ge=None, le=None, gt=None, lt=None) -> str:
-    lo = f"> {gt:g}" if gt is not None else (f">= {ge:g}" if ge is not None else "")
-    hi = f"< {lt:g}" if lt is not None else (f"<= {le:g}" if le is not None else "")
+    lo = f"> {_fmt(gt)}" if gt is not None else (f">= {_fmt(ge)}" if ge is not None else "")
+    hi = f"< {_fmt(lt)}" if lt is not None else (f"<= {_fmt(le)}" if le is not None else "")
     return " and ".join(s for s in (lo, hi) if s) or "any"
 
 

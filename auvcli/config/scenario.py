@@ -17,7 +17,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from auvcli.config.reader import Table, load_toml
+from auvcli.config.reader import Table, _short, load_toml
 from auvcli.errors import ConfigError
 from auvcli.resources import configs_dir
 from auvcli.vehicle.params import VehicleParams, load_vehicle
@@ -61,15 +61,14 @@ class Config:
 
 
 def _read_vehicle(t: Table, base: Path) -> VehicleSection:
-    rel = t.string("file", "vehicles/nps_auv_ii.toml")
-    p = Path(rel)
-    if not p.is_absolute():
-        p = (base / p) if (base / p).exists() else (configs_dir() / p)
-    if not p.exists():
-        raise t.error("file", f"vehicle data file {rel!r} not found")
+    # Relative to the config file's folder; a relative path not found there is looked up
+    # in the shipped configs folder, so a user config can name "vehicles/nps_auv_ii.toml".
+    p = t.path("file", base, "vehicles/nps_auv_ii.toml", fallback=configs_dir())
     rho = t.number("water_density_kg_m3", 1000.0, gt=0.0, le=2000.0)
     t.finish()
-    return VehicleSection(file=p, water_density=rho)
+    section = VehicleSection(file=p, water_density=rho)
+    section.load()  # validate the vehicle file now, before any work starts (< 1 ms)
+    return section
 
 
 #: name -> reader(table, base_dir) for the sections other than [vehicle].
@@ -99,10 +98,23 @@ def load_config(path: str | Path | None = None) -> Config:
     raw = load_toml(p)
     root = Table(raw, str(p))
     base = p.resolve().parent
+    allowed = ["vehicle", *sorted(SECTION_READERS)]
+    for name, value in raw.items():
+        if name not in allowed:
+            hint = _close(name, allowed)
+            what = f"section [{name}]" if isinstance(value, dict) else f"top-level key {name!r} = {_short(value)}"
+            raise root.error(name, f"unknown {what}{hint}; allowed sections: {', '.join(allowed)}")
     vehicle = _read_vehicle(root.table("vehicle"), base)
     sections = {name: reader(root.table(name), base) for name, reader in SECTION_READERS.items()}
     root.finish()
     return Config(path=p, raw=raw, vehicle=vehicle, sections=sections)
+
+
+def _close(word: str, options: list[str]) -> str:
+    import difflib
+
+    m = difflib.get_close_matches(word, options, n=1, cutoff=0.6)
+    return f" (did you mean [{m[0]}]?)" if m else ""
 
 
 def _import_section_readers() -> None:
@@ -120,6 +132,6 @@ def require_positive_speed(value: float, name: str = "--speed") -> float:
     """Validate a speed given on the command line (finite, > 0, m/s)."""
     import math
 
-    if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
         raise ConfigError(None, name, f"value {value!r} not allowed: speed must be a finite number > 0 m/s")
     return float(value)
