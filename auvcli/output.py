@@ -500,6 +500,10 @@ class OutputDir:
             self._write_marker(tmp)
             self._check_target()
             self._swap_in(tmp)
+        except OSError as err:
+            self._abandon(tmp)
+            raise UsageError(f"{self.option}: cannot put the output in place at {str(self.path)!r}: "
+                             f"{err.strerror or err}") from None
         except BaseException:
             self._abandon(tmp)
             raise

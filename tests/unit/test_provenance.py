@@ -1,0 +1,103 @@
+"""Provenance records (auvcli.provenance). Expected values are *analytic* (the record's contract)."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import platform
+import subprocess
+
+import pytest
+
+import auvcli
+from auvcli import provenance as prov
+from auvcli.config.scenario import load_config
+from auvcli.output import dumps_json
+
+
+@pytest.fixture(scope="module")
+def cfg():
+    return load_config(None)
+
+
+def test_split_and_keys(cfg):
+    rec = prov.provenance(cfg, seed=5, command=["auvcli", "sweep"])
+    assert list(rec) == ["deterministic", "volatile"]
+    assert list(rec["deterministic"]) == ["config", "versions", "seed"]
+    assert set(rec["volatile"]) == {"date", "hostname", "platform", "git", "command"}
+    assert rec["deterministic"]["seed"] == 5
+    assert rec["volatile"]["command"] == ["auvcli", "sweep"]
+    dumps_json(rec)  # must be JSON-serialisable with allow_nan=False
+
+
+def test_deterministic_part_is_stable(cfg):
+    a = dumps_json(prov.deterministic_provenance(cfg, seed=1))
+    b = dumps_json(prov.deterministic_provenance(load_config(None), seed=1))
+    assert a == b, "same config and seed must give the same bytes"
+    for volatile_word in ("date", "hostname", platform.node()):
+        assert f'"{volatile_word}"' not in a, f"volatile field {volatile_word!r} leaked into the deterministic part"
+
+
+def test_config_hashes_and_content(cfg):
+    c = prov.deterministic_provenance(cfg)["config"]
+    assert c["sha256"] == hashlib.sha256(cfg.path.read_bytes()).hexdigest()
+    assert c["vehicle"]["sha256"] == hashlib.sha256(cfg.vehicle.file.read_bytes()).hexdigest()
+    assert c["vehicle"]["water_density_kg_m3"] == cfg.vehicle.water_density
+    assert c["scenario"] == json.loads(json.dumps(cfg.raw)), "the parsed TOML as written"
+    assert set(c["sections"]) == set(cfg.sections), "every section, defaults applied"
+
+
+def test_config_change_changes_hash(tmp_path, cfg):
+    p = tmp_path / "s.toml"
+    p.write_text('[vehicle]\nfile = "vehicles/nps_auv_ii.toml"\nwater_density_kg_m3 = 1025.0\n')
+    c = prov.resolved_config(load_config(p))
+    assert c["sha256"] != prov.resolved_config(cfg)["sha256"]
+    assert c["vehicle"]["water_density_kg_m3"] == 1025.0
+    assert c["vehicle"]["sha256"] == prov.resolved_config(cfg)["vehicle"]["sha256"], "same vehicle file"
+
+
+def test_versions():
+    v = prov.package_versions()
+    assert v["python"] == platform.python_version()
+    assert v["auvcli"] == auvcli.__version__
+    for name in prov.PACKAGES:
+        assert name in v
+    import numpy
+
+    assert v["numpy"] == numpy.__version__
+
+
+def test_git_revision_matches_checkout_or_none():
+    g = prov.git_revision()
+    assert set(g) == {"revision", "dirty"}
+    try:
+        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=prov.Path(prov.__file__).parent.parent,
+                              capture_output=True, text=True, timeout=5).stdout.strip()
+    except OSError:
+        head = ""
+    if g["revision"] is None:
+        assert g["dirty"] is None
+    else:
+        assert g["revision"] == head and len(head) == 40 and isinstance(g["dirty"], bool)
+
+
+def test_git_failure_never_raises(monkeypatch):
+    prov._git_info.cache_clear()
+
+    def broken(*a, **k):
+        raise FileNotFoundError("git")
+
+    monkeypatch.setattr(prov.subprocess, "run", broken)
+    try:
+        assert prov.git_revision() == {"revision": None, "dirty": None}
+    finally:
+        prov._git_info.cache_clear()
+
+
+def test_none_config_and_plain_conversion():
+    import numpy as np
+
+    rec = prov.deterministic_provenance(None, seed=None)
+    assert rec["config"] is None and rec["seed"] is None
+    assert prov._plain({"a": (1, np.float64(2.0)), "b": np.array([1, 2]), "c": float("nan")}) == {
+        "a": [1, 2.0], "b": [1, 2], "c": None}
