@@ -134,7 +134,8 @@ def jacobians(
     k = n + m
     eye = np.eye(k)
     # perturbation axis first, so parameter batches broadcast against the trailing axes
-    dz = eye[:, None, :] if z0.ndim == 1 else eye.reshape((k,) + (1,) * (z0.ndim - 1) + (k,))
+    # (for an unbatched point, z0.ndim == 1, this is eye itself: shape (k, k))
+    dz = eye.reshape((k,) + (1,) * (z0.ndim - 1) + (k,))
     dz = dz * h[None]
     zp = np.concatenate([z0[None] + dz, z0[None] - dz], 0)  # (2k, *batch, k)
     fz = np.asarray(f(zp[..., :n], zp[..., n:]))

@@ -1,0 +1,124 @@
+"""Shared fixtures: the NPS AUV II at rho = 1000 kg/m^3 and its trims at the paper's speeds.
+
+Everything expensive is session-scoped and computed once (one model compile, one trim of
+both paper speeds, one numeric linearisation), so the whole suite stays fast.
+"""
+
+from __future__ import annotations
+
+import io
+import sys
+from contextlib import redirect_stderr, redirect_stdout
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from auvcli.linearize import LinearModel, analytic_yaw, numeric
+from auvcli.paper import published
+from auvcli.resources import configs_dir
+from auvcli.trim import TrimPoint, trim
+from auvcli.vehicle.dynamics import Model, compile_model
+from auvcli.vehicle.params import VehicleParams, load_vehicle
+
+
+@pytest.fixture(scope="session")
+def vehicle_path() -> Path:
+    """The shipped NPS AUV II data file."""
+    return configs_dir() / "vehicles" / "nps_auv_ii.toml"
+
+
+@pytest.fixture(scope="session")
+def params(vehicle_path) -> VehicleParams:
+    """Nominal parameters at rho = 1000 kg/m^3 (the density that reproduces the paper)."""
+    return load_vehicle(vehicle_path, water_density=1000.0)
+
+
+@pytest.fixture(scope="session")
+def model(params) -> Model:
+    """The compiled full model (all force groups on)."""
+    return compile_model(params)
+
+
+@pytest.fixture(scope="session")
+def paper_speeds() -> np.ndarray:
+    """The paper's two operating points, m/s (from auvcli.paper.published)."""
+    return np.array(published.PAPER_SPEEDS, dtype=float)
+
+
+@pytest.fixture(scope="session")
+def trim_paper(params, model, paper_speeds) -> TrimPoint:
+    """Trim at both paper speeds, solved together."""
+    return trim(params, paper_speeds, model=model)
+
+
+@pytest.fixture(scope="session")
+def linear_full(params, model, trim_paper) -> LinearModel:
+    """12-state numeric linearisation at both paper speeds."""
+    return numeric(params, trim_paper, model=model)
+
+
+@pytest.fixture(scope="session")
+def yaw_numeric(linear_full) -> LinearModel:
+    """Yaw-plane subsystem (v, r, psi; rudder) of the numeric model (eq. 10)."""
+    return linear_full.yaw()
+
+
+@pytest.fixture(scope="session")
+def yaw_analytic(params, paper_speeds) -> LinearModel:
+    """The analytic small-perturbation yaw model (eqs. 7-9) at both paper speeds."""
+    return analytic_yaw(params, paper_speeds)
+
+
+@dataclass
+class CliResult:
+    """Outcome of one in-process CLI run."""
+
+    code: int
+    stdout: str
+    stderr: str
+
+
+def run_cli(*args: str) -> CliResult:
+    """Run ``auvcli.cli.main`` in-process; capture exit status, stdout and stderr.
+
+    Any exception other than ``SystemExit`` propagates, i.e. fails the test: that is the
+    in-process equivalent of a traceback.
+    """
+    from auvcli.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    code = 0
+    old_argv = sys.argv
+    try:
+        with redirect_stdout(out), redirect_stderr(err):
+            main(list(args))
+    except SystemExit as exc:
+        code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+    finally:
+        sys.argv = old_argv
+    return CliResult(code, out.getvalue(), err.getvalue())
+
+
+@pytest.fixture
+def cli():
+    """The in-process CLI runner (see :func:`run_cli`)."""
+    return run_cli
+
+
+@pytest.fixture
+def one_line_error():
+    """The checker of a user error's output (see :func:`assert_one_line_error`)."""
+    return assert_one_line_error
+
+
+def assert_one_line_error(res: CliResult, code: int, *needles: str) -> None:
+    """A user error: the exit status, nothing on stdout, one line on stderr, no traceback."""
+    assert res.code == code, f"exit status {res.code}, expected {code}; stderr={res.stderr!r}"
+    assert res.stdout == "", f"nothing may be written to stdout on error, got {res.stdout!r}"
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1, f"expected exactly one line on stderr, got {len(lines)}: {res.stderr!r}"
+    assert "Traceback" not in res.stderr, res.stderr
+    for n in needles:
+        assert n.lower() in res.stderr.lower(), f"stderr should name {n!r}: {res.stderr!r}"
