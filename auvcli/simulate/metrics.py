@@ -1,0 +1,153 @@
+"""Per-run closed-loop metrics, computed incrementally in the time loop.
+
+Memory is O(B) whatever the number of steps. All metrics refer to the *last* course change
+of a run (time ``t_c``, size ``Delta psi_c``; ``t_c = 0`` when the course never changes):
+
+heading_error_final_deg
+    wrap(psi - psi_d) at the end of the run, degrees (signed).
+settling_time_s
+    Time from ``t_c`` after which |heading error| stays within the band, i.e. the last sample
+    with |error| > band plus one step, minus ``t_c`` (0 if it never leaves the band; NaN if it
+    is outside the band at the end: not settled).
+overshoot_deg
+    Largest excursion beyond the command in the direction of the last step,
+    ``max(0, max_t sign(Delta psi_c) e(t))`` for t >= t_c; for a zero step, ``max |e|``.
+reaching_time_s
+    First time from ``t_c`` with |sigma| <= the reaching band (default phi), NaN if never.
+reaching_time_bound_s
+    The theoretical ``|sigma_0| / eta`` with ``sigma_0`` = sigma at the first sample at or
+    after ``t_c`` (ideal reaching law sigma_dot = -eta sign(sigma), eq. 16).
+rudder_total_variation_rad
+    ``sum_k |delta_k - delta_{k-1}|`` of the actual rudder at the sample times.
+rudder_reversals
+    Sign reversals of the rudder rate (steps with |delta_k - delta_{k-1}| <= REVERSAL_TOL_RAD
+    are ignored, so round-off does not count as chattering).
+control_energy
+    ``integral delta_r^2 dt`` of the actual (absolute) rudder, rad^2 s (rectangle rule over
+    the held steps; exact without actuator lag).
+saturation_fraction
+    Fraction of steps whose rudder command was clipped at the fin limit.
+delta_f_max
+    Largest equivalent yaw-plane ||Delta f|| of the disturbance over the samples.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+#: Rudder increments at or below this (rad per step) do not count as a rate reversal.
+REVERSAL_TOL_RAD = 1e-6
+
+METRIC_KEYS = (
+    "heading_error_final_deg", "settling_time_s", "overshoot_deg", "reaching_time_s",
+    "reaching_time_bound_s", "rudder_total_variation_rad", "rudder_reversals", "control_energy",
+    "saturation_fraction", "delta_f_max",
+)
+
+
+class StreamingMetrics:
+    """Accumulates the metrics of B runs sample by sample.
+
+    Parameters
+    ----------
+    B : int
+        Number of runs.
+    dt : float
+        Step, s.
+    n_steps : int
+        Number of steps (samples are k = 0 .. n_steps).
+    last_change, last_step : ndarray, (B,)
+        Time (s) and size (rad) of the last course change of each run.
+    settling_band : ndarray, (B,)
+        Heading band of the settling time, rad.
+    reaching_band : ndarray, (B,)
+        |sigma| band of the reaching time.
+    eta : ndarray, (B,)
+        Reaching-law gain of each run (for the bound).
+    """
+
+    def __init__(self, B: int, dt: float, n_steps: int, last_change: np.ndarray, last_step: np.ndarray,
+                 settling_band: np.ndarray, reaching_band: np.ndarray, eta: np.ndarray) -> None:
+        self.B, self.dt, self.n_steps = B, dt, n_steps
+        self.t_c = np.asarray(last_change, float)
+        self.dirn = np.sign(np.asarray(last_step, float))
+        self.zero_dir = self.dirn == 0
+        self.any_zero_dir = bool(self.zero_dir.any())
+        self.band = np.asarray(settling_band, float)
+        self.rband = np.asarray(reaching_band, float)
+        self.eta = np.asarray(eta, float)
+        self.last_out = np.full(B, -np.inf)
+        self.overshoot = np.full(B, -np.inf)
+        self.sigma0 = np.zeros(B)
+        self.have_s0 = np.zeros(B, bool)
+        self.reach_t = np.full(B, np.nan)
+        self.reached = np.zeros(B, bool)
+        self.tv = np.zeros(B)
+        self.rev = np.zeros(B, np.int64)
+        self.last_dir = np.zeros(B)
+        self.prev = np.zeros(B)
+        self.energy = np.zeros(B)
+        self.nsat = np.zeros(B, np.int64)
+        self.dfmax = np.zeros(B)
+        self.err = np.zeros(B)
+
+    def update(self, k: int, t: float, err: np.ndarray, sigma: np.ndarray, act: np.ndarray,
+               saturated: np.ndarray | None, dfn: np.ndarray | None) -> None:
+        """Fold in sample ``k`` at time ``t`` (heading error rad, sigma, actual rudder rad)."""
+        after = t >= self.t_c - 1e-12
+        aerr = np.abs(err)
+        np.copyto(self.last_out, t, where=after & (aerr > self.band))
+        val = err * self.dirn
+        if self.any_zero_dir:
+            val = np.where(self.zero_dir, aerr, val)
+        np.maximum(self.overshoot, np.where(after, val, -np.inf), out=self.overshoot)
+        new = after & ~self.have_s0
+        if new.any():
+            np.copyto(self.sigma0, sigma, where=new)
+            self.have_s0 |= new
+        hit = after & ~self.reached & (np.abs(sigma) <= self.rband)
+        if hit.any():
+            np.copyto(self.reach_t, t, where=hit)
+            self.reached |= hit
+        if k > 0:
+            d = act - self.prev
+            ad = np.abs(d)
+            self.tv += ad
+            dk = np.sign(d) * (ad > REVERSAL_TOL_RAD)
+            self.rev += (dk * self.last_dir) < 0
+            np.copyto(self.last_dir, dk, where=dk != 0)
+        self.prev[:] = act
+        if k < self.n_steps:
+            self.energy += act * act * self.dt
+            if saturated is not None:
+                self.nsat += saturated
+        if dfn is not None:
+            np.maximum(self.dfmax, dfn, out=self.dfmax)
+        if k == self.n_steps:
+            self.err[:] = err
+
+    def finish(self) -> dict[str, np.ndarray]:
+        """The metrics (arrays of shape (B,), keys of :data:`METRIC_KEYS`)."""
+        settled = np.abs(self.err) <= self.band
+        settle = np.where(np.isfinite(self.last_out), self.last_out + self.dt - self.t_c, 0.0)
+        settle = np.where(settled, np.maximum(settle, 0.0), np.nan)
+        return {
+            "heading_error_final_deg": np.degrees(self.err),
+            "settling_time_s": settle,
+            "overshoot_deg": np.degrees(np.maximum(self.overshoot, 0.0)),
+            "reaching_time_s": self.reach_t - self.t_c,
+            "reaching_time_bound_s": np.abs(self.sigma0) / self.eta,
+            "rudder_total_variation_rad": self.tv.copy(),
+            "rudder_reversals": self.rev.copy(),
+            "control_energy": self.energy.copy(),
+            "saturation_fraction": self.nsat / max(self.n_steps, 1),
+            "delta_f_max": self.dfmax.copy(),
+        }
+
+
+def finite_or_none(v: float) -> float | None:
+    """A JSON-friendly number (NaN/inf -> None)."""
+    v = float(v)
+    return v if math.isfinite(v) else None
