@@ -1,0 +1,73 @@
+"""``auvcli sweep``: trim, model, design and closed-loop behaviour across a grid of speeds."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import typer
+
+from auvcli.cli.app import ConfigOpt, JsonOpt, app, emit_json, get_config
+
+SpeedsOpt = typer.Option(None, "--speeds", help="START:STOP[:STEP] (default step 0.1) or a comma list, m/s; "
+                                                 "default: [sweep] speeds of the config.")
+OutOpt = typer.Option(Path("reports/sweep"), "--out", help="Output folder (replaced atomically).")
+ForceOpt = typer.Option(False, "--force", help="Replace an output folder auvcli did not write.")
+
+
+@app.command("sweep")
+def sweep_cmd(
+    speeds: str = SpeedsOpt,
+    config: Path = ConfigOpt,
+    out: Path = OutOpt,
+    json_out: bool = JsonOpt,
+    force: bool = ForceOpt,
+) -> None:
+    """Sweep the operating envelope: one row per speed in sweep.csv, plots and index.html."""
+    from rich.console import Console
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from auvcli.output import OutputDir, json_safe
+    from auvcli.speedgrid import parse_speed_grid
+    from auvcli.sweep.outputs import write_report, write_tables
+    from auvcli.sweep.run import STAGES, run_sweep
+
+    grid = parse_speed_grid(speeds) if speeds is not None else None
+    cfg = get_config(config)
+    sec = cfg.section("sweep")
+    if grid is None:
+        grid = parse_speed_grid(sec.speeds, name="sweep.speeds", file=str(cfg.path))
+    steps = (*STAGES, "schedule", "report")
+    console = Console(stderr=True)
+    progress = Progress(TextColumn("[bold]sweep[/] {task.description:<10}"), BarColumn(),
+                        TextColumn("{task.completed}/{task.total}"), TimeElapsedColumn(),
+                        console=console, transient=True)
+    with OutputDir(out, force=force, command="sweep") as od, progress:
+        task = progress.add_task("trim", total=len(steps))
+
+        def stage_done(name: str) -> None:
+            i = steps.index(name)
+            progress.update(task, completed=i + 1, description=steps[min(i + 1, len(steps) - 1)])
+
+        result = run_sweep(cfg, grid, on_stage=stage_done)
+        sched = write_tables(od, cfg, result)
+        stage_done("schedule")
+        write_report(od, cfg, result, sched)
+        stage_done("report")
+    df = result.to_pandas()
+    if json_out:
+        emit_json(json_safe({**result.summary(), "out": str(out),
+                             "schedule": None if sched is None else sched.summary(),
+                             "rows": df.to_dict(orient="records")}))
+        return
+    typer.echo(f"sweep over {len(result)} speeds ({result.speed.min():g} .. {result.speed.max():g} m/s), "
+               f"{int(result.feasible.sum())} feasible; manoeuvre: the config's [simulation] section")
+    typer.echo(f"{'u0 m/s':>7} {'rpm':>6} {'K_v':>9} {'K_r':>9} {'gain':>8} {'settle s':>8}  feasible / reason")
+    for r in df.itertuples(index=False):
+        st = "-" if not math.isfinite(r.settling_time_s) else f"{r.settling_time_s:.1f}"
+        flag = "yes" if r.feasible else f"NO: {r.reason}"
+        typer.echo(f"{r.speed_mps:7.3g} {r.propeller_rpm:6.0f} {r.K_v:9.4f} {r.K_r:9.4f} "
+                   f"{r.switching_gain:8.4f} {st:>8}  {flag}")
+    if sched is not None:
+        typer.echo(sched.text())
+    typer.echo(f"wrote {out}/sweep.csv, {out}/index.html and the figures")
