@@ -11,8 +11,10 @@ from collections.abc import Sequence
 import numpy as np
 
 from auvcli.control import smc
-from auvcli.linearize import numeric
-from auvcli.paper.published import PAPER_ETA, PAPER_PHI, PAPER_POLES
+from auvcli.errors import UsageError
+from auvcli.linearize import analytic_yaw, numeric
+from auvcli.paper import published
+from auvcli.paper.published import PAPER_ETA, PAPER_PHI, PAPER_POLES, PAPER_SPEEDS
 from auvcli.simulate.engine import ControllerBatch, ScenarioBatch, simulate
 from auvcli.simulate.result import SimResult
 from auvcli.simulate.scenario import (
@@ -28,12 +30,13 @@ from auvcli.vehicle.params import VehicleParams
 
 @dataclasses.dataclass(frozen=True)
 class DesignInputs:
-    """Poles, eta and phi of the sliding-mode design for each speed."""
+    """Poles, eta, phi and design model of the sliding-mode design for each speed."""
 
     poles: tuple[float, float, float]
     eta: np.ndarray
     phi: np.ndarray
     source: str
+    model: str = "numeric"
 
 
 def paper_eta(speed: float) -> float:
@@ -46,7 +49,7 @@ def paper_eta(speed: float) -> float:
 
 
 def design_inputs(cfg, speeds: Sequence[float]) -> DesignInputs:
-    """Design inputs from the config's ``[design]`` section when there is one, else the paper's.
+    """Design inputs from the config's ``[design]`` section (the paper's when there is none).
 
     Parameters
     ----------
@@ -54,21 +57,12 @@ def design_inputs(cfg, speeds: Sequence[float]) -> DesignInputs:
     speeds : sequence of float, m/s
     """
     sp = [float(s) for s in speeds]
-    sec = None
-    if cfg is not None and "design" in getattr(cfg, "sections", {}):
+    sections = getattr(cfg, "sections", {}) if cfg is not None else {}
+    if "design" in sections:
         sec = cfg.section("design")
-    if sec is not None:
-        # The [design] reader belongs to the design command; accept its obvious field names.
-        poles = tuple(getattr(sec, "poles", PAPER_POLES))
-        eta_of = getattr(sec, "eta_for", None)
-        if callable(eta_of):
-            eta = np.array([float(eta_of(s)) for s in sp])
-        else:
-            e = getattr(sec, "eta", None)
-            eta = np.array([paper_eta(s) if e is None else float(e) for s in sp])
-        phi = np.full(len(sp), float(getattr(sec, "phi", PAPER_PHI)))
-        return DesignInputs(poles, eta, phi, "config [design]")
-    # TODO: drop this fallback once every config carries a [design] section.
+        eta = np.atleast_1d(np.asarray(sec.eta_for(np.asarray(sp)), float))
+        return DesignInputs(tuple(sec.poles), eta, np.full(len(sp), float(sec.phi)),
+                            f"config [design]: {sec.eta_rule_text}, phi = {sec.phi:g}", sec.model)
     return DesignInputs(tuple(PAPER_POLES), np.array([paper_eta(s) for s in sp]), np.full(len(sp), PAPER_PHI),
                         "paper (eta = 0.002 u0 / 0.75, phi = 0.01)")
 
@@ -76,10 +70,25 @@ def design_inputs(cfg, speeds: Sequence[float]) -> DesignInputs:
 def design_laws(
     params: VehicleParams, speeds: Sequence[float], di: DesignInputs,
 ) -> tuple[TrimPoint, smc.SlidingModeLaw]:
-    """Trim, numeric linearisation, yaw plane and sliding-mode design at each speed."""
+    """Trim, then the yaw design model (``di.model``) and the sliding-mode design at each speed.
+
+    ``numeric``: linearisation of the full model at trim; ``analytic``: eqs. 7-9;
+    ``printed-eq10``: the paper's printed eq. 10 (0.75 m/s only).
+    """
     tp = trim(params, np.asarray(speeds, float))
-    lm = numeric(params, tp).yaw()
-    law = smc.design(lm.A, lm.B[..., 0], poles=di.poles, eta=di.eta, phi=di.phi, speed=tp.speed)
+    if di.model == "analytic":
+        lm = analytic_yaw(params, tp.speed)
+        A, b = lm.A, lm.B[..., 0]
+    elif di.model == "printed-eq10":
+        if not np.allclose(tp.speed, PAPER_SPEEDS[0]):
+            raise UsageError(f"design model printed-eq10 is only valid at {PAPER_SPEEDS[0]:g} m/s, "
+                             f"got {tp.speed.tolist()}")
+        A = np.broadcast_to(published.matrix("eq10.A"), (len(tp), 3, 3))
+        b = np.broadcast_to(published.vector("eq10.b"), (len(tp), 3))
+    else:
+        lm = numeric(params, tp).yaw()
+        A, b = lm.A, lm.B[..., 0]
+    law = smc.design(A, b, poles=di.poles, eta=di.eta, phi=di.phi, speed=tp.speed)
     return tp, law
 
 

@@ -1,0 +1,78 @@
+"""``auvcli simulate``: closed-loop sliding-mode yaw control on the 6-DOF model (Figs. 4-5)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+
+import typer
+
+from auvcli.cli.app import ConfigOpt, JsonOpt, app, check_choice, check_speed, emit_json, get_config
+
+OutOpt = typer.Option(None, "--out", help="Write the run as an MCAP log to this file (replaced atomically).")
+
+_ROWS = (
+    ("heading_error_final_deg", "final heading error", "deg", ".4f"),
+    ("settling_time_s", "settling time (from last course change)", "s", ".2f"),
+    ("overshoot_deg", "overshoot", "deg", ".4f"),
+    ("reaching_time_s", "reaching time |sigma| <= band", "s", ".2f"),
+    ("reaching_time_bound_s", "theoretical |sigma0|/eta", "s", ".2f"),
+    ("rudder_total_variation_rad", "rudder total variation", "rad", ".4f"),
+    ("rudder_reversals", "rudder rate reversals", "", "d"),
+    ("control_energy", "control energy int delta_r^2 dt", "rad^2 s", ".5f"),
+    ("saturation_fraction", "time in saturation", "", ".4f"),
+    ("delta_f_max", "disturbance max ||Delta f||", "", ".3g"),
+)
+
+
+@app.command("simulate")
+def simulate_cmd(
+    speed: float = typer.Option(..., "--speed", help="Trim speed u0, m/s (> 0)."),
+    switching: str = typer.Option(None, "--switching", help="tanh or sign (default: the config's)."),
+    plant: str = typer.Option("nonlinear", "--plant", help="nonlinear (6-DOF) or linear (the law's yaw model)."),
+    config: Path = ConfigOpt,
+    out: Path = OutOpt,
+    json_out: bool = JsonOpt,
+) -> None:
+    """Simulate the sliding-mode course controller at SPEED with the config's [simulation] scenario."""
+    from auvcli.logs.mcap_log import write_run
+    from auvcli.simulate.pipeline import run_from_config
+
+    u0 = check_speed(speed)
+    check_choice(plant, "--plant", ("nonlinear", "linear"))
+    cfg = get_config(config)
+    sim = cfg.section("simulation")
+    sw = sim.switching if switching is None else check_choice(switching, "--switching", ("tanh", "sign"))
+    res, law, di = run_from_config(cfg, [u0], [sw], plant=plant, trace=out is not None, section=sim)
+    rec = res.record(0)
+    design = law.record(0)
+    design["source"] = di.source
+    scenario = {
+        "assumption": "the paper does not state its course command or disturbance; this scenario is assumed",
+        "course": [[t, math.degrees(h)] for t, h in zip(sim.course.times_s, sim.course.headings_rad, strict=True)],
+        "initial_heading_deg": math.degrees(sim.initial_heading),
+        "disturbance": dataclasses.asdict(sim.disturbance),
+        "current_ned_mps": list(sim.current_ned),
+        "actuator_lag": sim.actuator_lag, "rudder_saturation": sim.rudder_saturation,
+    }
+    if out is not None:
+        write_run(out, res, 0, {"config": cfg.raw, "config_file": str(cfg.path), "scenario": scenario,
+                                "design": design})
+    if json_out:
+        emit_json({**rec, "design": design, "scenario": scenario,
+                   **({"mcap": str(out)} if out is not None else {})})
+        return
+    typer.echo(f"closed loop at u0 = {u0:g} m/s, {sw} switching, {plant} plant, dt = {res.dt:g} s, "
+               f"{res.duration:g} s")
+    typer.echo(f"law ({di.source}): {law.law_text(0, sw)}")
+    course = ", ".join(f"{t:g} s -> {d:g} deg" for t, d in scenario["course"]) or "none"
+    typer.echo(f"course (assumed scenario): {course}; disturbance: {sim.disturbance.kind}; "
+               f"eq. 22 eta = {rec['eta']:g} > ||Delta f|| = {res.metrics['delta_f_max'][0]:.3g}: "
+               f"{'holds' if rec['eq22_holds'] else 'VIOLATED'}")
+    for key, label, unit, fmt in _ROWS:
+        v = rec[key]
+        txt = "n/a (not reached)" if v is None else format(v, fmt)
+        typer.echo(f"  {label:<42} {txt:>14} {unit}")
+    if out is not None:
+        typer.echo(f"wrote {out}")

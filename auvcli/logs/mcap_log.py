@@ -1,0 +1,168 @@
+"""Write and read one simulated run as an MCAP file (JSON encoding, JSON Schemas).
+
+Layout of a file (one run):
+
+========== ==============================================================================
+topic      message fields (SI; rad, m/s, rad/s, m)
+========== ==============================================================================
+/state     the plant state by name (u v w p q r x y z phi theta psi; v r psi for the
+           linear yaw model)
+/control   rudder_command (law output before saturation), rudder_actual (applied), sigma,
+           sat (sat(sigma/phi): tanh, sign, or 0 for the linear law), heading_error
+/reference heading_command (psi_d)
+========== ==============================================================================
+
+Every message has ``log_time = publish_time`` = the sample time in integer nanoseconds and
+the sample index as ``sequence``. Floats are written with Python's shortest round-trip
+representation, so :func:`read_run` gives back every sample bit for bit. The resolved
+configuration and the run's metrics are stored as MCAP metadata records (each value a JSON
+text). The file is written to a temporary sibling and renamed into place at the end
+(nothing half-written). It opens in Foxglove (plot ``/control.rudder_actual`` etc.).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from mcap.reader import make_reader
+from mcap.writer import CompressionType, Writer
+
+from auvcli.output import atomic_file
+from auvcli.simulate.result import SimResult
+
+CONTROL_FIELDS = ("rudder_command", "rudder_actual", "sigma", "sat", "heading_error")
+REFERENCE_FIELDS = ("heading_command",)
+_DESCR = {
+    "rudder_command": "rudder command of the law before saturation, rad",
+    "rudder_actual": "rudder deflection applied to the plant, rad",
+    "sigma": "sliding variable S^T x_err",
+    "sat": "switching function sat(sigma/phi): tanh(sigma/phi), sign(sigma) or 0",
+    "heading_error": "wrap(psi - psi_d), rad",
+    "heading_command": "commanded heading psi_d, rad",
+}
+
+
+@dataclasses.dataclass(frozen=True)
+class McapRun:
+    """A run read back from an MCAP file.
+
+    Attributes
+    ----------
+    topics : dict of str -> DataFrame
+        One frame per topic, indexed by time in s (``t_s``), with a ``log_time_ns`` column.
+    metadata : dict of str -> dict
+        Metadata records by name, each JSON-decoded.
+    """
+
+    topics: dict
+    metadata: dict
+
+    def __getitem__(self, topic: str) -> pd.DataFrame:
+        return self.topics[topic]
+
+
+def _schema(title: str, fields: tuple[str, ...]) -> bytes:
+    props = {f: {"type": "number", **({"description": _DESCR[f]} if f in _DESCR else {})} for f in fields}
+    return json.dumps({"title": title, "type": "object", "properties": props, "required": list(fields)}).encode()
+
+
+def write_run(path: str | os.PathLike[str], result: SimResult, i: int = 0,
+              metadata: Mapping[str, Any] | None = None) -> Path:
+    """Write run ``i`` of ``result`` (which must carry a trace) to the MCAP file ``path``.
+
+    Parameters
+    ----------
+    path : str or PathLike
+        Output file (its folder must exist); replaced atomically.
+    result : SimResult
+        Simulated batch with a trace.
+    i : int
+        Run index.
+    metadata : mapping of str -> JSON-serialisable, optional
+        Extra metadata records (e.g. ``{"config": resolved_config}``); each value is stored
+        as JSON text under the key ``"json"``. A record ``"run"`` with the run's label,
+        settings and metrics is always added.
+
+    Returns
+    -------
+    Path
+    """
+    tr = result.trace
+    if tr is None:
+        raise ValueError("write_run needs a SimResult with a trace (simulate(..., trace=True))")
+    target = Path(path)
+    names = tuple(tr.state_names)
+    state = tr.state[:, i, :].tolist()
+    ctl = np.stack([tr.rudder_command[:, i], tr.rudder_actual[:, i], tr.sigma[:, i], tr.switching[:, i],
+                    tr.heading_error[:, i]], -1).tolist()
+    ref = tr.heading_command[:, i].tolist()
+    times = [int(round(t * 1e9)) for t in tr.t.tolist()]
+    with atomic_file(target, "wb") as fh:
+        w = Writer(fh, compression=CompressionType.ZSTD)
+        w.start(profile="", library="auvcli")
+        sid = {
+            "/state": w.register_schema("auvcli.State", "jsonschema", _schema("auvcli.State", names)),
+            "/control": w.register_schema("auvcli.Control", "jsonschema", _schema("auvcli.Control", CONTROL_FIELDS)),
+            "/reference": w.register_schema("auvcli.Reference", "jsonschema",
+                                            _schema("auvcli.Reference", REFERENCE_FIELDS)),
+        }
+        ch = {topic: w.register_channel(topic, "json", s) for topic, s in sid.items()}
+        for k, tns in enumerate(times):
+            for topic, fields, vals in (("/state", names, state[k]), ("/control", CONTROL_FIELDS, ctl[k]),
+                                        ("/reference", REFERENCE_FIELDS, (ref[k],))):
+                data = json.dumps(dict(zip(fields, vals, strict=True)), separators=(",", ":"), allow_nan=False)
+                w.add_message(ch[topic], log_time=tns, data=data.encode(), publish_time=tns, sequence=k)
+        w.add_metadata("run", {"json": json.dumps(result.record(i), allow_nan=False)})
+        for name, value in (metadata or {}).items():
+            w.add_metadata(str(name), {"json": json.dumps(value, default=_json_default, allow_nan=False)})
+        w.finish()
+    return target
+
+
+def _json_default(o: Any) -> Any:
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, (np.floating, np.integer, np.bool_)):
+        return o.item()
+    if isinstance(o, Path):
+        return str(o)
+    if dataclasses.is_dataclass(o):
+        return dataclasses.asdict(o)
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+
+def read_run(path: str | os.PathLike[str]) -> McapRun:
+    """Read an MCAP run log written by :func:`write_run` into one DataFrame per topic.
+
+    Parameters
+    ----------
+    path : str or PathLike
+
+    Returns
+    -------
+    McapRun
+    """
+    rows: dict[str, list[dict]] = {}
+    times: dict[str, list[int]] = {}
+    meta: dict[str, Any] = {}
+    with open(path, "rb") as fh:
+        reader = make_reader(fh)
+        for _, channel, message in reader.iter_messages(log_time_order=True):
+            rows.setdefault(channel.topic, []).append(json.loads(message.data))
+            times.setdefault(channel.topic, []).append(message.log_time)
+        for m in reader.iter_metadata():
+            meta[m.name] = json.loads(m.metadata["json"]) if "json" in m.metadata else dict(m.metadata)
+    topics = {}
+    for topic, r in rows.items():
+        ns = np.array(times[topic], dtype=np.int64)
+        df = pd.DataFrame(r, index=pd.Index(ns / 1e9, name="t_s"))
+        df.insert(0, "log_time_ns", ns)
+        topics[topic] = df
+    return McapRun(topics, meta)
