@@ -7,7 +7,7 @@ import sys
 import typer
 
 # Command modules register themselves on ``app`` when imported.
-from auvcli.cli import cmd_linearize, cmd_sweep, cmd_trim  # noqa: E402,F401
+from auvcli.cli import cmd_design, cmd_linearize, cmd_simulate, cmd_sweep, cmd_trim  # noqa: E402,F401
 from auvcli.cli.app import app
 from auvcli.errors import AuvcliError
 
@@ -24,6 +24,8 @@ def main(argv: list[str] | None = None) -> None:
     except AuvcliError as exc:
         _fail(str(exc), exc.exit_code)
     except typer.Exit as exc:
+        if isinstance(exc.__cause__, KeyboardInterrupt):  # Typer turns Ctrl-C into Exit(130)
+            _fail("interrupted", 130)
         sys.exit(exc.exit_code)
     except typer.Abort:
         _fail("aborted", 130)
@@ -37,8 +39,12 @@ def main(argv: list[str] | None = None) -> None:
         # Typer's usage errors (bad option value, missing option, unknown command ...)
         if type(exc).__name__ == "NoArgsIsHelpError":
             sys.exit(0)
-        _fail(" ".join(exc.format_message().split()), 2)
+        message = " ".join(exc.format_message().split())
+        value = _bad_value(exc, args)
+        _fail(message if value is None else f"{message} (got {value!r})", 2)
     else:
+        if rv == 130:  # Typer (standalone_mode=False) turns Ctrl-C into a return value of 130
+            _fail("interrupted", 130)
         sys.exit(rv if isinstance(rv, int) else 0)
 
 
@@ -46,6 +52,21 @@ def _fail(message: str, code: int) -> None:
     one_line = " ".join(part.strip() for part in str(message).splitlines() if part.strip())
     sys.stderr.write(f"auvcli: error: {one_line}\n")
     sys.exit(code)
+
+
+def _bad_value(exc: Exception, args: list[str]) -> str | None:
+    """The command-line value behind a Typer "Invalid value for '--opt'" error (last occurrence)."""
+    opts = getattr(getattr(exc, "param", None), "opts", None) or []
+    if type(exc).__name__ != "BadParameter" or not opts:
+        return None
+    found = None
+    for i, a in enumerate(args):
+        for o in opts:
+            if a == o and i + 1 < len(args):
+                found = args[i + 1]
+            elif o.startswith("--") and a.startswith(o + "="):
+                found = a[len(o) + 1:]
+    return found
 
 
 def _quiet_stdout() -> None:

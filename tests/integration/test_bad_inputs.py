@@ -1,0 +1,181 @@
+"""Bad input through the real CLI (in-process): exit status, one line on stderr, no traceback,
+nothing written. Exit statuses are the project's contract (*analytic*): 2 usage/config,
+3 physically infeasible, 1 failed check, 130 interrupted.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+BAD_SPEEDS = [("-1", "-1"), ("0", "0"), ("nan", "nan"), ("inf", "inf"), ("-inf", "-inf"), ("fast", "fast"),
+              ("", "")]
+
+
+def command_exists(cli, name: str) -> bool:
+    return cli(name, "--help").code == 0
+
+
+def require(cli, name: str) -> None:
+    if not command_exists(cli, name):
+        pytest.skip(f"`auvcli {name}` is not implemented yet (being written in parallel); test waits for it")
+
+
+# ------------------------------------------------------------------------------ speeds
+
+
+@pytest.mark.parametrize("command", ["trim", "linearize"])
+@pytest.mark.parametrize("speed, needle", BAD_SPEEDS)
+def test_bad_speed(cli, one_line_error, command, speed, needle):
+    res = cli(command, "--speed", speed)
+    one_line_error(res, 2, "--speed", needle)
+
+
+@pytest.mark.parametrize("command", ["trim", "linearize"])
+def test_speed_beyond_propeller_limit_is_infeasible(cli, one_line_error, command):
+    # 2.5 m/s needs ~2000 rpm, beyond the vehicle data's 1500 rpm limit (reference: trim above ~1.88 m/s)
+    res = cli(command, "--speed", "2.5")
+    one_line_error(res, 3, "rpm", "1500")
+
+
+def test_speed_at_paper_point_works(cli):
+    res = cli("trim", "--speed", "1.5", "--json")
+    assert res.code == 0 and res.stderr == "", res.stderr
+
+
+# ------------------------------------------------------------------------------ options
+
+
+def test_unknown_method(cli, one_line_error):
+    res = cli("linearize", "--speed", "1.5", "--method", "magic")
+    one_line_error(res, 2, "--method", "magic", "numeric", "analytic")
+
+
+@pytest.mark.parametrize("args, needle", [
+    (("trim",), "missing option '--speed'"),
+    (("trim", "--speed", "1", "--bogus"), "no such option: --bogus"),
+    (("fly",), "no such command 'fly'"),
+    (("trim", "--speed"), "--speed"),
+])
+def test_typer_usage_errors_one_line(cli, one_line_error, args, needle):
+    one_line_error(cli(*args), 2, needle)
+
+
+def test_help_exits_zero(cli):
+    for args in ((), ("--help",), ("trim", "--help")):
+        res = cli(*args)
+        assert res.code == 0 and "Usage" in res.stdout, (args, res)
+
+
+def test_internal_error_is_not_hidden(cli, monkeypatch):
+    """An unexpected exception is a bug: it must surface with its traceback, not as a user error."""
+    import auvcli.cli.cmd_trim as cmd
+
+    def broken(*a, **k):
+        raise RuntimeError("internal bug")
+
+    monkeypatch.setattr(cmd, "trim", broken)
+    with pytest.raises(RuntimeError, match="internal bug"):
+        cli("trim", "--speed", "1")
+
+
+def test_ctrl_c_one_line_130(cli, one_line_error, monkeypatch):
+    import auvcli.cli.cmd_trim as cmd
+
+    def interrupted(*a, **k):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cmd, "trim", interrupted)
+    one_line_error(cli("trim", "--speed", "1"), 130, "interrupted")
+
+
+def test_traceback_for_internal_error_in_subprocess(tmp_path):
+    """Out of process, the same bug prints a Python traceback (exit 1)."""
+    import subprocess
+    import sys
+
+    code = ("import auvcli.cli.cmd_trim as c\n"
+            "def f(*a, **k): raise RuntimeError('internal bug')\n"
+            "c.trim = f\n"
+            "from auvcli.cli import main\n"
+            "main(['trim', '--speed', '1'])\n")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert res.returncode == 1 and "Traceback" in res.stderr and "internal bug" in res.stderr, res.stderr
+
+
+# ------------------------------------------------------------------------------ config files
+
+
+def cfg(tmp_path: Path, text: str) -> str:
+    p = tmp_path / "scenario.toml"
+    p.write_text(text)
+    return str(p)
+
+
+@pytest.mark.parametrize("text, needles", [
+    ("[vehicle\n", ("scenario.toml", "TOML syntax error", "line 1")),
+    ("[vehicle]\nwater_densty_kg_m3 = 1000.0\n", ("vehicle.water_densty_kg_m3", "unknown key",
+                                                  "did you mean 'water_density_kg_m3'")),
+    ("[vehicel]\n", ("unknown section [vehicel]", "allowed sections")),
+    ('[vehicle]\nwater_density_kg_m3 = "salty"\n', ("vehicle.water_density_kg_m3", "string 'salty'", "> 0")),
+    ("[vehicle]\nwater_density_kg_m3 = true\n", ("vehicle.water_density_kg_m3", "boolean True")),
+    ("[vehicle]\nwater_density_kg_m3 = nan\n", ("vehicle.water_density_kg_m3", "nan")),
+    ("[vehicle]\nwater_density_kg_m3 = -1000\n", ("vehicle.water_density_kg_m3", "-1000", "> 0")),
+    ('[vehicle]\nfile = "no/such.toml"\n', ("vehicle.file", "'no/such.toml'", "not found")),
+    ("[vehicle]\nfile = 42\n", ("vehicle.file", "integer 42", "a string")),
+    ("vehicle = 3\n", ("vehicle", "expected a table")),
+])
+def test_bad_config(cli, one_line_error, tmp_path, text, needles):
+    res = cli("trim", "--speed", "1", "--config", cfg(tmp_path, text))
+    one_line_error(res, 2, *needles)
+
+
+def test_missing_config_file(cli, one_line_error, tmp_path):
+    res = cli("trim", "--speed", "1", "--config", str(tmp_path / "nope.toml"))
+    one_line_error(res, 2, "nope.toml", "file not found")
+
+
+def test_config_is_a_folder(cli, one_line_error, tmp_path):
+    one_line_error(cli("trim", "--speed", "1", "--config", str(tmp_path)), 2, "not a regular file")
+
+
+# ------------------------------------------------------------------------------ design
+
+
+@pytest.mark.parametrize("args, needles", [
+    (("--poles", "-1,-2"), ("--poles",)),
+    (("--poles", "-1,-2,-3,-4"), ("--poles",)),
+    (("--poles", "a,b,c"), ("--poles",)),
+    (("--eta", "-0.1"), ("--eta",)),
+    (("--eta", "nan"), ("--eta",)),
+])
+def test_bad_design_options(cli, one_line_error, args, needles):
+    require(cli, "design")
+    one_line_error(cli("design", "--speed", "0.75", *args), 2, *needles)
+
+
+# ------------------------------------------------------------------------------ sweep grids
+
+
+@pytest.mark.parametrize("grid, needle", [
+    ("0.5:2.0:0", "STEP 0"), ("0.5:2.0:-0.1", "STEP -0.1"), ("2.0:0.5", "must be < STOP"), ("1:1", "must be < STOP"),
+    ("-0.5:2", "START -0.5"), ("0:2", "START 0"), ("0.5:nan", "finite"), ("abc", "not a number"),
+    ("0.5,-1", "speed -1"),
+])
+def test_bad_sweep_grid(cli, one_line_error, tmp_path, grid, needle):
+    require(cli, "sweep")
+    out = tmp_path / "sweep"
+    res = cli("sweep", "--speeds", grid, "--out", str(out))
+    one_line_error(res, 2, "--speeds", needle)
+    assert list(tmp_path.iterdir()) == [], "a rejected command must not write anything"
+
+
+def test_sweep_refuses_foreign_folder(cli, one_line_error, tmp_path):
+    require(cli, "sweep")
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine")
+    res = cli("sweep", "--speeds", "0.75,1.5", "--out", str(out))
+    one_line_error(res, 2, "--force", "not empty")
+    assert sorted(p.name for p in out.iterdir()) == ["notes.txt"]
