@@ -1,0 +1,80 @@
+"""Against the paper (published): the sliding-mode design, eqs. 23, 28 and 29.
+
+- eq. 23: Ackermann K from the *printed* eq. 10 matrices, to 4 decimals (tolerance from
+  published.csv, 5e-5 absolute);
+- eqs. 28 and 29: K, S and the switching gain from the numeric linearisation of the full
+  model at rho = 1000 kg/m^3, with eta = 0.002 at 0.75 m/s and 0.004 at 1.5 m/s, within 1 %
+  (zero entries within their absolute tolerance).
+
+Not tested as passes here: the printed eq. 24 (A_c) and eq. 25 (S) do not follow from the
+printed eq. 10 and eq. 23 (A - bK with those numbers is a different matrix); that
+inconsistency is reported by the paper checks, and the design code computes A_c = A - bK
+and S from it without substituting any printed value (see test_smc.py).
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from auvcli.config.scenario import load_config
+from auvcli.control.design_stage import design_at_speeds, design_from_config
+from auvcli.paper import published
+
+NAMES = ("v", "r", "psi")
+
+
+def _check(pid: str, got: float) -> None:
+    pub = published.get(pid)
+    tol = pub.tolerance()
+    err = abs(got - pub.value)
+    rel = f"{err / abs(pub.value):.3%}" if pub.value else "n/a"
+    assert err <= tol + 1e-15, (f"{pid} (published, eq. {pub.equation}): got {got:.6f}, printed {pub.value}, "
+                                f"err {err:.2e} (rel {rel}) > tol {tol:.2e}")
+
+
+@pytest.fixture(scope="module")
+def paper_laws(params):
+    """Numeric-model designs at the paper's speeds with the paper's eta at each speed."""
+    speeds = list(published.PAPER_SPEEDS)
+    eta = [published.PAPER_ETA[s] for s in speeds]
+    return design_at_speeds(params, speeds, model="numeric", eta=eta, phi=published.PAPER_PHI,
+                            poles=published.PAPER_POLES)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_eq23_from_printed_eq10(name):
+    """Published eq. 23: Ackermann on the printed eq. 10 (A, b), 4 decimals."""
+    r = design_at_speeds(None, [0.75], model="printed-eq10", poles=published.PAPER_POLES)
+    _check(f"eq23.K.{name}", float(r.law.K[0, NAMES.index(name)]))
+
+
+@pytest.mark.parametrize(("eq", "speed"), [("eq28", 0.75), ("eq29", 1.5)])
+@pytest.mark.parametrize("name", NAMES)
+def test_eq28_eq29_gains_and_surface(paper_laws, eq, speed, name):
+    """Published eqs. 28 (0.75 m/s, eta 0.002) and 29 (1.5 m/s, eta 0.004): K and S within 1 %."""
+    i = list(paper_laws.speed).index(speed)
+    j = NAMES.index(name)
+    _check(f"{eq}.K.{name}", float(paper_laws.law.K[i, j]))
+    _check(f"{eq}.S.{name}", float(paper_laws.law.S[i, j]))
+
+
+@pytest.mark.parametrize(("eq", "speed"), [("eq28", 0.75), ("eq29", 1.5)])
+def test_eq28_eq29_switching_gain_and_phi(paper_laws, eq, speed):
+    """Published: switching gain -eta / S'b within 1 %; phi as printed."""
+    i = list(paper_laws.speed).index(speed)
+    assert paper_laws.law.eta[i] == published.PAPER_ETA[speed]
+    _check(f"{eq}.gain", float(paper_laws.law.switching_gain[i]))
+    _check(f"{eq}.phi", float(paper_laws.law.phi[i]))
+
+
+def test_shipped_config_reproduces_eq28_eq29(paper_laws):
+    """The shipped configs/paper.toml ([design], [operating_points]) gives the same laws: its
+    eta rule (proportional, 0.002 at 0.75 m/s) yields the paper's 0.002 and 0.004."""
+    r = design_from_config(load_config(None))
+    assert list(r.speed) == list(published.PAPER_SPEEDS) and r.model == "numeric"
+    for i, eq in enumerate(("eq28", "eq29")):
+        assert r.law.eta[i] == pytest.approx(published.PAPER_ETA[r.speed[i]], rel=1e-15)
+        _check(f"{eq}.gain", float(r.law.switching_gain[i]))
+        for j, n in enumerate(NAMES):
+            _check(f"{eq}.K.{n}", float(r.law.K[i, j]))
+            _check(f"{eq}.S.{n}", float(r.law.S[i, j]))
