@@ -9,62 +9,66 @@ which one was used, and the report prints it.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 
 import numpy as np
 
 from auvcli.config.scenario import Config
+from auvcli.errors import UsageError
 from auvcli.paper.published import PAPER_ETA, PAPER_PHI, PAPER_POLES, PAPER_SPEEDS
 
 
 @dataclasses.dataclass(frozen=True)
 class DesignInputs:
-    """Poles, the eta rule and phi of the sliding-mode design.
+    """Poles, the eta rule, phi and the design model of the sliding-mode design.
 
     Attributes
     ----------
     poles : tuple of 3 floats
         Desired closed-loop poles (one at 0), 1/s.
-    eta_ref, eta_ref_speed : float
-        eta = eta_ref * u0 / eta_ref_speed (the paper's two points fit eta proportional to u0).
+    eta_of : callable
+        eta as a function of the design speed (vectorised).
+    rule_text : str
+        The eta rule in words.
     phi : float
         Boundary-layer thickness.
+    model : str
+        ``numeric`` (full model at trim) or ``analytic`` (eq. 9).
     source : str
         Where they came from.
     """
 
     poles: tuple[float, float, float]
-    eta_ref: float
-    eta_ref_speed: float
+    eta_of: Callable[[np.ndarray], np.ndarray]
+    rule_text: str
     phi: float
+    model: str
     source: str
 
     def eta(self, speeds: np.ndarray) -> np.ndarray:
         """eta per speed by the rule."""
-        return self.eta_ref * np.asarray(speeds, float) / self.eta_ref_speed
-
-    @property
-    def rule_text(self) -> str:
-        """The rule in words."""
-        return f"eta = {self.eta_ref:g} * u0 / {self.eta_ref_speed:g} m/s"
-
-
-def _get(obj, names: tuple[str, ...], default):
-    for n in names:
-        if hasattr(obj, n):
-            return getattr(obj, n)
-    return default
+        sp = np.asarray(speeds, float)
+        return np.broadcast_to(np.asarray(self.eta_of(sp), float), sp.shape).copy()
 
 
 def design_inputs(config: Config) -> DesignInputs:
-    """Design inputs from ``[design]`` when present, else the paper's (published.py)."""
-    ref_speed = PAPER_SPEEDS[0]
-    fallback = DesignInputs(tuple(PAPER_POLES), PAPER_ETA[ref_speed], ref_speed, PAPER_PHI,
-                            "paper design inputs (no [design] section)")
+    """Design inputs from ``[design]`` when registered, else the paper's (published.py).
+
+    Raises
+    ------
+    UsageError
+        For ``model = "printed-eq10"``, which exists at one speed only.
+    """
     sec = config.sections.get("design")
-    if sec is None:
-        return fallback
-    poles = tuple(float(p) for p in _get(sec, ("poles",), fallback.poles))
-    eta_ref = float(_get(sec, ("eta_ref", "eta"), fallback.eta_ref))
-    eta_speed = float(_get(sec, ("eta_ref_speed", "eta_ref_speed_mps", "eta_speed"), fallback.eta_ref_speed))
-    phi = float(_get(sec, ("phi",), fallback.phi))
-    return DesignInputs(poles, eta_ref, eta_speed, phi, "[design] section")
+    if sec is None or not hasattr(sec, "eta_for"):
+        ref = PAPER_SPEEDS[0]
+        eta_ref = PAPER_ETA[ref]
+        return DesignInputs(tuple(PAPER_POLES), lambda u: eta_ref * np.asarray(u, float) / ref,
+                            f"eta = {eta_ref:g} * u0 / {ref:g} m/s", PAPER_PHI, "numeric",
+                            "paper design inputs (no [design] section)")
+    model = getattr(sec, "model", "numeric")
+    if model not in ("numeric", "analytic"):
+        raise UsageError(f"design.model = {model!r} cannot be swept: the printed eq. 10 exists at one speed only; "
+                         "use numeric or analytic")
+    return DesignInputs(tuple(float(p) for p in sec.poles), sec.eta_for, str(sec.eta_rule_text),
+                        float(sec.phi), model, "[design] section")

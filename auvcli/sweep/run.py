@@ -127,7 +127,7 @@ class SweepResult:
             "n_feasible": int(self.feasible.sum()),
             "infeasible_speeds_mps": self.speed[~self.feasible].tolist(),
             "design": {"poles": list(self.inputs.poles), "eta_rule": self.inputs.rule_text,
-                       "phi": self.inputs.phi, "source": self.inputs.source, "model": "numeric"},
+                       "phi": self.inputs.phi, "source": self.inputs.source, "model": self.inputs.model},
             "manoeuvre": manoeuvre_record(self.manoeuvre),
             "feasibility": {"max_saturation_fraction": self.max_saturation_fraction,
                             "course_tolerance_deg": float(np.degrees(self.course_tolerance))},
@@ -205,7 +205,7 @@ def run_sweep(
     ana = analytic_yaw(params, sp)
     done("linearise")
     inputs = design_inputs(config)
-    law, dreason = _design_all(num, inputs)
+    law, dreason = _design_all(num if inputs.model == "numeric" else ana, inputs)
     done("design")
     man = config.section("simulation")
     good = np.array([not r for r in dreason])

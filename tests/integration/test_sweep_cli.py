@@ -18,7 +18,13 @@ def test_sweep_writes_csv_and_json(cli, tmp_path):
     df = pd.read_csv(out / "sweep.csv")
     assert df.speed_mps.tolist() == [0.75, 1.5, 1.9]
     assert df.feasible.tolist() == [True, True, False]
-    assert (out / "provenance.json").exists()
+    for f in ("provenance.json", "index.html", "gains.png", "poles.png", "metrics.png", "model.png",
+              "schedule.png", "schedule.json"):
+        assert (out / f).exists(), f"missing {f}"
+    sched = data["schedule"]["runs"]
+    assert [r["label"] for r in sched] == ["gain-scheduled", "fixed 0.75 m/s"], sched
+    page = (out / "index.html").read_text()
+    assert "1.9 m/s" in page and "propeller would need" in page, "the infeasible speed and reason must be on the page"
 
 
 @pytest.mark.parametrize("grid", ["2.0:0.5", "0.5:2.0:0", "0.5:2.0:-0.1", "abc", "0:1", "0.5:1:2:3"])

@@ -36,7 +36,7 @@ def test_sweep_section_defaults_and_errors(tmp_path):
     assert s.speeds == "0.5:2.0" and s.max_saturation_fraction == 0.5
     assert s.schedule.fixed_design_speed == 0.75
     for bad, key in [({"speeds": "2:1"}, "sweep.speeds"), ({"max_saturation_fraction": 1.5}, "max_saturation"),
-                     ({"schedule": {"course_deg": [1.0, 2.0]}}, "course_deg"),
+                     ({"schedule": {"course_deg": [1.0, 2.0, 3.0]}}, "course_deg"),
                      ({"schedule": {"end_speed_mps": 0.75}}, "end_speed_mps"),
                      ({"bogus": 1}, "bogus")]:
         with pytest.raises(ConfigError) as ei:

@@ -7,12 +7,10 @@ import numpy as np
 import pytest
 
 from auvcli.config.scenario import load_config
-from auvcli.control.smc import design_from_linear
-from auvcli.linearize import numeric
-from auvcli.paper.published import PAPER_ETA, PAPER_PHI, PAPER_POLES, PAPER_SPEEDS
+from auvcli.control.design_stage import design_at_speeds
+from auvcli.paper.published import PAPER_ETA, PAPER_SPEEDS
 from auvcli.speedgrid import parse_speed_grid
 from auvcli.sweep.run import run_sweep
-from auvcli.trim import trim
 
 
 @pytest.fixture(scope="module")
@@ -47,12 +45,11 @@ def test_grid_gives_16_rows_with_required_columns(frame):
 @pytest.mark.parametrize("u0", PAPER_SPEEDS)
 def test_paper_rows_equal_standalone_design(fine, params, u0):
     """regression (self-consistency): the sweep row at a paper speed equals the stand-alone
-    design (trim at that speed alone -> numeric yaw model -> design with the paper's eta) to 1e-9."""
-    tp = trim(params, u0)
-    lm = numeric(params, tp).yaw()
-    eta = PAPER_ETA[PAPER_SPEEDS[0]] * u0 / PAPER_SPEEDS[0]
-    assert abs(eta - PAPER_ETA[u0]) < 1e-15, "the eta rule must reproduce the paper's two etas"
-    law = design_from_linear(lm, poles=PAPER_POLES, eta=eta, phi=PAPER_PHI)
+    design stage (``design_at_speeds`` at that speed alone, the config's [design]) to 1e-9;
+    and the eta rule reproduces the paper's eta there (published, eqs. 28-29, exact)."""
+    cfg = load_config()
+    law = design_at_speeds(params, [u0], cfg.section("design")).law
+    assert abs(law.eta[0] - PAPER_ETA[u0]) < 1e-15, f"eta at {u0}: {law.eta[0]}, paper {PAPER_ETA[u0]}"
     i = int(np.argmin(np.abs(fine.speed_mps - u0)))
     assert abs(fine.speed_mps[i] - u0) < 1e-12, f"{u0} m/s not on the grid"
     row = fine.iloc[i]

@@ -13,10 +13,10 @@ Layout (every key optional; SI unless the unit is in the name)::
     end_speed_mps = 1.5               # final trim rpm
     ramp_start_s = 60.0               # propeller rpm ramp between the two trims
     ramp_duration_s = 30.0
-    duration_s = 240.0
+    duration_s = 300.0
     dt_s = 0.05
     course_times_s = [0.0, 100.0, 170.0]   # course steps: time each command starts, s
-    course_deg = [20.0, -20.0, 0.0]        # and the commanded course, deg
+    course_deg = [20.0, -20.0]        # and the commanded course, deg
     fixed_design_speed_mps = 0.75     # the fixed design to compare with (default: the paper
                                       # speed nearest to start_speed_mps)
 """
@@ -56,10 +56,10 @@ class ScheduleManoeuvre:
     end_speed: float = 1.5
     ramp_start: float = 60.0
     ramp_duration: float = 30.0
-    duration: float = 240.0
-    dt: float = 0.05
-    course_times: tuple[float, ...] = (0.0, 100.0, 170.0)
-    course: tuple[float, ...] = tuple(math.radians(c) for c in (20.0, -20.0, 0.0))
+    duration: float = 300.0
+    dt: float = 0.1
+    course_times: tuple[float, ...] = (0.0, 150.0)
+    course: tuple[float, ...] = tuple(math.radians(c) for c in (20.0, -20.0))
     fixed_design_speed: float = 0.75
 
 

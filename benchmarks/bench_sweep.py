@@ -1,0 +1,47 @@
+"""Benchmark (not a test): wall time of the sweep stage for 151 speeds vs 16.
+
+The sweep advances all speeds in one batch, so the cost should grow far less than the
+number of speeds (target: 151 speeds well under 10x the wall time of 16).
+
+    python benchmarks/bench_sweep.py [--repeat 3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+from auvcli.config.scenario import load_config
+from auvcli.speedgrid import parse_speed_grid
+from auvcli.sweep.run import run_sweep
+from auvcli.vehicle.dynamics import compile_model
+
+
+def best_time(cfg, grid, params, model, repeat: int) -> float:
+    best = float("inf")
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        run_sweep(cfg, grid, params=params, model=model)
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--config", default=None)
+    a = ap.parse_args()
+    cfg = load_config(a.config)
+    params = cfg.vehicle.load()
+    model = compile_model(params)
+    g16, g151 = parse_speed_grid("0.5:2.0"), parse_speed_grid("0.5:2.0:0.01")
+    run_sweep(cfg, g16, params=params, model=model)  # warm-up
+    t16 = best_time(cfg, g16, params, model, a.repeat)
+    t151 = best_time(cfg, g151, params, model, a.repeat)
+    print(f"sweep of {len(g16)} speeds: {t16:.3f} s (best of {a.repeat})")
+    print(f"sweep of {len(g151)} speeds: {t151:.3f} s (best of {a.repeat})")
+    print(f"ratio 151/16: {t151 / t16:.2f}x (target: well under 10x; speeds ratio {len(g151) / len(g16):.1f}x)")
+
+
+if __name__ == "__main__":
+    main()
