@@ -9,6 +9,7 @@ from pathlib import Path
 import typer
 
 from auvcli.cli.app import ConfigOpt, JsonOpt, app, check_choice, check_speed, emit_json, get_config
+from auvcli.errors import UsageError
 
 OutOpt = typer.Option(None, "--out", help="Write the run as an MCAP log to this file (replaced atomically).")
 
@@ -41,6 +42,8 @@ def simulate_cmd(
 
     u0 = check_speed(speed)
     check_choice(plant, "--plant", ("nonlinear", "linear"))
+    if out is not None and not out.resolve().parent.is_dir():
+        raise UsageError(f"--out: cannot write {str(out)!r}: folder {str(out.parent)!r} does not exist")
     cfg = get_config(config)
     sim = cfg.section("simulation")
     sw = sim.switching if switching is None else check_choice(switching, "--switching", ("tanh", "sign"))

@@ -1,0 +1,75 @@
+"""MCAP run logs: exact round trip of every sample, schemas, nanosecond times, metadata, atomic write."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+
+from auvcli.control import smc
+from auvcli.logs import read_run, write_run
+from auvcli.paper.published import PAPER_PHI, PAPER_POLES
+from auvcli.simulate import CourseProfile, DisturbanceProfile, simulate
+from auvcli.simulate.pipeline import build_batch
+from auvcli.vehicle.dynamics import STATE_NAMES
+
+
+@pytest.fixture(scope="module")
+def result(params, model, trim_paper, yaw_numeric):
+    law = smc.design(yaw_numeric.A, yaw_numeric.B[..., 0], poles=PAPER_POLES, eta=[0.002, 0.004],
+                     phi=PAPER_PHI, speed=trim_paper.speed)
+    b = build_batch(params, trim_paper, law, ["sign", "tanh"], course=CourseProfile.from_degrees([(1.0, 20.0)]),
+                    disturbance=DisturbanceProfile("sinusoid", 4.0, 10.0))
+    return simulate(b, duration=8.0, dt=0.05, trace=True, model=model)
+
+
+def test_round_trip_preserves_every_sample(result, tmp_path):
+    # analytic: shortest-repr JSON floats round-trip exactly; times are k * dt in integer ns
+    p = write_run(tmp_path / "run.mcap", result, 1, {"config": {"simulation": {"dt_s": 0.05}}})
+    run = read_run(p)
+    tr, i = result.trace, 1
+    n = len(tr.t)
+    assert set(run.topics) == {"/state", "/control", "/reference"}
+    st = run["/state"]
+    assert list(st.columns[1:]) == list(STATE_NAMES) and len(st) == n
+    assert np.array_equal(st[list(STATE_NAMES)].to_numpy(), tr.state[:, i, :]), "state samples changed"
+    ctl = run["/control"]
+    for col, arr in (("rudder_command", tr.rudder_command), ("rudder_actual", tr.rudder_actual),
+                     ("sigma", tr.sigma), ("sat", tr.switching), ("heading_error", tr.heading_error)):
+        assert np.array_equal(ctl[col].to_numpy(), arr[:, i]), f"/control.{col} changed in the round trip"
+    assert np.array_equal(run["/reference"]["heading_command"].to_numpy(), tr.heading_command[:, i])
+    ns = np.rint(tr.t * 1e9).astype(np.int64)
+    for topic in run.topics.values():
+        assert np.array_equal(topic["log_time_ns"].to_numpy(), ns)
+    assert run.metadata["config"] == {"simulation": {"dt_s": 0.05}}
+    assert run.metadata["run"]["switching"] == "tanh"
+    assert run.metadata["run"]["rudder_total_variation_rad"] == pytest.approx(
+        result.metrics["rudder_total_variation_rad"][i], rel=1e-15)
+
+
+def test_file_has_json_schemas_and_no_temporary_left(result, tmp_path):
+    p = write_run(tmp_path / "run.mcap", result, 0)
+    assert [q.name for q in tmp_path.iterdir()] == ["run.mcap"], "temporary sibling left behind"
+    with open(p, "rb") as fh:
+        summary = make_reader(fh).get_summary()
+    enc = {c.topic: (c.message_encoding, summary.schemas[c.schema_id].encoding) for c in summary.channels.values()}
+    assert enc == {t: ("json", "jsonschema") for t in ("/state", "/control", "/reference")}, enc
+    schema = json.loads(next(s for s in summary.schemas.values() if s.name == "auvcli.State").data)
+    assert list(schema["properties"]) == list(STATE_NAMES)
+    assert summary.statistics.message_count == 3 * len(result.trace.t)
+
+
+def test_write_needs_trace_and_existing_folder(result, tmp_path):
+    import dataclasses
+
+    from auvcli.errors import UsageError
+    from auvcli.simulate.result import SimResult
+
+    no_trace: SimResult = dataclasses.replace(result, trace=None)
+    with pytest.raises(ValueError):
+        write_run(tmp_path / "x.mcap", no_trace)
+    with pytest.raises(UsageError):
+        write_run(tmp_path / "missing" / "x.mcap", result)
+    assert not (tmp_path / "x.mcap").exists()

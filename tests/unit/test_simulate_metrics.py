@@ -1,0 +1,96 @@
+"""Streaming metrics on synthetic signals with hand-computed values (analytic), and the
+scenario profiles (course reference, disturbance forces, ||Delta f||)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from auvcli.simulate.metrics import StreamingMetrics
+from auvcli.simulate.scenario import (
+    CourseProfile,
+    DisturbanceProfile,
+    course_batch,
+    delta_f_norm,
+    disturbance_batch,
+    wrap_angle,
+)
+
+
+def _feed(err, sigma, act, sat=None, dt=0.1, t_c=0.0, step=1.0, band=0.05, rband=0.01, eta=0.5):
+    n = len(err) - 1
+    m = StreamingMetrics(1, dt, n, np.array([t_c]), np.array([step]), np.array([band]), np.array([rband]),
+                         np.array([eta]))
+    for k in range(n + 1):
+        m.update(k, k * dt, np.array([err[k]]), np.array([sigma[k]]), np.array([act[k]]),
+                 None if sat is None else np.array([sat[k]]), None)
+    return {k: v[0] for k, v in m.finish().items()}
+
+
+def test_rudder_variation_reversals_energy_saturation():
+    # analytic: rudder 0, .1, -.1, .1, -.1, .1 -> TV = .1 + 4 * .2 = 0.9, 4 rate reversals;
+    # energy = dt * sum_{k<n} delta_k^2 = 0.1 * (0 + 4 * 0.01) = 0.004; 2 of 5 steps saturated.
+    act = [0.0, 0.1, -0.1, 0.1, -0.1, 0.1]
+    zeros = [0.0] * 6
+    m = _feed(zeros, zeros, act, sat=[False, True, False, True, False, False])
+    assert math.isclose(m["rudder_total_variation_rad"], 0.9), m["rudder_total_variation_rad"]
+    assert m["rudder_reversals"] == 4, m["rudder_reversals"]
+    assert math.isclose(m["control_energy"], 0.004), m["control_energy"]
+    assert math.isclose(m["saturation_fraction"], 0.4), m["saturation_fraction"]
+
+
+def test_round_off_is_not_chattering():
+    # analytic: increments below REVERSAL_TOL_RAD (1e-6) do not count as reversals
+    act = [0.0, 1e-9, -1e-9, 1e-9, 0.0]
+    m = _feed([0.0] * 5, [0.0] * 5, act)
+    assert m["rudder_reversals"] == 0
+
+
+def test_settling_overshoot_reaching():
+    # analytic: error (rad) after a +1 rad step at t_c = 0.2 s, dt = 0.1 s, band 0.05:
+    # samples  0     1     2     3     4     5     6     7
+    err = [0.0, 0.0, -1.0, -0.4, 0.08, 0.03, -0.01, 0.0]
+    sig = [0.0, 0.0, -0.5, -0.2, 0.04, 0.005, 0.0, 0.0]
+    m = _feed(err, sig, [0.0] * 8, t_c=0.2)
+    # last sample outside the band: k = 4 (t = 0.4) -> settled from t = 0.5, i.e. 0.3 s after t_c
+    assert math.isclose(m["settling_time_s"], 0.3), m["settling_time_s"]
+    assert math.isclose(m["overshoot_deg"], math.degrees(0.08)), m["overshoot_deg"]
+    # |sigma| <= 0.01 first at k = 5 (t = 0.5): 0.3 s after t_c; bound |sigma0| / eta = 0.5 / 0.5
+    assert math.isclose(m["reaching_time_s"], 0.3), m["reaching_time_s"]
+    assert math.isclose(m["reaching_time_bound_s"], 1.0), m["reaching_time_bound_s"]
+    assert m["heading_error_final_deg"] == 0.0
+
+
+def test_not_settled_is_nan():
+    m = _feed([0.0, -1.0, -0.5, -0.2], [0.0, -1.0, -0.5, -0.2], [0.0] * 4, t_c=0.1)
+    assert math.isnan(m["settling_time_s"]) and math.isnan(m["reaching_time_s"])
+
+
+def test_course_reference_sequence_and_wrap():
+    # analytic: piecewise-constant reference, initial heading before the first change
+    cb = course_batch([CourseProfile.from_degrees([(5.0, 30.0), (50.0, -10.0)]), CourseProfile((), ())],
+                      np.radians([0.0, 20.0]))
+    for t, want in ((0.0, (0.0, 20.0)), (4.99, (0.0, 20.0)), (5.0, (30.0, 20.0)), (60.0, (-10.0, 20.0))):
+        got = np.degrees(cb.reference(t))
+        assert np.allclose(got, want), f"t = {t}: reference {got}, expected {want}"
+    assert np.allclose(cb.last_change, [50.0, 0.0])
+    assert np.allclose(np.degrees(cb.last_step), [-40.0, 0.0])
+    assert np.allclose(wrap_angle(np.radians([190.0, -190.0, 360.0])), np.radians([-170.0, 170.0, 0.0]))
+
+
+def test_disturbance_profiles_and_delta_f(model):
+    # analytic: constant / step / sinusoid forces; ||Delta f|| = ||M_vr^-1 f|| (sway/yaw block)
+    db = disturbance_batch([DisturbanceProfile("constant", 2.0, 3.0),
+                            DisturbanceProfile("step", 1.0, -1.0, start_s=10.0),
+                            DisturbanceProfile("sinusoid", 4.0, 10.0, period_s=20.0),
+                            DisturbanceProfile()])
+    f = db.force(5.0)
+    assert np.allclose(f, [[2.0, 3.0], [0.0, 0.0], [4.0, 10.0], [0.0, 0.0]]), f
+    assert np.allclose(db.force(10.0)[1], [1.0, -1.0])
+    blk = model.M[[1, 5]][:, [1, 5]]
+    want = np.linalg.norm(np.linalg.solve(blk, [4.0, 10.0]))
+    got = delta_f_norm(np.array([4.0, 10.0]), model.M)
+    assert math.isclose(got, want, rel_tol=1e-12), f"||Delta f|| {got} vs {want}"
+    # regression: the shipped scenario's amplitude is ~6.6e-4, below the paper's bound 0.002 (eq. 22)
+    assert 6.0e-4 < got < 7.0e-4, f"||Delta f|| of (4 N, 10 N m) = {got:.4g}"
