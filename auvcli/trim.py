@@ -32,6 +32,11 @@ RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
 RESIDUAL_TOL = 1e-9
 _UNKNOWNS = ("rudder", "stern_plane", "propeller", "phi", "theta", "v", "w")
 _N_RES = 8
+#: Speed range of the trim, m/s. Below MIN_SPEED the fins have (almost) no authority
+#: (their forces scale with u0^2) and the trim inputs are not unique; above MAX_SPEED the
+#: model is far outside its data (the propeller limit is reached near 1.9 m/s anyway).
+MIN_SPEED = 0.05
+MAX_SPEED = 10.0
 #: The propeller search bound, as a multiple of the actuator limit.
 SEARCH_PROPELLER_FACTOR = 20.0
 
@@ -139,11 +144,14 @@ def _solve(model: Model, speeds: np.ndarray, lo: np.ndarray, hi: np.ndarray, nma
     z0[:, 2] = 0.5 * nmax
     z0 = np.clip(z0, lo, hi)
     sparsity = block_diag([csr_matrix(np.ones((_N_RES, len(_UNKNOWNS))))] * B, format="csr")
-    sol = least_squares(
-        resid, z0.ravel(), bounds=(lo.ravel(), hi.ravel()), method="trf",
-        jac_sparsity=sparsity, x_scale="jac", xtol=1e-15, ftol=1e-15, gtol=1e-15,
-        max_nfev=100,
-    )
+    try:
+        sol = least_squares(
+            resid, z0.ravel(), bounds=(lo.ravel(), hi.ravel()), method="trf",
+            jac_sparsity=sparsity, x_scale="jac", xtol=1e-15, ftol=1e-15, gtol=1e-15,
+            max_nfev=100,
+        )
+    except ValueError as exc:  # e.g. non-finite residuals for absurd parameters
+        raise InfeasibleError(f"trim failed: {exc}") from None
     z = sol.x.reshape(B, len(_UNKNOWNS))
     r = sol.fun.reshape(B, _N_RES)
     return z, np.linalg.norm(r, axis=1)
@@ -177,9 +185,17 @@ def trim(
     sp = np.atleast_1d(np.asarray(speeds, dtype=float))
     if sp.ndim != 1 or sp.size == 0:
         raise UsageError("speeds must be a non-empty 1-D array")
-    if not np.all(np.isfinite(sp)) or np.any(sp <= 0):
-        bad = sp[~(np.isfinite(sp) & (sp > 0))][0]
+    ok = np.isfinite(sp) & (sp > 0)
+    if not ok.all():
+        bad = sp[~ok][0]
         raise UsageError(f"speed {bad} m/s is not allowed: must be a finite number > 0")
+    ok = (sp >= MIN_SPEED) & (sp <= MAX_SPEED)
+    if not ok.all():
+        bad = sp[~ok][0]
+        why = ("the fins have almost no authority there, so the trim is not unique"
+               if bad < MIN_SPEED else "far beyond the propeller limit and the model's data")
+        raise InfeasibleError(f"no trim at {bad:g} m/s: outside the model's trim range "
+                              f"[{MIN_SPEED:g}, {MAX_SPEED:g}] m/s ({why})")
     model = model or compile_model(params)
     B = len(sp)
     fin, nmax = params.fin_limit, params.propeller_limit
