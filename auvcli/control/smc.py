@@ -129,7 +129,7 @@ def validate_poles(poles) -> np.ndarray:
     """Three real poles, exactly one (numerically) at zero, the others < 0, distinct."""
     p = np.asarray(poles, dtype=float).ravel()
     if p.size != 3 or not np.all(np.isfinite(p)):
-        raise UsageError(f"poles: need 3 finite real numbers, got {list(np.atleast_1d(poles))}")
+        raise UsageError(f"poles: need 3 finite real numbers, got {[float(v) for v in np.atleast_1d(p)]}")
     zero = np.abs(p) < 1e-12
     if zero.sum() != 1:
         raise UsageError(f"poles: exactly one pole must be 0 (for the sliding surface), got {p.tolist()}")

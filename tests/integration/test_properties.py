@@ -341,8 +341,7 @@ def check_cli(res, allowed=(0, 2, 3)):
 
 
 speed_text = st.one_of(
-    # |speed| <= 1e6: see test_trim_absurd_speed_is_infeasible for the known failure above that
-    st.floats(min_value=-1e6, max_value=1e6).map(repr),
+    st.floats(allow_nan=True, allow_infinity=True).map(repr),
     st.sampled_from(["nan", "inf", "-inf", "1e400", "-0.0", "0"]),
     st.floats(min_value=0.05, max_value=3.0).map(lambda x: f"{x:.3f}"),
     st.text(alphabet="0123456789.-+eE naifx", max_size=8),
@@ -358,10 +357,9 @@ def test_cli_trim_random_speed(cli, speed):
         assert json.loads(res.stdout)["speed_mps"] == pytest.approx(float(speed)), res.stdout
 
 
-@pytest.mark.xfail(raises=ValueError, strict=True,
-                   reason="known bug (found by test_cli_trim_random_speed): trim's least_squares raises "
-                          "ValueError on non-finite residuals at absurd speeds; should be InfeasibleError (exit 3)")
-@pytest.mark.parametrize("speed", ["4.135490459521236e+39", "4.310099511262698e+152"])
+# Regression (found by test_cli_trim_random_speed): absurd speeds used to crash least_squares
+# with a ValueError traceback; trim now refuses speeds outside [MIN_SPEED, MAX_SPEED] (exit 3).
+@pytest.mark.parametrize("speed", ["4.135490459521236e+39", "4.310099511262698e+152", "0.001", "11"])
 def test_trim_absurd_speed_is_infeasible(cli, speed):
     check_cli(cli("trim", "--speed", speed), allowed=(3,))
 
