@@ -159,7 +159,7 @@ def simulate(
     batch: ScenarioBatch, *, duration: float, dt: float = DEFAULT_DT, plant: str = "nonlinear",
     rudder_saturation: bool = True, actuator_lag: bool = False, trace: bool = False,
     trace_every: int = 1, settling_band: float | np.ndarray = DEFAULT_SETTLING_BAND,
-    reaching_band: float | np.ndarray | None = None, model: Model | None = None,
+    reaching_band: float | np.ndarray | None = None, model: Model | None = None, backend: str = "auto",
 ) -> SimResult:
     """Run B closed-loop scenarios with fixed-step RK4, the controller held over each step.
 
@@ -184,6 +184,10 @@ def simulate(
         |sigma| band of the reaching time (default: each law's phi).
     model : Model, optional
         Compiled model of ``batch.params`` (compiled here when omitted).
+    backend : {"auto", "numpy", "numba"}
+        Plant derivative of the nonlinear plant: NumPy reference, compiled numba kernel, or
+        numba for batches >= ``auvcli.benchmark.backend.AUTO_MIN_BATCH`` when installed (see
+        :func:`auvcli.benchmark.backend.plant_derivative`; same equations, tested equal).
 
     Returns
     -------
@@ -232,20 +236,24 @@ def simulate(
     current = batch.current_ned
     if current is not None and not np.any(current):
         current = None
+    f_cache: list = [None, None]
+
+    def force(t: float) -> np.ndarray:  # the disturbance at t, each stage time evaluated once
+        if f_cache[0] != t:
+            f_cache[0], f_cache[1] = t, dist.force(t)
+        return f_cache[1]
 
     if plant == "nonlinear":
         x = np.array(batch.x0, dtype=float, copy=True)
         iv, ir, ip = 1, 5, 11
         u_stage = np.array(batch.u_trim, dtype=float, copy=True)
-        deriv = model.derivative
+        from auvcli.benchmark.backend import plant_derivative
+
+        rhs = plant_derivative(model, B, backend, Mc if has_dist else None)
 
         def f(xs: np.ndarray, rud: np.ndarray, t: float) -> np.ndarray:
             u_stage[:, 0] = rud
-            out = deriv(xs, u_stage, current)
-            if has_dist:
-                fd = dist.force(t)
-                out[:, :6] += fd[:, 0, None] * Mc[..., :, 0] + fd[:, 1, None] * Mc[..., :, 1]
-            return out
+            return rhs(xs, u_stage, current, force(t) if has_dist else None)
         names = STATE_NAMES
     else:
         x = np.stack([batch.x0[:, 1] - v_trim, batch.x0[:, 5], batch.x0[:, 11]], -1)
@@ -257,7 +265,7 @@ def simulate(
             out = np.matmul(A, xs[:, :, None])[:, :, 0]
             out += bb * (rud - d_trim)[:, None]
             if has_dist:
-                fd = dist.force(t)
+                fd = force(t)
                 out[:, :2] += fd[:, 0, None] * Mlin[..., :, 0] + fd[:, 1, None] * Mlin[..., :, 1]
             return out
         names = ("v", "r", "psi")
@@ -302,7 +310,7 @@ def simulate(
         act = lag if actuator_lag else c
         dfn = None
         if has_dist:
-            fd = dist.force(t)
+            fd = force(t)
             acc = np.einsum("...ij,...j->...i", Mvr_inv, fd) if Mvr_inv.ndim == 3 else fd @ Mvr_inv.T
             dfn = np.sqrt(acc[:, 0] ** 2 + acc[:, 1] ** 2)
         met.update(k, t, ep, sigma, act, saturated, dfn)

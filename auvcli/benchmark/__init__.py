@@ -1,0 +1,1 @@
+"""Batch-engine backends (NumPy reference, compiled numba kernel) and the throughput benchmark."""
