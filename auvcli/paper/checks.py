@@ -280,10 +280,10 @@ def eq6_checks(rep: Reproduction) -> list[Check]:
         i = _speed_index(rep, s)
         k = f"{s:g}"
         tp = rep.trim
-        out.append(_check(f"eq6.rudder.{k}", tp.inputs[i, 0], f"Trim (bounded least squares, residual "
-                          f"{tp.residual_norm[i]:.1e}) of the full 6-DOF model at u0 = {s:g} m/s."))
-        out.append(_check(f"eq6.stern.{k}", tp.inputs[i, 1], "Same trim; the vehicle is neutrally buoyant "
-                          "with x_G = x_B, so no plane angle is needed."))
+        out.append(_check(f"eq6.rudder.{k}", tp.inputs[i, 0], f"Trim of the full 6-DOF model (bounded least "
+                          f"squares, residual norm <= {float(np.max(tp.residual_norm)):.0e})."))
+        out.append(_check(f"eq6.stern.{k}", tp.inputs[i, 1], f"Trim of the full 6-DOF model (bounded least "
+                          f"squares, residual norm <= {float(np.max(tp.residual_norm)):.0e})."))
         rpm = float(tp.propeller_rpm[i])
         out.append(_check(
             f"eq6.rpm.{k}", rpm, f"Surge balance prop = 1 gives n = u0/0.012 rad/s = {rpm:.2f} rpm; the paper "
@@ -346,10 +346,12 @@ def eq8_checks(rep: Reproduction) -> list[Check]:
             tol = EQ8_RTOL * max(abs(r), 1e-12)
             st = verdict(r, val, tol, "analytic")
             out.append(Check(
-                f"eq8.{n}.{s:g}", "(8)", f"bar {n} = {formula} at u0 = {s:g} m/s", None, val, tol, st,
-                f"Paper prints the formula only. Reproduced: eq. 8 on the data file (rho = "
-                f"{rep.params.water_density:g} kg/m^3, L = {rep.params.length:g} m); compared with the full "
-                f"6-DOF model's {how} = {r:.6g}.", unit, "eq8", "analytic", r))
+                f"eq8.{n}.{s:g}", "(8)", f"bar {n} = {formula} at u0 = {s:g} m/s vs the model's {how}", None,
+                val, tol, st,
+                f"Paper prints the formulas only. Reproduced: eq. 8 on the data file (rho = "
+                f"{rep.params.water_density:g} kg/m^3, L = {rep.params.length:g} m); compared with the same "
+                "coefficient in the full 6-DOF model (mass matrix M, central-difference force Jacobian at trim).",
+                unit, "eq8", "analytic", r))
     return out
 
 
