@@ -1,0 +1,56 @@
+"""``auvcli reproduce-paper``: every table and figure of the paper, regenerated and checked (issue 4)."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import typer
+
+from auvcli.cli.app import ConfigOpt, JsonOpt, app, emit_json, get_config
+from auvcli.errors import CheckFailed
+
+OutOpt = typer.Option(Path("reports/paper"), "--out", help="Report folder (replaced as a whole).")
+ForceOpt = typer.Option(False, "--force", help="Replace an output folder that auvcli did not write.")
+
+
+@app.command("reproduce-paper")
+def reproduce_paper_cmd(
+    config: Path = ConfigOpt,
+    out: Path = OutOpt,
+    force: bool = ForceOpt,
+    json_out: bool = JsonOpt,
+) -> None:
+    """Run trim, linearise, design and simulate at 0.75 and 1.5 m/s and write the checked report.
+
+    Exit status 0 when no check fails, 1 when any does (the report is written either way).
+    """
+    from auvcli.report.paper_report import compute, write
+
+    t0 = time.perf_counter()
+    cfg = get_config(config)
+    report = compute(cfg)
+    cmd = " ".join(["auvcli", "reproduce-paper", *(["--config", str(config)] if config else []),
+                    "--out", str(out), *(["--force"] if force else [])])
+    files = write(report, cfg, out, force=force, command=cmd)
+    wall = time.perf_counter() - t0
+    n = report.counts
+    failed = [c for c in report.checks if c.status == "fail"]
+    if json_out:
+        emit_json({"out": str(out), "n_checks": len(report.checks), "counts": n, "ok": report.ok,
+                   "failed": [c.id for c in failed],
+                   "inconsistencies": [c.id for c in report.checks if c.status == "published-inconsistency"],
+                   "findings": [{"id": f.id, "equation": f.equation, "verdict": f.verdict, "summary": f.summary}
+                                for f in report.findings],
+                   "files": files})
+    else:
+        typer.echo(f"wrote {out}/index.html and {len(files) - 1} more files")
+        typer.echo(f"{len(report.checks)} checks: {n['pass']} pass, {n['published-inconsistency']} "
+                   f"published-inconsistency, {n['fail']} fail")
+        for f in report.findings:
+            if f.verdict == "published-inconsistency":
+                typer.echo(f"  inconsistency eq. {f.equation}: {f.summary}")
+        typer.echo(f"wall time {wall:.2f} s")
+    if failed:
+        raise CheckFailed(f"{len(failed)} check(s) failed: " + ", ".join(c.id for c in failed)
+                          + f" (report written to {out})")

@@ -1,0 +1,343 @@
+"""``reproduce-paper``: trim -> linearise -> design -> simulate at the paper's two operating points.
+
+:func:`compute` runs the pipeline and the checks (no files); :func:`write` puts the report
+in a folder through :class:`auvcli.output.OutputDir` (all or nothing):
+
+==========================  ================================================================
+``index.html``              tables, figures, scenario, inconsistency findings, provenance
+``checks.json``             one entry per checked number (list)
+``findings.json``           the published-inconsistency analysis with its numbers
+``summary.json``            counts, timings, chattering table, file list
+``provenance.json``         config, package versions, git revision, date
+``tables/*.csv``            one table per equation (``eq10.csv`` ...), ``checks.csv``,
+                            ``chattering.csv``
+``fig3.png`` ...            Fig. 3, Fig. 4, Fig. 5, the chattering comparison
+``logs/*.mcap``             the four closed-loop runs behind Figs. 4-5
+==========================  ================================================================
+
+The checks use the paper's design inputs (poles, eta, phi; :mod:`auvcli.paper.checks`); the
+simulated laws come from the config's ``[design]`` section through the design stage (for
+``configs/paper.toml`` they are the same), the manoeuvre from ``[simulation]``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from pathlib import Path
+
+import pandas as pd
+
+from auvcli.paper import published as P
+from auvcli.paper.checks import TABLES, Check, Reproduction, counts, paper_checks, reproduce, to_frame
+from auvcli.paper.consistency import Finding, findings
+
+#: The runs behind Figs. 4 and 5: (figure, speed m/s, switching).
+PAPER_RUNS: tuple[tuple[str, float, str], ...] = (
+    ("fig4", 0.75, "sign"), ("fig4", 0.75, "tanh"), ("fig5", 1.5, "sign"), ("fig5", 1.5, "tanh"))
+
+
+@dataclasses.dataclass(frozen=True)
+class PaperReport:
+    """Everything ``reproduce-paper`` computes (nothing written yet).
+
+    Attributes
+    ----------
+    reproduction : Reproduction
+        Trim, linear models and laws with the paper's design inputs.
+    checks : list of Check
+    findings : list of Finding
+    design : object
+        The design stage's result for the simulated laws (``DesignResult``).
+    sim : SimResult
+        The four closed-loop runs of :data:`PAPER_RUNS`, with traces.
+    chattering : DataFrame
+        Sign vs tanh per speed (see :func:`chattering_table`).
+    timings : dict
+        Wall time per stage, s.
+    """
+
+    reproduction: Reproduction
+    checks: list[Check]
+    findings: list[Finding]
+    design: object
+    sim: object
+    chattering: pd.DataFrame
+    timings: dict
+
+    @property
+    def counts(self) -> dict[str, int]:
+        """Checks per status."""
+        return counts(self.checks)
+
+    @property
+    def ok(self) -> bool:
+        """No check failed."""
+        return self.counts["fail"] == 0
+
+
+# --------------------------------------------------------------------------------------
+# simulation
+
+
+def simulate_paper_runs(cfg, design, params):
+    """The closed-loop runs of :data:`PAPER_RUNS` with the config's ``[simulation]`` scenario.
+
+    Parameters
+    ----------
+    cfg : Config
+    design : DesignResult
+        Laws at the paper's speeds (row order ``P.PAPER_SPEEDS``).
+    params : VehicleParams
+
+    Returns
+    -------
+    SimResult
+        Four runs with traces, labelled e.g. ``"u0=0.75 sign"``.
+    """
+    from auvcli.simulate.engine import simulate
+    from auvcli.simulate.pipeline import build_batch
+    from auvcli.vehicle.dynamics import compile_model
+
+    sim = cfg.section("simulation")
+    speeds = [float(s) for s in design.speed]
+    index = [speeds.index(s) for _, s, _ in PAPER_RUNS]
+    switching = [sw for _, _, sw in PAPER_RUNS]
+    batch = build_batch(params, design.trim, design.law, switching, index=index, course=sim.course,
+                        disturbance=sim.disturbance, current_ned=sim.current_ned,
+                        initial_heading=sim.initial_heading)
+    from auvcli.benchmark.backend import numba_available, numba_threads
+
+    # The compiled kernel, single-threaded: ~30x faster than the NumPy derivative for these 4 runs
+    # (the engine's "auto" keeps NumPy below 64 runs); same equations, tested equal by the simulate tests.
+    backend = "numba" if numba_available() else "numpy"
+    with numba_threads(1 if backend == "numba" else None):
+        return simulate(batch, duration=sim.duration, dt=sim.dt, plant="nonlinear",
+                        rudder_saturation=sim.rudder_saturation, actuator_lag=sim.actuator_lag, trace=True,
+                        trace_every=sim.log_every, settling_band=sim.settling_band,
+                        reaching_band=sim.reaching_band, model=compile_model(params), backend=backend)
+
+
+def chattering_table(sim, design) -> pd.DataFrame:
+    """Sign vs tanh at each speed: rudder total variation, rate reversals, control energy, tracking.
+
+    Returns
+    -------
+    DataFrame
+        One row per speed with the sign and tanh values and their ratios (sign / tanh).
+    """
+    rows = []
+    speeds = [float(s) for s in design.speed]
+    m = sim.metrics
+    for s in sorted(set(speeds)):
+        runs = {sw: i for i, (_, sp, sw) in enumerate(PAPER_RUNS) if sp == s}
+        row = {"speed_mps": s}
+        for sw, i in runs.items():
+            row[f"tv_{sw}_rad"] = float(m["rudder_total_variation_rad"][i])
+            row[f"reversals_{sw}"] = int(m["rudder_reversals"][i])
+            row[f"energy_{sw}_rad2s"] = float(m["control_energy"][i])
+            row[f"settling_{sw}_s"] = float(m["settling_time_s"][i])
+            row[f"overshoot_{sw}_deg"] = float(m["overshoot_deg"][i])
+            row[f"final_error_{sw}_deg"] = float(m["heading_error_final_deg"][i])
+            row[f"saturation_{sw}"] = float(m["saturation_fraction"][i])
+        row["tv_ratio"] = row["tv_sign_rad"] / row["tv_tanh_rad"] if row["tv_tanh_rad"] > 0 else float("inf")
+        row["energy_ratio"] = row["energy_sign_rad2s"] / row["energy_tanh_rad2s"]
+        row["energy_excess_pct"] = 100.0 * (row["energy_ratio"] - 1.0)
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def chattering_verdict(ch: pd.DataFrame) -> list[str]:
+    """Sentences testing the paper's conclusion ('sign consumes a lot of control energy') with numbers."""
+    out = []
+    for _, r in ch.iterrows():
+        out.append(
+            f"u0 = {r.speed_mps:g} m/s: rudder total variation sign {r.tv_sign_rad:.3g} rad vs tanh "
+            f"{r.tv_tanh_rad:.3g} rad ({r.tv_ratio:.0f}x), rate reversals {int(r.reversals_sign)} vs "
+            f"{int(r.reversals_tanh)}; control energy integral(delta^2) {r.energy_sign_rad2s:.4g} vs "
+            f"{r.energy_tanh_rad2s:.4g} rad^2 s ({r.energy_ratio:.1f}x).")
+    tv_all = bool((ch.tv_ratio > 10).all())
+    e_all = bool((ch.energy_excess_pct > 10).all())
+    out.append(
+        ("Chattering: confirmed at both speeds, tanh removes it (total variation down "
+         f"{ch.tv_ratio.min():.0f}-{ch.tv_ratio.max():.0f}x). " if tv_all else
+         "Chattering: not confirmed at every speed. ")
+        + ("Energy: sign costs markedly more control energy (> 10 %) at both speeds."
+           if e_all else
+           f"Energy: the excess of sign over tanh is {ch.energy_excess_pct.min():+.1f} to "
+           f"{ch.energy_excess_pct.max():+.1f} %, so 'consumes a lot of control energy' is not borne out "
+           "in this scenario: the course change itself dominates the energy; the damage argument "
+           "(rudder activity) is."))
+    return out
+
+
+# --------------------------------------------------------------------------------------
+
+
+def compute(cfg, *, simulate: bool = True) -> PaperReport:
+    """Run the pipeline and the checks for the paper's two operating points.
+
+    Parameters
+    ----------
+    cfg : Config
+        Scenario config (``configs/paper.toml`` by default).
+    simulate : bool
+        Also run the four closed-loop simulations (Figs. 4-5).
+
+    Returns
+    -------
+    PaperReport
+    """
+    from auvcli.control.design_stage import design_from_config
+
+    t = {}
+    t0 = time.perf_counter()
+    params = cfg.vehicle.load()
+    rep = reproduce(params)
+    checks = paper_checks(rep)
+    t["checks_s"] = time.perf_counter() - t0
+    t1 = time.perf_counter()
+    fs = findings(rep)
+    t["findings_s"] = time.perf_counter() - t1
+    t1 = time.perf_counter()
+    design = design_from_config(cfg, speeds=list(P.PAPER_SPEEDS))
+    t["design_s"] = time.perf_counter() - t1
+    sim, ch = None, pd.DataFrame()
+    if simulate:
+        t1 = time.perf_counter()
+        sim = simulate_paper_runs(cfg, design, params)
+        ch = chattering_table(sim, design)
+        t["simulate_s"] = time.perf_counter() - t1
+    return PaperReport(rep, checks, fs, design, sim, ch, t)
+
+
+def equation_tables(checks: list[Check]) -> dict[str, pd.DataFrame]:
+    """The checks grouped into one table per equation (key from :data:`TABLES`), report order."""
+    df = to_frame(checks)
+    tabs = {}
+    tkey = [c.table for c in checks]
+    df["table"] = tkey
+    for key in TABLES:
+        sub = df[df.table == key].drop(columns=["table"])
+        if len(sub):
+            tabs[key] = sub.reset_index(drop=True)
+    return tabs
+
+
+def _save_figures(report: PaperReport, od) -> None:
+    from auvcli.report import figures as F
+
+    for name, fig in F.paper_figures(report).items():
+        od.save_figure(f"{name}.png", fig, dpi=F.DPI)
+        F.close(fig)
+
+
+class _FigureJob:
+    """The figures rendered in a forked child while the parent writes the logs.
+
+    The two cores of the target machine are used this way (figures and MCAP logs take about
+    the same time). Where ``fork`` is unavailable the figures are drawn in :meth:`wait`,
+    serially. :meth:`wait` raises ``RuntimeError`` when the child failed (the output folder
+    is then abandoned by :class:`~auvcli.output.OutputDir`); :meth:`cancel` stops it.
+    """
+
+    def __init__(self, report: PaperReport, od) -> None:
+        import multiprocessing as mp
+
+        self.report, self.od, self.proc = report, od, None
+        if "fork" in mp.get_all_start_methods():
+            self.proc = mp.get_context("fork").Process(target=_save_figures, args=(report, od),
+                                                       name="auvcli-figures", daemon=True)
+            self.proc.start()
+
+    def wait(self) -> None:
+        if self.proc is None:  # pragma: no cover - non-POSIX
+            _save_figures(self.report, self.od)
+            return
+        self.proc.join()
+        if self.proc.exitcode != 0:
+            raise RuntimeError(f"rendering the figures failed (child exit status {self.proc.exitcode})")
+
+    def cancel(self) -> None:
+        if self.proc is not None and self.proc.is_alive():
+            self.proc.terminate()
+            self.proc.join()
+
+
+def figure_names(report: PaperReport) -> list[str]:
+    """Stems of the figures :func:`auvcli.report.figures.paper_figures` draws for ``report``."""
+    return ["fig3", *(["fig4", "fig5"] if report.sim is not None else []),
+            *(["chattering"] if len(report.chattering) else [])]
+
+
+def _write_files(report, cfg, od, prov, figs, written, resolved, job) -> None:
+    def put(rel, fn, *a, **k):
+        fn(rel, *a, **k)
+        written.append(str(rel))
+
+    tabs = equation_tables(report.checks)
+    put("checks.json", od.write_json, [c.record() for c in report.checks])
+    put("findings.json", od.write_json, [f.record() for f in report.findings])
+    put("tables/checks.csv", od.write_csv, to_frame(report.checks))
+    for key, df in tabs.items():
+        put(f"tables/{key}.csv", od.write_csv, df)
+    if len(report.chattering):
+        put("tables/chattering.csv", od.write_csv, report.chattering)
+    put("provenance.json", od.write_json, prov)
+    logs: list[str] = []
+    if report.sim is not None:
+        from auvcli.logs.mcap_log import write_run
+
+        for i, (fig, s, sw) in enumerate(PAPER_RUNS):
+            rel = f"logs/{fig}_u{s:g}_{sw}.mcap"
+            write_run(od.file(rel), report.sim, i, metadata={"config": resolved})
+            written.append(rel)
+            logs.append(rel)
+    from auvcli.report.html import render_index
+
+    put("index.html", od.write_text, render_index(report, cfg, prov, tabs, figs, logs))
+    summary = {"counts": report.counts, "n_checks": len(report.checks), "ok": report.ok,
+               "inconsistencies": [c.id for c in report.checks if c.status == "published-inconsistency"],
+               "failed": [c.id for c in report.checks if c.status == "fail"],
+               "files": sorted([*written, "summary.json"]),
+               "chattering": report.chattering.to_dict(orient="records")}
+    put("summary.json", od.write_json, summary)
+    if job is not None:
+        job.wait()  # the figures must be complete before the folder is swapped in
+
+
+def write(report: PaperReport, cfg, out: str | Path, *, force: bool = False, command: str | None = None,
+          figures: bool = True) -> list[str]:
+    """Write the report folder (atomically) and return the relative paths written.
+
+    Parameters
+    ----------
+    report : PaperReport
+    cfg : Config
+    out : path
+        Output folder (replaced as a whole; see :class:`auvcli.output.OutputDir`).
+    force : bool
+        Replace a folder auvcli did not write.
+    command : str, optional
+        Command line for the marker and provenance.
+    figures : bool
+        Render the PNG figures (and embed them in index.html).
+    """
+    from auvcli.output import OutputDir
+    from auvcli.provenance import provenance, resolved_config
+
+    t0 = time.perf_counter()
+    written: list[str] = []
+    prov = provenance(cfg, command=command)
+    with OutputDir(out, force=force, command=command or "reproduce-paper") as od:
+        figs = {n: f"{n}.png" for n in figure_names(report)} if figures else {}
+        job = _FigureJob(report, od) if figures else None
+        try:
+            written += list(figs.values())
+            _write_files(report, cfg, od, prov, figs, written, resolved_config(cfg), job)
+        except BaseException:
+            if job is not None:
+                job.cancel()
+            raise
+        report.timings["write_s"] = time.perf_counter() - t0
+    return sorted(written)

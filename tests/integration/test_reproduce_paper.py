@@ -1,0 +1,97 @@
+"""`auvcli reproduce-paper` and `auvcli check` end to end (in-process CLI; one full report run).
+
+Expected values: *published* (issue 4: >= 20 checks, no fail on the real model, exit 0) and
+*regression* (the file list of the report; the JSON schema of checks.json).
+"""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from auvcli.paper import published
+
+REQUIRED = ("index.html", "checks.json", "findings.json", "summary.json", "provenance.json", "fig3.png",
+            "fig4.png", "fig5.png", "chattering.png", "tables/checks.csv", "tables/eq6.csv", "tables/eq8.csv",
+            "tables/eq9.csv", "tables/eq10.csv", "tables/eq23.csv", "tables/eq24.csv", "tables/eq25.csv",
+            "tables/eq22.csv", "tables/eq28.csv", "tables/eq29.csv", "tables/chattering.csv",
+            "logs/fig4_u0.75_sign.mcap", "logs/fig4_u0.75_tanh.mcap", "logs/fig5_u1.5_sign.mcap",
+            "logs/fig5_u1.5_tanh.mcap")
+
+
+@pytest.fixture(scope="module")
+def report_dir(tmp_path_factory):
+    from tests.conftest import run_cli
+
+    out = tmp_path_factory.mktemp("rp") / "paper"
+    res = run_cli("reproduce-paper", "--out", str(out), "--json")
+    return out, res
+
+
+def test_reproduce_paper_writes_the_report_and_exits_0(report_dir):
+    out, res = report_dir
+    assert res.code == 0, f"exit {res.code}: {res.stderr}"
+    missing = [f for f in REQUIRED if not (out / f).is_file() or (out / f).stat().st_size == 0]
+    assert not missing, f"missing or empty report files: {missing}"
+    summary = json.loads(res.stdout)
+    assert summary["ok"] and summary["counts"]["fail"] == 0, summary
+
+
+def test_checks_json_entries(report_dir):
+    """Issue 4: >= 20 entries, each with the required keys and a valid status; none fails."""
+    out, _ = report_dir
+    checks = json.loads((out / "checks.json").read_text())
+    assert isinstance(checks, list) and len(checks) >= 20, len(checks)
+    for c in checks:
+        for k in ("id", "equation", "quantity", "published", "reproduced", "tolerance", "status"):
+            assert k in c, f"{c.get('id')}: no {k!r}"
+        assert c["status"] in ("pass", "fail", "published-inconsistency"), c
+        assert c["equation"].startswith("(") and c["equation"].endswith(")"), c["equation"]
+    assert not [c["id"] for c in checks if c["status"] == "fail"]
+    ids = {c["id"] for c in checks}
+    assert set(published.ids("eq")) <= ids, sorted(set(published.ids("eq")) - ids)
+
+
+def test_index_html_has_tables_findings_figures_provenance(report_dir):
+    out, _ = report_dir
+    html = (out / "index.html").read_text()
+    for needle in ("(24)", "(25)", "(28)", "published-inconsistency", "fig4.png", "fig5.png", "fig3.png",
+                   "Assumed scenario", "git revision", "numpy", "F24", "F5"):
+        assert needle in html, f"index.html lacks {needle!r}"
+    assert "<link" not in html and "<script" not in html, "index.html must be self-contained (inline CSS only)"
+
+
+def test_mcap_logs_read_back(report_dir):
+    from auvcli.logs.mcap_log import read_run
+
+    out, _ = report_dir
+    run = read_run(out / "logs" / "fig4_u0.75_tanh.mcap")
+    assert len(run["/control"]) > 100 and "rudder_actual" in run["/control"].columns
+
+
+def test_check_json(cli):
+    """`auvcli check --json`: the same checks, no files; >= 20, no fail (issue 4)."""
+    res = cli("check", "--json")
+    assert res.code == 0, res.stderr
+    d = json.loads(res.stdout)
+    assert d["n_checks"] >= 20 and d["counts"]["fail"] == 0
+
+
+def test_check_text_table(cli):
+    res = cli("check")
+    assert res.code == 0, res.stderr
+    assert "eq24.Ac.v.v" in res.stdout and "INCONSISTENT" in res.stdout and "0 fail" in res.stdout
+
+
+def test_check_exits_1_on_a_failing_model(cli, tmp_path):
+    """Sea water (rho = 1025) moves eqs. 10/28 out of tolerance: check exits 1 with a one-line error."""
+    from auvcli.resources import configs_dir
+
+    veh = configs_dir() / "vehicles" / "nps_auv_ii.toml"
+    cfg = tmp_path / "sea.toml"
+    cfg.write_text(f'[vehicle]\nfile = "{veh}"\nwater_density_kg_m3 = 1025.0\n')
+    res = cli("check", "--config", str(cfg))
+    assert res.code == 1, (res.code, res.stderr[-300:])
+    assert "FAIL" in res.stdout
+    assert res.stderr.count("\n") == 1 and "check(s) failed" in res.stderr, res.stderr
