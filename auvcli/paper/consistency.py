@@ -27,6 +27,8 @@ from auvcli.trim import trim
 from auvcli.vehicle import kinematics
 
 VERDICTS = ("published-inconsistency", "holds-approximately", "holds")
+#: Relative agreement below which our model "reproduces" a printed gain (the eq. 28/29 tolerance).
+MODEL_MATCH_RTOL = 0.01
 #: Derivatives that couple sway/yaw with roll through the added-mass matrix.
 ROLL_COUPLING_DERIVATIVES = ("Ypdot", "Kvdot", "Krdot", "Npdot")
 
@@ -315,12 +317,14 @@ def finding_eq25(rep: Reproduction) -> Finding:
         f"{d25_p:.1e}): (25) is consistent with (24).",
         f"Left null vector of A - bK from (10) and (23): {_v(s_c)}; (25) differs by up to {d25_c:.4f}.",
         "Residuals max |S^T A_c|: " + "; ".join(f"{k}: {v:.1e}" for k, v in res.items()) + ".",
-        f"The S inside (28) is {_v(S28)}, not (25): it matches our full-model S {_v(s_ours)} (max diff {d28_ours:.4f}) "
-        f"and the null vector of A - bK from (10), (23) to {d28_c:.4f}.",
+        f"The S inside (28) is {_v(S28)}, not (25); our full-model S is {_v(s_ours)} (max diff {d28_ours:.4f}"
+        + (", a match" if d28_ours < 0.005 else "") + f") and the null vector of A - bK from (10), (23) is within "
+        f"{d28_c:.4f}.",
     )
     return Finding("F25", "(25)", "S is the left null vector of A_c", "published-inconsistency",
                    "The printed S is the null vector of the (wrong) printed A_c, so it is wrong for (10), (23); the "
-                   "control law (28) silently uses a different, correct S.", ev, nums)
+                   f"control law (28) silently uses a different S, within {d28_c:.4f} of the one that follows from "
+                   "(10), (23).", ev, nums)
 
 
 def finding_eq22(rep: Reproduction) -> Finding:
@@ -363,6 +367,7 @@ def finding_eq28(rep: Reproduction) -> Finding:
     K29 = P.vector("eq29.K")
     d29 = np.abs(K29[:2] - rep.law.K[j, :2]) / np.abs(K29[:2])
     rho = rep.params.water_density
+    match = bool(max(dours.max(), d29.max()) < MODEL_MATCH_RTOL)
     nums = {"K28": K28, "K23": K23, "K_from_printed_10": K10, "K_full_model": Kours, "rel_diff_28_vs_23": d23,
             "rel_diff_28_vs_full_model": dours, "gain28": g28, "gain_from_S25_b10": g_25,
             "gain_from_S28_b10": g_28s, "gain_full_model": g_ours, "eig_A10_minus_bK28": ev28,
@@ -373,15 +378,17 @@ def finding_eq28(rep: Reproduction) -> Finding:
         "4-decimal print precision.",
         f"Applied to the printed (10), K(28) puts the poles at {_cset(ev28)} instead of "
         f"{_set(sorted(P.PAPER_POLES, reverse=True), 2)}.",
-        f"What holds: our full 6-DOF linmod at rho = {rho:g} kg/m^3 gives K = {_v(Kours)}, within {dours[0]:.2%} and "
-        f"{dours[1]:.2%} of (28); at 1.5 m/s within {d29[0]:.2%} and {d29[1]:.2%} of (29). So (28) was designed "
-        "from a model other than the printed (10), consistent with an unrounded linmod of the same vehicle.",
+        f"Our full 6-DOF linmod at rho = {rho:g} kg/m^3 gives K = {_v(Kours)}, {dours[0]:.2%} and "
+        f"{dours[1]:.2%} from (28); at 1.5 m/s {d29[0]:.2%} and {d29[1]:.2%} from (29). "
+        + ("What holds: (28) was designed from a model other than the printed (10), consistent with an unrounded "
+           "linmod of the same vehicle." if match else
+           "With this vehicle data our model does not reproduce (28) either (see the eq. 28 checks)."),
         f"Switching gain: (28) prints {g28:.4f}; -eta/(S^T b) with S of (25) and b of (10) is {g_25:.4f}, with the S "
         f"inside (28) {g_28s:.4f}, our full model {g_ours:.4f}.",
     )
     return Finding("F28", "(28), (23)", "(28) is designed from (10) via (23)-(25)", "published-inconsistency",
-                   f"K in (28) differs from (23) by {d23.max():.2%} and S and the gain do not follow from (25); (28) "
-                   f"matches our full model to {dours.max():.2%} instead.", ev, nums)
+                   f"K in (28) differs from (23) by {d23.max():.2%} and S and the gain do not follow from (25)"
+                   + (f"; (28) matches our full model to {dours.max():.2%} instead." if match else "."), ev, nums)
 
 
 def findings(rep: Reproduction) -> list[Finding]:
