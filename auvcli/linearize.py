@@ -17,10 +17,13 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
-import control
 import numpy as np
 import pandas as pd
+
+if TYPE_CHECKING:
+    import control
 
 from auvcli.trim import TrimPoint
 from auvcli.vehicle.dynamics import INPUT_NAMES, STATE_NAMES, Model, compile_model
@@ -77,6 +80,8 @@ class LinearModel:
 
     def to_ss(self, i: int = 0) -> control.StateSpace:
         """Model ``i`` as a python-control state-space object with named signals."""
+        import control  # lazy: importing python-control costs ~1 s (scipy.signal)
+
         n = len(self.states)
         return control.ss(self.A[i], self.B[i], np.eye(n), np.zeros((n, len(self.inputs))),
                           states=list(self.states), inputs=list(self.inputs),

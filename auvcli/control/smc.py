@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import dataclasses
 
-import control
 import numpy as np
 import scipy.linalg
 
@@ -189,6 +188,8 @@ def design(
     sp = np.full(N, np.nan) if speed is None else np.broadcast_to(np.asarray(speed, float), (N,)).copy()
     K = np.empty((N, 3))
     S = np.empty((N, 3))
+    import control  # lazy: importing python-control costs ~1 s (scipy.signal)
+
     for i in range(N):  # one small pole placement per operating point (not a hot path)
         try:
             K[i] = np.asarray(control.acker(A[i], b[i][:, None], p), dtype=float).ravel() + 0.0
