@@ -7,7 +7,17 @@ import sys
 import typer
 
 # Command modules register themselves on ``app`` when imported.
-from auvcli.cli import cmd_check, cmd_design, cmd_linearize, cmd_reproduce, cmd_simulate, cmd_sweep, cmd_trim  # noqa: E402,F401,E501
+from auvcli.cli import (  # noqa: E402,F401,E501
+    cmd_bench,
+    cmd_check,
+    cmd_design,
+    cmd_linearize,
+    cmd_montecarlo,
+    cmd_reproduce,
+    cmd_simulate,
+    cmd_sweep,
+    cmd_trim,
+)
 from auvcli.cli.app import app
 from auvcli.errors import AuvcliError
 

@@ -10,7 +10,7 @@ Layout (every key optional; SI unless the unit is in the name)::
     distribution = "uniform"           # uniform: +-spread; normal: spread = 1 sigma
     heading_tolerance_deg = 0.5        # success: |final heading error| below this ...
     max_saturation_fraction = 0.2      # ... and rudder saturated for less than this share
-    baseline_integrator_gain = 0.02    # heading integrator of the linear -Kx baseline, rad/(rad s)
+    baseline_heading_poles = [-0.05, -0.06]  # linear baseline -K x - k_i int(e_psi): its two extra poles, 1/s
     current_speed_max_mps = 0.1        # ocean current: uniform speed in [0, max], random direction
     initial_heading_error_deg = 5.0    # uniform in [-x, +x] on top of the course command
 
@@ -48,7 +48,7 @@ class MonteCarloSection:
     distribution: str = "uniform"
     heading_tolerance: float = math.radians(0.5)
     max_saturation_fraction: float = 0.2
-    baseline_integrator_gain: float = 0.02
+    baseline_heading_poles: tuple[float, float] = (-0.05, -0.06)
     current_speed_max: float = 0.1
     initial_heading_error: float = math.radians(5.0)
     spread: tuple[tuple[str, float], ...] = tuple(
@@ -57,6 +57,13 @@ class MonteCarloSection:
     def spread_of(self, group: str) -> float:
         """Relative spread of a parameter group."""
         return dict(self.spread)[group]
+
+
+def _heading_poles(t: Table, default: tuple[float, float]) -> tuple[float, float]:
+    p = t.numbers("baseline_heading_poles", list(default), length=2, ge=-10.0, lt=0.0)
+    if p[0] == p[1]:
+        raise t.error("baseline_heading_poles", f"value {list(p)} not allowed: the two poles must differ")
+    return (float(p[0]), float(p[1]))
 
 
 @register_section("montecarlo")
@@ -75,8 +82,7 @@ def read_montecarlo(t: Table, base: Path) -> MonteCarloSection:
         heading_tolerance=math.radians(t.number("heading_tolerance_deg", 0.5, gt=0.0, le=90.0)),
         max_saturation_fraction=t.number("max_saturation_fraction", d.max_saturation_fraction,
                                          ge=0.0, le=1.0),
-        baseline_integrator_gain=t.number("baseline_integrator_gain", d.baseline_integrator_gain,
-                                          ge=0.0, le=10.0),
+        baseline_heading_poles=_heading_poles(t, d.baseline_heading_poles),
         current_speed_max=t.number("current_speed_max_mps", d.current_speed_max, ge=0.0, le=5.0),
         initial_heading_error=math.radians(t.number("initial_heading_error_deg", 5.0, ge=0.0,
                                                     le=180.0)),

@@ -1,0 +1,223 @@
+"""Closed-loop throughput of the batch engine (vehicle-steps per second) against a per-vehicle loop.
+
+Workload: the config's nominal sliding-mode design (``[design]``, at the ``[montecarlo]`` speed)
+flying the ``[simulation]`` manoeuvre (course step, disturbance, rudder saturation) on the full
+6-DOF model with RK4, for B random vehicles of the Monte Carlo draw (batched parameters, each
+with its own ocean current): exactly the work of ``auvcli montecarlo``. A vehicle-step is one
+RK4 step (4 derivative evaluations, controller, metrics) of one vehicle.
+
+Measured in the same process:
+
+- the engine at each batch size B with the ``numpy`` reference derivative and the ``numba``
+  kernel (``threads`` kernel threads), best of ``repeat`` runs of ``steps`` steps, after a
+  warm-up run (numba compile time excluded);
+- the baseline: a plain per-vehicle Python loop, i.e. the engine called once per vehicle
+  (B = 1) with the NumPy model, over ``loop_vehicles`` vehicles and the same steps.
+
+No timing is asserted anywhere (tests check correctness; this module only reports).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import platform
+import time
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from auvcli.benchmark.backend import numba_available, numba_threads
+from auvcli.errors import UsageError
+
+DEFAULT_BATCHES = (1, 16, 256, 1024, 4096, 16384)
+DEFAULT_STEPS = 40
+TARGET_STEPS_PER_S = 1e6
+TARGET_RATIO = 1000.0
+
+
+def machine() -> dict:
+    """The machine the numbers were measured on."""
+    cpu = None
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    try:
+        load = [round(x, 2) for x in os.getloadavg()]
+    except OSError:  # pragma: no cover
+        load = None
+    out = {"nproc": os.cpu_count(), "cpu": cpu or platform.processor() or None, "load_average": load,
+           "python": platform.python_version(), "numpy": np.__version__, "numba": None}
+    if numba_available():
+        import numba
+
+        out["numba"] = numba.__version__
+    return out
+
+
+@dataclasses.dataclass(frozen=True)
+class Workload:
+    """Everything needed to build a batch of B Monte Carlo runs."""
+
+    cfg: object
+    design: object
+    samples: object
+    manoeuvre: object
+
+    def batch(self, B: int):
+        """Scenario batch of the first B samples (samples repeat when B exceeds the draw)."""
+        from auvcli.simulate.pipeline import build_batch
+
+        idx = np.arange(B) % len(self.samples)
+        m = self.manoeuvre
+        return build_batch(self.samples.params.select(idx), self.design.trim, self.design.law, "tanh",
+                           index=np.zeros(B, int), course=m.course, disturbance=m.disturbance,
+                           current_ned=self.samples.current_ned[idx], initial_heading=m.initial_heading,
+                           labels=[f"vehicle {i}" for i in idx])
+
+
+def workload(cfg, max_batch: int, seed: int = 1) -> Workload:
+    """The benchmark workload from a config (nominal design, ``max_batch`` random vehicles)."""
+    from auvcli.control.design_stage import design_at_speeds
+    from auvcli.montecarlo.sampling import draw
+
+    mc = cfg.section("montecarlo")
+    params = cfg.vehicle.load()
+    des = design_at_speeds(params, [mc.speed], cfg.section("design"))
+    samples = draw(params, mc, n=max_batch, seed=seed)
+    return Workload(cfg, des, samples, cfg.section("simulation"))
+
+
+def _time_run(batch, steps: int, dt: float, backend: str, model, repeat: int) -> float:
+    from auvcli.simulate import simulate
+
+    best = float("inf")
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        simulate(batch, duration=steps * dt, dt=dt, backend=backend, model=model)
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def run_bench(
+    cfg, *, batches: Sequence[int] = DEFAULT_BATCHES, steps: int = DEFAULT_STEPS, repeat: int = 2,
+    loop_vehicles: int = 4, threads: int | None = 1, backends: Sequence[str] | None = None,
+    on_progress: Callable[[str], None] | None = None,
+) -> dict:
+    """Measure the throughput; return a JSON-ready dict.
+
+    Parameters
+    ----------
+    cfg : Config
+    batches : sequence of int
+        Batch sizes B (each >= 1).
+    steps : int
+        RK4 steps per timed run.
+    repeat : int
+        Timed runs per (B, backend); the best counts.
+    loop_vehicles : int
+        Vehicles of the per-vehicle loop baseline.
+    threads : int or None
+        numba kernel threads.
+    backends : sequence of str, optional
+        Default: numpy, and numba when installed.
+    on_progress : callable, optional
+        Called with a short description before each measurement.
+    """
+    from auvcli.vehicle.dynamics import compile_model
+
+    bs = sorted({int(b) for b in batches})
+    if not bs or bs[0] < 1 or bs[-1] > 1_000_000:
+        raise UsageError(f"--batches: value {list(batches)} not allowed: batch sizes must be 1 .. 1000000")
+    if steps < 1:
+        raise UsageError(f"--steps: value {steps} not allowed: must be >= 1")
+    names = list(backends) if backends is not None else ["numpy"] + (["numba"] if numba_available() else [])
+    say = on_progress or (lambda s: None)
+    wl = workload(cfg, max(bs[-1], loop_vehicles))
+    dt = float(wl.manoeuvre.dt)
+    rows = []
+    with numba_threads(threads) as nthreads:
+        # per-vehicle loop baseline: the engine at B = 1 with the NumPy model, vehicle after vehicle
+        say("per-vehicle loop")
+        loop_batches = []
+        b = wl.batch(loop_vehicles)
+        for i in range(loop_vehicles):
+            sel = [i]
+            one = dataclasses.replace(
+                b, params=b.params.select(sel), speed=b.speed[sel], x0=b.x0[sel], trim_state=b.trim_state[sel],
+                u_trim=b.u_trim[sel], controller=_rows(b.controller, sel), course=_rows(b.course, sel),
+                disturbance=_rows(b.disturbance, sel),
+                current_ned=None if b.current_ned is None else b.current_ned[sel], labels=(b.labels[i],))
+            loop_batches.append((one, compile_model(one.params)))
+        _time_run(loop_batches[0][0], 2, dt, "numpy", loop_batches[0][1], 1)
+        t_loop = 0.0
+        for one, m in loop_batches:
+            t_loop += _time_run(one, steps, dt, "numpy", m, 1)
+        loop_rate = loop_vehicles * steps / t_loop
+        for B in bs:
+            batch = wl.batch(B)
+            model = compile_model(batch.params)
+            row = {"batch": B}
+            for name in names:
+                say(f"B = {B}, {name}")
+                _time_run(batch, 2, dt, name, model, 1)  # warm-up (numba compile, caches)
+                t = _time_run(batch, steps, dt, name, model, repeat)
+                row[f"{name}_steps_per_s"] = B * steps / t
+                row[f"{name}_s_per_step"] = t / steps
+            rows.append(row)
+    best = max(((r[f"{n}_steps_per_s"], r["batch"], n) for r in rows for n in names), key=lambda x: x[0])
+    ratio = best[0] / loop_rate
+    return {
+        "machine": machine(),
+        "workload": "nominal tanh design, [simulation] manoeuvre, Monte Carlo vehicles (batched params, currents), "
+                    "6-DOF RK4",
+        "dt_s": dt,
+        "steps": steps,
+        "repeat": repeat,
+        "threads": nthreads,
+        "backends": names,
+        "loop": {"vehicles": loop_vehicles, "backend": "numpy", "steps_per_s": loop_rate},
+        "batches": rows,
+        "best_steps_per_s": best[0],
+        "best_batch": best[1],
+        "best_backend": best[2],
+        "ratio_vs_loop": ratio,
+        "targets": {"steps_per_s": TARGET_STEPS_PER_S, "ratio_vs_loop": TARGET_RATIO,
+                    "met": bool(best[0] >= TARGET_STEPS_PER_S and ratio >= TARGET_RATIO)},
+    }
+
+
+def _rows(obj, sel):
+    """Rows ``sel`` of every array field of a batch dataclass (controller, course, disturbance)."""
+    changes = {f.name: getattr(obj, f.name)[sel] for f in dataclasses.fields(obj)
+               if isinstance(getattr(obj, f.name), np.ndarray) and np.ndim(getattr(obj, f.name)) >= 1}
+    return dataclasses.replace(obj, **changes)
+
+
+def markdown(res: dict) -> str:
+    """The result as a markdown table (plus the machine line)."""
+    m = res["machine"]
+    names = res["backends"]
+    head = "| batch B | " + " | ".join(f"{n} vehicle-steps/s" for n in names) + " | best / per-vehicle loop |"
+    sep = "|---:|" + "---:|" * len(names) + "---:|"
+    lines = [head, sep]
+    loop = res["loop"]["steps_per_s"]
+    for r in res["batches"]:
+        rates = [r[f"{n}_steps_per_s"] for n in names]
+        lines.append(f"| {r['batch']} | " + " | ".join(f"{v:.3g}" for v in rates) + f" | {max(rates) / loop:.0f}x |")
+    lines.append("")
+    lines.append(f"Per-vehicle Python loop (engine at B = 1, NumPy model, {res['loop']['vehicles']} vehicles): "
+                 f"{loop:.3g} vehicle-steps/s. Best: {res['best_steps_per_s']:.3g} vehicle-steps/s "
+                 f"({res['best_backend']}, B = {res['best_batch']}), {res['ratio_vs_loop']:.0f}x the loop. "
+                 f"Targets (>= {res['targets']['steps_per_s']:.0e}, >= {res['targets']['ratio_vs_loop']:.0f}x): "
+                 f"{'met' if res['targets']['met'] else 'NOT met'}.")
+    lines.append("")
+    lines.append(f"Machine: {m['nproc']} cores, {m['cpu']}, load average {m['load_average']}; Python {m['python']}, "
+                 f"NumPy {m['numpy']}, numba {m['numba']} ({res['threads']} kernel thread(s)); {res['steps']} RK4 "
+                 f"steps of {res['dt_s']:g} s per run, best of {res['repeat']}.")
+    return "\n".join(lines) + "\n"

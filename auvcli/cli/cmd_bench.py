@@ -1,0 +1,55 @@
+"""``auvcli bench``: closed-loop 6-DOF RK4 throughput of the batch engine against a per-vehicle loop."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from auvcli.cli.app import ConfigOpt, JsonOpt, app, emit_json, get_config
+from auvcli.errors import UsageError
+
+
+def _batches(text: str) -> list[int]:
+    try:
+        out = [int(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise UsageError(f"--batches: value {text!r} not allowed: need a comma list of integers, e.g. 1,16,256") \
+            from None
+    if not out or min(out) < 1 or max(out) > 1_000_000:
+        raise UsageError(f"--batches: value {text!r} not allowed: batch sizes must be 1 .. 1000000")
+    return out
+
+
+@app.command("bench")
+def bench_cmd(
+    batches: str = typer.Option("1,16,256,1024,4096,16384", "--batches", help="Batch sizes, comma list."),
+    steps: int = typer.Option(40, "--steps", help="RK4 steps per timed run (>= 1)."),
+    repeat: int = typer.Option(2, "--repeat", help="Timed runs per batch size and backend; the best counts."),
+    loop_vehicles: int = typer.Option(4, "--loop-vehicles", help="Vehicles of the per-vehicle loop baseline."),
+    threads: int = typer.Option(1, "--threads", help="Threads of the compiled kernel."),
+    config: Path = ConfigOpt,
+    json_out: bool = JsonOpt,
+) -> None:
+    """Vehicle-steps per second of the closed-loop engine (NumPy and numba backends) for each batch size,
+    and the ratio to a plain per-vehicle Python loop measured in the same run."""
+    from rich.console import Console
+
+    from auvcli.benchmark.measure import markdown, run_bench
+
+    bs = _batches(batches)
+    if steps < 1:
+        raise UsageError(f"--steps: value {steps} not allowed: must be >= 1")
+    if repeat < 1:
+        raise UsageError(f"--repeat: value {repeat} not allowed: must be >= 1")
+    if not 1 <= loop_vehicles <= 1000:
+        raise UsageError(f"--loop-vehicles: value {loop_vehicles} not allowed: must be 1 .. 1000")
+    cfg = get_config(config)
+    console = Console(stderr=True)
+    with console.status("bench") as status:
+        res = run_bench(cfg, batches=bs, steps=steps, repeat=repeat, loop_vehicles=loop_vehicles, threads=threads,
+                        on_progress=lambda s: status.update(f"bench: {s}"))
+    if json_out:
+        emit_json(res)
+        return
+    typer.echo(markdown(res), nl=False)

@@ -1,0 +1,87 @@
+"""Figures of a Monte Carlo study (matplotlib; return Figure objects, saving is the caller's)."""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+
+COLORS = {"sign": "#c0392b", "tanh": "#2471a3", "linear": "#7d8c2e"}
+LABELS = {"sign": "SMC sign", "tanh": "SMC tanh", "linear": "linear -Kx + integrator"}
+#: (metric key, axis label, log-scale x)
+HISTOGRAMS = (
+    ("settling_time_s", "settling time after the last course change, s (settled runs only)", False),
+    ("overshoot_deg", "overshoot, deg (0 shown at 1e-3)", True),
+    ("rudder_total_variation_rad", "rudder total variation, rad", True),
+    ("control_energy", "control energy  int delta_r^2 dt, rad^2 s", True),
+)
+
+
+def _bins(values: list[np.ndarray], log: bool, n: int = 40) -> np.ndarray:
+    v = np.concatenate([x[np.isfinite(x)] for x in values]) if values else np.array([])
+    if log:
+        v = v[v > 0]
+    if v.size == 0:
+        return np.linspace(0.0, 1.0, n + 1)
+    lo, hi = float(v.min()), float(v.max())
+    if hi <= lo:
+        hi = lo * 1.01 + 1e-9
+    return np.geomspace(lo, hi, n + 1) if log else np.linspace(lo, hi, n + 1)
+
+
+def histograms(metrics: dict, success: dict, laws: tuple[str, ...], title: str) -> Figure:
+    """2 x 2 histograms of settling time, overshoot, rudder total variation and control energy.
+
+    Parameters
+    ----------
+    metrics : dict
+        ``metrics[law][key]`` -> (n,) arrays.
+    success : dict
+        ``success[law]`` -> bool (n,) (its rate goes into the legend).
+    laws : tuple of str
+    title : str
+    """
+    fig, axes = plt.subplots(2, 2, figsize=(12, 8.2))
+    for ax, (key, label, log) in zip(axes.ravel(), HISTOGRAMS, strict=True):
+        vals = [np.asarray(metrics[law][key], float) for law in laws]
+        if log:
+            floor = 1e-3 if key == "overshoot_deg" else 1e-6
+            vals = [np.maximum(v, floor) for v in vals]
+        bins = _bins(vals, log)
+        for law, v in zip(laws, vals, strict=True):
+            fin = v[np.isfinite(v)]
+            ax.hist(fin, bins=bins, histtype="step", lw=1.8, color=COLORS.get(law),
+                    label=f"{LABELS.get(law, law)} ({100 * np.mean(success[law]):.0f} % success, "
+                          f"{fin.size} finite)")
+        if log:
+            ax.set_xscale("log")
+        ax.set_xlabel(label)
+        ax.set_ylabel("samples")
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize=8, loc="upper left")
+    fig.suptitle(title, fontsize=11)
+    fig.tight_layout()
+    return fig
+
+
+def failure_map(factors, metrics: dict, success: dict, laws: tuple[str, ...], tolerance_deg: float) -> Figure:
+    """|final heading error| against the current's speed, per law (failures above the tolerance line)."""
+    fig, axes = plt.subplots(1, len(laws), figsize=(4.2 * len(laws), 3.8), sharey=True)
+    cs = np.asarray(factors["current_speed_mps"], float)
+    for ax, law in zip(np.atleast_1d(axes), laws, strict=True):
+        e = np.maximum(np.abs(np.asarray(metrics[law]["heading_error_final_deg"], float)), 1e-4)
+        ok = np.asarray(success[law], bool)
+        ax.scatter(cs[ok], e[ok], s=8, color=COLORS.get(law), label="success")
+        ax.scatter(cs[~ok], e[~ok], s=10, marker="x", color="k", label="failure")
+        ax.axhline(tolerance_deg, color="grey", ls="--", lw=1, label=f"tolerance {tolerance_deg:g} deg")
+        ax.set_yscale("log")
+        ax.set_xlabel("ocean current speed, m/s")
+        ax.set_title(LABELS.get(law, law), fontsize=10)
+        ax.grid(alpha=0.3)
+    np.atleast_1d(axes)[0].set_ylabel("|final heading error|, deg")
+    np.atleast_1d(axes)[0].legend(fontsize=8)
+    fig.tight_layout()
+    return fig

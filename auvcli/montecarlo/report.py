@@ -1,0 +1,187 @@
+"""Outputs of a Monte Carlo study: CSV tables, JSON summary, figures, provenance and index.html.
+
+Folder layout (written atomically through :class:`auvcli.output.OutputDir`)::
+
+    results.csv       one row per (sample, law): factors, current, initial heading error, metrics, success
+    worst.csv         the worst samples of the law under test, with their parameters
+    summary.json      the same results as ``auvcli montecarlo --json``
+    histograms.png    settling time, overshoot, rudder total variation, control energy per law
+    failures.png      |final heading error| against the current speed, per law
+    provenance.json   config, versions, seed (deterministic) and date, host, git (volatile)
+    index.html        the page
+"""
+
+from __future__ import annotations
+
+import html
+import math
+
+from auvcli.montecarlo.figures import LABELS, failure_map, histograms
+from auvcli.montecarlo.run import LAWS, MonteCarloResult
+from auvcli.output import OutputDir, json_safe
+
+FILES = ("results.csv", "worst.csv", "summary.json", "histograms.png", "failures.png", "provenance.json",
+         "index.html")
+
+
+def _e(s) -> str:
+    return html.escape(str(s), quote=True)
+
+
+def _n(v, fmt: str = ".4g") -> str:
+    if v is None:
+        return "&ndash;"
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        return _e(v)
+    return "&ndash;" if not math.isfinite(f) else _e(format(f, fmt))
+
+
+def write(od: OutputDir, result: MonteCarloResult, summary: dict, provenance: dict) -> None:
+    """Write every file of :data:`FILES` into the open output folder ``od``."""
+    import matplotlib.pyplot as plt
+
+    od.write_csv("results.csv", result.to_pandas())
+    od.write_csv("worst.csv", result.worst(count=20))
+    od.write_json("summary.json", json_safe(summary))
+    title = (f"Monte Carlo: {len(result)} samples at {result.spec.speed:g} m/s, seed {result.samples.seed} "
+             f"(same samples for every law)")
+    fig = histograms(result.metrics, result.success, LAWS, title)
+    od.save_figure("histograms.png", fig, dpi=100)
+    plt.close(fig)
+    fig = failure_map(result.samples.factors, result.metrics, result.success, LAWS,
+                      math.degrees(result.spec.heading_tolerance))
+    od.save_figure("failures.png", fig, dpi=100)
+    plt.close(fig)
+    od.write_json("provenance.json", json_safe(provenance))
+    od.write_text("index.html", render(result, summary, provenance.get("deterministic", {})))
+
+
+def _law_table(summary: dict) -> str:
+    keys = (("settling_time_s", "settling s", ".1f"), ("overshoot_deg", "overshoot deg", ".3g"),
+            ("rudder_total_variation_rad", "rudder TV rad", ".3g"), ("control_energy", "energy rad&sup2;s", ".3g"),
+            ("saturation_fraction", "saturated", ".3f"))
+    head = ("<tr><th class='l'>law</th><th>success</th><th>course not reached</th><th>saturated</th>"
+            + "".join(f"<th>{h}<br>median [p5, p95]</th>" for _, h, _ in keys) + "</tr>")
+    rows = []
+    for law in LAWS:
+        s = summary["laws"][law]
+        cells = "".join(
+            f"<td class='num'>{_n(s['metrics'][k]['median'], f)} [{_n(s['metrics'][k]['p5'], f)}, "
+            f"{_n(s['metrics'][k]['p95'], f)}]</td>" for k, _, f in keys)
+        rows.append(f"<tr><td class='l'>{_e(LABELS[law])}</td><td class='num'><b>{100 * s['success_rate']:.1f} %</b>"
+                    f" ({s['n_success']})</td><td class='num'>{s['n_course_not_reached']}</td>"
+                    f"<td class='num'>{s['n_saturated']}</td>{cells}</tr>")
+    return f"<table><thead>{head}</thead><tbody>{''.join(rows)}</tbody></table>"
+
+
+def _worst_table(result: MonteCarloResult, count: int = 10) -> str:
+    df = result.worst(count=count)
+    f = result.samples.factors
+    # show the factors that deviate most from 1 across these samples, plus current and heading error
+    fac_cols = [c for c in f.columns if c not in ("current_speed_mps", "current_direction_rad", "heading_error0_rad")]
+    dev = (df[fac_cols] - 1.0).abs().max().sort_values(ascending=False)
+    show = list(dev.index[:6])
+    cols = [("sample", "sample", "d"), ("heading_error_final_deg", "final error deg", ".3g"),
+            ("settling_time_s", "settling s", ".1f"), ("saturation_fraction", "saturated", ".3f"),
+            ("current_speed_mps", "current m/s", ".3f"), ("current_direction_rad", "current dir deg", ".0f"),
+            ("heading_error0_rad", "initial error deg", ".2f")] + [(c, c, ".3f") for c in show]
+    head = "".join(f"<th>{_e(h)}</th>" for _, h, _ in cols) + "<th>success</th>"
+    rows = []
+    for _, r in df.iterrows():
+        cells = []
+        for c, _, fmt in cols:
+            v = r[c]
+            if c in ("current_direction_rad", "heading_error0_rad"):
+                v = math.degrees(v)
+            cells.append(f"<td class='num'>{_n(v, fmt) if fmt != 'd' else int(v)}</td>")
+        rows.append("<tr>" + "".join(cells) + f"<td>{'yes' if r['success'] else 'no'}</td></tr>")
+    return f"<table><thead><tr>{head}</tr></thead><tbody>{''.join(rows)}</tbody></table>"
+
+
+def _current_table(bc: dict) -> str:
+    e = bc["edges_mps"]
+    head = "<th class='l'>current speed, m/s</th>" + "".join(
+        f"<th>{e[i]:.3g} &ndash; {e[i + 1]:.3g}<br>({bc['count'][i]} samples)</th>" for i in range(len(e) - 1))
+    rows = "".join(f"<tr><td class='l'>{_e(LABELS[law])}</td>" + "".join(
+        f"<td class='num'>{'&ndash;' if v is None else f'{100 * v:.0f} %'}</td>" for v in bc[law]) + "</tr>"
+        for law in LAWS)
+    return f"<table><thead><tr>{head}</tr></thead><tbody>{rows}</tbody></table>"
+
+
+def render(result: MonteCarloResult, summary: dict, provenance: dict) -> str:
+    """The index.html page as text (every number from ``result`` / ``summary``)."""
+    try:
+        from auvcli.report.html import CSS
+    except ImportError:  # pragma: no cover
+        CSS = "body{font-family:sans-serif}"
+    s = summary
+    sw = s["switching"]
+    d = s["design"]
+    man = s["manoeuvre"]
+    unc = s["uncertainty"]
+    base = s["baseline"]
+    spread = ", ".join(f"{g} &plusmn;{100 * v:g} %" for g, v in unc["spread"].items())
+    course = ", ".join(f"{h:g} deg at {t:g} s" for t, h in zip(man["course_times_s"], man["course_deg"], strict=True))
+    dist = man["disturbance"]
+    dtext = "none" if dist["kind"] == "none" else (
+        f"{dist['kind']}: sway {dist['sway_force_N']:g} N, yaw {dist['yaw_moment_Nm']:g} N m"
+        + (f", period {dist['period_s']:g} s" if dist["kind"] == "sinusoid" else ""))
+    rates = " ".join(f"<span class='{'pass' if s['laws'][law]['success_rate'] >= 0.95 else 'fail'}'>"
+                     f"{_e(LABELS[law])}: {100 * s['laws'][law]['success_rate']:.1f} %</span>" for law in LAWS)
+    cfg = provenance.get("config") or {}
+    versions = ", ".join(f"{k} {v}" for k, v in (provenance.get("versions") or {}).items())
+    settings = [
+        ("samples, seed", f"{s['samples']}, {s['seed']} (same seed &rarr; identical numbers)"),
+        ("speed", f"{s['speed_mps']:g} m/s; law under test: {_e(sw)}"),
+        ("design (nominal model)", f"{_e(d['model'])} model, poles {_e(d['poles'])}, "
+                                   f"K = {_e([round(k, 4) for k in d['K']])}, S = {_e([round(k, 4) for k in d['S']])}, "
+                                   f"gain {d['switching_gain']:.4g}, "
+                                   f"eta {d['eta']:g}, phi {d['phi']:g}"),
+        ("uncertainty", f"{_e(unc['distribution'])}: {spread}"),
+        ("ocean current", f"uniform speed in [0, {unc['current_speed_max_mps']:g}] m/s, uniform direction"),
+        ("initial heading error", f"uniform in &plusmn;{unc['initial_heading_error_deg']:g} deg"),
+        ("manoeuvre ([simulation])", f"course {course}; {man['duration_s']:g} s, dt {man['dt_s']:g} s; disturbance "
+                                     f"{_e(dtext)}; rudder saturation {man['rudder_saturation']}, "
+                                     f"actuator lag {man['actuator_lag']}"),
+        ("success", f"|final heading error| &le; {s['criteria']['heading_tolerance_deg']:g} deg and rudder saturated "
+                    f"&lt; {100 * s['criteria']['max_saturation_fraction']:g} % of the run"),
+        ("baseline", f"{_e(base['description'])}; heading poles {_e(base['heading_poles'])} 1/s; K_lin = "
+                     f"{_e([round(k, 4) for k in base['K']])}, k_i = {base['integrator_gain']:.4g}"),
+        ("trim", f"{_e(s['trim']['source'])} (nominal trim residual under the samples' parameters: "
+                 f"max |x_dot| = {s['trim']['nominal_residual_max']:.2g})"),
+        ("engine", f"one batch of {3 * s['samples']} runs ({_e(result.backend)} plant derivative), streaming metrics"),
+    ]
+    dl = "".join(f"<dt>{_e(k)}</dt><dd>{v}</dd>" for k, v in settings)
+    prov = [("config file", cfg.get("file")), ("config sha256", cfg.get("sha256")), ("versions", versions)]
+    pdl = "".join(f"<dt>{_e(k)}</dt><dd>{_e(v)}</dd>" for k, v in prov)
+    return f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>auvcli Monte Carlo</title><style>{CSS}</style></head>
+<body><main>
+<h1>Monte Carlo robustness of the sliding-mode yaw law</h1>
+<p class="sub">{s['samples']} random vehicles and environments around the nominal NPS AUV II at {s['speed_mps']:g} m/s;
+the controller is designed once, on the nominal model. Every law flies the same samples.</p>
+<div class="badges">{rates}</div>
+<h2>Success and metrics</h2>
+{_law_table(s)}
+<p class="note">Metrics refer to the last course change. Settling time: |heading error| within
+{man['settling_band_deg']:g} deg for good (runs not settled by the end are excluded from its statistics).
+Data per sample: <code>results.csv</code>; summary: <code>summary.json</code>.</p>
+<figure><img src="histograms.png" alt="histograms"><figcaption>Distributions over the samples (log axes where
+the laws differ by orders of magnitude).</figcaption></figure>
+<figure><img src="failures.png" alt="failures against current"><figcaption>Final heading error against the
+ocean current's speed.</figcaption></figure>
+<h2>Success against the ocean current</h2>
+{_current_table(s['by_current_speed'])}
+<h2>Worst samples ({_e(sw)})</h2>
+<p class="note">Failures first, then by |final heading error|. Factor columns: the perturbations that deviate most
+from nominal among these samples (all factors: <code>worst.csv</code>).</p>
+{_worst_table(result)}
+<h2>Settings</h2>
+<dl>{dl}</dl>
+<h2>Provenance</h2>
+<dl>{pdl}</dl>
+<p class="note">Date, host and git revision: <code>provenance.json</code>.</p>
+</main></body></html>
+"""

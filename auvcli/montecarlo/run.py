@@ -1,0 +1,341 @@
+"""The Monte Carlo stage: one nominal design, n random vehicles, three laws, one vectorised batch.
+
+1. Design the yaw law on the NOMINAL model at the Monte Carlo speed (trim -> numeric
+   linearisation -> sliding-mode design with the config's ``[design]`` inputs).
+2. Draw n random vehicles and environments (:func:`auvcli.montecarlo.sampling.draw`).
+3. Trim of each sample: the nominal trim state and inputs are checked against every sample's
+   6-DOF derivative (vectorised). The perturbed groups leave the straight-flight equilibrium
+   unchanged (the forces at trim do not involve them and weight and buoyancy are scaled
+   together), so the residual is ~1e-20 and the nominal trim is used; if a sample's residual
+   exceeds :data:`TRIM_RESIDUAL_TOL` all samples are trimmed (batched) instead.
+4. Fly the ``[simulation]`` manoeuvre (course command, disturbance, saturation, lag) with each
+   sample's current and initial heading error (added to the vehicle heading, not to the
+   command), under ``sign``, ``tanh`` and the linear baseline — the same samples for all three, in
+   ONE batch of 3n runs (chunked only to report progress; runs do not interact), streaming
+   metrics (no trace).
+5. The baseline is linear state feedback with a heading integrator,
+   ``delta = delta_trim - K_lin x_err - k_i int e_psi dt``, placed on the same nominal yaw model
+   augmented with z = int e_psi: poles = the design's two nonzero poles plus
+   ``baseline_heading_poles``. (The sliding-mode design's own K has K_psi = 0 — its zero pole
+   IS the heading mode — so ``-K x`` alone has no heading feedback and an integrator on top
+   cannot stabilise it: the augmented poles are ``+-0.02j`` / a positive real pole.)
+6. Success of a run: |final heading error| <= the tolerance and rudder saturated for less
+   than ``max_saturation_fraction`` of the run.
+
+Same config and seed -> the same numbers (the draws come from one seeded generator; the engine
+is deterministic and the compiled kernel's result does not depend on its thread count).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable
+
+import numpy as np
+import pandas as pd
+
+from auvcli.config.sections.montecarlo import MonteCarloSection
+from auvcli.control.design_stage import DesignResult, design_at_speeds
+from auvcli.montecarlo.sampling import Samples, draw
+from auvcli.simulate import simulate
+from auvcli.simulate.metrics import METRIC_KEYS, finite_or_none
+from auvcli.simulate.pipeline import build_batch
+from auvcli.simulate.scenario import course_batch
+from auvcli.trim import TrimPoint, trim
+from auvcli.vehicle.dynamics import compile_model
+
+#: The laws compared on the same samples, in report order.
+LAWS = ("sign", "tanh", "linear")
+#: Largest |x_dot| (SI) of the nominal trim under a sample's parameters that counts as trimmed.
+TRIM_RESIDUAL_TOL = 1e-9
+#: Metrics summarised (and plotted) per law.
+SUMMARY_KEYS = ("settling_time_s", "overshoot_deg", "rudder_total_variation_rad", "control_energy",
+                "heading_error_final_deg", "saturation_fraction", "rudder_reversals")
+#: Runs per engine call (progress granularity; the result does not depend on it).
+CHUNK = 1536
+
+
+@dataclasses.dataclass(frozen=True)
+class MonteCarloResult:
+    """Everything the Monte Carlo stage computed.
+
+    Attributes
+    ----------
+    spec : MonteCarloSection
+        The settings (with the command-line overrides applied).
+    samples : Samples
+    design : DesignResult
+        The nominal design (one speed).
+    trim_source : str
+        ``nominal`` or ``per-sample``.
+    trim_residual_max : float
+        Largest |x_dot| of the nominal trim over the samples.
+    metrics : dict
+        ``metrics[law][key]`` -> ndarray (n,), keys of :data:`METRIC_KEYS`.
+    success : dict
+        ``success[law]`` -> bool ndarray (n,).
+    manoeuvre : SimulationSection
+    backend : str
+        Plant derivative used (numpy or numba).
+    baseline : (ndarray (3,), float)
+        Gains K_lin and k_i of the linear baseline.
+    """
+
+    spec: MonteCarloSection
+    samples: Samples
+    design: DesignResult
+    trim_source: str
+    trim_residual_max: float
+    metrics: dict
+    success: dict
+    manoeuvre: object
+    backend: str
+    baseline: tuple
+
+    def __len__(self) -> int:
+        return len(self.samples)
+
+    def success_rate(self, law: str) -> float:
+        """Fraction of samples that succeed under ``law``."""
+        return float(np.mean(self.success[law]))
+
+    def to_pandas(self) -> pd.DataFrame:
+        """Per-sample results, one row per (sample, law): factors, current, metrics, success."""
+        frames = []
+        f = self.samples.factors.reset_index(drop=True)
+        for law in LAWS:
+            df = pd.DataFrame({"sample": np.arange(len(self)), "law": law, "success": self.success[law]})
+            for k in METRIC_KEYS:
+                df[k] = self.metrics[law][k]
+            frames.append(pd.concat([df, f], axis=1))
+        return pd.concat(frames, ignore_index=True)
+
+    def worst(self, law: str | None = None, count: int = 10) -> pd.DataFrame:
+        """The ``count`` worst samples of ``law`` (default: the law under test), with their factors.
+
+        Order: failures first, then by |final heading error|, then by settling time (not settled
+        counts as infinitely long).
+        """
+        law = law or self.spec.switching
+        m = self.metrics[law]
+        err = np.abs(m["heading_error_final_deg"])
+        st = np.where(np.isfinite(m["settling_time_s"]), m["settling_time_s"], np.inf)
+        order = np.lexsort((-st, -err, self.success[law]))[:count]
+        df = pd.DataFrame({"sample": order, "success": self.success[law][order]})
+        for k in ("heading_error_final_deg", "settling_time_s", "overshoot_deg", "saturation_fraction",
+                  "rudder_total_variation_rad"):
+            df[k] = m[k][order]
+        return pd.concat([df, self.samples.factors.iloc[order].reset_index(drop=True)], axis=1)
+
+    def summary(self) -> dict:
+        """JSON-ready results (no timings, dates or paths: identical for the same inputs)."""
+        s = self.spec
+        laws = {}
+        for law in LAWS:
+            m = self.metrics[law]
+            ok = self.success[law]
+            fails_err = np.abs(np.radians(m["heading_error_final_deg"])) > s.heading_tolerance
+            fails_sat = m["saturation_fraction"] >= s.max_saturation_fraction
+            stats = {}
+            for k in SUMMARY_KEYS:
+                v = np.asarray(m[k], float)
+                fin = v[np.isfinite(v)]
+                stats[k] = {"median": _q(fin, 50), "p5": _q(fin, 5), "p95": _q(fin, 95),
+                            "mean": finite_or_none(fin.mean()) if fin.size else None,
+                            "max": finite_or_none(fin.max()) if fin.size else None,
+                            "n_finite": int(fin.size)}
+            laws[law] = {"success_rate": float(ok.mean()), "n_success": int(ok.sum()),
+                         "n_course_not_reached": int(fails_err.sum()), "n_saturated": int(fails_sat.sum()),
+                         "metrics": stats}
+        d = self.design.record(0, s.switching if s.switching != "linear" else "tanh")
+        man = self.manoeuvre
+        return {
+            "samples": len(self),
+            "seed": int(self.samples.seed),
+            "speed_mps": float(s.speed),
+            "switching": s.switching,
+            "success_rate": self.success_rate(s.switching),
+            "laws": laws,
+            "criteria": {"heading_tolerance_deg": math.degrees(s.heading_tolerance),
+                         "max_saturation_fraction": s.max_saturation_fraction},
+            "uncertainty": {"distribution": s.distribution, "spread": dict(s.spread),
+                            "current_speed_max_mps": s.current_speed_max,
+                            "initial_heading_error_deg": math.degrees(s.initial_heading_error)},
+            "baseline": {"law": "linear", "description": "delta_trim - K_lin x_err - k_i * integral(heading error) dt, "
+                         "poles placed on the nominal yaw model: the design's nonzero poles + baseline_heading_poles",
+                         "heading_poles": list(s.baseline_heading_poles), "K": self.baseline[0].tolist(),
+                         "integrator_gain": self.baseline[1]},
+            "design": {k: d[k] for k in ("speed_mps", "model", "K", "S", "switching_gain", "eta", "phi",
+                                         "poles", "eq22_status")},
+            "trim": {"source": self.trim_source, "nominal_residual_max": self.trim_residual_max},
+            "manoeuvre": {"duration_s": man.duration, "dt_s": man.dt,
+                          "course_times_s": list(man.course.times_s),
+                          "course_deg": [math.degrees(h) for h in man.course.headings_rad],
+                          "initial_heading_deg": math.degrees(man.initial_heading),
+                          "disturbance": dataclasses.asdict(man.disturbance),
+                          "rudder_saturation": man.rudder_saturation, "actuator_lag": man.actuator_lag,
+                          "settling_band_deg": math.degrees(man.settling_band)},
+            "by_current_speed": self.by_current_speed(),
+            "worst": [_json_row(r) for r in self.worst(count=5).to_dict(orient="records")],
+        }
+
+    def by_current_speed(self, bins: int = 4) -> dict:
+        """Success rate per law in equal-width bins of the ocean current's speed."""
+        cs = np.asarray(self.samples.factors["current_speed_mps"], float)
+        hi = max(float(self.spec.current_speed_max), float(cs.max()) if cs.size else 0.0)
+        edges = np.linspace(0.0, hi, bins + 1) if hi > 0 else np.array([0.0, 0.0])
+        which = np.clip(np.searchsorted(edges, cs, side="right") - 1, 0, len(edges) - 2)
+        out: dict = {"edges_mps": edges.tolist(), "count": [int(np.sum(which == i)) for i in range(len(edges) - 1)]}
+        for law in LAWS:
+            ok = self.success[law]
+            out[law] = [finite_or_none(ok[which == i].mean()) if np.any(which == i) else None
+                        for i in range(len(edges) - 1)]
+        return out
+
+
+def _q(v: np.ndarray, p: float) -> float | None:
+    return finite_or_none(np.percentile(v, p)) if v.size else None
+
+
+def _json_row(r: dict) -> dict:
+    out = {}
+    for k, v in r.items():
+        if isinstance(v, (bool, np.bool_)):
+            out[k] = bool(v)
+        elif isinstance(v, (int, np.integer)):
+            out[k] = int(v)
+        else:
+            out[k] = finite_or_none(v)
+    return out
+
+
+def trim_samples(samples: Samples, nominal: TrimPoint, speed: float,
+                 model) -> tuple[np.ndarray, np.ndarray, str, float]:
+    """Trim state (n, 12) and inputs (n, 3) of every sample, the source and the nominal residual.
+
+    The nominal trim is kept when it is an equilibrium of every sample (max |x_dot| of the
+    6-DOF model <= :data:`TRIM_RESIDUAL_TOL`); otherwise all samples are trimmed in one batch.
+    """
+    n = len(samples)
+    x = np.broadcast_to(nominal.state[0], (n, 12)).copy()
+    u = np.broadcast_to(nominal.inputs[0], (n, 3)).copy()
+    res = float(np.abs(model.derivative(x, u)[:, :6]).max())
+    if res <= TRIM_RESIDUAL_TOL:
+        return x, u, "nominal", res
+    tp = trim(samples.params, np.full(n, speed), model=model)
+    return tp.state, tp.inputs, "per-sample", res
+
+
+def baseline_gains(A: np.ndarray, b: np.ndarray, poles: tuple[float, ...]) -> tuple[np.ndarray, float]:
+    """Gains (K_lin (3,), k_i) of the linear baseline placing the 4 poles of the augmented yaw model.
+
+    Parameters
+    ----------
+    A, b : ndarray, (3, 3) and (3,)
+        Yaw-plane model (v, r, psi; rudder).
+    poles : 4 floats
+        Closed-loop poles of ``[[A - b K, -b k_i], [e_psi, 0]]``, 1/s.
+    """
+    from scipy.signal import place_poles
+
+    Aa = np.zeros((4, 4))
+    Aa[:3, :3] = A
+    Aa[3, 2] = 1.0
+    ba = np.concatenate([b, [0.0]])[:, None]
+    g = place_poles(Aa, ba, np.asarray(poles, float)).gain_matrix[0]
+    return g[:3].copy(), float(g[3])
+
+
+def run_montecarlo(
+    cfg, spec: MonteCarloSection, *, on_progress: Callable[[str, int, int], None] | None = None,
+    backend: str = "auto", threads: int | None = 1, manoeuvre=None,
+) -> MonteCarloResult:
+    """Run the Monte Carlo study.
+
+    Parameters
+    ----------
+    cfg : Config
+        Vehicle, ``[design]`` inputs and the ``[simulation]`` manoeuvre.
+    spec : MonteCarloSection
+        Samples, seed, speed, law under test, uncertainty, success criteria.
+    on_progress : callable, optional
+        ``on_progress(stage, done, total)``: stage name and simulated runs so far.
+    backend : {"auto", "numpy", "numba"}
+        Plant derivative (see :mod:`auvcli.benchmark.backend`).
+    threads : int or None
+        numba threads (None: numba's default).
+    manoeuvre : SimulationSection, optional
+        Overrides ``cfg.section("simulation")``.
+
+    Returns
+    -------
+    MonteCarloResult
+    """
+    from auvcli.benchmark.backend import numba_threads, resolve_backend
+
+    report = on_progress or (lambda stage, done, total: None)
+    n = spec.samples
+    total = 3 * n
+    params = cfg.vehicle.load()
+    report("design", 0, total)
+    des = design_at_speeds(params, [spec.speed], cfg.section("design"))
+    report("draw", 0, total)
+    samples = draw(params, spec)
+    model = compile_model(samples.params)
+    x_trim, u_trim, trim_source, residual = trim_samples(samples, des.trim, spec.speed, model)
+    man = manoeuvre if manoeuvre is not None else cfg.section("simulation")
+    laws = np.repeat(np.arange(len(LAWS)), n)
+    sample = np.tile(np.arange(n), len(LAWS))
+    psi_ref0 = float(man.initial_heading)
+    psi0 = psi_ref0 + samples.heading_error0
+    is_lin = laws == LAWS.index("linear")
+    p_design = [p for p in des.law.poles.tolist() if abs(p) > 1e-12]
+    K_lin, ki_lin = baseline_gains(des.law.A[0], des.law.b[0], (*p_design, *spec.baseline_heading_poles))
+    ki = np.where(is_lin, ki_lin, 0.0)
+    metrics: dict[str, list] = {}
+    name = resolve_backend(backend, min(total, CHUNK))
+    done = 0
+    report("simulate", 0, total)
+    with numba_threads(threads):
+        for lo in range(0, total, CHUNK):
+            sl = slice(lo, min(lo + CHUNK, total))
+            idx = sample[sl]
+            m = len(idx)
+            p = samples.params.select(idx)
+            batch = build_batch(p, des.trim, des.law, [LAWS[j] for j in laws[sl]], index=np.zeros(m, int),
+                                course=man.course, disturbance=man.disturbance,
+                                current_ned=samples.current_ned[idx], initial_heading=psi0[idx], ki=ki[sl],
+                                labels=[f"sample {i} {LAWS[j]}" for i, j in zip(idx, laws[sl], strict=True)])
+            # trim per sample; the command starts from the nominal heading (the error is the vehicle's)
+            batch = dataclasses.replace(batch, trim_state=x_trim[idx].copy(), u_trim=u_trim[idx].copy(),
+                                        x0=_with_heading(x_trim[idx], psi0[idx]),
+                                        course=course_batch([man.course] * m, np.full(m, psi_ref0)))
+            ctl = batch.controller
+            batch = dataclasses.replace(batch, controller=dataclasses.replace(
+                ctl, K=np.where(is_lin[sl, None], K_lin, ctl.K)))
+            res = simulate(batch, duration=man.duration, dt=man.dt, rudder_saturation=man.rudder_saturation,
+                           actuator_lag=man.actuator_lag, settling_band=man.settling_band,
+                           reaching_band=man.reaching_band, backend=backend)
+            for k, v in res.metrics.items():
+                metrics.setdefault(k, []).append(v)
+            done += m
+            report("simulate", done, total)
+    flat = {k: np.concatenate(v) for k, v in metrics.items()}
+    per_law = {law: {k: v[laws == j] for k, v in flat.items()} for j, law in enumerate(LAWS)}
+    success = {law: success_of(per_law[law], spec) for law in LAWS}
+    return MonteCarloResult(spec, samples, des, trim_source, residual, per_law, success, man, name,
+                            (K_lin, ki_lin))
+
+
+def _with_heading(state: np.ndarray, psi0: np.ndarray) -> np.ndarray:
+    x0 = np.array(state, float, copy=True)
+    x0[:, 11] = psi0
+    return x0
+
+
+def success_of(metrics: dict, spec: MonteCarloSection) -> np.ndarray:
+    """Success per run: course reached within tolerance at the end and no persistent saturation."""
+    err = np.abs(np.radians(np.asarray(metrics["heading_error_final_deg"], float)))
+    sat = np.asarray(metrics["saturation_fraction"], float)
+    return (err <= spec.heading_tolerance) & (sat < spec.max_saturation_fraction)
