@@ -1,0 +1,35 @@
+"""``auvcli bench`` end to end (tiny sizes: correctness of the report, never its speed)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+
+def test_bench_json_keys(cli):
+    """regression: the documented keys; ratio = best / loop (no timing is asserted)."""
+    res = cli("bench", "--batches", "1,8", "--steps", "3", "--repeat", "1", "--loop-vehicles", "2", "--json")
+    assert res.code == 0, res.stderr
+    data = json.loads(res.stdout)
+    for k in ("best_steps_per_s", "ratio_vs_loop", "batches", "loop", "machine", "targets"):
+        assert k in data, k
+    assert [r["batch"] for r in data["batches"]] == [1, 8]
+    best = max(r[f"{n}_steps_per_s"] for r in data["batches"] for n in data["backends"])
+    assert data["best_steps_per_s"] == best
+    assert data["ratio_vs_loop"] == pytest.approx(best / data["loop"]["steps_per_s"])
+
+
+def test_bench_markdown(cli):
+    """regression: the default output is a markdown table with the machine line."""
+    res = cli("bench", "--batches", "2", "--steps", "2", "--repeat", "1", "--loop-vehicles", "1")
+    assert res.code == 0, res.stderr
+    assert res.stdout.startswith("| batch B |") and "Machine:" in res.stdout
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["--batches", "0,4"], "--batches"), (["--batches", "a,b"], "--batches"), (["--steps", "0"], "--steps"),
+    (["--repeat", "0"], "--repeat"),
+])
+def test_bench_bad_input(cli, one_line_error, args, needle):
+    one_line_error(cli("bench", *args), 2, needle)
