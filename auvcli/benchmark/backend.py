@@ -16,9 +16,10 @@ for one of two backends, evaluating exactly the same equations:
 
 Threads: the numba kernel runs ``prange`` over the batch with numba's current thread count.
 On a shared (busy) 2-core machine two threads that wait for a busy core are much slower than
-one (measured: 8 ms instead of 0.03 ms per call at B = 256), so the commands run the kernel
-with :func:`numba_threads` (default 1). The result does not depend on the thread count (one
-vehicle per iteration, no reduction).
+one (measured: 8 ms instead of 0.03 ms per call at B = 256), so the kernel runs on
+:data:`DEFAULT_THREADS` thread(s) unless the caller chose a count with :func:`numba_threads`
+(``auvcli montecarlo --threads``, ``auvcli bench --threads``). The result does not depend on the
+thread count (one vehicle per iteration, no reduction).
 """
 
 from __future__ import annotations
@@ -34,6 +35,9 @@ from auvcli.vehicle.dynamics import Model
 BACKENDS = ("auto", "numpy", "numba")
 #: Smallest batch for which ``auto`` picks the compiled kernel.
 AUTO_MIN_BATCH = 64
+#: Kernel threads when no :func:`numba_threads` block chose a count.
+DEFAULT_THREADS = 1
+_chosen: list[int] = []  # stack of counts set by numba_threads (innermost last)
 
 PlantFn = Callable[[np.ndarray, np.ndarray, "np.ndarray | None", "np.ndarray | None"], np.ndarray]
 
@@ -119,9 +123,23 @@ class _NumbaPlant:
         self._m0 = None if Mc is None else _force_map(Mc, 0, rows)
         self._m1 = None if Mc is None else _force_map(Mc, 1, rows)
         self._add = _add_force_kernel() if Mc is not None else None
+        self._threads = None if _chosen else DEFAULT_THREADS
+        if self._threads is not None:
+            import numba
+
+            self._threads = min(self._threads, numba.config.NUMBA_NUM_THREADS)
+            self._get, self._set = numba.get_num_threads, numba.set_num_threads
 
     def __call__(self, x, u, current=None, force=None):
-        out = self._kernel(x, u, current)
+        if self._threads is None:
+            out = self._kernel(x, u, current)
+        else:
+            old = self._get()
+            self._set(self._threads)
+            try:
+                out = self._kernel(x, u, current)
+            finally:
+                self._set(old)
         if force is not None:
             self._add(out, np.ascontiguousarray(force, dtype=float), self._m0, self._m1)
         return out
@@ -170,7 +188,9 @@ def numba_threads(n: int | None) -> Iterator[int | None]:
     if not 1 <= int(n) <= numba.config.NUMBA_NUM_THREADS:
         raise UsageError(f"threads: value {n!r} not allowed: must be 1 .. {numba.config.NUMBA_NUM_THREADS}")
     numba.set_num_threads(int(n))
+    _chosen.append(int(n))
     try:
         yield int(n)
     finally:
+        _chosen.pop()
         numba.set_num_threads(old)

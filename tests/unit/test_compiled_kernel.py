@@ -132,3 +132,18 @@ def test_backend_selection():
     assert resolve_backend("numpy", 10**6) == "numpy"
     with pytest.raises(UsageError, match="backend: value 'cuda' not allowed"):
         resolve_backend("cuda", 10)
+
+
+def test_result_independent_of_thread_count(samples, trim_paper, law):
+    # analytic: one vehicle per prange iteration and no reduction, so 1 or 2 threads give the same bits.
+    import numba
+
+    from auvcli.benchmark.backend import numba_threads
+
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("one thread only")
+    batch = _mc_batch(samples, trim_paper, law, ("tanh",))
+    one = simulate(batch, duration=1.0, backend="numba", trace=True)
+    with numba_threads(2):
+        two = simulate(batch, duration=1.0, backend="numba", trace=True)
+    assert np.array_equal(one.trace.state, two.trace.state), "thread count changed the result"
