@@ -314,9 +314,7 @@ def run_montecarlo(
             ctl = batch.controller
             batch = dataclasses.replace(batch, controller=dataclasses.replace(
                 ctl, K=np.where(is_lin[sl, None], K_lin, ctl.K)))
-            res = simulate(batch, duration=man.duration, dt=man.dt, rudder_saturation=man.rudder_saturation,
-                           actuator_lag=man.actuator_lag, settling_band=man.settling_band,
-                           reaching_band=man.reaching_band, backend=backend)
+            res = simulate(batch, **man.engine_options(), backend=backend, on_divergence="flag")
             for k, v in res.metrics.items():
                 metrics.setdefault(k, []).append(v)
             done += m

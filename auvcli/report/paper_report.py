@@ -112,10 +112,8 @@ def simulate_paper_runs(cfg, design, params):
     # (the engine's "auto" keeps NumPy below 64 runs); same equations, tested equal by the simulate tests.
     backend = "numba" if numba_available() else "numpy"
     with numba_threads(1 if backend == "numba" else None):
-        return simulate(batch, duration=sim.duration, dt=sim.dt, plant="nonlinear",
-                        rudder_saturation=sim.rudder_saturation, actuator_lag=sim.actuator_lag, trace=True,
-                        trace_every=sim.log_every, settling_band=sim.settling_band,
-                        reaching_band=sim.reaching_band, model=compile_model(params), backend=backend)
+        return simulate(batch, **sim.engine_options(), plant="nonlinear", trace=True,
+                        trace_every=sim.log_every, model=compile_model(params), backend=backend)
 
 
 def chattering_table(sim, design) -> pd.DataFrame:

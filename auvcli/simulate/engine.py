@@ -160,6 +160,7 @@ def simulate(
     rudder_saturation: bool = True, actuator_lag: bool = False, trace: bool = False,
     trace_every: int = 1, settling_band: float | np.ndarray = DEFAULT_SETTLING_BAND,
     reaching_band: float | np.ndarray | None = None, model: Model | None = None, backend: str = "auto",
+    sway_reference: str = "water", on_divergence: str = "raise",
 ) -> SimResult:
     """Run B closed-loop scenarios with fixed-step RK4, the controller held over each step.
 
@@ -189,6 +190,16 @@ def simulate(
         numba for batches >= ``auvcli.benchmark.backend.AUTO_MIN_BATCH`` when installed (see
         :func:`auvcli.benchmark.backend.plant_derivative`; same equations, tested equal).
 
+    sway_reference : {"water", "ground"}
+        Sway velocity fed to the law on the nonlinear plant: relative to the water (the
+        velocity the linear design model is written in, and what the hydrodynamics act on) or
+        over ground (the body-frame state v). They differ only in an ocean current, where the
+        ground-referenced feedback K_v v_current biases the heading (see the Monte Carlo note).
+    on_divergence : {"raise", "flag"}
+        ``raise``: stop with :class:`SimulationDiverged` when any run's state becomes
+        non-finite. ``flag``: freeze that run at its last finite state, carry on with the others,
+        and report it through the metric ``diverged_time_s`` (its other metrics become NaN).
+
     Returns
     -------
     SimResult
@@ -206,6 +217,10 @@ def simulate(
         raise UsageError(f"plant: value {plant!r} not allowed: choose nonlinear or linear")
     if trace_every < 1:
         raise UsageError("trace_every: must be >= 1")
+    if sway_reference not in ("water", "ground"):
+        raise UsageError(f"sway_reference: value {sway_reference!r} not allowed: choose water or ground")
+    if on_divergence not in ("raise", "flag"):
+        raise UsageError(f"on_divergence: value {on_divergence!r} not allowed: choose raise or flag")
     B = len(batch)
     ctl = batch.controller
     n_steps = max(1, int(round(duration / dt)))
@@ -281,10 +296,17 @@ def simulate(
     tr: dict[str, list] | None = (
         {k: [] for k in ("t", "x", "psid", "err", "cmd", "act", "sigma", "sw")} if trace else None)
 
+    water_sway = plant == "nonlinear" and sway_reference == "water" and current is not None
+    flag = on_divergence == "flag"
+    diverged_t = np.full(B, np.nan)
+    x_prev = np.empty_like(x) if flag else None
+
     for k in range(n_steps + 1):
         t = k * h
         psid = course.reference(t)
         ev = x[:, iv] - v_trim if plant == "nonlinear" else x[:, iv]
+        if water_sway:
+            ev = ev - current_sway(x, current)
         er = x[:, ir]
         ep = np.remainder(x[:, ip] - psid + math.pi, _TWO_PI) - math.pi
         sigma = S0 * ev + S1 * er + S2 * ep
@@ -327,29 +349,23 @@ def simulate(
             a1 = c + (a0 - c) * e_full
         else:
             a0 = ah = a1 = c
-        k1 = f(x, a0, t)
-        np.multiply(k1, h2, out=xs)
-        xs += x
-        k2 = f(xs, ah, t + h2)
-        np.multiply(k2, h2, out=xs)
-        xs += x
-        k3 = f(xs, ah, t + h2)
-        np.multiply(k3, h, out=xs)
-        xs += x
-        k4 = f(xs, a1, t + h)
-        k2 += k3
-        k2 *= 2.0
-        k2 += k1
-        k2 += k4
-        k2 *= h / 6.0
-        x += k2
+        if flag:
+            x_prev[...] = x
+        if flag:  # a diverging run must not flood the output with overflow warnings
+            with np.errstate(over="ignore", invalid="ignore"):
+                _rk4_step(f, x, xs, a0, ah, a1, t, h, h2)
+        else:
+            _rk4_step(f, x, xs, a0, ah, a1, t, h, h2)
         if has_ki:
             z += ep * h
         if actuator_lag:
             lag = a1
         if not math.isfinite(float(x.sum())):
             bad = ~np.isfinite(x).all(axis=-1)
-            if bad.any():
+            if bad.any() and flag:
+                diverged_t[bad & np.isnan(diverged_t)] = t + h
+                x[bad] = x_prev[bad]  # freeze at the last finite state
+            elif bad.any():
                 i = int(np.flatnonzero(bad)[0])
                 raise SimulationDiverged(
                     f"simulation diverged: state of run {i} ({batch.labels[i]}) became non-finite at "
@@ -360,5 +376,41 @@ def simulate(
         trace_obj = Trace(np.array(tr["t"]), np.array(tr["x"]), tuple(names), np.array(tr["psid"]),
                           np.array(tr["err"]), np.array(tr["cmd"]), np.array(tr["act"]),
                           np.array(tr["sigma"]), np.array(tr["sw"]))
+    metrics = met.finish()
+    gone = np.isfinite(diverged_t)
+    if gone.any():
+        for key, val in metrics.items():
+            metrics[key] = np.where(gone, np.nan, val.astype(float))
+    metrics["diverged_time_s"] = diverged_t
     return SimResult(tuple(batch.labels), np.asarray(batch.speed, float).copy(), ctl.switching, plant, h,
-                     n_steps * h, met.finish(), ctl.eta.copy(), trace_obj)
+                     n_steps * h, metrics, ctl.eta.copy(), trace_obj)
+
+
+def _rk4_step(f, x: np.ndarray, xs: np.ndarray, a0, ah, a1, t: float, h: float, h2: float) -> None:
+    """One classical RK4 step of ``x`` in place (inputs a0 at t, ah at t + h/2, a1 at t + h)."""
+    k1 = f(x, a0, t)
+    np.multiply(k1, h2, out=xs)
+    xs += x
+    k2 = f(xs, ah, t + h2)
+    np.multiply(k2, h2, out=xs)
+    xs += x
+    k3 = f(xs, ah, t + h2)
+    np.multiply(k3, h, out=xs)
+    xs += x
+    k4 = f(xs, a1, t + h)
+    k2 += k3
+    k2 *= 2.0
+    k2 += k1
+    k2 += k4
+    k2 *= h / 6.0
+    x += k2
+
+
+def current_sway(x: np.ndarray, current_ned: np.ndarray) -> np.ndarray:
+    """Body-frame sway component of a NED current, (R^T v_c)_y, m/s, for states ``x`` (B, 12)."""
+    c = np.asarray(current_ned, float)
+    cf, sf = np.cos(x[:, 9]), np.sin(x[:, 9])
+    ct, st = np.cos(x[:, 10]), np.sin(x[:, 10])
+    cp, sp = np.cos(x[:, 11]), np.sin(x[:, 11])
+    return ((-sp * cf + cp * st * sf) * c[..., 0] + (cp * cf + sf * st * sp) * c[..., 1]
+            + ct * sf * c[..., 2])

@@ -29,6 +29,9 @@ saturation_fraction
     Fraction of steps whose rudder command was clipped at the fin limit.
 delta_f_max
     Largest equivalent yaw-plane ||Delta f|| of the disturbance over the samples.
+diverged_time_s
+    Time at which the run's state became non-finite (NaN when it did not; set by the engine
+    with ``on_divergence="flag"``, when the run's other metrics are NaN).
 """
 
 from __future__ import annotations
@@ -43,7 +46,7 @@ REVERSAL_TOL_RAD = 1e-6
 METRIC_KEYS = (
     "heading_error_final_deg", "settling_time_s", "overshoot_deg", "reaching_time_s",
     "reaching_time_bound_s", "rudder_total_variation_rad", "rudder_reversals", "control_energy",
-    "saturation_fraction", "delta_f_max",
+    "saturation_fraction", "delta_f_max", "diverged_time_s",
 )
 
 

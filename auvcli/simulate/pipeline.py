@@ -165,8 +165,6 @@ def run_from_config(
     index = [uniq.index(float(s)) for s in speeds]
     batch = build_batch(params, tp, law, switching, index=index, course=sim.course, disturbance=sim.disturbance,
                         current_ned=sim.current_ned, initial_heading=sim.initial_heading)
-    res = simulate(batch, duration=sim.duration, dt=sim.dt, plant=plant, rudder_saturation=sim.rudder_saturation,
-                   actuator_lag=sim.actuator_lag, trace=trace, trace_every=sim.log_every,
-                   settling_band=sim.settling_band, reaching_band=sim.reaching_band,
+    res = simulate(batch, **sim.engine_options(), plant=plant, trace=trace, trace_every=sim.log_every,
                    model=compile_model(params))
     return res, law, di

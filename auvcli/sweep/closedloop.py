@@ -238,4 +238,5 @@ def simulate_table(
     metrics = met.finish()
     err = wrap_angle(X[:, :, 11] - C)
     metrics["rms_heading_error_deg"] = np.degrees(np.sqrt(np.mean(err**2, axis=0)))
+    metrics["diverged_time_s"] = np.full(err.shape[1], np.nan)  # this loop raises on divergence instead
     return TableRun(np.arange(T) * dt, X, C, RU, G, P, metrics)

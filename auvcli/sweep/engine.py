@@ -57,6 +57,4 @@ def simulate_sweep(params: VehicleParams, model: Model, law: SlidingModeLaw, tp:
     batch = build_batch(params, clip_propeller(params, tp), law, s.switching, course=s.course,
                         disturbance=s.disturbance, current_ned=s.current_ned, initial_heading=s.initial_heading,
                         labels=[f"u0={u:g}" for u in tp.speed])
-    return simulate(batch, duration=s.duration, dt=s.dt, rudder_saturation=s.rudder_saturation,
-                    actuator_lag=s.actuator_lag, settling_band=s.settling_band, reaching_band=s.reaching_band,
-                    model=model)
+    return simulate(batch, **s.engine_options(), model=model, on_divergence="flag")

@@ -218,7 +218,7 @@ def run_sweep(
     done("simulate")
     feasible, reason = assess(
         tp.reason, dreason, sim.metrics["saturation_fraction"],
-        np.radians(sim.metrics["heading_error_final_deg"]), np.zeros(len(sp), bool),
+        np.radians(sim.metrics["heading_error_final_deg"]), np.isfinite(sim.metrics["diverged_time_s"]),
         max_saturation_fraction=sec.max_saturation_fraction, course_tolerance=sec.course_tolerance)
     return SweepResult(sp, tp, num, ana, law, dreason, sim, feasible, reason, inputs, man,
                        sec.max_saturation_fraction, sec.course_tolerance)

@@ -131,3 +131,44 @@ def test_bad_engine_arguments(params, trim_paper, law, model):
         args = dict(duration=1.0, dt=0.05, model=model) | kw
         with pytest.raises(UsageError):
             simulate(b, **args)
+
+
+def test_on_divergence_flag_freezes_only_the_bad_run(params, trim_paper, law, model):
+    # analytic: with on_divergence="flag" a diverging run is frozen and flagged (its metrics NaN),
+    # and the other runs are exactly what they are without it (runs do not interact).
+    b = build_batch(params, trim_paper, law, ["tanh"] * 2, index=[0, 0])
+    x0 = b.x0.copy()
+    x0[1, 0] = 1e200
+    bad = dataclasses.replace(b, x0=x0)
+    res = simulate(bad, duration=10.0, dt=0.05, model=model, on_divergence="flag")
+    ok = simulate(build_batch(params, trim_paper, law, ["tanh"], index=[0]), duration=10.0, dt=0.05, model=model)
+    d = res.metrics["diverged_time_s"]
+    assert math.isnan(d[0]) and d[1] == pytest.approx(0.05), f"diverged_time_s = {d}"
+    assert math.isnan(res.metrics["heading_error_final_deg"][1]), res.metrics["heading_error_final_deg"]
+    for key in ("heading_error_final_deg", "rudder_total_variation_rad", "control_energy"):
+        a, e = res.metrics[key][0], ok.metrics[key][0]
+        assert abs(a - e) <= 1e-12 * max(1.0, abs(e)), f"{key}: flagged batch {a!r} vs single run {e!r}"
+
+
+@pytest.mark.parametrize("ref", ["water", "ground"])
+def test_sway_reference_is_irrelevant_without_current(params, trim_paper, law, model, ref):
+    # analytic: without a current, water- and ground-referenced sway are the same signal
+    b = build_batch(params, trim_paper, law, ["tanh"], index=[0],
+                    course=[CourseProfile.from_degrees([(1.0, 10.0)])])
+    a = simulate(b, duration=20.0, dt=0.05, model=model, sway_reference=ref, trace=True)
+    w = simulate(b, duration=20.0, dt=0.05, model=model, sway_reference="water", trace=True)
+    assert np.array_equal(a.trace.state, w.trace.state), "sway reference changed a current-free run"
+
+
+def test_water_referenced_sway_rejects_the_current_bias(params, trim_paper, law, model):
+    # regression (measured 2026-12-13): in a 0.1 m/s cross current the ground-referenced law
+    # feeds back K_v v_c ~ 9.9 * 0.1 rad and settles far off course; the water-referenced law
+    # (the velocity the design model is written in) reaches it.
+    b = build_batch(params, trim_paper, law, ["tanh"], index=[0],
+                    course=[CourseProfile.from_degrees([(1.0, 10.0)])], current_ned=np.array([[0.0, 0.1, 0.0]]))
+    water = simulate(b, duration=150.0, dt=0.05, model=model, sway_reference="water")
+    ground = simulate(b, duration=150.0, dt=0.05, model=model, sway_reference="ground")
+    ew = abs(water.metrics["heading_error_final_deg"][0])
+    eg = abs(ground.metrics["heading_error_final_deg"][0])
+    assert ew < 0.5, f"water-referenced: final heading error {ew:.3f} deg (want < 0.5)"
+    assert eg > 5.0, f"ground-referenced: final heading error {eg:.3f} deg (expected a large bias)"

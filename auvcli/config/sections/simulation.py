@@ -10,6 +10,7 @@ Layout (every key optional; SI unless the unit is in the name)::
     current_ned_mps = [0.0, 0.0, 0.0]  # constant ocean current, NED
     actuator_lag = false               # first-order rudder lag (vehicle data's time constant)
     rudder_saturation = true           # clip the rudder at the vehicle's fin limit
+    sway_reference = "water"           # sway velocity fed back: water (relative) | ground
     settling_band_deg = 0.5            # heading band of the settling time
     reaching_band = 0.0                # |sigma| band of the reaching time; 0 = the law's phi
     log_every = 1                      # MCAP: keep every n-th sample
@@ -54,6 +55,13 @@ class SimulationSection:
     settling_band: float = math.radians(0.5)
     reaching_band: float | None = None
     log_every: int = 1
+    sway_reference: str = "water"
+
+    def engine_options(self) -> dict:
+        """Keyword arguments of :func:`auvcli.simulate.engine.simulate` set by this section."""
+        return {"duration": self.duration, "dt": self.dt, "rudder_saturation": self.rudder_saturation,
+                "actuator_lag": self.actuator_lag, "settling_band": self.settling_band,
+                "reaching_band": self.reaching_band, "sway_reference": self.sway_reference}
 
 
 @register_section("simulation")
@@ -99,6 +107,7 @@ def read_simulation(t: Table, base: Path) -> SimulationSection:
     band = math.radians(t.number("settling_band_deg", 0.5, gt=0.0, le=90.0))
     rband = t.number("reaching_band", 0.0, ge=0.0, le=10.0)
     log_every = t.integer("log_every", 1, ge=1, le=100000)
+    sway_ref = t.string("sway_reference", d.sway_reference, choices=("water", "ground"))
     t.finish()
     return SimulationSection(duration, dt, switching, psi0, course, dist, tuple(cur), lag, sat, band,
-                             rband if rband > 0 else None, log_every)
+                             rband if rband > 0 else None, log_every, sway_ref)
