@@ -51,7 +51,7 @@ __all__ = [
 
 #: Distributions whose versions are recorded (besides Python itself).
 PACKAGES: tuple[str, ...] = (
-    "auvcli", "numpy", "scipy", "control", "pandas", "matplotlib", "mcap", "typer",
+    "auvcli", "numpy", "scipy", "control", "pandas", "matplotlib", "mcap", "numba", "typer",
 )
 
 

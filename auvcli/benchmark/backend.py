@@ -11,8 +11,10 @@ for one of two backends, evaluating exactly the same equations:
     :class:`auvcli.vehicle.dynamics_numba.CompiledDerivative` plus a compiled loop adding the
     disturbance (no temporaries). Error if numba is not installed.
 ``auto``
-    ``numba`` when it is installed and the batch has at least :data:`AUTO_MIN_BATCH` runs
-    (below that the per-call overhead of the kernel and of NumPy are alike), else ``numpy``.
+    ``numba`` when it is installed and the batch has at least :data:`AUTO_MIN_BATCH` runs, else
+    ``numpy``. The kernel is faster at every batch size (measured: 4.8e3 vs 1.0e3
+    vehicle-steps/s at B = 1, ~30x at B = 4), so the threshold is 1; the first call in a fresh
+    install pays the one-off JIT compilation (~3 s, then cached on disk).
 
 Threads: the numba kernel runs ``prange`` over the batch with numba's current thread count.
 On a shared (busy) 2-core machine two threads that wait for a busy core are much slower than
@@ -34,7 +36,7 @@ from auvcli.vehicle.dynamics import Model
 
 BACKENDS = ("auto", "numpy", "numba")
 #: Smallest batch for which ``auto`` picks the compiled kernel.
-AUTO_MIN_BATCH = 64
+AUTO_MIN_BATCH = 1
 #: Kernel threads when no :func:`numba_threads` block chose a count.
 DEFAULT_THREADS = 1
 _chosen: list[int] = []  # stack of counts set by numba_threads (innermost last)

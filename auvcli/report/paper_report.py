@@ -106,14 +106,10 @@ def simulate_paper_runs(cfg, design, params):
     batch = build_batch(params, design.trim, design.law, switching, index=index, course=sim.course,
                         disturbance=sim.disturbance, current_ned=sim.current_ned,
                         initial_heading=sim.initial_heading)
-    from auvcli.benchmark.backend import numba_available, numba_threads
-
-    # The compiled kernel, single-threaded: ~30x faster than the NumPy derivative for these 4 runs
-    # (the engine's "auto" keeps NumPy below 64 runs); same equations, tested equal by the simulate tests.
-    backend = "numba" if numba_available() else "numpy"
-    with numba_threads(1 if backend == "numba" else None):
-        return simulate(batch, **sim.engine_options(), plant="nonlinear", trace=True,
-                        trace_every=sim.log_every, model=compile_model(params), backend=backend)
+    # backend "auto": the compiled kernel when numba is installed (~30x faster than the NumPy
+    # derivative for these 4 runs; same equations, tested equal by the simulate tests).
+    return simulate(batch, **sim.engine_options(), plant="nonlinear", trace=True,
+                    trace_every=sim.log_every, model=compile_model(params), backend="auto")
 
 
 def chattering_table(sim, design) -> pd.DataFrame:
