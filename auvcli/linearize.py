@@ -26,9 +26,11 @@ if TYPE_CHECKING:
     import control
 
 from auvcli.trim import TrimPoint
-from auvcli.vehicle.dynamics import INPUT_NAMES, STATE_NAMES, Model, compile_model
+from auvcli.vehicle.dynamics import INPUT_NAMES, INPUT_UNITS, STATE_NAMES, STATE_UNITS, Model, compile_model
 from auvcli.vehicle.params import VehicleParams
 
+#: Unit of every signal name (SI; the propeller input is in rad/s).
+UNITS: dict[str, str] = dict(zip(STATE_NAMES + INPUT_NAMES, STATE_UNITS + INPUT_UNITS, strict=True))
 YAW_STATES: tuple[str, ...] = ("v", "r", "psi")
 YAW_INPUTS: tuple[str, ...] = ("rudder",)
 #: Relative step of the central differences (~ cube root of machine epsilon).
@@ -96,6 +98,7 @@ class LinearModel:
         """JSON-ready dict of model ``i``."""
         return {"speed_mps": float(self.speed[i]), "method": self.method,
                 "states": list(self.states), "inputs": list(self.inputs),
+                "state_units": [UNITS[n] for n in self.states], "input_units": [UNITS[n] for n in self.inputs],
                 "A": self.A[i].tolist(), "B": self.B[i].tolist()}
 
 

@@ -73,11 +73,12 @@ def emit_json(obj: Any) -> None:
     sys.stdout.write(dumps(obj) + "\n")
 
 
-def fmt_matrix(M: np.ndarray, rows: tuple[str, ...], cols: tuple[str, ...], prec: int = 4) -> str:
-    """A small labelled matrix as text."""
-    w = max(10, prec + 7)
+def fmt_matrix(M: np.ndarray, rows: tuple[str, ...], cols: tuple[str, ...], prec: int = 4,
+               style: str = "f") -> str:
+    """A small labelled matrix as text (``style`` "f": fixed decimals, "g": significant digits)."""
+    w = max(10, prec + 7, *(len(c) + 2 for c in cols))
     head = " " * 8 + "".join(f"{c:>{w}}" for c in cols)
     lines = [head]
     for name, row in zip(rows, np.atleast_2d(M), strict=False):
-        lines.append(f"{name:>8}" + "".join(f"{v:>{w}.{prec}f}" for v in row))
+        lines.append(f"{name:>8}" + "".join(f"{v + 0.0:>{w}.{prec}{style}}" for v in row))
     return "\n".join(lines)

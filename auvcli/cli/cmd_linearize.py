@@ -45,10 +45,14 @@ def linearize_cmd(
         emit_json(lm.record(0))
         return
     typer.echo(f"{method} {plane}-plane model at u0 = {u0:g} m/s")
+    rec = lm.record(0)
+    typer.echo("units: states " + ", ".join(f"{n} [{u}]" for n, u in zip(lm.states, rec["state_units"], strict=True))
+               + "; inputs " + ", ".join(f"{n} [{u}]" for n, u in zip(lm.inputs, rec["input_units"], strict=True)))
     typer.echo("A =")
-    typer.echo(fmt_matrix(lm.A[0], lm.states, lm.states, 4 if plane == "yaw" else 3))
+    style = "f" if plane == "yaw" else "g"
+    typer.echo(fmt_matrix(lm.A[0], lm.states, lm.states, 4 if plane == "yaw" else 3, style))
     typer.echo("B =")
-    typer.echo(fmt_matrix(lm.B[0], lm.states, lm.inputs, 5 if plane == "yaw" else 3))
+    typer.echo(fmt_matrix(lm.B[0], lm.states, lm.inputs, 5 if plane == "yaw" else 3, style))
 
 
 def raise_usage(msg: str) -> None:

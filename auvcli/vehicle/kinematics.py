@@ -37,7 +37,9 @@ def euler_rate_matrix(phi: np.ndarray, theta: np.ndarray) -> np.ndarray:
     """T_zyx(phi, theta): body rates [p q r] to Euler-angle rates, shape ``(..., 3, 3)``.
 
     Singular at theta = +-90 deg; there cos(theta) is clipped to ``COS_THETA_MIN`` (keeping
-    its sign), so the result stays finite but meaningless. Simulations flag such states.
+    its sign), so the result stays finite but meaningless there. The yaw-plane manoeuvres of
+    this project stay near theta = 0; a run that reached the singularity would show up as a
+    non-finite or wildly growing state, which the simulation engine reports.
     """
     cf, sf = np.cos(phi), np.sin(phi)
     ct = _safe_cos(theta)
