@@ -9,19 +9,21 @@ no temporary files behind.
 Typical use in a command::
 
     from auvcli.output import OutputDir
-    from auvcli.provenance import provenance
 
     with OutputDir(out, force=force, command="reproduce-paper") as od:
         od.write_csv("eq10.csv", table)            # pandas DataFrame, fixed float format
         od.write_json("checks.json", checks)       # indent 2, allow_nan=False
-        od.write_json("provenance.json", provenance(cfg, seed=seed))
+        prov = od.write_provenance(cfg, seed=seed)  # provenance.json (deterministic part)
         od.save_figure("fig4.png", fig)            # matplotlib, no volatile metadata
-        od.write_text("index.html", html)
+        od.write_text("index.html", html)          # may show prov["git"]["revision"]
     # here the folder ``out`` holds the complete report (and a marker file)
 
-Determinism: the same inputs give byte-identical CSV, JSON and text files. The only
-volatile file is the marker :data:`MARKER` (``.auvcli-output.json``: command and time) that
-identifies the folder as an auvcli output; compare folders without it.
+Determinism: the same inputs give byte-identical CSV, JSON and text files, including
+``provenance.json`` (config, versions, git revision, seed: see :mod:`auvcli.provenance`).
+The only volatile file is the marker :data:`MARKER` (``.auvcli-output.json``) that
+identifies the folder as an auvcli output; it holds the command, the creation time and the
+run's volatile provenance (date, hostname, platform, command line). Compare folders
+without it.
 """
 
 from __future__ import annotations
@@ -445,6 +447,7 @@ class OutputDir:
         self.option = option
         self.tmp: Path | None = None
         self._created_parents: list[Path] = []
+        self._run: dict[str, Any] | None = None
 
     # -- checks ------------------------------------------------------------------------
     def _check_target(self) -> None:
@@ -522,7 +525,9 @@ class OutputDir:
             "command": self.command,
             "created": _dt.datetime.now(_dt.UTC).replace(microsecond=0).isoformat(),
         }
-        write_text_atomic(tmp / MARKER, dumps_json(meta))
+        if self._run is not None:
+            meta["run"] = self._run
+        write_text_atomic(tmp / MARKER, dumps_json(json_safe(meta)))
 
     def _swap_in(self, tmp: Path) -> None:
         target = self.path
@@ -548,6 +553,44 @@ class OutputDir:
                 _rm(old)
 
     # -- writing -----------------------------------------------------------------------
+    def write_provenance(
+        self, config: Any, *, seed: int | None = None, command: str | Sequence[str] | None = None,
+        extra: Mapping[str, Any] | None = None, relpath: str | os.PathLike[str] = "provenance.json",
+    ) -> dict[str, Any]:
+        """Record what produced this output, keeping ``provenance.json`` byte-identical.
+
+        Writes the deterministic record (:func:`auvcli.provenance.deterministic_provenance`:
+        resolved config with file hashes, package versions, git revision + dirty flag, seed,
+        ``extra``) to ``relpath``, and puts the volatile part
+        (:func:`auvcli.provenance.volatile_provenance`: date, hostname, platform, command
+        line) under ``"run"`` in the marker file :data:`MARKER`, which is allowed to change
+        between runs.
+
+        Parameters
+        ----------
+        config : auvcli.config.scenario.Config or None
+            The loaded config.
+        seed : int, optional
+            Random seed of the run.
+        command : str or sequence of str, optional
+            The command line for the marker (default: this process's ``sys.argv``).
+        extra : mapping, optional
+            Further deterministic facts (e.g. ``{"speeds_mps": [...], "backend": "numba"}``).
+        relpath : str or PathLike
+            File name inside the folder (default ``provenance.json``).
+
+        Returns
+        -------
+        dict
+            The deterministic record as written (for an ``index.html`` provenance section).
+        """
+        from auvcli.provenance import deterministic_provenance, volatile_provenance
+
+        rec = json_safe(deterministic_provenance(config, seed, extra=None if extra is None else dict(extra)))
+        self.write_json(relpath, rec)
+        self._run = volatile_provenance(command)
+        return rec
+
     def _require_open(self) -> Path:
         if self.tmp is None:
             raise RuntimeError("OutputDir: write only inside the 'with' block")

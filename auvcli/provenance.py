@@ -4,21 +4,25 @@ A record has two parts:
 
 ``deterministic``
     The resolved config (the scenario's parsed TOML, every section with its defaults
-    applied, the config and vehicle files with their SHA-256), the package versions and the
-    seed. Identical for identical inputs on the same installation, so it may go into
-    outputs that must be byte-identical between runs (``--json``, CSV side files).
+    applied, the config and vehicle files with their SHA-256), the package versions, the git
+    revision of the auvcli checkout (+ dirty flag; both ``None`` outside a checkout) and the
+    seed. Identical for identical inputs on the same installation and checkout state, so it
+    is what ``provenance.json`` holds and what ``--json`` outputs embed: two runs with the
+    same inputs give byte-identical files.
 ``volatile``
-    Date, hostname, platform, git revision (+ dirty flag) and the command line. Put it in
-    human-facing reports (``index.html``, ``provenance.json``), never in outputs that tests
-    compare byte for byte.
+    Date, hostname, platform and the command line. It changes from run to run, so it never
+    goes into ``provenance.json``: :meth:`auvcli.output.OutputDir.write_provenance` puts it
+    into the folder's marker file (``.auvcli-output.json``), the one file allowed to change.
 
 Use::
 
-    from auvcli.provenance import deterministic_provenance, provenance
-
-    rec = provenance(cfg, seed=1, command=["montecarlo", "--samples", "1000"])
-    od.write_json("provenance.json", rec)                 # both parts
+    with OutputDir(out, command="montecarlo") as od:
+        rec = od.write_provenance(cfg, seed=1, extra={"backend": "numba"})  # provenance.json
+        ...                                                  # rec: the deterministic record
     result["provenance"] = deterministic_provenance(cfg, seed=1)   # for --json
+
+:func:`provenance` (both parts in one dict) remains for callers that show everything at once
+(e.g. a terminal); do not write it into files that must be byte-identical.
 """
 
 from __future__ import annotations
@@ -197,7 +201,9 @@ def resolved_config(config: Any) -> dict[str, Any]:
     }
 
 
-def deterministic_provenance(config: Any, seed: int | None = None) -> dict[str, Any]:
+def deterministic_provenance(
+    config: Any, seed: int | None = None, *, extra: dict[str, Any] | None = None,
+) -> dict[str, Any]:
     """The part of the provenance that is the same for the same inputs.
 
     Parameters
@@ -206,21 +212,30 @@ def deterministic_provenance(config: Any, seed: int | None = None) -> dict[str, 
         The loaded config (``None`` when the command used none).
     seed : int, optional
         Random seed of the run.
+    extra : dict, optional
+        Further deterministic facts about the run (e.g. the speed grid, the backend); stored
+        under ``"extra"`` as plain JSON data. Nothing volatile (dates, hosts) belongs here.
 
     Returns
     -------
     dict
-        ``{"config": ..., "versions": ..., "seed": ...}`` (JSON-ready, key order fixed).
+        ``{"config": ..., "versions": ..., "git": {"revision", "dirty"}, "seed": ...}``, plus
+        ``"extra"`` when given (JSON-ready, key order fixed). The git revision is stable for a
+        given checkout state (``dirty`` is whether tracked files differ from that revision).
     """
-    return {
+    rec: dict[str, Any] = {
         "config": None if config is None else resolved_config(config),
         "versions": package_versions(),
+        "git": git_revision(),
         "seed": None if seed is None else int(seed),
     }
+    if extra is not None:
+        rec["extra"] = _plain(extra)
+    return rec
 
 
 def volatile_provenance(command: str | Sequence[str] | None = None) -> dict[str, Any]:
-    """The part that changes from run to run: date, host, platform, git revision, command.
+    """The part that changes from run to run: date, host, platform, command line.
 
     Parameters
     ----------
@@ -230,8 +245,8 @@ def volatile_provenance(command: str | Sequence[str] | None = None) -> dict[str,
     Returns
     -------
     dict
-        ``{"date": ISO-8601 UTC, "hostname", "platform", "git": {"revision", "dirty"},
-        "command": [...]}``.
+        ``{"date": ISO-8601 UTC, "hostname", "platform", "command": [...]}``. The git revision
+        is in the deterministic part.
     """
     if command is None:
         cmd = ["auvcli", *sys.argv[1:]]
@@ -247,7 +262,6 @@ def volatile_provenance(command: str | Sequence[str] | None = None) -> dict[str,
         "date": _dt.datetime.now(_dt.UTC).replace(microsecond=0).isoformat(),
         "hostname": host,
         "platform": platform.platform(),
-        "git": git_revision(),
         "command": cmd,
     }
 
@@ -268,9 +282,9 @@ def provenance(config: Any, seed: int | None = None, command: str | Sequence[str
     -------
     dict
         ``{"deterministic": deterministic_provenance(config, seed),
-        "volatile": volatile_provenance(command)}``. Write it with
-        :func:`auvcli.output.dumps_json` / :meth:`auvcli.output.OutputDir.write_json`.
-        Outputs that must be byte-identical between runs take only ``["deterministic"]``.
+        "volatile": volatile_provenance(command)}``. For a report folder use
+        :meth:`auvcli.output.OutputDir.write_provenance` instead, which writes the
+        deterministic part to ``provenance.json`` and the volatile part to the marker file.
 
     Notes
     -----

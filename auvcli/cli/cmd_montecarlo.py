@@ -37,7 +37,6 @@ def montecarlo_cmd(
     from auvcli.montecarlo.report import write
     from auvcli.montecarlo.run import LAWS, run_montecarlo
     from auvcli.output import OutputDir, json_safe
-    from auvcli.provenance import provenance
 
     cfg = get_config(config)
     spec = cfg.section("montecarlo")
@@ -69,7 +68,7 @@ def montecarlo_cmd(
         result = run_montecarlo(cfg, spec, on_progress=on_progress, threads=threads)
         summary = result.summary()
         progress.update(task, description="report")
-        write(od, result, summary, provenance(cfg, seed=spec.seed))
+        write(od, result, summary, cfg)
     if json_out:
         emit_json(json_safe(summary))
         return

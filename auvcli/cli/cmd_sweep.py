@@ -31,6 +31,7 @@ def sweep_cmd(
     from auvcli.speedgrid import parse_speed_grid
     from auvcli.sweep.outputs import write_report, write_tables
     from auvcli.sweep.run import STAGES, run_sweep
+    from auvcli.sweep.schedule import schedule_skip_reason
 
     grid = parse_speed_grid(speeds) if speeds is not None else None
     cfg = get_config(config)
@@ -55,9 +56,10 @@ def sweep_cmd(
         write_report(od, cfg, result, sched)
         stage_done("report")
     df = result.to_pandas()
+    skip = schedule_skip_reason(result) if sched is None else ""
     if json_out:
         emit_json(json_safe({**result.summary(), "out": str(out),
-                             "schedule": None if sched is None else sched.summary(),
+                             "schedule": {"skipped": skip} if sched is None else sched.summary(),
                              "rows": df.to_dict(orient="records")}))
         return
     typer.echo(f"sweep over {len(result)} speeds ({result.speed.min():g} .. {result.speed.max():g} m/s), "
@@ -68,6 +70,5 @@ def sweep_cmd(
         flag = "yes" if r.feasible else f"NO: {r.reason}"
         typer.echo(f"{r.speed_mps:7.3g} {r.propeller_rpm:6.0f} {r.K_v:9.4f} {r.K_r:9.4f} "
                    f"{r.switching_gain:8.4f} {st:>8}  {flag}")
-    if sched is not None:
-        typer.echo(sched.text())
+    typer.echo(sched.text() if sched is not None else skip)
     typer.echo(f"wrote {out}/sweep.csv, {out}/index.html and the figures")

@@ -7,7 +7,8 @@ Folder layout (written atomically through :class:`auvcli.output.OutputDir`)::
     summary.json      the same results as ``auvcli montecarlo --json``
     histograms.png    settling time, overshoot, rudder total variation, control energy per law
     failures.png      |final heading error| against the current speed, per law
-    provenance.json   config, versions, seed (deterministic) and date, host, git (volatile)
+    provenance.json   config, versions, git revision, seed (byte-identical for the same inputs;
+                      date, host and command line go to the marker .auvcli-output.json)
     index.html        the page
 """
 
@@ -38,8 +39,12 @@ def _n(v, fmt: str = ".4g") -> str:
     return "&ndash;" if not math.isfinite(f) else _e(format(f, fmt))
 
 
-def write(od: OutputDir, result: MonteCarloResult, summary: dict, provenance: dict) -> None:
-    """Write every file of :data:`FILES` into the open output folder ``od``."""
+def write(od: OutputDir, result: MonteCarloResult, summary: dict, config) -> None:
+    """Write every file of :data:`FILES` into the open output folder ``od``.
+
+    ``config`` is the loaded :class:`~auvcli.config.scenario.Config`; its provenance is
+    recorded with :meth:`OutputDir.write_provenance` (seed of the samples, backend).
+    """
     import matplotlib.pyplot as plt
 
     od.write_csv("results.csv", result.to_pandas())
@@ -54,8 +59,8 @@ def write(od: OutputDir, result: MonteCarloResult, summary: dict, provenance: di
                       math.degrees(result.spec.heading_tolerance))
     od.save_figure("failures.png", fig, dpi=100)
     plt.close(fig)
-    od.write_json("provenance.json", json_safe(provenance))
-    od.write_text("index.html", render(result, summary, provenance.get("deterministic", {})))
+    prov = od.write_provenance(config, seed=result.samples.seed, extra={"backend": result.backend})
+    od.write_text("index.html", render(result, summary, prov))
 
 
 def _law_table(summary: dict) -> str:
@@ -154,7 +159,11 @@ def render(result: MonteCarloResult, summary: dict, provenance: dict) -> str:
         ("engine", f"one batch of {3 * s['samples']} runs ({_e(result.backend)} plant derivative), streaming metrics"),
     ]
     dl = "".join(f"<dt>{_e(k)}</dt><dd>{v}</dd>" for k, v in settings)
-    prov = [("config file", cfg.get("file")), ("config sha256", cfg.get("sha256")), ("versions", versions)]
+    git = provenance.get("git") or {}
+    rev = "not a git checkout" if not git.get("revision") else (
+        git["revision"] + (" (uncommitted changes)" if git.get("dirty") else ""))
+    prov = [("config file", cfg.get("file")), ("config sha256", cfg.get("sha256")), ("git revision", rev),
+            ("versions", versions)]
     pdl = "".join(f"<dt>{_e(k)}</dt><dd>{_e(v)}</dd>" for k, v in prov)
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>auvcli Monte Carlo</title><style>{CSS}</style></head>
@@ -182,6 +191,7 @@ from nominal among these samples (all factors: <code>worst.csv</code>).</p>
 <dl>{dl}</dl>
 <h2>Provenance</h2>
 <dl>{pdl}</dl>
-<p class="note">Date, host and git revision: <code>provenance.json</code>.</p>
+<p class="note">Full record: <code>provenance.json</code>; date, host and command line:
+<code>.auvcli-output.json</code>.</p>
 </main></body></html>
 """

@@ -54,7 +54,8 @@ def _kv(d: dict) -> str:
 
 
 def render(df: pd.DataFrame, summary: dict, figures: list[tuple[str, str]], provenance: dict,
-           schedule: dict | None = None, schedule_figure: str | None = None) -> str:
+           schedule: dict | None = None, schedule_figure: str | None = None, *,
+           schedule_note: str | None = None) -> str:
     """The page as text.
 
     Parameters
@@ -65,11 +66,13 @@ def render(df: pd.DataFrame, summary: dict, figures: list[tuple[str, str]], prov
         ``SweepResult.summary()``.
     figures : list of (file, caption)
     provenance : dict
-        Deterministic provenance record.
+        Deterministic provenance record (config, versions, git revision).
     schedule : dict, optional
         ``ScheduleResult.summary()``.
     schedule_figure : str, optional
         File name of its figure.
+    schedule_note : str, optional
+        Why there is no gain-scheduling section (shown when ``schedule`` is None).
     """
     d, m, f = summary["design"], summary["manoeuvre"], summary["feasibility"]
     bad = df[~df.feasible.astype(bool)].sort_values("speed_mps")
@@ -79,6 +82,9 @@ def render(df: pd.DataFrame, summary: dict, figures: list[tuple[str, str]], prov
     figs = "".join(f"<h3>{html.escape(c)}</h3><img src='{html.escape(fn)}' alt='{html.escape(c)}'>"
                    for fn, c in figures)
     sched_html = ""
+    if schedule is None and schedule_note:
+        sched_html = f"""<h2>Beyond the paper: gain scheduling across the sweep</h2>
+<p class="note">{html.escape(schedule_note)}</p>"""
     if schedule is not None:
         runs = schedule["runs"]
         keys = ["heading_error_final_deg", "settling_time_s", "overshoot_deg", "rudder_total_variation_rad",
@@ -92,8 +98,11 @@ def render(df: pd.DataFrame, summary: dict, figures: list[tuple[str, str]], prov
 <p>Metrics refer to the last course step (at {schedule['last_step_s']:g} s).</p>
 {f"<img src='{schedule_figure}' alt='gain scheduling'>" if schedule_figure else ''}"""
     cfg = provenance.get("config") or {}
+    git = provenance.get("git") or {}
+    rev = "not a git checkout" if not git.get("revision") else (
+        git["revision"] + (" (uncommitted changes)" if git.get("dirty") else ""))
     prov = {"config file": cfg.get("file"), "config sha256": cfg.get("sha256"),
-            "vehicle file": (cfg.get("vehicle") or {}).get("file"),
+            "vehicle file": (cfg.get("vehicle") or {}).get("file"), "git revision": rev,
             "versions": ", ".join(f"{k} {v}" for k, v in (provenance.get("versions") or {}).items())}
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>auvcli sweep</title><style>{CSS}</style></head>
@@ -121,5 +130,6 @@ keep their (flagged) trim and design; they are simulated with the propeller at i
 {sched_html}
 <h2>Provenance</h2>
 {_kv(prov)}
+<p>Full record: <code>provenance.json</code>; date, host and command line: <code>.auvcli-output.json</code>.</p>
 </body></html>
 """

@@ -96,20 +96,42 @@ class ScheduleResult:
         return r.t, np.degrees(r.course[:, 0]), runs
 
 
+def schedulable(sweep: SweepResult) -> np.ndarray:
+    """Speeds the schedule can interpolate over: a trim within the limits and a design, (N,) bool."""
+    return sweep.trim.feasible & np.isfinite(sweep.law.K).all(axis=1)
+
+
+def schedule_skip_reason(sweep: SweepResult) -> str:
+    """Why the gain-scheduling demonstration cannot run on this sweep ("" when it can).
+
+    It needs at least two schedulable speeds (:func:`schedulable`); a sweep of one speed, or
+    one whose speeds are all beyond the propeller limit, skips it with this note instead of
+    failing after the whole sweep was computed.
+    """
+    n = int(schedulable(sweep).sum())
+    if n >= 2:
+        return ""
+    return (f"gain scheduling skipped: it needs at least two sweep speeds with a trim within the actuator limits "
+            f"and a design, this sweep has {n}; widen --speeds")
+
+
 def run_schedule(config: Config, sweep: SweepResult, params: VehicleParams, model: Model) -> ScheduleResult:
     """Fly the scheduled law and the fixed design on the speed-change manoeuvre.
+
+    Check :func:`schedule_skip_reason` first (the sweep command does, and skips it).
 
     Raises
     ------
     UsageError
         If fewer than two sweep speeds can be scheduled over.
     InfeasibleError
-        If the start or end speed has no trim within the actuator limits.
+        If the start or end speed has no trim within the actuator limits (the
+        ``[sweep.schedule]`` reader rejects such speeds at load time).
     """
     man = config.section("sweep").schedule
-    ok = sweep.trim.feasible & np.isfinite(sweep.law.K).all(axis=1)
+    ok = schedulable(sweep)
     if ok.sum() < 2:
-        raise UsageError("gain scheduling needs at least two feasible sweep speeds; widen --speeds")
+        raise UsageError(schedule_skip_reason(sweep))
     idx = np.flatnonzero(ok)
     law = dataclasses.replace(sweep.law, speed=sweep.law.speed[idx], A=sweep.law.A[idx], b=sweep.law.b[idx],
                               K=sweep.law.K[idx], Ac=sweep.law.Ac[idx], S=sweep.law.S[idx],

@@ -73,7 +73,7 @@ def test_report_folder(cli, short_config, tmp_path):
     page = (out / "index.html").read_text()
     assert "histograms.png" in page and "Worst samples (sign)" in page
     prov = json.loads((out / "provenance.json").read_text())
-    assert prov["deterministic"]["seed"] == 1
+    assert prov["seed"] == 1 and "date" not in prov, "provenance.json: deterministic part only (issue 7)"
 
 
 @pytest.mark.parametrize("args, needle", [

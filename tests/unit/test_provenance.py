@@ -23,8 +23,9 @@ def cfg():
 def test_split_and_keys(cfg):
     rec = prov.provenance(cfg, seed=5, command=["auvcli", "sweep"])
     assert list(rec) == ["deterministic", "volatile"]
-    assert list(rec["deterministic"]) == ["config", "versions", "seed"]
-    assert set(rec["volatile"]) == {"date", "hostname", "platform", "git", "command"}
+    assert list(rec["deterministic"]) == ["config", "versions", "git", "seed"]
+    assert set(rec["volatile"]) == {"date", "hostname", "platform", "command"}
+    assert set(rec["deterministic"]["git"]) == {"revision", "dirty"}, "git revision is deterministic (issue 7)"
     assert rec["deterministic"]["seed"] == 5
     assert rec["volatile"]["command"] == ["auvcli", "sweep"]
     dumps_json(rec)  # must be JSON-serialisable with allow_nan=False
@@ -101,3 +102,35 @@ def test_none_config_and_plain_conversion():
     assert rec["config"] is None and rec["seed"] is None
     assert prov._plain({"a": (1, np.float64(2.0)), "b": np.array([1, 2]), "c": float("nan")}) == {
         "a": [1, 2.0], "b": [1, 2], "c": None}
+
+
+def test_extra_is_recorded_as_plain_data(cfg):
+    import numpy as np
+
+    rec = prov.deterministic_provenance(cfg, seed=2, extra={"speeds_mps": np.array([0.5, 1.0]), "backend": "numpy"})
+    assert list(rec) == ["config", "versions", "git", "seed", "extra"]
+    assert rec["extra"] == {"speeds_mps": [0.5, 1.0], "backend": "numpy"}
+    assert "extra" not in prov.deterministic_provenance(cfg), "no extra key unless given"
+
+
+def test_outputdir_write_provenance_byte_identical_and_volatile_in_marker(tmp_path, cfg):
+    """analytic (issue 7): provenance.json is the same bytes for the same inputs and holds config,
+    versions, git revision and seed; date, host and command line go to the marker file only."""
+    from auvcli.output import MARKER, OutputDir
+
+    texts, markers = [], []
+    for name in ("a", "b"):
+        with OutputDir(tmp_path / name, command="sweep") as od:
+            rec = od.write_provenance(cfg, seed=7, command=["auvcli", "sweep", "--out", name], extra={"k": 1})
+        texts.append((tmp_path / name / "provenance.json").read_bytes())
+        markers.append(json.loads((tmp_path / name / MARKER).read_text()))
+    assert texts[0] == texts[1], "provenance.json must be byte-identical for the same inputs"
+    written = json.loads(texts[0])
+    assert written == rec, "write_provenance returns what it wrote"
+    assert written["seed"] == 7 and written["extra"] == {"k": 1}
+    assert written["git"] == prov.git_revision() and written["versions"] == prov.package_versions()
+    assert written["config"]["sha256"] == hashlib.sha256(cfg.path.read_bytes()).hexdigest()
+    for volatile_word in ('"date"', '"hostname"', '"command"', f'"{platform.node()}"'):
+        assert volatile_word not in texts[0].decode(), f"{volatile_word} leaked into provenance.json"
+    run = markers[1]["run"]
+    assert run["command"] == ["auvcli", "sweep", "--out", "b"] and run["date"] and "hostname" in run, run
