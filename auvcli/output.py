@@ -57,6 +57,7 @@ __all__ = [
     "json_safe",
     "csv_text",
     "is_auvcli_output",
+    "Terminated",
 ]
 
 #: Name of the marker file that identifies a folder written by auvcli.
@@ -80,30 +81,51 @@ def _umask() -> int:
 _UMASK = _umask()
 
 
+#: Signals held back while a folder is swapped into place or a temporary one removed.
+_DEFERRED_SIGNALS = tuple(getattr(signal, n) for n in ("SIGINT", "SIGTERM") if hasattr(signal, n))
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM received inside an :class:`OutputDir` block: handled like Ctrl-C (exit 130)."""
+
+
+def _raise_terminated(signum: int, frame: Any) -> None:
+    raise Terminated(f"terminated by signal {signum}")
+
+
 @contextlib.contextmanager
 def _sigint_deferred() -> Iterator[None]:
-    """Delay Ctrl-C (SIGINT) until the block has finished, so a rename pair is not cut in half.
+    """Delay Ctrl-C (SIGINT) and SIGTERM until the block has finished, so a rename pair is not cut in half.
 
-    Only possible in the main thread; elsewhere the block runs unprotected.
+    Only possible in the main thread; elsewhere the block runs unprotected. The first signal
+    received is delivered to its previous handler afterwards (Ctrl-C with the default
+    handler raises KeyboardInterrupt).
     """
     if threading.current_thread() is not threading.main_thread():
         yield
         return
     received: list[Any] = []
+    olds: dict[int, Any] = {}
     try:
-        old = signal.signal(signal.SIGINT, lambda signum, frame: received.append((signum, frame)))
+        for sig in _DEFERRED_SIGNALS:
+            olds[sig] = signal.signal(sig, lambda signum, frame: received.append((signum, frame)))
     except (ValueError, OSError):  # pragma: no cover - signals unavailable
+        for sig, old in olds.items():
+            signal.signal(sig, old)
         yield
         return
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, old)
+        for sig, old in olds.items():
+            signal.signal(sig, old)
         if received:
+            signum, frame = received[0]
+            old = olds.get(signum)
             if callable(old):
-                old(*received[0])
-            else:
-                raise KeyboardInterrupt
+                old(signum, frame)
+            elif old == signal.SIG_DFL:
+                signal.raise_signal(signum)  # the default action, now that the block is done
 
 
 def _tmp_name(target: Path, tag: str) -> Path:
@@ -402,7 +424,9 @@ class OutputDir:
     same parent). When the ``with`` block finishes without an exception the folder receives
     the marker file :data:`MARKER` and replaces ``path``: an earlier auvcli output there is
     moved aside, the new folder moved in, and the old one deleted (Ctrl-C is held back during
-    the two renames). On an exception or Ctrl-C the temporary folder is deleted and ``path``
+    the two renames). On an exception, Ctrl-C or SIGTERM (inside the block, in the main thread,
+    SIGTERM raises :class:`Terminated`, a KeyboardInterrupt; the previous handler is restored
+    afterwards) the temporary folder is deleted and ``path``
     is untouched; parent folders created for the output are removed again.
 
     The target is checked on entry (before any work) and again before the swap:
@@ -448,6 +472,7 @@ class OutputDir:
         self.tmp: Path | None = None
         self._created_parents: list[Path] = []
         self._run: dict[str, Any] | None = None
+        self._old_sigterm: tuple[Any] | None = None
 
     # -- checks ------------------------------------------------------------------------
     def _check_target(self) -> None:
@@ -489,9 +514,34 @@ class OutputDir:
             raise UsageError(f"{self.option}: cannot create a folder beside {str(self.path)!r}: "
                              f"{exc.strerror or exc}") from None
         self.tmp = tmp
+        self._install_sigterm()
         return self
 
+    def _install_sigterm(self) -> None:
+        """While the block runs (main thread only): SIGTERM raises :class:`Terminated`, like Ctrl-C."""
+        self._old_sigterm = None
+        if not hasattr(signal, "SIGTERM") or threading.current_thread() is not threading.main_thread():
+            return
+        try:
+            self._old_sigterm = (signal.signal(signal.SIGTERM, _raise_terminated),)
+        except (ValueError, OSError):  # pragma: no cover - signals unavailable
+            self._old_sigterm = None
+
+    def _restore_sigterm(self) -> None:
+        old, self._old_sigterm = getattr(self, "_old_sigterm", None), None
+        if old is not None:
+            try:
+                signal.signal(signal.SIGTERM, old[0])
+            except (ValueError, OSError):  # pragma: no cover
+                pass
+
     def __exit__(self, exc_type, exc, tb) -> bool:
+        try:
+            return self._finish(exc_type)
+        finally:
+            self._restore_sigterm()
+
+    def _finish(self, exc_type) -> bool:
         tmp = self.tmp
         self.tmp = None
         if tmp is None:
@@ -513,8 +563,9 @@ class OutputDir:
         return False
 
     def _abandon(self, tmp: Path) -> None:
-        _rm(tmp)
-        _rmdirs(self._created_parents)
+        with _sigint_deferred():  # a second Ctrl-C / SIGTERM must not leave half a temp folder
+            _rm(tmp)
+            _rmdirs(self._created_parents)
 
     def _write_marker(self, tmp: Path) -> None:
         from auvcli import __version__

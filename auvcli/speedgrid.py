@@ -14,7 +14,7 @@ import numpy as np
 
 from auvcli.errors import ConfigError, UsageError
 
-__all__ = ["DEFAULT_STEP", "MAX_SPEEDS", "parse_speed_grid"]
+__all__ = ["DEFAULT_STEP", "MAX_SPEEDS", "parse_speed_grid", "check_speed_range"]
 
 #: Step (m/s) when ``START:STOP`` gives none.
 DEFAULT_STEP = 0.1
@@ -132,3 +132,37 @@ def _parse(text: str, max_speeds: int) -> np.ndarray:
     if len(vals) > max_speeds:
         raise UsageError(f"{text!r}: {len(vals)} speeds, more than the {max_speeds} allowed")
     return np.asarray(vals, dtype=np.float64)
+
+
+def check_speed_range(
+    speeds: np.ndarray, lo: float, hi: float, *, name: str = "--speeds", file: str | None = None, why: str = "",
+) -> None:
+    """Refuse a grid with a speed outside ``[lo, hi]`` m/s.
+
+    Parameters
+    ----------
+    speeds : ndarray
+        Parsed grid (:func:`parse_speed_grid`).
+    lo, hi : float
+        Allowed range, m/s (inclusive).
+    name : str
+        Option or config key named in the message.
+    file : str, optional
+        Config file the grid came from (then :class:`ConfigError`, else :class:`UsageError`).
+    why : str
+        What the range is, for the message (e.g. ``"the trim model's range"``).
+
+    Raises
+    ------
+    UsageError or ConfigError
+        (exit 2) naming ``name``, the first speed outside and the range.
+    """
+    sp = np.asarray(speeds, float)
+    bad = sp[(sp < lo) | (sp > hi)]
+    if bad.size == 0:
+        return
+    what = f" ({why})" if why else ""
+    msg = f"speed {bad[0]:g} m/s not allowed: grid speeds must lie in [{lo:g}, {hi:g}] m/s{what}"
+    if file is not None:
+        raise ConfigError(file, name, msg)
+    raise UsageError(f"{name}: {msg}")

@@ -117,8 +117,10 @@ def assert_one_line_error(res: CliResult, code: int, *needles: str) -> None:
     """A user error: the exit status, nothing on stdout, one line on stderr, no traceback."""
     assert res.code == code, f"exit status {res.code}, expected {code}; stderr={res.stderr!r}"
     assert res.stdout == "", f"nothing may be written to stdout on error, got {res.stdout!r}"
-    lines = res.stderr.strip().splitlines()
-    assert len(lines) == 1, f"expected exactly one line on stderr, got {len(lines)}: {res.stderr!r}"
+    # No .strip(): a blank line before the message (e.g. left by a progress bar) is a second line.
+    assert res.stderr.endswith("\n") and res.stderr.count("\n") == 1, (
+        f"expected exactly one newline-terminated line on stderr: {res.stderr!r}")
+    assert res.stderr.strip(), f"the line on stderr must not be blank: {res.stderr!r}"
     assert "Traceback" not in res.stderr, res.stderr
     for n in needles:
         assert n.lower() in res.stderr.lower(), f"stderr should name {n!r}: {res.stderr!r}"

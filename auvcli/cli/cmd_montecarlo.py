@@ -58,7 +58,7 @@ def montecarlo_cmd(
     console = Console(stderr=True)
     progress = Progress(TextColumn("[bold]montecarlo[/] {task.description:<9}"), BarColumn(),
                         TextColumn("{task.completed}/{task.total} runs"), TimeElapsedColumn(),
-                        console=console, transient=True)
+                        console=console, transient=True, disable=not console.is_terminal)
     with OutputDir(out, force=force, command="montecarlo") as od, progress:
         task = progress.add_task("design", total=3 * spec.samples)
 

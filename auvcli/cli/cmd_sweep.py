@@ -32,17 +32,26 @@ def sweep_cmd(
     from auvcli.sweep.outputs import write_report, write_tables
     from auvcli.sweep.run import STAGES, run_sweep
     from auvcli.sweep.schedule import schedule_skip_reason
+    from auvcli.sweep.validate import check_sweep
+    from auvcli.vehicle.dynamics import compile_model
 
     grid = parse_speed_grid(speeds) if speeds is not None else None
     cfg = get_config(config)
     sec = cfg.section("sweep")
+    name, file = "--speeds", None
     if grid is None:
-        grid = parse_speed_grid(sec.speeds, name="sweep.speeds", file=str(cfg.path))
+        name, file = "sweep.speeds", str(cfg.path)
+        grid = parse_speed_grid(sec.speeds, name=name, file=file)
+    params = cfg.vehicle.load()
+    model = compile_model(params)
+    check_sweep(cfg, grid, params, model, name=name, file=file)  # before any work or output folder
     steps = (*STAGES, "schedule", "report")
     console = Console(stderr=True)
+    # Only on a terminal: a redirected stderr gets no bar (and no stray newline before an
+    # error line); transient, so the bar is gone before any error message is printed.
     progress = Progress(TextColumn("[bold]sweep[/] {task.description:<10}"), BarColumn(),
                         TextColumn("{task.completed}/{task.total}"), TimeElapsedColumn(),
-                        console=console, transient=True)
+                        console=console, transient=True, disable=not console.is_terminal)
     with OutputDir(out, force=force, command="sweep") as od, progress:
         task = progress.add_task("trim", total=len(steps))
 
@@ -50,7 +59,7 @@ def sweep_cmd(
             i = steps.index(name)
             progress.update(task, completed=i + 1, description=steps[min(i + 1, len(steps) - 1)])
 
-        result = run_sweep(cfg, grid, on_stage=stage_done)
+        result = run_sweep(cfg, grid, params=params, model=model, on_stage=stage_done)
         sched = write_tables(od, cfg, result)
         stage_done("schedule")
         write_report(od, cfg, result, sched)

@@ -14,7 +14,7 @@ from collections.abc import Callable
 import numpy as np
 
 from auvcli.config.scenario import Config
-from auvcli.errors import UsageError
+from auvcli.errors import ConfigError
 from auvcli.paper.published import PAPER_ETA, PAPER_PHI, PAPER_POLES, PAPER_SPEEDS
 
 
@@ -56,8 +56,9 @@ def design_inputs(config: Config) -> DesignInputs:
 
     Raises
     ------
-    UsageError
-        For ``model = "printed-eq10"``, which exists at one speed only.
+    ConfigError
+        (exit 2, naming the file and ``design.model``) for ``model = "printed-eq10"``: the
+        printed eq. 10 holds at 0.75 m/s only, so it cannot be swept.
     """
     sec = config.sections.get("design")
     if sec is None or not hasattr(sec, "eta_for"):
@@ -68,7 +69,9 @@ def design_inputs(config: Config) -> DesignInputs:
                             "paper design inputs (no [design] section)")
     model = getattr(sec, "model", "numeric")
     if model not in ("numeric", "analytic"):
-        raise UsageError(f"design.model = {model!r} cannot be swept: the printed eq. 10 exists at one speed only; "
-                         "use numeric or analytic")
+        path = getattr(config, "path", None)
+        raise ConfigError(None if path is None else str(path), "design.model",
+                          f"value {model!r} cannot be swept: the printed eq. 10 is only valid at 0.75 m/s; "
+                          "use numeric or analytic for a sweep")
     return DesignInputs(tuple(float(p) for p in sec.poles), sec.eta_for, str(sec.eta_rule_text),
                         float(sec.phi), model, "[design] section")

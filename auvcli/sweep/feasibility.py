@@ -62,7 +62,9 @@ def assess(
                 r.append(f"rudder saturated {saturation_fraction[i]:.0%} of the manoeuvre "
                          f"> {max_saturation_fraction:.0%}")
             e = abs(heading_error_final[i])
-            if not np.isfinite(e) or e > course_tolerance:
+            if not np.isfinite(e):
+                r.append("course not reached: no final heading (diverged)")
+            elif e > course_tolerance:
                 r.append(f"course not reached: final heading error {math.degrees(e):.2f} deg "
                          f"> {math.degrees(course_tolerance):g} deg")
         reasons.append("; ".join(r))

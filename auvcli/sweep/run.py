@@ -20,9 +20,10 @@ from auvcli.control.smc import SlidingModeLaw, design
 from auvcli.errors import InfeasibleError
 from auvcli.linearize import LinearModel, analytic_yaw, numeric
 from auvcli.simulate import SimResult
-from auvcli.sweep.adapters import DesignInputs, design_inputs
+from auvcli.sweep.adapters import DesignInputs
 from auvcli.sweep.engine import ENGINE, simulate_sweep
 from auvcli.sweep.feasibility import assess
+from auvcli.sweep.validate import check_grid
 from auvcli.trim import RPM_PER_RAD_S, TrimPoint, trim
 from auvcli.vehicle.dynamics import Model, compile_model
 from auvcli.vehicle.params import VehicleParams
@@ -84,7 +85,11 @@ class SweepResult:
         return np.take_along_axis(ev, key, axis=-1)
 
     def to_pandas(self) -> pd.DataFrame:
-        """One row per speed: trim, A and b (numeric and analytic), gains, poles, metrics, flags."""
+        """One row per speed: trim, A and b, gains, poles, metrics, flags.
+
+        ``A_vv, A_vr, A_rv, A_rr, b_v, b_r`` are the yaw-plane entries of the model the design
+        used (``inputs.model``); ``<entry>_numeric`` and ``<entry>_analytic`` are both models.
+        """
         tp, law = self.trim, self.law
         cols: dict[str, object] = {
             "speed_mps": self.speed,
@@ -97,6 +102,11 @@ class SweepResult:
             "theta_trim_rad": tp.state[:, 10],
             "trim_residual_norm": tp.residual_norm,
         }
+        dm = self.numeric if self.inputs.model == "numeric" else self.analytic
+        for name, i, j in A_ENTRIES:  # the design model's entries, unsuffixed (issue 5's column names)
+            cols[name] = dm.A[:, i, j]
+        for name, i in B_ENTRIES:
+            cols[name] = dm.B[:, i, 0]
         for lm in (self.numeric, self.analytic):
             for name, i, j in A_ENTRIES:
                 cols[f"{name}_{lm.method}"] = lm.A[:, i, j]
@@ -130,7 +140,7 @@ class SweepResult:
                        "phi": self.inputs.phi, "source": self.inputs.source, "model": self.inputs.model},
             "manoeuvre": manoeuvre_record(self.manoeuvre),
             "feasibility": {"max_saturation_fraction": self.max_saturation_fraction,
-                            "course_tolerance_deg": float(np.degrees(self.course_tolerance))},
+                            "course_tolerance_deg": _deg(self.course_tolerance)},
             "engine": ENGINE,
         }
 
@@ -193,18 +203,23 @@ def run_sweep(
     Returns
     -------
     SweepResult
+
+    Raises
+    ------
+    ConfigError or UsageError
+        Before any work, for inputs that cannot be swept (:func:`auvcli.sweep.validate.check_grid`).
     """
     done = on_stage or (lambda s: None)
     sec = config.section("sweep")
+    sp = np.asarray(speeds, float)
+    inputs = check_grid(config, sp)
     params = params or config.vehicle.load()
     model = model or compile_model(params)
-    sp = np.asarray(speeds, float)
     tp = trim(params, sp, model=model, require_feasible=False)
     done("trim")
     num = numeric(params, tp, model=model).yaw()
     ana = analytic_yaw(params, sp)
     done("linearise")
-    inputs = design_inputs(config)
     law, dreason = _design_all(num if inputs.model == "numeric" else ana, inputs)
     done("design")
     man = config.section("simulation")
@@ -224,15 +239,20 @@ def run_sweep(
                        sec.max_saturation_fraction, sec.course_tolerance)
 
 
+def _deg(x) -> float:
+    """Radians to degrees, rounded to 9 decimals (30 deg, not 29.999999999999996)."""
+    return round(float(np.degrees(x)), 9)
+
+
 def manoeuvre_record(man) -> dict:
-    """JSON-ready description of a ``[simulation]`` manoeuvre."""
+    """JSON-ready description of a ``[simulation]`` manoeuvre (degrees rounded to 1e-9)."""
     c = man.course
     return {"duration_s": man.duration, "dt_s": man.dt, "switching": man.switching,
-            "initial_heading_deg": float(np.degrees(man.initial_heading)),
-            "course_times_s": list(c.times_s), "course_deg": np.degrees(c.headings_rad).tolist(),
+            "initial_heading_deg": _deg(man.initial_heading),
+            "course_times_s": list(c.times_s), "course_deg": [_deg(h) for h in c.headings_rad],
             "disturbance": dataclasses.asdict(man.disturbance), "current_ned_mps": list(man.current_ned),
             "actuator_lag": man.actuator_lag, "rudder_saturation": man.rudder_saturation,
-            "settling_band_deg": float(np.degrees(man.settling_band))}
+            "settling_band_deg": _deg(man.settling_band)}
 
 
 def propeller_limit_rpm(params: VehicleParams) -> float:

@@ -347,3 +347,37 @@ def test_failed_move_in_restores_earlier_output(tmp_path, monkeypatch):
             od.write_text("a.txt", "second\n")
     assert (out / "a.txt").read_text() == "first\n", "the earlier output must be put back"
     assert listing(tmp_path) == ["rep", f"rep/{MARKER}", "rep/a.txt"]
+
+
+def test_sigterm_inside_block_is_like_ctrl_c(tmp_path):
+    """analytic: SIGTERM while the block runs raises Terminated (a KeyboardInterrupt), the temporary
+    folder is removed, the earlier output is kept, and the previous SIGTERM handler is back afterwards."""
+    import signal
+
+    from auvcli.output import Terminated
+
+    out = tmp_path / "rep"
+    with OutputDir(out) as od:
+        od.write_text("a.txt", "first\n")
+    before = signal.getsignal(signal.SIGTERM)
+    with pytest.raises(KeyboardInterrupt) as info:
+        with OutputDir(out) as od:
+            od.write_text("a.txt", "second\n")
+            assert signal.getsignal(signal.SIGTERM) is not before, "a SIGTERM handler is installed in the block"
+            os.kill(os.getpid(), signal.SIGTERM)
+            for _ in range(1000):  # the handler runs between bytecodes
+                pass
+            pytest.fail("SIGTERM must interrupt the block")
+    assert isinstance(info.value, Terminated)
+    assert signal.getsignal(signal.SIGTERM) is before, "the previous SIGTERM handler must be restored"
+    assert (out / "a.txt").read_text() == "first\n", "the earlier output must be untouched"
+    assert listing(tmp_path) == ["rep", f"rep/{MARKER}", "rep/a.txt"], "no temporary sibling left"
+
+
+def test_sigterm_handler_restored_after_success(tmp_path):
+    import signal
+
+    before = signal.getsignal(signal.SIGTERM)
+    with OutputDir(tmp_path / "ok") as od:
+        od.write_text("a.txt", "x\n")
+    assert signal.getsignal(signal.SIGTERM) is before

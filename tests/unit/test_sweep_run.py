@@ -30,15 +30,19 @@ def fine():
     return run_sweep(load_config(), parse_speed_grid("0.5:2.0:0.05")).to_pandas()
 
 
-def test_grid_gives_16_rows_with_required_columns(frame):
+def test_grid_gives_16_rows_with_required_columns(sweep, frame):
     """analytic: 0.5:2.0 with the default step 0.1 is 16 speeds, one row each."""
     assert len(frame) == 16, f"got {len(frame)} rows"
     need = ["speed_mps", "propeller_rpm", "feasible", "reason", "K_v", "K_r", "K_psi", "S_v", "S_r", "S_psi",
             "switching_gain", "eta", "heading_error_final_deg", "settling_time_s", "saturation_fraction"]
-    need += [f"{c}_{m}" for m in ("numeric", "analytic") for c in
-             ("A_vv", "A_vr", "A_rv", "A_rr", "b_v", "b_r")]
+    entries = ("A_vv", "A_vr", "A_rv", "A_rr", "b_v", "b_r")
+    need += [*entries, *(f"{c}_{m}" for m in ("numeric", "analytic") for c in entries)]
     missing = [c for c in need if c not in frame.columns]
     assert not missing, f"missing columns {missing}"
+    design_model = sweep.inputs.model
+    for c in entries:  # analytic: the unsuffixed entries are the design model's
+        err = float(np.abs(frame[c] - frame[f"{c}_{design_model}"]).max())
+        assert err == 0.0, f"{c} must equal {c}_{design_model} (the design model), max diff {err:.3g}"
     assert np.allclose(frame.speed_mps, np.round(np.arange(16) * 0.1 + 0.5, 12), atol=1e-12)
 
 

@@ -1,0 +1,89 @@
+"""Checks of a sweep's inputs that need more than one config section, run BEFORE any work.
+
+The section readers validate each key on its own at load time; what depends on the vehicle
+or on another section is checked here, before the output folder is opened and before the
+sweep runs, so a bad request fails at once with exit status 2 and a line naming the file and
+key (or the option):
+
+- ``design.model = "printed-eq10"`` cannot be swept (the printed eq. 10 holds at 0.75 m/s);
+- every grid speed lies in the trim model's range [:data:`auvcli.trim.MIN_SPEED`,
+  :data:`auvcli.trim.MAX_SPEED`] m/s (speeds inside it but beyond the propeller limit are
+  fine: they stay in the table, flagged);
+- the ``[sweep.schedule]`` start, end and fixed-design speeds have a trim within the
+  actuator limits (propeller limit) of the vehicle.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from auvcli.config.scenario import Config
+from auvcli.errors import ConfigError
+from auvcli.speedgrid import check_speed_range
+from auvcli.sweep.adapters import DesignInputs, design_inputs
+from auvcli.trim import MAX_SPEED, MIN_SPEED, trim
+from auvcli.vehicle.dynamics import Model, compile_model
+from auvcli.vehicle.params import VehicleParams
+
+#: ``[sweep.schedule]`` keys whose speeds need a trim within the actuator limits.
+SCHEDULE_SPEED_KEYS = (("start_speed_mps", "start_speed"), ("end_speed_mps", "end_speed"),
+                       ("fixed_design_speed_mps", "fixed_design_speed"))
+
+
+def check_grid(config: Config, speeds: np.ndarray, *, name: str = "--speeds", file: str | None = None,
+               ) -> DesignInputs:
+    """The design inputs can be swept and every speed is in the trim model's range.
+
+    Parameters
+    ----------
+    config : Config
+    speeds : ndarray (N,)
+        The grid, m/s.
+    name : str
+        Option or config key the grid came from (for the message).
+    file : str, optional
+        Config file the grid came from (``None`` for a command-line value).
+
+    Returns
+    -------
+    DesignInputs
+
+    Raises
+    ------
+    ConfigError or UsageError
+        (exit 2) naming the file/key or option and what is allowed.
+    """
+    inputs = design_inputs(config)
+    check_speed_range(speeds, MIN_SPEED, MAX_SPEED, name=name, file=file, why="the trim model's range")
+    return inputs
+
+
+def check_schedule(config: Config, params: VehicleParams, model: Model | None = None) -> None:
+    """The ``[sweep.schedule]`` speeds have a trim within the vehicle's actuator limits.
+
+    Raises
+    ------
+    ConfigError
+        (exit 2) naming the file, ``sweep.schedule.<key>``, the value and the trim's reason
+        (e.g. the propeller would need more than its rpm limit).
+    """
+    man = config.section("sweep").schedule
+    sp = np.array([getattr(man, attr) for _, attr in SCHEDULE_SPEED_KEYS], float)
+    file = None if config.path is None else str(config.path)
+    for (key, _), u in zip(SCHEDULE_SPEED_KEYS, sp, strict=True):
+        if not MIN_SPEED <= u <= MAX_SPEED:
+            raise ConfigError(file, f"sweep.schedule.{key}", f"value {u:g} m/s not allowed: must lie in the trim "
+                                                              f"model's range [{MIN_SPEED:g}, {MAX_SPEED:g}] m/s")
+    tp = trim(params, sp, model=model or compile_model(params), require_feasible=False)
+    for i, (key, _) in enumerate(SCHEDULE_SPEED_KEYS):
+        if not tp.feasible[i]:
+            raise ConfigError(file, f"sweep.schedule.{key}",
+                              f"value {sp[i]:g} m/s has no trim within the actuator limits: {tp.reason[i]}")
+
+
+def check_sweep(config: Config, speeds: np.ndarray, params: VehicleParams, model: Model | None = None, *,
+                name: str = "--speeds", file: str | None = None) -> DesignInputs:
+    """All checks of this module (:func:`check_grid`, :func:`check_schedule`); cheap (one 3-speed trim)."""
+    inputs = check_grid(config, speeds, name=name, file=file)
+    check_schedule(config, params, model)
+    return inputs
