@@ -33,13 +33,19 @@ def check_cmd(config: Path = ConfigOpt, json_out: bool = JsonOpt) -> None:
                    "checks": [c.record() for c in checks]})
     else:
         w = max(len(c.id) for c in checks)
-        typer.echo(f"{'id':<{w}}  {'eq.':<5} {'published':>12} {'reproduced':>12} {'rel err':>9} {'tol':>9}  verdict")
+        typer.echo(f"{'id':<{w}}  {'eq.':<5} {'compared':<9} {'target':>16} {'reproduced':>16} {'rel err':>9} "
+                   f"{'tol':>9}  verdict")
         for c in checks:
             rel = "-" if c.rel_error is None else f"{100 * c.rel_error:.3g}%"
-            pub = _g(c.published) if c.published is not None else "ref " + _g(c.reference)
-            typer.echo(f"{c.id:<{w}}  {c.equation:<5} {pub:>12} {_g(c.reproduced):>12} {rel:>9} "
-                       f"{c.tolerance:>9.3g}  {_MARK[c.status]}")
+            if c.comparison == "condition":  # printed input vs the bound it must exceed; reproduced = margin
+                tgt, rep, tol = f"{_g(c.published)} > {_g(c.reference)}?", f"margin {_g(c.reproduced)}", "> 0"
+            else:
+                tgt = _g(c.published) if c.comparison == "published" else "model " + _g(c.reference)
+                rep, tol = _g(c.reproduced), f"{c.tolerance:.3g}"
+            typer.echo(f"{c.id:<{w}}  {c.equation:<5} {c.comparison:<9} {tgt:>16} {rep:>16} {rel:>9} "
+                       f"{tol:>9}  {_MARK[c.status]}")
         typer.echo(f"{len(checks)} checks: {n['pass']} pass, {n['published-inconsistency']} published-inconsistency, "
-                   f"{n['fail']} fail")
+                   f"{n['fail']} fail (compared: published = printed value, analytic = eq. 8 formula vs the "
+                   "model's coefficient, condition = printed input vs the bound of an inequality)")
     if n["fail"]:
         raise CheckFailed(f"{n['fail']} check(s) failed: " + ", ".join(c.id for c in checks if c.status == "fail"))

@@ -19,12 +19,46 @@ _ROWS = (
     ("overshoot_deg", "overshoot", "deg", ".4f"),
     ("reaching_time_s", "reaching time |sigma| <= band", "s", ".2f"),
     ("reaching_time_bound_s", "theoretical |sigma0|/eta", "s", ".2f"),
+    ("reaching_time_bound_disturbed_s", "bound |sigma0|/(eta - ||S|| max||Delta f||)", "s", ".2f"),
     ("rudder_total_variation_rad", "rudder total variation", "rad", ".4f"),
     ("rudder_reversals", "rudder rate reversals", "", "d"),
     ("control_energy", "control energy int delta_r^2 dt", "rad^2 s", ".5f"),
     ("saturation_fraction", "time in saturation", "", ".4f"),
     ("delta_f_max", "disturbance max ||Delta f||", "", ".3g"),
 )
+
+
+def settings_notes(sim, params) -> list[str]:
+    """The non-default plant settings of a ``[simulation]`` section, as short phrases (empty when none).
+
+    Parameters
+    ----------
+    sim : SimulationSection
+    params : VehicleParams
+        For the actuator time constant and the fin limit.
+    """
+    notes = []
+    if any(c != 0.0 for c in sim.current_ned):
+        notes.append("ocean current [" + ", ".join(f"{c:g}" for c in sim.current_ned) + "] m/s NED")
+    if sim.actuator_lag:
+        notes.append(f"actuator lag on (time constant {float(params.actuator_time_constant):g} s)")
+    if not sim.rudder_saturation:
+        notes.append(f"rudder saturation OFF (fin limit +-{math.degrees(float(params.fin_limit)):g} deg ignored)")
+    if sim.sway_reference == "ground":
+        notes.append("sway feedback relative to the ground (sway_reference = ground)")
+    return notes
+
+
+def run_provenance(cfg, plant: str, batch_size: int) -> dict:
+    """Deterministic provenance of a run for the MCAP metadata: config + file hashes, versions, git, backend."""
+    from auvcli.benchmark.backend import resolve_backend
+    from auvcli.provenance import provenance
+
+    backend = resolve_backend("auto", batch_size) if plant == "nonlinear" else "numpy"
+    rec = provenance(cfg)["deterministic"]
+    rec["simulation_backend"] = backend
+    rec["plant"] = plant
+    return rec
 
 
 @app.command("simulate")
@@ -58,16 +92,20 @@ def simulate_cmd(
         "disturbance": dataclasses.asdict(sim.disturbance),
         "current_ned_mps": list(sim.current_ned),
         "actuator_lag": sim.actuator_lag, "rudder_saturation": sim.rudder_saturation,
+        "sway_reference": sim.sway_reference,
     }
     if out is not None:
         write_run(out, res, 0, {"config": cfg.raw, "config_file": str(cfg.path), "scenario": scenario,
-                                "design": design})
+                                "design": design, "provenance": run_provenance(cfg, plant, 1)})
     if json_out:
         emit_json({**rec, "design": design, "scenario": scenario,
                    **({"mcap": str(out)} if out is not None else {})})
         return
     typer.echo(f"closed loop at u0 = {u0:g} m/s, {sw} switching, {plant} plant, dt = {res.dt:g} s, "
                f"{res.duration:g} s")
+    notes = settings_notes(sim, cfg.vehicle.load())
+    if notes:
+        typer.echo("settings: " + "; ".join(notes))
     typer.echo(f"law ({di.source}): {law.law_text(0, sw)}")
     course = ", ".join(f"{t:g} s -> {d:g} deg" for t, d in scenario["course"]) or "none"
     typer.echo(f"course (assumed scenario): {course}; disturbance: {sim.disturbance.kind}; "
@@ -75,7 +113,10 @@ def simulate_cmd(
                f"{'holds' if rec['eq22_holds'] else 'VIOLATED'}")
     for key, label, unit, fmt in _ROWS:
         v = rec[key]
-        txt = "n/a (not reached)" if v is None else format(v, fmt)
+        if v is None and key == "reaching_time_bound_disturbed_s" and res.metrics[key][0] == math.inf:
+            txt = "none (eta <= bound)"
+        else:
+            txt = "n/a (not reached)" if v is None else format(v, fmt)
         typer.echo(f"  {label:<42} {txt:>14} {unit}")
     if out is not None:
         typer.echo(f"wrote {out}")

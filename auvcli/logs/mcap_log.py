@@ -39,13 +39,27 @@ from auvcli.simulate.result import SimResult
 
 CONTROL_FIELDS = ("rudder_command", "rudder_actual", "sigma", "sat", "heading_error")
 REFERENCE_FIELDS = ("heading_command",)
-_DESCR = {
-    "rudder_command": "rudder command of the law before saturation, rad",
-    "rudder_actual": "rudder deflection applied to the plant, rad",
-    "sigma": "sliding variable S^T x_err",
-    "sat": "switching function sat(sigma/phi): tanh(sigma/phi), sign(sigma) or 0",
-    "heading_error": "wrap(psi - psi_d), rad",
-    "heading_command": "commanded heading psi_d, rad",
+#: JSON Schema ``description`` of every field: meaning, unit and frame (shown by Foxglove).
+FIELD_DESCRIPTIONS: dict[str, str] = {
+    "u": "surge velocity relative to the ground, m/s, body frame (x forward)",
+    "v": "sway velocity, m/s, body frame (y starboard); relative to the ground (the yaw feedback may use "
+         "the velocity relative to the water, see [simulation] sway_reference)",
+    "w": "heave velocity relative to the ground, m/s, body frame (z down)",
+    "p": "roll rate, rad/s, body frame",
+    "q": "pitch rate, rad/s, body frame",
+    "r": "yaw rate, rad/s, body frame",
+    "x": "north position, m, NED frame",
+    "y": "east position, m, NED frame",
+    "z": "down position (depth), m, NED frame",
+    "phi": "roll angle (Euler, zyx), rad",
+    "theta": "pitch angle (Euler, zyx), rad",
+    "psi": "heading / yaw angle (Euler, zyx) from north, rad",
+    "rudder_command": "rudder command of the law before saturation, rad (positive per the vehicle data file)",
+    "rudder_actual": "rudder deflection applied to the plant (after saturation and lag), rad",
+    "sigma": "sliding variable S^T x_err, dimensionless combination of (v m/s, r rad/s, psi rad) with unit S",
+    "sat": "switching function sat(sigma/phi): tanh(sigma/phi), sign(sigma) or 0; dimensionless",
+    "heading_error": "wrap(psi - psi_d) to (-pi, pi], rad",
+    "heading_command": "commanded heading psi_d from north, rad",
 }
 
 
@@ -69,8 +83,39 @@ class McapRun:
 
 
 def _schema(title: str, fields: tuple[str, ...]) -> bytes:
-    props = {f: {"type": "number", **({"description": _DESCR[f]} if f in _DESCR else {})} for f in fields}
+    props = {f: {"type": "number", **({"description": FIELD_DESCRIPTIONS[f]} if f in FIELD_DESCRIPTIONS else {})}
+             for f in fields}
     return json.dumps({"title": title, "type": "object", "properties": props, "required": list(fields)}).encode()
+
+
+def json_rows(fields: tuple[str, ...], values: np.ndarray) -> list[bytes]:
+    """One compact JSON object per row of ``values`` (N, F), keys ``fields``, as UTF-8 bytes.
+
+    Byte for byte what ``json.dumps(dict(zip(fields, row)), separators=(",", ":"))`` gives,
+    i.e. every float in Python's shortest round-trip ``repr``, but formatted in bulk (one
+    ``repr`` of the whole array and one ``%`` of a template) instead of one ``json.dumps``
+    per message.
+
+    Raises
+    ------
+    ValueError
+        When a value is NaN or infinite (not representable in JSON).
+    """
+    v = np.asarray(values, dtype=float)
+    n, f = v.shape
+    if f != len(fields):
+        raise ValueError(f"{len(fields)} field names for {f} columns")
+    if not np.isfinite(v).all():
+        bad = np.argwhere(~np.isfinite(v))[0]
+        raise ValueError(f"non-finite value {v[tuple(bad)]!r} in field {fields[bad[1]]!r} at sample {bad[0]}; "
+                         "JSON cannot hold it")
+    if n == 0:
+        return []
+    row = "{" + ",".join(f"{json.dumps(name)}:%s" for name in fields) + "}"
+    # repr of a list of floats = the floats' shortest round-trip reprs joined by ", " (same
+    # text as json.dumps uses for finite floats); "%" only inserts the tokens.
+    tokens = repr(v.ravel().tolist())[1:-1].split(", ")
+    return ("\n".join([row] * n) % tuple(tokens)).encode().split(b"\n")
 
 
 def write_run(path: str | os.PathLike[str], result: SimResult, i: int = 0,
@@ -99,11 +144,11 @@ def write_run(path: str | os.PathLike[str], result: SimResult, i: int = 0,
         raise ValueError("write_run needs a SimResult with a trace (simulate(..., trace=True))")
     target = Path(path)
     names = tuple(tr.state_names)
-    state = tr.state[:, i, :].tolist()
     ctl = np.stack([tr.rudder_command[:, i], tr.rudder_actual[:, i], tr.sigma[:, i], tr.switching[:, i],
-                    tr.heading_error[:, i]], -1).tolist()
-    ref = tr.heading_command[:, i].tolist()
-    times = [int(round(t * 1e9)) for t in tr.t.tolist()]
+                    tr.heading_error[:, i]], -1)
+    payload = {"/state": json_rows(names, tr.state[:, i, :]), "/control": json_rows(CONTROL_FIELDS, ctl),
+               "/reference": json_rows(REFERENCE_FIELDS, tr.heading_command[:, i, None])}
+    times = np.rint(np.asarray(tr.t, float) * 1e9).astype(np.int64).tolist()
     with atomic_file(target, "wb") as fh:
         w = Writer(fh, compression=CompressionType.ZSTD)
         w.start(profile="", library="auvcli")
@@ -114,11 +159,11 @@ def write_run(path: str | os.PathLike[str], result: SimResult, i: int = 0,
                                             _schema("auvcli.Reference", REFERENCE_FIELDS)),
         }
         ch = {topic: w.register_channel(topic, "json", s) for topic, s in sid.items()}
+        add = w.add_message
+        streams = [(ch[topic], payload[topic]) for topic in ("/state", "/control", "/reference")]
         for k, tns in enumerate(times):
-            for topic, fields, vals in (("/state", names, state[k]), ("/control", CONTROL_FIELDS, ctl[k]),
-                                        ("/reference", REFERENCE_FIELDS, (ref[k],))):
-                data = json.dumps(dict(zip(fields, vals, strict=True)), separators=(",", ":"), allow_nan=False)
-                w.add_message(ch[topic], log_time=tns, data=data.encode(), publish_time=tns, sequence=k)
+            for cid, msgs in streams:
+                add(cid, log_time=tns, data=msgs[k], publish_time=tns, sequence=k)
         w.add_metadata("run", {"json": json.dumps(result.record(i), allow_nan=False)})
         for name, value in (metadata or {}).items():
             w.add_metadata(str(name), {"json": json.dumps(value, default=_json_default, allow_nan=False)})

@@ -1,8 +1,20 @@
 """Reproduced numbers against the paper's printed ones: :class:`Check` records.
 
 Every check compares one reproduced number with one printed number (or, for eq. 8, whose
-paper prints formulas only, with an independent reference from the full 6-DOF model) and
-gets a verdict:
+paper prints formulas only, with an independent reference from the full 6-DOF model; or,
+for eq. 22, tests a stated inequality) and gets a verdict. Its ``comparison`` field says
+which of the three it is (:data:`COMPARISONS`):
+
+``published``
+    ``reproduced`` vs the printed ``published`` value: ``|reproduced - published| <= tolerance``;
+``analytic``
+    ``published`` is ``None`` (the paper prints a formula): ``reproduced`` (the formula of
+    eq. 8 on the data file) vs ``reference`` (the model's coefficient);
+``condition``
+    an inequality the paper states, with the printed ``published`` value as its input,
+    ``reference`` the bound and ``reproduced`` the margin (must be > 0); no abs/rel error.
+
+Verdicts:
 
 ``pass``
     within the tolerance of ``published.csv``;
@@ -16,7 +28,9 @@ gets a verdict:
     the number should be, which relation fails and what does hold.
 
 The design inputs of the checks are the paper's (poles, eta, phi of section 5) and the
-speeds its two operating points; the vehicle comes from the config (rho = 1000 kg/m^3
+speeds its two operating points. Printed numbers that are design *inputs* (``published.csv``
+note "design input", e.g. phi of (28)/(29)) cannot fail and are not checks: they are listed
+by :func:`design_inputs` (the report's scenario block); the vehicle comes from the config (rho = 1000 kg/m^3
 reproduces the paper). :func:`reproduce` runs trim -> linearize -> design once;
 :func:`paper_checks` turns the result into the list of checks (no figures, no files: this
 is what ``auvcli check`` and the acceptance tests use).
@@ -30,6 +44,7 @@ import math
 import numpy as np
 import pandas as pd
 
+from auvcli.control.design_stage import EQ22_RTOL
 from auvcli.control.smc import SlidingModeLaw, design
 from auvcli.linearize import LinearModel, analytic_yaw, eq8_coefficients, jacobians, numeric
 from auvcli.paper import published as P
@@ -40,9 +55,20 @@ from auvcli.vehicle.params import VehicleParams
 
 STATUSES = ("pass", "fail", "published-inconsistency")
 BASES = ("model", "analytic", "paper")
-#: Tolerance floor for entries obtained by finite differences whose printed value is a
-#: structural 0 or 1 (the printed tolerance is exactly 0).
+#: What a check compares (see the module docstring).
+COMPARISONS = ("published", "analytic", "condition")
+#: Text of each comparison, for checks.json readers and the report.
+COMPARISON_TEXT = {
+    "published": "reproduced vs the printed value: |reproduced - published| <= tolerance",
+    "analytic": "the paper prints a formula only (published = null): reproduced = the formula on the data file, "
+                "reference = the same coefficient in the full 6-DOF model, |reproduced - reference| <= tolerance",
+    "condition": "an inequality the paper states: published = the printed input, reference = the bound it must "
+                 "exceed, reproduced = the margin (published - reference), required > 0; no abs/rel error",
+}
+#: Tolerance of max |J2 - T| (eq. 5, a relation between exact matrices).
 FD_FLOOR = 1e-9
+#: ``published.csv`` notes starting with this mark a printed design input (not a check).
+INPUT_NOTE = "design input"
 #: Relative tolerance of the eq. 8 coefficients against the full model (finite differences).
 EQ8_RTOL = 1e-6
 #: Step of the force Jacobian behind the eq. 8 reference. Small, because the cross-flow drag
@@ -100,7 +126,10 @@ class Check:
         ``model`` (our 6-DOF model), ``analytic`` (against a derivation from the full
         model) or ``paper`` (computed from the paper's own printed numbers).
     reference : float or None
-        The number compared with when it is not ``published`` (eq. 8).
+        The number compared with when it is not ``published`` (eq. 8), or the bound of a
+        condition (eq. 22).
+    comparison : str
+        ``published``, ``analytic`` or ``condition`` (:data:`COMPARISONS`).
     """
 
     id: str
@@ -115,22 +144,34 @@ class Check:
     table: str = ""
     basis: str = "model"
     reference: float | None = None
+    comparison: str = ""
+
+    def __post_init__(self) -> None:
+        if not self.comparison:
+            object.__setattr__(self, "comparison", "published" if self.published is not None else "analytic")
+        if self.comparison not in COMPARISONS:
+            raise ValueError(f"comparison must be one of {COMPARISONS}, got {self.comparison!r}")
+        if self.status not in STATUSES:
+            raise ValueError(f"status must be one of {STATUSES}, got {self.status!r}")
 
     @property
-    def target(self) -> float:
-        """The number compared with (``published``, else ``reference``)."""
+    def target(self) -> float | None:
+        """The number compared with (``published``, else ``reference``; ``None`` for a condition)."""
+        if self.comparison == "condition":
+            return None
         return self.published if self.published is not None else float(self.reference)
 
     @property
-    def abs_error(self) -> float:
-        """|reproduced - target|."""
-        return abs(self.reproduced - self.target)
+    def abs_error(self) -> float | None:
+        """|reproduced - target| (``None`` for a condition)."""
+        t = self.target
+        return None if t is None else abs(self.reproduced - t)
 
     @property
     def rel_error(self) -> float | None:
-        """abs_error / |target| (``None`` when the target is 0)."""
-        t = abs(self.target)
-        return self.abs_error / t if t > 0 else None
+        """abs_error / |target| (``None`` when the target is 0 or for a condition)."""
+        t = self.target
+        return self.abs_error / abs(t) if t is not None and t != 0 else None
 
     def record(self) -> dict:
         """JSON-ready dict (the ``checks.json`` entry)."""
@@ -139,7 +180,7 @@ class Check:
             "published": self.published, "reproduced": self.reproduced,
             "reference": self.reference, "abs_error": self.abs_error, "rel_error": self.rel_error,
             "tolerance": self.tolerance, "status": self.status, "unit": self.unit,
-            "basis": self.basis, "evidence": self.evidence,
+            "basis": self.basis, "comparison": self.comparison, "evidence": self.evidence,
         }
 
 
@@ -147,7 +188,9 @@ def verdict(target: float, reproduced: float, tolerance: float, basis: str) -> s
     """Status of a comparison: pass within tolerance, else fail (our number) or inconsistency (paper's)."""
     if basis not in BASES:
         raise ValueError(f"basis must be one of {BASES}, got {basis!r}")
-    ok = math.isfinite(reproduced) and abs(reproduced - target) <= tolerance + 1e-15
+    # a relative slack of 1e-12 on the tolerance absorbs round-off in computing the tolerance
+    # itself; a tolerance of 0 (structural zeros and ones) demands exact equality
+    ok = math.isfinite(reproduced) and abs(reproduced - target) <= tolerance * (1.0 + 1e-12)
     if ok:
         return "pass"
     return "published-inconsistency" if basis == "paper" else "fail"
@@ -348,10 +391,10 @@ def eq8_checks(rep: Reproduction) -> list[Check]:
             out.append(Check(
                 f"eq8.{n}.{s:g}", "(8)", f"bar {n} = {formula} at u0 = {s:g} m/s vs the model's {how}", None,
                 val, tol, st,
-                f"Paper prints the formulas only. Reproduced: eq. 8 on the data file (rho = "
+                f"Reproduced: eq. 8 on the data file (rho = "
                 f"{rep.params.water_density:g} kg/m^3, L = {rep.params.length:g} m); compared with the same "
                 "coefficient in the full 6-DOF model (mass matrix M, central-difference force Jacobian at trim).",
-                unit, "eq8", "analytic", r))
+                unit, "eq8", "analytic", r, "analytic"))
     return out
 
 
@@ -390,9 +433,9 @@ def eq10_checks(rep: Reproduction) -> list[Check]:
     """Eq. 10: the numeric (linmod) yaw model at 0.75 m/s."""
     i = _speed_index(rep, 0.75)
     ev = ("Central-difference linearisation of the full 6-DOF model at trim (linmod), yaw rows/columns; "
-          f"structural 0/1 entries to {FD_FLOOR:g}.")
-    return (_matrix_checks("eq10.A", rep.numeric.A[i], ev, floor=FD_FLOOR)
-            + _vector_checks("eq10.b", rep.numeric.B[i, :, 0], ev, floor=FD_FLOOR))
+          "the structural 0 and 1 entries are checked exactly (tolerance 0).")
+    return (_matrix_checks("eq10.A", rep.numeric.A[i], ev)
+            + _vector_checks("eq10.b", rep.numeric.B[i, :, 0], ev))
 
 
 def eq23_checks(rep: Reproduction) -> list[Check]:
@@ -440,31 +483,43 @@ def eq25_checks(rep: Reproduction) -> list[Check]:
 
 
 def eq22_checks(rep: Reproduction) -> list[Check]:
-    """Eq. 22: eta > ||S|| ||Delta f|| with the declared bound ||Delta f|| < 0.002 and unit S."""
+    """Eq. 22: eta > ||S|| ||Delta f|| with the declared bound ||Delta f|| < 0.002 and unit S.
+
+    A *condition* check: ``published`` is the printed eta (a design input of (28)/(29)),
+    ``reference`` the bound ||S|| ||Delta f|| it must exceed, ``reproduced`` the margin
+    eta - ||S|| ||Delta f||. The inequality is strict, so a zero margin (eta chosen equal to
+    the bound, as the paper does at 0.75 m/s) is a published-inconsistency, not a pass.
+    """
     out = []
     for s in P.PAPER_SPEEDS:
         i = _speed_index(rep, s)
         eta = P.PAPER_ETA[s]
         nS = float(np.linalg.norm(rep.law.S[i]))
         need = nS * P.PAPER_DELTA_F_BOUND
-        holds = eta > need
+        margin = eta - need
+        # |margin| within EQ22_RTOL * eta is equality (round-off in ||S|| must not decide the verdict)
+        tol = EQ22_RTOL * eta
+        state = "holds" if margin > tol else ("equality" if margin >= -tol else "fails")
+        holds = state == "holds"
         pid = f"eq22.eta.{s:g}"
+        what = {"holds": "> 0: holds", "equality": "= 0: only equality, the strict inequality fails",
+                "fails": "< 0: fails"}[state]
         ev = (f"(22) requires eta > ||S|| ||Delta f|| = {nS:.4f} x {P.PAPER_DELTA_F_BOUND:g} = {need:.4g} "
-              f"(unit S, bound from the text); eta = {eta:g}: margin {eta - need:.3g}.")
+              f"(unit S, bound ||Delta f|| < {P.PAPER_DELTA_F_BOUND:g} from the text); eta = {eta:g}: margin "
+              f"{margin:.3g} ({what}).")
         if not holds:
             ev += (" The text says 'eta must be equal and greater than 0.002' and picks the bound itself, "
-                   "but (22) is strict. It still holds pointwise only because ||Delta f|| < 0.002 is strict; "
-                   "there is no uniform margin, so the reaching-time bound |sigma(0)|/(eta - ||S|| sup||Delta f||)"
-                   " is unbounded.")
-        quantity = f"switching gain eta at {s:g} m/s vs the (exclusive) minimum ||S|| ||Delta f||"
+                   "but (22) is strict; eta should exceed the bound. dV/dt < 0 still holds pointwise only because "
+                   "||Delta f|| < 0.002 is strict; there is no uniform margin, so the reaching-time bound "
+                   "|sigma(0)|/(eta - ||S|| sup||Delta f||) is unbounded.")
+        quantity = f"margin of (22), eta - ||S|| ||Delta f||, at {s:g} m/s (must be > 0)"
         try:
-            pub = P.get(pid)
-            quantity, unit = pub.quantity + " vs the exclusive minimum ||S|| ||Delta f||", pub.unit
+            unit = P.get(pid).unit
         except KeyError:
             unit = "rad/s^2"
-        out.append(Check(pid, "(22)", quantity, eta, need, 0.0,
-                         "pass" if holds else "published-inconsistency", ev, unit, "eq22", "paper",
-                         ))
+        out.append(Check(pid, "(22)", quantity, eta, margin, 0.0,
+                         "pass" if holds else "published-inconsistency", ev, unit, "eq22", "paper", need,
+                         "condition"))
     return out
 
 
@@ -478,8 +533,32 @@ def law_checks(rep: Reproduction, eq: str, speed: float) -> list[Check]:
     out.append(_check(f"{eq}.gain", law.switching_gain[i],
                       ev + f" Gain -eta/(S^T b), S^T b = {law.S_dot_b[i]:.5f}."))
     out += _vector_checks(f"{eq}.S", law.S[i], ev)
-    out.append(_check(f"{eq}.phi", law.phi[i], "Design input: the boundary layer stated in the text (phi = 0.01); "
-                      "checks that the printed law uses it."))
+    return out
+
+
+def input_ids() -> list[str]:
+    """Ids of the printed numbers that are design inputs (``published.csv`` note "design input")."""
+    return [pid for pid in P.ids("eq") if (P.get(pid).note or "").startswith(INPUT_NOTE)]
+
+
+def design_inputs(rep: Reproduction) -> list[dict]:
+    """The printed design inputs and the values the reproduction used (not checks: they cannot fail).
+
+    Returns
+    -------
+    list of dict
+        ``id``, ``equation``, ``quantity``, ``published`` (printed), ``used`` (by the
+        design of the checks), ``unit``, ``note``; phi of (28) at 0.75 m/s and of (29) at 1.5.
+    """
+    used = {"phi": {float(s): float(p) for s, p in zip(rep.law.speed, rep.law.phi, strict=True)}}
+    speed_of = {"eq28": 0.75, "eq29": 1.5}
+    out = []
+    for pid in input_ids():
+        pub = P.get(pid)
+        eq, name = pid.split(".")[0], pid.split(".")[1]
+        val = used.get(name, {}).get(speed_of.get(eq, float("nan")))
+        out.append({"id": pid, "equation": pub.equation, "quantity": pub.quantity, "published": pub.value,
+                    "used": val, "unit": pub.unit, "note": pub.note})
     return out
 
 
@@ -557,8 +636,8 @@ def failed(checks: list[Check]) -> list[Check]:
 
 def to_frame(checks: list[Check]) -> pd.DataFrame:
     """The checks as a table (one row per check)."""
-    cols = ["id", "equation", "quantity", "published", "reference", "reproduced", "abs_error", "rel_error",
-            "tolerance", "status", "unit", "basis", "evidence"]
+    cols = ["id", "equation", "quantity", "comparison", "published", "reference", "reproduced", "abs_error",
+            "rel_error", "tolerance", "status", "unit", "basis", "evidence"]
     return pd.DataFrame([c.record() for c in checks], columns=cols)
 
 

@@ -17,6 +17,7 @@ import math
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.ticker import NullLocator
 
 #: Resolution of the saved PNGs.
 DPI = 110
@@ -91,14 +92,15 @@ def course_figure(sim, runs: dict[str, int], speed: float, number: int, reaching
     ax1.plot(t, np.degrees(tr.heading_command[:, i0]), color=C_CMD, ls="--", lw=1.2, label="commanded course")
     for sw, col in (("sign", C_SIGN), ("tanh", C_TANH)):
         i = runs[sw]
-        ax1.plot(t, np.degrees(tr.state[:, i, ipsi]), color=col, lw=1.3, label=f"course, {sw}")
+        ax1.plot(t, np.degrees(tr.state[:, i, ipsi]), color=col, lw=1.3, label=f"heading ψ, {sw}")
         ax2.plot(t, np.degrees(tr.rudder_actual[:, i]), color=col, lw=0.7 if sw == "sign" else 1.4,
                  alpha=0.75 if sw == "sign" else 1.0, label=f"rudder, {sw}")
-    ax1.set_ylabel("course angle ψ (deg)")
+    # the controlled angle is the heading psi (the paper's "course angle"; equal without a current)
+    ax1.set_ylabel("heading ψ (deg)")
     ax1.set_title(f"Fig. {number}: course angle and control input, u0 = {speed:g} m/s (6-DOF model)")
     ax1.legend(loc="lower right", fontsize=8)
     ax2.set_ylabel("rudder δr (deg)")
-    ax2.legend(loc="upper right", fontsize=8)
+    ax2.legend(loc="lower right", bbox_to_anchor=(1.0, 1.0), ncols=2, fontsize=8, frameon=False, borderaxespad=0.2)
     reach = [v for v in reaching.values() if math.isfinite(v)]
     a, b = _sliding_window(t, max(reach) if reach else float("nan"))
     m = (t >= a) & (t <= b)
@@ -108,8 +110,11 @@ def course_figure(sim, runs: dict[str, int], speed: float, number: int, reaching
                  drawstyle="steps-post")
     ax3.set_ylabel("rudder (deg)")
     ax3.set_xlabel("time t (s)")
-    ax3.set_title(f"zoom on the sliding phase, t = {a:.0f}-{b:.0f} s (sign chatters, tanh does not)", fontsize=9)
-    ax3.legend(loc="upper right", fontsize=8)
+    ax3.set_title(f"zoom on the sliding phase, t = {a:.0f}-{b:.0f} s (sign chatters, tanh does not)", fontsize=9,
+                  loc="left")
+    # legend above the axes (beside the title), so it never covers the chattering trace
+    ax3.legend(loc="lower right", bbox_to_anchor=(1.0, 1.0), ncols=2, fontsize=8, frameon=False,
+               borderaxespad=0.2)
     ax2.axvspan(a, b, color="0.85", zorder=0)
     for ax in (ax1, ax2, ax3):
         ax.grid(alpha=0.3)
@@ -131,6 +136,7 @@ def chattering_figure(ch) -> Figure:
         ax.bar(x - w / 2, vs, w, color=C_SIGN, label="sign")
         ax.bar(x + w / 2, vt, w, color=C_TANH, label="tanh")
         ax.set_yscale("log")
+        ax.yaxis.set_minor_locator(NullLocator())  # minor log ticks add nothing to a bar chart (and cost ~0.15 s)
         lo, hi = min(vs.min(), vt.min()), max(vs.max(), vt.max())
         if lo > 0:
             ax.set_ylim(lo / 2.0, hi * 4.0)
@@ -147,19 +153,34 @@ def chattering_figure(ch) -> Figure:
     return fig
 
 
-def paper_figures(report) -> dict[str, Figure]:
-    """All figures of a :class:`~auvcli.report.paper_report.PaperReport`, by file stem."""
+def paper_figures(report, names=None) -> dict[str, Figure]:
+    """The figures of a :class:`~auvcli.report.paper_report.PaperReport`, by file stem.
+
+    Parameters
+    ----------
+    report : PaperReport
+    names : iterable of str, optional
+        Only these stems (of ``fig3``, ``fig4``, ``fig5``, ``chattering``); default all that
+        the report has data for.
+    """
     from auvcli.report.paper_report import PAPER_RUNS
 
-    figs = {"fig3": fig3_switching_functions()}
+    want = None if names is None else set(names)
+
+    def wanted(n: str) -> bool:
+        return want is None or n in want
+
+    figs = {"fig3": fig3_switching_functions()} if wanted("fig3") else {}
     sim = report.sim
     if sim is None:
         return figs
     reach = sim.metrics["reaching_time_s"]
     for name, number in (("fig4", 4), ("fig5", 5)):
+        if not wanted(name):
+            continue
         runs = {sw: i for i, (f, _, sw) in enumerate(PAPER_RUNS) if f == name}
         speed = next(s for f, s, _ in PAPER_RUNS if f == name)
         figs[name] = course_figure(sim, runs, speed, number, {sw: float(reach[i]) for sw, i in runs.items()})
-    if len(report.chattering):
+    if len(report.chattering) and wanted("chattering"):
         figs["chattering"] = chattering_figure(report.chattering)
     return figs

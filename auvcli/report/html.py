@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from auvcli.paper import published as P
-from auvcli.paper.checks import TABLES
+from auvcli.paper.checks import COMPARISON_TEXT, TABLES
 
 CSS = """
 body{font-family:-apple-system,"Segoe UI",Roboto,Helvetica,Arial,sans-serif;margin:0;color:#1d232a;
@@ -93,29 +93,60 @@ def _common_sentences(texts: list[str]) -> str:
     return s + ("." if out and not s.endswith(".") else "") if out else ""
 
 
+#: Columns of a check table per comparison kind: (header, record field, number format).
+_COLUMNS = {
+    "published": (("published", "published", "g"), ("reproduced", "reproduced", ".6g"),
+                  ("abs error", "abs_error", ".3g"), ("rel error", "rel_error", "rel"),
+                  ("tolerance", "tolerance", ".3g")),
+    "analytic": (("published", "published", "g"), ("model coefficient (reference)", "reference", ".7g"),
+                 ("eq. 8 formula (reproduced)", "reproduced", ".7g"), ("abs error", "abs_error", ".3g"),
+                 ("rel error", "rel_error", "rel"), ("tolerance", "tolerance", ".3g")),
+    "condition": (("printed input", "published", "g"), ("bound it must exceed (reference)", "reference", ".4g"),
+                  ("margin (reproduced)", "reproduced", ".3g")),
+}
+#: One-line explanation above a table, per comparison kind.
+_KIND_NOTE = {
+    "published": "",
+    "analytic": "Analytic check (basis analytic): the paper prints formulas only, so there is no published number "
+                "(published = null in checks.json); the formula of eq. 8 on the data file is compared with the "
+                "coefficient the full 6-DOF model uses.",
+    "condition": "Condition check: an inequality the paper states. The printed input is compared with the bound it "
+                 "must exceed; the margin (input - bound) must be > 0. No abs/rel error: the margin is not a "
+                 "reproduction of a printed number.",
+}
+
+
 def _check_table(df) -> str:
     ev = list(df["evidence"])
     common = _common_sentences(ev)
     if not common and ev:
         text, count = collections.Counter(ev).most_common(1)[0]
         common = text if count >= 2 else ""
-    eq8 = df["published"].isna().all()
-    head = ["quantity", "published" if not eq8 else "full 6-DOF model", "reproduced", "abs error", "rel error",
-            "tolerance", "verdict"]
+    kinds = set(df["comparison"]) if "comparison" in df else {"published"}
+    kind = kinds.pop() if len(kinds) == 1 else "published"
+    cols = _COLUMNS[kind]
+    head = ["quantity", *(h for h, _, _ in cols), "verdict"]
     rows = ['<table><thead><tr>' + "".join(f'<th class="{"l" if i == 0 else ""}">{_e(h)}</th>'
                                             for i, h in enumerate(head)) + "</tr></thead><tbody>"]
-    for r in df.itertuples(index=False):
-        target = r.reference if eq8 else r.published
-        rows.append(
-            f'<tr><td class="l">{_e(r.quantity)} <code style="color:#8a939c">{_e(r.id)}</code></td>'
-            f'<td class="num">{_num(target, "g" if not eq8 else ".7g")}</td><td class="num">{_num(r.reproduced)}</td>'
-            f'<td class="num">{_num(r.abs_error, ".3g")}</td><td class="num">{_rel(r.rel_error)}</td>'
-            f'<td class="num">{_num(r.tolerance, ".3g")}</td><td>{_status(r.status)}</td></tr>')
-        extra = r.evidence[len(common):].strip() if r.evidence.startswith(common) else r.evidence
+    for r in df.to_dict(orient="records"):
+        cells = []
+        for _, field, fmt in cols:
+            v = r.get(field)
+            if field == "published" and kind == "analytic":
+                cells.append("<span style='white-space:nowrap'>formula only</span>")
+            elif fmt == "rel":
+                cells.append(_rel(v))
+            else:
+                cells.append(_num(v, fmt))
+        rows.append(f'<tr><td class="l">{_e(r["quantity"])} <code style="color:#8a939c">{_e(r["id"])}</code></td>'
+                    + "".join(f'<td class="num">{c}</td>' for c in cells) + f"<td>{_status(r['status'])}</td></tr>")
+        evidence = r["evidence"]
+        extra = evidence[len(common):].strip() if evidence.startswith(common) else evidence
         if extra:
-            rows.append(f'<tr class="evi"><td colspan="7">{_e(extra)}</td></tr>')
+            rows.append(f'<tr class="evi"><td colspan="{len(head)}">{_e(extra)}</td></tr>')
     rows.append("</tbody></table>")
-    return (f'<p class="note">{_e(common)}</p>' if common else "") + "".join(rows)
+    note = " ".join(x for x in (_KIND_NOTE[kind], common) if x)
+    return (f'<p class="note">{_e(note)}</p>' if note else "") + "".join(rows)
 
 
 def _finding_card(f) -> str:
@@ -151,12 +182,18 @@ def _scenario(cfg, report) -> str:
         ("disturbance", _e(dtext) + ("" if dfm is None else
                                      f"; equivalent yaw-plane ||Delta f|| max {_num(np.max(dfm), '.3g')} "
                                      f"(declared bound {P.PAPER_DELTA_F_BOUND:g})")),
-        ("ocean current", _e(f"{list(sim.current_ned)} m/s NED")),
+        ("ocean current", _e(f"{list(sim.current_ned)} m/s NED") + (
+            f"; sway fed back relative to the {_e(sim.sway_reference)}" if any(sim.current_ned) else "")),
         ("integration", _e(f"RK4, dt = {sim.dt:g} s, {sim.duration:g} s; rudder saturation "
                            f"{'on' if sim.rudder_saturation else 'off'} (+-"
                            f"{math.degrees(report.reproduction.params.fin_limit):g} deg); actuator lag "
                            f"{'on' if sim.actuator_lag else 'off'}")),
     ]
+    if report.inputs:
+        rows.append(("printed design inputs (not checks)", "; ".join(
+            f"{_e(x['quantity'])} {_e(x['equation'])}: printed {_num(x['published'], 'g')}, used "
+            f"{_num(x['used'], 'g')}" for x in report.inputs)
+            + " &ndash; inputs of the design, so they cannot fail and are not counted as checks"))
     dl = "".join(f"<dt>{k}</dt><dd>{v}</dd>" for k, v in rows)
     return (
         '<div class="assume"><b>Assumed scenario.</b> The paper states neither the course command nor the '
@@ -188,7 +225,8 @@ def _chattering(report) -> str:
     if not len(ch):
         return "<p>No simulation.</p>"
     head = ("speed", "switching", "total variation (rad)", "rate reversals", "energy int delta^2 dt (rad^2 s)",
-            "settling (s)", "overshoot (deg)", "final error (deg)")
+            "settling (s)", "overshoot (deg)", "final error (deg)", "reaching (s)",
+            "bound |sigma0|/eta (s)", "bound with disturbance (s)")
     rows = ["<table><thead><tr>" + "".join(f"<th>{_e(h)}</th>" for h in head) + "</tr></thead><tbody>"]
     for r in ch.to_dict(orient="records"):
         for sw in ("sign", "tanh"):
@@ -198,37 +236,49 @@ def _chattering(report) -> str:
                 f"<td class='num'>{_num(r[f'energy_{sw}_rad2s'], '.4g')}</td>"
                 f"<td class='num'>{_num(r[f'settling_{sw}_s'], '.4g')}</td>"
                 f"<td class='num'>{_num(r[f'overshoot_{sw}_deg'], '.3g')}</td>"
-                f"<td class='num'>{_num(r[f'final_error_{sw}_deg'], '.3g')}</td></tr>")
+                f"<td class='num'>{_num(r[f'final_error_{sw}_deg'], '.3g')}</td>"
+                f"<td class='num'>{_num(r.get(f'reaching_{sw}_s'), '.4g')}</td>"
+                f"<td class='num'>{_num(r.get(f'reaching_bound_{sw}_s'), '.4g')}</td>"
+                f"<td class='num'>{_num(r.get(f'reaching_bound_disturbed_{sw}_s'), '.4g')}</td></tr>")
     rows.append("</tbody></table>")
+    rows.append("<p class='note'>Reaching: first time |&sigma;| &le; &phi; after the last course change. The bound "
+                "|&sigma;<sub>0</sub>|/&eta; is the ideal reaching law (16) without a disturbance; with the "
+                "disturbance (22) only guarantees |&sigma;<sub>0</sub>|/(&eta; &minus; ||S|| max||&Delta;f||), "
+                "&infin; when &eta; &le; ||S|| max||&Delta;f|| (no finite guarantee).</p>")
     verdict = "".join(f"<li>{_e(s)}</li>" for s in chattering_verdict(ch))
     return ("<p>The paper concludes that the sign law chatters, &ldquo;consumes a lot of control energy and damages "
             "AUV&rdquo;, and that tanh prevents it. Measured on the 6-DOF runs of Figs. 4&ndash;5:</p>"
             + "".join(rows) + f'<ul style="font-size:13.5px">{verdict}</ul>')
 
 
-def _provenance(prov: dict, files: list[str]) -> str:
-    det, vol = prov.get("deterministic", {}), prov.get("volatile", {})
-    cfg = det.get("config") or {}
+def _provenance(prov: dict, run: dict | None, files: list[str]) -> str:
+    cfg = prov.get("config") or {}
     veh = cfg.get("vehicle") or {}
-    git = vol.get("git") or {}
-    versions = det.get("versions") or {}
+    git = prov.get("git") or {}
+    versions = prov.get("versions") or {}
+    extra = prov.get("extra") or {}
+    run = run or {}
     rows = [
         ("config", f"<code>{_e(cfg.get('file'))}</code> sha256 <code>{_e((cfg.get('sha256') or '')[:16])}</code>"),
         ("vehicle data", f"<code>{_e(veh.get('file'))}</code> sha256 <code>{_e((veh.get('sha256') or '')[:16])}"
                          f"</code>, rho {_e(veh.get('water_density_kg_m3'))} kg/m<sup>3</sup>"),
         ("git revision", f"<code>{_e(git.get('revision'))}</code>" + (" (uncommitted changes)" if git.get("dirty")
                                                                       else "")),
-        ("date (UTC)", _e(vol.get("date"))),
-        ("command", f"<code>{_e(' '.join(vol.get('command') or []))}</code>"),
-        ("platform", _e(vol.get("platform"))),
+        ("simulation backend", _e(extra.get("simulation_backend") or "none")),
+        ("date (UTC)", _e(run.get("date"))),
+        ("command", f"<code>{_e(' '.join(run.get('command') or []))}</code>"),
+        ("platform", _e(run.get("platform"))),
         ("packages", ", ".join(f"{_e(k)} {_e(v)}" for k, v in versions.items())),
         ("paper", _e(P.CITATION)),
         ("files", ", ".join(f'<a href="{_e(f)}">{_e(f)}</a>' for f in files)),
     ]
-    return "<dl>" + "".join(f"<dt>{k}</dt><dd>{v}</dd>" for k, v in rows) + "</dl>"
+    return ("<p class='note'><a href='provenance.json'>provenance.json</a> holds the deterministic part "
+            "(identical for identical inputs); date, host and command are in <code>.auvcli-output.json</code>.</p>"
+            "<dl>" + "".join(f"<dt>{k}</dt><dd>{v}</dd>" for k, v in rows) + "</dl>")
 
 
-def render_index(report, cfg, prov: dict, tables: dict, figs: dict[str, str], logs: list[str]) -> str:
+def render_index(report, cfg, prov: dict, tables: dict, figs: dict[str, str], logs: list[str],
+                 run: dict | None = None) -> str:
     """The report page as one HTML string.
 
     Parameters
@@ -236,13 +286,16 @@ def render_index(report, cfg, prov: dict, tables: dict, figs: dict[str, str], lo
     report : PaperReport
     cfg : Config
     prov : dict
-        Provenance record (:func:`auvcli.provenance.provenance`).
+        The deterministic provenance record written to ``provenance.json``
+        (:meth:`auvcli.output.OutputDir.write_provenance`).
     tables : dict
         Check tables by key (:func:`auvcli.report.paper_report.equation_tables`).
     figs : dict
         Figure stem -> relative PNG path.
     logs : list of str
         Relative MCAP paths.
+    run : dict, optional
+        The volatile part (:func:`auvcli.provenance.volatile_provenance`: date, command, platform).
     """
     n = report.counts
     total = len(report.checks)
@@ -264,6 +317,9 @@ def render_index(report, cfg, prov: dict, tables: dict, figs: dict[str, str], lo
         "<nav><a href='#scenario'>Scenario</a><a href='#findings'>Inconsistencies</a><a href='#tables'>Tables</a>"
         "<a href='#laws'>Control laws</a><a href='#figures'>Figures</a><a href='#chattering'>Chattering</a>"
         "<a href='#provenance'>Provenance</a></nav>",
+        f"<p class='note'>{total} checks, each of which can fail; printed design inputs (e.g. &phi; of (28)/(29)) "
+        "are listed under Scenario, not counted. Comparisons (<code>comparison</code> in checks.json): "
+        + "; ".join(f"<b>{_e(k)}</b> &ndash; {_e(v)}" for k, v in COMPARISON_TEXT.items()) + ".</p>",
         "<p class='note'>Verdicts: <b>pass</b> &ndash; within the tolerance of <code>published.csv</code>; "
         "<b>fail</b> &ndash; our number (from the model) out of tolerance; <b>published-inconsistency</b> &ndash; "
         "the printed number does not follow from the paper's own earlier printed numbers (computed from those "
@@ -275,7 +331,8 @@ def render_index(report, cfg, prov: dict, tables: dict, figs: dict[str, str], lo
         "".join(_finding_card(f) for f in report.findings),
         "<h2 id='tables'>Published vs reproduced</h2>",
         "<p class='note'>One row per printed number (<a href='checks.json'>checks.json</a>, CSV per table in "
-        "<code>tables/</code>). Tolerances are absolute; rel error = abs error / |published|.</p>",
+        "<code>tables/</code>). Tolerances are absolute; rel error = abs error / |published| (or / |reference| for "
+        "the analytic eq. 8 rows).</p>",
     ]
     for key, df in tables.items():
         eq, title = TABLES[key]
@@ -303,6 +360,7 @@ def render_index(report, cfg, prov: dict, tables: dict, figs: dict[str, str], lo
               _chattering(report)]
     files = sorted({"checks.json", "findings.json", "summary.json", "provenance.json", "tables/checks.csv",
                     *[f"tables/{k}.csv" for k in tables], *(["tables/chattering.csv"] if len(report.chattering)
-                                                              else []), *figs.values(), *logs})
-    parts += ["<h2 id='provenance'>Provenance</h2>", _provenance(prov, files), "</main></body></html>"]
+                                                              else []),
+                    *(["tables/inputs.csv"] if report.inputs else []), *figs.values(), *logs})
+    parts += ["<h2 id='provenance'>Provenance</h2>", _provenance(prov, run, files), "</main></body></html>"]
     return "\n".join(parts) + "\n"

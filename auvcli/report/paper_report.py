@@ -29,7 +29,7 @@ from pathlib import Path
 import pandas as pd
 
 from auvcli.paper import published as P
-from auvcli.paper.checks import TABLES, Check, Reproduction, counts, paper_checks, reproduce, to_frame
+from auvcli.paper.checks import TABLES, Check, Reproduction, counts, design_inputs, paper_checks, reproduce, to_frame
 from auvcli.paper.consistency import Finding, findings
 
 #: The runs behind Figs. 4 and 5: (figure, speed m/s, switching).
@@ -55,6 +55,9 @@ class PaperReport:
         Sign vs tanh per speed (see :func:`chattering_table`).
     timings : dict
         Wall time per stage, s.
+    inputs : list of dict
+        Printed design inputs (phi of (28)/(29)) with the values used; not checks
+        (:func:`auvcli.paper.checks.design_inputs`).
     """
 
     reproduction: Reproduction
@@ -64,6 +67,7 @@ class PaperReport:
     sim: object
     chattering: pd.DataFrame
     timings: dict
+    inputs: list = dataclasses.field(default_factory=list)
 
     @property
     def counts(self) -> dict[str, int]:
@@ -113,7 +117,10 @@ def simulate_paper_runs(cfg, design, params):
 
 
 def chattering_table(sim, design) -> pd.DataFrame:
-    """Sign vs tanh at each speed: rudder total variation, rate reversals, control energy, tracking.
+    """Sign vs tanh at each speed: rudder total variation, rate reversals, control energy, tracking, reaching.
+
+    The reaching columns hold the measured reaching time, the ideal bound |sigma0|/eta and the
+    bound with the disturbance |sigma0|/(eta - ||S|| max||Delta f||) (``inf``: no finite bound).
 
     Returns
     -------
@@ -134,6 +141,9 @@ def chattering_table(sim, design) -> pd.DataFrame:
             row[f"overshoot_{sw}_deg"] = float(m["overshoot_deg"][i])
             row[f"final_error_{sw}_deg"] = float(m["heading_error_final_deg"][i])
             row[f"saturation_{sw}"] = float(m["saturation_fraction"][i])
+            row[f"reaching_{sw}_s"] = float(m["reaching_time_s"][i])
+            row[f"reaching_bound_{sw}_s"] = float(m["reaching_time_bound_s"][i])
+            row[f"reaching_bound_disturbed_{sw}_s"] = float(m["reaching_time_bound_disturbed_s"][i])
         row["tv_ratio"] = row["tv_sign_rad"] / row["tv_tanh_rad"] if row["tv_tanh_rad"] > 0 else float("inf")
         row["energy_ratio"] = row["energy_sign_rad2s"] / row["energy_tanh_rad2s"]
         row["energy_excess_pct"] = 100.0 * (row["energy_ratio"] - 1.0)
@@ -202,7 +212,12 @@ def compute(cfg, *, simulate: bool = True) -> PaperReport:
         sim = simulate_paper_runs(cfg, design, params)
         ch = chattering_table(sim, design)
         t["simulate_s"] = time.perf_counter() - t1
-    return PaperReport(rep, checks, fs, design, sim, ch, t)
+    return PaperReport(rep, checks, fs, design, sim, ch, t, design_inputs(rep))
+
+
+def inputs_frame(inputs: list[dict]) -> pd.DataFrame:
+    """The printed design inputs as a table (``tables/inputs.csv``)."""
+    return pd.DataFrame(inputs, columns=["id", "equation", "quantity", "published", "used", "unit", "note"])
 
 
 def equation_tables(checks: list[Check]) -> dict[str, pd.DataFrame]:
@@ -218,35 +233,41 @@ def equation_tables(checks: list[Check]) -> dict[str, pd.DataFrame]:
     return tabs
 
 
-def _save_figures(report: PaperReport, od) -> None:
+def _save_figures(report: PaperReport, od, names: tuple[str, ...] | None = None) -> None:
     from auvcli.report import figures as F
 
-    for name, fig in F.paper_figures(report).items():
+    for name, fig in F.paper_figures(report, names).items():
         od.save_figure(f"{name}.png", fig, dpi=F.DPI)
         F.close(fig)
 
 
-class _FigureJob:
-    """The figures rendered in a forked child while the parent writes the logs.
+#: Figures drawn in the forked child; the parent draws the rest after writing the MCAP logs.
+#: The split balances the two cores of the target machine (fig3-5 ~0.75 s, chattering figure
+#: + 4 logs + tables ~0.65 s of CPU; see benchmarks/bench_reproduce.py).
+CHILD_FIGURES: tuple[str, ...] = ("fig3", "fig4", "fig5")
 
-    The two cores of the target machine are used this way (figures and MCAP logs take about
-    the same time). Where ``fork`` is unavailable the figures are drawn in :meth:`wait`,
-    serially. :meth:`wait` raises ``RuntimeError`` when the child failed (the output folder
-    is then abandoned by :class:`~auvcli.output.OutputDir`); :meth:`cancel` stops it.
+
+class _FigureJob:
+    """Some of the figures rendered in a forked child while the parent writes the logs.
+
+    Where ``fork`` is unavailable the figures are drawn in :meth:`wait`, serially.
+    :meth:`wait` raises ``RuntimeError`` when the child failed (the output folder is then
+    abandoned by :class:`~auvcli.output.OutputDir`); :meth:`cancel` stops it.
     """
 
-    def __init__(self, report: PaperReport, od) -> None:
+    def __init__(self, report: PaperReport, od, names: tuple[str, ...]) -> None:
         import multiprocessing as mp
 
-        self.report, self.od, self.proc = report, od, None
-        if "fork" in mp.get_all_start_methods():
-            self.proc = mp.get_context("fork").Process(target=_save_figures, args=(report, od),
+        self.report, self.od, self.names, self.proc = report, od, names, None
+        if names and "fork" in mp.get_all_start_methods():
+            self.proc = mp.get_context("fork").Process(target=_save_figures, args=(report, od, names),
                                                        name="auvcli-figures", daemon=True)
             self.proc.start()
 
     def wait(self) -> None:
         if self.proc is None:  # pragma: no cover - non-POSIX
-            _save_figures(self.report, self.od)
+            if self.names:
+                _save_figures(self.report, self.od, self.names)
             return
         self.proc.join()
         if self.proc.exitcode != 0:
@@ -264,11 +285,35 @@ def figure_names(report: PaperReport) -> list[str]:
             *(["chattering"] if len(report.chattering) else [])]
 
 
-def _write_files(report, cfg, od, prov, figs, written, resolved, job) -> None:
+def simulation_backend(report: PaperReport) -> str | None:
+    """The plant backend the report's runs used (``numba`` or ``numpy``; ``None`` without runs)."""
+    if report.sim is None:
+        return None
+    from auvcli.benchmark.backend import resolve_backend
+
+    return resolve_backend("auto", len(PAPER_RUNS))
+
+
+def _write_files(report, cfg, od, prov, figs, written, job, command) -> None:
     def put(rel, fn, *a, **k):
         fn(rel, *a, **k)
         written.append(str(rel))
 
+    logs: list[str] = []
+    if report.sim is not None:
+        from auvcli.logs.mcap_log import write_run
+
+        # the deterministic provenance: "config" (resolved, with file hashes) and "provenance"
+        # (versions, git revision, seed, extra incl. the simulation backend)
+        meta = {"config": prov.get("config"), "provenance": {k: v for k, v in prov.items() if k != "config"}}
+        for i, (fig, s, sw) in enumerate(PAPER_RUNS):
+            rel = f"logs/{fig}_u{s:g}_{sw}.mcap"
+            write_run(od.file(rel), report.sim, i, metadata=meta)
+            written.append(rel)
+            logs.append(rel)
+    parent_figs = tuple(n for n in figs if n not in CHILD_FIGURES)
+    if parent_figs:
+        _save_figures(report, od, parent_figs)
     tabs = equation_tables(report.checks)
     put("checks.json", od.write_json, [c.record() for c in report.checks])
     put("findings.json", od.write_json, [f.record() for f in report.findings])
@@ -277,23 +322,18 @@ def _write_files(report, cfg, od, prov, figs, written, resolved, job) -> None:
         put(f"tables/{key}.csv", od.write_csv, df)
     if len(report.chattering):
         put("tables/chattering.csv", od.write_csv, report.chattering)
-    put("provenance.json", od.write_json, prov)
-    logs: list[str] = []
-    if report.sim is not None:
-        from auvcli.logs.mcap_log import write_run
-
-        for i, (fig, s, sw) in enumerate(PAPER_RUNS):
-            rel = f"logs/{fig}_u{s:g}_{sw}.mcap"
-            write_run(od.file(rel), report.sim, i, metadata={"config": resolved})
-            written.append(rel)
-            logs.append(rel)
+    if report.inputs:
+        put("tables/inputs.csv", od.write_csv, inputs_frame(report.inputs))
+    from auvcli.provenance import volatile_provenance
     from auvcli.report.html import render_index
 
-    put("index.html", od.write_text, render_index(report, cfg, prov, tabs, figs, logs))
+    run = volatile_provenance(command)
+    put("index.html", od.write_text, render_index(report, cfg, prov, tabs, figs, logs, run=run))
     summary = {"counts": report.counts, "n_checks": len(report.checks), "ok": report.ok,
                "inconsistencies": [c.id for c in report.checks if c.status == "published-inconsistency"],
                "failed": [c.id for c in report.checks if c.status == "fail"],
-               "files": sorted([*written, "summary.json"]),
+               "inputs": [x["id"] for x in report.inputs],
+               "files": sorted([*written, "summary.json", "provenance.json"]),
                "chattering": report.chattering.to_dict(orient="records")}
     put("summary.json", od.write_json, summary)
     if job is not None:
@@ -318,17 +358,19 @@ def write(report: PaperReport, cfg, out: str | Path, *, force: bool = False, com
         Render the PNG figures (and embed them in index.html).
     """
     from auvcli.output import OutputDir
-    from auvcli.provenance import provenance, resolved_config
 
     t0 = time.perf_counter()
     written: list[str] = []
-    prov = provenance(cfg, command=command)
     with OutputDir(out, force=force, command=command or "reproduce-paper") as od:
+        # provenance.json: deterministic (byte-identical for the same inputs and checkout);
+        # date, host and command line go to the folder's marker file.
+        prov = od.write_provenance(cfg, command=command, extra={
+            "speeds_mps": [float(s) for s in P.PAPER_SPEEDS], "simulation_backend": simulation_backend(report)})
         figs = {n: f"{n}.png" for n in figure_names(report)} if figures else {}
-        job = _FigureJob(report, od) if figures else None
+        job = _FigureJob(report, od, tuple(n for n in figs if n in CHILD_FIGURES)) if figures else None
         try:
             written += list(figs.values())
-            _write_files(report, cfg, od, prov, figs, written, resolved_config(cfg), job)
+            _write_files(report, cfg, od, prov, figs, written, job, command)
         except BaseException:
             if job is not None:
                 job.cancel()

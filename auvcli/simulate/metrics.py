@@ -16,7 +16,13 @@ reaching_time_s
     First time from ``t_c`` with |sigma| <= the reaching band (default phi), NaN if never.
 reaching_time_bound_s
     The theoretical ``|sigma_0| / eta`` with ``sigma_0`` = sigma at the first sample at or
-    after ``t_c`` (ideal reaching law sigma_dot = -eta sign(sigma), eq. 16).
+    after ``t_c`` (ideal reaching law sigma_dot = -eta sign(sigma), eq. 16; no disturbance).
+reaching_time_bound_disturbed_s
+    The bound that holds with the disturbance, ``|sigma_0| / (eta - ||S|| max ||Delta f||)``:
+    from (22), sigma sigma_dot <= -(eta - ||S|| ||Delta f||)|sigma|, with ``max ||Delta f||``
+    = ``delta_f_max`` of the run. ``inf`` when ``eta <= ||S|| max ||Delta f||`` (no finite
+    guarantee, e.g. eta chosen equal to the bound); equals ``reaching_time_bound_s`` without a
+    disturbance.
 rudder_total_variation_rad
     ``sum_k |delta_k - delta_{k-1}|`` of the actual rudder at the sample times.
 rudder_reversals
@@ -46,7 +52,7 @@ REVERSAL_TOL_RAD = 1e-6
 METRIC_KEYS = (
     "heading_error_final_deg", "settling_time_s", "overshoot_deg", "reaching_time_s",
     "reaching_time_bound_s", "rudder_total_variation_rad", "rudder_reversals", "control_energy",
-    "saturation_fraction", "delta_f_max", "diverged_time_s",
+    "saturation_fraction", "delta_f_max", "diverged_time_s", "reaching_time_bound_disturbed_s",
 )
 
 
@@ -68,11 +74,16 @@ class StreamingMetrics:
     reaching_band : ndarray, (B,)
         |sigma| band of the reaching time.
     eta : ndarray, (B,)
-        Reaching-law gain of each run (for the bound).
+        Reaching-law gain of each run (for the bounds).
+    s_norm : float or ndarray, (B,)
+        ||S|| of each run's sliding surface (for the disturbance-aware bound). Default 1: the
+        designed S is unit length (:func:`auvcli.control.smc.design`); a convex blend of unit
+        vectors (gain scheduling) is shorter, so 1 keeps that bound conservative.
     """
 
     def __init__(self, B: int, dt: float, n_steps: int, last_change: np.ndarray, last_step: np.ndarray,
-                 settling_band: np.ndarray, reaching_band: np.ndarray, eta: np.ndarray) -> None:
+                 settling_band: np.ndarray, reaching_band: np.ndarray, eta: np.ndarray,
+                 s_norm: float | np.ndarray = 1.0) -> None:
         self.B, self.dt, self.n_steps = B, dt, n_steps
         self.t_c = np.asarray(last_change, float)
         self.dirn = np.sign(np.asarray(last_step, float))
@@ -81,6 +92,7 @@ class StreamingMetrics:
         self.band = np.asarray(settling_band, float)
         self.rband = np.asarray(reaching_band, float)
         self.eta = np.asarray(eta, float)
+        self.s_norm = np.broadcast_to(np.asarray(s_norm, float), (B,))
         self.last_out = np.full(B, -np.inf)
         self.overshoot = np.full(B, -np.inf)
         self.sigma0 = np.zeros(B)
@@ -136,6 +148,9 @@ class StreamingMetrics:
         settled = np.abs(self.err) <= self.band
         settle = np.where(np.isfinite(self.last_out), self.last_out + self.dt - self.t_c, 0.0)
         settle = np.where(settled, np.maximum(settle, 0.0), np.nan)
+        margin = self.eta - self.s_norm * self.dfmax
+        with np.errstate(divide="ignore", invalid="ignore"):
+            disturbed = np.where(margin > 0.0, np.abs(self.sigma0) / np.where(margin > 0.0, margin, 1.0), np.inf)
         return {
             "heading_error_final_deg": np.degrees(self.err),
             "settling_time_s": settle,
@@ -147,6 +162,7 @@ class StreamingMetrics:
             "control_energy": self.energy.copy(),
             "saturation_fraction": self.nsat / max(self.n_steps, 1),
             "delta_f_max": self.dfmax.copy(),
+            "reaching_time_bound_disturbed_s": disturbed,
         }
 
 

@@ -9,10 +9,13 @@ an inconsistency into a silent pass, or a pass into a fail, breaks CI.
 
 from __future__ import annotations
 
+import math
+
+import numpy as np
 import pytest
 
 from auvcli.paper import published
-from auvcli.paper.checks import counts, paper_checks, reproduce
+from auvcli.paper.checks import counts, design_inputs, input_ids, paper_checks, reproduce
 
 #: Printed numbers that do not follow from the paper's own earlier equations (analytic).
 EXPECTED_INCONSISTENT = {
@@ -26,8 +29,13 @@ EXPECTED_INCONSISTENT = {
 
 
 @pytest.fixture(scope="module")
-def checks(params):
-    return paper_checks(reproduce(params))
+def rep(params):
+    return reproduce(params)
+
+
+@pytest.fixture(scope="module")
+def checks(rep):
+    return paper_checks(rep)
 
 
 @pytest.fixture(scope="module")
@@ -36,19 +44,62 @@ def by_id(checks):
 
 
 def _msg(c) -> str:
+    if c.comparison == "condition":
+        return (f"{c.equation} {c.quantity} [{c.id}]: printed {c.published:g}, bound {c.reference:.6g}, margin "
+                f"{c.reproduced:.3g}, status {c.status}")
     rel = "n/a" if c.rel_error is None else f"{c.rel_error:.3%}"
-    return (f"{c.equation} {c.quantity} [{c.id}]: reproduced {c.reproduced:.6g}, "
-            f"{'published' if c.published is not None else 'reference'} {c.target:.6g}, abs err "
+    return (f"{c.equation} {c.quantity} [{c.id}]: reproduced {c.reproduced!r}, "
+            f"{'published' if c.published is not None else 'reference'} {c.target!r}, abs err "
             f"{c.abs_error:.3g}, rel err {rel}, tolerance {c.tolerance:.3g}, status {c.status}")
 
 
-@pytest.mark.parametrize("pid", published.ids("eq"))
+CHECKED_IDS = [pid for pid in published.ids("eq") if pid not in input_ids()]
+
+
+@pytest.mark.parametrize("pid", CHECKED_IDS)
 def test_every_printed_number_is_checked_and_not_failed(by_id, pid):
-    """Published (each row of published.csv, its tolerance): reproduced and not a fail."""
+    """Published (each row of published.csv except design inputs, its tolerance): reproduced and not a fail."""
     assert pid in by_id, f"printed number {pid} ({published.get(pid).equation}) has no check"
     c = by_id[pid]
     assert c.published == published.get(pid).value, _msg(c)
     assert c.status != "fail", _msg(c)
+
+
+def test_design_inputs_are_listed_not_checked(rep, by_id):
+    """Published: phi = 0.01 of (28)/(29) is a design input; it is reported with the value used, not counted."""
+    ids = input_ids()
+    assert ids == ["eq28.phi", "eq29.phi"], ids
+    assert not set(ids) & set(by_id), f"design inputs counted as checks: {sorted(set(ids) & set(by_id))}"
+    for x in design_inputs(rep):
+        assert x["used"] == x["published"] == published.PAPER_PHI, x
+
+
+@pytest.mark.parametrize("prefix", ["eq9.", "eq10."])
+def test_structural_zeros_and_ones_are_exact(by_id, prefix):
+    """Published (9)/(10), issue 2: the printed 0 and 1 entries are checked with tolerance 0 and reproduced exactly.
+
+    Analytic: v_dot and r_dot do not depend on psi (psi enters only the kinematics and the
+    current), psi_dot = r at phi = theta = 0, and the rudder does not act on psi directly.
+    """
+    cs = [c for i, c in by_id.items() if i.startswith(prefix) and published.get(i).value in (0.0, 1.0)]
+    assert len(cs) == 6, [c.id for c in cs]  # A[v,psi], A[r,psi], A[psi,v], A[psi,r]=1, A[psi,psi], b[psi]
+    for c in cs:
+        assert c.tolerance == 0.0, _msg(c)
+        assert c.reproduced == c.published and c.status == "pass", _msg(c)
+
+
+def test_full_linearisation_psi_column_is_exactly_zero(rep):
+    """Analytic: in the 12-state numeric model no dynamic row (u..r) depends on psi; exactly 0.0, not round-off."""
+    A = rep.full.A  # (2 speeds, 12, 12), states u v w p q r x y z phi theta psi
+    col = A[:, :6, 11]
+    assert np.all(col == 0.0), f"d(u..r)_dot/dpsi not exactly zero: {col.tolist()}"
+    row = A[:, 11, :]
+    # psi_dot = (sin(phi) q + cos(phi) r) / cos(theta): 1 for r; for q it is sin(phi_trim), tiny but nonzero
+    # because the least-squares trim leaves |phi| ~ 1e-20 rad (regression: < 1e-15)
+    assert np.all(row[:, 5] == 1.0), row[:, 5]
+    others = np.delete(row, [4, 5], axis=1)
+    assert np.all(others == 0.0), others.tolist()
+    assert np.all(np.abs(row[:, 4]) < 1e-15), row[:, 4]
 
 
 @pytest.mark.parametrize("prefix", ["eq6.", "eq9.", "eq10.", "eq23.", "eq28.K.", "eq28.S.", "eq28.gain",
@@ -67,6 +118,22 @@ def test_eq8_coefficients_match_full_model(by_id):
     assert len(cs) == 13
     bad = [_msg(c) for c in cs if c.status != "pass" or c.rel_error > 1e-6]
     assert not bad, "\n".join(bad)
+    for c in cs:  # the paper prints formulas only: no published number, labelled analytic
+        assert c.published is None and c.comparison == "analytic" and c.basis == "analytic", c.record()
+        assert c.reference is not None and c.record()["comparison"] == "analytic"
+
+
+def test_eq22_is_a_condition_with_margin(by_id):
+    """Published eta (28)/(29) vs the analytic bound ||S|| 0.002 (unit S): margin 0 at 0.75 m/s, 0.002 at 1.5 m/s."""
+    lo, hi = by_id["eq22.eta.0.75"], by_id["eq22.eta.1.5"]
+    for c, eta in ((lo, 0.002), (hi, 0.004)):
+        assert c.comparison == "condition" and c.published == eta, _msg(c)
+        assert math.isclose(c.reference, published.PAPER_DELTA_F_BOUND, rel_tol=1e-12), _msg(c)
+        assert math.isclose(c.reproduced, eta - c.reference, rel_tol=0, abs_tol=1e-15), _msg(c)
+        assert c.abs_error is None and c.rel_error is None, _msg(c)  # no "rel err 50 %" for a bound
+    assert abs(lo.reproduced) < 1e-15 and lo.status == "published-inconsistency", _msg(lo)
+    assert "only equality" in lo.evidence, lo.evidence
+    assert math.isclose(hi.reproduced, 0.002, rel_tol=1e-9) and hi.status == "pass", _msg(hi)
 
 
 def test_inconsistency_set_is_exactly_the_expected_one(checks):

@@ -15,7 +15,7 @@ from auvcli.paper import published
 REQUIRED = ("index.html", "checks.json", "findings.json", "summary.json", "provenance.json", "fig3.png",
             "fig4.png", "fig5.png", "chattering.png", "tables/checks.csv", "tables/eq6.csv", "tables/eq8.csv",
             "tables/eq9.csv", "tables/eq10.csv", "tables/eq23.csv", "tables/eq24.csv", "tables/eq25.csv",
-            "tables/eq22.csv", "tables/eq28.csv", "tables/eq29.csv", "tables/chattering.csv",
+            "tables/eq22.csv", "tables/eq28.csv", "tables/eq29.csv", "tables/chattering.csv", "tables/inputs.csv",
             "logs/fig4_u0.75_sign.mcap", "logs/fig4_u0.75_tanh.mcap", "logs/fig5_u1.5_sign.mcap",
             "logs/fig5_u1.5_tanh.mcap")
 
@@ -50,7 +50,10 @@ def test_checks_json_entries(report_dir):
         assert c["equation"].startswith("(") and c["equation"].endswith(")"), c["equation"]
     assert not [c["id"] for c in checks if c["status"] == "fail"]
     ids = {c["id"] for c in checks}
-    assert set(published.ids("eq")) <= ids, sorted(set(published.ids("eq")) - ids)
+    from auvcli.paper.checks import input_ids
+
+    want = set(published.ids("eq")) - set(input_ids())  # every printed number except the design inputs
+    assert want <= ids, sorted(want - ids)
 
 
 def test_index_html_has_tables_findings_figures_provenance(report_dir):
@@ -95,3 +98,55 @@ def test_check_exits_1_on_a_failing_model(cli, tmp_path):
     assert res.code == 1, (res.code, res.stderr[-300:])
     assert "FAIL" in res.stdout
     assert res.stderr.count("\n") == 1 and "check(s) failed" in res.stderr, res.stderr
+
+
+def test_checks_json_labels_comparisons(report_dir):
+    """Regression of the schema: eq. 8 rows are analytic (published null), eq. 22 rows conditions, phi no check."""
+    out, _ = report_dir
+    checks = {c["id"]: c for c in json.loads((out / "checks.json").read_text())}
+    assert {c["comparison"] for c in checks.values()} == {"published", "analytic", "condition"}
+    eq8 = [c for i, c in checks.items() if i.startswith("eq8.")]
+    assert eq8 and all(c["published"] is None and c["comparison"] == "analytic" and c["basis"] == "analytic"
+                       and c["reference"] is not None for c in eq8), eq8[0]
+    for i in ("eq22.eta.0.75", "eq22.eta.1.5"):
+        c = checks[i]
+        # the bound sits in reference, the margin in reproduced; no abs/rel error (no "rel err 50 %")
+        assert c["comparison"] == "condition" and c["rel_error"] is None and c["abs_error"] is None, c
+        assert abs(c["reproduced"] - (c["published"] - c["reference"])) < 1e-15, c
+    assert checks["eq22.eta.1.5"]["status"] == "pass"
+    assert checks["eq22.eta.0.75"]["status"] == "published-inconsistency"
+    assert "eq28.phi" not in checks and "eq29.phi" not in checks, "design inputs must not be counted as checks"
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["inputs"] == ["eq28.phi", "eq29.phi"] and summary["n_checks"] == len(checks), summary
+    html = (out / "index.html").read_text()
+    for needle in ("formula only", "printed design inputs (not checks)", "margin (reproduced)",
+                   "bound with disturbance", "simulation backend"):
+        assert needle in html, f"index.html lacks {needle!r}"
+
+
+def test_provenance_is_deterministic_and_in_the_logs(tmp_path):
+    """Issue 7: provenance.json is byte-identical between two writes with the same inputs; date/command go to
+    the marker; each MCAP log records the deterministic provenance with the simulation backend."""
+    from auvcli.benchmark.backend import resolve_backend
+    from auvcli.config.scenario import load_config
+    from auvcli.logs.mcap_log import read_run
+    from auvcli.output import MARKER
+    from auvcli.report.paper_report import PAPER_RUNS, compute, write
+
+    cfg = load_config(None)
+    rep = compute(cfg)
+    a, b = tmp_path / "a", tmp_path / "b"
+    write(rep, cfg, a, figures=False, command="auvcli reproduce-paper --out a")
+    write(rep, cfg, b, figures=False, command="auvcli reproduce-paper --out b")
+    for f in ("provenance.json", "checks.json", "summary.json", "logs/fig4_u0.75_tanh.mcap"):
+        assert (a / f).read_bytes() == (b / f).read_bytes(), f"{f} differs between two runs"
+    prov = json.loads((a / "provenance.json").read_text())
+    assert "date" not in json.dumps(prov) and "hostname" not in prov, sorted(prov)
+    assert {"config", "versions", "git"} <= set(prov), sorted(prov)
+    backend = resolve_backend("auto", len(PAPER_RUNS))
+    assert prov["extra"]["simulation_backend"] == backend, prov["extra"]
+    marker = json.loads((a / MARKER).read_text())
+    assert marker["run"]["command"] == ["auvcli reproduce-paper --out a"] and marker["run"]["date"], marker
+    meta = read_run(a / "logs" / "fig5_u1.5_sign.mcap").metadata
+    assert meta["provenance"]["extra"]["simulation_backend"] == backend, meta["provenance"]
+    assert meta["config"]["sha256"] == prov["config"]["sha256"] and meta["provenance"]["git"] == prov["git"]

@@ -10,7 +10,8 @@ from auvcli.logs import read_run
 from auvcli.resources import default_config_path
 
 KEYS = ("heading_error_final_deg", "settling_time_s", "overshoot_deg", "reaching_time_s", "reaching_time_bound_s",
-        "rudder_total_variation_rad", "rudder_reversals", "control_energy", "saturation_fraction")
+        "reaching_time_bound_disturbed_s", "rudder_total_variation_rad", "rudder_reversals", "control_energy",
+        "saturation_fraction")
 
 
 @pytest.fixture(scope="module")
@@ -41,12 +42,45 @@ def test_json_metrics_and_mcap(cli, short_config, tmp_path):
     assert len(run["/state"]) == round(d["duration_s"] / d["dt_s"]) + 1
     assert run.metadata["run"]["rudder_reversals"] == d["rudder_reversals"]
     assert "simulation" in run.metadata["config"]
+    # provenance of the log (issue 3/7): versions, config + vehicle hashes, git revision, backend actually used
+    from auvcli.benchmark.backend import resolve_backend
+    from auvcli.provenance import file_sha256
+
+    prov = run.metadata["provenance"]
+    assert prov["simulation_backend"] == resolve_backend("auto", 1) and prov["plant"] == "nonlinear", prov
+    assert prov["config"]["sha256"] == file_sha256(short_config), prov["config"]
+    assert prov["config"]["vehicle"]["sha256"] and len(prov["config"]["vehicle"]["sha256"]) == 64
+    assert {"numpy", "mcap", "auvcli"} <= set(prov["versions"]) and "revision" in prov["git"], prov
 
 
 def test_text_output(cli, short_config):
     res = cli("simulate", "--speed", "0.75", "--config", str(short_config), "--plant", "linear")
     assert res.code == 0, res.stderr
     assert "tanh" in res.stdout and "rudder total variation" in res.stdout and "eq. 22" in res.stdout
+    assert "settings:" not in res.stdout, "the paper scenario has no non-default plant settings"
+    assert "max||Delta f||" in res.stdout
+
+
+def test_text_header_names_non_default_settings(cli, short_config, tmp_path):
+    """The header states a current, actuator lag, saturation off and ground-referenced sway when set."""
+    import re
+
+    text = short_config.read_text()
+    settings = {"current_ned_mps": "[0.0, 0.1, 0.0]", "actuator_lag": "true", "rudder_saturation": "false",
+                "sway_reference": '"ground"'}
+    for key, value in settings.items():  # replace the shipped line, or add it to [simulation]
+        text, n = re.subn(rf"(?m)^{key}\s*=.*$", f"{key} = {value}", text)
+        if n == 0:
+            text = text.replace("[simulation]\n", f"[simulation]\n{key} = {value}\n", 1)
+        assert len(re.findall(rf"(?m)^{key}\s*=", text)) == 1, f"{key} not set exactly once"
+    cfg = tmp_path / "settings.toml"
+    cfg.write_text(text)
+    res = cli("simulate", "--speed", "1.5", "--config", str(cfg))  # nonlinear: the linear model has no current
+    assert res.code == 0, res.stderr
+    header = next(line for line in res.stdout.splitlines() if line.startswith("settings:"))
+    for needle in ("ocean current [0, 0.1, 0] m/s NED", "actuator lag on", "rudder saturation OFF",
+                   "relative to the ground"):
+        assert needle in header, f"{needle!r} not in {header!r}"
 
 
 @pytest.mark.parametrize("args, code, needle", [

@@ -10,6 +10,7 @@ from mcap.reader import make_reader
 
 from auvcli.control import smc
 from auvcli.logs import read_run, write_run
+from auvcli.logs.mcap_log import CONTROL_FIELDS, REFERENCE_FIELDS, json_rows
 from auvcli.paper.published import PAPER_PHI, PAPER_POLES
 from auvcli.simulate import CourseProfile, DisturbanceProfile, simulate
 from auvcli.simulate.pipeline import build_batch
@@ -73,3 +74,44 @@ def test_write_needs_trace_and_existing_folder(result, tmp_path):
     with pytest.raises(UsageError):
         write_run(tmp_path / "missing" / "x.mcap", result)
     assert not (tmp_path / "x.mcap").exists()
+
+
+def test_state_and_control_schema_fields_have_units(result, tmp_path):
+    """Every /state and /control field carries a description naming its unit and frame (Foxglove shows it)."""
+    p = write_run(tmp_path / "run.mcap", result, 0)
+    with open(p, "rb") as fh:
+        summary = make_reader(fh).get_summary()
+    schemas = {s.name: json.loads(s.data) for s in summary.schemas.values()}
+    want = {"u": ("m/s", "body"), "v": ("m/s", "body"), "w": ("m/s", "body"), "p": ("rad/s", "body"),
+            "q": ("rad/s", "body"), "r": ("rad/s", "body"), "x": ("m", "NED"), "y": ("m", "NED"),
+            "z": ("m", "NED"), "phi": ("rad",), "theta": ("rad",), "psi": ("rad",)}
+    props = schemas["auvcli.State"]["properties"]
+    for name, needles in want.items():
+        d = props[name].get("description", "")
+        assert all(n in d for n in needles), f"/state.{name}: description {d!r} lacks {needles}"
+    for name in CONTROL_FIELDS:
+        d = schemas["auvcli.Control"]["properties"][name].get("description", "")
+        assert ("rad" in d) or ("dimensionless" in d), f"/control.{name}: no unit in {d!r}"
+    for name in REFERENCE_FIELDS:
+        assert "rad" in schemas["auvcli.Reference"]["properties"][name]["description"]
+
+
+def test_json_rows_equal_json_dumps_bytewise():
+    """Analytic: the bulk formatter gives exactly json.dumps' bytes (shortest round-trip floats), row by row."""
+    rng = np.random.default_rng(7)
+    v = rng.standard_normal((50, 3)) * 10.0 ** rng.integers(-300, 300, (50, 3))
+    v[0] = [-0.0, 0.0, 5e-324]
+    v[1] = [1e16, 123456789.0, -1.7976931348623157e308]
+    fields = ("a", "b\"c", "psi")
+    got = json_rows(fields, v)
+    want = [json.dumps(dict(zip(fields, r, strict=True)), separators=(",", ":")).encode() for r in v.tolist()]
+    assert got == want, next((g, w) for g, w in zip(got, want, strict=True) if g != w)
+    assert all(np.array_equal(list(json.loads(g).values()), r) for g, r in zip(got, v.tolist(), strict=True))
+    assert json_rows(fields, np.empty((0, 3))) == []
+
+
+def test_json_rows_rejects_non_finite():
+    v = np.zeros((3, 2))
+    v[2, 1] = np.nan
+    with pytest.raises(ValueError, match=r"'q'.*sample 2"):
+        json_rows(("p", "q"), v)

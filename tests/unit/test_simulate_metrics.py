@@ -94,3 +94,37 @@ def test_disturbance_profiles_and_delta_f(model):
     assert math.isclose(got, want, rel_tol=1e-12), f"||Delta f|| {got} vs {want}"
     # regression: the shipped scenario's amplitude is ~6.6e-4, below the paper's bound 0.002 (eq. 22)
     assert 6.0e-4 < got < 7.0e-4, f"||Delta f|| of (4 N, 10 N m) = {got:.4g}"
+
+
+def _feed_dist(sigma, dfn, eta, s_norm=1.0, dt=0.1):
+    n = len(sigma) - 1
+    m = StreamingMetrics(1, dt, n, np.array([0.0]), np.array([1.0]), np.array([0.05]), np.array([0.01]),
+                         np.array([eta]), s_norm=np.array([s_norm]))
+    for k in range(n + 1):
+        m.update(k, k * dt, np.array([0.0]), np.array([sigma[k]]), np.array([0.0]), None, np.array([dfn[k]]))
+    return {k: v[0] for k, v in m.finish().items()}
+
+
+def test_reaching_bound_with_disturbance():
+    # analytic: sigma0 = 0.6, eta = 0.5, max ||Delta f|| = 0.2 (sample 2), ||S|| = 1:
+    # |sigma0| / eta = 1.2 s; |sigma0| / (eta - ||S|| max||Delta f||) = 0.6 / 0.3 = 2.0 s
+    m = _feed_dist([0.6, 0.3, 0.1, 0.0], [0.1, 0.05, 0.2, 0.0], eta=0.5)
+    assert math.isclose(m["reaching_time_bound_s"], 1.2), m["reaching_time_bound_s"]
+    assert math.isclose(m["reaching_time_bound_disturbed_s"], 2.0), m["reaching_time_bound_disturbed_s"]
+    # analytic: ||S|| = 0.5 halves the disturbance term: 0.6 / (0.5 - 0.1) = 1.5 s
+    m = _feed_dist([0.6, 0.3, 0.1, 0.0], [0.1, 0.05, 0.2, 0.0], eta=0.5, s_norm=0.5)
+    assert math.isclose(m["reaching_time_bound_disturbed_s"], 1.5), m["reaching_time_bound_disturbed_s"]
+
+
+def test_reaching_bound_without_margin_is_infinite():
+    # analytic: eta equal to (and below) ||S|| max||Delta f|| gives no finite guarantee -> inf, not a number
+    for eta in (0.2, 0.1):
+        m = _feed_dist([0.6, 0.3, 0.0], [0.2, 0.2, 0.2], eta=eta)
+        assert m["reaching_time_bound_disturbed_s"] == math.inf, (eta, m["reaching_time_bound_disturbed_s"])
+        assert math.isclose(m["reaching_time_bound_s"], 0.6 / eta), m["reaching_time_bound_s"]
+
+
+def test_reaching_bounds_agree_without_disturbance():
+    # analytic: ||Delta f|| = 0 -> both bounds are |sigma0| / eta (0.6 / 0.5)
+    m = _feed([0.0, 0.0], [0.6, 0.0], [0.0, 0.0], eta=0.5)
+    assert m["reaching_time_bound_disturbed_s"] == m["reaching_time_bound_s"] == 1.2, m
