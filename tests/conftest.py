@@ -91,6 +91,7 @@ def run_cli(*args: str) -> CliResult:
     out, err = io.StringIO(), io.StringIO()
     code = 0
     old_argv = sys.argv
+    sys.argv = ["auvcli", *args]  # as a real run sees it (provenance records the command line)
     try:
         with redirect_stdout(out), redirect_stderr(err):
             main(list(args))

@@ -97,8 +97,10 @@ class ScheduleResult:
 
 
 def schedulable(sweep: SweepResult) -> np.ndarray:
-    """Speeds the schedule can interpolate over: a trim within the limits and a design, (N,) bool."""
-    return sweep.trim.feasible & np.isfinite(sweep.law.K).all(axis=1)
+    """Speeds the schedule can interpolate over, (N,) bool: a trim within the limits, a design, and a
+    closed loop that did not diverge in the sweep's simulation."""
+    diverged = np.isfinite(np.asarray(sweep.sim.metrics.get("diverged_time_s", np.full(len(sweep), np.nan))))
+    return sweep.trim.feasible & np.isfinite(sweep.law.K).all(axis=1) & ~diverged
 
 
 def schedule_skip_reason(sweep: SweepResult) -> str:
@@ -111,8 +113,8 @@ def schedule_skip_reason(sweep: SweepResult) -> str:
     n = int(schedulable(sweep).sum())
     if n >= 2:
         return ""
-    return (f"gain scheduling skipped: it needs at least two sweep speeds with a trim within the actuator limits "
-            f"and a design, this sweep has {n}; widen --speeds")
+    return (f"gain scheduling skipped: it needs at least two sweep speeds with a trim within the actuator limits, "
+            f"a design and a closed loop that did not diverge; this sweep has {n}; widen --speeds")
 
 
 def run_schedule(config: Config, sweep: SweepResult, params: VehicleParams, model: Model) -> ScheduleResult:

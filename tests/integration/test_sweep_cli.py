@@ -8,10 +8,43 @@ import pandas as pd
 import pytest
 
 
-def test_sweep_writes_csv_and_json(cli, tmp_path):
+def _fast_config(folder):
+    """configs/sweep.toml with a shorter gain-scheduling manoeuvre (same structure, ~3x cheaper)."""
+    from auvcli.resources import configs_dir
+
+    text = (configs_dir() / "sweep.toml").read_text()
+    vehicle = (configs_dir() / "vehicles" / "nps_auv_ii.toml").as_posix()
+    for a, b in [('file = "vehicles/nps_auv_ii.toml"', f'file = "{vehicle}"'),
+                 ("duration_s = 300.0", "duration_s = 80.0"),
+                 ("ramp_start_s = 60.0", "ramp_start_s = 10.0"), ("ramp_duration_s = 30.0", "ramp_duration_s = 20.0"),
+                 ("course_times_s = [0.0, 150.0]", "course_times_s = [0.0, 40.0]")]:
+        assert a in text, a
+        text = text.replace(a, b)
+    p = folder / "fast.toml"
+    p.write_text(text)
+    return p
+
+
+@pytest.fixture(scope="module")
+def fast_config(tmp_path_factory):
+    return _fast_config(tmp_path_factory.mktemp("cfg"))
+
+
+@pytest.fixture(scope="module")
+def two_runs(tmp_path_factory, fast_config):
+    """The same sweep run twice (in-process) into two folders: (results, folders)."""
+    from tests.conftest import run_cli
+
+    root = tmp_path_factory.mktemp("two")
+    outs = [root / "a", root / "b"]
+    results = [run_cli("sweep", "--config", str(fast_config), "--speeds", "0.75,1.5,1.9", "--out", str(o), "--json")
+               for o in outs]
+    return results, outs
+
+
+def test_sweep_writes_csv_and_json(two_runs):
     """regression: a 3-speed sweep writes sweep.csv (one row per speed) and clean JSON on stdout."""
-    out = tmp_path / "sw"
-    res = cli("sweep", "--speeds", "0.75,1.5,1.9", "--out", str(out), "--json")
+    (res, _), (out, _) = two_runs
     assert res.code == 0, res.stderr
     data = json.loads(res.stdout)  # stdout holds only the JSON (progress goes to stderr)
     assert data["n_speeds"] == 3 and data["infeasible_speeds_mps"] == [1.9], data["infeasible_speeds_mps"]
@@ -44,3 +77,184 @@ def test_refuses_foreign_folder(cli, one_line_error, tmp_path):
     res = cli("sweep", "--speeds", "0.75,1.5", "--out", str(out))
     one_line_error(res, 2, "--force")
     assert (out / "keep.txt").read_text() == "x"
+
+
+# --------------------------------------------------------------------------- reproducibility
+
+
+def test_two_runs_give_byte_identical_files(two_runs):
+    """analytic (issue 7): the same inputs give the same bytes in every CSV and JSON file, including
+    provenance.json (config, versions, git revision, seed); only the marker file may differ."""
+    results, outs = two_runs
+    assert all(r.code == 0 for r in results), [r.stderr for r in results]
+    files = sorted(p.name for p in outs[0].iterdir() if p.suffix in (".csv", ".json") and not p.name.startswith("."))
+    assert {"sweep.csv", "sweep.json", "provenance.json", "schedule.json", "schedule_trace.csv"} <= set(files), files
+    for f in files:
+        assert (outs[0] / f).read_bytes() == (outs[1] / f).read_bytes(), f"{f} differs between identical runs"
+    prov = json.loads((outs[0] / "provenance.json").read_text())
+    assert list(prov) == ["config", "versions", "git", "seed", "extra"], list(prov)
+    assert prov["extra"]["speeds_mps"] == [0.75, 1.5, 1.9]
+    text = (outs[0] / "provenance.json").read_text()
+    assert '"date"' not in text and '"hostname"' not in text, "volatile fields belong in the marker"
+    marker = json.loads((outs[1] / ".auvcli-output.json").read_text())
+    assert marker["run"]["date"] and str(outs[1]) in marker["run"]["command"], marker
+    assert "git revision" in (outs[0] / "index.html").read_text(), "the page shows the git revision"
+
+
+def test_sweep_json_rounds_degrees(two_runs):
+    """analytic: degrees in sweep.json are rounded to 1e-9 (30, not 29.999999999999996)."""
+    s = json.loads((two_runs[1][0] / "sweep.json").read_text())
+    assert s["manoeuvre"]["course_deg"] == [30.0], s["manoeuvre"]["course_deg"]
+    assert s["feasibility"]["course_tolerance_deg"] == 0.5
+
+
+# --------------------------------------------------------------------------- interruption and errors
+
+
+def _siblings(tmp_path):
+    return sorted(p.name for p in tmp_path.iterdir() if p.name.startswith("."))
+
+
+def test_ctrl_c_in_the_middle_leaves_nothing(cli, one_line_error, tmp_path, monkeypatch, fast_config):
+    """Ctrl-C after sweep.csv was written (in the schedule stage): exit 130, one line, no target
+    folder and no hidden temporary sibling."""
+    import auvcli.sweep.outputs as outputs
+
+    seen = []
+
+    def interrupted(config, result, *a, **k):
+        seen.append(sorted(p.name for p in tmp_path.glob(".sw.tmp-*/*")))
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(outputs, "run_schedule", interrupted)
+    out = tmp_path / "sw"
+    res = cli("sweep", "--config", str(fast_config), "--speeds", "0.75,1.5", "--out", str(out))
+    assert seen and "sweep.csv" in seen[0], f"the interrupt should come after sweep.csv was written: {seen}"
+    one_line_error(res, 130, "interrupted")
+    assert not out.exists() and _siblings(tmp_path) == [], _siblings(tmp_path)
+
+
+def test_error_after_progress_started_is_one_line(cli, one_line_error, tmp_path, monkeypatch):
+    """An error raised once the progress bar is running still gives exactly one stderr line."""
+    import auvcli.sweep.run as run
+    from auvcli.errors import InfeasibleError
+
+    def boom(*a, on_stage=None, **k):
+        on_stage("trim")
+        raise InfeasibleError("no trim (test)")
+
+    monkeypatch.setattr(run, "run_sweep", boom)
+    out = tmp_path / "sw"
+    res = cli("sweep", "--speeds", "0.75,1.5", "--out", str(out))
+    one_line_error(res, 3, "no trim (test)")
+    assert not out.exists() and _siblings(tmp_path) == []
+
+
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
+def test_signal_to_a_running_sweep_subprocess(tmp_path, sig):
+    """A real signal to the `auvcli` console script running a sweep, once its temporary folder
+    exists: exit 130, one line on stderr, no target folder, no hidden temporary sibling (SIGTERM
+    is handled like Ctrl-C)."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    script = Path(sys.executable).with_name("auvcli")
+    # `python -m auvcli` would also do, but CPython 3.11 then sometimes ends a handled Ctrl-C by
+    # re-raising SIGINT (exit -2; a shell shows 130 either way) when the interrupt lands inside an
+    # exec() of a string (e.g. a dataclass being created during a lazy import).
+    cmd = [str(script)] if script.exists() else [sys.executable, "-m", "auvcli"]
+    ok = (130,) if script.exists() else (130, -2)
+    out = tmp_path / "sw"
+    proc = subprocess.Popen([*cmd, "sweep", "--speeds", "0.5:2.0:0.01", "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    try:
+        deadline = time.monotonic() + 60
+        while not _siblings(tmp_path) and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.02)
+        assert proc.poll() is None, f"the sweep ended before the signal: {proc.returncode}, {proc.stderr.read()!r}"
+        assert _siblings(tmp_path), "no temporary folder appeared"
+        time.sleep(0.3)
+        proc.send_signal(getattr(signal, sig))
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode in ok, f"{sig}: exit {proc.returncode}, stderr {err!r}"
+    assert err.count("\n") == 1 and "interrupted" in err and "Traceback" not in err, err
+    assert not out.exists() and _siblings(tmp_path) == [], _siblings(tmp_path)
+
+
+# --------------------------------------------------------------------------- validation before work
+
+
+@pytest.fixture
+def no_work(monkeypatch):
+    """Fail the test if the sweep stage is reached (the check must come first)."""
+    import auvcli.sweep.run as run
+
+    def forbidden(*a, **k):
+        raise AssertionError("run_sweep was called: the input should have been refused before any work")
+
+    monkeypatch.setattr(run, "run_sweep", forbidden)
+
+
+def _cfg(tmp_path, text):
+    from auvcli.resources import configs_dir
+
+    p = tmp_path / "bad.toml"
+    vehicle = (configs_dir() / "vehicles" / "nps_auv_ii.toml").as_posix()
+    p.write_text(f'[vehicle]\nfile = "{vehicle}"\n' + text)
+    return p
+
+
+@pytest.mark.parametrize("text, needles", [
+    ('[design]\nmodel = "printed-eq10"\n', ["design.model", "printed-eq10", "0.75 m/s"]),
+    ("[sweep.schedule]\nend_speed_mps = 2.5\n", ["sweep.schedule.end_speed_mps", "2.5", "1500 rpm"]),
+    ("[sweep.schedule]\nstart_speed_mps = 0.01\n", ["sweep.schedule.start_speed_mps", "0.01", "[0.05, 10]"]),
+    ("[sweep.schedule]\nfixed_design_speed_mps = 1.95\n", ["sweep.schedule.fixed_design_speed_mps", "rpm"]),
+    ('[sweep]\nspeeds = "0.5:12:0.5"\n', ["sweep.speeds", "10.5", "[0.05, 10]"]),
+])
+def test_config_refused_before_work(cli, one_line_error, tmp_path, no_work, text, needles):
+    """Inputs that depend on the vehicle or another section: exit 2 naming file and key, before the sweep."""
+    cfg = _cfg(tmp_path, text)
+    out = tmp_path / "sw"
+    res = cli("sweep", "--config", str(cfg), "--out", str(out))
+    one_line_error(res, 2, str(cfg), *needles)
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("grid, bad", [("0.5,12", "12"), ("0.01:0.5", "0.01"), ("9.5:10.5:0.5", "10.5")])
+def test_speeds_outside_trim_range_exit_2(cli, one_line_error, tmp_path, no_work, grid, bad):
+    """analytic: trim's model range is [MIN_SPEED, MAX_SPEED] = [0.05, 10] m/s; a grid speed outside -> exit 2."""
+    out = tmp_path / "sw"
+    res = cli("sweep", "--speeds", grid, "--out", str(out))
+    one_line_error(res, 2, "--speeds", bad, "[0.05, 10]")
+    assert not out.exists()
+
+
+def test_one_speed_skips_the_schedule_with_a_note(cli, tmp_path, fast_config):
+    """A one-speed sweep writes its outputs and says why there is no gain schedule (no exit 2)."""
+    out = tmp_path / "one"
+    res = cli("sweep", "--speeds", "0.75", "--out", str(out), "--json", "--config", str(fast_config))
+    assert res.code == 0, res.stderr
+    data = json.loads(res.stdout)
+    assert "gain scheduling skipped" in data["schedule"]["skipped"], data["schedule"]
+    assert json.loads((out / "schedule.json").read_text()) == data["schedule"]
+    assert not (out / "schedule.png").exists()
+    assert "gain scheduling skipped" in (out / "index.html").read_text()
+
+
+def test_all_infeasible_grid_skips_the_schedule(cli, tmp_path, fast_config):
+    """analytic: 1.9 and 2.0 m/s are beyond the 1500 rpm propeller limit: both flagged, no schedule."""
+    out = tmp_path / "hi"
+    res = cli("sweep", "--speeds", "1.9:2.0", "--out", str(out), "--config", str(fast_config))
+    assert res.code == 0, res.stderr
+    assert "gain scheduling skipped" in res.stdout
+    df = pd.read_csv(out / "sweep.csv")
+    assert (~df.feasible).all() and df.reason.str.contains("propeller").all(), df.reason.tolist()

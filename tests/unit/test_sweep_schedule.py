@@ -58,3 +58,31 @@ def test_scheduled_equals_fixed_when_speed_does_not_change(params, model):
     d = np.degrees(np.abs(run.state[:, 0, 11] - run.state[:, 1, 11]).max())
     assert d < 1e-6, f"scheduled vs fixed heading differ by {d:.2e} deg"
     assert run.metrics["rms_heading_error_deg"][0] > 1.0, "the course step must actually be flown"
+
+
+def test_scheduled_law_settles_faster_on_the_speed_change(params, model):
+    """regression (pinned from our own run, configs/sweep.toml, grid 0.5:2.0): on the shipped
+    [sweep.schedule] manoeuvre (propeller ramp 0.75 -> 1.5 m/s trims, course +20 then -20 deg)
+    the gain-scheduled law settles in 94.8 s after the last step, the fixed 0.75 m/s design in
+    127.8 s (tolerance 1 s each, i.e. 10 samples at dt 0.1 s), and uses less rudder (total variation
+    0.431 vs 0.822 rad, tol 0.01). Both end near the 1.5 m/s trim (tol 0.01 m/s) on the course."""
+    from auvcli.config.scenario import load_config
+    from auvcli.resources import configs_dir
+    from auvcli.speedgrid import parse_speed_grid
+    from auvcli.sweep.run import run_sweep
+    from auvcli.sweep.schedule import run_schedule
+
+    cfg = load_config(configs_dir() / "sweep.toml")
+    res = run_sweep(cfg, parse_speed_grid(cfg.section("sweep").speeds), params=params, model=model)
+    sched, fixed = run_schedule(cfg, res, params, model).summary()["runs"]
+    assert sched["label"] == "gain-scheduled" and fixed["label"] == "fixed 0.75 m/s"
+    for r, settle, tv in ((sched, 94.8, 0.431), (fixed, 127.8, 0.822)):
+        assert r["settling_time_s"] is not None, f"{r['label']} never settled"
+        assert abs(r["settling_time_s"] - settle) <= 1.0, (
+            f"{r['label']}: settling {r['settling_time_s']:.1f} s, pinned {settle} s")
+        assert abs(r["rudder_total_variation_rad"] - tv) <= 0.01, (
+            f"{r['label']}: rudder TV {r['rudder_total_variation_rad']:.4f} rad, pinned {tv}")
+        assert abs(r["final_speed_mps"] - 1.5) <= 0.01, f"{r['label']}: final u {r['final_speed_mps']:.4f} m/s"
+        assert abs(r["heading_error_final_deg"]) <= 0.5, f"{r['label']}: final error {r['heading_error_final_deg']}"
+    assert sched["settling_time_s"] < fixed["settling_time_s"], (
+        f"scheduled {sched['settling_time_s']:.1f} s should settle before fixed {fixed['settling_time_s']:.1f} s")
