@@ -42,16 +42,17 @@ def main() -> None:
     a = ap.parse_args()
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(f"load average (1 min) before: {load:.2f} on {os.cpu_count()} cores")
-    walls = []
+    walls, cpus = [], []
     with tempfile.TemporaryDirectory() as d:
         out = Path(d) / "paper"
         run_once(out, a.config)  # warm-up: numba cache, page cache
         for i in range(a.repeat):
             wall, cpu, rc = run_once(out, a.config)
             walls.append(wall)
+            cpus.append(cpu)
             print(f"run {i + 1}: wall {wall:.2f} s, cpu {cpu:.2f} s, exit {rc}")
     print(f"reproduce-paper wall time: best {min(walls):.2f} s, median {statistics.median(walls):.2f} s "
-          f"(target 5 s)")
+          f"(target 5 s); CPU (parent + figure child) median {statistics.median(cpus):.2f} s")
 
 
 if __name__ == "__main__":

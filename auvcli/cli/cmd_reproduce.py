@@ -40,13 +40,16 @@ def reproduce_paper_cmd(
         emit_json({"out": str(out), "n_checks": len(report.checks), "counts": n, "ok": report.ok,
                    "failed": [c.id for c in failed],
                    "inconsistencies": [c.id for c in report.checks if c.status == "published-inconsistency"],
+                   "inputs": [x["id"] for x in report.inputs],
                    "findings": [{"id": f.id, "equation": f.equation, "verdict": f.verdict, "summary": f.summary}
                                 for f in report.findings],
                    "files": files})
     else:
         typer.echo(f"wrote {out}/index.html and {len(files) - 1} more files")
         typer.echo(f"{len(report.checks)} checks: {n['pass']} pass, {n['published-inconsistency']} "
-                   f"published-inconsistency, {n['fail']} fail")
+                   f"published-inconsistency, {n['fail']} fail"
+                   + (f" (printed design inputs {', '.join(x['id'] for x in report.inputs)} listed, not counted)"
+                      if report.inputs else ""))
         for f in report.findings:
             if f.verdict == "published-inconsistency":
                 typer.echo(f"  inconsistency eq. {f.equation}: {f.summary}")

@@ -333,7 +333,7 @@ def _write_files(report, cfg, od, prov, figs, written, job, command) -> None:
                "inconsistencies": [c.id for c in report.checks if c.status == "published-inconsistency"],
                "failed": [c.id for c in report.checks if c.status == "fail"],
                "inputs": [x["id"] for x in report.inputs],
-               "files": sorted([*written, "summary.json", "provenance.json"]),
+               "files": sorted([*written, "summary.json"]),
                "chattering": report.chattering.to_dict(orient="records")}
     put("summary.json", od.write_json, summary)
     if job is not None:
@@ -366,6 +366,7 @@ def write(report: PaperReport, cfg, out: str | Path, *, force: bool = False, com
         # date, host and command line go to the folder's marker file.
         prov = od.write_provenance(cfg, command=command, extra={
             "speeds_mps": [float(s) for s in P.PAPER_SPEEDS], "simulation_backend": simulation_backend(report)})
+        written.append("provenance.json")
         figs = {n: f"{n}.png" for n in figure_names(report)} if figures else {}
         job = _FigureJob(report, od, tuple(n for n in figs if n in CHILD_FIGURES)) if figures else None
         try:
