@@ -12,6 +12,12 @@ Properties (*analytic*: the contract of issue 7):
 * speed grids: valid ``START:STOP:STEP`` give exactly the integer-count grid; anything else a
   one-line UsageError.
 
+* the same for ``configs/sweep.toml`` (``[sweep]``, ``[sweep.schedule]``) and the
+  ``[montecarlo]`` section of ``paper.toml``: wrong types, NaN/inf and out-of-range values give
+  a one-line ConfigError naming the file and the dotted key;
+* CLI level: a random invalid config makes ``auvcli trim --config`` exit 2 with one line; a
+  random valid ``[design]`` makes ``auvcli design --config`` run (exit 0, JSON) or fail cleanly.
+
 Example counts are kept small (<= 50) so the file runs in a few seconds.
 """
 
@@ -31,11 +37,12 @@ from hypothesis import strategies as st
 
 from auvcli.config.scenario import SECTION_READERS, _import_section_readers, load_config
 from auvcli.errors import ConfigError, UsageError
-from auvcli.resources import default_config_path
+from auvcli.resources import configs_dir, default_config_path
 from auvcli.speedgrid import parse_speed_grid
 
 _import_section_readers()
 PAPER: dict[str, Any] = load_config(None).raw
+SWEEP: dict[str, Any] = load_config(configs_dir() / "sweep.toml").raw
 FAST = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 
 
@@ -335,8 +342,8 @@ def check_cli(res, allowed=(0, 2, 3)):
     assert res.code in allowed, f"exit {res.code}; stderr={res.stderr!r}"
     assert "Traceback" not in res.stderr, res.stderr
     if res.code != 0:
-        lines = res.stderr.strip().splitlines()
-        assert len(lines) == 1 and lines[0].startswith("auvcli: error: "), res.stderr
+        lines = res.stderr.splitlines()  # no strip: a blank line would be a second line
+        assert len(lines) == 1 and lines[0].startswith("auvcli: error: ") and res.stderr.endswith("\n"), res.stderr
         assert res.stdout == "", res.stdout
 
 
@@ -387,3 +394,149 @@ def test_cli_design_random_eta_poles(cli, eta, poles):
     if not _design_available(cli):
         pytest.skip("`auvcli design` not implemented yet")
     check_cli(cli("design", "--speed", "0.75", "--eta", eta, "--poles", poles, "--json"))
+
+
+# ------------------------------------------------------------------------------ [sweep], [montecarlo]
+
+BASES: dict[str, dict[str, Any]] = {"paper": PAPER, "sweep": SWEEP}
+SECTION_LEAVES = [(b, *leaf) for b, doc in BASES.items() for leaf in leaves(doc)
+                  if leaf[1].split(".")[0] in ("sweep", "montecarlo")]
+
+# (dotted key, strategy of out-of-range values) for [sweep], [sweep.schedule] and [montecarlo]
+_neg = st.floats(max_value=0.0, allow_nan=False, allow_infinity=False)
+_above_1 = st.floats(min_value=1.0 + 1e-9, allow_nan=False, allow_infinity=False)
+SECTION_OUT_OF_RANGE = [
+    ("sweep.max_saturation_fraction", st.one_of(st.floats(max_value=-1e-9, allow_nan=False, allow_infinity=False),
+                                                _above_1)),
+    ("sweep.course_tolerance_deg", _neg),
+    ("sweep.speeds", st.sampled_from(["2.0:0.5", "0:1", "0.5:2.0:0", "-1,1", "abc", "", "0.5,0.5"])),
+    ("sweep.schedule.dt_s", _neg),
+    ("sweep.schedule.duration_s", _neg),
+    ("sweep.schedule.start_speed_mps", _neg),
+    ("sweep.schedule.end_speed_mps", _neg),
+    ("sweep.schedule.ramp_duration_s", st.floats(max_value=-1e-9, allow_nan=False, allow_infinity=False)),
+    ("sweep.schedule.course_deg", st.floats(min_value=180.001, max_value=1e6).map(lambda x: [x, -20.0])),
+    ("sweep.schedule.course_times_s", st.sampled_from([[1.0, 150.0], [0.0, 0.0], [0.0, -5.0]])),
+    ("montecarlo.samples", st.integers(max_value=0)),
+    ("montecarlo.heading_tolerance_deg", _neg),
+    ("montecarlo.max_saturation_fraction", _above_1),
+    ("montecarlo.switching", st.sampled_from(["linear", "TANH", ""])),
+]
+
+
+def _path_of(base: str, dotted: str) -> tuple:
+    for path, d, _ in leaves(BASES[base]):
+        if d == dotted:
+            return path
+    raise KeyError(dotted)
+
+
+def _base_for(dotted: str) -> str:
+    return "sweep" if dotted.startswith("sweep") else "paper"
+
+
+def test_section_bases_cover_sweep_schedule_and_montecarlo():
+    """The property below reaches every key of [sweep], [sweep.schedule] and [montecarlo]."""
+    keys = {d for _, _, d, _ in SECTION_LEAVES}
+    assert {"sweep.speeds", "sweep.schedule.dt_s", "sweep.schedule.course_deg", "montecarlo.samples",
+            "montecarlo.spread.yaw"} <= keys, sorted(keys)
+    for dotted, _ in SECTION_OUT_OF_RANGE:
+        assert dotted in keys, f"{dotted} is not a key of the base documents"
+
+
+@settings(max_examples=25, deadline=None)
+@given(data=st.data())
+def test_sweep_and_montecarlo_invalid_mutations_are_named(data):
+    """analytic: a wrong type, NaN/inf or an out-of-range value anywhere in [sweep],
+    [sweep.schedule] or [montecarlo] is a one-line ConfigError naming the file and the key."""
+    kind = data.draw(st.sampled_from(["type", "nonfinite", "range"]))
+    if kind == "range":
+        dotted, strat = data.draw(st.sampled_from(SECTION_OUT_OF_RANGE))
+        base, bad = _base_for(dotted), data.draw(strat)
+        path = _path_of(base, dotted)
+    else:
+        pool = SECTION_LEAVES if kind == "type" else [x for x in SECTION_LEAVES if is_number(x[3]) or (
+            isinstance(x[3], list) and x[3] and all(is_number(v) for v in x[3]))]
+        base, path, dotted, value = data.draw(st.sampled_from(pool))
+        if kind == "type":
+            bad = data.draw(st.sampled_from(wrong_types(value)))
+        else:
+            nf = data.draw(st.sampled_from([math.nan, math.inf, -math.inf]))
+            bad = [nf, *value[1:]] if isinstance(value, list) else nf
+    doc = copy.deepcopy(BASES[base])
+    set_in(doc, path, bad)
+    assert_config_error(doc, dotted)
+
+
+def _invalid_doc(data) -> tuple[dict, str]:
+    """A random invalid config: an unknown key, a wrong type or a non-finite number somewhere."""
+    base = data.draw(st.sampled_from(sorted(BASES)))
+    doc = copy.deepcopy(BASES[base])
+    lv = leaves(doc)
+    kind = data.draw(st.sampled_from(["unknown", "type", "nonfinite"]))
+    if kind == "unknown":
+        path, dotted = data.draw(st.sampled_from(tables(doc)))
+        get_in(doc, path)["zz_bad"] = 1
+        return doc, f"{dotted}.zz_bad" if dotted else "zz_bad"
+    if kind == "nonfinite":
+        lv = [x for x in lv if is_number(x[2])]
+    path, dotted, value = data.draw(st.sampled_from(lv))
+    set_in(doc, path, data.draw(st.sampled_from(wrong_types(value) if kind == "type" else [math.nan, math.inf])))
+    return doc, dotted
+
+
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(data=st.data())
+def test_cli_random_invalid_config_exit_2_one_line(cli, data):
+    """analytic (issue 7): `auvcli trim --config <random invalid>` exits 2 with one line naming file and key."""
+    doc, dotted = _invalid_doc(data)
+    with tempfile.TemporaryDirectory() as d:
+        p = Path(d) / "scenario.toml"
+        p.write_text(toml_text(doc))
+        res = cli("trim", "--speed", "0.75", "--config", str(p))
+    check_cli(res, allowed=(2,))
+    assert str(p) in res.stderr and dotted.split("[")[0] in res.stderr, (dotted, res.stderr)
+
+
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(p1=st.floats(min_value=-2.0, max_value=-0.05), gap=st.floats(min_value=0.01, max_value=1.0),
+       eta=st.floats(min_value=1e-4, max_value=0.1), phi=st.floats(min_value=1e-3, max_value=1.0),
+       rule=st.sampled_from(["proportional", "constant"]), model=st.sampled_from(["numeric", "analytic"]),
+       rho=st.floats(min_value=900.0, max_value=1100.0), speed=st.sampled_from(["0.5", "0.75", "1.5"]),
+       duration=st.floats(min_value=1.0, max_value=50.0))
+def test_cli_random_valid_config_runs(cli, p1, gap, eta, phi, rule, model, rho, speed, duration):
+    """analytic (issue 7): a random valid [design] / [simulation] makes `auvcli design --config` run:
+    exit 0 with the configured poles, eta rule and phi in the JSON, or a clean one-line error (3)."""
+    doc = copy.deepcopy(PAPER)
+    doc["vehicle"]["water_density_kg_m3"] = rho
+    doc["design"].update({"poles": [0.0, p1, p1 - gap], "eta_ref": eta, "phi": phi, "eta_rule": rule,
+                          "model": model})
+    doc["simulation"]["duration_s"] = duration
+    doc["simulation"]["dt_s"] = min(doc["simulation"]["dt_s"], duration)
+    for c in doc["simulation"].get("course", []):
+        c["time_s"] = min(c["time_s"], duration)
+    with tempfile.TemporaryDirectory() as d:
+        p = Path(d) / "scenario.toml"
+        p.write_text(toml_text(doc))
+        res = cli("design", "--speed", speed, "--config", str(p), "--json")
+    check_cli(res, allowed=(0, 3))
+    RAN.append(res.code)
+    if res.code == 0:
+        out = json.loads(res.stdout)
+        assert out["model"] == model and out["phi"] == pytest.approx(phi, rel=1e-12), out
+        assert out["poles"] == pytest.approx([0.0, p1, p1 - gap], rel=1e-12), out["poles"]
+        u = float(speed)
+        want = eta * u / PAPER["design"].get("eta_ref_speed_mps", 0.75) if rule == "proportional" else eta
+        assert out["eta"] == pytest.approx(want, rel=1e-9), f"eta {out['eta']} vs rule {rule}: {want}"
+        ev = sorted(complex(*e).real for e in out["closed_loop_eigenvalues"])
+        assert ev == pytest.approx(sorted([0.0, p1, p1 - gap]), abs=1e-6), f"closed loop {ev}"
+
+
+RAN: list[int] = []
+
+
+def test_random_valid_configs_mostly_ran():
+    """The valid-config property above must actually run designs (not only clean failures)."""
+    if not RAN:
+        pytest.skip("run together with test_cli_random_valid_config_runs")
+    assert RAN.count(0) >= len(RAN) // 2, f"exit codes {RAN}"
