@@ -289,7 +289,8 @@ def simulate(
 
     rb = ctl.phi if reaching_band is None else np.broadcast_to(np.asarray(reaching_band, float), (B,))
     met = StreamingMetrics(B, h, n_steps, course.last_change, course.last_step,
-                           np.broadcast_to(np.asarray(settling_band, float), (B,)), rb, ctl.eta)
+                           np.broadcast_to(np.asarray(settling_band, float), (B,)), rb, ctl.eta,
+                           s_norm=np.linalg.norm(ctl.S, axis=1))
     xs = np.empty_like(x)
     z = np.zeros(B)
     lag = x[:, 0] * 0.0 + d_trim if actuator_lag else None  # actual rudder state (starts at trim)
