@@ -4,6 +4,10 @@ The sweep advances all speeds in one batch, so the cost should grow far less tha
 number of speeds (target: 151 speeds well under 10x the wall time of 16).
 
     python benchmarks/bench_sweep.py [--repeat 3]
+
+Both grids are run once before timing (the compiled kernel's JIT and the caches are warm), so
+the ratio compares steady-state costs; the plant backend used (``auto`` -> numba when
+installed) is printed with the numbers. Run it on a quiet machine and quote the best of 3.
 """
 
 from __future__ import annotations
@@ -35,7 +39,11 @@ def main() -> None:
     params = cfg.vehicle.load()
     model = compile_model(params)
     g16, g151 = parse_speed_grid("0.5:2.0"), parse_speed_grid("0.5:2.0:0.01")
-    run_sweep(cfg, g16, params=params, model=model)  # warm-up
+    from auvcli.benchmark.backend import resolve_backend
+
+    for g in (g16, g151):  # warm-up (JIT compile, caches)
+        run_sweep(cfg, g, params=params, model=model)
+    print(f"plant backend: {resolve_backend('auto', len(g151))} (auto)")
     t16 = best_time(cfg, g16, params, model, a.repeat)
     t151 = best_time(cfg, g151, params, model, a.repeat)
     print(f"sweep of {len(g16)} speeds: {t16:.3f} s (best of {a.repeat})")

@@ -70,7 +70,7 @@ def test_bad_grids_exit_2(cli, one_line_error, tmp_path, grid):
 
 
 def test_refuses_foreign_folder(cli, one_line_error, tmp_path):
-    """A non-empty folder auvcli did not write is refused without --force."""
+    """analytic (issue 7 contract): a non-empty folder auvcli did not write is refused without --force."""
     out = tmp_path / "mine"
     out.mkdir()
     (out / "keep.txt").write_text("x")
