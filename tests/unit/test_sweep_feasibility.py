@@ -28,6 +28,14 @@ def test_each_check_adds_its_reason():
     assert "saturated 80%" in why[2], why[2]
     assert "course not reached" in why[3] and "2.00 deg" in why[3], why[3]
     assert "design failed" in why[4], why[4]
+    assert "no final heading (diverged)" in why[4] and "nan" not in why[4], why[4]
+
+
+def test_divergence_reason_replaces_the_metric_checks():
+    """analytic: a diverged run is flagged once, by name, not with NaN numbers."""
+    feas, why = assess(("",), ("",), np.array([np.nan]), np.array([np.nan]), np.array([True]),
+                       max_saturation_fraction=0.5, course_tolerance=math.radians(0.5))
+    assert not feas[0] and why[0] == "simulation diverged (non-finite state)", why
 
 
 def test_sweep_section_defaults_and_errors(tmp_path):
