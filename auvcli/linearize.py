@@ -25,7 +25,7 @@ import pandas as pd
 if TYPE_CHECKING:
     import control
 
-from auvcli.trim import TrimPoint
+from auvcli.trim import TrimPoint, check_speed_range
 from auvcli.vehicle.dynamics import INPUT_NAMES, INPUT_UNITS, STATE_NAMES, STATE_UNITS, Model, compile_model
 from auvcli.vehicle.params import VehicleParams
 
@@ -213,6 +213,7 @@ def analytic_yaw(params: VehicleParams, speeds: float | np.ndarray) -> LinearMod
         States (v, r, psi), input rudder.
     """
     u0 = np.atleast_1d(np.asarray(speeds, float))
+    check_speed_range(u0, "linear model")
     c = eq8_coefficients(params, u0)
     m, xg, Iz = params.mass, params.cg[0], params.inertia[2]
     S = len(u0)

@@ -118,6 +118,18 @@ class TrimPoint:
                          tuple(self.reason[i] for i in idx), self.required_propeller[idx])
 
 
+def check_speed_range(speeds: np.ndarray, what: str = "trim") -> None:
+    """Refuse speeds outside the model's range [MIN_SPEED, MAX_SPEED] (InfeasibleError, exit 3)."""
+    sp = np.atleast_1d(np.asarray(speeds, dtype=float))
+    ok = (sp >= MIN_SPEED) & (sp <= MAX_SPEED)
+    if not ok.all():
+        bad = sp[~ok][0]
+        why = ("the fins have almost no authority there, so the trim is not unique"
+               if bad < MIN_SPEED else "far beyond the propeller limit and the model's data")
+        raise InfeasibleError(f"no {what} at {bad:g} m/s: outside the model's speed range "
+                              f"[{MIN_SPEED:g}, {MAX_SPEED:g}] m/s ({why})")
+
+
 def _assemble(z: np.ndarray, speeds: np.ndarray):
     B = len(speeds)
     x = np.zeros((B, 12))
@@ -189,13 +201,7 @@ def trim(
     if not ok.all():
         bad = sp[~ok][0]
         raise UsageError(f"speed {bad} m/s is not allowed: must be a finite number > 0")
-    ok = (sp >= MIN_SPEED) & (sp <= MAX_SPEED)
-    if not ok.all():
-        bad = sp[~ok][0]
-        why = ("the fins have almost no authority there, so the trim is not unique"
-               if bad < MIN_SPEED else "far beyond the propeller limit and the model's data")
-        raise InfeasibleError(f"no trim at {bad:g} m/s: outside the model's trim range "
-                              f"[{MIN_SPEED:g}, {MAX_SPEED:g}] m/s ({why})")
+    check_speed_range(sp)
     model = model or compile_model(params)
     B = len(sp)
     fin, nmax = params.fin_limit, params.propeller_limit
