@@ -102,6 +102,12 @@ def run_cli(*args: str) -> CliResult:
     return CliResult(code, out.getvalue(), err.getvalue())
 
 
+@pytest.fixture(scope="session")
+def cli_runner():
+    """:func:`run_cli` for fixtures of any scope (``tests`` is not an importable package)."""
+    return run_cli
+
+
 @pytest.fixture
 def cli():
     """The in-process CLI runner (see :func:`run_cli`)."""

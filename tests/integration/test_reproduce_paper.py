@@ -21,9 +21,8 @@ REQUIRED = ("index.html", "checks.json", "findings.json", "summary.json", "prove
 
 
 @pytest.fixture(scope="module")
-def report_dir(tmp_path_factory):
-    from tests.conftest import run_cli
-
+def report_dir(tmp_path_factory, cli_runner):
+    run_cli = cli_runner
     out = tmp_path_factory.mktemp("rp") / "paper"
     res = run_cli("reproduce-paper", "--out", str(out), "--json")
     return out, res

@@ -31,10 +31,9 @@ def fast_config(tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def two_runs(tmp_path_factory, fast_config):
+def two_runs(tmp_path_factory, fast_config, cli_runner):
     """The same sweep run twice (in-process) into two folders: (results, folders)."""
-    from tests.conftest import run_cli
-
+    run_cli = cli_runner
     root = tmp_path_factory.mktemp("two")
     outs = [root / "a", root / "b"]
     results = [run_cli("sweep", "--config", str(fast_config), "--speeds", "0.75,1.5,1.9", "--out", str(o), "--json")
