@@ -1,8 +1,10 @@
 """Optional compiled (numba) kernel of the 6-DOF state derivative.
 
 The NumPy implementation in :mod:`auvcli.vehicle.dynamics` is the reference; this kernel
-evaluates exactly the same equations, one vehicle per loop iteration (``numba.prange``
-over the batch), and the tests check it against the reference. It is used for large
+evaluates exactly the same equations, one vehicle per loop iteration, and the tests check it
+against the reference. With more than one numba thread in force (``numba.set_num_threads``),
+large batches are split into one contiguous chunk per thread (``_kernel_parallel``); the
+result does not depend on the thread count. It is used for large
 batches (Monte Carlo, benchmarks) when numba is installed; everything works without it.
 
 Supported shapes: states ``(N, 12)``, inputs ``(N, 3|5)`` or ``(3|5,)``, current
@@ -57,7 +59,7 @@ def pack(model: Model) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
 
 if HAVE_NUMBA:  # pragma: no branch
 
-    @numba.njit(parallel=True, cache=True, fastmath=False)
+    @numba.njit(cache=True, fastmath=False)
     def _kernel(X, U, Cur, C, XS, Minv, MA, hydro, hstat, ctrl, out):  # noqa: C901
         N = X.shape[0]
         nst = XS.shape[1]
@@ -65,7 +67,7 @@ if HAVE_NUMBA:  # pragma: no branch
         sj = 1 if C.shape[0] > 1 else 0
         su = 1 if U.shape[0] > 1 else 0
         sc = 1 if Cur.shape[0] > 1 else 0
-        for i0 in numba.prange(N):
+        for i0 in range(N):
             i = np.int64(i0)
             j = i * sj
             iu = i * su
@@ -245,6 +247,33 @@ if HAVE_NUMBA:  # pragma: no branch
             out[i, 11] = (sf * q + cf * r) / cts
 
 
+if HAVE_NUMBA:  # pragma: no branch
+
+    # Not cached: numba cannot cache a parallel function that calls another dispatcher; it
+    # compiles in ~1 s, and only when more than one thread is asked for.
+    @numba.njit(parallel=True, cache=False, fastmath=False)
+    def _kernel_parallel(X, U, Cur, C, XS, Minv, MA, hydro, hstat, ctrl, out):
+        # One contiguous chunk of vehicles per thread, each done by the serial kernel.
+        N = X.shape[0]
+        nth = numba.get_num_threads()
+        chunk = (N + nth - 1) // nth
+        for t in numba.prange(nth):
+            lo = t * chunk
+            hi = min(N, lo + chunk)
+            if lo < hi:
+                Ut = U[lo:hi] if U.shape[0] > 1 else U
+                Ct = C[lo:hi] if C.shape[0] > 1 else C
+                XSt = XS[lo:hi] if XS.shape[0] > 1 else XS
+                Mt = Minv[lo:hi] if Minv.shape[0] > 1 else Minv
+                At = MA[lo:hi] if MA.shape[0] > 1 else MA
+                Kt = Cur[lo:hi] if Cur.shape[0] > 1 else Cur
+                _kernel(X[lo:hi], Ut, Kt, Ct, XSt, Mt, At, hydro, hstat, ctrl, out[lo:hi])
+
+
+#: Smallest batch for which the parallel kernel is used when more than one thread is set.
+PARALLEL_MIN_BATCH = 256
+
+
 class CompiledDerivative:
     """A compiled state derivative bound to one model (pack once, call many times).
 
@@ -279,6 +308,9 @@ class CompiledDerivative:
             np.atleast_2d(np.asarray(current_ned, dtype=float)))
         if out is None:
             out = np.empty_like(X)
-        _kernel(X, Uin, cur, self.C, self.XS, self.Minv, self.MA, self.model.hydrodynamics,
-                self.model.hydrostatics, self.model.controls, out)
+        # The serial kernel compiles in ~1.3 s (the parallel one in ~2.8 s), so the parallel
+        # wrapper is only compiled and used when more than one numba thread is in force.
+        kern = _kernel_parallel if (X.shape[0] >= PARALLEL_MIN_BATCH and numba.get_num_threads() > 1) else _kernel
+        kern(X, Uin, cur, self.C, self.XS, self.Minv, self.MA, self.model.hydrodynamics,
+             self.model.hydrostatics, self.model.controls, out)
         return out

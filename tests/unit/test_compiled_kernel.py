@@ -147,3 +147,36 @@ def test_result_independent_of_thread_count(samples, trim_paper, law):
     with numba_threads(2):
         two = simulate(batch, duration=1.0, backend="numba", trace=True)
     assert np.array_equal(one.trace.state, two.trace.state), "thread count changed the result"
+
+
+def test_parallel_chunks_equal_serial_kernel(params):
+    # analytic: the parallel wrapper gives each thread a contiguous chunk done by the serial
+    # kernel, so 1 and 2 threads give the same bits; both equal the NumPy reference.
+    import numba
+
+    from auvcli.vehicle.dynamics import compile_model
+    from auvcli.vehicle.dynamics_numba import PARALLEL_MIN_BATCH, CompiledDerivative
+
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("one thread only")
+    n = PARALLEL_MIN_BATCH + 37  # uneven split between threads
+    s = draw(params, MonteCarloSection(current_speed_max=0.3), n=n, seed=3)
+    model = compile_model(s.params)
+    rng = np.random.default_rng(5)
+    x = rng.normal(size=(n, 12)) * 0.2
+    x[:, 0] += 0.9
+    u = rng.normal(size=(n, 3)) * 0.1
+    u[:, 2] = 70.0
+    f = CompiledDerivative(model)
+    old = numba.get_num_threads()
+    try:
+        numba.set_num_threads(1)
+        one = f(x, u, s.current_ned).copy()
+        numba.set_num_threads(2)
+        two = f(x, u, s.current_ned).copy()
+    finally:
+        numba.set_num_threads(old)
+    ref = model.derivative(x, u, s.current_ned)
+    assert np.array_equal(one, two), f"threads changed the result: max |diff| {np.abs(one - two).max():.3g}"
+    rel = np.abs(two - ref).max() / np.abs(ref).max()
+    assert rel < 1e-12, f"parallel kernel vs NumPy reference: rel err {rel:.3g}"
