@@ -30,6 +30,12 @@ app = typer.Typer(
 
 ConfigOpt = typer.Option(None, "--config", help="Scenario config (TOML); default configs/paper.toml.")
 JsonOpt = typer.Option(False, "--json", help="Print the result as JSON on stdout.")
+ForceOpt = typer.Option(False, "--force", help="Replace an output folder that auvcli did not write.")
+
+
+def out_folder_option(default: str) -> Any:
+    """The ``--out FOLDER`` option of a command that writes a report folder (built atomically)."""
+    return typer.Option(Path(default), "--out", help="Output folder (built aside, then moved into place whole).")
 
 
 def get_config(path: Path | None) -> Config:

@@ -8,11 +8,20 @@ from pathlib import Path
 
 import typer
 
-from auvcli.cli.app import ConfigOpt, JsonOpt, app, check_choice, check_speed, emit_json, get_config
+from auvcli.cli.app import (
+    ConfigOpt,
+    ForceOpt,
+    JsonOpt,
+    app,
+    check_choice,
+    check_speed,
+    emit_json,
+    get_config,
+    out_folder_option,
+)
 from auvcli.errors import UsageError
 
-OutOpt = typer.Option(Path("reports/montecarlo"), "--out", help="Output folder (replaced atomically).")
-ForceOpt = typer.Option(False, "--force", help="Replace an output folder auvcli did not write.")
+OutOpt = out_folder_option("reports/montecarlo")
 MAX_SAMPLES = 1_000_000
 
 

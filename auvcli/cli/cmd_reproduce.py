@@ -7,11 +7,10 @@ from pathlib import Path
 
 import typer
 
-from auvcli.cli.app import ConfigOpt, JsonOpt, app, emit_json, get_config
+from auvcli.cli.app import ConfigOpt, ForceOpt, JsonOpt, app, emit_json, get_config, out_folder_option
 from auvcli.errors import CheckFailed
 
-OutOpt = typer.Option(Path("reports/paper"), "--out", help="Report folder (replaced as a whole).")
-ForceOpt = typer.Option(False, "--force", help="Replace an output folder that auvcli did not write.")
+OutOpt = out_folder_option("reports/paper")
 
 
 @app.command("reproduce-paper")

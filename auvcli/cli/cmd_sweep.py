@@ -7,12 +7,11 @@ from pathlib import Path
 
 import typer
 
-from auvcli.cli.app import ConfigOpt, JsonOpt, app, emit_json, get_config
+from auvcli.cli.app import ConfigOpt, ForceOpt, JsonOpt, app, emit_json, get_config, out_folder_option
 
 SpeedsOpt = typer.Option(None, "--speeds", help="START:STOP[:STEP] (default step 0.1) or a comma list, m/s; "
                                                  "default: [sweep] speeds of the config.")
-OutOpt = typer.Option(Path("reports/sweep"), "--out", help="Output folder (replaced atomically).")
-ForceOpt = typer.Option(False, "--force", help="Replace an output folder auvcli did not write.")
+OutOpt = out_folder_option("reports/sweep")
 
 
 @app.command("sweep")
