@@ -188,7 +188,7 @@ def numba_threads(n: int | None) -> Iterator[int | None]:
         yield old
         return
     if not 1 <= int(n) <= numba.config.NUMBA_NUM_THREADS:
-        raise UsageError(f"threads: value {n!r} not allowed: must be 1 .. {numba.config.NUMBA_NUM_THREADS}")
+        raise UsageError(f"--threads: value {n!r} not allowed: must be 1 .. {numba.config.NUMBA_NUM_THREADS}")
     numba.set_num_threads(int(n))
     _chosen.append(int(n))
     try:

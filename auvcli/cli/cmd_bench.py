@@ -11,12 +11,17 @@ from auvcli.errors import UsageError
 
 
 def _batches(text: str) -> list[int]:
+    items = [x.strip() for x in text.split(",")]
+    if not text.strip():
+        raise UsageError("--batches: empty: need a comma list of batch sizes, e.g. 1,16,256")
     try:
-        out = [int(x) for x in text.split(",") if x.strip()]
+        out = [int(x) for x in items]
     except ValueError:
         raise UsageError(f"--batches: value {text!r} not allowed: need a comma list of integers, e.g. 1,16,256") \
             from None
-    if not out or min(out) < 1 or max(out) > 1_000_000:
+    if len(set(out)) != len(out):
+        raise UsageError(f"--batches: value {text!r} not allowed: batch sizes must not repeat")
+    if min(out) < 1 or max(out) > 1_000_000:
         raise UsageError(f"--batches: value {text!r} not allowed: batch sizes must be 1 .. 1000000")
     return out
 

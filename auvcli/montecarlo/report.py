@@ -66,8 +66,8 @@ def write(od: OutputDir, result: MonteCarloResult, summary: dict, config) -> Non
 def _law_table(summary: dict) -> str:
     keys = (("settling_time_s", "settling s", ".1f"), ("overshoot_deg", "overshoot deg", ".3g"),
             ("rudder_total_variation_rad", "rudder TV rad", ".3g"), ("control_energy", "energy rad&sup2;s", ".3g"),
-            ("saturation_fraction", "saturated", ".3f"))
-    head = ("<tr><th class='l'>law</th><th>success</th><th>course not reached</th><th>saturated</th>"
+            ("saturation_fraction", "saturation fraction", ".3f"))
+    head = ("<tr><th class='l'>law</th><th>success</th><th>course not reached</th><th>saturated runs</th>"
             + "".join(f"<th>{h}<br>median [p5, p95]</th>" for _, h, _ in keys) + "</tr>")
     rows = []
     for law in LAWS:

@@ -17,8 +17,9 @@
    ``delta = delta_trim - K_lin x_err - k_i int e_psi dt``, placed on the same nominal yaw model
    augmented with z = int e_psi: poles = the design's two nonzero poles plus
    ``baseline_heading_poles``. (The sliding-mode design's own K has K_psi = 0 — its zero pole
-   IS the heading mode — so ``-K x`` alone has no heading feedback and an integrator on top
-   cannot stabilise it: the augmented poles are ``+-0.02j`` / a positive real pole.)
+   IS the heading mode — so ``-K x`` alone has no heading feedback; an integrator on top of it
+   can be made stable, e.g. k_i = -0.88 gives poles -0.589, -0.210, -0.0155 +- 0.153j, but only
+   poorly damped (best zeta ~ 0.1), so the baseline places its own gains instead.)
 6. Success of a run: |final heading error| <= the tolerance and rudder saturated for less
    than ``max_saturation_fraction`` of the run.
 
@@ -171,8 +172,8 @@ class MonteCarloResult:
             "trim": {"source": self.trim_source, "nominal_residual_max": self.trim_residual_max},
             "manoeuvre": {"duration_s": man.duration, "dt_s": man.dt,
                           "course_times_s": list(man.course.times_s),
-                          "course_deg": [math.degrees(h) for h in man.course.headings_rad],
-                          "initial_heading_deg": math.degrees(man.initial_heading),
+                          "course_deg": [round(math.degrees(h), 9) for h in man.course.headings_rad],
+                          "initial_heading_deg": round(math.degrees(man.initial_heading), 9),
                           "disturbance": dataclasses.asdict(man.disturbance),
                           "rudder_saturation": man.rudder_saturation, "actuator_lag": man.actuator_lag,
                           "settling_band_deg": math.degrees(man.settling_band)},

@@ -29,7 +29,9 @@ def test_bench_markdown(cli):
 
 @pytest.mark.parametrize("args, needle", [
     (["--batches", "0,4"], "--batches"), (["--batches", "a,b"], "--batches"), (["--steps", "0"], "--steps"),
-    (["--repeat", "0"], "--repeat"),
+    (["--repeat", "0"], "--repeat"), (["--batches", ""], "--batches: empty"),
+    (["--batches", "1,,16"], "--batches"), (["--batches", "1,1"], "must not repeat"),
+    (["--threads", "0"], "--threads"),
 ])
 def test_bench_bad_input(cli, one_line_error, args, needle):
     one_line_error(cli("bench", *args), 2, needle)

@@ -170,7 +170,9 @@ def test_signal_to_a_running_sweep_subprocess(tmp_path, sig):
     out = tmp_path / "sw"
     proc = subprocess.Popen([*cmd, "sweep", "--speeds", "0.5:2.0:0.01", "--out", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env={**os.environ, "PYTHONUNBUFFERED": "1"})
+                            env={**os.environ, "PYTHONUNBUFFERED": "1"},
+                            # a CI job started with Ctrl-C ignored must not pass that on to the child
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         deadline = time.monotonic() + 60
         while not _siblings(tmp_path) and proc.poll() is None and time.monotonic() < deadline:

@@ -144,7 +144,7 @@ def test_baseline_places_the_poles(result):
 
 def test_smc_gain_has_no_heading_term(result):
     # analytic: the design's zero pole is the heading mode, so K_psi = 0 -- the reason the baseline
-    # places its own gains instead of -K x (whose integrator alone cannot stabilise the heading).
+    # places its own gains instead of -K x plus an integrator (stable at best with zeta ~ 0.1).
     K = result.design.law.K[0]
     assert abs(K[2]) < 1e-9 * np.abs(K).max(), f"K = {K}"
 

@@ -309,6 +309,17 @@ def test_save_figure_deterministic(tmp_path):
 def test_ctrl_c_during_swap_is_held_until_swap_done(tmp_path, monkeypatch):
     import signal
 
+    # a test process started with Ctrl-C ignored (nohup, a background job) must still see it
+    old_handler = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        _ctrl_c_during_swap(tmp_path, monkeypatch)
+    finally:
+        signal.signal(signal.SIGINT, old_handler)
+
+
+def _ctrl_c_during_swap(tmp_path, monkeypatch):
+    import signal
+
     out = tmp_path / "rep"
     with OutputDir(out) as od:
         od.write_text("a.txt", "first\n")
