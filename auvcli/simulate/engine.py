@@ -354,9 +354,9 @@ def simulate(
             x_prev[...] = x
         if flag:  # a diverging run must not flood the output with overflow warnings
             with np.errstate(over="ignore", invalid="ignore"):
-                _rk4_step(f, x, xs, a0, ah, a1, t, h, h2)
+                rk4_step(f, x, xs, a0, ah, a1, t, h, h2)
         else:
-            _rk4_step(f, x, xs, a0, ah, a1, t, h, h2)
+            rk4_step(f, x, xs, a0, ah, a1, t, h, h2)
         if has_ki:
             z += ep * h
         if actuator_lag:
@@ -387,7 +387,7 @@ def simulate(
                      n_steps * h, metrics, ctl.eta.copy(), trace_obj)
 
 
-def _rk4_step(f, x: np.ndarray, xs: np.ndarray, a0, ah, a1, t: float, h: float, h2: float) -> None:
+def rk4_step(f, x: np.ndarray, xs: np.ndarray, a0, ah, a1, t: float, h: float, h2: float) -> None:
     """One classical RK4 step of ``x`` in place (inputs a0 at t, ah at t + h/2, a1 at t + h)."""
     k1 = f(x, a0, t)
     np.multiply(k1, h2, out=xs)

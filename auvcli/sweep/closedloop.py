@@ -25,7 +25,7 @@ import numpy as np
 
 from auvcli.control.smc import SlidingModeLaw
 from auvcli.errors import UsageError
-from auvcli.simulate.engine import SimulationDiverged
+from auvcli.simulate.engine import SimulationDiverged, rk4_step
 from auvcli.simulate.metrics import StreamingMetrics
 from auvcli.simulate.scenario import CourseBatch, wrap_angle
 from auvcli.vehicle.dynamics import Model
@@ -211,6 +211,7 @@ def simulate_table(
     met = StreamingMetrics(R, dt, n_steps, course.last_change, course.last_step,
                            np.full(R, settling_band), phi0, np.asarray(eta, float))
     T = n_steps + 1
+    xs = np.empty_like(x)  # RK4 stage buffer
     X, C, RU, G, P = np.empty((T, R, 12)), np.empty((T, R)), np.empty((T, R)), np.empty((T, R)), np.empty((T, R))
     for k in range(T):
         t = k * dt
@@ -228,11 +229,7 @@ def simulate_table(
             break
         uin[:, 0] = c
         uin[:, 2] = n
-        k1 = model.derivative(x, uin)
-        k2 = model.derivative(x + 0.5 * dt * k1, uin)
-        k3 = model.derivative(x + 0.5 * dt * k2, uin)
-        k4 = model.derivative(x + dt * k3, uin)
-        x = x + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        rk4_step(lambda xs_, _a, _t: model.derivative(xs_, uin), x, xs, c, c, c, t, dt, 0.5 * dt)
         if not np.isfinite(x).all():
             raise SimulationDiverged(f"scheduled simulation diverged at t = {t + dt:.4g} s")
     metrics = met.finish()
