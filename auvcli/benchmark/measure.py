@@ -24,11 +24,15 @@ import os
 import platform
 import time
 from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from auvcli.benchmark.backend import numba_available, numba_threads
 from auvcli.errors import UsageError
+
+if TYPE_CHECKING:
+    from auvcli.simulate.engine import ScenarioBatch
 
 DEFAULT_BATCHES = (1, 16, 256, 1024, 4096, 16384)
 DEFAULT_STEPS = 40
@@ -69,7 +73,7 @@ class Workload:
     samples: object
     manoeuvre: object
 
-    def batch(self, B: int):
+    def batch(self, B: int) -> ScenarioBatch:
         """Scenario batch of the first B samples (samples repeat when B exceeds the draw)."""
         from auvcli.simulate.pipeline import build_batch
 

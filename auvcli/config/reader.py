@@ -184,6 +184,8 @@ class Table:
             Folder that relative paths are relative to.
         default : str, optional
             Value when the key is absent.
+        required : bool
+            Raise when the key is absent and there is no default.
         must_exist : bool
             Require the path to exist (as a ``kind``).
         kind : {"file", "folder"}

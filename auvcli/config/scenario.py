@@ -75,7 +75,7 @@ def _read_vehicle(t: Table, base: Path) -> VehicleSection:
 SECTION_READERS: dict[str, Callable[[Table, Path], Any]] = {}
 
 
-def register_section(name: str):
+def register_section(name: str) -> Callable[[Callable], Callable]:
     """Decorator registering a reader for config section ``name``."""
     def deco(fn):
         SECTION_READERS[name] = fn

@@ -25,12 +25,16 @@ from __future__ import annotations
 import dataclasses
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import pandas as pd
 
 from auvcli.paper import published as P
 from auvcli.paper.checks import TABLES, Check, Reproduction, counts, design_inputs, paper_checks, reproduce, to_frame
 from auvcli.paper.consistency import Finding, findings
+
+if TYPE_CHECKING:
+    from auvcli.simulate.result import SimResult
 
 #: The runs behind Figs. 4 and 5: (figure, speed m/s, switching).
 PAPER_RUNS: tuple[tuple[str, float, str], ...] = (
@@ -84,7 +88,7 @@ class PaperReport:
 # simulation
 
 
-def simulate_paper_runs(cfg, design, params):
+def simulate_paper_runs(cfg, design, params) -> SimResult:
     """The closed-loop runs of :data:`PAPER_RUNS` with the config's ``[simulation]`` scenario.
 
     Parameters

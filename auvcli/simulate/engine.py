@@ -179,6 +179,8 @@ def simulate(
         First-order rudder lag with ``params.actuator_time_constant``.
     trace : bool
         Keep time series (every ``trace_every``-th sample); otherwise memory is O(B).
+    trace_every : int
+        Keep every n-th sample in the trace (>= 1).
     settling_band : float or ndarray (B,)
         Heading band of the settling time, rad.
     reaching_band : float or ndarray (B,), optional
