@@ -14,29 +14,22 @@ Folder layout (written atomically through :class:`auvcli.output.OutputDir`)::
 
 from __future__ import annotations
 
-import html
 import math
 
 from auvcli.montecarlo.figures import LABELS, failure_map, histograms
 from auvcli.montecarlo.run import LAWS, MonteCarloResult
 from auvcli.output import OutputDir, json_safe
+from auvcli.report.html import escape, fmt_number
 
 FILES = ("results.csv", "worst.csv", "summary.json", "histograms.png", "failures.png", "provenance.json",
          "index.html")
 
 
-def _e(s) -> str:
-    return html.escape(str(s), quote=True)
+_e = escape
 
 
 def _n(v, fmt: str = ".4g") -> str:
-    if v is None:
-        return "&ndash;"
-    try:
-        f = float(v)
-    except (TypeError, ValueError):
-        return _e(v)
-    return "&ndash;" if not math.isfinite(f) else _e(format(f, fmt))
+    return fmt_number(v, fmt, inf="&ndash;")
 
 
 def write(od: OutputDir, result: MonteCarloResult, summary: dict, config) -> None:

@@ -50,22 +50,28 @@ dl{display:grid;grid-template-columns:max-content 1fr;gap:2px 16px;font-size:13.
 """
 
 
-def _e(s) -> str:
+def escape(s: object) -> str:
+    """HTML-escaped text of ``s`` (quotes included)."""
     return html.escape(str(s), quote=True)
 
 
-def _num(x, fmt: str = ".6g") -> str:
+def fmt_number(x: object, fmt: str = ".6g", inf: str = "&infin;") -> str:
+    """A number for an HTML table: dash for None/NaN, ``inf`` for infinities, text escaped."""
     if x is None:
         return "&ndash;"
     try:
         xf = float(x)
     except (TypeError, ValueError):
-        return _e(x)
+        return escape(x)
     if math.isnan(xf):
         return "&ndash;"
     if math.isinf(xf):
-        return "&infin;"
-    return _e(format(xf, fmt))
+        return inf
+    return escape(format(xf, fmt))
+
+
+_e = escape
+_num = fmt_number
 
 
 def _rel(x) -> str:
