@@ -170,8 +170,9 @@ def run_bench(
     on_progress : callable, optional
         Called with a short description before each measurement.
     ratios : bool
-        Also measure issue 13's ratios (:func:`run_ratios`, B = max(4096, largest batch), best of
-        ``repeat``) when numba is installed; key ``ratios``.
+        Also measure issue 13's ratios (:func:`run_ratios`, B = max(4096, largest batch), short
+        B = 1 runs of 10 x ``steps`` steps, best of max(3, ``repeat``)) when numba is installed;
+        key ``ratios``.
     """
     from auvcli.vehicle.dynamics import compile_model
 
@@ -218,8 +219,8 @@ def run_bench(
     ratio = best[0] / loop_rate
     extra = {}
     if ratios and numba_available():
-        extra["ratios"] = run_ratios(spec, batch=max(4096, bs[-1]), steps=steps, repeat=repeat,
-                                     loop_vehicles=loop_vehicles, on_progress=on_progress)
+        extra["ratios"] = run_ratios(spec, batch=max(4096, bs[-1]), steps=steps, repeat=max(3, repeat),
+                                     one_steps=10 * steps, loop_vehicles=loop_vehicles, on_progress=on_progress)
     return {
         "machine": machine(),
         "workload": "nominal tanh design, [simulation] manoeuvre, Monte Carlo vehicles (batched params, currents), "
@@ -243,12 +244,36 @@ def run_bench(
 
 def _best(fn: Callable[[], object], repeat: int) -> float:
     """Best of ``repeat`` wall times of ``fn()`` after one untimed warm-up call."""
-    fn()
-    best = float("inf")
-    for _ in range(repeat):
-        t0 = time.perf_counter()
+    return _best_interleaved({"f": fn}, repeat)["f"]
+
+
+def _best_interleaved(fns: dict[str, Callable[[], object]], repeat: int) -> dict[str, float]:
+    """Best of ``repeat`` wall times of each function, the functions timed in turn in every round.
+
+    One untimed warm-up call each, then ``repeat`` rounds in which every function is timed once,
+    in the given order. A slow spell of a shared machine then hits a measurement and its
+    baseline alike (both are timed in the same rounds), instead of all the repeats of one of them.
+
+    Parameters
+    ----------
+    fns : dict of str -> callable
+        The measurements, by name.
+    repeat : int
+        Rounds (>= 1).
+
+    Returns
+    -------
+    dict of str -> float
+        Best wall time of each, s.
+    """
+    for fn in fns.values():
         fn()
-        best = min(best, time.perf_counter() - t0)
+    best = dict.fromkeys(fns, float("inf"))
+    for _ in range(max(1, int(repeat))):
+        for name, fn in fns.items():
+            t0 = time.perf_counter()
+            fn()
+            best[name] = min(best[name], time.perf_counter() - t0)
     return best
 
 
@@ -256,13 +281,19 @@ def run_ratios(spec: WorkloadSpec, *, batch: int = 4096, steps: int = 40, one_st
                loop_vehicles: int = 4, on_progress: Callable[[str], None] | None = None) -> dict:
     """Issue 13's speed ratios, every timing the best of ``repeat`` (after a warm-up) in this run.
 
-    - ``one_vehicle_compiled_vs_numpy_engine``: B = 1, compiled loop vs the NumPy loop on the
-      numba derivative kernel (the faster NumPy-loop configuration; vs the NumPy derivative too);
+    Each ratio's two timings are interleaved (:func:`_best_interleaved`: one of each per round).
+
+    - ``one_vehicle_compiled_vs_numpy_engine``: B = 1 over the whole ``[simulation]`` manoeuvre
+      (duration / dt steps: the single-vehicle run of ``simulate`` and ``reproduce-paper``),
+      compiled loop vs the NumPy loop on the numba derivative kernel (the faster NumPy-loop
+      configuration); ``..._short_run``: the same over ``one_steps`` steps only, where the
+      compiled loop's fixed set-up cost per call (~1 ms) weighs more; ``..._numpy_model_short_run``:
+      vs the NumPy loop on the NumPy derivative, over ``one_steps`` steps;
     - ``batch_engine_vs_kernel_ceiling``: at B = ``batch``, the time of 4 calls of the batch
       derivative kernel per RK4 step (nothing else) over the compiled engine's time;
     - ``batch_vs_per_vehicle_numpy_loop``: vehicle-steps/s of the compiled engine at B = ``batch``
-      over the per-vehicle loop (the NumPy engine at B = 1 with the NumPy model, vehicle after
-      vehicle, ``loop_vehicles`` vehicles);
+      (the faster of 1 and 2 threads) over the per-vehicle loop (the NumPy engine at B = 1 with
+      the NumPy model, vehicle after vehicle, ``loop_vehicles`` vehicles);
     - ``threads_2_vs_1``: the compiled engine at B = ``batch`` on 1 thread over 2 threads.
 
     Parameters
@@ -273,9 +304,9 @@ def run_ratios(spec: WorkloadSpec, *, batch: int = 4096, steps: int = 40, one_st
     steps : int
         RK4 steps of the batch timings.
     one_steps : int
-        RK4 steps of the B = 1 timings.
+        RK4 steps of the short B = 1 timings.
     repeat : int
-        Timed runs per measurement (best counts).
+        Timed rounds per measurement (best counts).
     loop_vehicles : int
         Vehicles of the per-vehicle loop.
     on_progress : callable, optional
@@ -301,6 +332,7 @@ def run_ratios(spec: WorkloadSpec, *, batch: int = 4096, steps: int = 40, one_st
     say = on_progress or (lambda s: None)
     wl = workload(spec, max(batch, loop_vehicles))
     dt = float(wl.manoeuvre.dt)
+    full_steps = max(1, int(round(float(wl.manoeuvre.duration) / dt)))
     t: dict = {}
 
     def loop_of(B: int, backend: str, sel=None):
@@ -314,20 +346,23 @@ def run_ratios(spec: WorkloadSpec, *, batch: int = 4096, steps: int = 40, one_st
         return closed_loop(b, model=compile_model(b.params), backend=backend)
 
     with numba_threads(1):
-        say("B = 1: compiled loop, NumPy loop (numba kernel, NumPy model)")
         cl, x0 = loop_of(1, "numba")
-        t["one_compiled"] = _best(lambda: run_compiled(cl, x0, dt=dt, n_steps=one_steps, threads=1), repeat)
-        t["one_numpy_loop_numba_kernel"] = _best(lambda: run(cl, x0, dt=dt, n_steps=one_steps, compiled=False),
-                                                 repeat)
         cln, x0n = loop_of(1, "numpy")
-        t["one_numpy_loop_numpy_model"] = _best(lambda: run(cln, x0n, dt=dt, n_steps=one_steps, compiled=False),
-                                                repeat)
-        say(f"B = {batch}: compiled loop, 1 and 2 threads")
+        say(f"B = 1, {full_steps} steps: compiled loop, NumPy loop (numba kernel)")
+        tt = _best_interleaved({
+            "one_compiled": lambda: run_compiled(cl, x0, dt=dt, n_steps=full_steps, threads=1),
+            "one_numpy_loop_numba_kernel": lambda: run(cl, x0, dt=dt, n_steps=full_steps, compiled=False),
+        }, max(1, min(repeat, 3)))  # the NumPy loop takes seconds here: 3 rounds at most
+        t.update(tt)
+        say(f"B = 1, {one_steps} steps: compiled loop, NumPy loop (numba kernel, NumPy model)")
+        tt = _best_interleaved({
+            "one_short_compiled": lambda: run_compiled(cl, x0, dt=dt, n_steps=one_steps, threads=1),
+            "one_short_numpy_loop_numba_kernel": lambda: run(cl, x0, dt=dt, n_steps=one_steps, compiled=False),
+            "one_short_numpy_loop_numpy_model": lambda: run(cln, x0n, dt=dt, n_steps=one_steps, compiled=False),
+        }, repeat)
+        t.update(tt)
+        say(f"B = {batch}: compiled loop on 1 and 2 threads, kernel-only ceiling")
         clb, xb = loop_of(batch, "numba")
-        t["batch_compiled_1_thread"] = _best(lambda: run_compiled(clb, xb, dt=dt, n_steps=steps, threads=1), repeat)
-        t["batch_compiled_2_threads"] = _best(lambda: run_compiled(clb, xb, dt=dt, n_steps=steps, threads=2),
-                                              repeat)
-        say(f"B = {batch}: kernel-only ceiling")
         kern = CompiledDerivative(clb.plant.model)
         xk = np.array(xb, float)
         uk = np.ascontiguousarray(clb.u_hold)
@@ -339,7 +374,12 @@ def run_ratios(spec: WorkloadSpec, *, batch: int = 4096, steps: int = 40, one_st
                 for _ in range(4):
                     kern(xk, uk, cur, out)
 
-        t["batch_kernel_only"] = _best(kernel_only, repeat)
+        tt = _best_interleaved({
+            "batch_compiled_1_thread": lambda: run_compiled(clb, xb, dt=dt, n_steps=steps, threads=1),
+            "batch_kernel_only": kernel_only,
+            "batch_compiled_2_threads": lambda: run_compiled(clb, xb, dt=dt, n_steps=steps, threads=2),
+        }, repeat)
+        t.update(tt)
         say("per-vehicle NumPy loop")
 
         def per_vehicle():
@@ -347,20 +387,27 @@ def run_ratios(spec: WorkloadSpec, *, batch: int = 4096, steps: int = 40, one_st
                 run(cl1, x1, dt=dt, n_steps=steps, compiled=False)
 
         loops = [loop_of(loop_vehicles, "numpy", [i]) for i in range(loop_vehicles)]
-        t["per_vehicle_numpy_loop"] = _best(per_vehicle, repeat)
+        tt = _best_interleaved({
+            "per_vehicle_numpy_loop": per_vehicle,
+            "batch_compiled_2_threads_again": lambda: run_compiled(clb, xb, dt=dt, n_steps=steps, threads=2),
+        }, repeat)
+        t.update(tt)
     batch_rate = batch * steps / t["batch_compiled_1_thread"]
-    best_batch_rate = batch * steps / min(t["batch_compiled_1_thread"], t["batch_compiled_2_threads"])
+    best_batch = min(t["batch_compiled_1_thread"], t["batch_compiled_2_threads_again"])
     loop_rate = loop_vehicles * steps / t["per_vehicle_numpy_loop"]
     ratios = {
         "one_vehicle_compiled_vs_numpy_engine": t["one_numpy_loop_numba_kernel"] / t["one_compiled"],
-        "one_vehicle_compiled_vs_numpy_engine_numpy_model": t["one_numpy_loop_numpy_model"] / t["one_compiled"],
+        "one_vehicle_compiled_vs_numpy_engine_numpy_model_short_run": t["one_short_numpy_loop_numpy_model"]
+        / t["one_short_compiled"],
+        "one_vehicle_compiled_vs_numpy_engine_short_run": t["one_short_numpy_loop_numba_kernel"]
+        / t["one_short_compiled"],
         "batch_engine_vs_kernel_ceiling": t["batch_kernel_only"] / t["batch_compiled_1_thread"],
-        "batch_vs_per_vehicle_numpy_loop": best_batch_rate / loop_rate,
+        "batch_vs_per_vehicle_numpy_loop": (batch * steps / best_batch) / loop_rate,
         "threads_2_vs_1": t["batch_compiled_1_thread"] / t["batch_compiled_2_threads"],
     }
-    return {"machine": machine(), "batch": batch, "steps": steps, "one_steps": one_steps, "repeat": repeat,
-            "dt_s": dt, "loop_vehicles": loop_vehicles, "times_s": t, "batch_steps_per_s": batch_rate,
-            "ratios": ratios, "targets": dict(RATIO_TARGETS),
+    return {"machine": machine(), "batch": batch, "steps": steps, "one_steps": one_steps,
+            "one_full_steps": full_steps, "repeat": repeat, "dt_s": dt, "loop_vehicles": loop_vehicles,
+            "times_s": t, "batch_steps_per_s": batch_rate, "ratios": ratios, "targets": dict(RATIO_TARGETS),
             "met": {k: bool(ratios[k] >= v) for k, v in RATIO_TARGETS.items()}}
 
 
@@ -373,8 +420,10 @@ def ratios_markdown(res: dict) -> str:
         lines.append(f"| {k} | {v:.3g} | {'' if tgt is None else f'{tgt:g}'} | "
                      f"{'' if tgt is None else ('yes' if res['met'][k] else 'NO')} |")
     lines.append("")
-    lines.append(f"B = {res['batch']} ({res['steps']} steps), B = 1 ({res['one_steps']} steps), dt {res['dt_s']:g} s, "
-                 f"best of {res['repeat']}; machine: {m['nproc']} cores, {m['cpu']}, load average "
+    lines.append(f"B = {res['batch']} ({res['steps']} steps), B = 1 ({res.get('one_full_steps', res['one_steps'])} "
+                 f"steps, the whole manoeuvre; short run {res['one_steps']} steps), dt {res['dt_s']:g} s, "
+                 f"best of {res['repeat']} (each ratio's two timings interleaved); "
+                 f"machine: {m['nproc']} cores, {m['cpu']}, load average "
                  f"{m['load_average']}.")
     return "\n".join(lines) + "\n"
 

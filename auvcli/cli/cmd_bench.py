@@ -34,6 +34,9 @@ def bench_cmd(
     repeat: int = typer.Option(2, "--repeat", help="Timed runs per batch size and backend; the best counts."),
     loop_vehicles: int = typer.Option(4, "--loop-vehicles", help="Vehicles of the per-vehicle loop baseline."),
     threads: int = typer.Option(1, "--threads", help="Threads of the compiled kernel."),
+    ratios: bool = typer.Option(True, "--ratios/--no-ratios",
+                                help="Also measure issue 13's ratios (B = 1 over the whole [simulation] manoeuvre, "
+                                     "B = max(4096, largest batch); needs numba)."),
     config: Path = ConfigOpt,
     json_out: bool = JsonOpt,
 ) -> None:
@@ -61,7 +64,7 @@ def bench_cmd(
     console = Console(stderr=True)
     with console.status("bench") as status:
         res = run_bench(work, batches=bs, steps=steps, repeat=repeat, loop_vehicles=loop_vehicles, threads=threads,
-                        on_progress=lambda s: status.update(f"bench: {s}"))
+                        on_progress=lambda s: status.update(f"bench: {s}"), ratios=ratios)
     if json_out:
         emit_json(res)
         return

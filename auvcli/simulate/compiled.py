@@ -125,7 +125,15 @@ def compiled_runner(loop) -> object:
 
 
 def _rows(a, B: int, shape=()) -> np.ndarray:
-    return np.ascontiguousarray(np.broadcast_to(np.asarray(a, float), (B, *shape)))
+    """``a`` as a C-contiguous, writeable float array of shape ``(B, *shape)`` (broadcast; a copy
+    only when ``a`` is not already one: the kernel's argument types stay the same every call)."""
+    a = np.asarray(a, float)
+    sh = (B, *shape)
+    if a.shape == sh and a.flags.c_contiguous and a.flags.writeable:
+        return a
+    out = np.empty(sh)
+    out[...] = a
+    return out
 
 
 def _pack(model, pack):
@@ -480,21 +488,28 @@ if HAVE_NUMBA:  # pragma: no branch
         return c
 
     @_jit()
-    def deriv(x, u, t, i, C, XS, nst, Minv, MA, hydro, hstat, ctrl, has_cur, pcur, has_dist, has_sin, dpar,
-              out):
-        sj = 1 if C.shape[0] > 1 else 0
-        j = i * sj
-        row(x, u, 3, pcur[i], has_cur, C[j], XS[j], nst, Minv[j], MA[j], hydro, hstat, ctrl, out)
+    def dforce(t, di, has_sin, f):
+        # (Y_d, N_d) at t of one run (DisturbanceBatch.force): f[0], f[1]
+        on = 1.0 if t >= di[6] else 0.0
+        f0 = di[0] + di[2] * on
+        f1 = di[1] + di[3] * on
+        if has_sin:
+            sn = np.sin(di[7] * t + di[8])
+            f0 = f0 + di[4] * sn
+            f1 = f1 + di[5] * sn
+        f[0] = f0
+        f[1] = f1
+
+    @_jit()
+    def deriv(x, u, Ci, XSi, nst, Minvi, MAi, hydro, hstat, ctrl, has_cur, curi, has_dist, f, out):
+        # the plant derivative of one run (parameters of the run sliced once per run by _fly);
+        # the disturbance force f (from dforce at the stage time) enters through M^-1
+        row(x, u, 3, curi, has_cur, Ci, XSi, nst, Minvi, MAi, hydro, hstat, ctrl, out)
         if has_dist:
-            on = 1.0 if t >= dpar[i, 6] else 0.0
-            f0 = dpar[i, 0] + dpar[i, 2] * on
-            f1 = dpar[i, 1] + dpar[i, 3] * on
-            if has_sin:
-                sn = np.sin(dpar[i, 7] * t + dpar[i, 8])
-                f0 = f0 + dpar[i, 4] * sn
-                f1 = f1 + dpar[i, 5] * sn
+            f0 = f[0]
+            f1 = f[1]
             for k in range(6):
-                out[k] += f0 * Minv[j, k, 1] + f1 * Minv[j, k, 5]
+                out[k] += f0 * Minvi[k, 1] + f1 * Minvi[k, 5]
 
     @_deco
     def _fly(lo, hi, X, h, n_steps, flag, C, XS, nst, Minv, MA, hydro, hstat, ctrl, has_cur, pcur, has_dist,  # noqa: C901
@@ -529,7 +544,18 @@ if HAVE_NUMBA:  # pragma: no branch
         Kn = np.empty(nmax)
         Sn = np.empty(nmax)
         Tn = np.empty(nmax)
+        fa = np.zeros(2)  # disturbance force at t (stage 1 and the metrics)
+        fb = np.zeros(2)  # at t + h/2 (stages 2 and 3)
+        fc = np.zeros(2)  # at t + h (stage 4)
+        sj = 1 if C.shape[0] > 1 else 0
         for i in range(lo, hi):
+            j = i * sj
+            Ci = C[j]
+            XSi = XS[j]
+            Minvi = Minv[j]
+            MAi = MA[j]
+            curi = pcur[i]
+            di = dpar[i]
             for q in range(12):
                 x[q] = X[i, q]
             for q in range(3):
@@ -690,6 +716,9 @@ if HAVE_NUMBA:  # pragma: no branch
                         u0[q] = cq
                         uh[q] = cq
                         u1[q] = cq
+                # disturbance force at t (the metrics' peak force and RK4 stage 1)
+                if has_dist:
+                    dforce(t, di, has_sin, fa)
                 # 4. observers
                 for m in range(M):
                     cc = mi[m, 0]
@@ -744,13 +773,8 @@ if HAVE_NUMBA:  # pragma: no branch
                         if sat[sl]:
                             macc[m, i, 11] += 1.0
                     if mi[m, 2] == 1:
-                        on = 1.0 if t >= dpar[i, 6] else 0.0
-                        f0 = dpar[i, 0] + dpar[i, 2] * on
-                        f1 = dpar[i, 1] + dpar[i, 3] * on
-                        if has_sin:
-                            sn = np.sin(dpar[i, 7] * t + dpar[i, 8])
-                            f0 = f0 + dpar[i, 4] * sn
-                            f1 = f1 + dpar[i, 5] * sn
+                        f0 = fa[0]
+                        f1 = fa[1]
                         q0 = f0 * mp[m, i, 4] + f1 * mp[m, i, 5]
                         q1 = f0 * mp[m, i, 6] + f1 * mp[m, i, 7]
                         macc[m, i, 12] = npmax(macc[m, i, 12], np.sqrt(q0 ** 2 + q1 ** 2))
@@ -780,20 +804,19 @@ if HAVE_NUMBA:  # pragma: no branch
                 if flag:
                     for q in range(12):
                         xp[q] = x[q]
-                deriv(x, u0, t, i, C, XS, nst, Minv, MA, hydro, hstat, ctrl, has_cur, pcur, has_dist, has_sin,
-                      dpar, k1)
+                if has_dist:
+                    dforce(t + h2, di, has_sin, fb)
+                    dforce(t + h, di, has_sin, fc)
+                deriv(x, u0, Ci, XSi, nst, Minvi, MAi, hydro, hstat, ctrl, has_cur, curi, has_dist, fa, k1)
                 for q in range(12):
                     xs[q] = k1[q] * h2 + x[q]
-                deriv(xs, uh, t + h2, i, C, XS, nst, Minv, MA, hydro, hstat, ctrl, has_cur, pcur, has_dist,
-                      has_sin, dpar, k2)
+                deriv(xs, uh, Ci, XSi, nst, Minvi, MAi, hydro, hstat, ctrl, has_cur, curi, has_dist, fb, k2)
                 for q in range(12):
                     xs[q] = k2[q] * h2 + x[q]
-                deriv(xs, uh, t + h2, i, C, XS, nst, Minv, MA, hydro, hstat, ctrl, has_cur, pcur, has_dist,
-                      has_sin, dpar, k3)
+                deriv(xs, uh, Ci, XSi, nst, Minvi, MAi, hydro, hstat, ctrl, has_cur, curi, has_dist, fb, k3)
                 for q in range(12):
                     xs[q] = k3[q] * h + x[q]
-                deriv(xs, u1, t + h, i, C, XS, nst, Minv, MA, hydro, hstat, ctrl, has_cur, pcur, has_dist, has_sin,
-                      dpar, k4)
+                deriv(xs, u1, Ci, XSi, nst, Minvi, MAi, hydro, hstat, ctrl, has_cur, curi, has_dist, fc, k4)
                 hs = h / 6.0
                 ok = True
                 for q in range(12):
