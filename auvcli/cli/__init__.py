@@ -22,27 +22,52 @@ import warnings
 from typing import Any
 
 
-def _early_sigterm() -> None:
-    """Running as the ``auvcli`` program: SIGTERM while the modules load exits 130 with one line.
+def _as_program() -> bool:
+    """True when this process is the ``auvcli`` program (console script or ``python -m auvcli``)."""
+    prog = sys.argv[0] if sys.argv and sys.argv[0] else ""
+    base = os.path.basename(prog)
+    return (base == "auvcli" or base.startswith("auvcli.")
+            or os.path.normpath(prog).endswith(os.path.join("auvcli", "__main__.py")))
 
-    The imports take seconds on a busy machine; nothing has been written yet, so the process
-    can simply end. :func:`main` then installs the handler that unwinds cleanly (exit 130).
+
+#: The process is the auvcli program (not a library user or a test calling :func:`main`).
+_PROGRAM = _as_program() and threading.current_thread() is threading.main_thread()
+
+
+def _early_bye(signum: int, frame: Any) -> None:
+    """Ctrl-C or SIGTERM while the modules load: one line, exit 130 (nothing has been written yet)."""
+    with contextlib.suppress(OSError):
+        os.write(2, b"auvcli: error: interrupted\n")
+    os._exit(130)
+
+
+def _early_signals() -> None:
+    """Running as the ``auvcli`` program: Ctrl-C or SIGTERM while the modules load exits 130, one line.
+
+    The imports take seconds on a busy machine, and a KeyboardInterrupt raised inside a library's
+    import prints a traceback (or leaves a half-imported module that fails later). Nothing has
+    been written yet, so the process can simply end. :func:`main` then puts back Python's
+    KeyboardInterrupt and installs the SIGTERM handler that unwinds cleanly (exit 130).
     """
-    prog = os.path.basename(sys.argv[0]) if sys.argv and sys.argv[0] else ""
-    if prog not in ("auvcli", "__main__.py") or threading.current_thread() is not threading.main_thread():
+    if not _PROGRAM:
         return
-
-    def bye(signum: int, frame: Any) -> None:
-        with contextlib.suppress(OSError):
-            os.write(2, b"auvcli: error: interrupted\n")
-        os._exit(130)
-
-    with contextlib.suppress(ValueError, OSError):
-        if signal.getsignal(signal.SIGTERM) == signal.SIG_DFL:
-            signal.signal(signal.SIGTERM, bye)
+    for name, default in (("SIGTERM", signal.SIG_DFL), ("SIGINT", signal.default_int_handler)):
+        sig = getattr(signal, name, None)
+        if sig is None:
+            continue
+        with contextlib.suppress(ValueError, OSError):
+            if signal.getsignal(sig) == default:  # an ignored Ctrl-C (background job) stays ignored
+                signal.signal(sig, _early_bye)
 
 
-_early_sigterm()
+def _end_early_signals() -> None:
+    """Ctrl-C raises KeyboardInterrupt again once :func:`main` runs (the commands unwind cleanly)."""
+    with contextlib.suppress(ValueError, OSError, AttributeError):
+        if signal.getsignal(signal.SIGINT) is _early_bye:
+            signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
+_early_signals()
 
 import typer  # noqa: E402
 
@@ -182,6 +207,7 @@ def main(argv: list[str] | None = None) -> None:
     restore_sigterm = _install_sigterm()
     try:
         with warnings.catch_warnings(record=True) as caught:
+            _end_early_signals()
             code, message = _run(args)
         if code != 141:
             try:
@@ -299,6 +325,13 @@ def _fail(message: str, code: int) -> None:
     with contextlib.suppress(Exception):  # stderr closed or full: the exit status still tells
         sys.stderr.write(f"auvcli: error: {one_line}\n")
         sys.stderr.flush()
+    if code == 130 and _PROGRAM:
+        # Interrupted: end now. A Ctrl-C that landed inside a library's import can leave CPython's
+        # "unhandled KeyboardInterrupt" flag set although we caught it; at a normal exit the
+        # interpreter would then kill itself with SIGINT (status -2 instead of 130).
+        with contextlib.suppress(Exception):
+            sys.stdout.flush()
+        os._exit(130)
     sys.exit(code)
 
 

@@ -449,6 +449,30 @@ def test_full_width_speed_grid_same_as_ascii():
     assert parse_speed_grid("０.７５，１.５").tolist() == [0.75, 1.5]
 
 
+@pytest.mark.parametrize("prog", ["module", "console-script"])
+def test_ctrl_c_at_any_moment_of_loading_exits_130_one_line(prog):
+    """Ctrl-C to the real program at moments spread over loading the modules and running: exit 130,
+    exactly one line (a KeyboardInterrupt inside a library's import used to print a traceback, or
+    end the process by SIGINT after the line). The first ~20 ms of the interpreter's own start-up,
+    before auvcli's code runs, are out of reach (not tried)."""
+    import shutil
+    import time
+
+    exe = shutil.which("auvcli", path=os.path.dirname(sys.executable))
+    if prog == "console-script" and exe is None:
+        pytest.skip("no auvcli console script next to the interpreter")
+    cmd = ([sys.executable, "-m", "auvcli"] if prog == "module" else [exe]) + ["simulate", "--speed", "0.75"]
+    for delay in (0.15, 0.3, 0.5, 0.8, 1.2, 1.8):
+        p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_env())
+        time.sleep(delay)  # not a timed assertion: any moment of the run must give the same outcome
+        if p.poll() is not None:
+            continue
+        p.send_signal(signal.SIGINT)
+        out, err = p.communicate(timeout=600)
+        assert p.returncode == 130, (delay, p.returncode, err[-3000:])
+        assert err == "auvcli: error: interrupted\n", (delay, err[-3000:])
+
+
 def test_sigterm_while_loading_exits_130_one_line():
     """SIGTERM to the real program, early (while modules load) or late: exit 130, one line."""
     import time
