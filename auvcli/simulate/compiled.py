@@ -15,7 +15,7 @@ Compiled blocks
     water-relative velocity; any states) and :class:`FeedForward`;
     actuator: :class:`Actuator` (saturation, rate limit, first-order lag);
     plant: :class:`SixDofPlant` (6-DOF model on the numba kernel
-    :func:`auvcli.vehicle.dynamics_numba.derivative_row`, constant current, disturbance)
+    :func:`auvcli.vehicle.dynamics_numba.derivative_rows`, constant current, disturbance)
     unless its backend is explicitly ``numpy``;
     observers: :class:`TrackingMetrics` (the accumulators of
     :class:`auvcli.simulate.metrics.StreamingMetrics` updated in compiled code, its ``finish``
@@ -434,7 +434,7 @@ if HAVE_NUMBA:  # pragma: no branch
                                                                                        **options)
 
     _deco = _jit(nogil=True)
-    row = _dn.derivative_row
+    rows = _dn.derivative_rows
     TWO_PI = 2.0 * math.pi
     PI = math.pi
 
@@ -501,15 +501,16 @@ if HAVE_NUMBA:  # pragma: no branch
         f[1] = f1
 
     @_jit()
-    def deriv(x, u, Ci, XSi, nst, Minvi, MAi, hydro, hstat, ctrl, has_cur, curi, has_dist, f, out):
-        # the plant derivative of one run (parameters of the run sliced once per run by _fly);
-        # the disturbance force f (from dforce at the stage time) enters through M^-1
-        row(x, u, 3, curi, has_cur, Ci, XSi, nst, Minvi, MAi, hydro, hstat, ctrl, out)
+    def deriv(S, ix, U3, iu, C, j, XS, nst, Minv, MA, hydro, hstat, ctrl, has_cur, pcur, i, has_dist, f, io):
+        # the plant derivative of run i at state S[ix] with inputs U3[iu] into S[io] (rows of the
+        # loop's work arrays, parameters row j: indexed, never sliced); the disturbance force f
+        # (from dforce at the stage time) enters through M^-1
+        rows(S, ix, 0, U3, iu, 0, 3, pcur, i, 0, has_cur, C, j, 0, XS, nst, Minv, MA, hydro, hstat, ctrl, S, io, 1)
         if has_dist:
             f0 = f[0]
             f1 = f[1]
             for k in range(6):
-                out[k] += f0 * Minvi[k, 1] + f1 * Minvi[k, 5]
+                S[io, k] += f0 * Minv[j, k, 1] + f1 * Minv[j, k, 5]
 
     @_deco
     def _fly(lo, hi, X, h, n_steps, flag, C, XS, nst, Minv, MA, hydro, hstat, ctrl, has_cur, pcur, has_dist,  # noqa: C901
@@ -523,20 +524,22 @@ if HAVE_NUMBA:  # pragma: no branch
         M = mi.shape[0]
         Q = qi.shape[0]
         nmax = cidx.shape[1]
-        x = np.empty(12)
-        xs = np.empty(12)
+        S = np.empty((6, 12))  # rows: state, stage state, k1 .. k4 (the derivative reads and writes rows)
+        x = S[0]
+        xs = S[1]
+        k1 = S[2]
+        k2 = S[3]
+        k3 = S[4]
+        k4 = S[5]
         xp = np.empty(12)
-        k1 = np.empty(12)
-        k2 = np.empty(12)
-        k3 = np.empty(12)
-        k4 = np.empty(12)
         refs = np.zeros(max(nref, 1))
         cmd = np.empty(3)
         c = np.empty(3)
         sat = np.zeros(3, np.bool_)
-        u0 = np.empty(3)
-        uh = np.empty(3)
-        u1 = np.empty(3)
+        U3 = np.empty((3, 3))  # actuator positions at t, t + h/2, t + h
+        u0 = U3[0]
+        uh = U3[1]
+        u1 = U3[2]
         a = np.empty(3)
         e = np.empty(nmax)
         z = np.zeros(Cn)
@@ -550,11 +553,6 @@ if HAVE_NUMBA:  # pragma: no branch
         sj = 1 if C.shape[0] > 1 else 0
         for i in range(lo, hi):
             j = i * sj
-            Ci = C[j]
-            XSi = XS[j]
-            Minvi = Minv[j]
-            MAi = MA[j]
-            curi = pcur[i]
             di = dpar[i]
             for q in range(12):
                 x[q] = X[i, q]
@@ -807,16 +805,16 @@ if HAVE_NUMBA:  # pragma: no branch
                 if has_dist:
                     dforce(t + h2, di, has_sin, fb)
                     dforce(t + h, di, has_sin, fc)
-                deriv(x, u0, Ci, XSi, nst, Minvi, MAi, hydro, hstat, ctrl, has_cur, curi, has_dist, fa, k1)
+                deriv(S, 0, U3, 0, C, j, XS, nst, Minv, MA, hydro, hstat, ctrl, has_cur, pcur, i, has_dist, fa, 2)
                 for q in range(12):
                     xs[q] = k1[q] * h2 + x[q]
-                deriv(xs, uh, Ci, XSi, nst, Minvi, MAi, hydro, hstat, ctrl, has_cur, curi, has_dist, fb, k2)
+                deriv(S, 1, U3, 1, C, j, XS, nst, Minv, MA, hydro, hstat, ctrl, has_cur, pcur, i, has_dist, fb, 3)
                 for q in range(12):
                     xs[q] = k2[q] * h2 + x[q]
-                deriv(xs, uh, Ci, XSi, nst, Minvi, MAi, hydro, hstat, ctrl, has_cur, curi, has_dist, fb, k3)
+                deriv(S, 1, U3, 1, C, j, XS, nst, Minv, MA, hydro, hstat, ctrl, has_cur, pcur, i, has_dist, fb, 4)
                 for q in range(12):
                     xs[q] = k3[q] * h + x[q]
-                deriv(xs, u1, Ci, XSi, nst, Minvi, MAi, hydro, hstat, ctrl, has_cur, curi, has_dist, fc, k4)
+                deriv(S, 1, U3, 2, C, j, XS, nst, Minv, MA, hydro, hstat, ctrl, has_cur, pcur, i, has_dist, fc, 5)
                 hs = h / 6.0
                 ok = True
                 for q in range(12):

@@ -103,181 +103,193 @@ def pack(model: Model) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
 if HAVE_NUMBA:  # pragma: no branch
 
     @cached_njit(fastmath=False)
-    def derivative_row(x, uin, nu_in, cur, has_cur, c, xs, nst, Minv, MA, hydro, hstat, ctrl, out):  # noqa: C901
-        # dx/dt of one vehicle: state x (12,), inputs uin (nu_in,), current cur (3,) (used when
-        # has_cur), coefficients c, stations xs (nst,), M^-1 and M_A (6, 6); writes out (12,).
-        # The batch kernel and the compiled closed loop (auvcli.simulate.compiled) both call it.
-        u = x[0]
-        v = x[1]
-        w = x[2]
-        p = x[3]
-        q = x[4]
-        r = x[5]
-        phi = x[9]
-        theta = x[10]
-        psi = x[11]
-        cf = np.cos(phi)
-        sf = np.sin(phi)
-        ct = np.cos(theta)
-        st = np.sin(theta)
-        cp = np.cos(psi)
-        sp = np.sin(psi)
-        ucb = 0.0
-        vcb = 0.0
-        wcb = 0.0
-        if has_cur:
-            cN = cur[0]
-            cE = cur[1]
-            cD = cur[2]
-            ucb = cp * ct * cN + sp * ct * cE - st * cD
-            vcb = (-sp * cf + cp * st * sf) * cN + (cp * cf + sf * st * sp) * cE + ct * sf * cD
-            wcb = (sp * sf + cp * cf * st) * cN + (-cp * sf + st * sp * cf) * cE + ct * cf * cD
-        ur = u - ucb
-        vr = v - vcb
-        wr = w - wcb
-        m = c[79]
-        xg = c[80]
-        yg = c[81]
-        zg = c[82]
-        c1 = q * w - r * v
-        c2 = r * u - p * w
-        c3 = p * v - q * u
-        d1 = q * zg - r * yg
-        d2 = r * xg - p * zg
-        d3 = p * yg - q * xg
-        e1 = q * d3 - r * d2
-        e2 = r * d1 - p * d3
-        e3 = p * d2 - q * d1
-        f1 = yg * c3 - zg * c2
-        f2 = zg * c1 - xg * c3
-        f3 = xg * c2 - yg * c1
-        h1 = c[83] * p - c[86] * q - c[88] * r
-        h2 = -c[86] * p + c[84] * q - c[87] * r
-        h3 = -c[88] * p - c[87] * q + c[85] * r
-        g1 = q * h3 - r * h2
-        g2 = r * h1 - p * h3
-        g3 = p * h2 - q * h1
-        FX = -m * (c1 + e1)
-        FY = -m * (c2 + e2)
-        FZ = -m * (c3 + e3)
-        FK = -(m * f1 + g1)
-        FM = -(m * f2 + g2)
-        FN = -(m * f3 + g3)
-        if hydro:
-            pp = p * p
-            qq = q * q
-            rr = r * r
-            pq = p * q
-            pr = p * r
-            qr = q * r
-            vv = vr * vr
-            ww = wr * wr
-            uv = ur * vr
-            uw = ur * wr
-            vw = vr * wr
-            FX += (c[0] * vv + c[1] * ww + c[2] * vr * r + c[3] * wr * q + c[4] * vr * p
-                   + c[5] * qq + c[6] * rr + c[7] * pr + c[8] * pp)
-            FY += (c[9] * uv + c[10] * vw + c[11] * ur * p + c[12] * ur * r + c[13] * vr * q
-                   + c[14] * wr * p + c[15] * wr * r + c[16] * pq + c[17] * qr)
-            FZ += (c[18] * uw + c[19] * vv + c[20] * ur * q + c[21] * vr * p + c[22] * vr * r
-                   + c[23] * pp + c[24] * pr + c[25] * rr)
-            FK += (c[26] * uv + c[27] * vw + c[28] * ur * p + c[29] * ur * r + c[30] * vr * q
-                   + c[31] * wr * p + c[32] * wr * r + c[33] * pq + c[34] * qr)
-            FM += (c[35] * uw + c[36] * vv + c[37] * ur * q + c[38] * vr * p + c[39] * vr * r
-                   + c[40] * pp + c[41] * pr + c[42] * rr)
-            FN += (c[43] * uv + c[44] * vw + c[45] * ur * p + c[46] * ur * r + c[47] * vr * q
-                   + c[48] * wr * p + c[49] * wr * r + c[50] * pq + c[51] * qr)
-            sy = 0.0
-            sz = 0.0
-            sm = 0.0
-            sn = 0.0
-            for s in range(nst):
-                xx = xs[s]
-                vx = vr + xx * r
-                wx = wr - xx * q
-                vx2 = vx * vx
-                wx2 = wx * wx
-                ucf = np.sqrt(vx2 + wx2)
-                if ucf < UCF_MIN:
-                    ucf = UCF_MIN
-                dd = (c[96] * vx2 + c[97] * wx2) / ucf
-                dv = dd * vx
-                dw = dd * wx
-                sy += dv
-                sz += dw
-                sm += dw * xx
-                sn += dv * xx
-            FY -= sy
-            FZ -= sz
-            FM += sm
-            FN -= sn
-        if hstat:
-            W = c[89]
-            Bb = c[90]
-            wb = W - Bb
-            gx = xg * W - c[91] * Bb
-            gy = yg * W - c[92] * Bb
-            gz = zg * W - c[93] * Bb
-            FX -= wb * st
-            FY += wb * ct * sf
-            FZ += wb * ct * cf
-            FK -= -gy * ct * cf + gz * ct * sf
-            FM -= gz * st + gx * ct * cf
-            FN -= -gx * ct * sf - gy * st
-        if ctrl:
-            dr = uin[0]
-            ds = uin[1]
-            n = uin[2]
-            db = 0.0
-            if nu_in >= 5:
-                db = uin[3] + uin[4]
-            uu = ur * ur
-            a = 0.012 * n
-            us = ur if ur > U_MIN else U_MIN
-            prop = a / us
-            ctv = c[95] * abs(prop) * prop
-            sgn = 1.0 if n > 0 else (-1.0 if n < 0 else 0.0)
-            eps = -1.0 + sgn * (np.sqrt(abs(ctv) + 1.0) - 1.0) / (np.sqrt(c[95] + 1.0) - 1.0)
-            FX += (c[52] * ur * r * dr + (c[53] * ds + c[54] * db) * ur * q
-                   + c[55] * ur * vr * dr + (c[56] * ds + c[57] * db) * ur * wr
-                   + (c[58] * ds * ds + c[59] * dr * dr) * uu
-                   + (c[60] * ur * q * ds + c[61] * ur * wr * ds + c[62] * uu * ds * ds) * eps
-                   + c[94] * (a * abs(a) - ur * abs(ur)))
-            FY += c[63] * uu * dr
-            FZ += (c[64] * ds + c[65] * db) * uu + (c[66] * ur * q + c[67] * ur * wr
-                                                    + c[68] * uu * ds) * eps
-            FK += c[69] * ur * p * eps + c[70] * uu + c[71] * uu * db
-            FM += (c[72] * ur * q + c[73] * ur * wr + c[74] * uu * ds) * eps + (
-                c[75] * ds + c[76] * db) * uu
-            FN += c[77] * uu + c[78] * uu * dr
-        tau0 = FX
-        tau1 = FY
-        tau2 = FZ
-        tau3 = FK
-        tau4 = FM
-        tau5 = FN
-        if has_cur and hydro:
-            a1 = -(q * wcb - r * vcb)
-            a2 = -(r * ucb - p * wcb)
-            a3 = -(p * vcb - q * ucb)
-            tau0 += MA[0, 0] * a1 + MA[0, 1] * a2 + MA[0, 2] * a3
-            tau1 += MA[1, 0] * a1 + MA[1, 1] * a2 + MA[1, 2] * a3
-            tau2 += MA[2, 0] * a1 + MA[2, 1] * a2 + MA[2, 2] * a3
-            tau3 += MA[3, 0] * a1 + MA[3, 1] * a2 + MA[3, 2] * a3
-            tau4 += MA[4, 0] * a1 + MA[4, 1] * a2 + MA[4, 2] * a3
-            tau5 += MA[5, 0] * a1 + MA[5, 1] * a2 + MA[5, 2] * a3
-        for k in range(6):
-            out[k] = (Minv[k, 0] * tau0 + Minv[k, 1] * tau1 + Minv[k, 2] * tau2
-                         + Minv[k, 3] * tau3 + Minv[k, 4] * tau4 + Minv[k, 5] * tau5)
-        out[6] = cp * ct * u + (-sp * cf + cp * st * sf) * v + (sp * sf + cp * cf * st) * w
-        out[7] = sp * ct * u + (cp * cf + sf * st * sp) * v + (-cp * sf + st * sp * cf) * w
-        out[8] = -st * u + ct * sf * v + ct * cf * w
-        cts = ct
-        if abs(ct) < COS_THETA_MIN:
-            cts = -COS_THETA_MIN if ct < 0 else COS_THETA_MIN
-        out[9] = p + (sf * q + cf * r) * st / cts
-        out[10] = cf * q - sf * r
-        out[11] = (sf * q + cf * r) / cts
+    def derivative_rows(X, ix, sx, U, iu, su, nu_in, Cur, ic, sc, has_cur, C, j, sj, XS, nst, Minv, MA,  # noqa: C901
+                        hydro, hstat, ctrl, out, io, nrows):
+        # dx/dt of nrows vehicles: vehicle r (0 <= r < nrows) has state X[ix + r sx] (12,), inputs
+        # U[iu + r su] (nu_in,), current Cur[ic + r sc] (3,) (read only when has_cur), coefficients
+        # C[j + r sj], stations XS[j + r sj] (nst,), M^-1 and M_A Minv, MA[j + r sj] (6, 6), and
+        # writes out[io + r] (12,). Rows are addressed by index, never sliced: a slice or a call
+        # per vehicle costs as much as a third of the derivative. The batch kernel calls it once
+        # for all rows; the compiled closed loop (auvcli.simulate.compiled) once per RK4 stage
+        # with nrows = 1 (strides 0).
+        for r0 in range(nrows):
+            rr_ = np.int64(r0)
+            xr = ix + rr_ * sx
+            ur_ = iu + rr_ * su
+            cr = ic + rr_ * sc
+            jr = j + rr_ * sj
+            orow = io + rr_
+            u = X[xr, 0]
+            v = X[xr, 1]
+            w = X[xr, 2]
+            p = X[xr, 3]
+            q = X[xr, 4]
+            r = X[xr, 5]
+            phi = X[xr, 9]
+            theta = X[xr, 10]
+            psi = X[xr, 11]
+            cf = np.cos(phi)
+            sf = np.sin(phi)
+            ct = np.cos(theta)
+            st = np.sin(theta)
+            cp = np.cos(psi)
+            sp = np.sin(psi)
+            ucb = 0.0
+            vcb = 0.0
+            wcb = 0.0
+            if has_cur:
+                cN = Cur[cr, 0]
+                cE = Cur[cr, 1]
+                cD = Cur[cr, 2]
+                ucb = cp * ct * cN + sp * ct * cE - st * cD
+                vcb = (-sp * cf + cp * st * sf) * cN + (cp * cf + sf * st * sp) * cE + ct * sf * cD
+                wcb = (sp * sf + cp * cf * st) * cN + (-cp * sf + st * sp * cf) * cE + ct * cf * cD
+            ur = u - ucb
+            vr = v - vcb
+            wr = w - wcb
+            m = C[jr, 79]
+            xg = C[jr, 80]
+            yg = C[jr, 81]
+            zg = C[jr, 82]
+            c1 = q * w - r * v
+            c2 = r * u - p * w
+            c3 = p * v - q * u
+            d1 = q * zg - r * yg
+            d2 = r * xg - p * zg
+            d3 = p * yg - q * xg
+            e1 = q * d3 - r * d2
+            e2 = r * d1 - p * d3
+            e3 = p * d2 - q * d1
+            f1 = yg * c3 - zg * c2
+            f2 = zg * c1 - xg * c3
+            f3 = xg * c2 - yg * c1
+            h1 = C[jr, 83] * p - C[jr, 86] * q - C[jr, 88] * r
+            h2 = -C[jr, 86] * p + C[jr, 84] * q - C[jr, 87] * r
+            h3 = -C[jr, 88] * p - C[jr, 87] * q + C[jr, 85] * r
+            g1 = q * h3 - r * h2
+            g2 = r * h1 - p * h3
+            g3 = p * h2 - q * h1
+            FX = -m * (c1 + e1)
+            FY = -m * (c2 + e2)
+            FZ = -m * (c3 + e3)
+            FK = -(m * f1 + g1)
+            FM = -(m * f2 + g2)
+            FN = -(m * f3 + g3)
+            if hydro:
+                pp = p * p
+                qq = q * q
+                rr = r * r
+                pq = p * q
+                pr = p * r
+                qr = q * r
+                vv = vr * vr
+                ww = wr * wr
+                uv = ur * vr
+                uw = ur * wr
+                vw = vr * wr
+                FX += (C[jr, 0] * vv + C[jr, 1] * ww + C[jr, 2] * vr * r + C[jr, 3] * wr * q + C[jr, 4] * vr * p
+                       + C[jr, 5] * qq + C[jr, 6] * rr + C[jr, 7] * pr + C[jr, 8] * pp)
+                FY += (C[jr, 9] * uv + C[jr, 10] * vw + C[jr, 11] * ur * p + C[jr, 12] * ur * r + C[jr, 13] * vr * q
+                       + C[jr, 14] * wr * p + C[jr, 15] * wr * r + C[jr, 16] * pq + C[jr, 17] * qr)
+                FZ += (C[jr, 18] * uw + C[jr, 19] * vv + C[jr, 20] * ur * q + C[jr, 21] * vr * p + C[jr, 22] * vr * r
+                       + C[jr, 23] * pp + C[jr, 24] * pr + C[jr, 25] * rr)
+                FK += (C[jr, 26] * uv + C[jr, 27] * vw + C[jr, 28] * ur * p + C[jr, 29] * ur * r + C[jr, 30] * vr * q
+                       + C[jr, 31] * wr * p + C[jr, 32] * wr * r + C[jr, 33] * pq + C[jr, 34] * qr)
+                FM += (C[jr, 35] * uw + C[jr, 36] * vv + C[jr, 37] * ur * q + C[jr, 38] * vr * p + C[jr, 39] * vr * r
+                       + C[jr, 40] * pp + C[jr, 41] * pr + C[jr, 42] * rr)
+                FN += (C[jr, 43] * uv + C[jr, 44] * vw + C[jr, 45] * ur * p + C[jr, 46] * ur * r + C[jr, 47] * vr * q
+                       + C[jr, 48] * wr * p + C[jr, 49] * wr * r + C[jr, 50] * pq + C[jr, 51] * qr)
+                sy = 0.0
+                sz = 0.0
+                sm = 0.0
+                sn = 0.0
+                for s in range(nst):
+                    xx = XS[jr, s]
+                    vx = vr + xx * r
+                    wx = wr - xx * q
+                    vx2 = vx * vx
+                    wx2 = wx * wx
+                    ucf = np.sqrt(vx2 + wx2)
+                    if ucf < UCF_MIN:
+                        ucf = UCF_MIN
+                    dd = (C[jr, 96] * vx2 + C[jr, 97] * wx2) / ucf
+                    dv = dd * vx
+                    dw = dd * wx
+                    sy += dv
+                    sz += dw
+                    sm += dw * xx
+                    sn += dv * xx
+                FY -= sy
+                FZ -= sz
+                FM += sm
+                FN -= sn
+            if hstat:
+                W = C[jr, 89]
+                Bb = C[jr, 90]
+                wb = W - Bb
+                gx = xg * W - C[jr, 91] * Bb
+                gy = yg * W - C[jr, 92] * Bb
+                gz = zg * W - C[jr, 93] * Bb
+                FX -= wb * st
+                FY += wb * ct * sf
+                FZ += wb * ct * cf
+                FK -= -gy * ct * cf + gz * ct * sf
+                FM -= gz * st + gx * ct * cf
+                FN -= -gx * ct * sf - gy * st
+            if ctrl:
+                dr = U[ur_, 0]
+                ds = U[ur_, 1]
+                n = U[ur_, 2]
+                db = 0.0
+                if nu_in >= 5:
+                    db = U[ur_, 3] + U[ur_, 4]
+                uu = ur * ur
+                a = 0.012 * n
+                us = ur if ur > U_MIN else U_MIN
+                prop = a / us
+                ctv = C[jr, 95] * abs(prop) * prop
+                sgn = 1.0 if n > 0 else (-1.0 if n < 0 else 0.0)
+                eps = -1.0 + sgn * (np.sqrt(abs(ctv) + 1.0) - 1.0) / (np.sqrt(C[jr, 95] + 1.0) - 1.0)
+                FX += (C[jr, 52] * ur * r * dr + (C[jr, 53] * ds + C[jr, 54] * db) * ur * q
+                       + C[jr, 55] * ur * vr * dr + (C[jr, 56] * ds + C[jr, 57] * db) * ur * wr
+                       + (C[jr, 58] * ds * ds + C[jr, 59] * dr * dr) * uu
+                       + (C[jr, 60] * ur * q * ds + C[jr, 61] * ur * wr * ds + C[jr, 62] * uu * ds * ds) * eps
+                       + C[jr, 94] * (a * abs(a) - ur * abs(ur)))
+                FY += C[jr, 63] * uu * dr
+                FZ += (C[jr, 64] * ds + C[jr, 65] * db) * uu + (C[jr, 66] * ur * q + C[jr, 67] * ur * wr
+                                                        + C[jr, 68] * uu * ds) * eps
+                FK += C[jr, 69] * ur * p * eps + C[jr, 70] * uu + C[jr, 71] * uu * db
+                FM += (C[jr, 72] * ur * q + C[jr, 73] * ur * wr + C[jr, 74] * uu * ds) * eps + (
+                    C[jr, 75] * ds + C[jr, 76] * db) * uu
+                FN += C[jr, 77] * uu + C[jr, 78] * uu * dr
+            tau0 = FX
+            tau1 = FY
+            tau2 = FZ
+            tau3 = FK
+            tau4 = FM
+            tau5 = FN
+            if has_cur and hydro:
+                a1 = -(q * wcb - r * vcb)
+                a2 = -(r * ucb - p * wcb)
+                a3 = -(p * vcb - q * ucb)
+                tau0 += MA[jr, 0, 0] * a1 + MA[jr, 0, 1] * a2 + MA[jr, 0, 2] * a3
+                tau1 += MA[jr, 1, 0] * a1 + MA[jr, 1, 1] * a2 + MA[jr, 1, 2] * a3
+                tau2 += MA[jr, 2, 0] * a1 + MA[jr, 2, 1] * a2 + MA[jr, 2, 2] * a3
+                tau3 += MA[jr, 3, 0] * a1 + MA[jr, 3, 1] * a2 + MA[jr, 3, 2] * a3
+                tau4 += MA[jr, 4, 0] * a1 + MA[jr, 4, 1] * a2 + MA[jr, 4, 2] * a3
+                tau5 += MA[jr, 5, 0] * a1 + MA[jr, 5, 1] * a2 + MA[jr, 5, 2] * a3
+            for k in range(6):
+                out[orow, k] = (Minv[jr, k, 0] * tau0 + Minv[jr, k, 1] * tau1 + Minv[jr, k, 2] * tau2
+                             + Minv[jr, k, 3] * tau3 + Minv[jr, k, 4] * tau4 + Minv[jr, k, 5] * tau5)
+            out[orow, 6] = cp * ct * u + (-sp * cf + cp * st * sf) * v + (sp * sf + cp * cf * st) * w
+            out[orow, 7] = sp * ct * u + (cp * cf + sf * st * sp) * v + (-cp * sf + st * sp * cf) * w
+            out[orow, 8] = -st * u + ct * sf * v + ct * cf * w
+            cts = ct
+            if abs(ct) < COS_THETA_MIN:
+                cts = -COS_THETA_MIN if ct < 0 else COS_THETA_MIN
+            out[orow, 9] = p + (sf * q + cf * r) * st / cts
+            out[orow, 10] = cf * q - sf * r
+            out[orow, 11] = (sf * q + cf * r) / cts
 
     @cached_njit(fastmath=False)
     def _kernel(X, U, Cur, C, XS, Minv, MA, hydro, hstat, ctrl, out):
@@ -288,13 +300,9 @@ if HAVE_NUMBA:  # pragma: no branch
         su = 1 if U.shape[0] > 1 else 0
         sc = 1 if Cur.shape[0] > 1 else 0
         has_cur = Cur.shape[0] > 0
-        cur0 = np.zeros(3)
-        for i0 in range(N):
-            i = np.int64(i0)
-            j = i * sj
-            cur = Cur[i * sc] if has_cur else cur0
-            derivative_row(X[i], U[i * su], nu_in, cur, has_cur, C[j], XS[j], nst, Minv[j], MA[j], hydro, hstat,
-                           ctrl, out[i])
+        # with no current Cur is (0, 3) and never read (has_cur False)
+        derivative_rows(X, 0, 1, U, 0, su, nu_in, Cur, 0, sc, has_cur, C, 0, sj, XS, nst, Minv, MA, hydro, hstat,
+                        ctrl, out, 0, N)
 
 
 if HAVE_NUMBA:  # pragma: no branch
