@@ -39,16 +39,15 @@ from collections.abc import Callable
 import numpy as np
 import pandas as pd
 
-from auvcli.control.design_stage import DesignResult, design_at_speeds
+from auvcli.control.design_stage import DesignResult
 from auvcli.control.spec import DesignSpec
-from auvcli.montecarlo.sampling import Samples, draw
+from auvcli.montecarlo.sampling import Samples
 from auvcli.montecarlo.spec import MonteCarloSection
 from auvcli.simulate import simulate
 from auvcli.simulate.metrics import METRIC_KEYS, finite_or_none
 from auvcli.simulate.pipeline import build_batch
 from auvcli.simulate.scenario import course_batch
 from auvcli.trim import TrimPoint, trim
-from auvcli.vehicle.dynamics import compile_model
 
 #: The laws compared on the same samples, in report order.
 LAWS = ("sign", "tanh", "linear")
@@ -256,7 +255,10 @@ def run_montecarlo(
     params, design: DesignSpec, spec: MonteCarloSection, manoeuvre, *,
     on_progress: Callable[[str, int, int], None] | None = None, backend: str = "auto", threads: int | None = 1,
 ) -> MonteCarloResult:
-    """Run the Monte Carlo study.
+    """Run the Monte Carlo study (in this process; what ``auvcli montecarlo`` computes).
+
+    The same computation as :func:`auvcli.montecarlo.chunks.run_montecarlo_chunked` with all
+    samples in one chunk (the result does not depend on the chunking).
 
     Parameters
     ----------
@@ -279,28 +281,11 @@ def run_montecarlo(
     -------
     MonteCarloResult
     """
-    from auvcli.vehicle.plant import numba_threads, resolve_backend
+    from auvcli.montecarlo.chunks import run_montecarlo_chunked
 
-    report = on_progress or (lambda stage, done, total: None)
-    n = spec.samples
-    total = 3 * n
-    report("design", 0, total)
-    des = design_at_speeds(params, [spec.speed], design)
-    report("draw", 0, total)
-    samples = draw(params, spec)
-    model = compile_model(samples.params)
-    x_trim, u_trim, trim_source, residual = trim_samples(samples, des.trim, spec.speed, model)
-    man = manoeuvre
-    p_design = [p for p in des.law.poles.tolist() if abs(p) > 1e-12]
-    K_lin, ki_lin = baseline_gains(des.law.A[0], des.law.b[0], (*p_design, *spec.baseline_heading_poles))
-    name = resolve_backend(backend, min(total, CHUNK))
-    report("simulate", 0, total)
-    with numba_threads(threads):
-        per_law = fly_samples(samples, des, man, x_trim, u_trim, (K_lin, ki_lin), backend=name,
-                              on_runs=lambda done: report("simulate", done, total))
-    success = {law: success_of(per_law[law], spec) for law in LAWS}
-    return MonteCarloResult(spec, samples, des, trim_source, residual, per_law, success, man, name,
-                            (K_lin, ki_lin))
+    # one path for the API and the CLI: the chunked study in-process, all samples in one chunk
+    return run_montecarlo_chunked(params, design, spec, manoeuvre, chunk_size=max(1, spec.samples),
+                                  on_progress=on_progress, backend=backend, threads=threads)
 
 
 def fly_samples(samples: Samples, des: DesignResult, man, x_trim: np.ndarray, u_trim: np.ndarray,
