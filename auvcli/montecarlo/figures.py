@@ -38,9 +38,16 @@ def _bins(values: list[np.ndarray], log: bool, n: int = 40) -> np.ndarray:
     if v.size == 0:
         return np.linspace(0.0, 1.0, n + 1)
     lo, hi = float(v.min()), float(v.max())
-    if hi <= lo:
-        hi = lo * 1.01 + 1e-9
-    return np.geomspace(lo, hi, n + 1) if log else np.linspace(lo, hi, n + 1)
+    if log:
+        # at least one decade around the data (a narrow or one-valued set would get log ticks
+        # like 1.002e-3, 1.004e-3 ... written over each other)
+        mid = float(np.sqrt(lo * hi))
+        lo, hi = min(lo, mid / np.sqrt(10.0)), max(hi, mid * np.sqrt(10.0))
+        return np.geomspace(lo, hi, n + 1)
+    if hi - lo < 1e-9 * max(1.0, abs(lo)):
+        pad = max(0.5, 0.05 * abs(lo))  # one value: a readable span around it
+        lo, hi = lo - pad, hi + pad
+    return np.linspace(lo, hi, n + 1)
 
 
 def histograms(metrics: dict, success: dict, laws: tuple[str, ...], title: str) -> Figure:
@@ -69,8 +76,10 @@ def histograms(metrics: dict, success: dict, laws: tuple[str, ...], title: str) 
                           f"{fin.size} finite)")
         if log:
             ax.set_xscale("log")
+            ax.xaxis.set_minor_formatter(NullFormatter())  # decades only: minor labels collide
         else:
             ax.xaxis.set_major_locator(MaxNLocator(nbins=8))
+        ax.yaxis.set_major_locator(MaxNLocator(integer=True))  # counts
         ax.set_xlabel(xlabel)
         ax.set_ylabel(label("samples", symbol=False, suffix=" per bin"))
         ax.grid(alpha=0.3)
