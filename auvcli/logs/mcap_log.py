@@ -25,6 +25,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
+import struct
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -32,7 +33,6 @@ from typing import Any
 import numpy as np
 import pandas as pd
 from mcap.reader import make_reader
-from mcap.writer import CompressionType, Writer
 
 from auvcli.logs.foxglove import Topic
 from auvcli.output import atomic_file
@@ -174,27 +174,205 @@ def write_run(path: str | os.PathLike[str], result: SimResult, i: int = 0,
                     tr.heading_error[:, i]], -1)
     payload = {"/state": json_rows(names, tr.state[:, i, :]), "/control": json_rows(CONTROL_FIELDS, ctl),
                "/reference": json_rows(REFERENCE_FIELDS, tr.heading_command[:, i, None])}
-    times = (int(epoch_ns) + np.rint(np.asarray(tr.t, float) * 1e9).astype(np.int64)).tolist()
+    times = int(epoch_ns) + np.rint(np.asarray(tr.t, float) * 1e9).astype(np.int64)
+    schemas = [("auvcli.State", _schema("auvcli.State", names)),
+               ("auvcli.Control", _schema("auvcli.Control", CONTROL_FIELDS)),
+               ("auvcli.Reference", _schema("auvcli.Reference", REFERENCE_FIELDS))]
+    meta = [("run", {"json": json.dumps(result.record(i), allow_nan=False)})]
+    meta += [(str(name), {"json": json.dumps(value, default=_json_default, allow_nan=False)})
+             for name, value in (metadata or {}).items()]
+    streams = [payload[topic] for topic in ("/state", "/control", "/reference")]
     with atomic_file(target, "wb", force=force, option="--out") as fh:
-        w = Writer(fh, compression=CompressionType.ZSTD)
-        w.start(profile="", library="auvcli")
-        sid = {
-            "/state": w.register_schema("auvcli.State", "jsonschema", _schema("auvcli.State", names)),
-            "/control": w.register_schema("auvcli.Control", "jsonschema", _schema("auvcli.Control", CONTROL_FIELDS)),
-            "/reference": w.register_schema("auvcli.Reference", "jsonschema",
-                                            _schema("auvcli.Reference", REFERENCE_FIELDS)),
-        }
-        ch = {topic: w.register_channel(topic, "json", s) for topic, s in sid.items()}
-        add = w.add_message
-        streams = [(ch[topic], payload[topic]) for topic in ("/state", "/control", "/reference")]
-        for k, tns in enumerate(times):
-            for cid, msgs in streams:
-                add(cid, log_time=tns, data=msgs[k], publish_time=tns, sequence=k)
-        w.add_metadata("run", {"json": json.dumps(result.record(i), allow_nan=False)})
-        for name, value in (metadata or {}).items():
-            w.add_metadata(str(name), {"json": json.dumps(value, default=_json_default, allow_nan=False)})
-        w.finish()
+        write_interleaved(fh, list(zip(("/state", "/control", "/reference"), schemas, strict=True)), times,
+                          streams, meta)
     return target
+
+
+#: Chunk size of :class:`mcap.writer.Writer` (its default), bytes of uncompressed records.
+CHUNK_SIZE = 1024 * 1024
+#: Packed header of an MCAP Message record: opcode, record length, channel id, sequence, log and
+#: publish time (little endian, 31 bytes), followed by the message data.
+_MESSAGE_HEADER = np.dtype([("op", "u1"), ("length", "<u8"), ("channel", "<u2"), ("sequence", "<u4"),
+                            ("log_time", "<u8"), ("publish_time", "<u8")])
+
+
+def write_interleaved(fh, topics: list, times: np.ndarray, streams: list, metadata: list,
+                      chunk_size: int = CHUNK_SIZE) -> None:
+    """Write an MCAP file of ``len(topics)`` JSON channels with one message per channel per sample.
+
+    Byte for byte the file that :class:`mcap.writer.Writer` (ZSTD chunks, all indexes,
+    statistics, summary offsets, CRCs) writes for: ``start(profile="", library="auvcli")``,
+    the schemas, the channels, then for each sample ``k`` one ``add_message`` per channel in
+    order (``log_time = publish_time = times[k]``, ``sequence = k``), then ``add_metadata``
+    for each record and ``finish``; tested equal by ``tests/unit/test_mcap_log.py``. The message
+    records are packed in bulk (one NumPy header array per chunk) instead of one Python call
+    chain per message; every other record is written by the ``mcap`` package's own classes.
+
+    Parameters
+    ----------
+    fh : binary file
+        Open for writing, positioned at 0.
+    topics : list of (topic, (schema name, schema bytes))
+        One channel per entry (ids 1, 2, ... in order, JSON messages, JSON Schema).
+    times : ndarray of int, (N,)
+        Sample times, ns (>= 0).
+    streams : list of list of bytes
+        ``streams[c][k]``: the message of channel ``c`` at sample ``k``.
+    metadata : list of (name, dict of str -> str)
+        Metadata records in order.
+    chunk_size : int
+        Uncompressed chunk size at which a chunk is closed (as ``Writer(chunk_size=...)``).
+    """
+    import zlib
+
+    import zstandard
+    from mcap.data_stream import RecordBuilder
+    from mcap.opcode import Opcode
+    from mcap.records import (
+        Channel,
+        Chunk,
+        ChunkIndex,
+        DataEnd,
+        Footer,
+        Header,
+        Metadata,
+        MetadataIndex,
+        Schema,
+        Statistics,
+        SummaryOffset,
+    )
+    from mcap.writer import MCAP0_MAGIC
+
+    t = np.asarray(times, dtype=np.int64)
+    n, c = len(t), len(topics)
+    if n == 0 or np.any(t < 0) or any(len(s) != n for s in streams):
+        raise ValueError("write_interleaved needs >= 1 sample, times >= 0 and one message per channel per sample")
+    # messages in file order: sample-major, channel-minor
+    data = [d for row in zip(*streams, strict=True) for d in row]
+    size = np.fromiter(map(len, data), dtype=np.int64, count=n * c)
+    hdr = np.zeros(n * c, _MESSAGE_HEADER)
+    hdr["op"] = int(Opcode.MESSAGE)
+    hdr["length"] = size + (_MESSAGE_HEADER.itemsize - 9)
+    hdr["channel"] = np.tile(np.arange(1, c + 1), n)
+    hdr["sequence"] = np.repeat(np.arange(n), c)
+    hdr["log_time"] = hdr["publish_time"] = np.repeat(t, c)
+    rec_end = np.cumsum(size + _MESSAGE_HEADER.itemsize)  # end of each message record, bytes from the first
+    rec_start = rec_end - (size + _MESSAGE_HEADER.itemsize)
+    hb = hdr.tobytes()
+    w = _MESSAGE_HEADER.itemsize
+
+    out = RecordBuilder()
+    pos = 0  # bytes written to fh
+
+    def flush() -> None:
+        nonlocal pos
+        b = out.end()
+        fh.write(b)
+        pos += len(b)
+
+    fh.write(MCAP0_MAGIC)
+    pos = len(MCAP0_MAGIC)
+    Header("", "auvcli").write(out)
+    flush()
+    schemas = [Schema(id=j + 1, data=sd, encoding="jsonschema", name=sn) for j, (_, (sn, sd)) in enumerate(topics)]
+    channels = [Channel(id=j + 1, topic=tp, message_encoding="json", schema_id=j + 1, metadata={})
+                for j, (tp, _) in enumerate(topics)]
+    lead = RecordBuilder()  # schemas and channels open the first chunk
+    for r in (*schemas, *channels):
+        r.write(lead)
+    lead_bytes = lead.end()
+    chunk_indices: list = []
+    metadata_indices: list = []
+
+    def chunk(a: int, b: int, head: bytes) -> None:
+        """Messages a..b-1 (file order) as one chunk with its message indexes."""
+        parts = [head]
+        for j in range(a, b):
+            parts.append(hb[j * w:(j + 1) * w])
+            parts.append(data[j])
+        raw = b"".join(parts)
+        comp = zstandard.compress(raw)
+        ts = t[np.arange(a, b) // c]
+        ck = Chunk(compression="zstd", data=comp, message_start_time=int(ts.min()), message_end_time=int(ts.max()),
+                   uncompressed_crc=zlib.crc32(raw), uncompressed_size=len(raw))
+        start = pos
+        ck.write(out)
+        length = out.count
+        flush()
+        ci = ChunkIndex(message_start_time=ck.message_start_time, message_end_time=ck.message_end_time,
+                        chunk_start_offset=start, chunk_length=length, message_index_offsets={},
+                        message_index_length=0, compression="zstd", compressed_size=len(comp),
+                        uncompressed_size=len(raw))
+        mi_start = pos
+        offs = rec_start[a:b] - rec_start[a] + len(head)
+        ch_of = np.arange(a, b) % c + 1
+        # channels in order of their first message in the chunk (as Writer's dict of indexes)
+        for cid in ch_of[:c].tolist():
+            ci.message_index_offsets[cid] = mi_start + out.count
+            m = ch_of == cid
+            entries = np.stack([ts[m], offs[m]], -1).astype("<u8")
+            out.start_record(Opcode.MESSAGE_INDEX)  # = MessageIndex(cid, records).write(out), in bulk
+            out.write(struct.pack("<HI", cid, entries.nbytes))
+            out.write(entries.tobytes())
+            out.finish_record()
+        ci.message_index_length = out.count
+        flush()
+        chunk_indices.append(ci)
+
+    # chunk boundaries: Writer closes a chunk right after the message that takes it past chunk_size
+    bounds = []
+    a, head_len = 0, len(lead_bytes)
+    while a < n * c:
+        over = np.flatnonzero(rec_end[a:] - rec_start[a] + head_len > chunk_size)
+        b = a + int(over[0]) + 1 if over.size else n * c
+        bounds.append((a, b, bool(over.size)))
+        a, head_len = b, 0
+    for k, (a, b, closed) in enumerate(bounds):
+        if not closed:  # the chunk still open when the metadata is added (written by finish)
+            break
+        chunk(a, b, lead_bytes if k == 0 else b"")
+    for name, value in metadata:
+        start = pos
+        Metadata(name=name, metadata=value).write(out)
+        metadata_indices.append(MetadataIndex(offset=start, length=out.count, name=name))
+        flush()
+    last_a, last_b, closed = bounds[-1]
+    if not closed:
+        chunk(last_a, last_b, lead_bytes if len(bounds) == 1 else b"")
+    DataEnd(0).write(out)
+    flush()
+
+    summary_start = pos
+    sb = RecordBuilder()
+    offsets = []
+
+    def group(op, records) -> None:
+        g = sb.count
+        for r in records:
+            r.write(sb)
+        offsets.append(SummaryOffset(group_opcode=op, group_start=summary_start + g, group_length=sb.count - g))
+
+    counts = dict.fromkeys(range(1, c + 1), n)
+    stats = Statistics(attachment_count=0, channel_count=c, channel_message_counts=counts,
+                       chunk_count=len(chunk_indices), message_count=n * c, metadata_count=len(metadata),
+                       message_start_time=int(t.min()), message_end_time=int(t.max()), schema_count=c)
+    group(Opcode.SCHEMA, schemas)
+    group(Opcode.CHANNEL, channels)
+    group(Opcode.STATISTICS, [stats])
+    group(Opcode.CHUNK_INDEX, chunk_indices)
+    group(Opcode.ATTACHMENT_INDEX, [])
+    group(Opcode.METADATA_INDEX, metadata_indices)
+    summary_offset_start = summary_start + sb.count
+    for o in offsets:
+        o.write(sb)
+    summary = sb.end()
+    crc = zlib.crc32(struct.pack("<BQQQ", Opcode.FOOTER, 8 + 8 + 4, summary_start, summary_offset_start),
+                     zlib.crc32(summary))
+    fh.write(summary)
+    pos += len(summary)
+    Footer(summary_start=summary_start, summary_offset_start=summary_offset_start, summary_crc=crc).write(out)
+    flush()
+    fh.write(MCAP0_MAGIC)
 
 
 def json_topic(topic: str, title: str, fields: tuple[str, ...], values: np.ndarray, t: np.ndarray,

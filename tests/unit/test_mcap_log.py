@@ -114,3 +114,78 @@ def test_json_rows_rejects_non_finite():
     v[2, 1] = np.nan
     with pytest.raises(ValueError, match=r"'q'.*sample 2"):
         json_rows(("p", "q"), v)
+
+
+def _reference_mcap(fh, topics, times, streams, metadata, chunk_size):
+    """The same file through mcap's own Writer, one add_message per message (the layout write_run documents)."""
+    from mcap.writer import CompressionType, Writer
+
+    w = Writer(fh, chunk_size=chunk_size, compression=CompressionType.ZSTD)
+    w.start(profile="", library="auvcli")
+    sids = [w.register_schema(name, "jsonschema", data) for _, (name, data) in topics]
+    cids = [w.register_channel(topic, "json", sid) for (topic, _), sid in zip(topics, sids, strict=True)]
+    for k, tns in enumerate(times.tolist()):
+        for cid, msgs in zip(cids, streams, strict=True):
+            w.add_message(cid, log_time=tns, data=msgs[k], publish_time=tns, sequence=k)
+    for name, value in metadata:
+        w.add_metadata(name, value)
+    w.finish()
+
+
+@pytest.mark.parametrize("chunk_size", [1024 * 1024, 4096, 1000, 1, 10**9])
+def test_bulk_writer_is_byte_identical_to_mcap_writer(chunk_size):
+    """Regression against mcap's Writer: one chunk, many chunks (incl. a chunk closed on the last message), tiny."""
+    import io
+
+    from auvcli.logs.mcap_log import write_interleaved
+
+    rng = np.random.default_rng(3)
+    n = 300
+    v = rng.standard_normal((n, 4)) * 10.0 ** rng.integers(-8, 8, (n, 4))
+    streams = [json_rows(("a", "b", "c"), v[:, :3]), json_rows(("d",), v[:, 3:])]
+    topics = [("/a", ("auvcli.A", b'{"type":"object"}')), ("/d", ("auvcli.D", b'{"title":"d"}'))]
+    times = np.arange(n, dtype=np.int64) * 50_000_000 + 7
+    meta = [("run", {"json": '{"x": 1}'}), ("config", {"json": "[]"})]
+    want, got = io.BytesIO(), io.BytesIO()
+    _reference_mcap(want, topics, times, streams, meta, chunk_size)
+    write_interleaved(got, topics, times, streams, meta, chunk_size=chunk_size)
+    assert got.getvalue() == want.getvalue()
+
+
+def test_bulk_writer_chunk_closed_exactly_on_the_last_message():
+    """Regression: the chunk boundary falls on the last message, so no chunk is open when the metadata comes."""
+    import io
+
+    from auvcli.logs.mcap_log import write_interleaved
+
+    streams = [[b'{"a":%d}' % k for k in range(40)]]
+    topics = [("/a", ("auvcli.A", b"{}"))]
+    times = np.arange(40, dtype=np.int64)
+    for chunk_size in range(200, 1400, 37):
+        want, got = io.BytesIO(), io.BytesIO()
+        _reference_mcap(want, topics, times, streams, [("run", {"json": "1"})], chunk_size)
+        write_interleaved(got, topics, times, streams, [("run", {"json": "1"})], chunk_size=chunk_size)
+        assert got.getvalue() == want.getvalue(), chunk_size
+
+
+def test_write_run_file_equals_mcap_writer_file(result, tmp_path):
+    """Regression: write_run's file is the one mcap's Writer gives for the same records (read back equal too)."""
+    import io
+
+    from auvcli.logs.mcap_log import _schema
+
+    p = write_run(tmp_path / "run.mcap", result, 1, {"config": {"simulation": {"dt_s": 0.05}}})
+    tr, i = result.trace, 1
+    names = tuple(tr.state_names)
+    ctl = np.stack([tr.rudder_command[:, i], tr.rudder_actual[:, i], tr.sigma[:, i], tr.switching[:, i],
+                    tr.heading_error[:, i]], -1)
+    streams = [json_rows(names, tr.state[:, i, :]), json_rows(CONTROL_FIELDS, ctl),
+               json_rows(REFERENCE_FIELDS, tr.heading_command[:, i, None])]
+    topics = [("/state", ("auvcli.State", _schema("auvcli.State", names))),
+              ("/control", ("auvcli.Control", _schema("auvcli.Control", CONTROL_FIELDS))),
+              ("/reference", ("auvcli.Reference", _schema("auvcli.Reference", REFERENCE_FIELDS)))]
+    meta = [("run", {"json": json.dumps(result.record(i), allow_nan=False)}),
+            ("config", {"json": json.dumps({"simulation": {"dt_s": 0.05}})})]
+    want = io.BytesIO()
+    _reference_mcap(want, topics, np.rint(tr.t * 1e9).astype(np.int64), streams, meta, 1024 * 1024)
+    assert p.read_bytes() == want.getvalue()
