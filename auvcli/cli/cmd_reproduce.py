@@ -40,9 +40,6 @@ def reproduce_paper_cmd(
 
     Exit status 0 when no check fails, 1 when any does (the report is written either way).
     """
-    from auvcli.paper.study import run_paper_study
-    from auvcli.report.paper_report import write
-
     t0 = time.perf_counter()
     fmts, dpi_v = figure_options(formats, dpi)
     cfg = get_config(config)
@@ -50,10 +47,19 @@ def reproduce_paper_cmd(
     from auvcli.output import OutputDir
 
     OutputDir(out, force=force).precheck()  # refuse a bad --out before the minutes of work
-    report = run_paper_study(cfg.vehicle.load(), design_spec(cfg), cfg.section("simulation"))
-    cmd = " ".join(["auvcli", "reproduce-paper", *(["--config", str(config)] if config else []),
-                    "--out", str(out), *(["--force"] if force else [])])
-    files = write(report, cfg, out, force=force, command=cmd, formats=fmts, dpi=dpi_v, self_contained=self_contained)
+    from auvcli.report.figure_jobs import PaperFigures
+
+    # the figures are drawn in forked processes while the study runs (fig3 from now on)
+    with PaperFigures(fmts, dpi_v) as figures:
+        from auvcli.paper.study import run_paper_study
+        from auvcli.report.paper_report import write
+
+        report = run_paper_study(cfg.vehicle.load(), design_spec(cfg), cfg.section("simulation"),
+                                 on_simulated=figures.simulated)
+        cmd = " ".join(["auvcli", "reproduce-paper", *(["--config", str(config)] if config else []),
+                        "--out", str(out), *(["--force"] if force else [])])
+        files = write(report, cfg, out, force=force, command=cmd, formats=fmts, dpi=dpi_v,
+                      self_contained=self_contained, figure_jobs=figures)
     wall = time.perf_counter() - t0
     n = report.counts
     failed = [c for c in report.checks if c.status == "fail"]

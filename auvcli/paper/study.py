@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from collections.abc import Callable
 
 import pandas as pd
 
@@ -188,7 +189,8 @@ def design_simulated_laws(rep: Reproduction, spec: DesignSpec) -> DesignResult:
     return design_at_speeds(rep.params, rep.speeds, spec)
 
 
-def run_paper_study(params: VehicleParams, design: DesignSpec, sim, *, simulate: bool = True) -> PaperReport:
+def run_paper_study(params: VehicleParams, design: DesignSpec, sim, *, simulate: bool = True,
+                    on_simulated: Callable[[PaperReport], None] | None = None) -> PaperReport:
     """Run the pipeline and the checks for the paper's two operating points (each stage once).
 
     Parameters
@@ -202,6 +204,9 @@ def run_paper_study(params: VehicleParams, design: DesignSpec, sim, *, simulate:
         The manoeuvre of the four runs.
     simulate : bool
         Also run the four closed-loop simulations (Figs. 4-5).
+    on_simulated : callable, optional
+        Called with a preliminary report (runs and chattering table, no checks or findings yet)
+        as soon as the runs exist, e.g. to start drawing their figures while the checks run.
 
     Returns
     -------
@@ -220,6 +225,8 @@ def run_paper_study(params: VehicleParams, design: DesignSpec, sim, *, simulate:
         runs = simulate_paper_runs(sim, des, params)
         ch = chattering_table(runs, des)
         t["simulate_s"] = time.perf_counter() - t1
+        if on_simulated is not None:
+            on_simulated(PaperReport(rep, [], [], des, runs, ch, {}))
         # eq. 22 on the model: the paper runs flown with the [simulation] switching (the checks' law)
         idx = [next(k for k, (_, s, w) in enumerate(PAPER_RUNS) if s == float(sp) and w == sim.switching)
                for sp in rep.speeds]

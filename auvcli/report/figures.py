@@ -220,23 +220,40 @@ def paper_figures(report, names=None) -> dict[str, Figure]:
         Only these stems (of ``fig3``, ``fig4``, ``fig5``, ``chattering``); default all that
         the report has data for.
     """
+    return figures_of(report.sim, report.runs, report.chattering, report.reproduction.params.fin_limit, names)
+
+
+def figures_of(sim, runs, chattering, fin_limit: float, names=None) -> dict[str, Figure]:
+    """The report's figures from the data they show (what :func:`paper_figures` reads of a report).
+
+    Parameters
+    ----------
+    sim : SimResult or None
+        The runs of Figs. 4-5, with a trace (``None``: only ``fig3``).
+    runs : tuple of (figure, speed, switching)
+        The runs of ``sim`` in order.
+    chattering : DataFrame
+        The chattering table (may be empty: no chattering figure).
+    fin_limit : float
+        Rudder limit, rad.
+    names : iterable of str, optional
+        Only these stems; default all that the data allow.
+    """
     want = None if names is None else set(names)
 
     def wanted(n: str) -> bool:
         return want is None or n in want
 
     figs = {"fig3": fig3_switching_functions()} if wanted("fig3") else {}
-    sim = report.sim
     if sim is None:
         return figs
     reach = sim.metrics["reaching_time_s"]
     for name, number in (("fig4", 4), ("fig5", 5)):
         if not wanted(name):
             continue
-        runs = {sw: i for i, (f, _, sw) in enumerate(report.runs) if f == name}
-        speed = next(s for f, s, _ in report.runs if f == name)
-        figs[name] = course_figure(sim, runs, speed, number, {sw: float(reach[i]) for sw, i in runs.items()},
-                                   report.reproduction.params.fin_limit)
-    if len(report.chattering) and wanted("chattering"):
-        figs["chattering"] = chattering_figure(report.chattering)
+        rs = {sw: i for i, (f, _, sw) in enumerate(runs) if f == name}
+        speed = next(s for f, s, _ in runs if f == name)
+        figs[name] = course_figure(sim, rs, speed, number, {sw: float(reach[i]) for sw, i in rs.items()}, fin_limit)
+    if chattering is not None and len(chattering) and wanted("chattering"):
+        figs["chattering"] = chattering_figure(chattering)
     return figs

@@ -23,8 +23,6 @@ the ``[simulation]`` manoeuvre; :mod:`auvcli.paper.checks`); the simulated laws 
 
 from __future__ import annotations
 
-import os
-import signal
 import time
 from pathlib import Path
 
@@ -76,16 +74,6 @@ def equation_tables(checks: list[Check]) -> dict[str, pd.DataFrame]:
     return tabs
 
 
-def _save_figures(report: PaperReport, od, names: tuple[str, ...] | None = None,
-                  formats: tuple[str, ...] = ("png",), dpi: float | None = None) -> None:
-    from auvcli.report import figures as F
-    from auvcli.report.save import save_figure
-
-    for name, fig in F.paper_figures(report, names).items():
-        save_figure(fig, od, name, formats=formats, dpi=F.DPI if dpi is None else dpi)
-        F.close(fig)
-
-
 def shown_figure(stem: str, formats: tuple[str, ...]) -> tuple[str, list[str]]:
     """The file of figure ``stem`` the page shows (PNG, else SVG, else PDF) and the other formats' files.
 
@@ -101,96 +89,17 @@ def shown_figure(stem: str, formats: tuple[str, ...]) -> tuple[str, list[str]]:
     return shown, [n for n in names if n != shown]
 
 
-#: Figures drawn in the forked child; the parent draws the rest after writing the MCAP logs.
-#: The split balances the two cores of the target machine (fig3-5 ~0.75 s, chattering figure
-#: + 4 logs + tables ~0.65 s of CPU; see benchmarks/bench_reproduce.py).
+#: Figures drawn in a forked child when :func:`write` is given no figure jobs (API use); the parent
+#: draws the rest after writing the MCAP logs. ``reproduce-paper`` starts its jobs earlier
+#: (:class:`auvcli.report.figure_jobs.PaperFigures`).
 CHILD_FIGURES: tuple[str, ...] = ("fig3", "fig4", "fig5")
 
 
-#: The figure child exits with this + errno after a write fault (full disk ...), quietly.
-_CHILD_OSERROR = 100
-
-
-def _figure_child(report: PaperReport, od, names: tuple[str, ...], formats: tuple[str, ...] = ("png",),
-                  dpi: float | None = None) -> None:
-    """Body of the forked figure process: quiet on Ctrl-C / SIGTERM / write faults; the parent reports once."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C goes to the whole process group: the parent handles it
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # cancel() terminates the child without a traceback
-    _unblock_signals(None)
-    try:
-        _save_figures(report, od, names, formats, dpi)
-    except KeyboardInterrupt:
-        os._exit(130)
-    except OSError as exc:
-        os._exit(_CHILD_OSERROR + (exc.errno if exc.errno and 0 < exc.errno < 150 else 5))
-
-
-_HELD = tuple(getattr(signal, n) for n in ("SIGINT", "SIGTERM") if hasattr(signal, n))
-
-
-def _block_signals():
-    """Block SIGINT and SIGTERM (POSIX); return the previous mask, or None where not possible."""
-    try:
-        return signal.pthread_sigmask(signal.SIG_BLOCK, _HELD)
-    except (AttributeError, ValueError, OSError):  # pragma: no cover - non-POSIX
-        return None
-
-
-def _unblock_signals(previous) -> None:
-    """Restore the mask ``previous`` (from :func:`_block_signals`); ``None``: unblock SIGINT and SIGTERM."""
-    try:
-        if previous is None:
-            signal.pthread_sigmask(signal.SIG_UNBLOCK, _HELD)
-        else:
-            signal.pthread_sigmask(signal.SIG_SETMASK, previous)
-    except (AttributeError, ValueError, OSError):  # pragma: no cover
-        pass
-
-
-class _FigureJob:
-    """Some of the figures rendered in a forked child while the parent writes the logs.
-
-    Where ``fork`` is unavailable the figures are drawn in :meth:`wait`, serially.
-    :meth:`wait` raises ``RuntimeError`` when the child failed (the output folder is then
-    abandoned by :class:`~auvcli.output.OutputDir`); :meth:`cancel` stops it.
-    """
-
-    def __init__(self, report: PaperReport, od, names: tuple[str, ...], formats: tuple[str, ...] = ("png",),
-                 dpi: float | None = None) -> None:
-        import multiprocessing as mp
-
-        self.report, self.od, self.names, self.proc = report, od, names, None
-        self.formats, self.dpi = formats, dpi
-        if names and "fork" in mp.get_all_start_methods():
-            self.proc = mp.get_context("fork").Process(target=_figure_child, args=(report, od, names, formats, dpi),
-                                                       name="auvcli-figures", daemon=True)
-            # Ctrl-C / SIGTERM held (not lost) across the fork, so the child cannot get one before it
-            # ignores them; the parent receives a held signal right after
-            held = _block_signals()
-            try:
-                self.proc.start()
-            finally:
-                _unblock_signals(held)
-
-    def wait(self) -> None:
-        if self.proc is None:  # pragma: no cover - non-POSIX
-            if self.names:
-                _save_figures(self.report, self.od, self.names, self.formats, self.dpi)
-            return
-        self.proc.join()
-        code = self.proc.exitcode
-        if code is not None and _CHILD_OSERROR < code < 256:  # a write fault in the child: the parent reports it
-            err = code - _CHILD_OSERROR
-            raise OSError(err, os.strerror(err))
-        if code in (-signal.SIGINT, 130):
-            raise KeyboardInterrupt
-        if self.proc.exitcode != 0:
-            raise RuntimeError(f"rendering the figures failed (child exit status {self.proc.exitcode})")
-
-    def cancel(self) -> None:
-        if self.proc is not None and self.proc.is_alive():
-            self.proc.terminate()
-            self.proc.join()
+def _put_figures(od, rendered: dict) -> None:
+    """Write rendered figure files (stem -> [(file name, bytes)]) into the folder being built."""
+    for files in rendered.values():
+        for rel, data in files:
+            od.write_bytes(rel, data)
 
 
 def figure_names(report: PaperReport) -> list[str]:
@@ -208,7 +117,7 @@ def simulation_backend(report: PaperReport) -> str | None:
     return resolve_backend("auto", len(report.runs))
 
 
-def _write_files(report, cfg, od, prov, figs, written, job, command, formats=("png",), dpi=None,
+def _write_files(report, cfg, od, prov, figs, written, jobs, command, formats=("png",), dpi=None,
                  self_contained=False) -> None:
     def put(rel, fn, *a, **k):
         fn(rel, *a, **k)
@@ -226,9 +135,11 @@ def _write_files(report, cfg, od, prov, figs, written, job, command, formats=("p
             write_run(od.file(rel), report.sim, i, metadata=meta)
             written.append(rel)
             logs.append(rel)
-    parent_figs = tuple(n for n in figs if n not in CHILD_FIGURES)
+    from auvcli.report.figure_jobs import FigureInputs, figure_files
+
+    parent_figs = tuple(n for n in figs if jobs is None or n not in jobs.names)
     if parent_figs:
-        _save_figures(report, od, parent_figs, formats, dpi)
+        _put_figures(od, figure_files(FigureInputs.of(report), parent_figs, formats, dpi))
     tabs = equation_tables(report.checks)
     put("checks.json", od.write_json, [c.record() for c in report.checks])
     put("findings.json", od.write_json, [f.record() for f in report.findings])
@@ -243,8 +154,8 @@ def _write_files(report, cfg, od, prov, figs, written, job, command, formats=("p
     from auvcli.report.html import render_index
 
     run = volatile_provenance(command)
-    if job is not None:
-        job.wait()  # the figures must be complete before the page (may inline them) and the folder swap
+    if jobs is not None:  # the figures must be complete before the page (may inline them) and the folder swap
+        _put_figures(od, jobs.collect())
     shown = {n: shown_figure(n, formats) for n in figs}
     files = sorted({*written, "index.html", "summary.json", od_marker()},
                    key=lambda n: (n.count("/"), n.startswith("."), n))
@@ -273,7 +184,7 @@ def od_marker() -> str:
 
 def write(report: PaperReport, cfg, out: str | Path, *, force: bool = False, command: str | None = None,
           figures: bool = True, formats: tuple[str, ...] | str = ("png",), dpi: float | None = None,
-          self_contained: bool = False) -> list[str]:
+          self_contained: bool = False, figure_jobs=None) -> list[str]:
     """Write the report folder (atomically) and return the relative paths written.
 
     Parameters
@@ -295,6 +206,11 @@ def write(report: PaperReport, cfg, out: str | Path, *, force: bool = False, com
         Resolution of the raster figures (default :data:`auvcli.report.figures.DPI`).
     self_contained : bool
         Inline the images in index.html as data URIs (one file that stands alone).
+    figure_jobs : PaperFigures, optional
+        Figures already being drawn (:class:`auvcli.report.figure_jobs.PaperFigures`, started
+        before the study with the same formats and dpi); their files are written here, the parent
+        draws the others. Default: :data:`CHILD_FIGURES` are drawn in a forked child now.
+        Stopped when writing fails.
     """
     from auvcli.report.save import parse_formats
 
@@ -311,13 +227,18 @@ def write(report: PaperReport, cfg, out: str | Path, *, force: bool = False, com
             "simulation_backend": simulation_backend(report)})
         written.append("provenance.json")
         figs = {n: [f"{n}.{f}" for f in fmts] for n in figure_names(report)} if figures else {}
-        job = _FigureJob(report, od, tuple(n for n in figs if n in CHILD_FIGURES), fmts, dpi) if figures else None
+        jobs = figure_jobs
+        if figures and jobs is None:
+            from auvcli.report.figure_jobs import FigureInputs, OwnFigures
+
+            jobs = OwnFigures(tuple(n for n in figs if n in CHILD_FIGURES), FigureInputs.of(report), fmts, dpi)
         try:
             written += [f for names in figs.values() for f in names]
-            _write_files(report, cfg, od, prov, figs, written, job, command, fmts, dpi, self_contained)
+            _write_files(report, cfg, od, prov, figs, written, jobs if figures else None, command, fmts, dpi,
+                         self_contained)
         except BaseException:
-            if job is not None:
-                job.cancel()
+            if jobs is not None:
+                jobs.cancel()
             raise
         report.timings["write_s"] = time.perf_counter() - t0
     return sorted(written)

@@ -17,7 +17,7 @@ from typing import Any
 
 import matplotlib
 
-__all__ = ["FORMATS", "METADATA", "save_figure", "parse_formats"]
+__all__ = ["FORMATS", "METADATA", "save_figure", "figure_bytes", "parse_formats"]
 
 #: Formats :func:`save_figure` writes.
 FORMATS: tuple[str, ...] = ("png", "svg", "pdf")
@@ -96,3 +96,28 @@ def save_figure(fig: Any, target: Any, stem: str, formats: Sequence[str] = ("png
             fig.savefig(path, format=f, dpi=dpi, metadata=dict(METADATA[f]))
             names.append(rel)
     return names
+
+
+def figure_bytes(fig: Any, fmt: str = "png", dpi: float = 150) -> bytes:
+    """The bytes :func:`save_figure` writes for ``fig`` in format ``fmt`` (nothing written).
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure (not modified, not closed).
+    fmt : str
+        One of :data:`FORMATS`.
+    dpi : float
+        Resolution of raster output, dots per inch.
+
+    Returns
+    -------
+    bytes
+    """
+    import io
+
+    (f,) = parse_formats([fmt])
+    buf = io.BytesIO()
+    with matplotlib.rc_context(_RC):
+        fig.savefig(buf, format=f, dpi=dpi, metadata=dict(METADATA[f]))
+    return buf.getvalue()
