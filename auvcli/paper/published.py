@@ -75,17 +75,27 @@ def table() -> pd.DataFrame:
 
 def get(pid: str) -> Published:
     """The printed number with id ``pid`` (e.g. ``"eq10.A.v.r"``)."""
-    r = table().loc[pid]
+    try:
+        return _rows()[pid]
+    except KeyError:
+        raise KeyError(pid) from None
 
+
+@functools.lru_cache(maxsize=1)
+def _rows() -> dict[str, Published]:
+    """Every row of :func:`table` as a :class:`Published`, by id (built once: ~600 look-ups per report)."""
     def opt(v):
         return None if (v is None or (isinstance(v, float) and math.isnan(v))) else float(v)
 
     def s(v):
         return "" if (v is None or (isinstance(v, float) and math.isnan(v))) else str(v)
 
-    return Published(pid, str(r["equation"]), str(r["quantity"]), s(r["row"]), s(r["col"]),
-                     float(r["published"]), str(r["unit"]), opt(r["tolerance_rel"]),
-                     opt(r["tolerance_abs"]), s(r["note"]), s(r.get("tolerance_reason")))
+    out = {}
+    for pid, r in table().to_dict("index").items():
+        out[pid] = Published(pid, str(r["equation"]), str(r["quantity"]), s(r["row"]), s(r["col"]),
+                             float(r["published"]), str(r["unit"]), opt(r["tolerance_rel"]),
+                             opt(r["tolerance_abs"]), s(r["note"]), s(r.get("tolerance_reason")))
+    return out
 
 
 def ids(prefix: str) -> list[str]:

@@ -11,8 +11,8 @@ parent is still importing and computing) and be given more figures once the runs
 (:meth:`FigureJob.request`), or start after the simulation with the report in memory (the
 fork shares it). :class:`PaperFigures` holds the jobs of one ``reproduce-paper`` run.
 
-This module imports nothing heavy (the child imports matplotlib itself), so the first job can
-be forked at the very start of the command.
+This module imports nothing heavy itself; :class:`PaperFigures` imports matplotlib and pandas
+(which the parent needs anyway) just before forking its first job, so both processes share them.
 """
 
 from __future__ import annotations
@@ -240,8 +240,15 @@ class PaperFigures:
 
     def __init__(self, formats: tuple[str, ...] = ("png",), dpi: float | None = None) -> None:
         self.formats, self.dpi = tuple(formats), dpi
-        self.jobs: list[FigureJob] = [FigureJob(EARLY_FIGURES, None, formats, dpi,
-                                                preload=("pandas", "auvcli.simulate.result"))]
+        # imported before the fork, so parent and child share them instead of both importing
+        # (the parent needs them anyway: pandas for the tables, matplotlib via python-control)
+        import pandas  # noqa: F401
+
+        import auvcli.report.figures  # noqa: F401
+        import auvcli.report.save  # noqa: F401
+        import auvcli.simulate.result  # noqa: F401
+
+        self.jobs: list[FigureJob] = [FigureJob(EARLY_FIGURES, None, formats, dpi)]
         self.names: set[str] = set(EARLY_FIGURES)
 
     def simulated(self, report: Any) -> None:
