@@ -105,11 +105,13 @@ def test_reproduce_paper_never_deletes_cwd_with_its_config(cli, one_line_error, 
 def test_simulate_out_full_disk_one_line_exit_1(cli, one_line_error, tmp_path, monkeypatch):
     import auvcli.logs.mcap_log as mcap_log
 
-    class FullWriter(mcap_log.Writer):
-        def finish(self):
-            raise OSError(errno.ENOSPC, "No space left on device")
+    real = mcap_log.write_interleaved
 
-    monkeypatch.setattr(mcap_log, "Writer", FullWriter)
+    def full(fh, *a, **k):  # the records written, then the disk is full at the end of the file
+        real(fh, *a, **k)
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(mcap_log, "write_interleaved", full)
     out = tmp_path / "run.mcap"
     one_line_error(cli("simulate", "--speed", "0.75", "--out", str(out)), 1, "No space left on device", "run.mcap")
     assert list(tmp_path.iterdir()) == [], "nothing half-written"

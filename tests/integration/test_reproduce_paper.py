@@ -239,3 +239,58 @@ def test_page_byte_identical_and_formats(tmp_path, cli):
     assert not (tmp_path / "c" / "paper" / "fig3.png").exists()
     bad = cli("reproduce-paper", "--out", str(tmp_path / "d"), "--format", "png,gif")
     assert bad.code == 2 and bad.stderr.count("\n") == 1 and "gif" in bad.stderr and not (tmp_path / "d").exists()
+
+
+def test_figures_from_the_jobs_equal_serial_drawing(report_dir, tmp_path):
+    """Regression: the figures reproduce-paper draws in forked jobs (to bytes, written by the parent) are
+    byte for byte those save_figure writes when the same report is drawn serially in one process."""
+    from auvcli.config.scenario import load_config
+    from auvcli.config.sections.design import design_spec
+    from auvcli.paper.study import run_paper_study
+    from auvcli.report import figures as F
+    from auvcli.report.save import save_figure
+
+    out, _ = report_dir
+    cfg = load_config()
+    rep = run_paper_study(cfg.vehicle.load(), design_spec(cfg), cfg.section("simulation"))
+    figs = F.paper_figures(rep)
+    assert sorted(figs) == ["chattering", "fig3", "fig4", "fig5"]
+    for name, fig in figs.items():
+        save_figure(fig, tmp_path, name, dpi=F.DPI)
+        assert (tmp_path / f"{name}.png").read_bytes() == (out / f"{name}.png").read_bytes(), name
+
+
+def test_write_fault_on_a_figure_exit_1_and_no_child_left(cli, one_line_error, tmp_path, monkeypatch):
+    """A full disk while the parent writes a figure drawn by a job: one line, exit 1, nothing left, no child."""
+    import errno
+    import multiprocessing as mp
+
+    from auvcli.output import OutputDir
+
+    real = OutputDir.write_bytes
+
+    def full(self, rel, data):
+        if str(rel) == "fig5.png":
+            raise OSError(errno.ENOSPC, "No space left on device", str(self.tmp / rel))
+        return real(self, rel, data)
+
+    monkeypatch.setattr(OutputDir, "write_bytes", full)
+    one_line_error(cli("reproduce-paper", "--out", str(tmp_path / "rp")), 1, "No space left on device", "fig5.png")
+    assert list(tmp_path.iterdir()) == [], "nothing half-written"
+    assert mp.active_children() == [], "a figure job outlived the command"
+
+
+def test_failure_in_the_study_stops_the_early_figure_job(cli, one_line_error, tmp_path, monkeypatch):
+    """An error after the first figure job was forked (here: infeasible design) ends it; exit 3, one line."""
+    import multiprocessing as mp
+
+    import auvcli.paper.study as study
+    from auvcli.errors import InfeasibleError
+
+    def boom(*a, **k):
+        raise InfeasibleError("pole placement at 0.75 m/s impossible: test")
+
+    monkeypatch.setattr(study, "run_paper_study", boom)
+    one_line_error(cli("reproduce-paper", "--out", str(tmp_path / "rp")), 3, "pole placement")
+    assert list(tmp_path.iterdir()) == []
+    assert mp.active_children() == [], "the figure job outlived the command"

@@ -67,3 +67,15 @@ def test_parse_formats():
         parse_formats("png,jpg")
     with pytest.raises(ValueError, match="no figure format"):
         parse_formats("")
+
+
+def test_figure_bytes_are_the_saved_files(tmp_path):
+    """Regression: figure_bytes gives exactly the bytes save_figure writes, in every format (the forked
+    figure jobs of reproduce-paper return these bytes and the parent writes them)."""
+    from auvcli.report.save import FORMATS, figure_bytes
+
+    save_figure(_fig(), tmp_path, "f", formats=FORMATS, dpi=70)
+    for f in FORMATS:
+        assert figure_bytes(_fig(), f, dpi=70) == (tmp_path / f"f.{f}").read_bytes(), f
+    with pytest.raises(ValueError, match="not allowed"):
+        figure_bytes(_fig(), "jpg")
