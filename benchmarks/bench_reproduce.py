@@ -52,7 +52,7 @@ def main() -> None:
             cpus.append(cpu)
             print(f"run {i + 1}: wall {wall:.2f} s, cpu {cpu:.2f} s, exit {rc}")
     print(f"reproduce-paper wall time: best {min(walls):.2f} s, median {statistics.median(walls):.2f} s "
-          f"(target 5 s); CPU (parent + figure child) median {statistics.median(cpus):.2f} s")
+          f"(target 5 s); CPU (parent + figure jobs) median {statistics.median(cpus):.2f} s")
 
 
 if __name__ == "__main__":

@@ -257,7 +257,7 @@ def test_ctrl_c_in_figure_phase_one_line_from_parent(tmp_path):
     try:
         while p.poll() is None and not list(tmp_path.glob(".rp.tmp-*/provenance.json")):
             time.sleep(0.02)  # polling for a state, not a timed assertion
-        time.sleep(0.3)  # the figure child has been forked right after provenance.json
+        time.sleep(0.3)  # the figure jobs (forked before the study) are drawing by then
         if p.poll() is None:
             os.killpg(p.pid, signal.SIGINT)
         out, err = p.communicate(timeout=600)
