@@ -805,16 +805,21 @@ if HAVE_NUMBA:  # pragma: no branch
                 if has_dist:
                     dforce(t + h2, di, has_sin, fb)
                     dforce(t + h, di, has_sin, fc)
-                deriv(S, 0, U3, 0, C, j, XS, nst, Minv, MA, hydro, hstat, ctrl, has_cur, pcur, i, has_dist, fa, 2)
-                for q in range(12):
-                    xs[q] = k1[q] * h2 + x[q]
-                deriv(S, 1, U3, 1, C, j, XS, nst, Minv, MA, hydro, hstat, ctrl, has_cur, pcur, i, has_dist, fb, 3)
-                for q in range(12):
-                    xs[q] = k2[q] * h2 + x[q]
-                deriv(S, 1, U3, 1, C, j, XS, nst, Minv, MA, hydro, hstat, ctrl, has_cur, pcur, i, has_dist, fb, 4)
-                for q in range(12):
-                    xs[q] = k3[q] * h + x[q]
-                deriv(S, 1, U3, 2, C, j, XS, nst, Minv, MA, hydro, hstat, ctrl, has_cur, pcur, i, has_dist, fc, 5)
+                # one call site for the four stages: numba compiles deriv (and the derivative) once,
+                # not once per distinct constant argument
+                for sg in range(4):
+                    if sg == 0:
+                        ix, iu, ff = 0, 0, fa
+                    elif sg == 3:
+                        ix, iu, ff = 1, 2, fc
+                    else:
+                        ix, iu, ff = 1, 1, fb
+                    deriv(S, ix, U3, iu, C, j, XS, nst, Minv, MA, hydro, hstat, ctrl, has_cur, pcur, i, has_dist, ff,
+                          sg + 2)
+                    if sg < 3:
+                        hh = h if sg == 2 else h2
+                        for q in range(12):
+                            xs[q] = S[sg + 2, q] * hh + x[q]
                 hs = h / 6.0
                 ok = True
                 for q in range(12):
