@@ -194,7 +194,7 @@ def run_schedule(config: Config, sweep: SweepResult, params: VehicleParams, mode
 
 
 def fly_schedule(man, sim, sweep: SweepResult, params: VehicleParams, model: Model,
-                 backend: str = "numpy") -> ScheduleResult:
+                 backend: str = "auto") -> ScheduleResult:
     """Fly the scheduled law and the fixed design (specs in, result out; see :func:`run_schedule`).
 
     Parameters
@@ -206,8 +206,11 @@ def fly_schedule(man, sim, sweep: SweepResult, params: VehicleParams, model: Mod
     sweep : SweepResult
     params : VehicleParams
     model : Model
-    backend : {"numpy", "numba", "auto"}
-        Plant derivative (default NumPy, the reference the pinned numbers come from).
+    backend : {"auto", "numba", "numpy"}
+        Plant derivative. ``auto`` (default): the numba kernel when installed, and then
+        :func:`auvcli.simulate.loop.run` flies the compiled loop (every block of
+        :func:`schedule_loop` has a compiled form); it equals the NumPy loop to 1e-12
+        (tests/unit/test_compiled_loop.py, tests/unit/test_sweep_schedule.py).
     """
     ok = schedulable(sweep)
     if ok.sum() < 2:
@@ -266,7 +269,7 @@ def _yaw_trim(state: np.ndarray) -> np.ndarray:
 
 def schedule_loop(man, sim, gains: ScheduledGains, eta: np.ndarray, x0: np.ndarray, u_trim: np.ndarray,
                   n_start: float, n_end: float, params: VehicleParams, model: Model,
-                  backend: str = "numpy") -> ClosedLoop:
+                  backend: str = "auto") -> ClosedLoop:
     """The blocks of the schedule demonstration (R runs, one row of ``gains`` each).
 
     Course steps of ``man`` -> scheduled sliding-mode yaw channel (tanh) on the rudder, the
@@ -290,8 +293,8 @@ def schedule_loop(man, sim, gains: ScheduledGains, eta: np.ndarray, x0: np.ndarr
         Propeller speeds the ramp runs between, rad/s.
     params : VehicleParams
     model : Model
-    backend : str
-        Plant derivative.
+    backend : {"auto", "numba", "numpy"}
+        Plant derivative (``auto``: numba when installed, which lets the compiled loop fly it).
     """
     R = len(gains)
     prof = CourseProfile(tuple(man.course_times), tuple(man.course))
