@@ -6,13 +6,13 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-import matplotlib.pyplot as plt
 import pandas as pd
 
 from auvcli.config.scenario import Config
 from auvcli.output import OutputDir, json_safe
 from auvcli.provenance import deterministic_provenance
 from auvcli.report import sweep_figures, sweep_html
+from auvcli.report.figures import close
 from auvcli.report.layout import folder_files
 from auvcli.report.save import save_figure
 from auvcli.sweep.run import SweepResult
@@ -81,7 +81,7 @@ def write_report(od: OutputDir, config: Config, result: SweepResult, sched: Sche
 
     def save(stem: str, fig) -> str:
         names = save_figure(fig, od, stem, formats=formats, dpi=dpi)
-        plt.close(fig)
+        close(fig)
         shown = next((n for n in names if n.endswith((".png", ".svg"))), names[0])
         alternates[shown] = [n for n in names if n != shown]
         return shown
