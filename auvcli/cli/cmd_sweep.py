@@ -55,7 +55,7 @@ def sweep_cmd(
     from auvcli.errors import UsageError
     from auvcli.output import OutputDir, json_safe
     from auvcli.speedgrid import format_speed, parse_speed_grid
-    from auvcli.sweep.outputs import write_report, write_tables
+    from auvcli.sweep.outputs import start_figures, write_report, write_tables
     from auvcli.sweep.run import STAGES, run_sweep
     from auvcli.sweep.schedule import schedule_skip_reason
     from auvcli.sweep.validate import check_sweep
@@ -99,10 +99,15 @@ def sweep_cmd(
         result = run_sweep(params, grid, design, cfg.section("simulation"), sec, model=model, on_stage=stage_done,
                            chunk_size=chunk_size, workers=workers, scheduler=scheduler, timeout_s=timeout_s,
                            dive=lambda u: dive_design_spec(cfg, u))
-        sched = write_tables(od, cfg, result)
-        stage_done("schedule")
-        write_report(od, cfg, result, sched, formats=fmts, self_contained=self_contained,
-                     **({} if dpi_v is None else {"dpi": dpi_v}))
+        dpi_kw = {} if dpi_v is None else {"dpi": dpi_v}
+        job = start_figures(od, result, formats=fmts, **dpi_kw)  # drawn while the schedule flies
+        try:
+            sched = write_tables(od, cfg, result, params=params, model=model)
+            stage_done("schedule")
+            write_report(od, cfg, result, sched, formats=fmts, self_contained=self_contained, job=job, **dpi_kw)
+        except BaseException:
+            job.cancel()
+            raise
         stage_done("report")
     df = result.to_pandas()
     skip = schedule_skip_reason(result) if sched is None else ""

@@ -12,12 +12,14 @@ from auvcli.config.scenario import Config
 from auvcli.output import OutputDir, json_safe
 from auvcli.provenance import deterministic_provenance
 from auvcli.report import sweep_figures, sweep_html
+from auvcli.report.figure_job import FigureJob
 from auvcli.report.figures import close
 from auvcli.report.layout import folder_files
-from auvcli.report.save import save_figure
+from auvcli.report.save import parse_formats, save_figure
 from auvcli.sweep.run import SweepResult
 from auvcli.sweep.schedule import ScheduleResult, run_schedule, schedule_skip_reason
-from auvcli.vehicle.dynamics import compile_model
+from auvcli.vehicle.dynamics import Model, compile_model
+from auvcli.vehicle.params import VehicleParams
 
 FIGURES = (("gains.png", "gains_figure", "K, S, switching gain and eta against speed"),
            ("poles.png", "poles_figure", "Open-loop yaw poles, numeric and analytic models"),
@@ -25,9 +27,23 @@ FIGURES = (("gains.png", "gains_figure", "K, S, switching gain and eta against s
            ("metrics.png", "metrics_figure", "Closed-loop metrics of the manoeuvre"))
 
 
-def write_tables(od: OutputDir, config: Config, result: SweepResult) -> ScheduleResult | None:
+def write_tables(od: OutputDir, config: Config, result: SweepResult, *, params: VehicleParams | None = None,
+                 model: Model | None = None) -> ScheduleResult | None:
     """sweep.csv (one row per speed), sweep.json, provenance.json, and the gain-scheduling
     run (schedule.json, schedule_trace.csv).
+
+    Parameters
+    ----------
+    od : OutputDir
+        The open output folder.
+    config : Config
+        The loaded config.
+    result : SweepResult
+        The sweep.
+    params : VehicleParams, optional
+        The config's vehicle (loaded here when not given).
+    model : Model, optional
+        Compiled model of ``params`` (compiled here when not given).
 
     Returns
     -------
@@ -42,8 +58,8 @@ def write_tables(od: OutputDir, config: Config, result: SweepResult) -> Schedule
     if skip:
         od.write_json("schedule.json", {"skipped": skip})
         return None
-    params = config.vehicle.load()
-    sched = run_schedule(config, result, params, compile_model(params))
+    params = params if params is not None else config.vehicle.load()
+    sched = run_schedule(config, result, params, model if model is not None else compile_model(params))
     od.write_json("schedule.json", json_safe(sched.summary()))
     t, course, runs = sched.figure_data()
     tr = {"t_s": t, "course_deg": course}
@@ -55,8 +71,52 @@ def write_tables(od: OutputDir, config: Config, result: SweepResult) -> Schedule
     return sched
 
 
+#: Stems of :data:`FIGURES` drawn in a forked child (:func:`start_figures`) while the parent flies
+#: the gain schedule and draws the rest. The split balances two cores (gains + poles + model vs
+#: schedule run + metrics + schedule figure, about 3.5 s of CPU each; benchmarks/bench_e2e.py).
+CHILD_FIGURES: tuple[str, ...] = ("gains", "poles", "model")
+
+
+def _stem(fn: str) -> str:
+    return fn.rsplit(".", 1)[0]
+
+
+def _draw(od: OutputDir, df: pd.DataFrame, stems: Sequence[str], formats: Sequence[str], dpi: float) -> None:
+    """Draw and save the :data:`FIGURES` of ``stems`` (in that table's order)."""
+    for fn, maker, _ in FIGURES:
+        if _stem(fn) in stems:
+            fig = getattr(sweep_figures, maker)(df)
+            save_figure(fig, od, _stem(fn), formats=formats, dpi=dpi)
+            close(fig)
+
+
+def start_figures(od: OutputDir, result: SweepResult, *, formats: Sequence[str] = ("png",), dpi: float = 100,
+                  parallel: bool = True) -> FigureJob:
+    """Start drawing the :data:`CHILD_FIGURES` of the sweep (a forked child; same files as serially).
+
+    Pass the job to :func:`write_report`, which waits for it; on any failure before that, call
+    its ``cancel()`` before the output folder is abandoned.
+
+    Parameters
+    ----------
+    od : OutputDir
+        The open output folder.
+    result : SweepResult
+        The sweep.
+    formats : sequence of str
+        Figure formats.
+    dpi : float
+        Resolution of the raster figures, dots per inch.
+    parallel : bool
+        Fork a child; ``False``: the figures are drawn serially when :func:`write_report` waits.
+    """
+    df = result.to_pandas()
+    return FigureJob(lambda: _draw(od, df, CHILD_FIGURES, formats, dpi), fork=parallel)
+
+
 def write_report(od: OutputDir, config: Config, result: SweepResult, sched: ScheduleResult | None, *,
-                 formats: Sequence[str] = ("png",), dpi: float = 100, self_contained: bool = False) -> None:
+                 formats: Sequence[str] = ("png",), dpi: float = 100, self_contained: bool = False,
+                 job: FigureJob | None = None) -> None:
     """The figures and index.html (``sched=None``: the page says why there is no gain schedule).
 
     Parameters
@@ -75,23 +135,31 @@ def write_report(od: OutputDir, config: Config, result: SweepResult, sched: Sche
         Resolution of the raster figures, dots per inch.
     self_contained : bool
         Inline the images in index.html as data URIs.
+    job : FigureJob, optional
+        The :func:`start_figures` job drawing :data:`CHILD_FIGURES` (same ``formats`` and ``dpi``);
+        without one, every figure is drawn here.
     """
     df = result.to_pandas()
+    fmts = parse_formats(formats)
     figs, alternates = [], {}
 
-    def save(stem: str, fig) -> str:
-        names = save_figure(fig, od, stem, formats=formats, dpi=dpi)
-        close(fig)
-        shown = next((n for n in names if n.endswith((".png", ".svg"))), names[0])
-        alternates[shown] = [n for n in names if n != shown]
-        return shown
+    def shown(stem: str) -> str:
+        names = [f"{stem}.{f}" for f in fmts]  # the files save_figure writes, in order
+        first = next((n for n in names if n.endswith((".png", ".svg"))), names[0])
+        alternates[first] = [n for n in names if n != first]
+        return first
 
-    for fn, maker, caption in FIGURES:
-        figs.append((save(fn.rsplit(".", 1)[0], getattr(sweep_figures, maker)(df)), caption))
+    _draw(od, df, [_stem(fn) for fn, _, _ in FIGURES if job is None or _stem(fn) not in CHILD_FIGURES], fmts, dpi)
+    figs = [(shown(_stem(fn)), caption) for fn, _, caption in FIGURES]
     sfig = None
     if sched is not None:
         fin_limit = config.vehicle.load().fin_limit
-        sfig = save("schedule", sweep_figures.schedule_figure(*sched.figure_data(), fin_limit=fin_limit))
+        fig = sweep_figures.schedule_figure(*sched.figure_data(), fin_limit=fin_limit)
+        save_figure(fig, od, "schedule", formats=fmts, dpi=dpi)
+        close(fig)
+        sfig = shown("schedule")
+    if job is not None:
+        job.wait()  # the child's figures must be complete before the page lists (or inlines) them
     prov = json_safe(deterministic_provenance(config, extra={"speeds_mps": result.speed.tolist()}))
     page = sweep_html.render(df, result.summary(), figs, prov,
                              None if sched is None else json_safe(sched.summary()), sfig,
