@@ -27,7 +27,7 @@ CHILD_OSERROR = 100
 _HELD = tuple(getattr(signal, n) for n in ("SIGINT", "SIGTERM") if hasattr(signal, n))
 
 
-def block_signals():
+def block_signals() -> set | None:
     """Block SIGINT and SIGTERM (POSIX); return the previous mask, or None where not possible."""
     try:
         return signal.pthread_sigmask(signal.SIG_BLOCK, _HELD)
