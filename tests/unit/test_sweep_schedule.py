@@ -152,7 +152,10 @@ def test_scheduled_law_settles_faster_on_the_speed_change(params, model):
     [sweep.schedule] manoeuvre (propeller ramp 0.75 -> 1.5 m/s trims, course +20 then -20 deg)
     the gain-scheduled law settles in 94.8 s after the last step, the fixed 0.75 m/s design in
     127.8 s (tolerance 1 s each, i.e. 10 samples at dt 0.1 s), and uses less rudder (total variation
-    0.431 vs 0.822 rad, tol 0.01). Both end near the 1.5 m/s trim (tol 0.01 m/s) on the course."""
+    0.431 vs 0.822 rad, tol 0.01). Both end near the 1.5 m/s trim (tol 0.01 m/s) on the course.
+    Pinned on the NumPy loop; flown now on the compiled loop (fly_schedule's default), which equals
+    it within 1e-12 (test_schedule_flies_the_same_on_the_compiled_and_the_numpy_loop): the pins hold
+    unchanged."""
     from auvcli.config.scenario import load_config
     from auvcli.resources import configs_dir
     from auvcli.speedgrid import parse_speed_grid
@@ -174,3 +177,50 @@ def test_scheduled_law_settles_faster_on_the_speed_change(params, model):
         assert abs(r["heading_error_final_deg"]) <= 0.5, f"{r['label']}: final error {r['heading_error_final_deg']}"
     assert sched["settling_time_s"] < fixed["settling_time_s"], (
         f"scheduled {sched['settling_time_s']:.1f} s should settle before fixed {fixed['settling_time_s']:.1f} s")
+
+
+def test_schedule_flies_the_same_on_the_compiled_and_the_numpy_loop(params, model, monkeypatch):
+    """analytic: the sweep's schedule demonstration (fly_schedule, default backend "auto") flies the
+    compiled loop, which repeats the NumPy loop's operations (tests/unit/test_compiled_loop.py),
+    so the NumPy reference (backend "numpy": NumPy loop, NumPy derivative) gives the same traces
+    and metrics up to rounding: tolerance 1e-12 of each trace's peak and 1e-12 relative on the
+    metrics (measured ~1e-14 over the shipped 300 s manoeuvre; here a 60 s version of it, with
+    the ramp and both course steps, over a 6-speed sweep)."""
+    from auvcli.config.scenario import load_config
+    from auvcli.resources import configs_dir
+    from auvcli.simulate import loop as engine_loop
+    from auvcli.sweep import schedule as S
+    from auvcli.sweep.run import run_sweep
+    from auvcli.vehicle.plant import numba_available
+
+    if not numba_available():
+        pytest.skip("numba not installed: both backends are the NumPy loop")
+    cfg = load_config(configs_dir() / "sweep.toml")
+    sim = cfg.section("simulation")
+    short = dataclasses.replace(sim, duration=5.0, dt=0.1)  # the schedule uses the sweep's trims and laws only
+    sweep = run_sweep(params, np.array([0.5, 0.75, 1.0, 1.25, 1.5, 1.75]), cfg.section("design").spec(), short,
+                      cfg.section("sweep"), model=model)
+    man = dataclasses.replace(cfg.section("sweep").schedule, duration=60.0, ramp_start=10.0, ramp_duration=20.0,
+                              course_times=(0.0, 30.0))
+    backends = []
+
+    def spy(*a, **k):
+        res = engine_loop.run(*a, **k)
+        backends.append(res.backend)
+        return res
+
+    monkeypatch.setattr(S, "run", spy)
+    fast = S.fly_schedule(man, sim, sweep, params, model)
+    ref = S.fly_schedule(man, sim, sweep, params, model, backend="numpy")
+    assert backends == ["numba-compiled-loop", "numpy"], backends
+    for k in ("state", "rudder", "gain", "propeller"):
+        a, b = getattr(ref.run, k), getattr(fast.run, k)
+        scale = np.maximum(np.abs(a).max(axis=0), 1e-300)
+        err = (np.abs(a - b).max(axis=0) / scale).max()
+        assert err <= 1e-12, f"{k}: compiled vs NumPy loop differ by {err:.2e} of the peak"
+    assert np.ptp(ref.run.gain[:, 0]) > 0 and np.ptp(ref.run.propeller[:, 0]) > 0, "the ramp and the schedule act"
+    for k, a in ref.run.metrics.items():
+        a, b = np.asarray(a, float), np.asarray(fast.run.metrics[k], float)
+        assert np.array_equal(np.isnan(a), np.isnan(b)), f"{k}: {a} vs {b}"
+        ok = ~np.isnan(a)
+        assert np.allclose(b[ok], a[ok], rtol=1e-12, atol=0), f"{k}: compiled {b} vs NumPy {a}"
