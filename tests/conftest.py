@@ -132,3 +132,31 @@ def assert_one_line_error(res: CliResult, code: int, *needles: str) -> None:
     assert "Traceback" not in res.stderr, res.stderr
     for n in needles:
         assert n.lower() in res.stderr.lower(), f"stderr should name {n!r}: {res.stderr!r}"
+
+
+def unrendered_save_figure(fig, target, stem, formats=("png",), dpi=150) -> list[str]:
+    """:func:`auvcli.report.save.save_figure` without matplotlib's layout and rasterisation: the
+    same file names (a placeholder in each), for CLI tests whose claim is not about figure pixels
+    (drawing the five sweep figures is most of a sweep's time; the figures are tested in
+    tests/unit/test_report_figures.py and one real sweep run of tests/integration/test_sweep_cli.py)."""
+    from auvcli.report.save import parse_formats
+
+    names = []
+    for f in parse_formats(formats):
+        rel = f"{stem}.{f}"
+        path = Path(target.file(rel)) if hasattr(target, "file") else Path(target) / rel
+        path.write_bytes(b"placeholder: figure rendering skipped by the test\n")
+        names.append(rel)
+    return names
+
+
+@pytest.fixture
+def unrendered_figures(monkeypatch):
+    """The sweep writes placeholder figure files (see :func:`unrendered_save_figure`)."""
+    monkeypatch.setattr("auvcli.sweep.outputs.save_figure", unrendered_save_figure)
+
+
+@pytest.fixture(scope="session")
+def unrendered_save():
+    """:func:`unrendered_save_figure`, for fixtures of any scope."""
+    return unrendered_save_figure

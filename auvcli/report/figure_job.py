@@ -6,7 +6,9 @@ paper study (which loads scipy.signal): POSIX ``fork`` (the child shares the par
 data, nothing is pickled), Ctrl-C / SIGTERM held across the fork so the child cannot get one
 before it ignores them, the child quiet on Ctrl-C / SIGTERM / write faults and the parent
 reporting once (:meth:`FigureJob.wait`: ``OSError`` with the child's errno after a write fault,
-``KeyboardInterrupt`` after an interrupt, ``RuntimeError`` for any other failure), and
+``KeyboardInterrupt`` after an interrupt, ``RuntimeError`` for any other failure; unlike the
+paper's child, an interrupt exits with its own status :data:`CHILD_INTERRUPTED`, since 130 is
+also the status of a read-only-file-system fault, ``CHILD_OSERROR + EROFS``), and
 :meth:`FigureJob.cancel` to stop it when the parent fails. Where ``fork`` is unavailable the
 drawing runs serially in :meth:`FigureJob.wait`.
 
@@ -23,6 +25,9 @@ from collections.abc import Callable
 
 #: The child exits with this + errno after a write fault (full disk ...), quietly.
 CHILD_OSERROR = 100
+#: The child exits with this after a KeyboardInterrupt, quietly (below :data:`CHILD_OSERROR`, so
+#: that no errno reads as an interrupt: 130 would be CHILD_OSERROR + EROFS).
+CHILD_INTERRUPTED = 99
 
 _HELD = tuple(getattr(signal, n) for n in ("SIGINT", "SIGTERM") if hasattr(signal, n))
 
@@ -60,7 +65,7 @@ def _child(draw: Callable[[], None]) -> None:
     try:
         draw()
     except KeyboardInterrupt:
-        os._exit(130)
+        os._exit(CHILD_INTERRUPTED)
     except OSError as exc:
         os._exit(CHILD_OSERROR + (exc.errno if exc.errno and 0 < exc.errno < 150 else 5))
 
@@ -96,11 +101,11 @@ class FigureJob:
             return
         self.proc.join()
         code = self.proc.exitcode
+        if code in (-signal.SIGINT, CHILD_INTERRUPTED):
+            raise KeyboardInterrupt
         if code is not None and CHILD_OSERROR < code < 256:  # a write fault in the child: the parent reports it
             err = code - CHILD_OSERROR
             raise OSError(err, os.strerror(err))
-        if code in (-signal.SIGINT, 130):
-            raise KeyboardInterrupt
         if code != 0:
             raise RuntimeError(f"rendering the figures failed (child exit status {code})")
 

@@ -115,7 +115,7 @@ def test_speeds_printed_at_their_precision():
     assert [format_speed(v) for v in parse_speed_grid("0.5:0.8")] == ["0.50", "0.60", "0.70", "0.80"]
 
 
-def test_sweep_table_prints_distinct_speeds(cli, tmp_path):
+def test_sweep_table_prints_distinct_speeds(cli, tmp_path, unrendered_figures):
     res = cli("sweep", "--speeds", "1.885,1.89", "--out", str(tmp_path / "sw"))
     assert res.code == 0, res.stderr
     rows = [line.split()[0] for line in res.stdout.splitlines() if line.strip().startswith("1.8")]

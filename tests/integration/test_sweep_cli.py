@@ -31,13 +31,18 @@ def fast_config(tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def two_runs(tmp_path_factory, fast_config, cli_runner):
-    """The same sweep run twice (in-process) into two folders: (results, folders)."""
+def two_runs(tmp_path_factory, fast_config, cli_runner, unrendered_save):
+    """The same sweep run twice (in-process) into two folders: (results, folders). The first run
+    draws the figures; the second writes placeholders for them (its CSV and JSON files are what
+    the byte-identity test compares)."""
     run_cli = cli_runner
     root = tmp_path_factory.mktemp("two")
     outs = [root / "a", root / "b"]
-    results = [run_cli("sweep", "--config", str(fast_config), "--speeds", "0.75,1.5,1.9", "--out", str(o), "--json")
-               for o in outs]
+    args = ("sweep", "--config", str(fast_config), "--speeds", "0.75,1.5,1.9", "--json", "--out")
+    results = [run_cli(*args, str(outs[0]))]
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr("auvcli.sweep.outputs.save_figure", unrendered_save)
+        results.append(run_cli(*args, str(outs[1])))
     return results, outs
 
 
@@ -240,7 +245,7 @@ def test_speeds_outside_trim_range_exit_2(cli, one_line_error, tmp_path, no_work
     assert not out.exists()
 
 
-def test_one_speed_skips_the_schedule_with_a_note(cli, tmp_path, fast_config):
+def test_one_speed_skips_the_schedule_with_a_note(cli, tmp_path, fast_config, unrendered_figures):
     """A one-speed sweep writes its outputs and says why there is no gain schedule (no exit 2)."""
     out = tmp_path / "one"
     res = cli("sweep", "--speeds", "0.75", "--out", str(out), "--json", "--config", str(fast_config))
@@ -252,7 +257,7 @@ def test_one_speed_skips_the_schedule_with_a_note(cli, tmp_path, fast_config):
     assert "gain scheduling skipped" in (out / "index.html").read_text()
 
 
-def test_all_infeasible_grid_skips_the_schedule(cli, tmp_path, fast_config):
+def test_all_infeasible_grid_skips_the_schedule(cli, tmp_path, fast_config, unrendered_figures):
     """analytic: 1.9 and 2.0 m/s are beyond the 1500 rpm propeller limit: both flagged, no schedule."""
     out = tmp_path / "hi"
     res = cli("sweep", "--speeds", "1.9:2.0", "--out", str(out), "--config", str(fast_config))

@@ -204,7 +204,7 @@ def test_bad_executor_values_exit_2(cli, one_line_error, tmp_path, cmd, opts, ne
     assert not (tmp_path / "o").exists()
 
 
-def test_sweep_cli_same_files_for_any_chunk_size(cli, tmp_path):
+def test_sweep_cli_same_files_for_any_chunk_size(cli, tmp_path, unrendered_figures):
     # analytic: the chunks of speeds are flown independently and reduced in speed order ->
     # sweep.csv, sweep.json, schedule.json byte-identical to the one-batch run.
     cfgp = tmp_path / "sweep.toml"
