@@ -153,7 +153,10 @@ def unrendered_save_figure(fig, target, stem, formats=("png",), dpi=150) -> list
 @pytest.fixture
 def unrendered_figures(monkeypatch):
     """The sweep writes placeholder figure files (see :func:`unrendered_save_figure`)."""
-    monkeypatch.setattr("auvcli.sweep.outputs.save_figure", unrendered_save_figure)
+    import importlib
+
+    # by module (the dotted string would resolve ``auvcli.sweep`` to the API function of that name)
+    monkeypatch.setattr(importlib.import_module("auvcli.sweep.outputs"), "save_figure", unrendered_save_figure)
 
 
 @pytest.fixture(scope="session")
