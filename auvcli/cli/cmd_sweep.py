@@ -80,8 +80,8 @@ def sweep_cmd(
     model = compile_model(params)
     design = design_spec(cfg)
     cfile = None if cfg.path is None else str(cfg.path)
-    check_sweep(design, sec.schedule, grid, params, model, name=name, file=file,
-                config_file=cfile)  # before any work or output folder
+    sched_trim = check_sweep(design, sec.schedule, grid, params, model, name=name, file=file,
+                             config_file=cfile)  # before any work or output folder
     steps = (*STAGES, "schedule", "report")
     console = Console(stderr=True)
     # Only on a terminal: a redirected stderr gets no bar (and no stray newline before an
@@ -102,7 +102,7 @@ def sweep_cmd(
         dpi_kw = {} if dpi_v is None else {"dpi": dpi_v}
         job = start_figures(od, result, formats=fmts, **dpi_kw)  # drawn while the schedule flies
         try:
-            sched = write_tables(od, cfg, result, params=params, model=model)
+            sched = write_tables(od, cfg, result, params=params, model=model, schedule_trim=sched_trim)
             stage_done("schedule")
             write_report(od, cfg, result, sched, formats=fmts, self_contained=self_contained, job=job, **dpi_kw)
         except BaseException:

@@ -18,6 +18,7 @@ from auvcli.report.layout import folder_files
 from auvcli.report.save import parse_formats, save_figure
 from auvcli.sweep.run import SweepResult
 from auvcli.sweep.schedule import ScheduleResult, run_schedule, schedule_skip_reason
+from auvcli.trim import TrimPoint
 from auvcli.vehicle.dynamics import Model, compile_model
 from auvcli.vehicle.params import VehicleParams
 
@@ -28,7 +29,7 @@ FIGURES = (("gains.png", "gains_figure", "K, S, switching gain and eta against s
 
 
 def write_tables(od: OutputDir, config: Config, result: SweepResult, *, params: VehicleParams | None = None,
-                 model: Model | None = None) -> ScheduleResult | None:
+                 model: Model | None = None, schedule_trim: TrimPoint | None = None) -> ScheduleResult | None:
     """sweep.csv (one row per speed), sweep.json, provenance.json, and the gain-scheduling
     run (schedule.json, schedule_trace.csv).
 
@@ -44,6 +45,9 @@ def write_tables(od: OutputDir, config: Config, result: SweepResult, *, params: 
         The config's vehicle (loaded here when not given).
     model : Model, optional
         Compiled model of ``params`` (compiled here when not given).
+    schedule_trim : TrimPoint, optional
+        The trim of the ``[sweep.schedule]`` speeds from :func:`auvcli.sweep.validate.check_sweep`
+        (solved again when not given).
 
     Returns
     -------
@@ -59,7 +63,8 @@ def write_tables(od: OutputDir, config: Config, result: SweepResult, *, params: 
         od.write_json("schedule.json", {"skipped": skip})
         return None
     params = params if params is not None else config.vehicle.load()
-    sched = run_schedule(config, result, params, model if model is not None else compile_model(params))
+    sched = run_schedule(config, result, params, model if model is not None else compile_model(params),
+                         schedule_trim=schedule_trim)
     od.write_json("schedule.json", json_safe(sched.summary()))
     t, course, runs = sched.figure_data()
     tr = {"t_s": t, "course_deg": course}

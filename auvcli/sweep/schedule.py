@@ -39,7 +39,7 @@ from auvcli.simulate.loop import ClosedLoop, run
 from auvcli.simulate.metrics import METRIC_KEYS
 from auvcli.simulate.scenario import CourseProfile, course_batch, disturbance_batch, yaw_block_inverse
 from auvcli.sweep.run import SweepResult, _design_all
-from auvcli.trim import RPM_PER_RAD_S, trim
+from auvcli.trim import RPM_PER_RAD_S, TrimPoint, trim
 from auvcli.vehicle.dynamics import STATE_NAMES, Model
 from auvcli.vehicle.params import VehicleParams
 
@@ -168,7 +168,8 @@ def schedule_skip_reason(sweep: SweepResult) -> str:
             f"a design and a closed loop that did not diverge; this sweep has {n}; widen --speeds")
 
 
-def run_schedule(config: Config, sweep: SweepResult, params: VehicleParams, model: Model) -> ScheduleResult:
+def run_schedule(config: Config, sweep: SweepResult, params: VehicleParams, model: Model, *,
+                 schedule_trim: TrimPoint | None = None) -> ScheduleResult:
     """Fly the scheduled law and the fixed design on the ``[sweep.schedule]`` manoeuvre, with the
     ``[simulation]`` section's rudder saturation, lag, disturbance, current and settling band.
 
@@ -181,6 +182,9 @@ def run_schedule(config: Config, sweep: SweepResult, params: VehicleParams, mode
     params : VehicleParams
     model : Model
         Compiled model of ``params``.
+    schedule_trim : TrimPoint, optional
+        The trim of the start, end and fixed-design speeds as
+        :func:`auvcli.sweep.validate.check_schedule` returned it (solved here when not given).
 
     Raises
     ------
@@ -190,11 +194,12 @@ def run_schedule(config: Config, sweep: SweepResult, params: VehicleParams, mode
         If the start or end speed has no trim within the actuator limits (the
         ``[sweep.schedule]`` reader rejects such speeds at load time).
     """
-    return fly_schedule(config.section("sweep").schedule, config.section("simulation"), sweep, params, model)
+    return fly_schedule(config.section("sweep").schedule, config.section("simulation"), sweep, params, model,
+                        schedule_trim=schedule_trim)
 
 
 def fly_schedule(man, sim, sweep: SweepResult, params: VehicleParams, model: Model,
-                 backend: str = "auto") -> ScheduleResult:
+                 backend: str = "auto", *, schedule_trim: TrimPoint | None = None) -> ScheduleResult:
     """Fly the scheduled law and the fixed design (specs in, result out; see :func:`run_schedule`).
 
     Parameters
@@ -211,6 +216,10 @@ def fly_schedule(man, sim, sweep: SweepResult, params: VehicleParams, model: Mod
         :func:`auvcli.simulate.loop.run` flies the compiled loop (every block of
         :func:`schedule_loop` has a compiled form); it equals the NumPy loop to 1e-12
         (tests/unit/test_compiled_loop.py, tests/unit/test_sweep_schedule.py).
+    schedule_trim : TrimPoint, optional
+        The trim of ``[start, end, fixed_design]`` speeds of ``man`` in one batch (the result of
+        :func:`auvcli.sweep.validate.check_schedule`); used when its speeds are those and all are
+        feasible, else the trim is solved here (the same batch gives the same bits).
     """
     ok = schedulable(sweep)
     if ok.sum() < 2:
@@ -222,7 +231,10 @@ def fly_schedule(man, sim, sweep: SweepResult, params: VehicleParams, model: Mod
                               switching_gain=sweep.law.switching_gain[idx])
     sched = ScheduledGains.scheduled(law, sweep.trim.inputs[idx, 0], _yaw_trim(sweep.trim.state[idx]))
     # trims of the start, end and fixed-design speeds (one batch), and the fixed law
-    tp = trim(params, [man.start_speed, man.end_speed, man.fixed_design_speed], model=model)
+    speeds = np.array([man.start_speed, man.end_speed, man.fixed_design_speed], float)
+    tp = schedule_trim
+    if tp is None or not (np.array_equal(tp.speed, speeds) and bool(np.all(tp.feasible))):
+        tp = trim(params, speeds, model=model)
     numeric_model = sweep.inputs.model.name == "numeric"
     lm = numeric(params, tp, model=model).yaw() if numeric_model else analytic_yaw(params, tp.speed)
     fixed_law, _ = _design_all(lm, sweep.inputs)

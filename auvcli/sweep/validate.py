@@ -20,7 +20,7 @@ import numpy as np
 from auvcli.control.spec import DesignSpec
 from auvcli.errors import ConfigError
 from auvcli.speedgrid import check_speed_range
-from auvcli.trim import MAX_SPEED, MIN_SPEED, trim
+from auvcli.trim import MAX_SPEED, MIN_SPEED, TrimPoint, trim
 from auvcli.vehicle.dynamics import Model, compile_model
 from auvcli.vehicle.params import VehicleParams
 
@@ -59,8 +59,12 @@ def check_grid(design: DesignSpec, speeds: np.ndarray, *, name: str = "--speeds"
 
 
 def check_schedule(schedule, params: VehicleParams, model: Model | None = None, *,
-                   config_file: str | None = None) -> None:
+                   config_file: str | None = None) -> TrimPoint:
     """The ``[sweep.schedule]`` speeds have a trim within the vehicle's actuator limits.
+
+    Returns the trim of the start, end and fixed-design speeds (one batch, in that order), which
+    the schedule demonstration flies from (:func:`auvcli.sweep.schedule.fly_schedule`), so it is
+    solved once.
 
     Parameters
     ----------
@@ -90,12 +94,15 @@ def check_schedule(schedule, params: VehicleParams, model: Model | None = None, 
         if not tp.feasible[i]:
             raise ConfigError(file, f"sweep.schedule.{key}",
                               f"value {sp[i]:g} m/s has no trim within the actuator limits: {tp.reason[i]}")
+    return tp
 
 
 def check_sweep(design: DesignSpec, schedule, speeds: np.ndarray, params: VehicleParams,
                 model: Model | None = None, *, name: str = "--speeds", file: str | None = None,
-                config_file: str | None = None) -> None:
+                config_file: str | None = None) -> TrimPoint:
     """All checks of this module (:func:`check_grid`, :func:`check_schedule`); cheap (one 3-speed trim).
+
+    Returns the trim of the ``[sweep.schedule]`` speeds (see :func:`check_schedule`).
 
     Parameters
     ----------
@@ -110,4 +117,4 @@ def check_sweep(design: DesignSpec, schedule, speeds: np.ndarray, params: Vehicl
         The config file (for messages about its keys).
     """
     check_grid(design, speeds, name=name, file=file, config_file=config_file)
-    check_schedule(schedule, params, model, config_file=config_file)
+    return check_schedule(schedule, params, model, config_file=config_file)
