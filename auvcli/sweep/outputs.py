@@ -82,6 +82,24 @@ def write_tables(od: OutputDir, config: Config, result: SweepResult, *, params: 
 CHILD_FIGURES: tuple[str, ...] = ("gains", "poles", "model")
 
 
+def spare_core() -> bool:
+    """Whether a second process would get a core of its own: at least 2 cores and a 1-minute load
+    average below ``cores - 0.5`` (this process counts as about 1).
+
+    On a busy machine the child only splits this session's share of the CPU and costs the fork
+    (measured: no gain at load 3-6 on 2 cores), so the figures are then drawn serially; the
+    files are the same either way (tests/unit/test_figure_job.py).
+    """
+    import os
+
+    n = os.cpu_count() or 1
+    try:
+        load = os.getloadavg()[0]
+    except (AttributeError, OSError):  # pragma: no cover - no load average (Windows)
+        return False
+    return n >= 2 and load < n - 0.5
+
+
 def _stem(fn: str) -> str:
     return fn.rsplit(".", 1)[0]
 
@@ -96,7 +114,7 @@ def _draw(od: OutputDir, df: pd.DataFrame, stems: Sequence[str], formats: Sequen
 
 
 def start_figures(od: OutputDir, result: SweepResult, *, formats: Sequence[str] = ("png",), dpi: float = 100,
-                  parallel: bool = True) -> FigureJob:
+                  parallel: bool | None = None) -> FigureJob:
     """Start drawing the :data:`CHILD_FIGURES` of the sweep (a forked child; same files as serially).
 
     Pass the job to :func:`write_report`, which waits for it; on any failure before that, call
@@ -112,11 +130,13 @@ def start_figures(od: OutputDir, result: SweepResult, *, formats: Sequence[str] 
         Figure formats.
     dpi : float
         Resolution of the raster figures, dots per inch.
-    parallel : bool
-        Fork a child; ``False``: the figures are drawn serially when :func:`write_report` waits.
+    parallel : bool, optional
+        Fork a child; ``False``: the figures are drawn serially when :func:`write_report` waits;
+        default: when there is a :func:`spare_core`.
     """
     df = result.to_pandas()
-    return FigureJob(lambda: _draw(od, df, CHILD_FIGURES, formats, dpi), fork=parallel)
+    fork = spare_core() if parallel is None else bool(parallel)
+    return FigureJob(lambda: _draw(od, df, CHILD_FIGURES, formats, dpi), fork=fork)
 
 
 def write_report(od: OutputDir, config: Config, result: SweepResult, sched: ScheduleResult | None, *,
