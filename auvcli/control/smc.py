@@ -5,7 +5,7 @@
 and a :class:`~auvcli.control.spec.DesignSpec` (n desired poles with one at zero, the eta
 rule, phi):
 
-1. K by Ackermann's formula (:func:`acker`, as ``control.acker``), A_c = A - b K (eqs. 23-24);
+1. K by Ackermann's formula (``control.acker``), A_c = A - b K (eqs. 23-24);
 2. S, the eigenvector of A_c^T for lambda = 0, unit length with S_1 > 0 (eq. 25), so that
    S^T A_c = 0 and sigma = S^T x_err obeys sigma_dot = S^T b (u + K x) (eq. 20);
 3. the law (eqs. 26-28, f_hat = 0, x_d_dot = 0)::
@@ -157,7 +157,7 @@ def design(linear_model: LinearModel, spec: DesignSpec) -> SlidingModeLaw:
     """THE sliding-mode design: laws for every speed of a single-input n-state plane model.
 
     For each operating point (batch axis N of the model): K by Ackermann's formula
-    (:func:`acker`, as ``control.acker``) placing ``spec.poles``, A_c = A - b K, S the left null vector of A_c
+    (``control.acker``) placing ``spec.poles``, A_c = A - b K, S the left null vector of A_c
     (unit length, sign fixed by S[0] > 0, or S[1] > 0 when S[0] = 0), and the switching gain
     g = -eta / (S^T b) with eta from ``spec.eta`` at the model's speeds. Nothing assumes the
     yaw plane: the states and the input name come from the model.
@@ -204,10 +204,12 @@ def _place(A: np.ndarray, b: np.ndarray, p: np.ndarray, eta_a: np.ndarray, phi_a
     N, n = b.shape
     K = np.empty((N, n))
     S = np.empty((N, n))
+    import control  # lazy: importing python-control costs ~1 s (scipy.signal)
+
     for i in range(N):  # one small pole placement per operating point (not a hot path)
         try:
             with np.errstate(all="ignore"):  # huge poles overflow: checked just below, no warning lines
-                K[i] = acker(A[i], b[i][:, None], p) + 0.0
+                K[i] = np.asarray(control.acker(A[i], b[i][:, None], p), dtype=float).ravel() + 0.0
         except ValueError as exc:
             raise InfeasibleError(f"pole placement at {sp[i]:g} m/s impossible: {exc}") from None
         if not np.all(np.isfinite(K[i])):
@@ -222,47 +224,6 @@ def _place(A: np.ndarray, b: np.ndarray, p: np.ndarray, eta_a: np.ndarray, phi_a
         raise InfeasibleError(f"S^T b = {Sb[i]:.3e} is zero at {sp[i]:g} m/s: no sliding mode possible")
     g = -eta_a / Sb
     return SlidingModeLaw(sp, p, A, b, K, Ac, S, Sb, eta_a, phi_a, g, states, plane, input_name)
-
-
-def acker(A: np.ndarray, B: np.ndarray, poles: np.ndarray) -> np.ndarray:
-    """Ackermann's formula: the gain K (n,) with eig(A - B K) = ``poles`` (single input).
-
-    The same operations in the same order as ``control.acker`` (python-control 0.10), so the
-    same bits, without importing python-control and scipy.signal (~1.3 s of a command's
-    start-up): controllability matrix [B, AB, ...], its rank check, the characteristic
-    polynomial of the poles, sum_i p_{n-i-1} A^i, solved against the controllability matrix,
-    last row.
-
-    Parameters
-    ----------
-    A : ndarray (n, n)
-    B : ndarray (n, 1)
-    poles : ndarray (n,)
-
-    Returns
-    -------
-    ndarray (n,)
-
-    Raises
-    ------
-    ValueError
-        If (A, B) is not reachable (the controllability matrix is rank deficient).
-    """
-    A = np.array(A, dtype=float)
-    B = np.array(B, dtype=float).reshape(A.shape[0], -1)
-    n, m = A.shape[0], B.shape[1]
-    ct = np.zeros((n, n * m))
-    ct[:, :m] = B
-    for k in range(1, n):
-        ct[:, k * m:(k + 1) * m] = np.dot(A, ct[:, (k - 1) * m:k * m])
-    if np.linalg.matrix_rank(ct) != n:
-        raise ValueError("System not reachable; pole placement invalid")
-    p = np.real(np.poly(poles))
-    q = np.size(p)
-    pmat = p[q - 1] * np.linalg.matrix_power(A, 0)
-    for i in np.arange(1, q):
-        pmat = pmat + p[q - i - 1] * np.linalg.matrix_power(A, i)
-    return np.linalg.solve(ct, pmat)[-1, :]
 
 
 def _surface(Ac: np.ndarray) -> np.ndarray:

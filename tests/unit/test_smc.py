@@ -97,31 +97,6 @@ def test_sliding_variable_obeys_the_reaching_law(laws):
     np.testing.assert_allclose(sd, -law.eta * np.sign(law.sigma(x)), atol=1e-12)
 
 
-def test_acker_is_bit_identical_to_python_control(params):
-    """analytic: :func:`auvcli.control.smc.acker` repeats python-control's ``acker`` operation by
-    operation (so a command's design needs neither python-control nor scipy.signal): the same
-    bits (tolerance 0) on the numeric yaw models of 16 speeds 0.5..2.0 m/s with the paper's poles,
-    on random reachable pairs with other poles, and the same refusal of an unreachable pair."""
-    control = pytest.importorskip("control")
-    from auvcli.linearize import numeric
-    from auvcli.trim import trim
-
-    lm = numeric(params, trim(params, np.linspace(0.5, 2.0, 16), require_feasible=False)).yaw()
-    rng = np.random.default_rng(7)
-    cases = [(lm.A[i], lm.B[i], np.array(POLES, float)) for i in range(len(lm))]
-    for poles in [(0.0, -0.41, -0.42), (-1.0, 0.0, -0.2), (0.0, -2.0, -0.05)]:
-        A, b = _random_reachable(rng)
-        cases += [(A[i], b[i][:, None], np.array(poles)) for i in range(len(A))]
-    for A, B, p in cases:
-        mine, ref = smc.acker(A, B, p), np.asarray(control.acker(A, B, p), float).ravel()
-        assert mine.shape == ref.shape and np.array_equal(mine, ref), f"acker {mine} vs control.acker {ref}"
-    A = np.array([[-0.1, 0.0, 0.0], [0.0, -0.2, 0.0], [0.0, 1.0, 0.0]])
-    with pytest.raises(ValueError, match="not reachable"):
-        smc.acker(A, np.array([[0.02], [0.0], [0.0]]), np.array(POLES, float))
-    with pytest.raises(ValueError, match="not reachable"):
-        control.acker(A, np.array([[0.02], [0.0], [0.0]]), np.array(POLES, float))
-
-
 def test_unreachable_pair_is_infeasible():
     """A decoupled pair (rudder only on v, v independent of r and psi) is not reachable."""
     A = np.array([[-0.1, 0.0, 0.0], [0.0, -0.2, 0.0], [0.0, 1.0, 0.0]])
