@@ -1,10 +1,10 @@
 """Draw some figures in a forked child process while the parent carries on.
 
-The mechanism of ``reproduce-paper``'s figure child (:class:`auvcli.report.paper_report._FigureJob`),
-with the drawing passed in as a callable so that other reports can use it without importing the
-paper study (which loads scipy.signal): POSIX ``fork`` (the child shares the parent's imports and
-data, nothing is pickled), Ctrl-C / SIGTERM held across the fork so the child cannot get one
-before it ignores them, the child quiet on Ctrl-C / SIGTERM / write faults and the parent
+A figure child that writes its own files, with the drawing passed in as a callable (the sweep's;
+``reproduce-paper`` uses :mod:`auvcli.report.figure_jobs`, whose children send the figure bytes
+back to the parent, and shares the signal helpers of this module): POSIX ``fork`` (the child
+shares the parent's imports and data, nothing is pickled), Ctrl-C / SIGTERM held across the fork so the child cannot get
+one before it ignores them, the child quiet on Ctrl-C / SIGTERM / write faults and the parent
 reporting once (:meth:`FigureJob.wait`: ``OSError`` with the child's errno after a write fault,
 ``KeyboardInterrupt`` after an interrupt, ``RuntimeError`` for any other failure; unlike the
 paper's child, an interrupt exits with its own status :data:`CHILD_INTERRUPTED`, since 130 is

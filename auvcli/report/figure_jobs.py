@@ -22,29 +22,13 @@ import os
 import signal
 from typing import Any
 
+from auvcli.report.figure_job import (  # one signal-holding rule for both kinds of figure child
+    block_signals,
+    unblock_signals,
+)
+
 #: Rendered figures: stem -> [(relative file name, bytes), ...] in the order of the formats.
 Rendered = dict[str, list[tuple[str, bytes]]]
-
-_HELD = tuple(getattr(signal, n) for n in ("SIGINT", "SIGTERM") if hasattr(signal, n))
-
-
-def _block_signals():
-    """Block SIGINT and SIGTERM (POSIX); return the previous mask, or None where not possible."""
-    try:
-        return signal.pthread_sigmask(signal.SIG_BLOCK, _HELD)
-    except (AttributeError, ValueError, OSError):  # pragma: no cover - non-POSIX
-        return None
-
-
-def _unblock_signals(previous) -> None:
-    """Restore the mask ``previous`` (from :func:`_block_signals`); ``None``: unblock SIGINT and SIGTERM."""
-    try:
-        if previous is None:
-            signal.pthread_sigmask(signal.SIG_UNBLOCK, _HELD)
-        else:
-            signal.pthread_sigmask(signal.SIG_SETMASK, previous)
-    except (AttributeError, ValueError, OSError):  # pragma: no cover
-        pass
 
 
 @dataclasses.dataclass(frozen=True)
@@ -115,7 +99,7 @@ def _child(conn, inputs: FigureInputs | None, names: tuple[str, ...], formats: t
     """Body of the forked process: draw ``names``, wait for one request, draw it, send everything back."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C goes to the whole process group: the parent handles it
     signal.signal(signal.SIGTERM, signal.SIG_DFL)  # cancel() terminates the child without a traceback
-    _unblock_signals(None)
+    unblock_signals(None)
     try:
         out = figure_files(inputs, names, formats, dpi)
         for mod in preload:  # while the parent still computes: what unpickling the request will need
@@ -160,11 +144,11 @@ class FigureJob:
                                     name="auvcli-figures", daemon=True)
             # Ctrl-C / SIGTERM held (not lost) across the fork, so the child cannot get one before it
             # ignores them; the parent receives a held signal right after
-            held = _block_signals()
+            held = block_signals()
             try:
                 self.proc.start()
             finally:
-                _unblock_signals(held)
+                unblock_signals(held)
             child_end.close()
 
     def request(self, names: tuple[str, ...], inputs: FigureInputs) -> None:
