@@ -40,7 +40,18 @@ DEFAULT_BATCHES = (1, 16, 256, 1024, 4096, 16384)
 DEFAULT_STEPS = 40
 TARGET_STEPS_PER_S = 1e6
 TARGET_RATIO = 1000.0
-#: Issue 13's targets for the ratios of :func:`run_ratios`.
+#: What each ratio of :func:`run_ratios` compares (numerator time / denominator time).
+RATIO_WHAT = {
+    "one_vehicle_compiled_vs_numpy_engine": "B = 1, whole manoeuvre: NumPy loop (numba derivative) / compiled loop",
+    "one_vehicle_compiled_vs_numpy_engine_numpy_model_short_run":
+        "B = 1, short run: NumPy loop (NumPy derivative) / compiled loop",
+    "one_vehicle_compiled_vs_numpy_engine_short_run": "B = 1, short run: NumPy loop (numba derivative) / compiled loop",
+    "batch_engine_vs_kernel_ceiling": "large B: 4 derivative-kernel calls per step alone / compiled loop",
+    "batch_vs_per_vehicle_numpy_loop": "large B: compiled loop (best of 1, 2 threads) vs one vehicle at a time "
+                                       "(NumPy loop, NumPy derivative), vehicle-steps/s",
+    "threads_2_vs_1": "large B: compiled loop on 1 thread / on 2 threads",
+}
+#: Targets for the ratios of :func:`run_ratios` (issue 13).
 RATIO_TARGETS = {"one_vehicle_compiled_vs_numpy_engine": 100.0, "batch_engine_vs_kernel_ceiling": 0.85,
                  "batch_vs_per_vehicle_numpy_loop": 2000.0, "threads_2_vs_1": 1.7}
 
@@ -414,15 +425,15 @@ def run_ratios(spec: WorkloadSpec, *, batch: int = 4096, steps: int = 40, one_st
 def ratios_markdown(res: dict) -> str:
     """The ratios of :func:`run_ratios` as a markdown table (with the machine and load)."""
     m = res["machine"]
-    lines = ["| ratio | measured | target | met |", "|---|---:|---:|---|"]
+    lines = ["| ratio (JSON key) | what is compared | measured | target | met |", "|---|---|---:|---:|---|"]
     for k, v in res["ratios"].items():
         tgt = res["targets"].get(k)
-        lines.append(f"| {k} | {v:.3g} | {'' if tgt is None else f'{tgt:g}'} | "
+        lines.append(f"| {k} | {RATIO_WHAT.get(k, '')} | {v:.3g} | {'' if tgt is None else f'{tgt:g}'} | "
                      f"{'' if tgt is None else ('yes' if res['met'][k] else 'NO')} |")
     lines.append("")
     lines.append(f"B = {res['batch']} ({res['steps']} steps), B = 1 ({res.get('one_full_steps', res['one_steps'])} "
                  f"steps, the whole manoeuvre; short run {res['one_steps']} steps), dt {res['dt_s']:g} s, "
-                 f"best of {res['repeat']} (each ratio's two timings interleaved); "
+                 f"best of {res['repeat']} (the timings of each ratio taken in turn in every round); "
                  f"machine: {m['nproc']} cores, {m['cpu']}, load average "
                  f"{m['load_average']}.")
     return "\n".join(lines) + "\n"
@@ -450,14 +461,14 @@ def markdown(res: dict) -> str:
     lines.append(f"Per-vehicle Python loop (engine at B = 1, NumPy model, {res['loop']['vehicles']} vehicles, best of "
                  f"{res['loop'].get('repeat', res['repeat'])} per vehicle): "
                  f"{loop:.3g} vehicle-steps/s. Best: {res['best_steps_per_s']:.3g} vehicle-steps/s "
-                 f"({res['best_backend']}, B = {res['best_batch']}), {res['ratio_vs_loop']:.0f}x the loop. "
-                 f"Targets (>= {res['targets']['steps_per_s']:.0e}, >= {res['targets']['ratio_vs_loop']:.0f}x): "
-                 f"{'met' if res['targets']['met'] else 'NOT met'}.")
+                 f"({res['best_backend']}, B = {res['best_batch']}), {res['ratio_vs_loop']:.0f}x the loop "
+                 f"(this table: --batches, --steps, --repeat as given; the ratios below have their own sizes).")
     lines.append("")
     lines.append(f"Machine: {m['nproc']} cores, {m['cpu']}, load average {m['load_average']}; Python {m['python']}, "
                  f"NumPy {m['numpy']}, numba {m['numba']} ({res['threads']} kernel thread(s)); {res['steps']} RK4 "
                  f"steps of {res['dt_s']:g} s per run, best of {res['repeat']}.")
     if "ratios" in res:
-        lines += ["", "Issue 13 ratios (each against a baseline timed the same way in this run):", "",
+        lines += ["", "Speed ratios of the compiled closed loop (each against a baseline timed the same way in this "
+                  "run; B = max(4096, largest batch), best of max(3, --repeat)):", "",
                   ratios_markdown(res["ratios"]).rstrip("\n")]
     return "\n".join(lines) + "\n"

@@ -221,6 +221,12 @@ def main(argv: list[str] | None = None) -> None:
     finally:
         restore_sigterm()
         sys.stdout = real_stdout
+    if _PROGRAM:
+        # the command has finished (its output is complete or it has failed cleanly): a Ctrl-C or
+        # SIGTERM from here on must not turn the status into a death by signal
+        for name in ("SIGINT", "SIGTERM"):
+            with contextlib.suppress(ValueError, OSError, AttributeError):
+                signal.signal(getattr(signal, name), signal.SIG_IGN)
     if code != 0:
         caught = []  # a clean one-line error (or an interrupt): no warning lines before it
     for w in caught:

@@ -31,7 +31,8 @@ def _batches(text: str) -> list[int]:
 def bench_cmd(
     batches: str = typer.Option("1,16,256,1024,4096,16384", "--batches", help="Batch sizes, comma list."),
     steps: int = typer.Option(40, "--steps", help="RK4 steps per timed run (>= 1)."),
-    repeat: int = typer.Option(2, "--repeat", help="Timed runs per batch size and backend; the best counts."),
+    repeat: int = typer.Option(2, "--repeat", help="Timed runs per batch size and backend; the best counts "
+                               "(the ratios: at least 3)."),
     loop_vehicles: int = typer.Option(4, "--loop-vehicles", help="Vehicles of the per-vehicle loop baseline."),
     threads: int = typer.Option(1, "--threads", help="Threads of the compiled kernel."),
     ratios: bool = typer.Option(True, "--ratios/--no-ratios",

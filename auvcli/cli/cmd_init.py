@@ -4,6 +4,8 @@ Writes into ``DIR`` (default: the current folder)::
 
     auvcli.toml               the paper config (used by default when auvcli runs in DIR)
     sweep.toml                the speed-sweep config
+    study.toml                the design-study config (auvcli study)
+    autopilot.toml            the steering-and-diving config (auvcli autopilot)
     vehicles/nps_auv_ii.toml  the vehicle data both name (``[vehicle] file``, relative to the config)
     missions/example.toml     the example waypoint mission
 
@@ -24,7 +26,9 @@ from auvcli.errors import UsageError
 FILES: tuple[tuple[str, str, str], ...] = (
     ("paper.toml", "auvcli.toml", "the paper config; used by default when you run auvcli in this folder"),
     ("sweep.toml", "sweep.toml", "the speed-sweep config (auvcli sweep --config sweep.toml)"),
-    ("vehicles/nps_auv_ii.toml", "vehicles/nps_auv_ii.toml", "the vehicle data both configs name"),
+    ("study.toml", "study.toml", "the design-study config (auvcli study --config study.toml)"),
+    ("autopilot.toml", "autopilot.toml", "the steering-and-diving config (auvcli autopilot --config autopilot.toml)"),
+    ("vehicles/nps_auv_ii.toml", "vehicles/nps_auv_ii.toml", "the vehicle data the configs name"),
     ("missions/example.toml", "missions/example.toml", "an example waypoint mission"),
 )
 
@@ -74,7 +78,8 @@ def init_cmd(
     folder: Path = FolderArg,
     force: bool = InitForceOpt,
 ) -> None:
-    """Write editable copies of the shipped configs: auvcli.toml (paper), sweep.toml, vehicles/, missions/.
+    """Write editable copies of the shipped configs: auvcli.toml (paper), sweep.toml, study.toml, autopilot.toml,
+    vehicles/, missions/.
 
     Afterwards every command run in that folder uses its auvcli.toml (unless --config names another
     file); the vehicle path inside it resolves to the copied vehicles/nps_auv_ii.toml.

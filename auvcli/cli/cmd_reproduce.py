@@ -73,10 +73,9 @@ def reproduce_paper_cmd(
                    "files": files})
     else:
         typer.echo(f"wrote {out}/index.html and {len(files) - 1} more files")
-        typer.echo(f"{len(report.checks)} checks: {n['pass']} pass, {n['published-inconsistency']} "
-                   f"published-inconsistency, {n['fail']} fail"
-                   + (f" (printed design inputs {', '.join(x['id'] for x in report.inputs)} are config-vs-paper "
-                      "checks, never reproduction passes)" if report.inputs else ""))
+        from auvcli.paper.checks import summary_line
+
+        typer.echo(summary_line(report.checks))  # the same sentence as `auvcli check` and the report
         for f in report.findings:
             if f.verdict == "published-inconsistency":
                 typer.echo(f"  inconsistency eq. {f.equation}: {f.summary}")

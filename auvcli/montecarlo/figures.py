@@ -107,6 +107,10 @@ def failure_map(factors, metrics: dict, success: dict, laws: tuple[str, ...], to
         ax.set_ylabel(label("abs_heading_error_final"))
         ax.set_title(LABELS.get(law, law), fontsize=10)
         ax.grid(alpha=0.3)
-    h, lab = np.atleast_1d(axes)[0].get_legend_handles_labels()
+    ax0 = np.atleast_1d(axes)[0]
+    lo, hi = ax0.get_ylim()
+    lo, hi = min(lo, tolerance_deg / 10.0), max(hi, tolerance_deg * 10.0)  # >= 2 decades around the tolerance
+    ax0.set_ylim(lo, hi)  # shared by the panels
+    h, lab = ax0.get_legend_handles_labels()
     fig.legend(h, lab, loc="outside upper center", ncols=3, fontsize=LFS, frameon=False)
     return fig

@@ -389,9 +389,9 @@ def render_index(report, cfg, prov: dict, tables: dict, figs: dict[str, str], lo
         "reproduce-paper</code>.</p>",
         f"<div class='badges'><span class='info'>{m['n']} model-vs-paper checks</span>"
         f"<span class='pass'>{m['pass']} reproduced</span>"
+        f"<span class='info'>of all {total} checks:</span>"
         f"<span class='inc'>{n['published-inconsistency']} published-inconsistency</span>"
-        f"<span class='{'fail' if n['fail'] else 'pass'}'>{n['fail']} fail</span>"
-        f"<span class='info'>{total} checks in all</span></div>",
+        f"<span class='{'fail' if n['fail'] else 'pass'}'>{n['fail']} fail</span></div>",
         f"<p><b>{_e(verdict)}</b></p>",
         "<table><thead><tr><th class='l'>kind (what is compared)</th><th>checks</th><th>pass</th>"
         "<th>published-inconsistency</th><th>fail</th></tr></thead><tbody>" + kind_rows + "</tbody></table>",

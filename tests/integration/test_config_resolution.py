@@ -40,7 +40,8 @@ def test_resolution_order(tmp_path, monkeypatch):
 def test_init_then_edit_takes_effect(tmp_path):
     r = _run(["init"], tmp_path)
     assert r.returncode == 0, r.stderr
-    for f in ("auvcli.toml", "sweep.toml", "vehicles/nps_auv_ii.toml", "missions/example.toml"):
+    for f in ("auvcli.toml", "sweep.toml", "study.toml", "autopilot.toml", "vehicles/nps_auv_ii.toml",
+              "missions/example.toml"):
         assert (tmp_path / f).is_file(), f
     # the vehicle path inside the copied paper config resolves to the copied vehicle file
     cfg_text = (tmp_path / "auvcli.toml").read_text()

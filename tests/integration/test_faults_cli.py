@@ -478,6 +478,21 @@ def test_ctrl_c_at_any_moment_of_loading_exits_130_one_line(prog):
         assert err == "auvcli: error: interrupted\n", (delay, err[-3000:])
 
 
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
+def test_signal_after_the_command_finished_keeps_its_status(sig):
+    """A Ctrl-C or SIGTERM that lands after the command has finished (its output complete: here in
+    the final config line) leaves the status 0 and no traceback (it used to end the process by
+    the signal after a complete report)."""
+    code = ("import os, signal, sys; sys.argv = ['auvcli', 'trim', '--speed', '0.75']\n"
+            "import auvcli.cli as c\n"
+            f"c.announce_config = lambda: os.kill(os.getpid(), signal.{sig})\n"
+            "c.main(sys.argv[1:])")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=_env())
+    assert r.returncode == 0, (r.returncode, r.stderr[-2000:])
+    assert r.stderr == "", r.stderr[-2000:]
+    assert "0.75" in r.stdout
+
+
 def test_sigterm_while_loading_exits_130_one_line():
     """SIGTERM to the real program, early (while modules load) or late: exit 130, one line."""
     import time
