@@ -500,18 +500,6 @@ if HAVE_NUMBA:  # pragma: no branch
         f[0] = f0
         f[1] = f1
 
-    @_jit()
-    def deriv(S, ix, U3, iu, C, j, XS, nst, Minv, MA, hydro, hstat, ctrl, has_cur, pcur, i, has_dist, f, io):
-        # the plant derivative of run i at state S[ix] with inputs U3[iu] into S[io] (rows of the
-        # loop's work arrays, parameters row j: indexed, never sliced); the disturbance force f
-        # (from dforce at the stage time) enters through M^-1
-        rows(S, ix, 0, U3, iu, 0, 3, pcur, i, 0, has_cur, C, j, 0, XS, nst, Minv, MA, hydro, hstat, ctrl, S, io, 1)
-        if has_dist:
-            f0 = f[0]
-            f1 = f[1]
-            for k in range(6):
-                S[io, k] += f0 * Minv[j, k, 1] + f1 * Minv[j, k, 5]
-
     @_deco
     def _fly(lo, hi, X, h, n_steps, flag, C, XS, nst, Minv, MA, hydro, hstat, ctrl, has_cur, pcur, has_dist,  # noqa: C901
             has_sin, dpar, rkind, rslot, rt, rtimes, rheads, rval, nref,
@@ -805,8 +793,8 @@ if HAVE_NUMBA:  # pragma: no branch
                 if has_dist:
                     dforce(t + h2, di, has_sin, fb)
                     dforce(t + h, di, has_sin, fc)
-                # one call site for the four stages: numba compiles deriv (and the derivative) once,
-                # not once per distinct constant argument
+                # one call site for the four stages: numba compiles the derivative once, not once per
+                # distinct constant argument
                 for sg in range(4):
                     if sg == 0:
                         ix, iu, ff = 0, 0, fa
@@ -814,8 +802,18 @@ if HAVE_NUMBA:  # pragma: no branch
                         ix, iu, ff = 1, 2, fc
                     else:
                         ix, iu, ff = 1, 1, fb
-                    deriv(S, ix, U3, iu, C, j, XS, nst, Minv, MA, hydro, hstat, ctrl, has_cur, pcur, i, has_dist, ff,
-                          sg + 2)
+                    # the plant derivative of run i at state S[ix], inputs U3[iu], into S[io] (rows of the
+                    # work arrays, parameters row j: indexed, never sliced), called here directly: one
+                    # more call layer around it cost ~1 us per vehicle-step; the disturbance force ff
+                    # (dforce at the stage time) enters through M^-1
+                    io = sg + 2
+                    rows(S, ix, 0, U3, iu, 0, 3, pcur, i, 0, has_cur, C, j, 0, XS, nst, Minv, MA, hydro, hstat, ctrl, S,
+                         io, 1)
+                    if has_dist:
+                        f0 = ff[0]
+                        f1 = ff[1]
+                        for kq in range(6):
+                            S[io, kq] += f0 * Minv[j, kq, 1] + f1 * Minv[j, kq, 5]
                     if sg < 3:
                         hh = h if sg == 2 else h2
                         for q in range(12):
