@@ -271,9 +271,28 @@ def _run(args: list[str]) -> tuple[int, str | None]:
         message = " ".join(exc.format_message().split())
         value = _bad_value(exc, args)
         return 2, message if value is None else f"{message} (got {value!r})"
+    except Exception as exc:
+        # a Ctrl-C or SIGTERM that landed inside a library's C code (an extension module's
+        # initialisation, a callback) comes back as another exception, e.g. ImportError
+        # "initialization failed", with the KeyboardInterrupt as its cause or context
+        if _from_interrupt(exc):
+            return 130, "interrupted"
+        raise
     if rv == 130:  # Typer (standalone_mode=False) turns Ctrl-C into a return value of 130
         return 130, "interrupted"
     return (rv if isinstance(rv, int) else 0), None
+
+
+def _from_interrupt(exc: BaseException) -> bool:
+    """True when ``exc`` was raised while handling (or because of) a KeyboardInterrupt."""
+    seen: set[int] = set()
+    e: BaseException | None = exc
+    while e is not None and id(e) not in seen:
+        if isinstance(e, KeyboardInterrupt):
+            return True
+        seen.add(id(e))
+        e = e.__cause__ if e.__cause__ is not None else e.__context__
+    return False
 
 
 def _install_sigterm():

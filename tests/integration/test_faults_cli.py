@@ -6,6 +6,7 @@ nothing destroyed or half-written. Exit statuses are the project's contract (*an
 from __future__ import annotations
 
 import errno
+import importlib
 import io
 import os
 import signal
@@ -245,6 +246,32 @@ def test_sigterm_and_sigint_exit_130_one_line(cli, one_line_error, monkeypatch, 
     finally:
         signal.signal(signal.SIGINT, old)
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("interrupt", [KeyboardInterrupt, "Terminated"])
+def test_interrupt_inside_an_extension_import_exits_130_one_line(cli, one_line_error, monkeypatch, interrupt):
+    """A signal inside a C extension's initialisation comes back as ImportError (CI, stop 19)."""
+    from auvcli.output import Terminated
+
+    exc_type = Terminated if interrupt == "Terminated" else interrupt
+
+    def lazy_import(*a, **k):
+        try:
+            raise exc_type("signal")
+        except KeyboardInterrupt:
+            raise ImportError("initialization failed")  # noqa: B904 - what CPython does; the interrupt is the context
+
+    monkeypatch.setattr(importlib.import_module("auvcli.simulate.pipeline"), "run_design_and_simulate", lazy_import)
+    one_line_error(cli("simulate", "--speed", "0.75"), 130, "interrupted")
+
+
+def test_a_real_import_error_is_not_an_interrupt(cli, monkeypatch):
+    def broken(*a, **k):
+        raise ImportError("no module named foo")
+
+    monkeypatch.setattr(importlib.import_module("auvcli.simulate.pipeline"), "run_design_and_simulate", broken)
+    with pytest.raises(ImportError):
+        cli("simulate", "--speed", "0.75")
 
 
 def test_ctrl_c_in_figure_phase_one_line_from_parent(tmp_path):
