@@ -47,6 +47,10 @@ _ACC = ("last_out", "overshoot", "sigma0", "have_s0", "reach_t", "reached", "tv"
         "energy", "nsat", "dfmax", "err", "eu", "overshoot_alt", "prev_err", "have_eu")
 _SIGNALS = ("error", "sigma", "sw", "gain", "cmd")
 
+#: Runs flown in lockstep by one compiled call (see ``_fly``): each RK4 stage evaluates their
+#: derivatives together, so the CPU overlaps independent vehicles. The result does not depend on it.
+LANES = 8
+
 
 def _notice(text: str) -> None:
     if text in _NOTICES:
@@ -364,7 +368,7 @@ def run_compiled(loop, x0: np.ndarray, *, dt: float, n_steps: int, on_divergence
             rkind, rslot, rt, rtimes, rheads, rval, nref,
             ci, cflags, cidx, cref, cwrap, cwater, cgrid, cK, cS, ctrim, cg, cb, ccur,
             alim, aex, a0, u_hold, mi, mp, macc, bool(any(sm.any_zero_dir for sm in sms)), qi, qacc,
-            every, rec_x, rec_u, rec_r, rec_s, divt, divk, REVERSAL_TOL_RAD)
+            every, rec_x, rec_u, rec_r, rec_s, divt, divk, REVERSAL_TOL_RAD, LANES)
     nth = max(1, int(threads if threads is not None else _threads()))
     nth = min(nth, B)
     if nth == 1:
@@ -434,7 +438,8 @@ if HAVE_NUMBA:  # pragma: no branch
                                                                                        **options)
 
     _deco = _jit(nogil=True)
-    rows = _dn.derivative_rows
+    # inlined into the loop (numba IR): the call itself cost ~0.7 us per vehicle-step at B = 4096
+    rows = _jit(inline="always")(_dn.derivative_rows.py_func)
     TWO_PI = 2.0 * math.pi
     PI = math.pi
 
@@ -488,352 +493,376 @@ if HAVE_NUMBA:  # pragma: no branch
         return c
 
     @_jit()
-    def dforce(t, di, has_sin, f):
-        # (Y_d, N_d) at t of one run (DisturbanceBatch.force): f[0], f[1]
-        on = 1.0 if t >= di[6] else 0.0
-        f0 = di[0] + di[2] * on
-        f1 = di[1] + di[3] * on
+    def dforce(t, dpar, i, has_sin, F, row):
+        # (Y_d, N_d) at t of run i (DisturbanceBatch.force) into F[row]
+        on = 1.0 if t >= dpar[i, 6] else 0.0
+        f0 = dpar[i, 0] + dpar[i, 2] * on
+        f1 = dpar[i, 1] + dpar[i, 3] * on
         if has_sin:
-            sn = np.sin(di[7] * t + di[8])
-            f0 = f0 + di[4] * sn
-            f1 = f1 + di[5] * sn
-        f[0] = f0
-        f[1] = f1
+            sn = np.sin(dpar[i, 7] * t + dpar[i, 8])
+            f0 = f0 + dpar[i, 4] * sn
+            f1 = f1 + dpar[i, 5] * sn
+        F[row, 0] = f0
+        F[row, 1] = f1
 
     @_deco
     def _fly(lo, hi, X, h, n_steps, flag, C, XS, nst, Minv, MA, hydro, hstat, ctrl, has_cur, pcur, has_dist,  # noqa: C901
             has_sin, dpar, rkind, rslot, rt, rtimes, rheads, rval, nref,
             ci, cflags, cidx, cref, cwrap, cwater, cgrid, cK, cS, ctrim, cg, cb, ccur,
             alim, aex, a0, u_hold, mi, mp, macc, any_zero_dir, qi, qacc,
-            every, rec_x, rec_u, rec_r, rec_s, divt, divk, rev_tol):
+            every, rec_x, rec_u, rec_r, rec_s, divt, divk, rev_tol, lanes):
+        # Runs lo .. hi-1 in groups of ``lanes`` runs flown in lockstep: the control blocks run
+        # one vehicle at a time, and each RK4 stage evaluates the derivative of the whole group
+        # in one call, so the CPU overlaps the group's independent dependency chains (one
+        # vehicle's four stages are strictly sequential, and alone they leave the core idle
+        # most of the time). Every vehicle's arithmetic is the same as when flown alone.
         h2 = 0.5 * h
         R = rkind.shape[0]
         Cn = ci.shape[0]
         M = mi.shape[0]
         Q = qi.shape[0]
         nmax = cidx.shape[1]
-        S = np.empty((6, 12))  # rows: state, stage state, k1 .. k4 (the derivative reads and writes rows)
-        x = S[0]
-        xs = S[1]
-        k1 = S[2]
-        k2 = S[3]
-        k3 = S[4]
-        k4 = S[5]
-        xp = np.empty(12)
+        L = max(1, min(lanes, hi - lo))
+        # work rows: block b of L rows each (lane l in row b L + l): 0 state, 1 stage state,
+        # 2 .. 5 the stage derivatives k1 .. k4 (the derivative reads and writes these rows)
+        S = np.empty((6 * L, 12))
+        XP = np.empty((L, 12))  # state before the step (flag mode restores it)
+        A = np.empty((L, 3))  # actuator positions
+        Z = np.zeros((L, Cn))  # channel integrators
+        U3 = np.empty((3 * L, 3))  # actuator positions at t, t + h/2, t + h (block 0, 1, 2)
+        F = np.zeros((3 * L, 2))  # disturbance force at t, t + h/2, t + h (block 0, 1, 2)
+        alive = np.zeros(L, np.bool_)
         refs = np.zeros(max(nref, 1))
         cmd = np.empty(3)
-        c = np.empty(3)
         sat = np.zeros(3, np.bool_)
-        U3 = np.empty((3, 3))  # actuator positions at t, t + h/2, t + h
-        u0 = U3[0]
-        uh = U3[1]
-        u1 = U3[2]
-        a = np.empty(3)
         e = np.empty(nmax)
-        z = np.zeros(Cn)
         sig = np.zeros((Cn, 5))
         Kn = np.empty(nmax)
         Sn = np.empty(nmax)
         Tn = np.empty(nmax)
-        fa = np.zeros(2)  # disturbance force at t (stage 1 and the metrics)
-        fb = np.zeros(2)  # at t + h/2 (stages 2 and 3)
-        fc = np.zeros(2)  # at t + h (stage 4)
         sj = 1 if C.shape[0] > 1 else 0
-        for i in range(lo, hi):
-            j = i * sj
-            di = dpar[i]
-            for q in range(12):
-                x[q] = X[i, q]
-            for q in range(3):
-                a[q] = a0[i, q]
-            for cc in range(Cn):
-                z[cc] = 0.0
-            nrow = 0
+        for g0 in range(lo, hi, L):
+            nl = min(L, hi - g0)
+            for ln in range(nl):
+                i = g0 + ln
+                for q in range(12):
+                    S[ln, q] = X[i, q]
+                for q in range(3):
+                    A[ln, q] = a0[i, q]
+                for cc in range(Cn):
+                    Z[ln, cc] = 0.0
+                alive[ln] = True
+            nalive = nl
             for k in range(n_steps + 1):
                 t = k * h
-                # 1. references
-                for r in range(R):
-                    kind = rkind[r]
-                    if kind == 0:
-                        n = 0
-                        for m in range(rtimes.shape[2]):
-                            if rtimes[r, i, m] <= t:
-                                n += 1
-                        val = rheads[r, i, n]
-                    elif kind == 1:
-                        t0 = rt[r, 0]
-                        dur = rt[r, 1]
-                        if dur <= 0:
-                            frac = 1.0 if t >= t0 else 0.0
-                        else:
-                            frac = min(max((t - t0) / dur, 0.0), 1.0)
-                        val = rval[r, i, 0] + frac * (rval[r, i, 1] - rval[r, i, 0])
-                    else:
-                        val = rval[r, i, 0]
-                    refs[rslot[r]] = val
-                # 2. channels
-                for q in range(3):
-                    cmd[q] = u_hold[i, q]
-                for cc in range(Cn):
-                    slot = ci[cc, 1]
-                    if ci[cc, 0] == 1:
-                        cmd[slot] = refs[ci[cc, 6]]
+                for ln in range(nl):
+                    if not alive[ln]:
                         continue
-                    n = ci[cc, 2]
-                    integ = ci[cc, 3]
-                    G = ci[cc, 5]
-                    fixed = ci[cc, 7] == 1
-                    # gains now
-                    if fixed or G == 1:
-                        for jj in range(n):
-                            Kn[jj] = cK[cc, i, 0, jj]
-                            Sn[jj] = cS[cc, i, 0, jj]
-                            Tn[jj] = ctrim[cc, i, 0, jj]
-                        gain = cg[cc, i, 0, 0]
-                        phi = cg[cc, i, 0, 1]
-                        utr = cg[cc, i, 0, 2]
-                    else:
-                        sv = x[ci[cc, 4]]
-                        g0 = cgrid[cc, 0]
-                        gl = cgrid[cc, G - 1]
-                        uc = sv if np.isfinite(sv) else g0
-                        uc = npclip(uc, g0, gl)
-                        # searchsorted(grid, uc, "right") - 1, clipped to 0 .. G-2
-                        ii = 0
-                        for m in range(G):
-                            if cgrid[cc, m] <= uc:
-                                ii = m + 1
-                        ii -= 1
-                        if ii < 0:
-                            ii = 0
-                        if ii > G - 2:
-                            ii = G - 2
-                        w = (uc - cgrid[cc, ii]) / (cgrid[cc, ii + 1] - cgrid[cc, ii])
-                        for jj in range(n):
-                            lo_ = cK[cc, i, ii, jj]
-                            Kn[jj] = lo_ + w * (cK[cc, i, ii + 1, jj] - lo_)
-                            lo_ = cS[cc, i, ii, jj]
-                            Sn[jj] = lo_ + w * (cS[cc, i, ii + 1, jj] - lo_)
-                            lo_ = ctrim[cc, i, ii, jj]
-                            Tn[jj] = lo_ + w * (ctrim[cc, i, ii + 1, jj] - lo_)
-                        lo_ = cg[cc, i, ii, 0]
-                        gain = lo_ + w * (cg[cc, i, ii + 1, 0] - lo_)
-                        lo_ = cg[cc, i, ii, 1]
-                        phi = lo_ + w * (cg[cc, i, ii + 1, 1] - lo_)
-                        lo_ = cg[cc, i, ii, 2]
-                        utr = lo_ + w * (cg[cc, i, ii + 1, 2] - lo_)
-                    # errors
-                    for jj in range(n):
-                        ej = x[cidx[cc, jj]] - Tn[jj]
-                        ax = cwater[cc, jj]
-                        if ax >= 0:
-                            c0 = ccur[cc, i, 0]
-                            c1 = ccur[cc, i, 1]
-                            c2 = ccur[cc, i, 2]
-                            cf = np.cos(x[9])
-                            sf = np.sin(x[9])
-                            ct = np.cos(x[10])
-                            st = np.sin(x[10])
-                            cp = np.cos(x[11])
-                            sp = np.sin(x[11])
-                            if ax == 0:
-                                bc = ct * cp * c0 + ct * sp * c1 - st * c2
-                            elif ax == 1:
-                                bc = (-sp * cf + cp * st * sf) * c0 + (cp * cf + sf * st * sp) * c1 + ct * sf * c2
+                    i = g0 + ln
+                    # 1. references
+                    for r in range(R):
+                        kind = rkind[r]
+                        if kind == 0:
+                            n = 0
+                            for m in range(rtimes.shape[2]):
+                                if rtimes[r, i, m] <= t:
+                                    n += 1
+                            val = rheads[r, i, n]
+                        elif kind == 1:
+                            t0 = rt[r, 0]
+                            dur = rt[r, 1]
+                            if dur <= 0:
+                                frac = 1.0 if t >= t0 else 0.0
                             else:
-                                bc = ((sp * sf + cp * cf * st) * c0 + (-cp * sf + st * sp * cf) * c1
-                                      + ct * cf * c2)
-                            ej = ej - bc
-                        rr = cref[cc, jj]
-                        if rr >= 0:
-                            if cwrap[cc, jj]:
-                                ej = np.remainder(ej - refs[rr] + PI, TWO_PI) - PI
-                            else:
-                                ej = ej - refs[rr]
-                        elif cwrap[cc, jj]:
-                            ej = np.remainder(ej + PI, TWO_PI) - PI
-                        e[jj] = ej
-                    sigma = Sn[0] * e[0]
-                    ke = Kn[0] * e[0]
-                    for jj in range(1, n):
-                        sigma = sigma + Sn[jj] * e[jj]
-                        ke = ke + Kn[jj] * e[jj]
-                    u = utr - ke
-                    if cflags[cc, 4]:
-                        u -= cb[cc, i, 1] * z[cc]
-                        z[cc] = z[cc] + e[integ] * h
-                    if fixed:
-                        arg = sigma * cb[cc, i, 0]
-                    else:
-                        arg = sigma / phi
-                    if cflags[cc, 2]:
-                        sw = np.tanh(arg)
-                    elif cflags[cc, 3]:
-                        sw = npsign(sigma)
-                    else:
-                        sw = 0.0
-                        if cflags[cc, 0]:
-                            sw += cb[cc, i, 2] * np.tanh(arg)
-                        if cflags[cc, 1]:
-                            sw += cb[cc, i, 3] * npsign(sigma)
-                    u += gain * sw
-                    cmd[slot] = u
-                    sig[cc, 0] = e[integ] if integ >= 0 else e[n - 1]
-                    sig[cc, 1] = sigma
-                    sig[cc, 2] = sw
-                    sig[cc, 3] = gain
-                    sig[cc, 4] = u
-                # 3. actuator
-                for q in range(3):
-                    cq = npclip(cmd[q], alim[i, 0, q], alim[i, 1, q])
-                    c[q] = cq
-                    sat[q] = cq != cmd[q]
-                    lagged = alim[i, 3, q] > 0
-                    ratel = np.isfinite(alim[i, 2, q])
-                    if ratel:
-                        u0[q] = a[q]
-                        uh[q] = position(a[q], cq, 0.5 * h, lagged, ratel, alim[i, 3, q], alim[i, 2, q])
-                        u1[q] = position(a[q], cq, h, lagged, ratel, alim[i, 3, q], alim[i, 2, q])
-                    elif lagged:
-                        u0[q] = a[q]
-                        uh[q] = cq + (a[q] - cq) * aex[i, 0, q]
-                        u1[q] = cq + (a[q] - cq) * aex[i, 1, q]
-                    else:
-                        u0[q] = cq
-                        uh[q] = cq
-                        u1[q] = cq
-                # disturbance force at t (the metrics' peak force and RK4 stage 1)
-                if has_dist:
-                    dforce(t, di, has_sin, fa)
-                # 4. observers
-                for m in range(M):
-                    cc = mi[m, 0]
-                    sl = mi[m, 1]
-                    err = sig[cc, 0]
-                    sgm = sig[cc, 1]
-                    ac = u0[sl]
-                    after = t >= mp[m, i, 0] - 1e-12
-                    aerr = abs(err)
-                    if after and aerr > mp[m, i, 2]:
-                        macc[m, i, 0] = t
-                    # the error unwrapped in time from t_c (StreamingMetrics.update)
-                    dirn = mp[m, i, 1]
-                    dd = np.remainder(err - macc[m, i, 16] + np.pi, 2 * np.pi) - np.pi
-                    if dirn * err >= np.pi - 1e-9:
-                        st0 = err - 2 * np.pi * dirn
-                    else:
-                        st0 = err
-                    if after and macc[m, i, 17] == 0:
-                        macc[m, i, 14] = st0
-                    else:
-                        macc[m, i, 14] = macc[m, i, 14] + dd
-                    if after:
-                        macc[m, i, 17] = 1.0
-                    macc[m, i, 16] = err
-                    eu = macc[m, i, 14]
-                    val = eu * dirn
-                    if mp[m, i, 9] != 0:
-                        alt = -eu * dirn - 2 * np.pi
-                        macc[m, i, 15] = npmax(macc[m, i, 15], alt if after else -np.inf)
-                    if any_zero_dir and mp[m, i, 8] != 0:
-                        val = aerr
-                    macc[m, i, 1] = npmax(macc[m, i, 1], val if after else -np.inf)
-                    if after and macc[m, i, 3] == 0:
-                        macc[m, i, 2] = sgm
-                        macc[m, i, 3] = 1.0
-                    if after and macc[m, i, 5] == 0 and abs(sgm) <= mp[m, i, 3]:
-                        macc[m, i, 4] = t
-                        macc[m, i, 5] = 1.0
-                    if k > 0:
-                        d = ac - macc[m, i, 9]
-                        ad = abs(d)
-                        macc[m, i, 6] += ad
-                        dk = npsign(d) * (1.0 if ad > rev_tol else 0.0)
-                        if dk * macc[m, i, 8] < 0:
-                            macc[m, i, 7] += 1.0
-                        if dk != 0:
-                            macc[m, i, 8] = dk
-                    macc[m, i, 9] = ac
-                    if k < n_steps:
-                        macc[m, i, 10] += ac * ac * h
-                        if sat[sl]:
-                            macc[m, i, 11] += 1.0
-                    if mi[m, 2] == 1:
-                        f0 = fa[0]
-                        f1 = fa[1]
-                        q0 = f0 * mp[m, i, 4] + f1 * mp[m, i, 5]
-                        q1 = f0 * mp[m, i, 6] + f1 * mp[m, i, 7]
-                        macc[m, i, 12] = npmax(macc[m, i, 12], np.sqrt(q0 ** 2 + q1 ** 2))
-                    if k == n_steps:
-                        macc[m, i, 13] = err
-                for qq in range(Q):
-                    ev = sig[qi[qq], 0]
-                    qacc[qq, i] = qacc[qq, i] + ev ** 2
-                if every > 0 and k % every == 0:
-                    for q in range(12):
-                        rec_x[nrow, i, q] = x[q]
+                                frac = min(max((t - t0) / dur, 0.0), 1.0)
+                            val = rval[r, i, 0] + frac * (rval[r, i, 1] - rval[r, i, 0])
+                        else:
+                            val = rval[r, i, 0]
+                        refs[rslot[r]] = val
+                    # 2. channels
                     for q in range(3):
-                        rec_u[nrow, i, 0, q] = cmd[q]
-                        rec_u[nrow, i, 1, q] = u0[q]
-                    for r in range(nref):
-                        rec_r[nrow, i, r] = refs[r]
-                    ns = 0
+                        cmd[q] = u_hold[i, q]
                     for cc in range(Cn):
-                        if ci[cc, 0] == 0:
-                            for q in range(5):
-                                rec_s[nrow, i, ns] = sig[cc, q]
-                                ns += 1
-                    nrow += 1
+                        slot = ci[cc, 1]
+                        if ci[cc, 0] == 1:
+                            cmd[slot] = refs[ci[cc, 6]]
+                            continue
+                        n = ci[cc, 2]
+                        integ = ci[cc, 3]
+                        G = ci[cc, 5]
+                        fixed = ci[cc, 7] == 1
+                        # gains now
+                        if fixed or G == 1:
+                            for jj in range(n):
+                                Kn[jj] = cK[cc, i, 0, jj]
+                                Sn[jj] = cS[cc, i, 0, jj]
+                                Tn[jj] = ctrim[cc, i, 0, jj]
+                            gain = cg[cc, i, 0, 0]
+                            phi = cg[cc, i, 0, 1]
+                            utr = cg[cc, i, 0, 2]
+                        else:
+                            sv = S[ln, ci[cc, 4]]
+                            g0_ = cgrid[cc, 0]
+                            gl = cgrid[cc, G - 1]
+                            uc = sv if np.isfinite(sv) else g0_
+                            uc = npclip(uc, g0_, gl)
+                            # searchsorted(grid, uc, "right") - 1, clipped to 0 .. G-2
+                            ii = 0
+                            for m in range(G):
+                                if cgrid[cc, m] <= uc:
+                                    ii = m + 1
+                            ii -= 1
+                            if ii < 0:
+                                ii = 0
+                            if ii > G - 2:
+                                ii = G - 2
+                            w = (uc - cgrid[cc, ii]) / (cgrid[cc, ii + 1] - cgrid[cc, ii])
+                            for jj in range(n):
+                                lo_ = cK[cc, i, ii, jj]
+                                Kn[jj] = lo_ + w * (cK[cc, i, ii + 1, jj] - lo_)
+                                lo_ = cS[cc, i, ii, jj]
+                                Sn[jj] = lo_ + w * (cS[cc, i, ii + 1, jj] - lo_)
+                                lo_ = ctrim[cc, i, ii, jj]
+                                Tn[jj] = lo_ + w * (ctrim[cc, i, ii + 1, jj] - lo_)
+                            lo_ = cg[cc, i, ii, 0]
+                            gain = lo_ + w * (cg[cc, i, ii + 1, 0] - lo_)
+                            lo_ = cg[cc, i, ii, 1]
+                            phi = lo_ + w * (cg[cc, i, ii + 1, 1] - lo_)
+                            lo_ = cg[cc, i, ii, 2]
+                            utr = lo_ + w * (cg[cc, i, ii + 1, 2] - lo_)
+                        # errors
+                        for jj in range(n):
+                            ej = S[ln, cidx[cc, jj]] - Tn[jj]
+                            ax = cwater[cc, jj]
+                            if ax >= 0:
+                                c0 = ccur[cc, i, 0]
+                                c1 = ccur[cc, i, 1]
+                                c2 = ccur[cc, i, 2]
+                                cf = np.cos(S[ln, 9])
+                                sf = np.sin(S[ln, 9])
+                                ct = np.cos(S[ln, 10])
+                                st = np.sin(S[ln, 10])
+                                cp = np.cos(S[ln, 11])
+                                sp = np.sin(S[ln, 11])
+                                if ax == 0:
+                                    bc = ct * cp * c0 + ct * sp * c1 - st * c2
+                                elif ax == 1:
+                                    bc = ((-sp * cf + cp * st * sf) * c0 + (cp * cf + sf * st * sp) * c1
+                                          + ct * sf * c2)
+                                else:
+                                    bc = ((sp * sf + cp * cf * st) * c0 + (-cp * sf + st * sp * cf) * c1
+                                          + ct * cf * c2)
+                                ej = ej - bc
+                            rr = cref[cc, jj]
+                            if rr >= 0:
+                                if cwrap[cc, jj]:
+                                    ej = np.remainder(ej - refs[rr] + PI, TWO_PI) - PI
+                                else:
+                                    ej = ej - refs[rr]
+                            elif cwrap[cc, jj]:
+                                ej = np.remainder(ej + PI, TWO_PI) - PI
+                            e[jj] = ej
+                        sigma = Sn[0] * e[0]
+                        ke = Kn[0] * e[0]
+                        for jj in range(1, n):
+                            sigma = sigma + Sn[jj] * e[jj]
+                            ke = ke + Kn[jj] * e[jj]
+                        u = utr - ke
+                        if cflags[cc, 4]:
+                            u -= cb[cc, i, 1] * Z[ln, cc]
+                            Z[ln, cc] = Z[ln, cc] + e[integ] * h
+                        if fixed:
+                            arg = sigma * cb[cc, i, 0]
+                        else:
+                            arg = sigma / phi
+                        if cflags[cc, 2]:
+                            sw = np.tanh(arg)
+                        elif cflags[cc, 3]:
+                            sw = npsign(sigma)
+                        else:
+                            sw = 0.0
+                            if cflags[cc, 0]:
+                                sw += cb[cc, i, 2] * np.tanh(arg)
+                            if cflags[cc, 1]:
+                                sw += cb[cc, i, 3] * npsign(sigma)
+                        u += gain * sw
+                        cmd[slot] = u
+                        sig[cc, 0] = e[integ] if integ >= 0 else e[n - 1]
+                        sig[cc, 1] = sigma
+                        sig[cc, 2] = sw
+                        sig[cc, 3] = gain
+                        sig[cc, 4] = u
+                    # 3. actuator: positions at t, t + h/2, t + h into U3 rows ln, L + ln, 2 L + ln
+                    u0r = ln
+                    uhr = L + ln
+                    u1r = 2 * L + ln
+                    for q in range(3):
+                        cq = npclip(cmd[q], alim[i, 0, q], alim[i, 1, q])
+                        sat[q] = cq != cmd[q]
+                        lagged = alim[i, 3, q] > 0
+                        ratel = np.isfinite(alim[i, 2, q])
+                        aq = A[ln, q]
+                        if ratel:
+                            U3[u0r, q] = aq
+                            U3[uhr, q] = position(aq, cq, 0.5 * h, lagged, ratel, alim[i, 3, q], alim[i, 2, q])
+                            U3[u1r, q] = position(aq, cq, h, lagged, ratel, alim[i, 3, q], alim[i, 2, q])
+                        elif lagged:
+                            U3[u0r, q] = aq
+                            U3[uhr, q] = cq + (aq - cq) * aex[i, 0, q]
+                            U3[u1r, q] = cq + (aq - cq) * aex[i, 1, q]
+                        else:
+                            U3[u0r, q] = cq
+                            U3[uhr, q] = cq
+                            U3[u1r, q] = cq
+                    # disturbance force at t (the metrics' peak force and RK4 stage 1)
+                    if has_dist:
+                        dforce(t, dpar, i, has_sin, F, ln)
+                    # 4. observers
+                    for m in range(M):
+                        cc = mi[m, 0]
+                        sl = mi[m, 1]
+                        err = sig[cc, 0]
+                        sgm = sig[cc, 1]
+                        ac = U3[u0r, sl]
+                        after = t >= mp[m, i, 0] - 1e-12
+                        aerr = abs(err)
+                        if after and aerr > mp[m, i, 2]:
+                            macc[m, i, 0] = t
+                        # the error unwrapped in time from t_c (StreamingMetrics.update)
+                        dirn = mp[m, i, 1]
+                        dd = np.remainder(err - macc[m, i, 16] + np.pi, 2 * np.pi) - np.pi
+                        if dirn * err >= np.pi - 1e-9:
+                            st0 = err - 2 * np.pi * dirn
+                        else:
+                            st0 = err
+                        if after and macc[m, i, 17] == 0:
+                            macc[m, i, 14] = st0
+                        else:
+                            macc[m, i, 14] = macc[m, i, 14] + dd
+                        if after:
+                            macc[m, i, 17] = 1.0
+                        macc[m, i, 16] = err
+                        eu = macc[m, i, 14]
+                        val = eu * dirn
+                        if mp[m, i, 9] != 0:
+                            alt = -eu * dirn - 2 * np.pi
+                            macc[m, i, 15] = npmax(macc[m, i, 15], alt if after else -np.inf)
+                        if any_zero_dir and mp[m, i, 8] != 0:
+                            val = aerr
+                        macc[m, i, 1] = npmax(macc[m, i, 1], val if after else -np.inf)
+                        if after and macc[m, i, 3] == 0:
+                            macc[m, i, 2] = sgm
+                            macc[m, i, 3] = 1.0
+                        if after and macc[m, i, 5] == 0 and abs(sgm) <= mp[m, i, 3]:
+                            macc[m, i, 4] = t
+                            macc[m, i, 5] = 1.0
+                        if k > 0:
+                            d = ac - macc[m, i, 9]
+                            ad = abs(d)
+                            macc[m, i, 6] += ad
+                            dk = npsign(d) * (1.0 if ad > rev_tol else 0.0)
+                            if dk * macc[m, i, 8] < 0:
+                                macc[m, i, 7] += 1.0
+                            if dk != 0:
+                                macc[m, i, 8] = dk
+                        macc[m, i, 9] = ac
+                        if k < n_steps:
+                            macc[m, i, 10] += ac * ac * h
+                            if sat[sl]:
+                                macc[m, i, 11] += 1.0
+                        if mi[m, 2] == 1:
+                            f0 = F[ln, 0]
+                            f1 = F[ln, 1]
+                            q0 = f0 * mp[m, i, 4] + f1 * mp[m, i, 5]
+                            q1 = f0 * mp[m, i, 6] + f1 * mp[m, i, 7]
+                            macc[m, i, 12] = npmax(macc[m, i, 12], np.sqrt(q0 ** 2 + q1 ** 2))
+                        if k == n_steps:
+                            macc[m, i, 13] = err
+                    for qq in range(Q):
+                        ev = sig[qi[qq], 0]
+                        qacc[qq, i] = qacc[qq, i] + ev ** 2
+                    if every > 0 and k % every == 0:
+                        nrow = k // every
+                        for q in range(12):
+                            rec_x[nrow, i, q] = S[ln, q]
+                        for q in range(3):
+                            rec_u[nrow, i, 0, q] = cmd[q]
+                            rec_u[nrow, i, 1, q] = U3[u0r, q]
+                        for r in range(nref):
+                            rec_r[nrow, i, r] = refs[r]
+                        ns = 0
+                        for cc in range(Cn):
+                            if ci[cc, 0] == 0:
+                                for q in range(5):
+                                    rec_s[nrow, i, ns] = sig[cc, q]
+                                    ns += 1
+                    # 5. RK4 (the stages of the whole group follow)
+                    if k < n_steps:
+                        if flag:
+                            for q in range(12):
+                                XP[ln, q] = S[ln, q]
+                        if has_dist:
+                            dforce(t + h2, dpar, i, has_sin, F, L + ln)
+                            dforce(t + h, dpar, i, has_sin, F, 2 * L + ln)
                 if k == n_steps:
                     break
-                # 5. RK4
-                if flag:
-                    for q in range(12):
-                        xp[q] = x[q]
-                if has_dist:
-                    dforce(t + h2, di, has_sin, fb)
-                    dforce(t + h, di, has_sin, fc)
                 # one call site for the four stages: numba compiles the derivative once, not once per
                 # distinct constant argument
+                j0 = g0 * sj
                 for sg in range(4):
                     if sg == 0:
-                        ix, iu, ff = 0, 0, fa
+                        bx, bu = 0, 0
                     elif sg == 3:
-                        ix, iu, ff = 1, 2, fc
+                        bx, bu = 1, 2
                     else:
-                        ix, iu, ff = 1, 1, fb
-                    # the plant derivative of run i at state S[ix], inputs U3[iu], into S[io] (rows of the
-                    # work arrays, parameters row j: indexed, never sliced), called here directly: one
-                    # more call layer around it cost ~1 us per vehicle-step; the disturbance force ff
-                    # (dforce at the stage time) enters through M^-1
-                    io = sg + 2
-                    rows(S, ix, 0, U3, iu, 0, 3, pcur, i, 0, has_cur, C, j, 0, XS, nst, Minv, MA, hydro, hstat, ctrl, S,
-                         io, 1)
-                    if has_dist:
-                        f0 = ff[0]
-                        f1 = ff[1]
-                        for kq in range(6):
-                            S[io, kq] += f0 * Minv[j, kq, 1] + f1 * Minv[j, kq, 5]
-                    if sg < 3:
-                        hh = h if sg == 2 else h2
-                        for q in range(12):
-                            xs[q] = S[sg + 2, q] * hh + x[q]
+                        bx, bu = 1, 1
+                    # the plant derivative of the group's runs g0 .. g0+nl-1 at states S[bx L + ln],
+                    # inputs U3[bu L + ln], into S[(sg + 2) L + ln] (parameter rows j0 + ln sj: indexed,
+                    # never sliced); the disturbance force (dforce at the stage time) enters through M^-1
+                    io = (sg + 2) * L
+                    rows(S, bx * L, 1, U3, bu * L, 1, 3, pcur, g0, 1, has_cur, C, j0, sj, XS, nst, Minv, MA, hydro,
+                         hstat, ctrl, S, io, nl)
+                    for ln in range(nl):
+                        if not alive[ln]:
+                            continue
+                        if has_dist:
+                            j = j0 + ln * sj
+                            f0 = F[bu * L + ln, 0]
+                            f1 = F[bu * L + ln, 1]
+                            for kq in range(6):
+                                S[io + ln, kq] += f0 * Minv[j, kq, 1] + f1 * Minv[j, kq, 5]
+                        if sg < 3:
+                            hh = h if sg == 2 else h2
+                            for q in range(12):
+                                S[L + ln, q] = S[io + ln, q] * hh + S[ln, q]
                 hs = h / 6.0
-                ok = True
-                for q in range(12):
-                    x[q] += ((((k2[q] + k3[q]) * 2.0) + k1[q]) + k4[q]) * hs
-                    if not np.isfinite(x[q]):
-                        ok = False
-                for q in range(3):
-                    a[q] = u1[q]
-                if not ok:
-                    if flag:
-                        if divt[i] != divt[i]:
-                            divt[i] = t + h
-                        for q in range(12):
-                            x[q] = xp[q]
-                    else:
-                        divk[i] = k
-                        break
-            for q in range(12):
-                X[i, q] = x[q]
+                for ln in range(nl):
+                    if not alive[ln]:
+                        continue
+                    ok = True
+                    for q in range(12):
+                        S[ln, q] += ((((S[3 * L + ln, q] + S[4 * L + ln, q]) * 2.0) + S[2 * L + ln, q])
+                                     + S[5 * L + ln, q]) * hs
+                        if not np.isfinite(S[ln, q]):
+                            ok = False
+                    for q in range(3):
+                        A[ln, q] = U3[2 * L + ln, q]
+                    if not ok:
+                        i = g0 + ln
+                        if flag:
+                            if divt[i] != divt[i]:
+                                divt[i] = t + h
+                            for q in range(12):
+                                S[ln, q] = XP[ln, q]
+                        else:
+                            divk[i] = k
+                            for q in range(12):
+                                X[i, q] = S[ln, q]
+                            alive[ln] = False
+                            nalive -= 1
+                if nalive == 0:
+                    break
+            for ln in range(nl):
+                if alive[ln]:
+                    for q in range(12):
+                        X[g0 + ln, q] = S[ln, q]

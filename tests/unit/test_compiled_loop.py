@@ -204,3 +204,38 @@ def test_unknown_block_falls_back_with_one_notice(setup, capsys):
     err = capsys.readouterr().err
     assert r1.backend != "numba-compiled-loop" and r2.backend != "numba-compiled-loop"
     assert err.count("\n") == 1 and "MyActuator" in err and "NumPy loop" in err  # once per process
+
+
+@pytest.mark.parametrize("on_divergence", ["flag", "raise"])
+def test_lockstep_lanes_do_not_change_the_result(setup, monkeypatch, on_divergence):
+    """Runs flown in lockstep groups (compiled.LANES) give bit-identical results for any group
+    size and thread split, with a diverging run in the middle of a group (analytic: each run's
+    arithmetic is the same, only the order in which runs are evaluated changes)."""
+    from auvcli.simulate import compiled
+
+    s = setup
+    b = _batch(s, (RUNS * 3)[:11])
+    x0 = b.x0.copy()
+    x0[:, 11] += np.linspace(0.0, 0.3, 11)  # different headings: different trajectories per run
+    x0[5, 0] = 1e154  # run 5 (inside the second group of 4 and the first of 8) blows up
+    cl, _ = closed_loop(b, model=s.model)
+    out = {}
+    for lanes, threads in ((1, 1), (3, 1), (4, 2), (8, 1), (16, 3)):
+        monkeypatch.setattr(compiled, "LANES", lanes)
+        if on_divergence == "raise":
+            with pytest.raises(engine_loop.SimulationDiverged) as exc:
+                compiled.run_compiled(cl, x0, dt=s.sim.dt, n_steps=120, threads=threads)
+            out[lanes, threads] = str(exc.value)
+        else:
+            r = compiled.run_compiled(cl, x0, dt=s.sim.dt, n_steps=120, threads=threads, on_divergence="flag")
+            out[lanes, threads] = r
+    first = out[1, 1]
+    for key, r in out.items():
+        if on_divergence == "raise":
+            assert r == first and "run 5" in r, key
+            continue
+        assert np.isfinite(r.diverged_time[5]) and np.isnan(np.delete(r.diverged_time, 5)).all(), key
+        np.testing.assert_array_equal(r.x, first.x, err_msg=str(key))
+        for name in first.outputs:
+            for k, v in first.outputs[name].items():
+                np.testing.assert_array_equal(np.asarray(r.outputs[name][k]), np.asarray(v), err_msg=f"{key} {k}")
