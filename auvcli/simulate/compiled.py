@@ -62,6 +62,16 @@ def _notice(text: str) -> None:
         pass
 
 
+_NOTICES_COMPILE: list[bool] = []
+
+
+def _to_terminal() -> bool:
+    try:
+        return bool(sys.stderr.isatty())
+    except (AttributeError, ValueError, OSError):
+        return False
+
+
 def _unsupported(loop) -> str | None:
     """Name of the first block of ``loop`` without a compiled form (None: all have one)."""
     pl = loop.plant
@@ -185,6 +195,11 @@ def run_compiled(loop, x0: np.ndarray, *, dt: float, n_steps: int, on_divergence
     from auvcli.vehicle.dynamics_numba import pack
 
     fly = _compile()
+    if not _NOTICES_COMPILE and _dn.has_disk_cache(fly) is False and _to_terminal():
+        # the first run after installing compiles for tens of seconds: say so rather than look hung
+        _NOTICES_COMPILE.append(True)
+        _notice("compiling the closed loop for this machine (first run after installing or upgrading; "
+                "about half a minute, cached for later runs)")
     X = np.array(x0, dtype=float, copy=True, order="C")
     B, h = len(X), float(dt)
     n_steps = int(n_steps)

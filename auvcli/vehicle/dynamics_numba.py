@@ -68,6 +68,29 @@ def cached_njit(**options: Any) -> Callable[[Callable], Any]:
     return deco
 
 
+def has_disk_cache(dispatcher: Any) -> bool | None:
+    """Whether numba holds a compiled form of ``dispatcher`` (in this process or on disk).
+
+    Parameters
+    ----------
+    dispatcher : numba Dispatcher
+
+    Returns
+    -------
+    bool or None
+        None when it cannot be told (numba internals differ from the ones known here).
+    """
+    try:
+        if dispatcher.signatures:
+            return True
+        cache = dispatcher._cache
+        if not getattr(cache, "_enabled", True):
+            return False
+        return bool(cache._cache_file._load_index())  # empty when missing, stale or from another numba
+    except Exception:  # noqa: BLE001 - private numba API: better no answer than a failure
+        return None
+
+
 #: Coefficients packed into one array, in this order (rows of ``pack(model)``).
 COEFS = (
     "Xvv", "Xww", "Xvr", "Xwq", "Xvp", "Xqq", "Xrr", "Xpr", "Xpp",

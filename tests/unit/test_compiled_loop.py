@@ -239,3 +239,33 @@ def test_lockstep_lanes_do_not_change_the_result(setup, monkeypatch, on_divergen
         for name in first.outputs:
             for k, v in first.outputs[name].items():
                 np.testing.assert_array_equal(np.asarray(r.outputs[name][k]), np.asarray(v), err_msg=f"{key} {k}")
+
+
+@pytest.mark.parametrize("terminal", [True, False])
+def test_first_compile_is_announced_on_a_terminal_only(setup, monkeypatch, capsys, terminal):
+    """With no compiled form cached, one note says the run is compiling (a terminal only: logs and
+    the one-line error contract of scripts stay clean)."""
+    from auvcli.simulate import compiled
+    from auvcli.vehicle import dynamics_numba as dn
+
+    s = setup
+    cl, x0 = closed_loop(_batch(s, RUNS[:1]), model=s.model)
+    monkeypatch.setattr(dn, "has_disk_cache", lambda d: False)
+    monkeypatch.setattr(compiled, "_to_terminal", lambda: terminal)
+    monkeypatch.setattr(compiled, "_NOTICES_COMPILE", [])
+    monkeypatch.setattr(compiled, "_NOTICES", set())
+    for _ in range(2):
+        compiled.run_compiled(cl, x0, dt=s.sim.dt, n_steps=3)
+    err = capsys.readouterr().err
+    assert err.count("compiling the closed loop") == (1 if terminal else 0), err
+
+
+def test_has_disk_cache_sees_a_compiled_dispatcher(setup):
+    """A dispatcher already compiled in this process counts as cached (analytic)."""
+    from auvcli.simulate import compiled
+    from auvcli.vehicle import dynamics_numba as dn
+
+    cl, x0 = closed_loop(_batch(setup, RUNS[:1]), model=setup.model)
+    compiled.run_compiled(cl, x0, dt=setup.sim.dt, n_steps=2)
+    assert dn.has_disk_cache(compiled._fly) is True
+    assert dn.has_disk_cache(object()) is None  # not a dispatcher: no answer, no failure
