@@ -134,32 +134,29 @@ def assert_one_line_error(res: CliResult, code: int, *needles: str) -> None:
         assert n.lower() in res.stderr.lower(), f"stderr should name {n!r}: {res.stderr!r}"
 
 
-def unrendered_save_figure(fig, target, stem, formats=("png",), dpi=150) -> list[str]:
-    """:func:`auvcli.report.save.save_figure` without matplotlib's layout and rasterisation: the
-    same file names (a placeholder in each), for CLI tests whose claim is not about figure pixels
-    (drawing the five sweep figures is most of a sweep's time; the figures are tested in
-    tests/unit/test_report_figures.py and one real sweep run of tests/integration/test_sweep_cli.py)."""
-    from auvcli.report.save import parse_formats
+#: The bytes of a figure file whose rendering a test skipped.
+UNRENDERED = b"placeholder: figure rendering skipped by the test\n"
 
-    names = []
-    for f in parse_formats(formats):
-        rel = f"{stem}.{f}"
-        path = Path(target.file(rel)) if hasattr(target, "file") else Path(target) / rel
-        path.write_bytes(b"placeholder: figure rendering skipped by the test\n")
-        names.append(rel)
-    return names
+
+def unrendered_sweep_figure_files(inputs, names, formats=("png",), dpi=None) -> dict:
+    """:func:`auvcli.report.sweep_figures.figure_files` without matplotlib: the same file names
+    (a placeholder in each), for CLI tests whose claim is not about figure pixels (drawing the
+    five sweep figures is most of a sweep's time; the figures are tested in
+    tests/unit/test_report_figures.py and one real sweep run of tests/integration/test_sweep_cli.py)."""
+    return {n: [(f"{n}.{f}", UNRENDERED) for f in formats] for n in names}
 
 
 @pytest.fixture
 def unrendered_figures(monkeypatch):
-    """The sweep writes placeholder figure files (see :func:`unrendered_save_figure`)."""
+    """The sweep writes placeholder figure files (see :func:`unrendered_sweep_figure_files`)."""
     import importlib
 
     # by module (the dotted string would resolve ``auvcli.sweep`` to the API function of that name)
-    monkeypatch.setattr(importlib.import_module("auvcli.sweep.outputs"), "save_figure", unrendered_save_figure)
+    monkeypatch.setattr(importlib.import_module("auvcli.report.sweep_figures"), "figure_files",
+                        unrendered_sweep_figure_files)
 
 
 @pytest.fixture(scope="session")
 def unrendered_save():
-    """:func:`unrendered_save_figure`, for fixtures of any scope."""
-    return unrendered_save_figure
+    """:func:`unrendered_sweep_figure_files`, for fixtures of any scope."""
+    return unrendered_sweep_figure_files

@@ -1,15 +1,24 @@
-"""Figures of the paper report rendered in forked processes, to bytes; the parent writes the files.
+"""Figures rendered in forked processes, to bytes; the parent writes the files.
 
-``reproduce-paper`` spends most of its time in matplotlib. A :class:`FigureJob` forks a process
-that draws some of the figures (:func:`auvcli.report.figures.paper_figures`) and returns each
-file's bytes through a pipe; the parent writes them into the output folder, so every write
-(and every write fault) stays in the parent and the child never touches the folder. The
-bytes are those :func:`auvcli.report.save.save_figure` writes (:func:`figure_files`).
+``reproduce-paper`` and ``sweep`` spend most of their time in matplotlib. A :class:`FigureJob`
+forks a process that draws some of the figures with a *render* function (``render(inputs,
+names, formats, dpi)`` -> the files' bytes: :func:`figure_files` for the paper's figures,
+:func:`auvcli.report.sweep_figures.figure_files` for the sweep's) and returns each file's bytes
+through a pipe; the parent writes them into the output folder, so every write (and every write
+fault) stays in the parent and the child never touches the folder. The bytes are those
+:func:`auvcli.report.save.save_figure` writes, so a figure has the same bytes whichever
+process draws it (``fork=False`` draws it serially in :meth:`FigureJob.result`).
 
-A job may start before the simulation (``fig3`` needs no data, so it is drawn while the
-parent is still importing and computing) and be given more figures once the runs exist
-(:meth:`FigureJob.request`), or start after the simulation with the report in memory (the
-fork shares it). :class:`PaperFigures` holds the jobs of one ``reproduce-paper`` run.
+A job may start before the data exist (``fig3`` needs none, so it is drawn while the parent is
+still importing and computing) and be given more figures once they do (:meth:`FigureJob.request`,
+pickled to the child), or start with the data in memory (the fork shares them).
+:class:`PaperFigures` holds the jobs of one ``reproduce-paper`` run.
+
+Signals: Ctrl-C / SIGTERM are held (not lost) across the fork, so the child cannot get one before
+it ignores them; the child ignores Ctrl-C (it goes to the whole process group: the parent
+reports it once) and ends quietly on SIGTERM (:meth:`FigureJob.cancel`) or when the parent goes
+away; a failed child is reported by the parent (:meth:`FigureJob.result`: ``RuntimeError``,
+``KeyboardInterrupt`` after an interrupt).
 
 This module imports nothing heavy itself; :class:`PaperFigures` imports matplotlib and pandas
 (which the parent needs anyway) just before forking its first job, so both processes share them.
@@ -20,15 +29,49 @@ from __future__ import annotations
 import dataclasses
 import os
 import signal
+from collections.abc import Callable
 from typing import Any
 
-from auvcli.report.figure_job import (  # one signal-holding rule for both kinds of figure child
-    block_signals,
-    unblock_signals,
-)
+_HELD = tuple(getattr(signal, n) for n in ("SIGINT", "SIGTERM") if hasattr(signal, n))
+
+
+def block_signals() -> set | None:
+    """Block SIGINT and SIGTERM (POSIX); return the previous mask, or None where not possible."""
+    try:
+        return signal.pthread_sigmask(signal.SIG_BLOCK, _HELD)
+    except (AttributeError, ValueError, OSError):  # pragma: no cover - non-POSIX
+        return None
+
+
+def unblock_signals(previous) -> None:
+    """Restore the mask ``previous`` (from :func:`block_signals`); ``None``: unblock SIGINT and SIGTERM.
+
+    Parameters
+    ----------
+    previous : set of signals or None
+        The mask :func:`block_signals` returned.
+    """
+    try:
+        if previous is None:
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, _HELD)
+        else:
+            signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+    except (AttributeError, ValueError, OSError):  # pragma: no cover
+        pass
+
+
+def can_fork() -> bool:
+    """Whether a :class:`FigureJob` can fork a child here (POSIX ``fork`` start method)."""
+    import multiprocessing as mp
+
+    return "fork" in mp.get_all_start_methods()
+
 
 #: Rendered figures: stem -> [(relative file name, bytes), ...] in the order of the formats.
 Rendered = dict[str, list[tuple[str, bytes]]]
+#: A render function: ``render(inputs, names, formats, dpi)`` draws the figures ``names`` of
+#: ``inputs`` and returns their files' bytes (nothing written).
+Render = Callable[[Any, tuple, tuple, Any], Rendered]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -94,20 +137,20 @@ def figure_files(inputs: FigureInputs | None, names: tuple[str, ...], formats: t
     return out
 
 
-def _child(conn, inputs: FigureInputs | None, names: tuple[str, ...], formats: tuple[str, ...], dpi: float | None,
+def _child(conn, render: Render, inputs: Any, names: tuple[str, ...], formats: tuple[str, ...], dpi: float | None,
            preload: tuple[str, ...]) -> None:
     """Body of the forked process: draw ``names``, wait for one request, draw it, send everything back."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C goes to the whole process group: the parent handles it
     signal.signal(signal.SIGTERM, signal.SIG_DFL)  # cancel() terminates the child without a traceback
     unblock_signals(None)
     try:
-        out = figure_files(inputs, names, formats, dpi)
+        out = render(inputs, names, formats, dpi)
         for mod in preload:  # while the parent still computes: what unpickling the request will need
             __import__(mod)
         msg = conn.recv()
         if msg is not None:
             more_names, more_inputs = msg
-            out.update(figure_files(more_inputs, more_names, formats, dpi))
+            out.update(render(more_inputs, more_names, formats, dpi))
         conn.send(out)
     except (EOFError, BrokenPipeError, KeyboardInterrupt):  # the parent is gone or gave up: end quietly
         os._exit(0)
@@ -120,27 +163,36 @@ class FigureJob:
     ----------
     names : tuple of str
         Figures to draw at once.
-    inputs : FigureInputs or None
-        Their data (shared by the fork; ``None`` for ``fig3`` alone).
+    inputs : object
+        Their data for ``render`` (shared by the fork; e.g. :class:`FigureInputs`, ``None`` for
+        ``fig3`` alone).
     formats : tuple of str
     dpi : float, optional
     preload : tuple of str
         Modules the child imports after drawing ``names`` (for a later :meth:`request`).
+    render : callable
+        ``render(inputs, names, formats, dpi)`` -> :data:`Rendered` (default: the paper's
+        :func:`figure_files`).
+    fork : bool
+        Fork a child (default); ``False``, or where ``fork`` is unavailable, everything is drawn
+        in :meth:`result`, serially (the same bytes).
 
-    Where ``fork`` is unavailable everything is drawn in :meth:`result`, serially.
     :meth:`result` raises ``RuntimeError`` when the child failed; :meth:`cancel` stops it.
     """
 
-    def __init__(self, names: tuple[str, ...], inputs: FigureInputs | None = None, formats: tuple[str, ...] = ("png",),
-                 dpi: float | None = None, preload: tuple[str, ...] = ()) -> None:
+    def __init__(self, names: tuple[str, ...], inputs: Any = None, formats: tuple[str, ...] = ("png",),
+                 dpi: float | None = None, preload: tuple[str, ...] = (), *, render: Render | None = None,
+                 fork: bool = True) -> None:
         import multiprocessing as mp
 
         self.names, self.inputs, self.formats, self.dpi = tuple(names), inputs, tuple(formats), dpi
+        self.render = figure_files if render is None else render
         self.proc, self.conn, self._request, self._sent = None, None, None, False
-        if "fork" in mp.get_all_start_methods():
+        if fork and can_fork():
             ctx = mp.get_context("fork")
             self.conn, child_end = ctx.Pipe()
-            self.proc = ctx.Process(target=_child, args=(child_end, inputs, self.names, self.formats, dpi, preload),
+            self.proc = ctx.Process(target=_child, args=(child_end, self.render, inputs, self.names, self.formats, dpi,
+                                                         preload),
                                     name="auvcli-figures", daemon=True)
             # Ctrl-C / SIGTERM held (not lost) across the fork, so the child cannot get one before it
             # ignores them; the parent receives a held signal right after
@@ -151,27 +203,31 @@ class FigureJob:
                 unblock_signals(held)
             child_end.close()
 
-    def request(self, names: tuple[str, ...], inputs: FigureInputs) -> None:
+    def request(self, names: tuple[str, ...], inputs: Any) -> None:
         """Also draw ``names`` from ``inputs`` (once per job; pickled to the child).
 
         Parameters
         ----------
         names : tuple of str
-        inputs : FigureInputs
+        inputs : object
+            Data for the job's ``render``.
         """
         if self._sent or self._request is not None:
             raise RuntimeError("a figure job takes one request")
         self._request = (tuple(names), inputs)
         if self.proc is not None:
-            self.conn.send(self._request)
             self._sent = True
+            try:
+                self.conn.send(self._request)
+            except (BrokenPipeError, ConnectionResetError, EOFError):
+                pass  # the child is gone: result() reports how it ended
 
     def result(self) -> Rendered:
         """Wait for the child; stem -> [(file name, bytes), ...] of every figure of the job."""
-        if self.proc is None:  # pragma: no cover - non-POSIX
-            out = figure_files(self.inputs, self.names, self.formats, self.dpi)
+        if self.proc is None:  # serially (fork=False, or no fork on this platform)
+            out = self.render(self.inputs, self.names, self.formats, self.dpi)
             if self._request is not None:
-                out.update(figure_files(self._request[1], self._request[0], self.formats, self.dpi))
+                out.update(self.render(self._request[1], self._request[0], self.formats, self.dpi))
             return out
         try:
             if not self._sent:

@@ -7,7 +7,9 @@ legend (propeller limit, saturation, course not reached). Axis labels and units 
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -218,3 +220,66 @@ def schedule_figure(t: np.ndarray, course_deg: np.ndarray, runs: dict[str, dict[
         a.legend(fontsize=LFS, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False, borderaxespad=0.0)
     fig.suptitle("Gain-scheduled vs fixed sliding-mode law on a speed change")
     return fig
+
+
+#: Stems of the figures drawn from the sweep table alone (``<stem>_figure(df)``), in report order.
+TABLE_FIGURES: tuple[str, ...] = ("gains", "poles", "model", "metrics")
+
+
+@dataclasses.dataclass(frozen=True)
+class SweepFigureInputs:
+    """What the sweep's figures show (all :func:`figure_files` reads; picklable).
+
+    Attributes
+    ----------
+    df : DataFrame
+        ``sweep.csv`` contents (:meth:`auvcli.sweep.run.SweepResult.to_pandas`).
+    schedule : tuple or None
+        ``(t, course_deg, runs)`` of the gain-scheduling run
+        (:meth:`auvcli.sweep.schedule.ScheduleResult.figure_data`); ``None``: no schedule figure.
+    fin_limit : float
+        Rudder (fin) limit, rad (schedule figure).
+    """
+
+    df: Any
+    schedule: Any = None
+    fin_limit: float = 0.0
+
+
+def figure_files(inputs: SweepFigureInputs, names: tuple[str, ...], formats: tuple[str, ...] = ("png",),
+                 dpi: float | None = None) -> dict[str, list[tuple[str, bytes]]]:
+    """Draw the sweep figures ``names`` and return their files' bytes (nothing written).
+
+    The render function of the sweep's :class:`auvcli.report.figure_jobs.FigureJob`: the same
+    bytes as :func:`auvcli.report.save.save_figure` writes, in whichever process it runs.
+
+    Parameters
+    ----------
+    inputs : SweepFigureInputs
+        The data.
+    names : tuple of str
+        Stems of :data:`TABLE_FIGURES` and ``"schedule"`` (needs ``inputs.schedule``).
+    formats : tuple of str
+        File formats.
+    dpi : float, optional
+        Raster resolution (default 100, the sweep's).
+
+    Returns
+    -------
+    dict
+        stem -> [(file name, bytes), ...] in the order of ``formats``.
+    """
+    from auvcli.report.figures import close
+    from auvcli.report.save import figure_bytes
+
+    out: dict[str, list[tuple[str, bytes]]] = {}
+    for name in names:
+        if name == "schedule":
+            fig = schedule_figure(*inputs.schedule, fin_limit=inputs.fin_limit)
+        elif name in TABLE_FIGURES:
+            fig = globals()[f"{name}_figure"](inputs.df)
+        else:
+            raise ValueError(f"unknown sweep figure {name!r}: must be one of {', '.join((*TABLE_FIGURES, 'schedule'))}")
+        out[name] = [(f"{name}.{f}", figure_bytes(fig, f, dpi=100 if dpi is None else dpi)) for f in formats]
+        close(fig)
+    return out

@@ -12,10 +12,10 @@ from auvcli.config.scenario import Config
 from auvcli.output import OutputDir, json_safe
 from auvcli.provenance import deterministic_provenance
 from auvcli.report import sweep_figures, sweep_html
-from auvcli.report.figure_job import FigureJob
-from auvcli.report.figures import close
+from auvcli.report.figure_jobs import FigureJob
 from auvcli.report.layout import folder_files
-from auvcli.report.save import parse_formats, save_figure
+from auvcli.report.save import parse_formats
+from auvcli.report.sweep_figures import SweepFigureInputs
 from auvcli.sweep.run import SweepResult
 from auvcli.sweep.schedule import ScheduleResult, run_schedule, schedule_skip_reason
 from auvcli.trim import TrimPoint
@@ -104,26 +104,17 @@ def _stem(fn: str) -> str:
     return fn.rsplit(".", 1)[0]
 
 
-def _draw(od: OutputDir, df: pd.DataFrame, stems: Sequence[str], formats: Sequence[str], dpi: float) -> None:
-    """Draw and save the :data:`FIGURES` of ``stems`` (in that table's order)."""
-    for fn, maker, _ in FIGURES:
-        if _stem(fn) in stems:
-            fig = getattr(sweep_figures, maker)(df)
-            save_figure(fig, od, _stem(fn), formats=formats, dpi=dpi)
-            close(fig)
-
-
 def start_figures(od: OutputDir, result: SweepResult, *, formats: Sequence[str] = ("png",), dpi: float = 100,
                   parallel: bool | None = None) -> FigureJob:
-    """Start drawing the :data:`CHILD_FIGURES` of the sweep (a forked child; same files as serially).
+    """Start drawing the :data:`CHILD_FIGURES` of the sweep (a forked child; same bytes as serially).
 
-    Pass the job to :func:`write_report`, which waits for it; on any failure before that, call
-    its ``cancel()`` before the output folder is abandoned.
+    The child returns the figures' bytes; :func:`write_report` writes them. Pass the job to
+    :func:`write_report`; on any failure before that, call its ``cancel()``.
 
     Parameters
     ----------
     od : OutputDir
-        The open output folder.
+        The open output folder (unused by the child, which writes nothing).
     result : SweepResult
         The sweep.
     formats : sequence of str
@@ -131,12 +122,13 @@ def start_figures(od: OutputDir, result: SweepResult, *, formats: Sequence[str] 
     dpi : float
         Resolution of the raster figures, dots per inch.
     parallel : bool, optional
-        Fork a child; ``False``: the figures are drawn serially when :func:`write_report` waits;
-        default: when there is a :func:`spare_core`.
+        Fork a child; ``False``: the figures are drawn serially when :func:`write_report` collects
+        them; default: when there is a :func:`spare_core`.
     """
-    df = result.to_pandas()
+    del od
     fork = spare_core() if parallel is None else bool(parallel)
-    return FigureJob(lambda: _draw(od, df, CHILD_FIGURES, formats, dpi), fork=fork)
+    return FigureJob(CHILD_FIGURES, SweepFigureInputs(result.to_pandas()), tuple(parse_formats(formats)), dpi,
+                     render=sweep_figures.figure_files, fork=fork)
 
 
 def write_report(od: OutputDir, config: Config, result: SweepResult, sched: ScheduleResult | None, *,
@@ -166,7 +158,7 @@ def write_report(od: OutputDir, config: Config, result: SweepResult, sched: Sche
     """
     df = result.to_pandas()
     fmts = parse_formats(formats)
-    figs, alternates = [], {}
+    alternates: dict[str, list[str]] = {}
 
     def shown(stem: str) -> str:
         names = [f"{stem}.{f}" for f in fmts]  # the files save_figure writes, in order
@@ -174,17 +166,18 @@ def write_report(od: OutputDir, config: Config, result: SweepResult, sched: Sche
         alternates[first] = [n for n in names if n != first]
         return first
 
-    _draw(od, df, [_stem(fn) for fn, _, _ in FIGURES if job is None or _stem(fn) not in CHILD_FIGURES], fmts, dpi)
-    figs = [(shown(_stem(fn)), caption) for fn, _, caption in FIGURES]
-    sfig = None
-    if sched is not None:
-        fin_limit = config.vehicle.load().fin_limit
-        fig = sweep_figures.schedule_figure(*sched.figure_data(), fin_limit=fin_limit)
-        save_figure(fig, od, "schedule", formats=fmts, dpi=dpi)
-        close(fig)
-        sfig = shown("schedule")
+    stems = [_stem(fn) for fn, _, _ in FIGURES] + (["schedule"] if sched is not None else [])
+    inputs = SweepFigureInputs(df, None if sched is None else sched.figure_data(),
+                               0.0 if sched is None else float(config.vehicle.load().fin_limit))
+    rendered = sweep_figures.figure_files(inputs, tuple(s for s in stems if job is None or s not in job.names),
+                                          fmts, dpi)
     if job is not None:
-        job.wait()  # the child's figures must be complete before the page lists (or inlines) them
+        rendered.update(job.result())  # the child's figures must be complete before the page lists (or inlines) them
+    for stem in stems:
+        for rel, data in rendered[stem]:
+            od.write_bytes(rel, data)
+    figs = [(shown(_stem(fn)), caption) for fn, _, caption in FIGURES]
+    sfig = shown("schedule") if sched is not None else None
     prov = json_safe(deterministic_provenance(config, extra={"speeds_mps": result.speed.tolist()}))
     page = sweep_html.render(df, result.summary(), figs, prov,
                              None if sched is None else json_safe(sched.summary()), sfig,

@@ -41,9 +41,9 @@ def two_runs(tmp_path_factory, fast_config, cli_runner, unrendered_save):
     args = ("sweep", "--config", str(fast_config), "--speeds", "0.75,1.5,1.9", "--json", "--out")
     results = [run_cli(*args, str(outs[0]))]
     with pytest.MonkeyPatch.context() as mp:
-        from auvcli.sweep import outputs
+        from auvcli.report import sweep_figures
 
-        mp.setattr(outputs, "save_figure", unrendered_save)
+        mp.setattr(sweep_figures, "figure_files", unrendered_save)
         results.append(run_cli(*args, str(outs[1])))
     return results, outs
 
