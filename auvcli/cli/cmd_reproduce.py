@@ -47,15 +47,24 @@ def reproduce_paper_cmd(
     from auvcli.output import OutputDir
 
     OutputDir(out, force=force).precheck()  # refuse a bad --out before the minutes of work
+    params, spec = cfg.vehicle.load(), design_spec(cfg)
+    from auvcli.paper.study import SIMULATION_MODULES, flown_in
     from auvcli.report.figure_jobs import PaperFigures
+    from auvcli.worker import Worker, import_modules, spare_core, warm_numba
 
-    # the figures are drawn in forked processes while the study runs (fig3 from now on)
-    with PaperFigures(fmts, dpi_v) as figures:
+    # A worker forked now, while this process is small: it loads numba and matplotlib while this
+    # process loads SciPy and python-control and trims, flies the four runs, draws Figs. 3-5;
+    # this process checks, writes the logs and tables, draws the chattering figure. Serial
+    # (the same bytes) when no core is free.
+    with Worker(fork=spare_core(), initial={"params": params}) as worker:
+        worker.submit(import_modules, SIMULATION_MODULES)
+        worker.submit(warm_numba)
+        figures = PaperFigures(fmts, dpi_v, worker=worker)
         from auvcli.paper.study import run_paper_study
         from auvcli.report.paper_report import write
 
-        report = run_paper_study(cfg.vehicle.load(), design_spec(cfg), cfg.section("simulation"),
-                                 on_simulated=figures.simulated)
+        report = run_paper_study(params, spec, cfg.section("simulation"), on_simulated=figures.simulated,
+                                 fly=flown_in(worker))
         cmd = " ".join(["auvcli", "reproduce-paper", *(["--config", str(config)] if config else []),
                         "--out", str(out), *(["--force"] if force else [])])
         files = write(report, cfg, out, force=force, command=cmd, formats=fmts, dpi=dpi_v,

@@ -14,24 +14,21 @@ from __future__ import annotations
 import dataclasses
 import time
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
-import pandas as pd
-
+# Light at import (numpy and the design stage only): the CLI checks its limits with PAPER_RUNS
+# and a worker process flies simulate_paper_runs without loading SciPy's signal module, pandas
+# or the checks (imported where used).
 from auvcli.control.design_stage import DesignResult, design_at_speeds, design_on
 from auvcli.control.spec import DesignSpec, LinearisedSource
-from auvcli.paper.checks import (
-    Check,
-    Reproduction,
-    counts,
-    design_inputs,
-    eq22_from_trace,
-    paper_checks,
-    reproduce,
-    to_frame,
-)
-from auvcli.paper.consistency import Finding, findings
-from auvcli.simulate.result import SimResult
-from auvcli.vehicle.params import VehicleParams
+
+if TYPE_CHECKING:  # pragma: no cover
+    import pandas as pd
+
+    from auvcli.paper.checks import Check, Reproduction
+    from auvcli.paper.consistency import Finding
+    from auvcli.simulate.result import SimResult
+    from auvcli.vehicle.params import VehicleParams
 
 #: The runs behind Figs. 4 and 5: (figure, speed m/s, switching).
 PAPER_RUNS: tuple[tuple[str, float, str], ...] = (
@@ -75,11 +72,15 @@ class PaperReport:
 
     def to_pandas(self) -> pd.DataFrame:
         """One row per check (the ``tables/checks.csv`` of the report)."""
+        from auvcli.paper.checks import to_frame
+
         return to_frame(self.checks)
 
     @property
     def counts(self) -> dict[str, int]:
         """Checks per status."""
+        from auvcli.paper.checks import counts
+
         return counts(self.checks)
 
     @property
@@ -142,6 +143,8 @@ def chattering_table(sim, design) -> pd.DataFrame:
     DataFrame
         One row per speed with the sign and tanh values and their ratios (sign / tanh).
     """
+    import pandas as pd
+
     rows = []
     speeds = [float(s) for s in design.speed]
     m = sim.metrics
@@ -190,7 +193,8 @@ def design_simulated_laws(rep: Reproduction, spec: DesignSpec) -> DesignResult:
 
 
 def run_paper_study(params: VehicleParams, design: DesignSpec, sim, *, simulate: bool = True,
-                    on_simulated: Callable[[PaperReport], None] | None = None) -> PaperReport:
+                    on_simulated: Callable[[PaperReport], None] | None = None,
+                    fly: Callable | None = None) -> PaperReport:
     """Run the pipeline and the checks for the paper's two operating points (each stage once).
 
     Parameters
@@ -207,11 +211,17 @@ def run_paper_study(params: VehicleParams, design: DesignSpec, sim, *, simulate:
     on_simulated : callable, optional
         Called with a preliminary report (runs and chattering table, no checks or findings yet)
         as soon as the runs exist, e.g. to start drawing their figures while the checks run.
+    fly : callable, optional
+        ``fly(sim, design, params) -> SimResult`` in place of :func:`simulate_paper_runs` (the
+        same runs flown elsewhere, e.g. :func:`flown_in` a worker process).
 
     Returns
     -------
     PaperReport
     """
+    from auvcli.paper.checks import design_inputs, eq22_from_trace, paper_checks, reproduce
+    from auvcli.paper.consistency import findings
+
     t = {}
     t0 = time.perf_counter()
     rep = reproduce(params, spec=design)
@@ -219,10 +229,12 @@ def run_paper_study(params: VehicleParams, design: DesignSpec, sim, *, simulate:
     t1 = time.perf_counter()
     des = design_simulated_laws(rep, design)
     t["design_s"] = time.perf_counter() - t1
+    import pandas as pd
+
     runs, ch = None, pd.DataFrame()
     if simulate:
         t1 = time.perf_counter()
-        runs = simulate_paper_runs(sim, des, params)
+        runs = (fly or simulate_paper_runs)(sim, des, params)
         ch = chattering_table(runs, des)
         t["simulate_s"] = time.perf_counter() - t1
         if on_simulated is not None:
@@ -238,3 +250,40 @@ def run_paper_study(params: VehicleParams, design: DesignSpec, sim, *, simulate:
     fs = findings(rep)
     t["findings_s"] = time.perf_counter() - t1
     return PaperReport(rep, checks, fs, des, runs, ch, t, design_inputs(rep))
+
+
+#: Name under which a worker keeps the runs it flew for :func:`flown_in` (its figure jobs take
+#: them as ``Kept(KEPT_RUNS)``, without a copy).
+KEPT_RUNS = "paper_runs"
+#: Modules :func:`simulate_paper_runs` needs (a worker imports them while the parent computes).
+SIMULATION_MODULES: tuple[str, ...] = ("auvcli.simulate.engine", "auvcli.simulate.pipeline",
+                                       "auvcli.simulate.compiled", "auvcli.vehicle.dynamics")
+
+
+def flown_in(worker) -> Callable:
+    """A ``fly`` for :func:`run_paper_study`: the runs flown in ``worker`` (kept there as :data:`KEPT_RUNS`).
+
+    The worker must hold the vehicle parameters as ``initial={"params": params}`` (they reach it
+    through the fork). When the worker fails the runs are flown here (the same runs, or the
+    same error, raised here).
+
+    Parameters
+    ----------
+    worker : auvcli.worker.Worker
+        The command's worker.
+
+    Returns
+    -------
+    callable
+        ``fly(sim, design, params) -> SimResult``.
+    """
+    from auvcli.worker import Kept, WorkerError
+
+    def fly(sim, design, params):
+        ticket = worker.submit(simulate_paper_runs, sim, design, Kept("params"), keep=KEPT_RUNS)
+        try:
+            return worker.result(ticket)
+        except WorkerError:
+            return simulate_paper_runs(sim, design, params)
+
+    return fly

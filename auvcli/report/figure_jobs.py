@@ -1,77 +1,40 @@
-"""Figures rendered in forked processes, to bytes; the parent writes the files.
+"""Figures rendered to bytes in a worker process; the parent writes the files.
 
-``reproduce-paper`` and ``sweep`` spend most of their time in matplotlib. A :class:`FigureJob`
-forks a process that draws some of the figures with a *render* function (``render(inputs,
-names, formats, dpi)`` -> the files' bytes: :func:`figure_files` for the paper's figures,
-:func:`auvcli.report.sweep_figures.figure_files` for the sweep's) and returns each file's bytes
-through a pipe; the parent writes them into the output folder, so every write (and every write
-fault) stays in the parent and the child never touches the folder. The bytes are those
-:func:`auvcli.report.save.save_figure` writes, so a figure has the same bytes whichever
-process draws it (``fork=False`` draws it serially in :meth:`FigureJob.result`).
+``reproduce-paper`` and ``sweep`` spend most of their time in matplotlib. Their figures are
+drawn by *render* functions (``render(inputs, names, formats, dpi)`` -> the files' bytes:
+:func:`figure_files` for the paper's figures, :func:`auvcli.report.sweep_figures.figure_files`
+for the sweep's), run as jobs of the command's :class:`auvcli.worker.Worker` (a forked
+process, or this one serially); the bytes come back through a pipe and the parent writes them
+into the output folder, so every write (and every write fault) stays in the parent and the
+worker never touches the folder. The bytes are those :func:`auvcli.report.save.save_figure`
+writes, so a figure has the same bytes whichever process draws it; a figure job that fails in
+the worker is drawn again in the parent (the same bytes, or the same error raised there).
 
-A job may start before the data exist (``fig3`` needs none, so it is drawn while the parent is
-still importing and computing) and be given more figures once they do (:meth:`FigureJob.request`,
-pickled to the child), or start with the data in memory (the fork shares them).
-:class:`PaperFigures` holds the jobs of one ``reproduce-paper`` run.
+:class:`FigureJob` is one set of figures drawn by a worker of its own (data shared through the
+fork); :class:`PaperFigures` holds the figure jobs of one ``reproduce-paper`` run on the
+command's worker (``fig3`` from the start, Figs. 4-5 from the runs the worker flew itself).
 
-Signals: Ctrl-C / SIGTERM are held (not lost) across the fork, so the child cannot get one before
-it ignores them; the child ignores Ctrl-C (it goes to the whole process group: the parent
-reports it once) and ends quietly on SIGTERM (:meth:`FigureJob.cancel`) or when the parent goes
-away; a failed child is reported by the parent (:meth:`FigureJob.result`: ``RuntimeError``,
-``KeyboardInterrupt`` after an interrupt).
-
-This module imports nothing heavy itself; :class:`PaperFigures` imports matplotlib and pandas
-(which the parent needs anyway) just before forking its first job, so both processes share them.
+This module imports nothing heavy itself.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import os
-import signal
 from collections.abc import Callable
 from typing import Any
-
-_HELD = tuple(getattr(signal, n) for n in ("SIGINT", "SIGTERM") if hasattr(signal, n))
-
-
-def block_signals() -> set | None:
-    """Block SIGINT and SIGTERM (POSIX); return the previous mask, or None where not possible."""
-    try:
-        return signal.pthread_sigmask(signal.SIG_BLOCK, _HELD)
-    except (AttributeError, ValueError, OSError):  # pragma: no cover - non-POSIX
-        return None
-
-
-def unblock_signals(previous) -> None:
-    """Restore the mask ``previous`` (from :func:`block_signals`); ``None``: unblock SIGINT and SIGTERM.
-
-    Parameters
-    ----------
-    previous : set of signals or None
-        The mask :func:`block_signals` returned.
-    """
-    try:
-        if previous is None:
-            signal.pthread_sigmask(signal.SIG_UNBLOCK, _HELD)
-        else:
-            signal.pthread_sigmask(signal.SIG_SETMASK, previous)
-    except (AttributeError, ValueError, OSError):  # pragma: no cover
-        pass
-
-
-def can_fork() -> bool:
-    """Whether a :class:`FigureJob` can fork a child here (POSIX ``fork`` start method)."""
-    import multiprocessing as mp
-
-    return "fork" in mp.get_all_start_methods()
-
 
 #: Rendered figures: stem -> [(relative file name, bytes), ...] in the order of the formats.
 Rendered = dict[str, list[tuple[str, bytes]]]
 #: A render function: ``render(inputs, names, formats, dpi)`` draws the figures ``names`` of
 #: ``inputs`` and returns their files' bytes (nothing written).
 Render = Callable[[Any, tuple, tuple, Any], Rendered]
+
+
+def can_fork() -> bool:
+    """Whether a figure job can run in a forked process here (POSIX ``fork`` start method)."""
+    import multiprocessing as mp
+
+    return "fork" in mp.get_all_start_methods()
 
 
 @dataclasses.dataclass(frozen=True)
@@ -137,74 +100,74 @@ def figure_files(inputs: FigureInputs | None, names: tuple[str, ...], formats: t
     return out
 
 
-def _child(conn, render: Render, inputs: Any, names: tuple[str, ...], formats: tuple[str, ...], dpi: float | None,
-           preload: tuple[str, ...]) -> None:
-    """Body of the forked process: draw ``names``, wait for one request, draw it, send everything back."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C goes to the whole process group: the parent handles it
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # cancel() terminates the child without a traceback
-    unblock_signals(None)
-    try:
-        out = render(inputs, names, formats, dpi)
-        for mod in preload:  # while the parent still computes: what unpickling the request will need
-            __import__(mod)
-        msg = conn.recv()
-        if msg is not None:
-            more_names, more_inputs = msg
-            out.update(render(more_inputs, more_names, formats, dpi))
-        conn.send(out)
-    except (EOFError, BrokenPipeError, KeyboardInterrupt):  # the parent is gone or gave up: end quietly
-        os._exit(0)
+def draw_paper_figures(sim: Any, runs: tuple, chattering: Any, fin_limit: float, names: tuple[str, ...],
+                       formats: tuple[str, ...] = ("png",), dpi: float | None = None) -> Rendered:
+    """:func:`figure_files` from the parts of :class:`FigureInputs` (a worker job: ``sim`` may be kept there).
+
+    Parameters
+    ----------
+    sim : SimResult or None
+    runs : tuple of (figure, speed, switching)
+    chattering : DataFrame or None
+    fin_limit : float
+    names : tuple of str
+    formats : tuple of str
+    dpi : float, optional
+    """
+    return figure_files(FigureInputs(sim, tuple(runs), chattering, fin_limit), names, formats, dpi)
 
 
 class FigureJob:
-    """Figures drawn in a forked process; :meth:`result` returns their bytes.
+    """Figures drawn by a worker process of their own; :meth:`result` returns their bytes.
 
     Parameters
     ----------
     names : tuple of str
         Figures to draw at once.
     inputs : object
-        Their data for ``render`` (shared by the fork; e.g. :class:`FigureInputs`, ``None`` for
-        ``fig3`` alone).
+        Their data for ``render`` (reaches the worker through the fork, not pickled; e.g.
+        :class:`FigureInputs`, ``None`` for ``fig3`` alone).
     formats : tuple of str
     dpi : float, optional
-    preload : tuple of str
-        Modules the child imports after drawing ``names`` (for a later :meth:`request`).
     render : callable
-        ``render(inputs, names, formats, dpi)`` -> :data:`Rendered` (default: the paper's
-        :func:`figure_files`).
+        ``render(inputs, names, formats, dpi)`` -> :data:`Rendered` (a module-level function;
+        default: the paper's :func:`figure_files`).
     fork : bool
-        Fork a child (default); ``False``, or where ``fork`` is unavailable, everything is drawn
-        in :meth:`result`, serially (the same bytes).
+        Fork the worker (default); ``False``, or where ``fork`` is unavailable, everything is
+        drawn in :meth:`result`, serially (the same bytes).
+    worker : auvcli.worker.Worker, optional
+        Draw on this (running) worker instead of one of its own: ``inputs`` and ``render`` are
+        then pickled to it (``render`` by reference), and :meth:`result` leaves it running.
 
-    :meth:`result` raises ``RuntimeError`` when the child failed; :meth:`cancel` stops it.
+    :meth:`result` raises what drawing raised (a job that failed in the worker is drawn again
+    here); :meth:`cancel` stops the worker.
     """
 
     def __init__(self, names: tuple[str, ...], inputs: Any = None, formats: tuple[str, ...] = ("png",),
-                 dpi: float | None = None, preload: tuple[str, ...] = (), *, render: Render | None = None,
-                 fork: bool = True) -> None:
-        import multiprocessing as mp
+                 dpi: float | None = None, *, render: Render | None = None, fork: bool = True,
+                 worker=None) -> None:
+        from auvcli.worker import Kept, Worker, call
 
         self.names, self.inputs, self.formats, self.dpi = tuple(names), inputs, tuple(formats), dpi
         self.render = figure_files if render is None else render
-        self.proc, self.conn, self._request, self._sent = None, None, None, False
-        if fork and can_fork():
-            ctx = mp.get_context("fork")
-            self.conn, child_end = ctx.Pipe()
-            self.proc = ctx.Process(target=_child, args=(child_end, self.render, inputs, self.names, self.formats, dpi,
-                                                         preload),
-                                    name="auvcli-figures", daemon=True)
-            # Ctrl-C / SIGTERM held (not lost) across the fork, so the child cannot get one before it
-            # ignores them; the parent receives a held signal right after
-            held = block_signals()
-            try:
-                self.proc.start()
-            finally:
-                unblock_signals(held)
-            child_end.close()
+        self.own = worker is None
+        if worker is None:
+            # the render function and the data reach the worker through the fork (neither is pickled)
+            self.worker = Worker(fork=fork and can_fork(), initial={"inputs": inputs, "render": self.render},
+                                 name="auvcli-figures")
+            first = self.worker.submit(call, Kept("render"), Kept("inputs"), self.names, self.formats, dpi)
+        else:
+            self.worker = worker
+            first = worker.submit(self.render, inputs, self.names, self.formats, dpi)
+        self._jobs = [(first, self.names, inputs)]
+
+    @property
+    def proc(self):
+        """The worker process (``None`` when drawing serially or after :meth:`result`/:meth:`cancel`)."""
+        return self.worker.proc
 
     def request(self, names: tuple[str, ...], inputs: Any) -> None:
-        """Also draw ``names`` from ``inputs`` (once per job; pickled to the child).
+        """Also draw ``names`` from ``inputs`` (pickled to the worker).
 
         Parameters
         ----------
@@ -212,119 +175,116 @@ class FigureJob:
         inputs : object
             Data for the job's ``render``.
         """
-        if self._sent or self._request is not None:
-            raise RuntimeError("a figure job takes one request")
-        self._request = (tuple(names), inputs)
-        if self.proc is not None:
-            self._sent = True
-            try:
-                self.conn.send(self._request)
-            except (BrokenPipeError, ConnectionResetError, EOFError):
-                pass  # the child is gone: result() reports how it ended
+        from auvcli.worker import Kept, call
+
+        job = (call, Kept("render")) if self.own else (self.render,)
+        self._jobs.append((self.worker.submit(*job, inputs, tuple(names), self.formats, self.dpi),
+                           tuple(names), inputs))
 
     def result(self) -> Rendered:
-        """Wait for the child; stem -> [(file name, bytes), ...] of every figure of the job."""
-        if self.proc is None:  # serially (fork=False, or no fork on this platform)
-            out = self.render(self.inputs, self.names, self.formats, self.dpi)
-            if self._request is not None:
-                out.update(self.render(self._request[1], self._request[0], self.formats, self.dpi))
-            return out
+        """Wait for the worker; stem -> [(file name, bytes), ...] of every figure of the job."""
         try:
-            if not self._sent:
-                self.conn.send(None)
-                self._sent = True
-            out = self.conn.recv()
-        except (EOFError, BrokenPipeError, ConnectionResetError):
-            out = None
-        self.proc.join()
-        self.conn.close()
-        code = self.proc.exitcode
-        if code in (-signal.SIGINT, 130):
-            raise KeyboardInterrupt
-        if out is None or code != 0:
-            raise RuntimeError(f"rendering the figures failed (child exit status {code})")
-        return out
+            return _collect(self.worker, self._jobs, self.render, self.formats, self.dpi)
+        finally:
+            if self.own:
+                self.worker.close()
 
     def cancel(self) -> None:
-        """Stop the child (if still running) and release the pipe."""
-        if self.proc is not None:
-            if self.proc.is_alive():
-                self.proc.terminate()
-            self.proc.join()
-            self.conn.close()
-            self.proc = None
+        """Stop the worker (if still running) and release the pipe."""
+        self.worker.cancel()
 
 
-#: Figures of the job forked at the start of ``reproduce-paper`` (no data needed).
+def _collect(worker, jobs, render: Render, formats, dpi) -> Rendered:
+    """The bytes of every job (ticket, names, inputs); a job that failed in the worker is drawn here."""
+    from auvcli.worker import WorkerError
+
+    out: Rendered = {}
+    for ticket, names, inputs in jobs:
+        try:
+            out.update(worker.result(ticket))
+        except WorkerError:
+            out.update(render(inputs, names, formats, dpi))
+    return out
+
+
+#: Figures the ``reproduce-paper`` worker draws from the start (no data needed).
 EARLY_FIGURES: tuple[str, ...] = ("fig3",)
-#: Figures that job draws once the runs exist (its matplotlib is warm by then).
-EARLY_JOB_LATER: tuple[str, ...] = ("fig4", "chattering")
-#: Figures of the job forked right after the simulation; the parent draws none.
-#: The split balances the two cores of the target machine against the parent's own work (checks,
-#: findings, MCAP logs, tables, page); see benchmarks/bench_reproduce.py.
-LATE_FIGURES: tuple[str, ...] = ("fig5",)
+#: Figures it draws from the runs it flew itself (:func:`auvcli.paper.study.flown_in`). The parent
+#: draws the rest (the chattering comparison) after its checks and logs: the split balances two
+#: cores (Figs. 4 and 5, about 2.4 s of CPU, vs checks, findings, MCAP logs, tables and the
+#: chattering figure, about 2.6 s; benchmarks/bench_e2e.py).
+WORKER_FIGURES: tuple[str, ...] = ("fig4", "fig5")
+#: Modules the paper's figures need (the worker imports them before drawing ``fig3``).
+FIGURE_MODULES: tuple[str, ...] = ("pandas", "auvcli.report.figures", "auvcli.report.save",
+                                   "auvcli.simulate.result")
 
 
 class PaperFigures:
-    """The figure jobs of one ``reproduce-paper`` run (a context manager: leaving it stops them).
+    """The figure jobs of one ``reproduce-paper`` run on the command's worker (a context manager).
 
     Parameters
     ----------
     formats : tuple of str
     dpi : float, optional
+    worker : auvcli.worker.Worker, optional
+        The command's worker (default: one of its own, forked now); leaving the context stops it
+        only when it is its own.
 
     Usage: create it before the study (``fig3`` starts at once), pass :meth:`simulated` as the
     study's ``on_simulated`` hook, then hand it to :func:`auvcli.report.paper_report.write`,
-    which writes the bytes of :meth:`collect`.
+    which writes the bytes of :meth:`collect` and draws the figures not in :attr:`names`.
     """
 
-    def __init__(self, formats: tuple[str, ...] = ("png",), dpi: float | None = None) -> None:
+    def __init__(self, formats: tuple[str, ...] = ("png",), dpi: float | None = None, worker=None) -> None:
+        from auvcli.worker import Worker, import_modules
+
         self.formats, self.dpi = tuple(formats), dpi
-        # imported before the fork, so parent and child share them instead of both importing
-        # (the parent needs them anyway: pandas for the tables, matplotlib via python-control)
-        import pandas  # noqa: F401
-
-        import auvcli.report.figures  # noqa: F401
-        import auvcli.report.save  # noqa: F401
-        import auvcli.simulate.result  # noqa: F401
-
-        self.jobs: list[FigureJob] = [FigureJob(EARLY_FIGURES, None, formats, dpi)]
+        self.own = worker is None
+        self.worker = Worker(fork=can_fork(), name="auvcli-figures") if worker is None else worker
+        self.worker.submit(import_modules, FIGURE_MODULES)
+        self.jobs: list[tuple[int, tuple[str, ...], FigureInputs]] = []
+        self._submit(EARLY_FIGURES, None, FigureInputs())
         self.names: set[str] = set(EARLY_FIGURES)
 
+    def _submit(self, names: tuple[str, ...], sim_arg: Any, inputs: FigureInputs) -> None:
+        t = self.worker.submit(draw_paper_figures, sim_arg, inputs.runs, inputs.chattering, inputs.fin_limit, names,
+                               self.formats, self.dpi)
+        self.jobs.append((t, names, inputs))
+
     def simulated(self, report: Any) -> None:
-        """The runs exist: request the rest of the figures of ``report`` (checks may still be missing).
+        """The runs exist: the worker draws :data:`WORKER_FIGURES` of ``report`` (from the runs it
+        kept when it flew them, else from a copy of ``report.sim``).
 
         Parameters
         ----------
         report : PaperReport
             A report with ``sim``, ``runs`` and ``chattering`` (the figures read nothing else).
         """
+        from auvcli.paper.study import KEPT_RUNS
+        from auvcli.worker import Kept
+
         data = FigureInputs.of(report)
-        want = [n for n in data.names() if n not in self.names]
-        early = tuple(n for n in want if n in EARLY_JOB_LATER)
-        late = tuple(n for n in want if n not in early)
-        self.jobs[0].request(early, data)
-        self.names.update(want)
-        if late:
-            self.jobs.append(FigureJob(late, data, self.formats, self.dpi))
+        names = tuple(n for n in data.names() if n in WORKER_FIGURES and n not in self.names)
+        if names:
+            # a figure job's runs: the worker's own copy (kept when it flew them); if it holds
+            # none, the job fails there and collect() draws those figures here
+            self._submit(names, Kept(KEPT_RUNS), dataclasses.replace(data, chattering=None))
+            self.names.update(names)
 
     def collect(self) -> Rendered:
         """Every job's figures (waits for them)."""
-        out: Rendered = {}
-        for job in self.jobs:
-            out.update(job.result())
-        return out
+        return _collect(self.worker, self.jobs, figure_files, self.formats, self.dpi)
 
     def cancel(self) -> None:
-        """Stop every job still running."""
-        for job in self.jobs:
-            job.cancel()
+        """Stop the worker (if still running)."""
+        self.worker.cancel()
 
     def __enter__(self) -> PaperFigures:
         return self
 
     def __exit__(self, exc_type, exc, tb) -> bool:
-        self.cancel()
+        if self.own or exc_type is not None:
+            self.cancel()
         return False
 
 

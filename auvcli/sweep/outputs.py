@@ -21,6 +21,7 @@ from auvcli.sweep.schedule import ScheduleResult, run_schedule, schedule_skip_re
 from auvcli.trim import TrimPoint
 from auvcli.vehicle.dynamics import Model, compile_model
 from auvcli.vehicle.params import VehicleParams
+from auvcli.worker import spare_core
 
 FIGURES = (("gains.png", "gains_figure", "K, S, switching gain and eta against speed"),
            ("poles.png", "poles_figure", "Open-loop yaw poles, numeric and analytic models"),
@@ -29,7 +30,8 @@ FIGURES = (("gains.png", "gains_figure", "K, S, switching gain and eta against s
 
 
 def write_tables(od: OutputDir, config: Config, result: SweepResult, *, params: VehicleParams | None = None,
-                 model: Model | None = None, schedule_trim: TrimPoint | None = None) -> ScheduleResult | None:
+                 model: Model | None = None, schedule_trim: TrimPoint | None = None,
+                 worker=None) -> ScheduleResult | None:
     """sweep.csv (one row per speed), sweep.json, provenance.json, and the gain-scheduling
     run (schedule.json, schedule_trace.csv).
 
@@ -48,6 +50,9 @@ def write_tables(od: OutputDir, config: Config, result: SweepResult, *, params: 
     schedule_trim : TrimPoint, optional
         The trim of the ``[sweep.schedule]`` speeds from :func:`auvcli.sweep.validate.check_sweep`
         (solved again when not given).
+    worker : auvcli.worker.Worker, optional
+        Fly the gain-scheduling run there (designed here; the worker holds ``params`` and
+        ``model`` as ``initial``); flown here when the worker fails (the same run).
 
     Returns
     -------
@@ -63,8 +68,11 @@ def write_tables(od: OutputDir, config: Config, result: SweepResult, *, params: 
         od.write_json("schedule.json", {"skipped": skip})
         return None
     params = params if params is not None else config.vehicle.load()
-    sched = run_schedule(config, result, params, model if model is not None else compile_model(params),
-                         schedule_trim=schedule_trim)
+    model = model if model is not None else compile_model(params)
+    if worker is None:
+        sched = run_schedule(config, result, params, model, schedule_trim=schedule_trim)
+    else:
+        sched = _schedule_in(worker, config, result, params, model, schedule_trim)
     od.write_json("schedule.json", json_safe(sched.summary()))
     t, course, runs = sched.figure_data()
     tr = {"t_s": t, "course_deg": course}
@@ -76,28 +84,23 @@ def write_tables(od: OutputDir, config: Config, result: SweepResult, *, params: 
     return sched
 
 
+def _schedule_in(worker, config: Config, result: SweepResult, params, model, schedule_trim) -> ScheduleResult:
+    """:func:`~auvcli.sweep.schedule.run_schedule` designed here and flown in ``worker`` (here if that fails)."""
+    from auvcli.sweep.schedule import fly_planned, plan_schedule
+    from auvcli.worker import Kept, WorkerError
+
+    plan = plan_schedule(config.section("sweep").schedule, result, params, model, schedule_trim=schedule_trim)
+    sim = config.section("simulation")
+    try:
+        return worker.result(worker.submit(fly_planned, plan, sim, Kept("params"), Kept("model")))
+    except WorkerError:
+        return fly_planned(plan, sim, params, model)
+
+
 #: Stems of :data:`FIGURES` drawn in a forked child (:func:`start_figures`) while the parent flies
 #: the gain schedule and draws the rest. The split balances two cores (gains + poles + model vs
 #: schedule run + metrics + schedule figure, about 3.5 s of CPU each; benchmarks/bench_e2e.py).
 CHILD_FIGURES: tuple[str, ...] = ("gains", "poles", "model")
-
-
-def spare_core() -> bool:
-    """Whether a second process would get a core of its own: at least 2 cores and a 1-minute load
-    average below ``cores - 0.5`` (this process counts as about 1).
-
-    On a busy machine the child only splits this session's share of the CPU and costs the fork
-    (measured: no gain at load 3-6 on 2 cores), so the figures are then drawn serially; the
-    files are the same either way (tests/unit/test_figure_job.py).
-    """
-    import os
-
-    n = os.cpu_count() or 1
-    try:
-        load = os.getloadavg()[0]
-    except (AttributeError, OSError):  # pragma: no cover - no load average (Windows)
-        return False
-    return n >= 2 and load < n - 0.5
 
 
 def _stem(fn: str) -> str:
@@ -105,7 +108,7 @@ def _stem(fn: str) -> str:
 
 
 def start_figures(od: OutputDir, result: SweepResult, *, formats: Sequence[str] = ("png",), dpi: float = 100,
-                  parallel: bool | None = None) -> FigureJob:
+                  parallel: bool | None = None, worker=None) -> FigureJob:
     """Start drawing the :data:`CHILD_FIGURES` of the sweep (a forked child; same bytes as serially).
 
     The child returns the figures' bytes; :func:`write_report` writes them. Pass the job to
@@ -124,11 +127,13 @@ def start_figures(od: OutputDir, result: SweepResult, *, formats: Sequence[str] 
     parallel : bool, optional
         Fork a child; ``False``: the figures are drawn serially when :func:`write_report` collects
         them; default: when there is a :func:`spare_core`.
+    worker : auvcli.worker.Worker, optional
+        Draw them on the command's worker instead (forked or serial as it is; ``parallel`` unused).
     """
     del od
     fork = spare_core() if parallel is None else bool(parallel)
     return FigureJob(CHILD_FIGURES, SweepFigureInputs(result.to_pandas()), tuple(parse_formats(formats)), dpi,
-                     render=sweep_figures.figure_files, fork=fork)
+                     render=sweep_figures.figure_files, fork=fork, worker=worker)
 
 
 def write_report(od: OutputDir, config: Config, result: SweepResult, sched: ScheduleResult | None, *,

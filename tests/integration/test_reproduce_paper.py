@@ -294,3 +294,22 @@ def test_failure_in_the_study_stops_the_early_figure_job(cli, one_line_error, tm
     one_line_error(cli("reproduce-paper", "--out", str(tmp_path / "rp")), 3, "pole placement")
     assert list(tmp_path.iterdir()) == []
     assert mp.active_children() == [], "the figure job outlived the command"
+
+
+def test_same_bytes_with_the_worker_forked_or_serial(tmp_path, cli, monkeypatch):
+    """analytic: every file of the report (but the run marker) has the same bytes whether a forked
+    worker flies the four runs and draws Figs. 3-5 (the parent checks, writes the logs and draws
+    the chattering figure) or everything runs in this process."""
+    import auvcli.worker as worker
+    from auvcli.output import MARKER
+
+    files = {}
+    for fork in (True, False):
+        monkeypatch.setattr(worker, "spare_core", lambda f=fork: f)
+        out = tmp_path / ("forked" if fork else "serial") / "paper"
+        res = cli("reproduce-paper", "--out", str(out))
+        assert res.code == 0, res.stderr
+        files[fork] = {p.relative_to(out).as_posix(): p.read_bytes() for p in out.rglob("*")
+                       if p.is_file() and p.name != MARKER}
+    assert sorted(files[True]) == sorted(files[False]) and len(files[True]) > 20
+    assert [f for f in files[True] if files[True][f] != files[False][f]] == []

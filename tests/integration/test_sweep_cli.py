@@ -267,3 +267,23 @@ def test_all_infeasible_grid_skips_the_schedule(cli, tmp_path, fast_config, unre
     assert "gain scheduling skipped" in res.stdout
     df = pd.read_csv(out / "sweep.csv")
     assert (~df.feasible).all() and df.reason.str.contains("propeller").all(), df.reason.tolist()
+
+
+def test_same_bytes_with_the_worker_forked_or_serial(cli, tmp_path, fast_config, monkeypatch):
+    """analytic: every file of a sweep (but the run marker) has the same bytes whether a forked
+    worker flies the sweep and the gain schedule and draws three figures (the parent writes the
+    tables and draws the other two) or everything runs in this process."""
+    import auvcli.worker as worker
+    from auvcli.output import MARKER
+
+    files = {}
+    for fork in (True, False):
+        monkeypatch.setattr(worker, "spare_core", lambda f=fork: f)
+        out = tmp_path / ("forked" if fork else "serial")
+        res = cli("sweep", "--config", str(fast_config), "--speeds", "0.75,1.5,1.9", "--out", str(out))
+        assert res.code == 0, res.stderr
+        files[fork] = {p.relative_to(out).as_posix(): p.read_bytes() for p in out.rglob("*")
+                       if p.is_file() and p.name != MARKER}
+    assert {"gains.png", "metrics.png", "schedule.png", "sweep.csv", "schedule_trace.csv"} <= set(files[True])
+    assert sorted(files[True]) == sorted(files[False])
+    assert [f for f in files[True] if files[True][f] != files[False][f]] == []

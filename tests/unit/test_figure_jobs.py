@@ -57,14 +57,24 @@ def test_a_request_is_pickled_to_the_child_and_drawn_there():
 
 
 @fork_only
-def test_a_failing_child_is_reported_by_the_parent():
-    """A bug in the child comes back as RuntimeError naming the failure (the child's exit status)."""
-    def render(*a):
+def test_a_job_failing_in_the_child_is_drawn_again_by_the_parent():
+    """A figure that fails in the worker is drawn here: the same bytes when it works here, the same
+    error (raised here, once) when it does not."""
+    parent = os.getpid()
+
+    def render(inputs, names, formats, dpi):
+        if os.getpid() != parent:
+            raise OSError("a fault only the child sees")
+        return _pid_render(inputs, names, formats, dpi)
+
+    out = FigureJob(("a",), "in", render=render).result()
+    assert out["a"][0][1].decode().split()[0] == str(parent)
+
+    def bug(*a):
         raise ValueError("bug")
 
-    job = FigureJob(("a",), None, render=render)
-    with pytest.raises(RuntimeError, match="rendering the figures failed"):
-        job.result()
+    with pytest.raises(ValueError, match="bug"):
+        FigureJob(("a",), None, render=bug).result()
 
 
 @fork_only

@@ -1,0 +1,323 @@
+"""One helper process forked early in a command: it runs calls while the parent carries on.
+
+``reproduce-paper`` and ``sweep`` import for seconds, compute for a moment, then draw figures
+for seconds. A :class:`Worker` is forked right after the config is read (while the parent is
+still small): it imports what its jobs will need (matplotlib, numba, warming numba's compiled
+kernels) while the parent imports SciPy and python-control and computes, then flies the
+closed-loop runs the parent hands it and draws figures from them, so both cores are busy
+from the start. The outputs are the same bytes whichever process computed what: every job
+is a pure function of its arguments (floats cross the pipe bit for bit).
+
+Protocol: :meth:`Worker.submit` sends ``fn`` (by reference: a module-level function) and its
+arguments (pickled); the worker runs the jobs one after the other, in order, and keeps each
+result until :meth:`Worker.result` asks for it (only then is it sent back, while the parent
+waits for it, so the two processes never block on each other's sends). A job may keep its
+result in the worker (``keep="name"``) and a later job may take it as an argument
+(``Kept("name")``) without a copy crossing the pipe; ``initial`` values (e.g. the vehicle
+parameters, which do not pickle) reach the worker through the fork.
+
+Faults: a job that raises comes back from :meth:`Worker.result` as :class:`WorkerError` (the
+caller may then compute the same thing itself); the worker ignores Ctrl-C (it goes to the
+whole process group: the parent reports the interrupt once), ends on SIGTERM
+(:meth:`Worker.cancel`, also when the ``with`` block is left by an exception) and when the
+parent goes away. ``fork=False`` (or no ``fork`` on the platform) runs every job in this
+process when its result is asked for (the same results, serially): commands pass
+``fork=spare_core()``.
+
+>>> with Worker(fork=True) as w:  # doctest: +SKIP
+...     t = w.submit(math.factorial, 20)
+...     w.result(t)
+2432902008176640000
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import signal
+import traceback
+from collections.abc import Callable, Sequence
+from typing import Any
+
+__all__ = ["Kept", "Worker", "WorkerError", "call", "import_modules", "spare_core", "warm_numba"]
+
+
+class WorkerError(RuntimeError):
+    """A job failed in the worker, or the worker process ended (the message says which)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Kept:
+    """A job argument standing for the value kept in the worker under ``name``.
+
+    Attributes
+    ----------
+    name : str
+        The ``keep=`` name of an earlier job, or a key of ``initial``.
+    """
+
+    name: str
+
+
+def spare_core() -> bool:
+    """Whether a second process would get a core of its own: at least 2 cores and a 1-minute load
+    average below ``cores - 0.5`` (this process counts as about 1).
+
+    On a busy machine (on Linux the scheduler shares the CPU between sessions, so a command gets
+    about one core while another session computes) a second process only splits this session's
+    share and costs the fork, so the work is then done serially; the outputs are the same
+    either way (tests/unit/test_worker.py, tests/unit/test_figure_jobs.py).
+    """
+    n = os.cpu_count() or 1
+    try:
+        load = os.getloadavg()[0]
+    except (AttributeError, OSError):  # pragma: no cover - no load average (Windows)
+        return False
+    return n >= 2 and load < n - 0.5
+
+
+def import_modules(names: Sequence[str]) -> None:
+    """Import ``names`` (a worker's first job: what its later jobs need, while the parent computes).
+
+    Parameters
+    ----------
+    names : sequence of str
+        Module names, imported in order.
+    """
+    import importlib
+
+    for name in names:
+        importlib.import_module(name)
+
+
+def call(fn: Callable, *args: Any) -> Any:
+    """``fn(*args)``: a job whose function is itself kept in the worker (``submit(call, Kept("fn"), ...)``).
+
+    Parameters
+    ----------
+    fn : callable
+    *args
+        Its arguments.
+    """
+    return fn(*args)
+
+
+def warm_numba() -> None:
+    """Set up numba's compiler tables now (about half of the first compiled call's cost, even when
+    the kernel comes from numba's cache); nothing when numba is not installed.
+
+    A speed hint only: any failure is ignored (the first compiled call then does it).
+    """
+    try:
+        from numba.core.registry import cpu_target
+
+        cpu_target.target_context.refresh()
+        cpu_target.typing_context.refresh()
+    except Exception:  # noqa: BLE001 - a hint: numba missing, or its internals changed
+        pass
+
+
+_HELD = tuple(getattr(signal, n) for n in ("SIGINT", "SIGTERM") if hasattr(signal, n))
+
+
+def _describe(exc: BaseException) -> str:
+    return "".join(traceback.format_exception_only(type(exc), exc)).strip() + "\n" + "".join(
+        traceback.format_tb(exc.__traceback__))
+
+
+class Worker:
+    """A forked helper process running :meth:`submit`-ted calls in order (see the module docs).
+
+    Parameters
+    ----------
+    fork : bool
+        Fork the process (default); ``False``, or where ``fork`` is unavailable, every job runs
+        in this process when its result is asked for.
+    initial : dict, optional
+        Values the jobs can take as ``Kept(key)`` (inherited by the fork, not pickled).
+    name : str
+        Process name.
+    """
+
+    def __init__(self, fork: bool = True, initial: dict | None = None, name: str = "auvcli-worker") -> None:
+        import multiprocessing as mp
+
+        self._store: dict[str, Any] = dict(initial or {})
+        self._pending: list[tuple[int, Callable, tuple, dict, str | None]] = []  # serial mode: not run yet
+        self._results: dict[int, tuple[bool, Any]] = {}
+        self._next = 0
+        self.proc, self.conn = None, None
+        if fork and "fork" in mp.get_all_start_methods():
+            ctx = mp.get_context("fork")
+            self.conn, child_end = ctx.Pipe()
+            self.proc = ctx.Process(target=self._serve, args=(child_end,), name=name, daemon=True)
+            held = _block()  # a Ctrl-C / SIGTERM is held across the fork, then reaches the parent
+            try:
+                self.proc.start()
+            finally:
+                _restore(held)
+            child_end.close()
+
+    @property
+    def forked(self) -> bool:
+        """Whether the jobs run in a forked process."""
+        return self.proc is not None
+
+    # ------------------------------------------------------------------ parent side
+
+    def submit(self, fn: Callable, *args: Any, keep: str | None = None, **kwargs: Any) -> int:
+        """Queue ``fn(*args, **kwargs)``; return its ticket for :meth:`result`.
+
+        Parameters
+        ----------
+        fn : callable
+            A module-level function (sent by reference).
+        *args, **kwargs
+            Its arguments (pickled); a :class:`Kept` argument (positional or keyword) is replaced by
+            the value kept in the worker.
+        keep : str, optional
+            Also keep the result in the worker under this name (for later jobs' ``Kept``).
+
+        Returns
+        -------
+        int
+        """
+        ticket = self._next
+        self._next += 1
+        if self.proc is None:
+            self._pending.append((ticket, fn, args, kwargs, keep))
+            return ticket
+        try:
+            self.conn.send(("run", ticket, (fn, args, kwargs, keep)))
+        except (BrokenPipeError, ConnectionResetError, EOFError):
+            self._results[ticket] = (False, self._ended())
+        except Exception as exc:  # noqa: BLE001 - e.g. an argument that does not pickle (nothing was sent)
+            self._results[ticket] = (False, f"job {ticket} could not be sent to the worker: {_describe(exc)}")
+        return ticket
+
+    def result(self, ticket: int) -> Any:
+        """The result of job ``ticket`` (waits for it).
+
+        Parameters
+        ----------
+        ticket : int
+            From :meth:`submit`.
+
+        Raises
+        ------
+        WorkerError
+            The job raised (the message holds the worker's traceback), or the worker ended.
+        KeyboardInterrupt
+            The worker was ended by an interrupt.
+        """
+        if ticket in self._results:
+            ok, value = self._results.pop(ticket)
+        elif self.proc is None:
+            while self._pending and self._pending[0][0] <= ticket:
+                t, fn, args, kwargs, keep = self._pending.pop(0)
+                self._results[t] = self._run(fn, args, kwargs, keep)
+            ok, value = self._results.pop(ticket)
+        else:
+            try:
+                self.conn.send(("get", ticket, None))
+                ok, value = self.conn.recv()
+            except (BrokenPipeError, ConnectionResetError, EOFError):
+                ok, value = False, self._ended()
+        if not ok:
+            raise WorkerError(value)
+        return value
+
+    def close(self) -> None:
+        """Let the worker finish and end (jobs whose results were not asked for are dropped)."""
+        if self.proc is not None:
+            try:
+                self.conn.send(None)
+            except (BrokenPipeError, ConnectionResetError, EOFError):
+                pass
+            self.proc.join()
+            self.conn.close()
+            self.proc = None
+        self._pending.clear()
+
+    def cancel(self) -> None:
+        """Stop the worker now (if it still runs) and release the pipe."""
+        if self.proc is not None:
+            if self.proc.is_alive():
+                self.proc.terminate()
+            self.proc.join()
+            self.conn.close()
+            self.proc = None
+        self._pending.clear()
+
+    def __enter__(self) -> Worker:
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> bool:
+        if exc_type is None:
+            self.close()
+        else:
+            self.cancel()
+        return False
+
+    def _ended(self) -> str:
+        self.proc.join()
+        code = self.proc.exitcode
+        if code in (-signal.SIGINT, 130):
+            raise KeyboardInterrupt
+        return f"the worker process ended (exit status {code})"
+
+    # ------------------------------------------------------------------ worker side
+
+    def _run(self, fn: Callable, args: tuple, kwargs: dict, keep: str | None) -> tuple[bool, Any]:
+        try:
+            args = tuple(self._store[a.name] if isinstance(a, Kept) else a for a in args)
+            kwargs = {k: self._store[v.name] if isinstance(v, Kept) else v for k, v in kwargs.items()}
+            value = fn(*args, **kwargs)
+        except Exception as exc:  # noqa: BLE001 - reported to the parent, which decides
+            return False, _describe(exc)
+        if keep is not None:
+            self._store[keep] = value
+        return True, value
+
+    def _serve(self, conn) -> None:
+        """Body of the forked process: run jobs in order, send a result when asked for it."""
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C goes to the whole group: the parent handles it
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)  # cancel() ends the worker without a traceback
+        _restore(None)
+        self.conn = None
+        try:
+            while True:
+                msg = conn.recv()
+                if msg is None:
+                    break
+                kind, ticket, payload = msg
+                if kind == "run":
+                    self._results[ticket] = self._run(*payload)
+                    continue
+                ok, value = self._results.pop(ticket, (False, f"no job {ticket} in the worker"))
+                try:
+                    conn.send((ok, value))
+                except (BrokenPipeError, ConnectionResetError):
+                    raise
+                except Exception as exc:  # noqa: BLE001 - e.g. a result that does not pickle
+                    conn.send((False, f"the result of job {ticket} could not be sent back: {_describe(exc)}"))
+        except (EOFError, BrokenPipeError, ConnectionResetError, KeyboardInterrupt):
+            pass  # the parent is gone or gave up: end quietly
+        os._exit(0)
+
+
+def _block() -> set | None:
+    try:
+        return signal.pthread_sigmask(signal.SIG_BLOCK, _HELD)
+    except (AttributeError, ValueError, OSError):  # pragma: no cover - non-POSIX
+        return None
+
+
+def _restore(previous) -> None:
+    try:
+        if previous is None:
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, _HELD)
+        else:
+            signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+    except (AttributeError, ValueError, OSError):  # pragma: no cover
+        pass

@@ -1,0 +1,122 @@
+"""The command's helper process (auvcli.worker): jobs in order, kept values, faults reported by the parent."""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+import time
+import types
+
+import pytest
+
+from auvcli.worker import Kept, Worker, WorkerError, call, import_modules, spare_core, warm_numba
+
+fork_only = pytest.mark.skipif(not hasattr(os, "fork"), reason="needs POSIX fork")
+
+
+def _pid() -> int:
+    return os.getpid()
+
+
+def _fail(text: str) -> None:
+    raise ValueError(text)
+
+
+def _first(xs):
+    return xs[0]
+
+
+def _proxy(d):
+    return types.MappingProxyType(d)
+
+
+@fork_only
+def test_jobs_run_in_another_process_in_order():
+    """analytic: the jobs run in one forked process (another pid), their results in submission order."""
+    with Worker() as w:
+        assert w.forked
+        tickets = [w.submit(_pid), w.submit(math.factorial, 20), w.submit(_pid)]
+        pid, fact, pid2 = (w.result(t) for t in tickets)
+    assert pid == pid2 != os.getpid()
+    assert fact == 2432902008176640000  # analytic: 20!
+
+
+@pytest.mark.parametrize("fork", [True, False])
+def test_kept_values_and_initial_values_stay_in_the_worker(fork):
+    """A result kept in the worker feeds a later job without crossing the pipe; ``initial`` values
+    (here an object that does not pickle) reach the worker through the fork."""
+    unpicklable = types.MappingProxyType({"k": 7})
+    with Worker(fork=fork, initial={"cfg": unpicklable}) as w:
+        assert w.forked == (fork and hasattr(os, "fork"))
+        w.submit(sorted, [3, 1, 2], keep="xs")
+        first = w.submit(_first, Kept("xs"))
+        viaproxy = w.submit(call, dict, Kept("cfg"))
+        assert w.result(first) == 1
+        assert w.result(viaproxy) == {"k": 7}
+
+
+@pytest.mark.parametrize("fork", [True, False])
+def test_a_failing_job_comes_back_as_worker_error_and_the_worker_goes_on(fork):
+    with Worker(fork=fork) as w:
+        bad, good = w.submit(_fail, "bug 17"), w.submit(math.sqrt, 16.0)
+        with pytest.raises(WorkerError, match="ValueError: bug 17"):
+            w.result(bad)
+        assert w.result(good) == 4.0  # analytic
+
+
+@fork_only
+def test_an_argument_or_result_that_does_not_pickle_is_a_worker_error():
+    with Worker() as w:
+        t1 = w.submit(len, lambda: 0)  # a lambda cannot be sent
+        t2 = w.submit(_proxy, {"a": 1})  # nor can a mappingproxy come back
+        t3 = w.submit(math.sqrt, 9.0)
+        with pytest.raises(WorkerError, match="could not be sent"):
+            w.result(t1)
+        with pytest.raises(WorkerError, match="could not be sent back"):
+            w.result(t2)
+        assert w.result(t3) == 3.0
+
+
+@fork_only
+def test_the_worker_ignores_ctrl_c():
+    """Ctrl-C goes to the whole process group: the worker ignores it (the parent reports it once)."""
+    with Worker() as w:
+        t = w.submit(os.kill, w.proc.pid, signal.SIGINT)
+        w.result(t)
+        assert w.result(w.submit(math.sqrt, 4.0)) == 2.0 and w.proc.is_alive()
+
+
+@fork_only
+def test_a_worker_that_died_is_a_worker_error():
+    with Worker() as w:
+        os.kill(w.proc.pid, signal.SIGKILL)
+        w.proc.join()
+        with pytest.raises(WorkerError, match="ended"):
+            w.result(w.submit(math.sqrt, 4.0))
+
+
+@fork_only
+def test_leaving_the_block_by_an_exception_stops_the_worker():
+    with pytest.raises(RuntimeError, match="the command failed"), Worker() as w:
+        w.submit(time.sleep, 60)
+        proc = w.proc
+        raise RuntimeError("the command failed")
+    assert not proc.is_alive()
+
+
+def test_serial_jobs_run_when_their_result_is_asked_for():
+    calls = []
+    with Worker(fork=False) as w:
+        t1 = w.submit(calls.append, 1)
+        t2 = w.submit(calls.append, 2)
+        assert calls == []
+        w.result(t2)  # runs the earlier job first: the order is kept
+        assert calls == [1, 2]
+        w.result(t1)
+
+
+def test_helpers():
+    import_modules(["json", "math"])
+    warm_numba()  # a hint: never raises
+    assert isinstance(spare_core(), bool)
