@@ -17,7 +17,9 @@ result in the worker (``keep="name"``) and a later job may take it as an argumen
 parameters, which do not pickle) reach the worker through the fork.
 
 Faults: a job that raises comes back from :meth:`Worker.result` as :class:`WorkerError` (the
-caller may then compute the same thing itself); the worker ignores Ctrl-C (it goes to the
+caller may then compute the same thing itself); the warnings a job raises in the worker come
+back with its result and are raised again in the parent (so they are shown, or dropped on an
+error, as the parent's own); the worker ignores Ctrl-C (it goes to the
 whole process group: the parent reports the interrupt once), ends on SIGTERM
 (:meth:`Worker.cancel`, also when the ``with`` block is left by an exception) and when the
 parent goes away. ``fork=False`` (or no ``fork`` on the platform) runs every job in this
@@ -36,6 +38,7 @@ import dataclasses
 import os
 import signal
 import traceback
+import warnings
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -144,8 +147,9 @@ class Worker:
 
         self._store: dict[str, Any] = dict(initial or {})
         self._pending: list[tuple[int, Callable, tuple, dict, str | None]] = []  # serial mode: not run yet
-        self._results: dict[int, tuple[bool, Any]] = {}
+        self._results: dict[int, tuple[bool, Any, list]] = {}
         self._next = 0
+        self._in_worker = False
         self.proc, self.conn = None, None
         if fork and "fork" in mp.get_all_start_methods():
             ctx = mp.get_context("fork")
@@ -190,9 +194,9 @@ class Worker:
         try:
             self.conn.send(("run", ticket, (fn, args, kwargs, keep)))
         except (BrokenPipeError, ConnectionResetError, EOFError):
-            self._results[ticket] = (False, self._ended())
+            self._results[ticket] = (False, self._ended(), [])
         except Exception as exc:  # noqa: BLE001 - e.g. an argument that does not pickle (nothing was sent)
-            self._results[ticket] = (False, f"job {ticket} could not be sent to the worker: {_describe(exc)}")
+            self._results[ticket] = (False, f"job {ticket} could not be sent to the worker: {_describe(exc)}", [])
         return ticket
 
     def result(self, ticket: int) -> Any:
@@ -211,18 +215,20 @@ class Worker:
             The worker was ended by an interrupt.
         """
         if ticket in self._results:
-            ok, value = self._results.pop(ticket)
+            ok, value, caught = self._results.pop(ticket)
         elif self.proc is None:
             while self._pending and self._pending[0][0] <= ticket:
                 t, fn, args, kwargs, keep = self._pending.pop(0)
                 self._results[t] = self._run(fn, args, kwargs, keep)
-            ok, value = self._results.pop(ticket)
+            ok, value, caught = self._results.pop(ticket)
         else:
             try:
                 self.conn.send(("get", ticket, None))
-                ok, value = self.conn.recv()
+                ok, value, caught = self.conn.recv()
             except (BrokenPipeError, ConnectionResetError, EOFError):
-                ok, value = False, self._ended()
+                ok, value, caught = False, self._ended(), []
+        for message, category, filename, lineno in caught:
+            warnings.warn_explicit(message, category, filename, lineno)
         if not ok:
             raise WorkerError(value)
         return value
@@ -268,23 +274,30 @@ class Worker:
 
     # ------------------------------------------------------------------ worker side
 
-    def _run(self, fn: Callable, args: tuple, kwargs: dict, keep: str | None) -> tuple[bool, Any]:
+    def _run(self, fn: Callable, args: tuple, kwargs: dict, keep: str | None) -> tuple[bool, Any, list]:
+        """Run one job: (ok, result or error text, warnings it raised in the worker)."""
+        caught: list = []
         try:
             args = tuple(self._store[a.name] if isinstance(a, Kept) else a for a in args)
             kwargs = {k: self._store[v.name] if isinstance(v, Kept) else v for k, v in kwargs.items()}
-            value = fn(*args, **kwargs)
+            if not self._in_worker:  # serially: the warnings reach this process's own handling
+                value = fn(*args, **kwargs)
+            else:  # in the worker: they go back with the result (the parent shows them as its own)
+                with warnings.catch_warnings(record=True) as rec:
+                    value = fn(*args, **kwargs)
+                caught = [(str(w.message), w.category, w.filename, w.lineno) for w in rec]
         except Exception as exc:  # noqa: BLE001 - reported to the parent, which decides
-            return False, _describe(exc)
+            return False, _describe(exc), caught
         if keep is not None:
             self._store[keep] = value
-        return True, value
+        return True, value, caught
 
     def _serve(self, conn) -> None:
         """Body of the forked process: run jobs in order, send a result when asked for it."""
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C goes to the whole group: the parent handles it
         signal.signal(signal.SIGTERM, signal.SIG_DFL)  # cancel() ends the worker without a traceback
         _restore(None)
-        self.conn = None
+        self.conn, self._in_worker = None, True
         try:
             while True:
                 msg = conn.recv()
@@ -294,13 +307,14 @@ class Worker:
                 if kind == "run":
                     self._results[ticket] = self._run(*payload)
                     continue
-                ok, value = self._results.pop(ticket, (False, f"no job {ticket} in the worker"))
+                ok, value, caught = self._results.pop(ticket, (False, f"no job {ticket} in the worker", []))
                 try:
-                    conn.send((ok, value))
+                    conn.send((ok, value, caught))
                 except (BrokenPipeError, ConnectionResetError):
                     raise
                 except Exception as exc:  # noqa: BLE001 - e.g. a result that does not pickle
-                    conn.send((False, f"the result of job {ticket} could not be sent back: {_describe(exc)}"))
+                    conn.send((False, f"the result of job {ticket} could not be sent back: {_describe(exc)}",
+                               caught))
         except (EOFError, BrokenPipeError, ConnectionResetError, KeyboardInterrupt):
             pass  # the parent is gone or gave up: end quietly
         os._exit(0)

@@ -9,14 +9,23 @@ disk cache and the page cache are warm):
 - ``auvcli sweep --speeds 0.5:2.0 --out <tmp>``: target <= 2x the baseline.
 
 Prints each best time, the ratios, the targets and the load average (the machine is shared;
-a busy machine inflates every number, the ratios less so). Nothing is asserted.
+a busy machine inflates every number, the ratios less so), and the least CPU time of each
+(user + system of the process and its children) as a ratio to the import's: on Linux the
+scheduler shares the CPU between sessions, so while another session computes a command gets
+about one core and its wall time approaches its CPU time, whatever it runs in parallel.
+Nothing is asserted.
 
 ``--against DIR`` also times the same commands from another checkout (``PYTHONPATH=DIR``,
 e.g. the code before a change), round by round with this one (baseline, this, other, ...),
 so both ratios see the same load. ``--cold`` adds one run of each command with an empty
 ``NUMBA_CACHE_DIR`` (what the first run after installing pays for compiling).
 
+``--parallel on|off`` makes both checkouts use (or not use) their parallel paths whatever the
+load (the commands decide by the load average otherwise: ``auvcli.worker.spare_core``, or
+``auvcli.sweep.outputs.spare_core`` in older checkouts, where reproduce-paper always forks).
+
     python benchmarks/bench_e2e.py [--repeat 5] [--only reproduce|sweep] [--against DIR] [--cold]
+                                   [--parallel auto|on|off]
 """
 
 from __future__ import annotations
@@ -24,6 +33,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -33,33 +43,52 @@ from pathlib import Path
 IMPORTS = ("import numpy, scipy.optimize, matplotlib; matplotlib.use('Agg'); "
            "import matplotlib.pyplot, control, pandas, numba")
 TARGETS = {"reproduce-paper": 1.5, "sweep": 2.0}
+#: ``python -c`` program running the CLI with the parallel paths forced on or off (argv after it).
+FORCED = ("import importlib, sys\n"
+          "value = sys.argv.pop(1) == 'on'\n"
+          "for mod in ('auvcli.worker', 'auvcli.sweep.outputs'):\n"
+          "    try:\n"
+          "        m = importlib.import_module(mod)\n"
+          "    except ImportError:\n"
+          "        continue\n"
+          "    if hasattr(m, 'spare_core'):\n"
+          "        m.spare_core = lambda: value\n"
+          "from auvcli.cli import main\n"
+          "main(sys.argv[1:])\n")
 
 
-def _once(cmd: list[str], env: dict) -> tuple[float, int, str]:
+def _once(cmd: list[str], env: dict) -> tuple[float, int, str, float]:
+    """Wall time, exit status, stderr and CPU time (user + system, the process and every child it waited for)."""
+    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     proc = subprocess.run(cmd, capture_output=True, text=True, env=env)
-    return time.perf_counter() - t0, proc.returncode, proc.stderr
+    wall = time.perf_counter() - t0
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
+    return wall, proc.returncode, proc.stderr, cpu
 
 
 def best(cmd: list[str], repeat: int, env: dict) -> float:
     """Best wall time of ``repeat`` runs of ``cmd`` after one warm-up run."""
-    _, rc, err = _once(cmd, env)
+    _, rc, err, _ = _once(cmd, env)
     if rc not in (0, 1):
         sys.stderr.write(f"{' '.join(cmd)}: exit {rc}\n{err}")
     return min(_once(cmd, env)[0] for _ in range(repeat))
 
 
-def interleaved(cmds: dict[str, tuple[list[str], dict]], repeat: int) -> dict[str, float]:
-    """Best wall time of each command over ``repeat`` rounds (one run of each per round) after a warm-up round."""
+def interleaved(cmds: dict[str, tuple[list[str], dict]], repeat: int) -> dict[str, tuple[float, float]]:
+    """(best wall time, least CPU time) of each command over ``repeat`` rounds (one run of each per
+    round) after a warm-up round."""
     for cmd, env in cmds.values():
-        _, rc, err = _once(cmd, env)
+        _, rc, err, _ = _once(cmd, env)
         if rc not in (0, 1):
             sys.stderr.write(f"{' '.join(cmd)}: exit {rc}\n{err}")
-    times: dict[str, list[float]] = {k: [] for k in cmds}
+    times: dict[str, list[tuple[float, float]]] = {k: [] for k in cmds}
     for _ in range(repeat):
         for k, (cmd, env) in cmds.items():
-            times[k].append(_once(cmd, env)[0])
-    return {k: min(v) for k, v in times.items()}
+            wall, _, _, cpu = _once(cmd, env)
+            times[k].append((wall, cpu))
+    return {k: (min(w for w, _ in v), min(c for _, c in v)) for k, v in times.items()}
 
 
 def main() -> None:
@@ -68,6 +97,8 @@ def main() -> None:
     ap.add_argument("--only", choices=("reproduce", "sweep"), default=None)
     ap.add_argument("--against", default=None, help="another checkout to time the same way (PYTHONPATH)")
     ap.add_argument("--cold", action="store_true", help="also one run with an empty NUMBA_CACHE_DIR")
+    ap.add_argument("--parallel", choices=("auto", "on", "off"), default="auto",
+                    help="force the commands' parallel paths on or off (default: as the load decides)")
     ap.add_argument("--json", action="store_true")
     a = ap.parse_args()
     env = dict(os.environ, MPLBACKEND="Agg")
@@ -75,9 +106,10 @@ def main() -> None:
     load0 = os.getloadavg()
     res: dict = {"load_average_before": [round(x, 2) for x in load0], "cores": os.cpu_count(), "repeat": a.repeat}
     with tempfile.TemporaryDirectory() as d:
-        cmds = {"reproduce-paper": [py, "-m", "auvcli", "reproduce-paper", "--out", str(Path(d) / "paper"), "--force"],
-                "sweep": [py, "-m", "auvcli", "sweep", "--speeds", "0.5:2.0", "--out", str(Path(d) / "sweep"),
-                          "--force"]}
+        prog = [py, "-m", "auvcli"] if a.parallel == "auto" else [py, "-c", FORCED, a.parallel]
+        cmds = {"reproduce-paper": [*prog, "reproduce-paper", "--out", str(Path(d) / "paper"), "--force"],
+                "sweep": [*prog, "sweep", "--speeds", "0.5:2.0", "--out", str(Path(d) / "sweep"), "--force"]}
+        res["parallel"] = a.parallel
         runs: dict[str, tuple[list[str], dict]] = {"import": ([py, "-c", IMPORTS], env)}
         other_env = None
         if a.against:
@@ -89,30 +121,31 @@ def main() -> None:
             if other_env is not None:
                 runs[f"{name} (--against)"] = ([*cmd[:-2], cmd[-2] + "-against", cmd[-1]], other_env)
         best_s = interleaved(runs, a.repeat)
-        res["import_s"] = best_s.pop("import")
-        for key, t in best_s.items():
+        res["import_s"], res["import_cpu_s"] = best_s.pop("import")
+        for key, (t, cpu) in best_s.items():
             name = key.split(" ")[0]
             res[key] = {"s": t, "ratio": t / res["import_s"], "target": TARGETS[name],
-                        "met": t / res["import_s"] <= TARGETS[name]}
+                        "met": t / res["import_s"] <= TARGETS[name], "cpu_s": cpu,
+                        "cpu_ratio": cpu / res["import_cpu_s"]}
         if a.cold:
             for key, (cmd, e) in list(runs.items()):
                 if key == "import":
                     continue
                 with tempfile.TemporaryDirectory() as cache:
-                    t, rc, _ = _once(cmd, dict(e, NUMBA_CACHE_DIR=cache))
+                    t, rc, _, _ = _once(cmd, dict(e, NUMBA_CACHE_DIR=cache))
                 res[key]["cold_s"] = t
     res["load_average_after"] = [round(x, 2) for x in os.getloadavg()]
     if a.json:
         print(json.dumps(res, indent=2))
         return
-    print(f"import of the dependencies: {res['import_s']:.2f} s (best of {a.repeat})")
+    print(f"import of the dependencies: {res['import_s']:.2f} s (best of {a.repeat}; CPU {res['import_cpu_s']:.2f} s)")
     for key, r in res.items():
         if isinstance(r, dict) and "ratio" in r:
             cold = f"; cold (empty NUMBA_CACHE_DIR) {r['cold_s']:.2f} s" if "cold_s" in r else ""
             print(f"{key}: {r['s']:.2f} s = {r['ratio']:.2f}x the import (target <= {r['target']}x: "
-                  f"{'met' if r['met'] else 'NOT met'}){cold}")
+                  f"{'met' if r['met'] else 'NOT met'}); CPU {r['cpu_s']:.2f} s = {r['cpu_ratio']:.2f}x{cold}")
     print(f"load average before {res['load_average_before']}, after {res['load_average_after']} "
-          f"on {res['cores']} cores")
+          f"on {res['cores']} cores; parallel paths: {res['parallel']}")
 
 
 if __name__ == "__main__":

@@ -31,6 +31,13 @@ def _proxy(d):
     return types.MappingProxyType(d)
 
 
+def _warns(x):
+    import warnings
+
+    warnings.warn(f"careful with {x}", UserWarning, stacklevel=1)
+    return x
+
+
 @fork_only
 def test_jobs_run_in_another_process_in_order():
     """analytic: the jobs run in one forked process (another pid), their results in submission order."""
@@ -120,3 +127,12 @@ def test_helpers():
     import_modules(["json", "math"])
     warm_numba()  # a hint: never raises
     assert isinstance(spare_core(), bool)
+
+
+@pytest.mark.parametrize("fork", [True, False])
+def test_a_warning_raised_in_the_worker_reaches_the_parent(fork):
+    """The parent shows (or, on an error, drops) a job's warnings as its own, wherever the job ran."""
+    with Worker(fork=fork) as w:
+        t = w.submit(_warns, 3)
+        with pytest.warns(UserWarning, match="careful with 3"):
+            assert w.result(t) == 3
