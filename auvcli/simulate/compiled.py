@@ -79,6 +79,8 @@ def _unsupported(loop) -> str | None:
         return type(pl).__name__
     if pl.backend == "numpy":
         return "SixDofPlant(backend='numpy')"
+    if getattr(pl, "current_series", None) is not None:
+        return "SixDofPlant (time-varying current)"
     if len(getattr(pl.model, "batch_shape", ())) > 1:
         return "SixDofPlant (parameters with more than one batch axis)"
     for b in loop.references:
@@ -88,6 +90,10 @@ def _unsupported(loop) -> str | None:
         if type(c) is SlidingModeChannel:
             if type(c.gains) not in (FixedGains, ScheduledGains):
                 return type(c.gains).__name__
+            if c.u_lower is not None or c.u_upper is not None:
+                return f"SlidingModeChannel {c.name!r} (integrator anti-windup limits)"
+            if c.water_relative and c.current_series is not None:
+                return f"SlidingModeChannel {c.name!r} (time-varying current)"
         elif type(c) is not FeedForward:
             return type(c).__name__
     if type(loop.actuator) is not Actuator:

@@ -269,3 +269,27 @@ def test_has_disk_cache_sees_a_compiled_dispatcher(setup):
     compiled.run_compiled(cl, x0, dt=setup.sim.dt, n_steps=2)
     assert dn.has_disk_cache(compiled._fly) is True
     assert dn.has_disk_cache(object()) is None  # not a dispatcher: no answer, no failure
+
+
+@pytest.mark.parametrize("what", ["plant current series", "channel current series", "anti-windup"])
+def test_features_without_a_compiled_form_fall_back(setup, capsys, what):
+    """A time-varying current (plant or channel) or an anti-windup limit is not in the compiled
+    loop: the NumPy loop flies it, with a notice, rather than the compiled loop ignoring it."""
+    from auvcli.simulate import compiled
+
+    s = setup
+    cl, x0 = closed_loop(_batch(s, RUNS[:1]), model=s.model)
+    series = lambda t: np.array([[0.05 * np.sin(0.1 * t), 0.02, 0.0]])  # noqa: E731
+    ch = cl.channels[0]
+    if what == "plant current series":
+        cl = dataclasses.replace(cl, plant=dataclasses.replace(cl.plant, current_series=series))
+    elif what == "channel current series":
+        cl = dataclasses.replace(cl, channels=(dataclasses.replace(ch, water_relative=True, current_series=series),
+                                               *cl.channels[1:]))
+    else:
+        cl = dataclasses.replace(cl, channels=(dataclasses.replace(ch, ki=np.full(1, 0.01), u_lower=np.full(1, -0.1),
+                                                                   u_upper=np.full(1, 0.1)), *cl.channels[1:]))
+    compiled._NOTICES.clear()
+    r = engine_loop.run(cl, x0, dt=s.sim.dt, n_steps=5)
+    assert r.backend != "numba-compiled-loop"
+    assert "no compiled form" in capsys.readouterr().err
