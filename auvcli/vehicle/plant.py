@@ -126,6 +126,9 @@ class _NumbaPlant:
         self._m1 = None if Mc is None else _force_map(Mc, 1, rows)
         self._add = _add_force_kernel() if Mc is not None else None
         self._threads = None if _chosen else DEFAULT_THREADS
+        from auvcli.vehicle.dynamics_numba import PARALLEL_MIN_BATCH
+
+        self._parallel_min = int(PARALLEL_MIN_BATCH)
         if self._threads is not None:
             import numba
 
@@ -133,7 +136,9 @@ class _NumbaPlant:
             self._get, self._set = numba.get_num_threads, numba.set_num_threads
 
     def __call__(self, x, u, current=None, force=None):
-        if self._threads is None:
+        if self._threads is None or len(x) < self._parallel_min:
+            # below the parallel kernel's batch the thread count does not matter: setting and
+            # restoring it costs more than a small batch's derivative
             out = self._kernel(x, u, current)
         else:
             old = self._get()
