@@ -51,6 +51,7 @@ from auvcli.mission.metrics import MissionMetrics, mission_metrics
 from auvcli.mission.spec import AutopilotSpec, MissionSpec
 from auvcli.simulate.blocks import Actuator, Recorder, SixDofPlant, state_feedback
 from auvcli.simulate.blocks.control import body_current
+from auvcli.simulate.blocks.observe import FullRateProbe
 from auvcli.simulate.loop import ClosedLoop, run
 from auvcli.trim import trim
 from auvcli.vehicle.dynamics import STATE_NAMES, compile_model
@@ -61,64 +62,11 @@ LAWS: tuple[str, ...] = ("smc", "pid")
 FIN_NAMES: tuple[str, ...] = ("rudder", "stern_plane")
 
 
-@dataclasses.dataclass
-class _ProbeState:
-    k: int
-    ye: np.ndarray
-    ze: np.ndarray
-    fins: np.ndarray
-    leg: np.ndarray
-
-
-@dataclasses.dataclass(frozen=True)
-class MissionProbe:
-    """Full-rate observer of the quantities the mission metrics need (preallocated arrays).
-
-    Output ``{"cross_track", "vertical_track", "leg"}`` (n_steps + 1, B) and ``"fins"``
-    (n_steps + 1, B, 2) (the applied rudder and stern plane).
-
-    Attributes
-    ----------
-    name : str
-        Key of the output in the loop result.
-    """
-
-    name: str = "probe"
-
-    def start(self, ctx) -> _ProbeState:
-        """Allocate ``ctx.n_steps + 1`` samples.
-
-        Parameters
-        ----------
-        ctx : LoopContext
-        """
-        n, B = ctx.n_steps + 1, ctx.B
-        return _ProbeState(0, np.empty((n, B)), np.empty((n, B)), np.empty((n, B, 2)), np.empty((n, B)))
-
-    def observe(self, view, st: _ProbeState) -> None:
-        """Store sample k.
-
-        Parameters
-        ----------
-        view : StepView
-        st : _ProbeState
-        """
-        k = view.k
-        st.ye[k] = view.refs["los.cross_track"]
-        st.ze[k] = view.refs["los.vertical_track"]
-        st.leg[k] = view.refs["los.leg"]
-        st.fins[k] = view.act[:, :2]
-        st.k = k + 1
-
-    def finish(self, st: _ProbeState) -> dict:
-        """The stored samples.
-
-        Parameters
-        ----------
-        st : _ProbeState
-        """
-        k = st.k
-        return {"cross_track": st.ye[:k], "vertical_track": st.ze[:k], "fins": st.fins[:k], "leg": st.leg[:k]}
+#: Full-rate probe of what the mission metrics need: output ``"probe"`` with ``cross_track``,
+#: ``vertical_track``, ``leg`` (n_steps + 1, B) and ``fins`` (n_steps + 1, B, 2) (applied rudder
+#: and stern plane). A generic engine block, so the compiled loop flies it.
+MISSION_PROBE = FullRateProbe((("cross_track", "los.cross_track"), ("vertical_track", "los.vertical_track"),
+                               ("leg", "los.leg")), (0, 1), "fins", "probe")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -302,32 +250,53 @@ def _channels(law: str, B: int, params, tp, yaw, dep, hp, pp, fin: float, series
     return ych, dch
 
 
-def run_follow(params: VehicleParams, missions: Sequence[MissionSpec], *, laws: Sequence[str] = LAWS,
-               offset: np.ndarray | None = None, heading_offset: float = 0.0, backend: str = "auto",
-               on_divergence: str = "flag") -> FollowResult:
-    """Fly B missions with each law (one engine call per law over all missions).
+@dataclasses.dataclass(frozen=True)
+class FollowLoops:
+    """The closed loops :func:`run_follow` flies (one per law) and what it needs around them.
+
+    Attributes
+    ----------
+    loops : dict of str -> ClosedLoop
+        One loop per law, over all B missions.
+    x0 : ndarray, (B, 12)
+        Initial state (cruise trim relative to the water, on the first waypoint plus the offset).
+    dt : float
+        Step, s.
+    n_steps : int
+    guidance : LosGuidance
+    current : CurrentSeries
+        The missions' current (the plant's when it varies in time).
+    designs : tuple
+        ``(yaw, depth, heading_pid, pitch_pid)`` designs at the missions' cruise speeds.
+    """
+
+    loops: dict
+    x0: np.ndarray
+    dt: float
+    n_steps: int
+    guidance: LosGuidance
+    current: CurrentSeries
+    designs: tuple
+
+
+def follow_loops(params: VehicleParams, missions: Sequence[MissionSpec], *, laws: Sequence[str] = LAWS,
+                 offset: np.ndarray | None = None, heading_offset: float = 0.0,
+                 backend: str = "auto") -> FollowLoops:
+    """Build the closed loop of each law over B missions (what :func:`run_follow` flies).
 
     Parameters
     ----------
     params : VehicleParams
-        Vehicle (single set).
     missions : sequence of MissionSpec
-        B missions sharing ``autopilot`` and the current's ``sample_dt``.
     laws : sequence of str
-        Subset of :data:`LAWS`.
     offset : ndarray (3,) or (B, 3), optional
-        Initial position relative to the first waypoint, NED m (default: on it).
     heading_offset : float
-        Initial heading relative to the first leg's azimuth, rad. The vehicle starts at the
-        cruise trim relative to the water (body velocity = trim + the current at t = 0).
     backend : {"auto", "numpy", "numba"}
-        Plant derivative backend.
-    on_divergence : {"flag", "raise"}
-        See :func:`auvcli.simulate.loop.run`.
+        See :func:`run_follow`.
 
     Returns
     -------
-    FollowResult
+    FollowLoops
 
     Raises
     ------
@@ -367,14 +336,60 @@ def run_follow(params: VehicleParams, missions: Sequence[MissionSpec], *, laws: 
     series = cur if gm else None
     const = None if gm else cur.ned[0]
     act = Actuator.ideal(B).with_slot(0, lower=-fin, upper=fin).with_slot(1, lower=-fin, upper=fin)
-    outs = []
-    backend_name = ""
+    loops = {}
     for law in laws:
         ych, dch = _channels(law, B, params, tp, yaw, dep, hp, pp, fin, series, ap.depth_pitch_feedforward)
         plant = SixDofPlant(cm, const, None, backend, STATE_NAMES, series)
-        loop = ClosedLoop(plant, (LosReferenceBlock(law_guid),), (ych, dch), act,
-                          (MissionProbe(), Recorder(every)), u_hold, tuple(f"{law} mission {b}" for b in range(B)))
-        res = run(loop, x0, dt=dt, n_steps=n_steps, on_divergence=on_divergence)
+        loops[law] = ClosedLoop(plant, (LosReferenceBlock(law_guid),), (ych, dch), act,
+                                (MISSION_PROBE, Recorder(every)), u_hold, tuple(f"{law} mission {b}" for b in range(B)))
+    return FollowLoops(loops, x0, dt, n_steps, law_guid, cur, (yaw, dep, hp, pp))
+
+
+def run_follow(params: VehicleParams, missions: Sequence[MissionSpec], *, laws: Sequence[str] = LAWS,
+               offset: np.ndarray | None = None, heading_offset: float = 0.0, backend: str = "auto",
+               on_divergence: str = "flag") -> FollowResult:
+    """Fly B missions with each law (one engine call per law over all missions).
+
+    Parameters
+    ----------
+    params : VehicleParams
+        Vehicle (single set).
+    missions : sequence of MissionSpec
+        B missions sharing ``autopilot`` and the current's ``sample_dt``.
+    laws : sequence of str
+        Subset of :data:`LAWS`.
+    offset : ndarray (3,) or (B, 3), optional
+        Initial position relative to the first waypoint, NED m (default: on it).
+    heading_offset : float
+        Initial heading relative to the first leg's azimuth, rad. The vehicle starts at the
+        cruise trim relative to the water (body velocity = trim + the current at t = 0).
+    backend : {"auto", "numpy", "numba"}
+        Plant derivative backend of the NumPy loop (the engine flies the compiled loop when
+        numba is installed, unless ``numpy`` is asked for).
+    on_divergence : {"flag", "raise"}
+        See :func:`auvcli.simulate.loop.run`.
+
+    Returns
+    -------
+    FollowResult
+
+    Raises
+    ------
+    UsageError
+        Unknown law, or missions that cannot share a batch.
+    InfeasibleError
+        No trim at a cruise speed, or a design that cannot be placed.
+    """
+    missions = tuple(missions)
+    fl = follow_loops(params, missions, laws=laws, offset=offset, heading_offset=heading_offset, backend=backend)
+    B = len(missions)
+    dt = fl.dt
+    law_guid, cur = fl.guidance, fl.current
+    yaw, dep, hp, pp = fl.designs
+    outs = []
+    backend_name = ""
+    for law in laws:
+        res = run(fl.loops[law], fl.x0, dt=dt, n_steps=fl.n_steps, on_divergence=on_divergence)
         backend_name = res.backend
         outs.append(res.outputs)
     L = len(laws)

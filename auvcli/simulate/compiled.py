@@ -10,16 +10,21 @@ cache, and ``threads`` > 1 splits the runs into contiguous chunks flown by Pytho
 compiled function releases the GIL; the result does not depend on the thread count).
 
 Compiled blocks
-    references: :class:`CourseReference`, :class:`RampReference`, :class:`ConstantReference`;
-    channels: :class:`SlidingModeChannel` (fixed or scheduled gains; tanh, sign, linear; integrator;
-    water-relative velocity; any states) and :class:`FeedForward`;
+    references: :class:`CourseReference`, :class:`RampReference`, :class:`ConstantReference`,
+    :class:`auvcli.guidance.los.LosReferenceBlock` (LOS / ALOS: leg switching and the crab-angle
+    estimates per run, stepped once per sample as the NumPy block);
+    channels: :class:`SlidingModeChannel` (fixed or scheduled gains; tanh, sign, linear; integrator
+    with or without conditional-integration anti-windup; water-relative velocity with the
+    constant current or the plant's time-varying one at the sample time; any states) and
+    :class:`FeedForward`;
     actuator: :class:`Actuator` (saturation, rate limit, first-order lag);
     plant: :class:`SixDofPlant` (6-DOF model on the numba kernel
-    :func:`auvcli.vehicle.dynamics_numba.derivative_rows`, constant current, disturbance)
-    unless its backend is explicitly ``numpy``;
+    :func:`auvcli.vehicle.dynamics_numba.derivative_rows`, constant current or a
+    :class:`auvcli.mission.current.CurrentSeries` interpolated at every RK4 stage time,
+    disturbance) unless its backend is explicitly ``numpy``;
     observers: :class:`TrackingMetrics` (the accumulators of
     :class:`auvcli.simulate.metrics.StreamingMetrics` updated in compiled code, its ``finish``
-    reused), :class:`RmsError`, one :class:`Recorder`.
+    reused), :class:`RmsError`, :class:`FullRateProbe`, one :class:`Recorder`.
 
 Any other block (a guidance law, the linear plant, a new observer) keeps the NumPy loop, with a
 one-line notice on stderr (once per process).
@@ -32,9 +37,10 @@ import sys
 
 import numpy as np
 
+from auvcli.guidance.los import LosGuidance, LosReferenceBlock
 from auvcli.simulate.blocks.actuator import Actuator
 from auvcli.simulate.blocks.control import FeedForward, FixedGains, ScheduledGains, SlidingModeChannel
-from auvcli.simulate.blocks.observe import Recorder, RmsError, TrackingMetrics
+from auvcli.simulate.blocks.observe import FullRateProbe, Recorder, RmsError, TrackingMetrics
 from auvcli.simulate.blocks.plant import SixDofPlant, _active
 from auvcli.simulate.blocks.reference import ConstantReference, CourseReference, RampReference
 from auvcli.simulate.metrics import REVERSAL_TOL_RAD, StreamingMetrics
@@ -46,6 +52,11 @@ _PACKED: list = []  # (model, packed arrays), the few most recent (packing is mo
 _ACC = ("last_out", "overshoot", "sigma0", "have_s0", "reach_t", "reached", "tv", "rev", "last_dir", "prev",
         "energy", "nsat", "dfmax", "err", "eu", "overshoot_alt", "prev_err", "have_eu")
 _SIGNALS = ("error", "sigma", "sw", "gain", "cmd")
+#: Diagnostics a LosReferenceBlock writes under ``los.<name>``, after its three references, in order.
+_LOS_DIAG = ("cross_track", "vertical_track", "along_track", "leg", "beta_hat", "alpha_hat", "finished",
+             "path_elevation")
+#: Columns of ``LosGuidance._pack`` (start 0:3, end 3:6, rotation rows 6:15, pi_h, pi_v, length).
+_LOS_PACK = 18
 
 #: Runs flown in lockstep by one compiled call (see ``_fly``): each RK4 stage evaluates their
 #: derivatives together, so the CPU overlaps independent vehicles. The result does not depend on it.
@@ -79,21 +90,23 @@ def _unsupported(loop) -> str | None:
         return type(pl).__name__
     if pl.backend == "numpy":
         return "SixDofPlant(backend='numpy')"
-    if getattr(pl, "current_series", None) is not None:
-        return "SixDofPlant (time-varying current)"
+    series = getattr(pl, "current_series", None)
+    if series is not None and _grid_series(series, len(loop.u_hold)) is None:
+        return "SixDofPlant (time-varying current other than a CurrentSeries grid)"
     if len(getattr(pl.model, "batch_shape", ())) > 1:
         return "SixDofPlant (parameters with more than one batch axis)"
     for b in loop.references:
-        if type(b) not in (CourseReference, RampReference, ConstantReference):
+        if type(b) is LosReferenceBlock:
+            if type(b.law) is not LosGuidance or not _los_known(b.law):
+                return "LosReferenceBlock (a guidance law whose outputs the compiled step does not know)"
+        elif type(b) not in (CourseReference, RampReference, ConstantReference):
             return type(b).__name__
     for c in loop.channels:
         if type(c) is SlidingModeChannel:
             if type(c.gains) not in (FixedGains, ScheduledGains):
                 return type(c.gains).__name__
-            if c.u_lower is not None or c.u_upper is not None:
-                return f"SlidingModeChannel {c.name!r} (integrator anti-windup limits)"
-            if c.water_relative and c.current_series is not None:
-                return f"SlidingModeChannel {c.name!r} (time-varying current)"
+            if c.water_relative and c.current_series is not None and c.current_series is not series:
+                return f"SlidingModeChannel {c.name!r} (a time-varying current other than the plant's)"
         elif type(c) is not FeedForward:
             return type(c).__name__
     if type(loop.actuator) is not Actuator:
@@ -102,13 +115,38 @@ def _unsupported(loop) -> str | None:
     for o in loop.observers:
         if type(o) is Recorder:
             nrec += 1
-        elif type(o) not in (TrackingMetrics, RmsError):
+        elif type(o) not in (TrackingMetrics, RmsError, FullRateProbe):
             return type(o).__name__
     if nrec > 1:
         return "a second Recorder"
     if any(type(o) is TrackingMetrics for o in loop.observers) and not _metrics_known():
         return "TrackingMetrics (StreamingMetrics has accumulators the compiled update does not know)"
     return None
+
+
+def _grid_series(series, B: int):
+    """``(ned (K, B, 3), dt)`` of a :class:`auvcli.mission.current.CurrentSeries`, else None.
+
+    Recognised by its class (simulate/ must not import mission/); its ``__call__`` is linear
+    interpolation on the grid t_j = j dt, clamped to the grid, which the compiled step repeats.
+    """
+    cls = type(series)
+    if cls.__module__ != "auvcli.mission.current" or cls.__qualname__ != "CurrentSeries":
+        return None
+    ned = np.asarray(getattr(series, "ned", None), dtype=float)
+    dt = float(getattr(series, "dt", 0.0))
+    if ned.ndim != 3 or ned.shape[2] != 3 or ned.shape[0] < 1 or ned.shape[1] not in (1, B) or not dt > 0:
+        return None
+    return np.ascontiguousarray(np.broadcast_to(ned, (ned.shape[0], B, 3))), dt
+
+
+def _los_known(law) -> bool:
+    """True when ``law.step`` writes exactly the outputs (and leg table) the compiled step mirrors."""
+    B = len(law)
+    out, _ = law.step(0.0, np.zeros((B, 12)), law.initial_state(), 1.0)
+    pack = getattr(law, "_pack", None)
+    return (tuple(out) == ("heading", "pitch", "depth", *_LOS_DIAG) and pack is not None
+            and pack.shape == (B, law.waypoints.shape[1], _LOS_PACK))
 
 
 def _metrics_known() -> bool:
@@ -219,6 +257,13 @@ def run_compiled(loop, x0: np.ndarray, *, dt: float, n_steps: int, on_divergence
     if cur is not None and not np.any(cur):
         cur = None
     pcur = np.zeros((B, 3)) if cur is None else _rows(cur, B, (3,))
+    series = pl.current_series
+    pser = series is not None
+    if pser:  # the series replaces the constant current in the derivative (SixDofPlant)
+        ser, ser_dt = _grid_series(series, B)
+    else:
+        ser, ser_dt = np.zeros((1, B, 3)), 1.0
+    has_cur = pser or cur is not None
     dist = _active(pl.disturbance)
     has_dist = dist is not None
     if has_dist:
@@ -231,20 +276,37 @@ def run_compiled(loop, x0: np.ndarray, *, dt: float, n_steps: int, on_divergence
 
     # references: one name each; a channel reads the last block writing its name
     ref_names: list[str] = []
-    ref_slot: list[int] = []  # output column of block r
     R = len(loop.references)
+    rslot = np.full((R, 3 + len(_LOS_DIAG)), -1, np.int64)  # output columns of block r
     rkind = np.zeros(R, np.int64)
+    losb = [b for b in loop.references if type(b) is LosReferenceBlock]
+    nwp = max([b.law.waypoints.shape[1] for b in losb] or [1])
+    lpack = np.zeros((R, B, nwp, _LOS_PACK))  # leg table of a LOS block
+    lpar = np.zeros((R, B, 6))  # Delta_h, Delta_v, gamma_h, gamma_v, crab limit M, acceptance radius R
+    lnwp = np.zeros((R, B), np.int64)  # real waypoints
+    ladapt = np.zeros(R, np.bool_)
     rt = np.zeros((R, 2))
     kmax = max([b.course.times.shape[1] for b in loop.references if type(b) is CourseReference] or [1])
     rtimes = np.full((R, B, kmax), np.inf)
     rheads = np.zeros((R, B, kmax + 1))
     rval = np.zeros((R, B, 2))
     for r, b in enumerate(loop.references):
-        name = b.provides[0]
-        if name not in ref_names:
-            ref_names.append(name)
-        ref_slot.append(ref_names.index(name))
-        if type(b) is CourseReference:
+        names = (*b.provides, *(f"los.{k}" for k in _LOS_DIAG)) if type(b) is LosReferenceBlock else b.provides[:1]
+        for q, name in enumerate(names):  # in the order the NumPy block writes them (the recorder's keys)
+            if name not in ref_names:
+                ref_names.append(name)
+            rslot[r, q] = ref_names.index(name)
+        if type(b) is LosReferenceBlock:
+            rkind[r] = 3
+            law = b.law
+            N = law.waypoints.shape[1]
+            lpack[r, :, :N] = _rows(law._pack, B, (N, _LOS_PACK))
+            lnwp[r] = np.broadcast_to(law.n_waypoints, (B,))
+            for q, key in enumerate(("lookahead_h", "lookahead_v", "gain_h", "gain_v", "crab_limit",
+                                     "acceptance_radius")):
+                lpar[r, :, q] = _rows(getattr(law, key), B)
+            ladapt[r] = bool(law._adaptive)
+        elif type(b) is CourseReference:
             K = b.course.times.shape[1]
             rtimes[r, :, :K] = _rows(b.course.times, B, (K,))
             rheads[r, :, :K + 1] = _rows(b.course.headings, B, (K + 1,))
@@ -257,7 +319,6 @@ def run_compiled(loop, x0: np.ndarray, *, dt: float, n_steps: int, on_divergence
         else:
             rkind[r] = 2
             rval[r, :, 0] = _rows(b.value, B)
-    rslot = np.array(ref_slot, np.int64)
     nref = len(ref_names)
 
     # channels
@@ -267,7 +328,9 @@ def run_compiled(loop, x0: np.ndarray, *, dt: float, n_steps: int, on_divergence
     gmax = max([len(c.gains.grid) for c in chans if type(c) is SlidingModeChannel
                 and type(c.gains) is ScheduledGains] or [1])
     ci = np.zeros((Cn, 8), np.int64)  # kind, slot, n, integ, sched, G, ff ref, fixed
-    cflags = np.zeros((Cn, 5), np.bool_)
+    cflags = np.zeros((Cn, 7), np.bool_)  # the channel's 5 flags, current from the series, anti-windup
+    clim = np.full((Cn, B, 2), np.inf)  # anti-windup limits (lower, upper) of the slot
+    clim[:, :, 0] = -np.inf
     cidx = np.zeros((Cn, nmax), np.int64)
     cref = np.full((Cn, nmax), -1, np.int64)
     cwrap = np.zeros((Cn, nmax), np.bool_)
@@ -292,7 +355,14 @@ def run_compiled(loop, x0: np.ndarray, *, dt: float, n_steps: int, on_divergence
         n = len(ch.states)
         ci[c, 2] = n
         ci[c, 3] = -1 if st.integ is None else st.integ
-        cflags[c] = st.flags
+        cflags[c, :5] = st.flags
+        cflags[c, 5] = st.series is not None
+        if ch.u_lower is not None or ch.u_upper is not None:
+            cflags[c, 6] = True
+            if ch.u_lower is not None:
+                clim[c, :, 0] = _rows(ch.u_lower, B)
+            if ch.u_upper is not None:
+                clim[c, :, 1] = _rows(ch.u_upper, B)
         for j in range(n):
             cidx[c, j] = st.idx[j]
             r = st.refs[j]
@@ -380,16 +450,30 @@ def run_compiled(loop, x0: np.ndarray, *, dt: float, n_steps: int, on_divergence
     rec_r = np.zeros((nrec, B, max(nref, 1)))
     rec_s = np.zeros((nrec, B, max(len(sig_names), 1)))
 
+    probes = [o for o in loop.observers if type(o) is FullRateProbe]
+    pref_l: list[int] = []
+    pslot_l: list[int] = []
+    for o in probes:
+        for _, ref in o.refs:
+            if ref not in ref_names:
+                raise KeyError(ref)
+            pref_l.append(ref_names.index(ref))
+        pslot_l += [int(q) for q in o.slots]
+    pref = np.array(pref_l, np.int64)
+    pslot = np.array(pslot_l, np.int64)
+    prb = np.zeros((n_steps + 1 if len(pref) else 0, B, len(pref)))
+    pra = np.zeros((n_steps + 1 if len(pslot) else 0, B, len(pslot)))
+
     divt = np.full(B, np.nan)
     divk = np.full(B, -1, np.int64)
     flag = on_divergence == "flag"
     nst = XS.shape[1]
     args = (X, h, n_steps, flag, C, XS, nst, Minv, MA, bool(model.hydrodynamics), bool(model.hydrostatics),
-            bool(model.controls), cur is not None, pcur, has_dist, has_sin, dpar,
-            rkind, rslot, rt, rtimes, rheads, rval, nref,
-            ci, cflags, cidx, cref, cwrap, cwater, cgrid, cK, cS, ctrim, cg, cb, ccur,
+            bool(model.controls), has_cur, pcur, pser, ser, ser_dt, has_dist, has_sin, dpar,
+            rkind, rslot, rt, rtimes, rheads, rval, nref, lpack, lpar, lnwp, ladapt,
+            ci, cflags, cidx, cref, cwrap, cwater, cgrid, cK, cS, ctrim, cg, cb, ccur, clim,
             alim, aex, a0, u_hold, mi, mp, macc, bool(any(sm.any_zero_dir for sm in sms)), qi, qacc,
-            every, rec_x, rec_u, rec_r, rec_s, divt, divk, REVERSAL_TOL_RAD, LANES)
+            every, rec_x, rec_u, rec_r, rec_s, pref, pslot, prb, pra, divt, divk, REVERSAL_TOL_RAD, LANES)
     nth = max(1, int(threads if threads is not None else _threads()))
     nth = min(nth, B)
     if nth == 1:
@@ -426,6 +510,13 @@ def run_compiled(loop, x0: np.ndarray, *, dt: float, n_steps: int, on_divergence
             res = sm.finish()
         elif type(o) is RmsError:
             res = {o.key: np.degrees(np.sqrt(qacc[rmss.index(o)] / (n_steps + 1)))}
+        elif type(o) is FullRateProbe:
+            p = probes.index(o)
+            r0 = sum(len(x.refs) for x in probes[:p])
+            s0 = sum(len(x.slots) for x in probes[:p])
+            res = {key: np.ascontiguousarray(prb[:, :, r0 + q]) for q, (key, _) in enumerate(o.refs)}
+            if o.slots:
+                res[o.slots_key] = np.ascontiguousarray(pra[:, :, s0:s0 + len(o.slots)])
         else:
             res = {"t": np.arange(nrec) * every * h, "x": rec_x, "cmd": np.ascontiguousarray(rec_u[:, :, 0]),
                    "act": np.ascontiguousarray(rec_u[:, :, 1])}
@@ -526,12 +617,83 @@ if HAVE_NUMBA:  # pragma: no branch
         F[row, 0] = f0
         F[row, 1] = f1
 
+    @_jit()
+    def cur_at(ser, sdt, t, i, out, row):
+        # CurrentSeries.__call__(t) of run i (linear on the grid j sdt, clamped) into out[row]
+        K = ser.shape[0]
+        s = min(max(t / sdt, 0.0), K - 1.0)
+        j = min(int(s), K - 2) if K > 1 else 0
+        w = s - j
+        for q in range(3):
+            lo_ = ser[j, i, q]
+            if K == 1 or w == 0.0:
+                out[row, q] = lo_
+            else:
+                out[row, q] = lo_ + w * (ser[j + 1, i, q] - lo_)
+
+    @_jit()
+    def project(th, delta, bound):
+        # auvcli.guidance.los._project_step for one element
+        outwards = abs(th) >= bound and th * delta > 0.0
+        return npclip(th + (0.0 if outwards else delta), -bound, bound)
+
+    @_jit()
+    def los_ref(r, i, ln, S, lpack, lpar, lnwp, adapt, LG, LB, h, refs, rslot):
+        # LosGuidance.step of run i (lane ln): the references into refs, the state LG, LB advanced
+        lg = LG[ln, r]
+        p0 = S[ln, 6]
+        p1 = S[ln, 7]
+        p2 = S[ln, 8]
+        r0 = p0 - lpack[r, i, lg, 0]
+        r1 = p1 - lpack[r, i, lg, 1]
+        r2 = p2 - lpack[r, i, lg, 2]
+        xe = lpack[r, i, lg, 6] * r0 + lpack[r, i, lg, 7] * r1 + lpack[r, i, lg, 8] * r2
+        d0 = p0 - lpack[r, i, lg, 3]
+        d1 = p1 - lpack[r, i, lg, 4]
+        d2 = p2 - lpack[r, i, lg, 5]
+        to_next2 = d0 * d0 + d1 * d1 + d2 * d2
+        racc = lpar[r, i, 5]
+        if lg < lnwp[r, i] - 1 and (to_next2 < racc * racc or xe >= lpack[r, i, lg, 17]):
+            lg += 1
+            r0 = p0 - lpack[r, i, lg, 0]
+            r1 = p1 - lpack[r, i, lg, 1]
+            r2 = p2 - lpack[r, i, lg, 2]
+            xe = lpack[r, i, lg, 6] * r0 + lpack[r, i, lg, 7] * r1 + lpack[r, i, lg, 8] * r2
+        ye = lpack[r, i, lg, 9] * r0 + lpack[r, i, lg, 10] * r1 + lpack[r, i, lg, 11] * r2
+        ze = lpack[r, i, lg, 12] * r0 + lpack[r, i, lg, 13] * r1 + lpack[r, i, lg, 14] * r2
+        dh = lpar[r, i, 0]
+        dv = lpar[r, i, 1]
+        bh = LB[ln, r, 0]
+        ah = LB[ln, r, 1]
+        a = lpack[r, i, lg, 15] - bh - np.arctan(ye / dh)
+        psi_d = PI - np.remainder(PI - a, TWO_PI)
+        theta_d = lpack[r, i, lg, 16] + ah + np.arctan(ze / dv)
+        z0 = lpack[r, i, lg, 2]
+        z_d = z0 + (lpack[r, i, lg, 5] - z0) * npclip(xe / lpack[r, i, lg, 17], 0.0, 1.0)
+        if adapt:
+            bound = lpar[r, i, 4]
+            LB[ln, r, 0] = project(bh, h * lpar[r, i, 2] * dh / np.hypot(dh, ye) * ye, bound)
+            LB[ln, r, 1] = project(ah, h * lpar[r, i, 3] * dv / np.hypot(dv, ze) * ze, bound)
+        LG[ln, r] = lg
+        refs[rslot[r, 0]] = psi_d
+        refs[rslot[r, 1]] = theta_d
+        refs[rslot[r, 2]] = z_d
+        refs[rslot[r, 3]] = ye
+        refs[rslot[r, 4]] = ze
+        refs[rslot[r, 5]] = xe
+        refs[rslot[r, 6]] = float(lg)
+        refs[rslot[r, 7]] = bh
+        refs[rslot[r, 8]] = ah
+        refs[rslot[r, 9]] = 1.0 if lg >= lnwp[r, i] - 1 else 0.0
+        refs[rslot[r, 10]] = lpack[r, i, lg, 16]
+
     @_deco
-    def _fly(lo, hi, X, h, n_steps, flag, C, XS, nst, Minv, MA, hydro, hstat, ctrl, has_cur, pcur, has_dist,  # noqa: C901
-            has_sin, dpar, rkind, rslot, rt, rtimes, rheads, rval, nref,
-            ci, cflags, cidx, cref, cwrap, cwater, cgrid, cK, cS, ctrim, cg, cb, ccur,
+    def _fly(lo, hi, X, h, n_steps, flag, C, XS, nst, Minv, MA, hydro, hstat, ctrl, has_cur, pcur,  # noqa: C901
+            pser, ser, ser_dt, has_dist, has_sin, dpar, rkind, rslot, rt, rtimes, rheads, rval, nref,
+            lpack, lpar, lnwp, ladapt,
+            ci, cflags, cidx, cref, cwrap, cwater, cgrid, cK, cS, ctrim, cg, cb, ccur, clim,
             alim, aex, a0, u_hold, mi, mp, macc, any_zero_dir, qi, qacc,
-            every, rec_x, rec_u, rec_r, rec_s, divt, divk, rev_tol, lanes):
+            every, rec_x, rec_u, rec_r, rec_s, pref, pslot, prb, pra, divt, divk, rev_tol, lanes):
         # Runs lo .. hi-1 in groups of ``lanes`` runs flown in lockstep: the control blocks run
         # one vehicle at a time, and each RK4 stage evaluates the derivative of the whole group
         # in one call, so the CPU overlaps the group's independent dependency chains (one
@@ -552,6 +714,11 @@ if HAVE_NUMBA:  # pragma: no branch
         Z = np.zeros((L, Cn))  # channel integrators
         U3 = np.empty((3 * L, 3))  # actuator positions at t, t + h/2, t + h (block 0, 1, 2)
         F = np.zeros((3 * L, 2))  # disturbance force at t, t + h/2, t + h (block 0, 1, 2)
+        CW = np.zeros((3 * L, 3))  # plant current at t, t + h/2, t + h (block 0, 1, 2)
+        LG = np.zeros((L, R), np.int64)  # LOS blocks: active leg
+        LB = np.zeros((L, R, 2))  # LOS blocks: beta_hat, alpha_hat
+        P = pref.shape[0]
+        PA = pslot.shape[0]
         alive = np.zeros(L, np.bool_)
         refs = np.zeros(max(nref, 1))
         cmd = np.empty(3)
@@ -572,6 +739,14 @@ if HAVE_NUMBA:  # pragma: no branch
                     A[ln, q] = a0[i, q]
                 for cc in range(Cn):
                     Z[ln, cc] = 0.0
+                for r in range(R):
+                    LG[ln, r] = 0
+                    LB[ln, r, 0] = 0.0
+                    LB[ln, r, 1] = 0.0
+                if not pser:  # a constant current: the same at every stage time
+                    for b in range(3):
+                        for q in range(3):
+                            CW[b * L + ln, q] = pcur[i, q]
                 alive[ln] = True
             nalive = nl
             for k in range(n_steps + 1):
@@ -580,9 +755,14 @@ if HAVE_NUMBA:  # pragma: no branch
                     if not alive[ln]:
                         continue
                     i = g0 + ln
+                    if pser:  # the current at t (RK4 stage 1 and the water-relative channels)
+                        cur_at(ser, ser_dt, t, i, CW, ln)
                     # 1. references
                     for r in range(R):
                         kind = rkind[r]
+                        if kind == 3:
+                            los_ref(r, i, ln, S, lpack, lpar, lnwp, ladapt[r], LG, LB, h, refs, rslot)
+                            continue
                         if kind == 0:
                             n = 0
                             for m in range(rtimes.shape[2]):
@@ -599,7 +779,7 @@ if HAVE_NUMBA:  # pragma: no branch
                             val = rval[r, i, 0] + frac * (rval[r, i, 1] - rval[r, i, 0])
                         else:
                             val = rval[r, i, 0]
-                        refs[rslot[r]] = val
+                        refs[rslot[r, 0]] = val
                     # 2. channels
                     for q in range(3):
                         cmd[q] = u_hold[i, q]
@@ -656,9 +836,14 @@ if HAVE_NUMBA:  # pragma: no branch
                             ej = S[ln, cidx[cc, jj]] - Tn[jj]
                             ax = cwater[cc, jj]
                             if ax >= 0:
-                                c0 = ccur[cc, i, 0]
-                                c1 = ccur[cc, i, 1]
-                                c2 = ccur[cc, i, 2]
+                                if cflags[cc, 5]:  # the plant's time-varying current at t
+                                    c0 = CW[ln, 0]
+                                    c1 = CW[ln, 1]
+                                    c2 = CW[ln, 2]
+                                else:
+                                    c0 = ccur[cc, i, 0]
+                                    c1 = ccur[cc, i, 1]
+                                    c2 = ccur[cc, i, 2]
                                 cf = np.cos(S[ln, 9])
                                 sf = np.sin(S[ln, 9])
                                 ct = np.cos(S[ln, 10])
@@ -691,7 +876,6 @@ if HAVE_NUMBA:  # pragma: no branch
                         u = utr - ke
                         if cflags[cc, 4]:
                             u -= cb[cc, i, 1] * Z[ln, cc]
-                            Z[ln, cc] = Z[ln, cc] + e[integ] * h
                         if fixed:
                             arg = sigma * cb[cc, i, 0]
                         else:
@@ -707,6 +891,13 @@ if HAVE_NUMBA:  # pragma: no branch
                             if cflags[cc, 1]:
                                 sw += cb[cc, i, 3] * npsign(sigma)
                         u += gain * sw
+                        if cflags[cc, 4]:
+                            dz = e[integ] * h
+                            if cflags[cc, 6]:  # conditional integration (SlidingModeChannel._winding)
+                                push = -cb[cc, i, 1] * e[integ]
+                                if (u < clim[cc, i, 0] and push < 0) or (u > clim[cc, i, 1] and push > 0):
+                                    dz = 0.0
+                            Z[ln, cc] = Z[ln, cc] + dz
                         cmd[slot] = u
                         sig[cc, 0] = e[integ] if integ >= 0 else e[n - 1]
                         sig[cc, 1] = sigma
@@ -817,11 +1008,18 @@ if HAVE_NUMBA:  # pragma: no branch
                                 for q in range(5):
                                     rec_s[nrow, i, ns] = sig[cc, q]
                                     ns += 1
+                    for q in range(P):
+                        prb[k, i, q] = refs[pref[q]]
+                    for q in range(PA):
+                        pra[k, i, q] = U3[u0r, pslot[q]]
                     # 5. RK4 (the stages of the whole group follow)
                     if k < n_steps:
                         if flag:
                             for q in range(12):
                                 XP[ln, q] = S[ln, q]
+                        if pser:
+                            cur_at(ser, ser_dt, t + h2, i, CW, L + ln)
+                            cur_at(ser, ser_dt, t + h, i, CW, 2 * L + ln)
                         if has_dist:
                             dforce(t + h2, dpar, i, has_sin, F, L + ln)
                             dforce(t + h, dpar, i, has_sin, F, 2 * L + ln)
@@ -841,7 +1039,7 @@ if HAVE_NUMBA:  # pragma: no branch
                     # inputs U3[bu L + ln], into S[(sg + 2) L + ln] (parameter rows j0 + ln sj: indexed,
                     # never sliced); the disturbance force (dforce at the stage time) enters through M^-1
                     io = (sg + 2) * L
-                    rows(S, bx * L, 1, U3, bu * L, 1, 3, pcur, g0, 1, has_cur, C, j0, sj, XS, nst, Minv, MA, hydro,
+                    rows(S, bx * L, 1, U3, bu * L, 1, 3, CW, bu * L, 1, has_cur, C, j0, sj, XS, nst, Minv, MA, hydro,
                          hstat, ctrl, S, io, nl)
                     for ln in range(nl):
                         if not alive[ln]:

@@ -8,6 +8,8 @@ per sample (k = 0 .. n_steps).
     sqrt(mean e^2) of a channel's error over all samples, in degrees.
 :class:`Recorder`
     Keeps every n-th sample of the state, references, signals, commands and actual inputs.
+:class:`FullRateProbe`
+    Keeps every sample of a few named references and applied-input slots (preallocated).
 """
 
 from __future__ import annotations
@@ -199,4 +201,75 @@ class Recorder:
         for group in ("refs", "signals"):
             for key, vals in st[group].items():
                 out[key] = np.array(vals)
+        return out
+
+
+@dataclasses.dataclass
+class _ProbeState:
+    k: int
+    refs: list
+    act: np.ndarray
+
+
+@dataclasses.dataclass(frozen=True)
+class FullRateProbe:
+    """Every sample (k = 0 .. n_steps) of named references and of applied-input slots.
+
+    Output: ``key`` (n, B) for each ``(key, reference)`` of ``refs``, and ``slots_key``
+    (n, B, len(slots)) with the applied (actual) inputs of ``slots`` when ``slots`` is not
+    empty. Arrays are allocated once at the start.
+
+    Attributes
+    ----------
+    refs : tuple of (str, str)
+        ``(output key, reference name)`` pairs (e.g. ``("cross_track", "los.cross_track")``).
+    slots : tuple of int
+        Input slots whose actual positions are kept (0 rudder, 1 stern plane, 2 propeller).
+    slots_key : str
+        Output key of the applied inputs.
+    name : str
+        Key of the output in the loop result.
+    """
+
+    refs: tuple[tuple[str, str], ...] = ()
+    slots: tuple[int, ...] = ()
+    slots_key: str = "act"
+    name: str = "probe"
+
+    def start(self, ctx) -> _ProbeState:
+        """Allocate ``ctx.n_steps + 1`` samples.
+
+        Parameters
+        ----------
+        ctx : LoopContext
+        """
+        n, B = ctx.n_steps + 1, ctx.B
+        return _ProbeState(0, [np.empty((n, B)) for _ in self.refs], np.empty((n, B, len(self.slots))))
+
+    def observe(self, view, st: _ProbeState) -> None:
+        """Store sample k.
+
+        Parameters
+        ----------
+        view : StepView
+        st : _ProbeState
+        """
+        k = view.k
+        for (_, ref), arr in zip(self.refs, st.refs, strict=True):
+            arr[k] = view.refs[ref]
+        if self.slots:
+            st.act[k] = view.act[:, list(self.slots)]
+        st.k = k + 1
+
+    def finish(self, st: _ProbeState) -> dict:
+        """The stored samples.
+
+        Parameters
+        ----------
+        st : _ProbeState
+        """
+        k = st.k
+        out = {key: arr[:k] for (key, _), arr in zip(self.refs, st.refs, strict=True)}
+        if self.slots:
+            out[self.slots_key] = st.act[:k]
         return out
