@@ -101,7 +101,8 @@ class FollowResult:
     designs : dict
         JSON-ready design record of each law at the first mission's speed.
     backend : str
-        Plant backend.
+        What flew the loops: ``numba-compiled-loop`` (the compiled loop), else the NumPy loop's plant
+        backend (``numpy`` or ``numba``).
     """
 
     missions: tuple[MissionSpec, ...]

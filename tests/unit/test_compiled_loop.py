@@ -6,7 +6,9 @@ at 0.75 and 1.5 m/s with tanh and sign, on the same numba derivative kernel; the
 repeats the NumPy loop's operations in the same order, so they agree to rounding (only libm
 vs NumPy's exp/sin/tanh may differ by an ulp): states and signals within 1e-12 of each
 series' peak magnitude, metrics within 1e-12 relative (analytic: same arithmetic, no tolerance
-to tune).
+to tune). The path-following loop of ``auvcli follow`` (LOS / ALOS guidance, a Gauss-Markov
+current at the RK4 stage times, anti-windup, the full-rate probe) is checked the same way over
+two short missions.
 """
 
 from __future__ import annotations
@@ -271,10 +273,11 @@ def test_has_disk_cache_sees_a_compiled_dispatcher(setup):
     assert dn.has_disk_cache(object()) is None  # not a dispatcher: no answer, no failure
 
 
-@pytest.mark.parametrize("what", ["plant current series", "channel current series", "anti-windup"])
+@pytest.mark.parametrize("what", ["plant current series", "channel current series"])
 def test_features_without_a_compiled_form_fall_back(setup, capsys, what):
-    """A time-varying current (plant or channel) or an anti-windup limit is not in the compiled
-    loop: the NumPy loop flies it, with a notice, rather than the compiled loop ignoring it."""
+    """A time-varying current that is not a CurrentSeries grid (any callable), in the plant or in a
+    channel, is not in the compiled loop: the NumPy loop flies it, with a notice, rather than the
+    compiled loop ignoring it."""
     from auvcli.simulate import compiled
 
     s = setup
@@ -283,13 +286,120 @@ def test_features_without_a_compiled_form_fall_back(setup, capsys, what):
     ch = cl.channels[0]
     if what == "plant current series":
         cl = dataclasses.replace(cl, plant=dataclasses.replace(cl.plant, current_series=series))
-    elif what == "channel current series":
+    else:
         cl = dataclasses.replace(cl, channels=(dataclasses.replace(ch, water_relative=True, current_series=series),
                                                *cl.channels[1:]))
-    else:
-        cl = dataclasses.replace(cl, channels=(dataclasses.replace(ch, ki=np.full(1, 0.01), u_lower=np.full(1, -0.1),
-                                                                   u_upper=np.full(1, 0.1)), *cl.channels[1:]))
     compiled._NOTICES.clear()
     r = engine_loop.run(cl, x0, dt=s.sim.dt, n_steps=5)
     assert r.backend != "numba-compiled-loop"
     assert "no compiled form" in capsys.readouterr().err
+
+
+def test_anti_windup_on_the_paper_manoeuvre(setup):
+    """An integrator with conditional-integration limits (tighter than the rudder's travel, so the
+    30 deg step drives the command past them) flies compiled and equals the NumPy loop."""
+    s = setup
+    cl, x0 = closed_loop(_batch(s, RUNS), model=s.model, trace_every=1)
+    B = len(RUNS)
+    ch = dataclasses.replace(cl.channels[0], ki=np.full(B, 0.02), u_lower=np.full(B, -0.15), u_upper=np.full(B, 0.1))
+    cl = dataclasses.replace(cl, channels=(ch, *cl.channels[1:]))
+    ref, fast = _fly(cl, x0, s.sim.dt, _steps(s.sim))
+    _compare(ref, fast)
+    u, e = ref.outputs["trace"]["yaw.cmd"], ref.outputs["trace"]["yaw.error"]
+    held = ((u < -0.15) & (-0.02 * e < 0)) | ((u > 0.1) & (-0.02 * e > 0))
+    assert held.sum(axis=0).min() >= 10, held.sum(axis=0)  # the integrator was held in every run
+
+
+# --- path following (auvcli follow): LOS / ALOS, time-varying current, anti-windup, full-rate probe ---
+
+def _follow_missions():
+    """Two short missions of one batch (600 steps at dt 0.1 s, traced every sample): ALOS with 3
+    waypoints and LOS with 4 (padded legs), each in its own Gauss-Markov current (noisy enough to
+    change over a step), started 0.5 rad off the first leg (the PID's rudder saturates)."""
+    from auvcli.mission.spec import AutopilotSpec, CurrentSpec, GaussMarkovSpec, GuidanceSpec, MissionSpec
+
+    ap = AutopilotSpec(dt=0.1, record_every=0.1)
+
+    def current(seed):
+        return CurrentSpec("gauss-markov", GaussMarkovSpec(0.2, 20.0, 0.02, 0.05, 0.35),
+                           GaussMarkovSpec(np.radians(80.0), 30.0, 0.05, 0.5, 2.5),
+                           GaussMarkovSpec(0.0, 20.0, 0.002, -0.02, 0.02), seed=seed, sample_dt=1.0)
+
+    def mission(wps, guidance, seed):
+        return MissionSpec(waypoints=tuple(tuple(map(float, w)) for w in wps), acceptance_radius=5.0, speed=1.5,
+                           duration_limit=60.0, guidance=GuidanceSpec(guidance, 20.0, 20.0, 0.02, 0.02),
+                           transient=0.0, current=current(seed), autopilot=ap)
+
+    return [mission([(0, 0, 5), (40, 0, 8), (40, 40, 6)], "alos", 4),
+            mission([(0, 0, 5), (30, 0, 5), (30, 30, 7), (0, 30, 7)], "los", 7)]
+
+
+@pytest.fixture(scope="module")
+def follow(setup):
+    from auvcli.mission.run import follow_loops
+
+    # the numba derivative in both loops (the NumPy loop's plant backend; the compiled loop's kernel)
+    fl = follow_loops(setup.params, _follow_missions(), heading_offset=0.5, backend="numba")
+    return fl, {law: _fly(cl, fl.x0, fl.dt, fl.n_steps) for law, cl in fl.loops.items()}
+
+
+@pytest.mark.parametrize("law", ["smc", "pid"])
+def test_follow_loop_matches_the_numpy_loop(follow, law):
+    """The follow loop (LOS / ALOS block, current series at the RK4 stage times and in the
+    water-relative yaw channel, anti-windup, full-rate probe, recorder) on the compiled loop
+    equals the NumPy loop: every state, reference, LOS diagnostic, signal and probe series
+    within 1e-12 of its peak (analytic: same arithmetic, in the same order)."""
+    fl, flown = follow
+    ref, fast = flown[law]
+    assert list(ref.outputs) == list(fast.outputs) == ["probe", "trace"]
+    for name in ("probe", "trace"):
+        assert list(ref.outputs[name]) == list(fast.outputs[name]), name  # same keys, same order
+        for key in ref.outputs[name]:
+            _series_close(ref.outputs[name][key], fast.outputs[name][key], f"{name}.{key}")
+    np.testing.assert_array_equal(fast.x, fast.outputs["trace"]["x"][-1])
+    tr = ref.outputs["trace"]
+    assert {"los.cross_track", "los.leg", "los.beta_hat", "los.alpha_hat", "los.path_elevation",
+            "yaw.cmd", "depth.cmd"} <= set(tr)
+    # what the comparison exercised (each would be a different series if the feature were wrong)
+    leg = ref.outputs["probe"]["leg"]
+    for b in range(2):
+        switch = np.flatnonzero(np.diff(leg[:, b]))
+        assert len(switch) >= 1 and switch[0] < fl.n_steps - 100, (b, switch)  # a waypoint switch, early
+    beta, alpha = tr["los.beta_hat"][:, 0], tr["los.alpha_hat"][:, 0]
+    assert len(np.unique(beta)) > 100 and len(np.unique(alpha)) > 100  # ALOS adapts (mission 0)
+    assert np.all(tr["los.beta_hat"][:, 1] == 0.0)  # plain LOS (mission 1): no adaptation
+    cur = fl.current.ned[: int(fl.n_steps * fl.dt) + 2]
+    assert np.all(np.ptp(cur[:, :, :2], axis=0) > 1e-3)  # the current varies over the run, in both missions
+    cl = fl.loops[law]
+    if law == "pid":  # conditional integration held an integrator at least once (SlidingModeChannel._winding)
+        ch = cl.channels[0]
+        u, e = tr["yaw.cmd"], tr["yaw.error"]
+        held = ((u < ch.u_lower) & (-ch.ki * e < 0)) | ((u > ch.u_upper) & (-ch.ki * e > 0))
+        assert held[:-1].sum() >= 10, held.sum()
+    else:
+        assert cl.channels[0].water_relative and cl.channels[0].current_series is cl.plant.current_series
+
+
+def test_run_follow_flies_the_compiled_loop_with_the_numpy_loops_metrics(setup, monkeypatch):
+    """run_follow reports the compiled loop; its mission metrics and arrival times equal those of
+    the NumPy loop (metrics within 1e-12 relative, arrivals exactly: the same leg trace)."""
+    from auvcli.mission.run import run_follow
+
+    missions = _follow_missions()
+    fast = run_follow(setup.params, missions, heading_offset=0.5, backend="numba")
+    assert fast.backend == "numba-compiled-loop" and fast.record()["backend"] == "numba-compiled-loop"
+    monkeypatch.setattr(engine_loop, "COMPILED_LOOPS", [])
+    ref = run_follow(setup.params, missions, heading_offset=0.5, backend="numba")
+    assert ref.backend == "numba"
+    np.testing.assert_array_equal(fast.arrival, ref.arrival)
+    assert np.isfinite(ref.arrival[:, 1]).all()
+    a, b = ref.metrics, fast.metrics
+    for f in ("cross_track_rms", "cross_track_max", "vertical_track_rms", "vertical_track_max",
+              "fin_total_variation", "fin_energy", "leg_times", "finish_time"):
+        x, y = np.asarray(getattr(a, f), float), np.asarray(getattr(b, f), float)
+        assert np.array_equal(np.isnan(x), np.isnan(y)), f
+        np.testing.assert_allclose(y[np.isfinite(x)], x[np.isfinite(x)], rtol=RTOL, atol=0.0, err_msg=f)
+    np.testing.assert_array_equal(a.finished, b.finished)
+    for key in ref.refs:
+        _series_close(ref.refs[key], fast.refs[key], key)
+    _series_close(ref.state, fast.state, "state")
