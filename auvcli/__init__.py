@@ -24,9 +24,13 @@ Five stages share their name with a submodule (``trim``, ``linearize``, ``simula
 
 from __future__ import annotations
 
-import sys
-import types
-from typing import Any
+from auvcli import _early
+
+_early.early_signals()  # first: a Ctrl-C while the program loads exits 130 with one line
+
+import sys  # noqa: E402
+import types  # noqa: E402
+from typing import Any  # noqa: E402
 
 __version__ = "0.1.0"
 

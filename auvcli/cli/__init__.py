@@ -21,51 +21,9 @@ import unicodedata
 import warnings
 from typing import Any
 
-
-def _as_program() -> bool:
-    """True when this process is the ``auvcli`` program (console script or ``python -m auvcli``)."""
-    prog = sys.argv[0] if sys.argv and sys.argv[0] else ""
-    base = os.path.basename(prog)
-    return (base == "auvcli" or base.startswith("auvcli.")
-            or os.path.normpath(prog).endswith(os.path.join("auvcli", "__main__.py")))
-
-
-#: The process is the auvcli program (not a library user or a test calling :func:`main`).
-_PROGRAM = _as_program() and threading.current_thread() is threading.main_thread()
-
-
-def _early_bye(signum: int, frame: Any) -> None:
-    """Ctrl-C or SIGTERM while the modules load: one line, exit 130 (nothing has been written yet)."""
-    with contextlib.suppress(OSError):
-        os.write(2, b"auvcli: error: interrupted\n")
-    os._exit(130)
-
-
-def _early_signals() -> None:
-    """Running as the ``auvcli`` program: Ctrl-C or SIGTERM while the modules load exits 130, one line.
-
-    The imports take seconds on a busy machine, and a KeyboardInterrupt raised inside a library's
-    import prints a traceback (or leaves a half-imported module that fails later). Nothing has
-    been written yet, so the process can simply end. :func:`main` then puts back Python's
-    KeyboardInterrupt and installs the SIGTERM handler that unwinds cleanly (exit 130).
-    """
-    if not _PROGRAM:
-        return
-    for name, default in (("SIGTERM", signal.SIG_DFL), ("SIGINT", signal.default_int_handler)):
-        sig = getattr(signal, name, None)
-        if sig is None:
-            continue
-        with contextlib.suppress(ValueError, OSError):
-            if signal.getsignal(sig) == default:  # an ignored Ctrl-C (background job) stays ignored
-                signal.signal(sig, _early_bye)
-
-
-def _end_early_signals() -> None:
-    """Ctrl-C raises KeyboardInterrupt again once :func:`main` runs (the commands unwind cleanly)."""
-    with contextlib.suppress(ValueError, OSError, AttributeError):
-        if signal.getsignal(signal.SIGINT) is _early_bye:
-            signal.signal(signal.SIGINT, signal.default_int_handler)
-
+from auvcli._early import PROGRAM as _PROGRAM  # noqa: E402
+from auvcli._early import early_signals as _early_signals  # noqa: E402
+from auvcli._early import end_early_signals as _end_early_signals  # noqa: E402
 
 _early_signals()
 
