@@ -97,9 +97,9 @@ def _schedule_in(worker, config: Config, result: SweepResult, params, model, sch
         return fly_planned(plan, sim, params, model)
 
 
-#: Stems of :data:`FIGURES` drawn in a forked child (:func:`start_figures`) while the parent flies
-#: the gain schedule and draws the rest. The split balances two cores (gains + poles + model vs
-#: schedule run + metrics + schedule figure, about 3.5 s of CPU each; benchmarks/bench_e2e.py).
+#: Stems of :data:`FIGURES` drawn by the worker (:func:`start_figures`) while the parent draws the
+#: rest. The split balances two cores (gains + poles + model vs metrics + schedule figure + the
+#: tables, about 3.5 s of CPU each; benchmarks/bench_e2e.py).
 CHILD_FIGURES: tuple[str, ...] = ("gains", "poles", "model")
 
 

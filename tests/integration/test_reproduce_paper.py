@@ -260,12 +260,16 @@ def test_figures_from_the_jobs_equal_serial_drawing(report_dir, tmp_path):
         assert (tmp_path / f"{name}.png").read_bytes() == (out / f"{name}.png").read_bytes(), name
 
 
-def test_write_fault_on_a_figure_exit_1_and_no_child_left(cli, one_line_error, tmp_path, monkeypatch):
-    """A full disk while the parent writes a figure drawn by a job: one line, exit 1, nothing left, no child."""
+@pytest.mark.parametrize("fork", [True, False], ids=["worker-forked", "serial"])
+def test_write_fault_on_a_figure_exit_1_and_no_child_left(cli, one_line_error, tmp_path, monkeypatch, fork):
+    """A full disk while the parent writes a figure drawn by the worker: one line, exit 1, nothing left, no child."""
     import errno
     import multiprocessing as mp
 
+    import auvcli.worker as worker
     from auvcli.output import OutputDir
+
+    monkeypatch.setattr(worker, "spare_core", lambda: fork)
 
     real = OutputDir.write_bytes
 
@@ -280,12 +284,16 @@ def test_write_fault_on_a_figure_exit_1_and_no_child_left(cli, one_line_error, t
     assert mp.active_children() == [], "a figure job outlived the command"
 
 
-def test_failure_in_the_study_stops_the_early_figure_job(cli, one_line_error, tmp_path, monkeypatch):
-    """An error after the first figure job was forked (here: infeasible design) ends it; exit 3, one line."""
+@pytest.mark.parametrize("fork", [True, False], ids=["worker-forked", "serial"])
+def test_failure_in_the_study_stops_the_early_figure_job(cli, one_line_error, tmp_path, monkeypatch, fork):
+    """An error after the worker was forked (here: infeasible design) ends it; exit 3, one line."""
     import multiprocessing as mp
 
     import auvcli.paper.study as study
+    import auvcli.worker as worker
     from auvcli.errors import InfeasibleError
+
+    monkeypatch.setattr(worker, "spare_core", lambda: fork)
 
     def boom(*a, **k):
         raise InfeasibleError("pole placement at 0.75 m/s impossible: test")
@@ -313,3 +321,25 @@ def test_same_bytes_with_the_worker_forked_or_serial(tmp_path, cli, monkeypatch)
                        if p.is_file() and p.name != MARKER}
     assert sorted(files[True]) == sorted(files[False]) and len(files[True]) > 20
     assert [f for f in files[True] if files[True][f] != files[False][f]] == []
+
+
+def test_runs_flown_in_the_worker_equal_runs_flown_here_and_a_failing_worker_falls_back():
+    """analytic: the four runs flown in a forked worker are bit for bit those flown here; when the
+    worker cannot fly them (here: it holds no vehicle parameters) they are flown here instead."""
+    import numpy as np
+
+    from auvcli.config.scenario import load_config
+    from auvcli.config.sections.design import design_spec
+    from auvcli.paper.checks import reproduce
+    from auvcli.paper.study import design_simulated_laws, flown_in, simulate_paper_runs
+    from auvcli.worker import Worker
+
+    cfg = load_config()
+    params, spec, sim = cfg.vehicle.load(), design_spec(cfg), cfg.section("simulation")
+    des = design_simulated_laws(reproduce(params, spec=spec), spec)
+    here = simulate_paper_runs(sim, des, params)
+    for initial in ({"params": params}, {}):
+        with Worker(initial=initial) as w:
+            runs = flown_in(w)(sim, des, params)
+        assert np.array_equal(runs.trace.state, here.trace.state)
+        assert all(np.array_equal(runs.metrics[k], here.metrics[k], equal_nan=True) for k in here.metrics)

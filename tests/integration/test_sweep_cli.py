@@ -122,23 +122,31 @@ def _siblings(tmp_path):
     return sorted(p.name for p in tmp_path.iterdir() if p.name.startswith("."))
 
 
-def test_ctrl_c_in_the_middle_leaves_nothing(cli, one_line_error, tmp_path, monkeypatch, fast_config):
+@pytest.mark.parametrize("fork", [True, False], ids=["worker-forked", "serial"])
+def test_ctrl_c_in_the_middle_leaves_nothing(cli, one_line_error, tmp_path, monkeypatch, fast_config, fork):
     """Ctrl-C after sweep.csv was written (in the schedule stage): exit 130, one line, no target
-    folder and no hidden temporary sibling."""
-    from auvcli.sweep import outputs
+    folder, no hidden temporary sibling and no worker process left."""
+    import importlib
+    import multiprocessing as mp
+
+    import auvcli.worker as worker
+
+    monkeypatch.setattr(worker, "spare_core", lambda: fork)
 
     seen = []
 
-    def interrupted(config, result, *a, **k):
+    def interrupted(*a, **k):
         seen.append(sorted(p.name for p in tmp_path.glob(".sw.tmp-*/*")))
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(outputs, "run_schedule", interrupted)
+    # the schedule's design, in this process whether the worker flies it or not
+    monkeypatch.setattr(importlib.import_module("auvcli.sweep.schedule"), "plan_schedule", interrupted)
     out = tmp_path / "sw"
     res = cli("sweep", "--config", str(fast_config), "--speeds", "0.75,1.5", "--out", str(out))
     assert seen and "sweep.csv" in seen[0], f"the interrupt should come after sweep.csv was written: {seen}"
     one_line_error(res, 130, "interrupted")
     assert not out.exists() and _siblings(tmp_path) == [], _siblings(tmp_path)
+    assert mp.active_children() == [], "the worker outlived the command"
 
 
 def test_error_after_progress_started_is_one_line(cli, one_line_error, tmp_path, monkeypatch):
