@@ -209,11 +209,14 @@ def _collect(worker, jobs, render: Render, formats, dpi) -> Rendered:
 
 #: Figures the ``reproduce-paper`` worker draws from the start (no data needed).
 EARLY_FIGURES: tuple[str, ...] = ("fig3",)
-#: Figures it draws from the runs it flew itself (:func:`auvcli.paper.study.flown_in`). The parent
-#: draws the rest (the chattering comparison) after its checks and logs: the split balances two
-#: cores (Figs. 4 and 5, about 2.4 s of CPU, vs checks, findings, MCAP logs, tables and the
-#: chattering figure, about 2.6 s; benchmarks/bench_e2e.py).
+#: Figures it draws from the runs it flew itself (:func:`auvcli.paper.study.flown_in`), one format.
+#: The parent draws the rest (the chattering comparison) after its checks and logs: the split
+#: balances two cores (Figs. 4 and 5, about 2.4 s of CPU, vs checks, findings, MCAP logs, tables
+#: and the chattering figure, about 2.6 s; benchmarks/bench_e2e.py).
 WORKER_FIGURES: tuple[str, ...] = ("fig4", "fig5")
+#: The same with two or more formats (each figure costs that many times more, the parent's
+#: checks and logs do not): the worker draws Fig. 4 and the chattering figure, the parent Fig. 5.
+WORKER_FIGURES_MULTI: tuple[str, ...] = ("fig4", "chattering")
 #: Modules the paper's figures need (the worker imports them before drawing ``fig3``).
 FIGURE_MODULES: tuple[str, ...] = ("pandas", "auvcli.report.figures", "auvcli.report.save",
                                    "auvcli.simulate.result")
@@ -252,8 +255,8 @@ class PaperFigures:
         self.jobs.append((t, names, inputs))
 
     def simulated(self, report: Any) -> None:
-        """The runs exist: the worker draws :data:`WORKER_FIGURES` of ``report`` (from the runs it
-        kept when it flew them, else from a copy of ``report.sim``).
+        """The runs exist: the worker draws :data:`WORKER_FIGURES` (:data:`WORKER_FIGURES_MULTI`
+        with several formats) of ``report``, from the runs it kept when it flew them.
 
         Parameters
         ----------
@@ -264,11 +267,12 @@ class PaperFigures:
         from auvcli.worker import Kept
 
         data = FigureInputs.of(report)
-        names = tuple(n for n in data.names() if n in WORKER_FIGURES and n not in self.names)
+        share = WORKER_FIGURES if len(self.formats) == 1 else WORKER_FIGURES_MULTI
+        names = tuple(n for n in data.names() if n in share and n not in self.names)
         if names:
             # a figure job's runs: the worker's own copy (kept when it flew them); if it holds
             # none, the job fails there and collect() draws those figures here
-            self._submit(names, Kept(KEPT_RUNS), dataclasses.replace(data, chattering=None))
+            self._submit(names, Kept(KEPT_RUNS), data)
             self.names.update(names)
 
     def collect(self) -> Rendered:
