@@ -63,20 +63,24 @@ class Kept:
 
 
 def spare_core() -> bool:
-    """Whether a second process would get a core of its own: at least 2 cores and a 1-minute load
-    average below ``cores - 0.5`` (this process counts as about 1).
+    """Whether a second process is likely to get a core of its own: at least 2 cores and a
+    1-minute load average below the number of cores.
 
     On a busy machine (on Linux the scheduler shares the CPU between sessions, so a command gets
     about one core while another session computes) a second process only splits this session's
-    share and costs the fork, so the work is then done serially; the outputs are the same
-    either way (tests/unit/test_worker.py, tests/unit/test_figure_jobs.py).
+    share and costs the fork and some imports twice (measured on 2 cores pinned to one: 3-6 %
+    slower), so the work is then done serially; with a core free it is 10-20 % faster
+    (benchmarks/bench_e2e.py --parallel). The outputs are the same either way
+    (tests/unit/test_worker.py, tests/integration/test_reproduce_paper.py, test_sweep_cli.py).
+    The load average counts this session's own recent work too (about 1 while it runs
+    commands back to back), hence the threshold at the number of cores.
     """
     n = os.cpu_count() or 1
     try:
         load = os.getloadavg()[0]
     except (AttributeError, OSError):  # pragma: no cover - no load average (Windows)
         return False
-    return n >= 2 and load < n - 0.5
+    return n >= 2 and load < n
 
 
 def import_modules(names: Sequence[str]) -> None:
