@@ -165,10 +165,44 @@ def write_run(path: str | os.PathLike[str], result: SimResult, i: int = 0,
     -------
     Path
     """
+    target = Path(path)
+    records = _records(result, i, metadata, epoch_ns)
+    with atomic_file(target, "wb", force=force, option="--out") as fh:
+        write_interleaved(fh, *records)
+    return target
+
+
+def run_bytes(result: SimResult, i: int = 0, metadata: Mapping[str, Any] | None = None, *,
+              epoch_ns: int = 0) -> bytes:
+    """The bytes :func:`write_run` writes for run ``i`` of ``result`` (nothing written).
+
+    Parameters
+    ----------
+    result : SimResult
+        Simulated batch with a trace.
+    i : int
+        Run index.
+    metadata : mapping of str -> JSON-serialisable, optional
+        As for :func:`write_run`.
+    epoch_ns : int
+        As for :func:`write_run`.
+
+    Returns
+    -------
+    bytes
+    """
+    import io
+
+    buf = io.BytesIO()
+    write_interleaved(buf, *_records(result, i, metadata, epoch_ns))
+    return buf.getvalue()
+
+
+def _records(result: SimResult, i: int, metadata: Mapping[str, Any] | None, epoch_ns: int) -> tuple:
+    """The arguments of :func:`write_interleaved` (after ``fh``) for run ``i``."""
     tr = result.trace
     if tr is None:
         raise ValueError("write_run needs a SimResult with a trace (simulate(..., trace=True))")
-    target = Path(path)
     names = tuple(tr.state_names)
     ctl = np.stack([tr.rudder_command[:, i], tr.rudder_actual[:, i], tr.sigma[:, i], tr.switching[:, i],
                     tr.heading_error[:, i]], -1)
@@ -182,10 +216,7 @@ def write_run(path: str | os.PathLike[str], result: SimResult, i: int = 0,
     meta += [(str(name), {"json": json.dumps(value, default=_json_default, allow_nan=False)})
              for name, value in (metadata or {}).items()]
     streams = [payload[topic] for topic in ("/state", "/control", "/reference")]
-    with atomic_file(target, "wb", force=force, option="--out") as fh:
-        write_interleaved(fh, list(zip(("/state", "/control", "/reference"), schemas, strict=True)), times,
-                          streams, meta)
-    return target
+    return list(zip(("/state", "/control", "/reference"), schemas, strict=True)), times, streams, meta
 
 
 #: Chunk size of :class:`mcap.writer.Writer` (its default), bytes of uncompressed records.

@@ -217,6 +217,9 @@ WORKER_FIGURES: tuple[str, ...] = ("fig4", "fig5")
 #: The same with two or more formats (each figure costs that many times more, the parent's
 #: checks and logs do not): the worker draws Fig. 4 and the chattering figure, the parent Fig. 5.
 WORKER_FIGURES_MULTI: tuple[str, ...] = ("fig4", "chattering")
+#: How many of the runs' MCAP logs (the last ones) the worker builds, to bytes, from the runs it
+#: flew, after its figures (the parent writes every file; this balances the two cores).
+WORKER_LOGS: int = 1
 #: Modules the paper's figures need (the worker imports them before drawing ``fig3``).
 FIGURE_MODULES: tuple[str, ...] = ("pandas", "auvcli.report.figures", "auvcli.report.save",
                                    "auvcli.simulate.result")
@@ -278,6 +281,44 @@ class PaperFigures:
     def collect(self) -> Rendered:
         """Every job's figures (waits for them)."""
         return _collect(self.worker, self.jobs, figure_files, self.formats, self.dpi)
+
+    def start_logs(self, n_runs: int, metadata: dict) -> tuple[int, ...]:
+        """The worker builds the MCAP logs of the last :data:`WORKER_LOGS` of ``n_runs`` runs (bytes,
+        :func:`auvcli.logs.mcap_log.run_bytes`, from the runs it kept); returns their run indices.
+
+        Parameters
+        ----------
+        n_runs : int
+            Number of runs.
+        metadata : dict
+            The logs' metadata records (as for :func:`~auvcli.logs.mcap_log.write_run`).
+        """
+        from auvcli.logs.mcap_log import run_bytes
+        from auvcli.paper.study import KEPT_RUNS
+        from auvcli.worker import Kept
+
+        idx = tuple(range(max(0, n_runs - WORKER_LOGS), n_runs))
+        self._logs = {i: self.worker.submit(run_bytes, Kept(KEPT_RUNS), i, metadata) for i in idx}
+        return idx
+
+    def log_bytes(self, i: int) -> bytes | None:
+        """The bytes of log ``i`` from :meth:`start_logs` (waits); ``None`` when the worker could not
+        build it (the caller writes it itself).
+
+        Parameters
+        ----------
+        i : int
+            Run index.
+        """
+        from auvcli.worker import WorkerError
+
+        ticket = getattr(self, "_logs", {}).pop(i, None)
+        if ticket is None:
+            return None
+        try:
+            return self.worker.result(ticket)
+        except WorkerError:
+            return None
 
     def cancel(self) -> None:
         """Stop the worker (if still running)."""

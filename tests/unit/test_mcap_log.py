@@ -189,3 +189,13 @@ def test_write_run_file_equals_mcap_writer_file(result, tmp_path):
     want = io.BytesIO()
     _reference_mcap(want, topics, np.rint(tr.t * 1e9).astype(np.int64), streams, meta, 1024 * 1024)
     assert p.read_bytes() == want.getvalue()
+
+
+def test_run_bytes_are_the_bytes_write_run_writes(result, tmp_path):
+    """analytic: run_bytes (what a worker process sends back) is byte for byte the file write_run writes."""
+    from auvcli.logs.mcap_log import run_bytes, write_run
+
+    meta = {"config": {"name": "paper", "rho": 1000.0}}
+    for i in range(result.speed.shape[0]):
+        path = write_run(tmp_path / f"r{i}.mcap", result, i, metadata=meta)
+        assert run_bytes(result, i, meta) == path.read_bytes(), i
