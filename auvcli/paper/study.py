@@ -58,6 +58,9 @@ class PaperReport:
         (:func:`auvcli.paper.checks.design_inputs`).
     runs : tuple of (figure, speed, switching)
         The runs of ``sim`` in order (:data:`PAPER_RUNS`).
+    backend : str or None
+        The plant backend that flew them (``numba`` or ``numpy``; ``None``: not recorded, e.g.
+        without runs).
     """
 
     reproduction: Reproduction
@@ -69,6 +72,7 @@ class PaperReport:
     timings: dict
     inputs: list = dataclasses.field(default_factory=list)
     runs: tuple[tuple[str, float, str], ...] = PAPER_RUNS
+    backend: str | None = None
 
     def to_pandas(self) -> pd.DataFrame:
         """One row per check (the ``tables/checks.csv`` of the report)."""
@@ -231,10 +235,11 @@ def run_paper_study(params: VehicleParams, design: DesignSpec, sim, *, simulate:
     t["design_s"] = time.perf_counter() - t1
     import pandas as pd
 
-    runs, ch = None, pd.DataFrame()
+    runs, ch, backend = None, pd.DataFrame(), None
     if simulate:
         t1 = time.perf_counter()
         runs = (fly or simulate_paper_runs)(sim, des, params)
+        backend = getattr(fly, "backend", None) or run_backend()
         ch = chattering_table(runs, des)
         t["simulate_s"] = time.perf_counter() - t1
         if on_simulated is not None:
@@ -249,7 +254,14 @@ def run_paper_study(params: VehicleParams, design: DesignSpec, sim, *, simulate:
     t1 = time.perf_counter()
     fs = findings(rep)
     t["findings_s"] = time.perf_counter() - t1
-    return PaperReport(rep, checks, fs, des, runs, ch, t, design_inputs(rep))
+    return PaperReport(rep, checks, fs, des, runs, ch, t, design_inputs(rep), backend=backend)
+
+
+def run_backend() -> str:
+    """The plant backend :func:`simulate_paper_runs` flies with here (``backend="auto"``: numba when installed)."""
+    from auvcli.vehicle.plant import resolve_backend
+
+    return resolve_backend("auto", len(PAPER_RUNS))
 
 
 #: Name under which a worker keeps the runs it flew for :func:`flown_in` (its figure jobs take
@@ -277,13 +289,24 @@ def flown_in(worker) -> Callable:
     callable
         ``fly(sim, design, params) -> SimResult``.
     """
-    from auvcli.worker import Kept, WorkerError
+    return _FlownIn(worker)
 
-    def fly(sim, design, params):
-        ticket = worker.submit(simulate_paper_runs, sim, design, Kept("params"), keep=KEPT_RUNS)
+
+class _FlownIn:
+    """``fly`` of :func:`flown_in`; ``backend`` is the plant backend the runs were flown with (asked of
+    the process that flew them, so that this one need not load numba to know it)."""
+
+    def __init__(self, worker) -> None:
+        self.worker, self.backend = worker, None
+
+    def __call__(self, sim, design, params):
+        from auvcli.worker import Kept, WorkerError
+
+        w = self.worker
+        ticket = w.submit(simulate_paper_runs, sim, design, Kept("params"), keep=KEPT_RUNS)
         try:
-            return worker.result(ticket)
+            runs = w.result(ticket)
+            self.backend = w.result(w.submit(run_backend))
         except WorkerError:
-            return simulate_paper_runs(sim, design, params)
-
-    return fly
+            runs, self.backend = simulate_paper_runs(sim, design, params), None
+        return runs

@@ -109,9 +109,15 @@ def figure_names(report: PaperReport) -> list[str]:
 
 
 def simulation_backend(report: PaperReport) -> str | None:
-    """The plant backend the report's runs used (``numba`` or ``numpy``; ``None`` without runs)."""
+    """The plant backend the report's runs used (``numba`` or ``numpy``; ``None`` without runs).
+
+    As the study recorded it (:attr:`~auvcli.paper.study.PaperReport.backend`), else as it
+    resolves here.
+    """
     if report.sim is None:
         return None
+    if getattr(report, "backend", None):
+        return report.backend
     from auvcli.vehicle.plant import resolve_backend
 
     return resolve_backend("auto", len(report.runs))

@@ -10,12 +10,11 @@ and glyphs in an SVG are otherwise random).
 
 from __future__ import annotations
 
+import contextlib
 import os
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
-
-import matplotlib
 
 __all__ = ["FORMATS", "METADATA", "save_figure", "figure_bytes", "parse_formats"]
 
@@ -30,7 +29,45 @@ METADATA: dict[str, dict[str, None]] = {
 }
 
 #: rcParams in force while saving (fixed SVG ids, text as paths so no font is needed to view it).
-_RC = {"svg.hashsalt": "auvcli", "svg.fonttype": "path", "pdf.compression": 6}
+_RC = {"svg.hashsalt": "auvcli", "svg.fonttype": "path", "pdf.compression": 6,
+       "figure.autolayout": False, "figure.constrained_layout.use": False}
+
+
+@contextlib.contextmanager
+def laid_out_once(fig: Any, dpi: float) -> Iterator[None]:
+    """Within the block, ``fig`` has its constrained layout done (once, at ``dpi``) and no layout
+    engine; on leaving, its engine and dpi are restored.
+
+    With a layout engine, ``savefig`` draws the figure twice (a pass with a disabled renderer,
+    which lays it out, then the real draw, which lays it out again): one layout here and a save
+    without an engine give the same kind of layout for one draw and one layout pass fewer
+    (a 35 % shorter save for the paper's figures, benchmarks/bench_e2e.py). Every format saved in
+    the block shares the layout (text extents measured by Agg at ``dpi``). A figure without a
+    constrained layout is left as it is.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+    dpi : float
+        Resolution the layout is measured at (the raster resolution of the save).
+    """
+    import matplotlib
+    from matplotlib.layout_engine import ConstrainedLayoutEngine
+
+    engine = fig.get_layout_engine()
+    if not isinstance(engine, ConstrainedLayoutEngine) or not fig.axes:
+        yield
+        return
+    dpi0 = fig.dpi
+    try:
+        with matplotlib.rc_context(_RC):
+            fig.set_dpi(dpi)
+            engine.execute(fig)
+            fig.set_layout_engine(None)  # with _RC's autolayout False: no engine at all (one draw per save)
+        yield
+    finally:
+        fig.set_layout_engine(engine)
+        fig.set_dpi(dpi0)
 
 
 def parse_formats(spec: str | Sequence[str]) -> tuple[str, ...]:
@@ -83,9 +120,11 @@ def save_figure(fig: Any, target: Any, stem: str, formats: Sequence[str] = ("png
     list of str
         Relative file names, in the order of ``formats``.
     """
+    import matplotlib  # here, not at import: the CLI parses --format before any figure exists
+
     fmts = parse_formats(formats)
     names = []
-    with matplotlib.rc_context(_RC):
+    with matplotlib.rc_context(_RC), laid_out_once(fig, dpi):
         for f in fmts:
             rel = f"{stem}.{f}"
             if hasattr(target, "file"):
@@ -116,8 +155,10 @@ def figure_bytes(fig: Any, fmt: str = "png", dpi: float = 150) -> bytes:
     """
     import io
 
+    import matplotlib
+
     (f,) = parse_formats([fmt])
     buf = io.BytesIO()
-    with matplotlib.rc_context(_RC):
+    with matplotlib.rc_context(_RC), laid_out_once(fig, dpi):
         fig.savefig(buf, format=f, dpi=dpi, metadata=dict(METADATA[f]))
     return buf.getvalue()

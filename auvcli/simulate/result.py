@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import dataclasses
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
 from auvcli.simulate.metrics import METRIC_KEYS, finite_or_none
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 
 @dataclasses.dataclass(frozen=True)
@@ -100,6 +103,8 @@ class SimResult:
 
     def to_pandas(self) -> pd.DataFrame:
         """Metrics, one row per run."""
+        import pandas as pd  # lazy: loading a config (which names these blocks) must not load pandas
+
         df = pd.DataFrame({"label": list(self.labels), "speed_mps": self.speed,
                            "switching": list(self.switching), "plant": self.plant})
         for k in METRIC_KEYS:
@@ -116,4 +121,6 @@ class SimResult:
         d.update(heading_command=tr.heading_command[:, i], heading_error=tr.heading_error[:, i],
                  rudder_command=tr.rudder_command[:, i], rudder_actual=tr.rudder_actual[:, i],
                  sigma=tr.sigma[:, i], switching=tr.switching[:, i])
+        import pandas as pd
+
         return pd.DataFrame(d, index=pd.Index(tr.t, name="t_s"))

@@ -9,8 +9,10 @@ of given values (``mode = "grid"``) or ``points`` random points in given bounds
 from __future__ import annotations
 
 import dataclasses
+from typing import TYPE_CHECKING
 
-import pandas as pd
+if TYPE_CHECKING:  # a config builds this spec: pandas is loaded only when a table is made
+    import pandas as pd
 
 #: Search modes.
 MODES = ("grid", "random")
@@ -80,6 +82,8 @@ class StudySection:
         g = grid({"pole_set": list(range(len(self.pole_sets))), "eta": list(self.eta), "phi": list(self.phi),
                   "speed_mps": list(self.speeds)})
         sets = [self.pole_sets[int(k)] for k in g["pole_set"]]
+        import pandas as pd
+
         out = pd.DataFrame({f"pole{j + 1}": [float(s[j]) for s in sets] for j in range(3)})
         for c in ("eta", "phi", "speed_mps"):
             out[c] = g[c].to_numpy(float)

@@ -55,3 +55,29 @@ def test_python_m_auvcli_help_lists_every_command() -> None:
     assert proc.returncode == 0, proc.stderr
     for cmd in ("trim", "linearize", "design", "simulate", "sweep", "reproduce-paper", "bench"):
         assert cmd in proc.stdout  # regression: the commands registered on the app
+
+
+_CONFIG_WRAPPER = """
+import json, sys
+from pathlib import Path
+from auvcli.cli.app import figure_options, get_config
+figure_options("png,svg", None)
+cfg = get_config(Path(sys.argv[1]) if len(sys.argv) > 1 else None)
+cfg.vehicle.load()
+print(json.dumps(sorted(sys.modules)))
+"""
+
+
+@pytest.mark.parametrize("config", [None, "configs/paper.toml", "configs/autopilot.toml", "configs/study.toml",
+                                    "configs/sweep.toml", "configs/missions/example.toml"])
+def test_reading_a_config_loads_no_heavy_library(config) -> None:
+    """analytic: a command reads its config and --format before it forks its worker
+    (auvcli.worker), so neither may load pandas, matplotlib or SciPy: what they load is loaded
+    serially, before the two processes share the work."""
+    env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    args = [] if config is None else [str(ROOT / config)]
+    proc = subprocess.run([sys.executable, "-c", _CONFIG_WRAPPER, *args], capture_output=True, text=True, env=env,
+                          timeout=300, check=False, cwd=ROOT)
+    assert proc.returncode == 0, proc.stderr
+    heavy = sorted({m.split(".")[0] for m in json.loads(proc.stdout.strip().splitlines()[-1])} & set(HEAVY))
+    assert heavy == [], f"reading {config or 'the default config'} imported {heavy}"

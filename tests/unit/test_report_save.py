@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import io
+
 import numpy as np
 import pytest
 from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -79,3 +81,48 @@ def test_figure_bytes_are_the_saved_files(tmp_path):
         assert figure_bytes(_fig(), f, dpi=70) == (tmp_path / f"f.{f}").read_bytes(), f
     with pytest.raises(ValueError, match="not allowed"):
         figure_bytes(_fig(), "jpg")
+
+
+def _constrained(n: int = 3) -> Figure:
+    fig = Figure(figsize=(6, 5), layout="constrained")
+    FigureCanvasAgg(fig)
+    t = np.linspace(0, 200, 2000)
+    for i, ax in enumerate(fig.subplots(n, 1)):
+        ax.plot(t, (10 ** i) * np.sin(t / 7), label=f"series {i}, a long label")
+        ax.set_ylabel(f"quantity {i} (unit)")
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0))  # outside: the layout must make room
+    fig.suptitle("three axes")
+    return fig
+
+
+def test_layout_once_places_the_axes_as_matplotlibs_constrained_layout():
+    """analytic: figure_bytes lays the figure out once (laid_out_once) instead of in both of
+    savefig's draws; the axes land where Matplotlib's own constrained-layout save puts them (same
+    engine, same text extents), and the figure keeps its engine and dpi (it is not modified)."""
+    from matplotlib.layout_engine import ConstrainedLayoutEngine
+
+    from auvcli.report.save import figure_bytes
+
+    ours, ref = _constrained(), _constrained()
+    data = figure_bytes(ours, "png", dpi=110)
+    ref.savefig(io.BytesIO(), format="png", dpi=110)
+    for a, b in zip(ours.axes, ref.axes, strict=True):
+        np.testing.assert_allclose(a.get_position().bounds, b.get_position().bounds, atol=1e-9)
+    assert isinstance(ours.get_layout_engine(), ConstrainedLayoutEngine) and ours.dpi == ref.dpi
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    # the right margin holds the legends: the axes end well before the figure's edge
+    assert max(ax.get_position().x1 for ax in ours.axes) < 0.8
+
+
+def test_layout_once_saves_every_format_with_one_layout(tmp_path):
+    """regression: several formats of one figure from one layout, byte-identical run to run, and a
+    figure without a layout engine is saved as it is."""
+    fmts = ("png", "svg")
+    a = save_figure(_constrained(), tmp_path / "a", "f", formats=fmts, dpi=90)
+    assert save_figure(_constrained(), tmp_path / "b", "f", formats=fmts, dpi=90) == a
+    for n in a:
+        assert (tmp_path / "a" / n).read_bytes() == (tmp_path / "b" / n).read_bytes(), n
+    plain = _fig()
+    before = [ax.get_position().bounds for ax in plain.axes]
+    save_figure(plain, tmp_path / "c", "f", formats=("png",), dpi=90)
+    assert [ax.get_position().bounds for ax in plain.axes] == before and plain.get_layout_engine() is None

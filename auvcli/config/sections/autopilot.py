@@ -45,7 +45,7 @@ import math
 from pathlib import Path
 
 from auvcli.autopilot.build import PROPELLER_MODES, DepthLimits
-from auvcli.autopilot.study import ManoeuvreSpec
+from auvcli.autopilot.spec import ManoeuvreSpec
 from auvcli.config.reader import Table, check_number
 from auvcli.config.scenario import register_section
 from auvcli.errors import UsageError
