@@ -297,31 +297,55 @@ class Worker:
         return True, value, caught
 
     def _serve(self, conn) -> None:
-        """Body of the forked process: run jobs in order, send a result when asked for it."""
+        """Body of the forked process: run jobs in order, send a result when asked for it.
+
+        Every message already in the pipe is read before the next job starts, so a result that is
+        ready goes back at once even when more jobs were queued behind it (the parent waits for
+        it meanwhile); the jobs themselves still run one after the other in the order sent.
+        """
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C goes to the whole group: the parent handles it
         signal.signal(signal.SIGTERM, signal.SIG_DFL)  # cancel() ends the worker without a traceback
         _restore(None)
         self.conn, self._in_worker = None, True
+        queue: list[tuple[int, tuple]] = []  # jobs received, not run yet (in order)
+        asked: list[int] = []  # tickets the parent waits for (at most one: it waits for each answer)
+        closing = False
         try:
             while True:
-                msg = conn.recv()
-                if msg is None:
+                while not closing and (not queue or conn.poll()):  # block only when nothing is left to run
+                    msg = conn.recv()
+                    if msg is None:
+                        closing = True  # close(): the jobs already sent still run, then the worker ends
+                        break
+                    kind, ticket, payload = msg
+                    if kind == "run":
+                        queue.append((ticket, payload))
+                    else:
+                        asked.append(ticket)
+                    self._answer(conn, asked, queue)
+                if not queue:
                     break
-                kind, ticket, payload = msg
-                if kind == "run":
-                    self._results[ticket] = self._run(*payload)
-                    continue
-                ok, value, caught = self._results.pop(ticket, (False, f"no job {ticket} in the worker", []))
-                try:
-                    conn.send((ok, value, caught))
-                except (BrokenPipeError, ConnectionResetError):
-                    raise
-                except Exception as exc:  # noqa: BLE001 - e.g. a result that does not pickle
-                    conn.send((False, f"the result of job {ticket} could not be sent back: {_describe(exc)}",
-                               caught))
+                ticket, payload = queue.pop(0)
+                self._results[ticket] = self._run(*payload)
+                self._answer(conn, asked, queue)
         except (EOFError, BrokenPipeError, ConnectionResetError, KeyboardInterrupt):
             pass  # the parent is gone or gave up: end quietly
         os._exit(0)
+
+    def _answer(self, conn, asked: list[int], queue: list) -> None:
+        """Send the result of every asked-for ticket that is done (or that no queued job will make)."""
+        while asked:
+            ticket = asked[0]
+            if ticket not in self._results and any(t == ticket for t, _ in queue):
+                return  # not run yet: answered when it is
+            asked.pop(0)
+            ok, value, caught = self._results.pop(ticket, (False, f"no job {ticket} in the worker", []))
+            try:
+                conn.send((ok, value, caught))
+            except (BrokenPipeError, ConnectionResetError):
+                raise
+            except Exception as exc:  # noqa: BLE001 - e.g. a result that does not pickle
+                conn.send((False, f"the result of job {ticket} could not be sent back: {_describe(exc)}", caught))
 
 
 def _block() -> set | None:

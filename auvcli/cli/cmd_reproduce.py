@@ -59,12 +59,13 @@ def reproduce_paper_cmd(
     with Worker(fork=spare_core(), initial={"params": params}) as worker:
         worker.submit(import_modules, SIMULATION_MODULES)
         worker.submit(warm_numba)
-        figures = PaperFigures(fmts, dpi_v, worker=worker)
+        # the figures are queued behind the runs (flown_in(then=...)): the study waits for the runs
+        figures = PaperFigures(fmts, dpi_v, worker=worker, start=False)
         from auvcli.paper.study import run_paper_study
         from auvcli.report.paper_report import write
 
         report = run_paper_study(params, spec, cfg.section("simulation"), on_simulated=figures.simulated,
-                                 fly=flown_in(worker))
+                                 fly=flown_in(worker, then=figures.start))
         cmd = " ".join(["auvcli", "reproduce-paper", *(["--config", str(config)] if config else []),
                         "--out", str(out), *(["--force"] if force else [])])
         files = write(report, cfg, out, force=force, command=cmd, formats=fmts, dpi=dpi_v,

@@ -2,7 +2,8 @@
 
 The baseline the sliding-mode autopilots are compared with on a mission (issue 15). Each inner
 loop is linear state feedback plus an integrator of the tracked state's error, placed with
-Ackermann's formula (``control.acker``) on the integrator-augmented linear model
+Ackermann's formula (:func:`auvcli.control.placement.acker`, python-control's ``acker``
+arithmetic) on the integrator-augmented linear model
 
     d/dt [x; xi] = [[A, 0], [c^T, 0]] [x; xi] + [b; 0] u,    u = -K x - k_i xi,   xi' = c^T x
 
@@ -137,15 +138,15 @@ def place_with_integrator(A: np.ndarray, b: np.ndarray, poles: Sequence[complex]
     Aa[:, :n, :n] = A
     Aa[:, n, j] = 1.0
     ba = np.concatenate([b, np.zeros((S, 1))], axis=1)
-    import control  # lazy: python-control imports scipy.signal (~1 s)
+    from auvcli.control.placement import acker, ctrb  # python-control's arithmetic without its ~2 s import
 
     Ka = np.empty((S, n + 1))
     for i in range(S):  # one tiny placement per operating point (not a hot path)
-        ctrb = np.linalg.matrix_rank(control.ctrb(Aa[i], ba[i][:, None]))
-        if ctrb < n + 1:
+        rank = np.linalg.matrix_rank(ctrb(Aa[i], ba[i]))
+        if rank < n + 1:
             raise InfeasibleError(f"PID placement at {sp[i]:g} m/s impossible: the integrator-augmented model "
-                                  f"is not controllable (rank {ctrb} < {n + 1})")
-        Ka[i] = np.asarray(control.acker(Aa[i], ba[i][:, None], p), dtype=float).ravel()
+                                  f"is not controllable (rank {rank} < {n + 1})")
+        Ka[i] = acker(Aa[i], ba[i], p)
     A_cl = Aa - ba[:, :, None] * Ka[:, None, :]
     return IntegralStateFeedback(names, names[j], Ka[:, :n].copy(), Ka[:, n].copy(), p, A_cl, sp)
 

@@ -5,7 +5,8 @@
 and a :class:`~auvcli.control.spec.DesignSpec` (n desired poles with one at zero, the eta
 rule, phi):
 
-1. K by Ackermann's formula (``control.acker``), A_c = A - b K (eqs. 23-24);
+1. K by Ackermann's formula (:func:`auvcli.control.placement.acker`, bit for bit
+   ``control.acker``), A_c = A - b K (eqs. 23-24);
 2. S, the eigenvector of A_c^T for lambda = 0, unit length with S_1 > 0 (eq. 25), so that
    S^T A_c = 0 and sigma = S^T x_err obeys sigma_dot = S^T b (u + K x) (eq. 20);
 3. the law (eqs. 26-28, f_hat = 0, x_d_dot = 0)::
@@ -157,7 +158,7 @@ def design(linear_model: LinearModel, spec: DesignSpec) -> SlidingModeLaw:
     """THE sliding-mode design: laws for every speed of a single-input n-state plane model.
 
     For each operating point (batch axis N of the model): K by Ackermann's formula
-    (``control.acker``) placing ``spec.poles``, A_c = A - b K, S the left null vector of A_c
+    (:func:`auvcli.control.placement.acker`) placing ``spec.poles``, A_c = A - b K, S the left null vector of A_c
     (unit length, sign fixed by S[0] > 0, or S[1] > 0 when S[0] = 0), and the switching gain
     g = -eta / (S^T b) with eta from ``spec.eta`` at the model's speeds. Nothing assumes the
     yaw plane: the states and the input name come from the model.
@@ -204,12 +205,12 @@ def _place(A: np.ndarray, b: np.ndarray, p: np.ndarray, eta_a: np.ndarray, phi_a
     N, n = b.shape
     K = np.empty((N, n))
     S = np.empty((N, n))
-    import control  # lazy: importing python-control costs ~1 s (scipy.signal)
+    from auvcli.control.placement import acker  # python-control's arithmetic without its ~2 s import
 
     for i in range(N):  # one small pole placement per operating point (not a hot path)
         try:
             with np.errstate(all="ignore"):  # huge poles overflow: checked just below, no warning lines
-                K[i] = np.asarray(control.acker(A[i], b[i][:, None], p), dtype=float).ravel() + 0.0
+                K[i] = acker(A[i], b[i], p) + 0.0
         except ValueError as exc:
             raise InfeasibleError(f"pole placement at {sp[i]:g} m/s impossible: {exc}") from None
         if not np.all(np.isfinite(K[i])):

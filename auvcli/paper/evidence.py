@@ -8,7 +8,7 @@ of them calls the code path it checks:
 - :func:`gain_by_charpoly` and :func:`gain_by_place_poles`: the state-feedback K that places
   given poles, by solving the characteristic-polynomial coefficient equations directly (the
   coefficients of det(sI - A + b K) are affine in K) and by ``scipy.signal.place_poles``;
-  the design uses ``control.acker``;
+  the design uses Ackermann's formula (:func:`auvcli.control.placement.acker`, python-control's arithmetic);
 - :func:`left_null_by_eig`: the left null vector of A_c as the eigenvector of A_c^T for the
   eigenvalue nearest 0; the design uses ``scipy.linalg.null_space`` (an SVD);
 - :func:`euler_rate_from_rotation` and :func:`euler_rate_trajectory_error`: the Euler-rate map
@@ -25,7 +25,6 @@ from collections.abc import Callable
 
 import numpy as np
 import scipy.linalg
-import scipy.signal
 
 
 def gain_by_charpoly(A: np.ndarray, b: np.ndarray, poles) -> np.ndarray:
@@ -66,6 +65,8 @@ def gain_by_place_poles(A: np.ndarray, b: np.ndarray, poles) -> np.ndarray:
     -------
     ndarray, (n,)
     """
+    import scipy.signal  # here: loading it costs ~1 s, and the checks run after the design and the runs
+
     res = scipy.signal.place_poles(np.asarray(A, float), np.asarray(b, float).reshape(-1, 1),
                                    np.asarray(poles, float))
     return np.asarray(res.gain_matrix, float).ravel()

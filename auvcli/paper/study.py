@@ -272,7 +272,7 @@ SIMULATION_MODULES: tuple[str, ...] = ("auvcli.simulate.engine", "auvcli.simulat
                                        "auvcli.simulate.compiled", "auvcli.vehicle.dynamics")
 
 
-def flown_in(worker) -> Callable:
+def flown_in(worker, then: Callable[[], None] | None = None) -> Callable:
     """A ``fly`` for :func:`run_paper_study`: the runs flown in ``worker`` (kept there as :data:`KEPT_RUNS`).
 
     The worker must hold the vehicle parameters as ``initial={"params": params}`` (they reach it
@@ -283,30 +283,38 @@ def flown_in(worker) -> Callable:
     ----------
     worker : auvcli.worker.Worker
         The command's worker.
+    then : callable, optional
+        Called once the runs are back (or failed): work it queues on the worker runs after them
+        (e.g. :meth:`auvcli.report.figure_jobs.PaperFigures.start`, so that the runs the study
+        waits for are not queued behind figures; the worker answers only between jobs).
 
     Returns
     -------
     callable
         ``fly(sim, design, params) -> SimResult``.
     """
-    return _FlownIn(worker)
+    return _FlownIn(worker, then)
 
 
 class _FlownIn:
     """``fly`` of :func:`flown_in`; ``backend`` is the plant backend the runs were flown with (asked of
     the process that flew them, so that this one need not load numba to know it)."""
 
-    def __init__(self, worker) -> None:
-        self.worker, self.backend = worker, None
+    def __init__(self, worker, then: Callable[[], None] | None = None) -> None:
+        self.worker, self.backend, self.then = worker, None, then
 
     def __call__(self, sim, design, params):
         from auvcli.worker import Kept, WorkerError
 
         w = self.worker
         ticket = w.submit(simulate_paper_runs, sim, design, Kept("params"), keep=KEPT_RUNS)
+        backend = w.submit(run_backend)
         try:
             runs = w.result(ticket)
-            self.backend = w.result(w.submit(run_backend))
+            self.backend = w.result(backend)
         except WorkerError:
             runs, self.backend = simulate_paper_runs(sim, design, params), None
+        finally:  # queued behind the runs: the worker answers a result only between jobs
+            if self.then is not None:
+                self.then()
         return runs

@@ -220,9 +220,10 @@ WORKER_FIGURES_MULTI: tuple[str, ...] = ("fig4", "chattering")
 #: How many of the runs' MCAP logs (the last ones) the worker builds, to bytes, from the runs it
 #: flew, after its figures (the parent writes every file; this balances the two cores).
 WORKER_LOGS: int = 1
-#: Modules the paper's figures need (the worker imports them before drawing ``fig3``).
-FIGURE_MODULES: tuple[str, ...] = ("pandas", "auvcli.report.figures", "auvcli.report.save",
-                                   "auvcli.simulate.result")
+#: Modules the paper's figures need (the worker imports them before drawing ``fig3``). Not pandas:
+#: only the chattering figure's table is a DataFrame, and it is sent (and pandas loaded with it)
+#: only to a job that draws that figure.
+FIGURE_MODULES: tuple[str, ...] = ("auvcli.report.figures", "auvcli.report.save", "auvcli.simulate.result")
 
 
 class PaperFigures:
@@ -235,25 +236,43 @@ class PaperFigures:
     worker : auvcli.worker.Worker, optional
         The command's worker (default: one of its own, forked now); leaving the context stops it
         only when it is its own.
+    start : bool
+        Queue the figure imports and ``fig3`` now (default); ``False``: at :meth:`start` (e.g.
+        once the runs are queued ahead of them, ``flown_in(worker, then=figures.start)``).
 
-    Usage: create it before the study (``fig3`` starts at once), pass :meth:`simulated` as the
+    Usage: create it before the study (``fig3`` starts at once, or at :meth:`start`), pass :meth:`simulated` as the
     study's ``on_simulated`` hook, then hand it to :func:`auvcli.report.paper_report.write`,
     which writes the bytes of :meth:`collect` and draws the figures not in :attr:`names`.
     """
 
-    def __init__(self, formats: tuple[str, ...] = ("png",), dpi: float | None = None, worker=None) -> None:
-        from auvcli.worker import Worker, import_modules
+    def __init__(self, formats: tuple[str, ...] = ("png",), dpi: float | None = None, worker=None,
+                 start: bool = True) -> None:
+        from auvcli.worker import Worker
 
         self.formats, self.dpi = tuple(formats), dpi
         self.own = worker is None
         self.worker = Worker(fork=can_fork(), name="auvcli-figures") if worker is None else worker
-        self.worker.submit(import_modules, FIGURE_MODULES)
         self.jobs: list[tuple[int, tuple[str, ...], FigureInputs]] = []
+        self.names: set[str] = set()
+        self._started = False
+        if start:
+            self.start()
+
+    def start(self) -> None:
+        """Queue the figure modules' import and :data:`EARLY_FIGURES` on the worker (once; done at
+        creation unless ``start=False``; :meth:`simulated` starts them too if still not started)."""
+        from auvcli.worker import import_modules
+
+        if self._started:
+            return
+        self._started = True
+        self.worker.submit(import_modules, FIGURE_MODULES)
         self._submit(EARLY_FIGURES, None, FigureInputs())
-        self.names: set[str] = set(EARLY_FIGURES)
+        self.names.update(EARLY_FIGURES)
 
     def _submit(self, names: tuple[str, ...], sim_arg: Any, inputs: FigureInputs) -> None:
-        t = self.worker.submit(draw_paper_figures, sim_arg, inputs.runs, inputs.chattering, inputs.fin_limit, names,
+        chattering = inputs.chattering if "chattering" in names else None
+        t = self.worker.submit(draw_paper_figures, sim_arg, inputs.runs, chattering, inputs.fin_limit, names,
                                self.formats, self.dpi)
         self.jobs.append((t, names, inputs))
 
@@ -269,6 +288,7 @@ class PaperFigures:
         from auvcli.paper.study import KEPT_RUNS
         from auvcli.worker import Kept
 
+        self.start()
         data = FigureInputs.of(report)
         share = WORKER_FIGURES if len(self.formats) == 1 else WORKER_FIGURES_MULTI
         names = tuple(n for n in data.names() if n in share and n not in self.names)

@@ -136,3 +136,44 @@ def test_a_warning_raised_in_the_worker_reaches_the_parent(fork):
         t = w.submit(_warns, 3)
         with pytest.warns(UserWarning, match="careful with 3"):
             assert w.result(t) == 3
+
+
+def _wait_for(path: str, limit_s: float = 20.0) -> bool:
+    deadline = time.monotonic() + limit_s
+    while time.monotonic() < deadline:
+        if os.path.exists(path):
+            return True
+        time.sleep(0.01)
+    return False
+
+
+@fork_only
+def test_a_finished_result_comes_back_while_later_jobs_are_queued(tmp_path):
+    """analytic: the worker answers for a job that is done even when jobs sent after it have not run
+    yet (reproduce-paper queues the figures behind the runs it waits for). Job B waits for a file
+    the parent writes only once it has A's result: answering in pipe order (the old protocol)
+    would return A only after B gave up, so B would report False. Jobs still run in order."""
+    flag = tmp_path / "go"
+    with Worker() as w:
+        a = w.submit(_pid)
+        b = w.submit(_wait_for, str(flag))
+        c = w.submit(_pid)
+        pid = w.result(a)
+        flag.write_text("go")
+        assert w.result(b) is True
+        assert w.result(c) == pid != os.getpid()
+
+
+@fork_only
+def test_close_lets_the_queued_jobs_finish(tmp_path):
+    """analytic: close() ends the worker after the jobs already sent (their side effects happen)."""
+    out = tmp_path / "done"
+    with Worker() as w:
+        w.submit(_wait_for, str(tmp_path / "never"), 0.2)
+        w.submit(_touch, str(out))
+    assert out.exists()
+
+
+def _touch(path: str) -> None:
+    with open(path, "w") as fh:
+        fh.write("x")
