@@ -24,7 +24,8 @@ Compiled blocks
     disturbance) unless its backend is explicitly ``numpy``;
     observers: :class:`TrackingMetrics` (the accumulators of
     :class:`auvcli.simulate.metrics.StreamingMetrics` updated in compiled code, its ``finish``
-    reused), :class:`RmsError`, :class:`FullRateProbe`, one :class:`Recorder`.
+    reused), :class:`auvcli.simulate.blocks.depth.DepthMetrics` (its accumulators likewise, its
+    ``finish`` reused), :class:`RmsError`, :class:`FullRateProbe`, one :class:`Recorder`.
 
 Any other block (a guidance law, the linear plant, a new observer) keeps the NumPy loop, with a
 one-line notice on stderr (once per process).
@@ -32,6 +33,7 @@ one-line notice on stderr (once per process).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import sys
 
@@ -40,6 +42,7 @@ import numpy as np
 from auvcli.guidance.los import LosGuidance, LosReferenceBlock
 from auvcli.simulate.blocks.actuator import Actuator
 from auvcli.simulate.blocks.control import FeedForward, FixedGains, ScheduledGains, SlidingModeChannel
+from auvcli.simulate.blocks.depth import DepthMetrics, _DepthState
 from auvcli.simulate.blocks.observe import FullRateProbe, Recorder, RmsError, TrackingMetrics
 from auvcli.simulate.blocks.plant import SixDofPlant, _active
 from auvcli.simulate.blocks.reference import ConstantReference, CourseReference, RampReference
@@ -51,6 +54,8 @@ _PACKED: list = []  # (model, packed arrays), the few most recent (packing is mo
 #: Accumulators of one TrackingMetrics per run (float columns of ``macc``).
 _ACC = ("last_out", "overshoot", "sigma0", "have_s0", "reach_t", "reached", "tv", "rev", "last_dir", "prev",
         "energy", "nsat", "dfmax", "err", "eu", "overshoot_alt", "prev_err", "have_eu")
+#: Accumulators of one DepthMetrics per run (float columns of ``dacc``; _DepthState's per-run arrays).
+_DACC = ("last_out", "emax", "over", "tv", "rev", "last_dir", "prev", "energy", "nsat", "pmax", "err")
 _SIGNALS = ("error", "sigma", "sw", "gain", "cmd")
 #: Diagnostics a LosReferenceBlock writes under ``los.<name>``, after its three references, in order.
 _LOS_DIAG = ("cross_track", "vertical_track", "along_track", "leg", "beta_hat", "alpha_hat", "finished",
@@ -115,12 +120,14 @@ def _unsupported(loop) -> str | None:
     for o in loop.observers:
         if type(o) is Recorder:
             nrec += 1
-        elif type(o) not in (TrackingMetrics, RmsError, FullRateProbe):
+        elif type(o) not in (TrackingMetrics, DepthMetrics, RmsError, FullRateProbe):
             return type(o).__name__
     if nrec > 1:
         return "a second Recorder"
     if any(type(o) is TrackingMetrics for o in loop.observers) and not _metrics_known():
         return "TrackingMetrics (StreamingMetrics has accumulators the compiled update does not know)"
+    if any(type(o) is DepthMetrics for o in loop.observers) and not _depth_known():
+        return "DepthMetrics (its state has accumulators the compiled update does not know)"
     return None
 
 
@@ -156,6 +163,12 @@ def _metrics_known() -> bool:
     params = {"B", "dt", "n_steps", "t_c", "dirn", "zero_dir", "any_zero_dir", "band", "rband", "eta", "s_norm",
               "half_turn", "any_half_turn"}
     return set(vars(sm)) == params | set(_ACC)
+
+
+def _depth_known() -> bool:
+    """True when DepthMetrics keeps exactly the accumulators the compiled update mirrors."""
+    params = {"t_c", "dirn", "band", "dt", "n_steps", "theta"}
+    return {f.name for f in dataclasses.fields(_DepthState)} == params | set(_DACC)
 
 
 def compiled_runner(loop) -> object:
@@ -441,6 +454,21 @@ def run_compiled(loop, x0: np.ndarray, *, dt: float, n_steps: int, on_divergence
             mp[m, :, 4:8] = _rows(o.force_map, B, (2, 2)).reshape(B, 4)
         for a, key in enumerate(_ACC):
             macc[m, :, a] = getattr(sm, key)
+    deps = [o for o in loop.observers if type(o) is DepthMetrics]
+    D = len(deps)
+    di = np.zeros((D, 3), np.int64)  # channel, slot, theta column
+    dp = np.zeros((D, B, 3))  # t_c, dirn, band
+    dacc = np.zeros((D, B, len(_DACC)))
+    dsts = []
+    for m, o in enumerate(deps):
+        ds = o.start(ctx)
+        dsts.append(ds)
+        di[m] = (chan_of(o.channel), o.slot, ds.theta)
+        dp[m, :, 0] = _rows(ds.t_c, B)
+        dp[m, :, 1] = _rows(ds.dirn, B)
+        dp[m, :, 2] = _rows(ds.band, B)
+        for a, key in enumerate(_DACC):
+            dacc[m, :, a] = getattr(ds, key)
     qi = np.array([chan_of(o.channel) for o in rmss], np.int64)
     qacc = np.zeros((len(rmss), B))
     every = recs[0].every if recs else 0
@@ -472,7 +500,7 @@ def run_compiled(loop, x0: np.ndarray, *, dt: float, n_steps: int, on_divergence
             bool(model.controls), has_cur, pcur, pser, ser, ser_dt, has_dist, has_sin, dpar,
             rkind, rslot, rt, rtimes, rheads, rval, nref, lpack, lpar, lnwp, ladapt,
             ci, cflags, cidx, cref, cwrap, cwater, cgrid, cK, cS, ctrim, cg, cb, ccur, clim,
-            alim, aex, a0, u_hold, mi, mp, macc, bool(any(sm.any_zero_dir for sm in sms)), qi, qacc,
+            alim, aex, a0, u_hold, mi, mp, macc, bool(any(sm.any_zero_dir for sm in sms)), di, dp, dacc, qi, qacc,
             every, rec_x, rec_u, rec_r, rec_s, pref, pslot, prb, pra, divt, divk, REVERSAL_TOL_RAD, LANES)
     nth = max(1, int(threads if threads is not None else _threads()))
     nth = min(nth, B)
@@ -508,6 +536,16 @@ def run_compiled(loop, x0: np.ndarray, *, dt: float, n_steps: int, on_divergence
                     col = col.astype(np.int64)
                 setattr(sm, key, np.array(col, dtype=cur_val.dtype))
             res = sm.finish()
+        elif type(o) is DepthMetrics:
+            m = deps.index(o)
+            ds = dsts[m]
+            for a, key in enumerate(_DACC):
+                cur_val = getattr(ds, key)
+                col = dacc[m, :, a]
+                if cur_val.dtype.kind == "i":
+                    col = col.astype(np.int64)
+                setattr(ds, key, np.array(col, dtype=cur_val.dtype))
+            res = o.finish(ds)
         elif type(o) is RmsError:
             res = {o.key: np.degrees(np.sqrt(qacc[rmss.index(o)] / (n_steps + 1)))}
         elif type(o) is FullRateProbe:
@@ -692,7 +730,7 @@ if HAVE_NUMBA:  # pragma: no branch
             pser, ser, ser_dt, has_dist, has_sin, dpar, rkind, rslot, rt, rtimes, rheads, rval, nref,
             lpack, lpar, lnwp, ladapt,
             ci, cflags, cidx, cref, cwrap, cwater, cgrid, cK, cS, ctrim, cg, cb, ccur, clim,
-            alim, aex, a0, u_hold, mi, mp, macc, any_zero_dir, qi, qacc,
+            alim, aex, a0, u_hold, mi, mp, macc, any_zero_dir, di, dp, dacc, qi, qacc,
             every, rec_x, rec_u, rec_r, rec_s, pref, pslot, prb, pra, divt, divk, rev_tol, lanes):
         # Runs lo .. hi-1 in groups of ``lanes`` runs flown in lockstep: the control blocks run
         # one vehicle at a time, and each RK4 stage evaluates the derivative of the whole group
@@ -703,6 +741,7 @@ if HAVE_NUMBA:  # pragma: no branch
         R = rkind.shape[0]
         Cn = ci.shape[0]
         M = mi.shape[0]
+        D = di.shape[0]
         Q = qi.shape[0]
         nmax = cidx.shape[1]
         L = max(1, min(lanes, hi - lo))
@@ -990,6 +1029,34 @@ if HAVE_NUMBA:  # pragma: no branch
                             macc[m, i, 12] = npmax(macc[m, i, 12], np.sqrt(q0 ** 2 + q1 ** 2))
                         if k == n_steps:
                             macc[m, i, 13] = err
+                    for m in range(D):  # DepthMetrics.observe
+                        err = sig[di[m, 0], 0]
+                        ac = U3[u0r, di[m, 1]]
+                        after = t >= dp[m, i, 0] - 1e-12
+                        aerr = abs(err)
+                        if after and aerr > dp[m, i, 2]:
+                            dacc[m, i, 0] = t
+                        dacc[m, i, 1] = npmax(dacc[m, i, 1], aerr if after else 0.0)
+                        dirn = dp[m, i, 1]
+                        val = aerr if dirn == 0 else err * dirn
+                        dacc[m, i, 2] = npmax(dacc[m, i, 2], val if after else -np.inf)
+                        if k > 0:
+                            d = ac - dacc[m, i, 6]
+                            ad = abs(d)
+                            dacc[m, i, 3] += ad
+                            dk = npsign(d) * (1.0 if ad > rev_tol else 0.0)
+                            if dk * dacc[m, i, 5] < 0:
+                                dacc[m, i, 4] += 1.0
+                            if dk != 0:
+                                dacc[m, i, 5] = dk
+                        dacc[m, i, 6] = ac
+                        if k < n_steps:
+                            dacc[m, i, 7] += ac * ac * h
+                            if sat[di[m, 1]]:
+                                dacc[m, i, 8] += 1.0
+                        dacc[m, i, 9] = npmax(dacc[m, i, 9], abs(S[ln, di[m, 2]]))
+                        if k == n_steps:
+                            dacc[m, i, 10] = err
                     for qq in range(Q):
                         ev = sig[qi[qq], 0]
                         qacc[qq, i] = qacc[qq, i] + ev ** 2
