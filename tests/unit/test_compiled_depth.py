@@ -138,6 +138,20 @@ def test_states_and_signals_equal_the_numpy_loop(flown):
     assert np.ptp(z[:, 0]) > 1.0 and np.ptp(tr["x"][:, 0, 11]) > math.radians(5)  # it dived and turned
 
 
+def _spy(monkeypatch) -> list:
+    """Backends of the compiled runs from now on (compiled_runner hands out compiled.run_compiled)."""
+    seen: list = []
+    real = compiled.run_compiled
+
+    def spy(*a, **kw):
+        r = real(*a, **kw)
+        seen.append(r.backend)
+        return r
+
+    monkeypatch.setattr(compiled, "run_compiled", spy)
+    return seen
+
+
 def test_run_study_on_the_compiled_loop_equals_the_numpy_loop(params, ap_design, monkeypatch):
     """The study's own builder (run_study: every variant incl. channels off and the study
     currents, sign and tanh, both speeds) with a commanded propeller ramp: the per-run metrics
@@ -146,8 +160,9 @@ def test_run_study_on_the_compiled_loop_equals_the_numpy_loop(params, ap_design,
     spec = ManoeuvreSpec(duration=15.0, depth_steps=((2.0, 18.0),), course_steps=((2.0, math.radians(30.0)),),
                          propeller="commanded", propeller_speed=1.2 * u_trim, propeller_time=4.0)
     compiled._NOTICES.clear()
+    seen = _spy(monkeypatch)
     fast = run_study(params, ap_design, spec)
-    assert not any("no compiled form" in n for n in compiled._NOTICES)
+    assert seen == ["numba-compiled-loop"] and not any("no compiled form" in n for n in compiled._NOTICES)
     monkeypatch.setattr(engine_loop, "COMPILED_LOOPS", [])
     ref = run_study(params, ap_design, spec)
     a, b = ref.runs, fast.runs
@@ -163,3 +178,30 @@ def test_run_study_on_the_compiled_loop_equals_the_numpy_loop(params, ap_design,
         _series_close(getattr(ref, f), getattr(fast, f), f)
     prop = ref.act[:, 0, 2]
     assert prop[-1] == pytest.approx(1.2 * u_trim) and prop[0] == pytest.approx(u_trim)  # analytic: the ramp
+
+
+def test_coupled_montecarlo_on_the_compiled_loop_equals_the_numpy_loop(params, monkeypatch):
+    """The coupled Monte Carlo (random vehicles: per-run model parameters, random currents and
+    heading errors, divergence flagged) flies compiled and its per-sample table equals the NumPy
+    loop's within 1e-12 relative (analytic, as above)."""
+    from auvcli.autopilot.montecarlo import run_coupled_montecarlo
+    from auvcli.montecarlo.spec import MonteCarloSection
+
+    cfg = load_config(None)
+    args = (params, design_spec(cfg), lambda u: dive_design_spec(cfg, u), MonteCarloSection(samples=3, seed=5),
+            ManoeuvreSpec(duration=12.0, depth_steps=((2.0, 16.0),), course_steps=((2.0, math.radians(30.0)),)))
+    compiled._NOTICES.clear()
+    seen = _spy(monkeypatch)
+    fast = run_coupled_montecarlo(*args).to_pandas()
+    assert seen == ["numba-compiled-loop"] and not any("no compiled form" in n for n in compiled._NOTICES)
+    monkeypatch.setattr(engine_loop, "COMPILED_LOOPS", [])
+    ref = run_coupled_montecarlo(*args).to_pandas()
+    assert list(ref.columns) == list(fast.columns) and len(ref) == 6
+    assert ref["stern_plane_total_variation_rad"].min() > 0  # the depth channel worked in every run
+    for col in ref.columns:
+        if ref[col].dtype.kind in "fi":
+            x, y = ref[col].to_numpy(float), fast[col].to_numpy(float)
+            assert np.array_equal(np.isnan(x), np.isnan(y)), col
+            np.testing.assert_allclose(y[np.isfinite(x)], x[np.isfinite(x)], rtol=RTOL, atol=0.0, err_msg=col)
+        else:
+            assert ref[col].tolist() == fast[col].tolist(), col
