@@ -256,10 +256,10 @@ MUTANTS: list[Mutant] = (
        Mutant("M[u,u] x 1.1", "mass matrix", "auvcli.vehicle.dynamics", "Model",
               _mass(_scale_entries([(0, 0)], 1.1)), killers=("check", PIN)),
        Mutant("M = M_RB - M_A", "mass matrix", "auvcli.vehicle.dynamics", "Model", _mass(_minus_added_mass))]
-    # Ackermann gains (python-control's acker, called by the design)
-    + [Mutant("Ackermann K x 1.005", "Ackermann", "control", "acker", _acker(scale=1.005)),
-       Mutant("Ackermann poles x 1.01", "Ackermann", "control", "acker", _acker(pole_scale=1.01)),
-       Mutant("Ackermann K x -1", "Ackermann", "control", "acker", _acker(scale=-1.0))]
+    # Ackermann gains (auvcli.control.placement.acker, python-control's arithmetic, called by the design)
+    + [Mutant("Ackermann K x 1.005", "Ackermann", "auvcli.control.placement", "acker", _acker(scale=1.005)),
+       Mutant("Ackermann poles x 1.01", "Ackermann", "auvcli.control.placement", "acker", _acker(pole_scale=1.01)),
+       Mutant("Ackermann K x -1", "Ackermann", "auvcli.control.placement", "acker", _acker(scale=-1.0))]
     # the null vector: sign and normalisation of S (design output), and of the raw null space
     + [Mutant("S sign flipped", "null vector", "auvcli.control.smc", "design", _law_edit(_s_sign),
               extra=(("auvcli.paper.checks", "design", _law_edit(_s_sign)),)),
