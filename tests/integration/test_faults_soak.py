@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import gc
 import os
+import time
 from pathlib import Path
 
 import pytest
@@ -25,7 +26,13 @@ def _rss() -> float:
 
 
 def _open_fds() -> int:
-    return len(os.listdir("/proc/self/fd"))
+    """Open file handles of this process: the least of a few reads (another thread of the test
+    process, e.g. pytest-xdist's channel, may hold one for a moment; a leak stays)."""
+    counts = []
+    for _ in range(5):
+        counts.append(len(os.listdir("/proc/self/fd")))
+        time.sleep(0.01)
+    return min(counts)
 
 
 @pytest.mark.skipif(not Path("/proc/self/fd").is_dir(), reason="needs /proc to count file handles")
@@ -64,7 +71,9 @@ def test_200_simulate_calls_bounded_memory_no_fd_leak(tmp_path):
     # >= 10 tracked objects and a few kB a call, i.e. >= 1800 objects over 180 calls
     assert objs - objs0 < 200, f"{objs - objs0} more live objects after {N_CALLS - WARMUP} calls"
     assert rss - rss0 < 30e6, f"resident memory grew by {(rss - rss0) / 1e6:.1f} MB"
-    assert _open_fds() <= fds0, f"file handles leaked: {fds0} before, {_open_fds()} after"
+    fds = _open_fds()
+    # analytic: a handle leaked per call would add 180; 2 of slack for handles of other threads
+    assert fds <= fds0 + 2, f"file handles leaked: {fds0} before, {fds} after"
     # regression: same inputs, same numbers on every call
     assert last == first[0] and len(set(first)) == 1, (first[:3], last)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run.mcap"], "no temporary files left behind"
