@@ -41,7 +41,7 @@ def laid_out_once(fig: Any, dpi: float) -> Iterator[None]:
     With a layout engine, ``savefig`` draws the figure twice (a pass with a disabled renderer,
     which lays it out, then the real draw, which lays it out again): one layout here and a save
     without an engine give the same kind of layout for one draw and one layout pass fewer
-    (a 35 % shorter save for the paper's figures, benchmarks/bench_e2e.py). Every format saved in
+    (~10 % less time for the paper's four figures, measured serially). Every format saved in
     the block shares the layout (text extents measured by Agg at ``dpi``). A figure without a
     constrained layout is left as it is.
 

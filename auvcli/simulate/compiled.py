@@ -620,6 +620,22 @@ if HAVE_NUMBA:  # pragma: no branch
             return np.nan
         return w if w <= hi else hi
 
+    @_jit(inline="always")
+    def variation(acc, j, ac, first, rev_tol):
+        # one sample of an actuator signal into its streaming total variation acc[j], rate
+        # reversals acc[j + 1] (increments <= rev_tol ignored), last rate direction acc[j + 2] and
+        # last value acc[j + 3]: TrackingMetrics' rudder and DepthMetrics' stern-plane updates
+        if not first:
+            d = ac - acc[j + 3]
+            ad = abs(d)
+            acc[j] += ad
+            dk = npsign(d) * (1.0 if ad > rev_tol else 0.0)
+            if dk * acc[j + 2] < 0:
+                acc[j + 1] += 1.0
+            if dk != 0:
+                acc[j + 2] = dk
+        acc[j + 3] = ac
+
     @_jit()
     def position(a, c, s, lagged, ratel, tau_raw, rate_raw):
         # Actuator._position for one element
@@ -1007,16 +1023,7 @@ if HAVE_NUMBA:  # pragma: no branch
                         if after and macc[m, i, 5] == 0 and abs(sgm) <= mp[m, i, 3]:
                             macc[m, i, 4] = t
                             macc[m, i, 5] = 1.0
-                        if k > 0:
-                            d = ac - macc[m, i, 9]
-                            ad = abs(d)
-                            macc[m, i, 6] += ad
-                            dk = npsign(d) * (1.0 if ad > rev_tol else 0.0)
-                            if dk * macc[m, i, 8] < 0:
-                                macc[m, i, 7] += 1.0
-                            if dk != 0:
-                                macc[m, i, 8] = dk
-                        macc[m, i, 9] = ac
+                        variation(macc[m, i], 6, ac, k == 0, rev_tol)  # columns 6-9
                         if k < n_steps:
                             macc[m, i, 10] += ac * ac * h
                             if sat[sl]:
@@ -1040,16 +1047,7 @@ if HAVE_NUMBA:  # pragma: no branch
                         dirn = dp[m, i, 1]
                         val = aerr if dirn == 0 else err * dirn
                         dacc[m, i, 2] = npmax(dacc[m, i, 2], val if after else -np.inf)
-                        if k > 0:
-                            d = ac - dacc[m, i, 6]
-                            ad = abs(d)
-                            dacc[m, i, 3] += ad
-                            dk = npsign(d) * (1.0 if ad > rev_tol else 0.0)
-                            if dk * dacc[m, i, 5] < 0:
-                                dacc[m, i, 4] += 1.0
-                            if dk != 0:
-                                dacc[m, i, 5] = dk
-                        dacc[m, i, 6] = ac
+                        variation(dacc[m, i], 3, ac, k == 0, rev_tol)  # columns 3-6
                         if k < n_steps:
                             dacc[m, i, 7] += ac * ac * h
                             if sat[di[m, 1]]:
