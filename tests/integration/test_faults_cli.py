@@ -546,21 +546,41 @@ def test_signal_after_the_command_finished_keeps_its_status(sig):
 
 
 def test_sigterm_while_loading_exits_130_one_line():
-    """SIGTERM to the real program, early (while modules load) or late: exit 130, one line."""
+    """SIGTERM to the real program, early (while modules load) or late (while it computes): exit
+    130 with one line; a SIGTERM after the command has finished (its output complete) is ignored,
+    so the status is the command's own 0 and the output is the whole result.
+
+    The moments are placed from one undisturbed run's length (no timing is asserted): on a fast
+    host the late one can still land after the command has finished, which must then be that
+    complete, successful outcome (regression: CI saw exactly that and the test called it a failure).
+    """
     import time
 
-    for delay in (0.8, 4.0):
-        p = subprocess.Popen([sys.executable, "-m", "auvcli", "simulate", "--speed", "0.75"], stdout=subprocess.PIPE,
-                             stderr=subprocess.PIPE, text=True, env=_env())
-        time.sleep(delay)  # not a timed assertion: any moment of the run must give the same outcome
+    argv = [sys.executable, "-m", "auvcli", "simulate", "--speed", "0.75"]
+    t0 = time.monotonic()
+    ref = subprocess.run(argv, capture_output=True, text=True, env=_env(), timeout=600)
+    length = time.monotonic() - t0
+    assert ref.returncode == 0 and ref.stdout, ref.stderr
+    interrupted = 0
+    for delay in (0.8, max(1.5, 0.6 * length)):
+        p = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_env())
+        time.sleep(delay)  # not a timed assertion: any moment of the run must give one of the two outcomes
         if p.poll() is not None:
+            p.communicate()
             continue
         p.send_signal(signal.SIGTERM)
         out, err = p.communicate(timeout=600)
         if delay < 1 and p.returncode == -signal.SIGTERM and not err:
             continue  # a very busy machine: SIGTERM came before the interpreter reached auvcli (out of reach)
+        if p.returncode == 0:  # the command had finished: the complete result, the config line only
+            assert (out, err) == (ref.stdout, ref.stderr), (delay, err)
+            continue
         assert p.returncode == 130, (delay, p.returncode, err)
         assert err == "auvcli: error: interrupted\n", err
+        assert out == "", out  # nothing half-printed
+        interrupted += 1
+    if interrupted == 0:
+        pytest.skip("every SIGTERM landed before Python or after the command finished (host too fast/slow)")
 
 
 @pytest.mark.parametrize("argv0, orig, expected", [

@@ -59,17 +59,32 @@ def test_200_simulate_calls_bounded_memory_no_fd_leak(tmp_path):
         write_run(out, res, 0, force=True)
         return float(res.metrics["heading_error_final_deg"][0])
 
+    def ours() -> int:
+        """Live GC-tracked instances of auvcli's own classes (results, traces, specs, logs)."""
+        return sum(1 for o in gc.get_objects() if str(getattr(type(o), "__module__", "")).startswith("auvcli"))
+
     first = [one_call() for _ in range(WARMUP)]
     gc.collect()
-    fds0, objs0, rss0 = _open_fds(), len(gc.get_objects()), _rss()
+    fds0, ours0, rss0 = _open_fds(), ours(), _rss()
+    half = (N_CALLS - WARMUP) // 2
     last = None
-    for _ in range(N_CALLS - WARMUP):
+    for _ in range(half):
+        last = one_call()
+    gc.collect()
+    objs_mid = len(gc.get_objects())
+    for _ in range(N_CALLS - WARMUP - half):
         last = one_call()
     gc.collect()
     objs, rss = len(gc.get_objects()), _rss()
-    # analytic bounds: a result (SimResult, trace, metrics dict, log payload) kept per call would add
-    # >= 10 tracked objects and a few kB a call, i.e. >= 1800 objects over 180 calls
-    assert objs - objs0 < 200, f"{objs - objs0} more live objects after {N_CALLS - WARMUP} calls"
+    # analytic bounds: a result (SimResult, trace, metrics dict, log payload) kept per call adds one
+    # instance of our classes a call (>= 180 over the loop) and >= 10 tracked objects a call
+    # (>= 900 over the second half). Library caches keyed by weak references (numba's, NumPy's)
+    # churn and settle at a plateau of a few hundred objects in the first calls of a busy test
+    # process (CI saw +231 over 180 calls; a second run of 180 calls in one process grows by 0),
+    # so the total count is bounded only over the second half, once that plateau is reached.
+    grown = ours() - ours0
+    assert grown <= 5, f"{grown} more live auvcli objects after {N_CALLS - WARMUP} calls"
+    assert objs - objs_mid < 300, f"{objs - objs_mid} more live objects over the last {N_CALLS - WARMUP - half} calls"
     assert rss - rss0 < 30e6, f"resident memory grew by {(rss - rss0) / 1e6:.1f} MB"
     fds = _open_fds()
     # analytic: a handle leaked per call would add 180; 2 of slack for handles of other threads
