@@ -16,6 +16,11 @@ result in the worker (``keep="name"``) and a later job may take it as an argumen
 (``Kept("name")``) without a copy crossing the pipe; ``initial`` values (e.g. the vehicle
 parameters, which do not pickle) reach the worker through the fork.
 
+Work stealing: :meth:`Worker.steal` takes a queued job back before the worker starts it (the
+parent then computes it itself: the same bytes), so two processes balance a queue of similar
+jobs (figures) whatever the load on each; a shared byte per ticket, changed under a lock,
+decides who runs it.
+
 Faults: a job that raises comes back from :meth:`Worker.result` as :class:`WorkerError` (the
 caller may then compute the same thing itself); the warnings a job raises in the worker come
 back with its result and are raised again in the parent (so they are shown, or dropped on an
@@ -126,6 +131,11 @@ def warm_numba() -> None:
 
 _HELD = tuple(getattr(signal, n) for n in ("SIGINT", "SIGTERM") if hasattr(signal, n))
 
+#: Tickets :meth:`Worker.steal` can take back (a byte each, shared with the fork); later ones run
+#: in the worker as sent.
+STEALABLE = 1024
+_QUEUED, _STARTED, _TAKEN = 0, 1, 2
+
 
 def _describe(exc: BaseException) -> str:
     return "".join(traceback.format_exception_only(type(exc), exc)).strip() + "\n" + "".join(
@@ -154,9 +164,12 @@ class Worker:
         self._results: dict[int, tuple[bool, Any, list]] = {}
         self._next = 0
         self._in_worker = False
+        self._keeps: set[int] = set()  # tickets whose result a later job may take (never stolen)
         self.proc, self.conn = None, None
+        self._state, self._lock = None, None
         if fork and "fork" in mp.get_all_start_methods():
             ctx = mp.get_context("fork")
+            self._state, self._lock = ctx.RawArray("b", STEALABLE), ctx.Lock()  # before the fork: shared
             self.conn, child_end = ctx.Pipe()
             self.proc = ctx.Process(target=self._serve, args=(child_end,), name=name, daemon=True)
             held = _block()  # a Ctrl-C / SIGTERM is held across the fork, then reaches the parent
@@ -192,6 +205,8 @@ class Worker:
         """
         ticket = self._next
         self._next += 1
+        if keep is not None:
+            self._keeps.add(ticket)
         if self.proc is None:
             self._pending.append((ticket, fn, args, kwargs, keep))
             return ticket
@@ -236,6 +251,47 @@ class Worker:
         if not ok:
             raise WorkerError(value)
         return value
+
+    def steal(self, ticket: int) -> bool:
+        """Take job ``ticket`` back if the worker has not started it; the caller then computes it.
+
+        Parameters
+        ----------
+        ticket : int
+            From :meth:`submit`, not asked for with :meth:`result` yet.
+
+        Returns
+        -------
+        bool
+            ``True``: the job will never run in the worker (do not ask for its result); ``False``:
+            it runs or ran there (ask :meth:`result` as usual). A job whose result is kept for
+            later jobs (``keep=``) is never taken back.
+        """
+        if ticket in self._keeps or ticket in self._results:
+            return False
+        if self.proc is None:
+            for k, job in enumerate(self._pending):
+                if job[0] == ticket:
+                    del self._pending[k]
+                    return True
+            return False
+        if not 0 <= ticket < STEALABLE:
+            return False
+        with self._lock:
+            if self._state[ticket] != _QUEUED:
+                return False
+            self._state[ticket] = _TAKEN
+        return True
+
+    def _starts(self, ticket: int) -> bool:
+        """Worker side, before running job ``ticket``: False if the parent took it back."""
+        if not 0 <= ticket < STEALABLE:
+            return True
+        with self._lock:
+            if self._state[ticket] == _TAKEN:
+                return False
+            self._state[ticket] = _STARTED
+        return True
 
     def close(self) -> None:
         """Let the worker finish and end (jobs whose results were not asked for are dropped)."""
@@ -326,6 +382,8 @@ class Worker:
                 if not queue:
                     break
                 ticket, payload = queue.pop(0)
+                if not self._starts(ticket):
+                    continue  # taken back by the parent (steal): it computes it, never asks for it
                 self._results[ticket] = self._run(*payload)
                 self._answer(conn, asked, queue)
         except (EOFError, BrokenPipeError, ConnectionResetError, KeyboardInterrupt):

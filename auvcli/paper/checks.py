@@ -731,22 +731,29 @@ def eq10_checks(rep: Reproduction) -> list[Check]:
 def eq23_checks(rep: Reproduction) -> list[Check]:
     """Eq. 23: Ackermann K from the printed eq. 10 and the printed poles {0, -0.41, -0.42}.
 
-    Reproduced by ``control.acker`` (the design); independent: the characteristic-polynomial
-    coefficient equations solved directly and ``scipy.signal.place_poles`` (the worse of the two
-    is the ``independent`` value).
+    Reproduced by Ackermann's formula (the design's :func:`auvcli.control.placement.acker`);
+    independent: the characteristic-polynomial coefficient equations solved directly
+    (:func:`auvcli.paper.evidence.gain_by_charpoly`). The evidence also states what defines K:
+    the eigenvalues of A - b K (LAPACK, ``numpy.linalg.eigvals``) for the independent K and for
+    the printed one. For a single input the K placing n given poles is unique, so the first
+    shows the independent K is the answer and the second where the printed K puts the poles.
+    ``scipy.signal.place_poles`` (a third algorithm) is checked against the charpoly gain in
+    the unit tests; it is not loaded here (importing ``scipy.signal`` costs ~1.5 s).
     """
     K = rep.law_printed10.K[0]
     A10, b10 = P.matrix("eq10.A"), P.vector("eq10.b")
     Kc = E.gain_by_charpoly(A10, b10, P.PAPER_POLES)
-    Kp = E.gain_by_place_poles(A10, b10, P.PAPER_POLES)
-    ind = np.where(np.abs(Kc - K) >= np.abs(Kp - K), Kc, Kp)
-    ev = ("control.acker on the printed eq. 10 (A, b) with the printed poles {0, -0.41, -0.42}; independent: the "
-          f"characteristic-polynomial equations solved directly {_fmt(Kc)} and scipy.signal.place_poles {_fmt(Kp)}.")
+    placed = E.closed_loop_poles(A10, b10, Kc)
+    printed = E.closed_loop_poles(A10, b10, P.vector("eq23.K"))
+    ev = ("Ackermann's formula on the printed eq. 10 (A, b) with the printed poles {0, -0.41, -0.42}; independent: "
+          f"the characteristic-polynomial equations solved directly {_fmt(Kc)}, for which A - bK has eigenvalues "
+          f"{_fmt(placed)} (LAPACK).")
+    inc = f"The printed K does not place the printed poles for eq. 10: with it A - bK has eigenvalues {_fmt(printed)}."
     out = []
     for j, n in enumerate(("v", "r", "psi")):
         agree = AGREE_RTOL * max(1.0, abs(float(K[j])))
-        out.append(_check(f"eq23.K.{n}", K[j], ev, kind="paper-vs-paper", independent=ind[j], agreement_tol=agree,
-                          inconsistency_evidence="The printed K does not place the printed poles for eq. 10."))
+        out.append(_check(f"eq23.K.{n}", K[j], ev, kind="paper-vs-paper", independent=Kc[j], agreement_tol=agree,
+                          inconsistency_evidence=inc))
     return out
 
 
@@ -1104,4 +1111,7 @@ def run_checks(params: VehicleParams, spec: DesignSpec | None = None,
 
 
 def _fmt(v) -> str:
+    if np.iscomplexobj(v):  # eigenvalues: a complex pair as a+bj
+        parts = (f"{x.real:.4f}{x.imag:+.4f}j" if x.imag else f"{x.real:.4f}" for x in np.asarray(v))
+        return "{" + ", ".join(parts) + "}"
     return "{" + ", ".join(f"{x:.4f}" for x in np.asarray(v, float)) + "}"

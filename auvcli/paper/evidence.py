@@ -8,7 +8,9 @@ of them calls the code path it checks:
 - :func:`gain_by_charpoly` and :func:`gain_by_place_poles`: the state-feedback K that places
   given poles, by solving the characteristic-polynomial coefficient equations directly (the
   coefficients of det(sI - A + b K) are affine in K) and by ``scipy.signal.place_poles``;
-  the design uses Ackermann's formula (:func:`auvcli.control.placement.acker`, python-control's arithmetic);
+  the design uses Ackermann's formula (:func:`auvcli.control.placement.acker`, python-control's
+  arithmetic). The report uses the first and :func:`closed_loop_poles` (the defining property,
+  eig(A - b K), by LAPACK); place_poles is the unit tests' third algorithm;
 - :func:`left_null_by_eig`: the left null vector of A_c as the eigenvector of A_c^T for the
   eigenvalue nearest 0; the design uses ``scipy.linalg.null_space`` (an SVD);
 - :func:`euler_rate_from_rotation` and :func:`euler_rate_trajectory_error`: the Euler-rate map
@@ -70,6 +72,26 @@ def gain_by_place_poles(A: np.ndarray, b: np.ndarray, poles) -> np.ndarray:
     res = scipy.signal.place_poles(np.asarray(A, float), np.asarray(b, float).reshape(-1, 1),
                                    np.asarray(poles, float))
     return np.asarray(res.gain_matrix, float).ravel()
+
+
+def closed_loop_poles(A: np.ndarray, b: np.ndarray, K) -> np.ndarray:
+    """Eigenvalues of A - b K (LAPACK via ``numpy.linalg.eigvals``), real parts sorted descending
+    when all are real, else sorted by (real, imag) descending.
+
+    Parameters
+    ----------
+    A : ndarray, (n, n)
+    b : ndarray, (n,)
+    K : sequence of n floats
+
+    Returns
+    -------
+    ndarray, (n,)
+    """
+    w = np.linalg.eigvals(np.asarray(A, float) - np.outer(np.asarray(b, float).ravel(), np.asarray(K, float)))
+    if np.all(np.abs(w.imag) <= 1e-12 * max(1.0, float(np.max(np.abs(w))))):
+        return np.sort(w.real)[::-1]
+    return w[np.lexsort((-w.imag, -w.real))]
 
 
 def left_null_by_eig(Ac: np.ndarray) -> tuple[np.ndarray, float]:

@@ -194,32 +194,44 @@ class FigureJob:
         self.worker.cancel()
 
 
-def _collect(worker, jobs, render: Render, formats, dpi) -> Rendered:
-    """The bytes of every job (ticket, names, inputs); a job that failed in the worker is drawn here."""
+def _collect(worker, jobs, render: Render, formats, dpi, steal: bool = False) -> Rendered:
+    """The bytes of every job (ticket, names, inputs); a job that failed in the worker is drawn here.
+
+    ``steal``: first take back, from the last job on, every job the (forked) worker has not
+    started (:meth:`auvcli.worker.Worker.steal`) and draw it here, one at a time, while the
+    worker draws the earlier ones; then wait for the rest. The same bytes either way.
+    """
     from auvcli.worker import WorkerError
 
-    out: Rendered = {}
-    for ticket, names, inputs in jobs:
+    drawn: dict[int, Rendered] = {}
+    remaining = list(jobs)
+    if steal and worker.forked:
+        while remaining and worker.steal(remaining[-1][0]):
+            ticket, names, inputs = remaining.pop()
+            drawn[ticket] = render(inputs, names, formats, dpi)
+    for ticket, names, inputs in remaining:
         try:
-            out.update(worker.result(ticket))
+            drawn[ticket] = worker.result(ticket)
         except WorkerError:
-            out.update(render(inputs, names, formats, dpi))
+            drawn[ticket] = render(inputs, names, formats, dpi)
+    out: Rendered = {}
+    for ticket, _, _ in jobs:  # in the order queued, whoever drew them
+        out.update(drawn[ticket])
     return out
 
 
 #: Figures the ``reproduce-paper`` worker draws from the start (no data needed).
 EARLY_FIGURES: tuple[str, ...] = ("fig3",)
 #: Figures it draws from the runs it flew itself (:func:`auvcli.paper.study.flown_in`), one format.
-#: The parent draws the rest (the chattering comparison) after its checks and logs: the split
-#: balances two cores (Figs. 4 and 5, about 2.4 s of CPU, vs checks, findings, MCAP logs, tables
-#: and the chattering figure, about 2.6 s; benchmarks/bench_e2e.py).
+#: The parent draws the rest (the chattering comparison) after its checks and the four MCAP logs,
+#: then takes back whichever of these the worker has not started (:meth:`PaperFigures.collect`):
+#: the split balances two cores whatever the load on each (the worker's Figs. 3-5, about 2.4 s
+#: of CPU after its matplotlib import, vs checks, findings, logs, tables and the chattering
+#: figure; benchmarks/bench_e2e.py).
 WORKER_FIGURES: tuple[str, ...] = ("fig4", "fig5")
 #: The same with two or more formats (each figure costs that many times more, the parent's
 #: checks and logs do not): the worker draws Fig. 4 and the chattering figure, the parent Fig. 5.
 WORKER_FIGURES_MULTI: tuple[str, ...] = ("fig4", "chattering")
-#: How many of the runs' MCAP logs (the last ones) the worker builds, to bytes, from the runs it
-#: flew, after its figures (the parent writes every file; this balances the two cores).
-WORKER_LOGS: int = 1
 #: Modules the paper's figures need (the worker imports them before drawing ``fig3``). Not pandas:
 #: only the chattering figure's table is a DataFrame, and it is sent (and pandas loaded with it)
 #: only to a job that draws that figure.
@@ -267,8 +279,9 @@ class PaperFigures:
             return
         self._started = True
         self.worker.submit(import_modules, FIGURE_MODULES)
-        self._submit(EARLY_FIGURES, None, FigureInputs())
-        self.names.update(EARLY_FIGURES)
+        if EARLY_FIGURES:
+            self._submit(EARLY_FIGURES, None, FigureInputs())
+            self.names.update(EARLY_FIGURES)
 
     def _submit(self, names: tuple[str, ...], sim_arg: Any, inputs: FigureInputs) -> None:
         chattering = inputs.chattering if "chattering" in names else None
@@ -292,53 +305,17 @@ class PaperFigures:
         data = FigureInputs.of(report)
         share = WORKER_FIGURES if len(self.formats) == 1 else WORKER_FIGURES_MULTI
         names = tuple(n for n in data.names() if n in share and n not in self.names)
-        if names:
-            # a figure job's runs: the worker's own copy (kept when it flew them); if it holds
-            # none, the job fails there and collect() draws those figures here
-            self._submit(names, Kept(KEPT_RUNS), data)
-            self.names.update(names)
+        # one job per figure, so that collect() can take back those the worker has not started;
+        # a job's runs: the worker's own copy (kept when it flew them); if it holds none, the job
+        # fails there and collect() draws that figure here
+        for name in names:
+            self._submit((name,), Kept(KEPT_RUNS), data)
+        self.names.update(names)
 
     def collect(self) -> Rendered:
-        """Every job's figures (waits for them)."""
-        return _collect(self.worker, self.jobs, figure_files, self.formats, self.dpi)
-
-    def start_logs(self, n_runs: int, metadata: dict) -> tuple[int, ...]:
-        """The worker builds the MCAP logs of the last :data:`WORKER_LOGS` of ``n_runs`` runs (bytes,
-        :func:`auvcli.logs.mcap_log.run_bytes`, from the runs it kept); returns their run indices.
-
-        Parameters
-        ----------
-        n_runs : int
-            Number of runs.
-        metadata : dict
-            The logs' metadata records (as for :func:`~auvcli.logs.mcap_log.write_run`).
-        """
-        from auvcli.logs.mcap_log import run_bytes
-        from auvcli.paper.study import KEPT_RUNS
-        from auvcli.worker import Kept
-
-        idx = tuple(range(max(0, n_runs - WORKER_LOGS), n_runs))
-        self._logs = {i: self.worker.submit(run_bytes, Kept(KEPT_RUNS), i, metadata) for i in idx}
-        return idx
-
-    def log_bytes(self, i: int) -> bytes | None:
-        """The bytes of log ``i`` from :meth:`start_logs` (waits); ``None`` when the worker could not
-        build it (the caller writes it itself).
-
-        Parameters
-        ----------
-        i : int
-            Run index.
-        """
-        from auvcli.worker import WorkerError
-
-        ticket = getattr(self, "_logs", {}).pop(i, None)
-        if ticket is None:
-            return None
-        try:
-            return self.worker.result(ticket)
-        except WorkerError:
-            return None
+        """Every job's figures: those the worker has not started are drawn here (work stealing,
+        from the last one on), the others waited for."""
+        return _collect(self.worker, self.jobs, figure_files, self.formats, self.dpi, steal=True)
 
     def cancel(self) -> None:
         """Stop the worker (if still running)."""

@@ -130,19 +130,15 @@ def _write_files(report, cfg, od, prov, figs, written, jobs, command, formats=("
         written.append(str(rel))
 
     logs: list[str] = []
-    later: list[int] = []  # logs the worker builds (written after its figures)
     if report.sim is not None:
         from auvcli.logs.mcap_log import write_run
 
         # the deterministic provenance: "config" (resolved, with file hashes) and "provenance"
         # (versions, git revision, seed, extra incl. the simulation backend)
         meta = {"config": prov.get("config"), "provenance": {k: v for k, v in prov.items() if k != "config"}}
-        if jobs is not None and hasattr(jobs, "start_logs"):
-            later = list(jobs.start_logs(len(report.runs), meta))
         for i, (fig, s, sw) in enumerate(report.runs):
             rel = f"logs/{fig}_u{s:g}_{sw}.mcap"
-            if i not in later:
-                write_run(od.file(rel), report.sim, i, metadata=meta)
+            write_run(od.file(rel), report.sim, i, metadata=meta)
             written.append(rel)
             logs.append(rel)
     from auvcli.report.figure_jobs import FigureInputs, figure_files
@@ -166,12 +162,6 @@ def _write_files(report, cfg, od, prov, figs, written, jobs, command, formats=("
     run = volatile_provenance(command)
     if jobs is not None:  # the figures must be complete before the page (may inline them) and the folder swap
         _put_figures(od, jobs.collect())
-        for i in later:
-            data = jobs.log_bytes(i)
-            if data is None:  # the worker could not build it: written here (the same bytes)
-                write_run(od.file(logs[i]), report.sim, i, metadata=meta)
-            else:
-                od.write_bytes(logs[i], data)
     shown = {n: shown_figure(n, formats) for n in figs}
     files = sorted({*written, "index.html", "summary.json", od_marker()},
                    key=lambda n: (n.count("/"), n.startswith("."), n))

@@ -81,3 +81,14 @@ def test_reading_a_config_loads_no_heavy_library(config) -> None:
     assert proc.returncode == 0, proc.stderr
     heavy = sorted({m.split(".")[0] for m in json.loads(proc.stdout.strip().splitlines()[-1])} & set(HEAVY))
     assert heavy == [], f"reading {config or 'the default config'} imported {heavy}"
+
+
+def test_paper_checks_load_no_scipy_signal() -> None:
+    """analytic: the paper checks' independent computations use NumPy/LAPACK and SciPy's linalg
+    only (``scipy.signal`` takes ~1.5 s to import: loading it for a third opinion on eq. 23
+    would cost every `auvcli check` and `reproduce-paper` that much); the tests keep
+    ``place_poles`` as that third opinion (tests/unit/test_consistency.py)."""
+    res = _loaded(["check", "--quick"])
+    assert res["code"] == 0, res
+    assert "scipy.signal" not in res["modules"]
+    assert "control" not in res["modules"]

@@ -118,6 +118,22 @@ def test_independent_gains_place_the_poles(a, bb):
         assert np.allclose(ev, sorted(poles), atol=1e-6), ev
 
 
+def test_closed_loop_poles_analytic():
+    """Analytic: a companion-form A with b = e_n; A - bK is companion with the last row shifted by
+    K, so K = a_desired - a gives prod(s - p); a complex pair comes back as a conjugate pair."""
+    import numpy as np
+
+    A = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [-6.0, -11.0, -6.0]])  # poles -1, -2, -3
+    b = np.array([0.0, 0.0, 1.0])
+    want = np.poly([-0.5, -4.0, -5.0])[1:][::-1]  # (a0, a1, a2) of the requested polynomial
+    K = want - np.array([6.0, 11.0, 6.0])
+    np.testing.assert_allclose(E.closed_loop_poles(A, b, K), [-0.5, -4.0, -5.0], atol=1e-12)
+    Kc = np.poly([-1 + 2j, -1 - 2j, -3])[1:][::-1].real - np.array([6.0, 11.0, 6.0])
+    w = E.closed_loop_poles(A, b, Kc)
+    assert np.iscomplexobj(w)
+    np.testing.assert_allclose(sorted(w, key=lambda z: (z.real, z.imag)), [-3, -1 - 2j, -1 + 2j], atol=1e-12)
+
+
 def test_null_vectors_by_svd_and_eig_agree():
     """Analytic: the left null vector of A - bK (printed 10, 23) by SVD and by eigenvector agree to 1e-12."""
     Ac = printed_ac_from_eq10()

@@ -125,3 +125,30 @@ def test_sweep_figures_of_the_child_are_byte_identical_to_serial(tmp_path, monke
     assert files[True] == files[False]
     save_figure(sweep_figures.poles_figure(df), tmp_path, "poles", formats=("png", "svg"), dpi=50)
     assert files[True] == {f: (tmp_path / f).read_bytes() for f in ("poles.png", "poles.svg")}
+
+
+def _block_until(flag: str) -> bool:
+    deadline = time.monotonic() + 60
+    while not os.path.exists(flag) and time.monotonic() < deadline:
+        time.sleep(0.01)
+    return os.path.exists(flag)
+
+
+@fork_only
+def test_collect_draws_here_the_figures_the_busy_worker_has_not_started(tmp_path):
+    """analytic: with the worker held in a job of its own, collect() takes fig3 back and draws it
+    here (it returns while the worker is still held, so the worker cannot have drawn it), byte
+    for byte what figure_files draws serially; the held job then finishes normally."""
+    from auvcli.report.figure_jobs import PaperFigures, figure_files
+    from auvcli.worker import Worker
+
+    flag = tmp_path / "go"
+    with Worker() as w:
+        held = w.submit(_block_until, str(flag))
+        figs = PaperFigures(("png",), 60, worker=w)  # queues the figure imports and fig3 behind it
+        out = figs.collect()
+        assert not flag.exists()
+        flag.write_text("go")
+        assert w.result(held) is True
+    assert list(out) == ["fig3"]
+    assert out == figure_files(None, ("fig3",), ("png",), 60)

@@ -177,3 +177,44 @@ def test_close_lets_the_queued_jobs_finish(tmp_path):
 def _touch(path: str) -> None:
     with open(path, "w") as fh:
         fh.write("x")
+
+
+@fork_only
+def test_steal_takes_back_a_queued_job_and_never_a_started_one(tmp_path):
+    """analytic: a job queued behind a job that blocks is taken back (True) and never runs in the
+    worker (its side effect never happens, even after close() runs the queue); the blocking job,
+    started, is not (False) and its result still comes back; a job whose result is kept for later
+    jobs is never taken back."""
+    started, go, never = tmp_path / "started", tmp_path / "go", tmp_path / "never"
+    with Worker() as w:
+        a = w.submit(_touch_then_wait, str(started), str(go))
+        kept = w.submit(sorted, [2, 1], keep="xs")
+        b = w.submit(_touch, str(never))
+        assert _wait_for(str(started))  # a has started in the worker
+        assert w.steal(a) is False
+        assert w.steal(kept) is False
+        assert w.steal(b) is True
+        assert w.steal(b) is False  # once
+        go.write_text("go")
+        assert w.result(a) is True
+        assert w.result(w.submit(_first, Kept("xs"))) == 1
+    assert not never.exists()
+
+
+def test_steal_serially_removes_a_pending_job(tmp_path):
+    """analytic: without a fork, a job not run yet is taken back; one already run is not."""
+    never = tmp_path / "never"
+    with Worker(fork=False) as w:
+        a = w.submit(_pid)
+        b = w.submit(_touch, str(never))
+        assert w.result(a) == os.getpid()
+        assert w.steal(a) is False
+        assert w.steal(b) is True
+        c = w.submit(_pid)
+        assert w.result(c) == os.getpid()
+    assert not never.exists()
+
+
+def _touch_then_wait(path: str, flag: str) -> bool:
+    _touch(path)
+    return _wait_for(flag)
