@@ -18,7 +18,7 @@ import pandas as pd
 
 from auvcli.control.design_stage import DesignResult, design_at_speeds
 from auvcli.control.smc import SlidingModeLaw
-from auvcli.control.spec import DesignSpec, LinearisedSource, plane_signals
+from auvcli.control.spec import DesignSpec, LinearisedSource, given_trim, plane_signals
 from auvcli.errors import AuvcliError, UsageError
 from auvcli.linearize import LinearModel, analytic_dive, analytic_dive_reduced
 from auvcli.trim import TrimPoint, trim
@@ -29,8 +29,8 @@ from auvcli.vehicle.params import VehicleParams
 class AnalyticDiveSource(LinearisedSource):
     """``analytic`` models of every plane: the yaw plane (eqs. 7-9) and the diving planes."""
 
-    def build(self, params: VehicleParams | None, speeds: np.ndarray, plane: str = "yaw",
-              ) -> tuple[LinearModel, TrimPoint | None]:
+    def build(self, params: VehicleParams | None, speeds: np.ndarray, plane: str = "yaw", *,
+              trim_points: TrimPoint | None = None) -> tuple[LinearModel, TrimPoint | None]:
         """The analytic plane model at ``speeds`` and the trim points.
 
         Parameters
@@ -41,13 +41,15 @@ class AnalyticDiveSource(LinearisedSource):
             Design speeds, m/s.
         plane : str
             ``yaw``, ``dive`` or ``dive-reduced``.
+        trim_points : TrimPoint, optional
+            The trim at ``speeds`` already solved (see :meth:`ModelSource.build`).
         """
         plane_signals(plane)
         if plane == "yaw":
-            return LinearisedSource("analytic").build(params, speeds, plane)
+            return LinearisedSource("analytic").build(params, speeds, plane, trim_points=trim_points)
         if params is None:
             raise UsageError("model analytic: needs vehicle parameters")
-        tp = trim(params, speeds)
+        tp = given_trim(trim_points, speeds) if trim_points is not None else trim(params, speeds)
         fn = analytic_dive if plane == "dive" else analytic_dive_reduced
         return fn(params, speeds), tp
 

@@ -140,7 +140,10 @@ def design_autopilot(params: VehicleParams, speeds: Sequence[float], yaw_spec: D
     sp = np.asarray(speeds, float)
     yaw = design_at_speeds(params, sp, yaw_spec)
     specs = tuple(dive_spec_at(float(u)) for u in sp)
-    dives = [design_at_speeds(params, [float(u)], s).law for u, s in zip(sp, specs, strict=True)]
+    # both planes linearise the same straight-and-level trim: the yaw design's, not solved again
+    tps = [None if yaw.trim is None else yaw.trim.select(np.array([k])) for k in range(len(sp))]
+    dives = [design_at_speeds(params, [float(u)], s, trim_points=tp).law
+             for u, s, tp in zip(sp, specs, tps, strict=True)]
     return AutopilotDesign(sp, yaw.law, stack_laws(dives), yaw.trim, yaw_spec, specs)
 
 

@@ -119,6 +119,7 @@ class DesignResult:
 
 def design_models(
     params: VehicleParams | None, speeds: Sequence[float] | np.ndarray, source: ModelSource, plane: str = "yaw",
+    *, trim_points: TrimPoint | None = None,
 ) -> tuple[LinearModel, TrimPoint | None]:
     """The plane's design models at ``speeds`` (and their trim points) from ``source``.
 
@@ -132,6 +133,9 @@ def design_models(
         Where the model comes from (the design spec's ``model``).
     plane : str
         Control plane (``"yaw"``).
+    trim_points : TrimPoint, optional
+        The trim at exactly ``speeds``, already solved (e.g. by the other plane's design):
+        not solved again (see :meth:`auvcli.control.spec.ModelSource.build`).
 
     Returns
     -------
@@ -147,7 +151,7 @@ def design_models(
     sp = np.atleast_1d(np.asarray(speeds, dtype=float))
     if sp.ndim != 1 or sp.size == 0 or not np.all(np.isfinite(sp)) or np.any(sp <= 0):
         raise UsageError(f"speeds: need finite numbers > 0 m/s, got {sp.tolist()}")
-    return source.build(params, sp, plane)
+    return source.build(params, sp, plane, trim_points=trim_points)
 
 
 def design_on(linear: LinearModel, trim: TrimPoint | None, spec: DesignSpec) -> DesignResult:
@@ -170,7 +174,8 @@ def design_on(linear: LinearModel, trim: TrimPoint | None, spec: DesignSpec) -> 
 
 
 def design_at_speeds(
-    params: VehicleParams | None, speeds: Sequence[float] | np.ndarray, spec: DesignSpec,
+    params: VehicleParams | None, speeds: Sequence[float] | np.ndarray, spec: DesignSpec, *,
+    trim_points: TrimPoint | None = None,
 ) -> DesignResult:
     """Sliding-mode laws at ``speeds`` for the design spec (model from ``spec.model``).
 
@@ -182,6 +187,8 @@ def design_at_speeds(
         Design speeds, m/s.
     spec : DesignSpec
         Poles, eta rule, phi, declared bound, model source, plane.
+    trim_points : TrimPoint, optional
+        The trim at exactly ``speeds``, already solved (see :func:`design_models`).
 
     Returns
     -------
@@ -194,5 +201,5 @@ def design_at_speeds(
     InfeasibleError
         No trim, an unreachable (A, b) pair, or S^T b = 0.
     """
-    lm, tp = design_models(params, speeds, spec.model, spec.plane)
+    lm, tp = design_models(params, speeds, spec.model, spec.plane, trim_points=trim_points)
     return design_on(lm, tp, spec)

@@ -112,8 +112,8 @@ class ModelSource:
     #: Why the source cannot be swept over a speed grid (empty: it can).
     not_sweepable = ""
 
-    def build(self, params: VehicleParams | None, speeds: np.ndarray, plane: str = "yaw",
-              ) -> tuple[LinearModel, TrimPoint | None]:
+    def build(self, params: VehicleParams | None, speeds: np.ndarray, plane: str = "yaw", *,
+              trim_points: TrimPoint | None = None) -> tuple[LinearModel, TrimPoint | None]:
         """The single-input plane model at ``speeds`` and its trim points (``None`` without trim).
 
         Parameters
@@ -124,6 +124,10 @@ class ModelSource:
             Design speeds, m/s.
         plane : str
             One of :data:`PLANES`.
+        trim_points : TrimPoint, optional
+            The trim of ``params`` at exactly ``speeds``, already solved (e.g. for the other
+            plane at the same speeds): used instead of solving it again; a source without trim
+            ignores it.
         """
         raise NotImplementedError
 
@@ -135,8 +139,8 @@ class LinearisedSource(ModelSource):
     The trim is solved for both (so a speed beyond the actuator limits is refused the same way).
     """
 
-    def build(self, params: VehicleParams | None, speeds: np.ndarray, plane: str = "yaw",
-              ) -> tuple[LinearModel, TrimPoint | None]:
+    def build(self, params: VehicleParams | None, speeds: np.ndarray, plane: str = "yaw", *,
+              trim_points: TrimPoint | None = None) -> tuple[LinearModel, TrimPoint | None]:
         """The plane model at ``speeds`` and the trim points (see :meth:`ModelSource.build`).
 
         Parameters
@@ -147,6 +151,8 @@ class LinearisedSource(ModelSource):
             Design speeds, m/s.
         plane : str
             One of :data:`PLANES` (``analytic``: ``yaw`` only).
+        trim_points : TrimPoint, optional
+            The trim at ``speeds`` already solved (see :meth:`ModelSource.build`).
         """
         from auvcli.vehicle.dynamics import compile_model
 
@@ -156,7 +162,7 @@ class LinearisedSource(ModelSource):
         if self.name == "analytic" and plane != "yaw":
             raise UsageError(f"model analytic: only the yaw plane has an analytic model, not {plane!r}")
         cm = compile_model(params)
-        tp = trim(params, speeds, model=cm)
+        tp = given_trim(trim_points, speeds) if trim_points is not None else trim(params, speeds, model=cm)
         if self.name == "analytic":
             return analytic_yaw(params, speeds), tp
         return numeric(params, tp, model=cm).subsystem(states, inputs), tp
@@ -165,6 +171,26 @@ class LinearisedSource(ModelSource):
 #: The built-in model sources.
 NUMERIC = LinearisedSource("numeric")
 ANALYTIC = LinearisedSource("analytic")
+
+
+def given_trim(tp: TrimPoint, speeds: np.ndarray) -> TrimPoint:
+    """``tp`` when it is the trim at exactly ``speeds`` (a programming error otherwise).
+
+    Parameters
+    ----------
+    tp : TrimPoint
+    speeds : ndarray (N,)
+        m/s.
+
+    Raises
+    ------
+    ValueError
+        ``tp`` is at other speeds.
+    """
+    sp = np.atleast_1d(np.asarray(speeds, float))
+    if tp.speed.shape != sp.shape or not np.array_equal(tp.speed, sp):
+        raise ValueError(f"trim_points are at {tp.speed.tolist()} m/s, the design at {sp.tolist()} m/s")
+    return tp
 
 
 def plane_signals(plane: str) -> tuple[tuple[str, ...], tuple[str, ...]]:

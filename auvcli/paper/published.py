@@ -158,7 +158,7 @@ class PrintedEq10Source(ModelSource):
     needs_vehicle = False
     not_sweepable = f"the printed eq. 10 is only valid at {PRINTED_EQ10_SPEED:g} m/s"
 
-    def build(self, params, speeds, plane: str = "yaw") -> tuple[LinearModel, None]:
+    def build(self, params, speeds, plane: str = "yaw", *, trim_points=None) -> tuple[LinearModel, None]:
         """:func:`printed_eq10_model` at ``speeds`` and no trim (``params`` unused).
 
         Parameters
@@ -169,6 +169,8 @@ class PrintedEq10Source(ModelSource):
             Must all be :data:`PRINTED_EQ10_SPEED`.
         plane : str
             Must be ``"yaw"``.
+        trim_points : TrimPoint, optional
+            Ignored (no trim).
         """
         if plane != "yaw":
             raise UsageError(f"model printed-eq10: the printed eq. 10 is the yaw plane, not {plane!r}")

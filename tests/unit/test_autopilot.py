@@ -208,3 +208,39 @@ def test_feasible_speed_range(params, cfg, dive_at):
     assert df["feasible"].tolist() == [False, True, True]
     assert "saturated" in df["reason"][0] or "not settled" in df["reason"][0]
     assert f.feasible_range == (0.75, 1.5)
+
+
+def test_both_planes_are_designed_at_one_trim_solved_once(params, cfg, dive_at, monkeypatch):
+    """analytic: the yaw and the depth law at a speed linearise the same straight-and-level trim,
+    so design_autopilot solves it once (one trim call for the yaw plane's speeds, none for the
+    depth laws), and each depth law equals the depth law designed on its own at that speed
+    (its own trim solve) to the trim solver's tolerance."""
+    import auvcli.control.spec as spec_mod
+    from auvcli.control.design_stage import design_at_speeds
+
+    calls = []
+    real = spec_mod.trim
+
+    def counting(*a, **k):
+        calls.append(np.atleast_1d(a[1]).tolist())
+        return real(*a, **k)
+
+    monkeypatch.setattr(spec_mod, "trim", counting)
+    speeds = [0.75, 1.5]
+    des = design_autopilot(params, speeds, design_spec(cfg), dive_at)
+    assert calls == [speeds]
+    monkeypatch.setattr(spec_mod, "trim", real)
+    for k, u in enumerate(speeds):
+        alone = design_at_speeds(params, [u], dive_at(u)).law
+        np.testing.assert_allclose(des.dive.K[k], alone.K[0], rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(des.dive.S[k], alone.S[0], rtol=1e-9, atol=1e-12)
+
+
+def test_a_trim_at_other_speeds_is_refused(params, cfg):
+    """analytic: a trim solved at other speeds cannot stand in for the design's (ValueError)."""
+    from auvcli.control.design_stage import design_at_speeds
+    from auvcli.trim import trim
+
+    tp = trim(params, [1.0])
+    with pytest.raises(ValueError, match="trim_points are at"):
+        design_at_speeds(params, [0.75], design_spec(cfg), trim_points=tp)
