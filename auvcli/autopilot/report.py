@@ -19,7 +19,6 @@ from auvcli.autopilot.study import Feasibility, StudyResult
 from auvcli.report import layout as L
 from auvcli.report.figures import C_CMD, C_LIM, C_SIGN, C_TANH, limit_lines
 from auvcli.report.names import LEGEND_FONTSIZE as LFS
-from auvcli.report.save import save_figure
 from auvcli.vehicle.dynamics import STATE_NAMES
 
 COLOURS = {"sign": C_SIGN, "tanh": C_TANH}
@@ -390,8 +389,101 @@ integrator; <code>depth_ki</code> in the builder adds one).</p>
     return L.page("Coupled autopilot", body, "autopilot", files, out=out)
 
 
+def figure_plan(study: StudyResult) -> dict[str, str]:
+    """The study's figures but the feasibility one: key -> file stem, in page order.
+
+    Parameters
+    ----------
+    study : StudyResult
+    """
+    plan = {f"combined_{i}": f"combined_{u:g}mps".replace(".", "p") for i, u in enumerate(study.design.speed)}
+    plan["coupling"] = "coupling"
+    if "tanh" in study.spec.switching and study.spec.study_currents:
+        plan["current"] = "current"
+    return plan
+
+
+def _draw(key: str, study: StudyResult, feas: Feasibility | None) -> Figure:
+    if key.startswith("combined_"):
+        return combined_figure(study, float(study.design.speed[int(key.split("_")[1])]))
+    if key == "coupling":
+        return coupling_figure(study, "tanh" if "tanh" in study.spec.switching else study.spec.switching[0])
+    if key == "current":
+        return current_figure(study, "tanh")
+    if key == "feasibility" and feas is not None:
+        return feasibility_figure(feas, math.degrees(study.fin_limit))
+    raise KeyError(f"no autopilot figure {key!r}")
+
+
+def figure_files(inputs: tuple, names: Sequence[str], formats: Sequence[str] = ("png",), dpi: float = 100,
+                 ) -> dict[str, list[tuple[str, bytes]]]:
+    """Draw the figures ``names`` and return their files' bytes (nothing written): a render
+    function of :mod:`auvcli.report.figure_jobs` (the bytes :func:`auvcli.report.save.save_figure` writes).
+
+    Parameters
+    ----------
+    inputs : (StudyResult, Feasibility or None)
+        The data (the feasibility figure needs the second).
+    names : sequence of str
+        Keys of :func:`figure_plan`, or ``"feasibility"``.
+    formats : sequence of str
+    dpi : float
+
+    Returns
+    -------
+    dict
+        key -> [(file name, bytes), ...] in the order of ``formats``.
+    """
+    from auvcli.report.save import figure_bytes
+
+    study, feas = inputs
+    stems = {**figure_plan(study), "feasibility": "feasibility"}
+    out = {}
+    for key in names:
+        fig = _draw(key, study, feas)
+        out[key] = [(f"{stems[key]}.{f}", figure_bytes(fig, f, dpi=dpi)) for f in formats]
+        fig.clear()
+    return out
+
+
+class AutopilotFigures:
+    """The study's figures (but the feasibility one) drawn on a worker while the parent works on.
+
+    One job per figure on ``worker`` (forked after the study, so the study reaches it through the
+    fork: ``worker`` holds it as ``Kept("study")``); :meth:`collect` takes back the jobs not
+    started yet and draws them here (work stealing), then waits for the others. The bytes are
+    the same whichever process drew a figure.
+
+    Parameters
+    ----------
+    worker : auvcli.worker.Worker
+        Created with ``initial={"study": study}``.
+    study : StudyResult
+    formats : sequence of str
+    dpi : float
+    """
+
+    def __init__(self, worker, study: StudyResult, formats: Sequence[str] = ("png",), dpi: float = 100) -> None:
+        from auvcli.worker import Kept, call
+
+        self.worker, self.study, self.formats, self.dpi = worker, study, tuple(formats), dpi
+        self.names = tuple(figure_plan(study))
+        self.jobs = [(worker.submit(call, _with_study, Kept("study"), (key,), self.formats, dpi), (key,),
+                      (study, None)) for key in self.names]
+
+    def collect(self) -> dict[str, list[tuple[str, bytes]]]:
+        """Every job's files (key -> [(file name, bytes)]); those not started are drawn here."""
+        from auvcli.report.figure_jobs import _collect
+
+        return _collect(self.worker, self.jobs, figure_files, self.formats, self.dpi, steal=True)
+
+
+def _with_study(study: StudyResult, names: tuple, formats: tuple, dpi: float) -> dict:
+    return figure_files((study, None), names, formats, dpi)
+
+
 def write(od, study: StudyResult, feas: Feasibility, checks: AutopilotChecks, config, *,
-          formats: Sequence[str] = ("png",), dpi: float = 100) -> dict:
+          formats: Sequence[str] = ("png",), dpi: float = 100, figures: AutopilotFigures | None = None) -> dict:
     """Write runs.csv, design.csv, feasibility.csv, checks.csv, summary.json, the figures and index.html.
 
     Parameters
@@ -405,6 +497,9 @@ def write(od, study: StudyResult, feas: Feasibility, checks: AutopilotChecks, co
         For the provenance record.
     formats : sequence of str
     dpi : float
+    figures : AutopilotFigures, optional
+        The figures of :func:`figure_plan` already being drawn (same formats and dpi); default:
+        drawn here.
 
     Returns
     -------
@@ -419,17 +514,17 @@ def write(od, study: StudyResult, feas: Feasibility, checks: AutopilotChecks, co
     from auvcli.output import json_safe
 
     od.write_json("summary.json", json_safe(summ))
-    figs = {f"combined_{i}": (f"combined_{u:g}mps".replace(".", "p"), combined_figure(study, u))
-            for i, u in enumerate(study.design.speed)}
-    sw = "tanh" if "tanh" in study.spec.switching else study.spec.switching[0]
-    figs["coupling"] = ("coupling", coupling_figure(study, sw))
-    if "tanh" in study.spec.switching and study.spec.study_currents:
-        figs["current"] = ("current", current_figure(study, "tanh"))
-    figs["feasibility"] = ("feasibility", feasibility_figure(feas, math.degrees(study.fin_limit)))
+    keys = [*figure_plan(study), "feasibility"]
+    here = [k for k in keys if figures is None or k not in figures.names]
+    rendered = figure_files((study, feas), here, formats, dpi)
+    if figures is not None:
+        rendered.update(figures.collect())
     images = {}
-    for key, (stem, fig) in figs.items():
-        names = save_figure(fig, od, stem, formats=formats, dpi=dpi)
-        fig.clear()
+    for key in keys:
+        names = []
+        for rel, data in rendered[key]:
+            od.write_bytes(rel, data)
+            names.append(rel)
         images[key] = next((n for n in names if n.endswith((".png", ".svg"))), names[0])
     od.write_provenance(config)
     od.write_text("index.html", render(study, feas, checks, images=images, files=L.folder_files(od.tmp), out=od.path))

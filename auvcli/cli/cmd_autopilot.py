@@ -24,12 +24,13 @@ def autopilot_cmd(
     Exit 1 when a check fails (the report is still written), 2 for a bad config, 3 when infeasible.
     """
     from auvcli import guards
-    from auvcli.autopilot.report import study_checks, write
+    from auvcli.autopilot.report import AutopilotFigures, study_checks, write
     from auvcli.autopilot.study import design_autopilot, feasible_speeds, run_study, variants_of
     from auvcli.config.sections.design import design_spec
     from auvcli.config.sections.dive import dive_design_spec
     from auvcli.errors import CheckFailed
     from auvcli.output import OutputDir, json_safe
+    from auvcli.worker import Worker, spare_core
 
     cfg = get_config(config)
     spec = cfg.section("autopilot")
@@ -46,9 +47,13 @@ def autopilot_cmd(
     design = design_autopilot(params, spec.speeds, yaw_spec, dive_at)
     with OutputDir(out, force=force, command="autopilot") as od:
         study = run_study(params, design, spec)
-        feas = feasible_speeds(params, spec.feasibility_speeds, yaw_spec, dive_at, spec)
-        checks = study_checks(study)
-        summ = write(od, study, feas, checks, cfg)
+        # a worker forked now holds the study (through the fork) and draws its figures while this
+        # process flies the feasibility runs; serial (the same bytes) when no core is free
+        with Worker(fork=spare_core(), initial={"study": study}, name="auvcli-figures") as worker:
+            figures = AutopilotFigures(worker, study)
+            feas = feasible_speeds(params, spec.feasibility_speeds, yaw_spec, dive_at, spec)
+            checks = study_checks(study)
+            summ = write(od, study, feas, checks, cfg, figures=figures)
     if json_out:
         emit_json(json_safe(summ))
     else:
