@@ -12,7 +12,8 @@ the worker is drawn again in the parent (the same bytes, or the same error raise
 
 :class:`FigureJob` is one set of figures drawn by a worker of its own (data shared through the
 fork); :class:`PaperFigures` holds the figure jobs of one ``reproduce-paper`` run on the
-command's worker (``fig3`` from the start, Figs. 4-5 from the runs the worker flew itself).
+command's worker (one job per figure, Figs. 4-5 from the runs the worker flew itself; the parent
+takes back the jobs not started when it is done with its own work).
 
 This module imports nothing heavy itself.
 """
@@ -220,19 +221,20 @@ def _collect(worker, jobs, render: Render, formats, dpi, steal: bool = False) ->
     return out
 
 
-#: Figures the ``reproduce-paper`` worker draws from the start (no data needed).
-EARLY_FIGURES: tuple[str, ...] = ("fig3",)
-#: Figures it draws from the runs it flew itself (:func:`auvcli.paper.study.flown_in`), one format.
-#: The parent draws the rest (the chattering comparison) after its checks and the four MCAP logs,
-#: then takes back whichever of these the worker has not started (:meth:`PaperFigures.collect`):
-#: the split balances two cores whatever the load on each (the worker's Figs. 3-5, about 2.4 s
-#: of CPU after its matplotlib import, vs checks, findings, logs, tables and the chattering
-#: figure; benchmarks/bench_e2e.py).
-WORKER_FIGURES: tuple[str, ...] = ("fig4", "fig5")
+#: Figures the ``reproduce-paper`` worker draws once the runs exist (Figs. 4-5 from the runs it
+#: flew itself, :func:`auvcli.paper.study.flown_in`), one format, in this order. The parent draws
+#: the rest (the chattering comparison) after its checks and the four MCAP logs, then takes back
+#: those the worker has not started, from the last on (:meth:`PaperFigures.collect`): Fig. 3
+#: (no data, the cheapest, ~0.35 s here) comes last so that it is the one usually taken back.
+#: The split balances two cores whatever the load on each (the worker's figures, about 2.3 s of
+#: CPU after its matplotlib import, vs checks, findings, logs, tables and the chattering figure;
+#: benchmarks/bench_e2e.py).
+WORKER_FIGURES: tuple[str, ...] = ("fig4", "fig5", "fig3")
 #: The same with two or more formats (each figure costs that many times more, the parent's
-#: checks and logs do not): the worker draws Fig. 4 and the chattering figure, the parent Fig. 5.
-WORKER_FIGURES_MULTI: tuple[str, ...] = ("fig4", "chattering")
-#: Modules the paper's figures need (the worker imports them before drawing ``fig3``). Not pandas:
+#: checks and logs do not): the worker draws Fig. 4, the chattering figure and Fig. 3, the
+#: parent Fig. 5.
+WORKER_FIGURES_MULTI: tuple[str, ...] = ("fig4", "chattering", "fig3")
+#: Modules the paper's figures need (the worker imports them while the parent checks). Not pandas:
 #: only the chattering figure's table is a DataFrame, and it is sent (and pandas loaded with it)
 #: only to a job that draws that figure.
 FIGURE_MODULES: tuple[str, ...] = ("auvcli.report.figures", "auvcli.report.save", "auvcli.simulate.result")
@@ -249,12 +251,13 @@ class PaperFigures:
         The command's worker (default: one of its own, forked now); leaving the context stops it
         only when it is its own.
     start : bool
-        Queue the figure imports and ``fig3`` now (default); ``False``: at :meth:`start` (e.g.
-        once the runs are queued ahead of them, ``flown_in(worker, then=figures.start)``).
+        Queue the figure modules' import now (default); ``False``: at :meth:`start` (e.g. once the
+        runs are queued ahead of it, ``flown_in(worker, then=figures.start)``).
 
-    Usage: create it before the study (``fig3`` starts at once, or at :meth:`start`), pass :meth:`simulated` as the
-    study's ``on_simulated`` hook, then hand it to :func:`auvcli.report.paper_report.write`,
-    which writes the bytes of :meth:`collect` and draws the figures not in :attr:`names`.
+    Usage: create it before the study, pass :meth:`simulated` as the study's ``on_simulated``
+    hook (it queues one job per figure), then hand it to
+    :func:`auvcli.report.paper_report.write`, which writes the bytes of :meth:`collect` and draws
+    the figures not in :attr:`names`. Without runs (no ``simulated`` call) the parent draws them all.
     """
 
     def __init__(self, formats: tuple[str, ...] = ("png",), dpi: float | None = None, worker=None,
@@ -271,17 +274,14 @@ class PaperFigures:
             self.start()
 
     def start(self) -> None:
-        """Queue the figure modules' import and :data:`EARLY_FIGURES` on the worker (once; done at
-        creation unless ``start=False``; :meth:`simulated` starts them too if still not started)."""
+        """Queue the figure modules' import on the worker (once; done at creation unless
+        ``start=False``; :meth:`simulated` does it too if still not done)."""
         from auvcli.worker import import_modules
 
         if self._started:
             return
         self._started = True
         self.worker.submit(import_modules, FIGURE_MODULES)
-        if EARLY_FIGURES:
-            self._submit(EARLY_FIGURES, None, FigureInputs())
-            self.names.update(EARLY_FIGURES)
 
     def _submit(self, names: tuple[str, ...], sim_arg: Any, inputs: FigureInputs) -> None:
         chattering = inputs.chattering if "chattering" in names else None
@@ -304,7 +304,7 @@ class PaperFigures:
         self.start()
         data = FigureInputs.of(report)
         share = WORKER_FIGURES if len(self.formats) == 1 else WORKER_FIGURES_MULTI
-        names = tuple(n for n in data.names() if n in share and n not in self.names)
+        names = tuple(n for n in share if n in data.names() and n not in self.names)
         # one job per figure, so that collect() can take back those the worker has not started;
         # a job's runs: the worker's own copy (kept when it flew them); if it holds none, the job
         # fails there and collect() draws that figure here

@@ -139,13 +139,18 @@ def test_collect_draws_here_the_figures_the_busy_worker_has_not_started(tmp_path
     """analytic: with the worker held in a job of its own, collect() takes fig3 back and draws it
     here (it returns while the worker is still held, so the worker cannot have drawn it), byte
     for byte what figure_files draws serially; the held job then finishes normally."""
+    import types
+
     from auvcli.report.figure_jobs import PaperFigures, figure_files
     from auvcli.worker import Worker
 
+    report = types.SimpleNamespace(sim=None, runs=(), chattering=None,  # no runs: fig3 only
+                                   reproduction=types.SimpleNamespace(params=types.SimpleNamespace(fin_limit=0.4)))
     flag = tmp_path / "go"
     with Worker() as w:
         held = w.submit(_block_until, str(flag))
-        figs = PaperFigures(("png",), 60, worker=w)  # queues the figure imports and fig3 behind it
+        figs = PaperFigures(("png",), 60, worker=w)  # queues the figure imports behind it
+        figs.simulated(report)  # one job per figure: fig3
         out = figs.collect()
         assert not flag.exists()
         flag.write_text("go")
