@@ -165,11 +165,15 @@ class Worker:
         self._next = 0
         self._in_worker = False
         self._keeps: set[int] = set()  # tickets whose result a later job may take (never stolen)
+        self._taken: set[int] = set()  # tickets taken back (steal): their result is never asked for
         self.proc, self.conn = None, None
         self._state, self._lock = None, None
         if fork and "fork" in mp.get_all_start_methods():
             ctx = mp.get_context("fork")
-            self._state, self._lock = ctx.RawArray("b", STEALABLE), ctx.Lock()  # before the fork: shared
+            try:  # before the fork: shared (POSIX shared memory and a named semaphore)
+                self._state, self._lock = ctx.RawArray("b", STEALABLE), ctx.Lock()
+            except OSError:  # e.g. no /dev/shm or semaphores here: no job is ever taken back
+                self._state, self._lock = None, None
             self.conn, child_end = ctx.Pipe()
             self.proc = ctx.Process(target=self._serve, args=(child_end,), name=name, daemon=True)
             held = _block()  # a Ctrl-C / SIGTERM is held across the fork, then reaches the parent
@@ -233,6 +237,8 @@ class Worker:
         KeyboardInterrupt
             The worker was ended by an interrupt.
         """
+        if ticket in self._taken:
+            raise WorkerError(f"job {ticket} was taken back (steal): the caller computes it")
         if ticket in self._results:
             ok, value, caught = self._results.pop(ticket)
         elif self.proc is None:
@@ -273,19 +279,21 @@ class Worker:
             for k, job in enumerate(self._pending):
                 if job[0] == ticket:
                     del self._pending[k]
+                    self._taken.add(ticket)
                     return True
             return False
-        if not 0 <= ticket < STEALABLE:
+        if self._lock is None or not 0 <= ticket < STEALABLE:
             return False
         with self._lock:
             if self._state[ticket] != _QUEUED:
                 return False
             self._state[ticket] = _TAKEN
+        self._taken.add(ticket)
         return True
 
     def _starts(self, ticket: int) -> bool:
         """Worker side, before running job ``ticket``: False if the parent took it back."""
-        if not 0 <= ticket < STEALABLE:
+        if self._lock is None or not 0 <= ticket < STEALABLE:
             return True
         with self._lock:
             if self._state[ticket] == _TAKEN:
@@ -382,8 +390,10 @@ class Worker:
                 if not queue:
                     break
                 ticket, payload = queue.pop(0)
-                if not self._starts(ticket):
-                    continue  # taken back by the parent (steal): it computes it, never asks for it
+                if not self._starts(ticket):  # taken back by the parent (steal): it computes it
+                    self._results[ticket] = (False, f"job {ticket} was taken back (steal)", [])
+                    self._answer(conn, asked, queue)
+                    continue
                 self._results[ticket] = self._run(*payload)
                 self._answer(conn, asked, queue)
         except (EOFError, BrokenPipeError, ConnectionResetError, KeyboardInterrupt):

@@ -118,6 +118,10 @@ def design_autopilot(params: VehicleParams, speeds: Sequence[float], yaw_spec: D
                      dive_spec_at: Callable[[float], DesignSpec]) -> AutopilotDesign:
     """The yaw and depth laws at ``speeds`` (one design call per speed for the depth poles).
 
+    Both planes are linearised about one trim, the yaw design's: solved once over ``speeds``
+    (jointly, so a depth law at u agrees with one designed at u alone to the trim solver's
+    tolerance, ~1e-9 relative, not bit for bit).
+
     Parameters
     ----------
     params : VehicleParams

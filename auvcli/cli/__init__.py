@@ -167,6 +167,11 @@ def main(argv: list[str] | None = None) -> None:
         with warnings.catch_warnings(record=True) as caught:
             _end_early_signals()
             code, message = _run(args)
+        if _PROGRAM:
+            # the command has finished (its output is complete or it has failed cleanly): a Ctrl-C
+            # or SIGTERM from here on must not turn the status into a death by signal, nor a
+            # restored early handler into exit 130 after the output was written
+            _ignore_signals()
         if code != 141:
             try:
                 proxy.flush()
@@ -177,14 +182,9 @@ def main(argv: list[str] | None = None) -> None:
         if code == 0 and proxy.dropped:
             code, message = 1, "standard output is closed: the result could not be written"
     finally:
-        restore_sigterm()
+        if not _PROGRAM:  # a library caller (or a test) gets its own SIGTERM handler back
+            restore_sigterm()
         sys.stdout = real_stdout
-    if _PROGRAM:
-        # the command has finished (its output is complete or it has failed cleanly): a Ctrl-C or
-        # SIGTERM from here on must not turn the status into a death by signal
-        for name in ("SIGINT", "SIGTERM"):
-            with contextlib.suppress(ValueError, OSError, AttributeError):
-                signal.signal(getattr(signal, name), signal.SIG_IGN)
     if code != 0:
         caught = []  # a clean one-line error (or an interrupt): no warning lines before it
     for w in caught:
@@ -251,6 +251,13 @@ def _from_interrupt(exc: BaseException) -> bool:
         seen.add(id(e))
         e = e.__cause__ if e.__cause__ is not None else e.__context__
     return False
+
+
+def _ignore_signals() -> None:
+    """Ignore Ctrl-C and SIGTERM (the program, once its command has finished)."""
+    for name in ("SIGINT", "SIGTERM"):
+        with contextlib.suppress(ValueError, OSError, AttributeError):
+            signal.signal(getattr(signal, name), signal.SIG_IGN)
 
 
 def _install_sigterm():

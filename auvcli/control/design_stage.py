@@ -151,6 +151,8 @@ def design_models(
     sp = np.atleast_1d(np.asarray(speeds, dtype=float))
     if sp.ndim != 1 or sp.size == 0 or not np.all(np.isfinite(sp)) or np.any(sp <= 0):
         raise UsageError(f"speeds: need finite numbers > 0 m/s, got {sp.tolist()}")
+    if trim_points is None:  # a source written for the three-argument build() keeps working
+        return source.build(params, sp, plane)
     return source.build(params, sp, plane, trim_points=trim_points)
 
 

@@ -728,6 +728,10 @@ def eq10_checks(rep: Reproduction) -> list[Check]:
             + _vector_checks("eq10.b", rep.numeric.B[i, :, 0], ev))
 
 
+#: How close eig(A - b K) must be to the requested poles for an independent gain to count, 1/s.
+POLE_TOL = 1e-9
+
+
 def eq23_checks(rep: Reproduction) -> list[Check]:
     """Eq. 23: Ackermann K from the printed eq. 10 and the printed poles {0, -0.41, -0.42}.
 
@@ -745,14 +749,19 @@ def eq23_checks(rep: Reproduction) -> list[Check]:
     Kc = E.gain_by_charpoly(A10, b10, P.PAPER_POLES)
     placed = E.closed_loop_poles(A10, b10, Kc)
     printed = E.closed_loop_poles(A10, b10, P.vector("eq23.K"))
+    # the independent gain counts only if it does what defines K: eig(A - b Kc) = the poles
+    places = (not np.iscomplexobj(placed)
+              and np.allclose(np.sort(placed), np.sort(P.PAPER_POLES), rtol=0.0, atol=POLE_TOL))
     ev = ("Ackermann's formula on the printed eq. 10 (A, b) with the printed poles {0, -0.41, -0.42}; independent: "
           f"the characteristic-polynomial equations solved directly {_fmt(Kc)}, for which A - bK has eigenvalues "
-          f"{_fmt(placed)} (LAPACK).")
+          f"{_fmt(placed)} (LAPACK)" + ("." if places else
+                                        f", not the poles (tolerance {POLE_TOL:g}): no independent value."))
+    ind = Kc if places else np.full(len(Kc), np.nan)
     inc = f"The printed K does not place the printed poles for eq. 10: with it A - bK has eigenvalues {_fmt(printed)}."
     out = []
     for j, n in enumerate(("v", "r", "psi")):
         agree = AGREE_RTOL * max(1.0, abs(float(K[j])))
-        out.append(_check(f"eq23.K.{n}", K[j], ev, kind="paper-vs-paper", independent=Kc[j], agreement_tol=agree,
+        out.append(_check(f"eq23.K.{n}", K[j], ev, kind="paper-vs-paper", independent=ind[j], agreement_tol=agree,
                           inconsistency_evidence=inc))
     return out
 
@@ -1112,6 +1121,11 @@ def run_checks(params: VehicleParams, spec: DesignSpec | None = None,
 
 def _fmt(v) -> str:
     if np.iscomplexobj(v):  # eigenvalues: a complex pair as a+bj
-        parts = (f"{x.real:.4f}{x.imag:+.4f}j" if x.imag else f"{x.real:.4f}" for x in np.asarray(v))
+        parts = (f"{_z(x.real)}{x.imag:+.4f}j" if x.imag else _z(x.real) for x in np.asarray(v))
         return "{" + ", ".join(parts) + "}"
-    return "{" + ", ".join(f"{x:.4f}" for x in np.asarray(v, float)) + "}"
+    return "{" + ", ".join(_z(x) for x in np.asarray(v, float)) + "}"
+
+
+def _z(x: float) -> str:
+    """``x`` to 4 decimals, a value that rounds to zero as 0.0000 whatever its sign (BLAS-independent)."""
+    return f"{round(float(x), 4) + 0.0:.4f}"

@@ -550,9 +550,11 @@ def test_sigterm_while_loading_exits_130_one_line():
     130 with one line; a SIGTERM after the command has finished (its output complete) is ignored,
     so the status is the command's own 0 and the output is the whole result.
 
-    The moments are placed from one undisturbed run's length (no timing is asserted): on a fast
-    host the late one can still land after the command has finished, which must then be that
-    complete, successful outcome (regression: CI saw exactly that and the test called it a failure).
+    The moments are placed from one undisturbed run's length (no timing is asserted): the late
+    one at half of it. A host that suddenly runs twice as fast can still let it land after the
+    command has finished, which must then be that complete, successful outcome (regression: CI
+    saw exactly that at a fixed 4 s and the test called it a failure). At least one of the two
+    must interrupt the command, so a SIGTERM that is ignored fails the test.
     """
     import time
 
@@ -562,7 +564,7 @@ def test_sigterm_while_loading_exits_130_one_line():
     length = time.monotonic() - t0
     assert ref.returncode == 0 and ref.stdout, ref.stderr
     interrupted = 0
-    for delay in (0.8, max(1.5, 0.6 * length)):
+    for delay in (0.8, max(1.5, 0.5 * length)):
         p = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_env())
         time.sleep(delay)  # not a timed assertion: any moment of the run must give one of the two outcomes
         if p.poll() is not None:
@@ -579,8 +581,7 @@ def test_sigterm_while_loading_exits_130_one_line():
         assert err == "auvcli: error: interrupted\n", err
         assert out == "", out  # nothing half-printed
         interrupted += 1
-    if interrupted == 0:
-        pytest.skip("every SIGTERM landed before Python or after the command finished (host too fast/slow)")
+    assert interrupted >= 1, f"no SIGTERM interrupted the command (an undisturbed run took {length:.1f} s)"
 
 
 @pytest.mark.parametrize("argv0, orig, expected", [

@@ -244,3 +244,20 @@ def test_a_trim_at_other_speeds_is_refused(params, cfg):
     tp = trim(params, [1.0])
     with pytest.raises(ValueError, match="trim_points are at"):
         design_at_speeds(params, [0.75], design_spec(cfg), trim_points=tp)
+
+
+def test_a_model_source_with_the_three_argument_build_still_designs(params, cfg):
+    """regression: ModelSource is documented as "subclass and override build"; a source written
+    for build(params, speeds, plane) keeps working (trim_points is passed only when given)."""
+    from auvcli.control.design_stage import design_at_speeds
+    from auvcli.control.spec import NUMERIC, ModelSource
+
+    @dataclasses.dataclass(frozen=True)
+    class Old(ModelSource):
+        def build(self, params, speeds, plane="yaw"):
+            return NUMERIC.build(params, speeds, plane)
+
+    spec = dataclasses.replace(design_spec(cfg), model=Old("old"))
+    res = design_at_speeds(params, [0.75], spec)
+    ref = design_at_speeds(params, [0.75], design_spec(cfg))
+    np.testing.assert_array_equal(res.law.K, ref.law.K)

@@ -237,3 +237,33 @@ def test_f24_verdict_follows_the_evidence(params, monkeypatch):
     monkeypatch.setattr(P, "matrix", lambda prefix, *a: Acc.copy() if prefix == "eq24.Ac" else real_matrix(prefix, *a))
     f = consistency.finding_eq24(reproduce(params))
     assert f.verdict == "holds", f.summary
+
+
+def test_place_poles_on_the_printed_eq10_gives_the_reproduced_eq23_gain():
+    """Analytic (third algorithm on the paper's own numbers): scipy.signal.place_poles on the printed
+    eq. 10 with the printed poles gives the K that Ackermann's formula (the design) and the
+    characteristic-polynomial equations (the report's independent value) give."""
+    from auvcli.control.placement import acker
+
+    A, b = P.matrix("eq10.A"), P.vector("eq10.b")
+    Kp = E.gain_by_place_poles(A, b, P.PAPER_POLES)
+    Ka = np.asarray(acker(A, b.reshape(-1, 1), P.PAPER_POLES), float).ravel()
+    Kc = E.gain_by_charpoly(A, b, P.PAPER_POLES)
+    np.testing.assert_allclose(Kp, Ka, rtol=1e-9, atol=1e-10)
+    np.testing.assert_allclose(Kc, Ka, rtol=1e-9, atol=1e-10)
+
+
+def test_an_independent_gain_that_misplaces_the_poles_is_no_evidence(params, monkeypatch):
+    """analytic: the eq. 23 checks use the characteristic-polynomial gain as the independent value
+    only if eig(A - b Kc) is the requested poles; a gain that misplaces them (here: perturbed by
+    1e-3) gives no independent value, so the checks fail (ours are in doubt), never blame the paper."""
+    from auvcli.paper import checks as C
+
+    rep = C.reproduce(params)
+    good = C.eq23_checks(rep)
+    assert {c.status for c in good} == {"pass"}
+    real = E.gain_by_charpoly
+    monkeypatch.setattr(E, "gain_by_charpoly", lambda *a: real(*a) + 1e-3)
+    bad = C.eq23_checks(rep)
+    assert {c.status for c in bad} == {"fail"}
+    assert all("no independent value" in c.evidence for c in bad)

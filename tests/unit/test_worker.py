@@ -218,3 +218,36 @@ def test_steal_serially_removes_a_pending_job(tmp_path):
 def _touch_then_wait(path: str, flag: str) -> bool:
     _touch(path)
     return _wait_for(flag)
+
+
+@pytest.mark.parametrize("fork", [True, False])
+def test_asking_for_a_job_taken_back_is_a_worker_error_not_a_hang(fork, tmp_path):
+    """analytic: the result of a job taken back (steal) is never computed in the worker; asking for
+    it anyway raises WorkerError at once (regression: the forked worker skipped the job without
+    answering, so both processes waited for each other)."""
+    go = tmp_path / "go"
+    with Worker(fork=fork) as w:
+        a = w.submit(_wait_for, str(go), 5.0)
+        b = w.submit(_pid)
+        assert w.steal(b) is True
+        with pytest.raises(WorkerError, match="taken back"):
+            w.result(b)
+        go.write_text("go")
+        assert w.result(a) is True
+
+
+@fork_only
+def test_without_shared_memory_nothing_is_taken_back_and_jobs_still_run(monkeypatch):
+    """analytic: where POSIX shared memory or semaphores are missing (OSError), the worker still
+    forks and runs every job; steal() then always answers False."""
+    import multiprocessing.context as mpc
+
+    def no_shm(*a, **k):
+        raise OSError(38, "Function not implemented")
+
+    monkeypatch.setattr(mpc.BaseContext, "RawArray", no_shm)
+    with Worker() as w:
+        assert w.forked
+        t = w.submit(math.factorial, 5)
+        assert w.steal(t) is False
+        assert w.result(t) == 120  # analytic: 5!
