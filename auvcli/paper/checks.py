@@ -740,9 +740,10 @@ def eq23_checks(rep: Reproduction) -> list[Check]:
     (:func:`auvcli.paper.evidence.gain_by_charpoly`). The evidence also states what defines K:
     the eigenvalues of A - b K (LAPACK, ``numpy.linalg.eigvals``) for the independent K and for
     the printed one. For a single input the K placing n given poles is unique, so the first
-    shows the independent K is the answer and the second where the printed K puts the poles.
-    ``scipy.signal.place_poles`` (a third algorithm) is checked against the charpoly gain in
-    the unit tests; it is not loaded here (importing ``scipy.signal`` costs ~1.5 s).
+    shows the independent K is the answer and the second where the printed K puts the poles;
+    the independent K counts only if its eigenvalues are the poles within :data:`POLE_TOL`.
+    ``scipy.signal.place_poles`` (a third algorithm) is checked on the printed eq. 10 in the unit
+    tests; it is not loaded here (importing ``scipy.signal`` costs ~1.5 s).
     """
     K = rep.law_printed10.K[0]
     A10, b10 = P.matrix("eq10.A"), P.vector("eq10.b")

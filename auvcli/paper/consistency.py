@@ -305,7 +305,7 @@ def finding_eq23(rep: Reproduction) -> Finding:
     agree = float(np.abs(K - Kc).max())
     nums = {"K_reproduced": K, "K_charpoly": Kc, "K_printed": Kp, "max_abs_err": err, "eig_A_minus_bK": ev_c,
             "acker_vs_charpoly": agree}
-    ev = (f"control.acker on the printed (10) with poles {_set(P.PAPER_POLES, 2)} gives K = {_v(K)} (the "
+    ev = (f"Ackermann's formula on the printed (10) with poles {_set(P.PAPER_POLES, 2)} gives K = {_v(K)} (the "
           f"characteristic-polynomial equations give {_v(Kc)}, {agree:.1e} apart); printed {_v(Kp)} (max error "
           f"{err:.1e}).",
           f"A - bK with the printed (10) and (23) has eigenvalues {_set(ev_c)}.")
@@ -313,7 +313,7 @@ def finding_eq23(rep: Reproduction) -> Finding:
     summary = {"holds": "(23) follows from (10): K reproduced to the print precision.",
                "published-inconsistency": f"The printed K of (23) does not place the poles for (10) (off by "
                                           f"{err:.1e}).",
-               "fail": _FAIL_SUMMARY.format("acker vs the characteristic polynomial")}[verdict]
+               "fail": _FAIL_SUMMARY.format("Ackermann vs the characteristic polynomial")}[verdict]
     return Finding("F23", "(23)", "K of (23) places the requested poles for the printed (10)", verdict, summary,
                    ev, nums)
 
