@@ -57,11 +57,19 @@ FORCED = ("import importlib, sys\n"
           "main(sys.argv[1:])\n")
 
 
+#: This checkout (its package comes first on PYTHONPATH for the commands of this run).
+ROOT = Path(__file__).resolve().parents[1]
+#: Where the commands run: a neutral folder, because ``python -m`` and ``python -c`` put the
+#: current folder first on sys.path, ahead of PYTHONPATH (regression: run from a checkout, the
+#: ``--against`` commands imported that checkout's package, not the other one).
+_CWD = tempfile.mkdtemp(prefix="auvcli-bench-cwd-")
+
+
 def _once(cmd: list[str], env: dict) -> tuple[float, int, str, float]:
     """Wall time, exit status, stderr and CPU time (user + system, the process and every child it waited for)."""
     r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    proc = subprocess.run(cmd, capture_output=True, text=True, env=env)
+    proc = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=_CWD)
     wall = time.perf_counter() - t0
     r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
@@ -101,7 +109,7 @@ def main() -> None:
                     help="force the commands' parallel paths on or off (default: as the load decides)")
     ap.add_argument("--json", action="store_true")
     a = ap.parse_args()
-    env = dict(os.environ, MPLBACKEND="Agg")
+    env = dict(os.environ, MPLBACKEND="Agg", PYTHONPATH=str(ROOT))
     py = sys.executable
     load0 = os.getloadavg()
     res: dict = {"load_average_before": [round(x, 2) for x in load0], "cores": os.cpu_count(), "repeat": a.repeat}
@@ -111,9 +119,15 @@ def main() -> None:
                 "sweep": [*prog, "sweep", "--speeds", "0.5:2.0", "--out", str(Path(d) / "sweep"), "--force"]}
         res["parallel"] = a.parallel
         runs: dict[str, tuple[list[str], dict]] = {"import": ([py, "-c", IMPORTS], env)}
+        # which package each command imports (printed, so a mix-up shows)
+        where = "import auvcli, os; print(os.path.dirname(os.path.dirname(auvcli.__file__)))"
+        res["checkouts"] = {"this": subprocess.run([py, "-c", where], capture_output=True, text=True, env=env,
+                                                   cwd=_CWD).stdout.strip()}
         other_env = None
         if a.against:
             other_env = dict(env, PYTHONPATH=str(Path(a.against).resolve()))
+            res["checkouts"]["against"] = subprocess.run([py, "-c", where], capture_output=True, text=True,
+                                                         env=other_env, cwd=_CWD).stdout.strip()
         for name, cmd in cmds.items():
             if a.only and not name.startswith(a.only):
                 continue
@@ -145,7 +159,7 @@ def main() -> None:
             print(f"{key}: {r['s']:.2f} s = {r['ratio']:.2f}x the import (target <= {r['target']}x: "
                   f"{'met' if r['met'] else 'NOT met'}); CPU {r['cpu_s']:.2f} s = {r['cpu_ratio']:.2f}x{cold}")
     print(f"load average before {res['load_average_before']}, after {res['load_average_after']} "
-          f"on {res['cores']} cores; parallel paths: {res['parallel']}")
+          f"on {res['cores']} cores; parallel paths: {res['parallel']}; packages: {res['checkouts']}")
 
 
 if __name__ == "__main__":
