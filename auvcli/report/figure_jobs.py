@@ -124,7 +124,7 @@ class FigureJob:
     Parameters
     ----------
     names : tuple of str
-        Figures to draw at once.
+        Figures to draw (one job each).
     inputs : object
         Their data for ``render`` (reaches the worker through the fork, not pickled; e.g.
         :class:`FigureInputs`, ``None`` for ``fig3`` alone).
@@ -139,6 +139,10 @@ class FigureJob:
     worker : auvcli.worker.Worker, optional
         Draw on this (running) worker instead of one of its own: ``inputs`` and ``render`` are
         then pickled to it (``render`` by reference), and :meth:`result` leaves it running.
+    steal : bool
+        :meth:`result` first takes back the figures the worker has not started and draws them
+        here (work stealing; for a caller that has its own figures drawn by then). Default: wait
+        for the worker.
 
     :meth:`result` raises what drawing raised (a job that failed in the worker is drawn again
     here); :meth:`cancel` stops the worker.
@@ -146,21 +150,24 @@ class FigureJob:
 
     def __init__(self, names: tuple[str, ...], inputs: Any = None, formats: tuple[str, ...] = ("png",),
                  dpi: float | None = None, *, render: Render | None = None, fork: bool = True,
-                 worker=None) -> None:
+                 worker=None, steal: bool = False) -> None:
         from auvcli.worker import Kept, Worker, call
 
         self.names, self.inputs, self.formats, self.dpi = tuple(names), inputs, tuple(formats), dpi
         self.render = figure_files if render is None else render
         self.own = worker is None
+        self.steal = bool(steal)
+        # one job per figure, so that result() can take back (and draw here) those not started
         if worker is None:
             # the render function and the data reach the worker through the fork (neither is pickled)
             self.worker = Worker(fork=fork and can_fork(), initial={"inputs": inputs, "render": self.render},
                                  name="auvcli-figures")
-            first = self.worker.submit(call, Kept("render"), Kept("inputs"), self.names, self.formats, dpi)
+            self._jobs = [(self.worker.submit(call, Kept("render"), Kept("inputs"), (n,), self.formats, dpi), (n,),
+                           inputs) for n in self.names]
         else:
             self.worker = worker
-            first = worker.submit(self.render, inputs, self.names, self.formats, dpi)
-        self._jobs = [(first, self.names, inputs)]
+            self._jobs = [(worker.submit(self.render, inputs, (n,), self.formats, dpi), (n,), inputs)
+                          for n in self.names]
 
     @property
     def proc(self):
@@ -179,13 +186,14 @@ class FigureJob:
         from auvcli.worker import Kept, call
 
         job = (call, Kept("render")) if self.own else (self.render,)
-        self._jobs.append((self.worker.submit(*job, inputs, tuple(names), self.formats, self.dpi),
-                           tuple(names), inputs))
+        for n in names:
+            self._jobs.append((self.worker.submit(*job, inputs, (n,), self.formats, self.dpi), (n,), inputs))
 
     def result(self) -> Rendered:
-        """Wait for the worker; stem -> [(file name, bytes), ...] of every figure of the job."""
+        """stem -> [(file name, bytes), ...] of every figure of the job (with ``steal``, those the
+        worker has not started are drawn here, from the last on; the others are waited for)."""
         try:
-            return _collect(self.worker, self._jobs, self.render, self.formats, self.dpi)
+            return _collect(self.worker, self._jobs, self.render, self.formats, self.dpi, steal=self.steal)
         finally:
             if self.own:
                 self.worker.close()

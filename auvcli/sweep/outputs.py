@@ -97,9 +97,10 @@ def _schedule_in(worker, config: Config, result: SweepResult, params, model, sch
         return fly_planned(plan, sim, params, model)
 
 
-#: Stems of :data:`FIGURES` drawn by the worker (:func:`start_figures`) while the parent draws the
-#: rest. The split balances two cores (gains + poles + model vs metrics + schedule figure + the
-#: tables, about 3.5 s of CPU each; benchmarks/bench_e2e.py).
+#: Stems of :data:`FIGURES` drawn by the worker (:func:`start_figures`, one job each) while the
+#: parent draws the rest; the parent then takes back those the worker has not started. The split
+#: balances two cores (gains + poles + model vs metrics + schedule figure + the tables, about
+#: 3.5 s of CPU each; benchmarks/bench_e2e.py).
 CHILD_FIGURES: tuple[str, ...] = ("gains", "poles", "model")
 
 
@@ -133,7 +134,7 @@ def start_figures(od: OutputDir, result: SweepResult, *, formats: Sequence[str] 
     del od
     fork = spare_core() if parallel is None else bool(parallel)
     return FigureJob(CHILD_FIGURES, SweepFigureInputs(result.to_pandas()), tuple(parse_formats(formats)), dpi,
-                     render=sweep_figures.figure_files, fork=fork, worker=worker)
+                     render=sweep_figures.figure_files, fork=fork, worker=worker, steal=True)
 
 
 def write_report(od: OutputDir, config: Config, result: SweepResult, sched: ScheduleResult | None, *,

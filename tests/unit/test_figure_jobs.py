@@ -157,3 +157,21 @@ def test_collect_draws_here_the_figures_the_busy_worker_has_not_started(tmp_path
         assert w.result(held) is True
     assert list(out) == ["fig3"]
     assert out == figure_files(None, ("fig3",), ("png",), 60)
+
+
+@fork_only
+def test_a_figure_job_with_steal_draws_here_what_the_held_worker_has_not_started(tmp_path):
+    """analytic: FigureJob(steal=True) on a worker held in another job returns every figure,
+    drawn here (the worker cannot have drawn them), in the order of the names."""
+    from auvcli.worker import Worker
+
+    flag = tmp_path / "go"
+    with Worker() as w:
+        held = w.submit(_block_until, str(flag))
+        job = FigureJob(("a", "b"), "in", ("png",), 72, render=_pid_render, worker=w, steal=True)
+        out = job.result()
+        assert not flag.exists()
+        flag.write_text("go")
+        assert w.result(held) is True
+    assert list(out) == ["a", "b"]
+    assert {out[n][0][1].decode().split()[0] for n in out} == {str(os.getpid())}
