@@ -53,9 +53,9 @@ def reproduce_paper_cmd(
     from auvcli.worker import Worker, import_modules, spare_core, warm_numba
 
     # A worker forked now, while this process is small: it loads numba and matplotlib while this
-    # process loads SciPy and python-control and trims, flies the four runs, draws Figs. 3-5;
-    # this process checks, writes the logs and tables, draws the chattering figure. Serial
-    # (the same bytes) when no core is free.
+    # process loads SciPy and trims, flies the four runs, draws Figs. 4, 5 and 3 (one job each);
+    # this process checks, writes the logs and tables, draws the chattering figure, then takes
+    # back the figure jobs the worker has not started. Serial (the same bytes) when no core is free.
     with Worker(fork=spare_core(), initial={"params": params}) as worker:
         worker.submit(import_modules, SIMULATION_MODULES)
         worker.submit(warm_numba)
