@@ -305,7 +305,12 @@ def run_ratios(spec: WorkloadSpec, *, batch: int = 4096, steps: int = 40, one_st
     - ``batch_vs_per_vehicle_numpy_loop``: vehicle-steps/s of the compiled engine at B = ``batch``
       (the faster of 1 and 2 threads) over the per-vehicle loop (the NumPy engine at B = 1 with
       the NumPy model, vehicle after vehicle, ``loop_vehicles`` vehicles);
-    - ``threads_2_vs_1``: the compiled engine at B = ``batch`` on 1 thread over 2 threads.
+    - ``threads_2_vs_1``: the compiled engine at B = ``batch`` on 1 thread over 2 threads, each
+      the best of both rounds that time it (2 ``repeat`` runs each: one run of 1 and one of 2
+      threads per round of the ceiling and per round of the per-vehicle loop). The same 2-thread
+      call measured 0.99 s in one round and 0.81 s in the other of one run on this VM (its
+      second core wakes up late after a long single-threaded stretch), so a single pairing
+      understates it.
 
     Parameters
     ----------
@@ -401,6 +406,7 @@ def run_ratios(spec: WorkloadSpec, *, batch: int = 4096, steps: int = 40, one_st
         tt = _best_interleaved({
             "per_vehicle_numpy_loop": per_vehicle,
             "batch_compiled_2_threads_again": lambda: run_compiled(clb, xb, dt=dt, n_steps=steps, threads=2),
+            "batch_compiled_1_thread_again": lambda: run_compiled(clb, xb, dt=dt, n_steps=steps, threads=1),
         }, repeat)
         t.update(tt)
     batch_rate = batch * steps / t["batch_compiled_1_thread"]
@@ -414,7 +420,8 @@ def run_ratios(spec: WorkloadSpec, *, batch: int = 4096, steps: int = 40, one_st
         / t["one_short_compiled"],
         "batch_engine_vs_kernel_ceiling": t["batch_kernel_only"] / t["batch_compiled_1_thread"],
         "batch_vs_per_vehicle_numpy_loop": (batch * steps / best_batch) / loop_rate,
-        "threads_2_vs_1": t["batch_compiled_1_thread"] / t["batch_compiled_2_threads"],
+        "threads_2_vs_1": min(t["batch_compiled_1_thread"], t["batch_compiled_1_thread_again"])
+        / min(t["batch_compiled_2_threads"], t["batch_compiled_2_threads_again"]),
     }
     return {"machine": machine(), "batch": batch, "steps": steps, "one_steps": one_steps,
             "one_full_steps": full_steps, "repeat": repeat, "dt_s": dt, "loop_vehicles": loop_vehicles,

@@ -29,8 +29,10 @@ def test_bench_json_keys(cli, tmp_path):
     assert set(rat["targets"]) <= set(rat["ratios"]) and set(rat["met"]) == set(rat["targets"])
     assert rat["one_full_steps"] == 200  # analytic: 10 s / 0.05 s
     t = rat["times_s"]
-    assert rat["ratios"]["threads_2_vs_1"] == pytest.approx(t["batch_compiled_1_thread"]
-                                                            / t["batch_compiled_2_threads"])
+    # analytic: each side the best of both rounds that time it (the same number of runs each)
+    assert rat["ratios"]["threads_2_vs_1"] == pytest.approx(
+        min(t["batch_compiled_1_thread"], t["batch_compiled_1_thread_again"])
+        / min(t["batch_compiled_2_threads"], t["batch_compiled_2_threads_again"]))
 
 
 def test_bench_markdown(cli):
