@@ -525,26 +525,12 @@ def run_compiled(loop, x0: np.ndarray, *, dt: float, n_steps: int, on_divergence
     outputs: dict = {}
     for o in loop.observers:
         if type(o) is TrackingMetrics:
-            m = mets.index(o)
-            sm = sms[m]
-            for a, key in enumerate(_ACC):
-                cur_val = getattr(sm, key)
-                col = macc[m, :, a]
-                if cur_val.dtype == bool:
-                    col = col != 0
-                elif cur_val.dtype.kind == "i":
-                    col = col.astype(np.int64)
-                setattr(sm, key, np.array(col, dtype=cur_val.dtype))
+            sm = sms[mets.index(o)]
+            _put_back(sm, _ACC, macc[mets.index(o)])
             res = sm.finish()
         elif type(o) is DepthMetrics:
-            m = deps.index(o)
-            ds = dsts[m]
-            for a, key in enumerate(_DACC):
-                cur_val = getattr(ds, key)
-                col = dacc[m, :, a]
-                if cur_val.dtype.kind == "i":
-                    col = col.astype(np.int64)
-                setattr(ds, key, np.array(col, dtype=cur_val.dtype))
+            ds = dsts[deps.index(o)]
+            _put_back(ds, _DACC, dacc[deps.index(o)])
             res = o.finish(ds)
         elif type(o) is RmsError:
             res = {o.key: np.degrees(np.sqrt(qacc[rmss.index(o)] / (n_steps + 1)))}
@@ -564,6 +550,19 @@ def run_compiled(loop, x0: np.ndarray, *, dt: float, n_steps: int, on_divergence
                 res[name] = np.ascontiguousarray(rec_s[:, :, s])
         outputs.setdefault(o.name, {}).update(res)
     return LoopResult(outputs, divt, X, "numba-compiled-loop")
+
+
+def _put_back(state, keys: tuple[str, ...], acc: np.ndarray) -> None:
+    """Write the compiled loop's float accumulators ``acc`` (B, len(keys)) back into the streaming
+    metrics ``state``, each in the dtype it had (bool: nonzero; integer: truncated)."""
+    for a, key in enumerate(keys):
+        dtype = getattr(state, key).dtype
+        col = acc[:, a]
+        if dtype.kind == "b":
+            col = col != 0
+        elif dtype.kind == "i":
+            col = col.astype(np.int64)
+        setattr(state, key, np.array(col, dtype=dtype))
 
 
 def _compile():

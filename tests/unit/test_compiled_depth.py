@@ -15,6 +15,7 @@ import math
 
 import numpy as np
 import pytest
+from _close import frames_close, series_close  # tests/unit/_close.py (pytest puts this folder on sys.path)
 
 from auvcli.autopilot import coupled_loop, depth_metrics, heading_metrics, step_reference
 from auvcli.autopilot.study import ManoeuvreSpec, _take, design_autopilot, run_study
@@ -40,11 +41,7 @@ def ap_design(params):
 
 
 def _series_close(a, b, name):
-    a, b = np.asarray(a, float), np.asarray(b, float)
-    assert a.shape == b.shape, name
-    scale = np.max(np.abs(a), axis=0, keepdims=True)  # peak of each series (per run and column)
-    err = np.abs(a - b) / np.where(scale > 0, scale, 1.0)
-    assert float(np.max(err, initial=0.0)) <= RTOL, f"{name}: {float(np.max(err)):.3g}"
+    series_close(a, b, name, RTOL)
 
 
 def _metrics_close(a: dict, b: dict):
@@ -165,15 +162,8 @@ def test_run_study_on_the_compiled_loop_equals_the_numpy_loop(params, ap_design,
     assert seen == ["numba-compiled-loop"] and not any("no compiled form" in n for n in compiled._NOTICES)
     monkeypatch.setattr(engine_loop, "COMPILED_LOOPS", [])
     ref = run_study(params, ap_design, spec)
-    a, b = ref.runs, fast.runs
-    assert list(a.columns) == list(b.columns) and len(a) == 2 * 2 * 7
-    for col in a.columns:
-        if a[col].dtype.kind in "fi":
-            x, y = a[col].to_numpy(float), b[col].to_numpy(float)
-            assert np.array_equal(np.isnan(x), np.isnan(y)), col
-            np.testing.assert_allclose(y[np.isfinite(x)], x[np.isfinite(x)], rtol=RTOL, atol=0.0, err_msg=col)
-        else:
-            assert a[col].tolist() == b[col].tolist(), col
+    assert len(ref.runs) == 2 * 2 * 7
+    frames_close(ref.runs, fast.runs, RTOL)
     for f in ("x", "act", "psi_d", "z_d"):
         _series_close(getattr(ref, f), getattr(fast, f), f)
     prop = ref.act[:, 0, 2]
@@ -196,12 +186,6 @@ def test_coupled_montecarlo_on_the_compiled_loop_equals_the_numpy_loop(params, m
     assert seen == ["numba-compiled-loop"] and not any("no compiled form" in n for n in compiled._NOTICES)
     monkeypatch.setattr(engine_loop, "COMPILED_LOOPS", [])
     ref = run_coupled_montecarlo(*args).to_pandas()
-    assert list(ref.columns) == list(fast.columns) and len(ref) == 6
+    assert len(ref) == 6
     assert ref["stern_plane_total_variation_rad"].min() > 0  # the depth channel worked in every run
-    for col in ref.columns:
-        if ref[col].dtype.kind in "fi":
-            x, y = ref[col].to_numpy(float), fast[col].to_numpy(float)
-            assert np.array_equal(np.isnan(x), np.isnan(y)), col
-            np.testing.assert_allclose(y[np.isfinite(x)], x[np.isfinite(x)], rtol=RTOL, atol=0.0, err_msg=col)
-        else:
-            assert ref[col].tolist() == fast[col].tolist(), col
+    frames_close(ref, fast, RTOL)

@@ -18,6 +18,7 @@ import types
 
 import numpy as np
 import pytest
+from _close import series_close  # tests/unit/_close.py (pytest puts this folder on sys.path)
 
 from auvcli.config.scenario import load_config
 from auvcli.control.design_stage import design_at_speeds
@@ -61,11 +62,7 @@ def _fly(cl, x0, dt, n_steps, **kw):
 
 
 def _series_close(a, b, name):
-    a, b = np.asarray(a, float), np.asarray(b, float)
-    assert a.shape == b.shape, name
-    scale = np.max(np.abs(a), axis=0, keepdims=True)  # peak of each series (per run and column)
-    err = np.abs(a - b) / np.where(scale > 0, scale, 1.0)
-    assert float(np.max(err, initial=0.0)) <= RTOL, f"{name}: {float(np.max(err)):.3g}"
+    series_close(a, b, name, RTOL)
 
 
 def _metrics_close(a: dict, b: dict):
