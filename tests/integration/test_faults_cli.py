@@ -517,6 +517,7 @@ def test_ctrl_c_at_any_moment_of_loading_exits_130_one_line(prog):
     if prog == "console-script" and exe is None:
         pytest.skip("no auvcli console script next to the interpreter")
     cmd = ([sys.executable, "-m", "auvcli"] if prog == "module" else [exe]) + ["simulate", "--speed", "0.75"]
+    interrupted = 0
     for delay in (0.15, 0.3, 0.5, 0.8, 1.2, 1.8):
         p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_env())
         time.sleep(delay)  # not a timed assertion: any moment of the run must give the same outcome
@@ -526,8 +527,12 @@ def test_ctrl_c_at_any_moment_of_loading_exits_130_one_line(prog):
         out, err = p.communicate(timeout=600)
         if p.returncode != 130 and _before_the_handler(err):
             continue  # a busy machine: the signal came while the interpreter itself started (out of reach)
+        if p.returncode == 0 and err.startswith("auvcli: config: ") and err.count("\n") == 1 and out:
+            continue  # the command had finished (its last line written) when the signal came: its own status
         assert p.returncode == 130, (delay, p.returncode, err[-3000:])
         assert err == "auvcli: error: interrupted\n", (delay, err[-3000:])
+        interrupted += 1
+    assert interrupted, "no moment interrupted the command"
 
 
 @pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
