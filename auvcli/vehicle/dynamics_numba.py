@@ -36,9 +36,10 @@ def cached_njit(**options: Any) -> Callable[[Callable], Any]:
     """``numba.njit(cache=True, **options)``, compiled in memory when numba has nowhere to cache.
 
     numba caches next to the source (``__pycache__``), in ``NUMBA_CACHE_DIR`` or in the user's
-    cache folder (``~/.cache/numba``); on a shared read-only install with a read-only HOME none
-    is writable and numba refuses to decorate a cached function. Then the kernel is compiled
-    without a cache (again in every process), and one notice line goes to stderr.
+    cache folder (``~/.cache/numba``), stamped with the sources ``fn`` depends on
+    (:mod:`auvcli.jitcache`), so an edit to any of them recompiles it; on a shared read-only
+    install with a read-only HOME none is writable and numba refuses to decorate a cached
+    function. Then the kernel is compiled without a cache (again in every process), and one notice line goes to stderr.
 
     Parameters
     ----------
@@ -51,6 +52,9 @@ def cached_njit(**options: Any) -> Callable[[Callable], Any]:
         A decorator.
     """
     def deco(fn: Callable) -> Any:
+        from auvcli import jitcache
+
+        jitcache.track(fn)  # the cache follows every source fn imports, not only its own file
         try:
             return numba.njit(cache=True, **options)(fn)
         except RuntimeError as exc:
