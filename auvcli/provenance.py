@@ -192,14 +192,10 @@ def _plain(o: Any) -> Any:
 
 
 def _shown(path: Any) -> str | None:
-    """A path relative to the working folder when inside it, else absolute (``None`` stays ``None``)."""
-    if path is None:
-        return None
-    p = Path(path).resolve()
-    try:
-        return p.relative_to(Path.cwd().resolve()).as_posix()
-    except (ValueError, OSError):
-        return os.fspath(p)
+    """A path as recorded (:func:`auvcli.resources.display_path`; ``None`` stays ``None``)."""
+    from auvcli.resources import display_path
+
+    return None if path is None else display_path(path)
 
 
 def resolved_config(config: Any) -> dict[str, Any]:
@@ -214,8 +210,9 @@ def resolved_config(config: Any) -> dict[str, Any]:
     -------
     dict
         ``file`` (path of the scenario, relative to the working folder where it lies inside it,
-        else absolute), ``origin`` (how it was chosen: ``--config``, ``auvcli.toml`` found in the
-        working folder, or ``shipped``), ``sha256`` (of its bytes), ``vehicle``
+        else ``configs/...`` for a shipped file, else absolute), ``origin`` (how it was chosen:
+        ``--config``, ``auvcli.toml`` found in the working folder, or ``shipped``),
+        ``sha256`` (of its bytes), ``vehicle``
         (``file``, ``sha256``, ``water_density_kg_m3``), ``scenario`` (the parsed TOML as
         written) and ``sections`` (every section reader's result, defaults applied).
     """

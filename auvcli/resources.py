@@ -1,11 +1,16 @@
-"""Where the shipped configuration files live.
+"""Where the shipped configuration files live, and how every input file is found and shown.
 
 In a source checkout they are the repository's ``configs/`` folder; in an installed wheel
 the same files are packaged as ``auvcli/configs`` (see ``pyproject.toml``).
+
+Every file a command reads (the config, the vehicle file it names, the mission) is found by
+:func:`find_file` and shown by :func:`display_path` (on stderr, on the report pages, in
+provenance and in the logs).
 """
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 
@@ -21,3 +26,57 @@ def configs_dir() -> Path:
 def default_config_path() -> Path:
     """The paper-reproduction config, ``configs/paper.toml``."""
     return configs_dir() / "paper.toml"
+
+
+def find_file(name: str | os.PathLike[str], base: str | os.PathLike[str],
+              shipped: str | os.PathLike[str] | None = None, kind: str = "file") -> tuple[Path | None, list[Path]]:
+    """The one rule for finding an input file: ``base / name``, else ``shipped / name``.
+
+    An absolute ``name`` is taken as it is. ``base`` is the folder the name is relative to
+    (the working folder for a command-line option, the config file's folder for a path inside
+    a config); ``shipped`` (usually :func:`configs_dir`) is the second folder tried.
+
+    Parameters
+    ----------
+    name : path
+        The file (or folder) as written.
+    base : path
+        Folder a relative ``name`` is relative to.
+    shipped : path, optional
+        Second folder tried for a relative ``name`` not found under ``base``.
+    kind : {"file", "folder"}
+        What the path must be.
+
+    Returns
+    -------
+    tuple of (Path or None, list of Path)
+        The first candidate that is a ``kind`` (``None`` when none is) and every candidate tried.
+    """
+    p = Path(name).expanduser()
+    cands = [p] if p.is_absolute() else [Path(base) / p] + ([Path(shipped) / p] if shipped is not None else [])
+    check = Path.is_file if kind == "file" else Path.is_dir
+    for c in cands:
+        if check(c):
+            return c, cands
+    return None, cands
+
+
+def display_path(path: str | os.PathLike[str] | None) -> str:
+    """A path as shown and recorded: relative to the working folder when inside it, else
+    ``configs/...`` for a shipped file (its place in the repository; the same on every
+    installation), else absolute (``-`` for ``None``).
+
+    Parameters
+    ----------
+    path : path or None
+        A file path.
+    """
+    if path is None:
+        return "-"
+    p = Path(path).resolve()
+    for root, prefix in ((Path.cwd(), ""), (configs_dir(), "configs/")):
+        try:
+            return prefix + p.relative_to(root.resolve()).as_posix()
+        except (ValueError, OSError):
+            continue
+    return os.fspath(p)

@@ -20,25 +20,41 @@ from auvcli.config.scenario import Config, load_config
 from auvcli.errors import UsageError
 
 CONFIG_RULE = ("Config: --config FILE if given, else auvcli.toml in the current folder, else the shipped paper "
-               "config (`auvcli init` writes editable copies). Each command names the config it used on stderr "
-               "(`auvcli: config: PATH`) when it succeeds.")
+               "config (`auvcli init` writes editable copies). Each command names every file it read on stderr "
+               "(`auvcli: config: PATH`, `auvcli: vehicle: PATH`, ...) when it succeeds.")
 
-#: The configs the running command loaded (announced when it succeeds; cleared when a command starts).
-_USED: list[Config] = []
+#: The stderr lines naming the input files the running command read (announced when it succeeds;
+#: cleared when a command starts).
+_USED: list[str] = []
+
+
+def note_file(role: str, path: str | Path | None, why: str = "") -> None:
+    """Record an input file the running command read: one ``auvcli: ROLE: PATH (WHY)`` line on success.
+
+    Parameters
+    ----------
+    role : str
+        What the file is (``config``, ``vehicle``, ``mission``).
+    path : path
+        The file (shown by :func:`auvcli.resources.display_path`).
+    why : str
+        How it was chosen (omitted when empty).
+    """
+    from auvcli.resources import display_path
+
+    line = f"auvcli: {role}: {display_path(path)}" + (f" ({why})" if why else "")
+    if line not in _USED:
+        _USED.append(line)
 
 
 def announce_config() -> None:
-    """After a command succeeded (and its output was written): one stderr line naming the config it used.
+    """After a command succeeded (and its output was written): one stderr line per input file it read.
 
     Called by :func:`auvcli.cli.main` only for exit status 0, so that a failing command (including
     one whose standard output could not be written) still prints exactly one (error) line.
     """
-    seen = set()
-    for cfg in _USED:
-        key = str(cfg.path)
-        if key not in seen:
-            seen.add(key)
-            sys.stderr.write(config_line(cfg) + "\n")
+    for line in _USED:
+        sys.stderr.write(line + "\n")
     _USED.clear()
 
 
@@ -97,21 +113,45 @@ def out_folder_option(default: str) -> Any:
     return typer.Option(Path(default), "--out", help="Output folder (built aside, then moved into place whole).")
 
 
+def check_file_option(path: Path | None, name: str) -> Path | None:
+    """A command-line file option: not empty, not a folder, else a one-line usage error.
+
+    Parameters
+    ----------
+    path : Path or None
+        The option's value (``None``: not given).
+    name : str
+        The option, e.g. ``--config``.
+    """
+    if path is not None:
+        text = str(path)
+        if text in ("", ".") or path.is_dir():
+            what = "an empty path or a folder" if text == "." else "a folder"
+            raise UsageError(f"{name}: value {text!r} is {what}, not a regular file: name a TOML file")
+    return path
+
+
 def get_config(path: Path | None) -> Config:
     """Load the scenario config: ``--config FILE``, else ./auvcli.toml, else the shipped paper config.
+
+    The config and the vehicle file it names are announced on stderr when the command succeeds.
 
     Parameters
     ----------
     path : Path or None
         The ``--config`` value.
     """
-    if path is not None:
-        text = str(path)
-        if text in ("", ".") or path.is_dir():
-            what = "an empty path or a folder" if text == "." else "a folder"
-            raise UsageError(f"--config: value {text!r} is {what}, not a regular file: name a TOML config file")
-    cfg = load_config(path)
-    _USED.append(cfg)
+    from auvcli.resources import find_file
+
+    cfg = load_config(check_file_option(path, "--config"))
+    line = config_line(cfg)
+    if line not in _USED:
+        _USED.append(line)
+    written = str((cfg.raw.get("vehicle") or {}).get("file", "vehicles/nps_auv_ii.toml"))
+    base = Path(cfg.path).resolve().parent
+    shipped = find_file(written, base)[0] is None  # not next to the config: the shipped copy
+    note_file("vehicle", cfg.vehicle.file, f"[vehicle] file of {cfg.display_path}"
+                                           + (", the shipped copy" if shipped else ""))
     return cfg
 
 
@@ -121,8 +161,6 @@ def config_line(cfg: Config) -> str:
 
     why = "" if cfg.origin == "--config" else f" ({ORIGINS[cfg.origin]})"
     return f"auvcli: config: {cfg.display_path}{why}"
-
-
 
 
 def check_speed(value: float, name: str = "--speed") -> float:

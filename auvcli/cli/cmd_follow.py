@@ -14,24 +14,43 @@ OutOpt = out_folder_option("reports/mission")
 #: Missions of one call are held in memory at full rate (errors, fins): 32 seeds x 2 guidance laws
 #: of the 3000 s example is ~150 MB.
 MAX_SEEDS = 32
-MissionOpt = typer.Option(None, "--mission", help="Mission file (TOML with [mission]); default the shipped "
-                                                  "configs/missions/example.toml.")
+#: Largest seed (the config's [mission.current] seed has the same bound).
+MAX_SEED = 2**63 - 1
+MissionOpt = typer.Option(None, "--mission", help="Mission file (TOML with [mission]), relative to the current "
+                                                  "folder; default: the config's [mission], else "
+                                                  "missions/example.toml next to the config, else the shipped one.")
 
 
 def _seeds(text: str) -> list[int]:
-    """``A:B`` (B exclusive) or a comma list of current seeds."""
+    """``A:B`` (A, A+1, ..., B-1: B excluded) or a comma list of distinct current seeds; the count is checked
+    before any list is built."""
+    allowed = f"1 to {MAX_SEEDS} distinct seeds, each 0 .. 2**63-1"
     try:
         if ":" in text:
             a, b = (int(x) for x in text.split(":", 1))
+            if not 0 < b - a <= MAX_SEEDS:
+                raise UsageError(f"--seeds: value {text!r} not allowed: {b - a} seeds; {allowed}")
             seeds = list(range(a, b))
         else:
-            seeds = [int(x) for x in text.split(",") if x.strip()]
+            parts = [x for x in text.split(",") if x.strip()]
+            if len(parts) > MAX_SEEDS:
+                raise UsageError(f"--seeds: value {text[:40]!r}... not allowed: {len(parts)} seeds; {allowed}")
+            seeds = [int(x) for x in parts]
     except ValueError:
-        raise UsageError(f"--seeds: value {text!r} not allowed: use A:B (B exclusive) or a comma list of "
-                         "integers") from None
-    if not seeds or len(seeds) > MAX_SEEDS or min(seeds) < 0:
-        raise UsageError(f"--seeds: value {text!r} not allowed: 1 to {MAX_SEEDS} seeds, each >= 0")
+        raise UsageError(f"--seeds: value {text[:60]!r} not allowed: use A:B (A, A+1, ..., B-1; B excluded) or a "
+                         "comma list of integers") from None
+    if not seeds or min(seeds) < 0 or max(seeds) > MAX_SEED or len(set(seeds)) != len(seeds):
+        raise UsageError(f"--seeds: value {text!r} not allowed: {allowed}")
     return seeds
+
+
+def _laws(text: str, choices: tuple[str, ...]) -> list[str]:
+    """``--laws``: a comma list of distinct autopilots."""
+    laws = [check_choice(x.strip(), "--laws", choices) for x in text.split(",") if x.strip()]
+    if not laws or len(set(laws)) != len(laws):
+        raise UsageError(f"--laws: value {text!r} not allowed: each of {', '.join(choices)} at most once, "
+                         "comma-separated")
+    return laws
 
 
 @app.command("follow")
@@ -39,44 +58,50 @@ def follow_cmd(
     mission: Path = MissionOpt,
     config: Path = ConfigOpt,
     out: Path = OutOpt,
-    seeds: str = typer.Option(None, "--seeds", help="Current seeds to fly in one batch, A:B or a,b,c "
-                                                    "(default: the mission's seed)."),
+    seeds: str = typer.Option(None, "--seeds", help=f"Current seeds to fly in one batch: A:B (A, A+1, ..., B-1; "
+                                                    f"B excluded) or a,b,c; at most {MAX_SEEDS} (default: the "
+                                                    "mission's seed)."),
     guidance: str = typer.Option(None, "--guidance", help="los, alos or both (default: the mission's)."),
-    laws: str = typer.Option("smc,pid", "--laws", help="Autopilots, comma list of smc, pid."),
+    laws: str = typer.Option("smc,pid", "--laws", help="Autopilots, comma list of smc, pid (each once)."),
     force: bool = ForceOpt,
     json_out: bool = JsonOpt,
 ) -> None:
     """Fly the mission with the sliding-mode and the PID autopilots on the 6-DOF model in its current;
     write metrics, figures and Foxglove MCAP logs to --out."""
-    from auvcli.config.sections.mission import load_mission
+    from auvcli.cli.app import check_file_option, note_file
+    from auvcli.config.sections.mission import resolve_mission
+    from auvcli.errors import InfeasibleError
     from auvcli.mission.report import write
-    from auvcli.mission.run import LAWS, run_follow
+    from auvcli.mission.run import LAWS, cruise_speed, run_follow
     from auvcli.output import OutputDir, json_safe
-    from auvcli.resources import configs_dir
+    from auvcli.resources import display_path
 
-    path = mission if mission is not None else configs_dir() / "missions" / "example.toml"
-    spec = load_mission(path)
-    law_list = [check_choice(x.strip(), "--laws", LAWS) for x in laws.split(",") if x.strip()]
-    if not law_list:
-        raise UsageError("--laws: value '' not allowed: choose from smc, pid")
-    kinds = [spec.guidance.kind]
-    if guidance is not None:
-        g = check_choice(guidance, "--guidance", ("los", "alos", "both"))
-        kinds = ["alos", "los"] if g == "both" else [g]
-    seed_list = _seeds(seeds) if seeds is not None else [spec.current.seed]
+    check_file_option(mission, "--mission")
+    law_list = _laws(laws, LAWS)
+    g = None if guidance is None else check_choice(guidance, "--guidance", ("los", "alos", "both"))
+    seed_list = _seeds(seeds) if seeds is not None else None
+    cfg = get_config(config)
+    spec, path, why = resolve_mission(cfg, mission)
+    shown = display_path(path)
+    note_file("mission", path, why)  # announced when the command succeeds
+    kinds = [spec.guidance.kind] if g is None else (["alos", "los"] if g == "both" else [g])
     missions = [dataclasses.replace(spec, guidance=dataclasses.replace(spec.guidance, kind=k),
                                     current=dataclasses.replace(spec.current, seed=s))
-                for s in seed_list for k in kinds]
-    cfg = get_config(config)
+                for s in (seed_list or [spec.current.seed]) for k in kinds]
     params = cfg.vehicle.load()
+    if spec.propeller is not None:
+        try:  # the cruise trim of propeller_rpm, refused here naming the file
+            cruise_speed(params, spec)
+        except InfeasibleError as exc:
+            raise InfeasibleError(f"{shown}: mission.{exc}") from None
     result = run_follow(params, missions, laws=law_list)
     with OutputDir(out, force=force, command="follow") as od:
-        mcaps = write(od, result, cfg, fin_limit=float(params.fin_limit), mission_file=str(path))
+        mcaps = write(od, result, cfg, fin_limit=float(params.fin_limit), mission_file=shown)
     if json_out:
         emit_json(json_safe(result.record()))
         return
     met = result.metrics
-    typer.echo(f"mission {path}: {len(spec.waypoints) - 1} legs, {spec.leg_lengths.sum() / 1000:.3g} km, "
+    typer.echo(f"mission {shown}: {len(spec.waypoints) - 1} legs, {spec.leg_lengths.sum() / 1000:.3g} km, "
                f"{len(missions)} mission(s) x {len(law_list)} law(s); metrics after {spec.transient:g} s")
     typer.echo(f"{'run':<28} {'finish s':>9} {'y_e RMS m':>10} {'y_e max m':>10} {'z_e RMS m':>10} "
                f"{'rudder TV':>10} {'stern TV':>9}")

@@ -269,12 +269,11 @@ class Table:
         rel = self.string(name, default, required=required)
         if not rel.strip():
             raise self.error(name, f"empty path not allowed: expected a {kind} path")
-        p = Path(rel).expanduser()
-        cands = [p] if p.is_absolute() else [Path(base) / p] + ([Path(fallback) / p] if fallback is not None else [])
-        check = Path.is_file if kind == "file" else Path.is_dir
-        for c in cands:
-            if check(c):
-                return c.resolve()
+        from auvcli.resources import find_file
+
+        found, cands = find_file(rel, base, fallback, kind)
+        if found is not None:
+            return found.resolve()
         if not must_exist:
             return cands[0].resolve()
         tried = " or ".join(repr(str(c)) for c in cands)

@@ -20,7 +20,7 @@ from typing import Any
 from auvcli.config.reader import Table, _short, load_toml
 from auvcli.config.vehicle_file import load_vehicle
 from auvcli.errors import ConfigError
-from auvcli.resources import configs_dir
+from auvcli.resources import configs_dir, display_path
 from auvcli.vehicle.params import VehicleParams
 
 
@@ -104,25 +104,6 @@ ORIGINS: dict[str, str] = {
 }
 
 
-def display_path(path: str | Path | None) -> str:
-    """``path`` relative to the working folder when it lies inside it, else absolute (``-`` for ``None``).
-
-    Parameters
-    ----------
-    path : path or None
-        A file path.
-    """
-    import os
-
-    if path is None:
-        return "-"
-    p = Path(path).resolve()
-    try:
-        return p.relative_to(Path.cwd().resolve()).as_posix()
-    except (ValueError, OSError):
-        return os.fspath(p)
-
-
 def resolve_config_path(path: str | Path | None = None) -> tuple[Path, str]:
     """Which config file to use, by the rule every command and the Python API follow.
 
@@ -141,12 +122,11 @@ def resolve_config_path(path: str | Path | None = None) -> tuple[Path, str]:
         The file and its origin key (``"--config"``, ``"auvcli.toml"`` or ``"shipped"``, see
         :data:`ORIGINS`).
     """
-    from auvcli.resources import default_config_path
+    from auvcli.resources import default_config_path, find_file
 
     if path is not None:
         return Path(path), "--config"
-    local = Path.cwd() / LOCAL_CONFIG_NAME
-    if local.is_file():
+    if find_file(LOCAL_CONFIG_NAME, Path.cwd())[0] is not None:
         return Path(LOCAL_CONFIG_NAME), "auvcli.toml"
     return default_config_path(), "shipped"
 

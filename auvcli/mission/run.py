@@ -43,7 +43,7 @@ from auvcli.autopilot.build import coupled_channels
 from auvcli.control.design_stage import design_on
 from auvcli.control.pid import heading_pid, pitch_pid
 from auvcli.control.spec import NUMERIC, DesignSpec, EtaRule
-from auvcli.errors import UsageError
+from auvcli.errors import InfeasibleError, UsageError
 from auvcli.guidance.los import LosGuidance, LosReferenceBlock, arrivals_from_legs
 from auvcli.linearize import numeric
 from auvcli.mission.current import CurrentSeries, current_series
@@ -192,8 +192,11 @@ def cruise_speed(params: VehicleParams, mission: MissionSpec) -> float:
     ok = tp.feasible
     prop = tp.inputs[ok, 2]
     if not ok.any() or not prop.min() <= mission.propeller <= prop.max():
-        raise UsageError(f"propeller_rpm: {mission.propeller * 60 / (2 * np.pi):g} rpm outside the vehicle's "
-                         "trimmable range")
+        rpm = 60 / (2 * np.pi)
+        span = (f"{prop.min() * rpm:.0f} .. {prop.max() * rpm:.0f} rpm ({grid[ok].min():g} .. {grid[ok].max():g} m/s)"
+                if ok.any() else "none")
+        raise InfeasibleError(f"propeller_rpm: value {mission.propeller * rpm:g} rpm outside the vehicle's trimmable "
+                              f"range: {span}")
     return float(np.interp(mission.propeller, prop, grid[ok]))
 
 

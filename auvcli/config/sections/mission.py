@@ -49,9 +49,19 @@ Layout (SI unless the unit is in the name)::
     dt_s = 0.05                         # simulation step
     record_every_s = 1.0                # sampling of the plotted / logged trace
 
-An absent ``[mission]`` reads as ``None`` (no mission). :func:`load_mission` reads a separate
-mission file (``auvcli follow --mission FILE``): a TOML whose only top-level table is
-``[mission]``, validated by the same reader. Every error is one line naming the file and key.
+Instead of the keys above, ``[mission]`` may name a separate mission file::
+
+    [mission]
+    file = "missions/example.toml"      # relative to the config file (else the shipped configs folder)
+
+An absent ``[mission]`` reads as ``None``. :func:`load_mission` reads a separate mission file: a
+TOML whose only top-level table is ``[mission]``, validated by the same reader. Every error is
+one line naming the file and key. Which mission ``auvcli follow`` flies (:func:`resolve_mission`):
+
+1. ``--mission FILE`` when given (relative to the working folder);
+2. else the config's ``[mission]`` (its ``file``, or its keys);
+3. else ``missions/example.toml`` next to the config file (the copy ``auvcli init`` writes),
+   else the shipped example mission.
 """
 
 from __future__ import annotations
@@ -89,7 +99,7 @@ def read_mission(t: Table, base: Path) -> MissionSpec | None:
     t : Table
         The ``[mission]`` table.
     base : Path
-        The config file's folder (unused; relative paths are not part of a mission).
+        The config file's folder (``file`` is relative to it).
 
     Returns
     -------
@@ -98,6 +108,16 @@ def read_mission(t: Table, base: Path) -> MissionSpec | None:
     if not t.data:
         t.finish()
         return None
+    if t.has("file"):
+        other = [k for k in t.data if k != "file"]
+        if other:
+            raise t.error(other[0], "not allowed next to 'file': put the mission's keys in the mission file "
+                                    "or here, not both")
+        from auvcli.resources import configs_dir
+
+        path = t.path("file", base, fallback=configs_dir())
+        t.finish()
+        return load_mission(path)
     d = MissionSpec(waypoints=((0.0, 0.0, 0.0), (1.0, 0.0, 0.0)))
     max_depth = t.number("max_depth_m", d.max_depth, gt=0.0, le=11000.0)
     wps = _waypoints(t, max_depth)
@@ -162,6 +182,43 @@ def load_mission(path: str | Path) -> MissionSpec:
         raise root.error("mission", "empty section [mission]: expected at least 'waypoints'")
     root.finish()
     return spec
+
+
+#: The mission flown when neither ``--mission`` nor the config's ``[mission]`` names one,
+#: relative to the config file's folder (else the shipped configs folder).
+DEFAULT_MISSION = "missions/example.toml"
+
+
+def resolve_mission(config, named: str | Path | None = None) -> tuple[MissionSpec, Path, str]:
+    """The mission ``auvcli follow`` flies, the file it came from and why that file.
+
+    Parameters
+    ----------
+    config : Config
+        The loaded scenario config.
+    named : path, optional
+        ``--mission FILE`` (relative to the working folder).
+
+    Returns
+    -------
+    tuple of (MissionSpec, Path, str)
+        The mission, its file and how the file was chosen (for the stderr line).
+    """
+    from auvcli.resources import configs_dir, display_path, find_file
+
+    if named is not None:
+        return load_mission(named), Path(named), "named with --mission"
+    shown = display_path(config.path)
+    base = Path(config.path).resolve().parent
+    raw = config.raw.get("mission")
+    if isinstance(raw, dict) and raw:
+        if "file" not in raw:
+            return config.section("mission"), Path(config.path), f"the [mission] section of {shown}"
+        path, _ = find_file(str(raw["file"]), base, configs_dir())
+        return config.section("mission"), path, f"[mission] file of {shown}"
+    path = find_file(DEFAULT_MISSION, base)[0] or configs_dir() / DEFAULT_MISSION
+    shipped = path.resolve().is_relative_to(configs_dir().resolve())
+    return load_mission(path), path, "the shipped example mission" if shipped else f"next to {shown}"
 
 
 def _waypoints(t: Table, max_depth: float) -> tuple[tuple[float, float, float], ...]:
