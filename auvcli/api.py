@@ -90,9 +90,12 @@ def load_vehicle(config: str | os.PathLike[str] | Config | None = None) -> Vehic
 def _speeds(speeds: float | Sequence[float] | np.ndarray, name: str = "speeds") -> np.ndarray:
     from auvcli.errors import UsageError
 
-    sp = np.atleast_1d(np.asarray(speeds, dtype=float))
-    if sp.ndim != 1 or sp.size == 0 or not np.all(np.isfinite(sp)) or np.any(sp <= 0):
-        raise UsageError(f"{name}: need finite numbers > 0 m/s, got {sp.tolist()}")
+    try:
+        sp = np.atleast_1d(np.asarray(speeds, dtype=float))
+    except (TypeError, ValueError):
+        sp = np.array([np.nan])
+    if speeds is None or sp.ndim != 1 or sp.size == 0 or not np.all(np.isfinite(sp)) or np.any(sp <= 0):
+        raise UsageError(f"{name}: need finite numbers > 0 m/s, got {speeds!r:.60}")
     return sp
 
 

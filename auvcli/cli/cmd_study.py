@@ -45,9 +45,13 @@ def study_cmd(
         raise UsageError(f"--chunk-size: value {chunk_size} not allowed: must be 1 .. {MAX_CHUNK_SIZE}")
     check_executor(workers, scheduler, timeout_s)
     cfg = get_config(config)
+    cfile = None if cfg.path is None else str(cfg.path)
+    if "study" not in cfg.raw:  # the paper config has none: its defaults are a one-point study
+        hint = ("--config study.toml" if Path("study.toml").is_file()
+                else "--config study.toml after `auvcli init` (configs/study.toml in a source checkout)")
+        raise ConfigError(cfg.display_path, "study", f"no [study] section: name a design-study config, e.g. {hint}")
     study = cfg.section("study")
     design = design_spec(cfg)
-    cfile = None if cfg.path is None else str(cfg.path)
     if design.model.not_sweepable:
         raise ConfigError(cfile, "design.model", f"value {design.model.name!r} cannot be used by a study: "
                                                  f"{design.model.not_sweepable}; use numeric or analytic")

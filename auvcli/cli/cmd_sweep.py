@@ -22,7 +22,8 @@ from auvcli.cli.app import (
 )
 from auvcli.config.sections.design import design_spec
 
-SpeedsOpt = typer.Option(None, "--speeds", help="START:STOP[:STEP] (default step 0.1) or a comma list, m/s; "
+SpeedsOpt = typer.Option(None, "--speeds", help="START:STOP[:STEP] (default step 0.1; STOP included when on the "
+                                                 "grid: 0.5:2.0 ends at 2.0) or a comma list, m/s; "
                                                  "default: [sweep] speeds of the config.")
 OutOpt = out_folder_option("reports/sweep")
 #: Modules the sweep's worker imports first (it flies the sweep and the gain schedule).

@@ -41,8 +41,10 @@ def test_speed_beyond_propeller_limit_is_infeasible(cli, one_line_error, command
 
 def test_speed_at_paper_point_works(cli):
     res = cli("trim", "--speed", "1.5", "--json")
-    # success: only the line naming the config (issue 16), stdout stays pure JSON
-    assert res.code == 0 and res.stderr.startswith("auvcli: config: ") and res.stderr.count("\n") == 1, res.stderr
+    # success: only the lines naming the config and its vehicle file (issue 16, 22), stdout stays pure JSON
+    lines = res.stderr.splitlines()
+    assert res.code == 0 and len(lines) == 2 and lines[0].startswith("auvcli: config: "), res.stderr
+    assert lines[1].startswith("auvcli: vehicle: "), res.stderr
 
 
 # ------------------------------------------------------------------------------ options

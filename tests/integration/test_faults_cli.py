@@ -184,9 +184,10 @@ def test_numba_without_cache_location_compiles_in_memory(tmp_path):
     env = dict(_env(), HOME=str(tmp_path / "nohome"))
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
     assert r.returncode == 0, r.stderr[-2000:]
-    # the note, then (issue 16) the line naming the config of the successful run
-    assert r.stderr.count("\n") == 2 and "numba cache" in r.stderr and "in memory" in r.stderr, r.stderr
-    assert r.stderr.splitlines()[-1].startswith("auvcli: config: "), r.stderr
+    # the note, then (issue 16, 22) the lines naming the config and the vehicle file of the successful run
+    assert r.stderr.count("\n") == 3 and "numba cache" in r.stderr and "in memory" in r.stderr, r.stderr
+    assert r.stderr.splitlines()[-2].startswith("auvcli: config: "), r.stderr
+    assert r.stderr.splitlines()[-1].startswith("auvcli: vehicle: "), r.stderr
     assert "final heading error" in r.stdout
 
 
@@ -447,7 +448,9 @@ def test_config_with_utf8_bom_is_accepted(cli, tmp_path):
     bom.write_bytes(b"\xef\xbb\xbf" + plain.read_bytes())
     a = cli("trim", "--speed", "1.5", "--json", "--config", str(plain))
     b = cli("trim", "--speed", "1.5", "--json", "--config", str(bom))
-    assert b.code == 0 and b.stderr == f"auvcli: config: {bom}\n", b.stderr  # issue 16: the config line only
+    # issue 16, 22: the lines naming the config and its vehicle file only
+    assert b.code == 0 and b.stderr.splitlines()[0] == f"auvcli: config: {bom}", b.stderr
+    assert b.stderr.count("\n") == 2 and "auvcli: vehicle: " in b.stderr, b.stderr
     assert a.stdout == b.stdout
 
 

@@ -6,10 +6,10 @@ the yaw-only ``simulate`` / ``sweep`` / ``montecarlo`` outputs cannot change). L
 key optional; SI unless the unit is in the name; the values shown are the DEFAULTS)::
 
     [autopilot]
-    speeds_mps = [0.75, 1.5]           # trim / design speeds flown by `auvcli autopilot`
+    speeds_mps = [0.75, 1.5]           # trim / design speeds flown by `auvcli autopilot` (distinct)
     duration_s = 300.0
     dt_s = 0.05
-    switching = ["sign", "tanh"]       # switching functions flown (both channels use the same one)
+    switching = ["sign", "tanh"]       # switching functions flown, each once (both channels use the same one)
     propeller = "trim"                 # trim (held) | commanded (propeller_rpm from propeller_time_s)
     propeller_rpm = 0.0                # commanded propeller speed (propeller = "commanded"), rpm
     propeller_time_s = 0.0
@@ -72,6 +72,8 @@ def read_autopilot(t: Table, base: Path) -> ManoeuvreSpec:
     for i, s in enumerate(speeds):
         if not (math.isfinite(s) and s > 0):
             raise t.error(f"speeds_mps[{i}]", f"value {s:g} outside the allowed range > 0 (m/s)")
+    if len(set(speeds)) != len(speeds):
+        raise t.error("speeds_mps", f"values must be distinct, got {list(speeds)}")
     duration = t.number("duration_s", d.duration, gt=0.0, le=1e5)
     dt = t.number("dt_s", d.dt, gt=0.0, le=1.0)
     if dt > duration:
@@ -83,6 +85,8 @@ def read_autopilot(t: Table, base: Path) -> ManoeuvreSpec:
         t._get("switching", None, False)
         if not isinstance(raw, list) or not raw or any(s not in ("tanh", "sign") for s in raw):
             raise t.error("switching", f"value {raw!r} not allowed: tanh, sign, or a list of them")
+        if len(set(raw)) != len(raw):
+            raise t.error("switching", f"value {raw!r} not allowed: each of tanh, sign at most once")
         sw = tuple(raw)
     prop = t.string("propeller", d.propeller, choices=PROPELLER_MODES)
     rpm = t.number("propeller_rpm", 0.0, ge=0.0, le=1e4)

@@ -3,7 +3,8 @@
 Layout (SI unless the unit is in the name)::
 
     [mission]
-    waypoints = [[0, 0, 5], [600, 0, 5], [1200, 400, 20]]   # [north_m, east_m, down_m], >= 2
+    waypoints = [[0, 0, 5], [600, 0, 5], [1200, 400, 20]]   # [north_m, east_m, down_m], >= 2; |north|, |east|
+                                        # <= 1e6 m
     acceptance_radius_m = 10.0          # circle of acceptance (< every leg length)
     speed_mps = 1.5                     # cruise speed ... or propeller_rpm (exactly one required)
     duration_limit_s = 3600.0           # the run ends here even if the mission did not
@@ -86,6 +87,9 @@ from auvcli.mission.spec import (
 _GM_KEYS = ("seed", "sample_dt_s", "speed_time_constant_s", "speed_noise", "speed_limits_mps",
             "direction_time_constant_s", "direction_noise_deg", "direction_limits_deg",
             "vertical_time_constant_s", "vertical_noise", "vertical_limits_mps")
+#: Largest |north| and |east| of a waypoint, m (1000 km: beyond any mission of duration_limit_s <= 1e6 s,
+#: and far inside the floats the guidance, metrics and figures compute with).
+MAX_DISTANCE_M = 1e6
 #: rpm -> rad/s.
 _RPM = 2.0 * math.pi / 60.0
 
@@ -232,7 +236,8 @@ def _waypoints(t: Table, max_depth: float) -> tuple[tuple[float, float, float], 
     for i, w in enumerate(raw):
         if len(w) != 3:
             raise ConfigError(t.file, f"{key}[{i}]", f"expected [north_m, east_m, down_m] (3 numbers), got {w!r:.60}")
-        n, e, dn = (check_number(v, t.file, f"{key}[{i}][{j}]") for j, v in enumerate(w))
+        n, e, dn = (check_number(v, t.file, f"{key}[{i}][{j}]", ge=-MAX_DISTANCE_M, le=MAX_DISTANCE_M)
+                    for j, v in enumerate(w))
         if dn < 0.0:
             raise ConfigError(t.file, f"{key}[{i}]", f"down = {dn:g} m is above the surface: depths must be >= 0")
         if dn > max_depth:

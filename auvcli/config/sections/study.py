@@ -107,7 +107,7 @@ def read_study(t: Table, base: Path) -> StudySection:
     r.finish()
     out = StudySection(mode, pole_sets, eta, phi, speeds, points, seed, p2, p3, eb, fb, sb, mc, mc_seed)
     if mode == "grid" and out.n_points > MAX_POINTS:
-        raise g.error("poles", f"the grid has {out.n_points} points (poles x eta x phi x speeds_mps): "
-                               f"at most {MAX_POINTS} allowed")
+        raise t.error("grid", f"{out.n_points} points (poles x eta x phi x speeds_mps = {len(pole_sets)} x "
+                              f"{len(eta)} x {len(phi)} x {len(speeds)}): at most {MAX_POINTS} allowed")
     t.finish()
     return out
