@@ -106,3 +106,108 @@ def test_in_process_failed_run_leaves_no_config_line(cli, tmp_path):
     assert bad.code == 3 and bad.stderr.count("\n") == 1 and "config:" not in bad.stderr
     ok = cli("trim", "--speed", "1.5")
     assert ok.code == 0 and ok.stderr.count("auvcli: config: ") == 1 and "other.toml" not in ok.stderr, ok.stderr
+
+
+# ------------------------------------------------------------------ issue 22: the mission and every input file
+
+#: A 2-leg mission (~3 s to fly both laws); the shipped example has 6 legs.
+TINY_MISSION = """[mission]
+waypoints = [[0, 0, 5], [60, 0, 5], [60, 60, 8]]
+acceptance_radius_m = 8.0
+speed_mps = 1.5
+duration_limit_s = 60.0
+transient_s = 10.0
+[mission.autopilot]
+dt_s = 0.2
+record_every_s = 2.0
+"""
+
+
+def _mcap_mission_file(path: Path) -> str:
+    from mcap.reader import make_reader
+
+    with open(path, "rb") as fh:
+        for md in make_reader(fh).iter_metadata():
+            if md.name == "mission_file":
+                return json.loads(md.metadata["json"])
+    raise AssertionError("no mission_file metadata")
+
+
+def test_init_folder_mission_edit_is_flown_and_named_relative(tmp_path, monkeypatch, cli):
+    """Issue 22 row 1: after `init`, an edited missions/example.toml is the mission `follow` flies, named
+    (relative) on stderr, stdout, the page, the provenance and the MCAP metadata."""
+    from auvcli.cli.cmd_init import init_files
+
+    init_files(tmp_path)
+    (tmp_path / "missions" / "example.toml").write_text(TINY_MISSION)
+    monkeypatch.chdir(tmp_path)
+    res = cli("follow", "--out", "o")
+    assert res.code == 0, res.stderr
+    # analytic: the edited mission has 2 legs (the shipped one 6)
+    assert res.stdout.startswith("mission missions/example.toml: 2 legs"), res.stdout
+    assert res.stderr.splitlines() == ["auvcli: config: auvcli.toml (found in the working folder)",
+                                       "auvcli: vehicle: vehicles/nps_auv_ii.toml ([vehicle] file of auvcli.toml)",
+                                       "auvcli: mission: missions/example.toml (next to auvcli.toml)"], res.stderr
+    prov = json.loads((tmp_path / "o" / "provenance.json").read_text())
+    assert prov["extra"]["mission_file"] == "missions/example.toml" and prov["config"]["file"] == "auvcli.toml"
+    assert prov["config"]["vehicle"]["file"] == "vehicles/nps_auv_ii.toml"
+    assert _mcap_mission_file(tmp_path / "o" / "smc.mcap") == "missions/example.toml"
+    html = (tmp_path / "o" / "index.html").read_text()
+    assert "missions/example.toml: 3 waypoints" in html and str(tmp_path) not in html
+
+
+def _paper_with(tmp_path: Path, extra: str) -> Path:
+    """The shipped paper config (vehicle path made absolute) plus ``extra``, as x.toml in ``tmp_path``."""
+    veh = (default_config_path().parent / "vehicles/nps_auv_ii.toml").as_posix()
+    p = tmp_path / "x.toml"
+    p.write_text(default_config_path().read_text().replace('file = "vehicles/nps_auv_ii.toml"', f'file = "{veh}"')
+                 + "\n" + extra)
+    return p
+
+
+def test_config_mission_section_is_flown(tmp_path, monkeypatch, cli):
+    """Issue 22 T19: `follow --config X` where X has a [mission]: that mission is flown and named."""
+    _paper_with(tmp_path, TINY_MISSION)
+    monkeypatch.chdir(tmp_path)
+    res = cli("follow", "--config", "x.toml", "--out", "o")
+    assert res.code == 0, res.stderr
+    assert res.stdout.startswith("mission x.toml: 2 legs"), res.stdout  # analytic: the [mission] of x.toml
+    assert res.stderr.splitlines()[-1] == "auvcli: mission: x.toml (the [mission] section of x.toml)", res.stderr
+
+
+def test_config_mission_file_key_is_relative_to_the_config(tmp_path, monkeypatch, cli, one_line_error):
+    """Issue 22 row 1: `[mission] file` names the mission, relative to the config file's folder."""
+    (tmp_path / "cfgs" / "m").mkdir(parents=True)
+    (tmp_path / "cfgs" / "m" / "t.toml").write_text(TINY_MISSION)
+    _paper_with(tmp_path / "cfgs", '[mission]\nfile = "m/t.toml"\n')
+    monkeypatch.chdir(tmp_path)
+    res = cli("follow", "--config", "cfgs/x.toml", "--out", "o")
+    assert res.code == 0, res.stderr
+    assert res.stdout.startswith("mission cfgs/m/t.toml: 2 legs"), res.stdout  # analytic: the file named
+    assert res.stderr.splitlines()[-1] == "auvcli: mission: cfgs/m/t.toml ([mission] file of cfgs/x.toml)"
+    # --mission overrides the config's mission
+    (tmp_path / "other.toml").write_text(TINY_MISSION.replace("[60, 60, 8]]", "[60, 60, 8], [0, 60, 8]]"))
+    res = cli("follow", "--config", "cfgs/x.toml", "--mission", "other.toml", "--out", "o2")
+    assert res.code == 0 and res.stdout.startswith("mission other.toml: 3 legs"), res.stdout
+    assert res.stderr.splitlines()[-1] == "auvcli: mission: other.toml (named with --mission)"
+    # refused at load: a missing file, and file next to mission keys (one line naming the key)
+    bad = _paper_with(tmp_path, '[mission]\nfile = "m/none.toml"\n')
+    one_line_error(cli("follow", "--config", str(bad), "--out", "o3"), 2, "x.toml", "mission.file", "not found")
+    bad = _paper_with(tmp_path, '[mission]\nfile = "cfgs/m/t.toml"\nspeed_mps = 1.0\n')
+    one_line_error(cli("follow", "--config", str(bad), "--out", "o3"), 2, "mission.speed_mps", "'file'")
+    assert not (tmp_path / "o3").exists()
+
+
+def test_shipped_files_are_shown_relative(tmp_path):
+    """Issue 22 row 11: the shipped config and vehicle are named configs/..., not by an absolute path."""
+    r = _run(["trim", "--speed", "1.5"], tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert r.stderr.splitlines() == [
+        "auvcli: config: configs/paper.toml (the shipped paper config)",
+        "auvcli: vehicle: configs/vehicles/nps_auv_ii.toml ([vehicle] file of configs/paper.toml)"], r.stderr
+    # a vehicle file not next to the config comes from the shipped folder, and the line says so
+    (tmp_path / "c.toml").write_text('[vehicle]\nfile = "vehicles/nps_auv_ii.toml"\n')
+    r = _run(["trim", "--speed", "1.5", "--config", "c.toml"], tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert r.stderr.splitlines()[-1] == ("auvcli: vehicle: configs/vehicles/nps_auv_ii.toml ([vehicle] file of "
+                                         "c.toml, the shipped copy)"), r.stderr
