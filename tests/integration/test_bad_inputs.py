@@ -182,3 +182,59 @@ def test_sweep_refuses_foreign_folder(cli, one_line_error, tmp_path):
     res = cli("sweep", "--speeds", "0.75,1.5", "--out", str(out))
     one_line_error(res, 2, "--force", "not empty")
     assert sorted(p.name for p in out.iterdir()) == ["notes.txt"]
+
+
+# ------------------------------------------------------------------------------ issue 22: config sections
+
+
+def _paper(tmp_path: Path, extra: str = "", name: str = "scenario.toml") -> str:
+    """The shipped paper config (vehicle path absolute) plus ``extra``."""
+    from auvcli.resources import configs_dir
+
+    veh = (configs_dir() / "vehicles/nps_auv_ii.toml").as_posix()
+    p = tmp_path / name
+    p.write_text((configs_dir() / "paper.toml").read_text().replace('file = "vehicles/nps_auv_ii.toml"',
+                                                                     f'file = "{veh}"') + "\n" + extra)
+    return str(p)
+
+
+@pytest.mark.parametrize("extra, needles", [
+    ("[autopilot]\nspeeds_mps = [0.75, 0.75]\n", ("autopilot.speeds_mps", "distinct")),
+    ('[autopilot]\nswitching = ["sign", "sign"]\n', ("autopilot.switching", "at most once")),
+])
+def test_autopilot_duplicates_one_line(cli, one_line_error, tmp_path, extra, needles):
+    """Issue 22 T13: duplicate speeds or switching functions: one line naming the key (was a KeyError)."""
+    one_line_error(cli("autopilot", "--config", _paper(tmp_path, extra), "--out", str(tmp_path / "o")), 2,
+                   "scenario.toml", *needles)
+    assert not (tmp_path / "o").exists()
+
+
+def test_study_without_a_study_section_is_refused(cli, one_line_error, tmp_path, monkeypatch):
+    """Issue 22 row 4: the paper config has no [study]; `study` refuses it (not a silent one-point study)."""
+    monkeypatch.chdir(tmp_path)
+    one_line_error(cli("study", "--out", "o"), 2, "configs/paper.toml", "no [study] section",
+                   "--config study.toml", "auvcli init")
+    _paper(tmp_path, name="auvcli.toml")
+    (tmp_path / "study.toml").write_text("")  # as `auvcli init` leaves it: the hint names it
+    one_line_error(cli("study", "--out", "o"), 2, "auvcli.toml: study: no [study] section", "--config study.toml")
+    assert not (tmp_path / "o").exists()
+
+
+def test_study_grid_size_names_the_grid_product(cli, one_line_error, tmp_path):
+    """Issue 22 T23: the grid-size limit names [study.grid] and the product, not `poles`."""
+    eta = ", ".join(f"{0.001 * (i + 1):g}" for i in range(1000))
+    text = f"[study.grid]\neta = [{eta}]\nphi = [{eta}]\n"
+    res = cli("study", "--config", _paper(tmp_path, text), "--out", str(tmp_path / "o"))
+    # analytic: 1 pole set x 1000 eta x 1000 phi x 1 speed = 1e6 points > 100000
+    one_line_error(res, 2, "study.grid:", "1000000 points", "1 x 1000 x 1000 x 1", "at most 100000")
+    assert "poles:" not in res.stderr
+
+
+@pytest.mark.parametrize("value, shown", [(None, "None"), ("abc", "'abc'"), ([1.0, None], "[1.0, None]")])
+def test_api_trim_names_the_value_given(value, shown):
+    """Issue 22 T23: `auvcli.trim(None)` names the value as given (was "got [nan]")."""
+    import auvcli
+    from auvcli.errors import UsageError
+
+    with pytest.raises(UsageError, match=r"speeds: need finite numbers > 0 m/s, got " + shown.replace("[", r"\[")):
+        auvcli.trim(value)

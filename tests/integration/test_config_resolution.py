@@ -50,7 +50,8 @@ def test_init_then_edit_takes_effect(tmp_path):
     r = _run(["trim", "--speed", "1.5"], tmp_path)
     assert r.returncode == 0, r.stderr
     assert r.stderr.splitlines() == ["auvcli: config: auvcli.toml (found in the working folder)",
-                                     "auvcli: vehicle: vehicles/nps_auv_ii.toml ([vehicle] file of auvcli.toml)"], r.stderr
+                                     "auvcli: vehicle: vehicles/nps_auv_ii.toml ([vehicle] file of auvcli.toml)"], (
+        r.stderr)
     # the edit is used (the trim header echoes the density read from the edited file)
     assert "rho = 1025 kg/m^3" in r.stdout, r.stdout
     # refuses to overwrite: exit 2, one line naming the file, nothing changed

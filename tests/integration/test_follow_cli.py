@@ -109,3 +109,60 @@ def test_bad_options_exit_2(tiny, tmp_path, cli, one_line_error):
                    "--guidance")
     one_line_error(cli("follow", "--mission", str(tmp_path / "missing.toml"), "--out", str(tmp_path / "o")), 2,
                    "missing.toml")
+
+
+# ------------------------------------------------------------------ issue 22: option and mission checks
+
+
+@pytest.mark.parametrize("args, needles", [
+    (("--seeds", "100000000000000000000000"), ("--seeds", "2**63-1")),
+    (("--seeds", "1,1"), ("--seeds", "distinct")),
+    (("--seeds", "3:3"), ("--seeds", "0 seeds")),
+    (("--laws", "smc,smc"), ("--laws", "at most once")),
+    (("--mission", ""), ("--mission", "not a regular file")),
+])
+def test_bad_follow_options_name_the_option(tiny, tmp_path, cli, one_line_error, args, needles):
+    """Issue 22 T23: seeds beyond the config's bound, duplicate seeds or laws, an empty --mission: one line."""
+    base = () if "--mission" in args else ("--mission", str(tiny))
+    one_line_error(cli("follow", *base, *args, "--out", str(tmp_path / "o")), 2, *needles)
+    assert not (tmp_path / "o").exists()
+
+
+def test_huge_seed_range_refused_before_it_is_built(tiny, tmp_path, cli, one_line_error):
+    """Issue 22 T9: A:B is counted, not listed: 2 million seeds are refused with < 1 MB allocated
+    (the list would take ~70 MB; regression bound)."""
+    import tracemalloc
+
+    tracemalloc.start()
+    try:
+        res = cli("follow", "--mission", str(tiny), "--seeds", "0:2000000", "--out", str(tmp_path / "o"))
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    one_line_error(res, 2, "--seeds", "2000000 seeds", "1 to 32")
+    assert peak < 1_000_000, peak
+
+
+@pytest.mark.parametrize("edit, code, needles", [
+    # analytic: the trimmable propeller range of the NPS AUV II is ~160..1470 rpm (0.2..1.85 m/s)
+    ("propeller_rpm = 5000", 3, ("bad.toml", "mission.propeller_rpm", "5000 rpm", "trimmable range")),
+    ("speed_mps = 1.5\nwaypoints = [[0, 0, 5], [1e300, 0, 5]]", 2, ("bad.toml", "mission.waypoints[1][0]", "1e+300")),
+    ("speed_mps = 1.5\nwaypoints = [[0, 0, 5], [0, -1.5e308, 5]]", 2, ("bad.toml", "mission.waypoints[1][1]",
+                                                                      "1000000")),
+])
+def test_mission_values_named_with_file_and_key(tmp_path, cli, one_line_error, edit, code, needles):
+    """Issue 22 T20, T14: an untrimmable propeller_rpm is infeasible (3), coordinates are bounded (2)."""
+    text = TINY.replace("speed_mps = 1.5\n", "").replace("waypoints = [[0, 0, 5], [60, 0, 5], [60, 60, 8]]\n", "")
+    p = tmp_path / "bad.toml"
+    p.write_text(text.replace("[mission]\n", f"[mission]\n{edit}\n" if "waypoints" in edit else
+                              f"[mission]\nwaypoints = [[0, 0, 5], [60, 0, 5]]\n{edit}\n", 1))
+    one_line_error(cli("follow", "--mission", str(p), "--out", str(tmp_path / "o")), code, *needles)
+    assert not (tmp_path / "o").exists()
+
+
+def test_range_ends_are_stated_in_the_help(cli):
+    """Issue 22 row 11: --seeds A:B excludes B, --speeds START:STOP includes STOP; each help says so."""
+    follow = " ".join(cli("follow", "--help").stdout.split())
+    sweep = " ".join(cli("sweep", "--help").stdout.split())
+    assert "B-1; B excluded" in follow, follow
+    assert "STOP included" in sweep and "0.5:2.0 ends at 2.0" in sweep, sweep
