@@ -25,7 +25,9 @@ class ConfigError(AuvcliError):
     Parameters
     ----------
     file : str or None
-        Path of the file concerned (``None`` for a command-line value).
+        Path of the file concerned (``None`` for a command-line value); an absolute path is shown
+        as :func:`auvcli.resources.display_path` shows it (relative to the working folder, or
+        ``configs/...`` for a shipped file).
     key : str
         Dotted key inside the file, e.g. ``design.eta``.
     message : str
@@ -38,9 +40,21 @@ class ConfigError(AuvcliError):
         self.file = file
         self.key = key
         self.message = message
-        where = f"{file}: " if file else ""
+        where = f"{_shown(file)}: " if file else ""
         keypart = f"{key}: " if key else ""
         super().__init__(f"{where}{keypart}{message}")
+
+
+def _shown(file: str) -> str:
+    """An absolute path as :func:`auvcli.resources.display_path` shows it; other text as given."""
+    import os
+
+    if not os.path.isabs(file):
+        return file
+    from auvcli.resources import display_path
+
+    shown = display_path(file)
+    return file if os.path.isabs(shown) else shown
 
 
 class InfeasibleError(AuvcliError):

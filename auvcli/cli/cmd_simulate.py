@@ -119,7 +119,7 @@ def simulate_cmd(
     }
     if out is not None:
         write_run(out, res, 0, force=force,
-                  metadata={"config": cfg.raw, "config_file": str(cfg.path), "scenario": scenario,
+                  metadata={"config": cfg.raw, "config_file": cfg.display_path, "scenario": scenario,
                             "design": design, "provenance": run_provenance(cfg, plant, 1)})
     if json_out:
         emit_json({**rec, "design": design, "scenario": scenario,
