@@ -1,4 +1,9 @@
-"""``auvcli follow``: fly a 3-D waypoint mission with LOS/ALOS guidance, SMC vs PID, and write the report."""
+"""``auvcli follow``: fly a 3-D waypoint mission with LOS/ALOS guidance, SMC vs PID, and write the report.
+
+The mission: ``--mission FILE``, else the config's ``[mission]``, else ``missions/example.toml``
+next to the config, else the shipped one (:func:`auvcli.config.sections.mission.resolve_mission`);
+the file used is named on stderr, on stdout, on the page, in the provenance and in the logs.
+"""
 
 from __future__ import annotations
 
@@ -29,7 +34,7 @@ def _seeds(text: str) -> list[int]:
         if ":" in text:
             a, b = (int(x) for x in text.split(":", 1))
             if not 0 < b - a <= MAX_SEEDS:
-                raise UsageError(f"--seeds: value {text!r} not allowed: {b - a} seeds; {allowed}")
+                raise UsageError(f"--seeds: value {text!r} not allowed: {max(b - a, 0)} seeds; {allowed}")
             seeds = list(range(a, b))
         else:
             parts = [x for x in text.split(",") if x.strip()]

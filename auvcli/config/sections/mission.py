@@ -3,8 +3,8 @@
 Layout (SI unless the unit is in the name)::
 
     [mission]
-    waypoints = [[0, 0, 5], [600, 0, 5], [1200, 400, 20]]   # [north_m, east_m, down_m], >= 2; |north|, |east|
-                                        # <= 1e6 m
+    waypoints = [[0, 0, 5], [600, 0, 5], [1200, 400, 20]]   # [north_m, east_m, down_m], >= 2
+                                        # (|north_m|, |east_m| <= 1e6)
     acceptance_radius_m = 10.0          # circle of acceptance (< every leg length)
     speed_mps = 1.5                     # cruise speed ... or propeller_rpm (exactly one required)
     duration_limit_s = 3600.0           # the run ends here even if the mission did not
@@ -213,7 +213,7 @@ def resolve_mission(config, named: str | Path | None = None) -> tuple[MissionSpe
     if named is not None:
         return load_mission(named), Path(named), "named with --mission"
     shown = display_path(config.path)
-    base = Path(config.path).resolve().parent
+    base = Path.cwd() if config.path is None else Path(config.path).resolve().parent
     raw = config.raw.get("mission")
     if isinstance(raw, dict) and raw:
         if "file" not in raw:
