@@ -71,7 +71,7 @@ import math
 from pathlib import Path
 
 from auvcli.config.reader import Table, check_number, load_toml
-from auvcli.config.scenario import register_section
+from auvcli.config.scenario import Config, register_section
 from auvcli.errors import ConfigError
 from auvcli.mission.spec import (
     CURRENT_KINDS,
@@ -193,7 +193,7 @@ def load_mission(path: str | Path) -> MissionSpec:
 DEFAULT_MISSION = "missions/example.toml"
 
 
-def resolve_mission(config, named: str | Path | None = None) -> tuple[MissionSpec, Path, str]:
+def resolve_mission(config: Config, named: str | Path | None = None) -> tuple[MissionSpec, Path, str]:
     """The mission ``auvcli follow`` flies, the file it came from and why that file.
 
     Parameters
