@@ -35,7 +35,8 @@ def autopilot_cmd(
     cfg = get_config(config)
     spec = cfg.section("autopilot")
     runs = len(spec.speeds) * len(spec.switching) * len(variants_of(spec)) + len(spec.feasibility_speeds)
-    guards.check(guards.simulation_estimate(spec, runs, trace=True), cfg.section("limits"), where=f"{cfg.path}: ",
+    guards.check(guards.simulation_estimate(spec, runs, trace=True), cfg.section("limits"),
+                 where=f"{cfg.display_path}: ",
                  lower="fewer speeds_mps / switching / study_currents_ned_mps, or a larger dt_s / shorter "
                        "duration_s in [autopilot]")
     params = cfg.vehicle.load()

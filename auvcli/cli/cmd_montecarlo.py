@@ -95,12 +95,12 @@ def montecarlo_cmd(
 
     if autopilot == "coupled":
         guards.check(guards.simulation_estimate(cfg.section("autopilot"), 2 * spec.samples),
-                     cfg.section("limits"), where=f"{cfg.path}: ",
+                     cfg.section("limits"), where=f"{cfg.display_path}: ",
                      lower="fewer --samples, or a larger dt_s / shorter duration_s in [autopilot]")
         _coupled(cfg, spec, out, force, json_out)
         return
     guards.check(guards.simulation_estimate(cfg.section("simulation"), len(LAWS) * spec.samples),
-                 cfg.section("limits"), where=f"{cfg.path}: ",
+                 cfg.section("limits"), where=f"{cfg.display_path}: ",
                  lower="fewer --samples, or a larger dt_s / shorter duration_s in [simulation]")
 
     console = Console(stderr=True)

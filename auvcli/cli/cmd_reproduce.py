@@ -102,5 +102,5 @@ def _guard(cfg) -> None:
 
     n = len(PAPER_RUNS)
     guards.check(guards.simulation_estimate(cfg.section("simulation"), n, trace=True, logs=n),
-                 cfg.section("limits"), where=f"{cfg.path}: ",
+                 cfg.section("limits"), where=f"{cfg.display_path}: ",
                  lower="a larger dt_s, a shorter duration_s or a larger log_every in [simulation]")

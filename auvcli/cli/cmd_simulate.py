@@ -97,7 +97,7 @@ def simulate_cmd(
         check_file_target(out, force=force, option="--out")  # after the config: its files are inputs in use
     sim = cfg.section("simulation")
     guards.check(guards.simulation_estimate(sim, 1, trace=out is not None, logs=int(out is not None)),
-                 cfg.section("limits"), where=f"{cfg.path}: ",
+                 cfg.section("limits"), where=f"{cfg.display_path}: ",
                  lower="a larger dt_s, a shorter duration_s" + (" or a larger log_every" if out else "")
                        + " in [simulation]")
     sw = sim.switching if switching is None else check_choice(switching, "--switching", ("tanh", "sign"))

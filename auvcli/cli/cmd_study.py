@@ -58,7 +58,7 @@ def study_cmd(
     from auvcli import guards
 
     guards.check(guards.simulation_estimate(cfg.section("simulation"), study.n_points * (1 + study.mc_samples)),
-                 cfg.section("limits"), where=f"{cfg.path}: ",
+                 cfg.section("limits"), where=f"{cfg.display_path}: ",
                  lower="fewer points or mc_samples in [study], or a larger dt_s / shorter duration_s in [simulation]")
     console = Console(stderr=True)
     # Only on a terminal; transient, so the bar is gone before any error line.

@@ -77,7 +77,8 @@ def sweep_cmd(
     from auvcli import guards
 
     guards.check(guards.simulation_estimate(cfg.section("simulation"), 2 * len(grid)), cfg.section("limits"),
-                 where=f"{cfg.path}: ", lower="fewer --speeds, or a larger dt_s / shorter duration_s in [simulation]")
+                 where=f"{cfg.display_path}: ",
+                 lower="fewer --speeds, or a larger dt_s / shorter duration_s in [simulation]")
     params = cfg.vehicle.load()
     model = compile_model(params)
     design = design_spec(cfg)

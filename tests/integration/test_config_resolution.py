@@ -212,3 +212,12 @@ def test_shipped_files_are_shown_relative(tmp_path):
     assert r.returncode == 0, r.stderr
     assert r.stderr.splitlines()[-1] == ("auvcli: vehicle: configs/vehicles/nps_auv_ii.toml ([vehicle] file of "
                                          "c.toml, the shipped copy)"), r.stderr
+
+
+def test_limit_refusal_names_the_config_relative(tmp_path, monkeypatch, cli, one_line_error):
+    """Issue 22 row 11: a config named by an absolute path inside the working folder is shown relative."""
+    p = _paper_with(tmp_path, "[limits]\nmax_steps = 10\n")
+    monkeypatch.chdir(tmp_path)
+    res = cli("simulate", "--speed", "0.75", "--config", str(p))
+    one_line_error(res, 2, "x.toml: request too large", "max_steps = 10")
+    assert str(tmp_path) not in res.stderr, res.stderr
