@@ -22,7 +22,8 @@ from auvcli.cli.app import (
 )
 from auvcli.config.sections.design import design_spec
 
-SpeedsOpt = typer.Option(None, "--speeds", help="START:STOP[:STEP] (default step 0.1) or a comma list, m/s; "
+SpeedsOpt = typer.Option(None, "--speeds", help="START:STOP[:STEP] (default step 0.1; STOP included when on the "
+                                                 "grid: 0.5:2.0 ends at 2.0) or a comma list, m/s; "
                                                  "default: [sweep] speeds of the config.")
 OutOpt = out_folder_option("reports/sweep")
 #: Modules the sweep's worker imports first (it flies the sweep and the gain schedule).
@@ -76,7 +77,8 @@ def sweep_cmd(
     from auvcli import guards
 
     guards.check(guards.simulation_estimate(cfg.section("simulation"), 2 * len(grid)), cfg.section("limits"),
-                 where=f"{cfg.path}: ", lower="fewer --speeds, or a larger dt_s / shorter duration_s in [simulation]")
+                 where=f"{cfg.display_path}: ",
+                 lower="fewer --speeds, or a larger dt_s / shorter duration_s in [simulation]")
     params = cfg.vehicle.load()
     model = compile_model(params)
     design = design_spec(cfg)

@@ -4,6 +4,7 @@ Layout (SI unless the unit is in the name)::
 
     [mission]
     waypoints = [[0, 0, 5], [600, 0, 5], [1200, 400, 20]]   # [north_m, east_m, down_m], >= 2
+                                        # (|north_m|, |east_m| <= 1e6)
     acceptance_radius_m = 10.0          # circle of acceptance (< every leg length)
     speed_mps = 1.5                     # cruise speed ... or propeller_rpm (exactly one required)
     duration_limit_s = 3600.0           # the run ends here even if the mission did not
@@ -49,9 +50,19 @@ Layout (SI unless the unit is in the name)::
     dt_s = 0.05                         # simulation step
     record_every_s = 1.0                # sampling of the plotted / logged trace
 
-An absent ``[mission]`` reads as ``None`` (no mission). :func:`load_mission` reads a separate
-mission file (``auvcli follow --mission FILE``): a TOML whose only top-level table is
-``[mission]``, validated by the same reader. Every error is one line naming the file and key.
+Instead of the keys above, ``[mission]`` may name a separate mission file::
+
+    [mission]
+    file = "missions/example.toml"      # relative to the config file (else the shipped configs folder)
+
+An absent ``[mission]`` reads as ``None``. :func:`load_mission` reads a separate mission file: a
+TOML whose only top-level table is ``[mission]``, validated by the same reader. Every error is
+one line naming the file and key. Which mission ``auvcli follow`` flies (:func:`resolve_mission`):
+
+1. ``--mission FILE`` when given (relative to the working folder);
+2. else the config's ``[mission]`` (its ``file``, or its keys);
+3. else ``missions/example.toml`` next to the config file (the copy ``auvcli init`` writes),
+   else the shipped example mission.
 """
 
 from __future__ import annotations
@@ -60,7 +71,7 @@ import math
 from pathlib import Path
 
 from auvcli.config.reader import Table, check_number, load_toml
-from auvcli.config.scenario import register_section
+from auvcli.config.scenario import Config, register_section
 from auvcli.errors import ConfigError
 from auvcli.mission.spec import (
     CURRENT_KINDS,
@@ -76,6 +87,9 @@ from auvcli.mission.spec import (
 _GM_KEYS = ("seed", "sample_dt_s", "speed_time_constant_s", "speed_noise", "speed_limits_mps",
             "direction_time_constant_s", "direction_noise_deg", "direction_limits_deg",
             "vertical_time_constant_s", "vertical_noise", "vertical_limits_mps")
+#: Largest |north| and |east| of a waypoint, m (1000 km: beyond any mission of duration_limit_s <= 1e6 s,
+#: and far inside the floats the guidance, metrics and figures compute with).
+MAX_DISTANCE_M = 1e6
 #: rpm -> rad/s.
 _RPM = 2.0 * math.pi / 60.0
 
@@ -89,7 +103,7 @@ def read_mission(t: Table, base: Path) -> MissionSpec | None:
     t : Table
         The ``[mission]`` table.
     base : Path
-        The config file's folder (unused; relative paths are not part of a mission).
+        The config file's folder (``file`` is relative to it).
 
     Returns
     -------
@@ -98,6 +112,16 @@ def read_mission(t: Table, base: Path) -> MissionSpec | None:
     if not t.data:
         t.finish()
         return None
+    if t.has("file"):
+        other = [k for k in t.data if k != "file"]
+        if other:
+            raise t.error(other[0], "not allowed next to 'file': put the mission's keys in the mission file "
+                                    "or here, not both")
+        from auvcli.resources import configs_dir
+
+        path = t.path("file", base, fallback=configs_dir())
+        t.finish()
+        return load_mission(path)
     d = MissionSpec(waypoints=((0.0, 0.0, 0.0), (1.0, 0.0, 0.0)))
     max_depth = t.number("max_depth_m", d.max_depth, gt=0.0, le=11000.0)
     wps = _waypoints(t, max_depth)
@@ -164,6 +188,43 @@ def load_mission(path: str | Path) -> MissionSpec:
     return spec
 
 
+#: The mission flown when neither ``--mission`` nor the config's ``[mission]`` names one,
+#: relative to the config file's folder (else the shipped configs folder).
+DEFAULT_MISSION = "missions/example.toml"
+
+
+def resolve_mission(config: Config, named: str | Path | None = None) -> tuple[MissionSpec, Path, str]:
+    """The mission ``auvcli follow`` flies, the file it came from and why that file.
+
+    Parameters
+    ----------
+    config : Config
+        The loaded scenario config.
+    named : path, optional
+        ``--mission FILE`` (relative to the working folder).
+
+    Returns
+    -------
+    tuple of (MissionSpec, Path, str)
+        The mission, its file and how the file was chosen (for the stderr line).
+    """
+    from auvcli.resources import configs_dir, display_path, find_file
+
+    if named is not None:
+        return load_mission(named), Path(named), "named with --mission"
+    shown = display_path(config.path)
+    base = Path.cwd() if config.path is None else Path(config.path).resolve().parent
+    raw = config.raw.get("mission")
+    if isinstance(raw, dict) and raw:
+        if "file" not in raw:
+            return config.section("mission"), Path(config.path), f"the [mission] section of {shown}"
+        path, _ = find_file(str(raw["file"]), base, configs_dir())
+        return config.section("mission"), path, f"[mission] file of {shown}"
+    path = find_file(DEFAULT_MISSION, base)[0] or configs_dir() / DEFAULT_MISSION
+    shipped = path.resolve().is_relative_to(configs_dir().resolve())
+    return load_mission(path), path, "the shipped example mission" if shipped else f"next to {shown}"
+
+
 def _waypoints(t: Table, max_depth: float) -> tuple[tuple[float, float, float], ...]:
     raw = t._get("waypoints", None, True, "an array of [north_m, east_m, down_m] arrays")
     key = t.key("waypoints")
@@ -175,7 +236,8 @@ def _waypoints(t: Table, max_depth: float) -> tuple[tuple[float, float, float], 
     for i, w in enumerate(raw):
         if len(w) != 3:
             raise ConfigError(t.file, f"{key}[{i}]", f"expected [north_m, east_m, down_m] (3 numbers), got {w!r:.60}")
-        n, e, dn = (check_number(v, t.file, f"{key}[{i}][{j}]") for j, v in enumerate(w))
+        n, e, dn = (check_number(v, t.file, f"{key}[{i}][{j}]", ge=-MAX_DISTANCE_M, le=MAX_DISTANCE_M)
+                    for j, v in enumerate(w))
         if dn < 0.0:
             raise ConfigError(t.file, f"{key}[{i}]", f"down = {dn:g} m is above the surface: depths must be >= 0")
         if dn > max_depth:
