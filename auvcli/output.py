@@ -35,8 +35,9 @@ Ownership rules (one place, enforced here; README "Where auvcli writes"):
 * A folder that holds the working directory or any input in use (the config file, the
   vehicle file: :func:`note_input`) is never replaced, even with ``--force``.
 * A folder is an earlier auvcli output when it holds the marker :data:`MARKER`, which lists
-  every file auvcli wrote there with its SHA-256. Replacing it keeps the files the user
-  added (they are moved into the new output, and a notice names them); a file auvcli wrote
+  every file auvcli wrote there with its SHA-256 and the command that wrote it. An output of
+  another command is replaced only with ``--force``. Replacing it keeps the files and empty
+  folders the user added (they are moved into the new output, and a notice names them); a file auvcli wrote
   that the user changed since, or a name clash between a user's file and a new output file,
   makes the run refuse (exit 2, naming the files) unless ``--force``.
 * Temporary siblings carry an ownership record (:data:`TMP_RECORD`, with the process id and
@@ -699,11 +700,19 @@ def _sha256(path: Path) -> str:
 
 
 def _survey(folder: Path, written: Mapping[str, Any]) -> tuple[list[str], list[str]]:
-    """Files under an earlier output ``folder``: (added by the user, written by auvcli but changed since)."""
+    """Files under an earlier output ``folder``: (added by the user, written by auvcli but changed since).
+
+    The user's items are files, symbolic links and empty folders (a folder auvcli never wrote
+    into that holds nothing: listed like a file, so that it is kept and named too).
+    """
     user, changed = [], []
+    held = {d.as_posix() for rel in written for d in Path(rel).parents}
     for dirpath, dirnames, filenames in os.walk(folder):
         dirnames.sort()
-        entries = sorted(filenames) + sorted(d for d in dirnames if (Path(dirpath) / d).is_symlink())
+        here = Path(dirpath)
+        empty = [d for d in dirnames if not (here / d).is_symlink() and _empty_dir(here / d)
+                 and (here / d).relative_to(folder).as_posix() not in held]
+        entries = sorted(filenames) + sorted(d for d in dirnames if (here / d).is_symlink()) + empty
         for f in entries:
             full = Path(dirpath) / f
             rel = full.relative_to(folder).as_posix()
@@ -716,12 +725,27 @@ def _survey(folder: Path, written: Mapping[str, Any]) -> tuple[list[str], list[s
     return user, changed
 
 
+def _empty_dir(path: Path) -> bool:
+    """Whether ``path`` is a folder holding nothing (False when it cannot be read)."""
+    try:
+        with os.scandir(path) as it:
+            return next(it, None) is None
+    except OSError:
+        return False
+
+
 def _carry_over(old: Path, new: Path, rels: Sequence[str]) -> list[str]:
-    """Move the user's files ``rels`` from the earlier output ``old`` into ``new``; return those not moved."""
+    """Move the user's files ``rels`` from the earlier output ``old`` into ``new``; return those not moved.
+
+    An empty folder of the user's whose name the new output already has as a folder is kept as it is.
+    """
     left = []
     for rel in rels:
         src, dst = old / rel, new / rel
         try:
+            if (dst.is_dir() and not dst.is_symlink() and not src.is_symlink() and src.is_dir()
+                    and _empty_dir(src)):
+                continue
             if os.path.lexists(dst):
                 left.append(rel)
                 continue
@@ -732,9 +756,31 @@ def _carry_over(old: Path, new: Path, rels: Sequence[str]) -> list[str]:
     return left
 
 
-def _names(rels: Sequence[str], limit: int = 5) -> str:
-    shown = ", ".join(rels[:limit])
+def _names(rels: Sequence[str], limit: int = 5, root: Path | None = None) -> str:
+    """``a, b/, c and 3 more`` (a folder under ``root`` gets a trailing slash)."""
+    def shown_name(rel: str) -> str:
+        p = None if root is None else root / rel
+        return rel + "/" if p is not None and p.is_dir() and not p.is_symlink() else rel
+
+    shown = ", ".join(shown_name(r) for r in rels[:limit])
     return shown + (f" and {len(rels) - limit} more" if len(rels) > limit else "")
+
+
+def _command_name(command: Any) -> str | None:
+    """The auvcli command of a marker's ``command`` (``"follow"``, ``"auvcli reproduce-paper --out x"``), else None."""
+    if not isinstance(command, str):
+        return None
+    words = command.split()
+    if words and words[0].rsplit("/", 1)[-1] == "auvcli":
+        words = words[1:]
+    return words[0] if words else None
+
+
+def _count(rels: Sequence[str], root: Path) -> str:
+    """``3 file(s)``, ``1 empty folder(s)`` or ``2 file(s) and 1 empty folder(s)`` of ``rels`` under ``root``."""
+    n_dirs = sum(1 for r in rels if (root / r).is_dir() and not (root / r).is_symlink())
+    parts = [f"{len(rels) - n_dirs} file(s)"] if len(rels) > n_dirs else []
+    return " and ".join(parts + ([f"{n_dirs} empty folder(s)"] if n_dirs else []))
 
 
 def is_auvcli_output(path: str | os.PathLike[str]) -> bool:
@@ -758,8 +804,9 @@ class OutputDir:
     The target is checked on entry (before any work) and again before the swap:
 
     * absent, or an empty folder: fine;
-    * a folder holding :data:`MARKER` (an earlier auvcli output): replaced; files the user
-      added there are moved into the new output (a notice names them); a file auvcli wrote and
+    * a folder holding :data:`MARKER` (an earlier auvcli output of the same command): replaced;
+      files and empty folders the user added there are moved into the new output (a notice names
+      them); an output of another command is refused unless ``force=True``; a file auvcli wrote and
       the user changed, or a user's file with the name of a new output file, is refused
       (:class:`UsageError`) unless ``force=True``;
     * a device, FIFO or socket, or a folder holding the working directory or an input in use
@@ -779,7 +826,8 @@ class OutputDir:
     force : bool
         Replace a target that auvcli did not make (the command's ``--force``).
     command : str, optional
-        Command name or line, recorded in the marker.
+        Command name or line, recorded in the marker. An earlier output of another command
+        (its marker names another one) is replaced only with ``force``.
     option : str
         Name of the command-line option that chose ``path``, used in error messages.
 
@@ -851,6 +899,10 @@ class OutputDir:
                 raise UsageError(f"{opt}: folder {str(p)!r} is not empty and was not written by auvcli "
                                  f"(no {MARKER}); refusing to overwrite it (use --force, or choose another path)")
             return []
+        made_by, making = _command_name(marker.get("command")), _command_name(self.command)
+        if made_by and making and made_by != making and not self.force:
+            raise UsageError(f"{opt}: folder {str(p)!r} holds the output of `auvcli {made_by}`; refusing to replace "
+                             f"it with the output of `auvcli {making}` (use --force, or choose another folder)")
         written = marker.get("files")
         if not isinstance(written, dict):
             if not self.force:
@@ -1013,14 +1065,14 @@ class OutputDir:
         finally:
             if old is not None:
                 if left:  # never delete a user's file: keep the old folder and say where
-                    self.notice(f"could not move {len(left)} file(s) you added into the new output; they are in "
-                                f"{str(old)!r}: {_names(left)}")
+                    self.notice(f"could not move {_count(left, old)} you added into the new output; they are in "
+                                f"{str(old)!r}: {_names(left, root=old)}")
                 else:
                     _rm(old)
         if carry:
             moved = [c for c in carry if c not in left]
             if moved:
-                self.notice(f"kept {len(moved)} file(s) you added to {str(target)!r}: {_names(moved)}")
+                self.notice(f"kept {_count(moved, target)} you added to {str(target)!r}: {_names(moved, root=target)}")
 
     def notice(self, message: str) -> None:
         """Tell the user something (one line on stderr); the output is not affected.

@@ -160,3 +160,58 @@ def unrendered_figures(monkeypatch):
 def unrendered_save():
     """:func:`unrendered_sweep_figure_files`, for fixtures of any scope."""
     return unrendered_sweep_figure_files
+
+
+def broken_links(folder: Path) -> list[str]:
+    """Every href/src of every HTML page under a report ``folder`` that does not resolve.
+
+    Allowed: a relative link to a file that exists in the folder, an in-page anchor (``#id`` of an
+    element of that page), a ``data:`` URI (self-contained pages) and the header's links to the
+    sibling reports (``../<folder>/index.html`` for each folder of
+    :data:`auvcli.report.layout.REPORTS`, always shown, whether generated or not).
+    Returns ``"page: link"`` strings (empty when every link resolves).
+    """
+    from html.parser import HTMLParser
+    from urllib.parse import unquote, urlsplit
+
+    from auvcli.report.layout import REPORTS
+
+    class _Refs(HTMLParser):
+        def __init__(self) -> None:
+            super().__init__()
+            self.refs: list[str] = []
+            self.ids: set[str] = set()
+
+        def handle_starttag(self, tag, attrs):
+            a = dict(attrs)
+            self.refs += [a[k] for k in ("href", "src") if a.get(k) is not None]
+            if a.get("id"):
+                self.ids.add(a["id"])
+
+    header = {f"../{sub}/index.html" for _, sub, _ in REPORTS}
+    bad = []
+    root = Path(folder).resolve()
+    for page in sorted(root.rglob("*.html")):
+        p = _Refs()
+        p.feed(page.read_text(encoding="utf-8"))
+        for ref in p.refs:
+            parts = urlsplit(ref)
+            if ref.startswith("data:") or (page.parent == root and ref in header):
+                continue
+            if parts.scheme or parts.netloc:
+                bad.append(f"{page.relative_to(root)}: {ref} (not a file of the report)")
+                continue
+            if not parts.path:
+                if parts.fragment not in p.ids:
+                    bad.append(f"{page.relative_to(root)}: {ref} (no such anchor)")
+                continue
+            target = (page.parent / unquote(parts.path)).resolve()
+            if root not in target.parents or not target.is_file():
+                bad.append(f"{page.relative_to(root)}: {ref}")
+    return bad
+
+
+@pytest.fixture(scope="session")
+def broken_links_of():
+    """:func:`broken_links`, for tests of any scope."""
+    return broken_links

@@ -33,6 +33,7 @@ def autopilot_cmd(
     from auvcli.worker import Worker, spare_core
 
     cfg = get_config(config)
+    OutputDir(out, force=force, command="autopilot").precheck()  # refuse a bad --out before any work
     spec = cfg.section("autopilot")
     runs = len(spec.speeds) * len(spec.switching) * len(variants_of(spec)) + len(spec.feasibility_speeds)
     guards.check(guards.simulation_estimate(spec, runs, trace=True), cfg.section("limits"), where=f"{cfg.path}: ",

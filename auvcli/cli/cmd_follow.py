@@ -68,6 +68,7 @@ def follow_cmd(
                                     current=dataclasses.replace(spec.current, seed=s))
                 for s in seed_list for k in kinds]
     cfg = get_config(config)
+    OutputDir(out, force=force, command="follow").precheck()  # refuse a bad --out before any work
     params = cfg.vehicle.load()
     result = run_follow(params, missions, laws=law_list)
     with OutputDir(out, force=force, command="follow") as od:

@@ -72,6 +72,7 @@ def montecarlo_cmd(
 
     fmts, dpi_v = figure_options(formats, dpi)
     cfg = get_config(config)
+    OutputDir(out, force=force, command="montecarlo").precheck()  # refuse a bad --out before any work
     spec = cfg.section("montecarlo")
     changes = {}
     if samples is not None:

@@ -46,7 +46,7 @@ def reproduce_paper_cmd(
     _guard(cfg)
     from auvcli.output import OutputDir
 
-    OutputDir(out, force=force).precheck()  # refuse a bad --out before the minutes of work
+    OutputDir(out, force=force, command="reproduce-paper").precheck()  # refuse a bad --out before the minutes of work
     params, spec = cfg.vehicle.load(), design_spec(cfg)
     from auvcli.paper.study import SIMULATION_MODULES, flown_in
     from auvcli.report.figure_jobs import PaperFigures

@@ -45,6 +45,7 @@ def study_cmd(
         raise UsageError(f"--chunk-size: value {chunk_size} not allowed: must be 1 .. {MAX_CHUNK_SIZE}")
     check_executor(workers, scheduler, timeout_s)
     cfg = get_config(config)
+    OutputDir(out, force=force, command="study").precheck()  # refuse a bad --out before any work
     study = cfg.section("study")
     design = design_spec(cfg)
     cfile = None if cfg.path is None else str(cfg.path)

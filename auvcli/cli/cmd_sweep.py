@@ -68,6 +68,7 @@ def sweep_cmd(
     check_executor(workers, scheduler, timeout_s)
     grid = parse_speed_grid(speeds) if speeds is not None else None
     cfg = get_config(config)
+    OutputDir(out, force=force, command="sweep").precheck()  # refuse a bad --out before any work
     sec = cfg.section("sweep")
     name, file = "--speeds", None
     if grid is None:

@@ -202,9 +202,14 @@ def folder_files(folder: str | os.PathLike[str], *, extra: Iterable[str] = ("ind
         The folder (for an :class:`~auvcli.output.OutputDir`, its ``tmp`` folder while writing).
     extra : iterable of str
         Files written after the page is rendered (the page itself, the marker).
+
+    The ownership record of the temporary folder (:data:`auvcli.output.TMP_RECORD`) is not
+    listed: it is removed before the folder is put in place.
     """
+    from auvcli.output import TMP_RECORD
+
     root = Path(folder)
-    names = {p.relative_to(root).as_posix() for p in root.rglob("*") if p.is_file()}
+    names = {rel for p in root.rglob("*") if p.is_file() and (rel := p.relative_to(root).as_posix()) != TMP_RECORD}
     names |= set(extra)
     return sorted(names, key=lambda n: (n.count("/"), n.startswith("."), n))
 

@@ -30,7 +30,7 @@ def test_shipped_autopilot_config_loads():
     assert cfg.section("design").dive.poles == (0.0, -0.15, -0.2, -0.3)
 
 
-def test_autopilot_command_writes_the_report(cli, tmp_path):
+def test_autopilot_command_writes_the_report(cli, tmp_path, broken_links_of):
     cfgp = tmp_path / "small.toml"
     cfgp.write_text(SMALL, encoding="utf-8")
     out = tmp_path / "autopilot"
@@ -43,6 +43,7 @@ def test_autopilot_command_writes_the_report(cli, tmp_path):
         assert (out / f).is_file(), f
     html = (out / "index.html").read_text(encoding="utf-8")
     assert "beyond the paper" in html and "<h2>Cross-coupling</h2>" in html
+    assert broken_links_of(out) == []  # analytic: every href/src of the page resolves (issue 22 row 2)
     runs = pd.read_csv(out / "runs.csv")
     assert set(runs["variant"]) == {"combined", "turn", "turn, depth off", "depth change", "depth change, yaw off",
                                     "combined, current 1"}
@@ -119,12 +120,13 @@ def test_autopilot_bad_depth_exit_2(cli, one_line_error, tmp_path):
     assert not out.exists()
 
 
-def test_montecarlo_coupled(cli, tmp_path):
+def test_montecarlo_coupled(cli, tmp_path, broken_links_of):
     out = tmp_path / "mc"
     res = cli("montecarlo", "--autopilot", "coupled", "--samples", "3", "--out", str(out), "--json")
     assert res.code == 0, res.stderr
     s = json.loads(res.stdout)
     assert s["autopilot"] == "coupled" and s["samples"] == 3
+    assert broken_links_of(out) == []  # analytic: every href/src of the page resolves (issue 22 row 2)
     df = pd.read_csv(out / "results.csv")
     assert len(df) == 6 and set(df["law"]) == {"sign", "tanh"}
     for k in ("heading_success", "depth_success", "heading_rudder_total_variation_rad",

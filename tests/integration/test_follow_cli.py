@@ -63,6 +63,13 @@ def test_follow_writes_report_json_and_mcap(report):
     assert "SMC vs PID" in html and "smc.mcap" in html
 
 
+def test_every_link_of_the_page_resolves(report, broken_links_of):
+    # analytic: every href/src is a file of the folder, an anchor of the page or a header link (issue 22 row 2)
+    res, out = report
+    assert res.code == 0, res.stderr
+    assert broken_links_of(out) == []
+
+
 def test_mcap_has_foxglove_and_auvcli_topics_stamped_from_the_epoch(report):
     _, out = report
     with open(out / "smc.mcap", "rb") as fh:

@@ -56,7 +56,7 @@ def test_json_is_byte_identical_for_one_seed(cli, short_config, tmp_path):
     assert c.stdout != a.stdout, "another seed must give other numbers"
 
 
-def test_report_folder(cli, short_config, tmp_path):
+def test_report_folder(cli, short_config, tmp_path, broken_links_of):
     """regression: the report files exist; the CSV has one row per sample and law; text on stdout."""
     out = tmp_path / "rep"
     res = cli("montecarlo", "--config", str(short_config), "--samples", "20", "--switching", "sign",
@@ -72,6 +72,7 @@ def test_report_folder(cli, short_config, tmp_path):
     assert summary["switching"] == "sign" and summary["success_rate"] == summary["laws"]["sign"]["success_rate"]
     page = (out / "index.html").read_text()
     assert "histograms.png" in page and "Worst samples (sign)" in page
+    assert broken_links_of(out) == []  # analytic: every href/src of the page resolves (issue 22 row 2)
     prov = json.loads((out / "provenance.json").read_text())
     assert prov["seed"] == 1 and "date" not in prov, "provenance.json: deterministic part only (issue 7)"
 

@@ -37,6 +37,13 @@ def test_reproduce_paper_writes_the_report_and_exits_0(report_dir):
     assert summary["ok"] and summary["counts"]["fail"] == 0, summary
 
 
+def test_every_link_of_the_page_resolves(report_dir, broken_links_of):
+    # analytic: every href/src is a file of the folder, an anchor of the page or a header link (issue 22 row 2)
+    out, res = report_dir
+    assert res.code == 0, res.stderr
+    assert broken_links_of(out) == []
+
+
 def test_checks_json_entries(report_dir):
     """Issue 4: >= 20 entries, each with the required keys and a valid status; none fails."""
     out, _ = report_dir

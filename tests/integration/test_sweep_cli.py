@@ -48,6 +48,13 @@ def two_runs(tmp_path_factory, fast_config, cli_runner, unrendered_save):
     return results, outs
 
 
+def test_every_link_of_the_page_resolves(two_runs, broken_links_of):
+    # analytic: every href/src is a file of the folder, an anchor of the page or a header link (issue 22 row 2)
+    results, outs = two_runs
+    assert results[0].code == 0, results[0].stderr
+    assert broken_links_of(outs[0]) == []
+
+
 def test_sweep_writes_csv_and_json(two_runs):
     """regression: a 3-speed sweep writes sweep.csv (one row per speed) and clean JSON on stdout."""
     (res, _), (out, _) = two_runs

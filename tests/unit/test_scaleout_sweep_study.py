@@ -134,7 +134,7 @@ def test_random_points_do_not_depend_on_their_count():
     assert (a["pole1"] == 0).all() and a["pole2"].between(-1.0, -0.2).all()
 
 
-def test_study_cli_writes_outputs(cli, study_cfg, tmp_path):
+def test_study_cli_writes_outputs(cli, study_cfg, tmp_path, broken_links_of):
     # analytic: every listed file is written; --json on stdout carries the same counts as study.json.
     import json
 
@@ -147,6 +147,7 @@ def test_study_cli_writes_outputs(cli, study_cfg, tmp_path):
     assert s["n_points"] == 4 and s["n_feasible"] == 2
     assert json.loads((out / "study.json").read_text())["n_front"] == s["n_front"]
     assert 'aria-current="page">Design study' in (out / "index.html").read_text()
+    assert broken_links_of(out) == []  # analytic: every href/src of the page resolves (issue 22 row 2)
 
 
 def test_ctrl_c_from_progress_leaves_nothing(cli, one_line_error, study_cfg, tmp_path, monkeypatch):
