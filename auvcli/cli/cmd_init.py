@@ -9,8 +9,11 @@ Writes into ``DIR`` (default: the current folder)::
     vehicles/nps_auv_ii.toml  the vehicle data both name (``[vehicle] file``, relative to the config)
     missions/example.toml     the example waypoint mission
 
-Nothing is overwritten without ``--force``: an existing file is a usage error (exit 2, one line
-naming it) and then no file is written at all.
+All or nothing (:func:`auvcli.output.write_file_set`): nothing is overwritten without ``--force``
+(an existing file is a usage error, exit 2, one line naming it, and then no file is written at
+all); a device, FIFO, socket or folder in the place of a file, a file in the place of a folder, or
+a sub-folder that is a symbolic link to a place outside ``DIR`` is refused even with ``--force``;
+a failed write (full disk) leaves every file as it was (exit 1).
 """
 
 from __future__ import annotations
@@ -46,31 +49,25 @@ def init_files(folder: Path, force: bool = False) -> list[Path]:
     Raises
     ------
     UsageError
-        A target exists and ``force`` is false (nothing is written then), or a shipped file is missing.
+        A target is refused (see the module docstring; nothing is written then), or a shipped file is missing.
+    OutputError
+        Writing failed; every file is as it was.
     """
+    from auvcli.output import write_file_set
     from auvcli.resources import configs_dir
 
     src = configs_dir()
     plan = []
     for name, target, _ in FILES:
-        s, t = src / name, folder / target
+        s = src / name
         if not s.is_file():
             raise UsageError(f"init: shipped config {s} is missing from the installation")
-        if t.exists() and not force:
-            raise UsageError(f"init: {t} exists; not overwritten (use --force to replace it)")
-        plan.append((s, t))
-    written = []
-    for s, t in plan:
-        t.parent.mkdir(parents=True, exist_ok=True)
-        tmp = t.with_name(t.name + ".tmp-auvcli")
-        tmp.write_bytes(s.read_bytes())
-        tmp.replace(t)
-        written.append(t)
-    return written
+        plan.append((target, s.read_bytes()))
+    return write_file_set(folder, plan, force=force, option="init")
 
 
 FolderArg = typer.Argument(Path("."), help="Folder to write into (default: the current folder).")
-InitForceOpt = typer.Option(False, "--force", help="Overwrite existing files.")
+InitForceOpt = typer.Option(False, "--force", help="Overwrite existing files (never a device, FIFO, socket or folder).")
 
 
 @app.command("init")
@@ -84,8 +81,6 @@ def init_cmd(
     Afterwards every command run in that folder uses its auvcli.toml (unless --config names another
     file); the vehicle path inside it resolves to the copied vehicles/nps_auv_ii.toml.
     """
-    if folder.exists() and not folder.is_dir():
-        raise UsageError(f"init: {folder} is not a folder")
     written = init_files(folder, force=force)
     for (_, _, what), path in zip(FILES, written, strict=True):
         typer.echo(f"wrote {path}  ({what})")
