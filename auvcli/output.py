@@ -572,6 +572,7 @@ def _check_file_set(root: Path, rels: Sequence[str], force: bool, option: str) -
                              "an existing folder; name a folder")
         raise UsageError(f"{option}: {str(root)!r} is not a folder; name a folder")
     st_root, real_root = st, os.path.realpath(root)
+    existing = []
     for rel in rels:
         target = root / rel
         _check_name(target, option)
@@ -594,7 +595,10 @@ def _check_file_set(root: Path, rels: Sequence[str], force: bool, option: str) -
                 raise UsageError(f"{option}: {str(folder)!r} is {what}, not a folder; cannot write {str(target)!r} "
                                  "(move it away, or choose another folder)")
         if not missing:
-            check_file_target(target, force=force, option=option)
+            check_file_target(target, force=True, option=option)  # what is refused even with --force first
+            existing.append(target)
+    for target in existing if not force else ():
+        check_file_target(target, force=False, option=option)
 
 
 def write_file_set(
