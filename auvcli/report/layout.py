@@ -203,8 +203,10 @@ def folder_files(folder: str | os.PathLike[str], *, extra: Iterable[str] = ("ind
     extra : iterable of str
         Files written after the page is rendered (the page itself, the marker).
 
-    The ownership record of the temporary folder (:data:`auvcli.output.TMP_RECORD`) is not
-    listed: it is removed before the folder is put in place.
+    Notes
+    -----
+    The ownership record of the temporary folder (:data:`auvcli.output.TMP_RECORD`) is left
+    out, since it is removed before the folder is put in place.
     """
     from auvcli.output import TMP_RECORD
 

@@ -311,3 +311,57 @@ def test_legal_240_char_name_works(tmp_path):
     write_text_atomic(f, "x")
     assert f.read_text() == "x"
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted([name, f.name])
+
+
+# ------------------------------------------------------------------ issue 22 T5, T6: empty folders, other commands
+
+
+def test_users_empty_folders_are_kept_and_named(tmp_path, capsys):
+    out = tmp_path / "r"
+    with OutputDir(out, command="follow") as od:
+        od.write_text("a.txt", "first\n")
+        od.write_text("sub/b.txt", "first\n")
+        od.write_text("gone/c.txt", "first\n")
+    (out / "mine").mkdir()
+    (out / "sub" / "empty").mkdir()
+    (out / "figs").mkdir()  # the new output has a folder of that name: the user's empty one is merged into it
+    (out / "gone" / "c.txt").unlink()  # a folder auvcli wrote into, emptied by the user: not the user's
+    capsys.readouterr()
+    with OutputDir(out, command="follow") as od:
+        od.write_text("a.txt", "second\n")
+        od.write_text("sub/b.txt", "second\n")
+        od.write_text("figs/f.png", "png\n")
+    assert (out / "mine").is_dir() and (out / "sub" / "empty").is_dir() and (out / "figs" / "f.png").is_file()
+    assert not (out / "gone").exists()
+    err = capsys.readouterr().err
+    assert "kept 3 empty folder(s) you added" in err and "mine/" in err and "sub/empty/" in err, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["r"], "no .old sibling left"
+
+
+def test_users_empty_folder_with_the_name_of_a_new_file_is_refused(tmp_path):
+    out = tmp_path / "r"
+    with OutputDir(out) as od:
+        od.write_text("a.txt", "first\n")
+    (out / "b.txt").mkdir()
+    with pytest.raises(UsageError, match="you added have the names of new output files: b.txt"):
+        with OutputDir(out) as od:
+            od.write_text("b.txt", "auvcli's b\n")
+    assert (out / "b.txt").is_dir()
+
+
+def test_output_of_another_command_is_replaced_only_with_force(tmp_path):
+    out = tmp_path / "r"
+    with OutputDir(out, command="auvcli reproduce-paper --out r") as od:
+        od.write_text("checks.json", "[]\n")
+    with pytest.raises(UsageError, match=r"holds the output of `auvcli reproduce-paper`.*`auvcli follow`.*--force"):
+        OutputDir(out, command="follow").precheck()
+    with pytest.raises(UsageError, match="reproduce-paper"):
+        with OutputDir(out, command="follow") as od:
+            od.write_text("metrics.csv", "x\n")
+    assert sorted(p.name for p in out.iterdir()) == [MARKER, "checks.json"]
+    OutputDir(out, command="reproduce-paper").precheck()  # the same command: fine
+    OutputDir(out).precheck()  # a writer that does not say its command: the marker is not compared
+    with OutputDir(out, force=True, command="follow") as od:
+        od.write_text("metrics.csv", "x\n")
+    assert json.loads((out / MARKER).read_text())["command"] == "follow"
+    assert sorted(p.name for p in out.iterdir()) == [MARKER, "metrics.csv"]
