@@ -680,14 +680,20 @@ def write_file_set(
                     with contextlib.suppress(OSError):
                         p.unlink()
                 for old, p in reversed(backups):
-                    with contextlib.suppress(OSError):
+                    try:
                         os.rename(old, p)
+                    except OSError:  # never delete a user's file: the temporary folder keeps it, unowned
+                        mine = None
+                        with contextlib.suppress(OSError):
+                            (stage / TMP_RECORD).unlink()
                 _rmdirs(made)
                 raise
     except (OSError, UsageError) as exc:
         detail = (exc.strerror or str(exc)) if isinstance(exc, OSError) else str(exc)
         _abandon_set(mine, created)
-        raise OutputError(f"{option}: cannot write {str(current)!r}: {detail}; nothing was changed") from None
+        where = ("nothing was changed" if mine is not None or not backups else
+                 f"the files it replaced are in {str(stage / '.old')!r}")
+        raise OutputError(f"{option}: cannot write {str(current)!r}: {detail}; {where}") from None
     except BaseException:
         _abandon_set(mine, created)
         raise
