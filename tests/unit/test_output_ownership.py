@@ -365,3 +365,24 @@ def test_output_of_another_command_is_replaced_only_with_force(tmp_path):
         od.write_text("metrics.csv", "x\n")
     assert json.loads((out / MARKER).read_text())["command"] == "follow"
     assert sorted(p.name for p in out.iterdir()) == [MARKER, "metrics.csv"]
+
+
+def test_file_set_never_deletes_a_replaced_file_it_cannot_put_back(tmp_path, monkeypatch):
+    from auvcli.output import write_file_set
+
+    d = tmp_path / "d"
+    write_file_set(d, [("a.toml", b"first\n"), ("b.toml", b"first\n")])
+    (d / "a.toml").write_bytes(b"edited\n")
+    real = os.rename
+
+    def broken(a, b):  # placing b.toml fails, and so does putting the user's a.toml back
+        if str(b).endswith("b.toml") and ".old" not in str(b) or ".old" in str(a):
+            raise OSError(errno.EIO, "Input/output error", str(a))
+        return real(a, b)
+
+    monkeypatch.setattr(os, "rename", broken)
+    with pytest.raises(OutputError, match=r"b.toml.*Input/output error; the files it replaced are in") as exc:
+        write_file_set(d, [("a.toml", b"second\n"), ("b.toml", b"second\n")], force=True)
+    kept = Path(str(exc.value).split("are in ")[1].strip("'")) / "a.toml"
+    assert kept.read_bytes() == b"edited\n", "the user's edit survives"
+    assert not (kept.parent.parent / TMP_RECORD).exists(), "not removable as a stale temporary"
