@@ -925,13 +925,19 @@ def _names(rels: Sequence[str], limit: int = 5, root: Path | None = None) -> str
 
 
 def _command_name(command: Any) -> str | None:
-    """The auvcli command of a marker's ``command`` (``"follow"``, ``"auvcli reproduce-paper --out x"``), else None."""
+    """The auvcli command of a marker's ``command``, else None.
+
+    ``"follow"``, ``"auvcli reproduce-paper --out x"`` and the Python API's
+    ``"auvcli.reproduce_paper (Python API)"`` give ``follow``, ``reproduce-paper``, ``reproduce-paper``.
+    """
     if not isinstance(command, str):
         return None
     words = command.split()
     if words and words[0].rsplit("/", 1)[-1] == "auvcli":
         words = words[1:]
-    return words[0] if words else None
+    if not words:
+        return None
+    return words[0].removeprefix("auvcli.").replace("_", "-")
 
 
 def _count(rels: Sequence[str], root: Path) -> str:

@@ -360,6 +360,7 @@ def test_output_of_another_command_is_replaced_only_with_force(tmp_path):
             od.write_text("metrics.csv", "x\n")
     assert sorted(p.name for p in out.iterdir()) == [MARKER, "checks.json"]
     OutputDir(out, command="reproduce-paper").precheck()  # the same command: fine
+    OutputDir(out, command="auvcli.reproduce_paper (Python API)").precheck()  # and its Python API function
     OutputDir(out).precheck()  # a writer that does not say its command: the marker is not compared
     with OutputDir(out, force=True, command="follow") as od:
         od.write_text("metrics.csv", "x\n")
