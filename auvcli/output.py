@@ -323,10 +323,12 @@ def check_file_target(path: str | os.PathLike[str], *, force: bool = False, opti
         return target
     except OSError as exc:
         raise UsageError(f"{option}: cannot inspect {str(target)!r}: {exc.strerror or exc}") from None
+    named = option.startswith("-")  # an option names the file; else (init) the command names it in a folder
     special = _special_kind(st.st_mode)
     if special:
         raise UsageError(f"{option}: {str(target)!r} is {special}; auvcli writes only regular files and never "
-                         "replaces devices, FIFOs or sockets (not even with --force); choose a file name")
+                         f"replaces devices, FIFOs or sockets (not even with --force); "
+                         f"choose {'a file name' if named else 'another folder'}")
     if stat.S_ISDIR(st.st_mode):
         raise UsageError(f"{option}: cannot write file {str(target)!r}: it is a folder")
     reason = _protected_reason(target) if not stat.S_ISLNK(st.st_mode) else None
@@ -336,7 +338,7 @@ def check_file_target(path: str | os.PathLike[str], *, force: bool = False, opti
     if not force:
         what = "a symbolic link" if stat.S_ISLNK(st.st_mode) else "an existing file"
         raise UsageError(f"{option}: {str(target)!r} is {what}; refusing to overwrite it "
-                         "(use --force to replace it, or choose another name)")
+                         f"(use --force to replace it, or choose {'another name' if named else 'another folder'})")
     return target
 
 
