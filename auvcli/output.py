@@ -35,8 +35,9 @@ Ownership rules (one place, enforced here; README "Where auvcli writes"):
 * A folder that holds the working directory or any input in use (the config file, the
   vehicle file: :func:`note_input`) is never replaced, even with ``--force``.
 * A folder is an earlier auvcli output when it holds the marker :data:`MARKER`, which lists
-  every file auvcli wrote there with its SHA-256. Replacing it keeps the files the user
-  added (they are moved into the new output, and a notice names them); a file auvcli wrote
+  every file auvcli wrote there with its SHA-256 and the command that wrote it. An output of
+  another command is replaced only with ``--force``. Replacing it keeps the files and empty
+  folders the user added (they are moved into the new output, and a notice names them); a file auvcli wrote
   that the user changed since, or a name clash between a user's file and a new output file,
   makes the run refuse (exit 2, naming the files) unless ``--force``.
 * Temporary siblings carry an ownership record (:data:`TMP_RECORD`, with the process id and
@@ -79,6 +80,7 @@ __all__ = [
     "atomic_file",
     "write_text_atomic",
     "write_bytes_atomic",
+    "write_file_set",
     "dumps_json",
     "json_safe",
     "csv_text",
@@ -321,10 +323,12 @@ def check_file_target(path: str | os.PathLike[str], *, force: bool = False, opti
         return target
     except OSError as exc:
         raise UsageError(f"{option}: cannot inspect {str(target)!r}: {exc.strerror or exc}") from None
+    named = option.startswith("-")  # an option names the file; else (init) the command names it in a folder
     special = _special_kind(st.st_mode)
     if special:
         raise UsageError(f"{option}: {str(target)!r} is {special}; auvcli writes only regular files and never "
-                         "replaces devices, FIFOs or sockets (not even with --force); choose a file name")
+                         f"replaces devices, FIFOs or sockets (not even with --force); "
+                         f"choose {'a file name' if named else 'another folder'}")
     if stat.S_ISDIR(st.st_mode):
         raise UsageError(f"{option}: cannot write file {str(target)!r}: it is a folder")
     reason = _protected_reason(target) if not stat.S_ISLNK(st.st_mode) else None
@@ -334,7 +338,7 @@ def check_file_target(path: str | os.PathLike[str], *, force: bool = False, opti
     if not force:
         what = "a symbolic link" if stat.S_ISLNK(st.st_mode) else "an existing file"
         raise UsageError(f"{option}: {str(target)!r} is {what}; refusing to overwrite it "
-                         "(use --force to replace it, or choose another name)")
+                         f"(use --force to replace it, or choose {'another name' if named else 'another folder'})")
     return target
 
 
@@ -551,6 +555,163 @@ def write_bytes_atomic(path: str | os.PathLike[str], data: bytes) -> Path:
     return Path(path)
 
 
+def _inside(path: str, root: str) -> bool:
+    return path == root or path.startswith(root.rstrip(os.sep) + os.sep)
+
+
+def _check_file_set(root: Path, rels: Sequence[str], force: bool, option: str) -> None:
+    """The checks of :func:`write_file_set`, before anything is written (:class:`UsageError` naming the path)."""
+    _check_name(root, option)
+    try:
+        st = os.lstat(root)
+    except FileNotFoundError:
+        st = None
+    except OSError as exc:
+        raise UsageError(f"{option}: cannot inspect {str(root)!r}: {exc.strerror or exc}") from None
+    if st is not None and not root.is_dir():
+        if stat.S_ISLNK(st.st_mode):
+            raise UsageError(f"{option}: {str(root)!r} is a symbolic link to {os.readlink(root)!r}, which is not "
+                             "an existing folder; name a folder")
+        raise UsageError(f"{option}: {str(root)!r} is not a folder; name a folder")
+    st_root, real_root = st, os.path.realpath(root)
+    existing = []
+    for rel in rels:
+        target = root / rel
+        _check_name(target, option)
+        folder, missing = root, st_root is None
+        for part in Path(rel).parent.parts:
+            folder = folder / part
+            try:
+                st = os.lstat(folder)
+            except FileNotFoundError:
+                missing = True  # created, with the folders below it
+                break
+            except OSError as exc:
+                raise UsageError(f"{option}: cannot inspect {str(folder)!r}: {exc.strerror or exc}") from None
+            if stat.S_ISLNK(st.st_mode) and not (folder.is_dir() and _inside(os.path.realpath(folder), real_root)):
+                raise UsageError(f"{option}: {str(folder)!r} is a symbolic link to {os.readlink(folder)!r}, not a "
+                                 f"folder inside {str(root)!r}; refusing to write {str(target)!r} there (not even "
+                                 "with --force)")
+            if not stat.S_ISLNK(st.st_mode) and not stat.S_ISDIR(st.st_mode):
+                what = _special_kind(st.st_mode) or "a file"
+                raise UsageError(f"{option}: {str(folder)!r} is {what}, not a folder; cannot write {str(target)!r} "
+                                 "(move it away, or choose another folder)")
+        if not missing:
+            check_file_target(target, force=True, option=option)  # what is refused even with --force first
+            existing.append(target)
+    for target in existing if not force else ():
+        check_file_target(target, force=False, option=option)
+
+
+def write_file_set(
+    folder: str | os.PathLike[str], files: Sequence[tuple[str, bytes]], *, force: bool = False, option: str = "output",
+) -> list[Path]:
+    """Write several files into ``folder`` all or nothing (``auvcli init``).
+
+    Every target is checked first, as :func:`check_file_target` checks a single output file
+    (a device, FIFO, socket, folder or input in use is never replaced; an existing file or
+    symbolic link only with ``force``, and then the link itself, not what it points to); a
+    sub-folder on the way must be a folder inside ``folder`` (a file, or a symbolic link to a
+    place outside, is refused even with ``force``). The files are then written into one
+    temporary folder inside ``folder`` (``.auvcli-files.tmp-<pid>-<token>``, with the ownership
+    record :data:`TMP_RECORD`; a stale one of a dead process is removed) and renamed into place
+    with Ctrl-C held back; if a write or a rename fails, the files already placed are taken back
+    and the replaced ones restored.
+
+    Parameters
+    ----------
+    folder : str or PathLike
+        The folder to write into (created with its parents when missing).
+    files : sequence of (str, bytes)
+        Relative path (``/``-separated, may name a sub-folder) and content of each file.
+    force : bool
+        Replace existing regular files (and symbolic links themselves).
+    option : str
+        Name of the command or option, for messages.
+
+    Returns
+    -------
+    list of Path
+        The files written, in the order given.
+
+    Raises
+    ------
+    UsageError
+        A target is refused (exit 2); nothing is written.
+    OutputError
+        Writing failed (full disk, read-only place; exit 1); nothing is changed.
+    """
+    root = Path(folder)
+    rels = [rel for rel, _ in files]
+    _check_file_set(root, rels, force, option)
+    created = _mkdirs(root)
+    anchor = root / "auvcli-files"
+    _remove_stale_siblings(anchor)
+    token = secrets.token_hex(4)
+    stage = _tmp_name(anchor, "tmp", token)
+    placed: list[Path] = []
+    backups: list[tuple[Path, Path]] = []
+    made: list[Path] = []
+    current, mine = root, None
+    try:
+        stage.mkdir()
+        mine = stage
+        _write_tmp_record(stage, token)
+        for rel, data in files:
+            current = root / rel
+            p = stage / rel
+            p.parent.mkdir(parents=True, exist_ok=True)
+            with open(p, "wb") as fh:
+                fh.write(data)
+                fh.flush()
+                os.fsync(fh.fileno())
+        with _sigint_deferred():
+            try:
+                for rel, _ in files:
+                    current = root / rel
+                    made += _mkdirs(current.parent)
+                    if os.path.lexists(current):
+                        old = stage / ".old" / rel
+                        old.parent.mkdir(parents=True, exist_ok=True)
+                        os.rename(current, old)
+                        backups.append((old, current))
+                    os.rename(stage / rel, current)
+                    placed.append(current)
+            except BaseException:
+                for p in reversed(placed):
+                    with contextlib.suppress(OSError):
+                        p.unlink()
+                for old, p in reversed(backups):
+                    try:
+                        os.rename(old, p)
+                    except OSError:  # never delete a user's file: the temporary folder keeps it, unowned
+                        mine = None
+                        with contextlib.suppress(OSError):
+                            (stage / TMP_RECORD).unlink()
+                _rmdirs(made)
+                raise
+    except (OSError, UsageError) as exc:
+        detail = (exc.strerror or str(exc)) if isinstance(exc, OSError) else str(exc)
+        _abandon_set(mine, created)
+        where = ("nothing was changed" if mine is not None or not backups else
+                 f"the files it replaced are in {str(stage / '.old')!r}")
+        raise OutputError(f"{option}: cannot write {str(current)!r}: {detail}; {where}") from None
+    except BaseException:
+        _abandon_set(mine, created)
+        raise
+    with _sigint_deferred():
+        _rm(stage)
+    return [root / rel for rel in rels]
+
+
+def _abandon_set(stage: Path | None, created: list[Path]) -> None:
+    """Remove the temporary folder this run made (``None``: it made none) and the folders created for it."""
+    with _sigint_deferred():
+        if stage is not None:
+            _rm(stage)
+        _rmdirs(created)
+
+
 # --------------------------------------------------------------------------------------
 # deterministic serialisation
 
@@ -699,11 +860,19 @@ def _sha256(path: Path) -> str:
 
 
 def _survey(folder: Path, written: Mapping[str, Any]) -> tuple[list[str], list[str]]:
-    """Files under an earlier output ``folder``: (added by the user, written by auvcli but changed since)."""
+    """Files under an earlier output ``folder``: (added by the user, written by auvcli but changed since).
+
+    The user's items are files, symbolic links and empty folders (a folder auvcli never wrote
+    into that holds nothing: listed like a file, so that it is kept and named too).
+    """
     user, changed = [], []
+    held = {d.as_posix() for rel in written for d in Path(rel).parents}
     for dirpath, dirnames, filenames in os.walk(folder):
         dirnames.sort()
-        entries = sorted(filenames) + sorted(d for d in dirnames if (Path(dirpath) / d).is_symlink())
+        here = Path(dirpath)
+        empty = [d for d in dirnames if not (here / d).is_symlink() and _empty_dir(here / d)
+                 and (here / d).relative_to(folder).as_posix() not in held]
+        entries = sorted(filenames) + sorted(d for d in dirnames if (here / d).is_symlink()) + empty
         for f in entries:
             full = Path(dirpath) / f
             rel = full.relative_to(folder).as_posix()
@@ -716,12 +885,27 @@ def _survey(folder: Path, written: Mapping[str, Any]) -> tuple[list[str], list[s
     return user, changed
 
 
+def _empty_dir(path: Path) -> bool:
+    """Whether ``path`` is a folder holding nothing (False when it cannot be read)."""
+    try:
+        with os.scandir(path) as it:
+            return next(it, None) is None
+    except OSError:
+        return False
+
+
 def _carry_over(old: Path, new: Path, rels: Sequence[str]) -> list[str]:
-    """Move the user's files ``rels`` from the earlier output ``old`` into ``new``; return those not moved."""
+    """Move the user's files ``rels`` from the earlier output ``old`` into ``new``; return those not moved.
+
+    An empty folder of the user's whose name the new output already has as a folder is kept as it is.
+    """
     left = []
     for rel in rels:
         src, dst = old / rel, new / rel
         try:
+            if (dst.is_dir() and not dst.is_symlink() and not src.is_symlink() and src.is_dir()
+                    and _empty_dir(src)):
+                continue
             if os.path.lexists(dst):
                 left.append(rel)
                 continue
@@ -732,9 +916,37 @@ def _carry_over(old: Path, new: Path, rels: Sequence[str]) -> list[str]:
     return left
 
 
-def _names(rels: Sequence[str], limit: int = 5) -> str:
-    shown = ", ".join(rels[:limit])
+def _names(rels: Sequence[str], limit: int = 5, root: Path | None = None) -> str:
+    """``a, b/, c and 3 more`` (a folder under ``root`` gets a trailing slash)."""
+    def shown_name(rel: str) -> str:
+        p = None if root is None else root / rel
+        return rel + "/" if p is not None and p.is_dir() and not p.is_symlink() else rel
+
+    shown = ", ".join(shown_name(r) for r in rels[:limit])
     return shown + (f" and {len(rels) - limit} more" if len(rels) > limit else "")
+
+
+def _command_name(command: Any) -> str | None:
+    """The auvcli command of a marker's ``command``, else None.
+
+    ``"follow"``, ``"auvcli reproduce-paper --out x"`` and the Python API's
+    ``"auvcli.reproduce_paper (Python API)"`` give ``follow``, ``reproduce-paper``, ``reproduce-paper``.
+    """
+    if not isinstance(command, str):
+        return None
+    words = command.split()
+    if words and words[0].rsplit("/", 1)[-1] == "auvcli":
+        words = words[1:]
+    if not words:
+        return None
+    return words[0].removeprefix("auvcli.").replace("_", "-")
+
+
+def _count(rels: Sequence[str], root: Path) -> str:
+    """``3 file(s)``, ``1 empty folder(s)`` or ``2 file(s) and 1 empty folder(s)`` of ``rels`` under ``root``."""
+    n_dirs = sum(1 for r in rels if (root / r).is_dir() and not (root / r).is_symlink())
+    parts = [f"{len(rels) - n_dirs} file(s)"] if len(rels) > n_dirs else []
+    return " and ".join(parts + ([f"{n_dirs} empty folder(s)"] if n_dirs else []))
 
 
 def is_auvcli_output(path: str | os.PathLike[str]) -> bool:
@@ -758,8 +970,9 @@ class OutputDir:
     The target is checked on entry (before any work) and again before the swap:
 
     * absent, or an empty folder: fine;
-    * a folder holding :data:`MARKER` (an earlier auvcli output): replaced; files the user
-      added there are moved into the new output (a notice names them); a file auvcli wrote and
+    * a folder holding :data:`MARKER` (an earlier auvcli output of the same command): replaced;
+      files and empty folders the user added there are moved into the new output (a notice names
+      them); an output of another command is refused unless ``force=True``; a file auvcli wrote and
       the user changed, or a user's file with the name of a new output file, is refused
       (:class:`UsageError`) unless ``force=True``;
     * a device, FIFO or socket, or a folder holding the working directory or an input in use
@@ -779,7 +992,8 @@ class OutputDir:
     force : bool
         Replace a target that auvcli did not make (the command's ``--force``).
     command : str, optional
-        Command name or line, recorded in the marker.
+        Command name or line, recorded in the marker. An earlier output of another command
+        (its marker names another one) is replaced only with ``force``.
     option : str
         Name of the command-line option that chose ``path``, used in error messages.
 
@@ -851,6 +1065,10 @@ class OutputDir:
                 raise UsageError(f"{opt}: folder {str(p)!r} is not empty and was not written by auvcli "
                                  f"(no {MARKER}); refusing to overwrite it (use --force, or choose another path)")
             return []
+        made_by, making = _command_name(marker.get("command")), _command_name(self.command)
+        if made_by and making and made_by != making and not self.force:
+            raise UsageError(f"{opt}: folder {str(p)!r} holds the output of `auvcli {made_by}`; refusing to replace "
+                             f"it with the output of `auvcli {making}` (use --force, or choose another folder)")
         written = marker.get("files")
         if not isinstance(written, dict):
             if not self.force:
@@ -1013,14 +1231,14 @@ class OutputDir:
         finally:
             if old is not None:
                 if left:  # never delete a user's file: keep the old folder and say where
-                    self.notice(f"could not move {len(left)} file(s) you added into the new output; they are in "
-                                f"{str(old)!r}: {_names(left)}")
+                    self.notice(f"could not move {_count(left, old)} you added into the new output; they are in "
+                                f"{str(old)!r}: {_names(left, root=old)}")
                 else:
                     _rm(old)
         if carry:
             moved = [c for c in carry if c not in left]
             if moved:
-                self.notice(f"kept {len(moved)} file(s) you added to {str(target)!r}: {_names(moved)}")
+                self.notice(f"kept {_count(moved, target)} you added to {str(target)!r}: {_names(moved, root=target)}")
 
     def notice(self, message: str) -> None:
         """Tell the user something (one line on stderr); the output is not affected.

@@ -93,6 +93,7 @@ def follow_cmd(
     missions = [dataclasses.replace(spec, guidance=dataclasses.replace(spec.guidance, kind=k),
                                     current=dataclasses.replace(spec.current, seed=s))
                 for s in (seed_list or [spec.current.seed]) for k in kinds]
+    OutputDir(out, force=force, command="follow").precheck()  # refuse a bad --out before any work
     params = cfg.vehicle.load()
     if spec.propeller is not None:
         try:  # the cruise trim of propeller_rpm, refused here naming the file

@@ -50,6 +50,7 @@ def study_cmd(
         hint = ("--config study.toml" if Path("study.toml").is_file()
                 else "--config study.toml after `auvcli init` (configs/study.toml in a source checkout)")
         raise ConfigError(cfg.display_path, "study", f"no [study] section: name a design-study config, e.g. {hint}")
+    OutputDir(out, force=force, command="study").precheck()  # refuse a bad --out before any work
     study = cfg.section("study")
     design = design_spec(cfg)
     if design.model.not_sweepable:
