@@ -47,12 +47,14 @@ def follow_cmd(
     json_out: bool = JsonOpt,
 ) -> None:
     """Fly the mission with the sliding-mode and the PID autopilots on the 6-DOF model in its current;
-    write metrics, figures and Foxglove MCAP logs to --out."""
+    write metrics, figures and Foxglove MCAP logs to --out. A run that does not finish within
+    duration_limit_s is reported (finish_reason, one warning line), exit 0; a diverging run exits 3."""
     from auvcli.config.sections.mission import load_mission
-    from auvcli.mission.report import write
+    from auvcli.mission.report import notices, write
     from auvcli.mission.run import LAWS, run_follow
     from auvcli.output import OutputDir, json_safe
     from auvcli.resources import configs_dir
+    from auvcli.simulate.loop import SimulationDiverged
 
     path = mission if mission is not None else configs_dir() / "missions" / "example.toml"
     spec = load_mission(path)
@@ -69,9 +71,14 @@ def follow_cmd(
                 for s in seed_list for k in kinds]
     cfg = get_config(config)
     params = cfg.vehicle.load()
-    result = run_follow(params, missions, laws=law_list)
+    try:
+        result = run_follow(params, missions, laws=law_list, on_divergence="raise")  # as simulate: exit 3
+    except SimulationDiverged as exc:
+        raise SimulationDiverged(f"{exc} (mission {path})") from None
     with OutputDir(out, force=force, command="follow") as od:
         mcaps = write(od, result, cfg, fin_limit=float(params.fin_limit), mission_file=str(path))
+    for line in notices(result, str(path)):  # an unfinished mission is a result (exit 0), said on stderr
+        od.notice(line)
     if json_out:
         emit_json(json_safe(result.record()))
         return

@@ -42,9 +42,13 @@ sat), so with eta = 0.004 a 90 deg leg change takes minutes and the vehicle weav
 path; on the shipped example mission (6-DOF, i11b engine, constant mean current) eta = 0.05
 flies it with a cross-track RMS of 1.7 m (LOS) and 1.1 m (ALOS).
 
-Waypoint switching (per mission, vectorised): leg k -> k + 1 when the vehicle is inside the
-sphere of acceptance around p_{k+1} (|p - p_{k+1}| < R) OR has passed the plane normal to the
-leg at p_{k+1} (x_e >= L_k). The time of each switch is kept (``LosState.arrival``).
+Waypoint switching (per mission, vectorised): leg k -> k + 1 when, and only when, the vehicle is
+inside the sphere of acceptance around p_{k+1} (|p - p_{k+1}| < R, as ``ALOS3D.m`` does). This
+switch is the waypoint's arrival (``LosState.arrival``) and the last one finishes the mission.
+A vehicle that passes a waypoint outside its sphere stays on the leg (its references continue
+along the leg's line, z_d held at d_{k+1}) and the mission does not finish; passing the plane
+normal to the leg at p_{k+1} does not count as arriving (on a steep leg it is crossed far from
+the waypoint).
 
 Block interface (for a reference/guidance slot of the closed-loop engine)
 ------------------------------------------------------------------------
@@ -279,7 +283,7 @@ class LosGuidance:
         xe = g[:, 6] * rel[:, 0] + g[:, 7] * rel[:, 1] + g[:, 8] * rel[:, 2]
         dn = p - g[:, 3:6]
         to_next2 = dn[:, 0] * dn[:, 0] + dn[:, 1] * dn[:, 1] + dn[:, 2] * dn[:, 2]
-        switch = (leg < self.n_waypoints - 1) & ((to_next2 < self.acceptance_radius ** 2) | (xe >= g[:, 17]))
+        switch = (leg < self.n_waypoints - 1) & (to_next2 < self.acceptance_radius ** 2)
         arrival = state.arrival
         if switch.any():
             leg = np.where(switch, leg + 1, leg)

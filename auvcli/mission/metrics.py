@@ -8,7 +8,16 @@ are measured from ``transient`` on; fin activity over the whole window:
 - fin total variation = sum |delta_{k+1} - delta_k|, fin energy = integral of delta^2 dt
   (trapezoids), each per fin (rudder, stern plane, ...);
 - time per leg = differences of the waypoint arrival times; time to finish = arrival at the
-  last waypoint (NaN when not reached).
+  last waypoint (NaN when not reached);
+- why the run ended (``finish_reason``): ``finished`` (the last waypoint's sphere of acceptance
+  was entered), ``duration limit`` (``duration_limit_s`` was reached first; ``end_leg`` is the
+  leg then active and ``distance_left`` the distance to its end waypoint plus the legs after it),
+  ``missed waypoint`` (the same, but the vehicle had passed the plane normal to the leg at its end
+  waypoint outside the sphere: the guidance flies on along the leg's line, more time does not
+  help) or ``diverged`` (the state became non-finite at ``diverged_time``; its tracking and fin metrics
+  are NaN, as in :func:`auvcli.simulate.simulate`);
+- ``min_depth`` = the shallowest recorded depth in the window (< 0: above the surface, which the
+  model does not have).
 """
 
 from __future__ import annotations
@@ -42,6 +51,16 @@ class MissionMetrics:
     finished : ndarray of bool, (B,)
     transient : float
         s.
+    end_leg : ndarray of int, (B,) or None
+        Leg active when the run ended (k: p_k -> p_{k+1}; n - 1 once finished).
+    distance_left : ndarray, (B,) or None
+        m (0 when finished).
+    min_depth : ndarray, (B,) or None
+        Shallowest recorded depth in the window, m (< 0: above the surface).
+    diverged_time : ndarray, (B,) or None
+        s (NaN: the run did not diverge).
+    missed : ndarray of bool, (B,) or None
+        Unfinished and past the active leg's end waypoint (outside its sphere of acceptance).
     """
 
     cross_track_rms: np.ndarray
@@ -55,9 +74,23 @@ class MissionMetrics:
     finish_time: np.ndarray
     finished: np.ndarray
     transient: float
+    end_leg: np.ndarray | None = None
+    distance_left: np.ndarray | None = None
+    min_depth: np.ndarray | None = None
+    diverged_time: np.ndarray | None = None
+    missed: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.finished)
+
+    @property
+    def finish_reason(self) -> np.ndarray:
+        """Why each run ended: ``finished``, ``duration limit``, ``missed waypoint`` or ``diverged`` (B,) of str."""
+        no = np.zeros(len(self), bool)
+        gone = no if self.diverged_time is None else np.isfinite(self.diverged_time)
+        missed = no if self.missed is None else self.missed
+        return np.where(self.finished, "finished", np.where(gone, "diverged", np.where(
+            missed, "missed waypoint", "duration limit")))
 
     def to_pandas(self) -> pd.DataFrame:
         """One row per mission; SI units in the column names."""
@@ -69,6 +102,13 @@ class MissionMetrics:
             cols[f"{f}_energy_rad2s"] = self.fin_energy[:, j]
         for j in range(self.leg_times.shape[1]):
             cols[f"leg{j}_time_s"] = self.leg_times[:, j]
+        cols["finish_reason"] = self.finish_reason
+        for key, v in (("end_leg", self.end_leg), ("distance_left_m", self.distance_left),
+                       ("min_depth_m", self.min_depth), ("diverged_time_s", self.diverged_time)):
+            if v is not None:
+                cols[key] = v
+        if self.min_depth is not None:
+            cols["above_surface"] = self.min_depth < 0.0
         return pd.DataFrame(cols, index=pd.RangeIndex(len(self), name="mission"))
 
     def record(self, i: int = 0) -> dict:
@@ -83,13 +123,27 @@ class MissionMetrics:
         dict
         """
         row = self.to_pandas().iloc[i].to_dict()
-        return {k: (None if isinstance(v, float) and not np.isfinite(v) else
-                    (bool(v) if isinstance(v, (bool, np.bool_)) else float(v))) for k, v in row.items()}
+        return {k: _json_value(v) for k, v in row.items()}
+
+
+def _json_value(v):
+    """A metric as JSON: bool, int, str or float (NaN -> None)."""
+    if isinstance(v, (bool, np.bool_)):
+        return bool(v)
+    if isinstance(v, (int, np.integer)):
+        return int(v)
+    if isinstance(v, str):
+        return v
+    v = float(v)
+    return v if np.isfinite(v) else None
 
 
 def mission_metrics(t: np.ndarray, cross_track: np.ndarray, vertical_track: np.ndarray, fins: np.ndarray,
                     arrival: np.ndarray, n_waypoints: np.ndarray | Sequence[int], transient: float,
-                    fin_names: Sequence[str] = ("rudder", "stern_plane")) -> MissionMetrics:
+                    fin_names: Sequence[str] = ("rudder", "stern_plane"), *, leg: np.ndarray | None = None,
+                    end_position: np.ndarray | None = None, waypoints: np.ndarray | None = None,
+                    depth_t: np.ndarray | None = None, depth: np.ndarray | None = None,
+                    diverged_time: np.ndarray | None = None) -> MissionMetrics:
     """Metrics of B missions from a trace on a common time grid.
 
     Parameters
@@ -108,6 +162,17 @@ def mission_metrics(t: np.ndarray, cross_track: np.ndarray, vertical_track: np.n
         Tracking errors before this time are ignored, s.
     fin_names : sequence of str
         Name of every fin column.
+    leg : ndarray of int, (T, B), optional
+        Active leg at every sample (with ``end_position`` and ``waypoints``: ``end_leg`` and
+        ``distance_left``).
+    end_position : ndarray, (B, 3), optional
+        NED position at the end of the run, m.
+    waypoints : ndarray, (B, N, 3), optional
+        The missions' waypoints (padded), m.
+    depth_t, depth : ndarray (T', ) and (T', B), optional
+        Recorded times, s, and depths z, m (``min_depth``).
+    diverged_time : ndarray, (B,), optional
+        Time each run's state became non-finite (NaN: it did not), s.
 
     Returns
     -------
@@ -143,5 +208,25 @@ def mission_metrics(t: np.ndarray, cross_track: np.ndarray, vertical_track: np.n
     energy = np.where(seg, 0.5 * (d[1:] ** 2 + d[:-1] ** 2) * h, 0.0).sum(0)
     legs = np.diff(arr, axis=1)
     legs[np.arange(legs.shape[1])[None, :] >= (n - 1)[:, None]] = np.nan
+    end_leg = left = min_depth = gone = missed = None
+    if leg is not None and end_position is not None and waypoints is not None:
+        end_leg = np.asarray(leg)[-1].astype(int)
+        wp = np.asarray(waypoints, float)
+        seg = np.linalg.norm(np.diff(wp, axis=1), axis=-1)                     # (B, N - 1), 0 on padding
+        after = np.where(np.arange(seg.shape[1])[None, :] > end_leg[:, None], seg, 0.0).sum(1)
+        nxt = wp[rows, np.minimum(end_leg + 1, wp.shape[1] - 1)]
+        rel = np.asarray(end_position, float) - nxt
+        left = np.where(finished, 0.0, np.linalg.norm(rel, axis=1) + after)
+        # past the plane normal to the active leg at its end waypoint: (p - p_{k+1}) . (p_{k+1} - p_k) > 0
+        missed = ~finished & (np.einsum("bi,bi->b", rel, nxt - wp[rows, end_leg]) > 0.0)
+    if depth is not None and depth_t is not None:
+        z = np.asarray(depth, float)
+        inside = np.asarray(depth_t, float)[:, None] <= end[None, :]
+        min_depth = np.where(inside, z, np.inf).min(0)
+    if diverged_time is not None:
+        gone = np.asarray(diverged_time, float)
+        bad = np.isfinite(gone)
+        y_rms, y_max, z_rms, z_max = (np.where(bad, np.nan, v) for v in (y_rms, y_max, z_rms, z_max))
+        tv, energy = (np.where(bad[:, None], np.nan, v) for v in (tv, energy))
     return MissionMetrics(y_rms, y_max, z_rms, z_max, tuple(fin_names), tv, energy, legs, finish, finished,
-                          float(transient))
+                          float(transient), end_leg, left, min_depth, gone, missed)

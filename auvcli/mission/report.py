@@ -10,9 +10,10 @@ Folder layout (written atomically through :class:`auvcli.output.OutputDir`)::
     actuators.png     rudder, stern plane, propeller
     current.png       the ocean current of the shown missions
     batch.png         (batches of two or more missions) RMS and finish time per mission
-    <law>.mcap        mission 0 flown by <law>: /state, /control, /reference (auvcli schemas) and
-                      /tf, /vehicle/pose, /mission/path (Foxglove schemas, 3D panel), stamped
-                      from [mission] log_epoch_utc
+    <law>.mcap        mission 0 flown by <law>, from t = 0 to its finish (the first recorded sample
+                      at or after it; an unfinished run: to the duration limit): /state, /control,
+                      /reference (auvcli schemas) and /tf, /vehicle/pose, /mission/path (Foxglove
+                      schemas, 3D panel), stamped from [mission] log_epoch_utc
     provenance.json   config, versions, git revision (byte-identical for the same inputs)
     index.html        the page (shared layout)
 """
@@ -71,15 +72,16 @@ def mcap_topics(result, i: int) -> list:
     """
     m = result.missions[result.mission_index[i]]
     ep = m.epoch_ns
-    t = result.t
-    sig = result.refs
-    ctl = np.stack([result.act[:, i, 0], result.act[:, i, 1], result.act[:, i, 2],
-                    sig["yaw.error"][:, i], sig["depth.error"][:, i]], -1)
-    ref = np.concatenate([np.stack([sig[k][:, i] for k in _REF_KEYS], -1), result.current[:, i]], -1)
-    return [json_topic("/state", "auvcli.State", STATE_NAMES, result.state[:, i], t, ep),
+    n = result.samples(i)  # the log ends at the run's finish (or its duration limit)
+    t = result.t[:n]
+    sig = {k: v[:n] for k, v in result.refs.items()}
+    act, state = result.act[:n], result.state[:n]
+    ctl = np.stack([act[:, i, 0], act[:, i, 1], act[:, i, 2], sig["yaw.error"][:, i], sig["depth.error"][:, i]], -1)
+    ref = np.concatenate([np.stack([sig[k][:, i] for k in _REF_KEYS], -1), result.current[:n, i]], -1)
+    return [json_topic("/state", "auvcli.State", STATE_NAMES, state[:, i], t, ep),
             json_topic("/control", "auvcli.MissionControl", CONTROL, ctl, t, ep),
             json_topic("/reference", "auvcli.MissionReference", REFERENCE, ref, t, ep),
-            *foxglove_topics(t, result.state[:, i], m.waypoint_array, ep)]
+            *foxglove_topics(t, state[:, i], m.waypoint_array, ep)]
 
 
 def write(od: OutputDir, result, config, *, fin_limit: float, mission_file: str = "",
@@ -132,6 +134,51 @@ def write(od: OutputDir, result, config, *, fin_limit: float, mission_file: str 
     return mcaps
 
 
+def _listed(items: Sequence[str], most: int = 4) -> str:
+    """``a; b; c`` (at most ``most`` items, then how many more)."""
+    more = f"; and {len(items) - most} more" if len(items) > most else ""
+    return "; ".join(items[:most]) + more
+
+
+def notices(result, mission_file: str = "") -> list[str]:
+    """What the user must be told about the runs (one stderr line each, without ``auvcli:``).
+
+    An unfinished run (the duration limit reached first: its leg and the distance left, the key
+    to raise) and a vehicle that rose above the surface (the model has no free surface).
+
+    Parameters
+    ----------
+    result : FollowResult
+    mission_file : str
+        The mission file (named in the lines).
+
+    Returns
+    -------
+    list of str
+    """
+    met = result.metrics
+    where = f" ({mission_file})" if mission_file else ""
+    out = []
+    late = [i for i in range(len(result)) if met.finish_reason[i] in ("duration limit", "missed waypoint")]
+    if late:
+        k = [int(met.end_leg[i]) for i in late]
+        missed = [met.finish_reason[i] == "missed waypoint" for i in late]
+        runs = [f"{F.run_label(result, i)} on leg {j} (p{j}->p{j + 1}), {met.distance_left[i]:.0f} m left"
+                + (f", p{j + 1} passed outside its sphere of acceptance" if x else "")
+                for i, j, x in zip(late, k, missed, strict=True)]
+        hint = ("raise [mission] acceptance_radius_m or ease the leg (a waypoint counts only inside its sphere)"
+                if any(missed) else "raise [mission] duration_limit_s")
+        out.append(f"warning: {len(late)} of {len(result)} runs did not finish: duration limit "
+                   f"{result.duration:g} s reached{where}: {_listed(runs)}; {hint}")
+    high = [i for i in range(len(result)) if met.min_depth is not None and met.min_depth[i] < 0.0]
+    if high:
+        runs = [f"{F.run_label(result, i)} to depth {met.min_depth[i]:.3g} m" for i in high]
+        out.append(f"warning: {len(high)} of {len(result)} runs rose above the surface{where}: {_listed(runs)}; "
+                   "the model has no free surface there (no waves, no loss of lift): keep waypoints deeper "
+                   "(min_depth_m in metrics.json)")
+    return out
+
+
 def _n(v, fmt: str = ".3g", unit: str | None = None) -> str:
     return L.num(v, fmt, unit, inf="&ndash;")
 
@@ -153,13 +200,23 @@ def _metrics_table(result) -> str:
         for c, _, f in cols:
             v = r[c]
             if f is None:
-                cells.append(f"<td class='l'>{_e(str(v).upper() if c != 'finished' else ('yes' if v else 'no'))}</td>")
+                text = str(v).upper() if c != "finished" else ("yes" if v else f"no: {_unfinished(r)}")
+                cells.append(f"<td class='l'>{_e(text)}</td>")
             elif f == "d":
                 cells.append(f"<td class='num'>{int(v)}</td>")
             else:
                 cells.append(f"<td class='num'>{_n(v, f)}</td>")
         rows.append("<tr>" + "".join(cells) + "</tr>")
     return f"<div class='tablewrap'><table><thead><tr>{head}</tr></thead><tbody>{''.join(rows)}</tbody></table></div>"
+
+
+def _unfinished(row) -> str:
+    """Why a run did not finish (a row of ``FollowResult.to_pandas``)."""
+    if row["finish_reason"] == "diverged":
+        return f"diverged at {row['diverged_time_s']:.4g} s"
+    k = int(row["end_leg"])
+    why = f", p{k + 1} passed outside its sphere of acceptance" if row["finish_reason"] == "missed waypoint" else ""
+    return f"duration limit on leg {k}, {row['distance_left_m']:.0f} m left{why}"
 
 
 def _legs_table(result) -> str:
@@ -217,7 +274,8 @@ def render(result, rec: dict, provenance: dict, images: dict, mcaps: Sequence[st
     rows = [("mission", f"{_e(mission_file)}: {len(wp)} waypoints, {len(wp) - 1} legs, {_n(length / 1000, '.3g', 'km')}"
                         f", depths {wp[:, 2].min():g}&ndash;{wp[:, 2].max():g} m, cruise "
                         f"{cruise}"
-                        f", circle of acceptance {_n(m.acceptance_radius, 'g', 'm')}"),
+                        f", sphere of acceptance {_n(m.acceptance_radius, 'g', 'm')} (a waypoint is reached "
+                        "inside it)"),
             ("guidance", ", ".join(sorted({x.guidance.kind.upper() for x in result.missions}))
              + f": look-ahead {_n(m.guidance.lookahead_horizontal, 'g', 'm')} (horizontal), "
                f"{_n(m.guidance.lookahead_vertical, 'g', 'm')} (vertical); ALOS gains "

@@ -103,6 +103,9 @@ class FollowResult:
     backend : str
         What flew the loops: ``numba-compiled-loop`` (the compiled loop), else the NumPy loop's plant
         backend (``numpy`` or ``numba``).
+    duration : float
+        Time flown (the longest ``duration_limit_s`` of the missions, on the step grid), s. The
+        trace ends at the last run's finish (when every run finished) or here.
     """
 
     missions: tuple[MissionSpec, ...]
@@ -119,6 +122,7 @@ class FollowResult:
     dt: float
     designs: dict
     backend: str
+    duration: float = float("nan")
 
     def __len__(self) -> int:
         return len(self.law)
@@ -136,6 +140,33 @@ class FollowResult:
         int
         """
         return self.laws.index(law) * len(self.missions) + int(mission)
+
+    def end_time(self, i: int) -> float:
+        """Time run ``i`` ended: its finish, else the end of the flight (duration limit), s.
+
+        Parameters
+        ----------
+        i : int
+
+        Returns
+        -------
+        float
+        """
+        ft = float(self.metrics.finish_time[i])
+        return ft if np.isfinite(ft) else float(self.duration)
+
+    def samples(self, i: int) -> int:
+        """Recorded samples of run ``i`` up to its end (:meth:`end_time`; the first sample at or after it).
+
+        Parameters
+        ----------
+        i : int
+
+        Returns
+        -------
+        int
+        """
+        return _samples_to(self.t, self.end_time(i))
 
     def to_pandas(self) -> pd.DataFrame:
         """One row per run: law, guidance, current seed and the metrics (SI units in the names)."""
@@ -158,7 +189,13 @@ class FollowResult:
                    "current_seed": int(self.missions[self.mission_index[i]].current.seed)}
             rec.update(self.metrics.record(i))
             runs.append(rec)
-        return {"dt_s": self.dt, "backend": self.backend, "runs": runs, "designs": self.designs}
+        return {"dt_s": self.dt, "duration_limit_s": self.duration, "backend": self.backend, "runs": runs,
+                "designs": self.designs}
+
+
+def _samples_to(t: np.ndarray, end: float) -> int:
+    """Number of samples of ``t`` up to the first one at or after ``end`` (all when none is)."""
+    return int(min(len(t), np.searchsorted(t, end - 1e-9, side="left") + 1))
 
 
 def _check_batch(missions: Sequence[MissionSpec]) -> AutopilotSpec:
@@ -342,7 +379,9 @@ def follow_loops(params: VehicleParams, missions: Sequence[MissionSpec], *, laws
         ych, dch = _channels(law, B, params, tp, yaw, dep, hp, pp, fin, series, ap.depth_pitch_feedforward)
         plant = SixDofPlant(cm, const, None, backend, STATE_NAMES, series)
         loops[law] = ClosedLoop(plant, (LosReferenceBlock(law_guid),), (ych, dch), act,
-                                (MISSION_PROBE, Recorder(every)), u_hold, tuple(f"{law} mission {b}" for b in range(B)))
+                                (MISSION_PROBE, Recorder(every)), u_hold,
+                                tuple(f"{law} mission {b}: {m.guidance.kind}, current seed {m.current.seed}"
+                                      for b, m in enumerate(missions)))
     return FollowLoops(loops, x0, dt, n_steps, law_guid, cur, (yaw, dep, hp, pp))
 
 
@@ -387,12 +426,14 @@ def run_follow(params: VehicleParams, missions: Sequence[MissionSpec], *, laws: 
     dt = fl.dt
     law_guid, cur = fl.guidance, fl.current
     yaw, dep, hp, pp = fl.designs
-    outs = []
+    outs, x_end, diverged = [], [], []
     backend_name = ""
     for law in laws:
         res = run(fl.loops[law], fl.x0, dt=dt, n_steps=fl.n_steps, on_divergence=on_divergence)
         backend_name = res.backend
         outs.append(res.outputs)
+        x_end.append(res.x)
+        diverged.append(res.diverged_time)
     L = len(laws)
     probe = {k: np.concatenate([o["probe"][k] for o in outs], axis=1) for k in ("cross_track", "vertical_track",
                                                                                "leg")}
@@ -401,12 +442,21 @@ def run_follow(params: VehicleParams, missions: Sequence[MissionSpec], *, laws: 
     n_wp = np.tile(law_guid.n_waypoints, L)
     arrival = arrivals_from_legs(t_full, probe["leg"], law_guid.waypoints.shape[1])
     transient = np.tile([m.transient for m in missions], L)
-    met = mission_metrics(t_full, probe["cross_track"], probe["vertical_track"], fins, arrival, n_wp,
-                          float(transient[0]), FIN_NAMES)
     tr = [o["trace"] for o in outs]
     t_rec = tr[0]["t"]
+    x_rec = np.concatenate([x["x"] for x in tr], axis=1)
+    met = mission_metrics(t_full, probe["cross_track"], probe["vertical_track"], fins, arrival, n_wp,
+                          float(transient[0]), FIN_NAMES, leg=probe["leg"], end_position=np.concatenate(x_end)[:, 6:9],
+                          waypoints=np.tile(law_guid.waypoints, (L, 1, 1)), depth_t=t_rec, depth=x_rec[:, :, 8],
+                          diverged_time=np.concatenate(diverged))
     keys = [k for k in tr[0] if k in ("psi_d", "theta_d", "z_d") or k.startswith(("los.", "yaw.", "depth."))]
     refs = {k: np.concatenate([x[k] for x in tr], axis=1) for k in keys}
+    # one time loop flies every run to the duration limit; the trace is kept up to the last finish
+    # (the first recorded sample at or after it), the rest is the flight along the extension
+    n_keep = _samples_to(t_rec, np.where(met.finished, met.finish_time, t_full[-1]).max())
+    t_rec, x_rec = t_rec[:n_keep], x_rec[:n_keep]
+    refs = {k: v[:n_keep] for k, v in refs.items()}
+    act_rec = np.concatenate([x["act"] for x in tr], axis=1)[:n_keep]
     cur_rec = np.stack([cur(t) for t in t_rec]) if len(t_rec) else np.zeros((0, B, 3))
     designs = {}
     if "smc" in laws:
@@ -417,5 +467,5 @@ def run_follow(params: VehicleParams, missions: Sequence[MissionSpec], *, laws: 
                           "pitch_reference": "guidance theta_d (vertical LOS = depth outer loop)"}
     return FollowResult(missions, tuple(laws), tuple(x for x in laws for _ in range(B)),
                         np.tile(np.arange(B), L), met, arrival, t_rec,
-                        np.concatenate([x["x"] for x in tr], axis=1), np.concatenate([x["act"] for x in tr], axis=1),
-                        refs, np.tile(cur_rec, (1, L, 1)), dt, designs, backend_name)
+                        x_rec, act_rec,
+                        refs, np.tile(cur_rec, (1, L, 1)), dt, designs, backend_name, fl.n_steps * dt)

@@ -706,7 +706,7 @@ if HAVE_NUMBA:  # pragma: no branch
         d2 = p2 - lpack[r, i, lg, 5]
         to_next2 = d0 * d0 + d1 * d1 + d2 * d2
         racc = lpar[r, i, 5]
-        if lg < lnwp[r, i] - 1 and (to_next2 < racc * racc or xe >= lpack[r, i, lg, 17]):
+        if lg < lnwp[r, i] - 1 and to_next2 < racc * racc:
             lg += 1
             r0 = p0 - lpack[r, i, lg, 0]
             r1 = p1 - lpack[r, i, lg, 1]
