@@ -109,3 +109,88 @@ def test_bad_options_exit_2(tiny, tmp_path, cli, one_line_error):
                    "--guidance")
     one_line_error(cli("follow", "--mission", str(tmp_path / "missing.toml"), "--out", str(tmp_path / "o")), 2,
                    "missing.toml")
+
+
+def test_unfinished_mission_says_why_on_stderr_in_json_and_on_the_page(report):
+    # issue 22 row 5: TINY (120 m of path, 80 s at 1.5 m/s) ends on its last leg when the limit comes
+    res, out = report
+    assert res.code == 0, res.stderr  # a mission cut by its duration limit is a result, not a fault
+    warn = [x for x in res.stderr.splitlines() if "did not finish" in x]
+    assert len(warn) == 1, res.stderr  # one line for the whole batch
+    assert "4 of 4 runs" in warn[0] and "leg 1 (p1->p2)" in warn[0] and "duration_limit_s" in warn[0], warn[0]
+    assert "tiny.toml" in warn[0] and "80 s" in warn[0], warn[0]
+    rec = json.loads(res.stdout)
+    assert rec["duration_limit_s"] == 80.0
+    for r in rec["runs"]:
+        assert r["finished"] is False and r["finish_reason"] == "duration limit" and r["end_leg"] == 1
+        assert r["distance_left_m"] == pytest.approx(19.9, abs=1.0)  # regression (main: no such field)
+    assert "finish_reason" in (out / "metrics.csv").read_text().splitlines()[0]
+    assert "no: duration limit on leg 1, 20 m left" in (out / "index.html").read_text()
+
+
+STEEP = TINY.replace("waypoints = [[0, 0, 5], [60, 0, 5], [60, 60, 8]]", "waypoints = [[0, 0, 5], [1, 0, 95]]") \
+    .replace("acceptance_radius_m = 8.0", "acceptance_radius_m = 5.0").replace("duration_limit_s = 80.0",
+                                                                            "duration_limit_s = 150.0")
+
+
+def test_steep_leg_is_not_finished_far_from_its_waypoint(tmp_path, cli):
+    # issue 22 T8: the vehicle cannot dive at 89 deg; it reaches 95 m depth ~110 m north of p1 (main:
+    # "finished" at 114 s, 113 m away, by the along-track plane). Arrival = inside the 5 m sphere only.
+    p = tmp_path / "steep.toml"
+    p.write_text(STEEP)
+    res = cli("follow", "--mission", str(p), "--out", str(tmp_path / "o"), "--json", "--laws", "smc")
+    assert res.code == 0, res.stderr
+    (r,) = json.loads(res.stdout)["runs"]
+    assert r["finished"] is False and r["finish_time_s"] is None and r["finish_reason"] == "missed waypoint"
+    assert r["distance_left_m"] > 100.0  # analytic: > 100 m north of p1 (a 30 deg dive covers 155 m north)
+    warn = [x for x in res.stderr.splitlines() if "did not finish" in x]
+    assert len(warn) == 1 and "p1 passed outside its sphere of acceptance" in warn[0], res.stderr
+    assert "acceptance_radius_m" in warn[0]
+
+
+def test_diverging_run_exits_3_naming_the_run_and_time(tmp_path, cli, one_line_error):
+    # issue 22 T7: a current that may reach 1000 m/s makes the state non-finite (main: cross-track RMS
+    # 4e36 m, exit 0, report written). As simulate: exit 3, the run and the time named, nothing written.
+    p = tmp_path / "wild.toml"
+    p.write_text(TINY.replace("speed_limits_mps = [0.05, 0.2]", "speed_limits_mps = [0.05, 1000]")
+                 .replace("speed_noise = 0.002", "speed_noise = 1000"))
+    res = cli("follow", "--mission", str(p), "--out", str(tmp_path / "o"))
+    one_line_error(res, 3, "diverged", "smc mission 0: alos, current seed 2", "t = ", "wild.toml")
+    assert not (tmp_path / "o").exists()
+
+
+SURFACE = TINY.replace("waypoints = [[0, 0, 5], [60, 0, 5], [60, 60, 8]]",
+                       "waypoints = [[0, 0, 0], [100, 0, 0], [100, 100, 0]]").replace("duration_limit_s = 80.0",
+                                                                                     "duration_limit_s = 200.0")
+
+
+@pytest.fixture(scope="module")
+def surface(tmp_path_factory, cli_runner):
+    d = tmp_path_factory.mktemp("surface")
+    (d / "surface.toml").write_text(SURFACE)
+    res = cli_runner("follow", "--mission", str(d / "surface.toml"), "--out", str(d / "o"), "--json")
+    return res, d / "o"
+
+
+def test_rising_above_the_surface_is_noticed(surface):
+    # issue 22 T23: depth-0 waypoints; the vehicle overshoots to z < 0 (regression: -0.03 m SMC,
+    # -0.17 m PID), which the model (no free surface) cannot represent: warned and in the JSON
+    res, _ = surface
+    assert res.code == 0, res.stderr
+    warn = [x for x in res.stderr.splitlines() if "above the surface" in x]
+    assert len(warn) == 1 and "2 of 2 runs" in warn[0] and "surface.toml" in warn[0], res.stderr
+    for r in json.loads(res.stdout)["runs"]:
+        assert r["finished"] is True and r["finish_reason"] == "finished"
+        assert r["above_surface"] is True and r["min_depth_m"] < 0.0
+
+
+def test_mission_log_ends_at_the_finish(surface):
+    # issue 22 row 11: the log ended at the duration limit (200 s), 80 m of flight past the finish
+    res, out = surface
+    runs = json.loads(res.stdout)["runs"]
+    ep = epoch_ns("2026-06-01T08:00:00Z")
+    for law, r in zip(("smc", "pid"), runs, strict=True):
+        with open(out / f"{law}.mcap", "rb") as fh:
+            last = max(m.log_time for _, ch, m in make_reader(fh).iter_messages() if ch.topic == "/state")
+        # analytic: the first recorded sample (every 2 s) at or after the finish
+        assert r["finish_time_s"] <= (last - ep) / 1e9 < r["finish_time_s"] + 2.0, (law, last, r["finish_time_s"])

@@ -128,19 +128,45 @@ def test_square_mission_switching_order_and_arrival_times():
     assert r["depth"][-1, 0] == pytest.approx(10.0, abs=1e-12)
 
 
-def test_normal_plane_switching_when_the_circle_is_missed():
-    # plain LOS in a 0.3 m/s cross current flies 4.08 m off the line (analytic, see above) so a 1 m
-    # circle is never entered; passing the normal plane at p1 switches. analytic: along-track ground
-    # speed U cos(asin(Vc/U)) -> the plane at 500 m is passed at 500 / (U cos beta_c) s (+ one step).
+def test_passing_the_normal_plane_outside_the_sphere_is_not_arriving():
+    # plain LOS in a 0.3 m/s cross current flies 4.08 m off the line (analytic, see above), so a 1 m
+    # sphere of acceptance is never entered: the guidance stays on leg 0 past p1 (only the sphere
+    # counts, as in ALOS3D.m) and the mission does not finish, although the plane normal to the leg
+    # at p1 (500 / (U cos beta_c) = 340 s) is passed.
     U, Vc, dt = 1.5, 0.3, 0.1
     beta = math.asin(Vc / U)
     y_ss = 20.0 * math.tan(beta)
     wp = [[0.0, 0.0, 10.0], [500.0, 0.0, 10.0], [500.0, 600.0, 10.0]]
     r = fly(_law(wp, radius=1.0), [0.0, y_ss, 10.0], U=U, current=(0.0, Vc, 0.0), T=400.0, dt=dt, psi0=-beta)
     assert np.allclose(r["cross_track"][: int(300 / dt), 0], y_ss, atol=1e-9)  # analytic: starts in steady state
-    arr = r["state"].arrival[0]
-    assert np.min(np.linalg.norm(r["p"][:, 0, :] - np.array(wp[1]), axis=1)) > 1.0, "circle was entered"
-    assert arr[1] == pytest.approx(500.0 / (U * math.cos(math.asin(Vc / U))), abs=2 * dt)
+    assert np.min(np.linalg.norm(r["p"][:, 0, :] - np.array(wp[1]), axis=1)) > 1.0, "sphere was entered"
+    assert r["p"][-1, 0, 0] > 500.0 + 50.0  # analytic: 400 s x 1.47 m/s along the leg: well past the plane
+    assert np.all(r["leg"][:, 0] == 0.0) and np.all(r["finished"][:, 0] == 0.0)
+    assert np.isnan(r["state"].arrival[0, 1:]).all()
+    # ... with a 5 m sphere (> the 4.08 m offset) the same flight reaches p1 inside it. analytic: the
+    # sphere is entered sqrt(5^2 - 4.08^2) = 2.9 m before p1 along the line (Euler sampling: 2 steps)
+    r5 = fly(_law(wp, radius=5.0), [0.0, y_ss, 10.0], U=U, current=(0.0, Vc, 0.0), T=400.0, dt=dt, psi0=-beta)
+    t_in = (500.0 - math.sqrt(25.0 - y_ss ** 2)) / (U * math.cos(beta))
+    assert r5["state"].arrival[0, 1] == pytest.approx(t_in, abs=2 * dt)
+
+
+def test_steep_leg_is_reached_only_inside_the_sphere():
+    # issue 22 T8: a leg descending 90 m over 1 m north, flown by a point mass that can pitch only
+    # 30 deg: it reaches 95 m depth more than 100 m north of p1. analytic: the plane normal to the
+    # leg at p1 is crossed near z = 95 m, far outside the 5 m sphere: not arrived, not finished.
+    law = _law([[0.0, 0.0, 5.0], [1.0, 0.0, 95.0]], radius=5.0)
+    p = np.array([[0.0, 0.0, 5.0]])
+    x = np.zeros((1, 12))
+    st = law.initial_state(x)
+    U, dt, lim = 1.5, 0.1, math.radians(30.0)
+    for k in range(2000):
+        x[:, 6:9] = p
+        refs, st = law.step(k * dt, x, st, dt)
+        th = float(np.clip(refs["pitch"][0], -lim, lim))
+        p = p + dt * U * np.array([[math.cos(refs["heading"][0]) * math.cos(th),
+                                    math.sin(refs["heading"][0]) * math.cos(th), -math.sin(th)]])
+    assert p[0, 2] > 94.0 and p[0, 0] > 100.0  # the vehicle got down there, far from p1
+    assert st.leg[0] == 0 and np.isnan(st.arrival[0, 1]) and refs["finished"][0] == 0.0
 
 
 def test_batch_equals_single_runs_with_different_waypoint_counts():

@@ -38,6 +38,38 @@ def test_metrics_on_analytic_signals():
     assert rec["finish_time_s"] is None and rec["finished"] is False
 
 
+def test_finish_reason_distance_left_min_depth_and_divergence():
+    # three 2-leg missions (p0 -> p1 -> p2 along north, 100 m each) on a 10 s trace
+    t = np.linspace(0.0, 10.0, 11)
+    z = np.zeros((11, 3))
+    wp = np.array([[[0.0, 0.0, 5.0], [100.0, 0.0, 5.0], [200.0, 0.0, 5.0]]] * 3)
+    arrival = np.array([[0.0, 4.0, 8.0], [0.0, 4.0, np.nan], [0.0, np.nan, np.nan]])
+    leg = np.zeros((11, 3))
+    leg[4:, :2] = 1.0
+    leg[8:, 0] = 2.0
+    end = np.array([[210.0, 0.0, 5.0], [150.0, 0.0, 5.0], [110.0, 3.0, 5.0]])
+    depth = np.full((11, 3), 5.0)
+    depth[9, 0] = -0.05  # mission 0 breaks the surface after its finish (8 s): outside its window
+    depth[2, 1] = -0.05
+    m = mission_metrics(t, z + 1.0, z, np.ones((11, 3, 1)), arrival, [3, 3, 3], 0.0, fin_names=("rudder",),
+                        leg=leg, end_position=end, waypoints=wp, depth_t=t, depth=depth,
+                        diverged_time=np.array([np.nan, np.nan, 6.0]))
+    # analytic: 0 finished; 1 is 50 m short of p2 on leg 1; 2 ended on leg 0 past p1 (x 110 > 100)
+    # outside the sphere -> missed, but it diverged at 6 s, which is the reason given
+    assert m.finish_reason.tolist() == ["finished", "duration limit", "diverged"]
+    assert m.end_leg.tolist() == [2, 1, 0]
+    assert m.distance_left[0] == 0.0 and m.distance_left[1] == pytest.approx(50.0)
+    assert m.distance_left[2] == pytest.approx(math.hypot(10.0, 3.0) + 100.0)  # analytic: to p1, then leg 1
+    assert m.min_depth.tolist() == [5.0, -0.05, 5.0]
+    assert np.isnan(m.cross_track_rms[2]) and np.isnan(m.fin_energy[2, 0]) and m.cross_track_rms[1] == 1.0
+    rec = m.record(1)
+    assert rec["finish_reason"] == "duration limit" and rec["end_leg"] == 1 and rec["above_surface"] is True
+    assert m.record(2)["diverged_time_s"] == 6.0 and m.record(0)["diverged_time_s"] is None
+    m2 = mission_metrics(t, z, z, np.ones((11, 3, 1)), arrival, [3, 3, 3], 0.0, fin_names=("rudder",),
+                         leg=leg, end_position=end, waypoints=wp)
+    assert m2.finish_reason[2] == "missed waypoint"  # analytic: past the plane at p1, 10.4 m from it
+
+
 def test_padding_legs_are_nan():
     t = np.linspace(0, 10, 11)
     z = np.zeros((11, 2))
@@ -57,6 +89,7 @@ def test_kinematic_square_mission_end_to_end():
     law = LosGuidance(wp, [5], 20.0, 20.0, 0.0, 0.0, 0.3, 5.0)
     U, dt = 1.5, 0.2
     x = np.zeros((1, 12))
+    x[0, 8] = 10.0  # on the path's depth (the point mass flies level): the 5 m spheres are 3-D
     st = law.initial_state(x)
     ts, ys, zs, rud = [], [], [], []
     psi_prev = 0.0
