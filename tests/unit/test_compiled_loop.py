@@ -312,7 +312,9 @@ def test_anti_windup_on_the_paper_manoeuvre(setup):
 def _follow_missions():
     """Two short missions of one batch (600 steps at dt 0.1 s, traced every sample): ALOS with 3
     waypoints and LOS with 4 (padded legs), each in its own Gauss-Markov current (noisy enough to
-    change over a step), started 0.5 rad off the first leg (the PID's rudder saturates)."""
+    change over a step), started 0.5 rad off the first leg (the PID's rudder saturates). Spheres of
+    acceptance of 8 m: every run reaches p1 inside its sphere early (with 5 m the SMC run of the LOS
+    mission passes p1 outside it and stays on leg 0)."""
     from auvcli.mission.spec import AutopilotSpec, CurrentSpec, GaussMarkovSpec, GuidanceSpec, MissionSpec
 
     ap = AutopilotSpec(dt=0.1, record_every=0.1)
@@ -323,7 +325,7 @@ def _follow_missions():
                            GaussMarkovSpec(0.0, 20.0, 0.002, -0.02, 0.02), seed=seed, sample_dt=1.0)
 
     def mission(wps, guidance, seed):
-        return MissionSpec(waypoints=tuple(tuple(map(float, w)) for w in wps), acceptance_radius=5.0, speed=1.5,
+        return MissionSpec(waypoints=tuple(tuple(map(float, w)) for w in wps), acceptance_radius=8.0, speed=1.5,
                            duration_limit=60.0, guidance=GuidanceSpec(guidance, 20.0, 20.0, 0.02, 0.02),
                            transient=0.0, current=current(seed), autopilot=ap)
 

@@ -107,7 +107,7 @@ def test_arrivals_from_legs_equal_the_guidance_state():
     law = LosGuidance(wp, np.array([4]), 20.0, 20.0, 0.0, 0.0, 0.5, 5.0)
     st = law.initial_state()
     x = np.zeros((1, 12))
-    p, psi, dt = np.zeros(3), 0.0, 0.1
+    p, psi, dt = np.array([0.0, 0.0, 5.0]), 0.0, 0.1  # on the path's depth: the 5 m spheres are 3-D
     legs, ts = [], []
     for k in range(4000):
         x[0, 6:9] = p
