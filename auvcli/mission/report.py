@@ -295,7 +295,8 @@ def render(result, rec: dict, provenance: dict, images: dict, mcaps: Sequence[st
                            f"mission(s) x {len(result.laws)} law(s) in one batch per law, backend "
                            f"{_e(result.backend)}; metrics after {_n(m.transient, 'g', 's')}"),
             ("Foxglove", f"{', '.join(mcaps)}: open in Foxglove, 3D panel, fixed frame <code>world</code>; "
-                         f"timestamps from {_e(m.log_epoch_utc)}"),
+                         f"timestamps from {_e(m.log_epoch_utc)}; each log ends at its run's finish (or at the "
+                         "duration limit)"),
             ("versions", _e(", ".join(f"{k} {v}" for k, v in (provenance.get("versions") or {}).items())))]
     settings = "".join(f"<tr><th class='l'>{k}</th><td class='l'>{v}</td></tr>" for k, v in rows)
     body = (f"<h1>Path following: {len(wp) - 1}-leg mission, SMC vs PID</h1>"

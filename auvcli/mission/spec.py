@@ -165,7 +165,8 @@ class MissionSpec:
     waypoints : tuple of (north, east, down) tuples
         At least two; no two consecutive equal; down >= 0 and <= ``max_depth``.
     acceptance_radius : float
-        Circle (sphere) of acceptance around each waypoint, m.
+        Radius of the sphere of acceptance around each waypoint, m (below every leg length): the
+        waypoint is reached, and the next leg starts, only inside it (:mod:`auvcli.guidance.los`).
     speed : float or None
         Cruise speed, m/s (exactly one of ``speed`` and ``propeller`` is set).
     propeller : float or None

@@ -4,7 +4,7 @@ Layout (SI unless the unit is in the name)::
 
     [mission]
     waypoints = [[0, 0, 5], [600, 0, 5], [1200, 400, 20]]   # [north_m, east_m, down_m], >= 2
-    acceptance_radius_m = 10.0          # circle of acceptance (< every leg length)
+    acceptance_radius_m = 10.0          # sphere of acceptance: a waypoint is reached only inside it
     speed_mps = 1.5                     # cruise speed ... or propeller_rpm (exactly one required)
     duration_limit_s = 3600.0           # the run ends here even if the mission did not
     guidance = "alos"                   # los | alos
