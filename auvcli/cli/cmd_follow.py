@@ -72,14 +72,16 @@ def follow_cmd(
     json_out: bool = JsonOpt,
 ) -> None:
     """Fly the mission with the sliding-mode and the PID autopilots on the 6-DOF model in its current;
-    write metrics, figures and Foxglove MCAP logs to --out."""
+    write metrics, figures and Foxglove MCAP logs to --out. A run that does not finish within
+    duration_limit_s is reported (finish_reason, one warning line), exit 0; a diverging run exits 3."""
     from auvcli.cli.app import check_file_option, note_file
     from auvcli.config.sections.mission import resolve_mission
     from auvcli.errors import InfeasibleError
-    from auvcli.mission.report import write
+    from auvcli.mission.report import notices, write
     from auvcli.mission.run import LAWS, cruise_speed, run_follow
     from auvcli.output import OutputDir, json_safe
     from auvcli.resources import display_path
+    from auvcli.simulate.loop import SimulationDiverged
 
     check_file_option(mission, "--mission")
     law_list = _laws(laws, LAWS)
@@ -100,9 +102,14 @@ def follow_cmd(
             cruise_speed(params, spec)
         except InfeasibleError as exc:
             raise InfeasibleError(f"{shown}: mission.{exc}") from None
-    result = run_follow(params, missions, laws=law_list)
+    try:
+        result = run_follow(params, missions, laws=law_list, on_divergence="raise")  # as simulate: exit 3
+    except SimulationDiverged as exc:
+        raise SimulationDiverged(f"{exc} (mission {shown})") from None
     with OutputDir(out, force=force, command="follow") as od:
         mcaps = write(od, result, cfg, fin_limit=float(params.fin_limit), mission_file=shown)
+    for line in notices(result, shown):  # an unfinished mission is a result (exit 0), said on stderr
+        od.notice(line)
     if json_out:
         emit_json(json_safe(result.record()))
         return
