@@ -146,7 +146,8 @@ def test_init_folder_mission_edit_is_flown_and_named_relative(tmp_path, monkeypa
     assert res.code == 0, res.stderr
     # analytic: the edited mission has 2 legs (the shipped one 6)
     assert res.stdout.startswith("mission missions/example.toml: 2 legs"), res.stdout
-    assert res.stderr.splitlines() == ["auvcli: config: auvcli.toml (found in the working folder)",
+    # (the tiny mission is cut by its 60 s limit: a warning line comes first)
+    assert res.stderr.splitlines()[-3:] == ["auvcli: config: auvcli.toml (found in the working folder)",
                                        "auvcli: vehicle: vehicles/nps_auv_ii.toml ([vehicle] file of auvcli.toml)",
                                        "auvcli: mission: missions/example.toml (next to auvcli.toml)"], res.stderr
     prov = json.loads((tmp_path / "o" / "provenance.json").read_text())
