@@ -12,12 +12,15 @@ function from one immutable result object to the next. The stages are available 
     sim = auvcli.simulate(1.5, cfg, switching=["tanh", "sign"])   # SimResult (.trace_frame(i))
     sw = auvcli.sweep("0.5:2.0:0.25", cfg)      # SweepResult
     mc = auvcli.montecarlo(cfg, samples=50)     # MonteCarloResult
+    fr = auvcli.follow("mission.toml", cfg)     # FollowResult (.to_pandas(): metrics per run)
+    ap = auvcli.autopilot(cfg)                  # AutopilotResult (.study, .feasibility, .checks)
+    st = auvcli.study("configs/study.toml")     # StudyResult (.to_pandas(), .front())
     rep = auvcli.reproduce_paper(cfg)           # PaperReport (.checks, .findings)
 
 Importing :mod:`auvcli` itself is light: the names above are loaded on first use.
 
-Five stages share their name with a submodule (``trim``, ``linearize``, ``simulate``, ``sweep``,
-``montecarlo``): ``auvcli.trim`` is always the *function*. Reach the submodules with
+Seven stages share their name with a submodule (``trim``, ``linearize``, ``simulate``, ``sweep``,
+``montecarlo``, ``autopilot``, ``study``): ``auvcli.trim`` is always the *function*. Reach the submodules with
 ``from auvcli.sweep import run`` or ``importlib.import_module("auvcli.trim")`` (not with
 ``import auvcli.sweep.run as run``, which resolves ``auvcli.sweep`` as an attribute).
 """
@@ -28,11 +31,8 @@ from auvcli import _early
 
 _early.early_signals()  # first: a Ctrl-C while the program loads exits 130 with one line
 
-import sys  # noqa: E402
-import types  # noqa: E402
-from typing import Any  # noqa: E402
-
-__version__ = "0.1.0"
+import sys as _sys  # noqa: E402
+import types as _types  # noqa: E402
 
 #: Public name -> module that defines it (loaded on first attribute access).
 _LAZY: dict[str, str] = {
@@ -44,6 +44,9 @@ _LAZY: dict[str, str] = {
     "simulate": "auvcli.api",
     "sweep": "auvcli.api",
     "montecarlo": "auvcli.api",
+    "follow": "auvcli.api",
+    "autopilot": "auvcli.api",
+    "study": "auvcli.api",
     "reproduce_paper": "auvcli.api",
     "Config": "auvcli.config.scenario",
     "TrimPoint": "auvcli.trim",
@@ -53,6 +56,9 @@ _LAZY: dict[str, str] = {
     "SimResult": "auvcli.simulate.result",
     "SweepResult": "auvcli.sweep.run",
     "MonteCarloResult": "auvcli.montecarlo.run",
+    "FollowResult": "auvcli.mission.run",
+    "AutopilotResult": "auvcli.autopilot.study",
+    "StudyResult": "auvcli.study.run",
     "PaperReport": "auvcli.paper.study",
     "AuvcliError": "auvcli.errors",
 }
@@ -60,33 +66,49 @@ _LAZY: dict[str, str] = {
 __all__ = ["__version__", *_LAZY]
 
 #: API functions named like a submodule: the package attribute stays the function.
-_SHADOWED = frozenset({"trim", "linearize", "simulate", "sweep", "montecarlo"})
+_SHADOWED = frozenset({"trim", "linearize", "simulate", "sweep", "montecarlo", "study", "autopilot"})
 
 
-class _Package(types.ModuleType):
+class _Package(_types.ModuleType):
     """The ``auvcli`` package object: importing a submodule never replaces an API function of the same name."""
 
-    def __setattr__(self, name: str, value: Any) -> None:
-        if name in _SHADOWED and isinstance(value, types.ModuleType):
+    def __setattr__(self, name: str, value: object) -> None:
+        if name in _SHADOWED and isinstance(value, _types.ModuleType):
             return  # the import system binds each loaded submodule on its parent; it stays in sys.modules
         super().__setattr__(name, value)
 
 
-sys.modules[__name__].__class__ = _Package
+_sys.modules[__name__].__class__ = _Package
 
 
-def __getattr__(name: str) -> Any:
+def _version() -> str:
+    """The installed distribution's version (package metadata; ``0+unknown`` when not installed)."""
+    from importlib import metadata
+
+    try:
+        return metadata.version("auvcli")
+    except metadata.PackageNotFoundError:
+        return "0+unknown"
+
+
+def __getattr__(name: str) -> object:
     """Load a public name of the API on first use (keeps ``import auvcli`` and ``auvcli --help`` light)."""
-    mod = _LAZY.get(name)
-    if mod is None:
-        raise AttributeError(f"module 'auvcli' has no attribute {name!r}")
-    import importlib
+    if name == "__version__":
+        value: object = _version()
+    else:
+        mod = _LAZY.get(name)
+        if mod is None:
+            raise AttributeError(f"module 'auvcli' has no attribute {name!r}")
+        import importlib
 
-    value = getattr(importlib.import_module(mod), name)
+        value = getattr(importlib.import_module(mod), name)
     globals()[name] = value
     return value
 
 
 def __dir__() -> list[str]:
-    """The module's names, including the lazily loaded API."""
-    return sorted(set(globals()) | set(_LAZY))
+    """The public API only (``__all__``): the stage functions, their result types and ``__version__``."""
+    return sorted(__all__)
+
+
+del annotations

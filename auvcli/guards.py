@@ -131,3 +131,74 @@ def check(est: Estimate, limits, *, lower: str, where: str = "") -> None:
             sys.stderr.flush()
         except (OSError, ValueError, AttributeError):
             pass
+
+
+# --- argument checks shared by the CLI options and the Python API (one message for both) ---
+
+
+def check_speed(value: float, name: str = "--speed") -> float:
+    """A speed in m/s: a finite number > 0, else a usage error naming ``name``.
+
+    Parameters
+    ----------
+    value : float
+    name : str
+        The option or argument, e.g. ``--speed`` (CLI) or ``speed`` (API).
+
+    Returns
+    -------
+    float
+    """
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        v = math.nan
+    if isinstance(value, bool) or not math.isfinite(v) or v <= 0:
+        raise UsageError(f"{name}: value {value!r} not allowed: must be a finite number > 0 (m/s)")
+    return v
+
+
+def check_choice(value: str, name: str, choices: tuple[str, ...]) -> str:
+    """A string that must be one of ``choices``, else a usage error naming ``name``.
+
+    Parameters
+    ----------
+    value : str
+    name : str
+        The option or argument.
+    choices : tuple of str
+
+    Returns
+    -------
+    str
+    """
+    if not isinstance(value, str) or value not in choices:
+        raise UsageError(f"{name}: value {value!r} not allowed: choose one of {', '.join(choices)}")
+    return value
+
+
+def check_int(value: int, name: str, lo: int, hi: int, *, hi_text: str | None = None) -> int:
+    """An integer in ``lo .. hi`` (a bool or a float such as 2.5 is refused, never truncated).
+
+    Parameters
+    ----------
+    value : int
+    name : str
+        The option or argument, e.g. ``--samples`` or ``samples``.
+    lo, hi : int
+        Allowed range, inclusive.
+    hi_text : str, optional
+        How ``hi`` is written in the message (e.g. ``"2**63 - 1"``).
+
+    Returns
+    -------
+    int
+    """
+    import numbers
+
+    allowed = f"{lo} .. {hi if hi_text is None else hi_text}"
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise UsageError(f"{name}: value {value!r} not allowed: must be an integer {allowed}")
+    if not lo <= int(value) <= hi:
+        raise UsageError(f"{name}: value {value} not allowed: must be {allowed}")
+    return int(value)

@@ -100,14 +100,24 @@ class LinearModel:
         src = self if self.states == DIVE_STATES else self.dive()
         return src.subsystem(DIVE_REDUCED_STATES, DIVE_INPUTS)
 
+    @property
+    def plane(self) -> str:
+        """Which model this is, from its states: ``yaw``, ``dive``, ``dive_reduced``, ``full`` or ``model``."""
+        planes = {YAW_STATES: "yaw", DIVE_STATES: "dive", DIVE_REDUCED_STATES: "dive_reduced",
+                  tuple(STATE_NAMES): "full"}
+        return planes.get(tuple(self.states), "model")
+
     def to_ss(self, i: int = 0) -> control.StateSpace:
-        """Model ``i`` as a python-control state-space object with named signals."""
+        """Model ``i`` as a python-control state-space object with named signals.
+
+        Named ``{method}_{plane}_u{speed}`` with the point written ``p``, e.g. ``numeric_dive_u0p75``.
+        """
         import control  # lazy: importing python-control costs ~1 s (scipy.signal)
 
         n = len(self.states)
+        name = f"{self.method}_{self.plane}_u{self.speed[i]:g}".replace(".", "p")
         return control.ss(self.A[i], self.B[i], np.eye(n), np.zeros((n, len(self.inputs))),
-                          states=list(self.states), inputs=list(self.inputs),
-                          outputs=list(self.states), name=f"{self.method}_yaw_u{self.speed[i]:g}".replace(".", "p"))
+                          states=list(self.states), inputs=list(self.inputs), outputs=list(self.states), name=name)
 
     def frames(self, i: int = 0) -> tuple[pd.DataFrame, pd.DataFrame]:
         """A and B of model ``i`` as labelled DataFrames."""

@@ -26,6 +26,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -402,3 +403,35 @@ def _cat_trim(tps: Sequence[TrimPoint]) -> TrimPoint:
                        ("speed", "state", "inputs", "residual_norm", "feasible")),
                      tuple(r for t in tps for r in t.reason),
                      np.concatenate([t.required_propeller for t in tps]))
+
+
+@dataclasses.dataclass(frozen=True)
+class AutopilotResult:
+    """Everything ``auvcli autopilot`` computes: the designs, the flown study, the feasible speeds, the checks.
+
+    Attributes
+    ----------
+    design : AutopilotDesign
+        The yaw and depth laws at the study speeds.
+    study : StudyResult
+        The flown (speed, switching, variant) runs.
+    feasibility : Feasibility
+        The depth design and step over ``feasibility_speeds_mps``.
+    checks : auvcli.autopilot.report.AutopilotChecks
+        The acceptance checks (``checks.all_passed``).
+    """
+
+    design: AutopilotDesign
+    study: StudyResult
+    feasibility: Feasibility
+    checks: Any
+
+    def to_pandas(self) -> pd.DataFrame:
+        """The per-run metrics table of the study (the report's ``runs.csv``)."""
+        return self.study.to_pandas()
+
+    def summary(self) -> dict:
+        """The JSON summary the CLI prints with ``--json`` (checks, headline numbers, feasible range)."""
+        from auvcli.autopilot.report import summary
+
+        return summary(self.study, self.feasibility, self.checks)

@@ -51,7 +51,7 @@ RATIO_WHAT = {
                                        "(NumPy loop, NumPy derivative), vehicle-steps/s",
     "threads_2_vs_1": "large B: compiled loop on 1 thread / on 2 threads",
 }
-#: Targets for the ratios of :func:`run_ratios` (issue 13).
+#: Targets for the ratios of :func:`run_ratios`.
 RATIO_TARGETS = {"one_vehicle_compiled_vs_numpy_engine": 100.0, "batch_engine_vs_kernel_ceiling": 0.85,
                  "batch_vs_per_vehicle_numpy_loop": 2000.0, "threads_2_vs_1": 1.7}
 
@@ -181,7 +181,7 @@ def run_bench(
     on_progress : callable, optional
         Called with a short description before each measurement.
     ratios : bool
-        Also measure issue 13's ratios (:func:`run_ratios`, B = max(4096, largest batch), short
+        Also measure the speed ratios (:func:`run_ratios`, B = max(4096, largest batch), short
         B = 1 runs of 10 x ``steps`` steps, best of max(3, ``repeat``)) when numba is installed;
         key ``ratios``.
     """
@@ -290,7 +290,7 @@ def _best_interleaved(fns: dict[str, Callable[[], object]], repeat: int) -> dict
 
 def run_ratios(spec: WorkloadSpec, *, batch: int = 4096, steps: int = 40, one_steps: int = 400, repeat: int = 5,
                loop_vehicles: int = 4, on_progress: Callable[[str], None] | None = None) -> dict:
-    """Issue 13's speed ratios, every timing the best of ``repeat`` (after a warm-up) in this run.
+    """The speed ratios of the compiled closed loop, every timing the best of ``repeat`` (after a warm-up) in this run.
 
     Each ratio's two timings are interleaved (:func:`_best_interleaved`: one of each per round).
 

@@ -18,6 +18,7 @@ import typer
 
 from auvcli.config.scenario import Config, load_config
 from auvcli.errors import UsageError
+from auvcli.guards import check_choice, check_speed  # noqa: F401  (the commands' option checks, shared with the API)
 
 CONFIG_RULE = ("Config: --config FILE if given, else auvcli.toml in the current folder, else the shipped paper "
                "config (`auvcli init` writes editable copies). Each command names the config it used on stderr "
@@ -123,20 +124,6 @@ def config_line(cfg: Config) -> str:
     return f"auvcli: config: {cfg.display_path}{why}"
 
 
-
-
-def check_speed(value: float, name: str = "--speed") -> float:
-    """A command-line speed in m/s: finite and > 0, else a usage error."""
-    if not math.isfinite(value) or value <= 0:
-        raise UsageError(f"{name}: value {value!r} not allowed: must be a finite number > 0 (m/s)")
-    return float(value)
-
-
-def check_choice(value: str, name: str, choices: tuple[str, ...]) -> str:
-    """A command-line string that must be one of ``choices``."""
-    if value not in choices:
-        raise UsageError(f"{name}: value {value!r} not allowed: choose one of {', '.join(choices)}")
-    return value
 
 
 def _default(o: Any) -> Any:

@@ -36,8 +36,8 @@ def bench_cmd(
     loop_vehicles: int = typer.Option(4, "--loop-vehicles", help="Vehicles of the per-vehicle loop baseline."),
     threads: int = typer.Option(1, "--threads", help="Threads of the compiled kernel."),
     ratios: bool = typer.Option(True, "--ratios/--no-ratios",
-                                help="Also measure issue 13's ratios (B = 1 over the whole [simulation] manoeuvre, "
-                                     "B = max(4096, largest batch); needs numba)."),
+                                help="Also measure the speed ratios of the compiled closed loop (B = 1 over the "
+                                     "whole [simulation] manoeuvre, B = max(4096, largest batch); needs numba)."),
     config: Path = ConfigOpt,
     json_out: bool = JsonOpt,
 ) -> None:

@@ -25,9 +25,9 @@ from auvcli.cli.app import (
 )
 from auvcli.config.sections.design import design_spec
 from auvcli.errors import UsageError
+from auvcli.montecarlo.spec import MAX_SAMPLES, check_overrides  # noqa: F401
 
 OutOpt = out_folder_option("reports/montecarlo")
-MAX_SAMPLES = 1_000_000
 
 
 @app.command("montecarlo")
@@ -73,15 +73,7 @@ def montecarlo_cmd(
     fmts, dpi_v = figure_options(formats, dpi)
     cfg = get_config(config)
     spec = cfg.section("montecarlo")
-    changes = {}
-    if samples is not None:
-        if not 1 <= samples <= MAX_SAMPLES:
-            raise UsageError(f"--samples: value {samples} not allowed: must be 1 .. {MAX_SAMPLES}")
-        changes["samples"] = int(samples)
-    if seed is not None:
-        if not 0 <= seed <= 2**63 - 1:
-            raise UsageError(f"--seed: value {seed} not allowed: must be 0 .. 2**63 - 1")
-        changes["seed"] = int(seed)
+    changes = check_overrides(samples=samples, seed=seed, name="--")
     if speed is not None:
         changes["speed"] = check_speed(speed)
     if switching is not None:

@@ -118,7 +118,7 @@ def simulate_cmd(
         "sway_reference": sim.sway_reference,
     }
     if out is not None:
-        write_run(out, res, 0, force=force,
+        write_run(out, res, 0, force=force, epoch_ns=sim.epoch_ns,
                   metadata={"config": cfg.raw, "config_file": str(cfg.path), "scenario": scenario,
                             "design": design, "provenance": run_provenance(cfg, plant, 1)})
     if json_out:

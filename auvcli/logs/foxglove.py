@@ -30,7 +30,8 @@ topic               schema                    content
 
 Timestamps (the message ``timestamp`` {sec, nsec}, and the MCAP log and publish times) are the
 configured epoch plus the sample time: ``epoch_ns + round(t * 1e9)`` (``[mission]
-log_epoch_utc``), not 1970. The JSON Schemas follow the official ones of
+log_epoch_utc`` for ``follow``, ``[simulation] log_epoch_utc`` for ``simulate`` and
+``reproduce-paper``; :mod:`auvcli.logs.epoch`), not 1970. The JSON Schemas follow the official ones of
 https://github.com/foxglove/foxglove-sdk (``schemas/jsonschema``: same titles, properties and
 ``required`` lists; descriptions shortened). Messages are compact JSON with Python's shortest
 round-trip floats, written in time order, so the same inputs give byte-identical files, which
@@ -47,10 +48,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from mcap.writer import CompressionType, Writer
 
 from auvcli.output import atomic_file
 
+#: The state names the pose topics need (NED position and zyx Euler angles).
+POSE_STATES = ("x", "y", "z", "phi", "theta", "psi")
 #: Rotation world (ENU) -> ned as a quaternion (x, y, z, w).
 NED_IN_ENU = (float(np.sqrt(0.5)), float(np.sqrt(0.5)), 0.0, 0.0)
 WORLD_FRAME, NED_FRAME, BODY_FRAME = "world", "ned", "auv"
@@ -179,7 +181,7 @@ def _schema_bytes(name: str) -> bytes:
     return json.dumps(SCHEMAS[name], separators=(",", ":")).encode()
 
 
-def foxglove_topics(t: np.ndarray, state: np.ndarray, waypoints: np.ndarray, epoch_ns: int, *,
+def foxglove_topics(t: np.ndarray, state: np.ndarray, waypoints: np.ndarray | None, epoch_ns: int, *,
                     state_names: Sequence[str] = ("u", "v", "w", "p", "q", "r", "x", "y", "z", "phi", "theta",
                                                   "psi")) -> list[Topic]:
     """The Foxglove topics of one run (table in the module docstring).
@@ -190,17 +192,17 @@ def foxglove_topics(t: np.ndarray, state: np.ndarray, waypoints: np.ndarray, epo
         Sample times from 0, s.
     state : ndarray, (T, 12)
         Plant states (names ``state_names``; positions x, y, z NED and angles phi, theta, psi).
-    waypoints : ndarray, (N, 3)
-        Mission waypoints, NED, m.
+    waypoints : ndarray, (N, 3), or None
+        Mission waypoints, NED, m (``None``: no ``/mission/path``, e.g. a ``simulate`` run).
     epoch_ns : int
-        Time of t = 0, ns since 1970 (``MissionSpec.epoch_ns``).
+        Time of t = 0, ns since 1970 (``MissionSpec.epoch_ns``, ``SimulationSection.epoch_ns``).
     state_names : sequence of str
         Column names of ``state``.
 
     Returns
     -------
     list of Topic
-        ``/tf``, ``/vehicle/pose``, ``/mission/path``.
+        ``/tf``, ``/vehicle/pose``, ``/mission/path`` (with waypoints).
     """
     t = np.asarray(t, float)
     st = np.asarray(state, float)
@@ -221,6 +223,14 @@ def foxglove_topics(t: np.ndarray, state: np.ndarray, waypoints: np.ndarray, epo
                               "translation": p, "rotation": q}))
         pose_msgs.append(_dump({"timestamp": stamp, "frame_id": NED_FRAME, "pose": {"position": p,
                                                                                     "orientation": q}}))
+    topics = [
+        Topic("/tf", "foxglove.FrameTransform", _schema_bytes("foxglove.FrameTransform"), tuple(tf_times),
+              tuple(tf_msgs)),
+        Topic("/vehicle/pose", "foxglove.PoseInFrame", _schema_bytes("foxglove.PoseInFrame"), tuple(ns),
+              tuple(pose_msgs)),
+    ]
+    if waypoints is None:
+        return topics
     wp = np.asarray(waypoints, float)
     d = np.diff(wp, axis=0)
     d = np.concatenate([d, d[-1:]], axis=0)
@@ -229,13 +239,8 @@ def foxglove_topics(t: np.ndarray, state: np.ndarray, waypoints: np.ndarray, epo
     wq = euler_to_quaternion(np.zeros(len(wp)), el, az) + 0.0
     path = _dump({"timestamp": _stamp(ns[0]), "frame_id": NED_FRAME,
                   "poses": [{"position": _xyz(w), "orientation": _xyzw(q)} for w, q in zip(wp, wq, strict=True)]})
-    return [
-        Topic("/tf", "foxglove.FrameTransform", _schema_bytes("foxglove.FrameTransform"), tuple(tf_times),
-              tuple(tf_msgs)),
-        Topic("/vehicle/pose", "foxglove.PoseInFrame", _schema_bytes("foxglove.PoseInFrame"), tuple(ns),
-              tuple(pose_msgs)),
-        Topic("/mission/path", "foxglove.PosesInFrame", _schema_bytes("foxglove.PosesInFrame"), (ns[0],), (path,)),
-    ]
+    return [*topics, Topic("/mission/path", "foxglove.PosesInFrame", _schema_bytes("foxglove.PosesInFrame"),
+                           (ns[0],), (path,))]
 
 
 def write_topics(path: str | os.PathLike[str], topics: Sequence[Topic],
@@ -255,20 +260,11 @@ def write_topics(path: str | os.PathLike[str], topics: Sequence[Topic],
     -------
     Path
     """
+    from auvcli.logs.mcap_log import write_interleaved  # the one MCAP writer (imports this module's Topic)
+
     target = Path(path)
-    order = sorted(((tns, i, k) for i, tp in enumerate(topics) for k, tns in enumerate(tp.times_ns)))
+    meta = [(str(name), {"json": json.dumps(value, allow_nan=False, sort_keys=True)})
+            for name, value in (metadata or {}).items()]
     with atomic_file(target, "wb") as fh:
-        w = Writer(fh, compression=CompressionType.ZSTD)
-        w.start(profile="", library="auvcli")
-        schema_ids: dict[str, int] = {}
-        chans = []
-        for tp in topics:
-            if tp.schema_name not in schema_ids:
-                schema_ids[tp.schema_name] = w.register_schema(tp.schema_name, "jsonschema", tp.schema)
-            chans.append(w.register_channel(tp.topic, "json", schema_ids[tp.schema_name]))
-        for tns, i, k in order:
-            w.add_message(chans[i], log_time=tns, data=topics[i].messages[k], publish_time=tns, sequence=k)
-        for name, value in (metadata or {}).items():
-            w.add_metadata(str(name), {"json": json.dumps(value, allow_nan=False, sort_keys=True)})
-        w.finish()
+        write_interleaved(fh, list(topics), meta)
     return target

@@ -2,22 +2,29 @@
 
 Layout of a file (one run):
 
-========== ==============================================================================
-topic      message fields (SI; rad, m/s, rad/s, m)
-========== ==============================================================================
-/state     the plant state by name (u v w p q r x y z phi theta psi; v r psi for the
-           linear yaw model)
-/control   rudder_command (law output before saturation), rudder_actual (applied), sigma,
-           sat (sat(sigma/phi): tanh, sign, or 0 for the linear law), heading_error
-/reference heading_command (psi_d)
-========== ==============================================================================
+============== ==========================================================================
+topic          message fields (SI; rad, m/s, rad/s, m)
+============== ==========================================================================
+/state         the plant state by name (u v w p q r x y z phi theta psi; v r psi for the
+               linear yaw model)
+/control       rudder_command (law output before saturation), rudder_actual (applied), sigma,
+               sat (sat(sigma/phi): tanh, sign, or 0 for the linear law), heading_error
+/reference     heading_command (psi_d)
+/tf            Foxglove frame transforms world -> ned -> auv (:mod:`auvcli.logs.foxglove`;
+               the 6-DOF plant only: the linear yaw model has no position)
+/vehicle/pose  Foxglove pose of the vehicle in ``ned`` (6-DOF plant only)
+============== ==========================================================================
 
-Every message has ``log_time = publish_time`` = the sample time in integer nanoseconds and
-the sample index as ``sequence``. Floats are written with Python's shortest round-trip
-representation, so :func:`read_run` gives back every sample bit for bit. The resolved
-configuration and the run's metrics are stored as MCAP metadata records (each value a JSON
-text). The file is written to a temporary sibling and renamed into place at the end
-(nothing half-written). It opens in Foxglove (plot ``/control.rudder_actual`` etc.).
+Every message has ``log_time = publish_time`` = the configured epoch plus the sample time,
+in integer nanoseconds since 1970 (``[simulation] log_epoch_utc``, default
+``2026-01-01T00:00:00Z``: the same config gives the same bytes), and its index in its topic
+as ``sequence``. Floats are written with Python's shortest round-trip representation, so
+:func:`read_run` gives back every sample bit for bit. The resolved configuration and the
+run's metrics are stored as MCAP metadata records (each value a JSON text). The file is
+written to a temporary sibling and renamed into place at the end (nothing half-written). It
+opens in Foxglove (plot ``/control.rudder_actual`` etc.; the 3D panel shows the vehicle).
+:func:`write_interleaved` is the one MCAP writer of every auvcli log (these runs and the
+mission logs of :mod:`auvcli.mission.report`).
 """
 
 from __future__ import annotations
@@ -26,7 +33,7 @@ import dataclasses
 import json
 import os
 import struct
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -137,7 +144,7 @@ def json_rows(fields: tuple[str, ...], values: np.ndarray) -> list[bytes]:
 
 def write_run(path: str | os.PathLike[str], result: SimResult, i: int = 0,
               metadata: Mapping[str, Any] | None = None, *, force: bool | None = None,
-              epoch_ns: int = 0) -> Path:
+              epoch_ns: int | None = None) -> Path:
     """Write run ``i`` of ``result`` (which must carry a trace) to the MCAP file ``path``.
 
     Parameters
@@ -157,9 +164,9 @@ def write_run(path: str | os.PathLike[str], result: SimResult, i: int = 0,
         ``False``/``True``: a user's output file, checked by
         :func:`auvcli.output.check_file_target` (an existing file only with ``True``; a
         device, FIFO, socket or input in use never).
-    epoch_ns : int
-        Time of t = 0, ns since 1970 (e.g. ``MissionSpec.epoch_ns``); 0 keeps the sample
-        times as they are.
+    epoch_ns : int, optional
+        Time of t = 0, ns since 1970 (``[simulation] log_epoch_utc``:
+        ``SimulationSection.epoch_ns``); default :data:`auvcli.logs.epoch.DEFAULT_LOG_EPOCH_UTC`.
 
     Returns
     -------
@@ -173,7 +180,7 @@ def write_run(path: str | os.PathLike[str], result: SimResult, i: int = 0,
 
 
 def run_bytes(result: SimResult, i: int = 0, metadata: Mapping[str, Any] | None = None, *,
-              epoch_ns: int = 0) -> bytes:
+              epoch_ns: int | None = None) -> bytes:
     """The bytes :func:`write_run` writes for run ``i`` of ``result`` (nothing written).
 
     Parameters
@@ -198,25 +205,28 @@ def run_bytes(result: SimResult, i: int = 0, metadata: Mapping[str, Any] | None 
     return buf.getvalue()
 
 
-def _records(result: SimResult, i: int, metadata: Mapping[str, Any] | None, epoch_ns: int) -> tuple:
-    """The arguments of :func:`write_interleaved` (after ``fh``) for run ``i``."""
+def _records(result: SimResult, i: int, metadata: Mapping[str, Any] | None, epoch_ns: int | None) -> tuple:
+    """The arguments of :func:`write_interleaved` (after ``fh``) for run ``i``: its topics and metadata."""
+    from auvcli.logs.epoch import DEFAULT_EPOCH_NS
+    from auvcli.logs.foxglove import POSE_STATES, foxglove_topics
+
     tr = result.trace
     if tr is None:
         raise ValueError("write_run needs a SimResult with a trace (simulate(..., trace=True))")
+    ep = DEFAULT_EPOCH_NS if epoch_ns is None else int(epoch_ns)
     names = tuple(tr.state_names)
     ctl = np.stack([tr.rudder_command[:, i], tr.rudder_actual[:, i], tr.sigma[:, i], tr.switching[:, i],
                     tr.heading_error[:, i]], -1)
-    payload = {"/state": json_rows(names, tr.state[:, i, :]), "/control": json_rows(CONTROL_FIELDS, ctl),
-               "/reference": json_rows(REFERENCE_FIELDS, tr.heading_command[:, i, None])}
-    times = int(epoch_ns) + np.rint(np.asarray(tr.t, float) * 1e9).astype(np.int64)
-    schemas = [("auvcli.State", _schema("auvcli.State", names)),
-               ("auvcli.Control", _schema("auvcli.Control", CONTROL_FIELDS)),
-               ("auvcli.Reference", _schema("auvcli.Reference", REFERENCE_FIELDS))]
+    topics = [json_topic("/state", "auvcli.State", names, tr.state[:, i, :], tr.t, ep),
+              json_topic("/control", "auvcli.Control", CONTROL_FIELDS, ctl, tr.t, ep),
+              json_topic("/reference", "auvcli.Reference", REFERENCE_FIELDS, tr.heading_command[:, i, None], tr.t,
+                         ep)]
+    if set(POSE_STATES) <= set(names):  # the 6-DOF plant (the linear yaw model has no position)
+        topics += foxglove_topics(tr.t, tr.state[:, i, :], None, ep, state_names=names)
     meta = [("run", {"json": json.dumps(result.record(i), allow_nan=False)})]
     meta += [(str(name), {"json": json.dumps(value, default=_json_default, allow_nan=False)})
              for name, value in (metadata or {}).items()]
-    streams = [payload[topic] for topic in ("/state", "/control", "/reference")]
-    return list(zip(("/state", "/control", "/reference"), schemas, strict=True)), times, streams, meta
+    return topics, meta
 
 
 #: Chunk size of :class:`mcap.writer.Writer` (its default), bytes of uncompressed records.
@@ -227,28 +237,25 @@ _MESSAGE_HEADER = np.dtype([("op", "u1"), ("length", "<u8"), ("channel", "<u2"),
                             ("log_time", "<u8"), ("publish_time", "<u8")])
 
 
-def write_interleaved(fh, topics: list, times: np.ndarray, streams: list, metadata: list,
-                      chunk_size: int = CHUNK_SIZE) -> None:
-    """Write an MCAP file of ``len(topics)`` JSON channels with one message per channel per sample.
+def write_interleaved(fh, topics: Sequence[Topic], metadata: list, chunk_size: int = CHUNK_SIZE) -> None:
+    """Write ``topics`` (JSON channels, any number of messages each) as one MCAP file: the one writer of every log.
 
     Byte for byte the file that :class:`mcap.writer.Writer` (ZSTD chunks, all indexes,
-    statistics, summary offsets, CRCs) writes for: ``start(profile="", library="auvcli")``,
-    the schemas, the channels, then for each sample ``k`` one ``add_message`` per channel in
-    order (``log_time = publish_time = times[k]``, ``sequence = k``), then ``add_metadata``
-    for each record and ``finish``; tested equal by ``tests/unit/test_mcap_log.py``. The message
-    records are packed in bulk (one NumPy header array per chunk) instead of one Python call
-    chain per message; every other record is written by the ``mcap`` package's own classes.
+    statistics, summary offsets, CRCs) writes for: ``start(profile="", library="auvcli")``; per
+    topic in order, ``register_schema`` (once per schema name) and ``register_channel``; then
+    every message by log time (ties: topic order, then message order) with ``add_message``
+    (``log_time = publish_time``, ``sequence`` = the message's index in its topic); then
+    ``add_metadata`` for each record and ``finish``; tested equal by ``tests/unit/test_mcap_log.py``.
+    The message records are packed in bulk (one NumPy header array per chunk) instead of one
+    Python call chain per message; every other record is written by the ``mcap`` package's own
+    classes.
 
     Parameters
     ----------
     fh : binary file
         Open for writing, positioned at 0.
-    topics : list of (topic, (schema name, schema bytes))
-        One channel per entry (ids 1, 2, ... in order, JSON messages, JSON Schema).
-    times : ndarray of int, (N,)
-        Sample times, ns (>= 0).
-    streams : list of list of bytes
-        ``streams[c][k]``: the message of channel ``c`` at sample ``k``.
+    topics : sequence of Topic
+        One channel per topic (ids 1, 2, ... in order; JSON messages, JSON Schema); times ns >= 0.
     metadata : list of (name, dict of str -> str)
         Metadata records in order.
     chunk_size : int
@@ -274,23 +281,35 @@ def write_interleaved(fh, topics: list, times: np.ndarray, streams: list, metada
     )
     from mcap.writer import MCAP0_MAGIC
 
-    t = np.asarray(times, dtype=np.int64)
-    n, c = len(t), len(topics)
-    if n == 0 or np.any(t < 0) or any(len(s) != n for s in streams):
-        raise ValueError("write_interleaved needs >= 1 sample, times >= 0 and one message per channel per sample")
-    # messages in file order: sample-major, channel-minor
-    data = [d for row in zip(*streams, strict=True) for d in row]
-    size = np.fromiter(map(len, data), dtype=np.int64, count=n * c)
-    hdr = np.zeros(n * c, _MESSAGE_HEADER)
+    c = len(topics)
+    if any(len(tp.times_ns) != len(tp.messages) for tp in topics):
+        raise ValueError("write_interleaved needs one log time per message")
+    tt = np.concatenate([np.asarray(tp.times_ns, dtype=np.int64) for tp in topics]) if c else np.zeros(0, np.int64)
+    ch_all = np.repeat(np.arange(c), [len(tp.messages) for tp in topics])
+    k_all = np.concatenate([np.arange(len(tp.messages)) for tp in topics]) if c else np.zeros(0, np.int64)
+    if tt.size == 0 or np.any(tt < 0):
+        raise ValueError("write_interleaved needs >= 1 message and log times >= 0")
+    order = np.lexsort((k_all, ch_all, tt))  # file order: by time, then topic, then message
+    flat = [m for tp in topics for m in tp.messages]
+    data = [flat[j] for j in order.tolist()]
+    mt, mch, mk = tt[order], ch_all[order] + 1, k_all[order]
+    nm = len(data)
+    size = np.fromiter(map(len, data), dtype=np.int64, count=nm)
+    hdr = np.zeros(nm, _MESSAGE_HEADER)
     hdr["op"] = int(Opcode.MESSAGE)
     hdr["length"] = size + (_MESSAGE_HEADER.itemsize - 9)
-    hdr["channel"] = np.tile(np.arange(1, c + 1), n)
-    hdr["sequence"] = np.repeat(np.arange(n), c)
-    hdr["log_time"] = hdr["publish_time"] = np.repeat(t, c)
+    hdr["channel"] = mch
+    hdr["sequence"] = mk
+    hdr["log_time"] = hdr["publish_time"] = mt
     rec_end = np.cumsum(size + _MESSAGE_HEADER.itemsize)  # end of each message record, bytes from the first
     rec_start = rec_end - (size + _MESSAGE_HEADER.itemsize)
     hb = hdr.tobytes()
     w = _MESSAGE_HEADER.itemsize
+
+    def first_seen(ids: np.ndarray) -> list[int]:
+        """Distinct ids in order of first appearance (the order of Writer's dicts)."""
+        _, first = np.unique(ids, return_index=True)
+        return ids[np.sort(first)].tolist()
 
     out = RecordBuilder()
     pos = 0  # bytes written to fh
@@ -305,12 +324,16 @@ def write_interleaved(fh, topics: list, times: np.ndarray, streams: list, metada
     pos = len(MCAP0_MAGIC)
     Header("", "auvcli").write(out)
     flush()
-    schemas = [Schema(id=j + 1, data=sd, encoding="jsonschema", name=sn) for j, (_, (sn, sd)) in enumerate(topics)]
-    channels = [Channel(id=j + 1, topic=tp, message_encoding="json", schema_id=j + 1, metadata={})
-                for j, (tp, _) in enumerate(topics)]
-    lead = RecordBuilder()  # schemas and channels open the first chunk
-    for r in (*schemas, *channels):
-        r.write(lead)
+    schema_ids: dict[str, int] = {}
+    schemas, channels, lead = [], [], RecordBuilder()  # schemas and channels open the first chunk
+    for j, tp in enumerate(topics):
+        if tp.schema_name not in schema_ids:
+            schema_ids[tp.schema_name] = len(schemas) + 1
+            schemas.append(Schema(id=len(schemas) + 1, data=tp.schema, encoding="jsonschema", name=tp.schema_name))
+            schemas[-1].write(lead)
+        channels.append(Channel(id=j + 1, topic=tp.topic, message_encoding="json",
+                                schema_id=schema_ids[tp.schema_name], metadata={}))
+        channels[-1].write(lead)
     lead_bytes = lead.end()
     chunk_indices: list = []
     metadata_indices: list = []
@@ -323,7 +346,7 @@ def write_interleaved(fh, topics: list, times: np.ndarray, streams: list, metada
             parts.append(data[j])
         raw = b"".join(parts)
         comp = zstandard.compress(raw)
-        ts = t[np.arange(a, b) // c]
+        ts = mt[a:b]
         ck = Chunk(compression="zstd", data=comp, message_start_time=int(ts.min()), message_end_time=int(ts.max()),
                    uncompressed_crc=zlib.crc32(raw), uncompressed_size=len(raw))
         start = pos
@@ -336,9 +359,9 @@ def write_interleaved(fh, topics: list, times: np.ndarray, streams: list, metada
                         uncompressed_size=len(raw))
         mi_start = pos
         offs = rec_start[a:b] - rec_start[a] + len(head)
-        ch_of = np.arange(a, b) % c + 1
+        ch_of = mch[a:b]
         # channels in order of their first message in the chunk (as Writer's dict of indexes)
-        for cid in ch_of[:c].tolist():
+        for cid in first_seen(ch_of):
             ci.message_index_offsets[cid] = mi_start + out.count
             m = ch_of == cid
             entries = np.stack([ts[m], offs[m]], -1).astype("<u8")
@@ -353,9 +376,9 @@ def write_interleaved(fh, topics: list, times: np.ndarray, streams: list, metada
     # chunk boundaries: Writer closes a chunk right after the message that takes it past chunk_size
     bounds = []
     a, head_len = 0, len(lead_bytes)
-    while a < n * c:
+    while a < nm:
         over = np.flatnonzero(rec_end[a:] - rec_start[a] + head_len > chunk_size)
-        b = a + int(over[0]) + 1 if over.size else n * c
+        b = a + int(over[0]) + 1 if over.size else nm
         bounds.append((a, b, bool(over.size)))
         a, head_len = b, 0
     for k, (a, b, closed) in enumerate(bounds):
@@ -383,10 +406,10 @@ def write_interleaved(fh, topics: list, times: np.ndarray, streams: list, metada
             r.write(sb)
         offsets.append(SummaryOffset(group_opcode=op, group_start=summary_start + g, group_length=sb.count - g))
 
-    counts = dict.fromkeys(range(1, c + 1), n)
+    counts = {cid: int(np.count_nonzero(mch == cid)) for cid in first_seen(mch)}
     stats = Statistics(attachment_count=0, channel_count=c, channel_message_counts=counts,
-                       chunk_count=len(chunk_indices), message_count=n * c, metadata_count=len(metadata),
-                       message_start_time=int(t.min()), message_end_time=int(t.max()), schema_count=c)
+                       chunk_count=len(chunk_indices), message_count=nm, metadata_count=len(metadata),
+                       message_start_time=int(mt.min()), message_end_time=int(mt.max()), schema_count=len(schemas))
     group(Opcode.SCHEMA, schemas)
     group(Opcode.CHANNEL, channels)
     group(Opcode.STATISTICS, [stats])

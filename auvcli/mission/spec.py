@@ -10,9 +10,10 @@ m in the NED frame (north, east, down; down = depth, positive below the surface)
 from __future__ import annotations
 
 import dataclasses
-import datetime as _dt
 
 import numpy as np
+
+from auvcli.logs.epoch import DEFAULT_LOG_EPOCH_UTC, epoch_ns  # noqa: F401  (epoch_ns: also imported from here)
 
 #: Guidance laws: plain line-of-sight, adaptive line-of-sight (Fossen & Aguiar 2024).
 GUIDANCE_KINDS: tuple[str, ...] = ("los", "alos")
@@ -192,7 +193,7 @@ class MissionSpec:
     guidance: GuidanceSpec = dataclasses.field(default_factory=GuidanceSpec)
     transient: float = 60.0
     max_depth: float = 100.0
-    log_epoch_utc: str = "2026-01-01T00:00:00Z"
+    log_epoch_utc: str = DEFAULT_LOG_EPOCH_UTC
     current: CurrentSpec = dataclasses.field(default_factory=CurrentSpec)
     autopilot: AutopilotSpec = dataclasses.field(default_factory=AutopilotSpec)
 
@@ -210,29 +211,3 @@ class MissionSpec:
     def epoch_ns(self) -> int:
         """``log_epoch_utc`` in integer nanoseconds since 1970-01-01T00:00:00Z."""
         return epoch_ns(self.log_epoch_utc)
-
-
-def epoch_ns(text: str) -> int:
-    """Parse an ISO-8601 time (``Z`` or an offset; naive = UTC) into ns since the Unix epoch.
-
-    Parameters
-    ----------
-    text : str
-        E.g. ``"2026-01-01T00:00:00Z"``.
-
-    Returns
-    -------
-    int
-
-    Raises
-    ------
-    ValueError
-        When the text is not an ISO-8601 time or lies before 1970.
-    """
-    t = _dt.datetime.fromisoformat(text.strip().replace("Z", "+00:00").replace("z", "+00:00"))
-    if t.tzinfo is None:
-        t = t.replace(tzinfo=_dt.UTC)
-    delta = t - _dt.datetime(1970, 1, 1, tzinfo=_dt.UTC)
-    if delta.total_seconds() < 0:
-        raise ValueError(f"time {text!r} before 1970-01-01")
-    return (delta.days * 86400 + delta.seconds) * 1_000_000_000 + delta.microseconds * 1000

@@ -5,6 +5,11 @@ from __future__ import annotations
 import dataclasses
 import math
 
+#: Most samples of one call (``--samples`` / ``samples``).
+MAX_SAMPLES = 1_000_000
+#: Largest random seed (``--seed`` / ``seed``; a NumPy seed is any integer >= 0, kept to int64).
+MAX_SEED = 2**63 - 1
+
 #: Parameter groups with their own relative spread.
 GROUPS = ("surge", "sway", "heave", "roll", "pitch", "yaw", "mass", "inertia")
 
@@ -29,3 +34,32 @@ class MonteCarloSection:
     def spread_of(self, group: str) -> float:
         """Relative spread of a parameter group."""
         return dict(self.spread)[group]
+
+
+def check_overrides(*, samples: object = None, seed: object = None, name: str = "") -> dict:
+    """``samples`` and ``seed`` overrides checked (``None``: not given): the changes of the section.
+
+    Parameters
+    ----------
+    samples, seed : int or None
+    name : str
+        Prefix of the argument names in the messages (``"--"`` for the CLI options).
+
+    Returns
+    -------
+    dict
+        ``{"samples": ..., "seed": ...}`` for the values given.
+
+    Raises
+    ------
+    auvcli.errors.UsageError
+        Not an integer, or out of range (``samples`` 1 .. MAX_SAMPLES, ``seed`` 0 .. 2**63 - 1).
+    """
+    from auvcli.guards import check_int
+
+    changes: dict = {}
+    if samples is not None:
+        changes["samples"] = check_int(samples, f"{name}samples", 1, MAX_SAMPLES)
+    if seed is not None:
+        changes["seed"] = check_int(seed, f"{name}seed", 0, MAX_SEED, hi_text="2**63 - 1")
+    return changes

@@ -138,7 +138,7 @@ def _write_files(report, cfg, od, prov, figs, written, jobs, command, formats=("
         meta = {"config": prov.get("config"), "provenance": {k: v for k, v in prov.items() if k != "config"}}
         for i, (fig, s, sw) in enumerate(report.runs):
             rel = f"logs/{fig}_u{s:g}_{sw}.mcap"
-            write_run(od.file(rel), report.sim, i, metadata=meta)
+            write_run(od.file(rel), report.sim, i, metadata=meta, epoch_ns=cfg.section("simulation").epoch_ns)
             written.append(rel)
             logs.append(rel)
     from auvcli.report.figure_jobs import FigureInputs, figure_files

@@ -70,8 +70,8 @@ from auvcli.mission.spec import (
     GaussMarkovSpec,
     GuidanceSpec,
     MissionSpec,
-    epoch_ns,
 )
+from auvcli.logs.epoch import read_epoch
 
 _GM_KEYS = ("seed", "sample_dt_s", "speed_time_constant_s", "speed_noise", "speed_limits_mps",
             "direction_time_constant_s", "direction_noise_deg", "direction_limits_deg",
@@ -123,12 +123,7 @@ def read_mission(t: Table, base: Path) -> MissionSpec | None:
     transient = t.number("transient_s", d.transient, ge=0.0)
     if transient >= duration:
         raise t.error("transient_s", f"value {transient:g} not below duration_limit_s = {duration:g}")
-    epoch = t.string("log_epoch_utc", d.log_epoch_utc)
-    try:
-        epoch_ns(epoch)
-    except ValueError as exc:
-        raise t.error("log_epoch_utc", f"value {epoch!r} is not an ISO-8601 UTC time after 1970 such as "
-                                       f"'2026-01-01T00:00:00Z' ({exc})") from None
+    epoch = read_epoch(t, d.log_epoch_utc)
     current = _current(t.table("current"))
     autopilot = _autopilot(t.table("autopilot"))
     t.finish()

@@ -14,6 +14,8 @@ Layout (every key optional; SI unless the unit is in the name)::
     settling_band_deg = 0.5            # heading band of the settling time
     reaching_band = 0.0                # |sigma| band of the reaching time; 0 = the law's phi
     log_every = 1                      # MCAP: keep every n-th sample
+    log_epoch_utc = "2026-01-01T00:00:00Z"   # MCAP: ISO-8601 UTC time of t = 0 (a fixed default:
+                                       # the same config gives the same bytes; 1970 .. 2261)
 
     [[simulation.course]]              # piecewise-constant heading command (ascending times)
     time_s = 5.0
@@ -36,6 +38,7 @@ from pathlib import Path
 
 from auvcli.config.reader import Table
 from auvcli.config.scenario import register_section
+from auvcli.logs.epoch import DEFAULT_LOG_EPOCH_UTC, epoch_ns, read_epoch
 from auvcli.simulate.scenario import DISTURBANCE_KINDS, CourseProfile, DisturbanceProfile
 
 
@@ -56,6 +59,12 @@ class SimulationSection:
     reaching_band: float | None = None
     log_every: int = 1
     sway_reference: str = "water"
+    log_epoch_utc: str = DEFAULT_LOG_EPOCH_UTC
+
+    @property
+    def epoch_ns(self) -> int:
+        """``log_epoch_utc`` (time of t = 0 in the MCAP logs) in integer ns since 1970."""
+        return epoch_ns(self.log_epoch_utc)
 
     def engine_options(self) -> dict:
         """Keyword arguments of :func:`auvcli.simulate.engine.simulate` set by this section."""
@@ -108,6 +117,7 @@ def read_simulation(t: Table, base: Path) -> SimulationSection:
     rband = t.number("reaching_band", 0.0, ge=0.0, le=10.0)
     log_every = t.integer("log_every", 1, ge=1, le=100000)
     sway_ref = t.string("sway_reference", d.sway_reference, choices=("water", "ground"))
+    epoch = read_epoch(t, d.log_epoch_utc)
     t.finish()
     return SimulationSection(duration, dt, switching, psi0, course, dist, tuple(cur), lag, sat, band,
-                             rband if rband > 0 else None, log_every, sway_ref)
+                             rband if rband > 0 else None, log_every, sway_ref, log_epoch_utc=epoch)
