@@ -30,22 +30,28 @@ from auvcli.config.scenario import Config
 from auvcli.config.scenario import load_config as _load_config
 
 if TYPE_CHECKING:  # pragma: no cover
+    from auvcli.autopilot.study import AutopilotResult
     from auvcli.control.design_stage import DesignResult
     from auvcli.linearize import LinearModel
+    from auvcli.mission.run import FollowResult
+    from auvcli.mission.spec import MissionSpec
     from auvcli.montecarlo.run import MonteCarloResult
     from auvcli.paper.study import PaperReport
     from auvcli.simulate.result import SimResult
+    from auvcli.study.run import StudyResult
     from auvcli.sweep.run import SweepResult
     from auvcli.trim import TrimPoint
     from auvcli.vehicle.params import VehicleParams
 
 __all__ = ["load_config", "load_vehicle", "trim", "linearize", "design", "simulate", "sweep", "montecarlo",
-           "reproduce_paper", "METHODS", "PLANES"]
+           "follow", "autopilot", "study", "reproduce_paper", "METHODS", "PLANES", "SWITCHING"]
 
 #: Linearisation methods of :func:`linearize`.
 METHODS: tuple[str, ...] = ("numeric", "analytic")
 #: Planes of :func:`linearize` (``full``: all 12 states and 3 inputs; numeric only).
 PLANES: tuple[str, ...] = ("yaw", "dive", "dive-reduced", "full")
+#: Switching functions of the sliding-mode law.
+SWITCHING: tuple[str, ...] = ("tanh", "sign")
 
 
 def load_config(config: str | os.PathLike[str] | Config | None = None) -> Config:
@@ -89,10 +95,18 @@ def load_vehicle(config: str | os.PathLike[str] | Config | None = None) -> Vehic
 
 def _speeds(speeds: float | Sequence[float] | np.ndarray, name: str = "speeds") -> np.ndarray:
     from auvcli.errors import UsageError
+    from auvcli.guards import check_speed
 
-    sp = np.atleast_1d(np.asarray(speeds, dtype=float))
-    if sp.ndim != 1 or sp.size == 0 or not np.all(np.isfinite(sp)) or np.any(sp <= 0):
-        raise UsageError(f"{name}: need finite numbers > 0 m/s, got {sp.tolist()}")
+    try:
+        sp = np.atleast_1d(np.asarray(speeds, dtype=float))
+    except (TypeError, ValueError):
+        raise UsageError(f"{name}: value {speeds!r} not allowed: need a number or a sequence of numbers > 0 "
+                         "(m/s)") from None
+    if sp.ndim != 1 or sp.size == 0:
+        raise UsageError(f"{name}: value {speeds!r} not allowed: need a number or a non-empty sequence of "
+                         "numbers > 0 (m/s)")
+    for v in sp.tolist():
+        check_speed(v, name)
     return sp
 
 
@@ -144,13 +158,12 @@ def linearize(speeds: float | Sequence[float] | np.ndarray, config: str | os.Pat
         the entries of A and B in long form.
     """
     from auvcli.errors import UsageError
+    from auvcli.guards import check_choice
     from auvcli.linearize import analytic_dive, analytic_dive_reduced, analytic_yaw, numeric
     from auvcli.trim import trim as _trim
 
-    if method not in METHODS:
-        raise UsageError(f"method: value {method!r} not allowed: choose one of {', '.join(METHODS)}")
-    if plane not in PLANES:
-        raise UsageError(f"plane: value {plane!r} not allowed: choose one of {', '.join(PLANES)}")
+    check_choice(method, "method", METHODS)
+    check_choice(plane, "plane", PLANES)
     params = load_vehicle(config)
     sp = _speeds(speeds)
     if method == "analytic":
@@ -240,6 +253,7 @@ def simulate(speeds: float | Sequence[float] | np.ndarray, config: str | os.Path
         ``to_pandas()``: metrics per run; ``trace_frame(i)``: time series of run ``i``.
     """
     from auvcli.errors import UsageError
+    from auvcli.guards import check_choice
     from auvcli.simulate.pipeline import run_design_and_simulate
 
     cfg = load_config(config)
@@ -247,16 +261,14 @@ def simulate(speeds: float | Sequence[float] | np.ndarray, config: str | os.Path
     sp = _speeds(speeds)
     sw = [sim.switching] if switching is None else ([switching] if isinstance(switching, str) else list(switching))
     for s in sw:
-        if s not in ("tanh", "sign"):
-            raise UsageError(f"switching: value {s!r} not allowed: choose one of tanh, sign")
+        check_choice(s, "switching", SWITCHING)
     if len(sp) == 1 and len(sw) > 1:
         sp = np.repeat(sp, len(sw))
     elif len(sw) == 1:
         sw = sw * len(sp)
     elif len(sw) != len(sp):
         raise UsageError(f"switching: {len(sw)} values for {len(sp)} speeds (give one, or one per speed)")
-    if plant not in ("nonlinear", "linear"):
-        raise UsageError(f"plant: value {plant!r} not allowed: choose one of nonlinear, linear")
+    check_choice(plant, "plant", ("nonlinear", "linear"))
     spec = _design_spec(cfg, eta, phi, poles, model)
     res, _ = run_design_and_simulate(cfg.vehicle.load(), spec, sim, list(sp), sw, plant=plant, trace=trace)
     return res
@@ -309,16 +321,17 @@ def montecarlo(config: str | os.PathLike[str] | Config | None = None, *, samples
     """Robustness over random vehicles, currents and initial headings (``auvcli montecarlo``).
 
     Every sample flies the ``[simulation]`` manoeuvre with each law (sign, tanh, a linear
-    baseline), designed on the nominal model.
+    baseline), designed on the nominal model. The arguments are checked as the CLI's options
+    are (the same checks and messages, named without ``--``).
 
     Parameters
     ----------
     config : path, Config or None
         See :func:`load_config`.
     samples : int, optional
-        Number of samples (default ``[montecarlo] samples``).
+        Number of samples, 1 .. 1000000 (default ``[montecarlo] samples``).
     seed : int, optional
-        Random seed (default ``[montecarlo] seed``); same seed, same numbers.
+        Random seed, 0 .. 2**63 - 1 (default ``[montecarlo] seed``); same seed, same numbers.
     speed : float, optional
         Design and trim speed, m/s (default ``[montecarlo] speed_mps``).
     switching : {"tanh", "sign"}, optional
@@ -330,22 +343,145 @@ def montecarlo(config: str | os.PathLike[str] | Config | None = None, *, samples
     -------
     MonteCarloResult
         ``to_pandas()``: one row per (sample, law); ``summary()``: success rates and medians.
+
+    Raises
+    ------
+    auvcli.errors.UsageError
+        An argument that is not allowed (e.g. ``samples=0``, ``samples=2.5``, ``seed=-1``,
+        ``switching="bogus"``), before any work.
     """
     from auvcli.config.sections.design import design_spec
-    from auvcli.montecarlo.run import run_montecarlo
+    from auvcli.guards import check_choice, check_speed
+    from auvcli.montecarlo.chunks import run_montecarlo_chunked
+    from auvcli.montecarlo.spec import check_overrides
+
+    changes: dict[str, Any] = check_overrides(samples=samples, seed=seed)
+    if speed is not None:
+        changes["speed"] = check_speed(speed, "speed")
+    if switching is not None:
+        changes["switching"] = check_choice(switching, "switching", SWITCHING)
+    cfg = load_config(config)
+    spec = dataclasses.replace(cfg.section("montecarlo"), **changes)
+    return run_montecarlo_chunked(cfg.vehicle.load(), design_spec(cfg), spec, cfg.section("simulation"),
+                                  threads=threads)
+
+
+def follow(mission: str | os.PathLike[str] | MissionSpec | None = None,
+           config: str | os.PathLike[str] | Config | None = None, *, seeds: int | Sequence[int] | None = None,
+           guidance: str | None = None, laws: str | Sequence[str] = ("smc", "pid")) -> FollowResult:
+    """Fly a 3-D waypoint mission with LOS/ALOS guidance, the sliding-mode and PID autopilots (``auvcli follow``).
+
+    Parameters
+    ----------
+    mission : path, MissionSpec or None
+        A mission file (TOML with ``[mission]``), an already read mission, or ``None``: the
+        shipped ``configs/missions/example.toml`` (the CLI's ``--mission`` default).
+    config : path, Config or None
+        The vehicle's config, see :func:`load_config`.
+    seeds : int or sequence of int, optional
+        Current seeds flown in one batch (1 to 32 seeds, each >= 0); default the mission's.
+    guidance : {"los", "alos", "both"}, optional
+        Default the mission's.
+    laws : str or sequence of str
+        Autopilots, of ``smc`` and ``pid``.
+
+    Returns
+    -------
+    FollowResult
+        ``to_pandas()``: the metrics per run (the report's ``metrics.csv``); ``record()``: the
+        JSON the CLI prints with ``--json``.
+    """
+    import numbers
+
+    from auvcli.config.sections.mission import load_mission
+    from auvcli.errors import UsageError
+    from auvcli.guards import check_choice, check_int
+    from auvcli.mission.run import LAWS, run_follow
+    from auvcli.mission.spec import MAX_SEEDS, MissionSpec, mission_batch
+    from auvcli.resources import configs_dir
+
+    law_list = [check_choice(x, "laws", LAWS) for x in ([laws] if isinstance(laws, str) else list(laws))]
+    if not law_list:
+        raise UsageError(f"laws: value {laws!r} not allowed: choose from {', '.join(LAWS)}")
+    if guidance is not None:
+        check_choice(guidance, "guidance", ("los", "alos", "both"))
+    seed_list = None
+    if seeds is not None:
+        many = not isinstance(seeds, numbers.Integral)
+        if many and (not hasattr(seeds, "__len__") or not 1 <= len(seeds) <= MAX_SEEDS):
+            raise UsageError(f"seeds: value {seeds!r} not allowed: 1 to {MAX_SEEDS} seeds, each >= 0")
+        seed_list = [check_int(s, "seeds", 0, 2**63 - 1, hi_text="2**63 - 1") for s in (seeds if many else [seeds])]
+    if isinstance(mission, MissionSpec):
+        spec = mission
+    else:
+        spec = load_mission(configs_dir() / "missions" / "example.toml" if mission is None else Path(mission))
+    kinds = [spec.guidance.kind] if guidance is None else (["alos", "los"] if guidance == "both" else [guidance])
+    missions = mission_batch(spec, kinds, [spec.current.seed] if seed_list is None else seed_list)
+    return run_follow(load_vehicle(config), missions, laws=law_list)
+
+
+def autopilot(config: str | os.PathLike[str] | Config | None = None) -> AutopilotResult:
+    """The coupled yaw + depth autopilot study (``auvcli autopilot``) of the config's ``[autopilot]``.
+
+    Designs the yaw ([design]) and depth ([design.dive]) laws at ``speeds_mps``, flies every
+    (speed, switching, variant) manoeuvre on the 6-DOF model, repeats the depth design over
+    ``feasibility_speeds_mps`` and evaluates the acceptance checks. A failed check is reported
+    in ``result.checks`` (the CLI exits 1 for it); nothing is raised.
+
+    Parameters
+    ----------
+    config : path, Config or None
+        See :func:`load_config`.
+
+    Returns
+    -------
+    AutopilotResult
+        ``design``, ``study`` (``to_pandas()``: one row per run), ``feasibility``, ``checks``
+        (``checks.all_passed``); ``summary()``: the CLI's ``--json``.
+    """
+    from auvcli.autopilot.report import study_checks
+    from auvcli.autopilot.study import AutopilotResult, design_autopilot, feasible_speeds, run_study
+    from auvcli.config.sections.design import design_spec
+    from auvcli.config.sections.dive import dive_design_spec
 
     cfg = load_config(config)
-    changes: dict[str, Any] = {}
-    if samples is not None:
-        changes["samples"] = int(samples)
-    if seed is not None:
-        changes["seed"] = int(seed)
-    if speed is not None:
-        changes["speed"] = float(_speeds(speed, "speed")[0])
-    if switching is not None:
-        changes["switching"] = switching
-    spec = dataclasses.replace(cfg.section("montecarlo"), **changes)
-    return run_montecarlo(cfg.vehicle.load(), design_spec(cfg), spec, cfg.section("simulation"), threads=threads)
+    spec = cfg.section("autopilot")
+    params = cfg.vehicle.load()
+    yaw_spec = design_spec(cfg)
+
+    def dive_at(u: float) -> Any:
+        return dive_design_spec(cfg, u)
+
+    design = design_autopilot(params, spec.speeds, yaw_spec, dive_at)
+    flown = run_study(params, design, spec)
+    feas = feasible_speeds(params, spec.feasibility_speeds, yaw_spec, dive_at, spec)
+    return AutopilotResult(design, flown, feas, study_checks(flown))
+
+
+def study(config: str | os.PathLike[str] | Config | None = None) -> StudyResult:
+    """A grid or random search over design inputs with its Pareto front (``auvcli study``), from ``[study]``.
+
+    Every point (poles, eta, phi, speed) is designed and flies the ``[simulation]`` manoeuvre
+    and ``mc_samples`` Monte Carlo samples (``[montecarlo]``).
+
+    Parameters
+    ----------
+    config : path, Config or None
+        See :func:`load_config` (the shipped ``configs/study.toml`` or the one ``auvcli init``
+        writes has a ``[study]``).
+
+    Returns
+    -------
+    StudyResult
+        ``to_pandas()``: one row per point (``study.csv``); ``front()``: the Pareto front
+        (``pareto.csv``); ``summary()``: counts and the front (``study.json``).
+    """
+    from auvcli.config.sections.design import design_spec
+    from auvcli.study.run import run_study
+
+    cfg = load_config(config)
+    return run_study(cfg.vehicle.load(), cfg.section("study"), design_spec(cfg), cfg.section("simulation"),
+                     cfg.section("montecarlo"))
 
 
 def reproduce_paper(config: str | os.PathLike[str] | Config | None = None, *, simulate: bool = True,

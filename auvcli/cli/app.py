@@ -52,8 +52,18 @@ app = typer.Typer(
     rich_markup_mode=None,
 )
 
+def _print_version(value: bool) -> None:
+    """``--version``: the installed version (package metadata), exit 0; nothing heavy is imported."""
+    if value:
+        import auvcli
+
+        typer.echo(f"auvcli {auvcli.__version__}")
+        raise typer.Exit()
+
+
 @app.callback()
-def _start() -> None:
+def _start(version: bool = typer.Option(False, "--version", is_eager=True, callback=_print_version,
+                                        help="Print the version and exit.")) -> None:
     # runs before every command: forget the configs of an earlier (failed) run in this process
     _USED.clear()
 

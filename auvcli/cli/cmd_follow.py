@@ -2,18 +2,15 @@
 
 from __future__ import annotations
 
-import dataclasses
 from pathlib import Path
 
 import typer
 
 from auvcli.cli.app import ConfigOpt, ForceOpt, JsonOpt, app, check_choice, emit_json, get_config, out_folder_option
 from auvcli.errors import UsageError
+from auvcli.mission.spec import MAX_SEEDS
 
 OutOpt = out_folder_option("reports/mission")
-#: Missions of one call are held in memory at full rate (errors, fins): 32 seeds x 2 guidance laws
-#: of the 3000 s example is ~150 MB.
-MAX_SEEDS = 32
 MissionOpt = typer.Option(None, "--mission", help="Mission file (TOML with [mission]); default the shipped "
                                                   "configs/missions/example.toml.")
 
@@ -51,6 +48,7 @@ def follow_cmd(
     from auvcli.config.sections.mission import load_mission
     from auvcli.mission.report import write
     from auvcli.mission.run import LAWS, run_follow
+    from auvcli.mission.spec import mission_batch
     from auvcli.output import OutputDir, json_safe
     from auvcli.resources import configs_dir
 
@@ -64,9 +62,7 @@ def follow_cmd(
         g = check_choice(guidance, "--guidance", ("los", "alos", "both"))
         kinds = ["alos", "los"] if g == "both" else [g]
     seed_list = _seeds(seeds) if seeds is not None else [spec.current.seed]
-    missions = [dataclasses.replace(spec, guidance=dataclasses.replace(spec.guidance, kind=k),
-                                    current=dataclasses.replace(spec.current, seed=s))
-                for s in seed_list for k in kinds]
+    missions = mission_batch(spec, kinds, seed_list)
     cfg = get_config(config)
     params = cfg.vehicle.load()
     result = run_follow(params, missions, laws=law_list)

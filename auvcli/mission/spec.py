@@ -15,6 +15,9 @@ import numpy as np
 
 from auvcli.logs.epoch import DEFAULT_LOG_EPOCH_UTC, epoch_ns  # noqa: F401  (epoch_ns: also imported from here)
 
+#: Most current seeds of one ``follow`` call: its missions are held in memory at full rate (errors,
+#: fins): 32 seeds x 2 guidance laws of the 3000 s example is ~150 MB.
+MAX_SEEDS = 32
 #: Guidance laws: plain line-of-sight, adaptive line-of-sight (Fossen & Aguiar 2024).
 GUIDANCE_KINDS: tuple[str, ...] = ("los", "alos")
 #: Current models.
@@ -211,3 +214,25 @@ class MissionSpec:
     def epoch_ns(self) -> int:
         """``log_epoch_utc`` in integer nanoseconds since 1970-01-01T00:00:00Z."""
         return epoch_ns(self.log_epoch_utc)
+
+
+def mission_batch(spec: MissionSpec, kinds: list[str] | tuple[str, ...], seeds: list[int] | tuple[int, ...]
+                  ) -> list[MissionSpec]:
+    """The missions of one ``follow`` call: ``spec`` with each current seed x guidance law (seed-major).
+
+    Parameters
+    ----------
+    spec : MissionSpec
+        The mission as read.
+    kinds : sequence of str
+        Guidance laws (``los``, ``alos``).
+    seeds : sequence of int
+        Current seeds.
+
+    Returns
+    -------
+    list of MissionSpec
+    """
+    return [dataclasses.replace(spec, guidance=dataclasses.replace(spec.guidance, kind=k),
+                                current=dataclasses.replace(spec.current, seed=s))
+            for s in seeds for k in kinds]

@@ -92,3 +92,34 @@ def test_paper_checks_load_no_scipy_signal() -> None:
     assert res["code"] == 0, res
     assert "scipy.signal" not in res["modules"]
     assert "control" not in res["modules"]
+
+
+def test_version_prints_the_package_metadata_version_cheaply() -> None:
+    """analytic: ``auvcli --version`` prints the installed distribution's version, exits 0, loads nothing heavy."""
+    from importlib.metadata import version
+
+    res = _loaded(["--version"])
+    assert res["code"] == 0
+    assert res["help"] == f"auvcli {version('auvcli')}\n"
+    heavy = sorted({m.split(".")[0] for m in res["modules"]} & set(HEAVY))
+    assert heavy == [], f"`auvcli --version` imported {heavy}"
+
+
+def test_no_help_text_refers_to_the_issue_tracker() -> None:
+    """analytic: the help of the program and of every command (what users read) names no issue number."""
+    import re
+
+    import click
+    import typer.main
+
+    from auvcli.cli import app
+
+    root = typer.main.get_command(app)
+    ctx = click.Context(root, info_name="auvcli")
+    pages = {"auvcli": root.get_help(ctx)}
+    for name, sub in root.commands.items():
+        pages[name] = sub.get_help(click.Context(sub, info_name=name, parent=ctx))
+    assert len(pages) > 10
+    bad = {name: [ln for ln in text.splitlines() if re.search(r"\bissues?\b", ln, re.I)]
+           for name, text in pages.items()}
+    assert {k: v for k, v in bad.items() if v} == {}

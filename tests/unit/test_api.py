@@ -18,7 +18,7 @@ def test_import_is_light_and_lists_the_stages():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]", out
     for name in ("load_config", "load_vehicle", "trim", "linearize", "design", "simulate", "sweep", "montecarlo",
-                 "reproduce_paper"):
+                 "follow", "autopilot", "study", "reproduce_paper"):
         assert name in auvcli.__all__ and name in dir(auvcli) and callable(getattr(auvcli, name)), name
     with pytest.raises(AttributeError):
         auvcli.no_such_stage  # noqa: B018
@@ -27,7 +27,7 @@ def test_import_is_light_and_lists_the_stages():
 def test_stage_names_stay_functions_after_importing_the_submodules():
     import importlib
 
-    for name in ("trim", "linearize", "simulate", "sweep", "montecarlo"):
+    for name in ("trim", "linearize", "simulate", "sweep", "montecarlo", "autopilot", "study"):
         importlib.import_module(f"auvcli.{name}")
         assert callable(getattr(auvcli, name)) and getattr(auvcli, name).__module__ == "auvcli.api", name
     from auvcli.sweep import run  # the submodules stay reachable
@@ -79,3 +79,76 @@ def test_bad_arguments_are_user_errors():
         auvcli.linearize(1.5, plane="roll")
     with pytest.raises(UsageError, match="switching"):
         auvcli.simulate(1.5, switching="bang")
+
+
+def test_namespace_is_the_public_api_only():
+    """analytic: dir(auvcli) is __all__ (the stages, their result types, __version__); no helpers leak."""
+    from importlib.metadata import version
+
+    assert dir(auvcli) == sorted(auvcli.__all__)
+    for leaked in ("Any", "sys", "types", "annotations"):
+        assert leaked not in dir(auvcli), leaked
+        with pytest.raises(AttributeError):
+            getattr(auvcli, leaked)
+    assert auvcli.__version__ == version("auvcli")  # one source: the package metadata
+    for cls in ("FollowResult", "AutopilotResult", "StudyResult"):
+        assert isinstance(getattr(auvcli, cls), type), cls
+
+
+@pytest.mark.parametrize("plane, name", [("yaw", "numeric_yaw_u0p75"), ("dive", "numeric_dive_u0p75"),
+                                         ("dive-reduced", "numeric_dive_reduced_u0p75"), ("full", "numeric_full_u0p75")])
+def test_state_space_is_named_after_its_plane(plane, name):
+    # analytic: {method}_{plane}_u{speed}, the point as "p"
+    assert auvcli.linearize(0.75, plane=plane).to_ss(0).name == name
+    assert auvcli.linearize(1.5, plane="dive", method="analytic").to_ss(0).name == "analytic_dive_u1p5"
+
+
+@pytest.mark.parametrize("kwargs, cli_args", [
+    ({"samples": 0}, ["--samples", "0"]),
+    ({"samples": -5}, ["--samples", "-5"]),
+    ({"samples": 10**12}, ["--samples", str(10**12)]),
+    ({"seed": -1}, ["--seed", "-1"]),
+    ({"switching": "bogus"}, ["--switching", "bogus"]),
+    ({"speed": -1.0}, ["--speed", "-1"]),
+])
+def test_montecarlo_arguments_get_the_cli_checks(kwargs, cli_args, cli, tmp_path):
+    """analytic: a bad argument is refused before any work with the CLI option's one-line message (without --)."""
+    from auvcli.errors import UsageError
+
+    with pytest.raises(UsageError) as exc:
+        auvcli.montecarlo(**kwargs)
+    res = cli("montecarlo", "--out", str(tmp_path / "mc"), *cli_args)
+    assert res.code == 2 and res.stderr.count("\n") == 1, res.stderr
+    assert res.stderr.strip() == f"auvcli: error: --{exc.value}", (res.stderr, str(exc.value))
+
+
+@pytest.mark.parametrize("kwargs, needle", [
+    ({"samples": 2.5}, "samples: value 2.5 not allowed: must be an integer 1 .. 1000000"),
+    ({"samples": True}, "samples: value True not allowed: must be an integer"),
+    ({"seed": 1.0}, "seed: value 1.0 not allowed: must be an integer 0 .. 2**63 - 1"),
+    ({"speed": "fast"}, "speed: value 'fast' not allowed"),
+])
+def test_montecarlo_refuses_non_integers_instead_of_truncating(kwargs, needle):
+    from auvcli.errors import UsageError
+
+    with pytest.raises(UsageError) as exc:
+        auvcli.montecarlo(**kwargs)
+    assert str(exc.value).startswith(needle), str(exc.value)
+
+
+def test_other_arguments_are_checked_before_any_work():
+    from auvcli.errors import UsageError
+
+    for call, needle in ((lambda: auvcli.linearize(1.5, method="symbolic"), "method: value 'symbolic'"),
+                         (lambda: auvcli.simulate(1.5, plant="toy"), "plant: value 'toy'"),
+                         (lambda: auvcli.trim([]), "speeds: value [] not allowed"),
+                         (lambda: auvcli.trim("fast"), "speeds: value 'fast' not allowed"),
+                         (lambda: auvcli.trim([1.0, float("nan")]), "speeds: value nan not allowed"),
+                         (lambda: auvcli.follow(laws=["lqr"]), "laws: value 'lqr'"),
+                         (lambda: auvcli.follow(guidance="pursuit"), "guidance: value 'pursuit'"),
+                         (lambda: auvcli.follow(seeds=range(10**8)), "seeds: value range(0, 100000000)"),
+                         (lambda: auvcli.follow(seeds=[-1]), "seeds: value -1 not allowed"),
+                         (lambda: auvcli.follow(seeds=[1.5]), "seeds: value 1.5 not allowed")):
+        with pytest.raises(UsageError) as exc:
+            call()
+        assert str(exc.value).startswith(needle), str(exc.value)

@@ -151,7 +151,7 @@ def test_study_cli_writes_outputs(cli, study_cfg, tmp_path):
 
 def test_ctrl_c_from_progress_leaves_nothing(cli, one_line_error, study_cfg, tmp_path, monkeypatch):
     # analytic: a KeyboardInterrupt while the chunks report progress -> exit 130, no folder, no temp sibling.
-    import auvcli.study.run as study_run
+    from auvcli.study import run as study_run
 
     real = study_run.run_chunks
 

@@ -62,6 +62,7 @@ from pathlib import Path
 from auvcli.config.reader import Table, check_number, load_toml
 from auvcli.config.scenario import register_section
 from auvcli.errors import ConfigError
+from auvcli.logs.epoch import read_epoch
 from auvcli.mission.spec import (
     CURRENT_KINDS,
     GUIDANCE_KINDS,
@@ -71,7 +72,6 @@ from auvcli.mission.spec import (
     GuidanceSpec,
     MissionSpec,
 )
-from auvcli.logs.epoch import read_epoch
 
 _GM_KEYS = ("seed", "sample_dt_s", "speed_time_constant_s", "speed_noise", "speed_limits_mps",
             "direction_time_constant_s", "direction_noise_deg", "direction_limits_deg",
