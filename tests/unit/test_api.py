@@ -96,7 +96,8 @@ def test_namespace_is_the_public_api_only():
 
 
 @pytest.mark.parametrize("plane, name", [("yaw", "numeric_yaw_u0p75"), ("dive", "numeric_dive_u0p75"),
-                                         ("dive-reduced", "numeric_dive_reduced_u0p75"), ("full", "numeric_full_u0p75")])
+                                         ("dive-reduced", "numeric_dive_reduced_u0p75"),
+                                         ("full", "numeric_full_u0p75")])
 def test_state_space_is_named_after_its_plane(plane, name):
     # analytic: {method}_{plane}_u{speed}, the point as "p"
     assert auvcli.linearize(0.75, plane=plane).to_ss(0).name == name
