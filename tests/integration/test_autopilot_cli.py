@@ -50,6 +50,14 @@ def test_autopilot_command_writes_the_report(cli, tmp_path):
     assert cli("autopilot", "--config", str(cfgp), "--out", str(again)).code == 0
     for f in ("runs.csv", "design.csv", "feasibility.csv", "checks.csv", "summary.json"):
         assert (out / f).read_bytes() == (again / f).read_bytes(), f"{f}: same config -> same bytes"
+    # regression: the Python API calls the same library functions: its summary is the CLI's --json
+    import auvcli
+    from auvcli.cli.app import dumps
+    from auvcli.output import json_safe
+
+    api = auvcli.autopilot(cfgp)
+    assert json.loads(dumps(json_safe(api.summary()))) == s and api.checks.all_passed
+    assert list(api.to_pandas()["variant"]) == list(runs["variant"])
 
 
 def test_autopilot_same_bytes_with_the_figures_forked_or_serial(cli, tmp_path, monkeypatch):

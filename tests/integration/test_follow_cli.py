@@ -88,6 +88,18 @@ def test_follow_is_deterministic(report, tiny, tmp_path, cli_runner):
         assert (out / name).read_bytes() == (out2 / name).read_bytes(), name
 
 
+def test_api_follow_gives_the_cli_result(report, tiny):
+    """regression: auvcli.follow flies the same library call as the CLI: its record() is the CLI's --json."""
+    import auvcli
+    from auvcli.cli.app import dumps
+    from auvcli.output import json_safe
+
+    res, _ = report
+    result = auvcli.follow(tiny, seeds=range(0, 2))
+    assert json.loads(dumps(json_safe(result.record()))) == json.loads(res.stdout)
+    assert list(result.to_pandas()["law"]) == ["smc", "smc", "pid", "pid"]
+
+
 @pytest.mark.parametrize("edit, needle", [
     ("waypoints = [[0, 0, 5]]", "at least two waypoints"),
     ("waypoints = [[0, 0, 5], [0, 0, 5]]", "consecutive waypoints must differ"),

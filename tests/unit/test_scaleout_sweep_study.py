@@ -124,6 +124,15 @@ def test_study_front_is_not_dominated(study_ref):
     assert ref.summary()["n_front"] == int(ref.table["on_front"].sum())
 
 
+def test_api_study_is_the_library_study(study_ref, study_cfg):
+    # regression: auvcli.study calls run_study with the config's sections, as the CLI does
+    import pandas as pd
+
+    import auvcli
+
+    pd.testing.assert_frame_equal(auvcli.study(study_cfg).to_pandas(), study_ref[1].to_pandas())
+
+
 def test_random_points_do_not_depend_on_their_count():
     # analytic: point i of a random search comes from its own stream.
     from auvcli.study.spec import StudySection
