@@ -115,6 +115,16 @@ def test_bad_mission_exit_2_one_line(edit, needle, tmp_path, cli, one_line_error
     assert not (tmp_path / "out").exists()
 
 
+def test_mission_epoch_past_2262_is_a_config_error(tmp_path, cli, one_line_error):
+    """T15: no OverflowError in the MCAP writer: the reader refuses the epoch, naming the file and the key."""
+    p = tmp_path / "late.toml"
+    p.write_text(TINY.replace('"2026-06-01T08:00:00Z"', '"9999-12-31T23:59:59Z"'))
+    out = tmp_path / "o"
+    one_line_error(cli("follow", "--mission", str(p), "--out", str(out)), 2, "late.toml", "mission.log_epoch_utc",
+                   "before 2262")
+    assert not out.exists()
+
+
 def test_bad_options_exit_2(tiny, tmp_path, cli, one_line_error):
     one_line_error(cli("follow", "--mission", str(tiny), "--seeds", "x:y", "--out", str(tmp_path / "o")), 2, "--seeds")
     one_line_error(cli("follow", "--mission", str(tiny), "--guidance", "pure", "--out", str(tmp_path / "o")), 2,

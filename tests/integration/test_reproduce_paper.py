@@ -71,6 +71,10 @@ def test_mcap_logs_read_back(report_dir):
     out, _ = report_dir
     run = read_run(out / "logs" / "fig4_u0.75_tanh.mcap")
     assert len(run["/control"]) > 100 and "rudder_actual" in run["/control"].columns
+    # the Foxglove pose and transform topics, stamped from the documented default epoch (analytic:
+    # 2026-01-01T00:00:00Z = 1767225600 s), not 1970
+    assert {"/tf", "/vehicle/pose"} <= set(run.topics)
+    assert run["/state"]["log_time_ns"].iloc[0] == 1_767_225_600 * 10**9
 
 
 def test_check_json(cli):

@@ -53,6 +53,58 @@ def test_json_metrics_and_mcap(cli, short_config, tmp_path):
     assert {"numpy", "mcap", "auvcli"} <= set(prov["versions"]) and "revision" in prov["git"], prov
 
 
+def _with_epoch(short_config, tmp_path, epoch):
+    p = tmp_path / "epoch.toml"
+    text = short_config.read_text()
+    assert "\n[simulation]\n" in text
+    p.write_text(text.replace("\n[simulation]\n", f'\n[simulation]\nlog_epoch_utc = "{epoch}"\n', 1))
+    return p
+
+
+def test_mcap_has_foxglove_topics_and_a_real_epoch(cli, short_config, tmp_path):
+    """The log is stamped from [simulation] log_epoch_utc (default 2026-01-01T00:00:00Z, not 1970) and has the
+    Foxglove pose and transform topics; the same config gives the same bytes."""
+    from mcap.reader import make_reader
+
+    from auvcli.logs.epoch import epoch_ns
+
+    def first_times(path):
+        with open(path, "rb") as fh:
+            reader = make_reader(fh)
+            summary = reader.get_summary()
+            topics = {c.topic: summary.schemas[c.schema_id].name for c in summary.channels.values()}
+            first = {}
+            for _, ch, msg in reader.iter_messages(log_time_order=True):
+                first.setdefault(ch.topic, msg.log_time)
+        return topics, first
+
+    a = tmp_path / "a.mcap"
+    assert cli("simulate", "--speed", "1.5", "--config", str(short_config), "--out", str(a)).code == 0
+    topics, first = first_times(a)
+    assert topics == {"/state": "auvcli.State", "/control": "auvcli.Control", "/reference": "auvcli.Reference",
+                      "/tf": "foxglove.FrameTransform", "/vehicle/pose": "foxglove.PoseInFrame"}
+    # analytic: t = 0 of every topic is the documented default epoch, 2026-01-01T00:00:00Z = 1767225600 s
+    assert set(first.values()) == {1_767_225_600 * 10**9}
+    cfg = _with_epoch(short_config, tmp_path, "2031-02-03T04:05:06Z")
+    b, c = tmp_path / "b.mcap", tmp_path / "c.mcap"
+    for p in (b, c):
+        res = cli("simulate", "--speed", "1.5", "--config", str(cfg), "--out", str(p))
+        assert res.code == 0, res.stderr
+    assert set(first_times(b)[1].values()) == {epoch_ns("2031-02-03T04:05:06Z")}  # analytic: the configured epoch
+    assert b.read_bytes() == c.read_bytes()  # analytic: same config, same bytes
+
+
+@pytest.mark.parametrize("epoch", ["9999-12-31T23:59:59Z", "2262-04-12T00:00:00Z", "1969-12-31T23:59:59Z",
+                                   "yesterday"])
+def test_log_epoch_out_of_range_is_a_config_error(cli, one_line_error, short_config, tmp_path, epoch):
+    """An epoch outside 1970 .. 2262 (int64 ns since 1970) is refused by the config reader: exit 2, one line."""
+    cfg = _with_epoch(short_config, tmp_path, epoch)
+    out = tmp_path / "x.mcap"
+    one_line_error(cli("simulate", "--speed", "1.5", "--config", str(cfg), "--out", str(out)), 2,
+                   "epoch.toml", "simulation.log_epoch_utc", "1970 to before 2262")
+    assert not out.exists()
+
+
 def test_text_output(cli, short_config):
     res = cli("simulate", "--speed", "0.75", "--config", str(short_config), "--plant", "linear")
     assert res.code == 0, res.stderr
