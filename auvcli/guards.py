@@ -8,7 +8,7 @@ above 5 % of a limit the estimate is printed on stderr and the work starts.
 
 The per-sample sizes below are upper bounds of the recorded trace (state, controls,
 reference and time, float64, with the engine's working copies) and of an MCAP log
-(JSON text of three messages per sample plus record headers, before compression).
+(JSON text of five messages per sample plus record headers, before compression).
 """
 
 from __future__ import annotations
@@ -21,9 +21,10 @@ from auvcli.errors import UsageError
 
 #: Bytes of trace memory per recorded sample and run (24 float64 values).
 TRACE_BYTES_PER_SAMPLE = 24 * 8
-#: Bytes of MCAP log per recorded sample (three JSON messages with headers), and the same
+#: Bytes of MCAP log per recorded sample (five JSON messages with headers: /state, /control,
+#: /reference, /tf, /vehicle/pose; ~1240 measured on the paper scenario), and the same
 #: again while its messages are formatted in memory.
-LOG_BYTES_PER_SAMPLE = 700
+LOG_BYTES_PER_SAMPLE = 1500
 #: A request above this share of a limit is printed before the work starts.
 NOTICE_FRACTION = 0.05
 

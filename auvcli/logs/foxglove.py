@@ -177,6 +177,40 @@ def _dump(obj: Any) -> bytes:
     return json.dumps(obj, separators=(",", ":"), allow_nan=False).encode()
 
 
+def _template(obj: Any) -> str:
+    """``_dump(obj)`` as a ``%`` template: each int value ``j`` of ``obj`` (the j-th field) becomes ``%s``.
+
+    The values must be numbered 0, 1, ... in the order they appear in the text.
+    """
+    def mark(o: Any) -> Any:
+        if isinstance(o, dict):
+            return {k: mark(v) for k, v in o.items()}
+        return f"@@{o}@@" if isinstance(o, int) else o
+
+    text = _dump(mark(obj)).decode().replace("%", "%%")
+    parts = text.split('"@@')
+    out = [parts[0]]
+    for j, part in enumerate(parts[1:]):
+        num, rest = part.split('@@"', 1)
+        if int(num) != j:
+            raise ValueError("template fields out of order")
+        out.append("%s" + rest)
+    return "".join(out)
+
+
+def _float_tokens(a: np.ndarray) -> list[str]:
+    """JSON text of each float (Python's shortest round-trip repr, as json.dumps writes it)."""
+    v = np.asarray(a, dtype=float).ravel()
+    return repr(v.tolist())[1:-1].split(", ") if v.size else []
+
+
+def _fill(template: str, n: int, values: tuple) -> list[bytes]:
+    """``n`` messages: ``template`` filled row by row from the flat ``values``."""
+    if n == 0:
+        return []
+    return ("\n".join([template] * n) % values).encode().split(b"\n")
+
+
 def _schema_bytes(name: str) -> bytes:
     return json.dumps(SCHEMAS[name], separators=(",", ":")).encode()
 
@@ -212,17 +246,21 @@ def foxglove_topics(t: np.ndarray, state: np.ndarray, waypoints: np.ndarray | No
     pos = st[:, [col["x"], col["y"], col["z"]]]
     quat = euler_to_quaternion(st[:, col["phi"]], st[:, col["theta"]], st[:, col["psi"]]) + 0.0
     ns = (int(epoch_ns) + np.rint(t * 1e9).astype(np.int64)).tolist()
-    tf_times, tf_msgs, pose_msgs = [ns[0]], [_dump({
-        "timestamp": _stamp(ns[0]), "parent_frame_id": WORLD_FRAME, "child_frame_id": NED_FRAME,
-        "translation": _xyz((0.0, 0.0, 0.0)), "rotation": _xyzw(NED_IN_ENU)})], []
-    for k, tk in enumerate(ns):
-        stamp = _stamp(tk)
-        p, q = _xyz(pos[k]), _xyzw(quat[k])
-        tf_times.append(tk)
-        tf_msgs.append(_dump({"timestamp": stamp, "parent_frame_id": NED_FRAME, "child_frame_id": BODY_FRAME,
-                              "translation": p, "rotation": q}))
-        pose_msgs.append(_dump({"timestamp": stamp, "frame_id": NED_FRAME, "pose": {"position": p,
-                                                                                    "orientation": q}}))
+    first_tf = _dump({"timestamp": _stamp(ns[0]), "parent_frame_id": WORLD_FRAME, "child_frame_id": NED_FRAME,
+                      "translation": _xyz((0.0, 0.0, 0.0)), "rotation": _xyzw(NED_IN_ENU)})
+    # every sample's message in bulk: one template (json.dumps of the message with %s in place of
+    # each value, so the bytes are those of _dump) filled with the values' JSON tokens
+    stamp = {"sec": 0, "nsec": 1}
+    p, q = {k: 2 + j for j, k in enumerate("xyz")}, {k: 5 + j for j, k in enumerate("xyzw")}
+    tf_tpl = _template({"timestamp": stamp, "parent_frame_id": NED_FRAME, "child_frame_id": BODY_FRAME,
+                        "translation": p, "rotation": q})
+    pose_tpl = _template({"timestamp": stamp, "frame_id": NED_FRAME, "pose": {"position": p, "orientation": q}})
+    cols = [[str(v // 1_000_000_000) for v in ns], [str(v % 1_000_000_000) for v in ns],
+            *(_float_tokens(pos[:, j]) for j in range(3)), *(_float_tokens(quat[:, j]) for j in range(4))]
+    values = tuple(v for row in zip(*cols, strict=True) for v in row)
+    tf_times = [ns[0], *ns]
+    tf_msgs = [first_tf, *_fill(tf_tpl, len(ns), values)]
+    pose_msgs = _fill(pose_tpl, len(ns), values)
     topics = [
         Topic("/tf", "foxglove.FrameTransform", _schema_bytes("foxglove.FrameTransform"), tuple(tf_times),
               tuple(tf_msgs)),

@@ -110,3 +110,25 @@ def test_bytes_are_deterministic_and_schemas_match_official_structure(run, tmp_p
                                                               "translation", "rotation"]
     with pytest.raises(ValueError, match="non-finite"):
         foxglove_topics(t, st * np.nan, wp, EPOCH)
+
+
+def test_bulk_messages_equal_one_dump_per_message(run):
+    """regression: the per-sample /tf and /vehicle/pose messages, formatted in bulk from one template, are byte for
+    byte json.dumps of each message (as they were written one at a time), for awkward floats too."""
+    from auvcli.logs.foxglove import _dump, _stamp
+
+    t, st, wp = run
+    st = st.copy()
+    st[0, 6], st[1, 7], st[2, 8], st[3, 11] = -0.0, 1e-300, 123456789012.5, -np.pi
+    tf, pose, path = foxglove_topics(t, st, wp, EPOCH + 7)
+    ns = (EPOCH + 7 + np.rint(t * 1e9).astype(np.int64)).tolist()
+    quat = euler_to_quaternion(st[:, 9], st[:, 10], st[:, 11]) + 0.0
+    for k, tk in enumerate(ns):
+        p = {"x": float(st[k, 6]), "y": float(st[k, 7]), "z": float(st[k, 8])}
+        q = dict(zip("xyzw", map(float, quat[k]), strict=True))
+        assert tf.messages[k + 1] == _dump({"timestamp": _stamp(tk), "parent_frame_id": "ned", "child_frame_id": "auv",
+                                            "translation": p, "rotation": q}), k
+        assert pose.messages[k] == _dump({"timestamp": _stamp(tk), "frame_id": "ned",
+                                          "pose": {"position": p, "orientation": q}}), k
+    assert tf.times_ns == (ns[0], *ns) and pose.times_ns == tuple(ns) and path.times_ns == (ns[0],)
+    assert [x.topic for x in foxglove_topics(t, st, None, EPOCH)] == ["/tf", "/vehicle/pose"]
