@@ -98,6 +98,8 @@ def _speeds(speeds: float | Sequence[float] | np.ndarray, name: str = "speeds") 
     from auvcli.guards import check_speed
 
     try:
+        if speeds is None or isinstance(speeds, (bool, str)):
+            raise TypeError(type(speeds).__name__)
         sp = np.atleast_1d(np.asarray(speeds, dtype=float))
     except (TypeError, ValueError):
         raise UsageError(f"{name}: value {speeds!r} not allowed: need a number or a sequence of numbers > 0 "

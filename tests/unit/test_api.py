@@ -144,6 +144,8 @@ def test_other_arguments_are_checked_before_any_work():
                          (lambda: auvcli.simulate(1.5, plant="toy"), "plant: value 'toy'"),
                          (lambda: auvcli.trim([]), "speeds: value [] not allowed"),
                          (lambda: auvcli.trim("fast"), "speeds: value 'fast' not allowed"),
+                         (lambda: auvcli.trim("1.5"), "speeds: value '1.5' not allowed"),
+                         (lambda: auvcli.trim(None), "speeds: value None not allowed"),
                          (lambda: auvcli.trim([1.0, float("nan")]), "speeds: value nan not allowed"),
                          (lambda: auvcli.follow(laws=["lqr"]), "laws: value 'lqr'"),
                          (lambda: auvcli.follow(guidance="pursuit"), "guidance: value 'pursuit'"),
