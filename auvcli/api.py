@@ -14,6 +14,12 @@ computes anything the CLI does not: both call the same study functions.
 >>> law = auvcli.design([0.75, 1.5]).to_pandas()   # K, S, gain, eq. 22 per speed
 >>> sim = auvcli.simulate(1.5, switching=["tanh", "sign"])
 >>> sim.trace_frame(0)                             # time series of run 0
+>>> fr = auvcli.follow(seeds=[0, 1])               # the shipped mission, two current seeds
+>>> ap = auvcli.autopilot("configs/autopilot.toml").checks.all_passed
+
+Arguments are checked as the CLI checks its options (the same functions and messages, named
+without ``--``): a value that is not allowed raises :class:`~auvcli.errors.UsageError` before
+any work.
 """
 
 from __future__ import annotations
