@@ -36,6 +36,7 @@ from auvcli.config.scenario import Config
 from auvcli.config.scenario import load_config as _load_config
 
 if TYPE_CHECKING:  # pragma: no cover
+    from auvcli.autopilot.montecarlo import CoupledMonteCarloResult
     from auvcli.autopilot.study import AutopilotResult
     from auvcli.control.design_stage import DesignResult
     from auvcli.linearize import LinearModel
@@ -325,7 +326,7 @@ def sweep(speeds: str | Sequence[float] | np.ndarray | None = None,
 
 def montecarlo(config: str | os.PathLike[str] | Config | None = None, *, samples: int | None = None,
                seed: int | None = None, speed: float | None = None, switching: str | None = None,
-               threads: int | None = 1) -> MonteCarloResult:
+               threads: int | None = 1, autopilot: str = "yaw") -> MonteCarloResult | CoupledMonteCarloResult:
     """Robustness over random vehicles, currents and initial headings (``auvcli montecarlo``).
 
     Every sample flies the ``[simulation]`` manoeuvre with each law (sign, tanh, a linear
@@ -346,10 +347,13 @@ def montecarlo(config: str | os.PathLike[str] | Config | None = None, *, samples
         The law whose worst samples are listed (default the config's).
     threads : int or None
         Threads of the compiled kernel (the numbers do not depend on it).
+    autopilot : {"yaw", "coupled"}
+        ``yaw``: the yaw law alone on the ``[simulation]`` manoeuvre; ``coupled``: the yaw and
+        depth laws together on the ``[autopilot]`` combined manoeuvre (``--autopilot coupled``).
 
     Returns
     -------
-    MonteCarloResult
+    MonteCarloResult or CoupledMonteCarloResult
         ``to_pandas()``: one row per (sample, law); ``summary()``: success rates and medians.
 
     Raises
@@ -368,8 +372,15 @@ def montecarlo(config: str | os.PathLike[str] | Config | None = None, *, samples
         changes["speed"] = check_speed(speed, "speed")
     if switching is not None:
         changes["switching"] = check_choice(switching, "switching", SWITCHING)
+    check_choice(autopilot, "autopilot", ("yaw", "coupled"))
     cfg = load_config(config)
     spec = dataclasses.replace(cfg.section("montecarlo"), **changes)
+    if autopilot == "coupled":
+        from auvcli.autopilot.montecarlo import run_coupled_montecarlo
+        from auvcli.config.sections.dive import dive_design_spec
+
+        return run_coupled_montecarlo(cfg.vehicle.load(), design_spec(cfg), lambda u: dive_design_spec(cfg, u),
+                                      spec, cfg.section("autopilot"))
     return run_montecarlo_chunked(cfg.vehicle.load(), design_spec(cfg), spec, cfg.section("simulation"),
                                   threads=threads)
 

@@ -143,6 +143,13 @@ def test_montecarlo_coupled(cli, tmp_path):
     sg = df[df["law"] == "sign"]
     assert (sg["stern_plane_total_variation_rad"].to_numpy() > 50 * t["stern_plane_total_variation_rad"].to_numpy()
             ).all()  # the sign law chatters on the stern plane too
+    # regression: the API's coupled Monte Carlo is the same library call (its summary is the CLI's --json)
+    import auvcli
+    from auvcli.cli.app import dumps
+    from auvcli.output import json_safe
+
+    api = auvcli.montecarlo(samples=3, autopilot="coupled")
+    assert json.loads(dumps(json_safe(api.summary()))) == s
 
 
 def test_montecarlo_bad_autopilot_exit_2(cli, one_line_error, tmp_path):
