@@ -7,18 +7,15 @@ the file used is named on stderr, on stdout, on the page, in the provenance and 
 
 from __future__ import annotations
 
-import dataclasses
 from pathlib import Path
 
 import typer
 
 from auvcli.cli.app import ConfigOpt, ForceOpt, JsonOpt, app, check_choice, emit_json, get_config, out_folder_option
 from auvcli.errors import UsageError
+from auvcli.mission.spec import MAX_SEEDS
 
 OutOpt = out_folder_option("reports/mission")
-#: Missions of one call are held in memory at full rate (errors, fins): 32 seeds x 2 guidance laws
-#: of the 3000 s example is ~150 MB.
-MAX_SEEDS = 32
 #: Largest seed (the config's [mission.current] seed has the same bound).
 MAX_SEED = 2**63 - 1
 MissionOpt = typer.Option(None, "--mission", help="Mission file (TOML with [mission]), relative to the current "
@@ -79,6 +76,7 @@ def follow_cmd(
     from auvcli.errors import InfeasibleError
     from auvcli.mission.report import notices, write
     from auvcli.mission.run import LAWS, cruise_speed, run_follow
+    from auvcli.mission.spec import mission_batch
     from auvcli.output import OutputDir, json_safe
     from auvcli.resources import display_path
     from auvcli.simulate.loop import SimulationDiverged
@@ -92,9 +90,7 @@ def follow_cmd(
     shown = display_path(path)
     note_file("mission", path, why)  # announced when the command succeeds
     kinds = [spec.guidance.kind] if g is None else (["alos", "los"] if g == "both" else [g])
-    missions = [dataclasses.replace(spec, guidance=dataclasses.replace(spec.guidance, kind=k),
-                                    current=dataclasses.replace(spec.current, seed=s))
-                for s in (seed_list or [spec.current.seed]) for k in kinds]
+    missions = mission_batch(spec, kinds, seed_list or [spec.current.seed])
     OutputDir(out, force=force, command="follow").precheck()  # refuse a bad --out before any work
     params = cfg.vehicle.load()
     if spec.propeller is not None:

@@ -9,6 +9,7 @@ import typer
 
 from auvcli.cli.app import ConfigOpt, ForceOpt, JsonOpt, app, emit_json, get_config, out_folder_option
 from auvcli.config.sections.design import design_spec
+from auvcli.config.sections.study import study_section
 from auvcli.errors import ConfigError, UsageError
 
 OutOpt = out_folder_option("reports/study")
@@ -46,12 +47,8 @@ def study_cmd(
     check_executor(workers, scheduler, timeout_s)
     cfg = get_config(config)
     cfile = None if cfg.path is None else str(cfg.path)
-    if "study" not in cfg.raw:  # the paper config has none: its defaults are a one-point study
-        hint = ("--config study.toml" if Path("study.toml").is_file()
-                else "--config study.toml after `auvcli init` (configs/study.toml in a source checkout)")
-        raise ConfigError(cfg.display_path, "study", f"no [study] section: name a design-study config, e.g. {hint}")
+    study = study_section(cfg)  # refused without a [study] (the paper config: a one-point study)
     OutputDir(out, force=force, command="study").precheck()  # refuse a bad --out before any work
-    study = cfg.section("study")
     design = design_spec(cfg)
     if design.model.not_sweepable:
         raise ConfigError(cfile, "design.model", f"value {design.model.name!r} cannot be used by a study: "

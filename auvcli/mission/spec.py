@@ -10,10 +10,14 @@ m in the NED frame (north, east, down; down = depth, positive below the surface)
 from __future__ import annotations
 
 import dataclasses
-import datetime as _dt
 
 import numpy as np
 
+from auvcli.logs.epoch import DEFAULT_LOG_EPOCH_UTC, epoch_ns  # noqa: F401  (epoch_ns: also imported from here)
+
+#: Most current seeds of one ``follow`` call: its missions are held in memory at full rate (errors,
+#: fins): 32 seeds x 2 guidance laws of the 3000 s example is ~150 MB.
+MAX_SEEDS = 32
 #: Guidance laws: plain line-of-sight, adaptive line-of-sight (Fossen & Aguiar 2024).
 GUIDANCE_KINDS: tuple[str, ...] = ("los", "alos")
 #: Current models.
@@ -193,7 +197,7 @@ class MissionSpec:
     guidance: GuidanceSpec = dataclasses.field(default_factory=GuidanceSpec)
     transient: float = 60.0
     max_depth: float = 100.0
-    log_epoch_utc: str = "2026-01-01T00:00:00Z"
+    log_epoch_utc: str = DEFAULT_LOG_EPOCH_UTC
     current: CurrentSpec = dataclasses.field(default_factory=CurrentSpec)
     autopilot: AutopilotSpec = dataclasses.field(default_factory=AutopilotSpec)
 
@@ -213,27 +217,23 @@ class MissionSpec:
         return epoch_ns(self.log_epoch_utc)
 
 
-def epoch_ns(text: str) -> int:
-    """Parse an ISO-8601 time (``Z`` or an offset; naive = UTC) into ns since the Unix epoch.
+def mission_batch(spec: MissionSpec, kinds: list[str] | tuple[str, ...], seeds: list[int] | tuple[int, ...]
+                  ) -> list[MissionSpec]:
+    """The missions of one ``follow`` call: ``spec`` with each current seed x guidance law (seed-major).
 
     Parameters
     ----------
-    text : str
-        E.g. ``"2026-01-01T00:00:00Z"``.
+    spec : MissionSpec
+        The mission as read.
+    kinds : sequence of str
+        Guidance laws (``los``, ``alos``).
+    seeds : sequence of int
+        Current seeds.
 
     Returns
     -------
-    int
-
-    Raises
-    ------
-    ValueError
-        When the text is not an ISO-8601 time or lies before 1970.
+    list of MissionSpec
     """
-    t = _dt.datetime.fromisoformat(text.strip().replace("Z", "+00:00").replace("z", "+00:00"))
-    if t.tzinfo is None:
-        t = t.replace(tzinfo=_dt.UTC)
-    delta = t - _dt.datetime(1970, 1, 1, tzinfo=_dt.UTC)
-    if delta.total_seconds() < 0:
-        raise ValueError(f"time {text!r} before 1970-01-01")
-    return (delta.days * 86400 + delta.seconds) * 1_000_000_000 + delta.microseconds * 1000
+    return [dataclasses.replace(spec, guidance=dataclasses.replace(spec.guidance, kind=k),
+                                current=dataclasses.replace(spec.current, seed=s))
+            for s in seeds for k in kinds]

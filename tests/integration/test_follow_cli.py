@@ -95,6 +95,18 @@ def test_follow_is_deterministic(report, tiny, tmp_path, cli_runner):
         assert (out / name).read_bytes() == (out2 / name).read_bytes(), name
 
 
+def test_api_follow_gives_the_cli_result(report, tiny):
+    """regression: auvcli.follow flies the same library call as the CLI: its record() is the CLI's --json."""
+    import auvcli
+    from auvcli.cli.app import dumps
+    from auvcli.output import json_safe
+
+    res, _ = report
+    result = auvcli.follow(tiny, seeds=range(0, 2))
+    assert json.loads(dumps(json_safe(result.record()))) == json.loads(res.stdout)
+    assert list(result.to_pandas()["law"]) == ["smc", "smc", "pid", "pid"]
+
+
 @pytest.mark.parametrize("edit, needle", [
     ("waypoints = [[0, 0, 5]]", "at least two waypoints"),
     ("waypoints = [[0, 0, 5], [0, 0, 5]]", "consecutive waypoints must differ"),
@@ -108,6 +120,16 @@ def test_bad_mission_exit_2_one_line(edit, needle, tmp_path, cli, one_line_error
     res = cli("follow", "--mission", str(p), "--out", str(tmp_path / "out"))
     one_line_error(res, 2, needle, "bad.toml")
     assert not (tmp_path / "out").exists()
+
+
+def test_mission_epoch_past_2262_is_a_config_error(tmp_path, cli, one_line_error):
+    """T15: no OverflowError in the MCAP writer: the reader refuses the epoch, naming the file and the key."""
+    p = tmp_path / "late.toml"
+    p.write_text(TINY.replace('"2026-06-01T08:00:00Z"', '"9999-12-31T23:59:59Z"'))
+    out = tmp_path / "o"
+    one_line_error(cli("follow", "--mission", str(p), "--out", str(out)), 2, "late.toml", "mission.log_epoch_utc",
+                   "before 2262")
+    assert not out.exists()
 
 
 def test_bad_options_exit_2(tiny, tmp_path, cli, one_line_error):

@@ -73,6 +73,7 @@ from pathlib import Path
 from auvcli.config.reader import Table, check_number, load_toml
 from auvcli.config.scenario import Config, register_section
 from auvcli.errors import ConfigError
+from auvcli.logs.epoch import read_epoch
 from auvcli.mission.spec import (
     CURRENT_KINDS,
     GUIDANCE_KINDS,
@@ -81,7 +82,6 @@ from auvcli.mission.spec import (
     GaussMarkovSpec,
     GuidanceSpec,
     MissionSpec,
-    epoch_ns,
 )
 
 _GM_KEYS = ("seed", "sample_dt_s", "speed_time_constant_s", "speed_noise", "speed_limits_mps",
@@ -147,12 +147,7 @@ def read_mission(t: Table, base: Path) -> MissionSpec | None:
     transient = t.number("transient_s", d.transient, ge=0.0)
     if transient >= duration:
         raise t.error("transient_s", f"value {transient:g} not below duration_limit_s = {duration:g}")
-    epoch = t.string("log_epoch_utc", d.log_epoch_utc)
-    try:
-        epoch_ns(epoch)
-    except ValueError as exc:
-        raise t.error("log_epoch_utc", f"value {epoch!r} is not an ISO-8601 UTC time after 1970 such as "
-                                       f"'2026-01-01T00:00:00Z' ({exc})") from None
+    epoch = read_epoch(t, d.log_epoch_utc)
     current = _current(t.table("current"))
     autopilot = _autopilot(t.table("autopilot"))
     t.finish()

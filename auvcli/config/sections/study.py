@@ -111,3 +111,31 @@ def read_study(t: Table, base: Path) -> StudySection:
                               f"{len(eta)} x {len(phi)} x {len(speeds)}): at most {MAX_POINTS} allowed")
     t.finish()
     return out
+
+
+def study_section(config) -> StudySection:
+    """The ``[study]`` of a loaded config, refused when the config has none.
+
+    The paper config has no ``[study]``; its defaults would be a one-point study, which is never
+    what was meant (``auvcli study`` on the paper config used to run one point, exit 0).
+
+    Parameters
+    ----------
+    config : Config
+
+    Returns
+    -------
+    StudySection
+
+    Raises
+    ------
+    ConfigError
+        One line naming the config and ``study.toml``.
+    """
+    from auvcli.errors import ConfigError
+
+    if "study" not in config.raw:
+        hint = ("--config study.toml" if Path("study.toml").is_file()
+                else "--config study.toml after `auvcli init` (configs/study.toml in a source checkout)")
+        raise ConfigError(config.display_path, "study", f"no [study] section: name a design-study config, e.g. {hint}")
+    return config.section("study")
