@@ -114,6 +114,8 @@ def _speeds(speeds: float | Sequence[float] | np.ndarray, name: str = "speeds") 
     if sp.ndim != 1 or sp.size == 0:
         raise UsageError(f"{name}: value {speeds!r} not allowed: need a number or a non-empty sequence of "
                          "numbers > 0 (m/s)")
+    if not np.all(np.isfinite(sp)):  # e.g. [1.0, None]: name the value as given, not the nan it became
+        raise UsageError(f"{name}: value {speeds!r} not allowed: need finite numbers > 0 (m/s)")
     for v in sp.tolist():
         check_speed(v, name)
     return sp

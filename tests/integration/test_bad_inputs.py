@@ -236,5 +236,5 @@ def test_api_trim_names_the_value_given(value, shown):
     import auvcli
     from auvcli.errors import UsageError
 
-    with pytest.raises(UsageError, match=r"speeds: need finite numbers > 0 m/s, got " + shown.replace("[", r"\[")):
+    with pytest.raises(UsageError, match=r"speeds: value " + shown.replace("[", r"\[") + " not allowed"):
         auvcli.trim(value)
