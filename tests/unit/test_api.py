@@ -146,7 +146,7 @@ def test_other_arguments_are_checked_before_any_work():
                          (lambda: auvcli.trim("fast"), "speeds: value 'fast' not allowed"),
                          (lambda: auvcli.trim("1.5"), "speeds: value '1.5' not allowed"),
                          (lambda: auvcli.trim(None), "speeds: value None not allowed"),
-                         (lambda: auvcli.trim([1.0, float("nan")]), "speeds: value nan not allowed"),
+                         (lambda: auvcli.trim([1.0, float("nan")]), "speeds: value [1.0, nan] not allowed"),
                          (lambda: auvcli.montecarlo(autopilot="pitch"), "autopilot: value 'pitch'"),
                          (lambda: auvcli.follow(laws=["lqr"]), "laws: value 'lqr'"),
                          (lambda: auvcli.follow(guidance="pursuit"), "guidance: value 'pursuit'"),
