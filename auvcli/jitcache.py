@@ -13,8 +13,9 @@ statements of the source, without importing anything). Any edit to any of them g
 stamp, and numba recompiles instead of loading the old machine code. Functions of other
 libraries keep numba's own locators.
 
-The locations are numba's (``NUMBA_CACHE_DIR``, next to the source, the user cache folder, in
-that order); only the stamp changes.
+The locations are numba's (its locator classes in force when the first function is tracked:
+``NUMBA_CACHE_DIR``, next to the source, the user cache folder, in that order); only the stamp
+changes.
 """
 
 from __future__ import annotations
@@ -167,7 +168,11 @@ def _stamped(base: type) -> type:
             return super().from_function(py_func, py_file)
 
         def get_source_stamp(self):  # noqa: D102 - numba's protocol
-            return super().get_source_stamp(), sources_digest(self._py_file)
+            own = super().get_source_stamp()
+            py_file = getattr(self, "_py_file", None)
+            if not py_file or not os.path.isfile(py_file):  # a notebook cell, a file inside a zip
+                return own
+            return own, sources_digest(py_file)
 
     Stamped.__name__ = Stamped.__qualname__ = "Sources" + base.__name__
     return Stamped
@@ -182,6 +187,5 @@ def _install() -> None:
     if caching is None:
         from numba.core import caching
     impl = getattr(caching, "CacheImpl", None) or caching._CacheImpl
-    bases = [getattr(caching, n, None) or getattr(caching, "_" + n)
-             for n in ("UserProvidedCacheLocator", "InTreeCacheLocator", "UserWideCacheLocator")]
-    impl._locator_classes = [_stamped(b) for b in bases] + list(impl._locator_classes)
+    numba_own = list(impl._locator_classes)  # each in numba's order, stamped for the tracked functions
+    impl._locator_classes = [_stamped(b) for b in numba_own] + numba_own
