@@ -52,8 +52,8 @@ _NOTICES: set[str] = set()
 _PACKED: list = []  # (model, packed arrays), the few most recent (packing is most of a short run's set-up)
 
 #: Accumulators of one TrackingMetrics per run (float columns of ``macc``).
-_ACC = ("last_out", "overshoot", "sigma0", "have_s0", "reach_t", "reached", "tv", "rev", "last_dir", "prev",
-        "energy", "nsat", "dfmax", "err", "eu", "overshoot_alt", "prev_err", "have_eu")
+_ACC = ("last_out", "eu_max", "sigma0", "have_s0", "reach_t", "reached", "tv", "rev", "last_dir", "prev",
+        "energy", "nsat", "dfmax", "err", "eu", "eu_min", "prev_err", "have_eu", "z_hi", "z_lo", "first", "aerr_max")
 #: Accumulators of one DepthMetrics per run (float columns of ``dacc``; _DepthState's per-run arrays).
 _DACC = ("last_out", "emax", "over", "tv", "rev", "last_dir", "prev", "energy", "nsat", "pmax", "err")
 _SIGNALS = ("error", "sigma", "sw", "gain", "cmd")
@@ -160,8 +160,7 @@ def _metrics_known() -> bool:
     """True when StreamingMetrics keeps exactly the accumulators the compiled update mirrors."""
     z = np.zeros(1)
     sm = StreamingMetrics(1, 1.0, 1, z, z, z, z, np.ones(1))
-    params = {"B", "dt", "n_steps", "t_c", "dirn", "zero_dir", "any_zero_dir", "band", "rband", "eta", "s_norm",
-              "half_turn", "any_half_turn"}
+    params = {"B", "dt", "n_steps", "t_c", "dirn", "zero_dir", "any_zero_dir", "band", "rband", "eta", "s_norm"}
     return set(vars(sm)) == params | set(_ACC)
 
 
@@ -437,7 +436,7 @@ def run_compiled(loop, x0: np.ndarray, *, dt: float, n_steps: int, on_divergence
 
     M = len(mets)
     mi = np.zeros((M, 3), np.int64)  # channel, slot, has force map
-    mp = np.zeros((M, B, 10))  # t_c, dirn, band, rband, fm00, fm01, fm10, fm11
+    mp = np.zeros((M, B, 9))  # t_c, dirn, band, rband, fm00, fm01, fm10, fm11, zero step
     macc = np.zeros((M, B, len(_ACC)))
     sms = []
     for m, o in enumerate(mets):
@@ -449,7 +448,6 @@ def run_compiled(loop, x0: np.ndarray, *, dt: float, n_steps: int, on_divergence
         mp[m, :, 2] = _rows(sm.band, B)
         mp[m, :, 3] = _rows(sm.rband, B)
         mp[m, :, 8] = sm.zero_dir
-        mp[m, :, 9] = sm.half_turn
         if mi[m, 2]:
             mp[m, :, 4:8] = _rows(o.force_map, B, (2, 2)).reshape(B, 4)
         for a, key in enumerate(_ACC):
@@ -500,7 +498,7 @@ def run_compiled(loop, x0: np.ndarray, *, dt: float, n_steps: int, on_divergence
             bool(model.controls), has_cur, pcur, pser, ser, ser_dt, has_dist, has_sin, dpar,
             rkind, rslot, rt, rtimes, rheads, rval, nref, lpack, lpar, lnwp, ladapt,
             ci, cflags, cidx, cref, cwrap, cwater, cgrid, cK, cS, ctrim, cg, cb, ccur, clim,
-            alim, aex, a0, u_hold, mi, mp, macc, bool(any(sm.any_zero_dir for sm in sms)), di, dp, dacc, qi, qacc,
+            alim, aex, a0, u_hold, mi, mp, macc, di, dp, dacc, qi, qacc,
             every, rec_x, rec_u, rec_r, rec_s, pref, pslot, prb, pra, divt, divk, REVERSAL_TOL_RAD, LANES)
     nth = max(1, int(threads if threads is not None else _threads()))
     nth = min(nth, B)
@@ -745,7 +743,7 @@ if HAVE_NUMBA:  # pragma: no branch
             pser, ser, ser_dt, has_dist, has_sin, dpar, rkind, rslot, rt, rtimes, rheads, rval, nref,
             lpack, lpar, lnwp, ladapt,
             ci, cflags, cidx, cref, cwrap, cwater, cgrid, cK, cS, ctrim, cg, cb, ccur, clim,
-            alim, aex, a0, u_hold, mi, mp, macc, any_zero_dir, di, dp, dacc, qi, qacc,
+            alim, aex, a0, u_hold, mi, mp, macc, di, dp, dacc, qi, qacc,
             every, rec_x, rec_u, rec_r, rec_s, pref, pslot, prb, pra, divt, divk, rev_tol, lanes):
         # Runs lo .. hi-1 in groups of ``lanes`` runs flown in lockstep: the control blocks run
         # one vehicle at a time, and each RK4 stage evaluates the derivative of the whole group
@@ -994,28 +992,31 @@ if HAVE_NUMBA:  # pragma: no branch
                         aerr = abs(err)
                         if after and aerr > mp[m, i, 2]:
                             macc[m, i, 0] = t
-                        # the error unwrapped in time from t_c (StreamingMetrics.update)
+                        # the error unwrapped in time from t_c and the overshoot (StreamingMetrics.update)
                         dirn = mp[m, i, 1]
                         dd = np.remainder(err - macc[m, i, 16] + np.pi, 2 * np.pi) - np.pi
-                        if dirn * err >= np.pi - 1e-9:
-                            st0 = err - 2 * np.pi * dirn
-                        else:
-                            st0 = err
                         if after and macc[m, i, 17] == 0:
-                            macc[m, i, 14] = st0
+                            macc[m, i, 14] = err
+                            macc[m, i, 18] = err + np.remainder(-err, 2 * np.pi)
+                            macc[m, i, 19] = err - np.remainder(err, 2 * np.pi)
                         else:
                             macc[m, i, 14] = macc[m, i, 14] + dd
+                        macc[m, i, 16] = err
                         if after:
                             macc[m, i, 17] = 1.0
-                        macc[m, i, 16] = err
-                        eu = macc[m, i, 14]
-                        val = eu * dirn
-                        if mp[m, i, 9] != 0:
-                            alt = -eu * dirn - 2 * np.pi
-                            macc[m, i, 15] = npmax(macc[m, i, 15], alt if after else -np.inf)
-                        if any_zero_dir and mp[m, i, 8] != 0:
-                            val = aerr
-                        macc[m, i, 1] = npmax(macc[m, i, 1], val if after else -np.inf)
+                            eu = macc[m, i, 14]
+                            macc[m, i, 1] = npmax(macc[m, i, 1], eu)
+                            macc[m, i, 15] = -npmax(-macc[m, i, 15], -eu)
+                            macc[m, i, 21] = npmax(macc[m, i, 21], aerr)
+                            if macc[m, i, 20] == 0:
+                                up = eu >= macc[m, i, 18]
+                                down = eu <= macc[m, i, 19]
+                                if up and down:
+                                    macc[m, i, 20] = dirn if dirn != 0 else 1.0
+                                elif up:
+                                    macc[m, i, 20] = 1.0
+                                elif down:
+                                    macc[m, i, 20] = -1.0
                         if after and macc[m, i, 3] == 0:
                             macc[m, i, 2] = sgm
                             macc[m, i, 3] = 1.0

@@ -10,10 +10,15 @@ settling_time_s
     with |error| > band plus one step, minus ``t_c`` (0 if it never leaves the band; NaN if it
     is outside the band at the end: not settled).
 overshoot_deg
-    Largest excursion beyond the command in the direction of the last step,
-    ``max(0, max_t sign(Delta psi_c) e(t))`` for t >= t_c, with e unwrapped in time from t_c
-    (a step of exactly 180 deg starts at e = -180 deg in the direction the vehicle turned, known
-    from where it ends up); for a zero step, ``max |e|``.
+    How far the heading goes past the command in the direction it turned, degrees. The error
+    e(t) is unwrapped in time from t_c (so it is continuous and independent of the wrap
+    convention); the command lies ahead at z+ (the first multiple of 360 deg at or above e(t_c))
+    when turning to increasing error and at z- (the first at or below) when turning the other way.
+    The turning direction is the one in which the heading *first reaches* the command; the
+    overshoot is ``max_t e(t) - z+`` or ``z- - min_t e(t)`` over t >= t_c accordingly, and 0 when
+    the heading never reaches the command (a response that stops short, e.g. 123 deg short of a
+    180 deg step). So a 180 deg step flown either way is measured the way it was flown, whatever
+    sign the step or the wrap gave it. For a zero step (no course change), ``max |e|``.
 reaching_time_s
     First time from ``t_c`` with |sigma| <= the reaching band (default phi), NaN if never.
 reaching_time_bound_s
@@ -96,7 +101,6 @@ class StreamingMetrics:
         self.eta = np.asarray(eta, float)
         self.s_norm = np.broadcast_to(np.asarray(s_norm, float), (B,))
         self.last_out = np.full(B, -np.inf)
-        self.overshoot = np.full(B, -np.inf)
         self.sigma0 = np.zeros(B)
         self.have_s0 = np.zeros(B, bool)
         self.reach_t = np.full(B, np.nan)
@@ -109,12 +113,17 @@ class StreamingMetrics:
         self.nsat = np.zeros(B, np.int64)
         self.dfmax = np.zeros(B)
         self.err = np.zeros(B)
+        # overshoot: the error unwrapped in time from t_c, the command ahead either way (z_hi, z_lo),
+        # the extremes, the direction the command was first reached (+1, -1; 0: not yet) and max |e|
         self.eu = np.zeros(B)
-        self.half_turn = np.abs(np.abs(np.asarray(last_step, float)) - np.pi) <= 1e-9
-        self.any_half_turn = bool(self.half_turn.any())
-        self.overshoot_alt = np.full(B, -np.inf)
         self.prev_err = np.zeros(B)
         self.have_eu = np.zeros(B, bool)
+        self.z_hi = np.zeros(B)
+        self.z_lo = np.zeros(B)
+        self.eu_max = np.full(B, -np.inf)
+        self.eu_min = np.full(B, np.inf)
+        self.first = np.zeros(B)
+        self.aerr_max = np.full(B, -np.inf)
 
     def update(self, k: int, t: float, err: np.ndarray, sigma: np.ndarray, act: np.ndarray,
                saturated: np.ndarray | None, dfn: np.ndarray | None) -> None:
@@ -122,20 +131,24 @@ class StreamingMetrics:
         after = t >= self.t_c - 1e-12
         aerr = np.abs(err)
         np.copyto(self.last_out, t, where=after & (aerr > self.band))
-        # the error unwrapped in time from t_c: a step of exactly 180 deg starts at -180 deg (wrap
-        # gives +180, which read as a full overshoot while the vehicle had not turned yet)
+        # the error unwrapped in time from t_c, starting from the wrapped error there
         d = np.remainder(err - self.prev_err + np.pi, 2 * np.pi) - np.pi
-        start = np.where(self.dirn * err >= np.pi - 1e-9, err - 2 * np.pi * self.dirn, err)
-        self.eu = np.where(after & ~self.have_eu, start, self.eu + d)
+        start = after & ~self.have_eu
+        self.eu = np.where(start, err, self.eu + d)
+        if start.any():
+            np.copyto(self.z_hi, err + np.remainder(-err, 2 * np.pi), where=start)
+            np.copyto(self.z_lo, err - np.remainder(err, 2 * np.pi), where=start)
         self.have_eu |= after
         np.copyto(self.prev_err, err)
-        val = self.eu * self.dirn
-        if self.any_half_turn:  # a 180 deg step may be flown either way: track the other way too
-            alt = -self.eu * self.dirn - 2 * np.pi
-            np.maximum(self.overshoot_alt, np.where(after & self.half_turn, alt, -np.inf), out=self.overshoot_alt)
-        if self.any_zero_dir:
-            val = np.where(self.zero_dir, aerr, val)
-        np.maximum(self.overshoot, np.where(after, val, -np.inf), out=self.overshoot)
+        eu = self.eu
+        np.maximum(self.eu_max, np.where(after, eu, -np.inf), out=self.eu_max)
+        np.minimum(self.eu_min, np.where(after, eu, np.inf), out=self.eu_min)
+        np.maximum(self.aerr_max, np.where(after, aerr, -np.inf), out=self.aerr_max)
+        up, down = eu >= self.z_hi, eu <= self.z_lo
+        # both at once only when on the command at t_c: then the step's direction
+        way = np.where(up & down, np.where(self.dirn != 0, self.dirn, 1.0),
+                       np.where(up, 1.0, np.where(down, -1.0, 0.0)))
+        np.copyto(self.first, way, where=after & (self.first == 0))
         new = after & ~self.have_s0
         if new.any():
             np.copyto(self.sigma0, sigma, where=new)
@@ -162,11 +175,11 @@ class StreamingMetrics:
             self.err[:] = err
 
     def _overshoot(self) -> np.ndarray:
-        """The overshoot in the direction the run turned; for a 180 deg step, the way it ended up."""
-        if not self.any_half_turn:
-            return self.overshoot
-        other_way = self.half_turn & (np.abs(self.eu + 2 * np.pi * self.dirn) < np.abs(self.eu))
-        return np.where(other_way, self.overshoot_alt, self.overshoot)
+        """rad: past the command in the direction it was first reached (0 if never); ``max |e|`` for a zero step."""
+        over = np.where(self.first > 0, self.eu_max - self.z_hi, np.where(self.first < 0, self.z_lo - self.eu_min, 0.0))
+        if self.any_zero_dir:
+            over = np.where(self.zero_dir, self.aerr_max, over)
+        return over
 
     def finish(self) -> dict[str, np.ndarray]:
         """The metrics (arrays of shape (B,), keys of :data:`METRIC_KEYS`)."""

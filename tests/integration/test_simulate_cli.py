@@ -98,3 +98,21 @@ def test_out_into_missing_folder_writes_nothing(cli, one_line_error, short_confi
     one_line_error(cli("simulate", "--speed", "1.5", "--config", str(short_config), "--out", str(target)), 2,
                    "nope")
     assert not target.exists()
+
+
+def test_half_turn_short_of_the_command_has_no_overshoot(cli, tmp_path):
+    # issue 22 T22: 10 deg -> -170 deg, still water; at 1.5 m/s with sign the vehicle ends ~94 deg short
+    text = default_config_path().read_text()
+    text = text.replace("initial_heading_deg = 0.0", "initial_heading_deg = 10.0")
+    text = text.replace("heading_deg = 30.0", "heading_deg = -170.0").replace('kind = "sinusoid"', 'kind = "none"')
+    text = text.replace('file = "vehicles/nps_auv_ii.toml"',
+                        f'file = "{(default_config_path().parent / "vehicles" / "nps_auv_ii.toml").as_posix()}"')
+    cfg = tmp_path / "half_turn.toml"
+    cfg.write_text(text)
+    res = cli("simulate", "--speed", "1.5", "--switching", "sign", "--config", str(cfg), "--json")
+    assert res.code == 0, res.stderr
+    d = json.loads(res.stdout)
+    # regression: still far short of the command at the end of the 200 s
+    assert abs(d["heading_error_final_deg"]) > 45.0, d["heading_error_final_deg"]
+    # analytic (definition): a response that has not reached the command has not passed it (main printed 266 deg)
+    assert d["overshoot_deg"] == 0.0, d["overshoot_deg"]

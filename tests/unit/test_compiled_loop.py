@@ -131,6 +131,38 @@ def test_half_turn_course_step(setup):
     _compare(ref, fast)
 
 
+def _overshoot_from_trace(t, psi, psi_d, t_c):
+    """deg: the overshoot by its definition, from a heading trace: the first crossing of the command (a sign
+    change of the wrapped error away from the +-180 deg seam) gives the turning direction; then the largest
+    wrapped error beyond the command that way (0 if the heading never reaches it)."""
+    e = np.remainder(psi[t >= t_c - 1e-12] - psi_d + np.pi, 2 * np.pi) - np.pi
+    cross = np.flatnonzero((np.sign(e[1:]) != np.sign(e[:-1])) & (np.abs(e[1:] - e[:-1]) < np.pi))
+    if e[0] == 0.0 or not len(cross):
+        return 0.0
+    way = np.sign(e[cross[0] + 1] - e[cross[0]])
+    return float(np.degrees(max(0.0, np.max(way * e[cross[0] + 1:]))))
+
+
+def test_half_turn_from_10_to_minus_170_deg(setup):
+    from auvcli.simulate.scenario import CourseProfile
+
+    s = setup
+    course = CourseProfile((5.0,), (np.radians(-170.0),))  # a -180 deg step (issue 22, T22)
+    cl, x0 = closed_loop(_batch(s, RUNS, course=course, initial_heading=np.radians(10.0)), model=s.model,
+                         trace_every=1)
+    ref, fast = _fly(cl, x0, s.sim.dt, 4000)
+    _compare(ref, fast)  # compiled == NumPy (the metrics to 1e-12)
+    tr = ref.outputs["trace"]
+    over = ref.outputs["metrics"]["overshoot_deg"]
+    final = ref.outputs["metrics"]["heading_error_final_deg"]
+    for i in range(len(RUNS)):
+        want = _overshoot_from_trace(tr["t"], tr["x"][:, i, 11], np.radians(-170.0), 5.0)  # analytic (definition)
+        assert over[i] == pytest.approx(want, abs=1e-9), (RUNS[i], over[i], want, final[i])
+    # regression: in 200 s some runs are still far short of the command; none of them reports an overshoot
+    short = np.abs(final) > 45.0
+    assert short.any() and np.all(over[short] == 0.0), (final, over)
+
+
 def test_scheduled_gains_with_propeller_ramp(setup):
     from auvcli.sweep.schedule import schedule_loop
     from auvcli.trim import trim

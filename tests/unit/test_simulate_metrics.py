@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from auvcli.simulate.metrics import StreamingMetrics
 from auvcli.simulate.scenario import (
@@ -128,3 +129,58 @@ def test_reaching_bounds_agree_without_disturbance():
     # analytic: ||Delta f|| = 0 -> both bounds are |sigma0| / eta (0.6 / 0.5)
     m = _feed([0.0, 0.0], [0.6, 0.0], [0.0, 0.0], eta=0.5)
     assert m["reaching_time_bound_disturbed_s"] == m["reaching_time_bound_s"] == 1.2, m
+
+
+# ------------------------------------------------------------------ overshoot: past the command, the way it turned
+
+
+def _overshoot_of(psi_deg, psi0_deg: float, target_deg: float) -> float:
+    """Overshoot (deg) of a heading history (deg) after a step from ``psi0_deg`` to ``target_deg`` at t = 0,
+    fed as the engine does: the error wrapped to [-180, 180), the step wrapped too."""
+    psi = np.radians(np.asarray(psi_deg, float))
+    step = float(wrap_angle(np.radians(target_deg - psi0_deg)))
+    n = len(psi) - 1
+    m = StreamingMetrics(1, 0.1, n, np.zeros(1), np.array([step]), np.full(1, math.radians(0.5)),
+                         np.full(1, 0.01), np.full(1, 0.002))
+    for k in range(n + 1):
+        m.update(k, 0.1 * k, wrap_angle(psi[k:k + 1] - math.radians(target_deg)), np.zeros(1), np.zeros(1), None,
+                 None)
+    return float(m.finish()["overshoot_deg"][0])
+
+
+def _path(*points, n=40):
+    """Piecewise-linear heading history through ``points`` (deg)."""
+    return np.concatenate([np.linspace(a, b, n, endpoint=False) for a, b in zip(points[:-1], points[1:])]
+                          + [np.array([points[-1]])])
+
+
+def test_overshoot_half_turn_from_just_past_the_wrap():
+    # analytic: 10 deg -> -170 deg, the vehicle at 10.01 deg when the step comes (error +180.01 deg, which wraps to
+    # -179.99): turning to port it stops 123 deg short -> 0 (was 360 - 123 = 237 deg); to starboard likewise
+    for end in (10.01 - 57.0, 10.01 + 57.0):
+        assert _overshoot_of(_path(10.01, end), 10.0, -170.0) == pytest.approx(0.0, abs=1e-9), end
+    # analytic: passing the command by 7 deg either way and coming back: 7 deg
+    assert _overshoot_of(_path(10.01, -177.0, -170.0), 10.0, -170.0) == pytest.approx(7.0, abs=1e-9)
+    assert _overshoot_of(_path(9.99, 197.0, 190.0), 10.0, -170.0) == pytest.approx(7.0, abs=1e-9)
+
+
+def test_overshoot_does_not_depend_on_the_wrap_of_the_command():
+    # analytic: -170 and 190 deg are the same command (the step is -180 or +180 deg): same overshoot, 4 deg
+    for target in (-170.0, 190.0):
+        assert _overshoot_of(_path(10.0, 194.0, 190.0), 10.0, target) == pytest.approx(4.0, abs=1e-9), target
+        assert _overshoot_of(_path(10.0, -174.0, -170.0), 10.0, target) == pytest.approx(4.0, abs=1e-9), target
+
+
+def test_overshoot_counts_only_past_the_command_in_the_turning_direction():
+    # analytic: a 30 deg step that first swings 20 deg the wrong way, then passes by 3 deg: 3 (the swing back is
+    # not an overshoot); one that stops 1 deg short after the swing: 0
+    assert _overshoot_of(_path(0.0, -20.0, 33.0, 30.0), 0.0, 30.0) == pytest.approx(3.0, abs=1e-9)
+    assert _overshoot_of(_path(0.0, -20.0, 29.0), 0.0, 30.0) == pytest.approx(0.0, abs=1e-9)
+    # analytic: a -30 deg step passing by 2.5 deg: 2.5; a zero step (no course change): max |e| = 4 deg
+    assert _overshoot_of(_path(0.0, -32.5, -30.0), 0.0, -30.0) == pytest.approx(2.5, abs=1e-9)
+    assert _overshoot_of(_path(0.0, 4.0, -1.0, 0.0), 0.0, 0.0) == pytest.approx(4.0, abs=1e-9)
+
+
+def test_overshoot_of_a_full_turn_the_long_way():
+    # analytic: a 30 deg step flown the long way round (to port, through -330 deg) and 5 deg past it: 5 deg
+    assert _overshoot_of(_path(0.0, -335.0, -330.0), 0.0, 30.0) == pytest.approx(5.0, abs=1e-9)
