@@ -12,6 +12,7 @@ from auvcli import guards
 from auvcli.cli.app import ConfigOpt, JsonOpt, app, check_choice, check_speed, emit_json, get_config
 from auvcli.config.sections.design import DEFAULTS_SOURCE, design_spec
 from auvcli.output import check_file_target
+from auvcli.simulate.metrics import BOUND_NOT_APPLICABLE
 
 OutOpt = typer.Option(None, "--out", help="Write the run as an MCAP log to this new file (written atomically).")
 FileForceOpt = typer.Option(False, "--force", help="Replace an existing file at --out (never a device or an input).")
@@ -135,12 +136,19 @@ def simulate_cmd(
     typer.echo(f"course (assumed scenario): {course}; disturbance: {sim.disturbance.kind}; "
                f"eq. 22 eta = {rec['eta']:g} > max ‖Δf‖ = {res.metrics['delta_f_max'][0]:.3g} σ-units/s: "
                f"{'holds' if rec['eq22_holds'] else 'VIOLATED'}")
+    bound_ok = rec["reaching_time_bound_applies"]
     for key, label, unit, fmt in _ROWS:
         v = rec[key]
-        if v is None and key == "reaching_time_bound_disturbed_s" and res.metrics[key][0] == math.inf:
+        if key.startswith("reaching_time_bound") and not bound_ok:
+            txt = "n/a (saturated)"
+        elif v is None and key == "reaching_time_bound_disturbed_s" and res.metrics[key][0] == math.inf:
             txt = "none (eta <= bound)"
         else:
             txt = "n/a (not reached)" if v is None else format(v, fmt)
         typer.echo(f"  {label:<42} {txt:>14} {unit}")
+    if not bound_ok:
+        pct = 100 * rec["saturation_fraction"]
+        typer.echo(f"reaching-time bounds not applicable: the rudder saturated ({pct:.3g} % of the run) and "
+                   f"{BOUND_NOT_APPLICABLE}")
     if out is not None:
         typer.echo(f"wrote {out}")

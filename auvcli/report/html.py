@@ -20,6 +20,7 @@ from auvcli.paper import published as P
 from auvcli.paper.checks import COMPARISON_TEXT, TABLES
 from auvcli.provenance import git_text
 from auvcli.report import layout as L
+from auvcli.simulate.metrics import BOUND_NOT_APPLICABLE, bound_applies
 
 #: The page's style is the one of every report (:data:`auvcli.report.layout.CSS`).
 CSS = L.CSS
@@ -277,6 +278,14 @@ def _laws(report) -> str:
     return "".join(out)
 
 
+def _bound_cells(r: dict, sw: str) -> str:
+    """The two reaching-bound cells of a chattering-table row: the bounds, or n/a when the rudder saturated."""
+    if not bound_applies(r.get(f"saturation_{sw}", 0.0)):
+        return "<td class='num'>n/a (saturated)</td>" * 2
+    return (f"<td class='num'>{_num(r.get(f'reaching_bound_{sw}_s'), '.4g')}</td>"
+            f"<td class='num'>{_num(r.get(f'reaching_bound_disturbed_{sw}_s'), '.4g')}</td>")
+
+
 def _chattering(report) -> str:
     from auvcli.report.paper_report import chattering_verdict
 
@@ -301,13 +310,15 @@ def _chattering(report) -> str:
                 f"<td class='num'>{_num(r[f'overshoot_{sw}_deg'], '.3g')}</td>"
                 f"<td class='num'>{_num(r[f'final_error_{sw}_deg'], '.3g')}</td>"
                 f"<td class='num'>{_num(r.get(f'reaching_{sw}_s'), '.4g')}</td>"
-                f"<td class='num'>{_num(r.get(f'reaching_bound_{sw}_s'), '.4g')}</td>"
-                f"<td class='num'>{_num(r.get(f'reaching_bound_disturbed_{sw}_s'), '.4g')}</td></tr>")
+                + _bound_cells(r, sw) + "</tr>")
     rows.append("</tbody></table></div>")
     rows.append("<p class='note'>Reaching: first time |&sigma;| &le; &phi; after the last course change. The bound "
                 "|&sigma;<sub>0</sub>|/&eta; is the ideal reaching law (16) without a disturbance; with the "
                 "disturbance (22) only guarantees |&sigma;<sub>0</sub>|/(&eta; &minus; ||S|| max||&Delta;f||), "
-                "&infin; when &eta; &le; ||S|| max||&Delta;f|| (no finite guarantee).</p>")
+                "&infin; when &eta; &le; ||S|| max||&Delta;f|| (no finite guarantee)."
+                + (f" <b>n/a</b>: the rudder saturated in that run, and {_e(BOUND_NOT_APPLICABLE)}."
+                   if any(not bound_applies(r.get(f"saturation_{sw}", 0.0)) for r in ch.to_dict(orient="records")
+                          for sw in ("sign", "tanh")) else "") + "</p>")
     verdict = "".join(f"<li>{_e(s)}</li>" for s in chattering_verdict(ch))
     return ("<p>The paper concludes that the sign law chatters, &ldquo;consumes a lot of control energy and damages "
             "AUV&rdquo;, and that tanh prevents it. Measured on the 6-DOF runs of Figs. 4&ndash;5:</p>"

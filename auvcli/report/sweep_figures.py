@@ -20,6 +20,7 @@ from matplotlib.ticker import MaxNLocator
 from auvcli.report.figures import limit_lines
 from auvcli.report.names import LEGEND_FONTSIZE as LFS
 from auvcli.report.names import label
+from auvcli.simulate.metrics import bound_applies
 
 SHADE = "#f4c7c3"
 #: Units of the entries of K, S, A / u0 and b / u0^2 (legend entries carry them).
@@ -177,7 +178,11 @@ def metrics_figure(df: pd.DataFrame) -> Figure:
         a.set_title(label(q, with_unit=False))
         a.set_ylabel(label(q))
     _plot(ax[0, 0], df, "reaching_time_s", label("reaching_time", with_unit=False))
-    _plot(ax[0, 0], df, "reaching_time_bound_s", label("reaching_bound", with_unit=False), ls="--")
+    # the bound assumes the unsaturated control: drawn only at speeds whose rudder did not saturate
+    ok = bound_applies(df["saturation_fraction"])
+    _plot(ax[0, 0], df.assign(reaching_time_bound_s=df["reaching_time_bound_s"].where(ok)), "reaching_time_bound_s",
+          label("reaching_bound", with_unit=False) + ("" if ok.all() else " (where the rudder did not saturate)"),
+          ls="--")
     ax[0, 0].set_title("settling and reaching time")
     ax[0, 0].set_ylabel(label("t", symbol=False))
     ax[0, 0].legend(fontsize=LFS)

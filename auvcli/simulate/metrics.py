@@ -30,6 +30,9 @@ reaching_time_bound_disturbed_s
     = ``delta_f_max`` of the run. ``inf`` when ``eta <= ||S|| max ||Delta f||`` (no finite
     guarantee, e.g. eta chosen equal to the bound); equals ``reaching_time_bound_s`` without a
     disturbance.
+
+    Both bounds assume the unsaturated control: they do not apply to a run whose rudder
+    saturated (:func:`bound_applies`; the JSON record says ``reaching_time_bound_applies``).
 rudder_total_variation_rad
     ``sum_k |delta_k - delta_{k-1}|`` of the actual rudder at the sample times.
 rudder_reversals
@@ -202,6 +205,26 @@ class StreamingMetrics:
             "delta_f_max": self.dfmax.copy(),
             "reaching_time_bound_disturbed_s": disturbed,
         }
+
+
+#: Why the reaching-time bounds do not apply to a run whose rudder saturated (said where they are shown).
+BOUND_NOT_APPLICABLE = ("the bounds assume the unsaturated reaching law sigma_dot = -eta sign(sigma) (eq. 16), "
+                        "which a clipped rudder cannot deliver")
+
+
+def bound_applies(saturation_fraction: np.ndarray | float) -> np.ndarray:
+    """Whether the reaching-time bounds hold for a run: its rudder never saturated.
+
+    Parameters
+    ----------
+    saturation_fraction : ndarray or float
+        The runs' ``saturation_fraction`` metric.
+
+    Returns
+    -------
+    ndarray of bool
+    """
+    return np.asarray(saturation_fraction, float) == 0.0
 
 
 def finite_or_none(v: float) -> float | None:

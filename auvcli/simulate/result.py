@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from auvcli.simulate.metrics import METRIC_KEYS, finite_or_none
+from auvcli.simulate.metrics import METRIC_KEYS, bound_applies, finite_or_none
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -99,6 +99,7 @@ class SimResult:
             out[k] = int(v) if k == "rudder_reversals" else finite_or_none(v)
         out["eta"] = float(self.eta[i])
         out["eq22_holds"] = bool(self.eq22_holds()[i])
+        out["reaching_time_bound_applies"] = bool(bound_applies(self.metrics["saturation_fraction"][i]))
         return out
 
     def to_pandas(self) -> pd.DataFrame:

@@ -116,3 +116,41 @@ def test_half_turn_short_of_the_command_has_no_overshoot(cli, tmp_path):
     assert abs(d["heading_error_final_deg"]) > 45.0, d["heading_error_final_deg"]
     # analytic (definition): a response that has not reached the command has not passed it (main printed 266 deg)
     assert d["overshoot_deg"] == 0.0, d["overshoot_deg"]
+
+
+@pytest.fixture(scope="module")
+def saturating_config(tmp_path_factory):
+    # issue 22 row 6: poles 0, -0.6, -0.7 and eta 0.01 drive the rudder into its +-20 deg limit
+    text = default_config_path().read_text()
+    text = text.replace("poles = [0.0, -0.41, -0.42]", "poles = [0.0, -0.6, -0.7]")
+    text = text.replace('eta_rule = "proportional"', 'eta_rule = "constant"')
+    text = text.replace("eta_ref = 0.002", "eta_ref = 0.01")
+    text = text.replace("duration_s = 200.0", "duration_s = 60.0")
+    text = text.replace('file = "vehicles/nps_auv_ii.toml"',
+                        f'file = "{(default_config_path().parent / "vehicles" / "nps_auv_ii.toml").as_posix()}"')
+    p = tmp_path_factory.mktemp("cfg") / "saturating.toml"
+    p.write_text(text)
+    return p
+
+
+def test_reaching_bound_not_applicable_when_the_rudder_saturated(cli, saturating_config):
+    res = cli("simulate", "--speed", "0.75", "--config", str(saturating_config), "--json")
+    assert res.code == 0, res.stderr
+    d = json.loads(res.stdout)
+    # regression: this design saturates the rudder and reaches later than the (unsaturated) bound says
+    assert d["saturation_fraction"] > 0 and d["reaching_time_s"] > d["reaching_time_bound_disturbed_s"], d
+    assert d["reaching_time_bound_applies"] is False  # analytic: saturated -> the bound's assumption fails
+    res = cli("simulate", "--speed", "0.75", "--config", str(saturating_config))
+    assert res.code == 0, res.stderr
+    rows = [ln for ln in res.stdout.splitlines() if "|sigma0|" in ln]
+    assert len(rows) == 2 and all("n/a (saturated)" in ln for ln in rows), res.stdout
+    assert "bounds not applicable: the rudder saturated" in res.stdout and "unsaturated" in res.stdout, res.stdout
+
+
+def test_reaching_bound_applies_without_saturation(cli, short_config):
+    res = cli("simulate", "--speed", "1.5", "--config", str(short_config), "--json")
+    d = json.loads(res.stdout)
+    # regression: the paper's design does not saturate the rudder; the bound is shown as a number
+    assert d["saturation_fraction"] == 0.0 and d["reaching_time_bound_applies"] is True, d
+    res = cli("simulate", "--speed", "1.5", "--config", str(short_config))
+    assert "n/a (saturated)" not in res.stdout and "not applicable" not in res.stdout, res.stdout

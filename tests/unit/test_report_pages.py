@@ -89,3 +89,30 @@ def test_self_contained_page_references_no_file(tmp_path, study):
     refs = _refs((out / "index.html").read_text())
     assert len(refs.src) == 2 and all(s.startswith("data:image/svg+xml;base64,") for s in refs.src)
     assert (out / "histograms.svg").is_file() and not (out / "histograms.png").exists()
+
+
+def test_paper_chattering_table_marks_the_bound_not_applicable_when_saturated():
+    # issue 22 row 6: the reaching bounds assume the unsaturated control
+    import types
+
+    import pandas as pd
+
+    from auvcli.report import html as H
+
+    row = {"speed_mps": 0.75, "tv_ratio": 50.0, "energy_ratio": 2.0, "energy_excess_pct": 100.0}
+    for sw, sat in (("sign", 0.11), ("tanh", 0.0)):
+        row.update({f"tv_{sw}_rad": 1.0, f"reversals_{sw}": 3, f"energy_{sw}_rad2s": 0.5, f"settling_{sw}_s": 30.0,
+                    f"overshoot_{sw}_deg": 1.0, f"final_error_{sw}_deg": 0.1, f"saturation_{sw}": sat,
+                    f"reaching_{sw}_s": 22.1, f"reaching_bound_{sw}_s": 18.99,
+                    f"reaching_bound_disturbed_{sw}_s": 20.33})
+    text = H._chattering(types.SimpleNamespace(chattering=pd.DataFrame([row])))
+    sign_row, tanh_row = (r.split("</tr>")[0] for r in text.split("<tr>")
+                          if "</td><td>sign</td>" in r or "</td><td>tanh</td>" in r)
+    # analytic: the saturated (sign) run shows n/a in both bound cells; the unsaturated one its numbers
+    assert sign_row.count("n/a (saturated)") == 2 and "18.99" not in sign_row, sign_row
+    assert "18.99" in tanh_row and "20.33" in tanh_row and "n/a" not in tanh_row, tanh_row
+    assert "the rudder saturated in that run" in text and "unsaturated reaching law" in text
+    # analytic: with no saturated run the note does not mention it (the shipped paper report is unchanged)
+    row["saturation_sign"] = 0.0
+    text = H._chattering(types.SimpleNamespace(chattering=pd.DataFrame([row])))
+    assert "n/a" not in text and "saturated in that run" not in text

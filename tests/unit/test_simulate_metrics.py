@@ -150,7 +150,7 @@ def _overshoot_of(psi_deg, psi0_deg: float, target_deg: float) -> float:
 
 def _path(*points, n=40):
     """Piecewise-linear heading history through ``points`` (deg)."""
-    return np.concatenate([np.linspace(a, b, n, endpoint=False) for a, b in zip(points[:-1], points[1:])]
+    return np.concatenate([np.linspace(a, b, n, endpoint=False) for a, b in zip(points[:-1], points[1:], strict=True)]
                           + [np.array([points[-1]])])
 
 
