@@ -70,8 +70,11 @@ def study_cmd(
     if json_out:
         emit_json(json_safe({**summary, "out": str(out), "front": result.front().to_dict(orient="records")}))
         return
-    typer.echo(f"design study ({study.mode}): {len(result)} points, {summary['n_feasible']} feasible, "
-               f"{summary['n_front']} on the Pareto front; Monte Carlo {study.mc_samples} samples per point")
+    from auvcli.report.names import count
+
+    typer.echo(f"design study ({study.mode}): {count(len(result), 'point')}, {summary['n_feasible']} feasible "
+               f"(designed, flown and settled), {summary['n_front']} on the Pareto front; Monte Carlo "
+               f"{count(study.mc_samples, 'sample')} per point")
     typer.echo(f"{'point':>5} {'poles 1/s':>16} {'eta':>7} {'phi':>6} {'u0 m/s':>6} {'settle s':>8} "
                f"{'rudder TV':>9} {'MC ok':>6}")
     for r in result.front().itertuples(index=False):

@@ -25,8 +25,13 @@ def trim_cmd(
         emit_json(rec)
         return
     typer.echo(f"trim at u0 = {rec['speed_mps']:g} m/s (rho = {params.water_density:g} kg/m^3)")
-    typer.echo(f"  rudder       {rec['rudder_rad']: .3e} rad")
-    typer.echo(f"  stern plane  {rec['stern_plane_rad']: .3e} rad")
+    typer.echo(f"  rudder       {_rad(rec['rudder_rad'])} rad")
+    typer.echo(f"  stern plane  {_rad(rec['stern_plane_rad'])} rad")
     typer.echo(f"  propeller    {rec['propeller_rpm']:.2f} rpm")
-    typer.echo(f"  pitch theta  {rec['theta_rad']: .3e} rad")
+    typer.echo(f"  pitch theta  {_rad(rec['theta_rad'])} rad")
     typer.echo(f"  residual     {rec['residual_norm']:.2e}")
+
+
+def _rad(x: float) -> str:
+    """An angle in rad at 1e-6 rad; a value that rounds to zero (e.g. -3.7e-23 from the solver) prints as 0."""
+    return f"{round(x, 6) + 0.0: .6f}"

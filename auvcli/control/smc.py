@@ -118,7 +118,8 @@ class SlidingModeLaw:
         K, S = self.K[i], self.S[i]
         f = "tanh" if switching == "tanh" else "sign"
         arg = f"[{_row(S)}]x" + (f" / {self.phi[i]:g}" if f == "tanh" else "")
-        return f"u_{self.input_name} = -[{_row(K)}]x + {self.switching_gain[i]:.4f} * {f}({arg})"
+        g = round(float(self.switching_gain[i]), 4) + 0.0
+        return f"u_{self.input_name} = -[{_row(K)}]x {'-' if g < 0 else '+'} {abs(g):.4f} * {f}({arg})"
 
     def record(self, i: int = 0) -> dict:
         """JSON-ready dict of law ``i``."""
@@ -134,7 +135,7 @@ class SlidingModeLaw:
 
 
 def _row(v: np.ndarray) -> str:
-    return " ".join(f"{x:.4f}" for x in v)
+    return " ".join(f"{round(float(x), 4) + 0.0:.4f}" for x in v)  # a value that rounds to zero: 0.0000, unsigned
 
 
 def validate_poles(poles, n: int = 3) -> np.ndarray:

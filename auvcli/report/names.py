@@ -29,7 +29,7 @@ from __future__ import annotations
 import dataclasses
 import html as _html
 
-__all__ = ["Quantity", "QUANTITIES", "label", "text", "html", "unit", "LEGEND_FONTSIZE"]
+__all__ = ["Quantity", "QUANTITIES", "label", "text", "html", "unit", "count", "LEGEND_FONTSIZE"]
 
 #: Font size of every legend in the report figures, pt (never below 8).
 LEGEND_FONTSIZE = 8.5
@@ -154,3 +154,18 @@ def html(key: str, *, symbol: bool = True, with_unit: bool = True) -> str:
     if not with_unit:
         return base
     return f"{base} <span class=\"num\">({_html.escape(q.unit)})</span>"
+
+
+def count(n: int, noun: str, plural: str | None = None) -> str:
+    """``n`` and the noun in the right number: ``count(1, "point")`` -> ``"1 point"``, ``count(3, "point")`` ->
+    ``"3 points"``.
+
+    Parameters
+    ----------
+    n : int
+    noun : str
+        Singular form.
+    plural : str, optional
+        Plural form (default ``noun + "s"``).
+    """
+    return f"{n} {noun if n == 1 else (plural or noun + 's')}"

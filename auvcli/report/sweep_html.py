@@ -19,8 +19,9 @@ from auvcli.report import layout as L
 TABLE_COLS = [("speed_mps", "u0 (m/s)", "speed"), ("propeller_rpm", "propeller (rpm)", "{:.0f}"),
               ("K_v", "K_v (rad s/m)", "{:.4f}"), ("K_r", "K_r (s)", "{:.4f}"), ("S_v", "S_v", "{:.4f}"),
               ("S_r", "S_r", "{:.4f}"), ("S_psi", "S_psi", "{:.4f}"), ("switching_gain", "gain g (rad)", "{:.4f}"),
-              ("eta", "η (σ-units/s)", "{:.5f}"), ("ol_pole2_re_numeric", "pole 2 (1/s)", "{:.4f}"),
-              ("ol_pole3_re_numeric", "pole 3 (1/s)", "{:.4f}"), ("settling_time_s", "settling time (s)", "{:.1f}"),
+              ("eta", "η (σ-units/s)", "{:.5f}"), ("ol_pole2_re_numeric", "open-loop pole 2, Re (1/s)", "{:.4f}"),
+              ("ol_pole3_re_numeric", "open-loop pole 3, Re (1/s)", "{:.4f}"),
+              ("settling_time_s", "settling time (s)", "{:.1f}"),
               ("overshoot_deg", "overshoot (deg)", "{:.3f}"),
               ("saturation_fraction", "rudder saturation (fraction of the run)", "{:.3f}")]
 
@@ -164,6 +165,8 @@ keep their (flagged) trim and design; they are simulated with the propeller at i
 <p>Shaded bands mark infeasible speeds.</p>
 {figs}
 <h2>Table</h2>
+<p class="note">Open-loop poles 2 and 3: real parts of the nonzero eigenvalues of the numeric yaw-plane model A
+(pole 1 is the heading integrator at 0), not the design's closed-loop poles.</p>
 {_table(df)}
 {sched_html}
 <h2>Provenance</h2>

@@ -8,7 +8,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from auvcli.report.names import LEGEND_FONTSIZE as LFS
-from auvcli.report.names import label
+from auvcli.report.names import count, label
 
 
 def pareto_figure(table: pd.DataFrame, *, duration_s: float, with_mc: bool, title: str = "") -> Figure:
@@ -60,5 +60,5 @@ def pareto_figure(table: pd.DataFrame, *, duration_s: float, with_mc: bool, titl
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=LFS, loc="best")
     n_bad = int((~table["feasible"]).sum())
-    ax.set_title(title + (f" ({n_bad} infeasible points not shown)" if n_bad else ""), fontsize=11)
+    ax.set_title(title + (f" ({count(n_bad, 'infeasible point')} not shown)" if n_bad else ""), fontsize=11)
     return fig

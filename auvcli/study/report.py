@@ -18,6 +18,7 @@ from collections.abc import Sequence
 from auvcli.output import OutputDir, json_safe
 from auvcli.report import layout as L
 from auvcli.report.layout import escape as _e
+from auvcli.report.names import count
 from auvcli.report.save import save_figure
 from auvcli.study.figures import pareto_figure
 from auvcli.study.run import StudyResult
@@ -53,7 +54,7 @@ def write(od: OutputDir, result: StudyResult, summary: dict, config, *, dpi: flo
     od.write_json("study.json", json_safe(summary))
     man = result.plan.manoeuvre
     fig = pareto_figure(result.table, duration_s=float(man.duration), with_mc=result.plan.study.mc_samples > 0,
-                        title=f"Design study: {len(result)} points, {summary['n_front']} on the front")
+                        title=f"Design study: {count(len(result), 'point')}, {summary['n_front']} on the front")
     save_figure(fig, od, "pareto", formats=("png",), dpi=dpi)
     s = result.plan.study
     prov = od.write_provenance(config, seed=s.mc_seed,
@@ -119,8 +120,8 @@ def render(result: StudyResult, summary: dict, provenance: dict, *, files: Seque
         what = (f"grid: {len(inp['pole_sets'])} pole sets {_e(inp['pole_sets'])} × η {_e(inp['eta'])} × "
                 f"φ {_e(inp['phi'])} × speeds {_e(inp['speeds_mps'])} m/s")
     else:
-        what = (f"random: {inp['points']} points (seed {inp['seed']}), pole 2 in {_e(inp['pole2'])}, pole 3 in "
-                f"{_e(inp['pole3'])} 1/s, η in {_e(inp['eta'])}, φ in {_e(inp['phi'])}, speed in "
+        what = (f"random: {count(inp['points'], 'point')} (seed {inp['seed']}), pole 2 in {_e(inp['pole2'])}, "
+                f"pole 3 in {_e(inp['pole3'])} 1/s, η in {_e(inp['eta'])}, φ in {_e(inp['phi'])}, speed in "
                 f"{_e(inp['speed_mps'])} m/s")
     course = ", ".join(f"{_n(h, 'g', 'deg')} at {_n(t, 'g', 's')}"
                        for t, h in zip(man["course_times_s"], man["course_deg"], strict=True))
@@ -152,7 +153,8 @@ def render(result: StudyResult, summary: dict, provenance: dict, *, files: Seque
                   (("config file", cfg.get("file")), ("config sha256", cfg.get("sha256")), ("git revision", rev)))
     front = result.front()
     body = f"""<h1>Design study of the sliding-mode yaw law</h1>
-<p class="sub">{s['n_points']} design points, {s['n_feasible']} feasible, <b>{s['n_front']} on the Pareto front</b>
+<p class="sub">{count(s['n_points'], 'design point')}, {s['n_feasible']} feasible (designed, flown and settled),
+<b>{s['n_front']} on the Pareto front</b>
 of settling time, rudder total variation and Monte Carlo success.</p>
 {L.figure("pareto.png", "Settling time against rudder total variation (log); colour: Monte Carlo success; "
           "ringed: the Pareto front (point numbers).", alt="Pareto scatter")}
@@ -165,7 +167,7 @@ one), sorted by settling time. All points: <a href="study.csv"><code>study.csv</
 <ul>{infeas}</ul>
 <h2>All points</h2>
 <p class="note">Points that did not settle within {_n(man['settling_band_deg'], 'g', 'deg')} by the end of the run
-have no settling time and are not on the front.</p>
+have no settling time: they are infeasible (reason &ldquo;not settled&rdquo;) and not on the front.</p>
 {_table(result.table, limit=500)}
 <h2>Settings</h2>
 <dl>{dl}</dl>

@@ -16,9 +16,8 @@
    (settling time min, rudder total variation min, Monte Carlo success max).
 
 Infeasible points (no trim within the actuator limits, unreachable placement or S^T b = 0,
-divergence of the nominal run) are rows with ``feasible = False`` and a ``reason``; they are
-never on the front. A point whose nominal run does not settle has no settling time and is
-not on the front either.
+divergence of the nominal run, a nominal run that does not settle within the settling band by
+its end) are rows with ``feasible = False`` and a ``reason``; they are never on the front.
 
 Same answer however it is split: sample ``j`` is drawn from its own stream keyed by
 (``mc_seed``, ``j``) (:func:`auvcli.montecarlo.sampling.draw`), the same samples for every
@@ -354,6 +353,10 @@ def study_chunk(bounds: tuple[int, int], plan: StudyPlan) -> pd.DataFrame:
             if math.isfinite(t_div):
                 ok[j] = False
                 reason[j] = f"nominal run diverged (non-finite state at {t_div:.4g} s)"
+            elif not math.isfinite(float(met["settling_time_s"][pos, 0])):
+                ok[j] = False
+                band = math.degrees(plan.manoeuvre.settling_band)
+                reason[j] = f"nominal run not settled (|heading error| outside the {band:g} deg band at the end)"
     for j, s in enumerate(("v", "r", "psi")):
         df[f"K_{s}"] = K[:, j]
     for j, s in enumerate(("v", "r", "psi")):

@@ -55,6 +55,16 @@ def test_design_text_output(cli):
     assert res.code == 0 and "sign([" in res.stdout
 
 
+def test_design_dive_law_text_has_one_sign(cli):
+    # analytic: the dive law's switching gain is negative (S'b > 0, gain = -eta / S'b): printed "- 0.1995 * tanh",
+    # not "+ -0.1995" (issue 22 row 11)
+    res = cli("design", "--plane", "dive", "--speed", "0.75")
+    assert res.code == 0, res.stderr
+    law = next(ln for ln in res.stdout.splitlines() if "u_stern_plane = " in ln)
+    assert "+ -" not in law and "x - 0.1995 * tanh(" in law, law
+    assert "-0.0000" not in res.stdout, res.stdout
+
+
 @pytest.mark.parametrize(
     ("args", "needle"),
     [

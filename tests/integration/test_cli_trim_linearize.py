@@ -40,6 +40,18 @@ def test_trim_text_output(cli):
     assert "rpm" in res.stdout and "1193" in res.stdout
 
 
+def test_trim_prints_numerically_zero_angles_as_zero(cli):
+    # analytic: straight level flight of the symmetric vehicle needs no rudder; the solver leaves ~1e-23 rad,
+    # which is 0 at the shown precision (issue 22 row 11: main printed "-3.714e-23 rad")
+    res = cli("trim", "--speed", "0.75")
+    assert res.code == 0, res.stderr
+    rudder = next(ln for ln in res.stdout.splitlines() if ln.strip().startswith("rudder"))
+    assert rudder.split()[1] == "0.000000", rudder
+    for ln in res.stdout.splitlines():
+        if ln.strip().startswith(("rudder", "stern plane", "pitch theta")):
+            assert "e-" not in ln and "-0.000000" not in ln, ln
+
+
 @pytest.mark.parametrize(("method", "plane", "n"), [("numeric", "yaw", 3), ("analytic", "yaw", 3),
                                                     ("numeric", "full", 12), ("numeric", "dive", 4),
                                                     ("analytic", "dive", 4), ("numeric", "dive-reduced", 3),

@@ -49,4 +49,5 @@ def test_study_on_cluster_equals_in_process(dask_client, inputs, chunk_size):
     got = run_study(*args, chunk_size=chunk_size, client=dask_client)
     assert got.to_pandas().to_csv() == ref.to_pandas().to_csv()
     assert json_safe(got.summary()) == json_safe(ref.summary())
-    assert (~got.table["feasible"]).sum() == 2  # analytic: the 2.5 m/s points have no trim (propeller limit)
+    # analytic: the 2.5 m/s points have no trim (propeller limit)
+    assert got.table["reason"].str.startswith("no trim").sum() == 2

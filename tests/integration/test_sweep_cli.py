@@ -65,6 +65,8 @@ def test_sweep_writes_csv_and_json(two_runs):
     page = (out / "index.html").read_text()
     assert ("1.9 m/s" in page or "1.9&nbsp;m/s" in page) and "propeller would need" in page, \
         "the infeasible speed and reason must be on the page"
+    # issue 22 row 11: the table's pole columns are the model's open-loop poles, and say so
+    assert "open-loop pole 2, Re" in page and "open-loop pole 3, Re" in page and ">pole 2 <" not in page
 
 
 @pytest.mark.parametrize("grid", ["2.0:0.5", "0.5:2.0:0", "0.5:2.0:-0.1", "abc", "0:1", "0.5:1:2:3"])

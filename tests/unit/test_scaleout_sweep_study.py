@@ -15,7 +15,8 @@ from auvcli.resources import configs_dir
 
 VEHICLE = (configs_dir() / "vehicles" / "nps_auv_ii.toml").as_posix()
 
-# A tiny study: 2 pole sets x 1 eta x 1 phi x 2 speeds (2.5 m/s needs more than the propeller limit).
+# A tiny study: 2 pole sets x 1 eta x 1 phi x 2 speeds (2.5 m/s needs more than the propeller limit); the
+# 1.0 m/s points settle in 20 s (in 8 s they do not).
 STUDY = f"""[vehicle]
 file = "{VEHICLE}"
 
@@ -23,7 +24,7 @@ file = "{VEHICLE}"
 delta_f_bound = 0.002
 
 [simulation]
-duration_s = 8.0
+duration_s = 20.0
 dt_s = 0.1
 
 [[simulation.course]]
@@ -110,6 +111,37 @@ def test_study_infeasible_points_are_rows_with_a_reason(study_ref):
     good = t[t["speed_mps"] == 1.0]
     assert good["feasible"].all() and (good["reason"] == "").all()
     assert np.isfinite(good["rudder_total_variation_rad"]).all() and good["mc_success_rate"].between(0, 1).all()
+
+
+def test_study_points_that_do_not_settle_are_infeasible(cli, study_cfg, tmp_path):
+    # issue 22 row 11: "feasible" counted points whose nominal run never settles. Regression: in 8 s the
+    # 1.0 m/s points are still outside the 0.5 deg band, so no point is feasible (main said 2).
+    import json
+
+    cfg = tmp_path / "short.toml"
+    cfg.write_text(study_cfg.read_text().replace("duration_s = 20.0", "duration_s = 8.0"))
+    res = cli("study", "--config", str(cfg), "--out", str(tmp_path / "st"), "--json")
+    assert res.code == 0, res.stderr
+    s = json.loads(res.stdout)
+    assert s["n_points"] == 4 and s["n_feasible"] == 0 and s["n_front"] == 0, s
+    assert s["infeasible"]["nominal run not settled (|heading error| outside the 0.5 deg band at the end)"] == 2, s
+    res = cli("study", "--config", str(cfg), "--out", str(tmp_path / "st"))
+    assert res.code == 0, res.stderr
+    assert "4 points, 0 feasible (designed, flown and settled)" in res.stdout, res.stdout
+
+
+def test_study_of_one_point_says_point(cli, study_cfg, tmp_path):
+    # issue 22 row 11: "1 points"; a one-point grid with one Monte Carlo sample
+    cfg = tmp_path / "one.toml"
+    text = study_cfg.read_text().replace("poles = [[0.0, -0.41, -0.42], [0.0, -0.8, -0.9]]",
+                                         "poles = [[0.0, -0.8, -0.9]]").replace("speeds_mps = [1.0, 2.5]",
+                                                                                "speeds_mps = [1.0]")
+    cfg.write_text(text.replace("mc_samples = 3", "mc_samples = 1"))
+    out = tmp_path / "st"
+    res = cli("study", "--config", str(cfg), "--out", str(out))
+    assert res.code == 0, res.stderr
+    assert "design study (grid): 1 point, " in res.stdout and "Monte Carlo 1 sample per point" in res.stdout, res.stdout
+    assert "1 points" not in (out / "index.html").read_text() and "1 design point," in (out / "index.html").read_text()
 
 
 def test_study_front_is_not_dominated(study_ref):
