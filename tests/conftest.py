@@ -160,3 +160,35 @@ def unrendered_figures(monkeypatch):
 def unrendered_save():
     """:func:`unrendered_sweep_figure_files`, for fixtures of any scope."""
     return unrendered_sweep_figure_files
+
+
+def png_size(path) -> tuple[int, int]:
+    """(width, height) in pixels of a PNG file (its IHDR chunk)."""
+    import struct
+
+    data = open(path, "rb").read(24)
+    assert data[:8] == b"\x89PNG\r\n\x1a\n", f"{path} is not a PNG"
+    return struct.unpack(">II", data[16:24])
+
+
+@pytest.fixture(scope="session")
+def png_size_of():
+    """:func:`png_size`, for tests (``tests`` is not an importable package)."""
+    return png_size
+
+
+@pytest.fixture(scope="session")
+def figure_options_checked():
+    """The checker of a report written with ``--format png,svg --dpi 60 --self-contained`` (issue 22 row 7)."""
+
+    def check(out, stems, width_in: dict) -> None:
+        html = (out / "index.html").read_text(encoding="utf-8")
+        assert '<img src="data:image/png;base64,' in html, "--self-contained inlines the images"
+        assert 'src="' + stems[0] + '.png"' not in html
+        for stem in stems:
+            assert (out / f"{stem}.png").is_file() and (out / f"{stem}.svg").is_file(), stem
+            assert f'href="{stem}.svg"' in html, f"the page links {stem}.svg"
+            if stem in width_in:  # analytic: figure width (in) x 60 dpi
+                assert png_size(out / f"{stem}.png")[0] == round(width_in[stem] * 60), stem
+
+    return check

@@ -19,6 +19,7 @@ from auvcli.autopilot.study import Feasibility, StudyResult
 from auvcli.report import layout as L
 from auvcli.report.figures import C_CMD, C_LIM, C_SIGN, C_TANH, limit_lines
 from auvcli.report.names import LEGEND_FONTSIZE as LFS
+from auvcli.report.save import shown_and_alternates
 from auvcli.vehicle.dynamics import STATE_NAMES
 
 COLOURS = {"sign": C_SIGN, "tanh": C_TANH}
@@ -266,7 +267,7 @@ def summary(study: StudyResult, feas: Feasibility, checks: AutopilotChecks) -> d
 
 
 def render(study: StudyResult, feas: Feasibility, checks: AutopilotChecks, *, images: dict, files: Sequence[str],
-           out=None) -> str:
+           out=None, alternates: dict | None = None, folder=None, self_contained: bool = False) -> str:
     """The HTML page of the study.
 
     Parameters
@@ -280,7 +281,18 @@ def render(study: StudyResult, feas: Feasibility, checks: AutopilotChecks, *, im
         Files of the folder (files section).
     out : path, optional
         Final folder (for the header links).
+    alternates : dict, optional
+        Figure key -> the same figure in the other formats (linked in its caption).
+    folder : path, optional
+        Folder holding the images now (for ``self_contained``).
+    self_contained : bool
+        Inline the images as data URIs.
     """
+    alts = alternates or {}
+
+    def fig(key: str, caption: str) -> str:
+        return L.figure(images[key], caption, alternates=alts.get(key, ())) if key in images else ""
+
     d, sp = study.design, study.spec
     dt = d.to_pandas()
     st = d.dive.states
@@ -365,28 +377,27 @@ Sign convention of S: unit length with its first entry (S_{L.escape(st[0])}) &gt
 During the reaching phase the depth channel glides at a constant rate η/|S_z| (the zero pole is
 z's own integrator), then the placed poles settle it.</p>
 {_table(comb, run_cols)}
-{''.join(L.figure(images[f'combined_{i}'], f'Combined manoeuvre at {u:g} m/s (sign and tanh)')
-         for i, u in enumerate(d.speed) if f'combined_{i}' in images)}
+{''.join(fig(f'combined_{i}', f'Combined manoeuvre at {u:g} m/s (sign and tanh)') for i, u in enumerate(d.speed))}
 <h2>Cross-coupling</h2>
 <p>The 30° turn with the depth command held, and the depth change with the course held, each with the other
 channel on and off (off: that fin held at trim).</p>
 {_table(pd.DataFrame(coup), coup_cols)}
-{L.figure(images['coupling'], 'Cross-coupling, tanh') if 'coupling' in images else ''}
+{fig('coupling', 'Cross-coupling, tanh')}
 <h2>Constant ocean current</h2>
 <p>Velocity feedback is relative to the water. A uniform horizontal current moves the vehicle over
 ground but does not change its depth or heading; a vertical current needs a steady climb relative to the
 water, which the sliding surface only holds with a depth offset (the pure sliding-mode law has no
 integrator; <code>depth_ki</code> in the builder adds one).</p>
 {_table(pd.DataFrame(curr), curr_cols)}
-{L.figure(images['current'], 'Combined manoeuvre in constant currents, tanh') if 'current' in images else ''}
+{fig('current', 'Combined manoeuvre in constant currents, tanh')}
 <h2>Feasible speed range of the depth design</h2>
 <p>Feasible: trim exists, the poles are placed, and a {feas.depth_step:g} m tanh depth step settles within
 {sp.depth_band:g} m with the stern plane saturated for less than 20 % of the run. Feasible range:
 <b>{L.escape(frange)}</b>. The linear design columns are also in <code>sweep.csv</code> (auvcli sweep).</p>
 {_table(feas.table, feas_cols)}
-{L.figure(images['feasibility'], 'Depth step against speed') if 'feasibility' in images else ''}
+{fig('feasibility', 'Depth step against speed')}
 """
-    return L.page("Coupled autopilot", body, "autopilot", files, out=out)
+    return L.page("Coupled autopilot", body, "autopilot", files, out=out, folder=folder, self_contained=self_contained)
 
 
 def figure_plan(study: StudyResult) -> dict[str, str]:
@@ -483,7 +494,8 @@ def _with_study(study: StudyResult, names: tuple, formats: tuple, dpi: float) ->
 
 
 def write(od, study: StudyResult, feas: Feasibility, checks: AutopilotChecks, config, *,
-          formats: Sequence[str] = ("png",), dpi: float = 100, figures: AutopilotFigures | None = None) -> dict:
+          formats: Sequence[str] = ("png",), dpi: float = 100, figures: AutopilotFigures | None = None,
+          self_contained: bool = False) -> dict:
     """Write runs.csv, design.csv, feasibility.csv, checks.csv, summary.json, the figures and index.html.
 
     Parameters
@@ -500,6 +512,8 @@ def write(od, study: StudyResult, feas: Feasibility, checks: AutopilotChecks, co
     figures : AutopilotFigures, optional
         The figures of :func:`figure_plan` already being drawn (same formats and dpi); default:
         drawn here.
+    self_contained : bool
+        Inline the images in index.html.
 
     Returns
     -------
@@ -519,13 +533,14 @@ def write(od, study: StudyResult, feas: Feasibility, checks: AutopilotChecks, co
     rendered = figure_files((study, feas), here, formats, dpi)
     if figures is not None:
         rendered.update(figures.collect())
-    images = {}
+    images, alternates = {}, {}
     for key in keys:
         names = []
         for rel, data in rendered[key]:
             od.write_bytes(rel, data)
             names.append(rel)
-        images[key] = next((n for n in names if n.endswith((".png", ".svg"))), names[0])
+        images[key], alternates[key] = shown_and_alternates(names)
     od.write_provenance(config)
-    od.write_text("index.html", render(study, feas, checks, images=images, files=L.folder_files(od.tmp), out=od.path))
+    od.write_text("index.html", render(study, feas, checks, images=images, files=L.folder_files(od.tmp), out=od.path,
+                                       alternates=alternates, folder=od.tmp, self_contained=self_contained))
     return summ

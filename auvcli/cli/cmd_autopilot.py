@@ -6,7 +6,19 @@ from pathlib import Path
 
 import typer
 
-from auvcli.cli.app import ConfigOpt, ForceOpt, JsonOpt, app, emit_json, get_config, out_folder_option
+from auvcli.cli.app import (
+    ConfigOpt,
+    DpiOpt,
+    ForceOpt,
+    FormatOpt,
+    JsonOpt,
+    SelfContainedOpt,
+    app,
+    emit_json,
+    figure_options,
+    get_config,
+    out_folder_option,
+)
 
 OutOpt = out_folder_option("reports/autopilot")
 
@@ -17,12 +29,17 @@ def autopilot_cmd(
     out: Path = OutOpt,
     force: bool = ForceOpt,
     json_out: bool = JsonOpt,
+    formats: str = FormatOpt,
+    dpi: float = DpiOpt,
+    self_contained: bool = SelfContainedOpt,
 ) -> None:
     """Fly the [autopilot] manoeuvres with the yaw ([design]) and depth ([design.dive]) sliding-mode
     laws together on the 6-DOF model: combined steps, cross-coupling, currents, feasible speeds.
 
     Exit 1 when a check fails (the report is still written), 2 for a bad config, 3 when infeasible.
     """
+    fmts, dpi_v = figure_options(formats, dpi)
+    dpi_kw = {} if dpi_v is None else {"dpi": dpi_v}
     from auvcli import guards
     from auvcli.autopilot.report import AutopilotFigures, study_checks, write
     from auvcli.autopilot.study import design_autopilot, feasible_speeds, run_study, variants_of
@@ -50,10 +67,11 @@ def autopilot_cmd(
         # a worker forked now holds the study (through the fork) and draws its figures while this
         # process flies the feasibility runs; serial (the same bytes) when no core is free
         with Worker(fork=spare_core(), initial={"study": study}, name="auvcli-figures") as worker:
-            figures = AutopilotFigures(worker, study)
+            figures = AutopilotFigures(worker, study, fmts, **dpi_kw)
             feas = feasible_speeds(params, spec.feasibility_speeds, yaw_spec, dive_at, spec)
             checks = study_checks(study)
-            summ = write(od, study, feas, checks, cfg, figures=figures)
+            summ = write(od, study, feas, checks, cfg, figures=figures, formats=fmts, self_contained=self_contained,
+                         **dpi_kw)
     if json_out:
         emit_json(json_safe(summ))
     else:

@@ -7,7 +7,20 @@ from pathlib import Path
 
 import typer
 
-from auvcli.cli.app import ConfigOpt, ForceOpt, JsonOpt, app, check_choice, emit_json, get_config, out_folder_option
+from auvcli.cli.app import (
+    ConfigOpt,
+    DpiOpt,
+    ForceOpt,
+    FormatOpt,
+    JsonOpt,
+    SelfContainedOpt,
+    app,
+    check_choice,
+    emit_json,
+    figure_options,
+    get_config,
+    out_folder_option,
+)
 from auvcli.errors import UsageError
 
 OutOpt = out_folder_option("reports/mission")
@@ -45,9 +58,13 @@ def follow_cmd(
     laws: str = typer.Option("smc,pid", "--laws", help="Autopilots, comma list of smc, pid."),
     force: bool = ForceOpt,
     json_out: bool = JsonOpt,
+    formats: str = FormatOpt,
+    dpi: float = DpiOpt,
+    self_contained: bool = SelfContainedOpt,
 ) -> None:
     """Fly the mission with the sliding-mode and the PID autopilots on the 6-DOF model in its current;
     write metrics, figures and Foxglove MCAP logs to --out."""
+    fmts, dpi_v = figure_options(formats, dpi)
     from auvcli.config.sections.mission import load_mission
     from auvcli.mission.report import write
     from auvcli.mission.run import LAWS, run_follow
@@ -71,7 +88,8 @@ def follow_cmd(
     params = cfg.vehicle.load()
     result = run_follow(params, missions, laws=law_list)
     with OutputDir(out, force=force, command="follow") as od:
-        mcaps = write(od, result, cfg, fin_limit=float(params.fin_limit), mission_file=str(path))
+        mcaps = write(od, result, cfg, fin_limit=float(params.fin_limit), mission_file=str(path), formats=fmts,
+                      self_contained=self_contained, **({} if dpi_v is None else {"dpi": dpi_v}))
     if json_out:
         emit_json(json_safe(result.record()))
         return

@@ -7,7 +7,19 @@ from pathlib import Path
 
 import typer
 
-from auvcli.cli.app import ConfigOpt, ForceOpt, JsonOpt, app, emit_json, get_config, out_folder_option
+from auvcli.cli.app import (
+    ConfigOpt,
+    DpiOpt,
+    ForceOpt,
+    FormatOpt,
+    JsonOpt,
+    SelfContainedOpt,
+    app,
+    emit_json,
+    figure_options,
+    get_config,
+    out_folder_option,
+)
 from auvcli.config.sections.design import design_spec
 from auvcli.errors import ConfigError, UsageError
 
@@ -29,10 +41,14 @@ def study_cmd(
     timeout_s: float = typer.Option(10.0, "--timeout-s", help="Seconds to wait for the Dask scheduler and a "
                                                               "first worker."),
     json_out: bool = JsonOpt,
+    formats: str = FormatOpt,
+    dpi: float = DpiOpt,
+    self_contained: bool = SelfContainedOpt,
 ) -> None:
     """Design and fly every point of the [study] grid or random search (poles, eta, phi, speed); write
     study.csv, pareto.csv (settling time vs rudder total variation vs Monte Carlo success), study.json,
     pareto.png and index.html to --out."""
+    fmts, dpi_v = figure_options(formats, dpi)
     from rich.console import Console
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
@@ -66,7 +82,8 @@ def study_cmd(
                            chunk_size=chunk_size, workers=workers, scheduler=scheduler, timeout_s=timeout_s,
                            on_progress=lambda done, total: progress.update(task, completed=done, total=total))
         summary = result.summary()
-        write(od, result, summary, cfg)
+        write(od, result, summary, cfg, formats=fmts, self_contained=self_contained,
+              **({} if dpi_v is None else {"dpi": dpi_v}))
     if json_out:
         emit_json(json_safe({**summary, "out": str(out), "front": result.front().to_dict(orient="records")}))
         return

@@ -31,7 +31,7 @@ from auvcli.mission import figures as F
 from auvcli.output import OutputDir, json_safe
 from auvcli.report import layout as L
 from auvcli.report.layout import escape as _e
-from auvcli.report.save import save_figure
+from auvcli.report.save import save_figure, shown_and_alternates
 from auvcli.vehicle.dynamics import STATE_NAMES
 
 CONTROL = ("rudder_actual", "stern_plane_actual", "propeller_actual", "yaw_error", "depth_error")
@@ -83,7 +83,7 @@ def mcap_topics(result, i: int) -> list:
 
 
 def write(od: OutputDir, result, config, *, fin_limit: float, mission_file: str = "",
-          formats: Sequence[str] = ("png",), dpi: float = 100) -> list[str]:
+          formats: Sequence[str] = ("png",), dpi: float = 100, self_contained: bool = False) -> list[str]:
     """Write the report files into the open output folder ``od``.
 
     Parameters
@@ -100,6 +100,8 @@ def write(od: OutputDir, result, config, *, fin_limit: float, mission_file: str 
         Figure formats.
     dpi : float
         Raster resolution.
+    self_contained : bool
+        Inline the images in index.html.
 
     Returns
     -------
@@ -114,10 +116,9 @@ def write(od: OutputDir, result, config, *, fin_limit: float, mission_file: str 
             ("actuators", F.actuators(result, runs, fin_limit)), ("current", F.current(result, runs))]
     if len(result.missions) >= 2:
         figs.append(("batch", F.batch_metrics(result)))
-    images = {}
+    images, alternates = {}, {}
     for stem, fig in figs:
-        names = save_figure(fig, od, stem, formats=formats, dpi=dpi)
-        images[stem] = next((n for n in names if n.endswith((".png", ".svg"))), names[0])
+        images[stem], alternates[stem] = shown_and_alternates(save_figure(fig, od, stem, formats=formats, dpi=dpi))
     mcaps = []
     for law in result.laws:
         i = result.run_index(law, 0)
@@ -128,7 +129,8 @@ def write(od: OutputDir, result, config, *, fin_limit: float, mission_file: str 
         mcaps.append(name)
     prov = od.write_provenance(config, extra={"mission_file": mission_file, "backend": result.backend})
     od.write_text("index.html", render(result, rec, prov, images, mcaps, mission_file,
-                                       files=L.folder_files(od.tmp), out=od.path))
+                                       files=L.folder_files(od.tmp), out=od.path, alternates=alternates,
+                                       folder=od.tmp, self_contained=self_contained))
     return mcaps
 
 
@@ -173,7 +175,9 @@ def _legs_table(result) -> str:
 
 
 def render(result, rec: dict, provenance: dict, images: dict, mcaps: Sequence[str], mission_file: str = "", *,
-           files: Sequence[str] = (), out: str | os.PathLike[str] | None = None) -> str:
+           files: Sequence[str] = (), out: str | os.PathLike[str] | None = None,
+           alternates: dict | None = None, folder: str | os.PathLike[str] | None = None,
+           self_contained: bool = False) -> str:
     """The index.html page (every number from ``result`` / ``rec``).
 
     Parameters
@@ -192,11 +196,18 @@ def render(result, rec: dict, provenance: dict, images: dict, mcaps: Sequence[st
         Files of the folder (files section).
     out : path, optional
         Final folder (sibling reports in the header).
+    alternates : dict, optional
+        Figure stem -> the same figure in the other formats (linked in its caption).
+    folder : path, optional
+        Folder holding the images now (for ``self_contained``).
+    self_contained : bool
+        Inline the images as data URIs.
 
     Returns
     -------
     str
     """
+    alts = alternates or {}
     m = result.missions[0]
     ap = m.autopilot
     wp = m.waypoint_array
@@ -243,9 +254,10 @@ def render(result, rec: dict, provenance: dict, images: dict, mcaps: Sequence[st
     body = (f"<h1>Path following: {len(wp) - 1}-leg mission, SMC vs PID</h1>"
             f"<div class='tablewrap'><table><tbody>{settings}</tbody></table></div>"
             f"<h2>Metrics</h2>{_metrics_table(result)}<h2>Time per leg</h2>{_legs_table(result)}<h2>Figures</h2>"
-            + L.figure(images["track"], "Plan view (path, waypoints, trajectories) and depth profile")
-            + L.figure(images["errors"], "Cross-track and vertical-track error")
-            + L.figure(images["actuators"], "Rudder, stern plane and propeller")
-            + L.figure(images["current"], "Ocean current")
-            + (L.figure(images["batch"], "Every mission of the batch") if "batch" in images else ""))
-    return L.page("Mission", body, "mission", files, out=out)
+            + "".join(L.figure(images[stem], caption, alternates=alts.get(stem, ())) for stem, caption in (
+                ("track", "Plan view (path, waypoints, trajectories) and depth profile"),
+                ("errors", "Cross-track and vertical-track error"),
+                ("actuators", "Rudder, stern plane and propeller"),
+                ("current", "Ocean current"),
+                ("batch", "Every mission of the batch")) if stem in images))
+    return L.page("Mission", body, "mission", files, out=out, folder=folder, self_contained=self_contained)

@@ -16,7 +16,7 @@ from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
-__all__ = ["FORMATS", "METADATA", "save_figure", "figure_bytes", "parse_formats"]
+__all__ = ["FORMATS", "METADATA", "save_figure", "figure_bytes", "parse_formats", "shown_and_alternates"]
 
 #: Formats :func:`save_figure` writes.
 FORMATS: tuple[str, ...] = ("png", "svg", "pdf")
@@ -96,6 +96,22 @@ def parse_formats(spec: str | Sequence[str]) -> tuple[str, ...]:
     if not out:
         raise ValueError(f"no figure format given: use one or more of {', '.join(FORMATS)}")
     return tuple(out)
+
+
+def shown_and_alternates(names: Sequence[str]) -> tuple[str, list[str]]:
+    """The file of a figure a page shows (its PNG, else its SVG, else the first) and the others (linked).
+
+    Parameters
+    ----------
+    names : sequence of str
+        The files of one figure, e.g. ``["gains.png", "gains.svg", "gains.pdf"]``.
+
+    Returns
+    -------
+    (str, list of str)
+    """
+    shown = next((n for n in names if n.endswith((".png", ".svg"))), names[0])
+    return shown, [n for n in names if n != shown]
 
 
 def save_figure(fig: Any, target: Any, stem: str, formats: Sequence[str] = ("png",), dpi: float = 150) -> list[str]:

@@ -19,21 +19,22 @@ from auvcli.output import OutputDir, json_safe
 from auvcli.report import layout as L
 from auvcli.report.layout import escape as _e
 from auvcli.report.names import count
-from auvcli.report.save import save_figure
+from auvcli.report.save import save_figure, shown_and_alternates
 from auvcli.study.figures import pareto_figure
 from auvcli.study.run import StudyResult
 
 FILES = ("study.csv", "pareto.csv", "study.json", "pareto.png", "provenance.json", "index.html")
 DESCRIPTIONS = {"study.csv": "one row per design point: inputs, gains, nominal metrics, Monte Carlo success, reason",
                 "pareto.csv": "the points on the Pareto front", "study.json": "summary (the same as --json)",
-                "pareto.png": "Pareto scatter"}
+                **{f"pareto.{x}": "Pareto scatter" for x in ("png", "svg", "pdf")}}
 
 
 def _n(v, fmt: str = ".4g", unit: str | None = None) -> str:
     return L.num(v, fmt, unit, inf="&ndash;")
 
 
-def write(od: OutputDir, result: StudyResult, summary: dict, config, *, dpi: float = 100) -> None:
+def write(od: OutputDir, result: StudyResult, summary: dict, config, *, formats: Sequence[str] = ("png",),
+          dpi: float = 100, self_contained: bool = False) -> None:
     """Write every file of :data:`FILES` into the open output folder ``od``.
 
     Parameters
@@ -46,8 +47,12 @@ def write(od: OutputDir, result: StudyResult, summary: dict, config, *, dpi: flo
         ``result.summary()``.
     config : Config
         The loaded config (provenance).
+    formats : sequence of str
+        Figure formats (``png``, ``svg``, ``pdf``); the page shows the PNG (else the SVG) and links the others.
     dpi : float
         Resolution of the figure, dots per inch.
+    self_contained : bool
+        Inline the image in index.html.
     """
     od.write_csv("study.csv", result.to_pandas())
     od.write_csv("pareto.csv", result.front())
@@ -55,12 +60,14 @@ def write(od: OutputDir, result: StudyResult, summary: dict, config, *, dpi: flo
     man = result.plan.manoeuvre
     fig = pareto_figure(result.table, duration_s=float(man.duration), with_mc=result.plan.study.mc_samples > 0,
                         title=f"Design study: {count(len(result), 'point')}, {summary['n_front']} on the front")
-    save_figure(fig, od, "pareto", formats=("png",), dpi=dpi)
+    shown, alternates = shown_and_alternates(save_figure(fig, od, "pareto", formats=formats, dpi=dpi))
     s = result.plan.study
     prov = od.write_provenance(config, seed=s.mc_seed,
                                extra={"backend": result.plan.backend, "points_seed": s.seed if s.mode == "random"
                                       else None, "n_points": len(result)})
-    od.write_text("index.html", render(result, summary, prov, files=L.folder_files(od.tmp), out=od.path))
+    od.write_text("index.html", render(result, summary, prov, files=L.folder_files(od.tmp), out=od.path,
+                                       image=shown, alternates=alternates, folder=od.tmp,
+                                       self_contained=self_contained))
 
 
 _COLS = (("point", "point", "d"), ("poles", "poles (1/s)", "poles"),
@@ -93,7 +100,8 @@ def _table(df, limit: int | None = None) -> str:
 
 
 def render(result: StudyResult, summary: dict, provenance: dict, *, files: Sequence[str] = (),
-           out: str | os.PathLike[str] | None = None) -> str:
+           out: str | os.PathLike[str] | None = None, image: str = "pareto.png", alternates: Sequence[str] = (),
+           folder: str | os.PathLike[str] | None = None, self_contained: bool = False) -> str:
     """The index.html page as text (every number from ``result`` / ``summary``).
 
     Parameters
@@ -108,6 +116,14 @@ def render(result: StudyResult, summary: dict, provenance: dict, *, files: Seque
         Every file of the report folder.
     out : path, optional
         Final folder of the report (sibling reports are linked in the header).
+    image : str
+        The Pareto figure shown (PNG, else SVG).
+    alternates : sequence of str
+        The same figure in the other formats (linked in its caption).
+    folder : path, optional
+        Folder holding the image now (for ``self_contained``).
+    self_contained : bool
+        Inline the image as a data URI.
 
     Returns
     -------
@@ -156,8 +172,8 @@ def render(result: StudyResult, summary: dict, provenance: dict, *, files: Seque
 <p class="sub">{count(s['n_points'], 'design point')}, {s['n_feasible']} feasible (designed, flown and settled),
 <b>{s['n_front']} on the Pareto front</b>
 of settling time, rudder total variation and Monte Carlo success.</p>
-{L.figure("pareto.png", "Settling time against rudder total variation (log); colour: Monte Carlo success; "
-          "ringed: the Pareto front (point numbers).", alt="Pareto scatter")}
+{L.figure(image, "Settling time against rudder total variation (log); colour: Monte Carlo success; "
+          "ringed: the Pareto front (point numbers).", alt="Pareto scatter", alternates=alternates)}
 <h2>Pareto front</h2>
 <p class="note">Non-dominated feasible points (no other point is at least as good in every objective and better in
 one), sorted by settling time. All points: <a href="study.csv"><code>study.csv</code></a>; the front:
@@ -173,4 +189,5 @@ have no settling time: they are infeasible (reason &ldquo;not settled&rdquo;) an
 <dl>{dl}</dl>
 <h2>Provenance</h2>
 <dl>{pdl}</dl>"""
-    return L.page("auvcli design study", body, "study", files, out=out, descriptions=DESCRIPTIONS)
+    return L.page("auvcli design study", body, "study", files, out=out, descriptions=DESCRIPTIONS, folder=folder,
+                  self_contained=self_contained)

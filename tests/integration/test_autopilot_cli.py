@@ -52,6 +52,20 @@ def test_autopilot_command_writes_the_report(cli, tmp_path):
         assert (out / f).read_bytes() == (again / f).read_bytes(), f"{f}: same config -> same bytes"
 
 
+def test_autopilot_figure_options(cli, tmp_path, figure_options_checked):
+    # issue 22 row 7: the same --format / --dpi / --self-contained as the other reports
+    cfgp = tmp_path / "small.toml"
+    cfgp.write_text(SMALL, encoding="utf-8")
+    out = tmp_path / "autopilot"
+    res = cli("autopilot", "--config", str(cfgp), "--out", str(out), "--format", "png,svg", "--dpi", "60",
+              "--self-contained")
+    assert res.code == 0, res.stderr
+    figure_options_checked(out, ["combined_1p5mps", "coupling", "current", "feasibility"],
+                           {"combined_1p5mps": 8.0, "feasibility": 8.0})
+    res = cli("autopilot", "--config", str(cfgp), "--out", str(tmp_path / "x"), "--format", "gif")
+    assert res.code == 2 and "--format" in res.stderr and not (tmp_path / "x").exists(), res.stderr
+
+
 def test_autopilot_same_bytes_with_the_figures_forked_or_serial(cli, tmp_path, monkeypatch):
     """analytic: every file of the report (but the run marker) has the same bytes whether a forked
     worker draws the study's figures (the parent flies the feasibility runs meanwhile, then takes

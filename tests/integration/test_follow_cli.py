@@ -45,6 +45,23 @@ def report(tiny, tmp_path_factory, cli_runner):
     return res, out
 
 
+@pytest.fixture(scope="module")
+def batch(tiny, tmp_path_factory, cli_runner):
+    """Both guidance laws x seeds 0, 1 (4 missions), figures as PNG + SVG at 60 dpi, the page self-contained."""
+    out = tmp_path_factory.mktemp("rep") / "batch"
+    res = cli_runner("follow", "--mission", str(tiny), "--out", str(out), "--seeds", "0:2", "--guidance", "both",
+                     "--format", "png,svg", "--dpi", "60", "--self-contained")
+    assert res.code == 0, res.stderr
+    return res, out
+
+
+def test_follow_figure_options(batch, figure_options_checked):
+    # issue 22 row 7: the same --format / --dpi / --self-contained as the other reports
+    _, out = batch
+    figure_options_checked(out, ["track", "errors", "actuators", "current", "batch"],
+                           {"track": 11.5, "errors": 11.5, "actuators": 11.5})
+
+
 def test_follow_writes_report_json_and_mcap(report):
     res, out = report
     assert res.code == 0, res.stderr

@@ -144,6 +144,17 @@ def test_study_of_one_point_says_point(cli, study_cfg, tmp_path):
     assert "1 points" not in (out / "index.html").read_text() and "1 design point," in (out / "index.html").read_text()
 
 
+def test_study_figure_options(cli, study_cfg, tmp_path, figure_options_checked):
+    # issue 22 row 7: the same --format / --dpi / --self-contained as the other reports
+    out = tmp_path / "st"
+    res = cli("study", "--config", str(study_cfg), "--out", str(out), "--format", "png,svg", "--dpi", "60",
+              "--self-contained")
+    assert res.code == 0, res.stderr
+    figure_options_checked(out, ["pareto"], {"pareto": 9.5})
+    res = cli("study", "--config", str(study_cfg), "--out", str(tmp_path / "x"), "--dpi", "5")
+    assert res.code == 2 and "--dpi" in res.stderr and not (tmp_path / "x").exists(), res.stderr
+
+
 def test_study_front_is_not_dominated(study_ref):
     # analytic: no feasible row is at least as good in every objective and better in one than a front row.
     _, ref = study_ref
