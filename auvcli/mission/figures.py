@@ -12,6 +12,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from auvcli.report.figures import figure_legend, limit_lines
 from auvcli.report.names import LEGEND_FONTSIZE as LFS
 
 COLORS = {"smc": "#2471a3", "pid": "#c0392b"}
@@ -38,9 +39,27 @@ def run_label(result, i: int) -> str:
     -------
     str
     """
-    m = result.missions[result.mission_index[i]]
-    seed = f", seed {m.current.seed}" if m.current.kind == "gauss-markov" else ""
-    return f"{result.law[i].upper()} · {m.guidance.kind.upper()}{seed}"
+    return f"{result.law[i].upper()} · {mission_label(result, int(result.mission_index[i]))}"
+
+
+def mission_label(result, m: int, sep: str = ", ") -> str:
+    """Text naming mission ``m`` of a batch: its guidance law and (with a random current) the current seed.
+
+    Parameters
+    ----------
+    result : FollowResult
+    m : int
+        Index into ``result.missions``.
+    sep : str
+        Between the guidance and the seed (``"\n"`` for a tick label).
+
+    Returns
+    -------
+    str
+    """
+    mi = result.missions[m]
+    seed = f"{sep}seed {mi.current.seed}" if mi.current.kind == "gauss-markov" else ""
+    return f"{mi.guidance.kind.upper()}{seed}"
 
 
 def _style(result, i: int, runs: Sequence[int]) -> dict:
@@ -90,13 +109,12 @@ def track(result, runs: Sequence[int]) -> Figure:
     a.set_aspect("equal", adjustable="datalim")
     a.set_title("plan view (north up)")
     a.grid(alpha=0.3)
-    a.legend(fontsize=LFS, loc="best")
     d.invert_yaxis()
     d.set_xlabel("time t (s)")
     d.set_ylabel("depth z (m, down)")
     d.set_title("depth profile")
     d.grid(alpha=0.3)
-    d.legend(fontsize=LFS, loc="best")
+    figure_legend(fig, (a, d), ncols=3, where="lower")
     return fig
 
 
@@ -126,8 +144,8 @@ def errors(result, runs: Sequence[int]) -> Figure:
         a.set_ylabel(name)
         a.set_title(title, fontsize=10)
         a.grid(alpha=0.3)
-        a.legend(fontsize=LFS, loc="upper right", ncols=2)
     ax[1, 0].set_xlabel("time t (s)")
+    figure_legend(fig, ax[:, 0], ncols=3)
     return fig
 
 
@@ -145,28 +163,33 @@ def actuators(result, runs: Sequence[int], fin_limit: float) -> Figure:
     -------
     Figure
     """
-    fig, ax = _fig(3, 1, (11.5, 7.5), sharex=True)
-    names = ("rudder δr (deg)", "stern plane δs (deg)", "propeller n (rpm)")
+    # the propeller is usually held (flat): a short panel, its value written in it
+    fig, ax = _fig(3, 1, (11.5, 7.5), sharex=True, height_ratios=[3.0, 3.0, 1.2])
+    names = ("rudder δr (deg)", "stern plane δs (deg)", "propeller\nn (rpm)")
     for k in range(3):
         a = ax[k, 0]
+        lo, hi = np.inf, -np.inf
         for i in runs:
             keep = _finish_mask(result, i)
             v = result.act[keep, i, k]
             v = np.degrees(v) if k < 2 else v * _RPM
             a.plot(result.t[keep], v, label=run_label(result, i), **_style(result, i, runs))
+            if np.isfinite(v).any():
+                lo, hi = min(lo, np.nanmin(v)), max(hi, np.nanmax(v))
         if k < 2:
-            for s in (-1, 1):
-                a.axhline(s * np.degrees(fin_limit), color="k", lw=0.8, ls="--",
-                          label="fin limit" if s > 0 else None)
+            limit_lines(a, float(np.degrees(fin_limit)))  # the limits inside the axes, with a margin
         else:
             a.ticklabel_format(axis="y", useOffset=False)
-            lo, hi = a.get_ylim()
-            mid, half = 0.5 * (lo + hi), max(0.5 * (hi - lo), 0.05 * abs(0.5 * (lo + hi)), 1.0)
+            ylo, yhi = a.get_ylim()
+            mid, half = 0.5 * (ylo + yhi), max(0.5 * (yhi - ylo), 0.05 * abs(0.5 * (ylo + yhi)), 1.0)
             a.set_ylim(mid - half, mid + half)
+            if np.isfinite(lo) and hi - lo < 1.0:
+                a.text(0.005, 0.92, f"constant, {0.5 * (lo + hi):.0f} rpm", transform=a.transAxes, va="top",
+                       fontsize=LFS)
         a.set_ylabel(names[k])
         a.grid(alpha=0.3)
-        a.legend(fontsize=LFS, loc="upper right", ncols=3)
     ax[2, 0].set_xlabel("time t (s)")
+    figure_legend(fig, ax[:, 0], ncols=3)
     return fig
 
 
@@ -200,13 +223,14 @@ def current(result, runs: Sequence[int]) -> Figure:
                                "vertical (m/s, + down)"), strict=True):
         a.set_ylabel(n)
         a.grid(alpha=0.3)
-        a.legend(fontsize=LFS, loc="upper right")
     ax[2, 0].set_xlabel("time t (s)")
+    figure_legend(fig, ax[:, 0], ncols=4)
     return fig
 
 
 def batch_metrics(result) -> Figure:
-    """Cross-track RMS and finish time of every run of a batch, per law (one point per mission).
+    """Cross-track RMS and finish time of every run of a batch: one point per law and mission, the missions
+    on a categorical axis labelled by guidance law and current seed.
 
     Parameters
     ----------
@@ -216,16 +240,23 @@ def batch_metrics(result) -> Figure:
     -------
     Figure
     """
-    fig, ax = _fig(1, 2, (11.5, 3.8))
+    nm = len(result.missions)
+    fig, ax = _fig(1, 2, (11.5, 4.2 if nm <= 8 else 5.0))
+    off = {law: 0.12 * (k - 0.5 * (len(result.laws) - 1)) for k, law in enumerate(result.laws)}
+    marks = {"smc": "o", "pid": "s"}
     for law in result.laws:
         idx = [i for i in range(len(result)) if result.law[i] == law]
-        x = result.mission_index[idx]
-        ax[0, 0].plot(x, result.metrics.cross_track_rms[idx], "o-", color=COLORS[law], label=LABELS[law], ms=4)
-        ax[0, 1].plot(x, result.metrics.finish_time[idx], "o-", color=COLORS[law], label=LABELS[law], ms=4)
+        x = np.asarray(result.mission_index[idx], float) + off[law]
+        for a, y in ((ax[0, 0], result.metrics.cross_track_rms[idx]), (ax[0, 1], result.metrics.finish_time[idx])):
+            a.plot(x, y, ls="none", marker=marks.get(law, "o"), color=COLORS.get(law, "k"), label=LABELS.get(law, law),
+                   ms=5)
     ax[0, 0].set_ylabel("cross-track RMS (m)")
-    ax[0, 1].set_ylabel("time to finish (s)")
+    ax[0, 1].set_ylabel("time to finish (s; unfinished runs not drawn)")
+    ticks = [mission_label(result, m, sep="\n") for m in range(nm)]
     for a in ax[0]:
-        a.set_xlabel("mission of the batch")
-        a.grid(alpha=0.3)
-        a.legend(fontsize=LFS)
+        a.set_xticks(range(nm), ticks, fontsize=8, rotation=0 if nm <= 8 else 90)
+        a.set_xlim(-0.6, nm - 0.4)
+        a.set_xlabel("mission of the batch (guidance law, current seed)")
+        a.grid(alpha=0.3, axis="y")
+    figure_legend(fig, ax[0], ncols=2)
     return fig

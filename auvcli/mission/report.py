@@ -10,9 +10,9 @@ Folder layout (written atomically through :class:`auvcli.output.OutputDir`)::
     actuators.png     rudder, stern plane, propeller
     current.png       the ocean current of the shown missions
     batch.png         (batches of two or more missions) RMS and finish time per mission
-    <law>.mcap        mission 0 flown by <law>: /state, /control, /reference (auvcli schemas) and
-                      /tf, /vehicle/pose, /mission/path (Foxglove schemas, 3D panel), stamped
-                      from [mission] log_epoch_utc
+    <law>.mcap        the first mission of the batch flown by <law> (the page names it): /state,
+                      /control, /reference (auvcli schemas) and /tf, /vehicle/pose, /mission/path
+                      (Foxglove schemas, 3D panel), stamped from [mission] log_epoch_utc
     provenance.json   config, versions, git revision (byte-identical for the same inputs)
     index.html        the page (shared layout)
 """
@@ -208,6 +208,12 @@ def render(result, rec: dict, provenance: dict, images: dict, mcaps: Sequence[st
     str
     """
     alts = alternates or {}
+    nm = len(result.missions)
+    shown = sorted({int(result.mission_index[i]) for i in shown_runs(result)})
+    drawn = ("" if len(shown) == nm else
+             f"; drawn: {len(shown)} of the {nm} missions ({'; '.join(F.mission_label(result, k) for k in shown)}), "
+             "every mission in the tables and batch.png")
+    logged = F.mission_label(result, 0)
     m = result.missions[0]
     ap = m.autopilot
     wp = m.waypoint_array
@@ -247,7 +253,9 @@ def render(result, rec: dict, provenance: dict, images: dict, mcaps: Sequence[st
             ("simulation", f"6-DOF nonlinear model, RK4, dt {_n(result.dt, 'g', 's')}, {len(result.missions)} "
                            f"mission(s) x {len(result.laws)} law(s) in one batch per law, backend "
                            f"{_e(result.backend)}; metrics after {_n(m.transient, 'g', 's')}"),
-            ("Foxglove", f"{', '.join(mcaps)}: open in Foxglove, 3D panel, fixed frame <code>world</code>; "
+            ("Foxglove", f"{', '.join(mcaps)}: mission {_e(logged)}"
+                         + (f" (the first of the {nm} missions; the others are not logged)" if nm > 1 else "")
+                         + f", one log per law; open in Foxglove, 3D panel, fixed frame <code>world</code>; "
                          f"timestamps from {_e(m.log_epoch_utc)}"),
             ("versions", _e(", ".join(f"{k} {v}" for k, v in (provenance.get("versions") or {}).items())))]
     settings = "".join(f"<tr><th class='l'>{k}</th><td class='l'>{v}</td></tr>" for k, v in rows)
@@ -255,9 +263,10 @@ def render(result, rec: dict, provenance: dict, images: dict, mcaps: Sequence[st
             f"<div class='tablewrap'><table><tbody>{settings}</tbody></table></div>"
             f"<h2>Metrics</h2>{_metrics_table(result)}<h2>Time per leg</h2>{_legs_table(result)}<h2>Figures</h2>"
             + "".join(L.figure(images[stem], caption, alternates=alts.get(stem, ())) for stem, caption in (
-                ("track", "Plan view (path, waypoints, trajectories) and depth profile"),
-                ("errors", "Cross-track and vertical-track error"),
-                ("actuators", "Rudder, stern plane and propeller"),
-                ("current", "Ocean current"),
-                ("batch", "Every mission of the batch")) if stem in images))
+                ("track", "Plan view (path, waypoints, trajectories) and depth profile" + drawn),
+                ("errors", "Cross-track and vertical-track error" + drawn),
+                ("actuators", "Rudder, stern plane and propeller" + drawn),
+                ("current", "Ocean current" + drawn),
+                ("batch", f"Every mission of the batch ({len(result.missions)}), each flown by every law")
+            ) if stem in images))
     return L.page("Mission", body, "mission", files, out=out, folder=folder, self_contained=self_contained)

@@ -42,6 +42,43 @@ def close(fig: Figure) -> None:
     fig.clear()
 
 
+def figure_legend(fig: Figure, axes, *, ncols: int = 4, where: str = "upper") -> None:
+    """One legend for the whole figure, outside the axes (above them, or below with ``where="lower"``), so it
+    never covers data: every labelled artist of ``axes``, each label once, in drawing order.
+
+    Parameters
+    ----------
+    fig : Figure
+        A figure with the constrained layout (it makes room for the legend).
+    axes : iterable of Axes
+    ncols : int
+        Columns of the legend (fewer when there are fewer entries).
+    where : str
+        ``"upper"`` or ``"lower"``.
+    """
+    handles, labels = [], []
+    for ax in np.ravel(axes):
+        for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
+            if lab not in labels:
+                handles.append(h)
+                labels.append(lab)
+    if handles:
+        fig.legend(handles, labels, loc=f"outside {where} center", ncols=min(ncols, len(handles)), fontsize=LFS)
+
+
+def legend_outside(ax, **kw) -> None:
+    """The axes' legend to the right of it, outside the data area (the constrained layout makes room).
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+    **kw
+        More :meth:`~matplotlib.axes.Axes.legend` arguments.
+    """
+    ax.legend(fontsize=kw.pop("fontsize", LFS), loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0,
+              **kw)
+
+
 def limit_lines(ax, limit_deg: float) -> None:
     """Dashed lines at +-``limit_deg`` on a rudder axis (the fin saturation limit), in the legend.
 
