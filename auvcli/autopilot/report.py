@@ -17,8 +17,7 @@ from matplotlib.figure import Figure
 
 from auvcli.autopilot.study import Feasibility, StudyResult
 from auvcli.report import layout as L
-from auvcli.report.figures import C_CMD, C_LIM, C_SIGN, C_TANH, limit_lines
-from auvcli.report.names import LEGEND_FONTSIZE as LFS
+from auvcli.report.figures import C_CMD, C_LIM, C_SIGN, C_TANH, figure_legend, legend_outside, limit_lines
 from auvcli.report.save import shown_and_alternates
 from auvcli.vehicle.dynamics import STATE_NAMES
 
@@ -132,8 +131,8 @@ def combined_figure(study: StudyResult, speed: float) -> Figure:
     limit_lines(axs[4], fin)
     for ax in axs:
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=LFS, loc="best")
     fig.suptitle(f"Combined manoeuvre at {speed:g} m/s: depth and course steps together (6-DOF)", fontsize=11)
+    figure_legend(fig, axs, ncols=3, where="lower")  # outside the axes: the sign law's chatter fills the fin panels
     return fig
 
 
@@ -146,7 +145,7 @@ def coupling_figure(study: StudyResult, switching: str = "tanh") -> Figure:
     study : StudyResult
     switching : str
     """
-    fig = _figure(8.0, 8.0)
+    fig = _figure(10.0, 8.0)
     axs = fig.subplots(3, 1, sharex=True)
     t = study.t
     styles = {0: "-", 1: "--"}
@@ -168,7 +167,7 @@ def coupling_figure(study: StudyResult, switching: str = "tanh") -> Figure:
     axs[2].set_xlabel("time t, s")
     for ax in axs:
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=LFS, loc="best")
+        legend_outside(ax)
     fig.suptitle(f"Cross-coupling ({switching}): each channel with and without the other", fontsize=11)
     return fig
 
@@ -181,28 +180,32 @@ def current_figure(study: StudyResult, switching: str = "tanh") -> Figure:
     study : StudyResult
     switching : str
     """
-    fig = _figure(8.0, 6.0)
+    fig = _figure(8.0, 6.5)
     axs = fig.subplots(2, 1, sharex=True)
     t = study.t
     variants = ["combined"] + [f"combined, current {k + 1}" for k in range(len(study.spec.study_currents))]
+    base = list(study.spec.current_ned)
+    base_lab = "no current" if not any(base) else f"current {base} m/s ([autopilot] current_ned_mps)"
     for i, u in enumerate(study.design.speed):
         for j, v in enumerate(variants):
             b = study.index(u, switching, v)
-            lab = "still water" if j == 0 else "current " + str(list(study.spec.study_currents[j - 1])) + " m/s"
+            lab = base_lab if j == 0 else "current " + str(list(study.spec.study_currents[j - 1])) + " m/s"
             ls = ("-", "--", ":", "-.")[j % 4]
             axs[0].plot(t, study.x[:, b, _Z] - study.z_d[:, b], ls=ls, color=f"C{i}", lw=1.2,
                         label=f"{u:g} m/s, {lab}")
             e = np.degrees(np.remainder(study.x[:, b, _PSI] - study.psi_d[:, b] + math.pi, 2 * math.pi) - math.pi)
             axs[1].plot(t, e, ls=ls, color=f"C{i}", lw=1.2, label=f"{u:g} m/s, {lab}")
-    axs[0].set_ylabel("depth error z − z_d, m")
-    axs[1].set_ylabel("heading error, deg")
+    # the steps (metres, tens of degrees) and the offsets a current leaves (centimetres, tenths of a degree)
+    # on one axis each, nothing clipped: linear near zero, logarithmic beyond
+    axs[0].set_yscale("symlog", linthresh=0.1)
+    axs[1].set_yscale("symlog", linthresh=1.0)
+    axs[0].set_ylabel("depth error z − z_d, m\n(linear within ±0.1, log beyond)")
+    axs[1].set_ylabel("heading error, deg\n(linear within ±1, log beyond)")
     axs[1].set_xlabel("time t, s")
-    axs[0].set_ylim(-1.0, 1.0)
-    axs[1].set_ylim(-2.0, 2.0)
     for ax in axs:
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=LFS - 1, loc="best")
     fig.suptitle(f"Constant ocean current (NED), combined manoeuvre, {switching}", fontsize=11)
+    figure_legend(fig, axs, ncols=2, where="lower")
     return fig
 
 
@@ -227,10 +230,10 @@ def feasibility_figure(feas: Feasibility, fin_limit_deg: float) -> Figure:
         ax.plot(sp[~ok], y[~ok], "x", color=C_SIGN, ms=9, mew=2, label="not feasible")
         ax.set_ylabel(lab)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=LFS, loc="best")
     axs[2].axhline(0.2, color=C_LIM, ls=(0, (5, 3)), lw=0.9, label="feasibility limit 0.2")
     axs[2].set_xlabel("speed u0, m/s")
     fig.suptitle(f"Where the depth design works (fin limit ±{fin_limit_deg:g} deg)", fontsize=11)
+    figure_legend(fig, axs, ncols=3, where="lower")
     return fig
 
 

@@ -54,7 +54,7 @@ def figure_legend(fig: Figure, axes, *, ncols: int = 4, where: str = "upper") ->
     ncols : int
         Columns of the legend (fewer when there are fewer entries).
     where : str
-        ``"upper"`` or ``"lower"``.
+        ``"upper"`` or ``"lower"`` (a figure with a suptitle: ``"lower"``; above, the legend would cover it).
     """
     handles, labels = [], []
     for ax in np.ravel(axes):
