@@ -189,3 +189,17 @@ def test_figure_functions_do_not_use_pyplot():
     before = list(plt.get_fignums())
     _all_figures()
     assert plt.get_fignums() == before
+
+
+def test_sweep_reaching_bound_not_drawn_where_the_rudder_saturated():
+    # issue 22 row 6: the bound assumes the unsaturated control; drawn only at speeds without saturation
+    df = _sweep_df()
+    df["saturation_fraction"] = [0.1, 0.0, 0.0, 0.0]
+    fig = SF.metrics_figure(df)
+    ax = fig.axes[0]
+    bound = [ln for ln in ax.get_lines() if ln.get_label().startswith(N.label("reaching_bound", with_unit=False))]
+    assert len(bound) == 1 and "where the rudder did not saturate" in bound[0].get_label(), \
+        [ln.get_label() for ln in ax.get_lines()]
+    y = np.asarray(bound[0].get_ydata(), float)
+    # analytic: NaN at 0.5 m/s (saturated), the bound 1 + u elsewhere
+    assert np.isnan(y[0]) and np.allclose(y[1:], 1.0 + np.array([1.0, 1.5, 2.0])), y
