@@ -17,7 +17,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 
-from auvcli.report.figures import limit_lines
+from auvcli.report.figures import figure_legend, limit_lines
 from auvcli.report.names import LEGEND_FONTSIZE as LFS
 from auvcli.report.names import label
 from auvcli.simulate.metrics import bound_applies
@@ -185,8 +185,9 @@ def metrics_figure(df: pd.DataFrame) -> Figure:
           ls="--")
     ax[0, 0].set_title("settling and reaching time")
     ax[0, 0].set_ylabel(label("t", symbol=False))
-    ax[0, 0].legend(fontsize=LFS)
-    return _finish(fig, ax, df, "Closed-loop nonlinear simulation across speed")
+    fig = _finish(fig, ax, df, "Closed-loop nonlinear simulation across speed")
+    figure_legend(fig, [ax[0, 0]], ncols=3, where="lower")  # below the panels: the curves fill the first one
+    return fig
 
 
 def schedule_figure(t: np.ndarray, course_deg: np.ndarray, runs: dict[str, dict[str, np.ndarray]],
