@@ -66,6 +66,21 @@ def test_autopilot_figure_options(cli, tmp_path, figure_options_checked):
     assert res.code == 2 and "--format" in res.stderr and not (tmp_path / "x").exists(), res.stderr
 
 
+def test_autopilot_half_turn_short_of_the_command_has_no_overshoot(cli, tmp_path):
+    # issue 22 T22: 10 deg -> -170 deg; in 200 s the vehicle is still ~120 deg short (main said 179.99 deg)
+    cfgp = tmp_path / "half_turn.toml"
+    cfgp.write_text(SMALL.replace('switching = "tanh"', 'switching = ["sign", "tanh"]')
+                    + "initial_heading_deg = 10.0\n[[autopilot.course]]\ntime_s = 5.0\nheading_deg = -170.0\n",
+                    encoding="utf-8")
+    res = cli("autopilot", "--config", str(cfgp), "--out", str(tmp_path / "ap"), "--json")
+    assert res.code == 1 and "check failed" in res.stderr, res.stderr  # the heading is not reached: a failed check
+    runs = json.loads(res.stdout)["runs"]
+    for law in ("sign", "tanh"):
+        r = runs[f"1.5 m/s {law} combined"]
+        assert abs(r["heading_error_final_deg"]) > 90.0, r  # regression: far short of the command
+        assert r["heading_overshoot_deg"] == 0.0, r  # analytic (definition): never reached, never passed
+
+
 def test_autopilot_same_bytes_with_the_figures_forked_or_serial(cli, tmp_path, monkeypatch):
     """analytic: every file of the report (but the run marker) has the same bytes whether a forked
     worker draws the study's figures (the parent flies the feasibility runs meanwhile, then takes
