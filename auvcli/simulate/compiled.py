@@ -436,7 +436,7 @@ def run_compiled(loop, x0: np.ndarray, *, dt: float, n_steps: int, on_divergence
 
     M = len(mets)
     mi = np.zeros((M, 3), np.int64)  # channel, slot, has force map
-    mp = np.zeros((M, B, 9))  # t_c, dirn, band, rband, fm00, fm01, fm10, fm11, zero step
+    mp = np.zeros((M, B, 8))  # t_c, dirn, band, rband, fm00, fm01, fm10, fm11
     macc = np.zeros((M, B, len(_ACC)))
     sms = []
     for m, o in enumerate(mets):
@@ -447,7 +447,6 @@ def run_compiled(loop, x0: np.ndarray, *, dt: float, n_steps: int, on_divergence
         mp[m, :, 1] = _rows(sm.dirn, B)
         mp[m, :, 2] = _rows(sm.band, B)
         mp[m, :, 3] = _rows(sm.rband, B)
-        mp[m, :, 8] = sm.zero_dir
         if mi[m, 2]:
             mp[m, :, 4:8] = _rows(o.force_map, B, (2, 2)).reshape(B, 4)
         for a, key in enumerate(_ACC):
