@@ -17,8 +17,8 @@ from matplotlib.figure import Figure
 
 from auvcli.autopilot.study import Feasibility, StudyResult
 from auvcli.report import layout as L
-from auvcli.report.figures import C_CMD, C_LIM, C_SIGN, C_TANH, limit_lines
-from auvcli.report.names import LEGEND_FONTSIZE as LFS
+from auvcli.report.figures import C_CMD, C_LIM, C_SIGN, C_TANH, figure_legend, legend_outside, limit_lines
+from auvcli.report.save import shown_and_alternates
 from auvcli.vehicle.dynamics import STATE_NAMES
 
 COLOURS = {"sign": C_SIGN, "tanh": C_TANH}
@@ -131,8 +131,8 @@ def combined_figure(study: StudyResult, speed: float) -> Figure:
     limit_lines(axs[4], fin)
     for ax in axs:
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=LFS, loc="best")
     fig.suptitle(f"Combined manoeuvre at {speed:g} m/s: depth and course steps together (6-DOF)", fontsize=11)
+    figure_legend(fig, axs, ncols=3, where="lower")  # outside the axes: the sign law's chatter fills the fin panels
     return fig
 
 
@@ -145,7 +145,7 @@ def coupling_figure(study: StudyResult, switching: str = "tanh") -> Figure:
     study : StudyResult
     switching : str
     """
-    fig = _figure(8.0, 8.0)
+    fig = _figure(10.0, 8.0)
     axs = fig.subplots(3, 1, sharex=True)
     t = study.t
     styles = {0: "-", 1: "--"}
@@ -167,7 +167,7 @@ def coupling_figure(study: StudyResult, switching: str = "tanh") -> Figure:
     axs[2].set_xlabel("time t, s")
     for ax in axs:
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=LFS, loc="best")
+        legend_outside(ax)
     fig.suptitle(f"Cross-coupling ({switching}): each channel with and without the other", fontsize=11)
     return fig
 
@@ -180,28 +180,32 @@ def current_figure(study: StudyResult, switching: str = "tanh") -> Figure:
     study : StudyResult
     switching : str
     """
-    fig = _figure(8.0, 6.0)
+    fig = _figure(8.0, 6.5)
     axs = fig.subplots(2, 1, sharex=True)
     t = study.t
     variants = ["combined"] + [f"combined, current {k + 1}" for k in range(len(study.spec.study_currents))]
+    base = list(study.spec.current_ned)
+    base_lab = "no current" if not any(base) else f"current {base} m/s ([autopilot] current_ned_mps)"
     for i, u in enumerate(study.design.speed):
         for j, v in enumerate(variants):
             b = study.index(u, switching, v)
-            lab = "still water" if j == 0 else "current " + str(list(study.spec.study_currents[j - 1])) + " m/s"
+            lab = base_lab if j == 0 else "current " + str(list(study.spec.study_currents[j - 1])) + " m/s"
             ls = ("-", "--", ":", "-.")[j % 4]
             axs[0].plot(t, study.x[:, b, _Z] - study.z_d[:, b], ls=ls, color=f"C{i}", lw=1.2,
                         label=f"{u:g} m/s, {lab}")
             e = np.degrees(np.remainder(study.x[:, b, _PSI] - study.psi_d[:, b] + math.pi, 2 * math.pi) - math.pi)
             axs[1].plot(t, e, ls=ls, color=f"C{i}", lw=1.2, label=f"{u:g} m/s, {lab}")
-    axs[0].set_ylabel("depth error z − z_d, m")
-    axs[1].set_ylabel("heading error, deg")
+    # the steps (metres, tens of degrees) and the offsets a current leaves (centimetres, tenths of a degree)
+    # on one axis each, nothing clipped: linear near zero, logarithmic beyond
+    axs[0].set_yscale("symlog", linthresh=0.1)
+    axs[1].set_yscale("symlog", linthresh=1.0)
+    axs[0].set_ylabel("depth error z − z_d, m\n(linear within ±0.1, log beyond)")
+    axs[1].set_ylabel("heading error, deg\n(linear within ±1, log beyond)")
     axs[1].set_xlabel("time t, s")
-    axs[0].set_ylim(-1.0, 1.0)
-    axs[1].set_ylim(-2.0, 2.0)
     for ax in axs:
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=LFS - 1, loc="best")
     fig.suptitle(f"Constant ocean current (NED), combined manoeuvre, {switching}", fontsize=11)
+    figure_legend(fig, axs, ncols=2, where="lower")
     return fig
 
 
@@ -226,10 +230,10 @@ def feasibility_figure(feas: Feasibility, fin_limit_deg: float) -> Figure:
         ax.plot(sp[~ok], y[~ok], "x", color=C_SIGN, ms=9, mew=2, label="not feasible")
         ax.set_ylabel(lab)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=LFS, loc="best")
     axs[2].axhline(0.2, color=C_LIM, ls=(0, (5, 3)), lw=0.9, label="feasibility limit 0.2")
     axs[2].set_xlabel("speed u0, m/s")
     fig.suptitle(f"Where the depth design works (fin limit ±{fin_limit_deg:g} deg)", fontsize=11)
+    figure_legend(fig, axs, ncols=3, where="lower")
     return fig
 
 
@@ -266,7 +270,7 @@ def summary(study: StudyResult, feas: Feasibility, checks: AutopilotChecks) -> d
 
 
 def render(study: StudyResult, feas: Feasibility, checks: AutopilotChecks, *, images: dict, files: Sequence[str],
-           out=None) -> str:
+           out=None, alternates: dict | None = None, folder=None, self_contained: bool = False) -> str:
     """The HTML page of the study.
 
     Parameters
@@ -280,7 +284,18 @@ def render(study: StudyResult, feas: Feasibility, checks: AutopilotChecks, *, im
         Files of the folder (files section).
     out : path, optional
         Final folder (for the header links).
+    alternates : dict, optional
+        Figure key -> the same figure in the other formats (linked in its caption).
+    folder : path, optional
+        Folder holding the images now (for ``self_contained``).
+    self_contained : bool
+        Inline the images as data URIs.
     """
+    alts = alternates or {}
+
+    def fig(key: str, caption: str) -> str:
+        return L.figure(images[key], caption, alternates=alts.get(key, ())) if key in images else ""
+
     d, sp = study.design, study.spec
     dt = d.to_pandas()
     st = d.dive.states
@@ -365,28 +380,27 @@ Sign convention of S: unit length with its first entry (S_{L.escape(st[0])}) &gt
 During the reaching phase the depth channel glides at a constant rate η/|S_z| (the zero pole is
 z's own integrator), then the placed poles settle it.</p>
 {_table(comb, run_cols)}
-{''.join(L.figure(images[f'combined_{i}'], f'Combined manoeuvre at {u:g} m/s (sign and tanh)')
-         for i, u in enumerate(d.speed) if f'combined_{i}' in images)}
+{''.join(fig(f'combined_{i}', f'Combined manoeuvre at {u:g} m/s (sign and tanh)') for i, u in enumerate(d.speed))}
 <h2>Cross-coupling</h2>
 <p>The 30° turn with the depth command held, and the depth change with the course held, each with the other
 channel on and off (off: that fin held at trim).</p>
 {_table(pd.DataFrame(coup), coup_cols)}
-{L.figure(images['coupling'], 'Cross-coupling, tanh') if 'coupling' in images else ''}
+{fig('coupling', 'Cross-coupling, tanh')}
 <h2>Constant ocean current</h2>
 <p>Velocity feedback is relative to the water. A uniform horizontal current moves the vehicle over
 ground but does not change its depth or heading; a vertical current needs a steady climb relative to the
 water, which the sliding surface only holds with a depth offset (the pure sliding-mode law has no
 integrator; <code>depth_ki</code> in the builder adds one).</p>
 {_table(pd.DataFrame(curr), curr_cols)}
-{L.figure(images['current'], 'Combined manoeuvre in constant currents, tanh') if 'current' in images else ''}
+{fig('current', 'Combined manoeuvre in constant currents, tanh')}
 <h2>Feasible speed range of the depth design</h2>
 <p>Feasible: trim exists, the poles are placed, and a {feas.depth_step:g} m tanh depth step settles within
 {sp.depth_band:g} m with the stern plane saturated for less than 20 % of the run. Feasible range:
 <b>{L.escape(frange)}</b>. The linear design columns are also in <code>sweep.csv</code> (auvcli sweep).</p>
 {_table(feas.table, feas_cols)}
-{L.figure(images['feasibility'], 'Depth step against speed') if 'feasibility' in images else ''}
+{fig('feasibility', 'Depth step against speed')}
 """
-    return L.page("Coupled autopilot", body, "autopilot", files, out=out)
+    return L.page("Coupled autopilot", body, "autopilot", files, out=out, folder=folder, self_contained=self_contained)
 
 
 def figure_plan(study: StudyResult) -> dict[str, str]:
@@ -483,7 +497,8 @@ def _with_study(study: StudyResult, names: tuple, formats: tuple, dpi: float) ->
 
 
 def write(od, study: StudyResult, feas: Feasibility, checks: AutopilotChecks, config, *,
-          formats: Sequence[str] = ("png",), dpi: float = 100, figures: AutopilotFigures | None = None) -> dict:
+          formats: Sequence[str] = ("png",), dpi: float = 100, figures: AutopilotFigures | None = None,
+          self_contained: bool = False) -> dict:
     """Write runs.csv, design.csv, feasibility.csv, checks.csv, summary.json, the figures and index.html.
 
     Parameters
@@ -500,6 +515,8 @@ def write(od, study: StudyResult, feas: Feasibility, checks: AutopilotChecks, co
     figures : AutopilotFigures, optional
         The figures of :func:`figure_plan` already being drawn (same formats and dpi); default:
         drawn here.
+    self_contained : bool
+        Inline the images in index.html.
 
     Returns
     -------
@@ -519,13 +536,14 @@ def write(od, study: StudyResult, feas: Feasibility, checks: AutopilotChecks, co
     rendered = figure_files((study, feas), here, formats, dpi)
     if figures is not None:
         rendered.update(figures.collect())
-    images = {}
+    images, alternates = {}, {}
     for key in keys:
         names = []
         for rel, data in rendered[key]:
             od.write_bytes(rel, data)
             names.append(rel)
-        images[key] = next((n for n in names if n.endswith((".png", ".svg"))), names[0])
+        images[key], alternates[key] = shown_and_alternates(names)
     od.write_provenance(config)
-    od.write_text("index.html", render(study, feas, checks, images=images, files=L.folder_files(od.tmp), out=od.path))
+    od.write_text("index.html", render(study, feas, checks, images=images, files=L.folder_files(od.tmp), out=od.path,
+                                       alternates=alternates, folder=od.tmp, self_contained=self_contained))
     return summ

@@ -11,7 +11,20 @@ from pathlib import Path
 
 import typer
 
-from auvcli.cli.app import ConfigOpt, ForceOpt, JsonOpt, app, check_choice, emit_json, get_config, out_folder_option
+from auvcli.cli.app import (
+    ConfigOpt,
+    DpiOpt,
+    ForceOpt,
+    FormatOpt,
+    JsonOpt,
+    SelfContainedOpt,
+    app,
+    check_choice,
+    emit_json,
+    figure_options,
+    get_config,
+    out_folder_option,
+)
 from auvcli.errors import UsageError
 from auvcli.mission.spec import MAX_SEEDS
 
@@ -67,10 +80,14 @@ def follow_cmd(
     laws: str = typer.Option("smc,pid", "--laws", help="Autopilots, comma list of smc, pid (each once)."),
     force: bool = ForceOpt,
     json_out: bool = JsonOpt,
+    formats: str = FormatOpt,
+    dpi: float = DpiOpt,
+    self_contained: bool = SelfContainedOpt,
 ) -> None:
     """Fly the mission with the sliding-mode and the PID autopilots on the 6-DOF model in its current;
     write metrics, figures and Foxglove MCAP logs to --out. A run that does not finish within
     duration_limit_s is reported (finish_reason, one warning line), exit 0; a diverging run exits 3."""
+    fmts, dpi_v = figure_options(formats, dpi)
     from auvcli.cli.app import check_file_option, note_file
     from auvcli.config.sections.mission import resolve_mission
     from auvcli.errors import InfeasibleError
@@ -103,7 +120,8 @@ def follow_cmd(
     except SimulationDiverged as exc:
         raise SimulationDiverged(f"{exc} (mission {shown})") from None
     with OutputDir(out, force=force, command="follow") as od:
-        mcaps = write(od, result, cfg, fin_limit=float(params.fin_limit), mission_file=shown)
+        mcaps = write(od, result, cfg, fin_limit=float(params.fin_limit), mission_file=shown, formats=fmts,
+                      self_contained=self_contained, **({} if dpi_v is None else {"dpi": dpi_v}))
     for line in notices(result, shown):  # an unfinished mission is a result (exit 0), said on stderr
         od.notice(line)
     if json_out:

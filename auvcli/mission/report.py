@@ -10,10 +10,11 @@ Folder layout (written atomically through :class:`auvcli.output.OutputDir`)::
     actuators.png     rudder, stern plane, propeller
     current.png       the ocean current of the shown missions
     batch.png         (batches of two or more missions) RMS and finish time per mission
-    <law>.mcap        mission 0 flown by <law>, from t = 0 to its finish (the first recorded sample
-                      at or after it; an unfinished run: to the duration limit): /state, /control,
-                      /reference (auvcli schemas) and /tf, /vehicle/pose, /mission/path (Foxglove
-                      schemas, 3D panel), stamped from [mission] log_epoch_utc
+    <law>.mcap        the first mission of the batch flown by <law> (the page names it), from t = 0
+                      to its finish (the first recorded sample at or after it; an unfinished run: to
+                      the duration limit): /state, /control, /reference (auvcli schemas) and /tf,
+                      /vehicle/pose, /mission/path (Foxglove schemas, 3D panel), stamped from
+                      [mission] log_epoch_utc
     provenance.json   config, versions, git revision (byte-identical for the same inputs)
     index.html        the page (shared layout)
 """
@@ -32,7 +33,7 @@ from auvcli.mission import figures as F
 from auvcli.output import OutputDir, json_safe
 from auvcli.report import layout as L
 from auvcli.report.layout import escape as _e
-from auvcli.report.save import save_figure
+from auvcli.report.save import save_figure, shown_and_alternates
 from auvcli.vehicle.dynamics import STATE_NAMES
 
 CONTROL = ("rudder_actual", "stern_plane_actual", "propeller_actual", "yaw_error", "depth_error")
@@ -85,7 +86,7 @@ def mcap_topics(result, i: int) -> list:
 
 
 def write(od: OutputDir, result, config, *, fin_limit: float, mission_file: str = "",
-          formats: Sequence[str] = ("png",), dpi: float = 100) -> list[str]:
+          formats: Sequence[str] = ("png",), dpi: float = 100, self_contained: bool = False) -> list[str]:
     """Write the report files into the open output folder ``od``.
 
     Parameters
@@ -102,6 +103,8 @@ def write(od: OutputDir, result, config, *, fin_limit: float, mission_file: str 
         Figure formats.
     dpi : float
         Raster resolution.
+    self_contained : bool
+        Inline the images in index.html.
 
     Returns
     -------
@@ -116,10 +119,9 @@ def write(od: OutputDir, result, config, *, fin_limit: float, mission_file: str 
             ("actuators", F.actuators(result, runs, fin_limit)), ("current", F.current(result, runs))]
     if len(result.missions) >= 2:
         figs.append(("batch", F.batch_metrics(result)))
-    images = {}
+    images, alternates = {}, {}
     for stem, fig in figs:
-        names = save_figure(fig, od, stem, formats=formats, dpi=dpi)
-        images[stem] = next((n for n in names if n.endswith((".png", ".svg"))), names[0])
+        images[stem], alternates[stem] = shown_and_alternates(save_figure(fig, od, stem, formats=formats, dpi=dpi))
     mcaps = []
     for law in result.laws:
         i = result.run_index(law, 0)
@@ -130,7 +132,8 @@ def write(od: OutputDir, result, config, *, fin_limit: float, mission_file: str 
         mcaps.append(name)
     prov = od.write_provenance(config, extra={"mission_file": mission_file, "backend": result.backend})
     od.write_text("index.html", render(result, rec, prov, images, mcaps, mission_file,
-                                       files=L.folder_files(od.tmp), out=od.path))
+                                       files=L.folder_files(od.tmp), out=od.path, alternates=alternates,
+                                       folder=od.tmp, self_contained=self_contained))
     return mcaps
 
 
@@ -230,7 +233,9 @@ def _legs_table(result) -> str:
 
 
 def render(result, rec: dict, provenance: dict, images: dict, mcaps: Sequence[str], mission_file: str = "", *,
-           files: Sequence[str] = (), out: str | os.PathLike[str] | None = None) -> str:
+           files: Sequence[str] = (), out: str | os.PathLike[str] | None = None,
+           alternates: dict | None = None, folder: str | os.PathLike[str] | None = None,
+           self_contained: bool = False) -> str:
     """The index.html page (every number from ``result`` / ``rec``).
 
     Parameters
@@ -249,11 +254,24 @@ def render(result, rec: dict, provenance: dict, images: dict, mcaps: Sequence[st
         Files of the folder (files section).
     out : path, optional
         Final folder (sibling reports in the header).
+    alternates : dict, optional
+        Figure stem -> the same figure in the other formats (linked in its caption).
+    folder : path, optional
+        Folder holding the images now (for ``self_contained``).
+    self_contained : bool
+        Inline the images as data URIs.
 
     Returns
     -------
     str
     """
+    alts = alternates or {}
+    nm = len(result.missions)
+    shown = sorted({int(result.mission_index[i]) for i in shown_runs(result)})
+    drawn = ("" if len(shown) == nm else
+             f"; drawn: {len(shown)} of the {nm} missions ({'; '.join(F.mission_label(result, k) for k in shown)}), "
+             "every mission in the tables and batch.png")
+    logged = F.mission_label(result, 0)
     m = result.missions[0]
     ap = m.autopilot
     wp = m.waypoint_array
@@ -294,17 +312,21 @@ def render(result, rec: dict, provenance: dict, images: dict, mcaps: Sequence[st
             ("simulation", f"6-DOF nonlinear model, RK4, dt {_n(result.dt, 'g', 's')}, {len(result.missions)} "
                            f"mission(s) x {len(result.laws)} law(s) in one batch per law, backend "
                            f"{_e(result.backend)}; metrics after {_n(m.transient, 'g', 's')}"),
-            ("Foxglove", f"{', '.join(mcaps)}: open in Foxglove, 3D panel, fixed frame <code>world</code>; "
-                         f"timestamps from {_e(m.log_epoch_utc)}; each log ends at its run's finish (or at the "
-                         "duration limit)"),
+            ("Foxglove", f"{', '.join(mcaps)}: mission {_e(logged)}"
+                         + (f" (the first of the {nm} missions; the others are not logged)" if nm > 1 else "")
+                         + f", one log per law, each ending at its run's finish (or at the duration limit); "
+                         f"open in Foxglove, 3D panel, fixed frame <code>world</code>; "
+                         f"timestamps from {_e(m.log_epoch_utc)}"),
             ("versions", _e(", ".join(f"{k} {v}" for k, v in (provenance.get("versions") or {}).items())))]
     settings = "".join(f"<tr><th class='l'>{k}</th><td class='l'>{v}</td></tr>" for k, v in rows)
     body = (f"<h1>Path following: {len(wp) - 1}-leg mission, SMC vs PID</h1>"
             f"<div class='tablewrap'><table><tbody>{settings}</tbody></table></div>"
             f"<h2>Metrics</h2>{_metrics_table(result)}<h2>Time per leg</h2>{_legs_table(result)}<h2>Figures</h2>"
-            + L.figure(images["track"], "Plan view (path, waypoints, trajectories) and depth profile")
-            + L.figure(images["errors"], "Cross-track and vertical-track error")
-            + L.figure(images["actuators"], "Rudder, stern plane and propeller")
-            + L.figure(images["current"], "Ocean current")
-            + (L.figure(images["batch"], "Every mission of the batch") if "batch" in images else ""))
-    return L.page("Mission", body, "mission", files, out=out)
+            + "".join(L.figure(images[stem], caption, alternates=alts.get(stem, ())) for stem, caption in (
+                ("track", "Plan view (path, waypoints, trajectories) and depth profile" + drawn),
+                ("errors", "Cross-track and vertical-track error" + drawn),
+                ("actuators", "Rudder, stern plane and propeller" + drawn),
+                ("current", "Ocean current" + drawn),
+                ("batch", f"Every mission of the batch ({len(result.missions)}), each flown by every law")
+            ) if stem in images))
+    return L.page("Mission", body, "mission", files, out=out, folder=folder, self_contained=self_contained)

@@ -17,9 +17,10 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 
-from auvcli.report.figures import limit_lines
+from auvcli.report.figures import figure_legend, limit_lines
 from auvcli.report.names import LEGEND_FONTSIZE as LFS
 from auvcli.report.names import label
+from auvcli.simulate.metrics import bound_applies
 
 SHADE = "#f4c7c3"
 #: Units of the entries of K, S, A / u0 and b / u0^2 (legend entries carry them).
@@ -177,11 +178,16 @@ def metrics_figure(df: pd.DataFrame) -> Figure:
         a.set_title(label(q, with_unit=False))
         a.set_ylabel(label(q))
     _plot(ax[0, 0], df, "reaching_time_s", label("reaching_time", with_unit=False))
-    _plot(ax[0, 0], df, "reaching_time_bound_s", label("reaching_bound", with_unit=False), ls="--")
+    # the bound assumes the unsaturated control: drawn only at speeds whose rudder did not saturate
+    ok = bound_applies(df["saturation_fraction"])
+    _plot(ax[0, 0], df.assign(reaching_time_bound_s=df["reaching_time_bound_s"].where(ok)), "reaching_time_bound_s",
+          label("reaching_bound", with_unit=False) + ("" if ok.all() else " (where the rudder did not saturate)"),
+          ls="--")
     ax[0, 0].set_title("settling and reaching time")
     ax[0, 0].set_ylabel(label("t", symbol=False))
-    ax[0, 0].legend(fontsize=LFS)
-    return _finish(fig, ax, df, "Closed-loop nonlinear simulation across speed")
+    fig = _finish(fig, ax, df, "Closed-loop nonlinear simulation across speed")
+    figure_legend(fig, [ax[0, 0]], ncols=3, where="lower")  # below the panels: the curves fill the first one
+    return fig
 
 
 def schedule_figure(t: np.ndarray, course_deg: np.ndarray, runs: dict[str, dict[str, np.ndarray]],

@@ -18,21 +18,23 @@ from collections.abc import Sequence
 from auvcli.output import OutputDir, json_safe
 from auvcli.report import layout as L
 from auvcli.report.layout import escape as _e
-from auvcli.report.save import save_figure
+from auvcli.report.names import count
+from auvcli.report.save import save_figure, shown_and_alternates
 from auvcli.study.figures import pareto_figure
 from auvcli.study.run import StudyResult
 
 FILES = ("study.csv", "pareto.csv", "study.json", "pareto.png", "provenance.json", "index.html")
 DESCRIPTIONS = {"study.csv": "one row per design point: inputs, gains, nominal metrics, Monte Carlo success, reason",
                 "pareto.csv": "the points on the Pareto front", "study.json": "summary (the same as --json)",
-                "pareto.png": "Pareto scatter"}
+                **{f"pareto.{x}": "Pareto scatter" for x in ("png", "svg", "pdf")}}
 
 
 def _n(v, fmt: str = ".4g", unit: str | None = None) -> str:
     return L.num(v, fmt, unit, inf="&ndash;")
 
 
-def write(od: OutputDir, result: StudyResult, summary: dict, config, *, dpi: float = 100) -> None:
+def write(od: OutputDir, result: StudyResult, summary: dict, config, *, formats: Sequence[str] = ("png",),
+          dpi: float = 100, self_contained: bool = False) -> None:
     """Write every file of :data:`FILES` into the open output folder ``od``.
 
     Parameters
@@ -45,21 +47,27 @@ def write(od: OutputDir, result: StudyResult, summary: dict, config, *, dpi: flo
         ``result.summary()``.
     config : Config
         The loaded config (provenance).
+    formats : sequence of str
+        Figure formats (``png``, ``svg``, ``pdf``); the page shows the PNG (else the SVG) and links the others.
     dpi : float
         Resolution of the figure, dots per inch.
+    self_contained : bool
+        Inline the image in index.html.
     """
     od.write_csv("study.csv", result.to_pandas())
     od.write_csv("pareto.csv", result.front())
     od.write_json("study.json", json_safe(summary))
     man = result.plan.manoeuvre
     fig = pareto_figure(result.table, duration_s=float(man.duration), with_mc=result.plan.study.mc_samples > 0,
-                        title=f"Design study: {len(result)} points, {summary['n_front']} on the front")
-    save_figure(fig, od, "pareto", formats=("png",), dpi=dpi)
+                        title=f"Design study: {count(len(result), 'point')}, {summary['n_front']} on the front")
+    shown, alternates = shown_and_alternates(save_figure(fig, od, "pareto", formats=formats, dpi=dpi))
     s = result.plan.study
     prov = od.write_provenance(config, seed=s.mc_seed,
                                extra={"backend": result.plan.backend, "points_seed": s.seed if s.mode == "random"
                                       else None, "n_points": len(result)})
-    od.write_text("index.html", render(result, summary, prov, files=L.folder_files(od.tmp), out=od.path))
+    od.write_text("index.html", render(result, summary, prov, files=L.folder_files(od.tmp), out=od.path,
+                                       image=shown, alternates=alternates, folder=od.tmp,
+                                       self_contained=self_contained))
 
 
 _COLS = (("point", "point", "d"), ("poles", "poles (1/s)", "poles"),
@@ -92,7 +100,8 @@ def _table(df, limit: int | None = None) -> str:
 
 
 def render(result: StudyResult, summary: dict, provenance: dict, *, files: Sequence[str] = (),
-           out: str | os.PathLike[str] | None = None) -> str:
+           out: str | os.PathLike[str] | None = None, image: str = "pareto.png", alternates: Sequence[str] = (),
+           folder: str | os.PathLike[str] | None = None, self_contained: bool = False) -> str:
     """The index.html page as text (every number from ``result`` / ``summary``).
 
     Parameters
@@ -107,6 +116,14 @@ def render(result: StudyResult, summary: dict, provenance: dict, *, files: Seque
         Every file of the report folder.
     out : path, optional
         Final folder of the report (sibling reports are linked in the header).
+    image : str
+        The Pareto figure shown (PNG, else SVG).
+    alternates : sequence of str
+        The same figure in the other formats (linked in its caption).
+    folder : path, optional
+        Folder holding the image now (for ``self_contained``).
+    self_contained : bool
+        Inline the image as a data URI.
 
     Returns
     -------
@@ -119,8 +136,8 @@ def render(result: StudyResult, summary: dict, provenance: dict, *, files: Seque
         what = (f"grid: {len(inp['pole_sets'])} pole sets {_e(inp['pole_sets'])} × η {_e(inp['eta'])} × "
                 f"φ {_e(inp['phi'])} × speeds {_e(inp['speeds_mps'])} m/s")
     else:
-        what = (f"random: {inp['points']} points (seed {inp['seed']}), pole 2 in {_e(inp['pole2'])}, pole 3 in "
-                f"{_e(inp['pole3'])} 1/s, η in {_e(inp['eta'])}, φ in {_e(inp['phi'])}, speed in "
+        what = (f"random: {count(inp['points'], 'point')} (seed {inp['seed']}), pole 2 in {_e(inp['pole2'])}, "
+                f"pole 3 in {_e(inp['pole3'])} 1/s, η in {_e(inp['eta'])}, φ in {_e(inp['phi'])}, speed in "
                 f"{_e(inp['speed_mps'])} m/s")
     course = ", ".join(f"{_n(h, 'g', 'deg')} at {_n(t, 'g', 's')}"
                        for t, h in zip(man["course_times_s"], man["course_deg"], strict=True))
@@ -152,10 +169,11 @@ def render(result: StudyResult, summary: dict, provenance: dict, *, files: Seque
                   (("config file", cfg.get("file")), ("config sha256", cfg.get("sha256")), ("git revision", rev)))
     front = result.front()
     body = f"""<h1>Design study of the sliding-mode yaw law</h1>
-<p class="sub">{s['n_points']} design points, {s['n_feasible']} feasible, <b>{s['n_front']} on the Pareto front</b>
+<p class="sub">{count(s['n_points'], 'design point')}, {s['n_feasible']} feasible (designed, flown and settled),
+<b>{s['n_front']} on the Pareto front</b>
 of settling time, rudder total variation and Monte Carlo success.</p>
-{L.figure("pareto.png", "Settling time against rudder total variation (log); colour: Monte Carlo success; "
-          "ringed: the Pareto front (point numbers).", alt="Pareto scatter")}
+{L.figure(image, "Settling time against rudder total variation (log); colour: Monte Carlo success; "
+          "ringed: the Pareto front (point numbers).", alt="Pareto scatter", alternates=alternates)}
 <h2>Pareto front</h2>
 <p class="note">Non-dominated feasible points (no other point is at least as good in every objective and better in
 one), sorted by settling time. All points: <a href="study.csv"><code>study.csv</code></a>; the front:
@@ -165,10 +183,11 @@ one), sorted by settling time. All points: <a href="study.csv"><code>study.csv</
 <ul>{infeas}</ul>
 <h2>All points</h2>
 <p class="note">Points that did not settle within {_n(man['settling_band_deg'], 'g', 'deg')} by the end of the run
-have no settling time and are not on the front.</p>
+have no settling time: they are infeasible (reason &ldquo;not settled&rdquo;) and not on the front.</p>
 {_table(result.table, limit=500)}
 <h2>Settings</h2>
 <dl>{dl}</dl>
 <h2>Provenance</h2>
 <dl>{pdl}</dl>"""
-    return L.page("auvcli design study", body, "study", files, out=out, descriptions=DESCRIPTIONS)
+    return L.page("auvcli design study", body, "study", files, out=out, descriptions=DESCRIPTIONS, folder=folder,
+                  self_contained=self_contained)
