@@ -74,7 +74,7 @@ def _finish_mask(result, i: int) -> np.ndarray:
 
 
 def track(result, runs: Sequence[int]) -> Figure:
-    """North-east plan view (path, waypoints with their circles, trajectories) and the depth profile.
+    """North-east plan view (path, waypoints with their spheres of acceptance seen from above, trajectories) and the depth profile.
 
     Parameters
     ----------
@@ -95,7 +95,7 @@ def track(result, runs: Sequence[int]) -> Figure:
         a.plot(w[1] + m0.acceptance_radius * np.sin(th), w[0] + m0.acceptance_radius * np.cos(th), color="0.4",
                lw=0.7)
         a.annotate(f"p{j}", (w[1], w[0]), textcoords="offset points", xytext=(6, 6), fontsize=8)
-    a.plot(wp[:, 1], wp[:, 0], "o", color="k", ms=3.5, label="waypoints (circle of acceptance)", zorder=3)
+    a.plot(wp[:, 1], wp[:, 0], "o", color="k", ms=3.5, label="waypoints (sphere of acceptance, plan view)", zorder=3)
     for i in runs:
         keep = _finish_mask(result, i)
         x = result.state[keep, i]
