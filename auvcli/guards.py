@@ -24,6 +24,12 @@ TRACE_BYTES_PER_SAMPLE = 24 * 8
 #: Bytes of MCAP log per recorded sample (three JSON messages with headers), and the same
 #: again while its messages are formatted in memory.
 LOG_BYTES_PER_SAMPLE = 700
+#: Bytes per step and run of a mission's full-rate probe (5 float64), held twice while joined.
+MISSION_PROBE_BYTES = 2 * 5 * 8
+#: Bytes of a mission's MCAP log per recorded sample (three auvcli and the Foxglove topics).
+MISSION_LOG_BYTES_PER_SAMPLE = 2 * LOG_BYTES_PER_SAMPLE
+#: Bytes per sample and mission of a current series with its working arrays (12 float64).
+CURRENT_BYTES_PER_SAMPLE = 12 * 8
 #: A request above this share of a limit is printed before the work starts.
 NOTICE_FRACTION = 0.05
 
@@ -68,6 +74,44 @@ def steps_per_run(duration: float, dt: float) -> float:
     return float(math.ceil(duration / dt - 1e-9)) if duration / dt < 1e18 else duration / dt
 
 
+def run_estimate(duration: float, dt: float, runs: int, *, every: float = 1, trace: bool = False, logs: int = 0,
+                 log_bytes_per_sample: float = LOG_BYTES_PER_SAMPLE, full_rate_bytes: float = 0.0,
+                 extra_bytes: float = 0.0, dt_key: str = "dt_s") -> Estimate:
+    """The size of ``runs`` closed-loop runs of ``duration`` s at step ``dt`` s (every command's estimate).
+
+    Parameters
+    ----------
+    duration, dt : float
+        Length and step of each run, s.
+    runs : int
+        Vehicles simulated.
+    every : float
+        The trace and the logs keep every ``every``-th sample.
+    trace : bool
+        Whether a trace is recorded (every ``every``-th sample of every run).
+    logs : int
+        MCAP logs written (one run each).
+    log_bytes_per_sample : float
+        Bytes of one log per recorded sample.
+    full_rate_bytes : float
+        Memory per step and run of what is kept at every step (e.g. a mission's error probe).
+    extra_bytes : float
+        Further memory of the request (e.g. a current series), bytes.
+    dt_key : str
+        Name of the step's config key in the detail.
+
+    Returns
+    -------
+    Estimate
+    """
+    n = steps_per_run(duration, dt)
+    samples = n / max(1.0, float(every)) + 1
+    detail = f"{duration:g} s / {dt_key} {dt:g} = {n:.6g} steps x {runs} run{'s' if runs != 1 else ''}"
+    mem = (samples * TRACE_BYTES_PER_SAMPLE if trace else 0.0) * runs + (n + 1) * runs * full_rate_bytes
+    return Estimate(steps=n * runs, trace_bytes=mem + extra_bytes, output_bytes=samples * logs * log_bytes_per_sample,
+                    detail=detail)
+
+
 def simulation_estimate(sim, runs: int, *, trace: bool = False, logs: int = 0) -> Estimate:
     """The size of ``runs`` closed-loop runs of a ``[simulation]`` section.
 
@@ -86,11 +130,35 @@ def simulation_estimate(sim, runs: int, *, trace: bool = False, logs: int = 0) -
     -------
     Estimate
     """
-    n = steps_per_run(sim.duration, sim.dt)
-    samples = n / max(1, int(getattr(sim, "log_every", 1))) + 1
-    detail = f"{sim.duration:g} s / dt_s {sim.dt:g} = {n:.6g} steps x {runs} run{'s' if runs != 1 else ''}"
-    return Estimate(steps=n * runs, trace_bytes=samples * runs * TRACE_BYTES_PER_SAMPLE if trace else 0.0,
-                    output_bytes=samples * logs * LOG_BYTES_PER_SAMPLE, detail=detail)
+    return run_estimate(sim.duration, sim.dt, runs, every=int(getattr(sim, "log_every", 1)), trace=trace, logs=logs)
+
+
+def mission_estimate(missions, laws: int) -> Estimate:
+    """The size of ``auvcli follow``: every mission flown by each of ``laws`` autopilots.
+
+    Counts the full-rate mission probe (cross-track, vertical-track, leg and both fins per step,
+    held twice while the laws' results are joined), the decimated trace, the current series of
+    every mission (on its ``sample_dt_s`` grid, with the random walk's working arrays) and one
+    MCAP log per law (the auvcli and the Foxglove topics).
+
+    Parameters
+    ----------
+    missions : sequence of MissionSpec
+        One batch (they share ``[mission.autopilot]``).
+    laws : int
+        Autopilots flown over the batch.
+
+    Returns
+    -------
+    Estimate
+    """
+    ap = missions[0].autopilot
+    duration = max(m.duration_limit for m in missions)
+    samples_cur = duration / min(m.current.sample_dt for m in missions) + 2
+    return run_estimate(duration, ap.dt, len(missions) * laws, every=ap.record_every / ap.dt, trace=True, logs=laws,
+                        log_bytes_per_sample=MISSION_LOG_BYTES_PER_SAMPLE, full_rate_bytes=MISSION_PROBE_BYTES,
+                        extra_bytes=samples_cur * len(missions) * CURRENT_BYTES_PER_SAMPLE,
+                        dt_key="[mission.autopilot] dt_s")
 
 
 def check(est: Estimate, limits, *, lower: str, where: str = "") -> None:

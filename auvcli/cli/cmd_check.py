@@ -42,6 +42,13 @@ def check_cmd(
     cfg = get_config(config)
     from auvcli.config.sections.design import design_spec
 
+    if not quick:  # eq. 22 on the model: the [simulation] manoeuvre at each paper speed, traced every step
+        from auvcli import guards
+        from auvcli.paper.published import PAPER_SPEEDS
+
+        sim = cfg.section("simulation")
+        guards.check(guards.run_estimate(sim.duration, sim.dt, len(PAPER_SPEEDS), trace=True), cfg.section("limits"),
+                     where=f"{cfg.path}: ", lower="--quick, or a larger dt_s / shorter duration_s in [simulation]")
     _, checks = run_checks(cfg.vehicle.load(), design_spec(cfg), None if quick else cfg.section("simulation"))
     n = counts(checks)
     by = counts_by_kind(checks)

@@ -68,6 +68,11 @@ def follow_cmd(
                                     current=dataclasses.replace(spec.current, seed=s))
                 for s in seed_list for k in kinds]
     cfg = get_config(config)
+    from auvcli import guards
+
+    guards.check(guards.mission_estimate(missions, len(law_list)), cfg.section("limits"), where=f"{path}: ",
+                 lower="a larger dt_s / record_every_s in [mission.autopilot], a shorter duration_limit_s, a "
+                       "larger [mission.current] sample_dt_s, or fewer --seeds / --laws")
     params = cfg.vehicle.load()
     result = run_follow(params, missions, laws=law_list)
     with OutputDir(out, force=force, command="follow") as od:

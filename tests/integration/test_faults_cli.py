@@ -374,6 +374,55 @@ def test_limits_are_configurable_and_large_requests_print_estimate(cli, one_line
     one_line_error(cli("trim", "--speed", "1", "--config", str(bad)), 2, "max_stepz")
 
 
+def _autopilot_config(tmp_path: Path, extra: str = "") -> Path:
+    """The shipped autopilot config (vehicle path made absolute) with ``extra`` appended."""
+    text = (configs_dir() / "autopilot.toml").read_text().replace('file = "vehicles/',
+                                                                   f'file = "{configs_dir().as_posix()}/vehicles/')
+    p = tmp_path / "autopilot.toml"
+    p.write_text(text + extra)
+    return p
+
+
+def test_follow_honours_limits_before_flying(cli, one_line_error, tmp_path):
+    # issue 22 T10: follow had no guard; [limits] was ignored.
+    cfg = _config(tmp_path, extra="\n[limits]\nmax_steps = 1\n")
+    out = tmp_path / "mission"
+    # analytic: the shipped mission, 3000 s / dt 0.05 s = 60000 steps x 2 laws = 1.2e5 vehicle-steps > 1
+    one_line_error(cli("follow", "--config", str(cfg), "--out", str(out)), 2, "example.toml", "1.2e+05 vehicle-steps",
+                   "60000 steps x 2 runs", "max_steps = 1", "dt_s")
+    assert not out.exists(), "refused before anything is written"
+
+
+def test_follow_runaway_mission_refused_with_estimate(cli, one_line_error, tmp_path):
+    # issue 22 T10: a hostile mission (tiny steps, a long limit, a fine current grid, 10 000 waypoints) ran
+    # for minutes and GBs; now refused by the default [limits] before the current or the loops are built.
+    wps = ", ".join(f"[{100.0 * i:g}, 0, 5]" for i in range(10_000))
+    m = tmp_path / "big.toml"
+    m.write_text(f"[mission]\nwaypoints = [{wps}]\nspeed_mps = 1.5\nduration_limit_s = 1e6\n"
+                 "[mission.current]\nkind = \"gauss-markov\"\nsample_dt_s = 1e-9\n"
+                 "[mission.autopilot]\ndt_s = 1e-6\n")
+    out = tmp_path / "mission"
+    # analytic: 1e6 s / 1e-6 s = 1e12 steps x 2 laws = 2e12 vehicle-steps; current 1e15 samples x 96 B
+    res = cli("follow", "--mission", str(m), "--out", str(out))
+    one_line_error(res, 2, "big.toml", "2e+12 vehicle-steps", "max_steps", "max_trace_mb", "sample_dt_s")
+    assert not out.exists()
+
+
+def test_autopilot_honours_limits(cli, one_line_error, tmp_path):
+    cfg = _autopilot_config(tmp_path, "\n[limits]\nmax_steps = 1\n")
+    out = tmp_path / "ap"
+    one_line_error(cli("autopilot", "--config", str(cfg), "--out", str(out)), 2, "vehicle-steps", "max_steps = 1")
+    assert not out.exists()
+
+
+def test_check_honours_limits(cli, one_line_error, tmp_path):
+    # issue 22 T10: `check` flew the [simulation] manoeuvre (eq. 22 on the model) without a guard.
+    cfg = _config(tmp_path, extra="\n[limits]\nmax_steps = 1\n")
+    # analytic: 200 s / 0.05 s = 4000 steps x 2 paper speeds = 8e3 vehicle-steps > 1
+    one_line_error(cli("check", "--config", str(cfg)), 2, "8e+03 vehicle-steps", "max_steps = 1", "--quick")
+    assert cli("check", "--quick", "--config", str(cfg)).code in (0, 1), "--quick flies nothing: not refused"
+
+
 # ------------------------------------------------------------------ row 13: long --out names
 
 
