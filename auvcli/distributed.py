@@ -198,6 +198,48 @@ def check_executor(workers: int | None, scheduler: str | None, timeout_s: float)
         _import_distributed("--workers")
     if scheduler is not None:
         _import_distributed("--scheduler")
+        check_address(scheduler)
+
+
+def check_address(scheduler: str) -> None:
+    """Refuse (one-line :class:`UsageError`) a ``--scheduler`` value that is not a Dask scheduler address.
+
+    Read as Dask reads it (``scheme://host:port``, ``host:port`` meaning ``tcp://``), so a typo or
+    the dashboard's ``http://`` address is refused at once instead of after a connection attempt.
+
+    Parameters
+    ----------
+    scheduler : str
+        The ``--scheduler`` value.
+
+    Raises
+    ------
+    UsageError
+        Unknown scheme, no host, or no port / a port outside 1 .. 65535.
+    """
+    from distributed.comm import get_address_host_port
+    from distributed.comm.addressing import parse_address
+    from distributed.comm.registry import backends
+
+    def bad(why: str) -> UsageError:
+        return UsageError(f"--scheduler: value {scheduler!r} not allowed: {why}; give the scheduler's address, "
+                          "e.g. tcp://127.0.0.1:8786")
+
+    scheme, sep, _ = scheduler.rpartition("://")
+    if sep and scheme not in backends:
+        extra = " (http:// is the dashboard's address, not the scheduler's)" if scheme in ("http", "https") else ""
+        raise bad(f"unknown scheme {scheme + '://'!r}{extra}; known: " + ", ".join(f"{k}://" for k in sorted(backends)))
+    scheme = parse_address(scheduler, strict=False)[0]
+    if scheme not in ("tcp", "tls", "ws", "wss"):
+        return
+    try:
+        host, port = get_address_host_port(scheduler)
+    except ValueError as exc:
+        raise bad("the port is not a number" if "int()" in str(exc) else " ".join(str(exc).split())) from None
+    if not host:
+        raise bad("no host")
+    if not 1 <= int(port) <= 65535:
+        raise bad(f"port {port} outside 1 .. 65535")
 
 
 def _connect(workers: int | None, scheduler: str | None, timeout_s: float) -> tuple[Any, Any]:

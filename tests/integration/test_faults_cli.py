@@ -423,6 +423,19 @@ def test_check_honours_limits(cli, one_line_error, tmp_path):
     assert cli("check", "--quick", "--config", str(cfg)).code in (0, 1), "--quick flies nothing: not refused"
 
 
+@pytest.mark.parametrize("address, needle", [("bogus", "port"), ("http://127.0.0.1:8787", "dashboard"),
+                                             ("tcp://127.0.0.1:0", "1 .. 65535")])
+def test_scheduler_address_refused_at_once(tmp_path, address, needle):
+    # issue 22 T17: a malformed address was "tried" (timeout), then Client.__del__ printed a traceback.
+    pytest.importorskip("distributed")
+    r = _run(["montecarlo", "--samples", "3", "--scheduler", address, "--timeout-s", "30", "--out",
+              str(tmp_path / "mc")], timeout=120)
+    assert r.returncode == 2, r.stderr
+    assert r.stdout == "" and r.stderr.count("\n") == 1, r.stderr  # nothing after the one line
+    assert "--scheduler" in r.stderr and needle in r.stderr and "no answer" not in r.stderr, r.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
 # ------------------------------------------------------------------ row 13: long --out names
 
 
