@@ -23,6 +23,15 @@ except ImportError:  # pragma: no cover - other Python implementations
 
 def _as_program() -> bool:
     """True when this process is the ``auvcli`` program (console script or ``python -m auvcli``)."""
+    if not _program_argv() or _worker_process():
+        return False
+    import threading
+
+    return threading.current_thread() is threading.main_thread()
+
+
+def _program_argv() -> bool:
+    """True when ``sys.argv`` is the ``auvcli`` program's (also in the processes it starts)."""
     prog = sys.argv[0] if sys.argv and sys.argv[0] else ""
     if prog == "-m":
         # ``python -m auvcli`` while runpy imports the package (argv[0] becomes the path of
@@ -34,9 +43,17 @@ def _as_program() -> bool:
         if not (base == "auvcli" or base.startswith("auvcli.")
                 or os.path.normpath(prog).endswith(os.path.join("auvcli", "__main__.py"))):
             return False
-    import threading
+    return True
 
-    return threading.current_thread() is threading.main_thread()
+
+def _worker_process() -> bool:
+    """True in a process that ``multiprocessing`` started (spawn / forkserver: e.g. a Dask worker of
+    ``--workers``), which re-imports the program's main module with the program's ``sys.argv``."""
+    mp = sys.modules.get("multiprocessing.process")
+    if mp is None:
+        return False
+    cur = mp.current_process()
+    return bool(getattr(cur, "_inheriting", False)) or cur.name != "MainProcess" or mp.parent_process() is not None
 
 
 def _module_run() -> str | None:
@@ -60,6 +77,9 @@ def _module_run() -> str | None:
 
 #: The process is the auvcli program (not a library user or a test calling ``auvcli.cli.main``).
 PROGRAM = _as_program()
+#: The process is a worker the program started (a Dask worker of ``--workers``): Ctrl-C reaches the
+#: whole process group, and the program alone answers it (it stops the workers; they print nothing).
+PROGRAM_WORKER = not PROGRAM and _program_argv() and _worker_process()
 
 
 def early_bye(signum: int, frame: object) -> None:
@@ -85,6 +105,12 @@ def early_signals() -> None:
     been written yet, so the process can simply end. An ignored Ctrl-C (a background job) stays
     ignored.
     """
+    if PROGRAM_WORKER:
+        try:
+            if signal.getsignal(signal.SIGINT) == signal.default_int_handler:
+                signal.signal(signal.SIGINT, signal.SIG_IGN)
+        except (ValueError, OSError, AttributeError):
+            pass
     if not PROGRAM:
         return
     for name, default in (("SIGTERM", signal.SIG_DFL), ("SIGINT", signal.default_int_handler)):

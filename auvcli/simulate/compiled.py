@@ -66,6 +66,8 @@ _LOS_PACK = 18
 #: Runs flown in lockstep by one compiled call (see ``_fly``): each RK4 stage evaluates their
 #: derivatives together, so the CPU overlaps independent vehicles. The result does not depend on it.
 LANES = 8
+#: The kernel looks at its stop flag every this many steps (a few ms of flight; see :func:`interruptible`).
+STOP_EVERY = 1024
 
 
 def _notice(text: str) -> None:
@@ -494,6 +496,7 @@ def run_compiled(loop, x0: np.ndarray, *, dt: float, n_steps: int, on_divergence
 
     divt = np.full(B, np.nan)
     divk = np.full(B, -1, np.int64)
+    stop = np.zeros(1, np.int64)  # set to 1: the kernel returns at its next look (every STOP_EVERY steps)
     flag = on_divergence == "flag"
     nst = XS.shape[1]
     args = (X, h, n_steps, flag, C, XS, nst, Minv, MA, bool(model.hydrodynamics), bool(model.hydrostatics),
@@ -501,12 +504,14 @@ def run_compiled(loop, x0: np.ndarray, *, dt: float, n_steps: int, on_divergence
             rkind, rslot, rt, rtimes, rheads, rval, nref, lpack, lpar, lnwp, ladapt,
             ci, cflags, cidx, cref, cwrap, cwater, cgrid, cK, cS, ctrim, cg, cb, ccur, clim,
             alim, aex, a0, u_hold, mi, mp, macc, bool(any(sm.any_zero_dir for sm in sms)), di, dp, dacc, qi, qacc,
-            every, rec_x, rec_u, rec_r, rec_s, pref, pslot, prb, pra, divt, divk, REVERSAL_TOL_RAD, LANES)
+            every, rec_x, rec_u, rec_r, rec_s, pref, pslot, prb, pra, divt, divk, REVERSAL_TOL_RAD, LANES, stop)
     nth = max(1, int(threads if threads is not None else _threads()))
     nth = min(nth, B)
-    if nth == 1:
-        fly(0, B, *args)
-    else:
+
+    def fly_all() -> None:
+        if nth == 1:
+            fly(0, B, *args)
+            return
         from concurrent.futures import ThreadPoolExecutor
 
         chunk = (B + nth - 1) // nth
@@ -514,6 +519,8 @@ def run_compiled(loop, x0: np.ndarray, *, dt: float, n_steps: int, on_divergence
             futs = [ex.submit(fly, lo, min(B, lo + chunk), *args) for lo in range(0, B, chunk)]
             for f in futs:
                 f.result()
+
+    interruptible(fly_all, stop)
     if not flag and (divk >= 0).any():
         kk = int(divk[divk >= 0].min())
         bad = divk == kk
@@ -550,6 +557,49 @@ def run_compiled(loop, x0: np.ndarray, *, dt: float, n_steps: int, on_divergence
                 res[name] = np.ascontiguousarray(rec_s[:, :, s])
         outputs.setdefault(o.name, {}).update(res)
     return LoopResult(outputs, divt, X, "numba-compiled-loop")
+
+
+def interruptible(fn, stop: np.ndarray) -> None:
+    """Call ``fn()`` (a compiled run that looks at ``stop[0]`` every :data:`STOP_EVERY` steps) so that a
+    Ctrl-C or SIGTERM stops it within milliseconds.
+
+    On the main thread ``fn`` runs in a helper thread (the kernel releases the GIL) while the main
+    thread waits in short joins, where Python's signal handlers run; when one raises
+    (KeyboardInterrupt, :class:`~auvcli.output.Terminated`), ``stop[0]`` is set, the helper
+    returns at its next look and the exception goes on. Elsewhere (a worker thread, which
+    receives no signals) ``fn`` is called directly.
+
+    Parameters
+    ----------
+    fn : callable
+        No arguments; its exceptions are raised here.
+    stop : ndarray of int64, (1,)
+        The kernel's stop flag.
+    """
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        fn()
+        return
+    failed: list[BaseException] = []
+
+    def target() -> None:
+        try:
+            fn()
+        except BaseException as exc:  # noqa: BLE001 - raised on the caller's thread below
+            failed.append(exc)
+
+    th = threading.Thread(target=target, name="auvcli-compiled-loop", daemon=True)
+    th.start()
+    try:
+        while th.is_alive():
+            th.join(0.2)
+    except BaseException:
+        stop[0] = 1
+        th.join()
+        raise
+    if failed:
+        raise failed[0]
 
 
 def _put_back(state, keys: tuple[str, ...], acc: np.ndarray) -> None:
@@ -746,7 +796,7 @@ if HAVE_NUMBA:  # pragma: no branch
             lpack, lpar, lnwp, ladapt,
             ci, cflags, cidx, cref, cwrap, cwater, cgrid, cK, cS, ctrim, cg, cb, ccur, clim,
             alim, aex, a0, u_hold, mi, mp, macc, any_zero_dir, di, dp, dacc, qi, qacc,
-            every, rec_x, rec_u, rec_r, rec_s, pref, pslot, prb, pra, divt, divk, rev_tol, lanes):
+            every, rec_x, rec_u, rec_r, rec_s, pref, pslot, prb, pra, divt, divk, rev_tol, lanes, stop):
         # Runs lo .. hi-1 in groups of ``lanes`` runs flown in lockstep: the control blocks run
         # one vehicle at a time, and each RK4 stage evaluates the derivative of the whole group
         # in one call, so the CPU overlaps the group's independent dependency chains (one
@@ -804,6 +854,8 @@ if HAVE_NUMBA:  # pragma: no branch
                 alive[ln] = True
             nalive = nl
             for k in range(n_steps + 1):
+                if k % STOP_EVERY == 0 and stop[0] != 0:
+                    return  # interrupted (see interruptible): the results are discarded
                 t = k * h
                 for ln in range(nl):
                     if not alive[ln]:
