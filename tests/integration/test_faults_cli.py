@@ -566,6 +566,73 @@ def _before_the_handler(err: str) -> bool:
     return True
 
 
+def _cpu_s(pid: int) -> float:
+    """CPU seconds a running process has used so far (Linux /proc)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
+def test_signal_stops_a_long_compiled_run_at_once(tmp_path, sig):
+    """issue 22 T11: a Ctrl-C or SIGTERM while the compiled loop flies was acted on only when the run
+    ended (here 1e9 steps, about an hour); the loop now looks at a stop flag every 1024 steps.
+    The signal is sent once the run has used more CPU than a whole short `simulate` (imports,
+    design, compiled-code load), so it lands in the flight; no time is asserted, the timeout is a
+    hang guard (the undisturbed run is ~30x longer)."""
+    import resource
+    import time
+
+    pytest.importorskip("numba")
+    if not Path("/proc/self/stat").exists():
+        pytest.skip("needs /proc")
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    ref = subprocess.run([sys.executable, "-m", "auvcli", "simulate", "--speed", "0.75"], capture_output=True,
+                         text=True, env=_env(), timeout=600)
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    assert ref.returncode == 0, ref.stderr
+    ref_cpu = (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
+    # analytic: 1e5 s / 1e-4 s = 1e9 steps (below 5 % of max_steps: no estimate line); log_every keeps the trace small
+    cfg = _config(tmp_path, replace={"duration_s": "1e5", "dt_s": "1e-4\nlog_every = 100000"},
+                  extra="\n[limits]\nmax_steps = 1e12\n")
+    out = tmp_path / "long.mcap"
+    p = subprocess.Popen([sys.executable, "-m", "auvcli", "simulate", "--speed", "0.75", "--config", str(cfg),
+                          "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_env())
+    try:
+        while p.poll() is None and _cpu_s(p.pid) < ref_cpu + 1.0:
+            time.sleep(0.05)  # polling for a state (the run is flying), not a timed assertion
+        assert p.poll() is None, p.communicate()
+        p.send_signal(getattr(signal, sig))
+        stdout, stderr = p.communicate(timeout=300)
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.communicate()
+    assert p.returncode == 130, stderr[-2000:]
+    assert stderr == "auvcli: error: interrupted\n" and stdout == "", (stdout, stderr)
+    assert not out.exists() and sorted(x.name for x in tmp_path.iterdir()) == ["c.toml"], "nothing written"
+
+
+def test_dask_workers_of_the_program_ignore_ctrl_c(tmp_path):
+    """issue 22 T23: Ctrl-C reaches the whole process group, and each Dask worker (a spawned process
+    that re-imports the program with its argv) printed its own "auvcli: error: interrupted". A
+    process the program starts through multiprocessing is not the program: no handler of its own,
+    Ctrl-C ignored (the program stops it)."""
+    prog = tmp_path / "auvcli"  # the program's name, as the console script
+    prog.write_text("import signal\n"
+                    "from auvcli import _early\n\n\n"
+                    "def probe():\n"
+                    "    return _early.PROGRAM, signal.getsignal(signal.SIGINT) == signal.SIG_IGN\n\n\n"
+                    "if __name__ == '__main__':\n"
+                    "    import multiprocessing as mp\n"
+                    "    with mp.get_context('spawn').Pool(1) as pool:\n"
+                    "        print(_early.PROGRAM, pool.apply(probe))\n")
+    r = subprocess.run([sys.executable, str(prog), "montecarlo"], capture_output=True, text=True, env=_env(),
+                       timeout=300)
+    assert r.returncode == 0, r.stderr
+    # analytic: the parent is the program; the spawned child is not, and ignores SIGINT
+    assert r.stdout.split("\n")[0] == "True (False, True)", r.stdout
+
+
 @pytest.mark.parametrize("prog", ["module", "console-script"])
 def test_ctrl_c_at_any_moment_of_loading_exits_130_one_line(prog):
     """Ctrl-C to the real program at moments spread over loading the modules and running: exit 130,
