@@ -22,7 +22,8 @@ Faults
 ------
 - A worker that dies mid-run: the scheduler reschedules its chunks on the other workers (a
   chunk function is pure, so the result is the same). A chunk that kills workers repeatedly
-  (Dask's ``allowed-failures``) ends the run with :class:`DistributedError` (exit 1).
+  (Dask's ``allowed-failures``) ends the run with :class:`DistributedError` (exit 1), and so do
+  chunks the cluster cancels (every worker gone: the shared inputs were lost with them).
 - A scheduler that does not answer within ``timeout_s``, or a cluster without workers:
   :class:`auvcli.errors.UsageError` (exit 2), one line.
 - Workers without auvcli, or with a different auvcli (version or source fingerprint): one-line
@@ -41,6 +42,7 @@ import math
 import time
 import uuid
 from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import CancelledError
 from pathlib import Path
 from typing import Any
 
@@ -245,7 +247,10 @@ def check_address(scheduler: str) -> None:
 def _connect(workers: int | None, scheduler: str | None, timeout_s: float) -> tuple[Any, Any]:
     """A client (and the LocalCluster it owns, or None)."""
     distributed = _import_distributed("--workers" if workers is not None else "--scheduler")
-    logging.getLogger("distributed").setLevel(logging.ERROR)
+    # Dask's own log lines (a worker lost, keys rescheduled) must not precede or follow the one line
+    # of an error: every fault that matters ends the run as an exception here
+    for name in ["distributed", *(n for n in list(logging.root.manager.loggerDict) if n.startswith("distributed."))]:
+        logging.getLogger(name).setLevel(logging.CRITICAL)
     if scheduler is not None:
         try:
             client = distributed.Client(scheduler, timeout=timeout_s, set_as_default=False)
@@ -254,7 +259,7 @@ def _connect(workers: int | None, scheduler: str | None, timeout_s: float) -> tu
             raise UsageError(f"--scheduler {scheduler}: no answer within {timeout_s:g} s ({msg})") from None
         return client, None
     cluster = distributed.LocalCluster(n_workers=int(workers), threads_per_worker=1, processes=True,
-                                       dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR)
+                                       dashboard_address="127.0.0.1:0", silence_logs=logging.CRITICAL)
     try:
         client = distributed.Client(cluster, timeout=timeout_s, set_as_default=False)
     except BaseException:
@@ -349,6 +354,10 @@ def _run_on_cluster(fn, chunks, shared, w, total, report, workers, scheduler, cl
                 ready[i] = fut.result()
             except distributed.KilledWorker as exc:
                 raise DistributedError(f"chunk {i}: its workers kept dying ({exc}); the run was stopped") from None
+            except CancelledError as exc:  # e.g. every worker gone: the scattered inputs were lost with them
+                why = " ".join(str(getattr(exc, "reason", "") or "unknown").split())
+                raise DistributedError(f"chunk {i}: cancelled by the cluster (reason: {why}); its workers "
+                                       "were lost, with the inputs they held; the run was stopped") from None
             fut.release()
             done += w[i]
             report(done, total)

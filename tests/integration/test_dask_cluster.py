@@ -151,3 +151,51 @@ heading_deg = 10.0
     assert a.stdout == b.stdout
     for name in ("results.csv", "worst.csv"):
         assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes(), name
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_every_worker_of_an_external_cluster_killed_one_line_exit_1(tmp_path):
+    # issue 22 T16: a scheduler of its own and 2 workers without nannies (nothing restarts them); all
+    # killed mid-run -> the chunks are cancelled (the scattered inputs died with the workers). README:
+    # one line, exit 1 (analytic), nothing written; it was a 53-line FutureCancelledError traceback.
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[2]))
+    addr = f"tcp://127.0.0.1:{_free_port()}"
+    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL, "env": env}
+    sched = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
+                              "--port", addr.rsplit(":", 1)[1], "--dashboard-address", "127.0.0.1:0"], **quiet)
+    procs = [sched]
+    try:
+        with distributed.Client(addr, timeout=120, set_as_default=False) as c:
+            workers = [subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", addr, "--no-nanny",
+                                         "--nthreads", "1"], **quiet) for _ in range(2)]
+            procs += workers
+            c.wait_for_workers(2, timeout=240)
+            out = tmp_path / "mc"
+            p = subprocess.Popen([sys.executable, "-m", "auvcli", "montecarlo", "--samples", "600", "--chunk-size",
+                                  "20", "--scheduler", addr, "--out", str(out)], stdout=subprocess.PIPE,
+                                 stderr=subprocess.PIPE, text=True, env=env)
+            procs.append(p)
+            while p.poll() is None and not any(c.processing().values()):
+                time.sleep(0.05)  # polling for a state (chunks running), not a timed assertion
+            assert p.poll() is None, p.communicate()
+            for w in workers:
+                w.kill()
+            stdout, stderr = p.communicate(timeout=300)
+    finally:
+        for x in procs:
+            if x.poll() is None:
+                x.kill()
+            x.wait()
+    assert p.returncode == 1, stderr[-3000:]
+    assert stdout == "" and stderr.count("\n") == 1 and "Traceback" not in stderr, stderr[-3000:]
+    assert stderr.startswith("auvcli: error: chunk ") and "workers" in stderr, stderr
+    assert list(tmp_path.iterdir()) == [], "nothing written"
