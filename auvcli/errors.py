@@ -6,6 +6,11 @@ Exit status 2: usage or configuration error; 3: physically infeasible request;
 
 from __future__ import annotations
 
+import sys
+
+#: Notes held while a CLI command runs (see :func:`note`); None outside a command.
+_held_notes: list[str] | None = None
+
 
 class AuvcliError(Exception):
     """Base class for errors that are the user's to fix (no traceback shown)."""
@@ -62,3 +67,41 @@ class OutputError(AuvcliError):
     """
 
     exit_code = 1
+
+
+def note(text: str) -> None:
+    """Tell the user something that is not an error: one line ``auvcli: note: TEXT`` on stderr.
+
+    While a CLI command runs the note is held and shown only when the command succeeds (never
+    before an error line, like warnings); outside one (a library caller) it is written at once.
+
+    Parameters
+    ----------
+    text : str
+        The note, one line.
+    """
+    if _held_notes is not None:
+        if text not in _held_notes:
+            _held_notes.append(text)
+        return
+    try:
+        sys.stderr.write(f"auvcli: note: {text}\n")
+    except (OSError, ValueError, AttributeError):
+        pass
+
+
+def hold_notes(on: bool) -> list[str]:
+    """Start (``on``) or stop holding notes; return the notes held so far.
+
+    Parameters
+    ----------
+    on : bool
+
+    Returns
+    -------
+    list of str
+    """
+    global _held_notes
+    held = list(_held_notes or [])
+    _held_notes = [] if on else None
+    return held

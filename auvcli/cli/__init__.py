@@ -46,7 +46,7 @@ from auvcli.cli import (  # noqa: E402,F401,E501
     cmd_trim,
 )
 from auvcli.cli.app import announce_config, app  # noqa: E402
-from auvcli.errors import AuvcliError  # noqa: E402
+from auvcli.errors import AuvcliError, hold_notes, note  # noqa: E402
 
 __all__ = ["app", "main", "normalize_arg"]
 
@@ -163,6 +163,7 @@ def main(argv: list[str] | None = None) -> None:
     proxy = _Stdout(real_stdout)
     sys.stdout = proxy
     restore_sigterm = _install_sigterm()
+    hold_notes(True)
     try:
         with warnings.catch_warnings(record=True) as caught:
             _end_early_signals()
@@ -185,8 +186,11 @@ def main(argv: list[str] | None = None) -> None:
         if not _PROGRAM:  # a library caller (or a test) gets its own SIGTERM handler back
             restore_sigterm()
         sys.stdout = real_stdout
+        notes = hold_notes(False)
     if code != 0:
-        caught = []  # a clean one-line error (or an interrupt): no warning lines before it
+        caught, notes = [], []  # a clean one-line error (or an interrupt): no warning or note lines before it
+    for text in notes:
+        note(text)
     for w in caught:
         with contextlib.suppress(Exception):
             warnings.showwarning(w.message, w.category, w.filename, w.lineno)

@@ -74,10 +74,15 @@ def _notice(text: str) -> None:
     if text in _NOTICES:
         return
     _NOTICES.add(text)
-    try:
-        sys.stderr.write(f"auvcli: note: {text}\n")
-    except (OSError, ValueError, AttributeError):  # pragma: no cover
-        pass
+    if text.startswith("compiling"):  # progress on a terminal, now (see run_compiled)
+        try:
+            sys.stderr.write(f"auvcli: note: {text}\n")
+        except (OSError, ValueError, AttributeError):  # pragma: no cover
+            pass
+        return
+    from auvcli.errors import note
+
+    note(text)
 
 
 _NOTICES_COMPILE: list[bool] = []

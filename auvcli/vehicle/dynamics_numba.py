@@ -13,7 +13,6 @@ Supported shapes: states ``(N, 12)``, inputs ``(N, 3|5)`` or ``(3|5,)``, current
 
 from __future__ import annotations
 
-import sys
 from collections.abc import Callable
 from typing import Any
 
@@ -58,12 +57,10 @@ def cached_njit(**options: Any) -> Callable[[Callable], Any]:
                 raise
             if not _NOTICE_SHOWN:
                 _NOTICE_SHOWN.append(True)
-                try:
-                    sys.stderr.write("auvcli: note: no writable numba cache folder (package folder, NUMBA_CACHE_DIR, "
-                                     "~/.cache); compiling the kernel in memory (set NUMBA_CACHE_DIR to a writable "
-                                     "folder to cache it)\n")
-                except (OSError, ValueError, AttributeError):
-                    pass
+                from auvcli.errors import note
+
+                note("no writable numba cache folder (package folder, NUMBA_CACHE_DIR, ~/.cache); compiling the "
+                     "kernel in memory (set NUMBA_CACHE_DIR to a writable folder to cache it)")
             return numba.njit(cache=False, **options)(fn)
     return deco
 

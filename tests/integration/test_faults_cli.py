@@ -216,6 +216,61 @@ def test_cached_njit_falls_back(monkeypatch, capsys):
     assert capsys.readouterr().err.count("\n") == 1
 
 
+def _numba_notes():
+    """Trigger both numba notes: a block without a compiled form, and no writable cache folder."""
+    numba = pytest.importorskip("numba")
+    import auvcli.vehicle.dynamics_numba as dn
+    from auvcli.simulate import compiled
+
+    compiled._NOTICES.discard("block Fake has no compiled form: running the NumPy loop")
+    compiled._notice("block Fake has no compiled form: running the NumPy loop")
+    real = numba.njit
+
+    def njit(**kw):
+        if kw.get("cache"):
+            def fail(fn):
+                raise RuntimeError("cannot cache function 'f': no locator available for file 'x.py'")
+            return fail
+        return real(**kw)
+
+    numba.njit = njit
+    dn._NOTICE_SHOWN.clear()
+    try:
+        dn.cached_njit()(lambda x: x)
+    finally:
+        numba.njit = real
+
+
+def test_numba_notes_never_precede_an_error_line(cli, one_line_error, monkeypatch):
+    # issue 22 T23: a numba note was printed before the one error line (README: notes and warnings
+    # are shown only when the command succeeds).
+    from auvcli.errors import InfeasibleError
+
+    def fail(*a, **k):
+        _numba_notes()
+        raise InfeasibleError("no trim")
+
+    monkeypatch.setattr(importlib.import_module("auvcli.simulate.pipeline"), "run_design_and_simulate", fail)
+    one_line_error(cli("simulate", "--speed", "0.75"), 3, "no trim")
+
+
+def test_numba_notes_shown_after_success(cli, monkeypatch):
+    pipeline = importlib.import_module("auvcli.simulate.pipeline")
+    real = pipeline.run_design_and_simulate
+
+    def run(*a, **k):
+        _numba_notes()
+        return real(*a, **k)
+
+    monkeypatch.setattr(pipeline, "run_design_and_simulate", run)
+    res = cli("simulate", "--speed", "0.75")
+    assert res.code == 0, res.stderr
+    lines = res.stderr.splitlines()
+    # regression: the two notes, once each, then the config line
+    assert [x.split(":")[1].strip() for x in lines] == ["note", "note", "config"], res.stderr
+    assert "no compiled form" in lines[0] and "numba cache" in lines[1]
+
+
 # ------------------------------------------------------------------ rows 8-9: signals
 
 
