@@ -68,6 +68,8 @@ _LOS_PACK = 18
 LANES = 8
 #: The kernel looks at its stop flag every this many steps (a few ms of flight; see :func:`interruptible`).
 STOP_EVERY = 1024
+#: A call of fewer vehicle-steps (a fraction of a second) is flown on the caller's thread (no helper thread).
+SHORT_RUN_STEPS = 100_000
 
 
 def _notice(text: str) -> None:
@@ -525,7 +527,7 @@ def run_compiled(loop, x0: np.ndarray, *, dt: float, n_steps: int, on_divergence
             for f in futs:
                 f.result()
 
-    interruptible(fly_all, stop)
+    interruptible(fly_all, stop, short=B * n_steps < SHORT_RUN_STEPS)
     if not flag and (divk >= 0).any():
         kk = int(divk[divk >= 0].min())
         bad = divk == kk
@@ -564,7 +566,7 @@ def run_compiled(loop, x0: np.ndarray, *, dt: float, n_steps: int, on_divergence
     return LoopResult(outputs, divt, X, "numba-compiled-loop")
 
 
-def interruptible(fn, stop: np.ndarray) -> None:
+def interruptible(fn, stop: np.ndarray, *, short: bool = False) -> None:
     """Call ``fn()`` (a compiled run that looks at ``stop[0]`` every :data:`STOP_EVERY` steps) so that a
     Ctrl-C or SIGTERM stops it within milliseconds.
 
@@ -572,7 +574,7 @@ def interruptible(fn, stop: np.ndarray) -> None:
     thread waits in short joins, where Python's signal handlers run; when one raises
     (KeyboardInterrupt, :class:`~auvcli.output.Terminated`), ``stop[0]`` is set, the helper
     returns at its next look and the exception goes on. Elsewhere (a worker thread, which
-    receives no signals) ``fn`` is called directly.
+    receives no signals), and for a ``short`` call, ``fn`` is called directly.
 
     Parameters
     ----------
@@ -580,10 +582,12 @@ def interruptible(fn, stop: np.ndarray) -> None:
         No arguments; its exceptions are raised here.
     stop : ndarray of int64, (1,)
         The kernel's stop flag.
+    short : bool
+        The call ends within a fraction of a second anyway.
     """
     import threading
 
-    if threading.current_thread() is not threading.main_thread():
+    if short or threading.current_thread() is not threading.main_thread():
         fn()
         return
     failed: list[BaseException] = []
