@@ -22,7 +22,8 @@ Faults
 ------
 - A worker that dies mid-run: the scheduler reschedules its chunks on the other workers (a
   chunk function is pure, so the result is the same). A chunk that kills workers repeatedly
-  (Dask's ``allowed-failures``) ends the run with :class:`DistributedError` (exit 1).
+  (Dask's ``allowed-failures``) ends the run with :class:`DistributedError` (exit 1), and so do
+  chunks the cluster cancels (every worker gone: the shared inputs were lost with them).
 - A scheduler that does not answer within ``timeout_s``, or a cluster without workers:
   :class:`auvcli.errors.UsageError` (exit 2), one line.
 - Workers without auvcli, or with a different auvcli (version or source fingerprint): one-line
@@ -41,6 +42,7 @@ import math
 import time
 import uuid
 from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import CancelledError
 from pathlib import Path
 from typing import Any
 
@@ -198,12 +200,57 @@ def check_executor(workers: int | None, scheduler: str | None, timeout_s: float)
         _import_distributed("--workers")
     if scheduler is not None:
         _import_distributed("--scheduler")
+        check_address(scheduler)
+
+
+def check_address(scheduler: str) -> None:
+    """Refuse (one-line :class:`UsageError`) a ``--scheduler`` value that is not a Dask scheduler address.
+
+    Read as Dask reads it (``scheme://host:port``, ``host:port`` meaning ``tcp://``), so a typo or
+    the dashboard's ``http://`` address is refused at once instead of after a connection attempt.
+
+    Parameters
+    ----------
+    scheduler : str
+        The ``--scheduler`` value.
+
+    Raises
+    ------
+    UsageError
+        Unknown scheme, no host, or no port / a port outside 1 .. 65535.
+    """
+    from distributed.comm import get_address_host_port
+    from distributed.comm.addressing import parse_address
+    from distributed.comm.registry import backends
+
+    def bad(why: str) -> UsageError:
+        return UsageError(f"--scheduler: value {scheduler!r} not allowed: {why}; give the scheduler's address, "
+                          "e.g. tcp://127.0.0.1:8786")
+
+    scheme, sep, _ = scheduler.rpartition("://")
+    if sep and scheme not in backends:
+        extra = " (http:// is the dashboard's address, not the scheduler's)" if scheme in ("http", "https") else ""
+        raise bad(f"unknown scheme {scheme + '://'!r}{extra}; known: " + ", ".join(f"{k}://" for k in sorted(backends)))
+    scheme = parse_address(scheduler, strict=False)[0]
+    if scheme not in ("tcp", "tls", "ws", "wss"):
+        return
+    try:
+        host, port = get_address_host_port(scheduler)
+    except ValueError as exc:
+        raise bad("the port is not a number" if "int()" in str(exc) else " ".join(str(exc).split())) from None
+    if not host:
+        raise bad("no host")
+    if not 1 <= int(port) <= 65535:
+        raise bad(f"port {port} outside 1 .. 65535")
 
 
 def _connect(workers: int | None, scheduler: str | None, timeout_s: float) -> tuple[Any, Any]:
     """A client (and the LocalCluster it owns, or None)."""
     distributed = _import_distributed("--workers" if workers is not None else "--scheduler")
-    logging.getLogger("distributed").setLevel(logging.ERROR)
+    # Dask's own log lines (a worker lost, keys rescheduled) must not precede or follow the one line
+    # of an error: every fault that matters ends the run as an exception here
+    for name in ["distributed", *(n for n in list(logging.root.manager.loggerDict) if n.startswith("distributed."))]:
+        logging.getLogger(name).setLevel(logging.CRITICAL)
     if scheduler is not None:
         try:
             client = distributed.Client(scheduler, timeout=timeout_s, set_as_default=False)
@@ -212,7 +259,7 @@ def _connect(workers: int | None, scheduler: str | None, timeout_s: float) -> tu
             raise UsageError(f"--scheduler {scheduler}: no answer within {timeout_s:g} s ({msg})") from None
         return client, None
     cluster = distributed.LocalCluster(n_workers=int(workers), threads_per_worker=1, processes=True,
-                                       dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR)
+                                       dashboard_address="127.0.0.1:0", silence_logs=logging.CRITICAL)
     try:
         client = distributed.Client(cluster, timeout=timeout_s, set_as_default=False)
     except BaseException:
@@ -307,6 +354,10 @@ def _run_on_cluster(fn, chunks, shared, w, total, report, workers, scheduler, cl
                 ready[i] = fut.result()
             except distributed.KilledWorker as exc:
                 raise DistributedError(f"chunk {i}: its workers kept dying ({exc}); the run was stopped") from None
+            except CancelledError as exc:  # e.g. every worker gone: the scattered inputs were lost with them
+                why = " ".join(str(getattr(exc, "reason", "") or "unknown").split())
+                raise DistributedError(f"chunk {i}: cancelled by the cluster (reason: {why}); its workers "
+                                       "were lost, with the inputs they held; the run was stopped") from None
             fut.release()
             done += w[i]
             report(done, total)

@@ -109,6 +109,11 @@ def follow_cmd(
     kinds = [spec.guidance.kind] if g is None else (["alos", "los"] if g == "both" else [g])
     missions = mission_batch(spec, kinds, seed_list or [spec.current.seed])
     OutputDir(out, force=force, command="follow").precheck()  # refuse a bad --out before any work
+    from auvcli import guards
+
+    guards.check(guards.mission_estimate(missions, len(law_list)), cfg.section("limits"), where=f"{shown}: ",
+                 lower="a larger dt_s / record_every_s in [mission.autopilot], a shorter duration_limit_s, a "
+                       "larger [mission.current] sample_dt_s, or fewer --seeds / --laws")
     params = cfg.vehicle.load()
     if spec.propeller is not None:
         try:  # the cruise trim of propeller_rpm, refused here naming the file

@@ -74,7 +74,8 @@ def _finish_mask(result, i: int) -> np.ndarray:
 
 
 def track(result, runs: Sequence[int]) -> Figure:
-    """North-east plan view (path, waypoints with their spheres of acceptance seen from above, trajectories) and the depth profile.
+    """North-east plan view (path, waypoints with their spheres of acceptance seen from above,
+    trajectories) and the depth profile.
 
     Parameters
     ----------

@@ -217,6 +217,61 @@ def test_cached_njit_falls_back(monkeypatch, capsys):
     assert capsys.readouterr().err.count("\n") == 1
 
 
+def _numba_notes():
+    """Trigger both numba notes: a block without a compiled form, and no writable cache folder."""
+    numba = pytest.importorskip("numba")
+    import auvcli.vehicle.dynamics_numba as dn
+    from auvcli.simulate import compiled
+
+    compiled._NOTICES.discard("block Fake has no compiled form: running the NumPy loop")
+    compiled._notice("block Fake has no compiled form: running the NumPy loop")
+    real = numba.njit
+
+    def njit(**kw):
+        if kw.get("cache"):
+            def fail(fn):
+                raise RuntimeError("cannot cache function 'f': no locator available for file 'x.py'")
+            return fail
+        return real(**kw)
+
+    numba.njit = njit
+    dn._NOTICE_SHOWN.clear()
+    try:
+        dn.cached_njit()(lambda x: x)
+    finally:
+        numba.njit = real
+
+
+def test_numba_notes_never_precede_an_error_line(cli, one_line_error, monkeypatch):
+    # issue 22 T23: a numba note was printed before the one error line (README: notes and warnings
+    # are shown only when the command succeeds).
+    from auvcli.errors import InfeasibleError
+
+    def fail(*a, **k):
+        _numba_notes()
+        raise InfeasibleError("no trim")
+
+    monkeypatch.setattr(importlib.import_module("auvcli.simulate.pipeline"), "run_design_and_simulate", fail)
+    one_line_error(cli("simulate", "--speed", "0.75"), 3, "no trim")
+
+
+def test_numba_notes_shown_after_success(cli, monkeypatch):
+    pipeline = importlib.import_module("auvcli.simulate.pipeline")
+    real = pipeline.run_design_and_simulate
+
+    def run(*a, **k):
+        _numba_notes()
+        return real(*a, **k)
+
+    monkeypatch.setattr(pipeline, "run_design_and_simulate", run)
+    res = cli("simulate", "--speed", "0.75")
+    assert res.code == 0, res.stderr
+    lines = res.stderr.splitlines()
+    # regression: the two notes, once each, then the config line
+    assert [x.split(":")[1].strip() for x in lines] == ["note", "note", "config"], res.stderr
+    assert "no compiled form" in lines[0] and "numba cache" in lines[1]
+
+
 # ------------------------------------------------------------------ rows 8-9: signals
 
 
@@ -375,6 +430,68 @@ def test_limits_are_configurable_and_large_requests_print_estimate(cli, one_line
     one_line_error(cli("trim", "--speed", "1", "--config", str(bad)), 2, "max_stepz")
 
 
+def _autopilot_config(tmp_path: Path, extra: str = "") -> Path:
+    """The shipped autopilot config (vehicle path made absolute) with ``extra`` appended."""
+    text = (configs_dir() / "autopilot.toml").read_text().replace('file = "vehicles/',
+                                                                   f'file = "{configs_dir().as_posix()}/vehicles/')
+    p = tmp_path / "autopilot.toml"
+    p.write_text(text + extra)
+    return p
+
+
+def test_follow_honours_limits_before_flying(cli, one_line_error, tmp_path):
+    # issue 22 T10: follow had no guard; [limits] was ignored.
+    cfg = _config(tmp_path, extra="\n[limits]\nmax_steps = 1\n")
+    out = tmp_path / "mission"
+    # analytic: the shipped mission, 3000 s / dt 0.05 s = 60000 steps x 2 laws = 1.2e5 vehicle-steps > 1
+    one_line_error(cli("follow", "--config", str(cfg), "--out", str(out)), 2, "example.toml", "1.2e+05 vehicle-steps",
+                   "60000 steps x 2 runs", "max_steps = 1", "dt_s")
+    assert not out.exists(), "refused before anything is written"
+
+
+def test_follow_runaway_mission_refused_with_estimate(cli, one_line_error, tmp_path):
+    # issue 22 T10: a hostile mission (tiny steps, a long limit, a fine current grid, 10 000 waypoints) ran
+    # for minutes and GBs; now refused by the default [limits] before the current or the loops are built.
+    wps = ", ".join(f"[{100.0 * i:g}, 0, 5]" for i in range(10_000))
+    m = tmp_path / "big.toml"
+    m.write_text(f"[mission]\nwaypoints = [{wps}]\nspeed_mps = 1.5\nduration_limit_s = 1e6\n"
+                 "[mission.current]\nkind = \"gauss-markov\"\nsample_dt_s = 1e-9\n"
+                 "[mission.autopilot]\ndt_s = 1e-6\n")
+    out = tmp_path / "mission"
+    # analytic: 1e6 s / 1e-6 s = 1e12 steps x 2 laws = 2e12 vehicle-steps; current 1e15 samples x 96 B
+    res = cli("follow", "--mission", str(m), "--out", str(out))
+    one_line_error(res, 2, "big.toml", "2e+12 vehicle-steps", "max_steps", "max_trace_mb", "sample_dt_s")
+    assert not out.exists()
+
+
+def test_autopilot_honours_limits(cli, one_line_error, tmp_path):
+    cfg = _autopilot_config(tmp_path, "\n[limits]\nmax_steps = 1\n")
+    out = tmp_path / "ap"
+    one_line_error(cli("autopilot", "--config", str(cfg), "--out", str(out)), 2, "vehicle-steps", "max_steps = 1")
+    assert not out.exists()
+
+
+def test_check_honours_limits(cli, one_line_error, tmp_path):
+    # issue 22 T10: `check` flew the [simulation] manoeuvre (eq. 22 on the model) without a guard.
+    cfg = _config(tmp_path, extra="\n[limits]\nmax_steps = 1\n")
+    # analytic: 200 s / 0.05 s = 4000 steps x 2 paper speeds = 8e3 vehicle-steps > 1
+    one_line_error(cli("check", "--config", str(cfg)), 2, "8e+03 vehicle-steps", "max_steps = 1", "--quick")
+    assert cli("check", "--quick", "--config", str(cfg)).code in (0, 1), "--quick flies nothing: not refused"
+
+
+@pytest.mark.parametrize("address, needle", [("bogus", "port"), ("http://127.0.0.1:8787", "dashboard"),
+                                             ("tcp://127.0.0.1:0", "1 .. 65535")])
+def test_scheduler_address_refused_at_once(tmp_path, address, needle):
+    # issue 22 T17: a malformed address was "tried" (timeout), then Client.__del__ printed a traceback.
+    pytest.importorskip("distributed")
+    r = _run(["montecarlo", "--samples", "3", "--scheduler", address, "--timeout-s", "30", "--out",
+              str(tmp_path / "mc")], timeout=120)
+    assert r.returncode == 2, r.stderr
+    assert r.stdout == "" and r.stderr.count("\n") == 1, r.stderr  # nothing after the one line
+    assert "--scheduler" in r.stderr and needle in r.stderr and "no answer" not in r.stderr, r.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
 # ------------------------------------------------------------------ row 13: long --out names
 
 
@@ -507,6 +624,73 @@ def _before_the_handler(err: str) -> bool:
     return True
 
 
+def _cpu_s(pid: int) -> float:
+    """CPU seconds a running process has used so far (Linux /proc)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
+def test_signal_stops_a_long_compiled_run_at_once(tmp_path, sig):
+    """issue 22 T11: a Ctrl-C or SIGTERM while the compiled loop flies was acted on only when the run
+    ended (here 1e9 steps, about an hour); the loop now looks at a stop flag every 1024 steps.
+    The signal is sent once the run has used more CPU than a whole short `simulate` (imports,
+    design, compiled-code load), so it lands in the flight; no time is asserted, the timeout is a
+    hang guard (the undisturbed run is ~30x longer)."""
+    import resource
+    import time
+
+    pytest.importorskip("numba")
+    if not Path("/proc/self/stat").exists():
+        pytest.skip("needs /proc")
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    ref = subprocess.run([sys.executable, "-m", "auvcli", "simulate", "--speed", "0.75"], capture_output=True,
+                         text=True, env=_env(), timeout=600)
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    assert ref.returncode == 0, ref.stderr
+    ref_cpu = (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
+    # analytic: 1e5 s / 1e-4 s = 1e9 steps (below 5 % of max_steps: no estimate line); log_every keeps the trace small
+    cfg = _config(tmp_path, replace={"duration_s": "1e5", "dt_s": "1e-4\nlog_every = 100000"},
+                  extra="\n[limits]\nmax_steps = 1e12\n")
+    out = tmp_path / "long.mcap"
+    p = subprocess.Popen([sys.executable, "-m", "auvcli", "simulate", "--speed", "0.75", "--config", str(cfg),
+                          "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_env())
+    try:
+        while p.poll() is None and _cpu_s(p.pid) < ref_cpu + 1.0:
+            time.sleep(0.05)  # polling for a state (the run is flying), not a timed assertion
+        assert p.poll() is None, p.communicate()
+        p.send_signal(getattr(signal, sig))
+        stdout, stderr = p.communicate(timeout=300)
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.communicate()
+    assert p.returncode == 130, stderr[-2000:]
+    assert stderr == "auvcli: error: interrupted\n" and stdout == "", (stdout, stderr)
+    assert not out.exists() and sorted(x.name for x in tmp_path.iterdir()) == ["c.toml"], "nothing written"
+
+
+def test_dask_workers_of_the_program_ignore_ctrl_c(tmp_path):
+    """issue 22 T23: Ctrl-C reaches the whole process group, and each Dask worker (a spawned process
+    that re-imports the program with its argv) printed its own "auvcli: error: interrupted". A
+    process the program starts through multiprocessing is not the program: no handler of its own,
+    Ctrl-C ignored (the program stops it)."""
+    prog = tmp_path / "auvcli"  # the program's name, as the console script
+    prog.write_text("import signal\n"
+                    "from auvcli import _early\n\n\n"
+                    "def probe():\n"
+                    "    return _early.PROGRAM, signal.getsignal(signal.SIGINT) == signal.SIG_IGN\n\n\n"
+                    "if __name__ == '__main__':\n"
+                    "    import multiprocessing as mp\n"
+                    "    with mp.get_context('spawn').Pool(1) as pool:\n"
+                    "        print(_early.PROGRAM, pool.apply(probe))\n")
+    r = subprocess.run([sys.executable, str(prog), "montecarlo"], capture_output=True, text=True, env=_env(),
+                       timeout=300)
+    assert r.returncode == 0, r.stderr
+    # analytic: the parent is the program; the spawned child is not, and ignores SIGINT
+    assert r.stdout.split("\n")[0] == "True (False, True)", r.stdout
+
+
 @pytest.mark.parametrize("prog", ["module", "console-script"])
 def test_ctrl_c_at_any_moment_of_loading_exits_130_one_line(prog):
     """Ctrl-C to the real program at moments spread over loading the modules and running: exit 130,
@@ -530,8 +714,8 @@ def test_ctrl_c_at_any_moment_of_loading_exits_130_one_line(prog):
         out, err = p.communicate(timeout=600)
         if p.returncode != 130 and _before_the_handler(err):
             continue  # a busy machine: the signal came while the interpreter itself started (out of reach)
-        if p.returncode == 0 and err.startswith("auvcli: config: ") and err.count("\n") == 1 and out:
-            continue  # the command had finished (its last line written) when the signal came: its own status
+        if p.returncode == 0 and "final heading error" in out and err.startswith("auvcli: config:"):
+            continue  # the command had finished (its output complete): a late signal is ignored, by design
         assert p.returncode == 130, (delay, p.returncode, err[-3000:])
         assert err == "auvcli: error: interrupted\n", (delay, err[-3000:])
         interrupted += 1
