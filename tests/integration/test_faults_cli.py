@@ -268,7 +268,7 @@ def test_numba_notes_shown_after_success(cli, monkeypatch):
     assert res.code == 0, res.stderr
     lines = res.stderr.splitlines()
     # regression: the two notes, once each, then the config line
-    assert [x.split(":")[1].strip() for x in lines] == ["note", "note", "config"], res.stderr
+    assert [x.split(":")[1].strip() for x in lines] == ["note", "note", "config", "vehicle"], res.stderr
     assert "no compiled form" in lines[0] and "numba cache" in lines[1]
 
 
