@@ -72,6 +72,13 @@ from pathlib import Path
 from typing import IO, Any
 
 from auvcli.errors import OutputError, UsageError
+from auvcli.resources import display_path
+
+
+def _shown(path: str | os.PathLike[str]) -> str:
+    """A path as a message shows it: quoted, as :func:`auvcli.resources.display_path` shows it."""
+    return repr(display_path(path))
+
 
 __all__ = [
     "MARKER",
@@ -316,28 +323,28 @@ def check_file_target(path: str | os.PathLike[str], *, force: bool = False, opti
     _check_name(target, option)
     parent = target.parent if str(target.parent) else Path(".")
     if not parent.is_dir():
-        raise UsageError(f"{option}: cannot write {str(target)!r}: folder {str(parent)!r} does not exist")
+        raise UsageError(f"{option}: cannot write {_shown(target)}: folder {_shown(parent)} does not exist")
     try:
         st = os.lstat(target)
     except FileNotFoundError:
         return target
     except OSError as exc:
-        raise UsageError(f"{option}: cannot inspect {str(target)!r}: {exc.strerror or exc}") from None
+        raise UsageError(f"{option}: cannot inspect {_shown(target)}: {exc.strerror or exc}") from None
     named = option.startswith("-")  # an option names the file; else (init) the command names it in a folder
     special = _special_kind(st.st_mode)
     if special:
-        raise UsageError(f"{option}: {str(target)!r} is {special}; auvcli writes only regular files and never "
+        raise UsageError(f"{option}: {_shown(target)} is {special}; auvcli writes only regular files and never "
                          f"replaces devices, FIFOs or sockets (not even with --force); "
                          f"choose {'a file name' if named else 'another folder'}")
     if stat.S_ISDIR(st.st_mode):
-        raise UsageError(f"{option}: cannot write file {str(target)!r}: it is a folder")
+        raise UsageError(f"{option}: cannot write file {_shown(target)}: it is a folder")
     reason = _protected_reason(target) if not stat.S_ISLNK(st.st_mode) else None
     if reason:
-        raise UsageError(f"{option}: {str(target)!r} is {reason}, in use by this run; refusing to replace it "
+        raise UsageError(f"{option}: {_shown(target)} is {reason}, in use by this run; refusing to replace it "
                          "(even with --force)")
     if not force:
         what = "a symbolic link" if stat.S_ISLNK(st.st_mode) else "an existing file"
-        raise UsageError(f"{option}: {str(target)!r} is {what}; refusing to overwrite it "
+        raise UsageError(f"{option}: {_shown(target)} is {what}; refusing to overwrite it "
                          f"(use --force to replace it, or choose {'another name' if named else 'another folder'})")
     return target
 
@@ -405,8 +412,17 @@ def _remove_stale_siblings(target: Path) -> None:
             _rm(p)
 
 
-def _mkdirs(path: Path) -> list[Path]:
-    """Create ``path`` and missing parents; return the folders created (deepest last)."""
+#: Why a folder cannot be created that is the request's fault (a usage error, exit 2); any other
+#: failure (read-only file system, full disk, no permission) is the environment's (exit 1).
+_USAGE_ERRNOS = frozenset({errno.ENOTDIR, errno.ENAMETOOLONG, errno.ELOOP, errno.EINVAL})
+
+
+def _mkdirs(path: Path, option: str | None = None) -> list[Path]:
+    """Create ``path`` and missing parents; return the folders created (deepest last).
+
+    A failure removes the folders this call created and raises :class:`UsageError` for a bad
+    path (:data:`_USAGE_ERRNOS`), else :class:`OutputError`; ``option`` prefixes the message.
+    """
     created: list[Path] = []
     missing = []
     p = path
@@ -421,7 +437,10 @@ def _mkdirs(path: Path) -> list[Path]:
         except FileExistsError:
             continue
         except OSError as exc:
-            raise UsageError(f"cannot create output folder {str(d)!r}: {exc.strerror or exc}") from None
+            _rmdirs(created)
+            err = UsageError if exc.errno in _USAGE_ERRNOS else OutputError
+            where = f"{option}: " if option else ""
+            raise err(f"{where}cannot create output folder {_shown(d)}: {exc.strerror or exc}") from None
         created.append(d)
     return created
 
@@ -500,25 +519,25 @@ def atomic_file(
         if st is not None:
             special = _special_kind(st.st_mode)
             if special:
-                raise UsageError(f"cannot write {str(target)!r}: it is {special}; auvcli never replaces devices, "
+                raise UsageError(f"cannot write {_shown(target)}: it is {special}; auvcli never replaces devices, "
                                  "FIFOs or sockets")
             if stat.S_ISDIR(st.st_mode):
-                raise UsageError(f"cannot write file {str(target)!r}: it is a folder")
+                raise UsageError(f"cannot write file {_shown(target)}: it is a folder")
             if not stat.S_ISLNK(st.st_mode) and _protected_reason(target):
-                raise UsageError(f"cannot write {str(target)!r}: it is an input in use by this run")
+                raise UsageError(f"cannot write {_shown(target)}: it is an input in use by this run")
     parent = target.parent if str(target.parent) else Path(".")
     try:
         fd, tmp_name = tempfile.mkstemp(prefix=f"{_tmp_prefix(target)}.tmp-{os.getpid()}-", dir=parent)
     except FileNotFoundError as exc:
         if not parent.is_dir():
-            raise UsageError(f"cannot write {str(target)!r}: folder {str(parent)!r} does not exist") from None
+            raise UsageError(f"cannot write {_shown(target)}: folder {_shown(parent)} does not exist") from None
         # the folder exists but refuses new files (e.g. /proc): an environmental fault, exit 1
-        raise OutputError(f"cannot write {str(target)!r}: folder {str(parent)!r} does not accept new files "
+        raise OutputError(f"cannot write {_shown(target)}: folder {_shown(parent)} does not accept new files "
                           f"({exc.strerror or exc})") from None
     except OSError as exc:
         if exc.errno == errno.ENAMETOOLONG:
-            raise UsageError(f"cannot write {str(target)!r}: {exc.strerror or exc}") from None
-        raise OutputError(f"cannot write {str(target)!r}: {exc.strerror or exc}") from None
+            raise UsageError(f"cannot write {_shown(target)}: {exc.strerror or exc}") from None
+        raise OutputError(f"cannot write {_shown(target)}: {exc.strerror or exc}") from None
     tmp = Path(tmp_name)
     try:
         os.chmod(fd, 0o666 & ~_UMASK)  # mkstemp makes 0600; give the permissions open() would
@@ -534,7 +553,7 @@ def atomic_file(
     except OSError as exc:
         with contextlib.suppress(OSError):
             tmp.unlink()
-        raise OutputError(f"cannot write {str(target)!r}: {exc.strerror or exc}") from None
+        raise OutputError(f"cannot write {_shown(target)}: {exc.strerror or exc}") from None
     except BaseException:
         with contextlib.suppress(OSError):
             tmp.unlink()
@@ -567,12 +586,12 @@ def _check_file_set(root: Path, rels: Sequence[str], force: bool, option: str) -
     except FileNotFoundError:
         st = None
     except OSError as exc:
-        raise UsageError(f"{option}: cannot inspect {str(root)!r}: {exc.strerror or exc}") from None
+        raise UsageError(f"{option}: cannot inspect {_shown(root)}: {exc.strerror or exc}") from None
     if st is not None and not root.is_dir():
         if stat.S_ISLNK(st.st_mode):
-            raise UsageError(f"{option}: {str(root)!r} is a symbolic link to {os.readlink(root)!r}, which is not "
+            raise UsageError(f"{option}: {_shown(root)} is a symbolic link to {os.readlink(root)!r}, which is not "
                              "an existing folder; name a folder")
-        raise UsageError(f"{option}: {str(root)!r} is not a folder; name a folder")
+        raise UsageError(f"{option}: {_shown(root)} is not a folder; name a folder")
     st_root, real_root = st, os.path.realpath(root)
     existing = []
     for rel in rels:
@@ -587,14 +606,14 @@ def _check_file_set(root: Path, rels: Sequence[str], force: bool, option: str) -
                 missing = True  # created, with the folders below it
                 break
             except OSError as exc:
-                raise UsageError(f"{option}: cannot inspect {str(folder)!r}: {exc.strerror or exc}") from None
+                raise UsageError(f"{option}: cannot inspect {_shown(folder)}: {exc.strerror or exc}") from None
             if stat.S_ISLNK(st.st_mode) and not (folder.is_dir() and _inside(os.path.realpath(folder), real_root)):
-                raise UsageError(f"{option}: {str(folder)!r} is a symbolic link to {os.readlink(folder)!r}, not a "
-                                 f"folder inside {str(root)!r}; refusing to write {str(target)!r} there (not even "
+                raise UsageError(f"{option}: {_shown(folder)} is a symbolic link to {os.readlink(folder)!r}, not a "
+                                 f"folder inside {_shown(root)}; refusing to write {_shown(target)} there (not even "
                                  "with --force)")
             if not stat.S_ISLNK(st.st_mode) and not stat.S_ISDIR(st.st_mode):
                 what = _special_kind(st.st_mode) or "a file"
-                raise UsageError(f"{option}: {str(folder)!r} is {what}, not a folder; cannot write {str(target)!r} "
+                raise UsageError(f"{option}: {_shown(folder)} is {what}, not a folder; cannot write {_shown(target)} "
                                  "(move it away, or choose another folder)")
         if not missing:
             check_file_target(target, force=True, option=option)  # what is refused even with --force first
@@ -644,7 +663,7 @@ def write_file_set(
     root = Path(folder)
     rels = [rel for rel, _ in files]
     _check_file_set(root, rels, force, option)
-    created = _mkdirs(root)
+    created = _mkdirs(root, option)
     anchor = root / "auvcli-files"
     _remove_stale_siblings(anchor)
     token = secrets.token_hex(4)
@@ -695,7 +714,7 @@ def write_file_set(
         _abandon_set(mine, created)
         where = ("nothing was changed" if mine is not None or not backups else
                  f"the files it replaced are in {str(stage / '.old')!r}")
-        raise OutputError(f"{option}: cannot write {str(current)!r}: {detail}; {where}") from None
+        raise OutputError(f"{option}: cannot write {_shown(current)}: {detail}; {where}") from None
     except BaseException:
         _abandon_set(mine, created)
         raise
@@ -1036,23 +1055,23 @@ class OutputDir:
         except FileNotFoundError:
             return []
         except OSError as exc:
-            raise UsageError(f"{opt}: cannot inspect {str(p)!r}: {exc.strerror or exc}") from None
+            raise UsageError(f"{opt}: cannot inspect {_shown(p)}: {exc.strerror or exc}") from None
         if stat.S_ISLNK(st.st_mode):
             if not self.force:
-                raise UsageError(f"{opt}: {str(p)!r} is a symbolic link; refusing to replace it "
+                raise UsageError(f"{opt}: {_shown(p)} is a symbolic link; refusing to replace it "
                                  f"(use --force to replace the link)")
             return []
         special = _special_kind(st.st_mode)
         if special:
-            raise UsageError(f"{opt}: {str(p)!r} is {special}; auvcli writes only regular files and folders and "
+            raise UsageError(f"{opt}: {_shown(p)} is {special}; auvcli writes only regular files and folders and "
                              "never replaces devices, FIFOs or sockets (not even with --force); choose a folder name")
         reason = _protected_reason(p)
         if reason:
-            raise UsageError(f"{opt}: {str(p)!r} holds {reason}; refusing to replace it (even with --force); "
+            raise UsageError(f"{opt}: {_shown(p)} holds {reason}; refusing to replace it (even with --force); "
                              "choose another output folder")
         if not stat.S_ISDIR(st.st_mode):
             if not self.force:
-                raise UsageError(f"{opt}: {str(p)!r} exists and is not a folder; refusing to replace it "
+                raise UsageError(f"{opt}: {_shown(p)} exists and is not a folder; refusing to replace it "
                                  f"(use --force, or choose another path)")
             return []
         marker = _read_marker(p)
@@ -1060,32 +1079,32 @@ class OutputDir:
             try:
                 empty = next(p.iterdir(), None) is None
             except OSError as exc:
-                raise UsageError(f"{opt}: cannot read folder {str(p)!r}: {exc.strerror or exc}") from None
+                raise UsageError(f"{opt}: cannot read folder {_shown(p)}: {exc.strerror or exc}") from None
             if not empty and not self.force:
-                raise UsageError(f"{opt}: folder {str(p)!r} is not empty and was not written by auvcli "
+                raise UsageError(f"{opt}: folder {_shown(p)} is not empty and was not written by auvcli "
                                  f"(no {MARKER}); refusing to overwrite it (use --force, or choose another path)")
             return []
         made_by, making = _command_name(marker.get("command")), _command_name(self.command)
         if made_by and making and made_by != making and not self.force:
-            raise UsageError(f"{opt}: folder {str(p)!r} holds the output of `auvcli {made_by}`; refusing to replace "
+            raise UsageError(f"{opt}: folder {_shown(p)} holds the output of `auvcli {made_by}`; refusing to replace "
                              f"it with the output of `auvcli {making}` (use --force, or choose another folder)")
         written = marker.get("files")
         if not isinstance(written, dict):
             if not self.force:
-                raise UsageError(f"{opt}: folder {str(p)!r} was written by an older auvcli that did not list its "
+                raise UsageError(f"{opt}: folder {_shown(p)} was written by an older auvcli that did not list its "
                                  "files, so files you added cannot be told apart; refusing to replace it "
                                  "(use --force, or choose another path)")
             return []
         try:
             user, changed = _survey(p, written)
         except OSError as exc:
-            raise UsageError(f"{opt}: cannot read folder {str(p)!r}: {exc.strerror or exc}") from None
+            raise UsageError(f"{opt}: cannot read folder {_shown(p)}: {exc.strerror or exc}") from None
         if changed and not self.force:
-            raise UsageError(f"{opt}: in {str(p)!r} you changed {len(changed)} file(s) auvcli wrote: "
+            raise UsageError(f"{opt}: in {_shown(p)} you changed {len(changed)} file(s) auvcli wrote: "
                              f"{_names(changed)}; refusing to replace them (use --force, or save them elsewhere)")
         clash = sorted(set(user) & new_files) if new_files is not None else []
         if clash and not self.force:
-            raise UsageError(f"{opt}: in {str(p)!r} file(s) you added have the names of new output files: "
+            raise UsageError(f"{opt}: in {_shown(p)} file(s) you added have the names of new output files: "
                              f"{_names(clash)}; refusing to overwrite them (move them, or use --force)")
         return [u for u in user if u not in clash]
 
@@ -1117,7 +1136,7 @@ class OutputDir:
                 _rm(tmp)
             _rmdirs(self._created_parents)
             err = UsageError if exc.errno == errno.ENAMETOOLONG else OutputError
-            raise err(f"{self.option}: cannot create a folder beside {str(self.path)!r}: "
+            raise err(f"{self.option}: cannot create a folder beside {_shown(self.path)}: "
                       f"{exc.strerror or exc}") from None
         self.tmp = tmp
         self._install_sigterm()
@@ -1157,7 +1176,7 @@ class OutputDir:
                     detail += f" (writing {Path(os.fsdecode(name)).relative_to(tmp).as_posix()})"
         else:
             detail = str(exc).replace(str(tmp), str(self.path))
-        return OutputError(f"{self.option}: cannot write {str(self.path)!r}: {detail}; nothing was written"
+        return OutputError(f"{self.option}: cannot write {_shown(self.path)}: {detail}; nothing was written"
                            + (" and the earlier output is unchanged" if self.path.exists() else ""))
 
     def _finish(self, exc_type, exc=None) -> bool:
@@ -1178,7 +1197,7 @@ class OutputDir:
             self._swap_in(tmp, carry)
         except (OSError, OutputError) as err:
             self._abandon(tmp)
-            raise OutputError(f"{self.option}: cannot put the output in place at {str(self.path)!r}: "
+            raise OutputError(f"{self.option}: cannot put the output in place at {_shown(self.path)}: "
                               f"{getattr(err, 'strerror', None) or err}; the earlier output is unchanged") from None
         except BaseException:
             self._abandon(tmp)
@@ -1232,13 +1251,13 @@ class OutputDir:
             if old is not None:
                 if left:  # never delete a user's file: keep the old folder and say where
                     self.notice(f"could not move {_count(left, old)} you added into the new output; they are in "
-                                f"{str(old)!r}: {_names(left, root=old)}")
+                                f"{_shown(old)}: {_names(left, root=old)}")
                 else:
                     _rm(old)
         if carry:
             moved = [c for c in carry if c not in left]
             if moved:
-                self.notice(f"kept {_count(moved, target)} you added to {str(target)!r}: {_names(moved, root=target)}")
+                self.notice(f"kept {_count(moved, target)} you added to {_shown(target)}: {_names(moved, root=target)}")
 
     def notice(self, message: str) -> None:
         """Tell the user something (one line on stderr); the output is not affected.

@@ -167,11 +167,10 @@ def get_config(path: Path | None) -> Config:
 
 
 def config_line(cfg: Config) -> str:
-    """The stderr line naming a config: ``auvcli: config: configs/paper.toml`` (+ why, when not named)."""
+    """The stderr line naming a config and how it was chosen: ``auvcli: config: sweep.toml (named with --config)``."""
     from auvcli.config.scenario import ORIGINS
 
-    why = "" if cfg.origin == "--config" else f" ({ORIGINS[cfg.origin]})"
-    return f"auvcli: config: {cfg.display_path}{why}"
+    return f"auvcli: config: {cfg.display_path} ({ORIGINS[cfg.origin]})"
 
 
 

@@ -8,6 +8,7 @@ that the rest of the package only ever sees validated SI numbers.
 from __future__ import annotations
 
 import math
+import os
 import tomllib
 from pathlib import Path
 from typing import Any
@@ -42,6 +43,8 @@ def load_toml(path: str | Path) -> dict[str, Any]:
 
     p = Path(path)
     if not p.exists():
+        if p.is_symlink():
+            raise ConfigError(str(p), "", f"a symbolic link to {os.readlink(p)!r}, which does not exist")
         raise ConfigError(str(p), "", "file not found")
     if not p.is_file():
         raise ConfigError(str(p), "", "not a regular file")

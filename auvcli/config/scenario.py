@@ -13,6 +13,7 @@ Further sections (design, simulation, ...) are parsed by the readers registered 
 from __future__ import annotations
 
 import dataclasses
+import os
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -108,7 +109,9 @@ def resolve_config_path(path: str | Path | None = None) -> tuple[Path, str]:
     """Which config file to use, by the rule every command and the Python API follow.
 
     1. ``path`` when given (``--config FILE``);
-    2. else ``auvcli.toml`` in the current working folder, when it exists;
+    2. else ``auvcli.toml`` in the current working folder, when it exists (when it is not a
+       readable regular file, e.g. a folder, a FIFO or a broken symbolic link, it is refused,
+       never skipped);
     3. else the shipped paper config (``configs/paper.toml`` of the package).
 
     Parameters
@@ -122,12 +125,12 @@ def resolve_config_path(path: str | Path | None = None) -> tuple[Path, str]:
         The file and its origin key (``"--config"``, ``"auvcli.toml"`` or ``"shipped"``, see
         :data:`ORIGINS`).
     """
-    from auvcli.resources import default_config_path, find_file
+    from auvcli.resources import default_config_path
 
     if path is not None:
         return Path(path), "--config"
-    if find_file(LOCAL_CONFIG_NAME, Path.cwd())[0] is not None:
-        return Path(LOCAL_CONFIG_NAME), "auvcli.toml"
+    if os.path.lexists(Path.cwd() / LOCAL_CONFIG_NAME):
+        return Path(LOCAL_CONFIG_NAME), "auvcli.toml"  # then read, or refused when it is not a readable file
     return default_config_path(), "shipped"
 
 

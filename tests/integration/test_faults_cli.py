@@ -566,7 +566,7 @@ def test_config_with_utf8_bom_is_accepted(cli, tmp_path):
     a = cli("trim", "--speed", "1.5", "--json", "--config", str(plain))
     b = cli("trim", "--speed", "1.5", "--json", "--config", str(bom))
     # issue 16, 22: the lines naming the config and its vehicle file only
-    assert b.code == 0 and b.stderr.splitlines()[0] == f"auvcli: config: {bom}", b.stderr
+    assert b.code == 0 and b.stderr.splitlines()[0] == f"auvcli: config: {bom} (named with --config)", b.stderr
     assert b.stderr.count("\n") == 2 and "auvcli: vehicle: " in b.stderr, b.stderr
     assert a.stdout == b.stdout
 

@@ -215,7 +215,7 @@ def resolve_mission(config: Config, named: str | Path | None = None) -> tuple[Mi
             return config.section("mission"), Path(config.path), f"the [mission] section of {shown}"
         path, _ = find_file(str(raw["file"]), base, configs_dir())
         return config.section("mission"), path, f"[mission] file of {shown}"
-    path = find_file(DEFAULT_MISSION, base)[0] or configs_dir() / DEFAULT_MISSION
+    path = find_file(DEFAULT_MISSION, base, configs_dir())[1][-1]  # the first that exists, used or refused
     shipped = path.resolve().is_relative_to(configs_dir().resolve())
     return load_mission(path), path, "the shipped example mission" if shipped else f"next to {shown}"
 
