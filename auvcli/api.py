@@ -388,8 +388,9 @@ def montecarlo(config: str | os.PathLike[str] | Config | None = None, *, samples
 
 
 def follow(mission: str | os.PathLike[str] | MissionSpec | None = None,
-           config: str | os.PathLike[str] | Config | None = None, *, seeds: int | Sequence[int] | None = None,
-           guidance: str | None = None, laws: str | Sequence[str] = ("smc", "pid")) -> FollowResult:
+           config: str | os.PathLike[str] | Config | None = None, *,
+           seeds: int | Sequence[int] | str | None = None, guidance: str | None = None,
+           laws: str | Sequence[str] = ("smc", "pid")) -> FollowResult:
     """Fly a 3-D waypoint mission with LOS/ALOS guidance, the sliding-mode and PID autopilots (``auvcli follow``).
 
     Parameters
@@ -400,8 +401,9 @@ def follow(mission: str | os.PathLike[str] | MissionSpec | None = None,
         the shipped ``configs/missions/example.toml``).
     config : path, Config or None
         The vehicle's config, see :func:`load_config`.
-    seeds : int or sequence of int, optional
-        Current seeds flown in one batch (1 to 32 seeds, each >= 0); default the mission's.
+    seeds : int, sequence of int or str, optional
+        Current seeds flown in one batch (1 to 32 seeds, each >= 0); default the mission's. A
+        string is read as ``follow --seeds`` reads it: ``"0:4"`` (0, 1, 2, 3; 4 excluded) or ``"1,5,9"``.
     guidance : {"los", "alos", "both"}, optional
         Default the mission's.
     laws : str or sequence of str
@@ -419,7 +421,7 @@ def follow(mission: str | os.PathLike[str] | MissionSpec | None = None,
     from auvcli.errors import UsageError
     from auvcli.guards import check_choice, check_int
     from auvcli.mission.run import LAWS, run_follow
-    from auvcli.mission.spec import MAX_SEEDS, MissionSpec, mission_batch
+    from auvcli.mission.spec import MAX_SEEDS, MissionSpec, mission_batch, parse_seeds
 
     law_list = [check_choice(x, "laws", LAWS) for x in ([laws] if isinstance(laws, str) else list(laws))]
     if not law_list or len(set(law_list)) != len(law_list):
@@ -427,7 +429,9 @@ def follow(mission: str | os.PathLike[str] | MissionSpec | None = None,
     if guidance is not None:
         check_choice(guidance, "guidance", ("los", "alos", "both"))
     seed_list = None
-    if seeds is not None:
+    if isinstance(seeds, str):  # the CLI's forms, "A:B" (B excluded) or "a,b,c", by the CLI's parser
+        seed_list = parse_seeds(seeds, "seeds")
+    elif seeds is not None:
         many = not isinstance(seeds, numbers.Integral)
         if many and (not hasattr(seeds, "__len__") or not 1 <= len(seeds) <= MAX_SEEDS):
             raise UsageError(f"seeds: value {seeds!r} not allowed: 1 to {MAX_SEEDS} seeds, each >= 0")

@@ -26,37 +26,12 @@ from auvcli.cli.app import (
     out_folder_option,
 )
 from auvcli.errors import UsageError
-from auvcli.mission.spec import MAX_SEEDS
+from auvcli.mission.spec import MAX_SEEDS, parse_seeds
 
 OutOpt = out_folder_option("reports/mission")
-#: Largest seed (the config's [mission.current] seed has the same bound).
-MAX_SEED = 2**63 - 1
 MissionOpt = typer.Option(None, "--mission", help="Mission file (TOML with [mission]), relative to the current "
                                                   "folder; default: the config's [mission], else "
                                                   "missions/example.toml next to the config, else the shipped one.")
-
-
-def _seeds(text: str) -> list[int]:
-    """``A:B`` (A, A+1, ..., B-1: B excluded) or a comma list of distinct current seeds; the count is checked
-    before any list is built."""
-    allowed = f"1 to {MAX_SEEDS} distinct seeds, each 0 .. 2**63-1"
-    try:
-        if ":" in text:
-            a, b = (int(x) for x in text.split(":", 1))
-            if not 0 < b - a <= MAX_SEEDS:
-                raise UsageError(f"--seeds: value {text!r} not allowed: {max(b - a, 0)} seeds; {allowed}")
-            seeds = list(range(a, b))
-        else:
-            parts = [x for x in text.split(",") if x.strip()]
-            if len(parts) > MAX_SEEDS:
-                raise UsageError(f"--seeds: value {text[:40]!r}... not allowed: {len(parts)} seeds; {allowed}")
-            seeds = [int(x) for x in parts]
-    except ValueError:
-        raise UsageError(f"--seeds: value {text[:60]!r} not allowed: use A:B (A, A+1, ..., B-1; B excluded) or a "
-                         "comma list of integers") from None
-    if not seeds or min(seeds) < 0 or max(seeds) > MAX_SEED or len(set(seeds)) != len(seeds):
-        raise UsageError(f"--seeds: value {text!r} not allowed: {allowed}")
-    return seeds
 
 
 def _laws(text: str, choices: tuple[str, ...]) -> list[str]:
@@ -101,7 +76,7 @@ def follow_cmd(
     check_file_option(mission, "--mission")
     law_list = _laws(laws, LAWS)
     g = None if guidance is None else check_choice(guidance, "--guidance", ("los", "alos", "both"))
-    seed_list = _seeds(seeds) if seeds is not None else None
+    seed_list = parse_seeds(seeds) if seeds is not None else None
     cfg = get_config(config)
     spec, path, why = resolve_mission(cfg, mission)
     shown = display_path(path)

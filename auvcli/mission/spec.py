@@ -18,6 +18,8 @@ from auvcli.logs.epoch import DEFAULT_LOG_EPOCH_UTC, epoch_ns  # noqa: F401  (ep
 #: Most current seeds of one ``follow`` call: its missions are held in memory at full rate (errors,
 #: fins): 32 seeds x 2 guidance laws of the 3000 s example is ~150 MB.
 MAX_SEEDS = 32
+#: Largest current seed (the config's [mission.current] seed has the same bound).
+MAX_SEED = 2**63 - 1
 #: Guidance laws: plain line-of-sight, adaptive line-of-sight (Fossen & Aguiar 2024).
 GUIDANCE_KINDS: tuple[str, ...] = ("los", "alos")
 #: Current models.
@@ -237,3 +239,48 @@ def mission_batch(spec: MissionSpec, kinds: list[str] | tuple[str, ...], seeds: 
     return [dataclasses.replace(spec, guidance=dataclasses.replace(spec.guidance, kind=k),
                                 current=dataclasses.replace(spec.current, seed=s))
             for s in seeds for k in kinds]
+
+
+def parse_seeds(text: str, option: str = "--seeds") -> list[int]:
+    """Current seeds written as text: ``A:B`` (A, A+1, ..., B-1: B excluded) or a comma list.
+
+    The one parser of ``follow --seeds`` and of ``auvcli.follow(seeds="0:4")``; the count is
+    checked before any list is built.
+
+    Parameters
+    ----------
+    text : str
+        E.g. ``"0:4"`` or ``"1,5,9"``.
+    option : str
+        The option or argument named in messages.
+
+    Returns
+    -------
+    list of int
+        1 to :data:`MAX_SEEDS` distinct seeds, each 0 .. :data:`MAX_SEED`.
+
+    Raises
+    ------
+    auvcli.errors.UsageError
+        Anything else (one line naming ``option``).
+    """
+    from auvcli.errors import UsageError
+
+    allowed = f"1 to {MAX_SEEDS} distinct seeds, each 0 .. 2**63-1"
+    try:
+        if ":" in text:
+            a, b = (int(x) for x in text.split(":", 1))
+            if not 0 < b - a <= MAX_SEEDS:
+                raise UsageError(f"{option}: value {text!r} not allowed: {max(b - a, 0)} seeds; {allowed}")
+            seeds = list(range(a, b))
+        else:
+            parts = [x for x in text.split(",") if x.strip()]
+            if len(parts) > MAX_SEEDS:
+                raise UsageError(f"{option}: value {text[:40]!r}... not allowed: {len(parts)} seeds; {allowed}")
+            seeds = [int(x) for x in parts]
+    except ValueError:
+        raise UsageError(f"{option}: value {text[:60]!r} not allowed: use A:B (A, A+1, ..., B-1; B excluded) or a "
+                         "comma list of integers") from None
+    if not seeds or min(seeds) < 0 or max(seeds) > MAX_SEED or len(set(seeds)) != len(seeds):
+        raise UsageError(f"{option}: value {text!r} not allowed: {allowed}")
+    return seeds

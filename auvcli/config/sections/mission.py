@@ -16,7 +16,8 @@ Layout (SI unless the unit is in the name)::
     crab_angle_limit_deg = 20.0         # ALOS projection bound M of the crab-angle estimates
     transient_s = 60.0                  # metrics skip the first transient_s
     max_depth_m = 100.0                 # deepest waypoint allowed
-    log_epoch_utc = "2026-01-01T00:00:00Z"   # ISO-8601 time of t = 0 in the logs
+    log_epoch_utc = "2026-01-01T00:00:00Z"   # ISO-8601 time of t = 0 in the logs, with Z or an offset
+                                        # (+02:00: that exact instant, kept in UTC), quoted or not
 
     [mission.current]
     kind = "gauss-markov"               # none | constant | gauss-markov (default: constant when

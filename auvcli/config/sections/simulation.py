@@ -14,8 +14,9 @@ Layout (every key optional; SI unless the unit is in the name)::
     settling_band_deg = 0.5            # heading band of the settling time
     reaching_band = 0.0                # |sigma| band of the reaching time; 0 = the law's phi
     log_every = 1                      # MCAP: keep every n-th sample
-    log_epoch_utc = "2026-01-01T00:00:00Z"   # MCAP: ISO-8601 UTC time of t = 0 (a fixed default:
-                                       # the same config gives the same bytes; 1970 .. 2261)
+    log_epoch_utc = "2026-01-01T00:00:00Z"   # MCAP: ISO-8601 time of t = 0 with Z or an offset
+                                       # (+02:00: that exact instant, kept in UTC), quoted or not;
+                                       # a fixed default: the same config gives the same bytes; 1970 .. 2261
 
     [[simulation.course]]              # piecewise-constant heading command (ascending times)
     time_s = 5.0
