@@ -30,6 +30,7 @@ mission logs of :mod:`auvcli.mission.report`).
 from __future__ import annotations
 
 import dataclasses
+import datetime as _dt
 import json
 import os
 import struct
@@ -466,6 +467,8 @@ def _json_default(o: Any) -> Any:
         return str(o)
     if dataclasses.is_dataclass(o):
         return dataclasses.asdict(o)
+    if isinstance(o, (_dt.date, _dt.time)):  # a TOML date-time in the recorded config, as written (ISO 8601)
+        return o.isoformat()
     raise TypeError(f"not JSON serialisable: {type(o).__name__}")
 
 

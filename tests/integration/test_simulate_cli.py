@@ -206,3 +206,41 @@ def test_reaching_bound_applies_without_saturation(cli, short_config):
     assert d["saturation_fraction"] == 0.0 and d["reaching_time_bound_applies"] is True, d
     res = cli("simulate", "--speed", "1.5", "--config", str(short_config))
     assert "n/a (saturated)" not in res.stdout and "not applicable" not in res.stdout, res.stdout
+
+
+def _with_epoch_literal(short_config, tmp_path, literal):
+    """The short config with ``log_epoch_utc = LITERAL`` written as given (a TOML date-time without quotes)."""
+    p = tmp_path / "epoch.toml"
+    p.write_text(short_config.read_text().replace("\n[simulation]\n", f"\n[simulation]\nlog_epoch_utc = {literal}\n", 1))
+    return p
+
+
+def test_toml_offset_date_time_and_offsets_are_exact_instants(cli, short_config, tmp_path):
+    """A TOML offset date-time (no quotes) is accepted; an offset (+02:00), quoted or not, is that instant in UTC."""
+    from mcap.reader import make_reader
+
+    from auvcli.logs.epoch import epoch_ns
+
+    for i, literal in enumerate(["2031-02-03T04:05:06Z", "2031-02-03T06:05:06+02:00", '"2031-02-03T06:05:06+02:00"']):
+        cfg = _with_epoch_literal(short_config, tmp_path, literal)
+        out = tmp_path / f"{i}.mcap"
+        res = cli("simulate", "--speed", "1.5", "--config", str(cfg), "--out", str(out))
+        assert res.code == 0, (literal, res.stderr)
+        with open(out, "rb") as fh:
+            first = next(iter(make_reader(fh).iter_messages(log_time_order=True)))[2].log_time
+        assert first == epoch_ns("2031-02-03T04:05:06Z"), literal  # analytic: 04:05:06 UTC = 06:05:06 at +02:00
+        # the config is recorded as written (a TOML date-time as ISO-8601 text): the same instant
+        assert epoch_ns(read_run(out).metadata["config"]["simulation"]["log_epoch_utc"]) == first
+
+
+@pytest.mark.parametrize("literal, needle", [("2031-02-03T04:05:06", "local date-time"),
+                                             ("2031-02-03", "local date"),
+                                             ("04:05:06", "local time"),
+                                             ('"2031-02-03T04:05:06"', "no UTC offset")])
+def test_log_epoch_without_offset_is_refused(cli, one_line_error, short_config, tmp_path, literal, needle):
+    """A time without an offset is not one instant: exit 2, one line naming the key and asking for an offset or Z."""
+    cfg = _with_epoch_literal(short_config, tmp_path, literal)
+    out = tmp_path / "x.mcap"
+    one_line_error(cli("simulate", "--speed", "1.5", "--config", str(cfg), "--out", str(out)), 2,
+                   "epoch.toml", "simulation.log_epoch_utc", needle, "offset or Z")
+    assert not out.exists()

@@ -156,3 +156,25 @@ def test_other_arguments_are_checked_before_any_work():
         with pytest.raises(UsageError) as exc:
             call()
         assert str(exc.value).startswith(needle), str(exc.value)
+
+
+@pytest.mark.parametrize("text, seeds", [("0:4", [0, 1, 2, 3]), ("1,5,9", [1, 5, 9]), ("7", [7])])
+def test_follow_reads_seed_strings_as_the_cli_does(text, seeds, monkeypatch):
+    """analytic: "A:B" is A .. B-1 (B excluded), "a,b,c" the seeds listed, as `follow --seeds` reads them."""
+    import auvcli.mission.run as run
+
+    flown = []
+    monkeypatch.setattr(run, "run_follow", lambda params, missions, laws: flown.extend(missions) or "flown")
+    assert auvcli.follow(seeds=text, laws="smc") == "flown"
+    assert sorted({m.current.seed for m in flown}) == seeds
+
+
+@pytest.mark.parametrize("text", ["0:40", "4:2", "a:b", "1e23", "1,1"])
+def test_follow_seed_string_refusals_are_the_clis(text, cli, tmp_path):
+    """analytic: a bad seed string is refused by the API with the CLI's one-line message (without --)."""
+    from auvcli.errors import UsageError
+
+    with pytest.raises(UsageError) as exc:
+        auvcli.follow(seeds=text)
+    res = cli("follow", "--out", str(tmp_path / "f"), "--seeds", text)
+    assert res.code == 2 and res.stderr.strip() == f"auvcli: error: --{exc.value}", (res.stderr, str(exc.value))

@@ -117,3 +117,17 @@ def test_mission_file_needs_only_a_mission_table(tmp_path):
     with pytest.raises(ConfigError) as ei:
         load_mission(write(tmp_path, GOOD + "[design]\neta = 1\n"))
     one_line(ei.value, "design", "unknown")
+
+
+@pytest.mark.parametrize("literal", ["2026-06-01T08:00:00Z", "2026-06-01T10:00:00+02:00", '"2026-06-01T10:00:00+02:00"'])
+def test_mission_epoch_offset_date_time_is_kept_in_utc(tmp_path, literal):
+    """analytic: a TOML offset date-time (no quotes) or an offset string is the same instant, kept as UTC text."""
+    m = load_mission(write(tmp_path, GOOD + f"log_epoch_utc = {literal}\n"))
+    assert m.log_epoch_utc == "2026-06-01T08:00:00Z"
+    assert epoch_ns(m.log_epoch_utc) == epoch_ns("2026-06-01T10:00:00+02:00")
+
+
+def test_mission_epoch_local_date_time_is_refused(tmp_path):
+    with pytest.raises(ConfigError) as ei:
+        load_mission(write(tmp_path, GOOD + "log_epoch_utc = 2026-06-01T08:00:00\n"))
+    one_line(ei.value, "m.toml", "mission.log_epoch_utc", "local date-time", "offset or Z")
