@@ -211,7 +211,8 @@ def test_reaching_bound_applies_without_saturation(cli, short_config):
 def _with_epoch_literal(short_config, tmp_path, literal):
     """The short config with ``log_epoch_utc = LITERAL`` written as given (a TOML date-time without quotes)."""
     p = tmp_path / "epoch.toml"
-    p.write_text(short_config.read_text().replace("\n[simulation]\n", f"\n[simulation]\nlog_epoch_utc = {literal}\n", 1))
+    text = short_config.read_text()
+    p.write_text(text.replace("\n[simulation]\n", f"\n[simulation]\nlog_epoch_utc = {literal}\n", 1))
     return p
 
 

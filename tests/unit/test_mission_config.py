@@ -119,7 +119,8 @@ def test_mission_file_needs_only_a_mission_table(tmp_path):
     one_line(ei.value, "design", "unknown")
 
 
-@pytest.mark.parametrize("literal", ["2026-06-01T08:00:00Z", "2026-06-01T10:00:00+02:00", '"2026-06-01T10:00:00+02:00"'])
+@pytest.mark.parametrize("literal", ["2026-06-01T08:00:00Z", "2026-06-01T10:00:00+02:00",
+                                     '"2026-06-01T10:00:00+02:00"'])
 def test_mission_epoch_offset_date_time_is_kept_in_utc(tmp_path, literal):
     """analytic: a TOML offset date-time (no quotes) or an offset string is the same instant, kept as UTC text."""
     m = load_mission(write(tmp_path, GOOD + f"log_epoch_utc = {literal}\n"))
