@@ -54,14 +54,14 @@ def init_files(folder: Path, force: bool = False) -> list[Path]:
         Writing failed; every file is as it was.
     """
     from auvcli.output import write_file_set
-    from auvcli.resources import configs_dir
+    from auvcli.resources import configs_dir, display_path
 
     src = configs_dir()
     plan = []
     for name, target, _ in FILES:
         s = src / name
         if not s.is_file():
-            raise UsageError(f"init: shipped config {s} is missing from the installation")
+            raise UsageError(f"init: shipped config {display_path(s)} is missing from the installation")
         plan.append((target, s.read_bytes()))
     return write_file_set(folder, plan, force=force, option="init")
 
@@ -81,6 +81,8 @@ def init_cmd(
     Afterwards every command run in that folder uses its auvcli.toml (unless --config names another
     file); the vehicle path inside it resolves to the copied vehicles/nps_auv_ii.toml.
     """
+    from auvcli.resources import display_path
+
     written = init_files(folder, force=force)
     for (_, _, what), path in zip(FILES, written, strict=True):
-        typer.echo(f"wrote {path}  ({what})")
+        typer.echo(f"wrote {display_path(path)}  ({what})")

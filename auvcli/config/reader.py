@@ -279,8 +279,10 @@ class Table:
             return found.resolve()
         if not must_exist:
             return cands[0].resolve()
-        tried = " or ".join(repr(str(c)) for c in cands)
-        what = "is not a " + kind if any(c.exists() for c in cands) else "not found"
+        from auvcli.resources import display_path
+
+        tried = " or ".join(repr(display_path(c)) for c in cands)
+        what = "is not a " + kind if any(os.path.lexists(c) for c in cands) else "not found"
         raise self.error(name, f"{kind} {rel!r} {what} (looked for {tried})")
 
     def finish(self) -> None:

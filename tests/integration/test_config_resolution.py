@@ -222,3 +222,114 @@ def test_limit_refusal_names_the_config_relative(tmp_path, monkeypatch, cli, one
     res = cli("simulate", "--speed", "0.75", "--config", str(p))
     one_line_error(res, 2, "x.toml: request too large", "max_steps = 10")
     assert str(tmp_path) not in res.stderr, res.stderr
+
+
+# ------------------------------------------------------------------ shipped files, unusable inputs, the config line
+
+
+@pytest.mark.parametrize("up", [0, 2], ids=["in-configs", "above-the-installation"])
+def test_shipped_files_are_configs_when_the_working_folder_holds_the_installation(up, monkeypatch, cli):
+    """README: shipped files are shown as configs/..., also when the working folder contains the installation
+    (a clone with its .venv inside: .venv/lib/.../site-packages/auvcli/configs/paper.toml)."""
+    from auvcli.config.sections.mission import resolve_mission
+    from auvcli.provenance import deterministic_provenance
+    from auvcli.resources import configs_dir, display_path
+
+    cwd = configs_dir() if up == 0 else configs_dir().parents[up - 1]
+    if (cwd / "auvcli.toml").exists():
+        pytest.skip(f"{cwd} has its own auvcli.toml")
+    monkeypatch.chdir(cwd)
+    res = cli("trim", "--speed", "1.5")
+    assert res.code == 0, res.stderr
+    assert res.stderr.splitlines() == [
+        "auvcli: config: configs/paper.toml (the shipped paper config)",
+        "auvcli: vehicle: configs/vehicles/nps_auv_ii.toml ([vehicle] file of configs/paper.toml)"], res.stderr
+    cfg = load_config()
+    rec = deterministic_provenance(cfg)
+    assert rec["config"]["file"] == "configs/paper.toml"
+    assert rec["config"]["vehicle"]["file"] == "configs/vehicles/nps_auv_ii.toml"
+    assert display_path(resolve_mission(cfg)[1]) == "configs/missions/example.toml"
+
+
+def _fifo(p: Path) -> None:
+    os.mkfifo(p)
+
+
+def _folder(p: Path) -> None:
+    p.mkdir()
+
+
+def _broken_link(p: Path) -> None:
+    p.symlink_to(p.parent / "gone.toml")
+
+
+@pytest.mark.parametrize("make, needle", [(_fifo, "not a regular file"), (_folder, "not a regular file"),
+                                          (_broken_link, "symbolic link to")])
+def test_unusable_auvcli_toml_is_refused_not_skipped(tmp_path, monkeypatch, cli, one_line_error, make, needle):
+    """An auvcli.toml that is not a readable regular file is refused as --config is (exit 2, one line naming it);
+    the shipped paper config is never used behind the user's back."""
+    make(tmp_path / "auvcli.toml")
+    monkeypatch.chdir(tmp_path)
+    one_line_error(cli("trim", "--speed", "1.5"), 2, "auvcli.toml", needle)
+    with pytest.raises(Exception, match="auvcli.toml"):
+        load_config()  # the Python API follows the same rule
+
+
+def test_unusable_mission_next_to_the_config_is_refused(tmp_path, monkeypatch, cli, one_line_error):
+    """The init folder's missions/example.toml that is a FIFO is refused, not replaced by the shipped mission."""
+    from auvcli.cli.cmd_init import init_files
+
+    init_files(tmp_path)
+    (tmp_path / "missions" / "example.toml").unlink()
+    os.mkfifo(tmp_path / "missions" / "example.toml")
+    monkeypatch.chdir(tmp_path)
+    one_line_error(cli("follow", "--out", "o"), 2, "missions/example.toml", "not a regular file")
+    assert not (tmp_path / "o").exists()
+
+
+def test_config_named_with_option_says_so(tmp_path, monkeypatch, cli):
+    """`auvcli: config: FILE` names how the file was chosen for every origin, --config included."""
+    from auvcli.cli.cmd_init import init_files
+
+    init_files(tmp_path)
+    monkeypatch.chdir(tmp_path)
+    res = cli("trim", "--speed", "1.5", "--config", "sweep.toml")
+    assert res.code == 0, res.stderr
+    assert res.stderr.splitlines()[0] == "auvcli: config: sweep.toml (named with --config)", res.stderr
+
+
+def test_shipped_file_texts_are_right(tmp_path, cli):
+    """The files `init` copies: the example mission's stated length is its waypoints' (analytic: sum of the six
+    leg lengths = 3816.6 m), its header says it is flown by default after init, and no user-facing file
+    mentions an issue number."""
+    import math
+    import re
+
+    from auvcli.config.sections.mission import load_mission
+
+    assert cli("init", str(tmp_path)).code == 0
+    text = (tmp_path / "missions" / "example.toml").read_text()
+    wps = load_mission(tmp_path / "missions" / "example.toml").waypoints
+    km = sum(math.dist(a, b) for a, b in zip(wps[:-1], wps[1:], strict=True)) / 1000.0
+    stated = re.search(r"(\w+) legs, ~?([\d.]+) km", text)
+    words = ["two", "three", "four", "five", "six", "seven", "eight"]
+    assert stated and words.index(stated.group(1).lower()) + 2 == len(wps) - 1, text
+    assert float(stated.group(2)) == pytest.approx(km, abs=0.005), (stated.group(2), km)
+    assert "--mission configs/missions/example.toml" not in text and "auvcli init" in text
+    for p in sorted(tmp_path.rglob("*.toml")):
+        assert not re.search(r"\bissues?\b", p.read_text(), re.IGNORECASE), p
+
+
+def test_missing_or_unusable_vehicle_file_is_named_relative(tmp_path, monkeypatch, cli, one_line_error):
+    """The files looked for are named as paths are shown (relative, shipped as configs/...); a FIFO next to the
+    config is refused, not skipped for the shipped copy."""
+    (tmp_path / "c.toml").write_text('[vehicle]\nfile = "vehicles/none.toml"\n')
+    monkeypatch.chdir(tmp_path)
+    res = cli("trim", "--speed", "1.5", "--config", "c.toml")
+    one_line_error(res, 2, "c.toml: vehicle.file", "not found",
+                   "(looked for 'vehicles/none.toml' or 'configs/vehicles/none.toml')")
+    (tmp_path / "vehicles").mkdir()
+    os.mkfifo(tmp_path / "vehicles" / "nps_auv_ii.toml")
+    (tmp_path / "c.toml").write_text('[vehicle]\nfile = "vehicles/nps_auv_ii.toml"\n')
+    one_line_error(cli("trim", "--speed", "1.5", "--config", "c.toml"), 2, "vehicle.file",
+                   "is not a file (looked for 'vehicles/nps_auv_ii.toml')")

@@ -328,3 +328,41 @@ def test_rerun_keeps_and_names_the_users_empty_folders(tmp_path, cli, short_mc):
     assert "kept 2 empty folder(s) you added" in res.stderr and "notes/" in res.stderr, res.stderr
     assert "drafts/later/" in res.stderr, res.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["mc", "short.toml"], "no .old sibling left"
+
+
+# ------------------------------------------------------------------ paths in messages; failed folder creation
+
+
+def test_refusals_show_paths_relative_to_the_working_folder(tmp_path, monkeypatch, cli, one_line_error):
+    """README: paths are shown relative to the current folder, also when the user named them absolute."""
+    monkeypatch.chdir(tmp_path)
+    res = cli("init", str(tmp_path / "d"))
+    assert res.code == 0 and res.stdout.splitlines()[0].startswith("wrote d/auvcli.toml  ("), res.stdout
+    res = cli("init", str(tmp_path / "d"))
+    one_line_error(res, 2, "init: 'd/auvcli.toml' is an existing file")
+    os.mkfifo(tmp_path / "f")
+    res = cli("follow", "--out", str(tmp_path / "f"))
+    one_line_error(res, 2, "--out: 'f' is a FIFO")
+    assert str(tmp_path) not in res.stderr
+
+
+def test_init_folder_that_cannot_be_created_is_a_failed_write(tmp_path, cli, one_line_error, monkeypatch):
+    """A folder the file system refuses to create (read-only, EROFS) is a failed write: exit 1, one line naming
+    it, nothing left behind. (Patched in-process: the tests run as root, for whom chmod 0o555 does not bind.)"""
+    real = os.mkdir
+    target = tmp_path / "ro" / "i6"
+
+    def read_only(path, *args, **kwargs):
+        if Path(path) == target:
+            raise OSError(errno.EROFS, "Read-only file system", str(path))
+        return real(path, *args, **kwargs)
+
+    monkeypatch.setattr(os, "mkdir", read_only)
+    one_line_error(cli("init", str(target)), 1, "init", str(target), "Read-only file system")
+    assert list(tmp_path.iterdir()) == [], "the parent folder made for it is removed again"
+
+
+def test_init_below_a_file_stays_a_usage_error(tmp_path, cli, one_line_error):
+    """A refused target (a folder below a regular file: ENOTDIR) keeps exit 2."""
+    (tmp_path / "file").write_text("a file\n")
+    one_line_error(cli("init", str(tmp_path / "file" / "sub")), 2, "init", "Not a directory")
