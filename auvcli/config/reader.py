@@ -8,6 +8,7 @@ that the rest of the package only ever sees validated SI numbers.
 from __future__ import annotations
 
 import math
+import os
 import tomllib
 from pathlib import Path
 from typing import Any
@@ -42,6 +43,8 @@ def load_toml(path: str | Path) -> dict[str, Any]:
 
     p = Path(path)
     if not p.exists():
+        if p.is_symlink():
+            raise ConfigError(str(p), "", f"a symbolic link to {os.readlink(p)!r}, which does not exist")
         raise ConfigError(str(p), "", "file not found")
     if not p.is_file():
         raise ConfigError(str(p), "", "not a regular file")
@@ -276,8 +279,10 @@ class Table:
             return found.resolve()
         if not must_exist:
             return cands[0].resolve()
-        tried = " or ".join(repr(str(c)) for c in cands)
-        what = "is not a " + kind if any(c.exists() for c in cands) else "not found"
+        from auvcli.resources import display_path
+
+        tried = " or ".join(repr(display_path(c)) for c in cands)
+        what = "is not a " + kind if any(os.path.lexists(c) for c in cands) else "not found"
         raise self.error(name, f"{kind} {rel!r} {what} (looked for {tried})")
 
     def finish(self) -> None:
