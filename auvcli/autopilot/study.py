@@ -210,8 +210,11 @@ class StudyResult:
         variant : str
         """
         r = self.runs
-        m = (np.isclose(r["speed_mps"], speed)) & (r["switching"] == switching) & (r["variant"] == variant)
-        hits = np.flatnonzero(m.to_numpy())
+        u = r["speed_mps"].to_numpy(float)
+        # the exact speed flown; a near one (e.g. 0.1 + 0.2 for 0.3) only when no run has the exact value
+        near = u == speed if np.any(u == speed) else np.isclose(u, speed, rtol=1e-9, atol=0.0)
+        m = near & (r["switching"] == switching).to_numpy() & (r["variant"] == variant).to_numpy()
+        hits = np.flatnonzero(m)
         if len(hits) != 1:
             raise KeyError(f"no single run for {speed}, {switching}, {variant}")
         return int(hits[0])

@@ -79,11 +79,12 @@ def autopilot_cmd(
     else:
         typer.echo(f"coupled autopilot ({design.dive.plane} depth law, [design] yaw law) at "
                    f"{', '.join(f'{u:g}' for u in design.speed)} m/s")
-        typer.echo(f"{'speed':>6} {'law':<5} {'depth settle s':>14} {'depth err m':>12} {'heading settle s':>16} "
+        w = max(6, *(len(f"{u:g}") for u in design.speed))  # 0.75001 is wider than "speed"
+        typer.echo(f"{'speed':>{w}} {'law':<5} {'depth settle s':>14} {'depth err m':>12} {'heading settle s':>16} "
                    f"{'heading err deg':>15}")
         for u in design.speed:
             for sw in spec.switching:
-                typer.echo(f"{u:6g} {sw:<5} {study.value(u, sw, 'combined', 'depth_settling_time_s'):14.1f} "
+                typer.echo(f"{u:{w}g} {sw:<5} {study.value(u, sw, 'combined', 'depth_settling_time_s'):14.1f} "
                            f"{study.value(u, sw, 'combined', 'depth_error_final_m'):12.2e} "
                            f"{study.value(u, sw, 'combined', 'heading_settling_time_s'):16.1f} "
                            f"{study.value(u, sw, 'combined', 'heading_error_final_deg'):15.2e}")

@@ -211,3 +211,32 @@ def test_sweep_dive_columns_are_additive(params):
     assert "glide" in b["dive_reason"][0] and "trim" in b["dive_reason"][2]
     np.testing.assert_allclose(sorted(b.loc[1, [f"dive_cl_pole{k}_re" for k in range(1, 5)]]),
                                np.sort([0.0, -0.15, -0.2, -0.3]) / 0.75, atol=1e-9)  # analytic: placed x u0/0.75
+
+
+def test_autopilot_speeds_equal_at_six_digits_exit_2(cli, one_line_error, tmp_path):
+    # issue 22 (new-user trial): 0.75 and 0.7500000001 crashed with KeyError 'no single run'; runs,
+    # JSON keys and figure files are named by f"{u:g}", so such speeds are refused at the config
+    for key in ("speeds_mps", "feasibility_speeds_mps"):
+        cfgp = tmp_path / f"{key}.toml"
+        cfgp.write_text(SMALL.replace(f"{key} = [", f"{key} = [1.5000000001, "), encoding="utf-8")
+        out = tmp_path / key
+        one_line_error(cli("autopilot", "--config", str(cfgp), "--out", str(out)), 2, cfgp.name,
+                       f"autopilot.{key}", "1.5000000001")
+        assert not out.exists()
+
+
+def test_autopilot_near_speeds_each_have_their_run_and_the_table_lines_up(cli, tmp_path):
+    # issue 22 (new-user trial): 0.75 and 0.750001 (distinct at 6 digits, equal under np.isclose) crashed
+    cfgp = tmp_path / "near.toml"
+    cfgp.write_text(SMALL.replace("speeds_mps = [1.5]", "speeds_mps = [0.75, 0.750001]")
+                    .replace("duration_s = 200.0", "duration_s = 20.0"), encoding="utf-8")
+    res = cli("autopilot", "--config", str(cfgp), "--out", str(tmp_path / "ap"))
+    assert res.code in (0, 1) and "Traceback" not in res.stderr and "KeyError" not in res.stderr, res.stderr
+    lines = res.stdout.splitlines()
+    head = next(i for i, ln in enumerate(lines) if ln.lstrip().startswith("speed"))
+    table = lines[head:head + 3]
+    assert [ln.split()[0] for ln in table[1:]] == ["0.75", "0.750001"]  # analytic: one row per speed flown
+    # analytic: every row has the header's width and its columns end where the header's do
+    ends = [[i + 1 for i in range(len(ln)) if ln[i] != " " and (i + 1 == len(ln) or ln[i + 1] == " ")]
+            for ln in table]
+    assert len({len(ln) for ln in table}) == 1 and ends[1][0] == ends[0][0] == ends[2][0], table

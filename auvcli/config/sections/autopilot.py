@@ -6,7 +6,7 @@ the yaw-only ``simulate`` / ``sweep`` / ``montecarlo`` outputs cannot change). L
 key optional; SI unless the unit is in the name; the values shown are the DEFAULTS)::
 
     [autopilot]
-    speeds_mps = [0.75, 1.5]           # trim / design speeds flown by `auvcli autopilot` (distinct)
+    speeds_mps = [0.75, 1.5]           # trim / design speeds flown by `auvcli autopilot` (distinct at 6 digits)
     duration_s = 300.0
     dt_s = 0.05
     switching = ["sign", "tanh"]       # switching functions flown, each once (both channels use the same one)
@@ -64,6 +64,21 @@ def _current(t: Table, key: str, default) -> tuple[float, float, float]:
     return tuple(float(c) for c in cur)  # type: ignore[return-value]
 
 
+def _distinct_labels(t: Table, key: str, speeds) -> None:
+    """Refuse two speeds that read the same at 6 significant digits (``%g``).
+
+    The report names runs, JSON keys, legends and figure files by ``f"{u:g}"``: two speeds equal at
+    that resolution (``0.75`` and ``0.7500000001``) would share one name.
+    """
+    seen: dict[str, float] = {}
+    for s in speeds:
+        label = f"{float(s):g}"
+        if label in seen:
+            raise t.error(key, f"values must be distinct at 6 significant digits (runs and files are named by "
+                               f"speed), got {seen[label]!r} and {float(s)!r}")
+        seen[label] = float(s)
+
+
 @register_section("autopilot")
 def read_autopilot(t: Table, base: Path) -> ManoeuvreSpec:
     """Read and validate ``[autopilot]`` (defaults for an empty table)."""
@@ -72,8 +87,7 @@ def read_autopilot(t: Table, base: Path) -> ManoeuvreSpec:
     for i, s in enumerate(speeds):
         if not (math.isfinite(s) and s > 0):
             raise t.error(f"speeds_mps[{i}]", f"value {s:g} outside the allowed range > 0 (m/s)")
-    if len(set(speeds)) != len(speeds):
-        raise t.error("speeds_mps", f"values must be distinct, got {list(speeds)}")
+    _distinct_labels(t, "speeds_mps", speeds)
     duration = t.number("duration_s", d.duration, gt=0.0, le=1e5)
     dt = t.number("dt_s", d.dt, gt=0.0, le=1.0)
     if dt > duration:
@@ -120,6 +134,7 @@ def read_autopilot(t: Table, base: Path) -> ManoeuvreSpec:
     scur = tuple(tuple(check_number(v, t.file, t.key(f"study_currents_ned_mps[{i}][{j}]"), ge=-5.0, le=5.0)
                        for j, v in enumerate(c)) for i, c in enumerate(raw))
     fspeeds = t.numbers("feasibility_speeds_mps", list(d.feasibility_speeds), min_length=1, gt=0.0, le=10.0)
+    _distinct_labels(t, "feasibility_speeds_mps", fspeeds)
     zsteps = []
     if t.has("depth"):
         for zt in t.tables("depth"):
