@@ -6,6 +6,7 @@ both paper speeds, one numeric linearisation), so the whole suite stays fast.
 
 from __future__ import annotations
 
+import base64
 import io
 import sys
 from contextlib import redirect_stderr, redirect_stdout
@@ -230,6 +231,30 @@ def png_size(path) -> tuple[int, int]:
 def png_size_of():
     """:func:`png_size`, for tests (``tests`` is not an importable package)."""
     return png_size
+
+
+@pytest.fixture(scope="session")
+def pdf_figures_checked():
+    """The checker of a report written with ``--format pdf`` alone: each figure is a link to its PDF
+    (a data-URI download link with ``self_contained``), never an ``<img>`` no browser shows."""
+
+    def check(out, stems, self_contained: bool = False) -> None:
+        import re
+
+        html = (out / "index.html").read_text(encoding="utf-8")
+        imgs = re.findall(r'<img src="([^"]{0,40})', html)
+        assert not [s for s in imgs if s.endswith(".pdf") or s.startswith("data:application")], imgs
+        for stem in stems:
+            assert (out / f"{stem}.pdf").is_file() and not (out / f"{stem}.png").exists(), stem
+            if self_contained:  # analytic: the link holds the PDF's own bytes
+                m = re.search(rf'<a class="figure-file" download="{stem}.pdf" href="data:application/pdf;base64,'
+                              r'([^"]+)">', html)
+                assert m and base64.b64decode(m.group(1)) == (out / f"{stem}.pdf").read_bytes(), stem
+            else:
+                assert f'<a class="figure-file" href="{stem}.pdf">{stem}.pdf</a>' in html, stem
+        assert broken_links(out) == []
+
+    return check
 
 
 @pytest.fixture(scope="session")

@@ -25,7 +25,7 @@ from auvcli.montecarlo.run import LAWS, MonteCarloResult
 from auvcli.output import OutputDir, json_safe
 from auvcli.report import layout as L
 from auvcli.report.layout import escape
-from auvcli.report.save import save_figure
+from auvcli.report.save import save_figure, shown_and_alternates
 
 FILES = ("results.csv", "worst.csv", "summary.json", "histograms.png", "failures.png", "provenance.json",
          "index.html")
@@ -73,8 +73,7 @@ def write(od: OutputDir, result: MonteCarloResult, summary: dict, config, *, for
                                                math.degrees(result.spec.heading_tolerance)))):
         names = save_figure(fig, od, stem, formats=formats, dpi=dpi)
         plt.close(fig)
-        images[stem] = next((n for n in names if n.endswith((".png", ".svg"))), names[0])
-        alternates[images[stem]] = [n for n in names if n != images[stem]]
+        images[stem], alternates[images[stem]] = shown_and_alternates(names)
     prov = od.write_provenance(config, seed=result.samples.seed, extra={"backend": result.backend})
     od.write_text("index.html", render(result, summary, prov, files=L.folder_files(od.tmp), images=images,
                                        alternates=alternates, out=od.path, folder=od.tmp,

@@ -245,7 +245,8 @@ def figure(src: str, caption: str, *, alternates: Sequence[str] = (), alt: str |
     Parameters
     ----------
     src : str
-        Relative path of the image shown (PNG or SVG).
+        Relative path of the image shown (PNG or SVG). A file a browser cannot show in ``<img>``
+        (PDF, written alone with ``--format pdf``) is linked in place of the image instead.
     caption : str
         Caption text (escaped unless ``caption_html``).
     alternates : sequence of str
@@ -259,6 +260,10 @@ def figure(src: str, caption: str, *, alternates: Sequence[str] = (), alt: str |
     if alternates:
         cap += ' <span class="alt">' + "".join(
             f'<a href="{escape(a)}">{escape(a.rsplit(".", 1)[-1].upper())}</a>' for a in alternates) + "</span>"
+    if Path(src).suffix.lower() not in _MIME:  # no <img> for a PDF: browsers show nothing
+        ext = Path(src).suffix.lstrip(".").upper()
+        return (f'<figure><p><a class="{_FIGURE_LINK}" href="{escape(src)}">{escape(Path(src).name)}</a> '
+                f"({escape(ext)}; open the file to see the figure)</p><figcaption>{cap}</figcaption></figure>")
     return (f'<figure><img src="{escape(src)}" alt="{escape(alt if alt is not None else caption)}">'
             f"<figcaption>{cap}</figcaption></figure>")
 
@@ -266,10 +271,17 @@ def figure(src: str, caption: str, *, alternates: Sequence[str] = (), alt: str |
 _MIME = {".png": "image/png", ".svg": "image/svg+xml", ".jpg": "image/jpeg", ".jpeg": "image/jpeg",
          ".gif": "image/gif"}
 _SRC = re.compile(r"""(<img\b[^>]*?\bsrc=)(["'])([^"']+)\2""", re.IGNORECASE)
+#: Class of the link :func:`figure` puts in place of an image no browser shows in ``<img>`` (PDF).
+_FIGURE_LINK = "figure-file"
+_LINK = re.compile(rf"""<a class="{_FIGURE_LINK}" href="([^"]+)">""")
 
 
 def inline_images(text: str, folder: str | os.PathLike[str]) -> str:
     """Replace every ``<img src="relative/file">`` by a data URI of that file in ``folder``.
+
+    A figure linked in place of its image (a PDF, :func:`figure`) becomes a download link holding
+    the file as a data URI: browsers refuse to open a data URI typed or clicked as a page (and an
+    embedded PDF viewer is not everywhere), but every browser saves one with ``download``.
 
     Parameters
     ----------
@@ -294,7 +306,13 @@ def inline_images(text: str, folder: str | os.PathLike[str]) -> str:
         data = base64.b64encode(p.read_bytes()).decode("ascii")
         return f"{m.group(1)}{m.group(2)}data:{mime};base64,{data}{m.group(2)}"
 
-    return _SRC.sub(repl, text)
+    def link(m: re.Match) -> str:
+        p = root / _html.unescape(m.group(1))
+        data = base64.b64encode(p.read_bytes()).decode("ascii")
+        mime = "application/pdf" if p.suffix.lower() == ".pdf" else "application/octet-stream"
+        return f'<a class="{_FIGURE_LINK}" download="{escape(p.name)}" href="data:{mime};base64,{data}">'
+
+    return _LINK.sub(link, _SRC.sub(repl, text))
 
 
 def page(title: str, body: str, nav_current: str, files: Sequence[str] = (), *,

@@ -30,6 +30,7 @@ import pandas as pd
 
 from auvcli.paper.checks import TABLES, Check, to_frame
 from auvcli.paper.study import PaperReport  # noqa: F401
+from auvcli.report.save import shown_and_alternates
 
 
 def chattering_verdict(ch: pd.DataFrame) -> list[str]:
@@ -84,9 +85,7 @@ def shown_figure(stem: str, formats: tuple[str, ...]) -> tuple[str, list[str]]:
     formats : tuple of str
         The formats written.
     """
-    names = [f"{stem}.{f}" for f in formats]
-    shown = next((n for n in names if n.endswith((".png", ".svg"))), names[0])
-    return shown, [n for n in names if n != shown]
+    return shown_and_alternates([f"{stem}.{f}" for f in formats])
 
 
 #: Figures drawn in a forked child when :func:`write` is given no figure jobs (API use); the parent

@@ -14,7 +14,7 @@ from auvcli.provenance import deterministic_provenance
 from auvcli.report import sweep_figures, sweep_html
 from auvcli.report.figure_jobs import FigureJob
 from auvcli.report.layout import folder_files
-from auvcli.report.save import parse_formats
+from auvcli.report.save import parse_formats, shown_and_alternates
 from auvcli.report.sweep_figures import SweepFigureInputs
 from auvcli.sweep.run import SweepResult
 from auvcli.sweep.schedule import ScheduleResult, run_schedule, schedule_skip_reason
@@ -167,9 +167,7 @@ def write_report(od: OutputDir, config: Config, result: SweepResult, sched: Sche
     alternates: dict[str, list[str]] = {}
 
     def shown(stem: str) -> str:
-        names = [f"{stem}.{f}" for f in fmts]  # the files save_figure writes, in order
-        first = next((n for n in names if n.endswith((".png", ".svg"))), names[0])
-        alternates[first] = [n for n in names if n != first]
+        first, alternates[first] = shown_and_alternates([f"{stem}.{f}" for f in fmts])  # save_figure's names
         return first
 
     stems = [_stem(fn) for fn, _, _ in FIGURES] + (["schedule"] if sched is not None else [])

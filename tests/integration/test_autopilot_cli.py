@@ -75,6 +75,16 @@ def test_autopilot_figure_options(cli, tmp_path, figure_options_checked):
     assert res.code == 2 and "--format" in res.stderr and not (tmp_path / "x").exists(), res.stderr
 
 
+def test_autopilot_pdf_only_page_links_the_pdfs(cli, tmp_path, pdf_figures_checked):
+    # issue 22 (new-user trial): --format pdf alone gave <img src="x.pdf">, which no browser shows
+    cfgp = tmp_path / "small.toml"
+    cfgp.write_text(SMALL, encoding="utf-8")
+    out = tmp_path / "autopilot"
+    res = cli("autopilot", "--config", str(cfgp), "--out", str(out), "--format", "pdf")
+    assert res.code == 0, res.stderr
+    pdf_figures_checked(out, ["combined_1p5mps", "coupling", "current", "feasibility"])
+
+
 def test_autopilot_half_turn_short_of_the_command_has_no_overshoot(cli, tmp_path):
     # issue 22 T22: 10 deg -> -170 deg; in 200 s the vehicle is still ~120 deg short (main said 179.99 deg)
     cfgp = tmp_path / "half_turn.toml"

@@ -90,3 +90,12 @@ def test_bad_input_exit_2(cli, one_line_error, short_config, tmp_path, args, nee
     res = cli("montecarlo", "--config", str(short_config), "--out", str(out), *args)
     one_line_error(res, 2, needle)
     assert not out.exists()
+
+
+def test_pdf_only_page_links_the_pdfs(cli, short_config, tmp_path, pdf_figures_checked):
+    # issue 22 (new-user trial): --format pdf --self-contained gave <img src="data:application/octet-stream;...">
+    out = tmp_path / "mc"
+    res = cli("montecarlo", "--config", str(short_config), "--samples", "20", "--out", str(out), "--format", "pdf",
+              "--self-contained")
+    assert res.code == 0, res.stderr
+    pdf_figures_checked(out, ["histograms", "failures"], self_contained=True)

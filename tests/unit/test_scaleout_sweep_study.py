@@ -287,3 +287,13 @@ def test_sweep_plan_and_chunks_equal_one_batch(params):
     split = run_sweep(params, sp, spec, man, cfg.section("sweep"), chunk_size=2)
     assert isinstance(split, SweepResult)
     assert whole.to_pandas().to_csv() == split.to_pandas().to_csv()
+
+
+@pytest.mark.parametrize("self_contained", [False, True])
+def test_study_pdf_only_page_links_the_pdf(cli, study_cfg, tmp_path, pdf_figures_checked, self_contained):
+    # issue 22 (new-user trial): --format pdf gave <img src="pareto.pdf"> (data:application/octet-stream inlined)
+    out = tmp_path / "st"
+    res = cli("study", "--config", str(study_cfg), "--out", str(out), "--format", "pdf",
+              *(["--self-contained"] if self_contained else []))
+    assert res.code == 0, res.stderr
+    pdf_figures_checked(out, ["pareto"], self_contained)
