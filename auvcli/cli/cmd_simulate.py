@@ -137,15 +137,19 @@ def simulate_cmd(
                f"eq. 22 eta = {rec['eta']:g} > max ‖Δf‖ = {res.metrics['delta_f_max'][0]:.3g} σ-units/s: "
                f"{'holds' if rec['eq22_holds'] else 'VIOLATED'}")
     bound_ok = rec["reaching_time_bound_applies"]
+    table = []  # (label, value text, unit): no unit after a word such as "n/a (saturated)"
     for key, label, unit, fmt in _ROWS:
         v = rec[key]
         if key.startswith("reaching_time_bound") and not bound_ok:
-            txt = "n/a (saturated)"
+            table.append((label, "n/a (saturated)", ""))
         elif v is None and key == "reaching_time_bound_disturbed_s" and res.metrics[key][0] == math.inf:
-            txt = "none (eta <= bound)"
+            table.append((label, "none (eta <= bound)", ""))
         else:
-            txt = "n/a (not reached)" if v is None else format(v, fmt)
-        typer.echo(f"  {label:<42} {txt:>14} {unit}")
+            table.append((label, "n/a (not reached)", "") if v is None else (label, format(v, fmt), unit))
+    lw = max(len(label) for label, _, _ in table)  # columns fit the longest label and value: units line up
+    w = max(14, *(len(txt) for _, txt, _ in table))
+    for label, txt, unit in table:
+        typer.echo(f"  {label:<{lw}} {txt:>{w}} {unit}".rstrip())
     if not bound_ok:
         pct = 100 * rec["saturation_fraction"]
         typer.echo(f"reaching-time bounds not applicable: the rudder saturated ({pct:.3g} % of the run) and "

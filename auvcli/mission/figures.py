@@ -253,6 +253,10 @@ def batch_metrics(result) -> Figure:
                    ms=5)
     ax[0, 0].set_ylabel("cross-track RMS (m)")
     ax[0, 1].set_ylabel("time to finish (s; unfinished runs not drawn)")
+    if not np.isfinite(result.metrics.finish_time).any():  # nothing to draw: say so, no made-up axis
+        ax[0, 1].text(0.5, 0.5, "no run finished\n(duration limit reached)", transform=ax[0, 1].transAxes,
+                      ha="center", va="center", fontsize=11, color="0.35")
+        ax[0, 1].set_yticks([])
     ticks = [mission_label(result, m, sep="\n") for m in range(nm)]
     for a in ax[0]:
         a.set_xticks(range(nm), ticks, fontsize=8, rotation=0 if nm <= 8 else 90)

@@ -319,7 +319,8 @@ def render(result, rec: dict, provenance: dict, images: dict, mcaps: Sequence[st
                          f"timestamps from {_e(m.log_epoch_utc)}"),
             ("versions", _e(", ".join(f"{k} {v}" for k, v in (provenance.get("versions") or {}).items())))]
     settings = "".join(f"<tr><th class='l'>{k}</th><td class='l'>{v}</td></tr>" for k, v in rows)
-    body = (f"<h1>Path following: {len(wp) - 1}-leg mission, SMC vs PID</h1>"
+    flown = " vs ".join(law.upper() for law in result.laws)  # the laws flown: "SMC vs PID", or "PID" alone
+    body = (f"<h1>Path following: {len(wp) - 1}-leg mission, {_e(flown)}</h1>"
             f"<div class='tablewrap'><table><tbody>{settings}</tbody></table></div>"
             f"<h2>Metrics</h2>{_metrics_table(result)}<h2>Time per leg</h2>{_legs_table(result)}<h2>Figures</h2>"
             + "".join(L.figure(images[stem], caption, alternates=alts.get(stem, ())) for stem, caption in (

@@ -196,6 +196,11 @@ def test_reaching_bound_not_applicable_when_the_rudder_saturated(cli, saturating
     assert res.code == 0, res.stderr
     rows = [ln for ln in res.stdout.splitlines() if "|sigma0|" in ln]
     assert len(rows) == 2 and all("n/a (saturated)" in ln for ln in rows), res.stdout
+    # issue 22 (new-user trial): "n/a (saturated) s" had a stray unit and pushed its column out of line
+    assert all(ln.endswith("n/a (saturated)") for ln in rows), rows
+    table = [ln for ln in res.stdout.splitlines() if ln.startswith("  ")]
+    end = len(rows[0])  # "  " + label column + " " + value: every value ends in this column
+    assert len(table) == 11 and all(ln[end - 1] != " " and ln[end:end + 1] in ("", " ") for ln in table), table
     assert "bounds not applicable: the rudder saturated" in res.stdout and "unsaturated" in res.stdout, res.stdout
 
 
