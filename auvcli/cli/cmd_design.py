@@ -100,8 +100,10 @@ def design_cmd(
     typer.echo("eig(A_c)        " + ", ".join(_fmt_complex(z) for z in ev))
     status = {"holds": "holds", "fails": "FAILS",
               "equality": "equality: eta = |S| |Delta f|, only the non-strict form (>=) holds"}[rec["eq22_status"]]
-    typer.echo(f"eq. 22          eta > |S| |Delta f| with declared |Delta f| <= {res.delta_f_bound:g}: {status} "
-               f"(margin {rec['eq22_margin']:.3g})")
+    key = "[design.dive] delta_f_bound" if law.plane != "yaw" else "[design] delta_f_bound"
+    test = (f"eta > |S| |Delta f| with declared |Delta f| <= {res.delta_f_bound:g}" if res.delta_f_bound > 0
+            else f"eta > 0 (no |Delta f| bound declared: {key} = 0)")
+    typer.echo(f"eq. 22          {test}: {status} (margin {rec['eq22_margin']:.3g})")
 
 
 def _dive_spec(cfg, u0: float, plane: str, eta_v, phi_v, poles_v, model):

@@ -63,6 +63,11 @@ def test_design_dive_law_text_has_one_sign(cli):
     law = next(ln for ln in res.stdout.splitlines() if "u_stern_plane = " in ln)
     assert "+ -" not in law and "x - 0.1995 * tanh(" in law, law
     assert "-0.0000" not in res.stdout, res.stdout
+    # issue 22 (new-user trial): "declared |Delta f| <= 0"; the paper config's [design.dive] declares no bound
+    eq22 = next(ln for ln in res.stdout.splitlines() if ln.startswith("eq. 22"))
+    assert "<= 0:" not in eq22 and "no |Delta f| bound declared: [design.dive] delta_f_bound = 0" in eq22, eq22
+    yaw = next(ln for ln in cli("design", "--speed", "0.75").stdout.splitlines() if ln.startswith("eq. 22"))
+    assert "with declared |Delta f| <= 0.002:" in yaw, yaw  # published: the paper's declared bound
 
 
 @pytest.mark.parametrize(
