@@ -254,7 +254,7 @@ def batch_metrics(result) -> Figure:
     ax[0, 0].set_ylabel("cross-track RMS (m)")
     ax[0, 1].set_ylabel("time to finish (s; unfinished runs not drawn)")
     if not np.isfinite(result.metrics.finish_time).any():  # nothing to draw: say so, no made-up axis
-        ax[0, 1].text(0.5, 0.5, "no run finished\n(duration limit reached)", transform=ax[0, 1].transAxes,
+        ax[0, 1].text(0.5, 0.5, "no run finished", transform=ax[0, 1].transAxes,
                       ha="center", va="center", fontsize=11, color="0.35")
         ax[0, 1].set_yticks([])
     ticks = [mission_label(result, m, sep="\n") for m in range(nm)]

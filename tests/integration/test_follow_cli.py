@@ -297,3 +297,27 @@ def test_mission_log_ends_at_the_finish(surface):
             last = max(m.log_time for _, ch, m in make_reader(fh).iter_messages() if ch.topic == "/state")
         # analytic: the first recorded sample (every 2 s) at or after the finish
         assert r["finish_time_s"] <= (last - ep) / 1e9 < r["finish_time_s"] + 2.0, (law, last, r["finish_time_s"])
+
+
+def test_pid_alone_titles_the_page_and_an_empty_finish_panel_says_why(tiny, tmp_path, cli, monkeypatch):
+    # issue 22 (new-user trial): `--laws pid` was titled "SMC vs PID"; batch.png's finish-time panel was
+    # empty over a meaningless +-0.04 axis when no run finished (TINY: none does in 80 s)
+    import auvcli.mission.figures as F
+
+    drawn = []
+
+    def spy(result):
+        fig = F.__dict__["_batch_metrics_unpatched"](result)
+        drawn.append(fig)
+        return fig
+
+    monkeypatch.setitem(F.__dict__, "_batch_metrics_unpatched", F.batch_metrics)
+    monkeypatch.setattr(F, "batch_metrics", spy)
+    out = tmp_path / "pid"
+    res = cli("follow", "--mission", str(tiny), "--out", str(out), "--seeds", "0:2", "--laws", "pid")
+    assert res.code == 0, res.stderr
+    html = (out / "index.html").read_text(encoding="utf-8")
+    assert "<h1>Path following: 2-leg mission, PID</h1>" in html and "SMC vs PID" not in html
+    finish = drawn[0].axes[1]
+    assert [t.get_text() for t in finish.texts] == ["no run finished"]
+    assert list(finish.get_yticks()) == []  # analytic: no axis values for no data
