@@ -304,15 +304,8 @@ def test_pid_alone_titles_the_page_and_an_empty_finish_panel_says_why(tiny, tmp_
     # empty over a meaningless +-0.04 axis when no run finished (TINY: none does in 80 s)
     import auvcli.mission.figures as F
 
-    drawn = []
-
-    def spy(result):
-        fig = F.__dict__["_batch_metrics_unpatched"](result)
-        drawn.append(fig)
-        return fig
-
-    monkeypatch.setitem(F.__dict__, "_batch_metrics_unpatched", F.batch_metrics)
-    monkeypatch.setattr(F, "batch_metrics", spy)
+    drawn, draw = [], F.batch_metrics
+    monkeypatch.setattr(F, "batch_metrics", lambda result: drawn.append(draw(result)) or drawn[-1])
     out = tmp_path / "pid"
     res = cli("follow", "--mission", str(tiny), "--out", str(out), "--seeds", "0:2", "--laws", "pid")
     assert res.code == 0, res.stderr
