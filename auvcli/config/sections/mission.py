@@ -71,10 +71,10 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+from auvcli.config.epoch import read_epoch
 from auvcli.config.reader import Table, check_number, load_toml
 from auvcli.config.scenario import Config, register_section
 from auvcli.errors import ConfigError
-from auvcli.logs.epoch import read_epoch
 from auvcli.mission.spec import (
     CURRENT_KINDS,
     GUIDANCE_KINDS,

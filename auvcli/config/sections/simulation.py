@@ -37,9 +37,10 @@ import dataclasses
 import math
 from pathlib import Path
 
+from auvcli.config.epoch import read_epoch
 from auvcli.config.reader import Table
 from auvcli.config.scenario import register_section
-from auvcli.logs.epoch import DEFAULT_LOG_EPOCH_UTC, epoch_ns, read_epoch
+from auvcli.logs.epoch import DEFAULT_LOG_EPOCH_UTC, epoch_ns
 from auvcli.simulate.scenario import DISTURBANCE_KINDS, CourseProfile, DisturbanceProfile
 
 
