@@ -163,6 +163,7 @@ def main(argv: list[str] | None = None) -> None:
     proxy = _Stdout(real_stdout)
     sys.stdout = proxy
     restore_sigterm = _install_sigterm()
+    restore_hook = _redeliver_swallowed_interrupts()
     hold_notes(True)
     try:
         with warnings.catch_warnings(record=True) as caught:
@@ -183,6 +184,7 @@ def main(argv: list[str] | None = None) -> None:
         if code == 0 and proxy.dropped:
             code, message = 1, "standard output is closed: the result could not be written"
     finally:
+        restore_hook()
         if not _PROGRAM:  # a library caller (or a test) gets its own SIGTERM handler back
             restore_sigterm()
         sys.stdout = real_stdout
@@ -262,6 +264,51 @@ def _ignore_signals() -> None:
     for name in ("SIGINT", "SIGTERM"):
         with contextlib.suppress(ValueError, OSError, AttributeError):
             signal.signal(getattr(signal, name), signal.SIG_IGN)
+
+
+#: Seconds after a swallowed interrupt until its signal comes again (out of the C callback by then).
+REDELIVER_AFTER_S = 0.05
+
+
+def _redeliver_swallowed_interrupts():
+    """A Ctrl-C or SIGTERM whose exception a C callback swallowed comes again, shortly after.
+
+    Python runs a signal handler wherever the interpreter is, also inside a callback from C
+    (numba's cache loader calls one through ctypes). The KeyboardInterrupt raised there cannot
+    leave the callback: CPython prints "Exception ignored on calling ctypes callback function"
+    and the command went on as if nothing had happened (exit 0 after a SIGTERM). While the
+    program runs its command, such an interrupt is not printed and its signal is sent again
+    after :data:`REDELIVER_AFTER_S`, when the callback has returned: the command then stops as
+    for any interrupt (exit 130, one line), or, if it has finished by then, the late signal is
+    ignored like any signal after the command (its complete output, its own status).
+
+    Returns
+    -------
+    callable
+        Restores the previous ``sys.unraisablehook``.
+    """
+    if not _PROGRAM:
+        return lambda: None
+    from auvcli.output import Terminated
+
+    previous = sys.unraisablehook
+
+    def hook(unraisable: Any) -> None:
+        exc = getattr(unraisable, "exc_value", None)
+        if not isinstance(exc, KeyboardInterrupt):
+            previous(unraisable)
+            return
+        sig = signal.SIGTERM if isinstance(exc, Terminated) else signal.SIGINT
+        timer = threading.Timer(REDELIVER_AFTER_S, os.kill, (os.getpid(), sig))
+        timer.daemon = True
+        timer.start()
+
+    sys.unraisablehook = hook
+
+    def restore() -> None:
+        sys.unraisablehook = previous
+
+    return restore
 
 
 def _install_sigterm():

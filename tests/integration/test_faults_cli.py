@@ -802,3 +802,32 @@ def test_module_run_installs_the_early_handler_before_the_cli_loads():
             "print(signal.getsignal(signal.SIGINT) is e.early_bye, 'auvcli.cli' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=_env(), timeout=120)
     assert out.stdout.split() == ["True", "False"], out.stderr
+
+
+@pytest.mark.parametrize("kind", ["KeyboardInterrupt", "Terminated"])
+def test_interrupt_swallowed_by_a_c_callback_still_stops_the_command(kind):
+    """A Ctrl-C / SIGTERM whose handler ran inside a C callback (numba's cache loader calls one
+    through ctypes: seen as a flaky SIGTERM test, 2 runs in 10) cannot raise out of it; CPython
+    printed "Exception ignored on calling ctypes callback function" and the command went on to
+    exit 0. The signal now comes again once the callback has returned: exit 130, one line."""
+    code = (
+        "import ctypes, sys, time\n"
+        "sys.argv = ['auvcli', 'trim', '--speed', '0.75']\n"
+        "import auvcli.cli as c\n"
+        "import auvcli.cli.cmd_trim as ct\n"
+        "from auvcli.output import Terminated\n"
+        "real = ct.trim\n"
+        "def boom():\n"
+        f"    raise {kind}('the signal landed inside a C callback')\n"
+        "cb = ctypes.CFUNCTYPE(None)(boom)\n"
+        "def trim(*a, **k):\n"
+        "    cb()  # swallowed by ctypes: the command goes on\n"
+        "    for _ in range(1000):\n"
+        "        time.sleep(0.01)  # 10 s of work, far longer than the redelivery\n"
+        "    return real(*a, **k)\n"
+        "ct.trim = trim\n"
+        "c.main(sys.argv[1:])\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=_env(), timeout=600)
+    assert r.returncode == 130, (r.returncode, r.stderr[-2000:])
+    assert r.stderr == "auvcli: error: interrupted\n", r.stderr[-2000:]
+    assert r.stdout == ""
