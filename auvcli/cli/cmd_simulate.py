@@ -88,7 +88,6 @@ def simulate_cmd(
     json_out: bool = JsonOpt,
 ) -> None:
     """Simulate the sliding-mode course controller at SPEED with the config's [simulation] scenario."""
-    from auvcli.logs.mcap_log import write_run
     from auvcli.simulate.pipeline import run_design_and_simulate
 
     u0 = check_speed(speed)
@@ -119,6 +118,8 @@ def simulate_cmd(
         "sway_reference": sim.sway_reference,
     }
     if out is not None:
+        from auvcli.logs.mcap_log import write_run  # mcap and pandas load only when a log is written
+
         write_run(out, res, 0, force=force, epoch_ns=sim.epoch_ns,
                   metadata={"config": cfg.raw, "config_file": cfg.display_path, "scenario": scenario,
                             "design": design, "provenance": run_provenance(cfg, plant, 1)})

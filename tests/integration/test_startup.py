@@ -94,6 +94,21 @@ def test_paper_checks_load_no_scipy_signal() -> None:
     assert "control" not in res["modules"]
 
 
+def test_simulate_without_a_log_loads_neither_mcap_nor_pandas() -> None:
+    """analytic: ``simulate --json`` without ``--out`` writes no log, so the MCAP writer and pandas
+    behind it (~0.17 s of imports here) are not loaded; with ``--out`` they are (the same check
+    would pass if nothing were ever loaded, so the second run proves the probe sees them)."""
+    res = _loaded(["simulate", "--speed", "0.75", "--json"])
+    assert res["code"] == 0, res
+    assert not {"mcap", "pandas", "auvcli.logs.mcap_log"} & set(res["modules"])
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        res = _loaded(["simulate", "--speed", "0.75", "--out", str(Path(tmp) / "run.mcap")])
+    assert res["code"] == 0, res
+    assert {"mcap", "auvcli.logs.mcap_log"} <= set(res["modules"])
+
+
 def test_version_prints_the_package_metadata_version_cheaply() -> None:
     """analytic: ``auvcli --version`` prints the installed distribution's version, exits 0, loads nothing heavy."""
     from importlib.metadata import version
