@@ -127,6 +127,20 @@ _UMASK = _umask()
 _DEFERRED_SIGNALS = tuple(getattr(signal, n) for n in ("SIGINT", "SIGTERM") if hasattr(signal, n))
 
 
+def _physical(path: Path) -> Path:
+    """``path`` with its folders resolved on disk (links and ``..`` as the OS reads them), its last
+    name kept as given (a link there is the target itself, never followed).
+
+    A report folder is swapped in by renaming: ``--out mission/../mission`` names the folder
+    *through itself*, so once the old folder was renamed aside the path no longer led anywhere
+    and the earlier output was left in a hidden ``.old`` sibling. Every rename then works on the
+    one physical place the user meant.
+    """
+    if path.name in ("", ".", ".."):
+        return path.resolve()
+    return path.parent.resolve() / path.name
+
+
 class Terminated(KeyboardInterrupt):
     """SIGTERM received inside an :class:`OutputDir` block: handled like Ctrl-C (exit 130)."""
 
@@ -1033,7 +1047,7 @@ class OutputDir:
     def __init__(
         self, path: str | os.PathLike[str], force: bool = False, *, command: str | None = None, option: str = "--out",
     ) -> None:
-        self.path = Path(path)
+        self.path = _physical(Path(path))
         self.force = bool(force)
         self.command = command
         self.option = option

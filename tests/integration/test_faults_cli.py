@@ -756,7 +756,7 @@ def test_sigterm_while_loading_exits_130_one_line():
     length = time.monotonic() - t0
     assert ref.returncode == 0 and ref.stdout, ref.stderr
     interrupted = 0
-    for delay in (0.8, max(1.5, 0.5 * length)):
+    for delay in sorted({round(0.5 * length, 2), 0.8, max(1.5, 0.5 * length)}):  # a quick host: mid-run too
         p = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_env())
         time.sleep(delay)  # not a timed assertion: any moment of the run must give one of the two outcomes
         if p.poll() is not None:

@@ -387,3 +387,21 @@ def test_file_set_never_deletes_a_replaced_file_it_cannot_put_back(tmp_path, mon
     kept = Path(str(exc.value).split("are in ")[1].strip("'")) / "a.toml"
     assert kept.read_bytes() == b"edited\n", "the user's edit survives"
     assert not (kept.parent.parent / TMP_RECORD).exists(), "not removable as a stale temporary"
+
+
+@pytest.mark.parametrize("spelling", ["r/../r", "r/./r/..", "link/r"])
+def test_out_named_through_itself_or_a_link_replaces_the_one_folder(tmp_path, monkeypatch, spelling):
+    """``--out r/../r`` names the folder through itself: the swap renamed ``r`` aside and then found
+    no ``r/..`` to put the new output in, leaving the earlier output and the user's files in a
+    hidden ``.r.old-*`` sibling (exit 1, "the earlier output is unchanged"). The path's folders are
+    now read on disk first; a link to the parent folder reaches the same place."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "link").symlink_to(tmp_path, target_is_directory=True)
+    with OutputDir("r", command="follow") as od:
+        od.write_text("a.txt", "first\n")
+    (tmp_path / "r" / "notes.txt").write_text("mine\n")
+    with OutputDir(spelling, command="follow") as od:
+        od.write_text("a.txt", "second\n")
+    assert (tmp_path / "r" / "a.txt").read_text() == "second\n"
+    assert (tmp_path / "r" / "notes.txt").read_text() == "mine\n"  # the user's file, carried over
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["link", "r"], "no hidden sibling left"
