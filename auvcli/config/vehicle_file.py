@@ -73,7 +73,7 @@ def load_vehicle(path: str | Path, water_density: float = 1000.0) -> VehiclePara
     root.finish()
     if not (math.isfinite(water_density) and water_density > 0):
         raise ConfigError(None, "water_density_kg_m3", f"value {water_density} must be > 0")
-    return VehicleParams(
+    params = VehicleParams(
         name=name, length=length, weight=weight, buoyancy=buoyancy, gravity=gravity,
         cg=cg, cb=cb, inertia=inertia, products_of_inertia=poi, crossflow_drag_y=cdy,
         crossflow_drag_z=cdz, section_height=hh, section_width=bb, crossflow_stations=stations,
@@ -81,6 +81,40 @@ def load_vehicle(path: str | Path, water_density: float = 1000.0) -> VehiclePara
         propeller_limit=rpm * 2.0 * math.pi / 60.0, actuator_time_constant=tau,
         water_density=water_density, derivatives=derivs, source=citation,
     )
+    _check_mass_matrix(params, file)
+    return params
+
+
+#: Diagonal of the mass matrix: the axis, its added-mass derivative and the table it is in.
+_DIAGONAL = (("surge", "Xudot", "m"), ("sway", "Yvdot", "m"), ("heave", "Zwdot", "m"),
+             ("roll", "Kpdot", "Ix"), ("pitch", "Mqdot", "Iy"), ("yaw", "Nrdot", "Iz"))
+
+
+def _check_mass_matrix(params: VehicleParams, file: str) -> None:
+    """Refuse a vehicle whose mass matrix M = M_RB + M_A is not positive definite.
+
+    The kinetic energy 1/2 nu^T M nu of every motion must be positive (Fossen 2021, sec. 6.3:
+    M = M^T > 0 for a body in an ideal fluid), i.e. every eigenvalue of M's symmetric part; an
+    added-mass derivative of the wrong sign or scale (e.g. Xudot = +7.6 with m - X_udot < 0)
+    otherwise gives a model that accelerates against its force and trims, linearises and flies
+    without complaint.
+    """
+    import numpy as np
+
+    from auvcli.vehicle.dynamics import compile_model
+
+    M = np.asarray(compile_model(params).M, dtype=float)
+    least = float(np.linalg.eigvalsh(0.5 * (M + M.T)).min())
+    if least > 0 and np.isfinite(M).all():
+        return
+    bad = [(axis, name, f"{axis} {inertia} - {name} = {M[i, i]:.4g}")
+           for i, (axis, name, inertia) in enumerate(_DIAGONAL) if not M[i, i] > 0]
+    key = f"derivatives.{bad[0][0]}.{bad[0][1]}" if bad else "derivatives"
+    terms = "".join(f"; {b[2]}" for b in bad)
+    raise ConfigError(file, key, "the mass matrix M_RB + M_A is not positive definite (least eigenvalue of its "
+                                 f"symmetric part {least:.4g}{terms}), so the "
+                                 "kinetic energy of some motion would be negative: check the sign and scaling of "
+                                 "the added-mass derivatives (X_udot ... N_rdot, normally < 0)")
 
 
 def default_vehicle_path() -> Path:

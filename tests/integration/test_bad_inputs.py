@@ -238,3 +238,36 @@ def test_api_trim_names_the_value_given(value, shown):
 
     with pytest.raises(UsageError, match=r"speeds: value " + shown.replace("[", r"\[") + " not allowed"):
         auvcli.trim(value)
+
+
+@pytest.mark.parametrize("key, value, named", [("Xudot", "7.6", "derivatives.surge.Xudot"),
+                                               ("Nrdot", "1.0", "derivatives.yaw.Nrdot")])
+def test_vehicle_with_a_mass_matrix_that_is_not_positive_definite_is_refused(tmp_path, cli, one_line_error,
+                                                                             key, value, named):
+    """analytic: with X_udot = +7.6 the surge mass m - r3 X_udot is negative (r3 = rho L^3 / 2 = 2.8e6 kg
+    for L = 5.3 m), so M = M_RB + M_A is not positive definite and the kinetic energy of a surge is
+    negative; trim, linearize and simulate used to run on it with exit 0."""
+    from auvcli.resources import configs_dir
+
+    text = (configs_dir() / "vehicles/nps_auv_ii.toml").read_text()
+    lines = [f"{key} = {value}" if ln.split("=")[0].strip() == key else ln for ln in text.splitlines()]
+    assert lines != text.splitlines()
+    (tmp_path / "v.toml").write_text("\n".join(lines) + "\n")
+    cfg = _paper(tmp_path).replace("\\", "/")
+    body = Path(cfg).read_text()
+    veh = (configs_dir() / "vehicles/nps_auv_ii.toml").as_posix()
+    Path(cfg).write_text(body.replace(f'file = "{veh}"', f'file = "{(tmp_path / "v.toml").as_posix()}"'))
+    res = cli("trim", "--speed", "0.75", "--config", cfg)
+    one_line_error(res, 2, "v.toml", named, "not positive definite")
+
+
+def test_shipped_vehicle_mass_matrix_is_positive_definite():
+    """analytic: the NPS AUV II's M = M_RB + M_A has a positive definite symmetric part (the check
+    above refuses nothing the paper uses)."""
+    import numpy as np
+
+    import auvcli
+    from auvcli.vehicle.dynamics import compile_model
+
+    M = compile_model(auvcli.load_vehicle()).M
+    assert np.linalg.eigvalsh(0.5 * (M + M.T)).min() > 0
