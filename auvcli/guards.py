@@ -113,6 +113,39 @@ def run_estimate(duration: float, dt: float, runs: int, *, every: float = 1, tra
                     detail=detail)
 
 
+#: Bytes of one figure per format at 100 dpi (measured on the shipped reports: PNG 45-135 kB);
+#: a PNG grows with the square of the dpi, vector formats do not.
+FIGURE_BYTES = {"png": 150e3, "svg": 400e3, "pdf": 150e3}
+#: Bytes of one row of a per-run table (Monte Carlo results.csv: ~1.6 kB a row).
+TABLE_ROW_BYTES = 1700.0
+
+
+def with_report(est: Estimate, *, rows: int = 0, figures: int = 0, formats: tuple[str, ...] | list[str] = ("png",),
+                dpi: float | None = None) -> Estimate:
+    """``est`` plus the report a command writes: per-run table rows and figures in ``formats``.
+
+    Parameters
+    ----------
+    est : Estimate
+        The flight's estimate.
+    rows : int
+        Rows of the per-run tables.
+    figures : int
+        Figures drawn, each written once per format.
+    formats : sequence of str
+        ``png``, ``svg``, ``pdf``.
+    dpi : float, optional
+        PNG resolution (default 100).
+
+    Returns
+    -------
+    Estimate
+    """
+    scale = (float(dpi or 100.0) / 100.0) ** 2
+    per_figure = sum(FIGURE_BYTES.get(f, 400e3) * (scale if f == "png" else 1.0) for f in formats)
+    return dataclasses.replace(est, output_bytes=est.output_bytes + rows * TABLE_ROW_BYTES + figures * per_figure)
+
+
 def simulation_estimate(sim, runs: int, *, trace: bool = False, logs: int = 0) -> Estimate:
     """The size of ``runs`` closed-loop runs of a ``[simulation]`` section.
 

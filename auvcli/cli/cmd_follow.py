@@ -86,9 +86,12 @@ def follow_cmd(
     OutputDir(out, force=force, command="follow").precheck()  # refuse a bad --out before any work
     from auvcli import guards
 
-    guards.check(guards.mission_estimate(missions, len(law_list)), cfg.section("limits"), where=f"{shown}: ",
+    est = guards.with_report(guards.mission_estimate(missions, len(law_list)), rows=len(missions) * len(law_list),
+                             figures=6, formats=fmts, dpi=dpi_v)
+    guards.check(est, cfg.section("limits"), where=f"{shown}: ",
                  lower="a larger dt_s / record_every_s in [mission.autopilot], a shorter duration_limit_s, a "
-                       "larger [mission.current] sample_dt_s, or fewer --seeds / --laws")
+                       "larger [mission.current] sample_dt_s, fewer --seeds / --laws, or fewer --format / a "
+                       "lower --dpi")
     params = cfg.vehicle.load()
     if spec.propeller is not None:
         try:  # the cruise trim of propeller_rpm, refused here naming the file

@@ -92,9 +92,11 @@ def montecarlo_cmd(
                      lower="fewer --samples, or a larger dt_s / shorter duration_s in [autopilot]")
         _coupled(cfg, spec, out, force, json_out)
         return
-    guards.check(guards.simulation_estimate(cfg.section("simulation"), len(LAWS) * spec.samples),
-                 cfg.section("limits"), where=f"{cfg.display_path}: ",
-                 lower="fewer --samples, or a larger dt_s / shorter duration_s in [simulation]")
+    est = guards.with_report(guards.simulation_estimate(cfg.section("simulation"), len(LAWS) * spec.samples),
+                             rows=len(LAWS) * spec.samples, figures=2, formats=fmts, dpi=dpi_v)
+    guards.check(est, cfg.section("limits"), where=f"{cfg.display_path}: ",
+                 lower="fewer --samples, fewer --format / a lower --dpi, or a larger dt_s / shorter "
+                       "duration_s in [simulation]")
 
     console = Console(stderr=True)
     progress = Progress(TextColumn("[bold]montecarlo[/] {task.description:<9}"), BarColumn(),

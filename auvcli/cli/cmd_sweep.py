@@ -77,9 +77,11 @@ def sweep_cmd(
         grid = parse_speed_grid(sec.speeds, name=name, file=file)
     from auvcli import guards
 
-    guards.check(guards.simulation_estimate(cfg.section("simulation"), 2 * len(grid)), cfg.section("limits"),
-                 where=f"{cfg.display_path}: ",
-                 lower="fewer --speeds, or a larger dt_s / shorter duration_s in [simulation]")
+    est = guards.with_report(guards.simulation_estimate(cfg.section("simulation"), 2 * len(grid)),
+                             rows=2 * len(grid), figures=6, formats=fmts, dpi=dpi_v)
+    guards.check(est, cfg.section("limits"), where=f"{cfg.display_path}: ",
+                 lower="fewer --speeds, fewer --format / a lower --dpi, or a larger dt_s / shorter "
+                       "duration_s in [simulation]")
     params = cfg.vehicle.load()
     model = compile_model(params)
     design = design_spec(cfg)
