@@ -534,9 +534,14 @@ def reproduce_paper(config: str | os.PathLike[str] | Config | None = None, *, si
     from auvcli.paper.study import run_paper_study
 
     cfg = load_config(config)
+    command = "auvcli.reproduce_paper (Python API)"
+    if out is not None:  # a bad out is refused before the study, as the CLI does
+        from auvcli.output import OutputDir
+
+        OutputDir(out, force=force, command=command, option="out").precheck()
     report = run_paper_study(cfg.vehicle.load(), design_spec(cfg), cfg.section("simulation"), simulate=simulate)
     if out is not None:
         from auvcli.report.paper_report import write
 
-        write(report, cfg, Path(out), force=force, command="auvcli.reproduce_paper (Python API)")
+        write(report, cfg, Path(out), force=force, command=command, option="out")
     return report

@@ -56,8 +56,11 @@ def read_epoch(t, default: str = DEFAULT_LOG_EPOCH_UTC, key: str = "log_epoch_ut
         if isinstance(raw, str) and not text.strip().upper().endswith("Z"):
             text = _utc_text(_instant(text))  # an offset: the same instant, in UTC
     except (ValueError, OverflowError) as exc:
-        raise t.error(key, f"value {_short(raw)} is not an ISO-8601 time with an offset from 1970 to before 2262 "
-                           f"such as {DEFAULT_LOG_EPOCH_UTC!r} ({exc})") from None
+        shown = raw.isoformat() if isinstance(raw, _dt.datetime) else _short(raw)
+        ours = str(exc).startswith("time ")  # the range or a missing offset, said by logs.epoch
+        why = f" ({exc})" if ours else " (not a valid date and time, or an offset outside -24:00 .. +24:00)"
+        raise t.error(key, f"value {shown} is not an ISO-8601 time with an offset from 1970 to before 2262 "
+                           f"such as {DEFAULT_LOG_EPOCH_UTC!r}{why}") from None
     return text
 
 

@@ -140,8 +140,9 @@ def printed_eq10_model(speeds=(PRINTED_EQ10_SPEED,)) -> LinearModel:
     """
     sp = np.atleast_1d(np.asarray(speeds, dtype=float))
     if np.any(np.abs(sp - PRINTED_EQ10_SPEED) > 1e-12):
-        raise UsageError(f"model printed-eq10: the printed eq. 10 is only valid at {PRINTED_EQ10_SPEED:g} m/s, "
-                         f"got {sp.tolist()}")
+        raise UsageError(f"[design] model = \"printed-eq10\": the printed eq. 10 holds at {PRINTED_EQ10_SPEED:g} m/s "
+                         f"only, and this command designs at {', '.join(f'{v:g}' for v in sp.tolist())} m/s; use "
+                         "model = \"numeric\" or \"analytic\" (or fly 0.75 m/s only)")
     A = np.broadcast_to(matrix("eq10.A"), (sp.size, 3, 3)).copy()
     B = np.broadcast_to(vector("eq10.b")[:, None], (sp.size, 3, 1)).copy()
     return LinearModel(A, B, ("v", "r", "psi"), ("rudder",), sp, "printed-eq10")

@@ -189,7 +189,7 @@ def od_marker() -> str:
 
 def write(report: PaperReport, cfg, out: str | Path, *, force: bool = False, command: str | None = None,
           figures: bool = True, formats: tuple[str, ...] | str = ("png",), dpi: float | None = None,
-          self_contained: bool = False, figure_jobs=None) -> list[str]:
+          self_contained: bool = False, figure_jobs=None, option: str = "--out") -> list[str]:
     """Write the report folder (atomically) and return the relative paths written.
 
     Parameters
@@ -216,6 +216,8 @@ def write(report: PaperReport, cfg, out: str | Path, *, force: bool = False, com
         before the study with the same formats and dpi); their files are written here, the parent
         draws the others. Default: :data:`CHILD_FIGURES` are drawn in a forked child now.
         Stopped when writing fails.
+    option : str
+        How ``out`` is named in error lines (``--out`` on the command line, ``out`` in the API).
     """
     from auvcli.report.save import parse_formats
 
@@ -224,7 +226,7 @@ def write(report: PaperReport, cfg, out: str | Path, *, force: bool = False, com
 
     t0 = time.perf_counter()
     written: list[str] = []
-    with OutputDir(out, force=force, command=command or "reproduce-paper") as od:
+    with OutputDir(out, force=force, command=command or "reproduce-paper", option=option) as od:
         # provenance.json: deterministic (byte-identical for the same inputs and checkout);
         # date, host and command line go to the folder's marker file.
         prov = od.write_provenance(cfg, command=command, extra={

@@ -271,3 +271,53 @@ def test_shipped_vehicle_mass_matrix_is_positive_definite():
 
     M = compile_model(auvcli.load_vehicle()).M
     assert np.linalg.eigvalsh(0.5 * (M + M.T)).min() > 0
+
+
+def test_sweep_speeds_as_a_toml_array(tmp_path, cli):
+    """A TOML array of speeds is the comma list (`expected a string, got array` before); analytic: the
+    sweep then has exactly those two rows."""
+    import json
+
+    res = cli("sweep", "--config", _paper(tmp_path, "[sweep]\nspeeds = [0.5, 0.7]\n"), "--out", str(tmp_path / "s"),
+              "--json")
+    assert res.code == 0, res.stderr
+    rows = json.loads(res.stdout)
+    speeds = [r["speed_mps"] for r in (rows["rows"] if isinstance(rows, dict) and "rows" in rows else rows)]
+    assert speeds == [0.5, 0.7], speeds
+
+
+@pytest.mark.parametrize("extra, needles", [
+    ('[design]\nmodel = "printed-eq10"\n', ('[design] model = "printed-eq10"', "0.75 m/s only", "1.5 m/s",
+                                            "numeric")),
+    ("[simulation]\nlog_epoch_utc = 1969-12-31T23:59:59Z\n", ("simulation.log_epoch_utc", "1969-12-31T23:59:59",
+                                                               "before 1970")),
+    ('[simulation]\nlog_epoch_utc = "2026-06-01T08:00:00+25:00"\n', ("simulation.log_epoch_utc",
+                                                                    "offset outside -24:00 .. +24:00")),
+])
+def test_messages_name_the_key_without_python_reprs(tmp_path, cli, one_line_error, extra, needles):
+    """New-user trial: these lines named no key ("model printed-eq10: ... got [1.5]") or leaked Python
+    reprs (`datetime.datetime(1969, ...`, `timedelta(hours=24)`)."""
+    cfg = _paper(tmp_path)
+    section, line = extra.strip().split("\n")
+    key = line.split("=")[0].strip()
+    lines = Path(cfg).read_text().splitlines()
+    start = lines.index(section)  # the config's own table: replace the key there, or add it
+    end = next((i for i in range(start + 1, len(lines)) if lines[i].startswith("[")), len(lines))
+    hit = [i for i in range(start + 1, end) if lines[i].split("=")[0].strip() == key]
+    if hit:
+        lines[hit[0]] = line
+    else:
+        lines.insert(start + 1, line)
+    Path(cfg).write_text("\n".join(lines) + "\n")
+    res = cli("simulate", "--speed", "1.5", "--config", cfg)
+    one_line_error(res, 2, *needles)
+    assert "datetime.datetime" not in res.stderr and "timedelta" not in res.stderr
+
+
+def test_api_names_out_without_dashes_and_refuses_it_before_the_study():
+    """analytic: the API's argument is `out`, not `--out`; refused before the paper study runs."""
+    import auvcli
+    from auvcli.errors import UsageError
+
+    with pytest.raises(UsageError, match=r"^out: '/dev/null' is a character device"):
+        auvcli.reproduce_paper(out="/dev/null")

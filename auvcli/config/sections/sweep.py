@@ -4,7 +4,8 @@ speed-change manoeuvre of the gain-scheduling demonstration.
 Layout (every key optional; SI unless the unit is in the name)::
 
     [sweep]
-    speeds = "0.5:2.0"                # default grid: START:STOP[:STEP] or a comma list, m/s
+    speeds = "0.5:2.0"                # default grid: "START:STOP[:STEP]" (STOP included), "S1,S2,..."
+                                      # or an array [S1, S2, ...], m/s
     max_saturation_fraction = 0.5     # rudder saturated longer than this share of the run -> infeasible
     course_tolerance_deg = 0.5        # |final heading error| above this -> "course not reached"
 
@@ -120,7 +121,13 @@ def read_sweep(t: Table, base: Path) -> SweepSection:
     from auvcli.speedgrid import parse_speed_grid
 
     d = SweepSection()
-    speeds = t.string("speeds", d.speeds)
+    raw = t.data.get("speeds")
+    if isinstance(raw, list):  # an array is the comma list written as TOML: speeds = [0.5, 0.75]
+        speeds = ",".join(repr(v) for v in t.numbers("speeds", required=True, min_length=1))
+    elif isinstance(raw, int | float) and not isinstance(raw, bool):  # one number: a one-speed grid
+        speeds = repr(t.number("speeds", required=True))
+    else:
+        speeds = t.string("speeds", d.speeds)
     parse_speed_grid(speeds, name=t.key("speeds"), file=t.file)  # ConfigError naming file and key
     sat = t.number("max_saturation_fraction", d.max_saturation_fraction, ge=0.0, le=1.0)
     tol = t.number("course_tolerance_deg", math.degrees(d.course_tolerance), gt=0.0, le=180.0)
