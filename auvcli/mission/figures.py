@@ -19,6 +19,10 @@ COLORS = {"smc": "#2471a3", "pid": "#c0392b"}
 LABELS = {"smc": "SMC (yaw + depth sliding mode)", "pid": "PID (heading + pitch, anti-windup)"}
 STYLES = ("-", "--", ":", "-.")
 _RPM = 60.0 / (2.0 * np.pi)
+#: Most missions of a batch figure with its two panels side by side (two-line labels fit at 8 pt).
+_SIDE_BY_SIDE = 16
+#: Most mission labels on one batch axis (one-line, upright, 8 pt on the full-width axis: ~0.16 in each).
+_MAX_TICK_LABELS = 64
 
 
 def _fig(nrows: int, ncols: int, size: tuple[float, float], **kw):
@@ -233,6 +237,10 @@ def batch_metrics(result) -> Figure:
     """Cross-track RMS and finish time of every run of a batch: one point per law and mission, the missions
     on a categorical axis labelled by guidance law and current seed.
 
+    Up to :data:`_SIDE_BY_SIDE` missions the two panels stand side by side; a larger batch stacks them on one
+    shared, full-width mission axis with one-line labels turned upright (every mission labelled up to
+    :data:`_MAX_TICK_LABELS`; beyond, every k-th, the others marked by minor ticks), so no two labels overlap.
+
     Parameters
     ----------
     result : FollowResult
@@ -242,26 +250,42 @@ def batch_metrics(result) -> Figure:
     Figure
     """
     nm = len(result.missions)
-    fig, ax = _fig(1, 2, (11.5, 4.2 if nm <= 8 else 5.0))
+    stacked = nm > _SIDE_BY_SIDE
+    if stacked:
+        fig, ax = _fig(2, 1, (11.5, 8.0), sharex=True)
+        panels = ax[:, 0]
+    else:
+        fig, ax = _fig(1, 2, (11.5, 4.2 if nm <= 8 else 5.0))
+        panels = ax[0]
     off = {law: 0.12 * (k - 0.5 * (len(result.laws) - 1)) for k, law in enumerate(result.laws)}
     marks = {"smc": "o", "pid": "s"}
     for law in result.laws:
         idx = [i for i in range(len(result)) if result.law[i] == law]
         x = np.asarray(result.mission_index[idx], float) + off[law]
-        for a, y in ((ax[0, 0], result.metrics.cross_track_rms[idx]), (ax[0, 1], result.metrics.finish_time[idx])):
+        for a, y in ((panels[0], result.metrics.cross_track_rms[idx]), (panels[1], result.metrics.finish_time[idx])):
             a.plot(x, y, ls="none", marker=marks.get(law, "o"), color=COLORS.get(law, "k"), label=LABELS.get(law, law),
                    ms=5)
-    ax[0, 0].set_ylabel("cross-track RMS (m)")
-    ax[0, 1].set_ylabel("time to finish (s; unfinished runs not drawn)")
+    panels[0].set_ylabel("cross-track RMS (m)")
+    panels[1].set_ylabel("time to finish (s; unfinished runs not drawn)")
     if not np.isfinite(result.metrics.finish_time).any():  # nothing to draw: say so, no made-up axis
-        ax[0, 1].text(0.5, 0.5, "no run finished", transform=ax[0, 1].transAxes,
-                      ha="center", va="center", fontsize=11, color="0.35")
-        ax[0, 1].set_yticks([])
-    ticks = [mission_label(result, m, sep="\n") for m in range(nm)]
-    for a in ax[0]:
-        a.set_xticks(range(nm), ticks, fontsize=8, rotation=0 if nm <= 8 else 90)
+        panels[1].text(0.5, 0.5, "no run finished", transform=panels[1].transAxes,
+                       ha="center", va="center", fontsize=11, color="0.35")
+        panels[1].set_yticks([])
+    step = -(-nm // _MAX_TICK_LABELS)  # ceil: every step-th mission labelled
+    labelled = range(0, nm, step)
+    ticks = [mission_label(result, m, sep=", " if stacked else "\n") for m in labelled]
+    xlabel = "mission of the batch (guidance law, current seed)"
+    if step > 1:
+        xlabel += f"; one in {step} labelled, minor ticks mark the others"
+    for a in panels:
+        a.set_xticks(labelled, ticks, fontsize=8, rotation=0 if nm <= 8 else 90)
+        if step > 1:
+            a.set_xticks([m for m in range(nm) if m % step], minor=True)
         a.set_xlim(-0.6, nm - 0.4)
-        a.set_xlabel("mission of the batch (guidance law, current seed)")
         a.grid(alpha=0.3, axis="y")
-    figure_legend(fig, ax[0], ncols=2)
+        if not stacked or a is panels[-1]:
+            a.set_xlabel(xlabel)
+    if stacked:
+        panels[0].tick_params(axis="x", labelbottom=False)
+    figure_legend(fig, panels, ncols=2)
     return fig

@@ -68,6 +68,43 @@ def test_batch_axis_is_categorical_and_labelled_by_guidance_and_seed(batch):
                                                                                 for ln in ax.get_lines()]
 
 
+def _batch_of(batch, n_seeds: int):
+    """A batch of ``n_seeds`` x the fixture's two guidance laws with made-up metrics: what
+    :func:`F.batch_metrics` reads, without flying 2 x 64 runs."""
+    from types import SimpleNamespace
+
+    ms = tuple(dataclasses.replace(batch.missions[k], current=dataclasses.replace(batch.missions[k].current, seed=s))
+               for s in range(n_seeds) for k in (0, 1))
+    nm, rng = len(ms), np.random.default_rng(0)
+    law = tuple(la for la in batch.laws for _ in range(nm))
+    met = SimpleNamespace(cross_track_rms=rng.uniform(0.5, 3.0, len(law)), finish_time=rng.uniform(100, 200, len(law)))
+
+    class Fake(SimpleNamespace):
+        def __len__(self):
+            return len(self.law)
+
+    return Fake(missions=ms, laws=batch.laws, law=law, mission_index=np.tile(np.arange(nm), len(batch.laws)),
+                metrics=met)
+
+
+@pytest.mark.parametrize("n_seeds", [1, 8, 32])  # 2, 16 and 64 missions (64: the most of one follow call)
+def test_batch_axis_labels_do_not_overlap_and_name_every_mission(batch, n_seeds):
+    fig = F.batch_metrics(_batch_of(batch, n_seeds))
+    fig.canvas.draw()
+    ax = fig.axes[1]  # the lower / right panel always carries the labels
+    labels = [t for t in ax.get_xticklabels() if t.get_visible() and t.get_text()]
+    # analytic: 2 guidance laws x n_seeds seeds, every mission labelled
+    assert len(labels) == 2 * n_seeds, [t.get_text() for t in labels]
+    assert {t.get_text().replace("\n", ", ") for t in labels} == {
+        f"{k}, seed {s}" for s in range(n_seeds) for k in ("ALOS", "LOS")}
+    boxes = [t.get_window_extent() for t in labels]
+    hit = [(labels[i].get_text(), labels[i + 1].get_text()) for i in range(len(boxes) - 1)
+           if boxes[i].x1 > boxes[i + 1].x0 + 0.5]
+    assert not hit, f"{len(hit)} overlapping label pairs, e.g. {hit[:2]}"
+    fig_box = fig.bbox
+    assert all(b.x0 >= fig_box.x0 and b.x1 <= fig_box.x1 and b.y0 >= fig_box.y0 for b in boxes)
+
+
 def test_mission_page_says_which_missions_are_drawn_and_logged(batch):
     from auvcli.mission.report import render
     from auvcli.output import json_safe
