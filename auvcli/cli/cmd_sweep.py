@@ -59,6 +59,7 @@ def sweep_cmd(
     from auvcli.distributed import check_executor
     from auvcli.errors import UsageError
     from auvcli.output import OutputDir, json_safe
+    from auvcli.report.names import cell, count
     from auvcli.speedgrid import format_speed, parse_speed_grid
     from auvcli.vehicle.dynamics import compile_model
     from auvcli.worker import Worker, import_modules, spare_core, warm_numba
@@ -133,14 +134,14 @@ def sweep_cmd(
                              "schedule": {"skipped": skip} if sched is None else sched.summary(),
                              "rows": df.to_dict(orient="records")}))
         return
-    typer.echo(f"sweep over {len(result)} speeds ({format_speed(result.speed.min())} .. "
+    typer.echo(f"sweep over {count(len(result), 'speed')} ({format_speed(result.speed.min())} .. "
                f"{format_speed(result.speed.max())} m/s), "
                f"{int(result.feasible.sum())} feasible; manoeuvre: the config's [simulation] section")
     typer.echo(f"{'u0 m/s':>7} {'rpm':>6} {'K_v':>9} {'K_r':>9} {'gain':>8} {'settle s':>8}  feasible / reason")
     for r in df.itertuples(index=False):
         st = "-" if not math.isfinite(r.settling_time_s) else f"{r.settling_time_s:.1f}"
         flag = "yes" if r.feasible else f"NO: {r.reason}"
-        typer.echo(f"{format_speed(r.speed_mps):>7} {r.propeller_rpm:6.0f} {r.K_v:9.4f} {r.K_r:9.4f} "
-                   f"{r.switching_gain:8.4f} {st:>8}  {flag}")
+        typer.echo(f"{format_speed(r.speed_mps):>7} {cell(r.propeller_rpm, 6, '.0f')} {cell(r.K_v, 9, '.4f')} "
+                   f"{cell(r.K_r, 9, '.4f')} {cell(r.switching_gain, 8, '.4f')} {st:>8}  {flag}")
     typer.echo(sched.text() if sched is not None else skip)
     typer.echo(f"wrote {out}/sweep.csv, {out}/index.html and the figures")

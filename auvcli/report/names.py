@@ -169,3 +169,33 @@ def count(n: int, noun: str, plural: str | None = None) -> str:
         Plural form (default ``noun + "s"``).
     """
     return f"{n} {noun if n == 1 else (plural or noun + 's')}"
+
+
+def cell(x: float, width: int, fmt: str, missing: str = "-") -> str:
+    """A number as a right-aligned plain-text table cell of ``width`` characters: ``fmt`` when it fits, else
+    fewer significant digits (``637155.6058`` in a 9-wide ``.4f`` column -> ``6.372e+05``); ``missing`` for
+    NaN (a run that never settled, a quantity not computed), so a column never holds ``nan``.
+
+    Parameters
+    ----------
+    x : float
+    width : int
+        Column width, characters.
+    fmt : str
+        Preferred format spec, e.g. ``".4f"``.
+    missing : str
+        Text of a NaN.
+
+    Returns
+    -------
+    str
+    """
+    x = float(x)
+    if x != x:
+        return f"{missing:>{width}}"
+    s = format(x, fmt)
+    for p in range(4, 0, -1):  # too wide: shorter, in significant digits
+        if len(s) <= width:
+            break
+        s = format(x, f".{p}g")
+    return f"{s:>{width}}"

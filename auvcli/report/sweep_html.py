@@ -15,6 +15,7 @@ from collections.abc import Mapping, Sequence
 import pandas as pd
 
 from auvcli.report import layout as L
+from auvcli.report.names import count
 
 TABLE_COLS = [("speed_mps", "u0 (m/s)", "speed"), ("propeller_rpm", "propeller (rpm)", "{:.0f}"),
               ("K_v", "K_v (rad s/m)", "{:.4f}"), ("K_r", "K_r (s)", "{:.4f}"), ("S_v", "S_v", "{:.4f}"),
@@ -37,6 +38,9 @@ FILE_NOTES = {"gains": "K, S, switching gain and η against speed", "poles": "op
               "model": "yaw-plane A and b entries", "metrics": "closed-loop metrics against speed",
               "schedule": "gain-scheduled vs fixed law on a speed change"}
 
+#: Widest number of the table in its fixed format; a wider one is shown to 4 significant digits.
+_CELL_CHARS = 10
+
 
 def _th(h: str) -> str:
     """A header cell text: escaped, its unit in parentheses kept on one line."""
@@ -49,7 +53,10 @@ def _fmt(v, f: str) -> str:
 
         return format_speed(v)
     try:
-        return "&ndash;" if (isinstance(v, float) and not math.isfinite(v)) else f.format(v)
+        if isinstance(v, float) and not math.isfinite(v):
+            return "&ndash;"
+        s = f.format(v)
+        return s if len(s) <= _CELL_CHARS or not isinstance(v, float) else f"{v:.4g}"  # 183786.6691 -> 1.838e+05
     except (TypeError, ValueError):
         return html.escape(str(v))
 
@@ -151,7 +158,7 @@ def render(df: pd.DataFrame, summary: dict, figures: list[tuple[str, str]], prov
                                f"or final heading error &gt; {L.num(f['course_tolerance_deg'], 'g', 'deg')}, "
                                f"or no trim within limits"}
     body = f"""<h1>Speed sweep of the NPS AUV II sliding-mode yaw law</h1>
-<p>{summary['n_speeds']} speeds from {L.num(min(summary['speeds']), 'g', 'm/s')} to
+<p>{count(summary['n_speeds'], 'speed')} from {L.num(min(summary['speeds']), 'g', 'm/s')} to
 {L.num(max(summary['speeds']), 'g', 'm/s')}; <b>{summary['n_feasible']}</b> feasible. For every speed: trim (eq. 6),
 numeric (full 6-DOF) and analytic (eq. 9) yaw-plane models, the sliding-mode design (eqs. 23-28) and the
 closed-loop nonlinear simulation, all speeds in one vectorised batch ({html.escape(summary['engine'])}).

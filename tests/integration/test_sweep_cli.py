@@ -276,6 +276,31 @@ def test_one_speed_skips_the_schedule_with_a_note(cli, tmp_path, fast_config, un
     assert "gain scheduling skipped" in (out / "index.html").read_text()
 
 
+def test_large_gains_keep_the_table_aligned_and_one_speed_is_singular(cli, tmp_path, fast_config, unrendered_figures):
+    """Poles 100x faster than the paper's give gains of ~1e5 (regression: K_v 183786.6691 at 0.75 m/s): every
+    cell stays inside its column on stdout and is at most 10 characters on the page; one speed is "1 speed"."""
+    import re
+
+    cfg = tmp_path / "big.toml"
+    text = fast_config.read_text()
+    assert "poles = [0.0, -0.41, -0.42]" in text
+    cfg.write_text(text.replace("poles = [0.0, -0.41, -0.42]", "poles = [0.0, -40.0, -42.0]"))
+    out = tmp_path / "big"
+    res = cli("sweep", "--speeds", "0.75", "--out", str(out), "--config", str(cfg))
+    assert res.code == 0, res.stderr
+    lines = res.stdout.splitlines()
+    assert lines[0].startswith("sweep over 1 speed (") and "speeds" not in lines[0], lines[0]
+    head, row = lines[1], lines[2]
+    ends = [m.end() for m in re.finditer(r"u0 m/s|settle s|\S+", head[:head.index("feasible")])]  # right-aligned
+    for e in ends:  # each column's last character, and a space after it
+        assert row[e - 1] != " " and row[e] == " ", (e, head, row)
+    assert len(ends) == 6 and row[ends[-1]:].startswith("  NO: "), (head, row)
+    page = (out / "index.html").read_text()
+    assert "<p>1 speed from" in page
+    cells = re.findall(r"<td>(-?[0-9][^<]*)</td>", page[page.index("<th>u0"):])
+    assert cells and max(map(len, cells)) <= 10, cells
+
+
 def test_all_infeasible_grid_skips_the_schedule(cli, tmp_path, fast_config, unrendered_figures):
     """analytic: 1.9 and 2.0 m/s are beyond the 1500 rpm propeller limit: both flagged, no schedule."""
     out = tmp_path / "hi"
