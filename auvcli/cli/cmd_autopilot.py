@@ -47,6 +47,7 @@ def autopilot_cmd(
     from auvcli.config.sections.dive import dive_design_spec
     from auvcli.errors import CheckFailed
     from auvcli.output import OutputDir, json_safe
+    from auvcli.report.names import cell
     from auvcli.worker import Worker, spare_core
 
     cfg = get_config(config)
@@ -82,12 +83,12 @@ def autopilot_cmd(
         w = max(6, *(len(f"{u:g}") for u in design.speed))  # 0.75001 is wider than "speed"
         typer.echo(f"{'speed':>{w}} {'law':<5} {'depth settle s':>14} {'depth err m':>12} {'heading settle s':>16} "
                    f"{'heading err deg':>15}")
+        cols = (("depth_settling_time_s", 14, ".1f"), ("depth_error_final_m", 12, ".2e"),
+                ("heading_settling_time_s", 16, ".1f"), ("heading_error_final_deg", 15, ".2e"))
         for u in design.speed:
-            for sw in spec.switching:
-                typer.echo(f"{u:{w}g} {sw:<5} {study.value(u, sw, 'combined', 'depth_settling_time_s'):14.1f} "
-                           f"{study.value(u, sw, 'combined', 'depth_error_final_m'):12.2e} "
-                           f"{study.value(u, sw, 'combined', 'heading_settling_time_s'):16.1f} "
-                           f"{study.value(u, sw, 'combined', 'heading_error_final_deg'):15.2e}")
+            for sw in spec.switching:  # "-": never settled (as the follow table's unfinished run)
+                typer.echo(f"{u:{w}g} {sw:<5} " + " ".join(cell(study.value(u, sw, "combined", k), n, f)
+                                                          for k, n, f in cols))
         fr = feas.feasible_range
         typer.echo("feasible depth-design speeds: " + ("none" if fr is None else f"{fr[0]:g} - {fr[1]:g} m/s"))
         typer.echo(f"checks: {'all pass' if checks.all_passed else 'FAIL'}; wrote {out}/index.html")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pandas as pd
@@ -250,3 +251,23 @@ def test_autopilot_near_speeds_each_have_their_run_and_the_table_lines_up(cli, t
     ends = [[i + 1 for i in range(len(ln)) if ln[i] != " " and (i + 1 == len(ln) or ln[i + 1] == " ")]
             for ln in table]
     assert len({len(ln) for ln in table}) == 1 and ends[1][0] == ends[0][0] == ends[2][0], table
+
+
+def test_autopilot_run_that_never_settles_prints_a_dash_not_nan(cli, tmp_path):
+    # issue 22 (new-user trial): "0.3 tanh  nan  -6.66e+00"; 0.3 m/s for 20 s settles neither depth nor heading
+    cfgp = tmp_path / "slow.toml"
+    cfgp.write_text(SMALL.replace("speeds_mps = [1.5]", "speeds_mps = [0.3]")
+                    .replace("duration_s = 200.0", "duration_s = 20.0"), encoding="utf-8")
+    res = cli("autopilot", "--config", str(cfgp), "--out", str(tmp_path / "ap"))
+    assert res.code == 1 and "Traceback" not in res.stderr, res.stderr  # the settling check fails
+    lines = res.stdout.splitlines()
+    head = next(i for i, ln in enumerate(lines) if ln.lstrip().startswith("speed"))
+    table = lines[head:head + 2]
+    assert "nan" not in res.stdout.lower(), table
+    # analytic: the settle columns hold "-" and every column ends where the header's does
+    ends = [[i + 1 for i in range(len(ln)) if ln[i] != " " and (i + 1 == len(ln) or ln[i + 1] == " ")]
+            for ln in table]
+    speed, _law, *num = [m.end() for m in re.finditer(r"speed|law|\w+ \w+ \w+", table[0])]  # law: left-aligned
+    assert len(num) == 4 and ends[1][0] == speed and set(num) <= set(ends[1]), table
+    cells = table[1].split()
+    assert cells[0] == "0.3" and cells[2] == "-" and cells[4] == "-", table
