@@ -318,6 +318,8 @@ def render(result, rec: dict, provenance: dict, images: dict, mcaps: Sequence[st
                          f"open in Foxglove, 3D panel, fixed frame <code>world</code>; "
                          f"timestamps from {_e(m.log_epoch_utc)}"),
             ("versions", _e(", ".join(f"{k} {v}" for k, v in (provenance.get("versions") or {}).items())))]
+    law_rows = {"smc": "SMC ([mission.autopilot])", "pid": "PID baseline"}  # only the laws flown are described
+    rows = [r for r in rows if r[0] not in {t for law, t in law_rows.items() if law not in result.laws}]
     settings = "".join(f"<tr><th class='l'>{k}</th><td class='l'>{v}</td></tr>" for k, v in rows)
     flown = " vs ".join(law.upper() for law in result.laws)  # the laws flown: "SMC vs PID", or "PID" alone
     body = (f"<h1>Path following: {len(wp) - 1}-leg mission, {_e(flown)}</h1>"

@@ -249,6 +249,8 @@ def test_steep_leg_is_not_finished_far_from_its_waypoint(tmp_path, cli):
     warn = [x for x in res.stderr.splitlines() if "did not finish" in x]
     assert len(warn) == 1 and "p1 passed outside its sphere of acceptance" in warn[0], res.stderr
     assert "acceptance_radius_m" in warn[0]
+    html = (tmp_path / "o" / "index.html").read_text(encoding="utf-8")
+    assert "SMC ([mission.autopilot])</th>" in html and "PID baseline" not in html  # only the law flown
 
 
 def test_diverging_run_exits_3_naming_the_run_and_time(tmp_path, cli, one_line_error):
@@ -311,6 +313,8 @@ def test_pid_alone_titles_the_page_and_an_empty_finish_panel_says_why(tiny, tmp_
     assert res.code == 0, res.stderr
     html = (out / "index.html").read_text(encoding="utf-8")
     assert "<h1>Path following: 2-leg mission, PID</h1>" in html and "SMC vs PID" not in html
+    # issue 22 (new-user trial): the settings listed the SMC law that was not flown
+    assert "PID baseline</th>" in html and "SMC ([mission.autopilot])" not in html
     finish = drawn[0].axes[1]
     assert [t.get_text() for t in finish.texts] == ["no run finished"]
     assert list(finish.get_yticks()) == []  # analytic: no axis values for no data
