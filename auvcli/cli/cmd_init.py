@@ -66,13 +66,14 @@ def init_files(folder: Path, force: bool = False) -> list[Path]:
     return write_file_set(folder, plan, force=force, option="init")
 
 
-FolderArg = typer.Argument(Path("."), help="Folder to write into (default: the current folder).")
+#: A str, not a Path: the text as typed (``Path("")`` is ``Path(".")``).
+FolderArg = typer.Argument(".", help="Folder to write into (default: the current folder).", metavar="DIR")
 InitForceOpt = typer.Option(False, "--force", help="Overwrite existing files (never a device, FIFO, socket or folder).")
 
 
 @app.command("init")
 def init_cmd(
-    folder: Path = FolderArg,
+    folder: str = FolderArg,
     force: bool = InitForceOpt,
 ) -> None:
     """Write editable copies of the shipped configs: auvcli.toml (paper), sweep.toml, study.toml, autopilot.toml,
@@ -83,6 +84,8 @@ def init_cmd(
     """
     from auvcli.resources import display_path
 
-    written = init_files(folder, force=force)
+    if not folder:  # an empty DIR is a slip, not a request for the current folder
+        raise UsageError("init: argument DIR is empty: name a folder, or leave DIR out for the current folder")
+    written = init_files(Path(folder), force=force)
     for (_, _, what), path in zip(FILES, written, strict=True):
         typer.echo(f"wrote {display_path(path)}  ({what})")

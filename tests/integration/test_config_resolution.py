@@ -64,6 +64,13 @@ def test_init_then_edit_takes_effect(tmp_path):
     assert r.returncode == 0 and (tmp_path / "auvcli.toml").read_bytes() != before
 
 
+def test_init_refuses_an_empty_dir(tmp_path, monkeypatch, cli, one_line_error):
+    # issue 22 (new-user trial): `init ""` wrote into the current folder (Path("") is "."), `--out ""` is refused
+    monkeypatch.chdir(tmp_path)
+    one_line_error(cli("init", ""), 2, "init", "DIR", "empty")
+    assert list(tmp_path.iterdir()) == []  # analytic: nothing written
+
+
 def test_vehicle_resolves_to_copy(tmp_path, monkeypatch):
     from auvcli.cli.cmd_init import init_files
 
