@@ -417,7 +417,10 @@ def _run_check(cli_runner, cfg: Path, full: bool) -> tuple[bool, str]:
         res = cli_runner(*args)
     except Exception as exc:  # noqa: BLE001 - a traceback is not an exit 1: the mutant is not killed by check
         return False, f"raised {type(exc).__name__}"
-    return res.code == 1, res.stderr.strip()[:160]
+    # exit 1: a check failed; exit 2 naming the physics: the vehicle file's mass matrix refused (a mutant
+    # that makes M indefinite is stopped before any check runs, which is a kill, not a pass)
+    refused = res.code == 2 and "not positive definite" in res.stderr and res.stderr.count("\n") == 1
+    return res.code == 1 or refused, res.stderr.strip()[:160]
 
 
 @pytest.fixture(scope="module")

@@ -78,7 +78,7 @@ def test_printed_eq10_is_a_model_source():
     lm, tp = src.build(None, np.array([0.75]))
     assert tp is None and lm.states == ("v", "r", "psi") and lm.method == "printed-eq10"
     assert lm.A[0, 0, 1] == published.get("eq10.A.v.r").value
-    with pytest.raises(UsageError, match="only valid"):
+    with pytest.raises(UsageError, match="0.75 m/s only"):
         src.build(None, np.array([1.5]))
 
 
