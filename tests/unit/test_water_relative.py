@@ -85,3 +85,31 @@ def test_water_relative_law_reaches_the_heading_and_drifts_with_the_water(cross_
     vc = 0.1 * math.cos(psi)  # body-frame sway of the eastward current at heading psi
     assert abs(err) < 0.5, (law, err)
     assert abs(v - vc) < 0.01, (law, v, vc)
+
+
+def test_mission_starts_at_the_cruise_trim_relative_to_the_water(tmp_path):
+    """analytic: the mission's initial state is the cruise trim *relative to the water* (its body
+    velocity is the trim's plus the body-frame current), so in a steady current the 6-DOF
+    accelerations at t = 0 vanish (no initial transient; 1e-9 m/s^2 and rad/s^2, the trim's own
+    residual), and the ground velocity is the trim's along the first leg plus the current:
+    heading north at 1.5 m/s in 0.3 m/s towards east gives NED rates (1.5, 0.3, 0) m/s.
+    A start at the still-water trim (no current in the body velocity) does accelerate."""
+    from auvcli.config.sections.mission import load_mission
+    from auvcli.mission.run import follow_loops
+    from auvcli.vehicle.dynamics import compile_model, state_derivative
+
+    (tmp_path / "m.toml").write_text(
+        "[mission]\nwaypoints = [[0, 0, 5], [600, 0, 5]]\nspeed_mps = 1.5\nduration_limit_s = 60.0\n"
+        "transient_s = 10.0\n"
+        "[mission.current]\nkind = \"constant\"\nspeed_mps = 0.3\ndirection_deg = 90.0\n")
+    params = auvcli.load_vehicle()
+    fl = follow_loops(params, [load_mission(tmp_path / "m.toml")], laws=("smc",))
+    x0, c0 = fl.x0, fl.current(0.0)
+    np.testing.assert_allclose(c0[0], [0.0, 0.3, 0.0], atol=1e-12)  # towards east (direction 90 deg)
+    xd = state_derivative(compile_model(params), x0, fl.loops["smc"].u_hold, c0)
+    np.testing.assert_allclose(xd[0, :6], 0.0, atol=1e-9)
+    np.testing.assert_allclose(xd[0, 6:9], [1.5, 0.3, 0.0], atol=1e-9)
+    still = x0.copy()
+    still[:, 1] = 0.0  # the still-water trim: no current in the body velocity
+    wrong = state_derivative(compile_model(params), still, fl.loops["smc"].u_hold, c0)
+    assert np.abs(wrong[0, :6]).max() > 1e-3  # the check above can fail: a real transient there
