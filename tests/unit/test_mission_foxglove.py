@@ -132,3 +132,21 @@ def test_bulk_messages_equal_one_dump_per_message(run):
                                           "pose": {"position": p, "orientation": q}}), k
     assert tf.times_ns == (ns[0], *ns) and pose.times_ns == tuple(ns) and path.times_ns == (ns[0],)
     assert [x.topic for x in foxglove_topics(t, st, None, EPOCH)] == ["/tf", "/vehicle/pose"]
+
+
+def test_body_quaternion_is_the_zyx_rotation_for_every_axis():
+    """analytic (Fossen 2021, eq. 2.18): the logged orientation of the body in ``ned`` is
+    R = Rz(psi) Ry(theta) Rx(phi), all three axes, built here from the elementary rotations, for
+    attitudes all over the envelope (the x-axis check above cannot see an error in roll)."""
+    def elementary(phi, theta, psi):
+        c, s = np.cos, np.sin
+        rx = np.array([[1, 0, 0], [0, c(phi), -s(phi)], [0, s(phi), c(phi)]])
+        ry = np.array([[c(theta), 0, s(theta)], [0, 1, 0], [-s(theta), 0, c(theta)]])
+        rz = np.array([[c(psi), -s(psi), 0], [s(psi), c(psi), 0], [0, 0, 1]])
+        return rz @ ry @ rx
+
+    rng = np.random.default_rng(3)
+    for phi, theta, psi in rng.uniform([-np.pi, -1.5, -np.pi], [np.pi, 1.5, np.pi], size=(50, 3)):
+        q = euler_to_quaternion(phi, theta, psi)
+        assert np.isclose(np.linalg.norm(q), 1.0, atol=1e-14)
+        np.testing.assert_allclose(rot(q), elementary(phi, theta, psi), atol=1e-12)
