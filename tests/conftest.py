@@ -272,3 +272,23 @@ def figure_options_checked():
                 assert png_size(out / f"{stem}.png")[0] == round(width_in[stem] * 60), stem
 
     return check
+
+
+def mcap_topics_and_first_times(path) -> tuple[dict[str, str], dict[str, int]]:
+    """An MCAP log's ``{topic: schema name}`` and ``{topic: first log time (ns)}``."""
+    from mcap.reader import make_reader
+
+    with open(path, "rb") as fh:
+        reader = make_reader(fh)
+        summary = reader.get_summary()
+        topics = {c.topic: summary.schemas[c.schema_id].name for c in summary.channels.values()}
+        first: dict[str, int] = {}
+        for _, ch, msg in reader.iter_messages(log_time_order=True):
+            first.setdefault(ch.topic, msg.log_time)
+    return topics, first
+
+
+@pytest.fixture(scope="session")
+def mcap_first_times():
+    """:func:`mcap_topics_and_first_times`, for tests of every log writer."""
+    return mcap_topics_and_first_times

@@ -87,15 +87,9 @@ def test_every_link_of_the_page_resolves(report, broken_links_of):
     assert broken_links_of(out) == []
 
 
-def test_mcap_has_foxglove_and_auvcli_topics_stamped_from_the_epoch(report):
+def test_mcap_has_foxglove_and_auvcli_topics_stamped_from_the_epoch(report, mcap_first_times):
     _, out = report
-    with open(out / "smc.mcap", "rb") as fh:
-        reader = make_reader(fh)
-        summary = reader.get_summary()
-        topics = {c.topic: summary.schemas[c.schema_id].name for c in summary.channels.values()}
-        first = {}
-        for _, ch, msg in reader.iter_messages(log_time_order=True):
-            first.setdefault(ch.topic, msg.log_time)
+    topics, first = mcap_first_times(out / "smc.mcap")
     assert topics == {"/state": "auvcli.State", "/control": "auvcli.MissionControl",
                       "/reference": "auvcli.MissionReference", "/tf": "foxglove.FrameTransform",
                       "/vehicle/pose": "foxglove.PoseInFrame", "/mission/path": "foxglove.PosesInFrame"}

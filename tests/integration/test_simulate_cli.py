@@ -61,23 +61,12 @@ def _with_epoch(short_config, tmp_path, epoch):
     return p
 
 
-def test_mcap_has_foxglove_topics_and_a_real_epoch(cli, short_config, tmp_path):
+def test_mcap_has_foxglove_topics_and_a_real_epoch(cli, short_config, tmp_path, mcap_first_times):
     """The log is stamped from [simulation] log_epoch_utc (default 2026-01-01T00:00:00Z, not 1970) and has the
     Foxglove pose and transform topics; the same config gives the same bytes."""
-    from mcap.reader import make_reader
-
     from auvcli.logs.epoch import epoch_ns
 
-    def first_times(path):
-        with open(path, "rb") as fh:
-            reader = make_reader(fh)
-            summary = reader.get_summary()
-            topics = {c.topic: summary.schemas[c.schema_id].name for c in summary.channels.values()}
-            first = {}
-            for _, ch, msg in reader.iter_messages(log_time_order=True):
-                first.setdefault(ch.topic, msg.log_time)
-        return topics, first
-
+    first_times = mcap_first_times
     a = tmp_path / "a.mcap"
     assert cli("simulate", "--speed", "1.5", "--config", str(short_config), "--out", str(a)).code == 0
     topics, first = first_times(a)
