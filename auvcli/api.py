@@ -421,11 +421,9 @@ def follow(mission: str | os.PathLike[str] | MissionSpec | None = None,
     from auvcli.errors import UsageError
     from auvcli.guards import check_choice, check_int
     from auvcli.mission.run import LAWS, run_follow
-    from auvcli.mission.spec import MAX_SEEDS, MissionSpec, mission_batch, parse_seeds
+    from auvcli.mission.spec import MAX_SEEDS, MissionSpec, check_laws, mission_batch, parse_seeds
 
-    law_list = [check_choice(x, "laws", LAWS) for x in ([laws] if isinstance(laws, str) else list(laws))]
-    if not law_list or len(set(law_list)) != len(law_list):
-        raise UsageError(f"laws: value {laws!r} not allowed: each of {', '.join(LAWS)} at most once")
+    law_list = check_laws(laws, LAWS, "laws")
     if guidance is not None:
         check_choice(guidance, "guidance", ("los", "alos", "both"))
     seed_list = None

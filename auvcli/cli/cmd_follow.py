@@ -25,22 +25,12 @@ from auvcli.cli.app import (
     get_config,
     out_folder_option,
 )
-from auvcli.errors import UsageError
-from auvcli.mission.spec import MAX_SEEDS, parse_seeds
+from auvcli.mission.spec import MAX_SEEDS, check_laws, parse_seeds
 
 OutOpt = out_folder_option("reports/mission")
 MissionOpt = typer.Option(None, "--mission", help="Mission file (TOML with [mission]), relative to the current "
                                                   "folder; default: the config's [mission], else "
                                                   "missions/example.toml next to the config, else the shipped one.")
-
-
-def _laws(text: str, choices: tuple[str, ...]) -> list[str]:
-    """``--laws``: a comma list of distinct autopilots."""
-    laws = [check_choice(x.strip(), "--laws", choices) for x in text.split(",") if x.strip()]
-    if not laws or len(set(laws)) != len(laws):
-        raise UsageError(f"--laws: value {text!r} not allowed: each of {', '.join(choices)} at most once, "
-                         "comma-separated")
-    return laws
 
 
 @app.command("follow")
@@ -74,7 +64,7 @@ def follow_cmd(
     from auvcli.simulate.loop import SimulationDiverged
 
     check_file_option(mission, "--mission")
-    law_list = _laws(laws, LAWS)
+    law_list = check_laws(laws, LAWS)
     g = None if guidance is None else check_choice(guidance, "--guidance", ("los", "alos", "both"))
     seed_list = parse_seeds(seeds) if seeds is not None else None
     cfg = get_config(config)

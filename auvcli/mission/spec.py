@@ -241,6 +241,39 @@ def mission_batch(spec: MissionSpec, kinds: list[str] | tuple[str, ...], seeds: 
             for s in seeds for k in kinds]
 
 
+def check_laws(laws, choices: tuple[str, ...], option: str = "--laws") -> list[str]:
+    """Autopilots of one ``follow``: a comma list (``"smc,pid"``) or a sequence, each of ``choices`` once.
+
+    The one check of ``follow --laws`` and of ``auvcli.follow(laws=...)``.
+
+    Parameters
+    ----------
+    laws : str or sequence of str
+    choices : tuple of str
+        The laws known (:data:`auvcli.mission.run.LAWS`).
+    option : str
+        How the argument is named in the message.
+
+    Returns
+    -------
+    list of str
+
+    Raises
+    ------
+    UsageError
+        An unknown law, none, or one named twice.
+    """
+    from auvcli.errors import UsageError
+    from auvcli.guards import check_choice
+
+    items = [x.strip() for x in laws.split(",")] if isinstance(laws, str) else [str(x) for x in laws]
+    out = [check_choice(x, option, choices) for x in items if x]
+    if not out or len(set(out)) != len(out):
+        raise UsageError(f"{option}: value {laws!r} not allowed: each of {', '.join(choices)} at most once, "
+                         "comma-separated")
+    return out
+
+
 def parse_seeds(text: str, option: str = "--seeds") -> list[int]:
     """Current seeds written as text: ``A:B`` (A, A+1, ..., B-1: B excluded) or a comma list.
 
