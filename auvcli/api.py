@@ -534,7 +534,7 @@ def reproduce_paper(config: str | os.PathLike[str] | Config | None = None, *, si
     cfg = load_config(config)
     command = "auvcli.reproduce_paper (Python API)"
     if out is not None:  # a bad out is refused before the study, as the CLI does
-        from auvcli.output import OutputDir
+        from auvcli.output.folder import OutputDir
 
         OutputDir(out, force=force, command=command, option="out").precheck()
     report = run_paper_study(cfg.vehicle.load(), design_spec(cfg), cfg.section("simulation"), simulate=simulate)

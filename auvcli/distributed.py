@@ -28,7 +28,7 @@ Faults
   :class:`auvcli.errors.UsageError` (exit 2), one line.
 - Workers without auvcli, or with a different auvcli (version or source fingerprint): one-line
   :class:`auvcli.errors.UsageError` before any work is submitted.
-- Ctrl-C (KeyboardInterrupt, also SIGTERM inside :class:`auvcli.output.OutputDir`) or leaving
+- Ctrl-C (KeyboardInterrupt, also SIGTERM inside :class:`auvcli.output.folder.OutputDir`) or leaving
   the generator early: the outstanding futures are cancelled and a cluster started here is
   closed; nothing is written by this module.
 """

@@ -11,7 +11,7 @@ A record has two parts:
     same inputs give byte-identical files.
 ``volatile``
     Date, hostname, platform and the command line. It changes from run to run, so it never
-    goes into ``provenance.json``: :meth:`auvcli.output.OutputDir.write_provenance` puts it
+    goes into ``provenance.json``: :meth:`auvcli.output.folder.OutputDir.write_provenance` puts it
     into the folder's marker file (``.auvcli-output.json``), the one file allowed to change.
 
 Use::
@@ -316,7 +316,7 @@ def provenance(config: Any, seed: int | None = None, command: str | Sequence[str
     dict
         ``{"deterministic": deterministic_provenance(config, seed),
         "volatile": volatile_provenance(command)}``. For a report folder use
-        :meth:`auvcli.output.OutputDir.write_provenance` instead, which writes the
+        :meth:`auvcli.output.folder.OutputDir.write_provenance` instead, which writes the
         deterministic part to ``provenance.json`` and the volatile part to the marker file.
 
     Notes

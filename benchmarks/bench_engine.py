@@ -30,7 +30,7 @@ def main(argv: list[str] | None = None) -> int:
 
     from auvcli.benchmark.measure import WorkloadSpec, markdown, run_bench
     from auvcli.config.scenario import load_config
-    from auvcli.output import write_text_atomic
+    from auvcli.output.atomic import write_text_atomic
 
     cfg = load_config(a.config)
     work = WorkloadSpec(cfg.vehicle.load(), cfg.section("design").spec(), cfg.section("montecarlo"),

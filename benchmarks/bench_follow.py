@@ -52,7 +52,7 @@ def main(argv: list[str] | None = None) -> int:
     from auvcli.config.sections.mission import load_mission
     from auvcli.control.design_stage import design_at_speeds
     from auvcli.mission.run import run_follow
-    from auvcli.output import write_text_atomic
+    from auvcli.output.atomic import write_text_atomic
     from auvcli.resources import configs_dir
     from auvcli.simulate.engine import simulate
     from auvcli.simulate.pipeline import build_batch

@@ -528,7 +528,7 @@ def write(od, study: StudyResult, feas: Feasibility, checks: AutopilotChecks, co
     od.write_csv("feasibility.csv", feas.to_pandas())
     od.write_csv("checks.csv", checks.to_pandas())
     summ = summary(study, feas, checks)
-    from auvcli.output import json_safe
+    from auvcli.output.serialize import json_safe
 
     od.write_json("summary.json", json_safe(summ))
     keys = [*figure_plan(study), "feasibility"]

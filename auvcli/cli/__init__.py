@@ -289,7 +289,7 @@ def _redeliver_swallowed_interrupts():
     """
     if not _PROGRAM:
         return lambda: None
-    from auvcli.output import Terminated
+    from auvcli.output.signals import Terminated
 
     previous = sys.unraisablehook
 
@@ -312,8 +312,8 @@ def _redeliver_swallowed_interrupts():
 
 
 def _install_sigterm():
-    """SIGTERM raises KeyboardInterrupt-like :class:`~auvcli.output.Terminated` for every command (exit 130)."""
-    from auvcli.output import _raise_terminated
+    """SIGTERM raises KeyboardInterrupt-like :class:`~auvcli.output.signals.Terminated` for every command (exit 130)."""
+    from auvcli.output.signals import _raise_terminated
 
     if not hasattr(signal, "SIGTERM") or threading.current_thread() is not threading.main_thread():
         return lambda: None
@@ -348,7 +348,7 @@ def _writable_config_dirs() -> None:
     """With an unwritable HOME, point matplotlib at a private temporary folder (no warnings about it)."""
     if os.environ.get("MPLCONFIGDIR"):
         return
-    from auvcli.output import writable_dir
+    from auvcli.output.paths import writable_dir
 
     home = os.path.expanduser("~")
     xdg = os.environ.get("XDG_CONFIG_HOME") or os.path.join(home, ".config")

@@ -46,7 +46,8 @@ def autopilot_cmd(
     from auvcli.config.sections.design import design_spec
     from auvcli.config.sections.dive import dive_design_spec
     from auvcli.errors import CheckFailed
-    from auvcli.output import OutputDir, json_safe
+    from auvcli.output.folder import OutputDir
+    from auvcli.output.serialize import json_safe
     from auvcli.report.names import cell
     from auvcli.worker import Worker, spare_core
 

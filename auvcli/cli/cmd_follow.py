@@ -59,7 +59,8 @@ def follow_cmd(
     from auvcli.mission.report import notices, write
     from auvcli.mission.run import LAWS, cruise_speed, run_follow
     from auvcli.mission.spec import mission_batch
-    from auvcli.output import OutputDir, json_safe
+    from auvcli.output.folder import OutputDir
+    from auvcli.output.serialize import json_safe
     from auvcli.resources import display_path
     from auvcli.simulate.loop import SimulationDiverged
 

@@ -9,7 +9,7 @@ Writes into ``DIR`` (default: the current folder)::
     vehicles/nps_auv_ii.toml  the vehicle data both name (``[vehicle] file``, relative to the config)
     missions/example.toml     the example waypoint mission
 
-All or nothing (:func:`auvcli.output.write_file_set`): nothing is overwritten without ``--force``
+All or nothing (:func:`auvcli.output.fileset.write_file_set`): nothing is overwritten without ``--force``
 (an existing file is a usage error, exit 2, one line naming it, and then no file is written at
 all); a device, FIFO, socket or folder in the place of a file, a file in the place of a folder, or
 a sub-folder that is a symbolic link to a place outside ``DIR`` is refused even with ``--force``;
@@ -53,7 +53,7 @@ def init_files(folder: Path, force: bool = False) -> list[Path]:
     OutputError
         Writing failed; every file is as it was.
     """
-    from auvcli.output import write_file_set
+    from auvcli.output.fileset import write_file_set
     from auvcli.resources import configs_dir, display_path
 
     src = configs_dir()

@@ -68,7 +68,8 @@ def montecarlo_cmd(
     from auvcli.montecarlo.chunks import MAX_CHUNK_SIZE, run_montecarlo_chunked
     from auvcli.montecarlo.report import write
     from auvcli.montecarlo.run import LAWS
-    from auvcli.output import OutputDir, json_safe
+    from auvcli.output.folder import OutputDir
+    from auvcli.output.serialize import json_safe
 
     fmts, dpi_v = figure_options(formats, dpi)
     cfg = get_config(config)
@@ -149,7 +150,8 @@ def _coupled(cfg, spec, out: Path, force: bool, json_out: bool) -> None:
     """``--autopilot coupled``: the coupled-autopilot Monte Carlo (results.csv, summary.json, index.html)."""
     from auvcli.autopilot.montecarlo import COUPLED_LAWS, render_page, run_coupled_montecarlo
     from auvcli.config.sections.dive import dive_design_spec
-    from auvcli.output import OutputDir, json_safe
+    from auvcli.output.folder import OutputDir
+    from auvcli.output.serialize import json_safe
     from auvcli.report import layout as L
 
     with OutputDir(out, force=force, command="montecarlo") as od:

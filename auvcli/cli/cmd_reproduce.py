@@ -44,7 +44,7 @@ def reproduce_paper_cmd(
     fmts, dpi_v = figure_options(formats, dpi)
     cfg = get_config(config)
     _guard(cfg)
-    from auvcli.output import OutputDir
+    from auvcli.output.folder import OutputDir
 
     OutputDir(out, force=force, command="reproduce-paper").precheck()  # refuse a bad --out before the minutes of work
     params, spec = cfg.vehicle.load(), design_spec(cfg)

@@ -11,7 +11,7 @@ import typer
 from auvcli import guards
 from auvcli.cli.app import ConfigOpt, JsonOpt, app, check_choice, check_speed, emit_json, get_config
 from auvcli.config.sections.design import DEFAULTS_SOURCE, design_spec
-from auvcli.output import check_file_target
+from auvcli.output.paths import check_file_target
 from auvcli.simulate.metrics import BOUND_NOT_APPLICABLE
 
 OutOpt = typer.Option(None, "--out", help="Write the run as an MCAP log to this new file (written atomically).")

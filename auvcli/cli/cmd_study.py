@@ -54,7 +54,8 @@ def study_cmd(
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
     from auvcli.distributed import check_executor
-    from auvcli.output import OutputDir, json_safe
+    from auvcli.output.folder import OutputDir
+    from auvcli.output.serialize import json_safe
     from auvcli.study.report import write
     from auvcli.study.run import run_study
 

@@ -58,7 +58,8 @@ def sweep_cmd(
     from auvcli.config.sections.dive import dive_design_spec
     from auvcli.distributed import check_executor
     from auvcli.errors import UsageError
-    from auvcli.output import OutputDir, json_safe
+    from auvcli.output.folder import OutputDir
+    from auvcli.output.serialize import json_safe
     from auvcli.report.names import cell, count
     from auvcli.speedgrid import format_speed, parse_speed_grid
     from auvcli.vehicle.dynamics import compile_model

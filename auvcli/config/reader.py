@@ -27,7 +27,7 @@ def load_toml(path: str | Path) -> dict[str, Any]:
     A UTF-8 byte-order mark at the start (as some Windows editors write) is accepted and
     skipped. Arrays or inline tables nested deeper than :data:`MAX_DEPTH` are refused before
     parsing (the parser is recursive). The file is recorded as an input in use, so no output
-    of the run may replace it (:func:`auvcli.output.note_input`).
+    of the run may replace it (:func:`auvcli.output.paths.note_input`).
 
     Parameters
     ----------
@@ -39,7 +39,7 @@ def load_toml(path: str | Path) -> dict[str, Any]:
     dict
         The parsed document.
     """
-    from auvcli.output import note_input
+    from auvcli.output.paths import note_input
 
     p = Path(path)
     if not p.exists():

@@ -49,7 +49,7 @@ from typing import Any
 
 import numpy as np
 
-from auvcli.output import atomic_file
+from auvcli.output.atomic import atomic_file
 
 #: The state names the pose topics need (NED position and zyx Euler angles).
 POSE_STATES = ("x", "y", "z", "phi", "theta", "psi")

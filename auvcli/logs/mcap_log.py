@@ -43,7 +43,7 @@ import pandas as pd
 from mcap.reader import make_reader
 
 from auvcli.logs.foxglove import Topic
-from auvcli.output import atomic_file
+from auvcli.output.atomic import atomic_file
 from auvcli.simulate.result import SimResult
 
 CONTROL_FIELDS = ("rudder_command", "rudder_actual", "sigma", "sat", "heading_error")
@@ -163,7 +163,7 @@ def write_run(path: str | os.PathLike[str], result: SimResult, i: int = 0,
     force : bool or None
         ``None``: an existing regular file is replaced (inside an output folder being built).
         ``False``/``True``: a user's output file, checked by
-        :func:`auvcli.output.check_file_target` (an existing file only with ``True``; a
+        :func:`auvcli.output.paths.check_file_target` (an existing file only with ``True``; a
         device, FIFO, socket or input in use never).
     epoch_ns : int, optional
         Time of t = 0, ns since 1970 (``[simulation] log_epoch_utc``:

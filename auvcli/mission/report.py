@@ -1,6 +1,6 @@
 """Outputs of ``auvcli follow``: metrics, figures, Foxglove MCAP logs, provenance and index.html.
 
-Folder layout (written atomically through :class:`auvcli.output.OutputDir`)::
+Folder layout (written atomically through :class:`auvcli.output.folder.OutputDir`)::
 
     metrics.csv       one row per run (law x mission): cross/vertical-track RMS and max after the
                       transient, fin total variation and energy, time per leg and to finish
@@ -30,7 +30,8 @@ import numpy as np
 from auvcli.logs.foxglove import foxglove_topics, write_topics
 from auvcli.logs.mcap_log import json_topic
 from auvcli.mission import figures as F
-from auvcli.output import OutputDir, json_safe
+from auvcli.output.folder import OutputDir
+from auvcli.output.serialize import json_safe
 from auvcli.report import layout as L
 from auvcli.report.layout import escape as _e
 from auvcli.report.save import save_figure, shown_and_alternates

@@ -1,6 +1,6 @@
 """Outputs of a Monte Carlo study: CSV tables, JSON summary, figures, provenance and index.html.
 
-Folder layout (written atomically through :class:`auvcli.output.OutputDir`)::
+Folder layout (written atomically through :class:`auvcli.output.folder.OutputDir`)::
 
     results.csv       one row per (sample, law): factors, current, initial heading error, metrics, success
     worst.csv         the worst samples of the law under test, with their parameters
@@ -22,7 +22,8 @@ from collections.abc import Mapping, Sequence
 
 from auvcli.montecarlo.figures import LABELS, failure_map, histograms
 from auvcli.montecarlo.run import LAWS, MonteCarloResult
-from auvcli.output import OutputDir, json_safe
+from auvcli.output.folder import OutputDir
+from auvcli.output.serialize import json_safe
 from auvcli.report import layout as L
 from auvcli.report.layout import escape
 from auvcli.report.save import save_figure, shown_and_alternates

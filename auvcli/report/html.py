@@ -359,7 +359,7 @@ def render_index(report, cfg, prov: dict, tables: dict, figs: dict[str, str], lo
     cfg : Config
     prov : dict
         The deterministic provenance record written to ``provenance.json``
-        (:meth:`auvcli.output.OutputDir.write_provenance`).
+        (:meth:`auvcli.output.folder.OutputDir.write_provenance`).
     tables : dict
         Check tables by key (:func:`auvcli.report.paper_report.equation_tables`).
     figs : dict

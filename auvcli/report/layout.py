@@ -199,16 +199,16 @@ def folder_files(folder: str | os.PathLike[str], *, extra: Iterable[str] = ("ind
     Parameters
     ----------
     folder : path
-        The folder (for an :class:`~auvcli.output.OutputDir`, its ``tmp`` folder while writing).
+        The folder (for an :class:`~auvcli.output.folder.OutputDir`, its ``tmp`` folder while writing).
     extra : iterable of str
         Files written after the page is rendered (the page itself, the marker).
 
     Notes
     -----
-    The ownership record of the temporary folder (:data:`auvcli.output.TMP_RECORD`) is left
+    The ownership record of the temporary folder (:data:`auvcli.output.temporaries.TMP_RECORD`) is left
     out, since it is removed before the folder is put in place.
     """
-    from auvcli.output import TMP_RECORD
+    from auvcli.output.temporaries import TMP_RECORD
 
     root = Path(folder)
     names = {rel for p in root.rglob("*") if p.is_file() and (rel := p.relative_to(root).as_posix()) != TMP_RECORD}

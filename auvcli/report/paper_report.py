@@ -2,7 +2,7 @@
 
 :func:`auvcli.paper.study.run_paper_study` runs the pipeline and the checks once and returns
 a :class:`~auvcli.paper.study.PaperReport` (no files); :func:`write` puts it in a folder
-through :class:`auvcli.output.OutputDir` (all or nothing):
+through :class:`auvcli.output.folder.OutputDir` (all or nothing):
 
 ==========================  ================================================================
 ``index.html``              tables, figures, scenario, inconsistency findings, provenance
@@ -197,7 +197,7 @@ def write(report: PaperReport, cfg, out: str | Path, *, force: bool = False, com
     report : PaperReport
     cfg : Config
     out : path
-        Output folder (replaced as a whole; see :class:`auvcli.output.OutputDir`).
+        Output folder (replaced as a whole; see :class:`auvcli.output.folder.OutputDir`).
     force : bool
         Replace a folder auvcli did not write.
     command : str, optional
@@ -222,7 +222,7 @@ def write(report: PaperReport, cfg, out: str | Path, *, force: bool = False, com
     from auvcli.report.save import parse_formats
 
     fmts = parse_formats(formats)
-    from auvcli.output import OutputDir
+    from auvcli.output.folder import OutputDir
 
     t0 = time.perf_counter()
     written: list[str] = []

@@ -122,7 +122,7 @@ def save_figure(fig: Any, target: Any, stem: str, formats: Sequence[str] = ("png
     fig : matplotlib.figure.Figure
         The figure (not modified, not closed).
     target : OutputDir or path
-        An open :class:`auvcli.output.OutputDir` (the file goes into the folder being built)
+        An open :class:`auvcli.output.folder.OutputDir` (the file goes into the folder being built)
         or a folder (created if missing).
     stem : str
         File name without extension; may contain a sub-folder (``"figs/gains"``).

@@ -1,6 +1,6 @@
 """Outputs of a design study: CSV tables, JSON summary, the Pareto figure, provenance and index.html.
 
-Folder layout (written atomically through :class:`auvcli.output.OutputDir`)::
+Folder layout (written atomically through :class:`auvcli.output.folder.OutputDir`)::
 
     study.csv         one row per point: inputs, design, nominal metrics, Monte Carlo success, feasibility
     pareto.csv        the rows on the Pareto front (settling time, rudder total variation, MC success)
@@ -15,7 +15,8 @@ from __future__ import annotations
 import os
 from collections.abc import Sequence
 
-from auvcli.output import OutputDir, json_safe
+from auvcli.output.folder import OutputDir
+from auvcli.output.serialize import json_safe
 from auvcli.report import layout as L
 from auvcli.report.layout import escape as _e
 from auvcli.report.names import count

@@ -1,4 +1,4 @@
-"""Write a sweep's outputs into an :class:`auvcli.output.OutputDir`: sweep.csv,
+"""Write a sweep's outputs into an :class:`auvcli.output.folder.OutputDir`: sweep.csv,
 sweep.json (summary), provenance.json, schedule.csv/json (gain scheduling), the figures
 and index.html."""
 
@@ -9,7 +9,8 @@ from collections.abc import Sequence
 import pandas as pd
 
 from auvcli.config.scenario import Config
-from auvcli.output import OutputDir, json_safe
+from auvcli.output.folder import OutputDir
+from auvcli.output.serialize import json_safe
 from auvcli.provenance import deterministic_provenance
 from auvcli.report import sweep_figures, sweep_html
 from auvcli.report.figure_jobs import FigureJob

@@ -55,7 +55,7 @@ def test_autopilot_command_writes_the_report(cli, tmp_path, broken_links_of):
     # regression: the Python API calls the same library functions: its summary is the CLI's --json
     import auvcli
     from auvcli.cli.app import dumps
-    from auvcli.output import json_safe
+    from auvcli.output.serialize import json_safe
 
     api = auvcli.autopilot(cfgp)
     assert json.loads(dumps(json_safe(api.summary()))) == s and api.checks.all_passed
@@ -106,7 +106,7 @@ def test_autopilot_same_bytes_with_the_figures_forked_or_serial(cli, tmp_path, m
     worker draws the study's figures (the parent flies the feasibility runs meanwhile, then takes
     back the figures not started) or everything runs in this process."""
     import auvcli.worker as worker
-    from auvcli.output import MARKER
+    from auvcli.output.ownership import MARKER
 
     cfgp = tmp_path / "small.toml"
     cfgp.write_text(SMALL, encoding="utf-8")
@@ -188,7 +188,7 @@ def test_montecarlo_coupled(cli, tmp_path, broken_links_of):
     # regression: the API's coupled Monte Carlo is the same library call (its summary is the CLI's --json)
     import auvcli
     from auvcli.cli.app import dumps
-    from auvcli.output import json_safe
+    from auvcli.output.serialize import json_safe
 
     api = auvcli.montecarlo(samples=3, autopilot="coupled")
     assert json.loads(dumps(json_safe(api.summary()))) == s
@@ -204,7 +204,7 @@ def test_sweep_dive_columns_are_additive(params):
     in the CSV); the diving-plane columns come last; 0.5 m/s is infeasible for the depth design
     (regression: the descent glide needs the stern plane beyond 20 deg), 1.0 m/s feasible."""
     from auvcli.config.sections.dive import dive_design_spec
-    from auvcli.output import csv_text
+    from auvcli.output.serialize import csv_text
     from auvcli.sweep.run import run_sweep
 
     cfg = load_config(None)

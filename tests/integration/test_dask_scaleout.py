@@ -11,7 +11,7 @@ pytest.importorskip("distributed")
 
 from auvcli.config.scenario import load_config  # noqa: E402
 from auvcli.config.sections.design import design_spec  # noqa: E402
-from auvcli.output import json_safe  # noqa: E402
+from auvcli.output.serialize import json_safe  # noqa: E402
 from auvcli.study.spec import StudySection  # noqa: E402
 
 

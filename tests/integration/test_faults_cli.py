@@ -119,7 +119,7 @@ def test_simulate_out_full_disk_one_line_exit_1(cli, one_line_error, tmp_path, m
 
 
 def test_sweep_full_disk_keeps_earlier_output(cli, one_line_error, tmp_path, monkeypatch):
-    from auvcli.output import OutputDir
+    from auvcli.output.folder import OutputDir
 
     out = tmp_path / "sw"
     with OutputDir(out) as od:
@@ -138,7 +138,7 @@ def test_sweep_full_disk_keeps_earlier_output(cli, one_line_error, tmp_path, mon
 
 
 def test_montecarlo_full_disk_one_line_exit_1(cli, one_line_error, tmp_path, monkeypatch):
-    from auvcli.output import OutputDir
+    from auvcli.output.folder import OutputDir
 
     def full(self, rel, *a, **k):
         raise OSError(errno.ENOSPC, "No space left on device", str(self.tmp / rel))
@@ -307,7 +307,7 @@ def test_sigterm_and_sigint_exit_130_one_line(cli, one_line_error, monkeypatch, 
 @pytest.mark.parametrize("interrupt", [KeyboardInterrupt, "Terminated"])
 def test_interrupt_inside_an_extension_import_exits_130_one_line(cli, one_line_error, monkeypatch, interrupt):
     """A signal inside a C extension's initialisation comes back as ImportError (CI, stop 19)."""
-    from auvcli.output import Terminated
+    from auvcli.output.signals import Terminated
 
     exc_type = Terminated if interrupt == "Terminated" else interrupt
 
@@ -834,7 +834,7 @@ def test_interrupt_swallowed_by_a_c_callback_still_stops_the_command(kind):
         "sys.argv = ['auvcli', 'trim', '--speed', '0.75']\n"
         "import auvcli.cli as c\n"
         "import auvcli.cli.cmd_trim as ct\n"
-        "from auvcli.output import Terminated\n"
+        "from auvcli.output.signals import Terminated\n"
         "real = ct.trim\n"
         "def boom():\n"
         f"    raise {kind}('the signal landed inside a C callback')\n"

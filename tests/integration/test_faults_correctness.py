@@ -78,7 +78,7 @@ def test_overshoot_of_an_ordinary_step_unchanged():
 def test_index_html_byte_identical_across_runs(tmp_path):
     from auvcli.config.scenario import load_config
     from auvcli.config.sections.design import design_spec
-    from auvcli.output import MARKER
+    from auvcli.output.ownership import MARKER
     from auvcli.paper.study import run_paper_study
     from auvcli.report.paper_report import write
 

@@ -18,7 +18,8 @@ from pathlib import Path
 
 import pytest
 
-from auvcli.output import MARKER, TMP_RECORD
+from auvcli.output.ownership import MARKER
+from auvcli.output.temporaries import TMP_RECORD
 from auvcli.resources import configs_dir
 
 #: What ``auvcli init`` writes (relative paths).

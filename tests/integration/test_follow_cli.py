@@ -110,7 +110,7 @@ def test_api_follow_gives_the_cli_result(report, tiny):
     """regression: auvcli.follow flies the same library call as the CLI: its record() is the CLI's --json."""
     import auvcli
     from auvcli.cli.app import dumps
-    from auvcli.output import json_safe
+    from auvcli.output.serialize import json_safe
 
     res, _ = report
     result = auvcli.follow(tiny, seeds=range(0, 2))

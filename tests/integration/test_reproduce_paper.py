@@ -154,7 +154,7 @@ def test_provenance_is_deterministic_and_in_the_logs(tmp_path):
     the marker; each MCAP log records the deterministic provenance with the simulation backend."""
     from auvcli.config.scenario import load_config
     from auvcli.logs.mcap_log import read_run
-    from auvcli.output import MARKER
+    from auvcli.output.ownership import MARKER
     from auvcli.paper.study import PAPER_RUNS, run_paper_study
     from auvcli.report.paper_report import write
     from auvcli.vehicle.plant import resolve_backend
@@ -278,7 +278,7 @@ def test_write_fault_on_a_figure_exit_1_and_no_child_left(cli, one_line_error, t
     import multiprocessing as mp
 
     import auvcli.worker as worker
-    from auvcli.output import OutputDir
+    from auvcli.output.folder import OutputDir
 
     monkeypatch.setattr(worker, "spare_core", lambda: fork)
 
@@ -320,7 +320,7 @@ def test_same_bytes_with_the_worker_forked_or_serial(tmp_path, cli, monkeypatch)
     worker flies the four runs and draws Figs. 3-5 (the parent checks, writes the logs and draws
     the chattering figure) or everything runs in this process."""
     import auvcli.worker as worker
-    from auvcli.output import MARKER
+    from auvcli.output.ownership import MARKER
 
     files = {}
     for fork in (True, False):

@@ -316,7 +316,7 @@ def test_same_bytes_with_the_worker_forked_or_serial(cli, tmp_path, fast_config,
     worker flies the sweep and the gain schedule and draws three figures (the parent writes the
     tables and draws the other two) or everything runs in this process."""
     import auvcli.worker as worker
-    from auvcli.output import MARKER
+    from auvcli.output.ownership import MARKER
 
     files = {}
     for fork in (True, False):

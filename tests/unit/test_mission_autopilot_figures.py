@@ -107,7 +107,7 @@ def test_batch_axis_labels_do_not_overlap_and_name_every_mission(batch, n_seeds)
 
 def test_mission_page_says_which_missions_are_drawn_and_logged(batch):
     from auvcli.mission.report import render
-    from auvcli.output import json_safe
+    from auvcli.output.serialize import json_safe
 
     rec = json_safe(batch.record())
     images = {k: f"{k}.png" for k in ("track", "errors", "actuators", "current", "batch")}

@@ -16,17 +16,11 @@ import pandas as pd
 import pytest
 
 from auvcli.errors import OutputError, UsageError
-from auvcli.output import (
-    MARKER,
-    TMP_RECORD,
-    OutputDir,
-    atomic_file,
-    csv_text,
-    dumps_json,
-    is_auvcli_output,
-    json_safe,
-    write_text_atomic,
-)
+from auvcli.output.atomic import atomic_file, write_text_atomic
+from auvcli.output.folder import OutputDir
+from auvcli.output.ownership import MARKER, is_auvcli_output
+from auvcli.output.serialize import csv_text, dumps_json, json_safe
+from auvcli.output.temporaries import TMP_RECORD
 
 
 def listing(folder: Path) -> list[str]:
@@ -368,7 +362,7 @@ def test_sigterm_inside_block_is_like_ctrl_c(tmp_path):
     folder is removed, the earlier output is kept, and the previous SIGTERM handler is back afterwards."""
     import signal
 
-    from auvcli.output import Terminated
+    from auvcli.output.signals import Terminated
 
     out = tmp_path / "rep"
     with OutputDir(out) as od:

@@ -15,15 +15,11 @@ from pathlib import Path
 import pytest
 
 from auvcli.errors import OutputError, UsageError
-from auvcli.output import (
-    MARKER,
-    TMP_RECORD,
-    OutputDir,
-    atomic_file,
-    check_file_target,
-    note_input,
-    write_text_atomic,
-)
+from auvcli.output.atomic import atomic_file, write_text_atomic
+from auvcli.output.folder import OutputDir
+from auvcli.output.ownership import MARKER
+from auvcli.output.paths import check_file_target, note_input
+from auvcli.output.temporaries import TMP_RECORD
 
 
 def listing(folder: Path) -> list[str]:
@@ -182,7 +178,7 @@ def test_folder_holding_cwd_is_never_replaced(tmp_path, monkeypatch):
 
 
 def test_folder_holding_an_input_is_never_replaced(tmp_path, monkeypatch):
-    import auvcli.output as output
+    import auvcli.output.paths as output
 
     monkeypatch.setattr(output, "_INPUTS", set())
     d = tmp_path / "cfgs"
@@ -199,7 +195,7 @@ def test_folder_holding_an_input_is_never_replaced(tmp_path, monkeypatch):
 
 
 def test_loading_a_config_records_it_as_input(tmp_path, monkeypatch):
-    import auvcli.output as output
+    import auvcli.output.paths as output
     from auvcli.config.reader import load_toml
 
     monkeypatch.setattr(output, "_INPUTS", set())
@@ -369,7 +365,7 @@ def test_output_of_another_command_is_replaced_only_with_force(tmp_path):
 
 
 def test_file_set_never_deletes_a_replaced_file_it_cannot_put_back(tmp_path, monkeypatch):
-    from auvcli.output import write_file_set
+    from auvcli.output.fileset import write_file_set
 
     d = tmp_path / "d"
     write_file_set(d, [("a.toml", b"first\n"), ("b.toml", b"first\n")])

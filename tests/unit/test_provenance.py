@@ -12,7 +12,7 @@ import pytest
 import auvcli
 from auvcli import provenance as prov
 from auvcli.config.scenario import load_config
-from auvcli.output import dumps_json
+from auvcli.output.serialize import dumps_json
 
 
 @pytest.fixture(scope="module")
@@ -116,7 +116,8 @@ def test_extra_is_recorded_as_plain_data(cfg):
 def test_outputdir_write_provenance_byte_identical_and_volatile_in_marker(tmp_path, cfg):
     """analytic (issue 7): provenance.json is the same bytes for the same inputs and holds config,
     versions, git revision and seed; date, host and command line go to the marker file only."""
-    from auvcli.output import MARKER, OutputDir
+    from auvcli.output.folder import OutputDir
+    from auvcli.output.ownership import MARKER
 
     texts, markers = [], []
     for name in ("a", "b"):

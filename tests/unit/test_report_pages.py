@@ -10,7 +10,7 @@ import pytest
 
 from auvcli.config.scenario import load_config
 from auvcli.config.sections.design import design_spec
-from auvcli.output import OutputDir
+from auvcli.output.folder import OutputDir
 from auvcli.resources import configs_dir
 
 

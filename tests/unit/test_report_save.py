@@ -9,7 +9,7 @@ import pytest
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from auvcli.output import OutputDir
+from auvcli.output.folder import OutputDir
 from auvcli.report.save import parse_formats, save_figure
 
 

@@ -10,7 +10,7 @@ import pytest
 
 from auvcli.config.scenario import load_config
 from auvcli.config.sections.design import design_spec
-from auvcli.output import json_safe
+from auvcli.output.serialize import json_safe
 from auvcli.resources import configs_dir
 
 VEHICLE = (configs_dir() / "vehicles" / "nps_auv_ii.toml").as_posix()
