@@ -37,7 +37,8 @@ def check_cmd(
                                  "the rows that fail)."),
 ) -> None:
     """Check every printed number of the paper against the model (summary and failures; exit 1 on a fail)."""
-    from auvcli.paper.checks import KIND_TEXT, counts, counts_by_kind, run_checks, summary_line
+    from auvcli.paper.checks import run_checks
+    from auvcli.paper.checks.record import KIND_TEXT, counts, counts_by_kind, summary_line
 
     cfg = get_config(config)
     from auvcli.config.sections.design import design_spec

@@ -83,7 +83,7 @@ def reproduce_paper_cmd(
                    "files": files})
     else:
         typer.echo(f"wrote {out}/index.html and {len(files) - 1} more files")
-        from auvcli.paper.checks import summary_line
+        from auvcli.paper.checks.record import summary_line
 
         typer.echo(summary_line(report.checks))  # the same sentence as `auvcli check` and the report
         for f in report.findings:

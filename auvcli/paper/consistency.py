@@ -26,17 +26,17 @@ import scipy.linalg
 from auvcli.linearize import analytic_yaw, numeric
 from auvcli.paper import evidence as E
 from auvcli.paper import published as P
-from auvcli.paper.checks import (
+from auvcli.paper.checks.references import (
     AGREE_RTOL,
     FD_FLOOR,
     PRINT4,
     T_FD_AGREEMENT,
     T_TRAJ_AGREEMENT,
-    Reproduction,
     _printed_ac_elementwise,
     euler_rate_evidence,
     printed_ac_from_eq10,
 )
+from auvcli.paper.checks.reproduction import Reproduction
 from auvcli.trim import trim
 from auvcli.vehicle import kinematics
 

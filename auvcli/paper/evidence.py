@@ -2,7 +2,7 @@
 
 A check may blame the paper (*published-inconsistency*) only when the number it reproduces
 has been computed two independent ways that agree with each other and both disagree with the
-printed number (:func:`auvcli.paper.checks.verdict`). This module holds the second ways; none
+printed number (:func:`auvcli.paper.checks.record.verdict`). This module holds the second ways; none
 of them calls the code path it checks:
 
 - :func:`gain_by_charpoly` and :func:`gain_by_place_poles`: the state-feedback K that places

@@ -1,7 +1,7 @@
 """The paper study: everything ``reproduce-paper`` (and ``check``) computes, once per run.
 
 :func:`run_paper_study` trims and linearises at the paper's two operating points ONCE
-(:func:`auvcli.paper.checks.reproduce`, which also designs with the paper's design inputs),
+(:func:`auvcli.paper.checks.reproduction.reproduce`, which also designs with the paper's design inputs),
 designs the simulated laws from the config's design spec on the same models (the one design
 function, :func:`auvcli.control.smc.design`), flies the four runs of Figs. 4-5 and computes
 the checks, the inconsistency findings and the chattering table. The result, a
@@ -25,7 +25,8 @@ from auvcli.control.spec import DesignSpec, LinearisedSource
 if TYPE_CHECKING:  # pragma: no cover
     import pandas as pd
 
-    from auvcli.paper.checks import Check, Reproduction
+    from auvcli.paper.checks.record import Check
+    from auvcli.paper.checks.reproduction import Reproduction
     from auvcli.paper.consistency import Finding
     from auvcli.simulate.result import SimResult
     from auvcli.vehicle.params import VehicleParams
@@ -55,7 +56,7 @@ class PaperReport:
         Wall time per stage, s.
     inputs : list of dict
         Printed design inputs (phi of (28)/(29)) with the values used; not checks
-        (:func:`auvcli.paper.checks.design_inputs`).
+        (:func:`auvcli.paper.checks.references.design_inputs`).
     runs : tuple of (figure, speed, switching)
         The runs of ``sim`` in order (:data:`PAPER_RUNS`).
     backend : str or None
@@ -76,14 +77,14 @@ class PaperReport:
 
     def to_pandas(self) -> pd.DataFrame:
         """One row per check (the ``tables/checks.csv`` of the report)."""
-        from auvcli.paper.checks import to_frame
+        from auvcli.paper.checks.record import to_frame
 
         return to_frame(self.checks)
 
     @property
     def counts(self) -> dict[str, int]:
         """Checks per status."""
-        from auvcli.paper.checks import counts
+        from auvcli.paper.checks.record import counts
 
         return counts(self.checks)
 
@@ -223,7 +224,9 @@ def run_paper_study(params: VehicleParams, design: DesignSpec, sim, *, simulate:
     -------
     PaperReport
     """
-    from auvcli.paper.checks import design_inputs, eq22_from_trace, paper_checks, reproduce
+    from auvcli.paper.checks import paper_checks
+    from auvcli.paper.checks.references import design_inputs
+    from auvcli.paper.checks.reproduction import eq22_from_trace, reproduce
     from auvcli.paper.consistency import findings
 
     t = {}

@@ -17,7 +17,7 @@ import re
 import numpy as np
 
 from auvcli.paper import published as P
-from auvcli.paper.checks import COMPARISON_TEXT, TABLES
+from auvcli.paper.checks.record import COMPARISON_TEXT, TABLES
 from auvcli.provenance import git_text
 from auvcli.report import layout as L
 from auvcli.simulate.metrics import BOUND_NOT_APPLICABLE, bound_applies
@@ -379,7 +379,7 @@ def render_index(report, cfg, prov: dict, tables: dict, figs: dict[str, str], lo
     self_contained : bool
         Inline the images as data URIs.
     """
-    from auvcli.paper.checks import KIND_TEXT, counts_by_kind, summary_line
+    from auvcli.paper.checks.record import KIND_TEXT, counts_by_kind, summary_line
 
     n = report.counts
     total = len(report.checks)

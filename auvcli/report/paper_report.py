@@ -28,7 +28,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from auvcli.paper.checks import TABLES, Check, to_frame
+from auvcli.paper.checks.record import TABLES, Check, to_frame
 from auvcli.paper.study import PaperReport  # noqa: F401
 from auvcli.report.save import shown_and_alternates
 
@@ -167,7 +167,7 @@ def _write_files(report, cfg, od, prov, figs, written, jobs, command, formats=("
     put("index.html", od.write_text, render_index(
         report, cfg, prov, tabs, {n: v[0] for n, v in shown.items()}, logs, run=run, files=files,
         alternates={n: v[1] for n, v in shown.items()}, folder=od.tmp, self_contained=self_contained))
-    from auvcli.paper.checks import counts_by_kind
+    from auvcli.paper.checks.record import counts_by_kind
 
     by_kind = counts_by_kind(report.checks)
     summary = {"counts": report.counts, "n_checks": len(report.checks), "ok": report.ok,

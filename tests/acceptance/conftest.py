@@ -28,7 +28,7 @@ def shipped_config(shipped_config_path):
 def shipped_reproduction(shipped_config):
     """Trim, linearisation, design and the eq. 22 manoeuvre from the shipped config (computed once)."""
     from auvcli.config.sections.design import design_spec
-    from auvcli.paper.checks import reproduce
+    from auvcli.paper.checks.reproduction import reproduce
 
     return reproduce(shipped_config.vehicle.load(), spec=design_spec(shipped_config),
                      simulation=shipped_config.section("simulation"))

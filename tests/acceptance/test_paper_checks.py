@@ -15,7 +15,9 @@ import math
 import pytest
 
 from auvcli.paper import published
-from auvcli.paper.checks import KINDS, counts, counts_by_kind, design_inputs, input_ids, paper_checks, summary_line
+from auvcli.paper.checks import paper_checks
+from auvcli.paper.checks.record import KINDS, counts, counts_by_kind, summary_line
+from auvcli.paper.checks.references import design_inputs, input_ids
 
 #: Printed numbers that do not follow from the paper's own earlier equations (analytic).
 EXPECTED_INCONSISTENT = {

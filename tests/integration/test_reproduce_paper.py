@@ -56,7 +56,7 @@ def test_checks_json_entries(report_dir):
         assert c["equation"].startswith("(") and c["equation"].endswith(")"), c["equation"]
     assert not [c["id"] for c in checks if c["status"] == "fail"]
     ids = {c["id"] for c in checks}
-    from auvcli.paper.checks import input_ids
+    from auvcli.paper.checks.references import input_ids
 
     want = set(published.ids("eq"))  # every printed number (design inputs as config-vs-paper checks)
     assert want <= ids, sorted(want - ids)
@@ -341,7 +341,7 @@ def test_runs_flown_in_the_worker_equal_runs_flown_here_and_a_failing_worker_fal
 
     from auvcli.config.scenario import load_config
     from auvcli.config.sections.design import design_spec
-    from auvcli.paper.checks import reproduce
+    from auvcli.paper.checks.reproduction import reproduce
     from auvcli.paper.study import design_simulated_laws, flown_in, simulate_paper_runs
     from auvcli.worker import Worker
 

@@ -262,9 +262,9 @@ MUTANTS: list[Mutant] = (
        Mutant("Ackermann K x -1", "Ackermann", "auvcli.control.placement", "acker", _acker(scale=-1.0))]
     # the null vector: sign and normalisation of S (design output), and of the raw null space
     + [Mutant("S sign flipped", "null vector", "auvcli.control.smc", "design", _law_edit(_s_sign),
-              extra=(("auvcli.paper.checks", "design", _law_edit(_s_sign)),)),
+              extra=(("auvcli.paper.checks.reproduction", "design", _law_edit(_s_sign)),)),
        Mutant("S not normalised (2 S)", "null vector", "auvcli.control.smc", "design", _law_edit(_s_norm),
-              extra=(("auvcli.paper.checks", "design", _law_edit(_s_norm)),)),
+              extra=(("auvcli.paper.checks.reproduction", "design", _law_edit(_s_norm)),)),
        Mutant("null_space returns -2 x", "null vector", "scipy.linalg", "null_space", _null_space_sign)]
     # the eta rule
     + [Mutant("eta rule constant", "eta rule", "auvcli.control.spec", "EtaRule.__call__", _eta_constant),

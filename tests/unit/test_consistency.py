@@ -15,7 +15,9 @@ from hypothesis import strategies as st
 
 from auvcli.paper import evidence as E
 from auvcli.paper import published as P
-from auvcli.paper.checks import Check, condition_verdict, printed_ac_from_eq10, reproduce, verdict
+from auvcli.paper.checks.record import Check, condition_verdict, verdict
+from auvcli.paper.checks.references import printed_ac_from_eq10
+from auvcli.paper.checks.reproduction import reproduce
 from auvcli.paper.consistency import (
     VERDICTS,
     finding_eq5,
@@ -257,13 +259,13 @@ def test_an_independent_gain_that_misplaces_the_poles_is_no_evidence(params, mon
     """analytic: the eq. 23 checks use the characteristic-polynomial gain as the independent value
     only if eig(A - b Kc) is the requested poles; a gain that misplaces them (here: perturbed by
     1e-3) gives no independent value, so the checks fail (ours are in doubt), never blame the paper."""
-    from auvcli.paper import checks as C
+    from auvcli.paper.checks.printed import eq23_checks
 
-    rep = C.reproduce(params)
-    good = C.eq23_checks(rep)
+    rep = reproduce(params)
+    good = eq23_checks(rep)
     assert {c.status for c in good} == {"pass"}
     real = E.gain_by_charpoly
     monkeypatch.setattr(E, "gain_by_charpoly", lambda *a: real(*a) + 1e-3)
-    bad = C.eq23_checks(rep)
+    bad = eq23_checks(rep)
     assert {c.status for c in bad} == {"fail"}
     assert all("no independent value" in c.evidence for c in bad)

@@ -77,7 +77,7 @@ def test_the_designs_gains_are_python_controls():
     from auvcli.config.scenario import load_config
     from auvcli.config.sections.design import design_spec
     from auvcli.control.smc import validate_poles
-    from auvcli.paper.checks import reproduce
+    from auvcli.paper.checks.reproduction import reproduce
 
     cfg = load_config(Path(__file__).resolve().parents[2] / "configs" / "paper.toml")
     spec = design_spec(cfg)
