@@ -2,7 +2,7 @@
 sliding-mode channel on the stern plane, flying together on the 6-DOF model.
 
 - :mod:`auvcli.autopilot.build`: the builder API (:class:`DepthLimits`, :class:`AutopilotSpec`,
-  :func:`coupled_channels`, :func:`step_reference`, :func:`coupled_loop`) -- blocks for
+  :func:`coupled_channels`, :func:`step_reference`, :class:`LoopSetup`, :func:`coupled_loop`) -- blocks for
   :class:`auvcli.simulate.loop.ClosedLoop` / :func:`auvcli.simulate.loop.run`.
 """
 
@@ -10,6 +10,7 @@ from auvcli.autopilot.build import (
     PROPELLER_MODES,
     AutopilotSpec,
     DepthLimits,
+    LoopSetup,
     coupled_channels,
     coupled_loop,
     depth_metrics,
@@ -17,5 +18,5 @@ from auvcli.autopilot.build import (
     step_reference,
 )
 
-__all__ = ["PROPELLER_MODES", "AutopilotSpec", "DepthLimits", "coupled_channels", "coupled_loop",
+__all__ = ["PROPELLER_MODES", "AutopilotSpec", "DepthLimits", "LoopSetup", "coupled_channels", "coupled_loop",
            "depth_metrics", "heading_metrics", "step_reference"]

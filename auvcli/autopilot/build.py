@@ -23,7 +23,7 @@ Example (what a mission/guidance block needs)::
 
     chans = coupled_channels(params, tp, yaw_law, dive_law, switching="tanh")
     refs = (guidance_block_providing_psi_d_and_z_d,)
-    loop, x0 = coupled_loop(params, tp, yaw_law, dive_law, references=refs, model=cm)
+    loop, x0 = coupled_loop(params, tp, yaw_law, dive_law, references=refs, setup=LoopSetup(), model=cm)
     res = run(loop, x0, dt=0.05, n_steps=4000)
 """
 
@@ -303,13 +303,52 @@ def step_reference(name: str, initial: float | np.ndarray, steps: Sequence[tuple
     return CourseReference(CourseBatch(times, vals, last_change, last_step), name)
 
 
+@dataclasses.dataclass(frozen=True, eq=False)
+class LoopSetup:
+    """How the coupled loop of :func:`coupled_loop` is closed and started (a frozen spec, built at the edge).
+
+    Attributes
+    ----------
+    switching : str or sequence of str
+        ``tanh`` | ``sign`` | ``linear``, one or one per run (both channels; see :func:`coupled_channels`).
+    propeller : str
+        One of :data:`PROPELLER_MODES`.
+    yaw_ki, depth_ki : float
+        Integrator gains on the heading / depth error (0: none).
+    current_ned : ndarray (B, 3) or (3,), optional
+        Constant ocean current, NED m/s (None: still water).
+    water_relative : bool
+        Channels use water-relative velocities (only matters with a current).
+    fin_saturation, actuator_lag : bool
+        Rudder and stern-plane saturation at the fin limit / first-order lag.
+    trace_every : int
+        Record every n-th sample (0: no :class:`Recorder`).
+    initial_heading : float or ndarray (B,)
+        psi at t = 0, rad.
+    initial_depth : float or ndarray (B,)
+        z at t = 0, m.
+    backend : str
+        Plant derivative backend.
+    """
+
+    switching: str | Sequence[str] = "tanh"
+    propeller: str = "trim"
+    yaw_ki: float = 0.0
+    depth_ki: float = 0.0
+    current_ned: np.ndarray | None = None
+    water_relative: bool = True
+    fin_saturation: bool = True
+    actuator_lag: bool = False
+    trace_every: int = 0
+    initial_heading: float | np.ndarray = 0.0
+    initial_depth: float | np.ndarray = 0.0
+    backend: str = "auto"
+
+
 def coupled_loop(
     params: VehicleParams, trim: TrimPoint, yaw_law: SlidingModeLaw | None, dive_law: SlidingModeLaw | None,
-    *, references: Sequence, model: Model | None = None, switching: str | Sequence[str] = "tanh",
-    propeller: str = "trim", yaw_ki: float = 0.0, depth_ki: float = 0.0, current_ned: np.ndarray | None = None,
-    water_relative: bool = True, fin_saturation: bool = True, actuator_lag: bool = False,
-    observers: Sequence = (), trace_every: int = 0, initial_heading: float | np.ndarray = 0.0,
-    initial_depth: float | np.ndarray = 0.0, labels: Sequence[str] | None = None, backend: str = "auto",
+    *, references: Sequence, setup: LoopSetup, model: Model | None = None, observers: Sequence = (),
+    labels: Sequence[str] | None = None,
 ) -> tuple[ClosedLoop, np.ndarray]:
     """The closed loop of the coupled autopilot and its initial state (trim, given heading/depth).
 
@@ -323,52 +362,42 @@ def coupled_loop(
     references : sequence of reference blocks
         Must provide ``psi_d`` (with a yaw law), ``z_d`` (with a dive law) and ``propeller``
         (when commanded); e.g. :func:`step_reference` blocks or a guidance block.
+    setup : LoopSetup
+        Switching, propeller mode, integrators, current, fin limits and lag, tracing, initial
+        heading and depth, plant backend.
     model : Model, optional
         Compiled model of ``params``.
-    switching, propeller, yaw_ki, depth_ki : see :func:`coupled_channels`
-    current_ned : ndarray (B, 3) or (3,), optional
-        Constant ocean current, NED m/s.
-    water_relative : bool
-        Channels use water-relative velocities (only matters with a current).
-    fin_saturation, actuator_lag : bool
-        Rudder and stern-plane saturation at the fin limit / first-order lag.
     observers : sequence of observer blocks
-        Metrics etc. (a :class:`Recorder` is appended when ``trace_every`` > 0).
-    trace_every : int
-    initial_heading : float or ndarray (B,)
-        psi at t = 0, rad.
-    initial_depth : float or ndarray (B,)
-        z at t = 0, m.
+        Metrics etc. (a :class:`Recorder` is appended when ``setup.trace_every`` > 0).
     labels : sequence of str, optional
-    backend : str
-        Plant derivative backend.
 
     Returns
     -------
     (ClosedLoop, ndarray (B, 12))
     """
+    s = setup
     B = len(trim)
     model = model if model is not None else compile_model(params)
     cur = None
-    if current_ned is not None and np.any(current_ned):
-        cur = np.broadcast_to(np.asarray(current_ned, float), (B, 3)).copy()
-    chans = coupled_channels(params, trim, yaw_law, dive_law, switching=switching, propeller=propeller,
-                             yaw_ki=yaw_ki, depth_ki=depth_ki, water_relative=water_relative and cur is not None)
+    if s.current_ned is not None and np.any(s.current_ned):
+        cur = np.broadcast_to(np.asarray(s.current_ned, float), (B, 3)).copy()
+    chans = coupled_channels(params, trim, yaw_law, dive_law, switching=s.switching, propeller=s.propeller,
+                             yaw_ki=s.yaw_ki, depth_ki=s.depth_ki, water_relative=s.water_relative and cur is not None)
     act = Actuator.ideal(B)
-    if fin_saturation:
+    if s.fin_saturation:
         fin = np.full(B, float(np.asarray(params.fin_limit, float).ravel()[0]))
         act = act.with_slot(RUDDER, lower=-fin, upper=fin).with_slot(STERN_PLANE, lower=-fin, upper=fin)
-    if actuator_lag:
+    if s.actuator_lag:
         tau = np.full(B, float(np.asarray(params.actuator_time_constant, float).ravel()[0]))
         act = act.with_slot(RUDDER, tau=tau).with_slot(STERN_PLANE, tau=tau)
     obs = list(observers)
-    if trace_every:
-        obs.append(Recorder(trace_every))
+    if s.trace_every:
+        obs.append(Recorder(s.trace_every))
     x0 = np.array(trim.state, float, copy=True)
-    x0[:, STATE_NAMES.index("psi")] = np.broadcast_to(np.asarray(initial_heading, float), (B,))
-    x0[:, STATE_NAMES.index("z")] = np.broadcast_to(np.asarray(initial_depth, float), (B,))
+    x0[:, STATE_NAMES.index("psi")] = np.broadcast_to(np.asarray(s.initial_heading, float), (B,))
+    x0[:, STATE_NAMES.index("z")] = np.broadcast_to(np.asarray(s.initial_depth, float), (B,))
     labels = tuple(labels) if labels is not None else tuple(f"run {i}" for i in range(B))
-    loop = ClosedLoop(SixDofPlant(model, cur, None, backend), tuple(references), tuple(chans), act, tuple(obs),
+    loop = ClosedLoop(SixDofPlant(model, cur, None, s.backend), tuple(references), tuple(chans), act, tuple(obs),
                       np.array(trim.inputs, float, copy=True), labels)
     return loop, x0
 

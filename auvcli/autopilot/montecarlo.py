@@ -22,7 +22,7 @@ from collections.abc import Callable
 import numpy as np
 import pandas as pd
 
-from auvcli.autopilot.build import coupled_loop, depth_metrics, heading_metrics, step_reference
+from auvcli.autopilot.build import LoopSetup, coupled_loop, depth_metrics, heading_metrics, step_reference
 from auvcli.autopilot.study import ManoeuvreSpec, design_autopilot
 from auvcli.control.spec import DesignSpec
 from auvcli.montecarlo.run import trim_samples
@@ -129,13 +129,13 @@ def run_coupled_montecarlo(params: VehicleParams, yaw_spec: DesignSpec, dive_spe
     obs = [heading_metrics(course, des.yaw, B, settling_band=manoeuvre.heading_band),
            depth_metrics(depth, B, settling_band=manoeuvre.depth_band)]
     p = samples.params.select(sample)
-    loop, x0 = coupled_loop(p, tp, des.yaw, des.dive, references=(course, depth), model=compile_model(p),
-                            switching=[COUPLED_LAWS[j] for j in laws], current_ned=samples.current_ned[sample],
-                            fin_saturation=manoeuvre.fin_saturation, actuator_lag=manoeuvre.actuator_lag,
-                            observers=obs, initial_heading=psi_ref0 + samples.heading_error0[sample],
-                            initial_depth=manoeuvre.initial_depth,
-                            labels=[f"sample {i} {COUPLED_LAWS[j]}" for i, j in zip(sample, laws, strict=True)],
-                            backend=backend)
+    setup = LoopSetup(switching=[COUPLED_LAWS[j] for j in laws], current_ned=samples.current_ned[sample],
+                      fin_saturation=manoeuvre.fin_saturation, actuator_lag=manoeuvre.actuator_lag,
+                      initial_heading=psi_ref0 + samples.heading_error0[sample],
+                      initial_depth=manoeuvre.initial_depth, backend=backend)
+    loop, x0 = coupled_loop(p, tp, des.yaw, des.dive, references=(course, depth), setup=setup,
+                            model=compile_model(p), observers=obs,
+                            labels=[f"sample {i} {COUPLED_LAWS[j]}" for i, j in zip(sample, laws, strict=True)])
     n_steps = max(1, int(round(manoeuvre.duration / manoeuvre.dt)))
     res = run(loop, x0, dt=manoeuvre.dt, n_steps=n_steps, on_divergence="flag")
     gone = np.isfinite(res.diverged_time)

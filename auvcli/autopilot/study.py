@@ -33,6 +33,7 @@ import pandas as pd
 
 from auvcli.autopilot.build import (
     STERN_PLANE,
+    LoopSetup,
     coupled_loop,
     depth_metrics,
     heading_metrics,
@@ -274,11 +275,11 @@ def run_study(params: VehicleParams, design: AutopilotDesign, spec: ManoeuvreSpe
            depth_metrics(depth, B, settling_band=spec.depth_band)]
     labels = [f"{design.speed[c[0]]:g} m/s {c[1]} {c[2][0]}" for c in combos]
     model = compile_model(params)
-    loop, x0 = coupled_loop(params, tp, yaw_law, dive_law, references=refs, model=model,
-                            switching=[c[1] for c in combos],
-                            propeller=spec.propeller, current_ned=cur, fin_saturation=spec.fin_saturation,
-                            actuator_lag=spec.actuator_lag, observers=obs, trace_every=TRACE_EVERY,
-                            initial_heading=psi0, initial_depth=z0, labels=labels, backend=backend)
+    setup = LoopSetup(switching=[c[1] for c in combos], propeller=spec.propeller, current_ned=cur,
+                      fin_saturation=spec.fin_saturation, actuator_lag=spec.actuator_lag, trace_every=TRACE_EVERY,
+                      initial_heading=psi0, initial_depth=z0, backend=backend)
+    loop, x0 = coupled_loop(params, tp, yaw_law, dive_law, references=refs, setup=setup, model=model,
+                            observers=obs, labels=labels)
     n_steps = max(1, int(round(spec.duration / spec.dt)))
     res = run(loop, x0, dt=spec.dt, n_steps=n_steps)
     tr = res.outputs["trace"]

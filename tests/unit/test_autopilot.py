@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from auvcli.autopilot import coupled_channels, coupled_loop, depth_metrics, heading_metrics, step_reference
+from auvcli.autopilot import LoopSetup, coupled_channels, coupled_loop, depth_metrics, heading_metrics, step_reference
 from auvcli.autopilot.design import glide
 from auvcli.autopilot.study import ManoeuvreSpec, design_autopilot, feasible_speeds, run_study
 from auvcli.config.scenario import load_config
@@ -92,7 +92,8 @@ def test_channels_by_name_and_off_channel_commands_trim(params, ap_design):
     off = dataclasses.replace(d.dive, K=np.zeros_like(d.dive.K), switching_gain=np.zeros(2))
     B = 2
     refs = (step_reference("psi_d", 0.0, [], B, angle=True), step_reference("z_d", 10.0, [(0.0, 30.0)], B))
-    loop, x0 = coupled_loop(params, d.trim, None, off, references=refs, trace_every=1, initial_depth=10.0)
+    loop, x0 = coupled_loop(params, d.trim, None, off, references=refs,
+                            setup=LoopSetup(trace_every=1, initial_depth=10.0))
     assert [c.name for c in loop.channels] == ["depth"]
     res = run(loop, x0, dt=0.05, n_steps=20)
     np.testing.assert_array_equal(res.outputs["trace"]["cmd"][:, :, :2],
@@ -108,8 +109,8 @@ def test_propeller_commanded_and_bad_modes(params, ap_design):
     assert ch[-1].slot == 2 and ch[-1].reference == "propeller"
     refs = (step_reference("psi_d", 0.0, [], 2, angle=True), step_reference("z_d", 10.0, [], 2),
             RampReference("propeller", d.trim.inputs[:, 2], d.trim.inputs[:, 2] * 1.1, 1.0, 0.0))
-    loop, x0 = coupled_loop(params, d.trim, d.yaw, d.dive, references=refs, propeller="commanded", trace_every=1,
-                            initial_depth=10.0)
+    loop, x0 = coupled_loop(params, d.trim, d.yaw, d.dive, references=refs,
+                            setup=LoopSetup(propeller="commanded", trace_every=1, initial_depth=10.0))
     tr = run(loop, x0, dt=0.05, n_steps=40).outputs["trace"]
     np.testing.assert_allclose(tr["act"][-1, :, 2], d.trim.inputs[:, 2] * 1.1, rtol=1e-15)  # analytic: copied
     with pytest.raises(UsageError, match="propeller"):
@@ -124,9 +125,9 @@ def test_depth_metrics_match_the_trace(params, ap_design):
     B = 2
     z = step_reference("z_d", 10.0, [(2.0, 14.0)], B)
     psi = step_reference("psi_d", 0.0, [], B, angle=True)
-    loop, x0 = coupled_loop(params, d.trim, d.yaw, d.dive, references=(psi, z), switching=["sign", "tanh"],
-                            observers=[depth_metrics(z, B), heading_metrics(psi, d.yaw, B)], trace_every=1,
-                            initial_depth=10.0)
+    loop, x0 = coupled_loop(params, d.trim, d.yaw, d.dive, references=(psi, z),
+                            setup=LoopSetup(switching=["sign", "tanh"], trace_every=1, initial_depth=10.0),
+                            observers=[depth_metrics(z, B), heading_metrics(psi, d.yaw, B)])
     dt, n = 0.05, 1200
     res = run(loop, x0, dt=dt, n_steps=n)
     m, tr = res.outputs["depth_metrics"], res.outputs["trace"]

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 from _close import frames_close, series_close  # tests/unit/_close.py (pytest puts this folder on sys.path)
 
-from auvcli.autopilot import coupled_loop, depth_metrics, heading_metrics, step_reference
+from auvcli.autopilot import LoopSetup, coupled_loop, depth_metrics, heading_metrics, step_reference
 from auvcli.autopilot.study import ManoeuvreSpec, _take, design_autopilot, run_study
 from auvcli.config.scenario import load_config
 from auvcli.config.sections.design import design_spec
@@ -72,10 +72,9 @@ def _loop(params, d):
     course = step_reference("psi_d", 0.0, [r[2] for r in RUNS], B, angle=True)
     depth = step_reference("z_d", 10.0, [r[3] for r in RUNS], B)
     obs = [heading_metrics(course, yaw, B), depth_metrics(depth, B, settling_band=0.1)]
-    return coupled_loop(params, tp, yaw, dive,
-                        references=[course, depth], switching=[r[1] for r in RUNS],
-                        current_ned=np.array([r[4] for r in RUNS]), observers=obs, trace_every=1,
-                        initial_depth=10.0)
+    setup = LoopSetup(switching=[r[1] for r in RUNS], current_ned=np.array([r[4] for r in RUNS]), trace_every=1,
+                      initial_depth=10.0)
+    return coupled_loop(params, tp, yaw, dive, references=[course, depth], setup=setup, observers=obs)
 
 
 @pytest.fixture(scope="module")
