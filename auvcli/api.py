@@ -460,7 +460,7 @@ def autopilot(config: str | os.PathLike[str] | Config | None = None) -> Autopilo
         ``design``, ``study`` (``to_pandas()``: one row per run), ``feasibility``, ``checks``
         (``checks.all_passed``); ``summary()``: the CLI's ``--json``.
     """
-    from auvcli.autopilot.report import study_checks
+    from auvcli.autopilot.checks import study_checks
     from auvcli.autopilot.study import AutopilotResult, design_autopilot, feasible_speeds, run_study
     from auvcli.config.sections.design import design_spec
     from auvcli.config.sections.dive import dive_design_spec

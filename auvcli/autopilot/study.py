@@ -18,7 +18,7 @@ A channel "off" is the same channel with K = 0 and g = 0 for that run (its comma
 exactly the trim input), so all variants share one loop. :func:`feasible_speeds` repeats the
 depth design and a depth step over a grid of speeds (where is the depth design feasible?).
 Everything returns result objects with ``to_pandas()``; rendering is in
-:mod:`auvcli.autopilot.report`.
+:mod:`auvcli.report.autopilot`.
 """
 
 from __future__ import annotations
@@ -421,7 +421,7 @@ class AutopilotResult:
         The flown (speed, switching, variant) runs.
     feasibility : Feasibility
         The depth design and step over ``feasibility_speeds_mps``.
-    checks : auvcli.autopilot.report.AutopilotChecks
+    checks : auvcli.autopilot.checks.AutopilotChecks
         The acceptance checks (``checks.all_passed``).
     """
 
@@ -436,6 +436,6 @@ class AutopilotResult:
 
     def summary(self) -> dict:
         """The JSON summary the CLI prints with ``--json`` (checks, headline numbers, feasible range)."""
-        from auvcli.autopilot.report import summary
+        from auvcli.autopilot.checks import summary
 
         return summary(self.study, self.feasibility, self.checks)

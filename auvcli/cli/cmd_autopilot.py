@@ -41,13 +41,14 @@ def autopilot_cmd(
     fmts, dpi_v = figure_options(formats, dpi)
     dpi_kw = {} if dpi_v is None else {"dpi": dpi_v}
     from auvcli import guards
-    from auvcli.autopilot.report import AutopilotFigures, study_checks, write
+    from auvcli.autopilot.checks import study_checks
     from auvcli.autopilot.study import design_autopilot, feasible_speeds, run_study, variants_of
     from auvcli.config.sections.design import design_spec
     from auvcli.config.sections.dive import dive_design_spec
     from auvcli.errors import CheckFailed
     from auvcli.output.folder import OutputDir
     from auvcli.output.serialize import json_safe
+    from auvcli.report.autopilot import AutopilotFigures, write
     from auvcli.report.names import cell
     from auvcli.worker import Worker, spare_core
 

@@ -126,10 +126,10 @@ def test_autopilot_same_bytes_with_the_figures_forked_or_serial(cli, tmp_path, m
 def test_autopilot_figures_collect_draws_unstarted_jobs_here(params, tmp_path):
     """analytic: with the worker held in a job of its own, collect() takes every figure back and
     draws it here (it returns while the worker is still held), the bytes figure_files draws."""
-    from auvcli.autopilot.report import AutopilotFigures, figure_files, figure_plan
     from auvcli.autopilot.study import ManoeuvreSpec, design_autopilot, run_study
     from auvcli.config.sections.design import design_spec
     from auvcli.config.sections.dive import dive_design_spec
+    from auvcli.report.autopilot import AutopilotFigures, figure_files, figure_plan
     from auvcli.worker import Worker
 
     cfg = load_config(None)

@@ -137,7 +137,7 @@ def ap_study(params):
 
 
 def test_autopilot_legends_are_outside_the_axes(ap_study):
-    from auvcli.autopilot import report as R
+    from auvcli.report import autopilot as R
 
     for key in R.figure_plan(ap_study):
         fig = R._draw(key, ap_study, None)
@@ -147,7 +147,7 @@ def test_autopilot_legends_are_outside_the_axes(ap_study):
 
 
 def test_autopilot_current_figure_is_not_clipped_and_names_the_base_current(ap_study):
-    from auvcli.autopilot import report as R
+    from auvcli.report import autopilot as R
 
     fig = R.current_figure(ap_study, "tanh")
     depth_ax, head_ax = fig.axes[:2]
