@@ -40,20 +40,6 @@ DEFAULT_BATCHES = (1, 16, 256, 1024, 4096, 16384)
 DEFAULT_STEPS = 40
 TARGET_STEPS_PER_S = 1e6
 TARGET_RATIO = 1000.0
-#: What each ratio of :func:`run_ratios` compares (numerator time / denominator time).
-RATIO_WHAT = {
-    "one_vehicle_compiled_vs_numpy_engine": "B = 1, whole manoeuvre: NumPy loop (numba derivative) / compiled loop",
-    "one_vehicle_compiled_vs_numpy_engine_numpy_model_short_run":
-        "B = 1, short run: NumPy loop (NumPy derivative) / compiled loop",
-    "one_vehicle_compiled_vs_numpy_engine_short_run": "B = 1, short run: NumPy loop (numba derivative) / compiled loop",
-    "batch_engine_vs_kernel_ceiling": "large B: 4 derivative-kernel calls per step alone / compiled loop",
-    "batch_vs_per_vehicle_numpy_loop": "large B: compiled loop (best of 1, 2 threads) vs one vehicle at a time "
-                                       "(NumPy loop, NumPy derivative), vehicle-steps/s",
-    "threads_2_vs_1": "large B: compiled loop on 1 thread / on 2 threads",
-}
-#: Targets for the ratios of :func:`run_ratios`.
-RATIO_TARGETS = {"one_vehicle_compiled_vs_numpy_engine": 100.0, "batch_engine_vs_kernel_ceiling": 0.85,
-                 "batch_vs_per_vehicle_numpy_loop": 2000.0, "threads_2_vs_1": 1.7}
 
 
 def machine() -> dict:
@@ -181,7 +167,7 @@ def run_bench(
     on_progress : callable, optional
         Called with a short description before each measurement.
     ratios : bool
-        Also measure the speed ratios (:func:`run_ratios`, B = max(4096, largest batch), short
+        Also measure the speed ratios (:func:`auvcli.benchmark.ratios.run_ratios`, B = max(4096, largest batch), short
         B = 1 runs of 10 x ``steps`` steps, best of max(3, ``repeat``)) when numba is installed;
         key ``ratios``.
     """
@@ -203,12 +189,7 @@ def run_bench(
         loop_batches = []
         b = wl.batch(loop_vehicles)
         for i in range(loop_vehicles):
-            sel = [i]
-            one = dataclasses.replace(
-                b, params=b.params.select(sel), speed=b.speed[sel], x0=b.x0[sel], trim_state=b.trim_state[sel],
-                u_trim=b.u_trim[sel], controller=_rows(b.controller, sel), course=_rows(b.course, sel),
-                disturbance=_rows(b.disturbance, sel),
-                current_ned=None if b.current_ned is None else b.current_ned[sel], labels=(b.labels[i],))
+            one = one_vehicle(b, i)
             loop_batches.append((one, compile_model(one.params)))
         _time_run(loop_batches[0][0], 2, dt, "numpy", loop_batches[0][1], 1)  # warm-up, as for the batches
         t_loop = 0.0
@@ -230,6 +211,8 @@ def run_bench(
     ratio = best[0] / loop_rate
     extra = {}
     if ratios and numba_available():
+        from auvcli.benchmark.ratios import run_ratios
+
         extra["ratios"] = run_ratios(spec, batch=max(4096, bs[-1]), steps=steps, repeat=max(3, repeat),
                                      one_steps=10 * steps, loop_vehicles=loop_vehicles, on_progress=on_progress)
     return {
@@ -288,162 +271,14 @@ def _best_interleaved(fns: dict[str, Callable[[], object]], repeat: int) -> dict
     return best
 
 
-def run_ratios(spec: WorkloadSpec, *, batch: int = 4096, steps: int = 40, one_steps: int = 400, repeat: int = 5,
-               loop_vehicles: int = 4, on_progress: Callable[[str], None] | None = None) -> dict:
-    """The speed ratios of the compiled closed loop, every timing the best of ``repeat`` (after a warm-up) in this run.
-
-    Each ratio's two timings are interleaved (:func:`_best_interleaved`: one of each per round).
-
-    - ``one_vehicle_compiled_vs_numpy_engine``: B = 1 over the whole ``[simulation]`` manoeuvre
-      (duration / dt steps: the single-vehicle run of ``simulate`` and ``reproduce-paper``),
-      compiled loop vs the NumPy loop on the numba derivative kernel (the faster NumPy-loop
-      configuration); ``..._short_run``: the same over ``one_steps`` steps only, where the
-      compiled loop's fixed set-up cost per call (~1 ms) weighs more; ``..._numpy_model_short_run``:
-      vs the NumPy loop on the NumPy derivative, over ``one_steps`` steps;
-    - ``batch_engine_vs_kernel_ceiling``: at B = ``batch``, the time of 4 calls of the batch
-      derivative kernel per RK4 step (nothing else) over the compiled engine's time;
-    - ``batch_vs_per_vehicle_numpy_loop``: vehicle-steps/s of the compiled engine at B = ``batch``
-      (the faster of 1 and 2 threads) over the per-vehicle loop (the NumPy engine at B = 1 with
-      the NumPy model, vehicle after vehicle, ``loop_vehicles`` vehicles);
-    - ``threads_2_vs_1``: the compiled engine at B = ``batch`` on 1 thread over 2 threads, each
-      the best of both rounds that time it (2 ``repeat`` runs each: one run of 1 and one of 2
-      threads per round of the ceiling and per round of the per-vehicle loop). The same 2-thread
-      call measured 0.99 s in one round and 0.81 s in the other of one run on this VM (its
-      second core wakes up late after a long single-threaded stretch), so a single pairing
-      understates it.
-
-    Parameters
-    ----------
-    spec : WorkloadSpec
-    batch : int
-        Batch size of the batch ratios (>= 1).
-    steps : int
-        RK4 steps of the batch timings.
-    one_steps : int
-        RK4 steps of the short B = 1 timings.
-    repeat : int
-        Timed rounds per measurement (best counts).
-    loop_vehicles : int
-        Vehicles of the per-vehicle loop.
-    on_progress : callable, optional
-
-    Returns
-    -------
-    dict
-        ``ratios`` (name -> value), ``targets``, ``met``, the timings and the machine.
-
-    Raises
-    ------
-    UsageError
-        numba is not installed (the compiled loop needs it).
-    """
-    if not numba_available():
-        raise UsageError("bench ratios: numba is not installed (pip install numba)")
-    from auvcli.simulate.compiled import run_compiled
-    from auvcli.simulate.engine import closed_loop
-    from auvcli.simulate.loop import run
-    from auvcli.vehicle.dynamics import compile_model
-    from auvcli.vehicle.dynamics_numba import CompiledDerivative
-
-    say = on_progress or (lambda s: None)
-    wl = workload(spec, max(batch, loop_vehicles))
-    dt = float(wl.manoeuvre.dt)
-    full_steps = max(1, int(round(float(wl.manoeuvre.duration) / dt)))
-    t: dict = {}
-
-    def loop_of(B: int, backend: str, sel=None):
-        b = wl.batch(B)
-        if sel is not None:
-            b = dataclasses.replace(
-                b, params=b.params.select(sel), speed=b.speed[sel], x0=b.x0[sel], trim_state=b.trim_state[sel],
-                u_trim=b.u_trim[sel], controller=_rows(b.controller, sel), course=_rows(b.course, sel),
-                disturbance=_rows(b.disturbance, sel),
-                current_ned=None if b.current_ned is None else b.current_ned[sel], labels=(b.labels[sel[0]],))
-        return closed_loop(b, model=compile_model(b.params), backend=backend)
-
-    with numba_threads(1):
-        cl, x0 = loop_of(1, "numba")
-        cln, x0n = loop_of(1, "numpy")
-        say(f"B = 1, {full_steps} steps: compiled loop, NumPy loop (numba kernel)")
-        tt = _best_interleaved({
-            "one_compiled": lambda: run_compiled(cl, x0, dt=dt, n_steps=full_steps, threads=1),
-            "one_numpy_loop_numba_kernel": lambda: run(cl, x0, dt=dt, n_steps=full_steps, compiled=False),
-        }, max(1, min(repeat, 3)))  # the NumPy loop takes seconds here: 3 rounds at most
-        t.update(tt)
-        say(f"B = 1, {one_steps} steps: compiled loop, NumPy loop (numba kernel, NumPy model)")
-        tt = _best_interleaved({
-            "one_short_compiled": lambda: run_compiled(cl, x0, dt=dt, n_steps=one_steps, threads=1),
-            "one_short_numpy_loop_numba_kernel": lambda: run(cl, x0, dt=dt, n_steps=one_steps, compiled=False),
-            "one_short_numpy_loop_numpy_model": lambda: run(cln, x0n, dt=dt, n_steps=one_steps, compiled=False),
-        }, repeat)
-        t.update(tt)
-        say(f"B = {batch}: compiled loop on 1 and 2 threads, kernel-only ceiling")
-        clb, xb = loop_of(batch, "numba")
-        kern = CompiledDerivative(clb.plant.model)
-        xk = np.array(xb, float)
-        uk = np.ascontiguousarray(clb.u_hold)
-        cur = clb.plant.current_ned
-        out = np.empty_like(xk)
-
-        def kernel_only():
-            for _ in range(steps):
-                for _ in range(4):
-                    kern(xk, uk, cur, out)
-
-        tt = _best_interleaved({
-            "batch_compiled_1_thread": lambda: run_compiled(clb, xb, dt=dt, n_steps=steps, threads=1),
-            "batch_kernel_only": kernel_only,
-            "batch_compiled_2_threads": lambda: run_compiled(clb, xb, dt=dt, n_steps=steps, threads=2),
-        }, repeat)
-        t.update(tt)
-        say("per-vehicle NumPy loop")
-
-        def per_vehicle():
-            for cl1, x1 in loops:
-                run(cl1, x1, dt=dt, n_steps=steps, compiled=False)
-
-        loops = [loop_of(loop_vehicles, "numpy", [i]) for i in range(loop_vehicles)]
-        tt = _best_interleaved({
-            "per_vehicle_numpy_loop": per_vehicle,
-            "batch_compiled_2_threads_again": lambda: run_compiled(clb, xb, dt=dt, n_steps=steps, threads=2),
-            "batch_compiled_1_thread_again": lambda: run_compiled(clb, xb, dt=dt, n_steps=steps, threads=1),
-        }, repeat)
-        t.update(tt)
-    batch_rate = batch * steps / t["batch_compiled_1_thread"]
-    best_batch = min(t["batch_compiled_1_thread"], t["batch_compiled_2_threads_again"])
-    loop_rate = loop_vehicles * steps / t["per_vehicle_numpy_loop"]
-    ratios = {
-        "one_vehicle_compiled_vs_numpy_engine": t["one_numpy_loop_numba_kernel"] / t["one_compiled"],
-        "one_vehicle_compiled_vs_numpy_engine_numpy_model_short_run": t["one_short_numpy_loop_numpy_model"]
-        / t["one_short_compiled"],
-        "one_vehicle_compiled_vs_numpy_engine_short_run": t["one_short_numpy_loop_numba_kernel"]
-        / t["one_short_compiled"],
-        "batch_engine_vs_kernel_ceiling": t["batch_kernel_only"] / t["batch_compiled_1_thread"],
-        "batch_vs_per_vehicle_numpy_loop": (batch * steps / best_batch) / loop_rate,
-        "threads_2_vs_1": min(t["batch_compiled_1_thread"], t["batch_compiled_1_thread_again"])
-        / min(t["batch_compiled_2_threads"], t["batch_compiled_2_threads_again"]),
-    }
-    return {"machine": machine(), "batch": batch, "steps": steps, "one_steps": one_steps,
-            "one_full_steps": full_steps, "repeat": repeat, "dt_s": dt, "loop_vehicles": loop_vehicles,
-            "times_s": t, "batch_steps_per_s": batch_rate, "ratios": ratios, "targets": dict(RATIO_TARGETS),
-            "met": {k: bool(ratios[k] >= v) for k, v in RATIO_TARGETS.items()}}
-
-
-def ratios_markdown(res: dict) -> str:
-    """The ratios of :func:`run_ratios` as a markdown table (with the machine and load)."""
-    m = res["machine"]
-    lines = ["| ratio (JSON key) | what is compared | measured | target | met |", "|---|---|---:|---:|---|"]
-    for k, v in res["ratios"].items():
-        tgt = res["targets"].get(k)
-        lines.append(f"| {k} | {RATIO_WHAT.get(k, '')} | {v:.3g} | {'' if tgt is None else f'{tgt:g}'} | "
-                     f"{'' if tgt is None else ('yes' if res['met'][k] else 'NO')} |")
-    lines.append("")
-    lines.append(f"B = {res['batch']} ({res['steps']} steps), B = 1 ({res.get('one_full_steps', res['one_steps'])} "
-                 f"steps, the whole manoeuvre; short run {res['one_steps']} steps), dt {res['dt_s']:g} s, "
-                 f"best of {res['repeat']} (the timings of each ratio taken in turn in every round); "
-                 f"machine: {m['nproc']} cores, {m['cpu']}, load average "
-                 f"{m['load_average']}.")
-    return "\n".join(lines) + "\n"
+def one_vehicle(b: ScenarioBatch, i: int) -> ScenarioBatch:
+    """Run ``i`` of the batch ``b`` alone (a batch of one vehicle: the per-vehicle loop's unit)."""
+    sel = [i]
+    return dataclasses.replace(
+        b, params=b.params.select(sel), speed=b.speed[sel], x0=b.x0[sel], trim_state=b.trim_state[sel],
+        u_trim=b.u_trim[sel], controller=_rows(b.controller, sel), course=_rows(b.course, sel),
+        disturbance=_rows(b.disturbance, sel),
+        current_ned=None if b.current_ned is None else b.current_ned[sel], labels=(b.labels[i],))
 
 
 def _rows(obj, sel):
@@ -475,6 +310,8 @@ def markdown(res: dict) -> str:
                  f"NumPy {m['numpy']}, numba {m['numba']} ({res['threads']} kernel thread(s)); {res['steps']} RK4 "
                  f"steps of {res['dt_s']:g} s per run, best of {res['repeat']}.")
     if "ratios" in res:
+        from auvcli.benchmark.ratios import ratios_markdown
+
         lines += ["", "Speed ratios of the compiled closed loop (each against a baseline timed the same way in this "
                   "run; B = max(4096, largest batch), best of max(3, --repeat)):", "",
                   ratios_markdown(res["ratios"]).rstrip("\n")]
