@@ -138,15 +138,11 @@ def _json_value(v):
     return v if np.isfinite(v) else None
 
 
-def mission_metrics(t: np.ndarray, cross_track: np.ndarray, vertical_track: np.ndarray, fins: np.ndarray,
-                    arrival: np.ndarray, n_waypoints: np.ndarray | Sequence[int], transient: float,
-                    fin_names: Sequence[str] = ("rudder", "stern_plane"), *, leg: np.ndarray | None = None,
-                    end_position: np.ndarray | None = None, waypoints: np.ndarray | None = None,
-                    depth_t: np.ndarray | None = None, depth: np.ndarray | None = None,
-                    diverged_time: np.ndarray | None = None) -> MissionMetrics:
-    """Metrics of B missions from a trace on a common time grid.
+@dataclasses.dataclass(frozen=True, eq=False)
+class MissionTrace:
+    """What the metrics of B missions are computed from: a trace on a common time grid.
 
-    Parameters
+    Attributes
     ----------
     t : ndarray, (T,)
         Sample times, s (increasing).
@@ -158,17 +154,51 @@ def mission_metrics(t: np.ndarray, cross_track: np.ndarray, vertical_track: np.n
         Waypoint arrival times (``LosState.arrival``; NaN = not reached / padding), s.
     n_waypoints : array of int, (B,)
         Real waypoints per mission.
-    transient : float
-        Tracking errors before this time are ignored, s.
     fin_names : sequence of str
         Name of every fin column.
-    leg : ndarray of int, (T, B), optional
-        Active leg at every sample (with ``end_position`` and ``waypoints``: ``end_leg`` and
-        ``distance_left``).
-    end_position : ndarray, (B, 3), optional
+    """
+
+    t: np.ndarray
+    cross_track: np.ndarray
+    vertical_track: np.ndarray
+    fins: np.ndarray
+    arrival: np.ndarray
+    n_waypoints: np.ndarray | Sequence[int]
+    fin_names: Sequence[str] = ("rudder", "stern_plane")
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class MissionEnd:
+    """Where each of B runs ended (for ``end_leg``, ``distance_left`` and ``missed waypoint``).
+
+    Attributes
+    ----------
+    leg : ndarray of int, (T, B)
+        Active leg at every sample of the :class:`MissionTrace`.
+    end_position : ndarray, (B, 3)
         NED position at the end of the run, m.
-    waypoints : ndarray, (B, N, 3), optional
+    waypoints : ndarray, (B, N, 3)
         The missions' waypoints (padded), m.
+    """
+
+    leg: np.ndarray
+    end_position: np.ndarray
+    waypoints: np.ndarray
+
+
+def mission_metrics(trace: MissionTrace, transient: float, *, ended: MissionEnd | None = None,
+                    depth_t: np.ndarray | None = None, depth: np.ndarray | None = None,
+                    diverged_time: np.ndarray | None = None) -> MissionMetrics:
+    """Metrics of B missions from a trace on a common time grid.
+
+    Parameters
+    ----------
+    trace : MissionTrace
+        Times, tracking errors, fins, waypoint arrival times.
+    transient : float
+        Tracking errors before this time are ignored, s.
+    ended : MissionEnd, optional
+        Where the runs ended (``end_leg`` and ``distance_left``).
     depth_t, depth : ndarray (T', ) and (T', B), optional
         Recorded times, s, and depths z, m (``min_depth``).
     diverged_time : ndarray, (B,), optional
@@ -178,12 +208,12 @@ def mission_metrics(t: np.ndarray, cross_track: np.ndarray, vertical_track: np.n
     -------
     MissionMetrics
     """
-    t = np.asarray(t, float)
-    ye = np.asarray(cross_track, float)
-    ze = np.asarray(vertical_track, float)
-    d = np.asarray(fins, float)
-    arr = np.asarray(arrival, float)
-    n = np.asarray(n_waypoints, dtype=int)
+    t = np.asarray(trace.t, float)
+    ye = np.asarray(trace.cross_track, float)
+    ze = np.asarray(trace.vertical_track, float)
+    d = np.asarray(trace.fins, float)
+    arr = np.asarray(trace.arrival, float)
+    n = np.asarray(trace.n_waypoints, dtype=int)
     B = ye.shape[1]
     rows = np.arange(B)
     finish = arr[rows, n - 1]
@@ -209,13 +239,13 @@ def mission_metrics(t: np.ndarray, cross_track: np.ndarray, vertical_track: np.n
     legs = np.diff(arr, axis=1)
     legs[np.arange(legs.shape[1])[None, :] >= (n - 1)[:, None]] = np.nan
     end_leg = left = min_depth = gone = missed = None
-    if leg is not None and end_position is not None and waypoints is not None:
-        end_leg = np.asarray(leg)[-1].astype(int)
-        wp = np.asarray(waypoints, float)
+    if ended is not None:
+        end_leg = np.asarray(ended.leg)[-1].astype(int)
+        wp = np.asarray(ended.waypoints, float)
         seg = np.linalg.norm(np.diff(wp, axis=1), axis=-1)                     # (B, N - 1), 0 on padding
         after = np.where(np.arange(seg.shape[1])[None, :] > end_leg[:, None], seg, 0.0).sum(1)
         nxt = wp[rows, np.minimum(end_leg + 1, wp.shape[1] - 1)]
-        rel = np.asarray(end_position, float) - nxt
+        rel = np.asarray(ended.end_position, float) - nxt
         left = np.where(finished, 0.0, np.linalg.norm(rel, axis=1) + after)
         # past the plane normal to the active leg at its end waypoint: (p - p_{k+1}) . (p_{k+1} - p_k) > 0
         missed = ~finished & (np.einsum("bi,bi->b", rel, nxt - wp[rows, end_leg]) > 0.0)
@@ -228,5 +258,5 @@ def mission_metrics(t: np.ndarray, cross_track: np.ndarray, vertical_track: np.n
         bad = np.isfinite(gone)
         y_rms, y_max, z_rms, z_max = (np.where(bad, np.nan, v) for v in (y_rms, y_max, z_rms, z_max))
         tv, energy = (np.where(bad[:, None], np.nan, v) for v in (tv, energy))
-    return MissionMetrics(y_rms, y_max, z_rms, z_max, tuple(fin_names), tv, energy, legs, finish, finished,
+    return MissionMetrics(y_rms, y_max, z_rms, z_max, tuple(trace.fin_names), tv, energy, legs, finish, finished,
                           float(transient), end_leg, left, min_depth, gone, missed)

@@ -47,7 +47,7 @@ from auvcli.errors import InfeasibleError, UsageError
 from auvcli.guidance.los import LosGuidance, LosReferenceBlock, arrivals_from_legs
 from auvcli.linearize import numeric
 from auvcli.mission.current import CurrentSeries, current_series
-from auvcli.mission.metrics import MissionMetrics, mission_metrics
+from auvcli.mission.metrics import MissionEnd, MissionMetrics, MissionTrace, mission_metrics
 from auvcli.mission.spec import AutopilotSpec, MissionSpec
 from auvcli.simulate.blocks import Actuator, Recorder, SixDofPlant, state_feedback
 from auvcli.simulate.blocks.control import body_current
@@ -448,9 +448,9 @@ def run_follow(params: VehicleParams, missions: Sequence[MissionSpec], *, laws: 
     tr = [o["trace"] for o in outs]
     t_rec = tr[0]["t"]
     x_rec = np.concatenate([x["x"] for x in tr], axis=1)
-    met = mission_metrics(t_full, probe["cross_track"], probe["vertical_track"], fins, arrival, n_wp,
-                          float(transient[0]), FIN_NAMES, leg=probe["leg"], end_position=np.concatenate(x_end)[:, 6:9],
-                          waypoints=np.tile(law_guid.waypoints, (L, 1, 1)), depth_t=t_rec, depth=x_rec[:, :, 8],
+    trace = MissionTrace(t_full, probe["cross_track"], probe["vertical_track"], fins, arrival, n_wp, FIN_NAMES)
+    ended = MissionEnd(probe["leg"], np.concatenate(x_end)[:, 6:9], np.tile(law_guid.waypoints, (L, 1, 1)))
+    met = mission_metrics(trace, float(transient[0]), ended=ended, depth_t=t_rec, depth=x_rec[:, :, 8],
                           diverged_time=np.concatenate(diverged))
     keys = [k for k in tr[0] if k in ("psi_d", "theta_d", "z_d") or k.startswith(("los.", "yaw.", "depth."))]
     refs = {k: np.concatenate([x[k] for x in tr], axis=1) for k in keys}

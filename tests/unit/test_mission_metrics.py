@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from auvcli.mission.metrics import mission_metrics
+from auvcli.mission.metrics import MissionEnd, MissionTrace, mission_metrics
 
 
 def test_metrics_on_analytic_signals():
@@ -19,7 +19,7 @@ def test_metrics_on_analytic_signals():
     fins = np.stack([np.stack([0.1 * np.sin(w * t), np.zeros_like(t)], -1),
                      np.stack([np.full_like(t, 0.2), np.zeros_like(t)], -1)], 1)
     arrival = np.array([[0.0, 30.0, 70.0], [0.0, 40.0, np.nan]])
-    m = mission_metrics(t, ye, ze, fins, arrival, [3, 3], transient=20.0)
+    m = mission_metrics(MissionTrace(t, ye, ze, fins, arrival, [3, 3]), transient=20.0)
     # mission 0 finishes at 70 s: window [20, 70] = 5 whole periods of 3 sin -> RMS 3/sqrt(2) (sampling: 1e-3)
     assert m.cross_track_rms[0] == pytest.approx(3 / math.sqrt(2), rel=1e-3)
     assert m.cross_track_max[0] == pytest.approx(3.0, rel=1e-4)
@@ -51,8 +51,8 @@ def test_finish_reason_distance_left_min_depth_and_divergence():
     depth = np.full((11, 3), 5.0)
     depth[9, 0] = -0.05  # mission 0 breaks the surface after its finish (8 s): outside its window
     depth[2, 1] = -0.05
-    m = mission_metrics(t, z + 1.0, z, np.ones((11, 3, 1)), arrival, [3, 3, 3], 0.0, fin_names=("rudder",),
-                        leg=leg, end_position=end, waypoints=wp, depth_t=t, depth=depth,
+    m = mission_metrics(MissionTrace(t, z + 1.0, z, np.ones((11, 3, 1)), arrival, [3, 3, 3], ("rudder",)), 0.0,
+                        ended=MissionEnd(leg, end, wp), depth_t=t, depth=depth,
                         diverged_time=np.array([np.nan, np.nan, 6.0]))
     # analytic: 0 finished; 1 is 50 m short of p2 on leg 1; 2 ended on leg 0 past p1 (x 110 > 100)
     # outside the sphere -> missed, but it diverged at 6 s, which is the reason given
@@ -65,16 +65,16 @@ def test_finish_reason_distance_left_min_depth_and_divergence():
     rec = m.record(1)
     assert rec["finish_reason"] == "duration limit" and rec["end_leg"] == 1 and rec["above_surface"] is True
     assert m.record(2)["diverged_time_s"] == 6.0 and m.record(0)["diverged_time_s"] is None
-    m2 = mission_metrics(t, z, z, np.ones((11, 3, 1)), arrival, [3, 3, 3], 0.0, fin_names=("rudder",),
-                         leg=leg, end_position=end, waypoints=wp)
+    m2 = mission_metrics(MissionTrace(t, z, z, np.ones((11, 3, 1)), arrival, [3, 3, 3], ("rudder",)), 0.0,
+                         ended=MissionEnd(leg, end, wp))
     assert m2.finish_reason[2] == "missed waypoint"  # analytic: past the plane at p1, 10.4 m from it
 
 
 def test_padding_legs_are_nan():
     t = np.linspace(0, 10, 11)
     z = np.zeros((11, 2))
-    m = mission_metrics(t, z, z, np.zeros((11, 2, 1)), np.array([[0, 4.0, 8.0], [0, 5.0, 5.0]]), [3, 2], 0.0,
-                        fin_names=("rudder",))
+    m = mission_metrics(MissionTrace(t, z, z, np.zeros((11, 2, 1)), np.array([[0, 4.0, 8.0], [0, 5.0, 5.0]]), [3, 2],
+                                     ("rudder",)), 0.0)
     # mission 1 has 2 waypoints (padded to 3): one leg of 5 s, finish at 5 s
     assert m.finish_time.tolist() == [8.0, 5.0] and m.leg_times[1, 0] == 5.0 and np.isnan(m.leg_times[1, 1])
 
@@ -103,8 +103,8 @@ def test_kinematic_square_mission_end_to_end():
         psi_prev = psi
         x[0, 6] += dt * U * np.cos(psi)
         x[0, 7] += dt * U * np.sin(psi)
-    m = mission_metrics(np.array(ts), np.array(ys), np.array(zs), np.array(rud), st.arrival, law.n_waypoints, 0.0,
-                        fin_names=("turn",))
+    m = mission_metrics(MissionTrace(np.array(ts), np.array(ys), np.array(zs), np.array(rud), st.arrival,
+                                     law.n_waypoints, ("turn",)), 0.0)
     assert m.finished[0]
     # analytic bounds: the path is 800 m; circles of 5 m and the corner cuts shorten it, the LOS
     # turn-in lengthens it by less than the look-ahead per corner

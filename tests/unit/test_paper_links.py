@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from auvcli.report.html import IdLinker, anchor, link_ids
+from auvcli.report.links import IdLinker, anchor, link_ids
 
 
 def test_mentions_become_links_and_nothing_else_does():

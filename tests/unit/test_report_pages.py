@@ -97,7 +97,7 @@ def test_paper_chattering_table_marks_the_bound_not_applicable_when_saturated():
 
     import pandas as pd
 
-    from auvcli.report import html as H
+    from auvcli.report import paper_sections as H
 
     row = {"speed_mps": 0.75, "tv_ratio": 50.0, "energy_ratio": 2.0, "energy_excess_pct": 100.0}
     for sw, sat in (("sign", 0.11), ("tanh", 0.0)):
@@ -105,7 +105,7 @@ def test_paper_chattering_table_marks_the_bound_not_applicable_when_saturated():
                     f"overshoot_{sw}_deg": 1.0, f"final_error_{sw}_deg": 0.1, f"saturation_{sw}": sat,
                     f"reaching_{sw}_s": 22.1, f"reaching_bound_{sw}_s": 18.99,
                     f"reaching_bound_disturbed_{sw}_s": 20.33})
-    text = H._chattering(types.SimpleNamespace(chattering=pd.DataFrame([row])))
+    text = H.chattering_section(types.SimpleNamespace(chattering=pd.DataFrame([row])))
     sign_row, tanh_row = (r.split("</tr>")[0] for r in text.split("<tr>")
                           if "</td><td>sign</td>" in r or "</td><td>tanh</td>" in r)
     # analytic: the saturated (sign) run shows n/a in both bound cells; the unsaturated one its numbers
@@ -114,5 +114,5 @@ def test_paper_chattering_table_marks_the_bound_not_applicable_when_saturated():
     assert "the rudder saturated in that run" in text and "unsaturated reaching law" in text
     # analytic: with no saturated run the note does not mention it (the shipped paper report is unchanged)
     row["saturation_sign"] = 0.0
-    text = H._chattering(types.SimpleNamespace(chattering=pd.DataFrame([row])))
+    text = H.chattering_section(types.SimpleNamespace(chattering=pd.DataFrame([row])))
     assert "n/a" not in text and "saturated in that run" not in text
