@@ -22,7 +22,8 @@ from collections.abc import Callable
 import numpy as np
 import pandas as pd
 
-from auvcli.autopilot.build import LoopSetup, coupled_loop, depth_metrics, heading_metrics, step_reference
+from auvcli.autopilot.build import coupled_loop, depth_metrics, heading_metrics, step_reference
+from auvcli.autopilot.spec import LoopSetup
 from auvcli.autopilot.study import ManoeuvreSpec, design_autopilot
 from auvcli.control.spec import DesignSpec
 from auvcli.montecarlo.run import trim_samples
@@ -161,37 +162,3 @@ def run_coupled_montecarlo(params: VehicleParams, yaw_spec: DesignSpec, dive_spe
     df["depth_success"] = ds.to_numpy(bool)
     df["success"] = df["heading_success"] & df["depth_success"]
     return CoupledMonteCarloResult(df, samples, spec, manoeuvre, int(gone.sum()))
-
-
-def render_page(result: CoupledMonteCarloResult, *, files, out=None) -> str:
-    """A short HTML page of the coupled Monte Carlo (success rates and medians per law).
-
-    Parameters
-    ----------
-    result : CoupledMonteCarloResult
-    files : sequence of str
-    out : path, optional
-    """
-    from auvcli.report import layout as L
-
-    s = result.summary()
-    rows = []
-    for law, v in s["laws"].items():
-        m = v["median"]
-        rows.append(f"<tr><td class='l'>{L.escape(law)}</td><td>{L.num(100 * v['heading_success_rate'], '.1f', '%')}"
-                    f"</td><td>{L.num(100 * v['depth_success_rate'], '.1f', '%')}</td>"
-                    f"<td>{L.num(100 * v['success_rate'], '.1f', '%')}</td>"
-                    f"<td>{L.num(m['heading_rudder_total_variation_rad'], '.4g')}</td>"
-                    f"<td>{L.num(m['stern_plane_total_variation_rad'], '.4g')}</td>"
-                    f"<td>{L.num(m['heading_control_energy'], '.4g')}</td><td>{L.num(m['stern_plane_energy'], '.4g')}"
-                    f"</td><td>{L.num(m['depth_settling_time_s'], '.4g')}</td></tr>")
-    body = (f"<h1>Monte Carlo: coupled autopilot, {len(result)} samples at {result.spec.speed:g} m/s, seed "
-            f"{result.samples.seed}</h1><p class='sub'>Yaw and depth laws designed on the nominal model; each sample "
-            "flies the [autopilot] combined manoeuvre with its current and initial heading error. Success: "
-            f"|final heading error| &le; {s['heading_tolerance_deg']:g}&deg; and |final depth error| &le; "
-            f"{s['depth_tolerance_m']:g} m, each fin saturated &lt; {100 * s['max_saturation_fraction']:g} % of the "
-            f"run. Diverged runs: {s['diverged_runs']}.</p>"
-            "<table><tr><th class='l'>law</th><th>heading success</th><th>depth success</th><th>both</th>"
-            "<th>rudder TV (rad, median)</th><th>stern TV (rad, median)</th><th>rudder energy (median)</th>"
-            "<th>stern energy (median)</th><th>depth settling (s, median)</th></tr>" + "".join(rows) + "</table>")
-    return L.page("Monte Carlo (coupled autopilot)", body, "montecarlo", files, out=out)

@@ -33,14 +33,13 @@ import pandas as pd
 
 from auvcli.autopilot.build import (
     STERN_PLANE,
-    LoopSetup,
     coupled_loop,
     depth_metrics,
     heading_metrics,
     step_reference,
 )
 from auvcli.autopilot.design import stack_laws
-from auvcli.autopilot.spec import ManoeuvreSpec
+from auvcli.autopilot.spec import LoopSetup, ManoeuvreSpec
 from auvcli.control.design_stage import design_at_speeds
 from auvcli.control.smc import SlidingModeLaw
 from auvcli.control.spec import DesignSpec

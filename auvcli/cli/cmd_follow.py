@@ -56,11 +56,11 @@ def follow_cmd(
     from auvcli.cli.app import check_file_option, note_file
     from auvcli.config.sections.mission import resolve_mission
     from auvcli.errors import InfeasibleError
-    from auvcli.mission.report import notices, write
     from auvcli.mission.run import LAWS, cruise_speed, run_follow
     from auvcli.mission.spec import mission_batch
     from auvcli.output.folder import OutputDir
     from auvcli.output.serialize import json_safe
+    from auvcli.report.mission_report import notices, write
     from auvcli.resources import display_path
     from auvcli.simulate.loop import SimulationDiverged
 
@@ -106,7 +106,7 @@ def follow_cmd(
                f"{len(missions)} mission(s) x {len(law_list)} law(s); metrics after {spec.transient:g} s")
     typer.echo(f"{'run':<28} {'finish s':>9} {'y_e RMS m':>10} {'y_e max m':>10} {'z_e RMS m':>10} "
                f"{'rudder TV':>10} {'stern TV':>9}")
-    from auvcli.mission.figures import run_label
+    from auvcli.report.mission_figures import run_label
 
     for i in range(len(result)):
         ft = met.finish_time[i]

@@ -66,10 +66,10 @@ def montecarlo_cmd(
 
     from auvcli.distributed import check_executor
     from auvcli.montecarlo.chunks import MAX_CHUNK_SIZE, run_montecarlo_chunked
-    from auvcli.montecarlo.report import write
     from auvcli.montecarlo.run import LAWS
     from auvcli.output.folder import OutputDir
     from auvcli.output.serialize import json_safe
+    from auvcli.report.montecarlo_report import write
 
     fmts, dpi_v = figure_options(formats, dpi)
     cfg = get_config(config)
@@ -148,11 +148,12 @@ def _med(m: dict, key: str, fmt: str) -> str:
 
 def _coupled(cfg, spec, out: Path, force: bool, json_out: bool) -> None:
     """``--autopilot coupled``: the coupled-autopilot Monte Carlo (results.csv, summary.json, index.html)."""
-    from auvcli.autopilot.montecarlo import COUPLED_LAWS, render_page, run_coupled_montecarlo
+    from auvcli.autopilot.montecarlo import COUPLED_LAWS, run_coupled_montecarlo
     from auvcli.config.sections.dive import dive_design_spec
     from auvcli.output.folder import OutputDir
     from auvcli.output.serialize import json_safe
     from auvcli.report import layout as L
+    from auvcli.report.autopilot_html import montecarlo_page
 
     with OutputDir(out, force=force, command="montecarlo") as od:
         result = run_coupled_montecarlo(cfg.vehicle.load(), design_spec(cfg), lambda u: dive_design_spec(cfg, u),
@@ -161,7 +162,7 @@ def _coupled(cfg, spec, out: Path, force: bool, json_out: bool) -> None:
         od.write_csv("results.csv", result.to_pandas())
         od.write_json("summary.json", json_safe(summary))
         od.write_provenance(cfg, seed=result.samples.seed, extra={"autopilot": "coupled"})
-        od.write_text("index.html", render_page(result, files=L.folder_files(od.tmp), out=od.path))
+        od.write_text("index.html", montecarlo_page(result, files=L.folder_files(od.tmp), out=od.path))
     if json_out:
         emit_json(json_safe(summary))
         return

@@ -56,7 +56,7 @@ def study_cmd(
     from auvcli.distributed import check_executor
     from auvcli.output.folder import OutputDir
     from auvcli.output.serialize import json_safe
-    from auvcli.study.report import write
+    from auvcli.report.study_report import write
     from auvcli.study.run import run_study
 
     if chunk_size is not None and not 1 <= chunk_size <= MAX_CHUNK_SIZE:

@@ -24,7 +24,7 @@ run's metrics are stored as MCAP metadata records (each value a JSON text). The 
 written to a temporary sibling and renamed into place at the end (nothing half-written). It
 opens in Foxglove (plot ``/control.rudder_actual`` etc.; the 3D panel shows the vehicle).
 :func:`write_interleaved` is the one MCAP writer of every auvcli log (these runs and the
-mission logs of :mod:`auvcli.mission.report`).
+mission logs of :mod:`auvcli.report.mission_report`).
 """
 
 from __future__ import annotations

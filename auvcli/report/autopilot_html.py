@@ -1,4 +1,4 @@
-"""The HTML page of the coupled-autopilot study (``reports/autopilot/index.html``).
+"""The HTML pages of the coupled autopilot: its study (``reports/autopilot/index.html``) and its Monte Carlo.
 
 Only renders: every number comes from :class:`~auvcli.autopilot.study.StudyResult`,
 :class:`~auvcli.autopilot.study.Feasibility` and :class:`~auvcli.autopilot.checks.AutopilotChecks`.
@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
@@ -15,6 +16,9 @@ import pandas as pd
 from auvcli.autopilot.checks import AutopilotChecks
 from auvcli.autopilot.study import Feasibility, StudyResult
 from auvcli.report import layout as L
+
+if TYPE_CHECKING:
+    from auvcli.autopilot.montecarlo import CoupledMonteCarloResult
 
 _RUN_COLS = [("speed_mps", "u0 (m/s)", ".3g"), ("switching", "law", "s"),
              ("depth_settling_time_s", "depth settling (s)", ".4g"),
@@ -174,3 +178,35 @@ integrator; <code>depth_ki</code> in the builder adds one).</p>
 {fig('feasibility', 'Depth step against speed')}
 """
     return L.page("Coupled autopilot", body, "autopilot", files, out=out, folder=folder, self_contained=self_contained)
+
+
+def montecarlo_page(result: CoupledMonteCarloResult, *, files, out=None) -> str:
+    """A short HTML page of the coupled Monte Carlo (success rates and medians per law).
+
+    Parameters
+    ----------
+    result : CoupledMonteCarloResult
+    files : sequence of str
+    out : path, optional
+    """
+    s = result.summary()
+    rows = []
+    for law, v in s["laws"].items():
+        m = v["median"]
+        rows.append(f"<tr><td class='l'>{L.escape(law)}</td><td>{L.num(100 * v['heading_success_rate'], '.1f', '%')}"
+                    f"</td><td>{L.num(100 * v['depth_success_rate'], '.1f', '%')}</td>"
+                    f"<td>{L.num(100 * v['success_rate'], '.1f', '%')}</td>"
+                    f"<td>{L.num(m['heading_rudder_total_variation_rad'], '.4g')}</td>"
+                    f"<td>{L.num(m['stern_plane_total_variation_rad'], '.4g')}</td>"
+                    f"<td>{L.num(m['heading_control_energy'], '.4g')}</td><td>{L.num(m['stern_plane_energy'], '.4g')}"
+                    f"</td><td>{L.num(m['depth_settling_time_s'], '.4g')}</td></tr>")
+    body = (f"<h1>Monte Carlo: coupled autopilot, {len(result)} samples at {result.spec.speed:g} m/s, seed "
+            f"{result.samples.seed}</h1><p class='sub'>Yaw and depth laws designed on the nominal model; each sample "
+            "flies the [autopilot] combined manoeuvre with its current and initial heading error. Success: "
+            f"|final heading error| &le; {s['heading_tolerance_deg']:g}&deg; and |final depth error| &le; "
+            f"{s['depth_tolerance_m']:g} m, each fin saturated &lt; {100 * s['max_saturation_fraction']:g} % of the "
+            f"run. Diverged runs: {s['diverged_runs']}.</p>"
+            "<table><tr><th class='l'>law</th><th>heading success</th><th>depth success</th><th>both</th>"
+            "<th>rudder TV (rad, median)</th><th>stern TV (rad, median)</th><th>rudder energy (median)</th>"
+            "<th>stern energy (median)</th><th>depth settling (s, median)</th></tr>" + "".join(rows) + "</table>")
+    return L.page("Monte Carlo (coupled autopilot)", body, "montecarlo", files, out=out)

@@ -298,7 +298,7 @@ def test_mission_log_ends_at_the_finish(surface):
 def test_pid_alone_titles_the_page_and_an_empty_finish_panel_says_why(tiny, tmp_path, cli, monkeypatch):
     # issue 22 (new-user trial): `--laws pid` was titled "SMC vs PID"; batch.png's finish-time panel was
     # empty over a meaningless +-0.04 axis when no run finished (TINY: none does in 80 s)
-    import auvcli.mission.figures as F
+    import auvcli.report.mission_figures as F
 
     drawn, draw = [], F.batch_metrics
     monkeypatch.setattr(F, "batch_metrics", lambda result: drawn.append(draw(result)) or drawn[-1])

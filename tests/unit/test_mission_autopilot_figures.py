@@ -9,10 +9,10 @@ import math
 import numpy as np
 import pytest
 
-from auvcli.mission import figures as F
-from auvcli.mission.report import shown_runs
 from auvcli.mission.run import run_follow
 from auvcli.mission.spec import AutopilotSpec, CurrentSpec, GaussMarkovSpec, GuidanceSpec, MissionSpec
+from auvcli.report import mission_figures as F
+from auvcli.report.mission_report import shown_runs
 
 FIN_DEG = 20.0
 
@@ -106,8 +106,8 @@ def test_batch_axis_labels_do_not_overlap_and_name_every_mission(batch, n_seeds)
 
 
 def test_mission_page_says_which_missions_are_drawn_and_logged(batch):
-    from auvcli.mission.report import render
     from auvcli.output.serialize import json_safe
+    from auvcli.report.mission_report import render
 
     rec = json_safe(batch.record())
     images = {k: f"{k}.png" for k in ("track", "errors", "actuators", "current", "batch")}

@@ -14,8 +14,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from auvcli.montecarlo import figures as MF
 from auvcli.report import figures as F
+from auvcli.report import montecarlo_figures as MF
 from auvcli.report import names as N
 from auvcli.report import sweep_figures as SF
 

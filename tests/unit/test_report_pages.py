@@ -61,7 +61,7 @@ samples = 3
 
 
 def _write(root, study, **kw):
-    from auvcli.montecarlo.report import write
+    from auvcli.report.montecarlo_report import write
 
     cfg, result, summary = study
     out = root / "reports" / "montecarlo"

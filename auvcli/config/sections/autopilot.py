@@ -44,8 +44,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from auvcli.autopilot.build import PROPELLER_MODES, DepthLimits
-from auvcli.autopilot.spec import ManoeuvreSpec
+from auvcli.autopilot.spec import PROPELLER_MODES, DepthLimits, ManoeuvreSpec
 from auvcli.config.reader import Table, check_number
 from auvcli.config.scenario import register_section
 from auvcli.errors import UsageError

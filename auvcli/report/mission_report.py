@@ -29,10 +29,10 @@ import numpy as np
 
 from auvcli.logs.foxglove import foxglove_topics, write_topics
 from auvcli.logs.mcap_log import json_topic
-from auvcli.mission import figures as F
 from auvcli.output.folder import OutputDir
 from auvcli.output.serialize import json_safe
 from auvcli.report import layout as L
+from auvcli.report import mission_figures as F
 from auvcli.report.layout import escape as _e
 from auvcli.report.save import save_figure, shown_and_alternates
 from auvcli.vehicle.dynamics import STATE_NAMES

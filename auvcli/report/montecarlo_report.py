@@ -20,12 +20,12 @@ import math
 import os
 from collections.abc import Mapping, Sequence
 
-from auvcli.montecarlo.figures import LABELS, failure_map, histograms
 from auvcli.montecarlo.run import LAWS, MonteCarloResult
 from auvcli.output.folder import OutputDir
 from auvcli.output.serialize import json_safe
 from auvcli.report import layout as L
 from auvcli.report.layout import escape
+from auvcli.report.montecarlo_figures import LABELS, failure_map, histograms
 from auvcli.report.save import save_figure, shown_and_alternates
 
 FILES = ("results.csv", "worst.csv", "summary.json", "histograms.png", "failures.png", "provenance.json",

@@ -21,7 +21,7 @@ from auvcli.report import layout as L
 from auvcli.report.layout import escape as _e
 from auvcli.report.names import count
 from auvcli.report.save import save_figure, shown_and_alternates
-from auvcli.study.figures import pareto_figure
+from auvcli.report.study_figures import pareto_figure
 from auvcli.study.run import StudyResult
 
 FILES = ("study.csv", "pareto.csv", "study.json", "pareto.png", "provenance.json", "index.html")
