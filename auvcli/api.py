@@ -170,7 +170,8 @@ def linearize(speeds: float | Sequence[float] | np.ndarray, config: str | os.Pat
     """
     from auvcli.errors import UsageError
     from auvcli.guards import check_choice
-    from auvcli.linearize import analytic_dive, analytic_dive_reduced, analytic_yaw, numeric
+    from auvcli.linearize import analytic_yaw, numeric
+    from auvcli.linearize.dive import analytic_dive, analytic_dive_reduced
     from auvcli.trim import trim as _trim
 
     check_choice(method, "method", METHODS)

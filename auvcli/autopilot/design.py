@@ -1,8 +1,8 @@
 """Depth-design sources and speed-scaled designs for the coupled autopilot.
 
 - :data:`ANALYTIC_DIVE`: a :class:`~auvcli.control.spec.ModelSource` giving the analytic
-  diving models of :mod:`auvcli.linearize` (:func:`~auvcli.linearize.analytic_dive`,
-  :func:`~auvcli.linearize.analytic_dive_reduced`; the trim is still solved, so a speed
+  diving models of :mod:`auvcli.linearize` (:func:`~auvcli.linearize.dive.analytic_dive`,
+  :func:`~auvcli.linearize.dive.analytic_dive_reduced`; the trim is still solved, so a speed
   beyond the actuator limits is refused the same way as the numeric source).
 - :func:`design_per_speed`: the one design function at each speed with that speed's spec
   (the depth poles scale with u0), stacked into one :class:`~auvcli.control.smc.SlidingModeLaw`.
@@ -20,7 +20,8 @@ from auvcli.control.design_stage import DesignResult, design_at_speeds
 from auvcli.control.smc import SlidingModeLaw
 from auvcli.control.spec import DesignSpec, LinearisedSource, given_trim, plane_signals
 from auvcli.errors import AuvcliError, UsageError
-from auvcli.linearize import LinearModel, analytic_dive, analytic_dive_reduced
+from auvcli.linearize import LinearModel
+from auvcli.linearize.dive import analytic_dive, analytic_dive_reduced
 from auvcli.trim import TrimPoint, trim
 from auvcli.vehicle.params import VehicleParams
 

@@ -16,7 +16,8 @@ from auvcli.cli.app import (
     fmt_matrix,
     get_config,
 )
-from auvcli.linearize import analytic_dive, analytic_dive_reduced, analytic_yaw, numeric
+from auvcli.linearize import analytic_yaw, numeric
+from auvcli.linearize.dive import analytic_dive, analytic_dive_reduced
 from auvcli.trim import trim
 
 #: Allowed values of --plane.

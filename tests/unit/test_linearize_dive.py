@@ -2,7 +2,7 @@
 
 States w, q, theta, z (reduced: q, theta, z), input stern plane. The numeric model is the
 diving block of the 12-state finite-difference linearisation at trim; the analytic ones are
-built from the hydrodynamic derivatives (auvcli.linearize.analytic_dive / _reduced).
+built from the hydrodynamic derivatives (auvcli.linearize.dive.analytic_dive / _reduced).
 """
 
 from __future__ import annotations
@@ -14,17 +14,13 @@ import pytest
 
 from auvcli.control.smc import design
 from auvcli.control.spec import DesignSpec, EtaRule
-from auvcli.linearize import (
-    DIVE_INPUTS,
-    DIVE_REDUCED_STATES,
-    DIVE_STATES,
-    LinearModel,
+from auvcli.linearize import DIVE_INPUTS, DIVE_REDUCED_STATES, DIVE_STATES, LinearModel, numeric
+from auvcli.linearize.dive import (
     analytic_dive,
     analytic_dive_reduced,
     dive_coefficients,
     dive_model_comparison,
     inertial_coupling,
-    numeric,
 )
 from auvcli.trim import trim
 from auvcli.vehicle.dynamics import STATE_NAMES, compile_model
