@@ -2,7 +2,7 @@
 
 The pipeline is trim -> linearize -> design -> simulate -> report; each stage is a plain
 function from one immutable result object to the next. The stages are available here
-(implemented in :mod:`auvcli.api`, the same functions the CLI calls)::
+(implemented in :mod:`auvcli.api` and :mod:`auvcli.api.studies`, the same functions the CLI calls)::
 
     import auvcli
     cfg = auvcli.load_config()                  # ./auvcli.toml, else the shipped paper config
@@ -42,12 +42,12 @@ _LAZY: dict[str, str] = {
     "linearize": "auvcli.api",
     "design": "auvcli.api",
     "simulate": "auvcli.api",
-    "sweep": "auvcli.api",
-    "montecarlo": "auvcli.api",
-    "follow": "auvcli.api",
-    "autopilot": "auvcli.api",
-    "study": "auvcli.api",
-    "reproduce_paper": "auvcli.api",
+    "sweep": "auvcli.api.studies",
+    "montecarlo": "auvcli.api.studies",
+    "follow": "auvcli.api.studies",
+    "autopilot": "auvcli.api.studies",
+    "study": "auvcli.api.studies",
+    "reproduce_paper": "auvcli.api.studies",
     "Config": "auvcli.config.scenario",
     "TrimPoint": "auvcli.trim",
     "LinearModel": "auvcli.linearize",

@@ -29,7 +29,8 @@ def test_stage_names_stay_functions_after_importing_the_submodules():
 
     for name in ("trim", "linearize", "simulate", "sweep", "montecarlo", "autopilot", "study"):
         importlib.import_module(f"auvcli.{name}")
-        assert callable(getattr(auvcli, name)) and getattr(auvcli, name).__module__ == "auvcli.api", name
+        fn = getattr(auvcli, name)
+        assert callable(fn) and fn.__module__ in ("auvcli.api", "auvcli.api.studies"), name
     from auvcli.sweep import run  # the submodules stay reachable
 
     assert hasattr(run, "run_sweep")
