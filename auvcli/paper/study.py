@@ -27,7 +27,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
     from auvcli.paper.checks.record import Check
     from auvcli.paper.checks.reproduction import Reproduction
-    from auvcli.paper.consistency import Finding
+    from auvcli.paper.consistency.record import Finding
     from auvcli.simulate.result import SimResult
     from auvcli.vehicle.params import VehicleParams
 

@@ -4,7 +4,7 @@ on the shipped config file ``configs/paper.toml``.
 Expected values are *published* (``auvcli/paper/published.csv``: equation, value, tolerance and
 its reason); each test puts the reproduced value, the printed one and the error in its message.
 The set of *published-inconsistency* verdicts is pinned as well (*analytic*: it follows from the
-paper's own printed numbers, see auvcli/paper/consistency.py), and every one of them must rest on
+paper's own printed numbers, see auvcli/paper/consistency/), and every one of them must rest on
 two independent computations that agree, so a bug of ours cannot be blamed on the paper.
 """
 

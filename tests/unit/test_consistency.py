@@ -1,4 +1,4 @@
-"""Unit tests of the published-inconsistency analysis (auvcli/paper/consistency.py).
+"""Unit tests of the published-inconsistency analysis (auvcli/paper/consistency/).
 
 Expected values are *analytic* (derivations: J2 = T^-1, null vectors, rank one) or
 *published* (printed matrices of eqs. 10, 23-25, 28 with their print precision).
@@ -18,14 +18,9 @@ from auvcli.paper import published as P
 from auvcli.paper.checks.record import Check, condition_verdict, verdict
 from auvcli.paper.checks.references import printed_ac_from_eq10
 from auvcli.paper.checks.reproduction import reproduce
-from auvcli.paper.consistency import (
-    VERDICTS,
-    finding_eq5,
-    finding_verdict,
-    findings,
-    left_null_vector,
-    rank1_ratio,
-)
+from auvcli.paper.consistency import findings
+from auvcli.paper.consistency.model import finding_eq5
+from auvcli.paper.consistency.record import VERDICTS, finding_verdict, left_null_vector, rank1_ratio
 from auvcli.vehicle import kinematics
 
 angle = st.floats(-1.2, 1.2, allow_nan=False)
@@ -232,12 +227,12 @@ def test_eq22_margin(all_findings):
 
 def test_f24_verdict_follows_the_evidence(params, monkeypatch):
     """Analytic: if the printed A_c were A - bK of (10), (23), F24 would say 'holds' (the verdict is computed)."""
-    from auvcli.paper import consistency
+    from auvcli.paper.consistency.design import finding_eq24
 
     Acc = printed_ac_from_eq10()
     real_matrix = P.matrix
     monkeypatch.setattr(P, "matrix", lambda prefix, *a: Acc.copy() if prefix == "eq24.Ac" else real_matrix(prefix, *a))
-    f = consistency.finding_eq24(reproduce(params))
+    f = finding_eq24(reproduce(params))
     assert f.verdict == "holds", f.summary
 
 

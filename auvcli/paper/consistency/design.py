@@ -1,298 +1,33 @@
-"""Where the paper contradicts itself: computed evidence, one :class:`Finding` per relation.
-
-Each finding evaluates a relation the paper states between its own equations (e.g.
-"A_c = A - bK", "S is the left null vector of A_c", "(28) is designed from (10)") with
-the paper's printed numbers, and, where it fails, shows what the number should be and what
-does hold. Nothing here is asserted: every sentence of evidence is formatted from a
-number computed in this module (numbers are also returned in ``Finding.numbers`` for the
-JSON output and the tests).
-
-Verdicts are computed by :func:`finding_verdict` from the evidence, never written as literals:
-``published-inconsistency`` (the printed numbers violate the stated relation, and the number
-they are compared with was computed two independent ways that agree, :mod:`auvcli.paper.evidence`),
-``holds-approximately`` (the relation holds to a stated accuracy only), ``holds``, and ``fail``
-(our two computations disagree: a bug of ours, no verdict on the paper).
-"""
+"""Findings on the paper's design chain: eqs. 22-25 and 28 (gain, closed loop, sliding surface, law)."""
 
 from __future__ import annotations
 
-import dataclasses
 import itertools
 import math
 
 import numpy as np
-import scipy.linalg
 
-from auvcli.linearize import analytic_yaw, numeric
 from auvcli.paper import evidence as E
 from auvcli.paper import published as P
 from auvcli.paper.checks.references import (
     AGREE_RTOL,
-    FD_FLOOR,
     PRINT4,
-    T_FD_AGREEMENT,
-    T_TRAJ_AGREEMENT,
     _printed_ac_elementwise,
-    euler_rate_evidence,
     printed_ac_from_eq10,
 )
 from auvcli.paper.checks.reproduction import Reproduction
-from auvcli.trim import trim
-from auvcli.vehicle import kinematics
-
-VERDICTS = ("published-inconsistency", "holds-approximately", "holds", "fail")
-#: Relative agreement below which our model "reproduces" a printed gain (the eq. 28/29 tolerance).
-MODEL_MATCH_RTOL = 0.01
-#: Derivatives that couple sway/yaw with roll through the added-mass matrix.
-ROLL_COUPLING_DERIVATIVES = ("Ypdot", "Kvdot", "Krdot", "Npdot")
-
-
-@dataclasses.dataclass(frozen=True)
-class Finding:
-    """One relation of the paper, evaluated.
-
-    Attributes
-    ----------
-    id : str
-        Short id, e.g. ``"F24"``.
-    equation : str
-        Equation(s) concerned, as printed, e.g. ``"(24)"``.
-    title : str
-        The relation tested.
-    verdict : str
-        One of :data:`VERDICTS`.
-    summary : str
-        One sentence: what is wrong (or what holds).
-    evidence : tuple of str
-        The computed evidence, one statement per item.
-    numbers : dict
-        The numbers behind the evidence (JSON-ready).
-    """
-
-    id: str
-    equation: str
-    title: str
-    verdict: str
-    summary: str
-    evidence: tuple[str, ...]
-    numbers: dict
-
-    def record(self) -> dict:
-        """JSON-ready dict."""
-        return {"id": self.id, "equation": self.equation, "title": self.title, "verdict": self.verdict,
-                "summary": self.summary, "evidence": list(self.evidence), "numbers": _jsonable(self.numbers)}
-
-
-def finding_verdict(discrepancy: float, tol: float, agreement: float = 0.0, agreement_tol: float = 0.0,
-                    approx_tol: float | None = None) -> str:
-    """The verdict of a relation from its evidence.
-
-    Parameters
-    ----------
-    discrepancy : float
-        How far the printed numbers are from satisfying the relation (>= 0).
-    tol : float
-        Up to this the relation holds (print precision).
-    agreement : float
-        Disagreement between our two independent computations of the comparison value.
-    agreement_tol : float
-        Up to this they agree.
-    approx_tol : float, optional
-        Up to this the relation holds approximately.
-
-    Returns
-    -------
-    str
-        ``fail`` when our computations disagree (or a number is not finite), else ``holds``,
-        ``holds-approximately`` or ``published-inconsistency``.
-    """
-    if not (math.isfinite(discrepancy) and math.isfinite(agreement)) or agreement > agreement_tol * (1 + 1e-12):
-        return "fail"
-    if discrepancy <= tol * (1 + 1e-12):
-        return "holds"
-    if approx_tol is not None and discrepancy <= approx_tol:
-        return "holds-approximately"
-    return "published-inconsistency"
-
-
-_FAIL_SUMMARY = "Our two independent computations disagree ({}): no verdict on the paper (a bug of ours)."
-
-
-def _jsonable(o):
-    if isinstance(o, dict):
-        return {k: _jsonable(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [_jsonable(v) for v in o]
-    if isinstance(o, np.ndarray):
-        return _jsonable(o.tolist())
-    if isinstance(o, (complex, np.complexfloating)):
-        return {"re": float(o.real), "im": float(o.imag)}
-    if isinstance(o, (np.floating, np.integer)):
-        return o.item()
-    if isinstance(o, np.bool_):
-        return bool(o)
-    return o
-
-
-def _v(x, prec: int = 4) -> str:
-    return "[" + ", ".join(f"{float(e):.{prec}f}" for e in np.ravel(x)) + "]"
-
-
-def _set(x, prec: int = 4) -> str:
-    return "{" + ", ".join(f"{float(e):.{prec}f}" for e in np.ravel(x)) + "}"
-
-
-def _cset(ev, prec: int = 4) -> str:
-    out = []
-    for z in sorted(np.asarray(ev, complex), key=lambda z: (-z.real, z.imag)):
-        if abs(z.imag) < 1e-9:
-            out.append(f"{z.real:.{prec}f}")
-        elif z.imag > 0:
-            out.append(f"{z.real:.{prec}f} +/- {z.imag:.{prec}f}i")
-    return "{" + ", ".join(out) + "}"
-
-
-def _real_sorted(ev) -> np.ndarray:
-    ev = np.asarray(ev)
-    return np.array(sorted(ev.real, reverse=True)) if np.allclose(ev.imag, 0, atol=1e-12) else ev
-
-
-def left_null_vector(A: np.ndarray) -> tuple[np.ndarray, float]:
-    """Unit vector s (s_1 > 0) minimising |s^T A| (exact null vector when A is singular), and |s^T A|."""
-    _, sv, Vt = np.linalg.svd(np.asarray(A, float).T)
-    s = Vt[-1]
-    s = s if s[0] > 0 else -s
-    return s, float(sv[-1])
-
-
-def rank1_ratio(D: np.ndarray) -> float:
-    """sigma_2 / sigma_1 of a matrix: 0 when it is rank one (D = b K^T for some b, K)."""
-    sv = np.linalg.svd(np.asarray(D, float), compute_uv=False)
-    return float(sv[1] / sv[0]) if sv[0] > 0 else 0.0
-
-
-# --------------------------------------------------------------------------------------
-
-
-def finding_eq5(grid_deg: float = 60.0, n: int = 13) -> Finding:
-    """Eq. 5: the printed J2 is T^-1 (Euler rates -> body rates), not T (body rates -> Euler rates)."""
-    ang = np.radians(np.linspace(-grid_deg, grid_deg, n))
-    phi, th = np.meshgrid(ang, ang, indexing="ij")
-    J2 = kinematics.paper_eq5_j2(phi, th)
-    T = kinematics.euler_rate_matrix(phi, th)
-    eye = np.eye(3)
-    d_T = np.abs(J2 - T).max(axis=(-2, -1))
-    d_prod = np.abs(J2 @ T - eye).max(axis=(-2, -1))
-    d_inv = np.abs(J2 - np.linalg.inv(T)).max(axis=(-2, -1))
-    i30, i20 = math.radians(30.0), math.radians(20.0)
-    J = kinematics.paper_eq5_j2(np.array(i30), np.array(i20))
-    Tm = kinematics.euler_rate_matrix(np.array(i30), np.array(i20))
-    d0 = float(np.abs(kinematics.paper_eq5_j2(np.array(0.0), np.array(0.0)) - np.eye(3)).max())
-    t0 = float(np.abs(kinematics.euler_rate_matrix(np.array(0.0), np.array(0.0)) - np.eye(3)).max())
-    off = d_T > FD_FLOOR
-    evd = euler_rate_evidence(i30, i20)
-    t_err = max(evd["T_vs_fd"] / T_FD_AGREEMENT, evd["TJ_minus_I"] / T_FD_AGREEMENT,
-                evd["trajectory"] / T_TRAJ_AGREEMENT)
-    verdict = finding_verdict(float(d_T.max()), FD_FLOOR, t_err, 1.0)
-    nums = {"T_check": evd, "grid_deg": grid_deg, "grid_points": int(phi.size),
-            "max_abs_J2_minus_T": float(d_T.max()), "max_abs_J2T_minus_I_at_30_20": float(np.abs(J @ Tm - eye).max()),
-            "max_abs_J2T_minus_I_grid": float(d_prod.max()), "max_abs_J2_minus_Tinv_grid": float(d_inv.max()),
-            "J2_at_30_20": J, "T_at_30_20": Tm, "J2T_at_30_20": J @ Tm,
-            "points_where_J2_ne_T": int(off.sum()), "J2_minus_I_at_0": d0, "T_minus_I_at_0": t0}
-    ev = (
-        f"Over a {n}x{n} grid of (phi, theta) in [-{grid_deg:g}, {grid_deg:g}] deg, J2 differs from "
-        f"T(phi, theta) at {int(off.sum())} of {phi.size} points (max |J2 - T| = {d_T.max():.3f}); at (30, 20) deg "
-        f"J2 = {_v(J.ravel(), 3)} but T = {_v(Tm.ravel(), 3)} (row-major), max |J2 - T| = "
-        f"{np.abs(J - Tm).max():.3f}.",
-        f"What holds: J2 = T^-1 (max |J2 - T^-1| = {d_inv.max():.1e}, max |J2 T - I| = {d_prod.max():.1e} over the "
-        "grid): the printed matrix maps Euler-angle rates to body rates, [p q r] = J2 [phi_dot theta_dot psi_dot].",
-        f"At phi = theta = 0 both are the identity (|J2 - I| = {d0:g}, |T - I| = {t0:g}), so r = psi_dot and the "
-        "yaw-plane model (7) is unaffected. The 6-DOF model uses T (Fossen 2021, eq. 2.29).",
-    )
-    summary = {"published-inconsistency": "The printed J2 is the inverse of the Euler-rate transform it claims to be.",
-               "holds": "The printed J2 is the Euler-rate transform.",
-               "fail": _FAIL_SUMMARY.format("T vs the finite-difference rotation")}[verdict]
-    ev = ev + (f"Our T is checked against its definition: max |T - T_fd| = {evd['T_vs_fd']:.1e}, |T J_fd - I| = "
-               f"{evd['TJ_minus_I']:.1e} (T_fd from central differences of R), attitude error along a trajectory "
-               f"{evd['trajectory']:.1e}.",)
-    return Finding("F5", "(5)", "J2 is the body-rate -> Euler-rate transform", verdict, summary, ev, nums)
-
-
-def finding_eq6(rep: Reproduction) -> Finding:
-    """Eq. 6: the printed rpm are the exact trim values truncated to integers."""
-    rows, nums = [], {}
-    trunc_ok = True
-    worst = 0.0
-    for s in P.PAPER_SPEEDS:
-        i = int(np.flatnonzero(np.isclose(rep.speeds, s))[0])
-        exact = float(rep.trim.propeller_rpm[i])
-        printed = P.get(f"eq6.rpm.{s:g}").value
-        trunc_ok &= math.floor(exact) == printed
-        worst = max(worst, abs(exact - printed))
-        nums[f"rpm_{s:g}"] = {"printed": printed, "exact": exact, "u0_over_0.012_rpm": s / 0.012 * 60 / (2 * math.pi),
-                              "rounded": round(exact), "truncated": math.floor(exact)}
-        rows.append(f"u0 = {s:g} m/s: exact {exact:.2f} rpm (= u0/0.012 rad/s), printed {printed:g}, rounded "
-                    f"{round(exact)}, truncated {math.floor(exact)}.")
-    # exact to 0.01 rpm would be "holds"; within the 1 rpm of an integer print "holds-approximately"
-    verdict = finding_verdict(worst, 0.01, approx_tol=1.0)
-    return Finding("F6", "(6)", "Trim propeller speeds", verdict,
-                   "The printed rpm are the exact trim values " + ("truncated" if trunc_ok else "approximated")
-                   + " to integers (within 1 rpm); the zero fin angles are exact.", tuple(rows), nums)
-
-
-def finding_eq9_eq10(rep: Reproduction) -> Finding:
-    """'(10) shows that linmod verifies (7)': how close eq. 9 and eq. 10 are, printed and reproduced."""
-    A9, b9, A10, b10 = P.matrix("eq9.A"), P.vector("eq9.b"), P.matrix("eq10.A"), P.vector("eq10.b")
-    names = [("A", "v", "v", 0, 0), ("A", "v", "r", 0, 1), ("A", "r", "v", 1, 0), ("A", "r", "r", 1, 1),
-             ("b", "v", "", 0, None), ("b", "r", "", 1, None)]
-
-    def rel(x, y):
-        return abs(x - y) / abs(y)
-
-    i = int(np.flatnonzero(np.isclose(rep.speeds, 0.75))[0])
-    An, bn = rep.analytic.A[i], rep.analytic.B[i, :, 0]
-    Au, bu = rep.numeric.A[i], rep.numeric.B[i, :, 0]
-    printed, ours = {}, {}
-    for kind, a, b, r, c in names:
-        key = f"{kind}[{a}{',' + b if b else ''}]"
-        if kind == "A":
-            printed[key] = rel(A9[r, c], A10[r, c])
-            ours[key] = rel(An[r, c], Au[r, c])
-        else:
-            printed[key] = rel(b9[r], b10[r])
-            ours[key] = rel(bn[r], bu[r])
-    kp = max(printed, key=printed.get)
-    ko = max(ours, key=ours.get)
-    # what explains the difference: eq. 7 neglects the roll coupling of the full mass matrix
-    p = rep.params
-    dec = p.replace(cg=(p.cg[0], p.cg[1], 0.0), products_of_inertia=(0.0, 0.0, 0.0),
-                    derivatives={k: 0.0 for k in ROLL_COUPLING_DERIVATIVES})
-    lm = numeric(dec, trim(dec, [0.75])).yaw()
-    an = analytic_yaw(dec, [0.75])
-    dec_err = float(max(np.abs(lm.A[0] - an.A[0]).max(), np.abs(lm.B[0] - an.B[0]).max()))
-    nums = {"printed_rel_diff": printed, "reproduced_rel_diff": ours, "decoupled_max_abs_diff": dec_err,
-            "zG": float(p.cg[2]), "products_of_inertia": list(map(float, p.products_of_inertia))}
-    ev = (
-        "Printed (9) vs printed (10), relative difference per entry: "
-        + ", ".join(f"{k} {v:.2%}" for k, v in printed.items()) + f" (largest {kp}).",
-        "Reproduced: eqs. 7-8 vs the full-model linmod, relative difference: "
-        + ", ".join(f"{k} {v:.2%}" for k, v in ours.items()) + f" (largest {ko}).",
-        f"What holds: with the roll coupling of the mass matrix removed (z_G = 0, products of inertia 0, "
-        f"{', '.join(ROLL_COUPLING_DERIVATIVES)} = 0) the full-model linmod equals eq. 7 to {dec_err:.1e}; the "
-        "differences are the sway-roll-yaw coupling that eq. 7 neglects, so '(10) verifies (7)' holds to "
-        f"about {max(ours.values()):.1%}, not exactly.",
-    )
-    # holds approximately when the printed gap is no larger than the reproduced one (explained by the roll
-    # coupling) plus the print precision of the smallest entry; our linmod and eqs. 7-8 must agree exactly once
-    # that coupling is removed (the second computation)
-    prec = max(PRINT4 / abs(v) for v in np.r_[A9[:2, :2].ravel(), b9[:2]])
-    # 1e-5: the central-difference linmod is accurate to ~1e-6 absolute (cross-flow drag v|v| bias)
-    verdict = finding_verdict(max(printed.values()), 0.0, dec_err, 1e-5, approx_tol=max(ours.values()) + prec)
-    nums["approx_tol"] = max(ours.values()) + prec
-    summary = (_FAIL_SUMMARY.format("linmod vs eqs. 7-8 without roll coupling") if verdict == "fail" else
-               f"Eqs. (9) and (10) agree to {max(printed.values()):.1%} as printed ({max(ours.values()):.1%} "
-               "reproduced); the gap is the roll coupling neglected in (7).")
-    return Finding("F9-10", "(9), (10)", "'(10) shows that linmod verifies (7)'", verdict, summary, ev, nums)
+from auvcli.paper.consistency.record import (
+    _FAIL_SUMMARY,
+    MODEL_MATCH_RTOL,
+    Finding,
+    _cset,
+    _real_sorted,
+    _set,
+    _v,
+    finding_verdict,
+    left_null_vector,
+    rank1_ratio,
+)
 
 
 def finding_eq23(rep: Reproduction) -> Finding:
@@ -507,14 +242,3 @@ def finding_eq28(rep: Reproduction) -> Finding:
                "holds": "K in (28) is Ackermann on the printed (10) to the print precision.",
                "fail": _FAIL_SUMMARY.format("acker vs the characteristic polynomial")}[verdict]
     return Finding("F28", "(28), (23)", "(28) is designed from (10) via (23)-(25)", verdict, summary, ev, nums)
-
-
-def findings(rep: Reproduction) -> list[Finding]:
-    """All findings, in equation order."""
-    return [finding_eq5(), finding_eq6(rep), finding_eq9_eq10(rep), finding_eq22(rep), finding_eq23(rep),
-            finding_eq24(rep), finding_eq25(rep), finding_eq28(rep)]
-
-
-def null_space_dim(A: np.ndarray, rcond: float = 1e-9) -> int:
-    """Dimension of the left null space of ``A`` (how many sliding surfaces S^T A = 0 exist)."""
-    return int(scipy.linalg.null_space(np.asarray(A, float).T, rcond=rcond).shape[1])
