@@ -56,9 +56,9 @@ _LAZY: dict[str, str] = {
     "SimResult": "auvcli.simulate.result",
     "SweepResult": "auvcli.sweep.run",
     "MonteCarloResult": "auvcli.montecarlo.run",
-    "FollowResult": "auvcli.mission.run",
+    "FollowResult": "auvcli.mission.result",
     "AutopilotResult": "auvcli.autopilot.study",
-    "StudyResult": "auvcli.study.run",
+    "StudyResult": "auvcli.study.result",
     "PaperReport": "auvcli.paper.study",
     "AuvcliError": "auvcli.errors",
 }

@@ -21,11 +21,11 @@ from auvcli.config.scenario import Config
 if TYPE_CHECKING:  # pragma: no cover
     from auvcli.autopilot.montecarlo import CoupledMonteCarloResult
     from auvcli.autopilot.study import AutopilotResult
-    from auvcli.mission.run import FollowResult
+    from auvcli.mission.result import FollowResult
     from auvcli.mission.spec import MissionSpec
     from auvcli.montecarlo.run import MonteCarloResult
     from auvcli.paper.study import PaperReport
-    from auvcli.study.run import StudyResult
+    from auvcli.study.result import StudyResult
     from auvcli.sweep.run import SweepResult
 
 __all__ = ["sweep", "montecarlo", "follow", "autopilot", "study", "reproduce_paper"]

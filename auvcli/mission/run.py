@@ -37,7 +37,6 @@ import dataclasses
 from collections.abc import Sequence
 
 import numpy as np
-import pandas as pd
 
 from auvcli.autopilot.build import coupled_channels
 from auvcli.control.design_stage import design_on
@@ -47,7 +46,8 @@ from auvcli.errors import InfeasibleError, UsageError
 from auvcli.guidance.los import LosGuidance, LosReferenceBlock, arrivals_from_legs
 from auvcli.linearize import numeric
 from auvcli.mission.current import CurrentSeries, current_series
-from auvcli.mission.metrics import MissionEnd, MissionMetrics, MissionTrace, mission_metrics
+from auvcli.mission.metrics import MissionEnd, MissionTrace, mission_metrics
+from auvcli.mission.result import FollowResult, _samples_to
 from auvcli.mission.spec import AutopilotSpec, MissionSpec
 from auvcli.simulate.blocks import Actuator, Recorder, SixDofPlant, state_feedback
 from auvcli.simulate.blocks.control import body_current
@@ -67,135 +67,6 @@ FIN_NAMES: tuple[str, ...] = ("rudder", "stern_plane")
 #: and stern plane). A generic engine block, so the compiled loop flies it.
 MISSION_PROBE = FullRateProbe((("cross_track", "los.cross_track"), ("vertical_track", "los.vertical_track"),
                                ("leg", "los.leg")), (0, 1), "fins", "probe")
-
-
-@dataclasses.dataclass(frozen=True)
-class FollowResult:
-    """B missions flown by each law (run r = law index * B + mission index).
-
-    Attributes
-    ----------
-    missions : tuple of MissionSpec
-        The B missions (the same for every law).
-    laws : tuple of str
-        The laws flown (each over all missions).
-    law : tuple of str
-        Law of every run (L * B,).
-    mission_index : ndarray of int, (L * B,)
-    metrics : MissionMetrics
-        One row per run.
-    arrival : ndarray, (L * B, N)
-        Waypoint arrival times, s (NaN: not reached / padding).
-    t : ndarray, (T,)
-        Times of the decimated trace, s.
-    state : ndarray, (T, L * B, 12)
-        Plant state at ``t``.
-    act : ndarray, (T, L * B, 3)
-        Applied inputs [rudder, stern plane, propeller] at ``t``.
-    refs : dict of str -> ndarray (T, L * B)
-        ``psi_d``, ``theta_d``, ``z_d`` and the guidance diagnostics (``los.cross_track`` ...).
-    current : ndarray, (T, L * B, 3)
-        Ocean current (NED, m/s) at ``t``.
-    dt : float
-        Step of the simulation, s.
-    designs : dict
-        JSON-ready design record of each law at the first mission's speed.
-    backend : str
-        What flew the loops: ``numba-compiled-loop`` (the compiled loop), else the NumPy loop's plant
-        backend (``numpy`` or ``numba``).
-    duration : float
-        Time flown (the longest ``duration_limit_s`` of the missions, on the step grid), s. The
-        trace ends at the last run's finish (when every run finished) or here.
-    """
-
-    missions: tuple[MissionSpec, ...]
-    laws: tuple[str, ...]
-    law: tuple[str, ...]
-    mission_index: np.ndarray
-    metrics: MissionMetrics
-    arrival: np.ndarray
-    t: np.ndarray
-    state: np.ndarray
-    act: np.ndarray
-    refs: dict
-    current: np.ndarray
-    dt: float
-    designs: dict
-    backend: str
-    duration: float = float("nan")
-
-    def __len__(self) -> int:
-        return len(self.law)
-
-    def run_index(self, law: str, mission: int = 0) -> int:
-        """Run of ``law`` on mission ``mission``.
-
-        Parameters
-        ----------
-        law : str
-        mission : int
-
-        Returns
-        -------
-        int
-        """
-        return self.laws.index(law) * len(self.missions) + int(mission)
-
-    def end_time(self, i: int) -> float:
-        """Time run ``i`` ended: its finish, else the end of the flight (duration limit), s.
-
-        Parameters
-        ----------
-        i : int
-
-        Returns
-        -------
-        float
-        """
-        ft = float(self.metrics.finish_time[i])
-        return ft if np.isfinite(ft) else float(self.duration)
-
-    def samples(self, i: int) -> int:
-        """Recorded samples of run ``i`` up to its end (:meth:`end_time`; the first sample at or after it).
-
-        Parameters
-        ----------
-        i : int
-
-        Returns
-        -------
-        int
-        """
-        return _samples_to(self.t, self.end_time(i))
-
-    def to_pandas(self) -> pd.DataFrame:
-        """One row per run: law, guidance, current seed and the metrics (SI units in the names)."""
-        df = self.metrics.to_pandas()
-        m = [self.missions[i] for i in self.mission_index]
-        df.insert(0, "law", list(self.law))
-        df.insert(1, "mission", self.mission_index)
-        df.insert(2, "guidance", [x.guidance.kind for x in m])
-        df.insert(3, "current", [x.current.kind for x in m])
-        df.insert(4, "current_seed", [x.current.seed for x in m])
-        df.index.name = "run"
-        return df
-
-    def record(self) -> dict:
-        """JSON-ready summary: per run the metrics, plus the designs."""
-        runs = []
-        for i in range(len(self)):
-            rec = {"law": self.law[i], "mission": int(self.mission_index[i]),
-                   "guidance": self.missions[self.mission_index[i]].guidance.kind,
-                   "current_seed": int(self.missions[self.mission_index[i]].current.seed)}
-            rec.update(self.metrics.record(i))
-            runs.append(rec)
-        return {"dt_s": self.dt, "duration_limit_s": self.duration, "backend": self.backend, "runs": runs,
-                "designs": self.designs}
-
-
-def _samples_to(t: np.ndarray, end: float) -> int:
-    """Number of samples of ``t`` up to the first one at or after ``end`` (all when none is)."""
-    return int(min(len(t), np.searchsorted(t, end - 1e-9, side="left") + 1))
 
 
 def _check_batch(missions: Sequence[MissionSpec]) -> AutopilotSpec:

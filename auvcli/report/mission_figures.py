@@ -1,6 +1,6 @@
 """Figures of a path-following study (matplotlib Figure objects on an Agg canvas; saving is the caller's).
 
-Every figure shows the runs ``runs`` (indices into a :class:`auvcli.mission.run.FollowResult`),
+Every figure shows the runs ``runs`` (indices into a :class:`auvcli.mission.result.FollowResult`),
 one colour per law and one line style per mission (guidance variant or current seed).
 """
 

@@ -22,7 +22,7 @@ from auvcli.report.layout import escape as _e
 from auvcli.report.names import count
 from auvcli.report.save import save_figure, shown_and_alternates
 from auvcli.report.study_figures import pareto_figure
-from auvcli.study.run import StudyResult
+from auvcli.study.result import StudyResult
 
 FILES = ("study.csv", "pareto.csv", "study.json", "pareto.png", "provenance.json", "index.html")
 DESCRIPTIONS = {"study.csv": "one row per design point: inputs, gains, nominal metrics, Monte Carlo success, reason",
