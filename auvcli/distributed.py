@@ -268,6 +268,75 @@ def _connect(workers: int | None, scheduler: str | None, timeout_s: float) -> tu
     return client, cluster
 
 
+def chunk_ranges(n: int, chunk_size: int) -> list[tuple[int, int]]:
+    """``(start, stop)`` of consecutive chunks of at most ``chunk_size`` items covering ``0 .. n - 1``.
+
+    Parameters
+    ----------
+    n : int
+        Number of items (samples, speeds, points).
+    chunk_size : int
+        Items per chunk (>= 1).
+
+    Returns
+    -------
+    list of (int, int)
+    """
+    if chunk_size < 1:
+        raise ValueError(f"chunk_size must be >= 1, got {chunk_size}")
+    return [(lo, min(lo + chunk_size, n)) for lo in range(0, n, chunk_size)]
+
+
+@dataclasses.dataclass(frozen=True)
+class Executor:
+    """Where a study's chunks run and how big they are: the scale-out options every study shares.
+
+    In-process by default; ``workers``, ``scheduler`` or ``client`` put the chunks on a Dask
+    cluster (see :func:`run_chunks`). The result of a study does not depend on any of these.
+
+    Attributes
+    ----------
+    chunk_size : int, optional
+        Work items (samples, speeds, points) per chunk; ``None``: the study's own default.
+    workers : int, optional
+        Start a ``LocalCluster`` of this many single-threaded worker processes.
+    scheduler : str, optional
+        Address of an existing Dask scheduler.
+    client : distributed.Client, optional
+        A connected client (not closed here).
+    timeout_s : float, optional
+        Seconds to wait for the scheduler to answer and for a first worker (``None``:
+        :data:`DEFAULT_TIMEOUT_S`).
+    chunk_delay_s : float
+        Testing aid: each chunk sleeps this long first (so a fault can land mid-run).
+    """
+
+    chunk_size: int | None = None
+    workers: int | None = None
+    scheduler: str | None = None
+    client: Any = None
+    timeout_s: float | None = None
+    chunk_delay_s: float = 0.0
+
+    @property
+    def local(self) -> bool:
+        """The chunks run in this process (no cluster asked for)."""
+        return self.client is None and self.workers is None and self.scheduler is None
+
+    def ranges(self, n: int, default: int) -> list[tuple[int, int]]:
+        """``(start, stop)`` chunks of ``n`` items, :attr:`chunk_size` each (``default`` when unset)."""
+        return chunk_ranges(n, default if self.chunk_size is None else int(self.chunk_size))
+
+    def map(self, fn: Callable[[Any, Any], Any], chunks: Sequence[Any], *, shared: Any = None,
+            progress: Callable[[float, float], None] | None = None,
+            weights: Sequence[float] | None = None) -> Iterator[Any]:
+        """:func:`run_chunks` of ``fn`` over ``chunks`` on this executor (results in chunk order)."""
+        return run_chunks(fn, chunks, shared=shared, workers=self.workers, scheduler=self.scheduler,
+                          client=self.client, timeout_s=DEFAULT_TIMEOUT_S if self.timeout_s is None else self.timeout_s,
+                          progress=progress, weights=weights,
+                          chunk_delay_s=self.chunk_delay_s)
+
+
 def run_chunks(
     fn: Callable[[Any, Any], Any], chunks: Sequence[Any], *, shared: Any = None, workers: int | None = None,
     scheduler: str | None = None, client: Any = None, timeout_s: float = DEFAULT_TIMEOUT_S,

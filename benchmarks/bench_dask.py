@@ -30,7 +30,7 @@ import time
 
 from auvcli.config.scenario import load_config
 from auvcli.config.sections.design import design_spec
-from auvcli.distributed import run_chunks
+from auvcli.distributed import Executor, run_chunks
 from auvcli.montecarlo.chunks import make_plan, run_chunk, run_montecarlo_chunked
 
 
@@ -75,7 +75,8 @@ def main() -> None:
     # warm-up (JIT, caches), then in-process
     run_montecarlo_chunked(cfg.vehicle.load(), design_spec(cfg), dataclasses.replace(spec, samples=8), man)
     t0 = time.perf_counter()
-    ref = run_montecarlo_chunked(cfg.vehicle.load(), design_spec(cfg), spec, man, chunk_size=a.chunk_size)
+    ref = run_montecarlo_chunked(cfg.vehicle.load(), design_spec(cfg), spec, man,
+                                 executor=Executor(a.chunk_size))
     t1 = time.perf_counter() - t0
     print(f"in-process: {t1:.1f} s  ({1e3 * t1 / a.samples:.2f} ms/sample)")
 
@@ -98,12 +99,12 @@ def main() -> None:
     try:
         t0 = time.perf_counter()
         run_montecarlo_chunked(cfg.vehicle.load(), design_spec(cfg), dataclasses.replace(spec, samples=4 * a.workers),
-                               man, chunk_size=4, client=client)
+                               man, executor=Executor(4, client=client))
         t_warm = time.perf_counter() - t0
         print(f"cluster of {a.workers}: start {t_start:.1f} s, worker warm-up run {t_warm:.1f} s")
         t0 = time.perf_counter()
-        got = run_montecarlo_chunked(cfg.vehicle.load(), design_spec(cfg), spec, man, chunk_size=a.chunk_size,
-                                     client=client)
+        got = run_montecarlo_chunked(cfg.vehicle.load(), design_spec(cfg), spec, man,
+                                     executor=Executor(a.chunk_size, client=client))
         tn = time.perf_counter() - t0
         same = _digest(got) == _digest(ref)
         eff = t1 / (a.workers * tn)

@@ -64,7 +64,7 @@ def montecarlo_cmd(
     from rich.console import Console
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
-    from auvcli.distributed import check_executor
+    from auvcli.distributed import Executor, check_executor
     from auvcli.montecarlo.chunks import MAX_CHUNK_SIZE, run_montecarlo_chunked
     from auvcli.montecarlo.report import write
     from auvcli.montecarlo.run import LAWS
@@ -109,8 +109,8 @@ def montecarlo_cmd(
             progress.update(task, completed=done, total=total, description=stage)
 
         result = run_montecarlo_chunked(cfg.vehicle.load(), design_spec(cfg), spec, cfg.section("simulation"),
-                                        on_progress=on_progress, threads=threads, chunk_size=chunk_size,
-                                        workers=workers, scheduler=scheduler, timeout_s=timeout_s)
+                                        on_progress=on_progress, threads=threads,
+                                        executor=Executor(chunk_size, workers, scheduler, timeout_s=timeout_s))
         summary = result.summary()
         progress.update(task, description="report")
         write(od, result, summary, cfg, formats=fmts, self_contained=self_contained,

@@ -53,7 +53,7 @@ def study_cmd(
     from rich.console import Console
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
-    from auvcli.distributed import check_executor
+    from auvcli.distributed import Executor, check_executor
     from auvcli.output import OutputDir, json_safe
     from auvcli.study.report import write
     from auvcli.study.run import run_study
@@ -81,7 +81,7 @@ def study_cmd(
     with OutputDir(out, force=force, command="study") as od, progress:
         task = progress.add_task("study", total=study.n_points)
         result = run_study(cfg.vehicle.load(), study, design, cfg.section("simulation"), cfg.section("montecarlo"),
-                           chunk_size=chunk_size, workers=workers, scheduler=scheduler, timeout_s=timeout_s,
+                           executor=Executor(chunk_size, workers, scheduler, timeout_s=timeout_s),
                            on_progress=lambda done, total: progress.update(task, completed=done, total=total))
         summary = result.summary()
         write(od, result, summary, cfg, formats=fmts, self_contained=self_contained,

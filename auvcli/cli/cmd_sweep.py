@@ -56,7 +56,7 @@ def sweep_cmd(
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
     from auvcli.config.sections.dive import dive_design_spec
-    from auvcli.distributed import check_executor
+    from auvcli.distributed import Executor, check_executor
     from auvcli.errors import UsageError
     from auvcli.output import OutputDir, json_safe
     from auvcli.report.names import cell, count
@@ -117,15 +117,17 @@ def sweep_cmd(
                 progress.update(task, completed=i + 1, description=steps[min(i + 1, len(steps) - 1)])
 
             result = run_sweep(params, grid, design, cfg.section("simulation"), sec, model=model, on_stage=stage_done,
-                               chunk_size=chunk_size, workers=workers, scheduler=scheduler, timeout_s=timeout_s,
+                               executor=Executor(chunk_size, workers, scheduler, timeout_s=timeout_s),
                                dive=lambda u: dive_design_spec(cfg, u), worker=worker)
             dpi_kw = {} if dpi_v is None else {"dpi": dpi_v}
             # the worker flies the gain schedule, then draws CHILD_FIGURES while this process writes
             # the tables and draws the rest
-            sched = write_tables(od, cfg, result, params=params, model=model, schedule_trim=sched_trim, worker=worker)
+            sched = write_tables(od, cfg, result, params=params, model=model, schedule_trim=sched_trim,
+                                 worker=worker)
             job = start_figures(od, result, formats=fmts, worker=worker, **dpi_kw)
             stage_done("schedule")
-            write_report(od, cfg, result, sched, formats=fmts, self_contained=self_contained, job=job, **dpi_kw)
+            write_report(od, cfg, result, sched, params=params, formats=fmts, self_contained=self_contained, job=job,
+                         **dpi_kw)
             stage_done("report")
     df = result.to_pandas()
     skip = schedule_skip_reason(result) if sched is None else ""

@@ -34,6 +34,7 @@ import pandas as pd
 
 from auvcli.control.design_stage import DesignResult, design_at_speeds
 from auvcli.control.spec import DesignSpec
+from auvcli.distributed import Executor
 from auvcli.montecarlo.run import (
     CHUNK,
     LAWS,
@@ -142,25 +143,6 @@ def make_plan(params, design: DesignSpec, spec: MonteCarloSection, manoeuvre, *,
     return Plan(params, spec, des, man, baseline, name, threads)
 
 
-def chunk_ranges(n: int, chunk_size: int) -> list[tuple[int, int]]:
-    """``(start, stop)`` of consecutive chunks of at most ``chunk_size`` samples covering ``0 .. n - 1``.
-
-    Parameters
-    ----------
-    n : int
-        Number of samples.
-    chunk_size : int
-        Samples per chunk (>= 1).
-
-    Returns
-    -------
-    list of (int, int)
-    """
-    if chunk_size < 1:
-        raise ValueError(f"chunk_size must be >= 1, got {chunk_size}")
-    return [(lo, min(lo + chunk_size, n)) for lo in range(0, n, chunk_size)]
-
-
 def _trim_each(samples, des: DesignResult, speed: float, model) -> tuple[np.ndarray, np.ndarray, int, float]:
     """Nominal trim per sample, and a trim of its own for each sample where it is not an equilibrium."""
     from auvcli.trim import trim
@@ -235,10 +217,8 @@ def reduce_chunks(plan: Plan, parts: list[ChunkResult]) -> MonteCarloResult:
 
 
 def run_montecarlo_chunked(
-    params, design: DesignSpec, spec: MonteCarloSection, manoeuvre, *, chunk_size: int | None = None,
-    workers: int | None = None, scheduler: str | None = None, client: Any = None, timeout_s: float | None = None,
-    on_progress: Callable[[str, int, int], None] | None = None, backend: str = "auto",
-    threads: int | None = 1, chunk_delay_s: float = 0.0,
+    params, design: DesignSpec, spec: MonteCarloSection, manoeuvre, *, executor: Executor | None = None,
+    on_progress: Callable[[str, int, int], None] | None = None, backend: str = "auto", threads: int | None = 1,
 ) -> MonteCarloResult:
     """Run the Monte Carlo study in chunks of samples, in-process or on a Dask cluster.
 
@@ -252,40 +232,27 @@ def run_montecarlo_chunked(
         Samples, seed, speed, law under test, uncertainty, success criteria.
     manoeuvre : SimulationSection
         The manoeuvre every sample flies.
-    chunk_size : int, optional
-        Samples per chunk (default :data:`DEFAULT_CHUNK_SIZE`); the result does not depend on it.
-    workers : int, optional
-        Run on a ``LocalCluster`` of this many worker processes.
-    scheduler : str, optional
-        Run on the Dask cluster at this address.
-    client : distributed.Client, optional
-        Run on this connected client.
-    timeout_s : float, optional
-        Seconds to wait for the scheduler / a first worker (default
-        :data:`auvcli.distributed.DEFAULT_TIMEOUT_S`).
+    executor : auvcli.distributed.Executor, optional
+        Where the chunks run and their size (default: in-process, :data:`DEFAULT_CHUNK_SIZE`
+        samples per chunk); the result does not depend on it.
     on_progress : callable, optional
         ``on_progress(stage, done, total)``: stage name and simulated runs so far.
     backend : {"auto", "numpy", "numba"}
         Plant derivative.
     threads : int or None
         numba threads per chunk.
-    chunk_delay_s : float
-        Testing aid (see :func:`auvcli.distributed.run_chunks`).
 
     Returns
     -------
     MonteCarloResult
     """
-    from auvcli.distributed import DEFAULT_TIMEOUT_S, run_chunks
-
+    ex = executor or Executor()
     report = on_progress or (lambda stage, done, total: None)
     total = len(LAWS) * spec.samples
     report("design", 0, total)
     plan = make_plan(params, design, spec, manoeuvre, backend=backend, threads=threads)
-    ranges = chunk_ranges(spec.samples, DEFAULT_CHUNK_SIZE if chunk_size is None else int(chunk_size))
+    ranges = ex.ranges(spec.samples, DEFAULT_CHUNK_SIZE)
     report("simulate", 0, total)
-    parts = list(run_chunks(run_chunk, ranges, shared=plan, workers=workers, scheduler=scheduler, client=client,
-                            timeout_s=DEFAULT_TIMEOUT_S if timeout_s is None else timeout_s,
-                            progress=lambda done, tot: report("simulate", int(done), total),
-                            weights=[len(LAWS) * (b - a) for a, b in ranges], chunk_delay_s=chunk_delay_s))
+    parts = list(ex.map(run_chunk, ranges, shared=plan, progress=lambda done, tot: report("simulate", int(done), total),
+                        weights=[len(LAWS) * (b - a) for a, b in ranges]))
     return reduce_chunks(plan, parts)

@@ -281,10 +281,11 @@ def run_montecarlo(
     -------
     MonteCarloResult
     """
+    from auvcli.distributed import Executor
     from auvcli.montecarlo.chunks import run_montecarlo_chunked
 
     # one path for the API and the CLI: the chunked study in-process, all samples in one chunk
-    return run_montecarlo_chunked(params, design, spec, manoeuvre, chunk_size=max(1, spec.samples),
+    return run_montecarlo_chunked(params, design, spec, manoeuvre, executor=Executor(chunk_size=max(1, spec.samples)),
                                   on_progress=on_progress, backend=backend, threads=threads)
 
 

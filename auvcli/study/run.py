@@ -39,10 +39,9 @@ import pandas as pd
 from auvcli.control.design_stage import design_on
 from auvcli.control.smc import SlidingModeLaw
 from auvcli.control.spec import DesignSpec, EtaRule
-from auvcli.distributed import DEFAULT_TIMEOUT_S, run_chunks
+from auvcli.distributed import Executor
 from auvcli.errors import InfeasibleError, UsageError
 from auvcli.linearize import LinearModel, analytic_yaw, numeric
-from auvcli.montecarlo.chunks import chunk_ranges
 from auvcli.montecarlo.sampling import draw, from_factors
 from auvcli.montecarlo.spec import MonteCarloSection
 from auvcli.study.points import pareto_front
@@ -398,8 +397,7 @@ def reduce_chunks(plan: StudyPlan, parts: list[pd.DataFrame]) -> StudyResult:
 
 def run_study(
     params: VehicleParams, study: StudySection, design: DesignSpec, manoeuvre, mc: MonteCarloSection, *,
-    chunk_size: int | None = None, workers: int | None = None, scheduler: str | None = None, client: Any = None,
-    timeout_s: float | None = None, on_progress: Callable[[int, int], None] | None = None, backend: str = "auto",
+    executor: Executor | None = None, on_progress: Callable[[int, int], None] | None = None, backend: str = "auto",
 ) -> StudyResult:
     """Run the design study in chunks of points, in-process or on a Dask cluster.
 
@@ -415,16 +413,9 @@ def run_study(
         The manoeuvre every point flies.
     mc : MonteCarloSection
         Uncertainty and success criteria.
-    chunk_size : int, optional
-        Points per chunk (default :data:`DEFAULT_CHUNK_SIZE`); the result does not depend on it.
-    workers : int, optional
-        Run on a ``LocalCluster`` of this many worker processes.
-    scheduler : str, optional
-        Run on the Dask cluster at this address.
-    client : distributed.Client, optional
-        Run on this connected client.
-    timeout_s : float, optional
-        Seconds to wait for the scheduler / a first worker.
+    executor : auvcli.distributed.Executor, optional
+        Where the chunks run and their size (default: in-process, :data:`DEFAULT_CHUNK_SIZE`
+        points per chunk); the result does not depend on it.
     on_progress : callable, optional
         ``on_progress(done, total)``: points finished so far.
     backend : {"auto", "numpy", "numba"}
@@ -436,9 +427,9 @@ def run_study(
     """
     plan = make_plan(params, study, design, manoeuvre, mc, backend=backend)
     n = len(plan.points)
-    ranges = chunk_ranges(n, DEFAULT_CHUNK_SIZE if chunk_size is None else int(chunk_size))
+    ex = executor or Executor()
+    ranges = ex.ranges(n, DEFAULT_CHUNK_SIZE)
     report = on_progress or (lambda d, t: None)
-    parts = list(run_chunks(study_chunk, ranges, shared=plan, workers=workers, scheduler=scheduler, client=client,
-                            timeout_s=DEFAULT_TIMEOUT_S if timeout_s is None else timeout_s,
-                            progress=lambda d, t: report(int(d), n), weights=[b - a for a, b in ranges]))
+    parts = list(ex.map(study_chunk, ranges, shared=plan, progress=lambda d, t: report(int(d), n),
+                        weights=[b - a for a, b in ranges]))
     return reduce_chunks(plan, parts)

@@ -8,7 +8,6 @@ from collections.abc import Sequence
 
 import pandas as pd
 
-from auvcli.config.scenario import Config
 from auvcli.output import OutputDir, json_safe
 from auvcli.provenance import deterministic_provenance
 from auvcli.report import sweep_figures, sweep_html
@@ -29,7 +28,7 @@ FIGURES = (("gains.png", "gains_figure", "K, S, switching gain and eta against s
            ("metrics.png", "metrics_figure", "Closed-loop metrics of the manoeuvre"))
 
 
-def write_tables(od: OutputDir, config: Config, result: SweepResult, *, params: VehicleParams | None = None,
+def write_tables(od: OutputDir, config, result: SweepResult, *, params: VehicleParams,
                  model: Model | None = None, schedule_trim: TrimPoint | None = None,
                  worker=None) -> ScheduleResult | None:
     """sweep.csv (one row per speed), sweep.json, provenance.json, and the gain-scheduling
@@ -39,12 +38,12 @@ def write_tables(od: OutputDir, config: Config, result: SweepResult, *, params: 
     ----------
     od : OutputDir
         The open output folder.
-    config : Config
-        The loaded config.
+    config : auvcli.config.scenario.Config or None
+        For the provenance record only (the sweep itself comes from ``result``'s specs).
     result : SweepResult
         The sweep.
-    params : VehicleParams, optional
-        The config's vehicle (loaded here when not given).
+    params : VehicleParams
+        The vehicle the sweep flew.
     model : Model, optional
         Compiled model of ``params`` (compiled here when not given).
     schedule_trim : TrimPoint, optional
@@ -67,12 +66,11 @@ def write_tables(od: OutputDir, config: Config, result: SweepResult, *, params: 
     if skip:
         od.write_json("schedule.json", {"skipped": skip})
         return None
-    params = params if params is not None else config.vehicle.load()
     model = model if model is not None else compile_model(params)
     if worker is None:
-        sched = run_schedule(config, result, params, model, schedule_trim=schedule_trim)
+        sched = run_schedule(result, params, model, schedule_trim=schedule_trim)
     else:
-        sched = _schedule_in(worker, config, result, params, model, schedule_trim)
+        sched = _schedule_in(worker, result, params, model, schedule_trim)
     od.write_json("schedule.json", json_safe(sched.summary()))
     t, course, runs = sched.figure_data()
     tr = {"t_s": t, "course_deg": course}
@@ -84,13 +82,13 @@ def write_tables(od: OutputDir, config: Config, result: SweepResult, *, params: 
     return sched
 
 
-def _schedule_in(worker, config: Config, result: SweepResult, params, model, schedule_trim) -> ScheduleResult:
+def _schedule_in(worker, result: SweepResult, params, model, schedule_trim) -> ScheduleResult:
     """:func:`~auvcli.sweep.schedule.run_schedule` designed here and flown in ``worker`` (here if that fails)."""
     from auvcli.sweep.schedule import fly_planned, plan_schedule
     from auvcli.worker import Kept, WorkerError
 
-    plan = plan_schedule(config.section("sweep").schedule, result, params, model, schedule_trim=schedule_trim)
-    sim = config.section("simulation")
+    plan = plan_schedule(result.spec.schedule, result, params, model, schedule_trim=schedule_trim)
+    sim = result.manoeuvre
     try:
         return worker.result(worker.submit(fly_planned, plan, sim, Kept("params"), Kept("model")))
     except WorkerError:
@@ -137,21 +135,23 @@ def start_figures(od: OutputDir, result: SweepResult, *, formats: Sequence[str] 
                      render=sweep_figures.figure_files, fork=fork, worker=worker, steal=True)
 
 
-def write_report(od: OutputDir, config: Config, result: SweepResult, sched: ScheduleResult | None, *,
-                 formats: Sequence[str] = ("png",), dpi: float = 100, self_contained: bool = False,
-                 job: FigureJob | None = None) -> None:
+def write_report(od: OutputDir, config, result: SweepResult, sched: ScheduleResult | None, *,
+                 params: VehicleParams, formats: Sequence[str] = ("png",), dpi: float = 100,
+                 self_contained: bool = False, job: FigureJob | None = None) -> None:
     """The figures and index.html (``sched=None``: the page says why there is no gain schedule).
 
     Parameters
     ----------
     od : OutputDir
         The open output folder.
-    config : Config
-        The loaded config (provenance, vehicle parameters for the rudder limit).
+    config : auvcli.config.scenario.Config or None
+        For the provenance record only.
     result : SweepResult
         The sweep.
     sched : ScheduleResult or None
         The gain-scheduling run, if any.
+    params : VehicleParams
+        The vehicle the sweep flew (its rudder limit in the schedule figure).
     formats : sequence of str
         Figure formats (``png``, ``svg``, ``pdf``); the page shows the PNG (else the SVG).
     dpi : float
@@ -172,7 +172,7 @@ def write_report(od: OutputDir, config: Config, result: SweepResult, sched: Sche
 
     stems = [_stem(fn) for fn, _, _ in FIGURES] + (["schedule"] if sched is not None else [])
     inputs = SweepFigureInputs(df, None if sched is None else sched.figure_data(),
-                               0.0 if sched is None else float(config.vehicle.load().fin_limit))
+                               0.0 if sched is None else float(params.fin_limit))
     rendered = sweep_figures.figure_files(inputs, tuple(s for s in stems if job is None or s not in job.names),
                                           fmts, dpi)
     if job is not None:

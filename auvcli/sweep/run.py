@@ -24,11 +24,13 @@ import pandas as pd
 
 from auvcli.control.smc import SlidingModeLaw, design
 from auvcli.control.spec import DesignSpec
+from auvcli.distributed import Executor
 from auvcli.errors import InfeasibleError
 from auvcli.linearize import LinearModel, analytic_yaw, numeric
 from auvcli.simulate import SimResult
 from auvcli.sweep.engine import ENGINE, simulate_sweep
 from auvcli.sweep.feasibility import assess
+from auvcli.sweep.spec import SweepSection
 from auvcli.sweep.validate import check_grid
 from auvcli.trim import RPM_PER_RAD_S, TrimPoint, trim
 from auvcli.vehicle.dynamics import Model, compile_model
@@ -63,8 +65,9 @@ class SweepResult:
         The design every speed got.
     manoeuvre : SimulationSection
         The ``[simulation]`` manoeuvre every speed flew.
-    max_saturation_fraction, course_tolerance : float
-        Feasibility thresholds used (fraction; rad).
+    spec : SweepSection
+        The sweep's spec: feasibility thresholds used (:attr:`max_saturation_fraction`,
+        :attr:`course_tolerance`) and the gain-scheduling manoeuvre (``spec.schedule``).
     dive : pandas.DataFrame or None
         Diving-plane design columns per speed (:func:`auvcli.autopilot.design.dive_columns`;
         appended to :meth:`to_pandas`), None when the sweep was run without a depth design.
@@ -81,12 +84,21 @@ class SweepResult:
     reason: tuple[str, ...]
     inputs: DesignSpec
     manoeuvre: object
-    max_saturation_fraction: float
-    course_tolerance: float
+    spec: SweepSection
     dive: pd.DataFrame | None = None
 
     def __len__(self) -> int:
         return len(self.speed)
+
+    @property
+    def max_saturation_fraction(self) -> float:
+        """Saturation share above which a speed is infeasible (from :attr:`spec`)."""
+        return self.spec.max_saturation_fraction
+
+    @property
+    def course_tolerance(self) -> float:
+        """Final heading error above which the course counts as not reached, rad (from :attr:`spec`)."""
+        return self.spec.course_tolerance
 
     def open_loop_poles(self, which: str = "numeric") -> np.ndarray:
         """Eigenvalues of the yaw-plane A, sorted by real part (descending), (N, 3) complex."""
@@ -316,7 +328,7 @@ def _concat_sims(parts: list[SimResult]) -> SimResult:
         metrics={k: np.concatenate([p.metrics[k] for p in parts]) for k in first.metrics}, trace=None)
 
 
-def reduce_sweep(plan: SweepPlan, parts: list[SimResult], design: DesignSpec, sweep) -> SweepResult:
+def reduce_sweep(plan: SweepPlan, parts: list[SimResult], design: DesignSpec, sweep: SweepSection) -> SweepResult:
     """The :class:`SweepResult` from the plan and its chunks' simulations (in speed order).
 
     Parameters
@@ -328,7 +340,7 @@ def reduce_sweep(plan: SweepPlan, parts: list[SimResult], design: DesignSpec, sw
     design : DesignSpec
         The design spec of the plan.
     sweep : SweepSection
-        The ``[sweep]`` feasibility thresholds.
+        The sweep's spec (feasibility thresholds).
 
     Returns
     -------
@@ -342,8 +354,7 @@ def reduce_sweep(plan: SweepPlan, parts: list[SimResult], design: DesignSpec, sw
         np.radians(sim.metrics["heading_error_final_deg"]), np.isfinite(sim.metrics["diverged_time_s"]),
         max_saturation_fraction=sweep.max_saturation_fraction, course_tolerance=sweep.course_tolerance)
     return SweepResult(plan.speed, plan.trim, plan.numeric, plan.analytic, plan.law, plan.design_reason, sim,
-                       feasible, reason, design, plan.manoeuvre, sweep.max_saturation_fraction,
-                       sweep.course_tolerance)
+                       feasible, reason, design, plan.manoeuvre, sweep)
 
 
 def run_sweep(
@@ -351,17 +362,13 @@ def run_sweep(
     speeds: np.ndarray,
     design: DesignSpec,
     manoeuvre,
-    sweep,
+    sweep: SweepSection,
     *,
     model: Model | None = None,
     on_stage: Callable[[str], None] | None = None,
-    chunk_size: int | None = None,
-    workers: int | None = None,
-    scheduler: str | None = None,
-    client=None,
-    timeout_s: float | None = None,
     on_progress: Callable[[int, int], None] | None = None,
     dive: Callable[[float], DesignSpec] | None = None,
+    executor: Executor | None = None,
     worker=None,
 ) -> SweepResult:
     """Run the sweep over ``speeds`` (the simulation in chunks of speeds, in-process or on Dask).
@@ -377,27 +384,19 @@ def run_sweep(
     manoeuvre : SimulationSection
         The ``[simulation]`` manoeuvre every speed flies.
     sweep : SweepSection
-        The ``[sweep]`` feasibility thresholds.
+        The sweep's spec (feasibility thresholds; the result carries it).
     model : Model, optional
         Compiled model of ``params``.
     on_stage : callable, optional
         Called with each stage name of :data:`STAGES` when that stage is done (progress).
-    chunk_size : int, optional
-        Speeds per simulation chunk (default: all in one in-process, a cluster gets 8 chunks);
-        the result does not depend on it.
-    workers : int, optional
-        Fly the chunks on a ``LocalCluster`` of this many worker processes.
-    scheduler : str, optional
-        Fly the chunks on the Dask cluster at this address.
-    client : distributed.Client, optional
-        Fly the chunks on this connected client.
-    timeout_s : float, optional
-        Seconds to wait for the scheduler / a first worker.
     on_progress : callable, optional
         ``on_progress(done, total)``: speeds flown so far.
     dive : callable, optional
         ``speed -> DesignSpec`` of the depth (diving-plane) design; given, the result carries
         the diving-plane columns (:func:`auvcli.autopilot.design.dive_columns`).
+    executor : auvcli.distributed.Executor, optional
+        Where the simulation chunks run and their size (default: in-process, all speeds in one
+        chunk; on a cluster 8 chunks); the result does not depend on it.
     worker : auvcli.worker.Worker, optional
         In-process only: fly the chunks in this worker (which holds ``params`` and ``model`` as
         ``initial``, e.g. with numba's kernels already loaded) while the rest stays here; a
@@ -412,28 +411,23 @@ def run_sweep(
     ConfigError or UsageError
         Before any work, for inputs that cannot be swept (:func:`auvcli.sweep.validate.check_grid`).
     """
-    from auvcli.distributed import DEFAULT_TIMEOUT_S, run_chunks
-    from auvcli.montecarlo.chunks import chunk_ranges
-
+    ex = executor or Executor()
     done = on_stage or (lambda s: None)
     check_grid(design, np.asarray(speeds, float))  # before any work
     model = model or compile_model(params)
     plan = plan_sweep(params, speeds, design, manoeuvre, model=model, on_stage=done)
     n = len(plan.speed)
-    local = client is None and workers is None and scheduler is None
-    if chunk_size is None:  # in-process: one batch; on a cluster: 8 chunks (the result does not depend on it)
-        chunk_size = n if local else max(1, -(-n // 8))
-    ranges = chunk_ranges(n, int(chunk_size))
+    # in-process: one batch; on a cluster: 8 chunks (the result does not depend on it)
+    ranges = ex.ranges(n, n if ex.local else max(1, -(-n // 8)))
     report = on_progress or (lambda d, t: None)
-    if local:
+    if ex.local:
         parts = []
         for i, r in enumerate(ranges):  # in-process: reuse the compiled model
             parts.append(sweep_chunk(r, plan, model) if worker is None else _chunk_in(worker, r, plan, model))
             report(ranges[i][1], n)
     else:
-        parts = list(run_chunks(sweep_chunk, ranges, shared=plan, workers=workers, scheduler=scheduler,
-                                client=client, timeout_s=DEFAULT_TIMEOUT_S if timeout_s is None else timeout_s,
-                                progress=lambda d, t: report(int(d), n), weights=[b - a for a, b in ranges]))
+        parts = list(ex.map(sweep_chunk, ranges, shared=plan, progress=lambda d, t: report(int(d), n),
+                            weights=[b - a for a, b in ranges]))
     done("simulate")
     result = reduce_sweep(plan, parts, design, sweep)
     if dive is None:

@@ -10,7 +10,7 @@ speed). Both runs advance in one batch on the project's closed-loop engine
 (:func:`auvcli.simulate.loop.run`): a sliding-mode yaw channel with
 :class:`~auvcli.simulate.blocks.ScheduledGains` (the fixed run is a one-point table), the
 propeller ramp as a reference fed forward to the propeller slot, the rudder saturation and lag,
-the disturbance and the current of the config's ``[simulation]`` section, and the same streaming
+the disturbance and the current of the sweep's ``[simulation]`` manoeuvre, and the same streaming
 metrics as ``auvcli simulate`` plus the RMS heading error of the whole run.
 """
 
@@ -20,7 +20,6 @@ import dataclasses
 
 import numpy as np
 
-from auvcli.config.scenario import Config
 from auvcli.errors import UsageError
 from auvcli.linearize import analytic_yaw, numeric
 from auvcli.simulate.blocks import (
@@ -168,17 +167,18 @@ def schedule_skip_reason(sweep: SweepResult) -> str:
             f"a design and a closed loop that did not diverge; this sweep has {n}; widen --speeds")
 
 
-def run_schedule(config: Config, sweep: SweepResult, params: VehicleParams, model: Model, *,
+def run_schedule(sweep: SweepResult, params: VehicleParams, model: Model, *,
                  schedule_trim: TrimPoint | None = None) -> ScheduleResult:
-    """Fly the scheduled law and the fixed design on the ``[sweep.schedule]`` manoeuvre, with the
-    ``[simulation]`` section's rudder saturation, lag, disturbance, current and settling band.
+    """Fly the scheduled law and the fixed design on the sweep's schedule manoeuvre
+    (``sweep.spec.schedule``), with the rudder saturation, lag, disturbance, current and settling
+    band of the manoeuvre the sweep flew (``sweep.manoeuvre``).
 
     Check :func:`schedule_skip_reason` first (the sweep command does, and skips it).
 
     Parameters
     ----------
-    config : Config
     sweep : SweepResult
+        The sweep (its laws, and the specs it was run with)
     params : VehicleParams
     model : Model
         Compiled model of ``params``.
@@ -194,8 +194,7 @@ def run_schedule(config: Config, sweep: SweepResult, params: VehicleParams, mode
         If the start or end speed has no trim within the actuator limits (the
         ``[sweep.schedule]`` reader rejects such speeds at load time).
     """
-    return fly_schedule(config.section("sweep").schedule, config.section("simulation"), sweep, params, model,
-                        schedule_trim=schedule_trim)
+    return fly_schedule(sweep.spec.schedule, sweep.manoeuvre, sweep, params, model, schedule_trim=schedule_trim)
 
 
 def fly_schedule(man, sim, sweep: SweepResult, params: VehicleParams, model: Model,

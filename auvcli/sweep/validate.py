@@ -69,7 +69,7 @@ def check_schedule(schedule, params: VehicleParams, model: Model | None = None, 
     Parameters
     ----------
     schedule : ScheduleManoeuvre
-        The ``[sweep.schedule]`` manoeuvre (:class:`auvcli.config.sections.sweep.ScheduleManoeuvre`).
+        The ``[sweep.schedule]`` manoeuvre (:class:`auvcli.sweep.spec.ScheduleManoeuvre`).
     params : VehicleParams
     model : Model, optional
         Compiled model of ``params``.

@@ -16,7 +16,7 @@ from auvcli.config.scenario import load_config  # noqa: E402
 from auvcli.config.sections.design import design_spec  # noqa: E402
 from auvcli.config.sections.montecarlo import MonteCarloSection  # noqa: E402
 from auvcli.config.sections.simulation import SimulationSection  # noqa: E402
-from auvcli.distributed import run_chunks  # noqa: E402
+from auvcli.distributed import Executor, run_chunks  # noqa: E402
 from auvcli.errors import UsageError  # noqa: E402
 from auvcli.montecarlo.chunks import run_montecarlo_chunked  # noqa: E402
 from auvcli.simulate import CourseProfile, DisturbanceProfile  # noqa: E402
@@ -47,7 +47,8 @@ def _same(a, b):
 def test_cluster_equals_in_process(client, reference, chunk_size):
     # analytic: chunks are pure and reduced in sample order -> byte-identical to the in-process run.
     cfg, spec, ref = reference
-    got = run_montecarlo_chunked(cfg.vehicle.load(), design_spec(cfg), spec, TINY, chunk_size=chunk_size, client=client)
+    got = run_montecarlo_chunked(cfg.vehicle.load(), design_spec(cfg), spec, TINY,
+                                 executor=Executor(chunk_size, client=client))
     _same(got, ref)
 
 
@@ -63,8 +64,8 @@ def test_killed_worker_chunks_recomputed(client, reference):
             os.kill(pid, signal.SIGKILL)
             killed.append(addr)
 
-    got = run_montecarlo_chunked(cfg.vehicle.load(), design_spec(cfg), spec, TINY, chunk_size=6, client=client,
-                                 on_progress=on_progress, chunk_delay_s=1.0)
+    got = run_montecarlo_chunked(cfg.vehicle.load(), design_spec(cfg), spec, TINY,
+                                 executor=Executor(6, client=client, chunk_delay_s=1.0), on_progress=on_progress)
     assert killed, "no worker was killed: the test did not exercise a fault"
     _same(got, ref)
     client.wait_for_workers(2, timeout=240)  # the nanny restarts it for the next tests (slow on a loaded machine)

@@ -11,6 +11,7 @@ pytest.importorskip("distributed")
 
 from auvcli.config.scenario import load_config  # noqa: E402
 from auvcli.config.sections.design import design_spec  # noqa: E402
+from auvcli.distributed import Executor  # noqa: E402
 from auvcli.output import json_safe  # noqa: E402
 from auvcli.study.spec import StudySection  # noqa: E402
 
@@ -31,7 +32,7 @@ def test_sweep_on_cluster_equals_in_process(dask_client, inputs, chunk_size):
     sp = np.array([0.6, 0.75, 1.0, 1.5, 1.9])
     args = (params, sp, design_spec(cfg), man, cfg.section("sweep"))
     ref = run_sweep(*args)
-    got = run_sweep(*args, chunk_size=chunk_size, client=dask_client)
+    got = run_sweep(*args, executor=Executor(chunk_size, client=dask_client))
     assert got.to_pandas().to_csv() == ref.to_pandas().to_csv()
     assert json_safe(got.summary()) == json_safe(ref.summary())
 
@@ -46,7 +47,7 @@ def test_study_on_cluster_equals_in_process(dask_client, inputs, chunk_size):
                          speeds=(1.0, 2.5), mc_samples=2, mc_seed=5)
     args = (params, study, design_spec(cfg), man, cfg.section("montecarlo"))
     ref = run_study(*args)
-    got = run_study(*args, chunk_size=chunk_size, client=dask_client)
+    got = run_study(*args, executor=Executor(chunk_size, client=dask_client))
     assert got.to_pandas().to_csv() == ref.to_pandas().to_csv()
     assert json_safe(got.summary()) == json_safe(ref.summary())
     # analytic: the 2.5 m/s points have no trim (propeller limit)

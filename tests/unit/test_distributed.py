@@ -13,9 +13,9 @@ from auvcli.config.scenario import load_config
 from auvcli.config.sections.design import design_spec
 from auvcli.config.sections.montecarlo import MonteCarloSection
 from auvcli.config.sections.simulation import SimulationSection
-from auvcli.distributed import check_executor, run_chunks
+from auvcli.distributed import Executor, check_executor, chunk_ranges, run_chunks
 from auvcli.errors import AuvcliError, ConfigError, UsageError
-from auvcli.montecarlo.chunks import chunk_ranges, run_montecarlo_chunked
+from auvcli.montecarlo.chunks import run_montecarlo_chunked
 from auvcli.montecarlo.run import LAWS, run_montecarlo
 from auvcli.montecarlo.sampling import KEY_DOMAIN, draw, philox_words, quantities
 from auvcli.simulate import CourseProfile, DisturbanceProfile
@@ -110,7 +110,7 @@ def mc_reference():
 def test_chunked_montecarlo_equals_one_batch(mc_reference, chunk_size):
     # analytic: per-sample streams + independent runs -> byte-identical table and summary for any chunk size.
     cfg, spec, ref = mc_reference
-    got = run_montecarlo_chunked(cfg.vehicle.load(), design_spec(cfg), spec, TINY, chunk_size=chunk_size)
+    got = run_montecarlo_chunked(cfg.vehicle.load(), design_spec(cfg), spec, TINY, executor=Executor(chunk_size))
     assert got.to_pandas().to_csv() == ref.to_pandas().to_csv()
     assert got.summary() == ref.summary()
     assert got.worst().equals(ref.worst())

@@ -83,11 +83,30 @@ def test_no_cycle_between_top_level_parts():
         raise AssertionError(f"import cycle {' -> '.join(cycle)}: {detail}")
 
 
+#: The edge that parses configs and the public entry points built on it: the only parts that may import config.
+EDGE = ("config", "cli", "api", "__main__")
+
+
 def test_library_does_not_import_config():
-    """Specs are parsed at the edge: the design, vehicle, trim and simulation code never imports config."""
+    """Specs are parsed at the edge: no domain package (every top-level part of auvcli but the config
+    reader, the CLI and the public API) imports config; they take specs."""
     edges = import_graph()
-    for part in ("control", "vehicle", "trim", "linearize", "simulate"):
-        assert "config" not in edges.get(part, {}), (part, sorted(edges[part]["config"]))
+    domain = sorted({f.stem if f.is_file() else f.name for f in ROOT.iterdir()
+                     if (f.is_dir() and (f / "__init__.py").is_file()) or (f.suffix == ".py" and f.stem != "__init__")}
+                    - set(EDGE))
+    assert {"sweep", "montecarlo", "study", "paper", "autopilot", "mission", "report", "simulate"} <= set(domain)
+    bad = {part: sorted(edges[part]["config"]) for part in domain if "config" in edges.get(part, {})}
+    assert not bad, bad
+
+
+def test_the_config_check_can_fail(tmp_path):
+    """The check itself can fail: a domain module of a scratch package that imports config is found."""
+    pkg = tmp_path / "auvcli"
+    for name, body in (("config", "x = 1\n"), ("sweep", "def f():\n    from auvcli.config import x\n")):
+        (pkg / name).mkdir(parents=True)
+        (pkg / name / "__init__.py").write_text(body)
+    (pkg / "__init__.py").write_text("")
+    assert import_graph(pkg)["sweep"] == {"config": {"auvcli.sweep"}}
 
 
 def test_the_cycle_finder_finds_a_cycle(tmp_path):

@@ -10,6 +10,7 @@ import pytest
 
 from auvcli.config.scenario import load_config
 from auvcli.config.sections.design import design_spec
+from auvcli.distributed import Executor
 from auvcli.output import json_safe
 from auvcli.resources import configs_dir
 
@@ -95,7 +96,7 @@ def test_study_same_bytes_for_any_chunk_size(study_ref):
 
     args, ref = study_ref
     for k in (1, 3):
-        got = run_study(*args, chunk_size=k)
+        got = run_study(*args, executor=Executor(k))
         assert got.to_pandas().to_csv() == ref.to_pandas().to_csv(), k
         assert json_safe(got.summary()) == json_safe(ref.summary()), k
 
@@ -204,9 +205,9 @@ def test_study_cli_writes_outputs(cli, study_cfg, tmp_path, broken_links_of):
 
 def test_ctrl_c_from_progress_leaves_nothing(cli, one_line_error, study_cfg, tmp_path, monkeypatch):
     # analytic: a KeyboardInterrupt while the chunks report progress -> exit 130, no folder, no temp sibling.
-    from auvcli.study import run as study_run
+    import auvcli.distributed as dist
 
-    real = study_run.run_chunks
+    real = dist.run_chunks
 
     def interrupted(fn, chunks, *, progress=None, **kw):
         def boom(done, total):
@@ -214,7 +215,7 @@ def test_ctrl_c_from_progress_leaves_nothing(cli, one_line_error, study_cfg, tmp
 
         return real(fn, chunks, progress=boom, **kw)
 
-    monkeypatch.setattr(study_run, "run_chunks", interrupted)
+    monkeypatch.setattr(dist, "run_chunks", interrupted)  # the one executor every study maps through
     out = tmp_path / "st"
     res = cli("study", "--config", str(study_cfg), "--out", str(out), "--chunk-size", "1")
     one_line_error(res, 130, "interrupted")
@@ -284,7 +285,7 @@ def test_sweep_plan_and_chunks_equal_one_batch(params):
     spec = design_spec(cfg)
     plan = plan_sweep(params, sp, spec, man)
     whole = reduce_sweep(plan, [sweep_chunk((0, 3), plan)], spec, cfg.section("sweep"))
-    split = run_sweep(params, sp, spec, man, cfg.section("sweep"), chunk_size=2)
+    split = run_sweep(params, sp, spec, man, cfg.section("sweep"), executor=Executor(2))
     assert isinstance(split, SweepResult)
     assert whole.to_pandas().to_csv() == split.to_pandas().to_csv()
 

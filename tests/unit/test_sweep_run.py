@@ -8,6 +8,7 @@ import pytest
 
 from auvcli.config.scenario import load_config
 from auvcli.control.design_stage import design_at_speeds
+from auvcli.distributed import Executor
 from auvcli.paper.published import PAPER_ETA, PAPER_SPEEDS
 from auvcli.speedgrid import parse_speed_grid
 from auvcli.sweep.run import run_sweep
@@ -136,5 +137,5 @@ def test_chunks_flown_in_a_worker_equal_the_in_process_sweep(sweep, holds_params
     params = cfg.vehicle.load()
     model = compile_model(params)
     with Worker(initial={"params": params, "model": model} if holds_params else {}) as w:
-        got = _sweep(cfg, parse_speed_grid("0.5:2.0"), params=params, model=model, chunk_size=5, worker=w)
+        got = _sweep(cfg, parse_speed_grid("0.5:2.0"), params=params, model=model, executor=Executor(5), worker=w)
     pd.testing.assert_frame_equal(got.to_pandas(), sweep.to_pandas(), check_exact=True)

@@ -43,8 +43,8 @@ def test_schedule_interpolates_linearly_and_holds_ends(laws):
 def _loop(params, model, tp, gains, eta, *, course_deg=10.0, sim=None, duration=20.0, dt=0.1):
     """The schedule demonstration's blocks with the propeller held at the start trim."""
     from auvcli.config.sections.simulation import SimulationSection
-    from auvcli.config.sections.sweep import ScheduleManoeuvre
     from auvcli.sweep.schedule import schedule_loop
+    from auvcli.sweep.spec import ScheduleManoeuvre
 
     man = ScheduleManoeuvre(start_speed=0.75, end_speed=1.5, ramp_start=0.0, ramp_duration=0.0, duration=duration,
                             dt=dt, course_times=(0.0,), course=(np.radians(course_deg),))
@@ -165,7 +165,7 @@ def test_scheduled_law_settles_faster_on_the_speed_change(params, model):
     cfg = load_config(configs_dir() / "sweep.toml")
     res = run_sweep(params, parse_speed_grid(cfg.section("sweep").speeds), cfg.section("design").spec(),
                     cfg.section("simulation"), cfg.section("sweep"), model=model)
-    sched, fixed = run_schedule(cfg, res, params, model).summary()["runs"]
+    sched, fixed = run_schedule(res, params, model).summary()["runs"]
     assert sched["label"] == "gain-scheduled" and fixed["label"] == "fixed 0.75 m/s"
     for r, settle, tv in ((sched, 94.8, 0.431), (fixed, 127.8, 0.822)):
         assert r["settling_time_s"] is not None, f"{r['label']} never settled"
