@@ -4,7 +4,10 @@ The yaw law ([design]) and the depth law ([design.dive]) are designed on the NOM
 the Monte Carlo speed; each sample (:func:`auvcli.montecarlo.sampling.draw`, same seed -> the
 same samples as the yaw-only study) flies the ``[autopilot]`` combined manoeuvre (its course
 and depth steps) with its own current and initial heading error, under ``sign`` and ``tanh``,
-in ONE batch (streaming metrics, no trace). Success per channel:
+in ONE batch per chunk of samples (streaming metrics, no trace): the one Monte Carlo of
+:mod:`auvcli.montecarlo.chunks` (the same per-sample trim, chunking and executor) over the
+coupled loop builder :class:`CoupledFlight`. Success per channel, by the rules of
+:mod:`auvcli.montecarlo.success`:
 
 - heading: |final heading error| <= ``heading_tolerance`` and rudder saturated < the limit;
 - depth: |final depth error| <= the depth band of ``[autopilot]`` and stern plane saturated
@@ -23,11 +26,12 @@ import numpy as np
 import pandas as pd
 
 from auvcli.autopilot.build import coupled_loop, depth_metrics, heading_metrics, step_reference
-from auvcli.autopilot.study import ManoeuvreSpec, design_autopilot
+from auvcli.autopilot.study import AutopilotDesign, ManoeuvreSpec, design_autopilot
 from auvcli.control.spec import DesignSpec
-from auvcli.montecarlo.run import trim_samples
-from auvcli.montecarlo.sampling import Samples, draw
+from auvcli.distributed import Executor
+from auvcli.montecarlo.sampling import Samples
 from auvcli.montecarlo.spec import MonteCarloSection
+from auvcli.montecarlo.success import depth_success, heading_success
 from auvcli.simulate.loop import run
 from auvcli.trim import TrimPoint
 from auvcli.vehicle.dynamics import compile_model
@@ -90,10 +94,99 @@ class CoupledMonteCarloResult:
         return out
 
 
+@dataclasses.dataclass(frozen=True)
+class CoupledFlight:
+    """The coupled autopilot's loops of the Monte Carlo (a :class:`auvcli.montecarlo.chunks.Flight`).
+
+    Each sample flies the ``[autopilot]`` combined manoeuvre (course and depth steps) with its
+    current and initial heading error under every law of :data:`COUPLED_LAWS`, one batch per
+    chunk (:func:`auvcli.autopilot.build.coupled_loop`); success per channel by the heading and
+    depth rules of :mod:`auvcli.montecarlo.success`.
+
+    Attributes
+    ----------
+    design : AutopilotDesign
+        The yaw and depth laws on the nominal model at ``speed`` (one row).
+    manoeuvre : ManoeuvreSpec
+        The ``[autopilot]`` manoeuvre.
+    speed : float
+        The Monte Carlo speed, m/s.
+    """
+
+    design: AutopilotDesign
+    manoeuvre: ManoeuvreSpec
+    speed: float
+    laws = COUPLED_LAWS
+    batch = None
+
+    @property
+    def trim(self) -> TrimPoint:
+        """The nominal design's trim."""
+        return self.design.trim
+
+    def fly(self, samples: Samples, x_trim: np.ndarray, u_trim: np.ndarray, *, backend: str, index0: int) -> dict:
+        """``metrics[law][key]`` of every sample: heading (``heading_*``) and depth metrics, ``diverged_time_s``."""
+        man, des = self.manoeuvre, self.design
+        n, L = len(samples), len(COUPLED_LAWS)
+        B = L * n
+        laws = np.repeat(np.arange(L), n)
+        sample = np.tile(np.arange(n), L)
+        tp = TrimPoint(np.full(B, self.speed), x_trim[sample], u_trim[sample], np.zeros(B), np.ones(B, bool),
+                       ("",) * B, u_trim[sample, 2].copy())
+        psi_ref0 = man.initial_heading
+        course = step_reference("psi_d", psi_ref0, list(man.course_steps), B, angle=True)
+        depth = step_reference("z_d", man.initial_depth, list(man.depth_steps), B)
+        obs = [heading_metrics(course, des.yaw, B, settling_band=man.heading_band),
+               depth_metrics(depth, B, settling_band=man.depth_band)]
+        p = samples.params.select(sample)
+        loop, x0 = coupled_loop(p, tp, des.yaw, des.dive, references=(course, depth), model=compile_model(p),
+                                switching=[COUPLED_LAWS[j] for j in laws], current_ned=samples.current_ned[sample],
+                                fin_saturation=man.fin_saturation, actuator_lag=man.actuator_lag, observers=obs,
+                                initial_heading=psi_ref0 + samples.heading_error0[sample],
+                                initial_depth=man.initial_depth,
+                                labels=[f"sample {index0 + i} {COUPLED_LAWS[j]}" for i, j in zip(sample, laws,
+                                                                                                  strict=True)],
+                                backend=backend)
+        res = run(loop, x0, dt=man.dt, n_steps=max(1, int(round(man.duration / man.dt))), on_divergence="flag")
+        gone = np.isfinite(res.diverged_time)
+        flat: dict = {}
+        for k, v in res.outputs["metrics"].items():
+            flat[k if k.startswith("heading_") else f"heading_{k}"] = np.where(gone, np.nan, v.astype(float))
+        for k, v in res.outputs["depth_metrics"].items():
+            flat[k] = np.where(gone, np.nan, v.astype(float))
+        flat["diverged_time_s"] = res.diverged_time
+        return {law: {k: v[laws == j] for k, v in flat.items()} for j, law in enumerate(COUPLED_LAWS)}
+
+    def result(self, plan, samples: Samples, metrics: dict, trim_source: str,
+               residual: float) -> CoupledMonteCarloResult:
+        """The per-(sample, law) table with the heading and depth success of each run."""
+        spec = plan.spec
+        n, L = len(samples), len(COUPLED_LAWS)
+        sample = np.tile(np.arange(n), L)
+        cols: dict = {"sample": sample, "law": [law for law in COUPLED_LAWS for _ in range(n)]}
+        fac = samples.factors.iloc[sample].reset_index(drop=True)
+        for c in fac.columns:
+            cols[c] = fac[c].to_numpy()
+        for k in range(3):
+            cols[f"current_{'ned'[k]}_mps"] = samples.current_ned[sample, k]
+        cols["heading_error0_deg"] = np.degrees(samples.heading_error0[sample])
+        for k in metrics[COUPLED_LAWS[0]]:
+            cols[k] = np.concatenate([metrics[law][k] for law in COUPLED_LAWS])
+        df = pd.DataFrame(cols)
+        df["heading_success"] = heading_success(df["heading_error_final_deg"], df["heading_saturation_fraction"],
+                                                spec)
+        df["depth_success"] = depth_success(df["depth_error_final_m"], df["stern_plane_saturation_fraction"],
+                                            self.manoeuvre.depth_band, spec)
+        df["success"] = df["heading_success"] & df["depth_success"]
+        diverged = int(np.isfinite(df["diverged_time_s"].to_numpy(float)).sum())
+        return CoupledMonteCarloResult(df, samples, spec, self.manoeuvre, diverged)
+
+
 def run_coupled_montecarlo(params: VehicleParams, yaw_spec: DesignSpec, dive_spec_at: Callable[[float], DesignSpec],
-                           spec: MonteCarloSection, manoeuvre: ManoeuvreSpec, *,
-                           backend: str = "auto") -> CoupledMonteCarloResult:
-    """Run the coupled-autopilot Monte Carlo.
+                           spec: MonteCarloSection, manoeuvre: ManoeuvreSpec, *, backend: str = "auto",
+                           executor: Executor | None = None) -> CoupledMonteCarloResult:
+    """Run the coupled-autopilot Monte Carlo (the one Monte Carlo, :mod:`auvcli.montecarlo.chunks`,
+    over the coupled loop builder :class:`CoupledFlight`).
 
     Parameters
     ----------
@@ -107,60 +200,20 @@ def run_coupled_montecarlo(params: VehicleParams, yaw_spec: DesignSpec, dive_spe
     manoeuvre : ManoeuvreSpec
         The ``[autopilot]`` manoeuvre (course and depth steps, duration, bands).
     backend : str
+        Plant derivative.
+    executor : auvcli.distributed.Executor, optional
+        Where the chunks of samples run and their size (default: in-process, chunks of
+        :data:`auvcli.montecarlo.chunks.DEFAULT_CHUNK_SIZE` samples); the result does not depend on it.
 
     Returns
     -------
     CoupledMonteCarloResult
     """
+    from auvcli.montecarlo.chunks import plan_flight, run_plan
+
     des = design_autopilot(params, [spec.speed], yaw_spec, dive_spec_at)
-    samples = draw(params, spec)
-    n = len(samples)
-    model = compile_model(samples.params)
-    x_trim, u_trim, _, _ = trim_samples(samples, des.trim, spec.speed, model)
-    L = len(COUPLED_LAWS)
-    B = L * n
-    laws = np.repeat(np.arange(L), n)
-    sample = np.tile(np.arange(n), L)
-    tp = TrimPoint(np.full(B, spec.speed), x_trim[sample], u_trim[sample], np.zeros(B), np.ones(B, bool),
-                   ("",) * B, u_trim[sample, 2].copy())
-    psi_ref0 = manoeuvre.initial_heading
-    course = step_reference("psi_d", psi_ref0, list(manoeuvre.course_steps), B, angle=True)
-    depth = step_reference("z_d", manoeuvre.initial_depth, list(manoeuvre.depth_steps), B)
-    obs = [heading_metrics(course, des.yaw, B, settling_band=manoeuvre.heading_band),
-           depth_metrics(depth, B, settling_band=manoeuvre.depth_band)]
-    p = samples.params.select(sample)
-    loop, x0 = coupled_loop(p, tp, des.yaw, des.dive, references=(course, depth), model=compile_model(p),
-                            switching=[COUPLED_LAWS[j] for j in laws], current_ned=samples.current_ned[sample],
-                            fin_saturation=manoeuvre.fin_saturation, actuator_lag=manoeuvre.actuator_lag,
-                            observers=obs, initial_heading=psi_ref0 + samples.heading_error0[sample],
-                            initial_depth=manoeuvre.initial_depth,
-                            labels=[f"sample {i} {COUPLED_LAWS[j]}" for i, j in zip(sample, laws, strict=True)],
-                            backend=backend)
-    n_steps = max(1, int(round(manoeuvre.duration / manoeuvre.dt)))
-    res = run(loop, x0, dt=manoeuvre.dt, n_steps=n_steps, on_divergence="flag")
-    gone = np.isfinite(res.diverged_time)
-    cols: dict = {"sample": sample, "law": [COUPLED_LAWS[j] for j in laws]}
-    fac = samples.factors.iloc[sample].reset_index(drop=True)
-    for c in fac.columns:
-        cols[c] = fac[c].to_numpy()
-    for k in range(3):
-        cols[f"current_{'ned'[k]}_mps"] = samples.current_ned[sample, k]
-    cols["heading_error0_deg"] = np.degrees(samples.heading_error0[sample])
-    for k, v in res.outputs["metrics"].items():
-        cols[k if k.startswith("heading_") else f"heading_{k}"] = np.where(gone, np.nan, v.astype(float))
-    for k, v in res.outputs["depth_metrics"].items():
-        cols[k] = np.where(gone, np.nan, v.astype(float))
-    cols["diverged_time_s"] = res.diverged_time
-    df = pd.DataFrame(cols)
-    with np.errstate(invalid="ignore"):
-        hs = ((np.abs(df["heading_error_final_deg"]) <= math.degrees(spec.heading_tolerance))
-              & (df["heading_saturation_fraction"] < spec.max_saturation_fraction))
-        ds = ((np.abs(df["depth_error_final_m"]) <= manoeuvre.depth_band)
-              & (df["stern_plane_saturation_fraction"] < spec.max_saturation_fraction))
-    df["heading_success"] = hs.to_numpy(bool)
-    df["depth_success"] = ds.to_numpy(bool)
-    df["success"] = df["heading_success"] & df["depth_success"]
-    return CoupledMonteCarloResult(df, samples, spec, manoeuvre, int(gone.sum()))
+    plan = plan_flight(params, spec, CoupledFlight(des, manoeuvre, float(spec.speed)), backend=backend, threads=None)
+    return run_plan(plan, executor=executor)
 
 
 def render_page(result: CoupledMonteCarloResult, *, files, out=None) -> str:

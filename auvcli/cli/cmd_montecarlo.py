@@ -90,7 +90,7 @@ def montecarlo_cmd(
         guards.check(guards.simulation_estimate(cfg.section("autopilot"), 2 * spec.samples),
                      cfg.section("limits"), where=f"{cfg.display_path}: ",
                      lower="fewer --samples, or a larger dt_s / shorter duration_s in [autopilot]")
-        _coupled(cfg, spec, out, force, json_out)
+        _coupled(cfg, spec, out, force, json_out, Executor(chunk_size, workers, scheduler, timeout_s=timeout_s))
         return
     est = guards.with_report(guards.simulation_estimate(cfg.section("simulation"), len(LAWS) * spec.samples),
                              rows=len(LAWS) * spec.samples, figures=2, formats=fmts, dpi=dpi_v)
@@ -145,7 +145,7 @@ def _med(m: dict, key: str, fmt: str) -> str:
     return "-" if v is None else format(v, fmt)
 
 
-def _coupled(cfg, spec, out: Path, force: bool, json_out: bool) -> None:
+def _coupled(cfg, spec, out: Path, force: bool, json_out: bool, executor) -> None:
     """``--autopilot coupled``: the coupled-autopilot Monte Carlo (results.csv, summary.json, index.html)."""
     from auvcli.autopilot.montecarlo import COUPLED_LAWS, render_page, run_coupled_montecarlo
     from auvcli.config.sections.dive import dive_design_spec
@@ -154,7 +154,7 @@ def _coupled(cfg, spec, out: Path, force: bool, json_out: bool) -> None:
 
     with OutputDir(out, force=force, command="montecarlo") as od:
         result = run_coupled_montecarlo(cfg.vehicle.load(), design_spec(cfg), lambda u: dive_design_spec(cfg, u),
-                                        spec, cfg.section("autopilot"))
+                                        spec, cfg.section("autopilot"), executor=executor)
         summary = result.summary()
         od.write_csv("results.csv", result.to_pandas())
         od.write_json("summary.json", json_safe(summary))

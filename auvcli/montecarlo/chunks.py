@@ -1,57 +1,75 @@
-"""The Monte Carlo stage split into chunks of samples: per-chunk compute and an ordered reduction.
+"""The one Monte Carlo: random vehicles flown in chunks of samples on any loop builder.
 
-:func:`run_montecarlo_chunked` computes what :func:`auvcli.montecarlo.run.run_montecarlo`
-computes, with the samples split into chunks of ``chunk_size`` (each chunk one batch of
-engine calls), mapped by :func:`auvcli.distributed.run_chunks` in-process or on a Dask
-cluster:
+Every Monte Carlo of auvcli (the yaw autopilot of ``auvcli montecarlo``, the coupled yaw +
+depth autopilot of ``--autopilot coupled``) is this pipeline over a *flight*, the object that
+builds and flies the closed loops of a chunk of samples (:class:`auvcli.montecarlo.run.YawFlight`,
+:class:`auvcli.autopilot.montecarlo.CoupledFlight`):
 
-1. ``plan``: on the caller's machine, the nominal design and the linear baseline gains (once).
+1. ``plan``: on the caller's machine, the nominal design of the flight (once) and the concrete
+   plant backend (:func:`make_plan` for the yaw flight, :func:`plan_flight` for any).
 2. :func:`run_chunk` (pure; runs on a worker): draw samples ``start .. stop - 1`` (each from its
-   own random stream, :func:`auvcli.montecarlo.sampling.draw`), check the nominal trim on each,
-   fly them under every law (:func:`auvcli.montecarlo.run.fly_samples`), return the factor
-   table and per-sample metric arrays.
-3. :func:`reduce_chunks`: concatenate in sample order and rebuild the samples from the
-   factors (the same arithmetic as the draw), giving a :class:`MonteCarloResult`.
+   own random stream, :func:`auvcli.montecarlo.sampling.draw`), the one per-sample trim
+   (:func:`auvcli.montecarlo.run.trim_samples`), fly them under every law of the flight
+   (``flight.fly``), return the factor table and per-sample metric arrays.
+3. :func:`reduce_chunks`: concatenate in sample order and rebuild the samples from the factors
+   (the same arithmetic as the draw); ``flight.result`` applies the success rule of its
+   manoeuvre kind (:mod:`auvcli.montecarlo.success`) and builds the result.
 
-Because a sample's draws depend only on (seed, sample index), a run does not depend on the
-other runs of its batch, and every chunk uses the same concrete plant backend, the result is
-byte-identical for any chunk size and any number of workers, and equal to ``run_montecarlo``.
-
-Trim: a sample whose nominal-trim residual exceeds
-:data:`auvcli.montecarlo.run.TRIM_RESIDUAL_TOL` is trimmed on its own (so the answer does not
-depend on its chunk), where ``run_montecarlo`` trims all samples together; with the shipped
-perturbation groups this never happens (the residual is ~1e-20).
+The chunks are mapped by :func:`auvcli.distributed.run_chunks` (an
+:class:`auvcli.distributed.Executor`: in-process or on a Dask cluster). Because a sample's draws
+depend only on (seed, sample index), a run does not depend on the other runs of its batch, the
+trim of a sample does not depend on its chunk, and every chunk uses the same concrete plant
+backend, the result is byte-identical for any chunk size and any number of workers.
 """
 
 from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 import pandas as pd
 
-from auvcli.control.design_stage import DesignResult, design_at_speeds
+from auvcli.control.design_stage import design_at_speeds
 from auvcli.control.spec import DesignSpec
 from auvcli.distributed import Executor
-from auvcli.montecarlo.run import (
-    CHUNK,
-    LAWS,
-    TRIM_RESIDUAL_TOL,
-    MonteCarloResult,
-    baseline_gains,
-    fly_samples,
-    success_of,
-)
-from auvcli.montecarlo.sampling import draw, from_factors
+from auvcli.montecarlo.run import CHUNK, LAWS, MonteCarloResult, YawFlight, baseline_gains, trim_samples
+from auvcli.montecarlo.sampling import Samples, draw, from_factors
 from auvcli.montecarlo.spec import MonteCarloSection
+from auvcli.trim import TrimPoint
 from auvcli.vehicle.params import VehicleParams
 
 #: Default samples per chunk (3 runs each: about two engine calls of ``CHUNK`` runs).
 DEFAULT_CHUNK_SIZE = 1024
 #: Largest accepted chunk size.
 MAX_CHUNK_SIZE = 1_000_000
+
+
+class Flight(Protocol):
+    """What the Monte Carlo needs of a loop builder (the yaw autopilot, the coupled autopilot, ...).
+
+    Attributes
+    ----------
+    laws : tuple of str
+        The laws flown on the same samples, in report order.
+    trim : TrimPoint
+        The nominal design's trim at the Monte Carlo speed (one row).
+    batch : int or None
+        Runs per engine call (None: all runs of a chunk in one call); the plant backend is
+        resolved for ``min(runs, batch)`` runs.
+    """
+
+    laws: tuple[str, ...]
+    trim: TrimPoint
+    batch: int | None
+
+    def fly(self, samples: Samples, x_trim: np.ndarray, u_trim: np.ndarray, *, backend: str,
+            index0: int) -> dict:
+        """``metrics[law][key]`` -> ndarray (n,) of the samples flown from their trims."""
+
+    def result(self, plan: Plan, samples: Samples, metrics: dict, trim_source: str, residual: float) -> Any:
+        """The study's result from every sample's metrics (with the success of each run)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -64,12 +82,8 @@ class Plan:
         Single-vehicle nominal parameters.
     spec : MonteCarloSection
         The Monte Carlo settings.
-    design : DesignResult
-        The nominal design (one speed).
-    manoeuvre : SimulationSection
-        The manoeuvre flown.
-    baseline : (ndarray (3,), float)
-        Gains K_lin and k_i of the linear baseline.
+    flight : Flight
+        Builds and flies the loops of a chunk (its nominal design included).
     backend : str
         Concrete plant backend (numpy or numba), the same for every chunk.
     threads : int or None
@@ -78,9 +92,7 @@ class Plan:
 
     nominal: VehicleParams
     spec: MonteCarloSection
-    design: DesignResult
-    manoeuvre: Any
-    baseline: tuple
+    flight: Any
     backend: str
     threads: int | None
 
@@ -110,9 +122,33 @@ class ChunkResult:
     residual: float
 
 
+def plan_flight(params: VehicleParams, spec: MonteCarloSection, flight: Flight, *, backend: str = "auto",
+                threads: int | None = 1) -> Plan:
+    """The plan of a Monte Carlo of ``flight``: the plant backend resolved once for all chunks.
+
+    Parameters
+    ----------
+    params : VehicleParams
+        The nominal vehicle (single set).
+    spec : MonteCarloSection
+        The Monte Carlo settings.
+    flight : Flight
+        The loop builder with its nominal design.
+    backend : {"auto", "numpy", "numba"}
+        Plant derivative; resolved here for the runs of one engine call.
+    threads : int or None
+        numba threads per worker.
+    """
+    from auvcli.vehicle.plant import resolve_backend
+
+    runs = len(flight.laws) * spec.samples
+    return Plan(params, spec, flight, resolve_backend(backend, runs if flight.batch is None else
+                                                      min(runs, flight.batch)), threads)
+
+
 def make_plan(params, design: DesignSpec, spec: MonteCarloSection, manoeuvre, *, backend: str = "auto",
               threads: int | None = 1) -> Plan:
-    """Design on the nominal model and fix everything the chunks share (mirrors ``run_montecarlo``).
+    """The plan of the yaw autopilot's Monte Carlo: the design on the nominal model and the baseline.
 
     Parameters
     ----------
@@ -133,29 +169,10 @@ def make_plan(params, design: DesignSpec, spec: MonteCarloSection, manoeuvre, *,
     -------
     Plan
     """
-    from auvcli.vehicle.plant import resolve_backend
-
     des = design_at_speeds(params, [spec.speed], design)
-    man = manoeuvre
     p_design = [p for p in des.law.poles.tolist() if abs(p) > 1e-12]
     baseline = baseline_gains(des.law.A[0], des.law.b[0], (*p_design, *spec.baseline_heading_poles))
-    name = resolve_backend(backend, min(len(LAWS) * spec.samples, CHUNK))
-    return Plan(params, spec, des, man, baseline, name, threads)
-
-
-def _trim_each(samples, des: DesignResult, speed: float, model) -> tuple[np.ndarray, np.ndarray, int, float]:
-    """Nominal trim per sample, and a trim of its own for each sample where it is not an equilibrium."""
-    from auvcli.trim import trim
-
-    n = len(samples)
-    x = np.broadcast_to(des.trim.state[0], (n, 12)).copy()
-    u = np.broadcast_to(des.trim.inputs[0], (n, 3)).copy()
-    res = np.abs(model.derivative(x, u)[:, :6]).max(axis=1) if n else np.zeros(0)
-    bad = np.flatnonzero(res > TRIM_RESIDUAL_TOL)
-    for i in bad:
-        tp = trim(samples.params.select([i]), np.array([speed]))
-        x[i], u[i] = tp.state[0], tp.inputs[0]
-    return x, u, int(bad.size), float(res.max()) if n else 0.0
+    return plan_flight(params, spec, YawFlight(des, manoeuvre, baseline), backend=backend, threads=threads)
 
 
 def run_chunk(bounds: tuple[int, int], plan: Plan) -> ChunkResult:
@@ -166,7 +183,7 @@ def run_chunk(bounds: tuple[int, int], plan: Plan) -> ChunkResult:
     bounds : (int, int)
         ``(start, stop)`` sample indices.
     plan : Plan
-        The shared design, manoeuvre and settings.
+        The shared flight and settings.
 
     Returns
     -------
@@ -178,15 +195,14 @@ def run_chunk(bounds: tuple[int, int], plan: Plan) -> ChunkResult:
     start, stop = int(bounds[0]), int(bounds[1])
     samples = draw(plan.nominal, plan.spec, n=stop - start, start=start)
     model = compile_model(samples.params)
-    x_trim, u_trim, trimmed, residual = _trim_each(samples, plan.design, plan.spec.speed, model)
+    x_trim, u_trim, trimmed, residual = trim_samples(samples, plan.flight.trim, plan.spec.speed, model)
     with numba_threads(plan.threads):
-        metrics = fly_samples(samples, plan.design, plan.manoeuvre, x_trim, u_trim, plan.baseline,
-                              backend=plan.backend, index0=start)
+        metrics = plan.flight.fly(samples, x_trim, u_trim, backend=plan.backend, index0=start)
     return ChunkResult(start, samples.factors, metrics, trimmed, residual)
 
 
-def reduce_chunks(plan: Plan, parts: list[ChunkResult]) -> MonteCarloResult:
-    """Concatenate chunk results (in sample order) into the :class:`MonteCarloResult`.
+def reduce_chunks(plan: Plan, parts: list[ChunkResult]):
+    """Concatenate chunk results (in sample order) into the flight's result.
 
     Parameters
     ----------
@@ -197,30 +213,56 @@ def reduce_chunks(plan: Plan, parts: list[ChunkResult]) -> MonteCarloResult:
 
     Returns
     -------
-    MonteCarloResult
+    MonteCarloResult or the flight's result type
     """
     expect = 0
     for p in parts:
         if p.start != expect:
             raise ValueError(f"reduce_chunks: chunk starting at {p.start} where {expect} was expected")
         expect += len(p.factors)
-    spec = plan.spec
     factors = pd.concat([p.factors for p in parts], ignore_index=True)
-    samples = from_factors(plan.nominal, factors, spec.seed)
+    samples = from_factors(plan.nominal, factors, plan.spec.seed)
     metrics = {law: {k: np.concatenate([p.metrics[law][k] for p in parts]) for k in parts[0].metrics[law]}
-               for law in LAWS}
-    success = {law: success_of(metrics[law], spec) for law in LAWS}
+               for law in plan.flight.laws}
     trimmed = sum(p.trimmed for p in parts)
     residual = max(p.residual for p in parts)
-    return MonteCarloResult(spec, samples, plan.design, "per-sample" if trimmed else "nominal", residual,
-                            metrics, success, plan.manoeuvre, plan.backend, plan.baseline)
+    return plan.flight.result(plan, samples, metrics, "per-sample" if trimmed else "nominal", residual)
+
+
+def run_plan(plan: Plan, *, executor: Executor | None = None,
+             on_progress: Callable[[str, int, int], None] | None = None):
+    """Fly a planned Monte Carlo in chunks of samples (in-process or on a Dask cluster) and reduce it.
+
+    Parameters
+    ----------
+    plan : Plan
+        From :func:`plan_flight` or :func:`make_plan`.
+    executor : auvcli.distributed.Executor, optional
+        Where the chunks run and their size (default: in-process, :data:`DEFAULT_CHUNK_SIZE`
+        samples per chunk); the result does not depend on it.
+    on_progress : callable, optional
+        ``on_progress("simulate", done, total)``: simulated runs so far.
+
+    Returns
+    -------
+    The flight's result (:class:`MonteCarloResult` for the yaw flight)
+    """
+    ex = executor or Executor()
+    report = on_progress or (lambda stage, done, total: None)
+    laws = len(plan.flight.laws)
+    total = laws * plan.spec.samples
+    ranges = ex.ranges(plan.spec.samples, DEFAULT_CHUNK_SIZE)
+    report("simulate", 0, total)
+    parts = list(ex.map(run_chunk, ranges, shared=plan, progress=lambda done, tot: report("simulate", int(done), total),
+                        weights=[laws * (b - a) for a, b in ranges]))
+    return reduce_chunks(plan, parts)
 
 
 def run_montecarlo_chunked(
     params, design: DesignSpec, spec: MonteCarloSection, manoeuvre, *, executor: Executor | None = None,
     on_progress: Callable[[str, int, int], None] | None = None, backend: str = "auto", threads: int | None = 1,
 ) -> MonteCarloResult:
-    """Run the Monte Carlo study in chunks of samples, in-process or on a Dask cluster.
+    """Run the yaw autopilot's Monte Carlo in chunks of samples, in-process or on a Dask cluster.
 
     Parameters
     ----------
@@ -246,13 +288,11 @@ def run_montecarlo_chunked(
     -------
     MonteCarloResult
     """
-    ex = executor or Executor()
     report = on_progress or (lambda stage, done, total: None)
-    total = len(LAWS) * spec.samples
-    report("design", 0, total)
+    report("design", 0, len(LAWS) * spec.samples)
     plan = make_plan(params, design, spec, manoeuvre, backend=backend, threads=threads)
-    ranges = ex.ranges(spec.samples, DEFAULT_CHUNK_SIZE)
-    report("simulate", 0, total)
-    parts = list(ex.map(run_chunk, ranges, shared=plan, progress=lambda done, tot: report("simulate", int(done), total),
-                        weights=[len(LAWS) * (b - a) for a, b in ranges]))
-    return reduce_chunks(plan, parts)
+    return run_plan(plan, executor=executor, on_progress=report)
+
+
+__all__ = ["CHUNK", "DEFAULT_CHUNK_SIZE", "MAX_CHUNK_SIZE", "ChunkResult", "Flight", "Plan", "make_plan",
+           "plan_flight", "reduce_chunks", "run_chunk", "run_montecarlo_chunked", "run_plan"]

@@ -3,11 +3,12 @@
 1. Design the yaw law on the NOMINAL model at the Monte Carlo speed (trim -> numeric
    linearisation -> sliding-mode design with the given design spec).
 2. Draw n random vehicles and environments (:func:`auvcli.montecarlo.sampling.draw`).
-3. Trim of each sample: the nominal trim state and inputs are checked against every sample's
-   6-DOF derivative (vectorised). The perturbed groups leave the straight-flight equilibrium
-   unchanged (the forces at trim do not involve them and weight and buoyancy are scaled
-   together), so the residual is ~1e-20 and the nominal trim is used; if a sample's residual
-   exceeds :data:`TRIM_RESIDUAL_TOL` all samples are trimmed (batched) instead.
+3. Trim of each sample (:func:`trim_samples`, the one per-sample trim of every Monte Carlo):
+   the nominal trim state and inputs are checked against every sample's 6-DOF derivative
+   (vectorised). The perturbed groups leave the straight-flight equilibrium unchanged (the
+   forces at trim do not involve them and weight and buoyancy are scaled together), so the
+   residual is ~1e-20 and the nominal trim is used; a sample whose residual exceeds
+   :data:`TRIM_RESIDUAL_TOL` is trimmed on its own.
 4. Fly the ``[simulation]`` manoeuvre (course command, disturbance, saturation, lag) with each
    sample's current and initial heading error (added to the vehicle heading, not to the
    command), under ``sign``, ``tanh`` and the linear baseline — the same samples for all three, in
@@ -20,8 +21,9 @@
    IS the heading mode — so ``-K x`` alone has no heading feedback; an integrator on top of it
    can be made stable, e.g. k_i = -0.88 gives poles -0.589, -0.210, -0.0155 +- 0.153j, but only
    poorly damped (best zeta ~ 0.1), so the baseline places its own gains instead.)
-6. Success of a run: |final heading error| <= the tolerance and rudder saturated for less
-   than ``max_saturation_fraction`` of the run.
+6. Success of a run: the heading rule of :mod:`auvcli.montecarlo.success` (|final heading
+   error| <= the tolerance and rudder saturated for less than ``max_saturation_fraction`` of
+   the run).
 
 Same config and seed -> the same numbers (each sample's draws come from its own counter-based
 stream keyed by seed and sample index; the engine is deterministic, a run does not depend on the
@@ -43,6 +45,7 @@ from auvcli.control.design_stage import DesignResult
 from auvcli.control.spec import DesignSpec
 from auvcli.montecarlo.sampling import Samples
 from auvcli.montecarlo.spec import MonteCarloSection
+from auvcli.montecarlo.success import heading_success
 from auvcli.simulate import simulate
 from auvcli.simulate.metrics import METRIC_KEYS, finite_or_none
 from auvcli.simulate.pipeline import build_batch
@@ -215,20 +218,79 @@ def _json_row(r: dict) -> dict:
 
 
 def trim_samples(samples: Samples, nominal: TrimPoint, speed: float,
-                 model) -> tuple[np.ndarray, np.ndarray, str, float]:
-    """Trim state (n, 12) and inputs (n, 3) of every sample, the source and the nominal residual.
+                 model) -> tuple[np.ndarray, np.ndarray, int, float]:
+    """The one per-sample trim of the Monte Carlo: trim state (n, 12) and inputs (n, 3) of every sample.
 
-    The nominal trim is kept when it is an equilibrium of every sample (max |x_dot| of the
-    6-DOF model <= :data:`TRIM_RESIDUAL_TOL`); otherwise all samples are trimmed in one batch.
+    The nominal trim is kept for every sample it is an equilibrium of (max |x_dot| of the
+    sample's 6-DOF model <= :data:`TRIM_RESIDUAL_TOL`); a sample where it is not is trimmed on
+    its own, so a sample's trim does not depend on the other samples of its chunk.
+
+    Parameters
+    ----------
+    samples : Samples
+        The random vehicles (n).
+    nominal : TrimPoint
+        The nominal design's trim (row 0 is used).
+    speed : float
+        The Monte Carlo speed, m/s.
+    model : Model
+        Compiled model of ``samples.params``.
+
+    Returns
+    -------
+    (ndarray (n, 12), ndarray (n, 3), int, float)
+        States, inputs, the number of samples trimmed on their own, and the largest nominal residual.
     """
     n = len(samples)
     x = np.broadcast_to(nominal.state[0], (n, 12)).copy()
     u = np.broadcast_to(nominal.inputs[0], (n, 3)).copy()
-    res = float(np.abs(model.derivative(x, u)[:, :6]).max())
-    if res <= TRIM_RESIDUAL_TOL:
-        return x, u, "nominal", res
-    tp = trim(samples.params, np.full(n, speed), model=model)
-    return tp.state, tp.inputs, "per-sample", res
+    res = np.abs(model.derivative(x, u)[:, :6]).max(axis=1) if n else np.zeros(0)
+    bad = np.flatnonzero(res > TRIM_RESIDUAL_TOL)
+    for i in bad:
+        tp = trim(samples.params.select([i]), np.array([speed]))
+        x[i], u[i] = tp.state[0], tp.inputs[0]
+    return x, u, int(bad.size), float(res.max()) if n else 0.0
+
+
+@dataclasses.dataclass(frozen=True)
+class YawFlight:
+    """The yaw autopilot's loops of the Monte Carlo (a :class:`auvcli.montecarlo.chunks.Flight`).
+
+    Each sample flies the ``[simulation]`` manoeuvre under ``sign``, ``tanh`` and the linear
+    baseline (:func:`fly_samples`); success is the heading rule
+    (:func:`auvcli.montecarlo.success.heading_success`).
+
+    Attributes
+    ----------
+    design : DesignResult
+        The nominal design (one speed).
+    manoeuvre : SimulationSection
+        The manoeuvre flown.
+    baseline : (ndarray (3,), float)
+        Gains K_lin and k_i of the linear baseline.
+    """
+
+    design: DesignResult
+    manoeuvre: object
+    baseline: tuple
+    laws = LAWS
+    batch = CHUNK
+
+    @property
+    def trim(self) -> TrimPoint:
+        """The nominal design's trim."""
+        return self.design.trim
+
+    def fly(self, samples: Samples, x_trim: np.ndarray, u_trim: np.ndarray, *, backend: str, index0: int) -> dict:
+        """``metrics[law][key]`` of every sample (:func:`fly_samples`)."""
+        return fly_samples(samples, self.design, self.manoeuvre, x_trim, u_trim, self.baseline, backend=backend,
+                           index0=index0)
+
+    def result(self, plan, samples: Samples, metrics: dict, trim_source: str, residual: float) -> MonteCarloResult:
+        """The :class:`MonteCarloResult` (success per law by the heading rule)."""
+        success = {law: success_of(metrics[law], plan.spec) for law in LAWS}
+        return MonteCarloResult(plan.spec, samples, self.design, trim_source, residual, metrics, success,
+                                self.manoeuvre, plan.backend, self.baseline)
 
 
 def baseline_gains(A: np.ndarray, b: np.ndarray, poles: tuple[float, ...]) -> tuple[np.ndarray, float]:
@@ -365,7 +427,6 @@ def _with_heading(state: np.ndarray, psi0: np.ndarray) -> np.ndarray:
 
 
 def success_of(metrics: dict, spec: MonteCarloSection) -> np.ndarray:
-    """Success per run: course reached within tolerance at the end and no persistent saturation."""
-    err = np.abs(np.radians(np.asarray(metrics["heading_error_final_deg"], float)))
-    sat = np.asarray(metrics["saturation_fraction"], float)
-    return (err <= spec.heading_tolerance) & (sat < spec.max_saturation_fraction)
+    """Success per run of a course change: the heading rule (:func:`auvcli.montecarlo.success.heading_success`)
+    on the metrics of :mod:`auvcli.simulate.metrics` with the tolerances of ``spec``."""
+    return heading_success(metrics["heading_error_final_deg"], metrics["saturation_fraction"], spec)
