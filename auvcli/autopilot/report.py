@@ -1,6 +1,6 @@
 """Render the coupled-autopilot study: figures (PNG) and the HTML page (``reports/autopilot``).
 
-Only renders: every number comes from :class:`~auvcli.autopilot.study.StudyResult`,
+Only renders: every number comes from :class:`~auvcli.autopilot.study.AutopilotRuns`,
 :class:`~auvcli.autopilot.study.Feasibility` and :class:`AutopilotChecks`.
 """
 
@@ -15,7 +15,7 @@ import pandas as pd
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from auvcli.autopilot.study import Feasibility, StudyResult
+from auvcli.autopilot.study import AutopilotRuns, Feasibility
 from auvcli.report import layout as L
 from auvcli.report.figures import C_CMD, C_LIM, C_SIGN, C_TANH, figure_legend, legend_outside, limit_lines
 from auvcli.report.save import shown_and_alternates
@@ -47,7 +47,7 @@ class AutopilotChecks:
         return bool(self.table["passed"].all())
 
 
-def study_checks(study: StudyResult) -> AutopilotChecks:
+def study_checks(study: AutopilotRuns) -> AutopilotChecks:
     """The acceptance checks of the combined manoeuvre and of the depth design.
 
     - closed-loop linear poles of each depth law equal the placed ones (1e-6 1/s);
@@ -57,7 +57,7 @@ def study_checks(study: StudyResult) -> AutopilotChecks:
 
     Parameters
     ----------
-    study : StudyResult
+    study : AutopilotRuns
 
     Returns
     -------
@@ -94,12 +94,12 @@ def _figure(w: float, h: float) -> Figure:
     return fig
 
 
-def combined_figure(study: StudyResult, speed: float) -> Figure:
+def combined_figure(study: AutopilotRuns, speed: float) -> Figure:
     """Depth, pitch, stern plane, heading and rudder of the combined manoeuvre at ``speed`` (sign and tanh).
 
     Parameters
     ----------
-    study : StudyResult
+    study : AutopilotRuns
     speed : float
     """
     fig = _figure(8.0, 10.0)
@@ -136,13 +136,13 @@ def combined_figure(study: StudyResult, speed: float) -> Figure:
     return fig
 
 
-def coupling_figure(study: StudyResult, switching: str = "tanh") -> Figure:
+def coupling_figure(study: AutopilotRuns, switching: str = "tanh") -> Figure:
     """Cross-coupling with and without the other channel: depth error in the turn, heading error
     in the depth change, roll in the turn (both speeds).
 
     Parameters
     ----------
-    study : StudyResult
+    study : AutopilotRuns
     switching : str
     """
     fig = _figure(10.0, 8.0)
@@ -172,12 +172,12 @@ def coupling_figure(study: StudyResult, switching: str = "tanh") -> Figure:
     return fig
 
 
-def current_figure(study: StudyResult, switching: str = "tanh") -> Figure:
+def current_figure(study: AutopilotRuns, switching: str = "tanh") -> Figure:
     """Depth and heading errors of the combined manoeuvre in still water and in each study current.
 
     Parameters
     ----------
-    study : StudyResult
+    study : AutopilotRuns
     switching : str
     """
     fig = _figure(8.0, 6.5)
@@ -249,12 +249,12 @@ def _table(df: pd.DataFrame, cols: Sequence[tuple[str, str, str]]) -> str:
     return f"<div class='tablewrap'><table><tr>{head}</tr>{''.join(body)}</table></div>"
 
 
-def summary(study: StudyResult, feas: Feasibility, checks: AutopilotChecks) -> dict:
+def summary(study: AutopilotRuns, feas: Feasibility, checks: AutopilotChecks) -> dict:
     """JSON-ready summary: checks, the headline numbers per speed and switching, the feasible range.
 
     Parameters
     ----------
-    study : StudyResult
+    study : AutopilotRuns
     feas : Feasibility
     checks : AutopilotChecks
     """
@@ -269,13 +269,13 @@ def summary(study: StudyResult, feas: Feasibility, checks: AutopilotChecks) -> d
     return out
 
 
-def render(study: StudyResult, feas: Feasibility, checks: AutopilotChecks, *, images: dict, files: Sequence[str],
+def render(study: AutopilotRuns, feas: Feasibility, checks: AutopilotChecks, *, images: dict, files: Sequence[str],
            out=None, alternates: dict | None = None, folder=None, self_contained: bool = False) -> str:
     """The HTML page of the study.
 
     Parameters
     ----------
-    study : StudyResult
+    study : AutopilotRuns
     feas : Feasibility
     checks : AutopilotChecks
     images : dict
@@ -403,12 +403,12 @@ integrator; <code>depth_ki</code> in the builder adds one).</p>
     return L.page("Coupled autopilot", body, "autopilot", files, out=out, folder=folder, self_contained=self_contained)
 
 
-def figure_plan(study: StudyResult) -> dict[str, str]:
+def figure_plan(study: AutopilotRuns) -> dict[str, str]:
     """The study's figures but the feasibility one: key -> file stem, in page order.
 
     Parameters
     ----------
-    study : StudyResult
+    study : AutopilotRuns
     """
     plan = {f"combined_{i}": f"combined_{u:g}mps".replace(".", "p") for i, u in enumerate(study.design.speed)}
     plan["coupling"] = "coupling"
@@ -417,7 +417,7 @@ def figure_plan(study: StudyResult) -> dict[str, str]:
     return plan
 
 
-def _draw(key: str, study: StudyResult, feas: Feasibility | None) -> Figure:
+def _draw(key: str, study: AutopilotRuns, feas: Feasibility | None) -> Figure:
     if key.startswith("combined_"):
         return combined_figure(study, float(study.design.speed[int(key.split("_")[1])]))
     if key == "coupling":
@@ -436,7 +436,7 @@ def figure_files(inputs: tuple, names: Sequence[str], formats: Sequence[str] = (
 
     Parameters
     ----------
-    inputs : (StudyResult, Feasibility or None)
+    inputs : (AutopilotRuns, Feasibility or None)
         The data (the feasibility figure needs the second).
     names : sequence of str
         Keys of :func:`figure_plan`, or ``"feasibility"``.
@@ -472,12 +472,12 @@ class AutopilotFigures:
     ----------
     worker : auvcli.worker.Worker
         Created with ``initial={"study": study}``.
-    study : StudyResult
+    study : AutopilotRuns
     formats : sequence of str
     dpi : float
     """
 
-    def __init__(self, worker, study: StudyResult, formats: Sequence[str] = ("png",), dpi: float = 100) -> None:
+    def __init__(self, worker, study: AutopilotRuns, formats: Sequence[str] = ("png",), dpi: float = 100) -> None:
         from auvcli.worker import Kept, call
 
         self.worker, self.study, self.formats, self.dpi = worker, study, tuple(formats), dpi
@@ -492,11 +492,11 @@ class AutopilotFigures:
         return _collect(self.worker, self.jobs, figure_files, self.formats, self.dpi, steal=True)
 
 
-def _with_study(study: StudyResult, names: tuple, formats: tuple, dpi: float) -> dict:
+def _with_study(study: AutopilotRuns, names: tuple, formats: tuple, dpi: float) -> dict:
     return figure_files((study, None), names, formats, dpi)
 
 
-def write(od, study: StudyResult, feas: Feasibility, checks: AutopilotChecks, config, *,
+def write(od, study: AutopilotRuns, feas: Feasibility, checks: AutopilotChecks, config, *,
           formats: Sequence[str] = ("png",), dpi: float = 100, figures: AutopilotFigures | None = None,
           self_contained: bool = False) -> dict:
     """Write runs.csv, design.csv, feasibility.csv, checks.csv, summary.json, the figures and index.html.
@@ -505,7 +505,7 @@ def write(od, study: StudyResult, feas: Feasibility, checks: AutopilotChecks, co
     ----------
     od : OutputDir
         The open output folder.
-    study : StudyResult
+    study : AutopilotRuns
     feas : Feasibility
     checks : AutopilotChecks
     config : Config

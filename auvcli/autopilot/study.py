@@ -163,8 +163,9 @@ def _take(law: SlidingModeLaw, idx: np.ndarray, off: np.ndarray) -> SlidingModeL
 
 
 @dataclasses.dataclass(frozen=True)
-class StudyResult:
-    """The flown runs: one row of metrics per run and the decimated traces.
+class AutopilotRuns:
+    """The flown runs of the autopilot study: one row of metrics per run and the decimated traces
+    (the whole study, with its feasibility and checks, is :class:`AutopilotResult`).
 
     Attributes
     ----------
@@ -233,7 +234,7 @@ class StudyResult:
 
 
 def run_study(params: VehicleParams, design: AutopilotDesign, spec: ManoeuvreSpec, *,
-              variants: Sequence[str] | None = None, backend: str = "auto") -> StudyResult:
+              variants: Sequence[str] | None = None, backend: str = "auto") -> AutopilotRuns:
     """Fly every (speed, switching, variant) of the study in one batched loop.
 
     Parameters
@@ -249,7 +250,7 @@ def run_study(params: VehicleParams, design: AutopilotDesign, spec: ManoeuvreSpe
 
     Returns
     -------
-    StudyResult
+    AutopilotRuns
     """
     chosen = [v for v in variants_of(spec) if variants is None or v[0] in variants]
     combos = [(i, sw, v) for i in range(len(design.speed)) for sw in spec.switching for v in chosen]
@@ -297,7 +298,7 @@ def run_study(params: VehicleParams, design: AutopilotDesign, spec: ManoeuvreSpe
         r["roll_max_deg"] = float(roll[b])
         rows.append(r)
     fin = float(np.asarray(params.fin_limit, float).ravel()[0])
-    return StudyResult(pd.DataFrame(rows), tr["t"], x, tr["act"], tr["psi_d"], tr["z_d"], fin, design, spec)
+    return AutopilotRuns(pd.DataFrame(rows), tr["t"], x, tr["act"], tr["psi_d"], tr["z_d"], fin, design, spec)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -416,7 +417,7 @@ class AutopilotResult:
     ----------
     design : AutopilotDesign
         The yaw and depth laws at the study speeds.
-    study : StudyResult
+    study : AutopilotRuns
         The flown (speed, switching, variant) runs.
     feasibility : Feasibility
         The depth design and step over ``feasibility_speeds_mps``.
@@ -425,7 +426,7 @@ class AutopilotResult:
     """
 
     design: AutopilotDesign
-    study: StudyResult
+    study: AutopilotRuns
     feasibility: Feasibility
     checks: Any
 

@@ -98,7 +98,7 @@ def follow_cmd(
     for line in notices(result, shown):  # an unfinished mission is a result (exit 0), said on stderr
         od.notice(line)
     if json_out:
-        emit_json(json_safe(result.record()))
+        emit_json(json_safe(result.summary()))
         return
     met = result.metrics
     typer.echo(f"mission {shown}: {len(spec.waypoints) - 1} legs, {spec.leg_lengths.sum() / 1000:.3g} km, "

@@ -112,7 +112,7 @@ def write(od: OutputDir, result, config, *, fin_limit: float, mission_file: str 
         The MCAP files written.
     """
     od.write_csv("metrics.csv", result.to_pandas())
-    rec = json_safe(result.record())
+    rec = json_safe(result.summary())
     od.write_json("metrics.json", rec)
     runs = shown_runs(result)
     figs = [("track", F.track(result, runs)), ("errors", F.errors(result, runs)),
@@ -242,7 +242,7 @@ def render(result, rec: dict, provenance: dict, images: dict, mcaps: Sequence[st
     ----------
     result : FollowResult
     rec : dict
-        ``json_safe(result.record())``.
+        ``json_safe(result.summary())``.
     provenance : dict
         Deterministic provenance record.
     images : dict

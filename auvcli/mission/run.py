@@ -180,8 +180,8 @@ class FollowResult:
         df.index.name = "run"
         return df
 
-    def record(self) -> dict:
-        """JSON-ready summary: per run the metrics, plus the designs."""
+    def summary(self) -> dict:
+        """JSON-ready summary: per run the metrics, plus the designs (what ``auvcli follow --json`` prints)."""
         runs = []
         for i in range(len(self)):
             rec = {"law": self.law[i], "mission": int(self.mission_index[i]),

@@ -92,6 +92,20 @@ class PaperReport:
         """No check failed."""
         return self.counts["fail"] == 0
 
+    def summary(self) -> dict:
+        """JSON-ready summary: check counts (overall and by kind), the failed checks, the published
+        inconsistencies, the inputs and the chattering table (the report's ``summary.json`` adds its
+        file list)."""
+        from auvcli.paper.checks import counts_by_kind
+
+        by_kind = counts_by_kind(self.checks)
+        return {"counts": self.counts, "n_checks": len(self.checks), "ok": self.ok,
+                "counts_by_kind": by_kind, "reproduction_passes": by_kind["model-vs-paper"]["pass"],
+                "inconsistencies": [c.id for c in self.checks if c.status == "published-inconsistency"],
+                "failed": [c.id for c in self.checks if c.status == "fail"],
+                "inputs": [x["id"] for x in self.inputs],
+                "chattering": self.chattering.to_dict(orient="records")}
+
 
 # --------------------------------------------------------------------------------------
 # simulation

@@ -167,16 +167,9 @@ def _write_files(report, cfg, od, prov, figs, written, jobs, command, formats=("
     put("index.html", od.write_text, render_index(
         report, cfg, prov, tabs, {n: v[0] for n, v in shown.items()}, logs, run=run, files=files,
         alternates={n: v[1] for n, v in shown.items()}, folder=od.tmp, self_contained=self_contained))
-    from auvcli.paper.checks import counts_by_kind
-
-    by_kind = counts_by_kind(report.checks)
-    summary = {"counts": report.counts, "n_checks": len(report.checks), "ok": report.ok,
-               "counts_by_kind": by_kind, "reproduction_passes": by_kind["model-vs-paper"]["pass"],
-               "inconsistencies": [c.id for c in report.checks if c.status == "published-inconsistency"],
-               "failed": [c.id for c in report.checks if c.status == "fail"],
-               "inputs": [x["id"] for x in report.inputs],
-               "files": sorted([*written, "summary.json"]),
-               "chattering": report.chattering.to_dict(orient="records")}
+    s = report.summary()  # the file list goes before the chattering table (summary.json's key order)
+    summary = {**{k: v for k, v in s.items() if k != "chattering"}, "files": sorted([*written, "summary.json"]),
+               "chattering": s["chattering"]}
     put("summary.json", od.write_json, summary)
 
 

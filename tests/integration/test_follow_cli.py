@@ -114,7 +114,7 @@ def test_api_follow_gives_the_cli_result(report, tiny):
 
     res, _ = report
     result = auvcli.follow(tiny, seeds=range(0, 2))
-    assert json.loads(dumps(json_safe(result.record()))) == json.loads(res.stdout)
+    assert json.loads(dumps(json_safe(result.summary()))) == json.loads(res.stdout)
     assert list(result.to_pandas()["law"]) == ["smc", "smc", "pid", "pid"]
 
 

@@ -178,3 +178,23 @@ def test_follow_seed_string_refusals_are_the_clis(text, cli, tmp_path):
         auvcli.follow(seeds=text)
     res = cli("follow", "--out", str(tmp_path / "f"), "--seeds", text)
     assert res.code == 2 and res.stderr.strip() == f"auvcli: error: --{exc.value}", (res.stderr, str(exc.value))
+
+
+def test_one_result_api():
+    """analytic (issue 23 item 4): every study's result has the one result API, ``to_pandas()`` (rows)
+    and ``summary()`` (the JSON-ready summary its command prints with --json); there is one
+    ``StudyResult`` (the design study's) and no whole-result ``record()``."""
+    import auvcli.autopilot.study as ap
+    from auvcli.autopilot.montecarlo import CoupledMonteCarloResult
+    from auvcli.autopilot.study import AutopilotResult
+    from auvcli.mission.run import FollowResult
+    from auvcli.montecarlo.run import MonteCarloResult
+    from auvcli.paper.study import PaperReport
+    from auvcli.study.run import StudyResult
+    from auvcli.sweep.run import SweepResult
+
+    for cls in (SweepResult, MonteCarloResult, CoupledMonteCarloResult, FollowResult, AutopilotResult, StudyResult,
+                PaperReport):
+        assert callable(getattr(cls, "to_pandas", None)) and callable(getattr(cls, "summary", None)), cls
+    assert not hasattr(FollowResult, "record")
+    assert not hasattr(ap, "StudyResult") and auvcli.StudyResult is StudyResult

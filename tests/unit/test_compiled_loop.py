@@ -418,7 +418,7 @@ def test_run_follow_flies_the_compiled_loop_with_the_numpy_loops_metrics(setup, 
 
     missions = _follow_missions()
     fast = run_follow(setup.params, missions, heading_offset=0.5, backend="numba")
-    assert fast.backend == "numba-compiled-loop" and fast.record()["backend"] == "numba-compiled-loop"
+    assert fast.backend == "numba-compiled-loop" and fast.summary()["backend"] == "numba-compiled-loop"
     monkeypatch.setattr(engine_loop, "COMPILED_LOOPS", [])
     ref = run_follow(setup.params, missions, heading_offset=0.5, backend="numba")
     assert ref.backend == "numba"

@@ -109,7 +109,7 @@ def test_mission_page_says_which_missions_are_drawn_and_logged(batch):
     from auvcli.mission.report import render
     from auvcli.output import json_safe
 
-    rec = json_safe(batch.record())
+    rec = json_safe(batch.summary())
     images = {k: f"{k}.png" for k in ("track", "errors", "actuators", "current", "batch")}
     page = render(batch, rec, {}, images, ["smc.mcap", "pid.mcap"], "tiny.toml")
     # analytic: 4 missions, the figures draw the first two, the logs hold the first
