@@ -184,7 +184,8 @@ def test_one_result_api():
     """analytic (issue 23 item 4): every study's result has the one result API, ``to_pandas()`` (rows)
     and ``summary()`` (the JSON-ready summary its command prints with --json); there is one
     ``StudyResult`` (the design study's) and no whole-result ``record()``."""
-    import auvcli.autopilot.study as ap
+    import importlib
+
     from auvcli.autopilot.montecarlo import CoupledMonteCarloResult
     from auvcli.autopilot.study import AutopilotResult
     from auvcli.mission.run import FollowResult
@@ -197,4 +198,5 @@ def test_one_result_api():
                 PaperReport):
         assert callable(getattr(cls, "to_pandas", None)) and callable(getattr(cls, "summary", None)), cls
     assert not hasattr(FollowResult, "record")
-    assert not hasattr(ap, "StudyResult") and auvcli.StudyResult is StudyResult
+    assert not hasattr(importlib.import_module("auvcli.autopilot.study"), "StudyResult")
+    assert auvcli.StudyResult is StudyResult
