@@ -54,7 +54,7 @@ _LAZY: dict[str, str] = {
     "DesignResult": "auvcli.control.design_stage",
     "SlidingModeLaw": "auvcli.control.smc",
     "SimResult": "auvcli.simulate.result",
-    "SweepResult": "auvcli.sweep.run",
+    "SweepResult": "auvcli.sweep.result",
     "MonteCarloResult": "auvcli.montecarlo.run",
     "FollowResult": "auvcli.mission.run",
     "AutopilotResult": "auvcli.autopilot.study",

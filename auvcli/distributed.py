@@ -269,19 +269,8 @@ def _connect(workers: int | None, scheduler: str | None, timeout_s: float) -> tu
 
 
 def chunk_ranges(n: int, chunk_size: int) -> list[tuple[int, int]]:
-    """``(start, stop)`` of consecutive chunks of at most ``chunk_size`` items covering ``0 .. n - 1``.
-
-    Parameters
-    ----------
-    n : int
-        Number of items (samples, speeds, points).
-    chunk_size : int
-        Items per chunk (>= 1).
-
-    Returns
-    -------
-    list of (int, int)
-    """
+    """``(start, stop)`` of consecutive chunks of at most ``chunk_size`` (>= 1) of ``n`` items (samples,
+    speeds, points) covering ``0 .. n - 1``."""
     if chunk_size < 1:
         raise ValueError(f"chunk_size must be >= 1, got {chunk_size}")
     return [(lo, min(lo + chunk_size, n)) for lo in range(0, n, chunk_size)]
@@ -292,23 +281,9 @@ class Executor:
     """Where a study's chunks run and how big they are: the scale-out options every study shares.
 
     In-process by default; ``workers``, ``scheduler`` or ``client`` put the chunks on a Dask
-    cluster (see :func:`run_chunks`). The result of a study does not depend on any of these.
-
-    Attributes
-    ----------
-    chunk_size : int, optional
-        Work items (samples, speeds, points) per chunk; ``None``: the study's own default.
-    workers : int, optional
-        Start a ``LocalCluster`` of this many single-threaded worker processes.
-    scheduler : str, optional
-        Address of an existing Dask scheduler.
-    client : distributed.Client, optional
-        A connected client (not closed here).
-    timeout_s : float, optional
-        Seconds to wait for the scheduler to answer and for a first worker (``None``:
-        :data:`DEFAULT_TIMEOUT_S`).
-    chunk_delay_s : float
-        Testing aid: each chunk sleeps this long first (so a fault can land mid-run).
+    cluster: the arguments of :func:`run_chunks` (``timeout_s`` None: :data:`DEFAULT_TIMEOUT_S`).
+    ``chunk_size``: work items (samples, speeds, points) per chunk, None: the study's own
+    default. The result of a study does not depend on any of them.
     """
 
     chunk_size: int | None = None
@@ -333,8 +308,7 @@ class Executor:
         """:func:`run_chunks` of ``fn`` over ``chunks`` on this executor (results in chunk order)."""
         return run_chunks(fn, chunks, shared=shared, workers=self.workers, scheduler=self.scheduler,
                           client=self.client, timeout_s=DEFAULT_TIMEOUT_S if self.timeout_s is None else self.timeout_s,
-                          progress=progress, weights=weights,
-                          chunk_delay_s=self.chunk_delay_s)
+                          progress=progress, weights=weights, chunk_delay_s=self.chunk_delay_s)
 
 
 def run_chunks(

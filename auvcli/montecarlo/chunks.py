@@ -201,7 +201,7 @@ def run_chunk(bounds: tuple[int, int], plan: Plan) -> ChunkResult:
     return ChunkResult(start, samples.factors, metrics, trimmed, residual)
 
 
-def reduce_chunks(plan: Plan, parts: list[ChunkResult]):
+def reduce_chunks(plan: Plan, parts: list[ChunkResult]) -> Any:
     """Concatenate chunk results (in sample order) into the flight's result.
 
     Parameters
@@ -230,7 +230,7 @@ def reduce_chunks(plan: Plan, parts: list[ChunkResult]):
 
 
 def run_plan(plan: Plan, *, executor: Executor | None = None,
-             on_progress: Callable[[str, int, int], None] | None = None):
+             on_progress: Callable[[str, int, int], None] | None = None) -> Any:
     """Fly a planned Monte Carlo in chunks of samples (in-process or on a Dask cluster) and reduce it.
 
     Parameters
