@@ -9,7 +9,8 @@
    (:func:`auvcli.control.design_stage.design_on`, i.e. :func:`auvcli.control.smc.design`)
    with the point's poles, eta (constant) and phi on the model of its speed; then ONE engine
    batch of every designed point x (the nominal vehicle + the Monte Carlo samples), flying
-   the ``[simulation]`` manoeuvre. The nominal run gives settling time, rudder total
+   the ``[simulation]`` manoeuvre, each sample from the Monte Carlo's per-sample trim
+   (:func:`auvcli.montecarlo.run.trim_samples`) at the point's speed. The nominal run gives settling time, rudder total
    variation, overshoot ...; the samples give the success rate
    (:func:`auvcli.montecarlo.run.success_of`).
 3. :func:`reduce_chunks`: concatenate the rows in point order and mark the Pareto front of
@@ -270,10 +271,11 @@ def _design_point(plan: StudyPlan, i: int) -> tuple[SlidingModeLaw | None, str]:
 
 def _fly(plan: StudyPlan, laws: list[SlidingModeLaw], speed_rows: np.ndarray) -> dict:
     """Metrics of every (point, sample) run: ``metrics[key]`` -> (P, 1 + M)."""
-    from auvcli.montecarlo.run import _with_heading
+    from auvcli.montecarlo.run import _with_heading, trim_samples
     from auvcli.simulate import simulate
     from auvcli.simulate.pipeline import build_batch
     from auvcli.simulate.scenario import course_batch
+    from auvcli.vehicle.dynamics import compile_model
     from auvcli.vehicle.plant import numba_threads
 
     man = plan.manoeuvre
@@ -286,6 +288,11 @@ def _fly(plan: StudyPlan, laws: list[SlidingModeLaw], speed_rows: np.ndarray) ->
     sample = np.tile(np.arange(S), P)
     psi_ref0 = float(man.initial_heading)
     psi0 = psi_ref0 + samples.heading_error0
+    model = compile_model(samples.params)
+    x_trim, u_trim = np.empty((P, S, 12)), np.empty((P, S, 3))
+    for j in range(P):  # the one per-sample trim of the Monte Carlo, at each point's speed
+        x_trim[j], u_trim[j], _, _ = trim_samples(samples, tp.select([j]), float(tp.speed[j]), model)
+    x_trim, u_trim = x_trim.reshape(P * S, 12), u_trim.reshape(P * S, 3)
     out: dict[str, list] = {}
     total = P * S
     with numba_threads(1):
@@ -297,7 +304,8 @@ def _fly(plan: StudyPlan, laws: list[SlidingModeLaw], speed_rows: np.ndarray) ->
                                 disturbance=man.disturbance, current_ned=samples.current_ned[si],
                                 initial_heading=psi0[si], labels=[f"point {a} sample {b}" for a, b in zip(pi, si,
                                                                                                       strict=True)])
-            batch = dataclasses.replace(batch, x0=_with_heading(tp.state[pi], psi0[si]),
+            batch = dataclasses.replace(batch, trim_state=x_trim[sl].copy(), u_trim=u_trim[sl].copy(),
+                                        x0=_with_heading(x_trim[sl], psi0[si]),
                                         course=course_batch([man.course] * m, np.full(m, psi_ref0)))
             res = simulate(batch, **man.engine_options(), backend=plan.backend, on_divergence="flag")
             for k, v in res.metrics.items():

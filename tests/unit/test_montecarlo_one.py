@@ -94,3 +94,29 @@ def test_coupled_montecarlo_is_the_chunked_pipeline(coupled_args):
         df["heading_error_final_deg"], df["heading_saturation_fraction"], spec))
     np.testing.assert_array_equal(df["depth_success"], depth_success(
         df["depth_error_final_m"], df["stern_plane_saturation_fraction"], man.depth_band, spec))
+
+
+def test_study_samples_fly_from_the_one_per_sample_trim(monkeypatch):
+    # analytic: the design study's per-point Monte Carlo trims its samples with the Monte Carlo's
+    # one per-sample trim (once per designed point, nominal + samples, at the point's speed).
+    import dataclasses
+
+    from auvcli.montecarlo import run as mcrun
+    from auvcli.study.run import run_study
+    from auvcli.study.spec import StudySection
+
+    calls = []
+    real = mcrun.trim_samples
+
+    def spy(samples, nominal, speed, model):
+        calls.append((len(samples), float(speed)))
+        return real(samples, nominal, speed, model)
+
+    monkeypatch.setattr(mcrun, "trim_samples", spy)
+    cfg = load_config(None)
+    man = dataclasses.replace(cfg.section("simulation"), duration=6.0, dt=0.1)
+    study = StudySection(pole_sets=((0.0, -0.41, -0.42), (0.0, -0.8, -0.9)), eta=(0.004,), phi=(0.02,),
+                         speeds=(1.0,), mc_samples=2, mc_seed=5)
+    res = run_study(cfg.vehicle.load(), study, design_spec(cfg), man, cfg.section("montecarlo"))
+    assert calls == [(3, 1.0), (3, 1.0)], calls
+    assert len(res.table) == 2 and (res.table["mc_samples"] == 2).all()
