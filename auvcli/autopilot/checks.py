@@ -1,6 +1,6 @@
 """The acceptance checks of the coupled-autopilot study and its JSON summary (no rendering).
 
-Every number comes from :class:`~auvcli.autopilot.study.StudyResult` and
+Every number comes from :class:`~auvcli.autopilot.study.AutopilotRuns` and
 :class:`~auvcli.autopilot.study.Feasibility`; the page is :mod:`auvcli.report.autopilot_html`.
 """
 
@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pandas as pd
 
-from auvcli.autopilot.study import Feasibility, StudyResult
+from auvcli.autopilot.study import AutopilotRuns, Feasibility
 
 
 @dataclasses.dataclass(frozen=True)
@@ -37,7 +37,7 @@ class AutopilotChecks:
         return bool(self.table["passed"].all())
 
 
-def study_checks(study: StudyResult) -> AutopilotChecks:
+def study_checks(study: AutopilotRuns) -> AutopilotChecks:
     """The acceptance checks of the combined manoeuvre and of the depth design.
 
     - closed-loop linear poles of each depth law equal the placed ones (1e-6 1/s);
@@ -47,7 +47,7 @@ def study_checks(study: StudyResult) -> AutopilotChecks:
 
     Parameters
     ----------
-    study : StudyResult
+    study : AutopilotRuns
 
     Returns
     -------
@@ -78,12 +78,12 @@ def study_checks(study: StudyResult) -> AutopilotChecks:
                                                        "passed"]))
 
 
-def summary(study: StudyResult, feas: Feasibility, checks: AutopilotChecks) -> dict:
+def summary(study: AutopilotRuns, feas: Feasibility, checks: AutopilotChecks) -> dict:
     """JSON-ready summary: checks, the headline numbers per speed and switching, the feasible range.
 
     Parameters
     ----------
-    study : StudyResult
+    study : AutopilotRuns
     feas : Feasibility
     checks : AutopilotChecks
     """

@@ -64,7 +64,7 @@ def montecarlo_cmd(
     from rich.console import Console
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
-    from auvcli.distributed import check_executor
+    from auvcli.distributed import Executor, check_executor
     from auvcli.montecarlo.chunks import MAX_CHUNK_SIZE, run_montecarlo_chunked
     from auvcli.montecarlo.run import LAWS
     from auvcli.output.folder import OutputDir
@@ -91,7 +91,7 @@ def montecarlo_cmd(
         guards.check(guards.simulation_estimate(cfg.section("autopilot"), 2 * spec.samples),
                      cfg.section("limits"), where=f"{cfg.display_path}: ",
                      lower="fewer --samples, or a larger dt_s / shorter duration_s in [autopilot]")
-        _coupled(cfg, spec, out, force, json_out)
+        _coupled(cfg, spec, out, force, json_out, Executor(chunk_size, workers, scheduler, timeout_s=timeout_s))
         return
     est = guards.with_report(guards.simulation_estimate(cfg.section("simulation"), len(LAWS) * spec.samples),
                              rows=len(LAWS) * spec.samples, figures=2, formats=fmts, dpi=dpi_v)
@@ -110,8 +110,8 @@ def montecarlo_cmd(
             progress.update(task, completed=done, total=total, description=stage)
 
         result = run_montecarlo_chunked(cfg.vehicle.load(), design_spec(cfg), spec, cfg.section("simulation"),
-                                        on_progress=on_progress, threads=threads, chunk_size=chunk_size,
-                                        workers=workers, scheduler=scheduler, timeout_s=timeout_s)
+                                        on_progress=on_progress, threads=threads,
+                                        executor=Executor(chunk_size, workers, scheduler, timeout_s=timeout_s))
         summary = result.summary()
         progress.update(task, description="report")
         write(od, result, summary, cfg, formats=fmts, self_contained=self_contained,
@@ -146,7 +146,7 @@ def _med(m: dict, key: str, fmt: str) -> str:
     return "-" if v is None else format(v, fmt)
 
 
-def _coupled(cfg, spec, out: Path, force: bool, json_out: bool) -> None:
+def _coupled(cfg, spec, out: Path, force: bool, json_out: bool, executor) -> None:
     """``--autopilot coupled``: the coupled-autopilot Monte Carlo (results.csv, summary.json, index.html)."""
     from auvcli.autopilot.montecarlo import COUPLED_LAWS, run_coupled_montecarlo
     from auvcli.config.sections.dive import dive_design_spec
@@ -157,7 +157,7 @@ def _coupled(cfg, spec, out: Path, force: bool, json_out: bool) -> None:
 
     with OutputDir(out, force=force, command="montecarlo") as od:
         result = run_coupled_montecarlo(cfg.vehicle.load(), design_spec(cfg), lambda u: dive_design_spec(cfg, u),
-                                        spec, cfg.section("autopilot"))
+                                        spec, cfg.section("autopilot"), executor=executor)
         summary = result.summary()
         od.write_csv("results.csv", result.to_pandas())
         od.write_json("summary.json", json_safe(summary))

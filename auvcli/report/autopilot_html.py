@@ -1,6 +1,6 @@
 """The HTML pages of the coupled autopilot: its study (``reports/autopilot/index.html``) and its Monte Carlo.
 
-Only renders: every number comes from :class:`~auvcli.autopilot.study.StudyResult`,
+Only renders: every number comes from :class:`~auvcli.autopilot.study.AutopilotRuns`,
 :class:`~auvcli.autopilot.study.Feasibility` and :class:`~auvcli.autopilot.checks.AutopilotChecks`.
 """
 
@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 
 from auvcli.autopilot.checks import AutopilotChecks
-from auvcli.autopilot.study import Feasibility, StudyResult
+from auvcli.autopilot.study import AutopilotRuns, Feasibility
 from auvcli.report import layout as L
 
 if TYPE_CHECKING:
@@ -50,7 +50,7 @@ _CK_COLS = [("check", "check", "s"), ("speed_mps", "u0 (m/s)", ".3g"), ("switchi
             ("value", "value", ".3g"), ("target", "target", "s"), ("passed", "passed", "s")]
 
 
-def _coupling_rows(study: StudyResult) -> list[dict]:
+def _coupling_rows(study: AutopilotRuns) -> list[dict]:
     """The cross-coupling table: each channel's error with the other channel on and off."""
     d, sp = study.design, study.spec
     coup = []
@@ -66,7 +66,7 @@ def _coupling_rows(study: StudyResult) -> list[dict]:
     return coup
 
 
-def _current_rows(study: StudyResult) -> list[dict]:
+def _current_rows(study: AutopilotRuns) -> list[dict]:
     """The ocean-current table (tanh runs; NaN without tanh)."""
     d, sp = study.design, study.spec
     curr = []
@@ -94,13 +94,13 @@ def _table(df: pd.DataFrame, cols: Sequence[tuple[str, str, str]]) -> str:
     return f"<div class='tablewrap'><table><tr>{head}</tr>{''.join(body)}</table></div>"
 
 
-def render(study: StudyResult, feas: Feasibility, checks: AutopilotChecks, *, images: dict, files: Sequence[str],
+def render(study: AutopilotRuns, feas: Feasibility, checks: AutopilotChecks, *, images: dict, files: Sequence[str],
            out=None, alternates: dict | None = None, folder=None, self_contained: bool = False) -> str:
     """The HTML page of the study.
 
     Parameters
     ----------
-    study : StudyResult
+    study : AutopilotRuns
     feas : Feasibility
     checks : AutopilotChecks
     images : dict

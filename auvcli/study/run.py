@@ -9,7 +9,8 @@
    (:func:`auvcli.control.design_stage.design_on`, i.e. :func:`auvcli.control.smc.design`)
    with the point's poles, eta (constant) and phi on the model of its speed; then ONE engine
    batch of every designed point x (the nominal vehicle + the Monte Carlo samples), flying
-   the ``[simulation]`` manoeuvre. The nominal run gives settling time, rudder total
+   the ``[simulation]`` manoeuvre, each sample from the Monte Carlo's per-sample trim
+   (:func:`auvcli.montecarlo.run.trim_samples`) at the point's speed. The nominal run gives settling time, rudder total
    variation, overshoot ...; the samples give the success rate
    (:func:`auvcli.montecarlo.run.success_of`).
 3. :func:`reduce_chunks`: concatenate the rows in point order and mark the Pareto front of
@@ -39,10 +40,9 @@ import pandas as pd
 from auvcli.control.design_stage import design_on
 from auvcli.control.smc import SlidingModeLaw
 from auvcli.control.spec import DesignSpec, EtaRule
-from auvcli.distributed import DEFAULT_TIMEOUT_S, run_chunks
+from auvcli.distributed import Executor
 from auvcli.errors import InfeasibleError, UsageError
 from auvcli.linearize import LinearModel, analytic_yaw, numeric
-from auvcli.montecarlo.chunks import chunk_ranges
 from auvcli.montecarlo.sampling import draw, from_factors
 from auvcli.montecarlo.spec import MonteCarloSection
 from auvcli.study.points import pareto_front
@@ -194,10 +194,11 @@ def _design_point(plan: StudyPlan, i: int) -> tuple[SlidingModeLaw | None, str]:
 
 def _fly(plan: StudyPlan, laws: list[SlidingModeLaw], speed_rows: np.ndarray) -> dict:
     """Metrics of every (point, sample) run: ``metrics[key]`` -> (P, 1 + M)."""
-    from auvcli.montecarlo.run import _with_heading
+    from auvcli.montecarlo.run import _with_heading, trim_samples
     from auvcli.simulate import simulate
     from auvcli.simulate.pipeline import build_batch
     from auvcli.simulate.scenario import course_batch
+    from auvcli.vehicle.dynamics import compile_model
     from auvcli.vehicle.plant import numba_threads
 
     man = plan.manoeuvre
@@ -210,6 +211,11 @@ def _fly(plan: StudyPlan, laws: list[SlidingModeLaw], speed_rows: np.ndarray) ->
     sample = np.tile(np.arange(S), P)
     psi_ref0 = float(man.initial_heading)
     psi0 = psi_ref0 + samples.heading_error0
+    model = compile_model(samples.params)
+    x_trim, u_trim = np.empty((P, S, 12)), np.empty((P, S, 3))
+    for j in range(P):  # the one per-sample trim of the Monte Carlo, at each point's speed
+        x_trim[j], u_trim[j], _, _ = trim_samples(samples, tp.select([j]), float(tp.speed[j]), model)
+    x_trim, u_trim = x_trim.reshape(P * S, 12), u_trim.reshape(P * S, 3)
     out: dict[str, list] = {}
     total = P * S
     with numba_threads(1):
@@ -221,7 +227,8 @@ def _fly(plan: StudyPlan, laws: list[SlidingModeLaw], speed_rows: np.ndarray) ->
                                 disturbance=man.disturbance, current_ned=samples.current_ned[si],
                                 initial_heading=psi0[si], labels=[f"point {a} sample {b}" for a, b in zip(pi, si,
                                                                                                       strict=True)])
-            batch = dataclasses.replace(batch, x0=_with_heading(tp.state[pi], psi0[si]),
+            batch = dataclasses.replace(batch, trim_state=x_trim[sl].copy(), u_trim=u_trim[sl].copy(),
+                                        x0=_with_heading(x_trim[sl], psi0[si]),
                                         course=course_batch([man.course] * m, np.full(m, psi_ref0)))
             res = simulate(batch, **man.engine_options(), backend=plan.backend, on_divergence="flag")
             for k, v in res.metrics.items():
@@ -321,8 +328,7 @@ def reduce_chunks(plan: StudyPlan, parts: list[pd.DataFrame]) -> StudyResult:
 
 def run_study(
     params: VehicleParams, study: StudySection, design: DesignSpec, manoeuvre, mc: MonteCarloSection, *,
-    chunk_size: int | None = None, workers: int | None = None, scheduler: str | None = None, client: Any = None,
-    timeout_s: float | None = None, on_progress: Callable[[int, int], None] | None = None, backend: str = "auto",
+    executor: Executor | None = None, on_progress: Callable[[int, int], None] | None = None, backend: str = "auto",
 ) -> StudyResult:
     """Run the design study in chunks of points, in-process or on a Dask cluster.
 
@@ -338,16 +344,9 @@ def run_study(
         The manoeuvre every point flies.
     mc : MonteCarloSection
         Uncertainty and success criteria.
-    chunk_size : int, optional
-        Points per chunk (default :data:`DEFAULT_CHUNK_SIZE`); the result does not depend on it.
-    workers : int, optional
-        Run on a ``LocalCluster`` of this many worker processes.
-    scheduler : str, optional
-        Run on the Dask cluster at this address.
-    client : distributed.Client, optional
-        Run on this connected client.
-    timeout_s : float, optional
-        Seconds to wait for the scheduler / a first worker.
+    executor : auvcli.distributed.Executor, optional
+        Where the chunks run and their size (default: in-process, :data:`DEFAULT_CHUNK_SIZE`
+        points per chunk); the result does not depend on it.
     on_progress : callable, optional
         ``on_progress(done, total)``: points finished so far.
     backend : {"auto", "numpy", "numba"}
@@ -359,9 +358,9 @@ def run_study(
     """
     plan = make_plan(params, study, design, manoeuvre, mc, backend=backend)
     n = len(plan.points)
-    ranges = chunk_ranges(n, DEFAULT_CHUNK_SIZE if chunk_size is None else int(chunk_size))
+    ex = executor or Executor()
+    ranges = ex.ranges(n, DEFAULT_CHUNK_SIZE)
     report = on_progress or (lambda d, t: None)
-    parts = list(run_chunks(study_chunk, ranges, shared=plan, workers=workers, scheduler=scheduler, client=client,
-                            timeout_s=DEFAULT_TIMEOUT_S if timeout_s is None else timeout_s,
-                            progress=lambda d, t: report(int(d), n), weights=[b - a for a, b in ranges]))
+    parts = list(ex.map(study_chunk, ranges, shared=plan, progress=lambda d, t: report(int(d), n),
+                        weights=[b - a for a, b in ranges]))
     return reduce_chunks(plan, parts)

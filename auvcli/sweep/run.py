@@ -8,7 +8,8 @@ and ONE batch call of the closed-loop simulation for all speeds.
 
 Scale-out (issue 17): :func:`plan_sweep` runs the stages up to the design over the whole
 grid; :func:`sweep_chunk` flies one chunk of speeds (pure: one engine batch); :func:`reduce_sweep`
-concatenates the chunks in speed order and assesses feasibility. :func:`run_sweep` maps the
+concatenates the chunks in speed order and assesses feasibility (the
+:class:`~auvcli.sweep.result.SweepResult`). :func:`run_sweep` maps the
 chunks through :func:`auvcli.distributed.run_chunks` (in-process by default, or on a Dask
 cluster); runs do not interact in the engine, so the result is byte-identical for any chunk
 size and any number of workers.
@@ -20,143 +21,23 @@ import dataclasses
 from collections.abc import Callable
 
 import numpy as np
-import pandas as pd
 
 from auvcli.control.smc import SlidingModeLaw, design
 from auvcli.control.spec import DesignSpec
+from auvcli.distributed import Executor
 from auvcli.errors import InfeasibleError
 from auvcli.linearize import LinearModel, analytic_yaw, numeric
 from auvcli.simulate import SimResult
-from auvcli.sweep.engine import ENGINE, simulate_sweep
+from auvcli.sweep.engine import simulate_sweep
 from auvcli.sweep.feasibility import assess
+from auvcli.sweep.result import SweepResult
+from auvcli.sweep.spec import SweepSection
 from auvcli.sweep.validate import check_grid
 from auvcli.trim import RPM_PER_RAD_S, TrimPoint, trim
 from auvcli.vehicle.dynamics import Model, compile_model
 from auvcli.vehicle.params import VehicleParams
 
-#: Yaw-plane entries reported per model: (column stem, row, col) of A and b.
-A_ENTRIES = (("A_vv", 0, 0), ("A_vr", 0, 1), ("A_rv", 1, 0), ("A_rr", 1, 1))
-B_ENTRIES = (("b_v", 0), ("b_r", 1))
 STAGES = ("trim", "linearise", "design", "simulate")
-
-
-@dataclasses.dataclass(frozen=True)
-class SweepResult:
-    """Everything the sweep computed, one entry per speed (leading axis N).
-
-    Attributes
-    ----------
-    speed : ndarray (N,)
-        Speeds, m/s.
-    trim : TrimPoint
-    numeric, analytic : LinearModel
-        Yaw-plane models (v, r, psi; rudder).
-    law : SlidingModeLaw
-        The design of every speed (NaN rows where the design failed).
-    design_reason : tuple of str
-        Why a design failed ("" when it did not).
-    sim : SimResult
-        Closed-loop metrics of every speed (one batch of the project's engine).
-    feasible : ndarray of bool (N,)
-    reason : tuple of str
-    inputs : DesignSpec
-        The design every speed got.
-    manoeuvre : SimulationSection
-        The ``[simulation]`` manoeuvre every speed flew.
-    max_saturation_fraction, course_tolerance : float
-        Feasibility thresholds used (fraction; rad).
-    dive : pandas.DataFrame or None
-        Diving-plane design columns per speed (:func:`auvcli.autopilot.design.dive_columns`;
-        appended to :meth:`to_pandas`), None when the sweep was run without a depth design.
-    """
-
-    speed: np.ndarray
-    trim: TrimPoint
-    numeric: LinearModel
-    analytic: LinearModel
-    law: SlidingModeLaw
-    design_reason: tuple[str, ...]
-    sim: SimResult
-    feasible: np.ndarray
-    reason: tuple[str, ...]
-    inputs: DesignSpec
-    manoeuvre: object
-    max_saturation_fraction: float
-    course_tolerance: float
-    dive: pd.DataFrame | None = None
-
-    def __len__(self) -> int:
-        return len(self.speed)
-
-    def open_loop_poles(self, which: str = "numeric") -> np.ndarray:
-        """Eigenvalues of the yaw-plane A, sorted by real part (descending), (N, 3) complex."""
-        A = (self.numeric if which == "numeric" else self.analytic).A
-        ev = np.linalg.eigvals(A)
-        key = np.lexsort((ev.imag, -ev.real), axis=-1)
-        return np.take_along_axis(ev, key, axis=-1)
-
-    def to_pandas(self) -> pd.DataFrame:
-        """One row per speed: trim, A and b, gains, poles, metrics, flags.
-
-        ``A_vv, A_vr, A_rv, A_rr, b_v, b_r`` are the yaw-plane entries of the model the design
-        used (``inputs.model``; analytic or numeric); ``<entry>_numeric`` and ``<entry>_analytic`` are both models.
-        """
-        tp, law = self.trim, self.law
-        cols: dict[str, object] = {
-            "speed_mps": self.speed,
-            "propeller_rpm": tp.propeller_rpm,
-            "feasible": self.feasible,
-            "reason": list(self.reason),
-            "trim_feasible": tp.feasible,
-            "rudder_trim_rad": tp.inputs[:, 0],
-            "stern_plane_trim_rad": tp.inputs[:, 1],
-            "theta_trim_rad": tp.state[:, 10],
-            "trim_residual_norm": tp.residual_norm,
-        }
-        dm = self.analytic if self.inputs.model.name == "analytic" else self.numeric
-        for name, i, j in A_ENTRIES:  # the design model's entries, unsuffixed (issue 5's column names)
-            cols[name] = dm.A[:, i, j]
-        for name, i in B_ENTRIES:
-            cols[name] = dm.B[:, i, 0]
-        for lm in (self.numeric, self.analytic):
-            for name, i, j in A_ENTRIES:
-                cols[f"{name}_{lm.method}"] = lm.A[:, i, j]
-            for name, i in B_ENTRIES:
-                cols[f"{name}_{lm.method}"] = lm.B[:, i, 0]
-        for k, s in enumerate(law.states):
-            cols[f"K_{s}"] = law.K[:, k]
-        for k, s in enumerate(law.states):
-            cols[f"S_{s}"] = law.S[:, k]
-        cols["S_dot_b"] = law.S_dot_b
-        cols["switching_gain"] = law.switching_gain
-        cols["eta"] = law.eta
-        cols["phi"] = law.phi
-        for which in ("numeric", "analytic"):
-            ev = self.open_loop_poles(which)
-            for k in range(3):
-                cols[f"ol_pole{k + 1}_re_{which}"] = ev[:, k].real
-                cols[f"ol_pole{k + 1}_im_{which}"] = ev[:, k].imag
-        for key, val in self.sim.metrics.items():
-            cols[key] = val
-        if self.dive is not None:  # the diving-plane columns come last (existing columns unchanged)
-            for key in self.dive.columns:
-                cols[key] = self.dive[key].to_numpy()
-        return pd.DataFrame(cols)
-
-    def summary(self) -> dict:
-        """JSON-ready summary (settings and counts; rows come from :meth:`to_pandas`)."""
-        return {
-            "speeds": self.speed.tolist(),
-            "n_speeds": len(self),
-            "n_feasible": int(self.feasible.sum()),
-            "infeasible_speeds_mps": self.speed[~self.feasible].tolist(),
-            "design": {"poles": list(self.inputs.poles), "eta_rule": self.inputs.eta.text,
-                       "phi": self.inputs.phi, "source": self.inputs.source, "model": self.inputs.model.name},
-            "manoeuvre": manoeuvre_record(self.manoeuvre),
-            "feasibility": {"max_saturation_fraction": self.max_saturation_fraction,
-                            "course_tolerance_deg": _deg(self.course_tolerance)},
-            "engine": ENGINE,
-        }
 
 
 def _design_all(lm: LinearModel, spec: DesignSpec) -> tuple[SlidingModeLaw, tuple[str, ...]]:
@@ -316,7 +197,7 @@ def _concat_sims(parts: list[SimResult]) -> SimResult:
         metrics={k: np.concatenate([p.metrics[k] for p in parts]) for k in first.metrics}, trace=None)
 
 
-def reduce_sweep(plan: SweepPlan, parts: list[SimResult], design: DesignSpec, sweep) -> SweepResult:
+def reduce_sweep(plan: SweepPlan, parts: list[SimResult], design: DesignSpec, sweep: SweepSection) -> SweepResult:
     """The :class:`SweepResult` from the plan and its chunks' simulations (in speed order).
 
     Parameters
@@ -328,7 +209,7 @@ def reduce_sweep(plan: SweepPlan, parts: list[SimResult], design: DesignSpec, sw
     design : DesignSpec
         The design spec of the plan.
     sweep : SweepSection
-        The ``[sweep]`` feasibility thresholds.
+        The sweep's spec (feasibility thresholds).
 
     Returns
     -------
@@ -342,8 +223,7 @@ def reduce_sweep(plan: SweepPlan, parts: list[SimResult], design: DesignSpec, sw
         np.radians(sim.metrics["heading_error_final_deg"]), np.isfinite(sim.metrics["diverged_time_s"]),
         max_saturation_fraction=sweep.max_saturation_fraction, course_tolerance=sweep.course_tolerance)
     return SweepResult(plan.speed, plan.trim, plan.numeric, plan.analytic, plan.law, plan.design_reason, sim,
-                       feasible, reason, design, plan.manoeuvre, sweep.max_saturation_fraction,
-                       sweep.course_tolerance)
+                       feasible, reason, design, plan.manoeuvre, sweep)
 
 
 def run_sweep(
@@ -351,17 +231,13 @@ def run_sweep(
     speeds: np.ndarray,
     design: DesignSpec,
     manoeuvre,
-    sweep,
+    sweep: SweepSection,
     *,
     model: Model | None = None,
     on_stage: Callable[[str], None] | None = None,
-    chunk_size: int | None = None,
-    workers: int | None = None,
-    scheduler: str | None = None,
-    client=None,
-    timeout_s: float | None = None,
     on_progress: Callable[[int, int], None] | None = None,
     dive: Callable[[float], DesignSpec] | None = None,
+    executor: Executor | None = None,
     worker=None,
 ) -> SweepResult:
     """Run the sweep over ``speeds`` (the simulation in chunks of speeds, in-process or on Dask).
@@ -377,27 +253,19 @@ def run_sweep(
     manoeuvre : SimulationSection
         The ``[simulation]`` manoeuvre every speed flies.
     sweep : SweepSection
-        The ``[sweep]`` feasibility thresholds.
+        The sweep's spec (feasibility thresholds; the result carries it).
     model : Model, optional
         Compiled model of ``params``.
     on_stage : callable, optional
         Called with each stage name of :data:`STAGES` when that stage is done (progress).
-    chunk_size : int, optional
-        Speeds per simulation chunk (default: all in one in-process, a cluster gets 8 chunks);
-        the result does not depend on it.
-    workers : int, optional
-        Fly the chunks on a ``LocalCluster`` of this many worker processes.
-    scheduler : str, optional
-        Fly the chunks on the Dask cluster at this address.
-    client : distributed.Client, optional
-        Fly the chunks on this connected client.
-    timeout_s : float, optional
-        Seconds to wait for the scheduler / a first worker.
     on_progress : callable, optional
         ``on_progress(done, total)``: speeds flown so far.
     dive : callable, optional
         ``speed -> DesignSpec`` of the depth (diving-plane) design; given, the result carries
         the diving-plane columns (:func:`auvcli.autopilot.design.dive_columns`).
+    executor : auvcli.distributed.Executor, optional
+        Where the simulation chunks run and their size (default: in-process, all speeds in one
+        chunk; on a cluster 8 chunks); the result does not depend on it.
     worker : auvcli.worker.Worker, optional
         In-process only: fly the chunks in this worker (which holds ``params`` and ``model`` as
         ``initial``, e.g. with numba's kernels already loaded) while the rest stays here; a
@@ -412,28 +280,23 @@ def run_sweep(
     ConfigError or UsageError
         Before any work, for inputs that cannot be swept (:func:`auvcli.sweep.validate.check_grid`).
     """
-    from auvcli.distributed import DEFAULT_TIMEOUT_S, run_chunks
-    from auvcli.montecarlo.chunks import chunk_ranges
-
+    ex = executor or Executor()
     done = on_stage or (lambda s: None)
     check_grid(design, np.asarray(speeds, float))  # before any work
     model = model or compile_model(params)
     plan = plan_sweep(params, speeds, design, manoeuvre, model=model, on_stage=done)
     n = len(plan.speed)
-    local = client is None and workers is None and scheduler is None
-    if chunk_size is None:  # in-process: one batch; on a cluster: 8 chunks (the result does not depend on it)
-        chunk_size = n if local else max(1, -(-n // 8))
-    ranges = chunk_ranges(n, int(chunk_size))
+    # in-process: one batch; on a cluster: 8 chunks (the result does not depend on it)
+    ranges = ex.ranges(n, n if ex.local else max(1, -(-n // 8)))
     report = on_progress or (lambda d, t: None)
-    if local:
+    if ex.local:
         parts = []
         for i, r in enumerate(ranges):  # in-process: reuse the compiled model
             parts.append(sweep_chunk(r, plan, model) if worker is None else _chunk_in(worker, r, plan, model))
             report(ranges[i][1], n)
     else:
-        parts = list(run_chunks(sweep_chunk, ranges, shared=plan, workers=workers, scheduler=scheduler,
-                                client=client, timeout_s=DEFAULT_TIMEOUT_S if timeout_s is None else timeout_s,
-                                progress=lambda d, t: report(int(d), n), weights=[b - a for a, b in ranges]))
+        parts = list(ex.map(sweep_chunk, ranges, shared=plan, progress=lambda d, t: report(int(d), n),
+                            weights=[b - a for a, b in ranges]))
     done("simulate")
     result = reduce_sweep(plan, parts, design, sweep)
     if dive is None:
@@ -484,22 +347,6 @@ def _simulate_designed(params, model, law, dreason, tp, man) -> SimResult:
     if not good.all():  # a speed without a design has no closed loop: no metrics
         sim = dataclasses.replace(sim, metrics={k: np.where(good, v, np.nan) for k, v in sim.metrics.items()})
     return sim
-
-
-def _deg(x) -> float:
-    """Radians to degrees, rounded to 9 decimals (30 deg, not 29.999999999999996)."""
-    return round(float(np.degrees(x)), 9)
-
-
-def manoeuvre_record(man) -> dict:
-    """JSON-ready description of a ``[simulation]`` manoeuvre (degrees rounded to 1e-9)."""
-    c = man.course
-    return {"duration_s": man.duration, "dt_s": man.dt, "switching": man.switching,
-            "initial_heading_deg": _deg(man.initial_heading),
-            "course_times_s": list(c.times_s), "course_deg": [_deg(h) for h in c.headings_rad],
-            "disturbance": dataclasses.asdict(man.disturbance), "current_ned_mps": list(man.current_ned),
-            "actuator_lag": man.actuator_lag, "rudder_saturation": man.rudder_saturation,
-            "settling_band_deg": _deg(man.settling_band)}
 
 
 def propeller_limit_rpm(params: VehicleParams) -> float:
