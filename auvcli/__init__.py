@@ -30,6 +30,7 @@ from __future__ import annotations
 from auvcli import _early
 
 _early.early_signals()  # first: a Ctrl-C while the program loads exits 130 with one line
+_early.early_gc()  # the program's garbage-collector thresholds (before the imports)
 
 import sys as _sys  # noqa: E402
 import types as _types  # noqa: E402

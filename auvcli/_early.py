@@ -124,6 +124,25 @@ def early_signals() -> None:
             pass
 
 
+#: Garbage-collector thresholds of the program: the oldest generation is collected after 100
+#: collections of the middle one instead of Python's 10 (the young generations as Python's).
+#: Measured on ``reproduce-paper`` (Python 3.11): the default ran 4 full collections of the
+#: ~230 000 objects the imports leave (numba, SciPy, matplotlib, pandas), 0.2-0.5 s of its
+#: 2.4-3 s of CPU; with these none, at the same peak memory (the young generations still
+#: collect the short-lived cycles). A long command (Monte Carlo) still collects everything,
+#: ten times less often.
+PROGRAM_GC_THRESHOLDS = (700, 10, 100)
+
+
+def early_gc() -> None:
+    """Running as the ``auvcli`` program: :data:`PROGRAM_GC_THRESHOLDS` (a library user's process is left as it is)."""
+    if not PROGRAM:
+        return
+    import gc
+
+    gc.set_threshold(*PROGRAM_GC_THRESHOLDS)
+
+
 def end_early_signals() -> None:
     """Ctrl-C raises KeyboardInterrupt again once the command runs (the commands unwind cleanly)."""
     try:
