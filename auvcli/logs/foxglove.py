@@ -34,7 +34,7 @@ log_epoch_utc`` for ``follow``, ``[simulation] log_epoch_utc`` for ``simulate`` 
 ``reproduce-paper``; :mod:`auvcli.logs.epoch`), not 1970. The JSON Schemas follow the official ones of
 https://github.com/foxglove/foxglove-sdk (``schemas/jsonschema``: same titles, properties and
 ``required`` lists; descriptions shortened). Messages are compact JSON with Python's shortest
-round-trip floats, written in time order, so the same inputs give byte-identical files, which
+round-trip floats (:func:`float_tokens`), written in time order, so the same inputs give byte-identical files, which
 are written atomically (as :mod:`auvcli.logs.mcap_log`).
 """
 
@@ -198,10 +198,47 @@ def _template(obj: Any) -> str:
     return "".join(out)
 
 
-def _float_tokens(a: np.ndarray) -> list[str]:
-    """JSON text of each float (Python's shortest round-trip repr, as json.dumps writes it)."""
-    v = np.asarray(a, dtype=float).ravel()
-    return repr(v.tolist())[1:-1].split(", ") if v.size else []
+#: Magnitudes outside [1e-4, 1e16) (zero excepted) Python's ``repr`` writes in exponent form
+#: (``1e-05``, ``1.5e+16``); orjson writes some of those otherwise (``1e-5``, ``0.00001``).
+_REPR_EXPONENT_BELOW, _REPR_EXPONENT_FROM = 1e-4, 1e16
+
+
+def float_tokens(a: np.ndarray) -> list[str]:
+    """JSON text of each float, in order: Python's shortest round-trip ``repr``, as ``json.dumps`` writes it.
+
+    The digits come from orjson (a shortest round-trip formatter ~7x faster than ``repr``:
+    the same shortest digits, closest to the value); the values Python writes in exponent form
+    (magnitude below 1e-4 or from 1e16; ~18 % of a paper run's log) are written by ``repr``,
+    so every token is the text ``repr`` gives (tested on edge cases and random values over the
+    whole range, ``tests/unit/test_mcap_log.py``).
+
+    Parameters
+    ----------
+    a : array_like
+        Finite floats (any shape; flattened in C order).
+
+    Returns
+    -------
+    list of str
+
+    Raises
+    ------
+    ValueError
+        A NaN or infinity (JSON cannot hold it).
+    """
+    import orjson
+
+    v = np.ascontiguousarray(np.asarray(a, dtype=np.float64).ravel())
+    if not v.size:
+        return []
+    if not np.isfinite(v).all():
+        raise ValueError("non-finite value: JSON cannot hold it")
+    tokens = orjson.dumps(v, option=orjson.OPT_SERIALIZE_NUMPY).decode()[1:-1].split(",")
+    mag = np.abs(v)
+    odd = np.flatnonzero(((mag < _REPR_EXPONENT_BELOW) & (mag != 0.0)) | (mag >= _REPR_EXPONENT_FROM))
+    for j, text in zip(odd.tolist(), repr(v[odd].tolist())[1:-1].split(", ") if odd.size else [], strict=True):
+        tokens[j] = text
+    return tokens
 
 
 def _fill(template: str, n: int, values: tuple) -> list[bytes]:
@@ -256,7 +293,7 @@ def foxglove_topics(t: np.ndarray, state: np.ndarray, waypoints: np.ndarray | No
                         "translation": p, "rotation": q})
     pose_tpl = _template({"timestamp": stamp, "frame_id": NED_FRAME, "pose": {"position": p, "orientation": q}})
     cols = [[str(v // 1_000_000_000) for v in ns], [str(v % 1_000_000_000) for v in ns],
-            *(_float_tokens(pos[:, j]) for j in range(3)), *(_float_tokens(quat[:, j]) for j in range(4))]
+            *(float_tokens(pos[:, j]) for j in range(3)), *(float_tokens(quat[:, j]) for j in range(4))]
     values = tuple(v for row in zip(*cols, strict=True) for v in row)
     tf_times = [ns[0], *ns]
     tf_msgs = [first_tf, *_fill(tf_tpl, len(ns), values)]

@@ -42,7 +42,7 @@ import numpy as np
 import pandas as pd
 from mcap.reader import make_reader
 
-from auvcli.logs.foxglove import Topic
+from auvcli.logs.foxglove import Topic, float_tokens
 from auvcli.output import atomic_file
 from auvcli.simulate.result import SimResult
 
@@ -117,9 +117,9 @@ def json_rows(fields: tuple[str, ...], values: np.ndarray) -> list[bytes]:
     """One compact JSON object per row of ``values`` (N, F), keys ``fields``, as UTF-8 bytes.
 
     Byte for byte what ``json.dumps(dict(zip(fields, row)), separators=(",", ":"))`` gives,
-    i.e. every float in Python's shortest round-trip ``repr``, but formatted in bulk (one
-    ``repr`` of the whole array and one ``%`` of a template) instead of one ``json.dumps``
-    per message.
+    i.e. every float in Python's shortest round-trip ``repr``, but formatted in bulk
+    (:func:`auvcli.logs.foxglove.float_tokens` of the whole array and one ``%`` of a template)
+    instead of one ``json.dumps`` per message.
 
     Raises
     ------
@@ -137,9 +137,9 @@ def json_rows(fields: tuple[str, ...], values: np.ndarray) -> list[bytes]:
     if n == 0:
         return []
     row = "{" + ",".join(f"{json.dumps(name)}:%s" for name in fields) + "}"
-    # repr of a list of floats = the floats' shortest round-trip reprs joined by ", " (same
-    # text as json.dumps uses for finite floats); "%" only inserts the tokens.
-    tokens = repr(v.ravel().tolist())[1:-1].split(", ")
+    # the floats' shortest round-trip reprs (the text json.dumps uses for finite floats); "%"
+    # only inserts the tokens
+    tokens = float_tokens(v)
     return ("\n".join([row] * n) % tuple(tokens)).encode().split(b"\n")
 
 
