@@ -164,8 +164,7 @@ def _take(law: SlidingModeLaw, idx: np.ndarray, off: np.ndarray) -> SlidingModeL
 
 @dataclasses.dataclass(frozen=True)
 class AutopilotRuns:
-    """The flown runs of the autopilot study: one row of metrics per run and the decimated traces
-    (the whole study, with its feasibility and checks, is :class:`AutopilotResult`).
+    """The flown runs: metrics per run and decimated traces (the whole study is :class:`AutopilotResult`).
 
     Attributes
     ----------
