@@ -125,9 +125,10 @@ def test_float_tokens_are_pythons_repr_everywhere():
     rng = np.random.default_rng(26)
     wide = rng.standard_normal(20_000) * 10.0 ** rng.integers(-320, 308, 20_000)
     edges = []
-    for x in (1e-4, 1e-5, 1e15, 1e16, 1e17, 1e21, 1e22, 1.0, 0.1, 5e-324, 2.2250738585072014e-308,
-              1.7976931348623157e308, 9007199254740993.0, 123456.789):
-        edges += [x, np.nextafter(x, 0.0), np.nextafter(x, np.inf)]
+    with np.errstate(over="ignore"):  # one ulp above the largest double is inf (dropped below)
+        for x in (1e-4, 1e-5, 1e15, 1e16, 1e17, 1e21, 1e22, 1.0, 0.1, 5e-324, 2.2250738585072014e-308,
+                  1.7976931348623157e308, 9007199254740993.0, 123456.789):
+            edges += [x, np.nextafter(x, 0.0), np.nextafter(x, np.inf)]
     edges = [x for x in edges if np.isfinite(x)]
     v = np.concatenate([wide, edges, -np.asarray(edges), [0.0, -0.0, 100.0, 1e-4 * 3, 12345678901234567.0]])
     assert float_tokens(v) == [repr(x) for x in v.tolist()]
