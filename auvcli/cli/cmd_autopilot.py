@@ -6,39 +6,27 @@ from pathlib import Path
 
 import typer
 
-from auvcli.cli.app import (
-    ConfigOpt,
-    DpiOpt,
-    ForceOpt,
-    FormatOpt,
-    JsonOpt,
-    SelfContainedOpt,
-    app,
-    emit_json,
-    figure_options,
-    get_config,
-    out_folder_option,
-)
+import auvcli.cli.app as cli
 
-OutOpt = out_folder_option("reports/autopilot")
+OutOpt = cli.out_folder_option("reports/autopilot")
 
 
-@app.command("autopilot")
+@cli.app.command("autopilot")
 def autopilot_cmd(
-    config: Path = ConfigOpt,
+    config: Path = cli.ConfigOpt,
     out: Path = OutOpt,
-    force: bool = ForceOpt,
-    json_out: bool = JsonOpt,
-    formats: str = FormatOpt,
-    dpi: float = DpiOpt,
-    self_contained: bool = SelfContainedOpt,
+    force: bool = cli.ForceOpt,
+    json_out: bool = cli.JsonOpt,
+    formats: str = cli.FormatOpt,
+    dpi: float = cli.DpiOpt,
+    self_contained: bool = cli.SelfContainedOpt,
 ) -> None:
     """Fly the [autopilot] manoeuvres with the yaw ([design]) and depth ([design.dive]) sliding-mode
     laws together on the 6-DOF model: combined steps, cross-coupling, currents, feasible speeds.
 
     Exit 1 when a check fails (the report is still written), 2 for a bad config, 3 when infeasible.
     """
-    fmts, dpi_v = figure_options(formats, dpi)
+    fmts, dpi_v = cli.figure_options(formats, dpi)
     dpi_kw = {} if dpi_v is None else {"dpi": dpi_v}
     from auvcli import guards
     from auvcli.autopilot.checks import study_checks
@@ -52,7 +40,7 @@ def autopilot_cmd(
     from auvcli.report.names import cell
     from auvcli.worker import Worker, spare_core
 
-    cfg = get_config(config)
+    cfg = cli.get_config(config)
     OutputDir(out, force=force, command="autopilot").precheck()  # refuse a bad --out before any work
     spec = cfg.section("autopilot")
     runs = len(spec.speeds) * len(spec.switching) * len(variants_of(spec)) + len(spec.feasibility_speeds)
@@ -78,7 +66,7 @@ def autopilot_cmd(
             summ = write(od, study, feas, checks, cfg, figures=figures, formats=fmts, self_contained=self_contained,
                          **dpi_kw)
     if json_out:
-        emit_json(json_safe(summ))
+        cli.emit_json(json_safe(summ))
     else:
         typer.echo(f"coupled autopilot ({design.dive.plane} depth law, [design] yaw law) at "
                    f"{', '.join(f'{u:g}' for u in design.speed)} m/s")

@@ -7,42 +7,30 @@ from pathlib import Path
 
 import typer
 
-from auvcli.cli.app import (
-    ConfigOpt,
-    DpiOpt,
-    ForceOpt,
-    FormatOpt,
-    JsonOpt,
-    SelfContainedOpt,
-    app,
-    emit_json,
-    figure_options,
-    get_config,
-    out_folder_option,
-)
+import auvcli.cli.app as cli
 from auvcli.config.sections.design import design_spec
 from auvcli.errors import CheckFailed
 
-OutOpt = out_folder_option("reports/paper")
+OutOpt = cli.out_folder_option("reports/paper")
 
 
-@app.command("reproduce-paper")
+@cli.app.command("reproduce-paper")
 def reproduce_paper_cmd(
-    config: Path = ConfigOpt,
+    config: Path = cli.ConfigOpt,
     out: Path = OutOpt,
-    force: bool = ForceOpt,
-    json_out: bool = JsonOpt,
-    formats: str = FormatOpt,
-    dpi: float = DpiOpt,
-    self_contained: bool = SelfContainedOpt,
+    force: bool = cli.ForceOpt,
+    json_out: bool = cli.JsonOpt,
+    formats: str = cli.FormatOpt,
+    dpi: float = cli.DpiOpt,
+    self_contained: bool = cli.SelfContainedOpt,
 ) -> None:
     """Run trim, linearise, design and simulate at 0.75 and 1.5 m/s and write the checked report.
 
     Exit status 0 when no check fails, 1 when any does (the report is written either way).
     """
     t0 = time.perf_counter()
-    fmts, dpi_v = figure_options(formats, dpi)
-    cfg = get_config(config)
+    fmts, dpi_v = cli.figure_options(formats, dpi)
+    cfg = cli.get_config(config)
     _guard(cfg)
     from auvcli.output.folder import OutputDir
 
@@ -74,13 +62,13 @@ def reproduce_paper_cmd(
     n = report.counts
     failed = [c for c in report.checks if c.status == "fail"]
     if json_out:
-        emit_json({"out": str(out), "n_checks": len(report.checks), "counts": n, "ok": report.ok,
-                   "failed": [c.id for c in failed],
-                   "inconsistencies": [c.id for c in report.checks if c.status == "published-inconsistency"],
-                   "inputs": [x["id"] for x in report.inputs],
-                   "findings": [{"id": f.id, "equation": f.equation, "verdict": f.verdict, "summary": f.summary}
-                                for f in report.findings],
-                   "files": files})
+        cli.emit_json({"out": str(out), "n_checks": len(report.checks), "counts": n, "ok": report.ok,
+                       "failed": [c.id for c in failed],
+                       "inconsistencies": [c.id for c in report.checks if c.status == "published-inconsistency"],
+                       "inputs": [x["id"] for x in report.inputs],
+                       "findings": [{"id": f.id, "equation": f.equation, "verdict": f.verdict, "summary": f.summary}
+                                    for f in report.findings],
+                       "files": files})
     else:
         typer.echo(f"wrote {out}/index.html and {len(files) - 1} more files")
         from auvcli.paper.checks.record import summary_line

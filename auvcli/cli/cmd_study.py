@@ -7,32 +7,20 @@ from pathlib import Path
 
 import typer
 
-from auvcli.cli.app import (
-    ConfigOpt,
-    DpiOpt,
-    ForceOpt,
-    FormatOpt,
-    JsonOpt,
-    SelfContainedOpt,
-    app,
-    emit_json,
-    figure_options,
-    get_config,
-    out_folder_option,
-)
+import auvcli.cli.app as cli
 from auvcli.config.sections.design import design_spec
 from auvcli.config.sections.study import study_section
 from auvcli.errors import ConfigError, UsageError
 
-OutOpt = out_folder_option("reports/study")
+OutOpt = cli.out_folder_option("reports/study")
 MAX_CHUNK_SIZE = 100_000
 
 
-@app.command("study")
+@cli.app.command("study")
 def study_cmd(
-    config: Path = ConfigOpt,
+    config: Path = cli.ConfigOpt,
     out: Path = OutOpt,
-    force: bool = ForceOpt,
+    force: bool = cli.ForceOpt,
     workers: int = typer.Option(None, "--workers", help="Run on a local Dask cluster of N worker processes "
                                                         "(needs auvcli[dask]; the outputs do not depend on it)."),
     scheduler: str = typer.Option(None, "--scheduler", help="Run on the Dask cluster at ADDRESS, e.g. "
@@ -41,15 +29,15 @@ def study_cmd(
                                                               "outputs do not depend on it)."),
     timeout_s: float = typer.Option(10.0, "--timeout-s", help="Seconds to wait for the Dask scheduler and a "
                                                               "first worker."),
-    json_out: bool = JsonOpt,
-    formats: str = FormatOpt,
-    dpi: float = DpiOpt,
-    self_contained: bool = SelfContainedOpt,
+    json_out: bool = cli.JsonOpt,
+    formats: str = cli.FormatOpt,
+    dpi: float = cli.DpiOpt,
+    self_contained: bool = cli.SelfContainedOpt,
 ) -> None:
     """Design and fly every point of the [study] grid or random search (poles, eta, phi, speed); write
     study.csv, pareto.csv (settling time vs rudder total variation vs Monte Carlo success), study.json,
     pareto.png and index.html to --out."""
-    fmts, dpi_v = figure_options(formats, dpi)
+    fmts, dpi_v = cli.figure_options(formats, dpi)
     from rich.console import Console
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
@@ -62,7 +50,7 @@ def study_cmd(
     if chunk_size is not None and not 1 <= chunk_size <= MAX_CHUNK_SIZE:
         raise UsageError(f"--chunk-size: value {chunk_size} not allowed: must be 1 .. {MAX_CHUNK_SIZE}")
     check_executor(workers, scheduler, timeout_s)
-    cfg = get_config(config)
+    cfg = cli.get_config(config)
     cfile = None if cfg.path is None else str(cfg.path)
     study = study_section(cfg)  # refused without a [study] (the paper config: a one-point study)
     OutputDir(out, force=force, command="study").precheck()  # refuse a bad --out before any work
@@ -88,7 +76,7 @@ def study_cmd(
         write(od, result, summary, cfg, formats=fmts, self_contained=self_contained,
               **({} if dpi_v is None else {"dpi": dpi_v}))
     if json_out:
-        emit_json(json_safe({**summary, "out": str(out), "front": result.front().to_dict(orient="records")}))
+        cli.emit_json(json_safe({**summary, "out": str(out), "front": result.front().to_dict(orient="records")}))
         return
     from auvcli.report.names import count
 

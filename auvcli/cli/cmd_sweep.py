@@ -7,41 +7,29 @@ from pathlib import Path
 
 import typer
 
-from auvcli.cli.app import (
-    ConfigOpt,
-    DpiOpt,
-    ForceOpt,
-    FormatOpt,
-    JsonOpt,
-    SelfContainedOpt,
-    app,
-    emit_json,
-    figure_options,
-    get_config,
-    out_folder_option,
-)
+import auvcli.cli.app as cli
 from auvcli.config.sections.design import design_spec
 
 SpeedsOpt = typer.Option(None, "--speeds", help="START:STOP[:STEP] (default step 0.1; STOP included when on the "
                                                  "grid: 0.5:2.0 ends at 2.0) or a comma list, m/s; "
                                                  "default: [sweep] speeds of the config.")
-OutOpt = out_folder_option("reports/sweep")
+OutOpt = cli.out_folder_option("reports/sweep")
 #: Modules the sweep's worker imports first (it flies the sweep and the gain schedule).
 WORKER_SIMULATION_MODULES: tuple[str, ...] = ("auvcli.sweep.run", "auvcli.sweep.schedule", "auvcli.simulate.compiled")
 #: Modules it imports next (it draws figures).
 WORKER_FIGURE_MODULES: tuple[str, ...] = ("pandas", "auvcli.report.sweep_figures", "auvcli.report.save")
 
 
-@app.command("sweep")
+@cli.app.command("sweep")
 def sweep_cmd(
     speeds: str = SpeedsOpt,
-    config: Path = ConfigOpt,
+    config: Path = cli.ConfigOpt,
     out: Path = OutOpt,
-    json_out: bool = JsonOpt,
-    force: bool = ForceOpt,
-    formats: str = FormatOpt,
-    dpi: float = DpiOpt,
-    self_contained: bool = SelfContainedOpt,
+    json_out: bool = cli.JsonOpt,
+    force: bool = cli.ForceOpt,
+    formats: str = cli.FormatOpt,
+    dpi: float = cli.DpiOpt,
+    self_contained: bool = cli.SelfContainedOpt,
     workers: int = typer.Option(None, "--workers", help="Fly the speeds on a local Dask cluster of N worker "
                                                         "processes (needs auvcli[dask]; same outputs)."),
     scheduler: str = typer.Option(None, "--scheduler", help="Fly the speeds on the Dask cluster at ADDRESS, e.g. "
@@ -65,12 +53,12 @@ def sweep_cmd(
     from auvcli.vehicle.dynamics import compile_model
     from auvcli.worker import Worker, import_modules, spare_core, warm_numba
 
-    fmts, dpi_v = figure_options(formats, dpi)
+    fmts, dpi_v = cli.figure_options(formats, dpi)
     if chunk_size is not None and not 1 <= chunk_size <= 100_000:
         raise UsageError(f"--chunk-size: value {chunk_size} not allowed: must be 1 .. 100000")
     check_executor(workers, scheduler, timeout_s)
     grid = parse_speed_grid(speeds) if speeds is not None else None
-    cfg = get_config(config)
+    cfg = cli.get_config(config)
     OutputDir(out, force=force, command="sweep").precheck()  # refuse a bad --out before any work
     sec = cfg.section("sweep")
     name, file = "--speeds", None
@@ -133,9 +121,9 @@ def sweep_cmd(
     df = result.to_pandas()
     skip = schedule_skip_reason(result) if sched is None else ""
     if json_out:
-        emit_json(json_safe({**result.summary(), "out": str(out),
-                             "schedule": {"skipped": skip} if sched is None else sched.summary(),
-                             "rows": df.to_dict(orient="records")}))
+        cli.emit_json(json_safe({**result.summary(), "out": str(out),
+                                 "schedule": {"skipped": skip} if sched is None else sched.summary(),
+                                 "rows": df.to_dict(orient="records")}))
         return
     typer.echo(f"sweep over {count(len(result), 'speed')} ({format_speed(result.speed.min())} .. "
                f"{format_speed(result.speed.max())} m/s), "
