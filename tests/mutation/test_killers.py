@@ -1,8 +1,10 @@
 """Fast tests that pin the engine's integrator and inline control law to independent definitions.
 
-They run in CI with the rest of the suite and are the named killers of the RK4 and engine-law
-mutants of tests/mutation/test_mutants.py (the slower DOP853 comparisons in
-tests/unit/test_simulate_accuracy.py catch the same bugs in minutes, these in milliseconds).
+They run in CI with the rest of the suite and are named killers of the engine-law mutants of
+tests/mutation/test_mutants.py and of the RK4 source mutants of tests/mutation/test_source_mutants.py
+(the slower DOP853 comparisons in tests/unit/test_simulate_accuracy.py catch the same bugs in minutes,
+these in milliseconds). The RK4 step tested is the one :func:`auvcli.simulate.loop.run` calls
+(``auvcli.simulate.loop.rk4_step``), not a re-export of it.
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ import pytest
 def test_rk4_step_is_the_fourth_order_taylor_map():
     """Analytic: one classical RK4 step of x' = A x (autonomous, linear) is exactly
     (I + hA + (hA)^2/2 + (hA)^3/6 + (hA)^4/24) x; any other coefficient changes the result at O(h^3) or below."""
-    from auvcli.simulate.engine import rk4_step
+    from auvcli.simulate.loop import rk4_step
 
     rng = np.random.default_rng(7)
     A = rng.normal(size=(4, 4))
@@ -32,7 +34,7 @@ def test_rk4_step_is_the_fourth_order_taylor_map():
 def test_rk4_step_uses_the_stage_inputs_and_times():
     """Analytic: for x' = a(t) (input-driven, state-independent) RK4 is Simpson's rule: h (a0 + 4 ah + a1) / 6,
     and the stage times passed to f are t, t + h/2, t + h/2, t + h."""
-    from auvcli.simulate.engine import rk4_step
+    from auvcli.simulate.loop import rk4_step
 
     seen = []
 

@@ -15,6 +15,11 @@ mutated NumPy derivative through the compiled kernel, every code mutant also pat
 ``auvcli.vehicle.plant.numba_available`` to return ``False``: ``backend="auto"`` then resolves to
 ``numpy``.
 
+These patches cannot reach the compiled loop (numba compiles it from the source files):
+tests/mutation/test_source_mutants.py mutates the source itself, the compiled loop and every study
+included (slow, opt-in). The RK4 mutants live there: patching ``auvcli.simulate.engine.rk4_step`` (a
+re-export the engine never calls) only mutated what its own killers imported.
+
 Survivors are listed in :data:`EXPECTED_SURVIVORS` with the reason each is harmless; the test
 fails if a mutant outside that list survives, or if a listed one is killed (the list is then stale).
 """
@@ -198,24 +203,6 @@ def _controller_sign_mode(orig):
     return classmethod(from_law)
 
 
-def _rk4(variant: str):
-    """Wrong RK4 coefficients (the engine's in-place step)."""
-    def wrap(orig):
-        def rk4_step(f, x, xs, a0, ah, a1, t, h, h2):
-            k1 = f(x, a0, t)
-            k2 = f(x + h2 * k1, ah, t + h2)
-            k3 = f(x + (h if variant == "k3-full-step" else h2) * k2, ah, t + h2)
-            k4 = f(x + h * k3, a1, t + h)
-            if variant == "equal-weights":
-                x += h / 4.0 * (k1 + k2 + k3 + k4)
-            elif variant == "k4-dropped":
-                x += h / 5.0 * (k1 + 2 * k2 + 2 * k3)
-            else:
-                x += h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-        return rk4_step
-    return wrap
-
-
 def _sub(pattern: str, repl: str):
     def edit(text: str) -> str:
         new, n = re.subn(pattern, repl, text, count=1, flags=re.M)
@@ -229,9 +216,6 @@ DYN = "tests/unit/test_dynamics.py::"
 K_ROWS = DYN + "test_kinematic_rows_match_rotation_and_euler_rate_map_at_random_states"
 DAMP = DYN + "test_velocity_damping_diagonal_is_negative_at_trim"
 PIN = DYN + "test_velocity_rows_regression_at_a_manoeuvring_state"
-RK4 = "tests/unit/test_simulate_accuracy.py::test_rk4_fourth_order_convergence"
-RK4_TAYLOR = "tests/mutation/test_killers.py::test_rk4_step_is_the_fourth_order_taylor_map"
-RK4_STAGES = "tests/mutation/test_killers.py::test_rk4_step_uses_the_stage_inputs_and_times"
 REACH = "tests/unit/test_smc.py::test_sliding_variable_obeys_the_reaching_law"
 ENGINE_LAW = "tests/mutation/test_killers.py::test_engine_controller_equals_the_law[switching=tanh]"
 
@@ -278,10 +262,8 @@ MUTANTS: list[Mutant] = (
               _controller_gain_sign, killers=("check", ENGINE_LAW)),
        Mutant("engine: tanh flown as sign", "switching", "auvcli.simulate.engine", "ControllerBatch.from_law",
               _controller_sign_mode, killers=("check", ENGINE_LAW))]
-    # RK4 coefficients
-    + [Mutant(f"RK4 {v}", "RK4", "auvcli.simulate.engine", "rk4_step", _rk4(v),
-              killers=("check", RK4_TAYLOR, RK4_STAGES, RK4))
-       for v in ("equal-weights", "k3-full-step", "k4-dropped")]
+    # RK4 coefficients: source mutants of the loop that runs (NumPy and compiled), tests/mutation/test_source_mutants.py
+    # (patching auvcli.simulate.engine.rk4_step, a re-export the engine never calls, was killed by construction)
     # config values (a mutated copy of configs/paper.toml)
     + [Mutant("[design] pole -0.41 -> -0.45", "config", config=_sub(r"-0\.41,", "-0.45,")),
        Mutant("[design] pole -0.42 -> -0.50", "config", config=_sub(r"-0\.42\]", "-0.50]")),

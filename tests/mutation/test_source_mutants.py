@@ -1,0 +1,249 @@
+"""Source mutants (issue 23 item 7): each mutant edits the source that runs, the compiled loop included.
+
+The in-process mutants of test_mutants.py patch Python attributes, so they cannot reach the numba
+loop (its kernels are compiled from the source files) and they force the NumPy backend. Here each
+mutant is a small text edit of a copy of the package (``auvcli/`` and ``configs/`` copied to a
+temporary folder); a child process imports that copy (``PYTHONPATH``) with its own, empty numba
+cache (``NUMBA_CACHE_DIR`` per mutant: a warm cache can never fly the unmutated code; the package
+also stamps its cached functions with the digest of their sources, :mod:`auvcli.jitcache`) and
+runs :mod:`tests.mutation._probe`:
+
+1. the studies the mutant must reach (``reaches``: paper, simulate, sweep, montecarlo, study,
+   autopilot, follow, through the public API at a small size) are fingerprinted; each must differ
+   from the unmutated copy's fingerprint (so the edit really is in the code the study runs);
+2. the killers (pytest node ids of the suite) run in the same process; the mutant is killed when one
+   fails.
+
+An edit is ``(file, old, new)``: ``old`` must occur exactly once in the file (so a moved or renamed
+line makes the mutant fail loudly instead of silently mutating nothing). Mutants that edit both a
+block and its compiled copy are *common-mode*: the equality tests between the two paths cannot see
+them, only a test of the block against its own equations can. Edits of ``simulate/compiled.py``
+(:data:`COMPILED_EDITS` lists them) must be retargeted when that file is regenerated from the
+blocks.
+
+Slow (a fresh numba compile per mutant, ~1 min each): not in the default run. Run with
+``AUVCLI_SOURCE_MUTANTS=1 pytest -n 0 tests/mutation/test_source_mutants.py -s``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+PROBE = Path(__file__).with_name("_probe.py")
+STUDIES = ("paper", "simulate", "sweep", "montecarlo", "study", "autopilot", "follow")
+PLANES = ("yaw", "depth", "coupled")
+
+RUN = os.environ.get("AUVCLI_SOURCE_MUTANTS", "") not in ("", "0")
+
+
+@dataclasses.dataclass(frozen=True)
+class SourceMutant:
+    """A text edit of the package source, the planes it affects, the studies it must reach, its killers."""
+
+    name: str
+    plane: str
+    edits: tuple[tuple[str, str, str], ...]
+    killers: tuple[str, ...]
+    reaches: tuple[str, ...] = ()
+
+
+U = "tests/unit/"
+CTRL, COMP = "auvcli/simulate/blocks/control.py", "auvcli/simulate/compiled.py"
+ACT, LOOP = "auvcli/simulate/blocks/actuator.py", "auvcli/simulate/loop.py"
+KERNEL = "auvcli/vehicle/dynamics_numba.py"
+LOS = "auvcli/guidance/los.py"
+
+MUTANTS: tuple[SourceMutant, ...] = (
+    # --- the 6-DOF kernel (one source since issue 23 item 3; the compiled loop inlines it)
+    SourceMutant("kernel: psi_dot row halved", "yaw",
+                 ((KERNEL, "out[orow, 11] = (sf * q + cf * r) / cts",
+                   "out[orow, 11] = 0.5 * (sf * q + cf * r) / cts"),),
+                 (U + "test_compiled_kernel.py::test_compiled_derivative_equals_numpy",),
+                 ("simulate", "sweep", "montecarlo", "study")),
+    SourceMutant("kernel: z_dot row, sign of the surge term", "depth",
+                 ((KERNEL, "out[orow, 8] = -st * u + ct * sf * v", "out[orow, 8] = st * u + ct * sf * v"),),
+                 (U + "test_compiled_kernel.py::test_compiled_derivative_equals_numpy",),
+                 ("autopilot", "follow")),
+    # --- the yaw / depth channel (block and compiled copy: common-mode)
+    SourceMutant("channel: water-relative sway sign (both paths)", "yaw",
+                 ((CTRL, "return ((-sp * cf + cp * st * sf) * c[..., 0]",
+                   "return -((-sp * cf + cp * st * sf) * c[..., 0]"),
+                  (CTRL, "+ ct * sf * c[..., 2])", "+ ct * sf * c[..., 2]))"),
+                  (COMP, "bc = ((-sp * cf + cp * st * sf) * c0", "bc = -((-sp * cf + cp * st * sf) * c0"),
+                  (COMP, "+ ct * sf * c2)", "+ ct * sf * c2))")),
+                 (U + "test_water_relative.py",),
+                 ("montecarlo", "follow")),
+    SourceMutant("channel: boundary layer phi halved (both paths)", "coupled",
+                 ((CTRL, "sw = np.tanh(sigma * g.inv_phi if g.inv_phi is not None else sigma / g.phi)",
+                   "sw = np.tanh(2.0 * sigma * g.inv_phi if g.inv_phi is not None else sigma / g.phi)"),
+                  (COMP, "arg = sigma * cb[cc, i, 0]", "arg = 2.0 * sigma * cb[cc, i, 0]")),
+                 (U + "test_settling_analytic.py",),
+                 ("paper", "simulate", "sweep", "montecarlo", "study", "autopilot")),
+    SourceMutant("channel: integrator sign (both paths)", "coupled",
+                 ((CTRL, "u -= self.ki * st.z", "u += self.ki * st.z"),
+                  (COMP, "u -= cb[cc, i, 1] * Z[ln, cc]", "u += cb[cc, i, 1] * Z[ln, cc]")),
+                 (U + "test_mission_pid.py",),
+                 ("montecarlo", "follow")),
+    # --- the actuator (block and compiled copy: common-mode)
+    SourceMutant("actuator: half-step stage at the full step (both paths)", "coupled",
+                 ((ACT, "self._position(a, c, 0.5 * h, st)", "self._position(a, c, h, st)"),
+                  (COMP, "position(aq, cq, 0.5 * h,", "position(aq, cq, h,"),
+                  (ACT, "uh = np.where(st.lagged, c + (a - c) * st.e_half, c)",
+                   "uh = np.where(st.lagged, c + (a - c) * st.e_full, c)"),
+                  (COMP, "U3[uhr, q] = cq + (aq - cq) * aex[i, 0, q]", "U3[uhr, q] = cq + (aq - cq) * aex[i, 1, q]")),
+                 (U + "test_actuator_analytic.py",),
+                 ("follow",)),
+    SourceMutant("actuator: lag restarts at the rate-limit switch (both paths)", "coupled",
+                 ((ACT, "np.exp(-(s - s1) / tau)", "np.exp(-s / tau)"),
+                  (COMP, "np.exp(-(s - s1) / tau)", "np.exp(-s / tau)")),
+                 (U + "test_actuator_analytic.py",)),
+    SourceMutant("actuator: no saturation (both paths)", "coupled",
+                 ((ACT, "c = np.clip(cmd, self.lower, self.upper)", "c = np.array(cmd, copy=True)"),
+                  (COMP, "cq = npclip(cmd[q], alim[i, 0, q], alim[i, 1, q])", "cq = cmd[q]")),
+                 (U + "test_actuator_analytic.py",),
+                 ("montecarlo",)),
+    # --- RK4 (the engine's loop and the compiled loop; these replace the re-export mutants of test_mutants.py)
+    SourceMutant("RK4 of the NumPy loop: weights h/6.05", "coupled",
+                 ((LOOP, "k2 *= h / 6.0", "k2 *= h / 6.05"),),
+                 ("tests/mutation/test_killers.py::test_rk4_step_is_the_fourth_order_taylor_map",
+                  U + "test_actuator_analytic.py")),
+    SourceMutant("RK4 of the NumPy loop: k3 from a full step", "coupled",
+                 ((LOOP, "np.multiply(k2, h2, out=xs)", "np.multiply(k2, h, out=xs)"),),
+                 ("tests/mutation/test_killers.py::test_rk4_step_is_the_fourth_order_taylor_map",
+                  U + "test_actuator_analytic.py")),
+    SourceMutant("RK4 of the compiled loop: weights h/6.05", "coupled",
+                 ((COMP, "hs = h / 6.0", "hs = h / 6.05"),),
+                 (U + "test_actuator_analytic.py",),
+                 ("simulate", "autopilot")),
+    SourceMutant("RK4 of the compiled loop: k3 from a full step", "coupled",
+                 ((COMP, "hh = h if sg == 2 else h2", "hh = h if sg >= 1 else h2"),),
+                 (U + "test_actuator_analytic.py",),
+                 ("simulate", "autopilot")),
+    # --- metrics (shared finish(): the same code on both paths)
+    SourceMutant("heading metrics: settling time without the last step", "yaw",
+                 (("auvcli/simulate/metrics.py", "self.last_out + self.dt - self.t_c", "self.last_out - self.t_c"),),
+                 (U + "test_settling_analytic.py",),
+                 ("paper", "simulate", "sweep", "study", "autopilot")),
+    SourceMutant("depth metrics: settling time without the last step", "depth",
+                 (("auvcli/simulate/blocks/depth.py", "st.last_out + st.dt - st.t_c", "st.last_out - st.t_c"),),
+                 (U + "test_settling_analytic.py",),
+                 ("autopilot",)),
+    # --- guidance (block and compiled copy: common-mode)
+    SourceMutant("LOS: cross-track correction sign (both paths)", "yaw",
+                 ((LOS, "psi_d = _wrap(g[:, 15] - state.beta_hat - np.arctan(ye / dh))",
+                   "psi_d = _wrap(g[:, 15] - state.beta_hat + np.arctan(ye / dh))"),
+                  (COMP, "a = lpack[r, i, lg, 15] - bh - np.arctan(ye / dh)",
+                   "a = lpack[r, i, lg, 15] - bh + np.arctan(ye / dh)")),
+                 (U + "test_guidance_los.py",),
+                 ("follow",)),
+    SourceMutant("LOS: vertical-track correction sign (both paths)", "depth",
+                 ((LOS, "theta_d = g[:, 16] + state.alpha_hat + np.arctan(ze / dv)",
+                   "theta_d = g[:, 16] + state.alpha_hat - np.arctan(ze / dv)"),
+                  (COMP, "theta_d = lpack[r, i, lg, 16] + ah + np.arctan(ze / dv)",
+                   "theta_d = lpack[r, i, lg, 16] + ah - np.arctan(ze / dv)")),
+                 (U + "test_guidance_los.py",),
+                 ("follow",)),
+    # --- the time-varying current (block and compiled copy: common-mode)
+    SourceMutant("current: interpolation weight halved (both paths)", "coupled",
+                 (("auvcli/mission/current.py", "return lo + w * (self.ned[j + 1] - lo)",
+                   "return lo + 0.5 * w * (self.ned[j + 1] - lo)"),
+                  (COMP, "out[row, q] = lo_ + w * (ser[j + 1, i, q] - lo_)",
+                   "out[row, q] = lo_ + 0.5 * w * (ser[j + 1, i, q] - lo_)")),
+                 (U + "test_mission_current.py",),
+                 ("follow",)),
+    # --- the design (shared by every study)
+    SourceMutant("design: switching gain halved", "coupled",
+                 (("auvcli/control/smc.py", "g = -eta_a / Sb", "g = -0.5 * eta_a / Sb"),),
+                 (U + "test_smc.py",),
+                 ("paper", "simulate", "sweep", "montecarlo", "study", "autopilot")),
+)
+
+#: The mutant edits of simulate/compiled.py (to be retargeted when the compiled loop is generated from the blocks).
+COMPILED_EDITS = [(m.name, old) for m in MUTANTS for f, old, _ in m.edits if f == COMP]
+
+
+def _copy_package(dest: Path) -> Path:
+    ignore = shutil.ignore_patterns("__pycache__", "*.pyc", "*.nbi", "*.nbc")
+    shutil.copytree(ROOT / "auvcli", dest / "auvcli", ignore=ignore)
+    shutil.copytree(ROOT / "configs", dest / "configs", ignore=ignore)
+    return dest
+
+
+def _apply(pkg: Path, edits) -> None:
+    for rel, old, new in edits:
+        p = pkg / rel
+        text = p.read_text(encoding="utf-8")
+        n = text.count(old)
+        assert n == 1, f"{rel}: {old!r} occurs {n} times (retarget the mutant)"
+        p.write_text(text.replace(old, new), encoding="utf-8")
+
+
+def _probe(pkg: Path, studies, killers, tmp: Path) -> dict:
+    out = tmp / "probe.json"
+    cache = tmp / "numba_cache"
+    cache.mkdir()
+    env = dict(os.environ, PYTHONPATH=str(pkg), NUMBA_CACHE_DIR=str(cache), MPLBACKEND="Agg")
+    env.pop("AUVCLI_SOURCE_MUTANTS", None)
+    proc = subprocess.run([sys.executable, str(PROBE), str(out), ",".join(studies) or "-", *killers],
+                          cwd=ROOT, env=env, capture_output=True, text=True, timeout=1800)
+    assert out.is_file(), f"probe failed (exit {proc.returncode}): {proc.stderr[-2000:]}"
+    rec = json.loads(out.read_text(encoding="utf-8"))
+    assert Path(rec["package"]) == (pkg / "auvcli").resolve(), f"the probe imported {rec['package']}, not the copy"
+    return rec
+
+
+def test_the_mutants_cover_every_plane_and_study():
+    """Structure (fast, in the default run): every plane and every study is reached by a mutant; the
+    edits are unique in today's source; each mutant has a killer."""
+    assert {m.plane for m in MUTANTS} == set(PLANES)
+    assert {s for m in MUTANTS for s in m.reaches} == set(STUDIES)
+    assert len({m.name for m in MUTANTS}) == len(MUTANTS)
+    for m in MUTANTS:
+        assert m.killers, m.name
+        for rel, old, new in m.edits:
+            assert old != new
+            n = (ROOT / rel).read_text(encoding="utf-8").count(old)
+            assert n == 1, f"{m.name}: {rel}: {old!r} occurs {n} times (retarget the mutant)"
+        for k in m.killers:
+            assert (ROOT / k.split("::")[0]).is_file(), k
+
+
+@pytest.fixture(scope="module")
+def baseline(tmp_path_factory):
+    """Fingerprints of every study on the unmutated copy (its own fresh cache, like the mutants)."""
+    tmp = tmp_path_factory.mktemp("baseline")
+    pkg = _copy_package(tmp / "pkg")
+    t0 = time.perf_counter()
+    rec = _probe(pkg, STUDIES, (), tmp)
+    print(f"\nBASELINE ({time.perf_counter() - t0:.0f} s): {rec['seconds']}")
+    for s in STUDIES:
+        assert isinstance(rec["studies"][s], list), f"{s} fails unmutated: {rec['studies'][s]}"
+    return rec["studies"]
+
+
+@pytest.mark.parametrize("mutant", MUTANTS, ids=[m.name for m in MUTANTS])
+@pytest.mark.slow
+@pytest.mark.skipif(not RUN, reason="slow: set AUVCLI_SOURCE_MUTANTS=1 to run")
+def test_source_mutant_reaches_its_studies_and_is_killed(mutant, baseline, tmp_path):
+    """The mutated copy changes the result of every study in ``reaches`` and makes a killer fail."""
+    pkg = _copy_package(tmp_path / "pkg")
+    _apply(pkg, mutant.edits)
+    t0 = time.perf_counter()
+    rec = _probe(pkg, mutant.reaches, mutant.killers, tmp_path)
+    unchanged = [s for s in mutant.reaches if rec["studies"][s] == baseline[s]]
+    killed_by = [k for k, failed in rec["killers"].items() if failed]
+    print(f"\nSOURCE MUTANT {mutant.name!r} [{mutant.plane}] ({time.perf_counter() - t0:.0f} s): "
+          f"{'killed by ' + killed_by[0] if killed_by else 'SURVIVED'}; reaches "
+          f"{[s for s in mutant.reaches if s not in unchanged]}; {rec['seconds']}")
+    assert not unchanged, f"{mutant.name}: does not reach {unchanged} (the edit is not in the code they run)"
+    assert killed_by, f"{mutant.name}: survived {list(mutant.killers)}"
