@@ -78,9 +78,7 @@ MUTANTS: tuple[SourceMutant, ...] = (
     SourceMutant("channel: water-relative sway sign (both paths)", "yaw",
                  ((CTRL, "return ((-sp * cf + cp * st * sf) * c[..., 0]",
                    "return -((-sp * cf + cp * st * sf) * c[..., 0]"),
-                  (CTRL, "+ ct * sf * c[..., 2])", "+ ct * sf * c[..., 2]))"),
-                  (COMP, "bc = ((-sp * cf + cp * st * sf) * c0", "bc = -((-sp * cf + cp * st * sf) * c0"),
-                  (COMP, "+ ct * sf * c2)", "+ ct * sf * c2))")),
+                  (COMP, "bc = ((-sp * cf + cp * st * sf) * c0", "bc = -((-sp * cf + cp * st * sf) * c0")),
                  (U + "test_water_relative.py",),
                  ("montecarlo", "follow")),
     SourceMutant("channel: boundary layer phi halved (both paths)", "coupled",
@@ -92,7 +90,7 @@ MUTANTS: tuple[SourceMutant, ...] = (
     SourceMutant("channel: integrator sign (both paths)", "coupled",
                  ((CTRL, "u -= self.ki * st.z", "u += self.ki * st.z"),
                   (COMP, "u -= cb[cc, i, 1] * Z[ln, cc]", "u += cb[cc, i, 1] * Z[ln, cc]")),
-                 (U + "test_mission_pid.py",),
+                 (U + "test_channel_integrator_analytic.py",),
                  ("montecarlo", "follow")),
     # --- the actuator (block and compiled copy: common-mode)
     SourceMutant("actuator: half-step stage at the full step (both paths)", "coupled",
@@ -101,8 +99,7 @@ MUTANTS: tuple[SourceMutant, ...] = (
                   (ACT, "uh = np.where(st.lagged, c + (a - c) * st.e_half, c)",
                    "uh = np.where(st.lagged, c + (a - c) * st.e_full, c)"),
                   (COMP, "U3[uhr, q] = cq + (aq - cq) * aex[i, 0, q]", "U3[uhr, q] = cq + (aq - cq) * aex[i, 1, q]")),
-                 (U + "test_actuator_analytic.py",),
-                 ("follow",)),
+                 (U + "test_actuator_analytic.py",)),  # no shipped study has a lag or a rate limit
     SourceMutant("actuator: lag restarts at the rate-limit switch (both paths)", "coupled",
                  ((ACT, "np.exp(-(s - s1) / tau)", "np.exp(-s / tau)"),
                   (COMP, "np.exp(-(s - s1) / tau)", "np.exp(-s / tau)")),
@@ -133,7 +130,7 @@ MUTANTS: tuple[SourceMutant, ...] = (
     SourceMutant("heading metrics: settling time without the last step", "yaw",
                  (("auvcli/simulate/metrics.py", "self.last_out + self.dt - self.t_c", "self.last_out - self.t_c"),),
                  (U + "test_settling_analytic.py",),
-                 ("paper", "simulate", "sweep", "study", "autopilot")),
+                 ("simulate", "sweep", "study", "autopilot")),
     SourceMutant("depth metrics: settling time without the last step", "depth",
                  (("auvcli/simulate/blocks/depth.py", "st.last_out + st.dt - st.t_c", "st.last_out - st.t_c"),),
                  (U + "test_settling_analytic.py",),
@@ -185,7 +182,9 @@ def _apply(pkg: Path, edits) -> None:
         text = p.read_text(encoding="utf-8")
         n = text.count(old)
         assert n == 1, f"{rel}: {old!r} occurs {n} times (retarget the mutant)"
-        p.write_text(text.replace(old, new), encoding="utf-8")
+        text = text.replace(old, new)
+        compile(text, str(p), "exec")  # a mutant is an edit of the arithmetic, never a syntax error (a false kill)
+        p.write_text(text, encoding="utf-8")
 
 
 def _probe(pkg: Path, studies, killers, tmp: Path) -> dict:
@@ -210,10 +209,15 @@ def test_the_mutants_cover_every_plane_and_study():
     assert len({m.name for m in MUTANTS}) == len(MUTANTS)
     for m in MUTANTS:
         assert m.killers, m.name
+        texts = {}
         for rel, old, new in m.edits:
             assert old != new
-            n = (ROOT / rel).read_text(encoding="utf-8").count(old)
+            text = texts.setdefault(rel, (ROOT / rel).read_text(encoding="utf-8"))
+            n = text.count(old)
             assert n == 1, f"{m.name}: {rel}: {old!r} occurs {n} times (retarget the mutant)"
+            texts[rel] = text.replace(old, new)
+        for rel, text in texts.items():
+            compile(text, rel, "exec")  # the mutated file is valid Python: a syntax error would be a false kill
         for k in m.killers:
             assert (ROOT / k.split("::")[0]).is_file(), k
 

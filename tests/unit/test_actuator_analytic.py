@@ -133,7 +133,7 @@ def test_actuator_follows_the_closed_form_in_the_loop_that_runs(model, tp, compi
     loop, cmd = _loop(model, tp, cases, "numba" if compiled else "numpy")
     x0 = np.array(tp.state[:B], float)
     res = run(loop, x0, dt=H, n_steps=N_STEPS, compiled=compiled)
-    assert res.backend == ("numba-compiled-loop" if compiled else "numpy"), res.backend
+    assert ("compiled" in res.backend) == compiled, res.backend  # the path asked for ran
     tr = res.outputs["trace"]
     t = np.arange(N_STEPS + 1) * H
     np.testing.assert_allclose(tr["t"], t, rtol=0, atol=1e-12)

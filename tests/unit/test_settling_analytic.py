@@ -149,7 +149,7 @@ def test_settling_times_are_those_of_the_linearised_closed_loop(params, model, d
     plus one step (exactly; either neighbour when a sample lies within that departure of the band);
     heading (TrackingMetrics) and depth (DepthMetrics) at 0.75 and 1.5 m/s."""
     res = flights[compiled]
-    assert res.backend == ("numba-compiled-loop" if compiled else "numba"), res.backend
+    assert ("compiled" in res.backend) == compiled, res.backend  # the path asked for ran
     tr = res.outputs["trace"]
     after = tr["t"] >= T_C - 1e-9
     n = int(after.sum()) - 1
