@@ -1,9 +1,11 @@
 """Run inside a mutant's copy of the package (see test_source_mutants.py): fly small studies, then the killers.
 
-Usage: ``python _probe.py OUT.json STUDIES KILLER...`` with ``STUDIES`` a comma list of
-:data:`STUDIES` keys (or ``-``). Writes ``{"package": path, "studies": {key: [numbers] | "error: ..."},
-"killers": {nodeid: failed?}, "seconds": {...}}``. The studies are fingerprinted by a few numbers of
-their result (the same ones every run), so the caller can tell whether the mutant reached them.
+Usage: ``python _probe.py OUT.json STUDIES MODE KILLER...`` with ``STUDIES`` a comma list of
+:data:`STUDIES` keys (or ``-``) and ``MODE`` ``any`` (stop at the first killer that fails) or ``all``
+(run every killer). Writes ``{"package": path, "studies": {key: [numbers] | "error: ..."},
+"killers": {nodeid: failed?}, "errors": {nodeid: pytest exit code}, "seconds": {...}}``. The
+studies are fingerprinted by a few numbers of their result (the same ones every run), so the caller
+can tell whether the mutant reached them.
 The killers are pytest node ids run in this same process (``pytest.main``), so the numba functions
 compiled for the studies are reused, from this mutant's own cache (``NUMBA_CACHE_DIR``).
 """
@@ -91,7 +93,7 @@ STUDIES = {"paper": _paper, "simulate": _simulate, "sweep": _sweep, "montecarlo"
 
 
 def main(argv: list[str]) -> int:
-    out_path, studies, killers = argv[0], argv[1], argv[2:]
+    out_path, studies, mode, killers = argv[0], argv[1], argv[2], argv[3:]
     import auvcli
 
     rec: dict = {"package": str(Path(auvcli.__file__).resolve().parent), "studies": {}, "killers": {},
@@ -109,9 +111,13 @@ def main(argv: list[str]) -> int:
         for nodeid in killers:
             t0 = time.perf_counter()
             code = pytest.main(["-q", "-x", "-n", "0", "-p", "no:cacheprovider", "-p", "no:randomly", nodeid])
-            rec["killers"][nodeid] = int(code) != 0
+            # only "tests failed" (1) is a kill: a node id not found (4), nothing collected (5) or an internal
+            # error (3) is the suite's fault, reported, never counted as a kill
+            rec["killers"][nodeid] = int(code) == 1
+            if int(code) not in (0, 1):
+                rec.setdefault("errors", {})[nodeid] = int(code)
             rec["seconds"][nodeid] = round(time.perf_counter() - t0, 1)
-            if rec["killers"][nodeid]:
+            if rec["killers"][nodeid] and mode == "any":
                 break  # killed: the further killers need not run
     Path(out_path).write_text(json.dumps(rec), encoding="utf-8")
     return 0

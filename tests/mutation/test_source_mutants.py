@@ -12,7 +12,9 @@ runs :mod:`tests.mutation._probe`:
    autopilot, follow, through the public API at a small size) are fingerprinted; each must differ
    from the unmutated copy's fingerprint (so the edit really is in the code the study runs);
 2. the killers (pytest node ids of the suite) run in the same process; the mutant is killed when one
-   fails.
+   fails. A common-mode mutant (``each_path``) names one killer per execution path (the NumPy-loop and
+   the compiled-loop case of the same analytic test) and must fail *every* one: each path's own check
+   sees the error, not just the first one run.
 
 An edit is ``(file, old, new)``: ``old`` must occur exactly once in the file (so a moved or renamed
 line makes the mutant fail loudly instead of silently mutating nothing). Mutants that edit both a
@@ -55,9 +57,19 @@ class SourceMutant:
     edits: tuple[tuple[str, str, str], ...]
     killers: tuple[str, ...]
     reaches: tuple[str, ...] = ()
+    each_path: bool = False
 
 
 U = "tests/unit/"
+ACT_T = U + "test_actuator_analytic.py::test_actuator_follows_the_closed_form_in_the_loop_that_runs"
+SETTLE_T = U + "test_settling_analytic.py::test_settling_times_are_those_of_the_linearised_closed_loop"
+INTEG_T = U + "test_channel_integrator_analytic.py::test_command_is_trim_minus_feedback_minus_the_integrated_error"
+
+
+def _paths(nodeid: str, suffix: str = "") -> tuple[str, str]:
+    """The NumPy-loop and the compiled-loop case of a test parametrized on ``compiled``."""
+    return (f"{nodeid}[numpy-loop{suffix}]", f"{nodeid}[compiled-loop{suffix}]")
+
 CTRL, COMP = "auvcli/simulate/blocks/control.py", "auvcli/simulate/compiled.py"
 ACT, LOOP = "auvcli/simulate/blocks/actuator.py", "auvcli/simulate/loop.py"
 KERNEL = "auvcli/vehicle/dynamics_numba.py"
@@ -85,13 +97,13 @@ MUTANTS: tuple[SourceMutant, ...] = (
                  ((CTRL, "sw = np.tanh(sigma * g.inv_phi if g.inv_phi is not None else sigma / g.phi)",
                    "sw = np.tanh(2.0 * sigma * g.inv_phi if g.inv_phi is not None else sigma / g.phi)"),
                   (COMP, "arg = sigma * cb[cc, i, 0]", "arg = 2.0 * sigma * cb[cc, i, 0]")),
-                 (U + "test_settling_analytic.py",),
-                 ("paper", "simulate", "sweep", "montecarlo", "study", "autopilot")),
+                 _paths(SETTLE_T),
+                 ("paper", "simulate", "sweep", "montecarlo", "study", "autopilot"), each_path=True),
     SourceMutant("channel: integrator sign (both paths)", "coupled",
                  ((CTRL, "u -= self.ki * st.z", "u += self.ki * st.z"),
                   (COMP, "u -= cb[cc, i, 1] * Z[ln, cc]", "u += cb[cc, i, 1] * Z[ln, cc]")),
-                 (U + "test_channel_integrator_analytic.py",),
-                 ("montecarlo", "follow")),
+                 _paths(INTEG_T),
+                 ("montecarlo", "follow"), each_path=True),
     # --- the actuator (block and compiled copy: common-mode)
     SourceMutant("actuator: half-step stage at the full step (both paths)", "coupled",
                  ((ACT, "self._position(a, c, 0.5 * h, st)", "self._position(a, c, h, st)"),
@@ -99,16 +111,17 @@ MUTANTS: tuple[SourceMutant, ...] = (
                   (ACT, "uh = np.where(st.lagged, c + (a - c) * st.e_half, c)",
                    "uh = np.where(st.lagged, c + (a - c) * st.e_full, c)"),
                   (COMP, "U3[uhr, q] = cq + (aq - cq) * aex[i, 0, q]", "U3[uhr, q] = cq + (aq - cq) * aex[i, 1, q]")),
-                 (U + "test_actuator_analytic.py",)),  # no shipped study has a lag or a rate limit
+                 (*_paths(ACT_T, "-mixed"), ACT_T + "[numpy-loop-lag-only]"),
+                 each_path=True),  # no shipped study has a lag or a rate limit: it reaches none
     SourceMutant("actuator: lag restarts at the rate-limit switch (both paths)", "coupled",
                  ((ACT, "np.exp(-(s - s1) / tau)", "np.exp(-s / tau)"),
                   (COMP, "np.exp(-(s - s1) / tau)", "np.exp(-s / tau)")),
-                 (U + "test_actuator_analytic.py",)),
+                 _paths(ACT_T, "-mixed"), each_path=True),
     SourceMutant("actuator: no saturation (both paths)", "coupled",
                  ((ACT, "c = np.clip(cmd, self.lower, self.upper)", "c = np.array(cmd, copy=True)"),
                   (COMP, "cq = npclip(cmd[q], alim[i, 0, q], alim[i, 1, q])", "cq = cmd[q]")),
-                 (U + "test_actuator_analytic.py",),
-                 ("montecarlo",)),
+                 _paths(ACT_T, "-mixed"),
+                 ("montecarlo",), each_path=True),
     # --- RK4 (the engine's loop and the compiled loop; these replace the re-export mutants of test_mutants.py)
     SourceMutant("RK4 of the NumPy loop: weights h/6.05", "coupled",
                  ((LOOP, "k2 *= h / 6.0", "k2 *= h / 6.05"),),
@@ -120,21 +133,21 @@ MUTANTS: tuple[SourceMutant, ...] = (
                   U + "test_actuator_analytic.py")),
     SourceMutant("RK4 of the compiled loop: weights h/6.05", "coupled",
                  ((COMP, "hs = h / 6.0", "hs = h / 6.05"),),
-                 (U + "test_actuator_analytic.py",),
+                 (ACT_T + "[compiled-loop-mixed]",),
                  ("simulate", "autopilot")),
     SourceMutant("RK4 of the compiled loop: k3 from a full step", "coupled",
                  ((COMP, "hh = h if sg == 2 else h2", "hh = h if sg >= 1 else h2"),),
-                 (U + "test_actuator_analytic.py",),
+                 (ACT_T + "[compiled-loop-mixed]",),
                  ("simulate", "autopilot")),
     # --- metrics (shared finish(): the same code on both paths)
     SourceMutant("heading metrics: settling time without the last step", "yaw",
                  (("auvcli/simulate/metrics.py", "self.last_out + self.dt - self.t_c", "self.last_out - self.t_c"),),
-                 (U + "test_settling_analytic.py",),
-                 ("simulate", "sweep", "study", "autopilot")),
+                 _paths(SETTLE_T),
+                 ("simulate", "sweep", "study", "autopilot"), each_path=True),
     SourceMutant("depth metrics: settling time without the last step", "depth",
                  (("auvcli/simulate/blocks/depth.py", "st.last_out + st.dt - st.t_c", "st.last_out - st.t_c"),),
-                 (U + "test_settling_analytic.py",),
-                 ("autopilot",)),
+                 _paths(SETTLE_T),
+                 ("autopilot",), each_path=True),
     # --- guidance (block and compiled copy: common-mode)
     SourceMutant("LOS: cross-track correction sign (both paths)", "yaw",
                  ((LOS, "psi_d = _wrap(g[:, 15] - state.beta_hat - np.arctan(ye / dh))",
@@ -187,13 +200,13 @@ def _apply(pkg: Path, edits) -> None:
         p.write_text(text, encoding="utf-8")
 
 
-def _probe(pkg: Path, studies, killers, tmp: Path) -> dict:
+def _probe(pkg: Path, studies, killers, tmp: Path, mode: str = "any") -> dict:
     out = tmp / "probe.json"
     cache = tmp / "numba_cache"
     cache.mkdir()
     env = dict(os.environ, PYTHONPATH=str(pkg), NUMBA_CACHE_DIR=str(cache), MPLBACKEND="Agg")
     env.pop("AUVCLI_SOURCE_MUTANTS", None)
-    proc = subprocess.run([sys.executable, str(PROBE), str(out), ",".join(studies) or "-", *killers],
+    proc = subprocess.run([sys.executable, str(PROBE), str(out), ",".join(studies) or "-", mode, *killers],
                           cwd=ROOT, env=env, capture_output=True, text=True, timeout=1800)
     assert out.is_file(), f"probe failed (exit {proc.returncode}): {proc.stderr[-2000:]}"
     rec = json.loads(out.read_text(encoding="utf-8"))
@@ -220,6 +233,8 @@ def test_the_mutants_cover_every_plane_and_study():
             compile(text, rel, "exec")  # the mutated file is valid Python: a syntax error would be a false kill
         for k in m.killers:
             assert (ROOT / k.split("::")[0]).is_file(), k
+        if m.each_path:
+            assert any("numpy-loop" in k for k in m.killers) and any("compiled-loop" in k for k in m.killers), m.name
 
 
 @pytest.fixture(scope="module")
@@ -243,7 +258,8 @@ def test_source_mutant_reaches_its_studies_and_is_killed(mutant, baseline, tmp_p
     pkg = _copy_package(tmp_path / "pkg")
     _apply(pkg, mutant.edits)
     t0 = time.perf_counter()
-    rec = _probe(pkg, mutant.reaches, mutant.killers, tmp_path)
+    rec = _probe(pkg, mutant.reaches, mutant.killers, tmp_path, "all" if mutant.each_path else "any")
+    assert not rec.get("errors"), f"{mutant.name}: killers that did not run: {rec['errors']}"
     unchanged = [s for s in mutant.reaches if rec["studies"][s] == baseline[s]]
     killed_by = [k for k, failed in rec["killers"].items() if failed]
     print(f"\nSOURCE MUTANT {mutant.name!r} [{mutant.plane}] ({time.perf_counter() - t0:.0f} s): "
@@ -251,3 +267,6 @@ def test_source_mutant_reaches_its_studies_and_is_killed(mutant, baseline, tmp_p
           f"{[s for s in mutant.reaches if s not in unchanged]}; {rec['seconds']}")
     assert not unchanged, f"{mutant.name}: does not reach {unchanged} (the edit is not in the code they run)"
     assert killed_by, f"{mutant.name}: survived {list(mutant.killers)}"
+    if mutant.each_path:
+        missed = [k for k in mutant.killers if k not in killed_by]
+        assert not missed, f"{mutant.name}: the check of a path did not see it: {missed}"
