@@ -263,7 +263,7 @@ def test_source_mutant_reaches_its_studies_and_is_killed(mutant, baseline, tmp_p
     unchanged = [s for s in mutant.reaches if rec["studies"][s] == baseline[s]]
     killed_by = [k for k, failed in rec["killers"].items() if failed]
     print(f"\nSOURCE MUTANT {mutant.name!r} [{mutant.plane}] ({time.perf_counter() - t0:.0f} s): "
-          f"{'killed by ' + killed_by[0] if killed_by else 'SURVIVED'}; reaches "
+          f"{'killed by ' + ', '.join(killed_by) if killed_by else 'SURVIVED'}; reaches "
           f"{[s for s in mutant.reaches if s not in unchanged]}; {rec['seconds']}")
     assert not unchanged, f"{mutant.name}: does not reach {unchanged} (the edit is not in the code they run)"
     assert killed_by, f"{mutant.name}: survived {list(mutant.killers)}"
