@@ -35,6 +35,7 @@ import scipy.linalg
 import scipy.optimize
 
 from auvcli.autopilot import coupled_loop, depth_metrics, heading_metrics, step_reference
+from auvcli.autopilot.spec import LoopSetup
 from auvcli.autopilot.study import design_autopilot
 from auvcli.config.scenario import load_config
 from auvcli.config.sections.design import design_spec
@@ -137,7 +138,7 @@ def flights(params, model, design, steps):
     out = {}
     for compiled in (False, True):
         loop, x0 = coupled_loop(params, tp, yaw_law, dive_law, references=[course, depth], model=model,
-                                switching="tanh", observers=obs, trace_every=1)
+                                setup=LoopSetup(switching="tanh", trace_every=1), observers=obs)
         out[compiled] = run(loop, x0, dt=DT, n_steps=int(round(DURATION / DT)), compiled=compiled)
     return out
 
