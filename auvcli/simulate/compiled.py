@@ -645,6 +645,7 @@ if HAVE_NUMBA:  # pragma: no branch
     _deco = _jit(nogil=True)
     # inlined into the loop (numba IR): the call itself cost ~0.7 us per vehicle-step at B = 4096
     rows = _jit(inline="always")(_dn.derivative_rows.py_func)
+    body_from_ned = _dn.body_from_ned
     TWO_PI = 2.0 * math.pi
     PI = math.pi
 
@@ -956,21 +957,10 @@ if HAVE_NUMBA:  # pragma: no branch
                                     c0 = ccur[cc, i, 0]
                                     c1 = ccur[cc, i, 1]
                                     c2 = ccur[cc, i, 2]
-                                cf = np.cos(S[ln, 9])
-                                sf = np.sin(S[ln, 9])
-                                ct = np.cos(S[ln, 10])
-                                st = np.sin(S[ln, 10])
-                                cp = np.cos(S[ln, 11])
-                                sp = np.sin(S[ln, 11])
-                                if ax == 0:
-                                    bc = ct * cp * c0 + ct * sp * c1 - st * c2
-                                elif ax == 1:
-                                    bc = ((-sp * cf + cp * st * sf) * c0 + (cp * cf + sf * st * sp) * c1
-                                          + ct * sf * c2)
-                                else:
-                                    bc = ((sp * sf + cp * cf * st) * c0 + (-cp * sf + st * sp * cf) * c1
-                                          + ct * cf * c2)
-                                ej = ej - bc
+                                bcs = body_from_ned(np.cos(S[ln, 9]), np.sin(S[ln, 9]), np.cos(S[ln, 10]),
+                                                    np.sin(S[ln, 10]), np.cos(S[ln, 11]), np.sin(S[ln, 11]),
+                                                    c0, c1, c2)
+                                ej = ej - bcs[ax]
                             rr = cref[cc, jj]
                             if rr >= 0:
                                 if cwrap[cc, jj]:

@@ -56,7 +56,7 @@ import dataclasses
 
 import numpy as np
 
-from auvcli.vehicle.kinematics import COS_THETA_MIN
+from auvcli.vehicle import kinematics
 from auvcli.vehicle.params import VehicleParams
 
 STATE_NAMES: tuple[str, ...] = ("u", "v", "w", "p", "q", "r", "x", "y", "z", "phi", "theta", "psi")
@@ -264,10 +264,7 @@ def _forces(model: Model, x: np.ndarray, uin: np.ndarray, current_ned):
     if current_ned is not None:
         c = np.asarray(current_ned, dtype=float)
         cN, cE, cD = c[..., 0], c[..., 1], c[..., 2]
-        # R^T v_c (rows of R^T are the columns of R)
-        ucb = cp * ct * cN + sp * ct * cE - st * cD
-        vcb = (-sp * cf + cp * st * sf) * cN + (cp * cf + sf * st * sp) * cE + ct * sf * cD
-        wcb = (sp * sf + cp * cf * st) * cN + (-cp * sf + st * sp * cf) * cE + ct * cf * cD
+        ucb, vcb, wcb = kinematics.body_from_ned(cf, sf, ct, st, cp, sp, cN, cE, cD)
         ur, vr, wr = u - ucb, v - vcb, w - wcb
     else:
         ucb = vcb = wcb = None
@@ -384,13 +381,8 @@ def state_derivative(
     nu_dot = _matvec(model.M_inv, tau)
     uu, v, w, p, q, r = (x[..., i] for i in range(6))
     # Kinematics: position rates R_zyx nu1, Euler rates T_zyx nu2 (Fossen 2021, eqs. 2.18, 2.29)
-    xd = cp * ct * uu + (-sp * cf + cp * st * sf) * v + (sp * sf + cp * cf * st) * w
-    yd = sp * ct * uu + (cp * cf + sf * st * sp) * v + (-cp * sf + st * sp * cf) * w
-    zd = -st * uu + ct * sf * v + ct * cf * w
-    cts = np.where(np.abs(ct) < COS_THETA_MIN, np.where(ct < 0, -COS_THETA_MIN, COS_THETA_MIN), ct)
-    phid = p + (sf * q + cf * r) * st / cts
-    thetad = cf * q - sf * r
-    psid = (sf * q + cf * r) / cts
+    xd, yd, zd = kinematics.ned_from_body(cf, sf, ct, st, cp, sp, uu, v, w)
+    phid, thetad, psid = kinematics.euler_rates(cf, sf, kinematics.safe_cos(ct), st, p, q, r)
     eta_dot = np.stack(np.broadcast_arrays(xd, yd, zd, phid, thetad, psid), -1)
     shape = np.broadcast_shapes(nu_dot.shape[:-1], eta_dot.shape[:-1]) + (12,)
     out = np.empty(shape)

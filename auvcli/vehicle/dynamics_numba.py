@@ -18,7 +18,8 @@ from typing import Any
 
 import numpy as np
 
-from auvcli.vehicle.dynamics import COS_THETA_MIN, U_MIN, UCF_MIN, Model
+from auvcli.vehicle import kinematics
+from auvcli.vehicle.dynamics import U_MIN, UCF_MIN, Model
 
 try:  # pragma: no cover - exercised when numba is installed
     import numba
@@ -125,6 +126,11 @@ def pack(model: Model) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
 
 
 if HAVE_NUMBA:  # pragma: no branch
+    #: The kinematics of :mod:`auvcli.vehicle.kinematics` (one source), inlined in numba IR on scalars.
+    ned_from_body = numba.njit(inline="always")(kinematics.ned_from_body)
+    body_from_ned = numba.njit(inline="always")(kinematics.body_from_ned)
+    euler_rates = numba.njit(inline="always")(kinematics.euler_rates)
+    safe_cos = numba.njit(inline="always")(kinematics.safe_cos_scalar)
 
     @cached_njit(fastmath=False)
     def derivative_rows(X, ix, sx, U, iu, su, nu_in, Cur, ic, sc, has_cur, C, j, sj, XS, nst, Minv, MA,  # noqa: C901
@@ -165,9 +171,7 @@ if HAVE_NUMBA:  # pragma: no branch
                 cN = Cur[cr, 0]
                 cE = Cur[cr, 1]
                 cD = Cur[cr, 2]
-                ucb = cp * ct * cN + sp * ct * cE - st * cD
-                vcb = (-sp * cf + cp * st * sf) * cN + (cp * cf + sf * st * sp) * cE + ct * sf * cD
-                wcb = (sp * sf + cp * cf * st) * cN + (-cp * sf + st * sp * cf) * cE + ct * cf * cD
+                ucb, vcb, wcb = body_from_ned(cf, sf, ct, st, cp, sp, cN, cE, cD)
             ur = u - ucb
             vr = v - vcb
             wr = w - wcb
@@ -305,15 +309,14 @@ if HAVE_NUMBA:  # pragma: no branch
             for k in range(6):
                 out[orow, k] = (Minv[jr, k, 0] * tau0 + Minv[jr, k, 1] * tau1 + Minv[jr, k, 2] * tau2
                              + Minv[jr, k, 3] * tau3 + Minv[jr, k, 4] * tau4 + Minv[jr, k, 5] * tau5)
-            out[orow, 6] = cp * ct * u + (-sp * cf + cp * st * sf) * v + (sp * sf + cp * cf * st) * w
-            out[orow, 7] = sp * ct * u + (cp * cf + sf * st * sp) * v + (-cp * sf + st * sp * cf) * w
-            out[orow, 8] = -st * u + ct * sf * v + ct * cf * w
-            cts = ct
-            if abs(ct) < COS_THETA_MIN:
-                cts = -COS_THETA_MIN if ct < 0 else COS_THETA_MIN
-            out[orow, 9] = p + (sf * q + cf * r) * st / cts
-            out[orow, 10] = cf * q - sf * r
-            out[orow, 11] = (sf * q + cf * r) / cts
+            xd, yd, zd = ned_from_body(cf, sf, ct, st, cp, sp, u, v, w)
+            out[orow, 6] = xd
+            out[orow, 7] = yd
+            out[orow, 8] = zd
+            phid, thetad, psid = euler_rates(cf, sf, safe_cos(ct), st, p, q, r)
+            out[orow, 9] = phid
+            out[orow, 10] = thetad
+            out[orow, 11] = psid
 
     @cached_njit(fastmath=False)
     def _kernel(X, U, Cur, C, XS, Minv, MA, hydro, hstat, ctrl, out):

@@ -3,6 +3,12 @@
 Source: Fossen (2021), *Handbook of Marine Craft Hydrodynamics and Motion Control*, ch. 2,
 eqs. 2.18 and 2.29. Angles are in rad; all functions take a leading batch axis.
 
+The one place of the kinematics: :func:`ned_from_body` (R v), :func:`body_from_ned` (R^T v) and
+:func:`euler_rates` (T omega) are plain arithmetic on the sines and cosines of the angles, so the
+same source runs on NumPy arrays (the NumPy derivative, the channels' water-relative velocity) and
+inlined in numba kernels on scalars (:mod:`auvcli.vehicle.dynamics_numba`, the compiled loop);
+the matrices below are for the checks.
+
 Note
 ----
 The paper's eq. 5 prints a ``J_2`` that is the *inverse* mapping (Euler rates -> body rates,
@@ -16,6 +22,66 @@ import numpy as np
 
 #: |cos(theta)| is clipped to this value in :func:`euler_rate_matrix` (theta -> +-90 deg).
 COS_THETA_MIN = 1e-9
+
+
+def ned_from_body(cf, sf, ct, st, cp, sp, u, v, w):
+    """R_zyx v: the NED components of the body-frame vector (u, v, w) (Fossen 2021, eq. 2.18).
+
+    Parameters
+    ----------
+    cf, sf, ct, st, cp, sp : float or ndarray
+        cos and sin of phi, theta, psi.
+    u, v, w : float or ndarray
+        Body-frame components.
+
+    Returns
+    -------
+    tuple of 3 float or ndarray
+        North, east, down components.
+    """
+    return (cp * ct * u + (-sp * cf + cp * st * sf) * v + (sp * sf + cp * cf * st) * w,
+            sp * ct * u + (cp * cf + sf * st * sp) * v + (-cp * sf + st * sp * cf) * w,
+            -st * u + ct * sf * v + ct * cf * w)
+
+
+def body_from_ned(cf, sf, ct, st, cp, sp, n, e, d):
+    """R_zyx^T v: the body-frame components of the NED vector (n, e, d) (rows of R^T = columns of R).
+
+    Parameters
+    ----------
+    cf, sf, ct, st, cp, sp : float or ndarray
+        cos and sin of phi, theta, psi.
+    n, e, d : float or ndarray
+        North, east, down components.
+
+    Returns
+    -------
+    tuple of 3 float or ndarray
+        Surge, sway, heave components.
+    """
+    return (cp * ct * n + sp * ct * e - st * d,
+            (-sp * cf + cp * st * sf) * n + (cp * cf + sf * st * sp) * e + ct * sf * d,
+            (sp * sf + cp * cf * st) * n + (-cp * sf + st * sp * cf) * e + ct * cf * d)
+
+
+def euler_rates(cf, sf, cts, st, p, q, r):
+    """T_zyx omega: Euler-angle rates from the body rates (Fossen 2021, eq. 2.29).
+
+    Parameters
+    ----------
+    cf, sf : float or ndarray
+        cos and sin of phi.
+    cts, st : float or ndarray
+        cos of theta clipped away from 0 (see :func:`euler_rate_matrix`) and sin of theta.
+    p, q, r : float or ndarray
+        Body rates.
+
+    Returns
+    -------
+    tuple of 3 float or ndarray
+        phi_dot, theta_dot, psi_dot.
+    """
+    return p + (sf * q + cf * r) * st / cts, cf * q - sf * r, (sf * q + cf * r) / cts
 
 
 def rotation_matrix(phi: np.ndarray, theta: np.ndarray, psi: np.ndarray) -> np.ndarray:
@@ -72,5 +138,16 @@ def paper_eq5_j2(phi: np.ndarray, theta: np.ndarray) -> np.ndarray:
 
 
 def _safe_cos(theta: np.ndarray) -> np.ndarray:
-    ct = np.cos(theta)
+    return safe_cos(np.cos(theta))
+
+
+def safe_cos(ct: np.ndarray) -> np.ndarray:
+    """``ct`` = cos(theta) with |ct| clipped to at least :data:`COS_THETA_MIN`, keeping its sign (arrays)."""
     return np.where(np.abs(ct) < COS_THETA_MIN, np.where(ct < 0, -COS_THETA_MIN, COS_THETA_MIN), ct)
+
+
+def safe_cos_scalar(ct: float) -> float:
+    """:func:`safe_cos` of one value (the numba kernels' form)."""
+    if abs(ct) < COS_THETA_MIN:
+        return -COS_THETA_MIN if ct < 0 else COS_THETA_MIN
+    return ct

@@ -26,6 +26,7 @@ import math
 import numpy as np
 
 from auvcli.errors import UsageError
+from auvcli.vehicle import kinematics
 
 SWITCHING_MODES = ("tanh", "sign", "linear")
 #: States whose error is wrapped to [-pi, pi).
@@ -238,15 +239,11 @@ def body_current(x: np.ndarray, current_ned: np.ndarray, axis: int) -> np.ndarra
     current_ned : ndarray, (3,) or (B, 3)
     axis : int
     """
-    if axis == 1:
-        return current_sway(x, current_ned)
     c = np.asarray(current_ned, float)
     cf, sf = np.cos(x[:, 9]), np.sin(x[:, 9])
     ct, st = np.cos(x[:, 10]), np.sin(x[:, 10])
     cp, sp = np.cos(x[:, 11]), np.sin(x[:, 11])
-    if axis == 0:
-        return ct * cp * c[..., 0] + ct * sp * c[..., 1] - st * c[..., 2]
-    return (sp * sf + cp * cf * st) * c[..., 0] + (-cp * sf + st * sp * cf) * c[..., 1] + ct * cf * c[..., 2]
+    return kinematics.body_from_ned(cf, sf, ct, st, cp, sp, c[..., 0], c[..., 1], c[..., 2])[axis]
 
 
 @dataclasses.dataclass
@@ -515,12 +512,7 @@ def current_sway(x: np.ndarray, current_ned: np.ndarray) -> np.ndarray:
     x : ndarray, (B, 12)
     current_ned : ndarray, (3,) or (B, 3)
     """
-    c = np.asarray(current_ned, float)
-    cf, sf = np.cos(x[:, 9]), np.sin(x[:, 9])
-    ct, st = np.cos(x[:, 10]), np.sin(x[:, 10])
-    cp, sp = np.cos(x[:, 11]), np.sin(x[:, 11])
-    return ((-sp * cf + cp * st * sf) * c[..., 0] + (cp * cf + sf * st * sp) * c[..., 1]
-            + ct * sf * c[..., 2])
+    return body_current(x, current_ned, 1)
 
 
 def mode_index(switching, B: int) -> np.ndarray:
