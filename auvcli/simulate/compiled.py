@@ -195,6 +195,10 @@ def compiled_runner(loop) -> object:
 
     if not numba_available():
         return None
+    from auvcli.simulate import fused
+
+    if fused.has_kernels(loop):
+        return run_compiled
     bad = _unsupported(loop)
     if bad is not None:
         if bad != "SixDofPlant(backend='numpy')":  # an explicit NumPy plant is the user's choice, not a gap
@@ -231,9 +235,9 @@ def _threads() -> int:
     return int(vp._chosen[-1]) if vp._chosen else int(vp.DEFAULT_THREADS)
 
 
-def run_compiled(loop, x0: np.ndarray, *, dt: float, n_steps: int, on_divergence: str = "raise",
-                 threads: int | None = None) -> object:
-    """Fly ``loop`` in compiled code (same contract as :func:`auvcli.simulate.loop.run`).
+def _run_handwritten(loop, x0: np.ndarray, *, dt: float, n_steps: int, on_divergence: str = "raise",
+                     threads: int | None = None) -> object:
+    """Fly ``loop`` in the hand-written compiled loop (same contract as :func:`auvcli.simulate.loop.run`).
 
     Parameters
     ----------
@@ -560,6 +564,91 @@ def run_compiled(loop, x0: np.ndarray, *, dt: float, n_steps: int, on_divergence
             for s, name in enumerate(sig_names):
                 res[name] = np.ascontiguousarray(rec_s[:, :, s])
         outputs.setdefault(o.name, {}).update(res)
+    return LoopResult(outputs, divt, X, "numba-compiled-loop")
+
+
+def run_compiled(loop, x0: np.ndarray, *, dt: float, n_steps: int, on_divergence: str = "raise",
+                 threads: int | None = None) -> object:
+    """Fly ``loop`` in the fused loop written from its blocks' kernels (:mod:`auvcli.simulate.fused`;
+    same contract as :func:`auvcli.simulate.loop.run`); a block without a compiled form for this run
+    gives the hand-written loop or the NumPy one.
+
+    Parameters
+    ----------
+    loop : ClosedLoop
+    x0 : ndarray, (B, 12)
+    dt : float
+    n_steps : int
+    on_divergence : {"raise", "flag"}
+    threads : int, optional
+        Python threads flying contiguous chunks of runs (default: the count of
+        :func:`auvcli.vehicle.plant.numba_threads`, else 1).
+
+    Returns
+    -------
+    LoopResult
+    """
+    from auvcli.simulate import fused
+    from auvcli.simulate.loop import LoopResult, SimulationDiverged, run
+
+    if not fused.has_kernels(loop):
+        return _run_handwritten(loop, x0, dt=dt, n_steps=n_steps, on_divergence=on_divergence, threads=threads)
+    X = np.array(x0, dtype=float, copy=True, order="C")
+    B, h, n_steps = len(X), float(dt), int(n_steps)
+    packed = fused.pack(loop, X, h, n_steps)
+    if packed is None:
+        if _unsupported(loop) is None:
+            return _run_handwritten(loop, x0, dt=dt, n_steps=n_steps, on_divergence=on_divergence, threads=threads)
+        _notice("a block has no compiled form for this run: running the NumPy loop")
+        return run(loop, x0, dt=dt, n_steps=n_steps, on_divergence=on_divergence, compiled=False)
+    kctx, plant, refs, chans, act, obs = packed
+    w = fused._where
+    pv = plant.advance_data if plant.advance_data is not None else plant.data
+    src = fused.source({"plant": (w(plant.step), w(plant.advance), len(plant.data), len(pv)),
+                        "act": (w(act.step), w(act.advance), len(act.data), 0),
+                        "refs": [(w(k.step), len(k.data)) for k in refs],
+                        "chans": [(w(k.step), len(k.data)) for k in chans],
+                        "obs": [(w(k.step), len(k.data)) for k in obs]})
+    fly = fused.compiled(src)
+    if not _NOTICES_COMPILE and _dn.has_disk_cache(fly) is False and _to_terminal():
+        _NOTICES_COMPILE.append(True)
+        _notice("compiling the closed loop for this machine (first run after installing or upgrading; "
+                "about half a minute, cached for later runs)")
+    divt = np.full(B, np.nan)
+    divk = np.full(B, -1, np.int64)
+    stop = np.zeros(1, np.int64)
+    flag = on_divergence == "flag"
+    run_t = (h, n_steps, flag, len(kctx.names), np.ascontiguousarray(np.broadcast_to(kctx.u_hold, (B, 3))),
+             divt, divk, stop)
+    data = ((plant.data, pv), tuple(k.data for k in refs), tuple(k.data for k in chans), act.data,
+            tuple(k.data for k in obs))
+    nth = min(max(1, int(threads if threads is not None else _threads())), B)
+
+    def fly_chunk(lo: int, hi: int) -> None:
+        fly(lo, hi, X, run_t, fused.work(max(1, min(int(LANES), hi - lo)), len(kctx.names)), *data)
+
+    def fly_all() -> None:
+        if nth == 1:
+            fly_chunk(0, B)
+            return
+        from concurrent.futures import ThreadPoolExecutor
+
+        chunk = (B + nth - 1) // nth
+        with ThreadPoolExecutor(nth) as ex:
+            for f in [ex.submit(fly_chunk, lo, min(B, lo + chunk)) for lo in range(0, B, chunk)]:
+                f.result()
+
+    interruptible(fly_all, stop, short=B * n_steps < SHORT_RUN_STEPS)
+    if not flag and (divk >= 0).any():
+        kk = int(divk[divk >= 0].min())
+        bad = divk == kk
+        i = int(np.flatnonzero(bad)[0])
+        raise SimulationDiverged(
+            f"simulation diverged: state of run {i} ({loop.labels[i]}) became non-finite at "
+            f"t = {(kk + 1) * h:.4g} s (step {kk + 1}; {int(bad.sum())} of {B} runs affected)")
+    outputs: dict = {}
+    for o, k in zip(loop.observers, obs, strict=True):
+        outputs.setdefault(o.name, {}).update(k.finish(k.data))
     return LoopResult(outputs, divt, X, "numba-compiled-loop")
 
 

@@ -66,6 +66,13 @@ METRIC_KEYS = (
 )
 
 
+#: The per-run accumulators of :class:`StreamingMetrics`, in the columns the compiled update uses
+#: (:func:`auvcli.simulate.blocks.kernels.observe.tracking_step`); a test checks it names them all.
+ACCUMULATORS = ("last_out", "eu_max", "sigma0", "have_s0", "reach_t", "reached", "tv", "rev", "last_dir", "prev",
+                "energy", "nsat", "dfmax", "err", "eu", "eu_min", "prev_err", "have_eu", "z_hi", "z_lo", "first",
+                "aerr_max")
+
+
 class StreamingMetrics:
     """Accumulates the metrics of B runs sample by sample.
 

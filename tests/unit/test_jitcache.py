@@ -80,9 +80,10 @@ print(json.dumps({"psi": float(sim.trace_frame(0)["psi"].iloc[-1])}))
 
 
 def test_an_edit_to_the_kernel_changes_what_the_compiled_loop_flies(tmp_path):
-    """On a copy of the package with a warm cache: halve the yaw-rate row of
-    the kernel (dynamics_numba.py, which the loop in compiled.py inlines) and the final heading of
-    the paper's course change must move (it stayed bit-identical with numba's own cache)."""
+    """On a copy of the package with a warm cache: halve the yaw-rate row of the kernel
+    (dynamics_numba.py, which the plant kernel inlines, which the fused loop written from the blocks
+    calls) and the final heading of the paper's course change must move (it stayed bit-identical
+    with numba's own cache)."""
     src = Path(auvcli.__file__).resolve().parent
     root = tmp_path / "copy"
     shutil.copytree(src, root / "auvcli", ignore=shutil.ignore_patterns("__pycache__"))
@@ -91,13 +92,13 @@ def test_an_edit_to_the_kernel_changes_what_the_compiled_loop_flies(tmp_path):
         shutil.copytree(cfg_src, root / "configs")
     cache = tmp_path / "cache"
     before = _run(_FLY, cache, root)
-    loops = sorted(p.name for p in cache.rglob("compiled._fly*.nbi"))
+    loops = sorted(p.name for p in cache.rglob("auvcli_fly_*.fly-*.nbi"))
     assert loops, sorted(p.name for p in cache.rglob("*.nbi"))  # the compiled loop flew it (and is cached)
     kernel = root / "auvcli" / "vehicle" / "dynamics_numba.py"
     text = kernel.read_text()
-    row = "out[orow, 11] = (sf * q + cf * r) / cts"
+    row = "out[orow, 11] = psid"
     assert text.count(row) == 1
-    kernel.write_text(text.replace(row, "out[orow, 11] = 0.5 * (sf * q + cf * r) / cts"))
+    kernel.write_text(text.replace(row, "out[orow, 11] = 0.5 * psid"))
     after = _run(_FLY, cache, root)
     # the closed loop compensates much of the change, but not to 1e-3 rad (0.523 -> 0.499 rad when
     # written); numba's own cache returned the old value to the last bit

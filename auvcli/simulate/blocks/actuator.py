@@ -20,6 +20,8 @@ import dataclasses
 
 import numpy as np
 
+from auvcli.simulate.kernel import Kernel, rows
+
 
 @dataclasses.dataclass
 class _ActState:
@@ -133,6 +135,23 @@ class Actuator:
         out = np.where(st.lagged, lag_only, c)
         out = np.where(st.ratel & ~st.lagged, ramp, out)
         return np.where(st.ratel & st.lagged, both, out)
+
+    def kernel(self, kctx) -> Kernel:
+        """Compiled form (see :mod:`auvcli.simulate.kernel`): limits (B, 4, 3) (lower, upper, rate, tau),
+        lag factors over h/2 and h (B, 2, 3), positions (B, 3) (the state, from the trim inputs).
+
+        Parameters
+        ----------
+        kctx : KernelContext
+        """
+        from auvcli.simulate.blocks.kernels.actuator import actuator_advance, actuator_step
+
+        B = kctx.B
+        st = self.start(kctx.loop_context(), kctx.u_hold)
+        lim = np.ascontiguousarray(np.stack([rows(self.lower, B, (3,)), rows(self.upper, B, (3,)),
+                                             rows(self.rate, B, (3,)), rows(self.tau, B, (3,))], 1))
+        ex = np.ascontiguousarray(np.stack([rows(st.e_half, B, (3,)), rows(st.e_full, B, (3,))], 1))
+        return Kernel((lim, ex, rows(st.a, B, (3,)).copy()), actuator_step, actuator_advance)
 
     def advance(self, st: _ActState, u1: np.ndarray) -> None:
         """The position at the end of the step becomes the next a_k.

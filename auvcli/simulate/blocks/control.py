@@ -26,6 +26,7 @@ import math
 import numpy as np
 
 from auvcli.errors import UsageError
+from auvcli.simulate.kernel import Kernel, rows
 from auvcli.vehicle import kinematics
 
 SWITCHING_MODES = ("tanh", "sign", "linear")
@@ -246,6 +247,10 @@ def body_current(x: np.ndarray, current_ned: np.ndarray, axis: int) -> np.ndarra
     return kinematics.body_from_ned(cf, sf, ct, st, cp, sp, c[..., 0], c[..., 1], c[..., 2])[axis]
 
 
+#: Signals of a channel ``<name>.<signal>``, in the order it writes them.
+SIGNALS = ("error", "sigma", "sw", "gain", "cmd")
+
+
 @dataclasses.dataclass
 class _SmcState:
     idx: list
@@ -358,6 +363,54 @@ class SlidingModeChannel:
         return _SmcState(idx, list(tr), [s in ANGLE_STATES for s in self.states], water, integ, sched, fixed,
                          current, ctx.dt, np.zeros(ctx.B), series, w_tanh, w_sign, flags)
 
+    def kernel(self, kctx) -> Kernel | None:
+        """Compiled form (see :mod:`auvcli.simulate.kernel` and the data layout in
+        :func:`auvcli.simulate.blocks.kernels.control.smc_step`); None for gains of another class or a
+        time-varying current other than the plant's.
+
+        Parameters
+        ----------
+        kctx : KernelContext
+        """
+        from auvcli.simulate.blocks.kernels.control import smc_step
+
+        gains = self.gains
+        if type(gains) not in (FixedGains, ScheduledGains):
+            return None
+        if self.water_relative and self.current_series is not None and self.current_series is not kctx.series:
+            return None
+        B = kctx.B
+        st = self.start(kctx.loop_context(), kctx.x0)
+        n = len(self.states)
+        fixed = type(gains) is FixedGains
+        G = 1 if fixed else len(gains.grid)
+        refs = [-1 if r is None else kctx.read_ref(r) for r in st.refs]
+        water = [-1 if w is None else w for w in st.water]
+        flags = [*st.flags, st.series is not None, self.u_lower is not None or self.u_upper is not None]
+        sl = [kctx.write_signal(f"{self.name}.{q}") for q in SIGNALS]
+        ip = np.array([n, -1 if st.integ is None else st.integ, -1 if fixed else st.sched, G, int(fixed), self.slot,
+                       *[int(f) for f in flags], *st.idx, *refs, *[int(w) for w in st.wrap], *water, *sl], np.int64)
+        run = np.zeros((B, 10 + 4 * n))
+        run[:, 1] = rows(self.ki, B)
+        run[:, 2] = st.w_tanh
+        run[:, 3] = st.w_sign
+        run[:, 4] = -np.inf if self.u_lower is None else rows(self.u_lower, B)
+        run[:, 5] = np.inf if self.u_upper is None else rows(self.u_upper, B)
+        if st.current is not None:
+            run[:, 6:9] = rows(st.current, B, (3,))
+        tab = np.zeros((B, G, 3 * n + 3))
+        for q, a in enumerate((gains.K, gains.S, gains.trim)):
+            tab[:, :, q * n:(q + 1) * n] = np.asarray(a)[:, None] if fixed else a
+        for q, a in enumerate((gains.gain, gains.phi, gains.u_trim)):
+            if fixed:
+                tab[:, 0, 3 * n + q] = rows(a, B)
+            else:
+                tab[:, :, 3 * n + q] = a
+        if fixed:
+            run[:, 0] = 1.0 / gains.phi
+        fp = np.concatenate([[float(kctx.dt)], np.zeros(1) if fixed else np.asarray(gains.grid, float)])
+        return Kernel((ip, fp, run, tab), smc_step)
+
     def command(self, t: float, x: np.ndarray, refs: dict, st: _SmcState, cmd: np.ndarray,
                 signals: dict) -> None:
         """Write the law's command into ``cmd[:, slot]`` and its signals.
@@ -412,7 +465,7 @@ class SlidingModeChannel:
                 st.z = st.z + np.where(self._winding(u, e[st.integ]), 0.0, e[st.integ] * st.dt)
         cmd[:, self.slot] = u
         n = self.name
-        signals[n + ".error"] = e[st.integ] if st.integ is not None else e[-1]
+        signals[n + ".error"] = e[st.integ] if st.integ is not None else e[-1]  # the order of SIGNALS
         signals[n + ".sigma"] = sigma
         signals[n + ".sw"] = sw
         signals[n + ".gain"] = g.gain

@@ -18,6 +18,7 @@ import dataclasses
 
 import numpy as np
 
+from auvcli.simulate.kernel import Kernel, put_back, rows
 from auvcli.simulate.metrics import StreamingMetrics
 
 
@@ -81,6 +82,37 @@ class TrackingMetrics:
         c = self.channel
         st.update(view.k, view.t, view.signals[c + ".error"], view.signals[c + ".sigma"],
                   view.act[:, self.slot], view.saturated[:, self.slot], dfn)
+
+    def kernel(self, kctx) -> Kernel:
+        """Compiled form (see :mod:`auvcli.simulate.kernel`): the slots read, (B, 8) t_c, direction,
+        bands and the force map, the accumulators (B, 22) of :data:`~auvcli.simulate.metrics.ACCUMULATORS`.
+
+        Parameters
+        ----------
+        kctx : KernelContext
+        """
+        from auvcli.simulate.blocks.kernels.observe import tracking_step
+        from auvcli.simulate.metrics import ACCUMULATORS, REVERSAL_TOL_RAD
+
+        B = kctx.B
+        sm = self.start(kctx.loop_context())
+        force = self.force_map is not None and kctx.force
+        ix = np.array([kctx.read_signal(f"{self.channel}.error"), kctx.read_signal(f"{self.channel}.sigma"),
+                       self.slot, int(force), kctx.n_steps], np.int64)
+        mp = np.zeros((B, 8))
+        for q, a in enumerate((sm.t_c, sm.dirn, sm.band, sm.rband)):
+            mp[:, q] = rows(a, B)
+        if force:
+            mp[:, 4:8] = rows(self.force_map, B, (2, 2)).reshape(B, 4)
+        acc = np.zeros((B, len(ACCUMULATORS)))
+        for a, key in enumerate(ACCUMULATORS):
+            acc[:, a] = getattr(sm, key)
+
+        def finish(data) -> dict:
+            put_back(sm, ACCUMULATORS, data[3])
+            return sm.finish()
+
+        return Kernel((ix, np.array([float(kctx.dt), REVERSAL_TOL_RAD]), mp, acc), tracking_step, finish=finish)
 
     def finish(self, st: StreamingMetrics) -> dict:
         """The metrics, arrays (B,).
@@ -189,6 +221,30 @@ class Recorder:
         for group, src in (("refs", view.refs), ("signals", view.signals)):
             for key, val in src.items():
                 st[group].setdefault(key, []).append(np.array(val, copy=True))
+
+    def kernel(self, kctx) -> Kernel:
+        """Compiled form (see :mod:`auvcli.simulate.kernel`): the kept samples, preallocated (every
+        reference and signal slot written by the blocks before it).
+
+        Parameters
+        ----------
+        kctx : KernelContext
+        """
+        from auvcli.simulate.blocks.kernels.observe import recorder_step
+
+        B, every = kctx.B, int(self.every)
+        nrec = kctx.n_steps // every + 1
+        names = list(kctx.names)
+        data = (every, np.zeros((nrec, B, 12)), np.zeros((nrec, B, 2, 3)), np.zeros((nrec, B, len(names))))
+
+        def finish(d) -> dict:
+            res = {"t": np.arange(nrec) * every * kctx.dt, "x": d[1], "cmd": np.ascontiguousarray(d[2][:, :, 0]),
+                   "act": np.ascontiguousarray(d[2][:, :, 1])}
+            for r, name in enumerate(names):
+                res[name] = np.ascontiguousarray(d[3][:, :, r])
+            return res
+
+        return Kernel(data, recorder_step, finish=finish)
 
     def finish(self, st: dict) -> dict:
         """Stacked arrays.

@@ -17,6 +17,7 @@ import dataclasses
 
 import numpy as np
 
+from auvcli.simulate.kernel import Kernel, rows
 from auvcli.simulate.scenario import DisturbanceBatch
 from auvcli.vehicle.dynamics import STATE_NAMES, Model
 from auvcli.vehicle.plant import plant_derivative
@@ -59,6 +60,34 @@ class _Current:
         if self._t != t:
             self._t, self._c = t, np.ascontiguousarray(self._series(t), dtype=float)
         return self._c
+
+
+_PACKED: list = []  # (model, packed arrays), the few most recent (packing is most of a short run's set-up)
+
+
+def _packed(model: Model) -> tuple:
+    """:func:`auvcli.vehicle.dynamics_numba.pack` of ``model``, remembered for the last few models."""
+    from auvcli.vehicle.dynamics_numba import pack
+
+    for m, packed in _PACKED:
+        if m is model:
+            return packed
+    packed = pack(model)
+    _PACKED.insert(0, (model, packed))
+    del _PACKED[4:]
+    return packed
+
+
+def _grid(series, B: int):
+    """``(ned (K, B, 3), dt)`` of a current series on a time grid (its ``ned`` and ``dt``: linear in
+    time on t_j = j dt, clamped to the grid), None for any other series."""
+    if series is None:
+        return None
+    ned = np.asarray(getattr(series, "ned", None), dtype=float)
+    dt = float(getattr(series, "dt", 0.0))
+    if ned.ndim != 3 or ned.shape[2] != 3 or ned.shape[0] < 1 or ned.shape[1] not in (1, B) or not dt > 0:
+        return None
+    return np.ascontiguousarray(np.broadcast_to(ned, (ned.shape[0], B, 3))), dt
 
 
 @dataclasses.dataclass
@@ -122,6 +151,47 @@ class SixDofPlant:
             cur = None
         series = _Current(self.current_series) if self.current_series is not None else None
         return _SixDofStage(rhs, cur, _Force(dist), getattr(rhs, "name", self.backend), series)
+
+    def kernel(self, kctx) -> Kernel | None:
+        """Compiled form (see :mod:`auvcli.simulate.kernel`), None for the NumPy backend, parameters with
+        more than one batch axis or a time-varying current that is not a grid (``ned`` (K, 1|B, 3), ``dt``).
+
+        Data: the packed model (:func:`auvcli.vehicle.dynamics_numba.pack`, the force groups), the
+        current (constant (B, 3) or the grid, linear in time, clamped) and the disturbance (bias,
+        step, amplitude (B, 2 each), start, omega, phase).
+
+        Parameters
+        ----------
+        kctx : KernelContext
+        """
+        if self.backend == "numpy" or len(self.model.batch_shape) > 1:
+            return None
+        from auvcli.simulate.blocks.kernels.plant import sixdof_at, sixdof_deriv
+
+        B = kctx.B
+        grid = _grid(self.current_series, B)
+        if self.current_series is not None and grid is None:
+            return None
+        C, XS, Minv, MA = _packed(self.model)
+        m = self.model
+        cur = self.current_ned
+        if cur is not None and not np.any(cur):
+            cur = None
+        pcur = np.zeros((B, 3)) if cur is None else rows(cur, B, (3,))
+        ser, ser_dt = grid if grid is not None else (np.zeros((1, B, 3)), 1.0)
+        dist = _active(self.disturbance)
+        if dist is not None:
+            dpar = np.ascontiguousarray(np.concatenate([
+                rows(dist.bias, B, (2,)), rows(dist.step, B, (2,)), rows(dist.amp, B, (2,)),
+                rows(dist.start, B)[:, None], rows(dist.omega, B)[:, None], rows(dist.phase, B)[:, None]], 1))
+        else:
+            dpar = np.zeros((B, 9))
+        flags = np.array([m.hydrodynamics, m.hydrostatics, m.controls, grid is not None or cur is not None,
+                          grid is not None, dist is not None, dist is not None and bool(np.any(dist.amp))], np.bool_)
+        kctx.force = dist is not None
+        kctx.series = self.current_series
+        return Kernel((flags, pcur, ser, float(ser_dt), dpar), sixdof_at, sixdof_deriv,
+                      advance_data=(C, XS, Minv, MA, flags))
 
 
 @dataclasses.dataclass

@@ -11,6 +11,7 @@ import dataclasses
 
 import numpy as np
 
+from auvcli.simulate.kernel import Kernel, rows
 from auvcli.simulate.scenario import CourseBatch
 
 
@@ -55,6 +56,20 @@ class CourseReference:
         refs : dict
         """
         refs[self.name] = self.course.reference(t)
+
+    def kernel(self, kctx) -> Kernel:
+        """Compiled form (see :mod:`auvcli.simulate.kernel`): change times (B, K), headings (B, K + 1).
+
+        Parameters
+        ----------
+        kctx : KernelContext
+        """
+        from auvcli.simulate.blocks.kernels.reference import course_step
+
+        B = kctx.B
+        K = self.course.times.shape[1]
+        data = (rows(self.course.times, B, (K,)), rows(self.course.headings, B, (K + 1,)), kctx.write_ref(self.name))
+        return Kernel(data, course_step)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -1,0 +1,67 @@
+"""The decorators and scalar helpers of the block kernels (NumPy semantics on one element)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from auvcli.vehicle.dynamics_numba import cached_njit
+
+#: A block kernel: compiled once, cached on disk, stamped with its sources (:mod:`auvcli.jitcache`).
+#: Without numba's reference counting (``_nrt=False``): a kernel allocates nothing, and the counts
+#: on its array arguments would cost as much as the equations (it cannot create arrays).
+kernel = cached_njit(fastmath=False, _nrt=False)
+#: A helper inlined into its caller (numba IR).
+inline = cached_njit(fastmath=False, inline="always")
+
+
+@inline
+def npsign(v):
+    """np.sign of one value (NaN stays NaN)."""
+    if v > 0.0:
+        return 1.0
+    if v < 0.0:
+        return -1.0
+    if v == 0.0:
+        return 0.0
+    return np.nan
+
+
+@inline
+def npmax(a, b):
+    """np.maximum of two values (NaN propagating)."""
+    if a != a or b != b:
+        return np.nan
+    return a if a >= b else b
+
+
+@inline
+def npclip(v, lo, hi):
+    """np.clip = minimum(maximum(v, lo), hi) of one value, NaN propagating."""
+    if v != v or lo != lo:
+        w = np.nan
+    else:
+        w = v if v >= lo else lo
+    if w != w or hi != hi:
+        return np.nan
+    return w if w <= hi else hi
+
+
+@inline
+def variation(acc, j, ac, first, rev_tol):
+    """One sample ``ac`` of an actuator signal into its streaming total variation ``acc[j]``, rate
+    reversals ``acc[j + 1]`` (increments <= rev_tol ignored), last rate direction ``acc[j + 2]`` and
+    last value ``acc[j + 3]`` (the rudder of TrackingMetrics, the stern plane of DepthMetrics)."""
+    if not first:
+        d = ac - acc[j + 3]
+        ad = abs(d)
+        acc[j] += ad
+        dk = npsign(d) * (1.0 if ad > rev_tol else 0.0)
+        if dk * acc[j + 2] < 0:
+            acc[j + 1] += 1.0
+        if dk != 0:
+            acc[j + 2] = dk
+    acc[j + 3] = ac
+
+
+#: The fused loop (:mod:`auvcli.simulate.fused`): releases the GIL (threads fly chunks of runs).
+loop_kernel = cached_njit(fastmath=False, nogil=True, _nrt=False)

@@ -1,0 +1,147 @@
+"""Kernels of :mod:`auvcli.simulate.blocks.control`: the sliding-mode channel."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from auvcli.simulate.blocks.kernels._jit import kernel, npclip, npsign
+from auvcli.vehicle.dynamics_numba import body_from_ned
+
+TWO_PI = 2.0 * math.pi
+PI = math.pi
+
+
+#: Layout of the sliding-mode channel's integer record ``ip``: n, integ, sched, G, fixed, slot, 7 flags
+#: (tanh in some run, sign in some, tanh in all, sign in all, integrator, current from the plant's
+#: series, anti-windup), then per state: column, reference slot, wrap, water axis; 5 signal slots.
+#: ``run`` (B, 10 + 4 n): 1/phi, k_i, w_tanh, w_sign, anti-windup limits, current (3), integrator z,
+#: then the run's scratch: K, S, trim now and the errors. ``tab`` (B, G, 3 n + 3): K, S, trim, gain,
+#: phi, u_trim on the grid ``fp[1:]``; ``fp[0]`` = h.
+FLAGS = 6
+COLS = 13
+RUN = 10
+
+
+@kernel
+def smc_gains(ip, fp, run, tab, i, S, ln):
+    """The gains now: K, S, trim into the run's scratch; returns (gain, phi, u_trim)."""
+    n = ip[0]
+    G = ip[3]
+    w0 = RUN
+    if ip[4] == 1 or G == 1:
+        for jj in range(n):
+            run[i, w0 + jj] = tab[i, 0, jj]
+            run[i, w0 + n + jj] = tab[i, 0, n + jj]
+            run[i, w0 + 2 * n + jj] = tab[i, 0, 2 * n + jj]
+        return tab[i, 0, 3 * n], tab[i, 0, 3 * n + 1], tab[i, 0, 3 * n + 2]
+    sv = S[ln, ip[2]]
+    g0_ = fp[1]
+    gl = fp[G]
+    uc = sv if np.isfinite(sv) else g0_
+    uc = npclip(uc, g0_, gl)
+    # searchsorted(grid, uc, "right") - 1, clipped to 0 .. G-2
+    ii = 0
+    for m in range(G):
+        if fp[1 + m] <= uc:
+            ii = m + 1
+    ii -= 1
+    if ii < 0:
+        ii = 0
+    if ii > G - 2:
+        ii = G - 2
+    w = (uc - fp[1 + ii]) / (fp[2 + ii] - fp[1 + ii])
+    for jj in range(3 * n):
+        lo_ = tab[i, ii, jj]
+        run[i, w0 + jj] = lo_ + w * (tab[i, ii + 1, jj] - lo_)
+    lo_ = tab[i, ii, 3 * n]
+    gain = lo_ + w * (tab[i, ii + 1, 3 * n] - lo_)
+    lo_ = tab[i, ii, 3 * n + 1]
+    phi = lo_ + w * (tab[i, ii + 1, 3 * n + 1] - lo_)
+    lo_ = tab[i, ii, 3 * n + 2]
+    utr = lo_ + w * (tab[i, ii + 1, 3 * n + 2] - lo_)
+    return gain, phi, utr
+
+
+@kernel
+def smc_errors(ip, run, i, S, ln, V, CW):
+    """The errors of the n states into the run's scratch (water-relative, reference, wrapped)."""
+    n = ip[0]
+    w0 = RUN
+    for jj in range(n):
+        ej = S[ln, ip[COLS + jj]] - run[i, w0 + 2 * n + jj]
+        ax = ip[COLS + 3 * n + jj]
+        if ax >= 0:
+            if ip[FLAGS + 5]:  # the plant's time-varying current at t
+                c0 = CW[ln, 0]
+                c1 = CW[ln, 1]
+                c2 = CW[ln, 2]
+            else:
+                c0 = run[i, 6]
+                c1 = run[i, 7]
+                c2 = run[i, 8]
+            bcs = body_from_ned(np.cos(S[ln, 9]), np.sin(S[ln, 9]), np.cos(S[ln, 10]), np.sin(S[ln, 10]),
+                                np.cos(S[ln, 11]), np.sin(S[ln, 11]), c0, c1, c2)
+            ej = ej - bcs[ax]
+        rr = ip[COLS + n + jj]
+        wrap = ip[COLS + 2 * n + jj] != 0
+        if rr >= 0:
+            if wrap:
+                ej = np.remainder(ej - V[rr] + PI, TWO_PI) - PI
+            else:
+                ej = ej - V[rr]
+        elif wrap:
+            ej = np.remainder(ej + PI, TWO_PI) - PI
+        run[i, w0 + 3 * n + jj] = ej
+
+
+@kernel
+def smc_step(ip, fp, run, tab, i, t, S, ln, V, io, CW):
+    """SlidingModeChannel.command of run i: u = u_trim - K e - k_i z + gain sw(sigma), sigma = S e."""
+    n = ip[0]
+    integ = ip[1]
+    fl = FLAGS
+    gain, phi, utr = smc_gains(ip, fp, run, tab, i, S, ln)
+    smc_errors(ip, run, i, S, ln, V, CW)
+    k0 = RUN
+    s0 = RUN + n
+    e0 = RUN + 3 * n
+    sigma = run[i, s0] * run[i, e0]
+    ke = run[i, k0] * run[i, e0]
+    for jj in range(1, n):
+        sigma = sigma + run[i, s0 + jj] * run[i, e0 + jj]
+        ke = ke + run[i, k0 + jj] * run[i, e0 + jj]
+    u = utr - ke
+    if ip[fl + 4]:
+        u -= run[i, 1] * run[i, 9]
+    if ip[4] == 1:
+        arg = sigma * run[i, 0]
+    else:
+        arg = sigma / phi
+    if ip[fl + 2]:
+        sw = np.tanh(arg)
+    elif ip[fl + 3]:
+        sw = npsign(sigma)
+    else:
+        sw = 0.0
+        if ip[fl]:
+            sw += run[i, 2] * np.tanh(arg)
+        if ip[fl + 1]:
+            sw += run[i, 3] * npsign(sigma)
+    u += gain * sw
+    if ip[fl + 4]:
+        ei = run[i, e0 + integ]
+        dz = ei * fp[0]
+        if ip[fl + 6]:  # conditional integration (SlidingModeChannel._winding)
+            push = -run[i, 1] * ei
+            if (u < run[i, 4] and push < 0) or (u > run[i, 5] and push > 0):
+                dz = 0.0
+        run[i, 9] = run[i, 9] + dz
+    io[0, ip[5]] = u
+    sl = COLS + 4 * n
+    V[ip[sl]] = run[i, e0 + integ] if integ >= 0 else run[i, e0 + n - 1]
+    V[ip[sl + 1]] = sigma
+    V[ip[sl + 2]] = sw
+    V[ip[sl + 3]] = gain
+    V[ip[sl + 4]] = u

@@ -1,0 +1,84 @@
+"""Kernels of :mod:`auvcli.simulate.blocks.observe` (and the accumulators of
+:class:`auvcli.simulate.metrics.StreamingMetrics`)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from auvcli.simulate.blocks.kernels._jit import kernel, npmax, variation
+
+
+@kernel
+def tracking_step(ix, fp, mp, acc, i, k, t, S, ln, V, io, F):
+    """StreamingMetrics.update of run i (columns of ``acc``: :data:`auvcli.simulate.metrics.ACCUMULATORS`;
+    ix: error slot, sigma slot, input slot, force map on, n_steps; fp: h, reversal tolerance)."""
+    err = V[ix[0]]
+    sgm = V[ix[1]]
+    sl = ix[2]
+    n_steps = ix[4]
+    h = fp[0]
+    rev_tol = fp[1]
+    ac = io[1, sl]
+    a = acc[i]
+    after = t >= mp[i, 0] - 1e-12
+    aerr = abs(err)
+    if after and aerr > mp[i, 2]:
+        a[0] = t
+    # the error unwrapped in time from t_c and the overshoot
+    dirn = mp[i, 1]
+    dd = np.remainder(err - a[16] + np.pi, 2 * np.pi) - np.pi
+    if after and a[17] == 0:
+        a[14] = err
+        a[18] = err + np.remainder(-err, 2 * np.pi)
+        a[19] = err - np.remainder(err, 2 * np.pi)
+    else:
+        a[14] = a[14] + dd
+    a[16] = err
+    if after:
+        a[17] = 1.0
+        eu = a[14]
+        a[1] = npmax(a[1], eu)
+        a[15] = -npmax(-a[15], -eu)
+        a[21] = npmax(a[21], aerr)
+        if a[20] == 0:
+            up = eu >= a[18]
+            down = eu <= a[19]
+            if up and down:
+                a[20] = dirn if dirn != 0 else 1.0
+            elif up:
+                a[20] = 1.0
+            elif down:
+                a[20] = -1.0
+    if after and a[3] == 0:
+        a[2] = sgm
+        a[3] = 1.0
+    if after and a[5] == 0 and abs(sgm) <= mp[i, 3]:
+        a[4] = t
+        a[5] = 1.0
+    variation(a, 6, ac, k == 0, rev_tol)  # columns 6-9
+    if k < n_steps:
+        a[10] += ac * ac * h
+        if io[2, sl] != 0.0:
+            a[11] += 1.0
+    if ix[3] == 1:
+        f0 = F[ln, 0]
+        f1 = F[ln, 1]
+        q0 = f0 * mp[i, 4] + f1 * mp[i, 5]
+        q1 = f0 * mp[i, 6] + f1 * mp[i, 7]
+        a[12] = npmax(a[12], np.sqrt(q0 ** 2 + q1 ** 2))
+    if k == n_steps:
+        a[13] = err
+
+
+@kernel
+def recorder_step(every, rec_x, rec_u, rec_v, i, k, t, S, ln, V, io, F):
+    """Every ``every``-th sample of the state, commands and inputs at t, references and signals."""
+    if k % every == 0:
+        nrow = k // every
+        for q in range(12):
+            rec_x[nrow, i, q] = S[ln, q]
+        for q in range(3):
+            rec_u[nrow, i, 0, q] = io[0, q]
+            rec_u[nrow, i, 1, q] = io[1, q]
+        for r in range(rec_v.shape[2]):
+            rec_v[nrow, i, r] = V[r]

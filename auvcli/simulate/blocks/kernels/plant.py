@@ -1,0 +1,77 @@
+"""Kernels of :mod:`auvcli.simulate.blocks.plant`: the 6-DOF derivative of
+:func:`auvcli.vehicle.dynamics_numba.derivative_rows` (inlined), the current and the disturbance."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from auvcli.simulate.blocks.kernels._jit import inline, kernel
+from auvcli.vehicle import dynamics_numba as _dn
+
+# inlined into the loop (numba IR; the batch kernel's function, not a copy): a call costs as much as
+# a third of the derivative
+_rows = inline(_dn.derivative_rows.py_func)
+
+
+@kernel
+def dforce(t, dpar, i, has_sin, F, row):
+    """(Y_d, N_d) at t of run i (DisturbanceBatch.force) into F[row]."""
+    on = 1.0 if t >= dpar[i, 6] else 0.0
+    f0 = dpar[i, 0] + dpar[i, 2] * on
+    f1 = dpar[i, 1] + dpar[i, 3] * on
+    if has_sin:
+        sn = np.sin(dpar[i, 7] * t + dpar[i, 8])
+        f0 = f0 + dpar[i, 4] * sn
+        f1 = f1 + dpar[i, 5] * sn
+    F[row, 0] = f0
+    F[row, 1] = f1
+
+
+@kernel
+def cur_at(ser, sdt, t, i, out, row):
+    """CurrentSeries.__call__(t) of run i (linear on the grid j sdt, clamped) into out[row]."""
+    K = ser.shape[0]
+    s = min(max(t / sdt, 0.0), K - 1.0)
+    j = min(int(s), K - 2) if K > 1 else 0
+    w = s - j
+    for q in range(3):
+        lo_ = ser[j, i, q]
+        if K == 1 or w == 0.0:
+            out[row, q] = lo_
+        else:
+            out[row, q] = lo_ + w * (ser[j + 1, i, q] - lo_)
+
+
+@kernel
+def sixdof_at(flags, pcur, ser, ser_dt, dpar, i, t, CW, F, row):
+    """The current and the disturbance force at t into CW[row], F[row] (flags: hydrodynamics,
+    hydrostatics, controls, current, current series, disturbance, sinusoidal disturbance)."""
+    if flags[4]:
+        cur_at(ser, ser_dt, t, i, CW, row)
+    elif flags[3]:
+        for q in range(3):
+            CW[row, q] = pcur[i, q]
+    if flags[5]:
+        dforce(t, dpar, i, flags[6], F, row)
+
+
+@kernel
+def sixdof_deriv(C, XS, Minv, MA, flags, g0, nl, S, sg, U3, CW, F):
+    """RK4 stage ``sg`` (0 .. 3) of runs g0 .. g0 + nl - 1: the derivative at the stage state (S block 0
+    for stage 0, else 1), inputs, current and force at the stage time (U3, CW, F block 0, 1, 1, 2)
+    into S block sg + 2; the disturbance force enters through M^-1."""
+    L = S.shape[0] // 6
+    bx = 0 if sg == 0 else 1
+    bu = 0 if sg == 0 else (2 if sg == 3 else 1)
+    io = (sg + 2) * L
+    sj = 1 if C.shape[0] > 1 else 0
+    j0 = g0 * sj
+    _rows(S, bx * L, 1, U3, bu * L, 1, 3, CW, bu * L, 1, flags[3], C, j0, sj, XS, XS.shape[1], Minv, MA, flags[0],
+          flags[1], flags[2], S, io, nl)
+    if flags[5]:
+        for ln in range(nl):
+            j = j0 + ln * sj
+            f0 = F[bu * L + ln, 0]
+            f1 = F[bu * L + ln, 1]
+            for kq in range(6):
+                S[io + ln, kq] += f0 * Minv[j, kq, 1] + f1 * Minv[j, kq, 5]

@@ -1,0 +1,279 @@
+"""The fused compiled loop, written from the block list.
+
+:func:`runner` packs every block's compiled form (``block.kernel(kctx)``, see
+:mod:`auvcli.simulate.kernel`) and flies the runs in one numba function whose source
+:func:`source` writes from the kernels in loop order: references, channels, actuator, observers,
+then one classical RK4 step of the plant and the divergence check (the order and arithmetic of
+:func:`auvcli.simulate.loop.run`). The source goes to a file in the cache folder named by a
+digest of itself and of the kernels' source files, so numba's disk cache holds one compiled loop
+per block combination, stamped by :mod:`auvcli.jitcache` with every source it imports.
+
+Runs are flown in groups of :data:`auvcli.simulate.compiled.LANES` in lockstep: the control blocks run one vehicle at a
+time, and each RK4 stage evaluates the derivative of the whole group in one call, so the CPU
+overlaps independent vehicles (one vehicle's four stages are strictly sequential). Every
+vehicle's arithmetic is the same as when flown alone.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import inspect
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+#: The loop looks at its stop flag every this many steps (see :func:`auvcli.simulate.compiled.interruptible`).
+STOP_EVERY = 1024
+
+_LOADED: dict[str, object] = {}
+
+_HEAD = """\"\"\"The fused closed loop of one block combination (written by auvcli.simulate.fused; do not edit).\"\"\"
+# kernel sources: {digest}
+import numpy as np
+
+from auvcli.simulate.blocks.kernels._jit import loop_kernel
+{imports}
+
+STOP_EVERY = {stop_every}
+
+
+@loop_kernel
+def fly(lo, hi, X, run, work, plant, refs, chans, act, obs):
+    h, n_steps, flag, nval, u_hold, divt, divk, stop = run
+    # work rows (see auvcli.simulate.fused.work): S block b of L rows (lane l in row b L + l): 0 state,
+    # 1 stage state, 2 .. 5 k1 .. k4; XP the state before the step (flag mode restores it); U3, F, CW
+    # the actuator positions, disturbance force and current at t, t + h/2, t + h (blocks 0, 1, 2);
+    # V the references and signals by slot; io the command, actual position, saturated (1/0) at t
+    S, XP, U3, F, CW, alive, V, io = work
+{unpack}
+    h2 = 0.5 * h
+    L = XP.shape[0]
+    for g0 in range(lo, hi, L):
+        nl = min(L, hi - g0)
+        for ln in range(nl):
+            for q in range(12):
+                S[ln, q] = X[g0 + ln, q]
+            alive[ln] = True
+        nalive = nl
+        for k in range(n_steps + 1):
+            if k % STOP_EVERY == 0 and stop[0] != 0:
+                return  # interrupted: the results are discarded
+            t = k * h
+            for ln in range(nl):
+                if not alive[ln]:
+                    continue
+                i = g0 + ln
+                {p_at}(pd, i, t, CW, F, ln)
+{references}
+                for q in range(3):
+                    io[0, q] = u_hold[i, q]
+{channels}
+                {a_step}(ad, i, io, U3, ln, h)
+{observers}
+                if k < n_steps:
+                    if flag:
+                        for q in range(12):
+                            XP[ln, q] = S[ln, q]
+                    {p_at}(pd, i, t + h2, CW, F, L + ln)
+                    {p_at}(pd, i, t + h, CW, F, 2 * L + ln)
+            if k == n_steps:
+                break
+            for sg in range(4):
+                {p_deriv}(pv, g0, nl, S, sg, U3, CW, F)
+                if sg < 3:
+                    io_ = (sg + 2) * L
+                    hh = h if sg == 2 else h2
+                    for ln in range(nl):
+                        if alive[ln]:
+                            for q in range(12):
+                                S[L + ln, q] = S[io_ + ln, q] * hh + S[ln, q]
+            hs = h / 6.0
+            for ln in range(nl):
+                if not alive[ln]:
+                    continue
+                ok = True
+                for q in range(12):
+                    S[ln, q] += ((((S[3 * L + ln, q] + S[4 * L + ln, q]) * 2.0) + S[2 * L + ln, q])
+                                 + S[5 * L + ln, q]) * hs
+                    if not np.isfinite(S[ln, q]):
+                        ok = False
+                {a_adv}(ad, g0 + ln, U3, ln)
+                if not ok:
+                    i = g0 + ln
+                    if flag:
+                        if divt[i] != divt[i]:
+                            divt[i] = t + h
+                        for q in range(12):
+                            S[ln, q] = XP[ln, q]
+                    else:
+                        divk[i] = k
+                        for q in range(12):
+                            X[i, q] = S[ln, q]
+                        alive[ln] = False
+                        nalive -= 1
+            if nalive == 0:
+                break
+        for ln in range(nl):
+            if alive[ln]:
+                for q in range(12):
+                    X[g0 + ln, q] = S[ln, q]
+"""
+
+
+def _where(fn) -> tuple[str, str]:
+    """(module, name) of a kernel (a numba dispatcher or a plain function)."""
+    py = getattr(fn, "py_func", fn)
+    return py.__module__, py.__name__
+
+
+def source(loop_kernels) -> str:
+    """The source of the fused loop for the kernels of each place, in loop order.
+
+    Parameters
+    ----------
+    loop_kernels : dict
+        ``plant``, ``act``: (step, advance, number of fields, number of advance fields);
+        ``refs``, ``chans``, ``obs``: lists of (step, number of fields); kernels as (module, name).
+
+    Returns
+    -------
+    str
+    """
+    names: dict[tuple[str, str], str] = {}
+
+    def alias(where: tuple[str, str]) -> str:
+        if where not in names:
+            names[where] = f"_k{len(names)}"
+        return names[where]
+
+    def fields(var: str, src: str, n: int) -> tuple[str, str]:
+        """The unpacking of tuple ``src`` into ``n`` locals, and their list."""
+        locs = ", ".join(f"{var}_{q}" for q in range(n))
+        return (f"    {locs}{',' if n == 1 else ''} = {src}" if n else ""), locs
+
+    p_step, p_adv, pn, pvn = loop_kernels["plant"]
+    a_step, a_adv, an, _ = loop_kernels["act"]
+    unpack, pd = fields("pd", "plant[0]", pn)
+    u2, pv = fields("pv", "plant[1]", pvn)
+    u3, ad = fields("ad", "act", an)
+    unpack = [unpack, u2, u3]
+    ind = " " * 16
+    lines: dict[str, list[str]] = {"references": [], "channels": [], "observers": []}
+    tails = {"references": "i, t, S, ln, V", "channels": "i, t, S, ln, V, io, CW",
+             "observers": "i, k, t, S, ln, V, io, F"}
+    for key, group, var in (("references", "refs", "r"), ("channels", "chans", "c"), ("observers", "obs", "o")):
+        for j, (w, n) in enumerate(loop_kernels[group]):
+            u, locs = fields(f"{var}{j}", f"{group}[{j}]", n)
+            unpack.append(u)
+            lines[key].append(f"{ind}{alias(w)}({locs + ', ' if n else ''}{tails[key]})")
+    imports = "\n".join(f"from {m} import {n} as {a}" for (m, n), a in names.items())
+    body = {k: "\n".join(v) if v else f"{ind}pass" for k, v in lines.items()}
+    text = _HEAD.format(digest="{digest}", imports="{imports}", stop_every=STOP_EVERY,
+                        unpack="\n".join(u for u in unpack if u), p_at=alias(p_step), p_deriv=alias(p_adv),
+                        a_step=alias(a_step), a_adv=alias(a_adv), **body)
+    text = text.replace("(pd, ", f"({pd}, ").replace("(pv, ", f"({pv}, ").replace("(ad, ", f"({ad}, ")
+    imports = "\n".join(f"from {m} import {n} as {a}" for (m, n), a in names.items())
+    files = sorted({_file_of(m) for (m, _n) in names})
+    digest = hashlib.sha256("\n".join(files).encode() + b"".join(_read(f) for f in files)).hexdigest()[:16]
+    return text.replace("{digest}", digest).replace("{imports}", imports)
+
+
+def work(L: int, nval: int) -> tuple:
+    """The loop's work arrays for groups of ``L`` runs and ``nval`` reference and signal slots (one set
+    per thread; the compiled loop allocates nothing, so it runs without numba's reference counting)."""
+    return (np.empty((6 * L, 12)), np.empty((L, 12)), np.empty((3 * L, 3)), np.zeros((3 * L, 2)),
+            np.zeros((3 * L, 3)), np.zeros(L, np.bool_), np.zeros(max(nval, 1)), np.zeros((3, 3)))
+
+
+def _file_of(module: str) -> str:
+    mod = sys.modules.get(module)
+    try:
+        return str(Path(inspect.getsourcefile(mod)).resolve()) if mod is not None else module
+    except TypeError:  # a module without a file
+        return module
+
+
+def _read(path: str) -> bytes:
+    try:
+        return Path(path).read_bytes()
+    except OSError:
+        return b""
+
+
+def _folder() -> Path:
+    """A writable folder for the generated sources (next to numba's cache)."""
+    for base in (os.environ.get("NUMBA_CACHE_DIR"), os.environ.get("XDG_CACHE_HOME"),
+                 os.path.join(os.path.expanduser("~"), ".cache"), tempfile.gettempdir()):
+        if not base:
+            continue
+        folder = Path(base) / "auvcli-fused"
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            if os.access(folder, os.W_OK):
+                return folder
+        except OSError:
+            continue
+    raise OSError("no writable folder for the compiled loop")
+
+
+def compiled(src: str):
+    """The compiled ``fly`` of source ``src`` (written once to the cache folder; numba caches it).
+
+    Parameters
+    ----------
+    src : str
+        From :func:`source`.
+    """
+    key = hashlib.sha256(src.encode()).hexdigest()[:20]
+    fly = _LOADED.get(key)
+    if fly is not None:
+        return fly
+    path = _folder() / f"auvcli_fly_{key}.py"
+    if not path.is_file() or path.read_text(encoding="utf-8", errors="replace") != src:
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_text(src, encoding="utf-8")
+        os.replace(tmp, path)
+    spec = importlib.util.spec_from_file_location(f"auvcli_fly_{key}", path)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod  # numba's cache finds the function's globals by the module name
+    spec.loader.exec_module(mod)
+    _LOADED[key] = mod.fly
+    return mod.fly
+
+
+def has_kernels(loop) -> bool:
+    """Every block of ``loop`` has a compiled form: a ``kernel`` method defined by its own class (a
+    subclass may change the equations, so it flies compiled once it declares its kernel)."""
+    blocks = (loop.plant, *loop.references, *loop.channels, loop.actuator, *loop.observers)
+    return all(callable(type(b).__dict__.get("kernel")) for b in blocks)
+
+
+def pack(loop, x0: np.ndarray, dt: float, n_steps: int):
+    """The kernels of ``loop``'s blocks for one run, packed in loop order (None: a block has no
+    compiled form for this run).
+
+    Returns
+    -------
+    tuple or None
+        ``(kctx, plant, refs, chans, act, obs)`` (Kernel objects).
+    """
+    from auvcli.simulate.kernel import KernelContext
+
+    pl = loop.plant
+    B = len(x0)
+    kctx = KernelContext(B, float(dt), int(n_steps), tuple(pl.state_names), getattr(pl, "current_ned", None),
+                         x0, np.asarray(loop.u_hold, float))
+    out = []
+    for group in ((pl,), loop.references, loop.channels, (loop.actuator,), loop.observers):
+        ks = []
+        for b in group:
+            k = b.kernel(kctx)
+            if k is None:
+                return None
+            ks.append(k)
+        out.append(ks)
+    return kctx, out[0][0], out[1], out[2], out[3][0], out[4]

@@ -1,0 +1,176 @@
+"""The compiled form of a block: the protocol between a block and the fused loop.
+
+A block that flies compiled has a method ``kernel(kctx) -> Kernel | None`` (None: not this
+configuration; the loop then runs in NumPy). It packs its typed parameter record ``data`` (a
+tuple of arrays with the run axis first, and scalars) and names numba functions (compiled with
+``auvcli.simulate.blocks.kernels._jit.kernel``, numba's ``njit`` works too) that the loop of
+:mod:`auvcli.simulate.compiled` calls per run ``i`` and sample, in loop order. Per-run state
+(an integrator, a waypoint index, metric accumulators) is an array of ``data`` with row ``i``.
+The signatures by the block's place in the :class:`~auvcli.simulate.loop.ClosedLoop`
+(``S[ln]`` is run ``i``'s state (12,), ``refs`` and ``sig`` the reference and signal values by
+slot, ``U3`` rows ``ln``, ``L + ln``, ``2 L + ln`` the actuator positions at t, t + h/2, t + h):
+
+Each kernel receives the fields of its ``data`` tuple first, then the loop's arguments (``S[ln]``
+is run ``i``'s state (12,), ``V`` the reference and signal values by slot, ``io`` (3, 3) the
+inputs at t: command, actual position, saturated (1.0 / 0.0), per slot; ``U3`` rows ``ln``,
+``L + ln``, ``2 L + ln`` the actuator positions at t, t + h/2, t + h):
+
+reference
+    ``step(*data, i, t, S, ln, V)``: writes its slots of ``V``.
+channel
+    ``step(*data, i, t, S, ln, V, io, CW)``: writes its slot of the command ``io[0]`` and its
+    signals; ``CW[ln]`` is the plant's current at t.
+actuator
+    ``step(*data, i, io, U3, ln, h)``: the positions at the three stage times from ``io[0]`` (and
+    ``io[1]``, ``io[2]``); ``advance(*data, i, U3, ln)`` after the RK4 step.
+observer
+    ``step(*data, i, k, t, S, ln, V, io, F)`` (``F[ln]`` the disturbance force at t);
+    ``Kernel.finish(data) -> dict`` gives its output after the run.
+plant
+    ``step(*data, i, t, CW, F, row)``: the current and disturbance at time t into row ``row``;
+    ``advance(*advance_data, g0, nl, S, sg, U3, CW, F)``: RK4 stage ``sg`` of runs g0 .. g0 + nl - 1
+    (see :func:`auvcli.simulate.blocks.kernels.plant.sixdof_deriv`).
+
+The fields are unpacked once, before the time loop, and passed as arguments (numba passes them
+borrowed: no reference counting per sample).
+
+Slots are handed out by :class:`KernelContext` in the order the blocks ask (the NumPy loop's
+dict order), so a channel finds the reference it tracks and an observer the signal it reads.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+
+import numpy as np
+
+
+@dataclasses.dataclass
+class KernelContext:
+    """What a block's ``kernel`` may know when it packs: the run and the slots so far.
+
+    Attributes
+    ----------
+    B, dt, n_steps, state_names, current_ned
+        As :class:`~auvcli.simulate.loop.LoopContext`.
+    x0 : ndarray, (B, nx)
+        Initial states.
+    u_hold : ndarray, (B, 3)
+        Trim inputs.
+    names : list of str
+        Reference and signal names by slot of ``V`` (the references first: every reference block
+        packs before the channels).
+    force : bool
+        The plant applies a disturbance force (``F`` is written).
+    series : object or None
+        The plant's time-varying current (``CW`` follows it).
+    """
+
+    B: int
+    dt: float
+    n_steps: int
+    state_names: tuple[str, ...]
+    current_ned: np.ndarray | None
+    x0: np.ndarray
+    u_hold: np.ndarray
+    names: list = dataclasses.field(default_factory=list)
+    force: bool = False
+    series: object | None = None
+
+    def index(self, name: str) -> int:
+        """Column of state ``name`` (KeyError: the plant has no such state)."""
+        if name not in self.state_names:
+            raise KeyError(f"state {name!r} not in the plant's states {self.state_names}")
+        return self.state_names.index(name)
+
+    def loop_context(self):
+        """The :class:`~auvcli.simulate.loop.LoopContext` of the run (a block's ``start``)."""
+        from auvcli.simulate.loop import LoopContext
+
+        return LoopContext(self.B, self.dt, self.n_steps, self.state_names, self.current_ned)
+
+    def write_ref(self, name: str) -> int:
+        """Slot of reference ``name`` for a block that writes it (a new one at the end)."""
+        return self._slot(name)
+
+    def read_ref(self, name: str) -> int:
+        """Slot of reference ``name`` written by an earlier block (KeyError: none writes it)."""
+        if name not in self.names:
+            raise KeyError(name)
+        return self.names.index(name)
+
+    def write_signal(self, name: str) -> int:
+        """Slot of signal ``name`` for a channel that writes it (the last writer wins, as a dict)."""
+        return self._slot(name)
+
+    read_signal = read_ref
+
+    def _slot(self, name: str) -> int:
+        if name not in self.names:
+            self.names.append(name)
+        return self.names.index(name)
+
+
+@dataclasses.dataclass(frozen=True)
+class Kernel:
+    """The compiled form of one block in one run (see the module docstring).
+
+    Attributes
+    ----------
+    data : tuple
+        Typed parameter record and per-run state (arrays, run axis first; scalars).
+    step : numba function or None
+        Per-sample kernel (the plant's ``at``).
+    advance : numba function or None
+        Actuator: after the RK4 step; plant: the stage derivative.
+    finish : callable or None
+        Observers: ``finish(data) -> dict``.
+    advance_data : tuple or None
+        The fields ``advance`` takes (default: ``data``).
+    """
+
+    data: tuple
+    step: Callable | None = None
+    advance: Callable | None = None
+    finish: Callable | None = None
+    advance_data: tuple | None = None
+
+
+def rows(a, B: int, shape=()) -> np.ndarray:
+    """``a`` as a C-contiguous, writeable float array of shape ``(B, *shape)`` (broadcast; a copy
+    only when ``a`` is not already one).
+
+    Parameters
+    ----------
+    a : array_like
+    B : int
+    shape : tuple of int
+    """
+    a = np.asarray(a, float)
+    sh = (B, *shape)
+    if a.shape == sh and a.flags.c_contiguous and a.flags.writeable:
+        return a
+    out = np.empty(sh)
+    out[...] = a
+    return out
+
+
+def put_back(state, keys: tuple[str, ...], acc: np.ndarray) -> None:
+    """Write float accumulators ``acc`` (B, len(keys)) of a kernel back into the attributes ``keys`` of
+    ``state``, each in the dtype it had (bool: nonzero; integer: truncated).
+
+    Parameters
+    ----------
+    state : object
+    keys : tuple of str
+    acc : ndarray
+    """
+    for a, key in enumerate(keys):
+        dtype = getattr(state, key).dtype
+        col = acc[:, a]
+        if dtype.kind == "b":
+            col = col != 0
+        elif dtype.kind == "i":
+            col = col.astype(np.int64)
+        setattr(state, key, np.array(col, dtype=dtype))
