@@ -220,7 +220,7 @@ def _folder() -> Path:
     raise OSError("no writable folder for the compiled loop")
 
 
-def compiled(src: str):
+def compiled(src: str) -> object:
     """The compiled ``fly`` of source ``src`` (written once to the cache folder; numba caches it).
 
     Parameters
@@ -252,7 +252,7 @@ def has_kernels(loop) -> bool:
     return all(callable(type(b).__dict__.get("kernel")) for b in blocks)
 
 
-def pack(loop, x0: np.ndarray, dt: float, n_steps: int):
+def pack(loop, x0: np.ndarray, dt: float, n_steps: int) -> tuple | None:
     """The kernels of ``loop``'s blocks for one run, packed in loop order (None: a block has no
     compiled form for this run).
 

@@ -84,7 +84,7 @@ class KernelContext:
             raise KeyError(f"state {name!r} not in the plant's states {self.state_names}")
         return self.state_names.index(name)
 
-    def loop_context(self):
+    def loop_context(self) -> object:
         """The :class:`~auvcli.simulate.loop.LoopContext` of the run (a block's ``start``)."""
         from auvcli.simulate.loop import LoopContext
 
@@ -135,6 +135,25 @@ class Kernel:
     advance: Callable | None = None
     finish: Callable | None = None
     advance_data: tuple | None = None
+
+
+def block_kernel(fn: Callable) -> Callable:
+    """Decorator: compile ``fn`` as a block kernel (numba, cached on disk and stamped with the sources
+    it imports, without reference counting: a kernel writes into the arrays it is given and
+    allocates none).
+
+    Parameters
+    ----------
+    fn : function
+        Scalar math on its fields and the loop's arguments (see the module docstring).
+
+    Returns
+    -------
+    numba dispatcher
+    """
+    from auvcli.simulate.blocks.kernels._jit import kernel
+
+    return kernel(fn)
 
 
 def rows(a, B: int, shape=()) -> np.ndarray:

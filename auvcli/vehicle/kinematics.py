@@ -24,7 +24,7 @@ import numpy as np
 COS_THETA_MIN = 1e-9
 
 
-def ned_from_body(cf, sf, ct, st, cp, sp, u, v, w):
+def ned_from_body(cf, sf, ct, st, cp, sp, u, v, w) -> tuple:
     """R_zyx v: the NED components of the body-frame vector (u, v, w) (Fossen 2021, eq. 2.18).
 
     Parameters
@@ -44,7 +44,7 @@ def ned_from_body(cf, sf, ct, st, cp, sp, u, v, w):
             -st * u + ct * sf * v + ct * cf * w)
 
 
-def body_from_ned(cf, sf, ct, st, cp, sp, n, e, d):
+def body_from_ned(cf, sf, ct, st, cp, sp, n, e, d) -> tuple:
     """R_zyx^T v: the body-frame components of the NED vector (n, e, d) (rows of R^T = columns of R).
 
     Parameters
@@ -64,7 +64,7 @@ def body_from_ned(cf, sf, ct, st, cp, sp, n, e, d):
             (sp * sf + cp * cf * st) * n + (-cp * sf + st * sp * cf) * e + ct * cf * d)
 
 
-def euler_rates(cf, sf, cts, st, p, q, r):
+def euler_rates(cf, sf, cts, st, p, q, r) -> tuple:
     """T_zyx omega: Euler-angle rates from the body rates (Fossen 2021, eq. 2.29).
 
     Parameters
