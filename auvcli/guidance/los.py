@@ -83,6 +83,10 @@ POSITION_COLUMNS: tuple[int, int, int] = (6, 7, 8)
 _EXTENSION_M = 1e7
 
 
+#: The diagnostics :meth:`LosGuidance.step` returns after the three references (``los.<name>``), in order.
+DIAGNOSTICS = ("cross_track", "vertical_track", "along_track", "leg", "beta_hat", "alpha_hat", "finished",
+               "path_elevation")
+
 @dataclasses.dataclass(frozen=True)
 class LosState:
     """Guidance state of B missions (replaced, never modified, by :meth:`LosGuidance.step`).
@@ -381,6 +385,32 @@ class LosReferenceBlock:
         refs[self.depth_name] = out.pop("depth")
         for k, v in out.items():
             refs[f"los.{k}"] = v
+
+    def kernel(self, kctx) -> object:
+        """Compiled form (see :mod:`auvcli.simulate.kernel`; layout in
+        :func:`auvcli.simulate.blocks.kernels.los.los_step`), None for a law of another class.
+
+        Parameters
+        ----------
+        kctx : KernelContext
+        """
+        from auvcli.simulate.blocks.kernels.los import los_step
+        from auvcli.simulate.kernel import Kernel, rows
+
+        law = self.law
+        if type(law) is not LosGuidance:
+            return None
+        B = kctx.B
+        N = law.waypoints.shape[1]
+        lpack = np.ascontiguousarray(rows(law._pack, B, (N, law._pack.shape[-1])))
+        lpar = np.stack([rows(getattr(law, key), B) for key in ("lookahead_h", "lookahead_v", "gain_h", "gain_v",
+                                                                "crab_limit", "acceptance_radius")]
+                        + [np.full(B, float(kctx.dt))], -1)
+        st = law.initial_state(kctx.x0)
+        state = np.stack([st.leg.astype(float), st.beta_hat, st.alpha_hat], -1)
+        names = (*self.provides, *(f"los.{k}" for k in DIAGNOSTICS))
+        slots = np.array([kctx.write_ref(n) for n in names] + [int(law._adaptive)], np.int64)
+        return Kernel((lpack, lpar, np.broadcast_to(law.n_waypoints, (B,)).astype(np.int64), state, slots), los_step)
 
 
 def arrivals_from_legs(t: np.ndarray, leg: np.ndarray, n_points: int) -> np.ndarray:

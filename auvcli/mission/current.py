@@ -46,6 +46,10 @@ class CurrentSeries:
     direction: np.ndarray
     vertical: np.ndarray
 
+    #: How ``__call__`` evaluates between grid points (a compiled plant repeats it: see
+    #: :meth:`auvcli.simulate.blocks.plant.SixDofPlant.kernel`).
+    interpolation = "linear"
+
     @property
     def t(self) -> np.ndarray:
         """Grid times, (K,), s."""

@@ -182,6 +182,11 @@ def source(loop_kernels) -> str:
     return text.replace("{digest}", digest).replace("{imports}", imports)
 
 
+def loaded() -> list:
+    """The compiled loops loaded in this process (numba dispatchers)."""
+    return list(_LOADED.values())
+
+
 def work(L: int, nval: int) -> tuple:
     """The loop's work arrays for groups of ``L`` runs and ``nval`` reference and signal slots (one set
     per thread; the compiled loop allocates nothing, so it runs without numba's reference counting)."""
@@ -245,23 +250,26 @@ def compiled(src: str) -> object:
     return mod.fly
 
 
-def has_kernels(loop) -> bool:
-    """Every block of ``loop`` has a compiled form: a ``kernel`` method defined by its own class (a
-    subclass may change the equations, so it flies compiled once it declares its kernel)."""
-    blocks = (loop.plant, *loop.references, *loop.channels, loop.actuator, *loop.observers)
-    return all(callable(type(b).__dict__.get("kernel")) for b in blocks)
+def without_kernel(loop) -> str | None:
+    """Name of the first block of ``loop`` without a compiled form: a ``kernel`` method defined by its
+    own class (a subclass may change the equations, so it flies compiled once it declares its kernel);
+    None when every block has one."""
+    for b in (loop.plant, *loop.references, *loop.channels, loop.actuator, *loop.observers):
+        if not callable(type(b).__dict__.get("kernel")):
+            return type(b).__name__
+    return None
 
 
-def pack(loop, x0: np.ndarray, dt: float, n_steps: int) -> tuple | None:
-    """The kernels of ``loop``'s blocks for one run, packed in loop order (None: a block has no
-    compiled form for this run).
+def pack(loop, x0: np.ndarray, dt: float, n_steps: int) -> tuple | str:
+    """The kernels of ``loop``'s blocks for one run, packed in loop order.
 
     Returns
     -------
-    tuple or None
-        ``(kctx, plant, refs, chans, act, obs)`` (Kernel objects).
+    tuple or str
+        ``(kctx, plant, refs, chans, act, obs)`` (Kernel objects), else the name of the block that
+        has no compiled form for this run (or :data:`~auvcli.simulate.kernel.NOT_COMPILED`).
     """
-    from auvcli.simulate.kernel import KernelContext
+    from auvcli.simulate.kernel import NOT_COMPILED, KernelContext
 
     pl = loop.plant
     B = len(x0)
@@ -272,8 +280,8 @@ def pack(loop, x0: np.ndarray, dt: float, n_steps: int) -> tuple | None:
         ks = []
         for b in group:
             k = b.kernel(kctx)
-            if k is None:
-                return None
+            if k is None or k is NOT_COMPILED:
+                return NOT_COMPILED if k is NOT_COMPILED else type(b).__name__
             ks.append(k)
         out.append(ks)
     return kctx, out[0][0], out[1], out[2], out[3][0], out[4]

@@ -45,6 +45,10 @@ from collections.abc import Callable
 
 import numpy as np
 
+#: What ``kernel(kctx)`` returns when the user chose the block's NumPy form for this run (e.g. a
+#: plant with ``backend="numpy"``): the NumPy loop flies, without a notice (None: with one).
+NOT_COMPILED = "not compiled (the NumPy form was chosen)"
+
 
 @dataclasses.dataclass
 class KernelContext:

@@ -13,12 +13,11 @@ together, one (B, nx) array, no per-run Python loop. Per sample k (t_k = k dt):
 
 The loop knows no block type, so a new channel, guidance law or metric is a new block.
 
-A compiled step (issue 13) plugs in through :data:`COMPILED_LOOPS`: a factory
-``factory(loop) -> runner | None`` returns a runner with the signature of :func:`run` when it
-has a compiled form of every block of ``loop`` (it recognises the shipped block classes and
-takes their parameter arrays; block state is separate from block data, so nothing hidden has
-to be translated), and ``None`` otherwise — then this NumPy loop, the reference, runs (the
-factory says so in a one-line notice). Registered: :func:`auvcli.simulate.compiled.compiled_runner`
+A compiled step plugs in through :data:`COMPILED_LOOPS`: a factory ``factory(loop) -> runner |
+None`` returns a runner with the signature of :func:`run` when every block of ``loop`` has a
+compiled form (a ``kernel`` method: its typed record and numba kernels, see
+:mod:`auvcli.simulate.kernel`), and ``None`` otherwise — then this NumPy loop runs (the factory
+says so in a one-line notice). Registered: :func:`auvcli.simulate.compiled.compiled_runner`
 (numba; imported on the first run, so importing the engine loads no numba).
 """
 

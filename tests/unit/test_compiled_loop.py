@@ -298,7 +298,9 @@ def test_has_disk_cache_sees_a_compiled_dispatcher(setup):
 
     cl, x0 = closed_loop(_batch(setup, RUNS[:1]), model=setup.model)
     compiled.run_compiled(cl, x0, dt=setup.sim.dt, n_steps=2)
-    assert dn.has_disk_cache(compiled._fly) is True
+    from auvcli.simulate import fused
+
+    assert fused.loaded() and all(dn.has_disk_cache(f) is True for f in fused.loaded())
     assert dn.has_disk_cache(object()) is None  # not a dispatcher: no answer, no failure
 
 

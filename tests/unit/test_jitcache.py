@@ -60,12 +60,16 @@ def test_an_edit_to_an_imported_module_recompiles_the_caller(tmp_path):
 
 
 def test_source_files_follow_the_imports_of_the_compiled_loop():
-    """regression: the compiled closed loop depends on the 6-DOF kernel it inlines, and on the
-    kinematics and parameters behind it; the kernel does not depend on the loop."""
+    """regression: the plant kernel the fused loop calls depends on the 6-DOF kernel it inlines, and
+    on the kinematics and parameters behind it; the kernel does not depend on the loop; the engine
+    (compiled.py) imports no guidance or mission module (it knows no block)."""
     pkg = Path(auvcli.__file__).resolve().parent
-    loop = {p.relative_to(pkg).as_posix() for p in jitcache.source_files(str(pkg / "simulate" / "compiled.py"))}
-    assert {"simulate/compiled.py", "vehicle/dynamics_numba.py", "vehicle/dynamics.py", "vehicle/params.py",
-            "guidance/los.py", "jitcache.py"} <= loop
+    plant = pkg / "simulate" / "blocks" / "kernels" / "plant.py"
+    loop = {p.relative_to(pkg).as_posix() for p in jitcache.source_files(str(plant))}
+    assert {"simulate/blocks/kernels/plant.py", "vehicle/dynamics_numba.py", "vehicle/dynamics.py",
+            "vehicle/kinematics.py", "vehicle/params.py", "jitcache.py"} <= loop
+    engine = {p.relative_to(pkg).as_posix() for p in jitcache.source_files(str(pkg / "simulate" / "compiled.py"))}
+    assert not any(p.startswith(("guidance/", "mission/")) for p in engine), sorted(engine)
     kernel = {p.relative_to(pkg).as_posix()
               for p in jitcache.source_files(str(pkg / "vehicle" / "dynamics_numba.py"))}
     assert "vehicle/dynamics_numba.py" in kernel and "simulate/compiled.py" not in kernel

@@ -10,9 +10,10 @@ metric is a new block, not an edit of the loop.
 
 Every block is **data plus functions**: a frozen dataclass whose parameters are arrays with the
 batch axis first ((B, ...), so each of the B runs may differ), and whose mutable state lives in
-a separate object returned by ``start``. That split is what a compiled step (issue 13) needs: it
-can recognise the known block classes, take their arrays, and run the whole loop in compiled
-code; a block of an unknown class keeps the NumPy loop.
+a separate object returned by ``start``. A block flies compiled when it also has
+``kernel(kctx)``: its typed parameter record and its per-sample numba kernels (see
+:mod:`auvcli.simulate.kernel`; the shipped ones are in :mod:`.kernels`); the fused loop is written
+from the block list. A block without one keeps the NumPy loop.
 
 Protocol (duck-typed; ``ctx`` is the :class:`~auvcli.simulate.loop.LoopContext` of the run)
 

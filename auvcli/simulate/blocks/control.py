@@ -556,6 +556,17 @@ class FeedForward:
         """
         cmd[:, self.slot] = refs[self.reference]
 
+    def kernel(self, kctx) -> Kernel:
+        """Compiled form (see :mod:`auvcli.simulate.kernel`): the reference's slot and the input slot.
+
+        Parameters
+        ----------
+        kctx : KernelContext
+        """
+        from auvcli.simulate.blocks.kernels.control import feedforward_step
+
+        return Kernel((kctx.read_ref(self.reference), int(self.slot)), feedforward_step)
+
 
 def current_sway(x: np.ndarray, current_ned: np.ndarray) -> np.ndarray:
     """Body-frame sway component of a NED current, (R^T v_c)_y, m/s, for states ``x`` (B, 12).

@@ -34,7 +34,12 @@ import dataclasses
 
 import numpy as np
 
+from auvcli.simulate.kernel import Kernel, put_back, rows
 from auvcli.simulate.metrics import REVERSAL_TOL_RAD
+
+#: The per-run accumulators of :class:`DepthMetrics`' state, in the columns of the compiled update
+#: (:func:`auvcli.simulate.blocks.kernels.observe.depth_step`).
+ACCUMULATORS = ("last_out", "emax", "over", "tv", "rev", "last_dir", "prev", "energy", "nsat", "pmax", "err")
 
 DEPTH_METRIC_KEYS = (
     "depth_error_final_m", "depth_error_max_m", "depth_settling_time_s", "depth_overshoot_m",
@@ -134,6 +139,30 @@ class DepthMetrics:
         np.maximum(st.pmax, np.abs(view.x[:, st.theta]), out=st.pmax)
         if view.k == st.n_steps:
             st.err[:] = err
+
+    def kernel(self, kctx) -> Kernel:
+        """Compiled form (see :mod:`auvcli.simulate.kernel`): the slots, (B, 3) t_c, direction, band,
+        the accumulators (B, 11) of :data:`ACCUMULATORS`.
+
+        Parameters
+        ----------
+        kctx : KernelContext
+        """
+        from auvcli.simulate.blocks.kernels.observe import depth_step
+
+        B = kctx.B
+        ds = self.start(kctx.loop_context())
+        ix = np.array([kctx.read_signal(self.channel + ".error"), self.slot, ds.theta, kctx.n_steps], np.int64)
+        dp = np.stack([rows(ds.t_c, B), rows(ds.dirn, B), rows(ds.band, B)], -1)
+        acc = np.zeros((B, len(ACCUMULATORS)))
+        for a, key in enumerate(ACCUMULATORS):
+            acc[:, a] = getattr(ds, key)
+
+        def finish(d) -> dict:
+            put_back(ds, ACCUMULATORS, d[3])
+            return self.finish(ds)
+
+        return Kernel((ix, np.array([float(kctx.dt), REVERSAL_TOL_RAD]), dp, acc), depth_step, finish=finish)
 
     def finish(self, st: _DepthState) -> dict:
         """The metrics, arrays (B,).

@@ -177,6 +177,23 @@ class RmsError:
         """
         return {self.key: np.degrees(np.sqrt(st.total / st.n))}
 
+    def kernel(self, kctx) -> Kernel:
+        """Compiled form (see :mod:`auvcli.simulate.kernel`): the error's slot, the sums (B,).
+
+        Parameters
+        ----------
+        kctx : KernelContext
+        """
+        from auvcli.simulate.blocks.kernels.observe import rms_step
+
+        n = kctx.n_steps + 1
+        key = self.key
+
+        def finish(d) -> dict:
+            return {key: np.degrees(np.sqrt(d[1] / n))}
+
+        return Kernel((kctx.read_signal(self.channel + ".error"), np.zeros(kctx.B)), rms_step, finish=finish)
+
 
 @dataclasses.dataclass(frozen=True)
 class Recorder:
@@ -329,3 +346,26 @@ class FullRateProbe:
         if self.slots:
             out[self.slots_key] = st.act[:k]
         return out
+
+    def kernel(self, kctx) -> Kernel:
+        """Compiled form (see :mod:`auvcli.simulate.kernel`): the reference slots and input slots, the
+        samples (n_steps + 1, B, ...) preallocated.
+
+        Parameters
+        ----------
+        kctx : KernelContext
+        """
+        from auvcli.simulate.blocks.kernels.observe import probe_step
+
+        n, B = kctx.n_steps + 1, kctx.B
+        vs = np.array([kctx.read_ref(ref) for _, ref in self.refs], np.int64)
+        sl = np.array([int(q) for q in self.slots], np.int64)
+        keys, slots, slots_key = [key for key, _ in self.refs], self.slots, self.slots_key
+
+        def finish(d) -> dict:
+            out = {key: np.ascontiguousarray(d[2][:, :, q]) for q, key in enumerate(keys)}
+            if slots:
+                out[slots_key] = d[3]
+            return out
+
+        return Kernel((vs, sl, np.zeros((n, B, len(vs))), np.zeros((n, B, len(sl)))), probe_step, finish=finish)

@@ -17,7 +17,7 @@ import dataclasses
 
 import numpy as np
 
-from auvcli.simulate.kernel import Kernel, rows
+from auvcli.simulate.kernel import NOT_COMPILED, Kernel, rows
 from auvcli.simulate.scenario import DisturbanceBatch
 from auvcli.vehicle.dynamics import STATE_NAMES, Model
 from auvcli.vehicle.plant import plant_derivative
@@ -79,9 +79,9 @@ def _packed(model: Model) -> tuple:
 
 
 def _grid(series, B: int):
-    """``(ned (K, B, 3), dt)`` of a current series on a time grid (its ``ned`` and ``dt``: linear in
-    time on t_j = j dt, clamped to the grid), None for any other series."""
-    if series is None:
+    """``(ned (K, B, 3), dt)`` of a current series on a time grid (``interpolation == "linear"``: linear
+    in time on t_j = j dt between its ``ned`` values, clamped to the grid), None for any other series."""
+    if series is None or getattr(series, "interpolation", None) != "linear":
         return None
     ned = np.asarray(getattr(series, "ned", None), dtype=float)
     dt = float(getattr(series, "dt", 0.0))
@@ -152,9 +152,9 @@ class SixDofPlant:
         series = _Current(self.current_series) if self.current_series is not None else None
         return _SixDofStage(rhs, cur, _Force(dist), getattr(rhs, "name", self.backend), series)
 
-    def kernel(self, kctx) -> Kernel | None:
-        """Compiled form (see :mod:`auvcli.simulate.kernel`), None for the NumPy backend, parameters with
-        more than one batch axis or a time-varying current that is not a grid (``ned`` (K, 1|B, 3), ``dt``).
+    def kernel(self, kctx) -> Kernel | str | None:
+        """Compiled form (see :mod:`auvcli.simulate.kernel`): NOT_COMPILED for the NumPy backend; None for
+        parameters with more than one batch axis or a time-varying current that is not a linear grid.
 
         Data: the packed model (:func:`auvcli.vehicle.dynamics_numba.pack`, the force groups), the
         current (constant (B, 3) or the grid, linear in time, clamped) and the disturbance (bias,
@@ -164,7 +164,9 @@ class SixDofPlant:
         ----------
         kctx : KernelContext
         """
-        if self.backend == "numpy" or len(self.model.batch_shape) > 1:
+        if self.backend == "numpy":
+            return NOT_COMPILED
+        if len(self.model.batch_shape) > 1:
             return None
         from auvcli.simulate.blocks.kernels.plant import sixdof_at, sixdof_deriv
 

@@ -123,6 +123,18 @@ class RampReference:
             frac = min(max((t - self.t0) / self.duration, 0.0), 1.0)
         refs[self.name] = self.start_value + frac * (self.end_value - self.start_value)
 
+    def kernel(self, kctx) -> Kernel:
+        """Compiled form (see :mod:`auvcli.simulate.kernel`): start and end values (B, 2), (t0, duration).
+
+        Parameters
+        ----------
+        kctx : KernelContext
+        """
+        from auvcli.simulate.blocks.kernels.reference import ramp_step
+
+        vals = np.stack([rows(self.start_value, kctx.B), rows(self.end_value, kctx.B)], -1)
+        return Kernel((vals, np.array([float(self.t0), float(self.duration)]), kctx.write_ref(self.name)), ramp_step)
+
 
 @dataclasses.dataclass(frozen=True)
 class ConstantReference:
@@ -163,3 +175,14 @@ class ConstantReference:
         refs : dict
         """
         refs[self.name] = self.value
+
+    def kernel(self, kctx) -> Kernel:
+        """Compiled form (see :mod:`auvcli.simulate.kernel`): the values (B,).
+
+        Parameters
+        ----------
+        kctx : KernelContext
+        """
+        from auvcli.simulate.blocks.kernels.reference import constant_step
+
+        return Kernel((rows(self.value, kctx.B), kctx.write_ref(self.name)), constant_step)

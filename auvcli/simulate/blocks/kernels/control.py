@@ -145,3 +145,9 @@ def smc_step(ip, fp, run, tab, i, t, S, ln, V, io, CW):
     V[ip[sl + 2]] = sw
     V[ip[sl + 3]] = gain
     V[ip[sl + 4]] = u
+
+
+@kernel
+def feedforward_step(src, slot, i, t, S, ln, V, io, CW):
+    """FeedForward: the reference in slot ``src`` is the command of input ``slot``."""
+    io[0, slot] = V[src]

@@ -82,3 +82,46 @@ def recorder_step(every, rec_x, rec_u, rec_v, i, k, t, S, ln, V, io, F):
             rec_u[nrow, i, 1, q] = io[1, q]
         for r in range(rec_v.shape[2]):
             rec_v[nrow, i, r] = V[r]
+
+
+@kernel
+def depth_step(ix, fp, dp, acc, i, k, t, S, ln, V, io, F):
+    """DepthMetrics.observe of run i (columns of ``acc``: :data:`auvcli.simulate.blocks.depth.ACCUMULATORS`;
+    ix: error slot, input slot, theta column, n_steps; fp: h, reversal tolerance; dp: t_c, dirn, band)."""
+    err = V[ix[0]]
+    sl = ix[1]
+    n_steps = ix[3]
+    ac = io[1, sl]
+    a = acc[i]
+    after = t >= dp[i, 0] - 1e-12
+    aerr = abs(err)
+    if after and aerr > dp[i, 2]:
+        a[0] = t
+    a[1] = npmax(a[1], aerr if after else 0.0)
+    dirn = dp[i, 1]
+    val = aerr if dirn == 0 else err * dirn
+    a[2] = npmax(a[2], val if after else -np.inf)
+    variation(a, 3, ac, k == 0, fp[1])  # columns 3-6
+    if k < n_steps:
+        a[7] += ac * ac * fp[0]
+        if io[2, sl] != 0.0:
+            a[8] += 1.0
+    a[9] = npmax(a[9], abs(S[ln, ix[2]]))
+    if k == n_steps:
+        a[10] = err
+
+
+@kernel
+def rms_step(slot, acc, i, k, t, S, ln, V, io, F):
+    """RmsError: the sum of the squared error."""
+    ev = V[slot]
+    acc[i] = acc[i] + ev ** 2
+
+
+@kernel
+def probe_step(vslots, islots, prb, pra, i, k, t, S, ln, V, io, F):
+    """FullRateProbe: every sample of the references ``vslots`` and the applied inputs ``islots``."""
+    for q in range(vslots.shape[0]):
+        prb[k, i, q] = V[vslots[q]]
+    for q in range(islots.shape[0]):
+        pra[k, i, q] = io[1, islots[q]]

@@ -1,0 +1,76 @@
+"""Kernels of :mod:`auvcli.guidance.los`: the LOS / ALOS reference block."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from auvcli.simulate.blocks.kernels._jit import kernel, npclip
+
+TWO_PI = 2.0 * math.pi
+PI = math.pi
+
+
+@kernel
+def project(th, delta, bound):
+    """auvcli.guidance.los._project_step for one element."""
+    outwards = abs(th) >= bound and th * delta > 0.0
+    return npclip(th + (0.0 if outwards else delta), -bound, bound)
+
+
+@kernel
+def los_step(lpack, lpar, ints, state, slots, i, t, S, ln, V):
+    """LosGuidance.step of run i: the references and diagnostics into ``V``, the state advanced.
+
+    lpack (B, N, 18): leg table (start, end, rotation rows, pi_h, pi_v, length); lpar (B, 7):
+    Delta_h, Delta_v, gamma_h, gamma_v, crab limit, acceptance radius, h; ints (B,): real
+    waypoints; state (B, 3): leg, beta_hat, alpha_hat; slots (12,): the 11 outputs' slots, adaptive.
+    """
+    lg = int(state[i, 0])
+    p0 = S[ln, 6]
+    p1 = S[ln, 7]
+    p2 = S[ln, 8]
+    r0 = p0 - lpack[i, lg, 0]
+    r1 = p1 - lpack[i, lg, 1]
+    r2 = p2 - lpack[i, lg, 2]
+    xe = lpack[i, lg, 6] * r0 + lpack[i, lg, 7] * r1 + lpack[i, lg, 8] * r2
+    d0 = p0 - lpack[i, lg, 3]
+    d1 = p1 - lpack[i, lg, 4]
+    d2 = p2 - lpack[i, lg, 5]
+    to_next2 = d0 * d0 + d1 * d1 + d2 * d2
+    racc = lpar[i, 5]
+    if lg < ints[i] - 1 and to_next2 < racc * racc:
+        lg += 1
+        r0 = p0 - lpack[i, lg, 0]
+        r1 = p1 - lpack[i, lg, 1]
+        r2 = p2 - lpack[i, lg, 2]
+        xe = lpack[i, lg, 6] * r0 + lpack[i, lg, 7] * r1 + lpack[i, lg, 8] * r2
+    ye = lpack[i, lg, 9] * r0 + lpack[i, lg, 10] * r1 + lpack[i, lg, 11] * r2
+    ze = lpack[i, lg, 12] * r0 + lpack[i, lg, 13] * r1 + lpack[i, lg, 14] * r2
+    dh = lpar[i, 0]
+    dv = lpar[i, 1]
+    bh = state[i, 1]
+    ah = state[i, 2]
+    a = lpack[i, lg, 15] - bh - np.arctan(ye / dh)
+    psi_d = PI - np.remainder(PI - a, TWO_PI)
+    theta_d = lpack[i, lg, 16] + ah + np.arctan(ze / dv)
+    z0 = lpack[i, lg, 2]
+    z_d = z0 + (lpack[i, lg, 5] - z0) * npclip(xe / lpack[i, lg, 17], 0.0, 1.0)
+    if slots[11]:
+        h = lpar[i, 6]
+        bound = lpar[i, 4]
+        state[i, 1] = project(bh, h * lpar[i, 2] * dh / np.hypot(dh, ye) * ye, bound)
+        state[i, 2] = project(ah, h * lpar[i, 3] * dv / np.hypot(dv, ze) * ze, bound)
+    state[i, 0] = lg
+    V[slots[0]] = psi_d
+    V[slots[1]] = theta_d
+    V[slots[2]] = z_d
+    V[slots[3]] = ye
+    V[slots[4]] = ze
+    V[slots[5]] = xe
+    V[slots[6]] = float(lg)
+    V[slots[7]] = bh
+    V[slots[8]] = ah
+    V[slots[9]] = 1.0 if lg >= ints[i] - 1 else 0.0
+    V[slots[10]] = lpack[i, lg, 16]
