@@ -176,8 +176,8 @@ def run_compiled(loop, x0: np.ndarray, *, dt: float, n_steps: int, on_divergence
 
 
 def interruptible(fn, stop: np.ndarray, *, short: bool = False) -> None:
-    """Call ``fn()`` (a compiled run that looks at ``stop[0]`` every :data:`STOP_EVERY` steps) so that a
-    Ctrl-C or SIGTERM stops it within milliseconds.
+    """Call ``fn()`` (a compiled run that looks at ``stop[0]`` every
+    :data:`auvcli.simulate.fused.STOP_EVERY` steps) so that a Ctrl-C or SIGTERM stops it within milliseconds.
 
     On the main thread ``fn`` runs in a helper thread (the kernel releases the GIL) while the main
     thread waits in short joins, where Python's signal handlers run; when one raises

@@ -66,8 +66,8 @@ def sixdof_deriv(C, XS, Minv, MA, flags, g0, nl, S, sg, U3, CW, F):
     io = (sg + 2) * L
     sj = 1 if C.shape[0] > 1 else 0
     j0 = g0 * sj
-    _rows(S, bx * L, 1, U3, bu * L, 1, 3, CW, bu * L, 1, flags[3], C, j0, sj, XS, XS.shape[1], Minv, MA, flags[0],
-          flags[1], flags[2], S, io, nl)
+    _rows(S, (bx * L, 1), U3, (bu * L, 1, 3), CW, (bu * L, 1), (C, j0, sj, XS, XS.shape[1], Minv, MA),
+          (flags[3], flags[0], flags[1], flags[2]), S, io, nl)
     if flags[5]:
         for ln in range(nl):
             j = j0 + ln * sj
