@@ -1,0 +1,85 @@
+"""The kernel protocol of the fused compiled loop (auvcli.simulate.kernel, auvcli.simulate.fused)."""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib.util
+import sys
+
+import numpy as np
+import pytest
+
+from auvcli.simulate import fused
+from auvcli.simulate.blocks import depth
+from auvcli.simulate.metrics import ACCUMULATORS, StreamingMetrics
+from auvcli.vehicle.plant import numba_available
+
+
+def test_the_compiled_accumulators_are_all_of_streaming_metrics():
+    """regression: the compiled update keeps every per-run accumulator of StreamingMetrics (its
+    parameters aside); a new accumulator without a column would be lost by put_back."""
+    z = np.zeros(1)
+    sm = StreamingMetrics(1, 1.0, 1, z, z, z, z, np.ones(1))
+    params = {"B", "dt", "n_steps", "t_c", "dirn", "zero_dir", "any_zero_dir", "band", "rband", "eta", "s_norm"}
+    assert set(vars(sm)) - params == set(ACCUMULATORS)
+
+
+def test_the_compiled_accumulators_are_all_of_the_depth_state():
+    """regression: likewise for DepthMetrics' state."""
+    params = {"t_c", "dirn", "band", "dt", "n_steps", "theta"}
+    assert {f.name for f in dataclasses.fields(depth._DepthState)} - params == set(depth.ACCUMULATORS)
+
+
+def _module(tmp_path, name: str, body: str):
+    path = tmp_path / f"{name}.py"
+    path.write_text(body)
+    spec = importlib.util.spec_from_file_location(name, path)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[name] = mod
+    spec.loader.exec_module(mod)
+    return path
+
+
+def test_the_loop_source_names_the_kernels_and_follows_their_files(tmp_path):
+    """The generated loop imports each kernel by module and name, calls it in loop order with its
+    fields unpacked once, and its name changes with the content of a kernel's file (a user's block
+    outside auvcli, whose imports the cache stamp cannot follow)."""
+    path = _module(tmp_path, "my_block_k", "def step(a, b, i, t, S, ln, V, io, CW):\n    pass\n")
+    pl = ("auvcli.simulate.blocks.kernels.plant", "sixdof_at"), ("auvcli.simulate.blocks.kernels.plant",
+                                                                 "sixdof_deriv")
+    act = ("auvcli.simulate.blocks.kernels.actuator", "actuator_step"), ("auvcli.simulate.blocks.kernels.actuator",
+                                                                         "actuator_advance")
+    spec = {"plant": (*pl, 5, 5), "act": (*act, 3, 0), "refs": [], "obs": [], "chans": [(("my_block_k", "step"), 2)]}
+    src = fused.source(spec)
+    assert "from my_block_k import step as _k" in src
+    assert "    c0_0, c0_1 = chans[0]\n" in src
+    i_ref, i_chan, i_act = src.index("# kernel sources"), src.index("(c0_0, c0_1, i, t, S, ln, V, io, CW)"), \
+        src.index("(ad_0, ad_1, ad_2, i, io, U3, ln, h)")
+    assert i_ref < i_chan < i_act  # channel before the actuator
+    path.write_text(path.read_text() + "# edited\n")
+    assert fused.source(spec) != src
+
+
+@pytest.mark.skipif(not numba_available(), reason="numba not installed")
+def test_a_block_without_its_own_kernel_falls_back_by_name():
+    """A subclass that does not declare its kernel is named by without_kernel (it may change the
+    equations); the shipped blocks all declare one."""
+    from auvcli.simulate.blocks import Actuator
+
+    @dataclasses.dataclass(frozen=True)
+    class Sub(Actuator):
+        pass
+
+    a = Actuator.ideal(1)
+    loop = types_loop(a)
+    assert fused.without_kernel(loop) is None
+    assert fused.without_kernel(dataclasses.replace(loop, actuator=Sub(a.lower, a.upper, a.rate, a.tau))) == "Sub"
+
+
+def types_loop(act):
+    from auvcli.simulate.blocks import CourseReference, SixDofPlant
+    from auvcli.simulate.loop import ClosedLoop
+    from auvcli.simulate.scenario import CourseProfile, course_batch
+
+    course = course_batch([CourseProfile()], np.zeros(1))
+    return ClosedLoop(SixDofPlant(None), (CourseReference(course),), (), act, (), np.zeros((1, 3)), ("a",))
