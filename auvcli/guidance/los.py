@@ -387,30 +387,15 @@ class LosReferenceBlock:
             refs[f"los.{k}"] = v
 
     def kernel(self, kctx) -> object:
-        """Compiled form (see :mod:`auvcli.simulate.kernel`; layout in
-        :func:`auvcli.simulate.blocks.kernels.los.los_step`), None for a law of another class.
+        """Compiled form (:func:`auvcli.guidance.los_kernel.pack`), None for a law of another class.
 
         Parameters
         ----------
         kctx : KernelContext
         """
-        from auvcli.simulate.blocks.kernels.los import los_step
-        from auvcli.simulate.kernel import Kernel, rows
+        from auvcli.guidance.los_kernel import pack
 
-        law = self.law
-        if type(law) is not LosGuidance:
-            return None
-        B = kctx.B
-        N = law.waypoints.shape[1]
-        lpack = np.ascontiguousarray(rows(law._pack, B, (N, law._pack.shape[-1])))
-        lpar = np.stack([rows(getattr(law, key), B) for key in ("lookahead_h", "lookahead_v", "gain_h", "gain_v",
-                                                                "crab_limit", "acceptance_radius")]
-                        + [np.full(B, float(kctx.dt))], -1)
-        st = law.initial_state(kctx.x0)
-        state = np.stack([st.leg.astype(float), st.beta_hat, st.alpha_hat], -1)
-        names = (*self.provides, *(f"los.{k}" for k in DIAGNOSTICS))
-        slots = np.array([kctx.write_ref(n) for n in names] + [int(law._adaptive)], np.int64)
-        return Kernel((lpack, lpar, np.broadcast_to(law.n_waypoints, (B,)).astype(np.int64), state, slots), los_step)
+        return pack(self, kctx) if type(self.law) is LosGuidance else None
 
 
 def arrivals_from_legs(t: np.ndarray, leg: np.ndarray, n_points: int) -> np.ndarray:

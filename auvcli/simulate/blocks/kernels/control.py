@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from auvcli.simulate.blocks.kernels._jit import kernel, npclip, npsign
+from auvcli.simulate.kernel import Kernel, rows
 from auvcli.vehicle.dynamics_numba import body_from_ned
 
 TWO_PI = 2.0 * math.pi
@@ -151,3 +152,52 @@ def smc_step(ip, fp, run, tab, i, t, S, ln, V, io, CW):
 def feedforward_step(src, slot, i, t, S, ln, V, io, CW):
     """FeedForward: the reference in slot ``src`` is the command of input ``slot``."""
     io[0, slot] = V[src]
+
+
+def pack_smc(ch, kctx, fixed: bool) -> Kernel:
+    """The compiled form of a :class:`auvcli.simulate.blocks.control.SlidingModeChannel` (layout above).
+
+    Parameters
+    ----------
+    ch : SlidingModeChannel
+    kctx : KernelContext
+    fixed : bool
+        Fixed gains (else scheduled on a grid).
+
+    Returns
+    -------
+    Kernel
+    """
+    from auvcli.simulate.blocks.control import SIGNALS
+
+    gains = ch.gains
+    B = kctx.B
+    st = ch.start(kctx.loop_context(), kctx.x0)
+    n = len(ch.states)
+    G = 1 if fixed else len(gains.grid)
+    refs = [-1 if r is None else kctx.read_ref(r) for r in st.refs]
+    water = [-1 if w is None else w for w in st.water]
+    flags = [*st.flags, st.series is not None, ch.u_lower is not None or ch.u_upper is not None]
+    sl = [kctx.write_signal(f"{ch.name}.{q}") for q in SIGNALS]
+    ip = np.array([n, -1 if st.integ is None else st.integ, -1 if fixed else st.sched, G, int(fixed), ch.slot,
+                   *[int(f) for f in flags], *st.idx, *refs, *[int(w) for w in st.wrap], *water, *sl], np.int64)
+    run = np.zeros((B, 10 + 4 * n))
+    run[:, 1] = rows(ch.ki, B)
+    run[:, 2] = st.w_tanh
+    run[:, 3] = st.w_sign
+    run[:, 4] = -np.inf if ch.u_lower is None else rows(ch.u_lower, B)
+    run[:, 5] = np.inf if ch.u_upper is None else rows(ch.u_upper, B)
+    if st.current is not None:
+        run[:, 6:9] = rows(st.current, B, (3,))
+    tab = np.zeros((B, G, 3 * n + 3))
+    for q, a in enumerate((gains.K, gains.S, gains.trim)):
+        tab[:, :, q * n:(q + 1) * n] = np.asarray(a)[:, None] if fixed else a
+    for q, a in enumerate((gains.gain, gains.phi, gains.u_trim)):
+        if fixed:
+            tab[:, 0, 3 * n + q] = rows(a, B)
+        else:
+            tab[:, :, 3 * n + q] = a
+    if fixed:
+        run[:, 0] = 1.0 / gains.phi
+    fp = np.concatenate([[float(kctx.dt)], np.zeros(1) if fixed else np.asarray(gains.grid, float)])
+    return Kernel((ip, fp, run, tab), smc_step)

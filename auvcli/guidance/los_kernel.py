@@ -1,4 +1,4 @@
-"""Kernels of :mod:`auvcli.guidance.los`: the LOS / ALOS reference block."""
+"""The compiled form (kernel and packing) of :class:`auvcli.guidance.los.LosReferenceBlock` (LOS / ALOS)."""
 
 from __future__ import annotations
 
@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from auvcli.simulate.blocks.kernels._jit import kernel, npclip
+from auvcli.simulate.kernel import Kernel, rows
 
 TWO_PI = 2.0 * math.pi
 PI = math.pi
@@ -74,3 +75,32 @@ def los_step(lpack, lpar, ints, state, slots, i, t, S, ln, V):
     V[slots[8]] = ah
     V[slots[9]] = 1.0 if lg >= ints[i] - 1 else 0.0
     V[slots[10]] = lpack[i, lg, 16]
+
+
+def pack(block, kctx) -> Kernel:
+    """The compiled form of a :class:`auvcli.guidance.los.LosReferenceBlock` (its law's leg table,
+    parameters and state; the slots of its references and diagnostics, in the order it writes them).
+
+    Parameters
+    ----------
+    block : LosReferenceBlock
+    kctx : KernelContext
+
+    Returns
+    -------
+    Kernel
+    """
+    from auvcli.guidance.los import DIAGNOSTICS
+
+    law = block.law
+    B = kctx.B
+    N = law.waypoints.shape[1]
+    lpack = np.ascontiguousarray(rows(law._pack, B, (N, law._pack.shape[-1])))
+    lpar = np.stack([rows(getattr(law, key), B) for key in ("lookahead_h", "lookahead_v", "gain_h", "gain_v",
+                                                            "crab_limit", "acceptance_radius")]
+                    + [np.full(B, float(kctx.dt))], -1)
+    st = law.initial_state(kctx.x0)
+    state = np.stack([st.leg.astype(float), st.beta_hat, st.alpha_hat], -1)
+    names = (*block.provides, *(f"los.{k}" for k in DIAGNOSTICS))
+    slots = np.array([kctx.write_ref(n) for n in names] + [int(law._adaptive)], np.int64)
+    return Kernel((lpack, lpar, np.broadcast_to(law.n_waypoints, (B,)).astype(np.int64), state, slots), los_step)
