@@ -83,6 +83,10 @@ POSITION_COLUMNS: tuple[int, int, int] = (6, 7, 8)
 _EXTENSION_M = 1e7
 
 
+#: The diagnostics :meth:`LosGuidance.step` returns after the three references (``los.<name>``), in order.
+DIAGNOSTICS = ("cross_track", "vertical_track", "along_track", "leg", "beta_hat", "alpha_hat", "finished",
+               "path_elevation")
+
 @dataclasses.dataclass(frozen=True)
 class LosState:
     """Guidance state of B missions (replaced, never modified, by :meth:`LosGuidance.step`).
@@ -381,6 +385,17 @@ class LosReferenceBlock:
         refs[self.depth_name] = out.pop("depth")
         for k, v in out.items():
             refs[f"los.{k}"] = v
+
+    def kernel(self, kctx) -> object:
+        """Compiled form (:func:`auvcli.guidance.los_kernel.pack`), None for a law of another class.
+
+        Parameters
+        ----------
+        kctx : KernelContext
+        """
+        from auvcli.guidance.los_kernel import pack
+
+        return pack(self, kctx) if type(self.law) is LosGuidance else None
 
 
 def arrivals_from_legs(t: np.ndarray, leg: np.ndarray, n_points: int) -> np.ndarray:

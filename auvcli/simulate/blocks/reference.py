@@ -11,6 +11,7 @@ import dataclasses
 
 import numpy as np
 
+from auvcli.simulate.kernel import Kernel, rows
 from auvcli.simulate.scenario import CourseBatch
 
 
@@ -55,6 +56,20 @@ class CourseReference:
         refs : dict
         """
         refs[self.name] = self.course.reference(t)
+
+    def kernel(self, kctx) -> Kernel:
+        """Compiled form (see :mod:`auvcli.simulate.kernel`): change times (B, K), headings (B, K + 1).
+
+        Parameters
+        ----------
+        kctx : KernelContext
+        """
+        from auvcli.simulate.blocks.kernels.reference import course_step
+
+        B = kctx.B
+        K = self.course.times.shape[1]
+        data = (rows(self.course.times, B, (K,)), rows(self.course.headings, B, (K + 1,)), kctx.write_ref(self.name))
+        return Kernel(data, course_step)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -108,6 +123,18 @@ class RampReference:
             frac = min(max((t - self.t0) / self.duration, 0.0), 1.0)
         refs[self.name] = self.start_value + frac * (self.end_value - self.start_value)
 
+    def kernel(self, kctx) -> Kernel:
+        """Compiled form (see :mod:`auvcli.simulate.kernel`): start and end values (B, 2), (t0, duration).
+
+        Parameters
+        ----------
+        kctx : KernelContext
+        """
+        from auvcli.simulate.blocks.kernels.reference import ramp_step
+
+        vals = np.stack([rows(self.start_value, kctx.B), rows(self.end_value, kctx.B)], -1)
+        return Kernel((vals, np.array([float(self.t0), float(self.duration)]), kctx.write_ref(self.name)), ramp_step)
+
 
 @dataclasses.dataclass(frozen=True)
 class ConstantReference:
@@ -148,3 +175,14 @@ class ConstantReference:
         refs : dict
         """
         refs[self.name] = self.value
+
+    def kernel(self, kctx) -> Kernel:
+        """Compiled form (see :mod:`auvcli.simulate.kernel`): the values (B,).
+
+        Parameters
+        ----------
+        kctx : KernelContext
+        """
+        from auvcli.simulate.blocks.kernels.reference import constant_step
+
+        return Kernel((rows(self.value, kctx.B), kctx.write_ref(self.name)), constant_step)
