@@ -335,7 +335,7 @@ def write_topics(path: str | os.PathLike[str], topics: Sequence[Topic],
     -------
     Path
     """
-    from auvcli.logs.mcap_log import write_interleaved  # the one MCAP writer (imports this module's Topic)
+    from auvcli.logs.mcap_writer import write_interleaved  # the one MCAP writer
 
     target = Path(path)
     meta = [(str(name), {"json": json.dumps(value, allow_nan=False, sort_keys=True)})

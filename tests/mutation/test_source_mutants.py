@@ -18,10 +18,9 @@ runs :mod:`tests.mutation._probe`:
 
 An edit is ``(file, old, new)``: ``old`` must occur exactly once in the file (so a moved or renamed
 line makes the mutant fail loudly instead of silently mutating nothing). Mutants that edit both a
-block and its compiled copy are *common-mode*: the equality tests between the two paths cannot see
-them, only a test of the block against its own equations can. Edits of ``simulate/compiled.py``
-(:data:`COMPILED_EDITS` lists them) must be retargeted when that file is regenerated from the
-blocks.
+block and its kernel, or a source both paths share (the kinematics), are *common-mode*: the equality
+tests between the two paths cannot see them, only a test of the block against its own equations can.
+:data:`COMPILED_EDITS` lists the edits of the compiled forms (the blocks' kernels, the fused loop's generator).
 
 Slow (a fresh numba compile per mutant, ~1 min each): not in the default run. Run with
 ``AUVCLI_SOURCE_MUTANTS=1 pytest -n 0 tests/mutation/test_source_mutants.py -s``.
@@ -70,56 +69,58 @@ def _paths(nodeid: str, suffix: str = "") -> tuple[str, str]:
     """The NumPy-loop and the compiled-loop case of a test parametrized on ``compiled``."""
     return (f"{nodeid}[numpy-loop{suffix}]", f"{nodeid}[compiled-loop{suffix}]")
 
-CTRL, COMP = "auvcli/simulate/blocks/control.py", "auvcli/simulate/compiled.py"
-ACT, LOOP = "auvcli/simulate/blocks/actuator.py", "auvcli/simulate/loop.py"
-KERNEL = "auvcli/vehicle/dynamics_numba.py"
+CTRL, ACT, LOOP = "auvcli/simulate/blocks/control.py", "auvcli/simulate/blocks/actuator.py", "auvcli/simulate/loop.py"
+KIN = "auvcli/vehicle/kinematics.py"  # one source: the NumPy derivative, the channels and (inlined) the kernels
 LOS = "auvcli/guidance/los.py"
+#: The compiled forms: the blocks' kernels and the generator of the fused loop.
+K_CTRL, K_ACT = "auvcli/simulate/blocks/kernels/control.py", "auvcli/simulate/blocks/kernels/actuator.py"
+K_PLANT, K_LOS = "auvcli/simulate/blocks/kernels/plant.py", "auvcli/guidance/los_kernel.py"
+FUSED = "auvcli/simulate/fused.py"
+KIN_T = U + "test_dynamics.py::test_kinematic_rows_match_rotation_and_euler_rate_map_at_random_states"
 
 MUTANTS: tuple[SourceMutant, ...] = (
-    # --- the 6-DOF kernel (one source since issue 23 item 3; the compiled loop inlines it)
-    SourceMutant("kernel: psi_dot row halved", "yaw",
-                 ((KERNEL, "out[orow, 11] = (sf * q + cf * r) / cts",
-                   "out[orow, 11] = 0.5 * (sf * q + cf * r) / cts"),),
-                 (U + "test_compiled_kernel.py::test_compiled_derivative_equals_numpy",),
+    # --- the kinematics (one source for the NumPy derivative and the kernels: common-mode)
+    SourceMutant("kinematics: psi_dot row halved", "yaw",
+                 ((KIN, "cf * q - sf * r, (sf * q + cf * r) / cts", "cf * q - sf * r, 0.5 * (sf * q + cf * r) / cts"),),
+                 (KIN_T,),
                  ("simulate", "sweep", "montecarlo", "study")),
-    SourceMutant("kernel: z_dot row, sign of the surge term", "depth",
-                 ((KERNEL, "out[orow, 8] = -st * u + ct * sf * v", "out[orow, 8] = st * u + ct * sf * v"),),
-                 (U + "test_compiled_kernel.py::test_compiled_derivative_equals_numpy",),
+    SourceMutant("kinematics: z_dot row, sign of the surge term", "depth",
+                 ((KIN, "-st * u + ct * sf * v + ct * cf * w)", "st * u + ct * sf * v + ct * cf * w)"),),
+                 (KIN_T,),
                  ("autopilot", "follow")),
     # --- the yaw / depth channel (block and compiled copy: common-mode)
     SourceMutant("channel: water-relative sway sign (both paths)", "yaw",
-                 ((CTRL, "return ((-sp * cf + cp * st * sf) * c[..., 0]",
-                   "return -((-sp * cf + cp * st * sf) * c[..., 0]"),
-                  (COMP, "bc = ((-sp * cf + cp * st * sf) * c0", "bc = -((-sp * cf + cp * st * sf) * c0")),
+                 ((KIN, "(-sp * cf + cp * st * sf) * n + (cp * cf + sf * st * sp) * e + ct * sf * d,",
+                   "-((-sp * cf + cp * st * sf) * n + (cp * cf + sf * st * sp) * e + ct * sf * d),"),),
                  (U + "test_water_relative.py",),
                  ("montecarlo", "follow")),
     SourceMutant("channel: boundary layer phi halved (both paths)", "coupled",
                  ((CTRL, "sw = np.tanh(sigma * g.inv_phi if g.inv_phi is not None else sigma / g.phi)",
                    "sw = np.tanh(2.0 * sigma * g.inv_phi if g.inv_phi is not None else sigma / g.phi)"),
-                  (COMP, "arg = sigma * cb[cc, i, 0]", "arg = 2.0 * sigma * cb[cc, i, 0]")),
+                  (K_CTRL, "arg = sigma * run[i, 0]", "arg = 2.0 * sigma * run[i, 0]")),
                  _paths(SETTLE_T),
                  ("paper", "simulate", "sweep", "montecarlo", "study", "autopilot"), each_path=True),
     SourceMutant("channel: integrator sign (both paths)", "coupled",
                  ((CTRL, "u -= self.ki * st.z", "u += self.ki * st.z"),
-                  (COMP, "u -= cb[cc, i, 1] * Z[ln, cc]", "u += cb[cc, i, 1] * Z[ln, cc]")),
+                  (K_CTRL, "u -= run[i, 1] * run[i, 9]", "u += run[i, 1] * run[i, 9]")),
                  _paths(INTEG_T),
                  ("montecarlo", "follow"), each_path=True),
     # --- the actuator (block and compiled copy: common-mode)
     SourceMutant("actuator: half-step stage at the full step (both paths)", "coupled",
                  ((ACT, "self._position(a, c, 0.5 * h, st)", "self._position(a, c, h, st)"),
-                  (COMP, "position(aq, cq, 0.5 * h,", "position(aq, cq, h,"),
+                  (K_ACT, "position(aq, cq, 0.5 * h,", "position(aq, cq, h,"),
                   (ACT, "uh = np.where(st.lagged, c + (a - c) * st.e_half, c)",
                    "uh = np.where(st.lagged, c + (a - c) * st.e_full, c)"),
-                  (COMP, "U3[uhr, q] = cq + (aq - cq) * aex[i, 0, q]", "U3[uhr, q] = cq + (aq - cq) * aex[i, 1, q]")),
+                  (K_ACT, "U3[uhr, q] = cq + (aq - cq) * aex[i, 0, q]", "U3[uhr, q] = cq + (aq - cq) * aex[i, 1, q]")),
                  (*_paths(ACT_T, "-mixed"), ACT_T + "[numpy-loop-lag-only]"),
                  each_path=True),  # no shipped study has a lag or a rate limit: it reaches none
     SourceMutant("actuator: lag restarts at the rate-limit switch (both paths)", "coupled",
                  ((ACT, "np.exp(-(s - s1) / tau)", "np.exp(-s / tau)"),
-                  (COMP, "np.exp(-(s - s1) / tau)", "np.exp(-s / tau)")),
+                  (K_ACT, "np.exp(-(s - s1) / tau)", "np.exp(-s / tau)")),
                  _paths(ACT_T, "-mixed"), each_path=True),
     SourceMutant("actuator: no saturation (both paths)", "coupled",
                  ((ACT, "c = np.clip(cmd, self.lower, self.upper)", "c = np.array(cmd, copy=True)"),
-                  (COMP, "cq = npclip(cmd[q], alim[i, 0, q], alim[i, 1, q])", "cq = cmd[q]")),
+                  (K_ACT, "cq = npclip(cmd, alim[i, 0, q], alim[i, 1, q])", "cq = cmd")),
                  _paths(ACT_T, "-mixed"),
                  ("montecarlo",), each_path=True),
     # --- RK4 (the engine's loop and the compiled loop; these replace the re-export mutants of test_mutants.py)
@@ -132,11 +133,11 @@ MUTANTS: tuple[SourceMutant, ...] = (
                  ("tests/mutation/test_killers.py::test_rk4_step_is_the_fourth_order_taylor_map",
                   U + "test_actuator_analytic.py")),
     SourceMutant("RK4 of the compiled loop: weights h/6.05", "coupled",
-                 ((COMP, "hs = h / 6.0", "hs = h / 6.05"),),
+                 ((FUSED, "hs = h / 6.0", "hs = h / 6.05"),),
                  (ACT_T + "[compiled-loop-mixed]",),
                  ("simulate", "autopilot")),
     SourceMutant("RK4 of the compiled loop: k3 from a full step", "coupled",
-                 ((COMP, "hh = h if sg == 2 else h2", "hh = h if sg >= 1 else h2"),),
+                 ((FUSED, "hh = h if sg == 2 else h2", "hh = h if sg >= 1 else h2"),),
                  (ACT_T + "[compiled-loop-mixed]",),
                  ("simulate", "autopilot")),
     # --- metrics (shared finish(): the same code on both paths)
@@ -152,22 +153,22 @@ MUTANTS: tuple[SourceMutant, ...] = (
     SourceMutant("LOS: cross-track correction sign (both paths)", "yaw",
                  ((LOS, "psi_d = _wrap(g[:, 15] - state.beta_hat - np.arctan(ye / dh))",
                    "psi_d = _wrap(g[:, 15] - state.beta_hat + np.arctan(ye / dh))"),
-                  (COMP, "a = lpack[r, i, lg, 15] - bh - np.arctan(ye / dh)",
-                   "a = lpack[r, i, lg, 15] - bh + np.arctan(ye / dh)")),
+                  (K_LOS, "a = lpack[i, lg, 15] - bh - np.arctan(ye / dh)",
+                   "a = lpack[i, lg, 15] - bh + np.arctan(ye / dh)")),
                  (U + "test_guidance_los.py",),
                  ("follow",)),
     SourceMutant("LOS: vertical-track correction sign (both paths)", "depth",
                  ((LOS, "theta_d = g[:, 16] + state.alpha_hat + np.arctan(ze / dv)",
                    "theta_d = g[:, 16] + state.alpha_hat - np.arctan(ze / dv)"),
-                  (COMP, "theta_d = lpack[r, i, lg, 16] + ah + np.arctan(ze / dv)",
-                   "theta_d = lpack[r, i, lg, 16] + ah - np.arctan(ze / dv)")),
+                  (K_LOS, "theta_d = lpack[i, lg, 16] + ah + np.arctan(ze / dv)",
+                   "theta_d = lpack[i, lg, 16] + ah - np.arctan(ze / dv)")),
                  (U + "test_guidance_los.py",),
                  ("follow",)),
     # --- the time-varying current (block and compiled copy: common-mode)
     SourceMutant("current: interpolation weight halved (both paths)", "coupled",
                  (("auvcli/mission/current.py", "return lo + w * (self.ned[j + 1] - lo)",
                    "return lo + 0.5 * w * (self.ned[j + 1] - lo)"),
-                  (COMP, "out[row, q] = lo_ + w * (ser[j + 1, i, q] - lo_)",
+                  (K_PLANT, "out[row, q] = lo_ + w * (ser[j + 1, i, q] - lo_)",
                    "out[row, q] = lo_ + 0.5 * w * (ser[j + 1, i, q] - lo_)")),
                  (U + "test_mission_current.py",),
                  ("follow",)),
@@ -178,8 +179,9 @@ MUTANTS: tuple[SourceMutant, ...] = (
                  ("paper", "simulate", "sweep", "montecarlo", "study", "autopilot")),
 )
 
-#: The mutant edits of simulate/compiled.py (to be retargeted when the compiled loop is generated from the blocks).
-COMPILED_EDITS = [(m.name, old) for m in MUTANTS for f, old, _ in m.edits if f == COMP]
+#: The mutant edits of the compiled forms (the kernels and the fused loop's generator).
+COMPILED_EDITS = [(m.name, old) for m in MUTANTS for f, old, _ in m.edits
+                  if f in (K_CTRL, K_ACT, K_PLANT, K_LOS, FUSED)]
 
 
 def _copy_package(dest: Path) -> Path:

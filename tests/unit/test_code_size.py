@@ -34,20 +34,6 @@ MAX_MODULE_LINES = 440
 #: (module path relative to the repository, function name or None for the module, rule) of the
 #: known breaks, each with its owner. Rules: "lines", "parameters", "module lines".
 ALLOWED: frozenset[tuple[str, str | None, str]] = frozenset({
-    # issue 23 item 1, the compiled loop built from the blocks: _fly 413 lines and
-    # 73 parameters, run_compiled 330 lines, los_ref 13 parameters, the module 1212 lines
-    ("auvcli/simulate/compiled.py", "_fly", "lines"),
-    ("auvcli/simulate/compiled.py", "_fly", "parameters"),
-    ("auvcli/simulate/compiled.py", "run_compiled", "lines"),
-    ("auvcli/simulate/compiled.py", "los_ref", "parameters"),
-    ("auvcli/simulate/compiled.py", None, "module lines"),
-    # issue 23 item 1, one source of the 6-DOF derivative: 187 lines, 24 parameters
-    ("auvcli/vehicle/dynamics_numba.py", "derivative_rows", "lines"),
-    ("auvcli/vehicle/dynamics_numba.py", "derivative_rows", "parameters"),
-    # issue 23 item 1, the blocks' per-sample equations written once: the module 546 lines
-    ("auvcli/simulate/blocks/control.py", None, "module lines"),
-    # the MCAP writer module (its topics and the writer in one file)
-    ("auvcli/logs/mcap_log.py", None, "module lines"),
     # issue 23 item 4, the yaw-only engine layer goes: 14 parameters
     ("auvcli/simulate/engine.py", "simulate", "parameters"),
 })

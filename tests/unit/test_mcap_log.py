@@ -197,7 +197,7 @@ def test_bulk_writer_is_byte_identical_to_mcap_writer(chunk_size, kind):
     topics sharing every sample time, and topics of their own lengths and times (the mission and simulate logs)."""
     import io
 
-    from auvcli.logs.mcap_log import write_interleaved
+    from auvcli.logs.mcap_writer import write_interleaved
 
     topics = _same_times_topics() if kind == "same_times" else _mixed_topics()
     meta = [("run", {"json": '{"x": 1}'}), ("config", {"json": "[]"})]
@@ -211,7 +211,7 @@ def test_bulk_writer_chunk_closed_exactly_on_the_last_message():
     """Regression: the chunk boundary falls on the last message, so no chunk is open when the metadata comes."""
     import io
 
-    from auvcli.logs.mcap_log import write_interleaved
+    from auvcli.logs.mcap_writer import write_interleaved
 
     topics = [Topic("/a", "auvcli.A", b"{}", tuple(range(40)), tuple(b'{"a":%d}' % k for k in range(40)))]
     for chunk_size in range(200, 1400, 37):
