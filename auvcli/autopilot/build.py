@@ -1,27 +1,9 @@
-"""Builder of the coupled autopilot: blocks for :func:`auvcli.simulate.loop.run`.
-
-Two sliding-mode channels (:class:`~auvcli.simulate.blocks.SlidingModeChannel`) share one
-6-DOF plant:
-
-- **yaw** on the rudder (slot 0) over ``yaw_law.states`` (normally v, r, psi), psi tracks the
-  reference ``psi_d``;
-- **depth** on the stern plane (slot 1) over ``dive_law.states`` (``w, q, theta, z`` of the
-  ``dive`` plane or ``q, theta, z`` of ``dive-reduced``), z tracks ``z_d`` (NED: z positive
-  down, so a *larger* z_d is *deeper*);
-- the propeller (slot 2) is held at the trim speed (``propeller="trim"``) or copied from a
-  ``propeller`` reference (``"commanded"``, a
-  :class:`~auvcli.simulate.blocks.FeedForward`; the caller adds a reference block providing
-  it, e.g. a :class:`~auvcli.simulate.blocks.RampReference`).
-
-Each channel's error is e_j = x_j - trim_j (velocity states relative to the water when
-``water_relative``), minus the tracked reference; trim values come from the trim state by
-name (:data:`auvcli.vehicle.dynamics.STATE_NAMES`), so any state subset works. Either law may
-be ``None``: that channel is left out and its fin held at trim (the "other channel off" runs
-of the cross-coupling study).
+"""The coupled autopilot's spec and its references and metrics; the loop itself is built by the one
+builder, :mod:`auvcli.simulate.build` (:func:`coupled_loop`, :func:`coupled_channels`, :func:`law_gains`,
+re-exported here).
 
 Example (what a mission/guidance block needs)::
 
-    chans = coupled_channels(params, tp, yaw_law, dive_law, switching="tanh")
     refs = (guidance_block_providing_psi_d_and_z_d,)
     loop, x0 = coupled_loop(params, tp, yaw_law, dive_law, references=refs, setup=LoopSetup(), model=cm)
     res = run(loop, x0, dt=0.05, n_steps=4000)
@@ -39,26 +21,22 @@ from auvcli.autopilot.spec import PROPELLER_MODES, DepthLimits, LoopSetup
 from auvcli.control.smc import SlidingModeLaw
 from auvcli.control.spec import DesignSpec
 from auvcli.errors import UsageError
-from auvcli.simulate.blocks import (
-    Actuator,
-    CourseReference,
-    FeedForward,
-    FixedGains,
-    Recorder,
-    SixDofPlant,
-    SlidingModeChannel,
-    TrackingMetrics,
-)
+from auvcli.simulate.blocks import CourseReference, TrackingMetrics
 from auvcli.simulate.blocks.control import mode_index
 from auvcli.simulate.blocks.depth import DepthMetrics
-from auvcli.simulate.loop import ClosedLoop
+from auvcli.simulate.build import (
+    PROPELLER,
+    RUDDER,
+    STERN_PLANE,
+    _rows,
+    coupled_channels,
+    coupled_loop,
+    law_gains,
+)
 from auvcli.simulate.scenario import CourseBatch, wrap_angle
-from auvcli.trim import TrimPoint
-from auvcli.vehicle.dynamics import STATE_NAMES, Model, compile_model
-from auvcli.vehicle.params import VehicleParams
 
-#: Input slots.
-RUDDER, STERN_PLANE, PROPELLER = 0, 1, 2
+__all__ = ["PROPELLER", "PROPELLER_MODES", "RUDDER", "STERN_PLANE", "AutopilotSpec", "LoopSetup", "coupled_channels",
+           "coupled_loop", "depth_metrics", "heading_metrics", "law_gains", "step_reference"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -108,95 +86,6 @@ class AutopilotSpec:
             raise UsageError(f"propeller: value {self.propeller!r} not allowed: choose one of "
                              f"{', '.join(PROPELLER_MODES)}")
         mode_index(self.switching, 1)
-
-
-def _rows(a: np.ndarray, B: int, what: str) -> np.ndarray:
-    a = np.asarray(a, float)
-    if len(a) == B:
-        return a
-    if len(a) == 1:
-        return np.repeat(a, B, axis=0)
-    raise UsageError(f"{what}: {len(a)} laws for {B} runs (need 1 or {B})")
-
-
-def law_gains(law: SlidingModeLaw, tp: TrimPoint, slot: int) -> FixedGains:
-    """Fixed gains of ``law`` for the runs of ``tp`` (trim values by state name).
-
-    Parameters
-    ----------
-    law : SlidingModeLaw
-        One row, or one per run.
-    tp : TrimPoint
-        Trim of each run (B rows).
-    slot : int
-        Input slot (its trim input is the channel's u_trim).
-
-    Returns
-    -------
-    FixedGains
-    """
-    B = len(tp)
-    idx = [STATE_NAMES.index(s) for s in law.states]
-    trim_x = np.asarray(tp.state, float)[:, idx].copy()
-    for j, s in enumerate(law.states):
-        if s in ("psi", "z", "x", "y"):
-            trim_x[:, j] = 0.0  # tracked / position states: the reference is subtracted instead
-    return FixedGains(_rows(law.K, B, "K"), _rows(law.S, B, "S"), _rows(law.switching_gain, B, "gain"),
-                      _rows(law.phi, B, "phi"), np.asarray(tp.inputs, float)[:, slot].copy(), trim_x)
-
-
-def coupled_channels(
-    params: VehicleParams, trim: TrimPoint, yaw_law: SlidingModeLaw | None, dive_law: SlidingModeLaw | None,
-    *, switching: str | Sequence[str] = "tanh", propeller: str = "trim", yaw_ki: float = 0.0,
-    depth_ki: float = 0.0, water_relative: bool = False,
-) -> list:
-    """Controller channels of the coupled autopilot for the B runs of ``trim``.
-
-    Parameters
-    ----------
-    params : VehicleParams
-        Vehicle (kept for the signature's symmetry with the loop builder; limits live in the
-        actuator).
-    trim : TrimPoint
-        Trim of each run (B rows): trim inputs and states of the channels.
-    yaw_law : SlidingModeLaw or None
-        Yaw law (states e.g. v, r, psi), 1 or B rows; None: rudder held at trim.
-    dive_law : SlidingModeLaw or None
-        Diving-plane law (w, q, theta, z or q, theta, z), 1 or B rows; None: stern plane at trim.
-    switching : str or sequence of str
-        ``tanh`` | ``sign`` | ``linear``, one or one per run (both channels).
-    propeller : str
-        ``trim`` (held) or ``commanded`` (a :class:`FeedForward` of reference ``propeller``).
-    yaw_ki, depth_ki : float
-        Integrator gains on the heading / depth error.
-    water_relative : bool
-        Velocity states relative to the water (the plant's current).
-
-    Returns
-    -------
-    list
-        Channel blocks: ``yaw`` (slot 0), ``depth`` (slot 1), ``propeller`` feed-forward
-        (slot 2), those present.
-
-    Raises
-    ------
-    UsageError
-        Bad switching or propeller mode, or law rows that do not fit the runs.
-    """
-    B = len(trim)
-    if propeller not in PROPELLER_MODES:
-        raise UsageError(f"propeller: value {propeller!r} not allowed: choose one of {', '.join(PROPELLER_MODES)}")
-    mode = mode_index(switching, B)
-    out: list = []
-    for law, slot, name, ki in ((yaw_law, RUDDER, "yaw", yaw_ki), (dive_law, STERN_PLANE, "depth", depth_ki)):
-        if law is None:
-            continue
-        out.append(SlidingModeChannel(tuple(law.states), law_gains(law, trim, slot), mode,
-                                      np.full(B, float(ki)), _rows(law.eta, B, "eta"), slot,
-                                      water_relative=water_relative, name=name))
-    if propeller == "commanded":
-        out.append(FeedForward(PROPELLER, "propeller", "propeller"))
-    return out
 
 
 def _is_pair(e) -> bool:
@@ -250,63 +139,6 @@ def step_reference(name: str, initial: float | np.ndarray, steps: Sequence[tuple
             d = seq[-1] - seq[-2]
             last_step[i] = wrap_angle(d) if angle else d
     return CourseReference(CourseBatch(times, vals, last_change, last_step), name)
-
-
-def coupled_loop(
-    params: VehicleParams, trim: TrimPoint, yaw_law: SlidingModeLaw | None, dive_law: SlidingModeLaw | None,
-    *, references: Sequence, setup: LoopSetup, model: Model | None = None, observers: Sequence = (),
-    labels: Sequence[str] | None = None,
-) -> tuple[ClosedLoop, np.ndarray]:
-    """The closed loop of the coupled autopilot and its initial state (trim, given heading/depth).
-
-    Parameters
-    ----------
-    params : VehicleParams
-    trim : TrimPoint
-        Trim of each run (B rows).
-    yaw_law, dive_law : SlidingModeLaw or None
-        See :func:`coupled_channels`.
-    references : sequence of reference blocks
-        Must provide ``psi_d`` (with a yaw law), ``z_d`` (with a dive law) and ``propeller``
-        (when commanded); e.g. :func:`step_reference` blocks or a guidance block.
-    setup : LoopSetup
-        Switching, propeller mode, integrators, current, fin limits and lag, tracing, initial
-        heading and depth, plant backend.
-    model : Model, optional
-        Compiled model of ``params``.
-    observers : sequence of observer blocks
-        Metrics etc. (a :class:`Recorder` is appended when ``setup.trace_every`` > 0).
-    labels : sequence of str, optional
-
-    Returns
-    -------
-    (ClosedLoop, ndarray (B, 12))
-    """
-    s = setup
-    B = len(trim)
-    model = model if model is not None else compile_model(params)
-    cur = None
-    if s.current_ned is not None and np.any(s.current_ned):
-        cur = np.broadcast_to(np.asarray(s.current_ned, float), (B, 3)).copy()
-    chans = coupled_channels(params, trim, yaw_law, dive_law, switching=s.switching, propeller=s.propeller,
-                             yaw_ki=s.yaw_ki, depth_ki=s.depth_ki, water_relative=s.water_relative and cur is not None)
-    act = Actuator.ideal(B)
-    if s.fin_saturation:
-        fin = np.full(B, float(np.asarray(params.fin_limit, float).ravel()[0]))
-        act = act.with_slot(RUDDER, lower=-fin, upper=fin).with_slot(STERN_PLANE, lower=-fin, upper=fin)
-    if s.actuator_lag:
-        tau = np.full(B, float(np.asarray(params.actuator_time_constant, float).ravel()[0]))
-        act = act.with_slot(RUDDER, tau=tau).with_slot(STERN_PLANE, tau=tau)
-    obs = list(observers)
-    if s.trace_every:
-        obs.append(Recorder(s.trace_every))
-    x0 = np.array(trim.state, float, copy=True)
-    x0[:, STATE_NAMES.index("psi")] = np.broadcast_to(np.asarray(s.initial_heading, float), (B,))
-    x0[:, STATE_NAMES.index("z")] = np.broadcast_to(np.asarray(s.initial_depth, float), (B,))
-    labels = tuple(labels) if labels is not None else tuple(f"run {i}" for i in range(B))
-    loop = ClosedLoop(SixDofPlant(model, cur, None, s.backend), tuple(references), tuple(chans), act, tuple(obs),
-                      np.array(trim.inputs, float, copy=True), labels)
-    return loop, x0
 
 
 def heading_metrics(course: CourseReference, yaw_law: SlidingModeLaw, B: int, *,

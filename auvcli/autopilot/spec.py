@@ -1,5 +1,6 @@
 """The coupled autopilot's frozen specs: the ``[autopilot]`` manoeuvre (parsed at the config edge, flown
-by :mod:`auvcli.autopilot.study`), its depth limits and the set-up of one coupled loop (:class:`LoopSetup`).
+by :mod:`auvcli.autopilot.study`), its depth limits; the set-up of one loop, :class:`LoopSetup`, lives in
+:mod:`auvcli.simulate.setup` (re-exported here).
 
 Kept apart from the study so that loading a config (which builds this spec) does not load the
 study's dependencies (pandas, the design stage).
@@ -9,16 +10,11 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Sequence
-
-import numpy as np
 
 from auvcli.errors import UsageError
+from auvcli.simulate.setup import PROPELLER_MODES, LoopSetup
 
 __all__ = ["PROPELLER_MODES", "DepthLimits", "LoopSetup", "ManoeuvreSpec"]
-
-#: How the propeller is driven: held at trim, or copied from the ``propeller`` reference.
-PROPELLER_MODES: tuple[str, ...] = ("trim", "commanded")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -69,51 +65,6 @@ class DepthLimits:
             raise UsageError(f"{key}: value {d:g} outside the allowed depth range "
                              f"[{self.min_depth:g}, {self.max_depth:g}] m (min_depth_m, max_depth_m)")
         return d
-
-
-@dataclasses.dataclass(frozen=True, eq=False)
-class LoopSetup:
-    """How the coupled loop of :func:`~auvcli.autopilot.build.coupled_loop` is closed and started.
-
-    A frozen spec, built at the edge and passed down.
-
-    Attributes
-    ----------
-    switching : str or sequence of str
-        ``tanh`` | ``sign`` | ``linear``, one or one per run (both channels; see
-        :func:`~auvcli.autopilot.build.coupled_channels`).
-    propeller : str
-        One of :data:`PROPELLER_MODES`.
-    yaw_ki, depth_ki : float
-        Integrator gains on the heading / depth error (0: none).
-    current_ned : ndarray (B, 3) or (3,), optional
-        Constant ocean current, NED m/s (None: still water).
-    water_relative : bool
-        Channels use water-relative velocities (only matters with a current).
-    fin_saturation, actuator_lag : bool
-        Rudder and stern-plane saturation at the fin limit / first-order lag.
-    trace_every : int
-        Record every n-th sample (0: no :class:`~auvcli.simulate.blocks.Recorder`).
-    initial_heading : float or ndarray (B,)
-        psi at t = 0, rad.
-    initial_depth : float or ndarray (B,)
-        z at t = 0, m.
-    backend : str
-        Plant derivative backend.
-    """
-
-    switching: str | Sequence[str] = "tanh"
-    propeller: str = "trim"
-    yaw_ki: float = 0.0
-    depth_ki: float = 0.0
-    current_ned: np.ndarray | None = None
-    water_relative: bool = True
-    fin_saturation: bool = True
-    actuator_lag: bool = False
-    trace_every: int = 0
-    initial_heading: float | np.ndarray = 0.0
-    initial_depth: float | np.ndarray = 0.0
-    backend: str = "auto"
 
 
 @dataclasses.dataclass(frozen=True)

@@ -2,22 +2,33 @@
 
 - :mod:`.loop` — the one time loop, :func:`auvcli.simulate.loop.run` over a ``ClosedLoop`` of blocks
 - :mod:`.blocks` — references, controller channels, actuator, plants, observers (the block protocol)
-- :mod:`.engine` — :func:`simulate` over a :class:`ScenarioBatch`: the yaw autopilot's blocks on the loop
+- :mod:`.setup` — :class:`LoopSetup`, how a loop is closed and started (a frozen spec)
+- :mod:`.build` — the one loop builder (:func:`coupled_loop`, the yaw autopilot :func:`yaw_loop`) and
+  :func:`yaw_result` (fly a yaw loop to a :class:`SimResult`)
+- :mod:`.engine` — :func:`simulate` over a :class:`ScenarioBatch`: a compatibility wrapper over the builder
 - :mod:`.scenario` — course commands, disturbance profiles and their yaw-plane ||Delta f||
 - :mod:`.metrics` — streaming per-run metrics
 - :mod:`.result` — :class:`SimResult` (metrics, optional trace, ``to_pandas()``)
-- :mod:`.pipeline` — specs (vehicle, design spec, [simulation]) -> the design study -> batch -> simulate
+- :mod:`.pipeline` — specs (vehicle, design spec, [simulation]) -> the design study -> the loop -> result
+
+The names below are loaded on first use (PEP 562), so that importing a light submodule such as
+:mod:`.setup` does not load the blocks.
 """
 
-from auvcli.simulate.engine import (
-    SWITCHING_MODES,
-    ControllerBatch,
-    ScenarioBatch,
-    SimulationDiverged,
-    simulate,
-)
-from auvcli.simulate.result import SimResult, Trace
-from auvcli.simulate.scenario import CourseProfile, DisturbanceProfile
+from __future__ import annotations
 
-__all__ = ["SWITCHING_MODES", "ControllerBatch", "CourseProfile", "DisturbanceProfile", "ScenarioBatch",
-           "SimResult", "SimulationDiverged", "Trace", "simulate"]
+import importlib
+
+_WHERE = {"SWITCHING_MODES": "auvcli.simulate.engine", "ControllerBatch": "auvcli.simulate.engine",
+          "ScenarioBatch": "auvcli.simulate.engine", "SimulationDiverged": "auvcli.simulate.engine",
+          "simulate": "auvcli.simulate.engine", "SimResult": "auvcli.simulate.result",
+          "Trace": "auvcli.simulate.result", "CourseProfile": "auvcli.simulate.scenario",
+          "DisturbanceProfile": "auvcli.simulate.scenario", "LoopSetup": "auvcli.simulate.setup"}
+
+__all__ = sorted(_WHERE)
+
+
+def __getattr__(name: str):
+    if name in _WHERE:
+        return getattr(importlib.import_module(_WHERE[name]), name)
+    raise AttributeError(f"module 'auvcli.simulate' has no attribute {name!r}")

@@ -1,29 +1,10 @@
-"""The yaw autopilot of ``auvcli simulate`` on the closed-loop engine (compatibility layer).
+"""The yaw autopilot over a :class:`ScenarioBatch` (compatibility wrapper over the one builder).
 
-:func:`simulate` keeps its signature and its results (bit for bit) from before the engine was
-split into blocks: it turns a :class:`ScenarioBatch` into blocks (:func:`closed_loop`) and flies
-them on the one time loop, :func:`auvcli.simulate.loop.run`:
-
-1. reference: the course command psi_d(t_k) (:class:`~auvcli.simulate.blocks.CourseReference`);
-2. channel: the yaw sliding-mode law on the rudder over (v, r, psi),
-   x_err = (v - v_trim [- v_current if water-referenced], r, wrap(psi - psi_d)),
-   delta = delta_trim - K x_err - k_i z + g sat(sigma / phi), sigma = S^T x_err, sat = tanh,
-   sign, or 0 (``linear``: the plain state-feedback baseline); z = integral of the heading
-   error (held-controller Euler update); stern plane and propeller held at trim;
-3. actuator: optional clipping at +-fin_limit, optional first-order lag (time constant from the
-   vehicle data), discretised exactly at the RK4 stage times (c + (a_k - c) exp(-(t - t_k)/tau));
-4. plant: one classical RK4 step of the 6-DOF model (:meth:`Model.derivative` plus the
-   disturbance acceleration M^-1 (0, Y_d, 0, 0, 0, N_d), disturbance evaluated at the stage
-   times) or of the law's own yaw model x_dot = A x + b (delta - delta_trim) + M_vr^-1 (Y_d, N_d);
-5. observers: the streaming heading metrics (:mod:`auvcli.simulate.metrics`) and the trace.
-
-Choice of the default step (dt = 0.05 s): all closed-loop modes of the linearised 6-DOF
-model with the boundary-layer law are slower than |lambda| ~ 0.9 1/s at 0.75 and 1.5 m/s,
-so |lambda dt| < 0.05 (RK4 is accurate to ~1e-8 per step and far from its stability limit
-2.8); the tanh law moves sigma by at most eta dt ~ 2e-4 per step, 1/50 of phi = 0.01, so the
-boundary layer is resolved and tanh does not chatter numerically; the held sign law can
-switch every step, i.e. chattering at up to 1/(2 dt) = 10 Hz, clearly visible; and the
-step resolves the 0.1 s actuator lag (discretised exactly anyway).
+:func:`simulate` keeps its signature and its results (bit for bit): it turns a
+:class:`ScenarioBatch` into the arguments of :func:`auvcli.simulate.build.yaw_loop` (the loop,
+its equations and the choice of the default step are described there) and flies it with
+:func:`auvcli.simulate.build.yaw_result` on the one time loop :func:`auvcli.simulate.loop.run`.
+New code builds loops with :mod:`auvcli.simulate.build` directly.
 """
 
 from __future__ import annotations
@@ -36,29 +17,19 @@ import numpy as np
 
 from auvcli.control.smc import SlidingModeLaw
 from auvcli.errors import UsageError
-from auvcli.simulate.blocks import (
-    Actuator,
-    CourseReference,
-    FixedGains,
-    LinearPlant,
-    Recorder,
-    SixDofPlant,
-    SlidingModeChannel,
-    TrackingMetrics,
-)
 from auvcli.simulate.blocks.control import SWITCHING_MODES, current_sway, mode_index
-from auvcli.simulate.loop import ClosedLoop, SimulationDiverged, rk4_step, run
+from auvcli.simulate.build import DEFAULT_DT, DEFAULT_SETTLING_BAND, RUDDER, yaw_loop, yaw_result
+from auvcli.simulate.loop import ClosedLoop, SimulationDiverged, rk4_step
 from auvcli.simulate.result import SimResult, Trace
-from auvcli.simulate.scenario import CourseBatch, DisturbanceBatch, yaw_block_inverse
-from auvcli.vehicle.dynamics import Model, compile_model
+from auvcli.simulate.scenario import CourseBatch, DisturbanceBatch
+from auvcli.simulate.setup import LoopSetup
+from auvcli.trim import TrimPoint
+from auvcli.vehicle.dynamics import STATE_NAMES, Model, compile_model
 from auvcli.vehicle.params import VehicleParams
 
 __all__ = ["DEFAULT_DT", "DEFAULT_SETTLING_BAND", "SWITCHING_MODES", "ControllerBatch", "ScenarioBatch",
            "SimResult", "SimulationDiverged", "Trace", "closed_loop", "current_sway", "rk4_step", "simulate"]
 
-DEFAULT_DT = 0.05
-#: Default heading band of the settling time, rad (0.5 deg).
-DEFAULT_SETTLING_BAND = math.radians(0.5)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -222,23 +193,12 @@ def simulate(
         raise UsageError(f"sway_reference: value {sway_reference!r} not allowed: choose water or ground")
     if on_divergence not in ("raise", "flag"):
         raise UsageError(f"on_divergence: value {on_divergence!r} not allowed: choose raise or flag")
-    n_steps = max(1, int(round(duration / dt)))
     model = model if model is not None else compile_model(batch.params)
     cl, x0 = closed_loop(batch, model=model, plant=plant, rudder_saturation=rudder_saturation,
                          actuator_lag=actuator_lag, trace_every=trace_every if trace else 0,
                          settling_band=settling_band, reaching_band=reaching_band, backend=backend,
                          sway_reference=sway_reference)
-    res = run(cl, x0, dt=float(dt), n_steps=n_steps, on_divergence=on_divergence)
-    metrics = res.outputs["metrics"]
-    gone = np.isfinite(res.diverged_time)
-    if gone.any():
-        for key, val in metrics.items():
-            metrics[key] = np.where(gone, np.nan, val.astype(float))
-    metrics["diverged_time_s"] = res.diverged_time
-    trace_obj = _trace(res.outputs["trace"], cl.plant.state_names) if trace else None
-    ctl = batch.controller
-    return SimResult(tuple(batch.labels), np.asarray(batch.speed, float).copy(), ctl.switching, plant, float(dt),
-                     n_steps * float(dt), metrics, ctl.eta.copy(), trace_obj)
+    return yaw_result(cl, x0, dt=dt, duration=duration, speed=batch.speed, on_divergence=on_divergence)
 
 
 def closed_loop(
@@ -246,11 +206,7 @@ def closed_loop(
     actuator_lag: bool = False, trace_every: int = 0, settling_band: float | np.ndarray = DEFAULT_SETTLING_BAND,
     reaching_band: float | np.ndarray | None = None, backend: str = "auto", sway_reference: str = "water",
 ) -> tuple[ClosedLoop, np.ndarray]:
-    """The blocks of a :class:`ScenarioBatch` (the yaw autopilot) and the initial state.
-
-    Course reference -> fixed-gain sliding-mode yaw channel on the rudder (stern plane and
-    propeller held at trim) -> actuator (rudder saturation, lag) -> plant -> heading metrics
-    (and a recorder when ``trace_every`` > 0).
+    """The blocks of a :class:`ScenarioBatch` (the yaw autopilot) and the initial state: :func:`yaw_loop`.
 
     Parameters
     ----------
@@ -271,46 +227,26 @@ def closed_loop(
     """
     B = len(batch)
     ctl = batch.controller
-    P = batch.params
     current = batch.current_ned
     if current is not None and not np.any(current):
         current = None
-    dist = batch.disturbance
-    v_trim = batch.trim_state[:, 1].copy()
-    d_trim = batch.u_trim[:, 0].copy()
-    if plant == "nonlinear":
-        pl = SixDofPlant(model, current, dist, backend)
-        x0 = np.array(batch.x0, dtype=float, copy=True)
-        trim = np.stack([v_trim, np.zeros(B), np.zeros(B)], -1)
-    else:
-        if current is not None:
-            raise UsageError("the linear yaw model has no ocean current: set current_ned_mps = [0, 0, 0]")
-        pl = LinearPlant(ctl.A, ctl.b, d_trim, ("v", "r", "psi"), 0, model, dist)
-        x0 = np.stack([batch.x0[:, 1] - v_trim, batch.x0[:, 5], batch.x0[:, 11]], -1)
-        trim = np.zeros((B, 3))
-    gains = FixedGains(ctl.K, ctl.S, ctl.gain, ctl.phi, d_trim, trim)
-    water = plant == "nonlinear" and sway_reference == "water" and current is not None
-    yaw = SlidingModeChannel(("v", "r", "psi"), gains, ctl.mode, ctl.ki, ctl.eta, 0, water_relative=water)
-    act = Actuator.ideal(B)
-    if rudder_saturation:
-        fin = np.broadcast_to(np.asarray(P.fin_limit, float), (B,))
-        act = act.with_slot(0, lower=-fin, upper=fin)
-    if actuator_lag:
-        act = act.with_slot(0, tau=np.broadcast_to(np.asarray(P.actuator_time_constant, float), (B,)))
-    rb = ctl.phi if reaching_band is None else np.broadcast_to(np.asarray(reaching_band, float), (B,))
-    course: CourseBatch = batch.course
-    force_map = None if dist.is_zero else yaw_block_inverse(model.M)
-    observers: list = [TrackingMetrics(course.last_change, course.last_step,
-                                       np.broadcast_to(np.asarray(settling_band, float), (B,)), rb, ctl.eta,
-                                       np.linalg.norm(ctl.S, axis=1), "yaw", 0, force_map)]
-    if trace_every:
-        observers.append(Recorder(trace_every))
-    cl = ClosedLoop(pl, (CourseReference(course),), (yaw,), act, tuple(observers),
-                    np.array(batch.u_trim, dtype=float, copy=True), tuple(batch.labels))
-    return cl, x0
-
-
-def _trace(rec: dict, names) -> Trace:
-    col = np.ascontiguousarray
-    return Trace(rec["t"], rec["x"], tuple(names), rec["psi_d"], rec["yaw.error"], col(rec["cmd"][:, :, 0]),
-                 col(rec["act"][:, :, 0]), rec["yaw.sigma"], rec["yaw.sw"])
+    if plant == "linear" and current is not None:
+        raise UsageError("the linear yaw model has no ocean current: set current_ned_mps = [0, 0, 0]")
+    trim = TrimPoint(np.asarray(batch.speed, float), np.asarray(batch.trim_state, float),
+                     np.asarray(batch.u_trim, float), np.zeros(B), np.ones(B, bool), ("",) * B, np.zeros(B))
+    Ac = ctl.A - ctl.b[:, :, None] * ctl.K[:, None, :]
+    law = SlidingModeLaw(trim.speed, np.zeros(3), ctl.A, ctl.b, ctl.K, Ac, ctl.S,
+                         np.einsum("ij,ij->i", ctl.S, ctl.b), ctl.eta, ctl.phi, ctl.gain)
+    x0 = np.asarray(batch.x0, float)
+    setup = LoopSetup(switching=[SWITCHING_MODES[m] for m in ctl.mode], yaw_ki=ctl.ki, current_ned=current,
+                      water_relative=sway_reference == "water", fin_saturation=rudder_saturation,
+                      actuator_lag=actuator_lag, fin_slots=(RUDDER,), trace_every=trace_every,
+                      initial_heading=x0[:, STATE_NAMES.index("psi")], initial_depth=x0[:, STATE_NAMES.index("z")],
+                      backend=backend, disturbance=batch.disturbance, plant=plant)
+    loop, _ = yaw_loop(batch.params, trim, law, course=batch.course, setup=setup, settling_band=settling_band,
+                       reaching_band=reaching_band, model=model, labels=batch.labels)
+    if plant == "nonlinear":  # the batch's own initial state (any, not only trim with a heading)
+        return loop, np.array(x0, dtype=float, copy=True)
+    v_trim = trim.state[:, STATE_NAMES.index("v")]
+    return loop, np.stack([x0[:, STATE_NAMES.index("v")] - v_trim, x0[:, STATE_NAMES.index("r")],
+                           x0[:, STATE_NAMES.index("psi")]], -1)
