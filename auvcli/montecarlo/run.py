@@ -46,10 +46,9 @@ from auvcli.control.spec import DesignSpec
 from auvcli.montecarlo.sampling import Samples
 from auvcli.montecarlo.spec import MonteCarloSection
 from auvcli.montecarlo.success import heading_success
-from auvcli.simulate import simulate
 from auvcli.simulate.metrics import METRIC_KEYS, finite_or_none
-from auvcli.simulate.pipeline import build_batch
 from auvcli.simulate.scenario import course_batch
+from auvcli.simulate.yaw import law_rows, trim_rows, yaw_loop, yaw_result, yaw_setup
 from auvcli.trim import TrimPoint, trim
 
 #: The laws compared on the same samples, in report order.
@@ -398,19 +397,17 @@ def fly_samples(samples: Samples, des: DesignResult, man, x_trim: np.ndarray, u_
         sl = slice(lo, min(lo + CHUNK, total))
         idx = sample[sl]
         m = len(idx)
-        p = samples.params.select(idx)
-        batch = build_batch(p, des.trim, des.law, [LAWS[j] for j in laws[sl]], index=np.zeros(m, int),
-                            course=man.course, disturbance=man.disturbance,
-                            current_ned=samples.current_ned[idx], initial_heading=psi0[idx], ki=ki[sl],
-                            labels=[f"sample {index0 + i} {LAWS[j]}" for i, j in zip(idx, laws[sl], strict=True)])
         # trim per sample; the command starts from the nominal heading (the error is the vehicle's)
-        batch = dataclasses.replace(batch, trim_state=x_trim[idx].copy(), u_trim=u_trim[idx].copy(),
-                                    x0=_with_heading(x_trim[idx], psi0[idx]),
-                                    course=course_batch([man.course] * m, np.full(m, psi_ref0)))
-        ctl = batch.controller
-        batch = dataclasses.replace(batch, controller=dataclasses.replace(
-            ctl, K=np.where(is_lin[sl, None], K_lin, ctl.K)))
-        res = simulate(batch, **man.engine_options(), backend=backend, on_divergence="flag")
+        law = law_rows(des.law, np.zeros(m, int))
+        law = dataclasses.replace(law, K=np.where(is_lin[sl, None], K_lin, law.K))
+        speed = np.full(m, float(des.trim.speed[0]))
+        setup = yaw_setup(man, m, switching=[LAWS[j] for j in laws[sl]], current_ned=samples.current_ned[idx],
+                          initial_heading=psi0[idx], yaw_ki=ki[sl], backend=backend)
+        loop, x0 = yaw_loop(samples.params.select(idx), trim_rows(speed, x_trim[idx], u_trim[idx]), law,
+                            course=course_batch([man.course] * m, np.full(m, psi_ref0)), setup=setup,
+                            settling_band=man.settling_band, reaching_band=man.reaching_band,
+                            labels=[f"sample {index0 + i} {LAWS[j]}" for i, j in zip(idx, laws[sl], strict=True)])
+        res = yaw_result(loop, x0, dt=man.dt, duration=man.duration, speed=speed, on_divergence="flag")
         for k, v in res.metrics.items():
             metrics.setdefault(k, []).append(v)
         done += m

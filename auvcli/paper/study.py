@@ -128,20 +128,16 @@ def simulate_paper_runs(sim, design, params) -> SimResult:
     SimResult
         Four runs with traces, labelled e.g. ``"u0=0.75 sign"``.
     """
-    from auvcli.simulate.engine import simulate
-    from auvcli.simulate.pipeline import build_batch
+    from auvcli.simulate.pipeline import fly_manoeuvre
     from auvcli.vehicle.dynamics import compile_model
 
     speeds = [float(s) for s in design.speed]
     index = [speeds.index(s) for _, s, _ in PAPER_RUNS]
     switching = [sw for _, _, sw in PAPER_RUNS]
-    batch = build_batch(params, design.trim, design.law, switching, index=index, course=sim.course,
-                        disturbance=sim.disturbance, current_ned=sim.current_ned,
-                        initial_heading=sim.initial_heading)
     # backend "auto": the compiled kernel when numba is installed (~30x faster than the NumPy
     # derivative for these 4 runs; same equations, tested equal by the simulate tests).
-    return simulate(batch, **sim.engine_options(), plant="nonlinear", trace=True,
-                    trace_every=sim.log_every, model=compile_model(params), backend="auto")
+    return fly_manoeuvre(params, design.trim, design.law, sim, switching=switching, index=index,
+                         trace_every=sim.log_every, model=compile_model(params))
 
 
 def chattering_table(sim, design) -> pd.DataFrame:

@@ -3,8 +3,9 @@
 - :mod:`.loop` — the one time loop, :func:`auvcli.simulate.loop.run` over a ``ClosedLoop`` of blocks
 - :mod:`.blocks` — references, controller channels, actuator, plants, observers (the block protocol)
 - :mod:`.setup` — :class:`LoopSetup`, how a loop is closed and started (a frozen spec)
-- :mod:`.build` — the one loop builder (:func:`coupled_loop`, the yaw autopilot :func:`yaw_loop`) and
-  :func:`yaw_result` (fly a yaw loop to a :class:`SimResult`)
+- :mod:`.build` — the one loop builder (:func:`~auvcli.simulate.build.coupled_loop`)
+- :mod:`.yaw` — the yaw autopilot alone on it (:func:`~auvcli.simulate.yaw.yaw_loop`) and
+  :func:`~auvcli.simulate.yaw.yaw_result` (fly it to a :class:`SimResult`)
 - :mod:`.engine` — :func:`simulate` over a :class:`ScenarioBatch`: a compatibility wrapper over the builder
 - :mod:`.scenario` — course commands, disturbance profiles and their yaw-plane ||Delta f||
 - :mod:`.metrics` — streaming per-run metrics

@@ -19,37 +19,14 @@ Each channel's error is e_j = x_j - trim_j (velocity states relative to the wate
 ``water_relative``), minus the tracked reference; trim values come from the trim state by
 name (:data:`auvcli.vehicle.dynamics.STATE_NAMES`), so any state subset works. Either law may
 be ``None``: that channel is left out and its fin held at trim (the "other channel off" runs
-of the cross-coupling study, and the yaw autopilot of :func:`yaw_loop`).
+of the cross-coupling study, and the yaw autopilot alone).
 
-The yaw autopilot (:func:`yaw_loop`): course reference psi_d(t_k) -> the yaw law on the rudder
-over (v, r, psi), x_err = (v - v_trim [- v_current if water-referenced], r, wrap(psi - psi_d)),
-delta = delta_trim - K x_err - k_i z + g sat(sigma / phi), sigma = S^T x_err, sat = tanh, sign or
-0 (``linear``: the plain state-feedback baseline), z the held-controller Euler integral of the
-heading error; stern plane and propeller held at trim -> actuator (optional clipping at
-+-fin_limit and first-order lag, discretised exactly at the RK4 stage times) -> one classical RK4
-step of the 6-DOF model with the disturbance acceleration M^-1 (0, Y_d, 0, 0, 0, N_d) at the stage
-times, or of the law's own yaw model x_dot = A x + b (delta - delta_trim) + M_vr^-1 (Y_d, N_d) ->
-the streaming heading metrics (:mod:`auvcli.simulate.metrics`) and the trace.
-
-Choice of the default step (dt = 0.05 s): all closed-loop modes of the linearised 6-DOF
-model with the boundary-layer law are slower than |lambda| ~ 0.9 1/s at 0.75 and 1.5 m/s,
-so |lambda dt| < 0.05 (RK4 is accurate to ~1e-8 per step and far from its stability limit
-2.8); the tanh law moves sigma by at most eta dt ~ 2e-4 per step, 1/50 of phi = 0.01, so the
-boundary layer is resolved and tanh does not chatter numerically; the held sign law can
-switch every step, i.e. chattering at up to 1/(2 dt) = 10 Hz, clearly visible; and the
-step resolves the 0.1 s actuator lag (discretised exactly anyway).
-
-Example::
-
-    setup = LoopSetup(switching="tanh", fin_slots=(RUDDER,), disturbance=disturbance_batch([dp]))
-    loop, x0 = yaw_loop(params, tp, law, course=course_batch([cp], np.zeros(1)), setup=setup)
-    res = yaw_result(loop, x0, dt=0.05, duration=60.0, speed=tp.speed)
+The yaw autopilot alone (the yaw channel, stern plane and propeller at trim, heading metrics)
+is :func:`auvcli.simulate.yaw.yaw_loop`, built on :func:`coupled_loop`.
 """
 
 from __future__ import annotations
 
-import dataclasses
-import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -58,32 +35,24 @@ from auvcli.control.smc import SlidingModeLaw
 from auvcli.errors import UsageError
 from auvcli.simulate.blocks import (
     Actuator,
-    CourseReference,
     FeedForward,
     FixedGains,
     LinearPlant,
     Recorder,
     SixDofPlant,
     SlidingModeChannel,
-    TrackingMetrics,
 )
-from auvcli.simulate.blocks.control import SWITCHING_MODES, mode_index
-from auvcli.simulate.loop import ClosedLoop, run
-from auvcli.simulate.result import SimResult, Trace
-from auvcli.simulate.scenario import CourseBatch, yaw_block_inverse
+from auvcli.simulate.blocks.control import mode_index
+from auvcli.simulate.loop import ClosedLoop
 from auvcli.simulate.setup import PROPELLER_MODES, LoopSetup
 from auvcli.trim import TrimPoint
 from auvcli.vehicle.dynamics import STATE_NAMES, Model, compile_model
 from auvcli.vehicle.params import VehicleParams
 
-__all__ = ["DEFAULT_DT", "DEFAULT_SETTLING_BAND", "PROPELLER", "RUDDER", "STERN_PLANE", "LoopSetup",
-           "coupled_channels", "coupled_loop", "law_gains", "law_rows", "yaw_loop", "yaw_result"]
+__all__ = ["PROPELLER", "RUDDER", "STERN_PLANE", "LoopSetup", "coupled_channels", "coupled_loop", "law_gains"]
 
 #: Input slots.
 RUDDER, STERN_PLANE, PROPELLER = 0, 1, 2
-DEFAULT_DT = 0.05
-#: Default heading band of the settling time, rad (0.5 deg).
-DEFAULT_SETTLING_BAND = math.radians(0.5)
 
 
 def _rows(a: np.ndarray, B: int, what: str) -> np.ndarray:
@@ -222,9 +191,10 @@ def coupled_loop(
     if s.current_ned is not None and np.any(s.current_ned):
         cur = np.broadcast_to(np.asarray(s.current_ned, float), (B, 3)).copy()
     linear = s.plant == "linear"
-    if linear and (dive_law is not None or yaw_law is None or cur is not None):
-        raise UsageError("the linear yaw model has no depth channel and no ocean current: "
-                         "fly it with the yaw law alone and current_ned_mps = [0, 0, 0]")
+    if linear and cur is not None:
+        raise UsageError("the linear yaw model has no ocean current: set current_ned_mps = [0, 0, 0]")
+    if linear and (dive_law is not None or yaw_law is None):
+        raise UsageError("the linear yaw model has no depth channel: fly it with the yaw law alone")
     chans = coupled_channels(params, trim, yaw_law, dive_law, switching=s.switching, propeller=s.propeller,
                              yaw_ki=s.yaw_ki, depth_ki=s.depth_ki, water_relative=s.water_relative and cur is not None,
                              deviation=linear)
@@ -242,7 +212,8 @@ def coupled_loop(
         obs.append(Recorder(s.trace_every))
     x0 = np.array(trim.state, float, copy=True)
     x0[:, STATE_NAMES.index("psi")] = np.broadcast_to(np.asarray(s.initial_heading, float), (B,))
-    x0[:, STATE_NAMES.index("z")] = np.broadcast_to(np.asarray(s.initial_depth, float), (B,))
+    if s.initial_depth is not None:
+        x0[:, STATE_NAMES.index("z")] = np.broadcast_to(np.asarray(s.initial_depth, float), (B,))
     labels = tuple(labels) if labels is not None else tuple(f"run {i}" for i in range(B))
     u_trim = np.array(trim.inputs, float, copy=True)
     if linear:
@@ -261,134 +232,3 @@ def _per_run(value, B: int) -> np.ndarray:
     """A vehicle parameter per run: its B values (batched vehicle) or the one value repeated."""
     v = np.asarray(value, float).ravel()
     return v.copy() if len(v) == B else np.full(B, float(v[0]))
-
-
-
-
-def law_rows(law: SlidingModeLaw, index: Sequence[int] | np.ndarray) -> SlidingModeLaw:
-    """Rows ``index`` of ``law`` (run j flies the law of operating point ``index[j]``).
-
-    Parameters
-    ----------
-    law : SlidingModeLaw
-    index : sequence of int
-
-    Returns
-    -------
-    SlidingModeLaw
-        With ``len(index)`` rows (copies).
-    """
-    i = np.asarray(index, int)
-    return dataclasses.replace(law, speed=law.speed[i].copy(), A=law.A[i].copy(), b=law.b[i].copy(),
-                               K=law.K[i].copy(), Ac=law.Ac[i].copy(), S=law.S[i].copy(),
-                               S_dot_b=law.S_dot_b[i].copy(), eta=law.eta[i].copy(), phi=law.phi[i].copy(),
-                               switching_gain=law.switching_gain[i].copy())
-
-
-def yaw_loop(
-    params: VehicleParams, trim: TrimPoint, law: SlidingModeLaw, *, course: CourseBatch, setup: LoopSetup,
-    settling_band: float | np.ndarray = DEFAULT_SETTLING_BAND, reaching_band: float | np.ndarray | None = None,
-    model: Model | None = None, labels: Sequence[str] | None = None,
-) -> tuple[ClosedLoop, np.ndarray]:
-    """The yaw autopilot's closed loop (the module note): :func:`coupled_loop` with the yaw law alone.
-
-    Course reference -> the yaw channel on the rudder (stern plane and propeller held at trim)
-    -> actuator -> plant -> heading metrics (:class:`~auvcli.simulate.blocks.TrackingMetrics`,
-    with the disturbance's yaw-plane force map) and a recorder when ``setup.trace_every`` > 0.
-
-    Parameters
-    ----------
-    params : VehicleParams
-        Single, or batched (B,).
-    trim : TrimPoint
-        Trim of each run (B rows); the initial state is the trim state with
-        ``setup.initial_heading`` (pass ``initial_depth`` = the trim depth to keep it).
-    law : SlidingModeLaw
-        Yaw law, 1 or B rows (see :func:`law_rows`).
-    course : CourseBatch
-        The heading command psi_d(t) of each run.
-    setup : LoopSetup
-        Normally with ``fin_slots=(RUDDER,)`` (the stern plane is held at trim).
-    settling_band : float or ndarray (B,)
-        Heading band of the settling time, rad.
-    reaching_band : float or ndarray (B,), optional
-        |sigma| band of the reaching time (default: each law's phi).
-    model : Model, optional
-        Compiled model of ``params``.
-    labels : sequence of str, optional
-
-    Returns
-    -------
-    (ClosedLoop, ndarray (B, nx))
-    """
-    B = len(trim)
-    model = model if model is not None else compile_model(params)
-    phi, eta = _rows(law.phi, B, "phi"), _rows(law.eta, B, "eta")
-    rb = phi if reaching_band is None else np.broadcast_to(np.asarray(reaching_band, float), (B,))
-    dist = setup.disturbance
-    force_map = None if dist is None or dist.is_zero else yaw_block_inverse(model.M)
-    metrics = TrackingMetrics(course.last_change, course.last_step,
-                              np.broadcast_to(np.asarray(settling_band, float), (B,)), rb, eta,
-                              np.linalg.norm(_rows(law.S, B, "S"), axis=1), "yaw", RUDDER, force_map)
-    return coupled_loop(params, trim, law, None, references=(CourseReference(course),), setup=setup, model=model,
-                        observers=(metrics,), labels=labels)
-
-
-def yaw_result(
-    loop: ClosedLoop, x0: np.ndarray, *, dt: float, duration: float, speed: np.ndarray, on_divergence: str = "raise",
-) -> SimResult:
-    """Fly a :func:`yaw_loop` on :func:`auvcli.simulate.loop.run` and collect its :class:`SimResult`.
-
-    Parameters
-    ----------
-    loop, x0 : ClosedLoop, ndarray
-        From :func:`yaw_loop`.
-    dt : float
-        Step, s.
-    duration : float
-        Simulated time, s (rounded to a whole number of steps).
-    speed : ndarray (B,)
-        Trim speed of each run, m/s (reported).
-    on_divergence : {"raise", "flag"}
-        ``raise``: stop with :class:`~auvcli.simulate.loop.SimulationDiverged` when any run's state
-        becomes non-finite. ``flag``: freeze that run at its last finite state, carry on with the
-        others, and report it through the metric ``diverged_time_s`` (its other metrics become NaN).
-
-    Returns
-    -------
-    SimResult
-        Metrics, and the trace when the loop has a recorder.
-
-    Raises
-    ------
-    UsageError
-        Bad step, duration or divergence mode.
-    SimulationDiverged
-        If the state becomes non-finite (names the run and the time).
-    """
-    if not (math.isfinite(dt) and dt > 0):
-        raise UsageError(f"dt: value {dt!r} not allowed: must be > 0 s")
-    if not (math.isfinite(duration) and duration > 0):
-        raise UsageError(f"duration: value {duration!r} not allowed: must be > 0 s")
-    if on_divergence not in ("raise", "flag"):
-        raise UsageError(f"on_divergence: value {on_divergence!r} not allowed: choose raise or flag")
-    n_steps = max(1, int(round(duration / dt)))
-    res = run(loop, x0, dt=float(dt), n_steps=n_steps, on_divergence=on_divergence)
-    metrics = res.outputs["metrics"]
-    gone = np.isfinite(res.diverged_time)
-    if gone.any():
-        for key, val in metrics.items():
-            metrics[key] = np.where(gone, np.nan, val.astype(float))
-    metrics["diverged_time_s"] = res.diverged_time
-    rec = res.outputs.get("trace")
-    trace = _trace(rec, loop.plant.state_names) if rec is not None else None
-    yaw = loop.channels[0]
-    plant = "linear" if isinstance(loop.plant, LinearPlant) else "nonlinear"
-    return SimResult(tuple(loop.labels), np.asarray(speed, float).copy(), tuple(SWITCHING_MODES[m] for m in yaw.mode),
-                     plant, float(dt), n_steps * float(dt), metrics, np.array(yaw.eta, float, copy=True), trace)
-
-
-def _trace(rec: dict, names) -> Trace:
-    col = np.ascontiguousarray
-    return Trace(rec["t"], rec["x"], tuple(names), rec["psi_d"], rec["yaw.error"], col(rec["cmd"][:, :, 0]),
-                 col(rec["act"][:, :, 0]), rec["yaw.sigma"], rec["yaw.sw"])

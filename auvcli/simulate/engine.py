@@ -18,11 +18,12 @@ import numpy as np
 from auvcli.control.smc import SlidingModeLaw
 from auvcli.errors import UsageError
 from auvcli.simulate.blocks.control import SWITCHING_MODES, current_sway, mode_index
-from auvcli.simulate.build import DEFAULT_DT, DEFAULT_SETTLING_BAND, RUDDER, yaw_loop, yaw_result
+from auvcli.simulate.build import RUDDER
 from auvcli.simulate.loop import ClosedLoop, SimulationDiverged, rk4_step
 from auvcli.simulate.result import SimResult, Trace
 from auvcli.simulate.scenario import CourseBatch, DisturbanceBatch
 from auvcli.simulate.setup import LoopSetup
+from auvcli.simulate.yaw import DEFAULT_DT, DEFAULT_SETTLING_BAND, yaw_loop, yaw_result
 from auvcli.trim import TrimPoint
 from auvcli.vehicle.dynamics import STATE_NAMES, Model, compile_model
 from auvcli.vehicle.params import VehicleParams

@@ -14,17 +14,67 @@ import numpy as np
 from auvcli.control import smc
 from auvcli.control.design_stage import DesignResult, design_at_speeds
 from auvcli.control.spec import DesignSpec
-from auvcli.simulate.engine import ControllerBatch, ScenarioBatch, simulate
+from auvcli.simulate.engine import ControllerBatch, ScenarioBatch
 from auvcli.simulate.result import SimResult
-from auvcli.simulate.scenario import (
-    CourseProfile,
-    DisturbanceProfile,
-    course_batch,
-    disturbance_batch,
-)
+from auvcli.simulate.scenario import CourseProfile, DisturbanceProfile, course_batch, disturbance_batch
+from auvcli.simulate.yaw import law_rows, yaw_loop, yaw_result, yaw_setup
 from auvcli.trim import TrimPoint
-from auvcli.vehicle.dynamics import compile_model
+from auvcli.vehicle.dynamics import Model, compile_model
 from auvcli.vehicle.params import VehicleParams
+
+
+def fly_manoeuvre(
+    params: VehicleParams, tp: TrimPoint, law: smc.SlidingModeLaw, sim, *, switching: str | Sequence[str],
+    index: Sequence[int] | None = None, trace_every: int = 0, plant: str = "nonlinear", model: Model | None = None,
+    backend: str = "auto", labels: Sequence[str] | None = None, on_divergence: str = "raise",
+) -> SimResult:
+    """Fly the ``[simulation]`` manoeuvre ``sim`` with the yaw autopilot, run j from trim point ``index[j]``.
+
+    Builds the loop with the one builder (:func:`auvcli.simulate.build.yaw_loop`) and flies it on
+    :func:`auvcli.simulate.loop.run`. Every run starts at its trim state with the manoeuvre's
+    initial heading and flies the manoeuvre's course, disturbance and current.
+
+    Parameters
+    ----------
+    params : VehicleParams
+        Single, or batched (B,).
+    tp, law : TrimPoint, SlidingModeLaw
+        Operating points and their laws (same length).
+    sim : SimulationSection
+        Manoeuvre, disturbance, current, integration settings.
+    switching : str or sequence of str
+        Switching function, one or one per run.
+    index : sequence of int, optional
+        Operating point of each run (default: run j uses point j).
+    trace_every : int
+        Keep every n-th sample in the trace (0: no trace).
+    plant : {"nonlinear", "linear"}
+        The 6-DOF model or the law's plane model.
+    model : Model, optional
+        Compiled model of ``params``.
+    backend : {"auto", "numpy", "numba"}
+        Plant derivative backend.
+    labels : sequence of str, optional
+        Default ``"u0=<speed> <switching>"``.
+    on_divergence : {"raise", "flag"}
+        See :func:`auvcli.simulate.build.yaw_result`.
+
+    Returns
+    -------
+    SimResult
+    """
+    idx = np.arange(len(tp)) if index is None else np.asarray(index, int)
+    B = len(idx)
+    sw = [switching] * B if isinstance(switching, str) else list(switching)
+    trim = tp.select(idx)
+    psi0 = np.full(B, float(sim.initial_heading))
+    setup = yaw_setup(sim, B, switching=sw, current_ned=sim.current_ned, initial_heading=psi0, backend=backend,
+                      trace_every=trace_every, plant=plant)
+    if labels is None:
+        labels = [f"u0={tp.speed[i]:g} {s}" for i, s in zip(idx, sw, strict=True)]
+    loop, x0 = yaw_loop(params, trim, law_rows(law, idx), course=course_batch([sim.course] * B, psi0), setup=setup,
+                        settling_band=sim.settling_band, reaching_band=sim.reaching_band, model=model, labels=labels)
+    return yaw_result(loop, x0, dt=sim.dt, duration=sim.duration, speed=trim.speed, on_divergence=on_divergence)
 
 
 def build_batch(
@@ -35,6 +85,9 @@ def build_batch(
     labels: Sequence[str] | None = None,
 ) -> ScenarioBatch:
     """A :class:`ScenarioBatch` from trim points and laws (row ``index[j]`` for run j).
+
+    For the compatibility layer :func:`auvcli.simulate.engine.simulate` (its tests); the library
+    flies through :func:`fly_manoeuvre` / :mod:`auvcli.simulate.build`.
 
     Parameters
     ----------
@@ -102,10 +155,8 @@ def run_design_and_simulate(
     des = design_at_speeds(params, uniq, design)
     tp = des.trim if des.trim is not None else trim_for(params, uniq)
     index = [uniq.index(float(s)) for s in speeds]
-    batch = build_batch(params, tp, des.law, switching, index=index, course=sim.course, disturbance=sim.disturbance,
-                        current_ned=sim.current_ned, initial_heading=sim.initial_heading)
-    res = simulate(batch, **sim.engine_options(), plant=plant, trace=trace, trace_every=sim.log_every,
-                   model=compile_model(params))
+    res = fly_manoeuvre(params, tp, des.law, sim, switching=switching, index=index, plant=plant,
+                        trace_every=sim.log_every if trace else 0, model=compile_model(params))
     return res, des
 
 

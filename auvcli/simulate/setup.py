@@ -49,8 +49,8 @@ class LoopSetup:
         Record every n-th sample (0: no :class:`~auvcli.simulate.blocks.Recorder`).
     initial_heading : float or ndarray (B,)
         psi at t = 0, rad.
-    initial_depth : float or ndarray (B,)
-        z at t = 0, m.
+    initial_depth : float or ndarray (B,) or None
+        z at t = 0, m (None: the trim depth).
     backend : str
         Plant derivative backend.
     disturbance : DisturbanceBatch, optional
@@ -71,7 +71,7 @@ class LoopSetup:
     fin_slots: tuple[int, ...] = (0, 1)
     trace_every: int = 0
     initial_heading: float | np.ndarray = 0.0
-    initial_depth: float | np.ndarray = 0.0
+    initial_depth: float | np.ndarray | None = 0.0
     backend: str = "auto"
     disturbance: object | None = None
     plant: str = "nonlinear"

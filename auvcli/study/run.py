@@ -194,10 +194,9 @@ def _design_point(plan: StudyPlan, i: int) -> tuple[SlidingModeLaw | None, str]:
 
 def _fly(plan: StudyPlan, laws: list[SlidingModeLaw], speed_rows: np.ndarray) -> dict:
     """Metrics of every (point, sample) run: ``metrics[key]`` -> (P, 1 + M)."""
-    from auvcli.montecarlo.run import _with_heading, trim_samples
-    from auvcli.simulate import simulate
-    from auvcli.simulate.pipeline import build_batch
+    from auvcli.montecarlo.run import trim_samples
     from auvcli.simulate.scenario import course_batch
+    from auvcli.simulate.yaw import law_rows, trim_rows, yaw_loop, yaw_result, yaw_setup
     from auvcli.vehicle.dynamics import compile_model
     from auvcli.vehicle.plant import numba_threads
 
@@ -223,14 +222,14 @@ def _fly(plan: StudyPlan, laws: list[SlidingModeLaw], speed_rows: np.ndarray) ->
             sl = slice(lo, min(lo + RUNS_PER_CALL, total))
             pi, si = point[sl], sample[sl]
             m = len(pi)
-            batch = build_batch(samples.params.select(si), tp, law, plan.switching, index=pi, course=man.course,
-                                disturbance=man.disturbance, current_ned=samples.current_ned[si],
-                                initial_heading=psi0[si], labels=[f"point {a} sample {b}" for a, b in zip(pi, si,
-                                                                                                      strict=True)])
-            batch = dataclasses.replace(batch, trim_state=x_trim[sl].copy(), u_trim=u_trim[sl].copy(),
-                                        x0=_with_heading(x_trim[sl], psi0[si]),
-                                        course=course_batch([man.course] * m, np.full(m, psi_ref0)))
-            res = simulate(batch, **man.engine_options(), backend=plan.backend, on_divergence="flag")
+            # trim per sample; the command starts from the nominal heading (the error is the vehicle's)
+            setup = yaw_setup(man, m, switching=plan.switching, current_ned=samples.current_ned[si],
+                              initial_heading=psi0[si], backend=plan.backend)
+            loop, x0 = yaw_loop(samples.params.select(si), trim_rows(tp.speed[pi], x_trim[sl], u_trim[sl]),
+                                law_rows(law, pi), course=course_batch([man.course] * m, np.full(m, psi_ref0)),
+                                setup=setup, settling_band=man.settling_band, reaching_band=man.reaching_band,
+                                labels=[f"point {a} sample {b}" for a, b in zip(pi, si, strict=True)])
+            res = yaw_result(loop, x0, dt=man.dt, duration=man.duration, speed=tp.speed[pi], on_divergence="flag")
             for k, v in res.metrics.items():
                 out.setdefault(k, []).append(v)
     return {k: np.concatenate(v).reshape(P, S) for k, v in out.items()}

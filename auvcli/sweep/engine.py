@@ -1,6 +1,6 @@
 """The sweep's closed-loop simulation: all speeds in ONE batch call of the project's engine.
 
-Uses :func:`auvcli.simulate.pipeline.build_batch` and :func:`auvcli.simulate.simulate` with
+Uses :func:`auvcli.simulate.pipeline.fly_manoeuvre` (the one loop builder and time loop) with
 the config's ``[simulation]`` manoeuvre (course command, disturbance, current, switching,
 saturation, lag). One run per speed, each under its own law.
 
@@ -16,8 +16,8 @@ import dataclasses
 import numpy as np
 
 from auvcli.control.smc import SlidingModeLaw
-from auvcli.simulate import SimResult, simulate
-from auvcli.simulate.pipeline import build_batch
+from auvcli.simulate.pipeline import fly_manoeuvre
+from auvcli.simulate.result import SimResult
 from auvcli.trim import TrimPoint
 from auvcli.vehicle.dynamics import Model
 from auvcli.vehicle.params import VehicleParams
@@ -53,8 +53,5 @@ def simulate_sweep(params: VehicleParams, model: Model, law: SlidingModeLaw, tp:
     SimResult
         Metrics of every speed (no trace).
     """
-    s = sim_section
-    batch = build_batch(params, clip_propeller(params, tp), law, s.switching, course=s.course,
-                        disturbance=s.disturbance, current_ned=s.current_ned, initial_heading=s.initial_heading,
-                        labels=[f"u0={u:g}" for u in tp.speed])
-    return simulate(batch, **s.engine_options(), model=model, on_divergence="flag")
+    return fly_manoeuvre(params, clip_propeller(params, tp), law, sim_section, switching=sim_section.switching,
+                         model=model, labels=[f"u0={u:g}" for u in tp.speed], on_divergence="flag")

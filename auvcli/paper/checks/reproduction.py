@@ -152,16 +152,12 @@ def eq22_model_evaluation(rep: Reproduction, simulation) -> Eq22Evaluation:
     -------
     Eq22Evaluation
     """
-    from auvcli.simulate.engine import simulate
-    from auvcli.simulate.pipeline import build_batch
+    from auvcli.simulate.pipeline import fly_manoeuvre
 
     sim = simulation
     N = len(rep.speeds)
-    batch = build_batch(rep.params, rep.trim, rep.law, [sim.switching] * N, course=sim.course,
-                        disturbance=sim.disturbance, current_ned=sim.current_ned,
-                        initial_heading=sim.initial_heading)
-    res = simulate(batch, **sim.engine_options(), plant="nonlinear", trace=True, trace_every=1, model=rep.model,
-                   backend="auto")
+    res = fly_manoeuvre(rep.params, rep.trim, rep.law, sim, switching=[sim.switching] * N, trace_every=1,
+                        model=rep.model)
     return eq22_from_trace(rep, res.trace, list(range(N)), sim)
 
 
