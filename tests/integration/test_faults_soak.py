@@ -37,6 +37,8 @@ def _open_fds() -> int:
 
 @pytest.mark.skipif(not Path("/proc/self/fd").is_dir(), reason="needs /proc to count file handles")
 def test_200_simulate_calls_bounded_memory_no_fd_leak(tmp_path):
+    from _yaw import fly, yaw_runs
+
     from auvcli.config.scenario import load_config
     from auvcli.logs.mcap_log import write_run
     from auvcli.simulate import pipeline as pl
@@ -49,13 +51,13 @@ def test_200_simulate_calls_bounded_memory_no_fd_leak(tmp_path):
 
     des = design_at_speeds(params, [0.75], design_spec(cfg))
     tp, law = des.trim, des.law
-    batch = pl.build_batch(params, tp, law, ["tanh"], index=[0], course=sim.course, disturbance=sim.disturbance,
+    batch = yaw_runs(params, tp, law, ["tanh"], index=[0], course=sim.course, disturbance=sim.disturbance,
                            current_ned=sim.current_ned, initial_heading=sim.initial_heading)
     model = pl.compile_model(params)
     out = tmp_path / "run.mcap"
 
     def one_call() -> float:
-        res = pl.simulate(batch, **sim.engine_options(), plant="nonlinear", trace=True, model=model)
+        res = fly(batch, **sim.engine_options(), plant="nonlinear", trace=True, model=model)
         write_run(out, res, 0, force=True)
         return float(res.metrics["heading_error_final_deg"][0])
 

@@ -52,15 +52,16 @@ def test_rk4_step_uses_the_stage_inputs_and_times():
 def test_engine_controller_equals_the_law(params, model, trim_paper, yaw_numeric, switching):
     """Analytic: the engine's inline law gives, at every traced state, the rudder of SlidingModeLaw.rudder
     (an independent implementation) on x_err = (v - v_trim, r, wrap(psi - psi_d)): delta_trim + rudder(x_err)."""
+    from _yaw import fly, yaw_runs
+
     from auvcli.control import smc
     from auvcli.paper.published import paper_design_spec
-    from auvcli.simulate import CourseProfile, simulate
-    from auvcli.simulate.pipeline import build_batch
+    from auvcli.simulate import CourseProfile
 
     law = smc.design(yaw_numeric, paper_design_spec())
     psi_d = math.radians(3.0)
-    b = build_batch(params, trim_paper, law, [switching] * 2, course=CourseProfile((0.0,), (psi_d,)))
-    res = simulate(b, duration=2.0, dt=0.05, trace=True, model=model, rudder_saturation=False)
+    b = yaw_runs(params, trim_paper, law, [switching] * 2, course=CourseProfile((0.0,), (psi_d,)))
+    res = fly(b, duration=2.0, dt=0.05, trace=True, model=model, rudder_saturation=False)
     tr = res.trace
     for i in range(2):
         x = tr.state[:, i, :]

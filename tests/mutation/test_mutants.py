@@ -190,17 +190,16 @@ def _rudder_tanh_is_sign(orig):
 
 
 def _controller_gain_sign(orig):
-    def from_law(cls, *a, **kw):
-        c = orig.__func__(cls, *a, **kw)
-        return dataclasses.replace(c, gain=-c.gain)
-    return classmethod(from_law)
+    def law_gains(*a, **kw):
+        g = orig(*a, **kw)
+        return dataclasses.replace(g, gain=-g.gain)
+    return law_gains
 
 
 def _controller_sign_mode(orig):
-    def from_law(cls, *a, **kw):
-        c = orig.__func__(cls, *a, **kw)
-        return dataclasses.replace(c, mode=np.ones_like(c.mode))
-    return classmethod(from_law)
+    def mode_index(*a, **kw):
+        return np.ones_like(orig(*a, **kw))
+    return mode_index
 
 
 def _sub(pattern: str, repl: str):
@@ -258,12 +257,12 @@ MUTANTS: list[Mutant] = (
               _rudder_switch_sign, killers=("check", REACH)),
        Mutant("law: tanh replaced by sign", "switching", "auvcli.control.smc", "SlidingModeLaw.rudder",
               _rudder_tanh_is_sign, killers=("check", REACH)),
-       Mutant("engine: switching gain sign", "switching", "auvcli.simulate.engine", "ControllerBatch.from_law",
+       Mutant("builder: switching gain sign", "switching", "auvcli.simulate.build", "law_gains",
               _controller_gain_sign, killers=("check", ENGINE_LAW)),
-       Mutant("engine: tanh flown as sign", "switching", "auvcli.simulate.engine", "ControllerBatch.from_law",
+       Mutant("builder: tanh flown as sign", "switching", "auvcli.simulate.build", "mode_index",
               _controller_sign_mode, killers=("check", ENGINE_LAW))]
     # RK4 coefficients: source mutants of the loop that runs (NumPy and compiled), tests/mutation/test_source_mutants.py
-    # (patching auvcli.simulate.engine.rk4_step, a re-export the engine never calls, was killed by construction)
+    # (patching a re-export of rk4_step that the loop never calls was killed by construction)
     # config values (a mutated copy of configs/paper.toml)
     + [Mutant("[design] pole -0.41 -> -0.45", "config", config=_sub(r"-0\.41,", "-0.45,")),
        Mutant("[design] pole -0.42 -> -0.50", "config", config=_sub(r"-0\.42\]", "-0.50]")),

@@ -10,14 +10,14 @@ import math
 
 import numpy as np
 import pytest
+from _yaw import fly, yaw_runs
 
 from auvcli.config.sections.montecarlo import MonteCarloSection
 from auvcli.control import smc
 from auvcli.errors import UsageError
 from auvcli.montecarlo.sampling import draw
 from auvcli.paper.published import paper_design_spec
-from auvcli.simulate import CourseProfile, DisturbanceProfile, simulate
-from auvcli.simulate.pipeline import build_batch
+from auvcli.simulate import CourseProfile, DisturbanceProfile
 from auvcli.vehicle.dynamics import compile_model
 from auvcli.vehicle.plant import AUTO_MIN_BATCH, numba_available, plant_derivative, resolve_backend
 
@@ -83,7 +83,7 @@ def _mc_batch(samples, trim_paper, law, switching):
     n = len(samples)
     sw = [switching[i % len(switching)] for i in range(n)]
     ki = np.array([0.03 if s == "linear" else 0.0 for s in sw])
-    return build_batch(samples.params, trim_paper, law, sw, index=np.arange(n) % 2,
+    return yaw_runs(samples.params, trim_paper, law, sw, index=np.arange(n) % 2,
                        course=CourseProfile.from_degrees([(1.0, 20.0)]),
                        disturbance=DisturbanceProfile("sinusoid", 4.0, 10.0, period_s=5.0),
                        current_ned=samples.current_ned, initial_heading=samples.heading_error0, ki=ki)
@@ -93,7 +93,7 @@ def _mc_batch(samples, trim_paper, law, switching):
 def closed_loops(samples, trim_paper, law):
     batch = _mc_batch(samples, trim_paper, law, ("tanh", "sign", "linear"))
     kw = dict(duration=6.0, dt=0.05, trace=True, actuator_lag=True)
-    return {b: simulate(batch, backend=b, **kw) for b in ("numpy", "numba")}
+    return {b: fly(batch, backend=b, **kw) for b in ("numpy", "numba")}
 
 
 def test_closed_loop_numba_equals_numpy(closed_loops):
@@ -114,12 +114,12 @@ def test_numba_batch_equals_loop(samples, trim_paper, law, closed_loops):
     full = closed_loops["numba"].trace.state
     worst = 0.0
     for i in (0, 4, 11):
-        sub = build_batch(samples.params.select([i]), trim_paper, law, [batch.controller.switching[i]],
+        sub = yaw_runs(samples.params.select([i]), trim_paper, law, [batch.switching[i]],
                           index=[i % 2], course=CourseProfile.from_degrees([(1.0, 20.0)]),
                           disturbance=DisturbanceProfile("sinusoid", 4.0, 10.0, period_s=5.0),
                           current_ned=samples.current_ned[[i]], initial_heading=samples.heading_error0[[i]],
-                          ki=batch.controller.ki[[i]])
-        one = simulate(sub, duration=6.0, dt=0.05, trace=True, actuator_lag=True, backend="numba")
+                          ki=batch.ki[[i]])
+        one = fly(sub, duration=6.0, dt=0.05, trace=True, actuator_lag=True, backend="numba")
         worst = max(worst, float(np.max(np.abs(one.trace.state[:, 0] - full[:, i]))))
     assert worst < 1e-12, f"numba batch vs single runs: max |dx| {worst:.3g}"
 
@@ -142,9 +142,9 @@ def test_result_independent_of_thread_count(samples, trim_paper, law):
     if numba.config.NUMBA_NUM_THREADS < 2:
         pytest.skip("one thread only")
     batch = _mc_batch(samples, trim_paper, law, ("tanh",))
-    one = simulate(batch, duration=1.0, backend="numba", trace=True)
+    one = fly(batch, duration=1.0, backend="numba", trace=True)
     with numba_threads(2):
-        two = simulate(batch, duration=1.0, backend="numba", trace=True)
+        two = fly(batch, duration=1.0, backend="numba", trace=True)
     assert np.array_equal(one.trace.state, two.trace.state), "thread count changed the result"
 
 

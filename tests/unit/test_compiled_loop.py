@@ -19,13 +19,12 @@ import types
 import numpy as np
 import pytest
 from _close import series_close  # tests/unit/_close.py (pytest puts this folder on sys.path)
+from _yaw import loop_of, yaw_runs
 
 from auvcli.config.scenario import load_config
 from auvcli.control.design_stage import design_at_speeds
 from auvcli.simulate import loop as engine_loop
 from auvcli.simulate.blocks import Actuator, ScheduledGains
-from auvcli.simulate.engine import closed_loop
-from auvcli.simulate.pipeline import build_batch
 from auvcli.simulate.scenario import DisturbanceProfile
 from auvcli.vehicle.dynamics import compile_model
 from auvcli.vehicle.plant import numba_available
@@ -50,7 +49,7 @@ def _batch(s, runs, **kw):
     opts = dict(course=s.sim.course, disturbance=s.sim.disturbance, current_ned=s.sim.current_ned,
                 initial_heading=s.sim.initial_heading)
     opts.update(kw)
-    return build_batch(s.params, s.des.trim, s.des.law, [w for _, w in runs],
+    return yaw_runs(s.params, s.des.trim, s.des.law, [w for _, w in runs],
                        index=[speeds.index(v) for v, _ in runs], **opts)
 
 
@@ -94,7 +93,7 @@ def _steps(sim):
 def test_paper_manoeuvre_sign_and_tanh_with_disturbance(setup):
     s = setup
     assert not s.sim.disturbance.kind == "none"  # regression: the paper scenario has a disturbance
-    cl, x0 = closed_loop(_batch(s, RUNS), model=s.model, trace_every=1)
+    cl, x0 = loop_of(_batch(s, RUNS), model=s.model, trace_every=1)
     ref, fast = _fly(cl, x0, s.sim.dt, _steps(s.sim))
     _compare(ref, fast)
     # the runs are not trivial: the vehicle turned through the 30 deg step
@@ -104,7 +103,7 @@ def test_paper_manoeuvre_sign_and_tanh_with_disturbance(setup):
 def test_one_vehicle_lag_rate_limit_current(setup):
     s = setup
     b = _batch(s, [(1.5, "tanh")], current_ned=(0.2, -0.1, 0.0))
-    cl, x0 = closed_loop(b, model=s.model, actuator_lag=True, trace_every=5)
+    cl, x0 = loop_of(b, model=s.model, actuator_lag=True, trace_every=5)
     act = cl.actuator.with_slot(0, rate=np.radians(10.0))  # rudder rate limit 10 deg/s with the lag
     cl = dataclasses.replace(cl, actuator=act)
     ref, fast = _fly(cl, x0, s.sim.dt, _steps(s.sim))
@@ -115,7 +114,7 @@ def test_one_vehicle_lag_rate_limit_current(setup):
 def test_rate_limit_only_and_step_disturbance(setup):
     s = setup
     dist = DisturbanceProfile(kind="step", sway_force_N=20.0, yaw_moment_Nm=-15.0, start_s=12.0)
-    cl, x0 = closed_loop(_batch(s, RUNS, disturbance=dist), model=s.model, trace_every=4)
+    cl, x0 = loop_of(_batch(s, RUNS, disturbance=dist), model=s.model, trace_every=4)
     cl = dataclasses.replace(cl, actuator=cl.actuator.with_slot(0, rate=np.radians(5.0)))
     ref, fast = _fly(cl, x0, s.sim.dt, _steps(s.sim))
     _compare(ref, fast)
@@ -126,7 +125,7 @@ def test_half_turn_course_step(setup):
 
     s = setup
     course = CourseProfile((5.0,), (np.pi,))  # 180 deg: the overshoot's unwrapped-error path
-    cl, x0 = closed_loop(_batch(s, RUNS[:2], course=course), model=s.model, trace_every=10)
+    cl, x0 = loop_of(_batch(s, RUNS[:2], course=course), model=s.model, trace_every=10)
     ref, fast = _fly(cl, x0, s.sim.dt, 2000)
     _compare(ref, fast)
 
@@ -148,7 +147,7 @@ def test_half_turn_from_10_to_minus_170_deg(setup):
 
     s = setup
     course = CourseProfile((5.0,), (np.radians(-170.0),))  # a -180 deg step (issue 22, T22)
-    cl, x0 = closed_loop(_batch(s, RUNS, course=course, initial_heading=np.radians(10.0)), model=s.model,
+    cl, x0 = loop_of(_batch(s, RUNS, course=course, initial_heading=np.radians(10.0)), model=s.model,
                          trace_every=1)
     ref, fast = _fly(cl, x0, s.sim.dt, 4000)
     _compare(ref, fast)  # compiled == NumPy (the metrics to 1e-12)
@@ -193,7 +192,7 @@ def test_flagged_divergence_matches(setup):
     s = setup
     b = _batch(s, RUNS[:2])
     x0 = b.x0.copy()
-    cl, _ = closed_loop(b, model=s.model)
+    cl, _ = loop_of(b, model=s.model)
     x0[1, 0] = 1e154  # run 1 blows up within a few steps
     ref, fast = _fly(cl, x0, s.sim.dt, 200, on_divergence="flag")
     assert np.isnan(ref.diverged_time[0]) and np.isfinite(ref.diverged_time[1])
@@ -206,7 +205,7 @@ def test_raise_on_divergence_names_the_run(setup):
     s = setup
     b = _batch(s, RUNS[:2])
     x0 = b.x0.copy()
-    cl, _ = closed_loop(b, model=s.model)
+    cl, _ = loop_of(b, model=s.model)
     x0[1, 0] = 1e154
     msgs = []
     for compiled in (False, True):
@@ -226,7 +225,7 @@ def test_unknown_block_falls_back_with_one_notice(setup, capsys):
     class MyActuator(Actuator):
         pass
 
-    cl, x0 = closed_loop(_batch(s, RUNS[:1]), model=s.model)
+    cl, x0 = loop_of(_batch(s, RUNS[:1]), model=s.model)
     a = cl.actuator
     cl = dataclasses.replace(cl, actuator=MyActuator(a.lower, a.upper, a.rate, a.tau))
     compiled._NOTICES.clear()
@@ -249,7 +248,7 @@ def test_lockstep_lanes_do_not_change_the_result(setup, monkeypatch, on_divergen
     x0 = b.x0.copy()
     x0[:, 11] += np.linspace(0.0, 0.3, 11)  # different headings: different trajectories per run
     x0[5, 0] = 1e154  # run 5 (inside the second group of 4 and the first of 8) blows up
-    cl, _ = closed_loop(b, model=s.model)
+    cl, _ = loop_of(b, model=s.model)
     out = {}
     for lanes, threads in ((1, 1), (3, 1), (4, 2), (8, 1), (16, 3)):
         monkeypatch.setattr(compiled, "LANES", lanes)
@@ -280,7 +279,7 @@ def test_first_compile_is_announced_on_a_terminal_only(setup, monkeypatch, capsy
     from auvcli.vehicle import dynamics_numba as dn
 
     s = setup
-    cl, x0 = closed_loop(_batch(s, RUNS[:1]), model=s.model)
+    cl, x0 = loop_of(_batch(s, RUNS[:1]), model=s.model)
     monkeypatch.setattr(dn, "has_disk_cache", lambda d: False)
     monkeypatch.setattr(compiled, "_to_terminal", lambda: terminal)
     monkeypatch.setattr(compiled, "_NOTICES_COMPILE", [])
@@ -296,7 +295,7 @@ def test_has_disk_cache_sees_a_compiled_dispatcher(setup):
     from auvcli.simulate import compiled
     from auvcli.vehicle import dynamics_numba as dn
 
-    cl, x0 = closed_loop(_batch(setup, RUNS[:1]), model=setup.model)
+    cl, x0 = loop_of(_batch(setup, RUNS[:1]), model=setup.model)
     compiled.run_compiled(cl, x0, dt=setup.sim.dt, n_steps=2)
     assert dn.has_disk_cache(compiled._fly) is True
     assert dn.has_disk_cache(object()) is None  # not a dispatcher: no answer, no failure
@@ -310,7 +309,7 @@ def test_features_without_a_compiled_form_fall_back(setup, capsys, what):
     from auvcli.simulate import compiled
 
     s = setup
-    cl, x0 = closed_loop(_batch(s, RUNS[:1]), model=s.model)
+    cl, x0 = loop_of(_batch(s, RUNS[:1]), model=s.model)
     series = lambda t: np.array([[0.05 * np.sin(0.1 * t), 0.02, 0.0]])  # noqa: E731
     ch = cl.channels[0]
     if what == "plant current series":
@@ -328,7 +327,7 @@ def test_anti_windup_on_the_paper_manoeuvre(setup):
     """An integrator with conditional-integration limits (tighter than the rudder's travel, so the
     30 deg step drives the command past them) flies compiled and equals the NumPy loop."""
     s = setup
-    cl, x0 = closed_loop(_batch(s, RUNS), model=s.model, trace_every=1)
+    cl, x0 = loop_of(_batch(s, RUNS), model=s.model, trace_every=1)
     B = len(RUNS)
     ch = dataclasses.replace(cl.channels[0], ki=np.full(B, 0.02), u_lower=np.full(B, -0.15), u_upper=np.full(B, 0.1))
     cl = dataclasses.replace(cl, channels=(ch, *cl.channels[1:]))

@@ -6,6 +6,7 @@ import json
 
 import numpy as np
 import pytest
+from _yaw import fly, yaw_runs
 from mcap.reader import make_reader
 
 from auvcli.control import smc
@@ -14,17 +15,16 @@ from auvcli.logs.epoch import DEFAULT_EPOCH_NS, epoch_ns
 from auvcli.logs.foxglove import Topic
 from auvcli.logs.mcap_log import CONTROL_FIELDS, REFERENCE_FIELDS, json_rows, json_topic
 from auvcli.paper.published import paper_design_spec
-from auvcli.simulate import CourseProfile, DisturbanceProfile, simulate
-from auvcli.simulate.pipeline import build_batch
+from auvcli.simulate import CourseProfile, DisturbanceProfile
 from auvcli.vehicle.dynamics import STATE_NAMES
 
 
 @pytest.fixture(scope="module")
 def result(params, model, trim_paper, yaw_numeric):
     law = smc.design(yaw_numeric, paper_design_spec())
-    b = build_batch(params, trim_paper, law, ["sign", "tanh"], course=CourseProfile.from_degrees([(1.0, 20.0)]),
+    b = yaw_runs(params, trim_paper, law, ["sign", "tanh"], course=CourseProfile.from_degrees([(1.0, 20.0)]),
                     disturbance=DisturbanceProfile("sinusoid", 4.0, 10.0))
-    return simulate(b, duration=8.0, dt=0.05, trace=True, model=model)
+    return fly(b, duration=8.0, dt=0.05, trace=True, model=model)
 
 
 def test_round_trip_preserves_every_sample(result, tmp_path):
@@ -259,8 +259,8 @@ def test_epoch_moves_every_log_time(result, tmp_path):
 def test_linear_plant_log_has_no_pose_topics(params, model, trim_paper, yaw_numeric, tmp_path):
     """The linear yaw model has no position: its log keeps the three auvcli topics only (still epoch-stamped)."""
     law = smc.design(yaw_numeric, paper_design_spec())
-    b = build_batch(params, trim_paper, law, ["sign", "tanh"], course=CourseProfile.from_degrees([(1.0, 20.0)]))
-    res = simulate(b, duration=2.0, dt=0.05, trace=True, model=model, plant="linear")
+    b = yaw_runs(params, trim_paper, law, ["sign", "tanh"], course=CourseProfile.from_degrees([(1.0, 20.0)]))
+    res = fly(b, duration=2.0, dt=0.05, trace=True, model=model, plant="linear")
     run = read_run(write_run(tmp_path / "lin.mcap", res, 0))
     assert set(run.topics) == {"/state", "/control", "/reference"}
     assert run["/state"]["log_time_ns"].iloc[0] == DEFAULT_EPOCH_NS

@@ -7,15 +7,16 @@ import math
 
 import numpy as np
 import pytest
+from _yaw import YawRuns, fly
 
 from auvcli.config.scenario import load_config
 from auvcli.config.sections.montecarlo import GROUPS, MonteCarloSection
 from auvcli.config.sections.simulation import SimulationSection
 from auvcli.montecarlo import run as mcrun
 from auvcli.montecarlo.run import LAWS, baseline_gains, run_montecarlo, success_of
-from auvcli.simulate import CourseProfile, DisturbanceProfile, simulate
-from auvcli.simulate.engine import ControllerBatch, ScenarioBatch
+from auvcli.simulate import CourseProfile, DisturbanceProfile
 from auvcli.simulate.scenario import course_batch, disturbance_batch
+from auvcli.simulate.yaw import law_rows
 
 # A short manoeuvre keeps the tests fast: 10 deg course step at 1 s, 15 s, with the paper's disturbance.
 SHORT = SimulationSection(duration=15.0, dt=0.05, course=CourseProfile.from_degrees([(1.0, 10.0)]),
@@ -71,11 +72,10 @@ def test_sample_equals_its_single_run(cfg, result):
     p = s.params.select([i])
     x0 = des.trim.state[[0]].copy()
     x0[0, 11] = SHORT.initial_heading + s.heading_error0[i]
-    ctl = ControllerBatch.from_law(des.law, "tanh", [0])
-    one = ScenarioBatch(p, des.trim.speed[[0]], x0, des.trim.state[[0]], des.trim.inputs[[0]], ctl,
-                        course_batch([SHORT.course], np.array([SHORT.initial_heading])),
-                        disturbance_batch([SHORT.disturbance]), s.current_ned[[i]], ("one",))
-    r = simulate(one, duration=SHORT.duration, dt=SHORT.dt, backend="numpy")
+    one = YawRuns(p, des.trim.select([0]), law_rows(des.law, [0]), ("tanh",), np.zeros(1),
+                  course_batch([SHORT.course], np.array([SHORT.initial_heading])),
+                  disturbance_batch([SHORT.disturbance]), s.current_ned[[i]], x0, ("one",))
+    r = fly(one, duration=SHORT.duration, dt=SHORT.dt, backend="numpy")
     for k in ("heading_error_final_deg", "control_energy", "overshoot_deg"):
         got, ref = result.metrics["tanh"][k][i], r.metrics[k][0]
         assert abs(got - ref) <= 1e-9 * max(1.0, abs(ref)), f"{k}: batch {got!r} vs single {ref!r}"

@@ -14,12 +14,12 @@ import math
 
 import numpy as np
 import pytest
+from _yaw import fly, yaw_runs
 from scipy.integrate import solve_ivp
 
 from auvcli.control import smc
 from auvcli.paper.published import paper_design_spec
-from auvcli.simulate import CourseProfile, DisturbanceProfile, simulate
-from auvcli.simulate.pipeline import build_batch
+from auvcli.simulate import CourseProfile, DisturbanceProfile
 
 DIST = DisturbanceProfile("sinusoid", 4.0, 10.0, period_s=6.0, phase_rad=0.4)
 RTOL, ATOL = 1e-10, 1e-12
@@ -71,9 +71,9 @@ def test_rk4_matches_dop853_closed_loop_tanh(params, model, trim_paper, law, lag
     # 1.5e-6 / 1.0e-7 / 6.7e-9 at dt = 0.1 / 0.05 / 0.025 s (4th order), tolerance 5e-7.
     dt, n, i = 0.05, 160, 0
     psi_d = math.radians(10.0)
-    b = build_batch(params, trim_paper, law, ["tanh"], index=[i], course=CourseProfile((0.0,), (psi_d,)),
+    b = yaw_runs(params, trim_paper, law, ["tanh"], index=[i], course=CourseProfile((0.0,), (psi_d,)),
                     disturbance=DIST)
-    res = simulate(b, duration=n * dt, dt=dt, trace=True, model=model, actuator_lag=lag)
+    res = fly(b, duration=n * dt, dt=dt, trace=True, model=model, actuator_lag=lag)
     assert res.metrics["saturation_fraction"][0] == 0.0
     ref = _reference_held(model, law, trim_paper, i, psi_d, dt, n,
                           lag_tau=model.params.actuator_time_constant if lag else None)
@@ -91,13 +91,13 @@ def test_rk4_fourth_order_convergence(params, model, trim_paper, law):
     # RK4 error well above it). Measured errors 6.3e-6 / 3.8e-7 / 2.4e-8 at dt = 0.8 / 0.4 / 0.2 s,
     # ratios 16.4 and 16.1 (asserted 12..20).
     i = 1
-    b = build_batch(params, trim_paper, law, ["linear"], index=[i], course=CourseProfile((), ()),
+    b = yaw_runs(params, trim_paper, law, ["linear"], index=[i], course=CourseProfile((), ()),
                     disturbance=DIST)
 
-    ctl = dataclasses.replace(b.controller, K=np.zeros((1, 3)), gain=np.zeros(1))
-    u_trim = b.u_trim.copy()
+    open_loop = dataclasses.replace(b.law, K=np.zeros((1, 3)), switching_gain=np.zeros(1))
+    u_trim = b.trim.inputs.copy()
     u_trim[0, 0] = 0.1
-    b = dataclasses.replace(b, controller=ctl, u_trim=u_trim)
+    b = dataclasses.replace(b, law=open_loop, trim=dataclasses.replace(b.trim, inputs=u_trim))
     T = 20.0
 
     def f(t, y):
@@ -109,7 +109,7 @@ def test_rk4_fourth_order_convergence(params, model, trim_paper, law):
     ref = solve_ivp(f, (0.0, T), trim_paper.state[i], method="DOP853", rtol=1e-12, atol=1e-13).y[:, -1]
     errs = []
     for dt in (0.8, 0.4, 0.2):
-        res = simulate(b, duration=T, dt=dt, trace=True, model=model, trace_every=round(T / dt))
+        res = fly(b, duration=T, dt=dt, trace=True, model=model, trace_every=round(T / dt))
         errs.append(float(np.max(np.abs(res.trace.state[-1, 0, :] - ref))))
     ratios = [errs[0] / errs[1], errs[1] / errs[2]]
     assert abs(ref[11]) > 0.1, "the open-loop turn is too small to test"

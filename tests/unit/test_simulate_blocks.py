@@ -178,15 +178,15 @@ def test_lag_without_rate_limit_is_bit_identical_to_the_formula():
 def test_rate_limit_in_the_closed_loop(params, model, trim_paper, yaw_numeric):
     """A rate limit on the rudder in a closed-loop yaw run: the applied rudder never moves faster
     than r (|a_k+1 - a_k| <= r dt, analytic), and the limit changes the run (it binds)."""
+    from _yaw import loop_of, yaw_runs
+
     from auvcli.control import smc
     from auvcli.paper.published import paper_design_spec
     from auvcli.simulate import CourseProfile
-    from auvcli.simulate.engine import closed_loop
-    from auvcli.simulate.pipeline import build_batch
 
     law = smc.design(yaw_numeric, paper_design_spec())
-    batch = build_batch(params, trim_paper, law, ["sign", "tanh"], course=CourseProfile.from_degrees([(1.0, 30.0)]))
-    cl, x0 = closed_loop(batch, model=model, trace_every=1, backend="numpy")
+    batch = yaw_runs(params, trim_paper, law, ["sign", "tanh"], course=CourseProfile.from_degrees([(1.0, 30.0)]))
+    cl, x0 = loop_of(batch, model=model, trace_every=1, backend="numpy")
     r = math.radians(2.0)
     limited = dataclasses.replace(cl, actuator=cl.actuator.with_slot(0, rate=r))
     free = run(cl, x0, dt=0.05, n_steps=400).outputs["trace"]
@@ -239,20 +239,20 @@ def test_unknown_state_name_is_reported(model, trim_paper):
 
 def test_state_feedback_with_integrator_is_the_linear_mode(params, model, trim_paper, yaw_numeric):
     """analytic: state_feedback(K, k_i) is the engine's ``linear`` switching mode with the same
-    K and k_i (g sat(.) = 0 either way), so simulate(switching="linear", ki) flies the same
+    K and k_i (g sat(.) = 0 either way), so fly(switching="linear", ki) flies the same
     trajectory bit for bit, here with a current and the water-referenced sway."""
+    from _yaw import fly, loop_of, yaw_runs
+
     from auvcli.control import smc
     from auvcli.paper.published import paper_design_spec
-    from auvcli.simulate import CourseProfile, simulate
+    from auvcli.simulate import CourseProfile
     from auvcli.simulate.blocks import state_feedback
-    from auvcli.simulate.engine import closed_loop
-    from auvcli.simulate.pipeline import build_batch
 
     law = smc.design(yaw_numeric, paper_design_spec())
-    batch = build_batch(params, trim_paper, law, ["linear", "linear"], course=CourseProfile.from_degrees([(1.0, 10.0)]),
+    batch = yaw_runs(params, trim_paper, law, ["linear", "linear"], course=CourseProfile.from_degrees([(1.0, 10.0)]),
                         current_ned=(0.05, 0.1, 0.0), ki=0.03)
-    ref = simulate(batch, duration=15.0, dt=0.05, model=model, trace=True, backend="numpy")
-    cl, x0 = closed_loop(batch, model=model, trace_every=1, backend="numpy")
+    ref = fly(batch, duration=15.0, dt=0.05, model=model, trace=True, backend="numpy")
+    cl, x0 = loop_of(batch, model=model, trace_every=1, backend="numpy")
     trim = np.stack([trim_paper.state[:, 1], np.zeros(2), np.zeros(2)], -1)
     ch = state_feedback(("v", "r", "psi"), law.K, trim_paper.inputs[:, 0], trim, 0.03, water_relative=True)
     res = run(dataclasses.replace(cl, channels=(ch,)), x0, dt=0.05, n_steps=300)

@@ -8,11 +8,11 @@ import math
 
 import numpy as np
 import pytest
+from _yaw import fly, yaw_runs
 
 from auvcli.control import smc
 from auvcli.paper.published import paper_design_spec
-from auvcli.simulate import CourseProfile, DisturbanceProfile, SimulationDiverged, simulate
-from auvcli.simulate.pipeline import build_batch
+from auvcli.simulate import CourseProfile, DisturbanceProfile, SimulationDiverged
 
 
 @pytest.fixture(scope="module")
@@ -36,7 +36,7 @@ RUNS = [
 
 
 def _batch(params, trim_paper, law, runs):
-    return build_batch(params, trim_paper, law, [r["sw"] for r in runs], index=[r["i"] for r in runs],
+    return yaw_runs(params, trim_paper, law, [r["sw"] for r in runs], index=[r["i"] for r in runs],
                        course=[r["course"] for r in runs], disturbance=[r["dist"] for r in runs],
                        current_ned=np.array([r["cur"] for r in runs]),
                        initial_heading=np.array([r["psi0"] for r in runs]), ki=np.array([r["ki"] for r in runs]))
@@ -45,8 +45,8 @@ def _batch(params, trim_paper, law, runs):
 @pytest.fixture(scope="module")
 def batch_and_loop(params, model, trim_paper, law):
     kw = dict(duration=12.0, dt=0.05, trace=True, model=model)
-    batch = simulate(_batch(params, trim_paper, law, RUNS), **kw)
-    singles = [simulate(_batch(params, trim_paper, law, [r]), **kw) for r in RUNS]
+    batch = fly(_batch(params, trim_paper, law, RUNS), **kw)
+    singles = [fly(_batch(params, trim_paper, law, [r]), **kw) for r in RUNS]
     return batch, singles
 
 
@@ -80,8 +80,8 @@ def test_batched_vehicle_parameters_match_single(params, trim_paper, law, model)
     # one shared parameter set; tolerance 1e-12 (per-vehicle M^-1 products may round differently).
     runs = RUNS[:2]
     kw = dict(duration=6.0, dt=0.05, trace=True)
-    shared = simulate(_batch(params, trim_paper, law, runs), model=model, **kw)
-    batched = simulate(_batch(params.broadcast(len(runs)), trim_paper, law, runs), **kw)
+    shared = fly(_batch(params, trim_paper, law, runs), model=model, **kw)
+    batched = fly(_batch(params.broadcast(len(runs)), trim_paper, law, runs), **kw)
     d = float(np.max(np.abs(shared.trace.state - batched.trace.state)))
     assert d <= 1e-12, f"batched vs shared parameters: max abs state difference {d:.3e}"
 
@@ -91,8 +91,8 @@ def test_zero_command_stays_at_trim(params, trim_paper, law, model, switching):
     # analytic: with no course change, no disturbance and no current the trim state is an
     # equilibrium of the closed loop (x_err = 0 -> delta = trim rudder). Tolerance 1e-9 on every
     # state except the north position, which advances at u0.
-    b = build_batch(params, trim_paper, law, [switching] * 2, course=CourseProfile((), ()))
-    res = simulate(b, duration=60.0, dt=0.05, trace=True, model=model)
+    b = yaw_runs(params, trim_paper, law, [switching] * 2, course=CourseProfile((), ()))
+    res = fly(b, duration=60.0, dt=0.05, trace=True, model=model)
     dev = res.trace.state - trim_paper.state[None]
     dev[..., 6] -= res.trace.t[:, None] * trim_paper.state[None, :, 0]
     worst = float(np.max(np.abs(dev)))
@@ -103,20 +103,20 @@ def test_zero_command_stays_at_trim(params, trim_paper, law, model, switching):
 def test_zero_command_sign_chatters_but_stays_near_trim(params, trim_paper, law, model):
     # analytic: the ideal relay sign(sigma) acts on round-off (sigma ~ 1e-18 is not 0), so the sign
     # law chatters at the equilibrium; regression: the heading stays within 0.05 deg of the command.
-    b = build_batch(params, trim_paper, law, ["sign"] * 2, course=CourseProfile((), ()))
-    res = simulate(b, duration=30.0, dt=0.05, trace=True, model=model)
+    b = yaw_runs(params, trim_paper, law, ["sign"] * 2, course=CourseProfile((), ()))
+    res = fly(b, duration=30.0, dt=0.05, trace=True, model=model)
     worst = float(np.degrees(np.max(np.abs(res.trace.heading_error))))
     assert worst < 0.05, f"sign at trim: max |heading error| {worst:.4f} deg"
 
 
 def test_non_finite_state_raises_clean_error(params, trim_paper, law, model):
     # analytic: an absurd initial surge speed overflows the quadratic drag in the first step
-    b = build_batch(params, trim_paper, law, ["tanh"] * 2)
+    b = yaw_runs(params, trim_paper, law, ["tanh"] * 2)
     x0 = b.x0.copy()
     x0[1, 0] = 1e200
     b = dataclasses.replace(b, x0=x0)
     with np.errstate(all="ignore"), pytest.raises(SimulationDiverged) as ei:
-        simulate(b, duration=10.0, dt=0.05, model=model)
+        fly(b, duration=10.0, dt=0.05, model=model)
     msg = str(ei.value)
     assert "run 1" in msg and "t = 0.05 s" in msg, msg
     assert ei.value.exit_code == 3
@@ -125,22 +125,22 @@ def test_non_finite_state_raises_clean_error(params, trim_paper, law, model):
 def test_bad_engine_arguments(params, trim_paper, law, model):
     from auvcli.errors import UsageError
 
-    b = build_batch(params, trim_paper, law, ["tanh"], index=[0])
+    b = yaw_runs(params, trim_paper, law, ["tanh"], index=[0])
     for kw in (dict(dt=0.0), dict(dt=float("nan")), dict(duration=-1.0), dict(plant="quadratic")):
         args = dict(duration=1.0, dt=0.05, model=model) | kw
         with pytest.raises(UsageError):
-            simulate(b, **args)
+            fly(b, **args)
 
 
 def test_on_divergence_flag_freezes_only_the_bad_run(params, trim_paper, law, model):
     # analytic: with on_divergence="flag" a diverging run is frozen and flagged (its metrics NaN),
     # and the other runs are exactly what they are without it (runs do not interact).
-    b = build_batch(params, trim_paper, law, ["tanh"] * 2, index=[0, 0])
+    b = yaw_runs(params, trim_paper, law, ["tanh"] * 2, index=[0, 0])
     x0 = b.x0.copy()
     x0[1, 0] = 1e200
     bad = dataclasses.replace(b, x0=x0)
-    res = simulate(bad, duration=10.0, dt=0.05, model=model, on_divergence="flag")
-    ok = simulate(build_batch(params, trim_paper, law, ["tanh"], index=[0]), duration=10.0, dt=0.05, model=model)
+    res = fly(bad, duration=10.0, dt=0.05, model=model, on_divergence="flag")
+    ok = fly(yaw_runs(params, trim_paper, law, ["tanh"], index=[0]), duration=10.0, dt=0.05, model=model)
     d = res.metrics["diverged_time_s"]
     assert math.isnan(d[0]) and d[1] == pytest.approx(0.05), f"diverged_time_s = {d}"
     assert math.isnan(res.metrics["heading_error_final_deg"][1]), res.metrics["heading_error_final_deg"]
@@ -152,10 +152,10 @@ def test_on_divergence_flag_freezes_only_the_bad_run(params, trim_paper, law, mo
 @pytest.mark.parametrize("ref", ["water", "ground"])
 def test_sway_reference_is_irrelevant_without_current(params, trim_paper, law, model, ref):
     # analytic: without a current, water- and ground-referenced sway are the same signal
-    b = build_batch(params, trim_paper, law, ["tanh"], index=[0],
+    b = yaw_runs(params, trim_paper, law, ["tanh"], index=[0],
                     course=[CourseProfile.from_degrees([(1.0, 10.0)])])
-    a = simulate(b, duration=20.0, dt=0.05, model=model, sway_reference=ref, trace=True)
-    w = simulate(b, duration=20.0, dt=0.05, model=model, sway_reference="water", trace=True)
+    a = fly(b, duration=20.0, dt=0.05, model=model, sway_reference=ref, trace=True)
+    w = fly(b, duration=20.0, dt=0.05, model=model, sway_reference="water", trace=True)
     assert np.array_equal(a.trace.state, w.trace.state), "sway reference changed a current-free run"
 
 
@@ -163,10 +163,10 @@ def test_water_referenced_sway_rejects_the_current_bias(params, trim_paper, law,
     # regression (measured 2026-12-13): in a 0.1 m/s cross current the ground-referenced law
     # feeds back K_v v_c ~ 9.9 * 0.1 rad and settles far off course; the water-referenced law
     # (the velocity the design model is written in) reaches it.
-    b = build_batch(params, trim_paper, law, ["tanh"], index=[0],
+    b = yaw_runs(params, trim_paper, law, ["tanh"], index=[0],
                     course=[CourseProfile.from_degrees([(1.0, 10.0)])], current_ned=np.array([[0.0, 0.1, 0.0]]))
-    water = simulate(b, duration=150.0, dt=0.05, model=model, sway_reference="water")
-    ground = simulate(b, duration=150.0, dt=0.05, model=model, sway_reference="ground")
+    water = fly(b, duration=150.0, dt=0.05, model=model, sway_reference="water")
+    ground = fly(b, duration=150.0, dt=0.05, model=model, sway_reference="ground")
     ew = abs(water.metrics["heading_error_final_deg"][0])
     eg = abs(ground.metrics["heading_error_final_deg"][0])
     assert ew < 0.5, f"water-referenced: final heading error {ew:.3f} deg (want < 0.5)"

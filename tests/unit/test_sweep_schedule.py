@@ -81,18 +81,18 @@ def test_one_point_table_equals_fixed_gain_channel(params, model, trim_paper, ya
     channel flies the engine's fixed-gain run (simulate) of the same law, with lag, a disturbance
     and a current. Only the summation order (einsum vs left to right) and sigma / phi vs
     sigma * (1 / phi) differ: tolerance 1e-9 (measured 1e-19 on the state, 3e-18 rad on the rudder)."""
-    from auvcli.simulate import CourseProfile, DisturbanceProfile, simulate
-    from auvcli.simulate.engine import closed_loop
+    from _yaw import fly, loop_of, yaw_runs
+
+    from auvcli.simulate import CourseProfile, DisturbanceProfile
     from auvcli.simulate.loop import ClosedLoop, run
-    from auvcli.simulate.pipeline import build_batch
 
     law = design(yaw_numeric, paper_design_spec())
-    batch = build_batch(params, trim_paper, law, ["tanh", "tanh"], course=CourseProfile.from_degrees([(1.0, 15.0)]),
+    batch = yaw_runs(params, trim_paper, law, ["tanh", "tanh"], course=CourseProfile.from_degrees([(1.0, 15.0)]),
                         disturbance=DisturbanceProfile("sinusoid", 4.0, 10.0, period_s=7.0),
                         current_ned=(0.1, -0.05, 0.0))
     kw = dict(actuator_lag=True, trace_every=1, backend="numpy")
-    fixed = simulate(batch, duration=20.0, dt=0.05, model=model, trace=True, actuator_lag=True, backend="numpy")
-    cl, x0 = closed_loop(batch, model=model, **kw)
+    fixed = fly(batch, duration=20.0, dt=0.05, model=model, trace=True, actuator_lag=True, backend="numpy")
+    cl, x0 = loop_of(batch, model=model, **kw)
     from auvcli.sweep.schedule import _yaw_trim
 
     gains = ScheduledGains.fixed(law, trim_paper.inputs[:, 0], _yaw_trim(trim_paper.state))
