@@ -12,7 +12,7 @@ Measures, best of ``--repeat`` each (wall clock, after one warm-up of each):
   guidance block, yaw + depth sliding-mode channels, Gauss-Markov current at the RK4 stage
   times, full-rate probe and decimated recorder (:func:`auvcli.mission.run.run_follow`, B = 1);
 - **engine**: the yaw autopilot of ``auvcli simulate`` on the same vehicle
-  (:func:`auvcli.simulate.engine.simulate`, B = 1, the paper's design and manoeuvre), for
+  (:func:`auvcli.simulate.pipeline.fly_manoeuvre`, B = 1, the paper's design and manoeuvre), for
   ``--baseline-duration`` s at the same step;
 
 and prints steps per second of both and their ratio (issue 15's target: the mission within 2x
@@ -54,8 +54,7 @@ def main(argv: list[str] | None = None) -> int:
     from auvcli.mission.run import run_follow
     from auvcli.output.atomic import write_text_atomic
     from auvcli.resources import configs_dir
-    from auvcli.simulate.engine import simulate
-    from auvcli.simulate.pipeline import build_batch
+    from auvcli.simulate.pipeline import fly_manoeuvre
     from auvcli.vehicle.dynamics import compile_model
 
     cfg = load_config(a.config)
@@ -67,20 +66,23 @@ def main(argv: list[str] | None = None) -> int:
 
     sim = cfg.section("simulation")
     des = design_at_speeds(params, [mission.speed or 1.5], cfg.section("design").spec())
-    batch = build_batch(params, des.trim, des.law, "tanh", course=sim.course, disturbance=sim.disturbance)
     model = compile_model(params)
     n_engine = int(round(a.baseline_duration / dt))
+
+    def simulate(duration: float) -> None:  # the [simulation] manoeuvre, B = 1, tanh, the one builder
+        fly_manoeuvre(params, des.trim, des.law, dataclasses.replace(sim, duration=duration, dt=dt), switching="tanh",
+                      model=model)
 
     def follow():
         run_follow(params, [mission], laws=("smc",))
 
     def engine():
-        simulate(batch, duration=n_engine * dt, dt=dt, model=model)
+        simulate(n_engine * dt)
 
     print("bench_follow: warm-up", file=sys.stderr)
     follow_short = dataclasses.replace(mission, duration_limit=10.0, transient=0.0)
     run_follow(params, [follow_short], laws=("smc",))
-    simulate(batch, duration=10 * dt, dt=dt, model=model)
+    simulate(10 * dt)
     print(f"bench_follow: engine, {n_engine} steps x {a.repeat}", file=sys.stderr)
     t_engine = _best(engine, a.repeat)
     print(f"bench_follow: follow, {n_follow} steps x {a.repeat}", file=sys.stderr)

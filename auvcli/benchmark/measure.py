@@ -34,7 +34,8 @@ from auvcli.errors import UsageError
 from auvcli.vehicle.plant import numba_available, numba_threads
 
 if TYPE_CHECKING:
-    from auvcli.simulate.engine import ScenarioBatch
+    from auvcli.simulate.loop import ClosedLoop
+    from auvcli.vehicle.params import VehicleParams
 
 DEFAULT_BATCHES = (1, 16, 256, 1024, 4096, 16384)
 DEFAULT_STEPS = 40
@@ -97,16 +98,31 @@ class Workload:
     samples: object
     manoeuvre: object
 
-    def batch(self, B: int) -> ScenarioBatch:
-        """Scenario batch of the first B samples (samples repeat when B exceeds the draw)."""
-        from auvcli.simulate.pipeline import build_batch
+    def vehicles(self, B: int) -> np.ndarray:
+        """Sample index of the first B runs (samples repeat when B exceeds the draw)."""
+        return np.arange(B) % len(self.samples)
 
-        idx = np.arange(B) % len(self.samples)
+    def params(self, idx: np.ndarray) -> VehicleParams:
+        """Vehicle parameters of the runs ``idx`` (sample indices)."""
+        return self.samples.params.select(idx)
+
+    def loop(self, idx: np.ndarray, backend: str, model=None) -> tuple[ClosedLoop, np.ndarray]:
+        """The yaw loop (tanh law, nominal design) of the runs ``idx`` (sample indices) on ``backend``."""
+        from auvcli.simulate.build import RUDDER
+        from auvcli.simulate.scenario import course_batch, disturbance_batch
+        from auvcli.simulate.setup import LoopSetup
+        from auvcli.simulate.yaw import law_rows, yaw_loop
+
+        B = len(idx)
         m = self.manoeuvre
-        return build_batch(self.samples.params.select(idx), self.design.trim, self.design.law, "tanh",
-                           index=np.zeros(B, int), course=m.course, disturbance=m.disturbance,
-                           current_ned=self.samples.current_ned[idx], initial_heading=m.initial_heading,
-                           labels=[f"vehicle {i}" for i in idx])
+        cur = self.samples.current_ned[idx]
+        setup = LoopSetup(switching="tanh", current_ned=cur if np.any(cur) else None, fin_slots=(RUDDER,),
+                          initial_heading=float(m.initial_heading), initial_depth=None, backend=backend,
+                          disturbance=disturbance_batch([m.disturbance] * B))
+        zero = np.zeros(B, int)
+        return yaw_loop(self.params(idx), self.design.trim.select(zero), law_rows(self.design.law, zero),
+                        course=course_batch([m.course] * B, np.full(B, float(m.initial_heading))), setup=setup,
+                        model=model, labels=[f"vehicle {i}" for i in idx])
 
 
 def workload(spec: WorkloadSpec, max_batch: int, seed: int = 1) -> Workload:
@@ -130,13 +146,15 @@ def workload(spec: WorkloadSpec, max_batch: int, seed: int = 1) -> Workload:
     return Workload(spec, des, samples, spec.manoeuvre)
 
 
-def _time_run(batch, steps: int, dt: float, backend: str, model, repeat: int) -> float:
-    from auvcli.simulate import simulate
+def _time_run(wl: Workload, idx: np.ndarray, steps: int, dt: float, backend: str, model, repeat: int) -> float:
+    """Best of ``repeat`` wall times of building and flying the runs ``idx`` for ``steps`` steps."""
+    from auvcli.simulate.yaw import yaw_result
 
     best = float("inf")
     for _ in range(repeat):
         t0 = time.perf_counter()
-        simulate(batch, duration=steps * dt, dt=dt, backend=backend, model=model)
+        loop, x0 = wl.loop(idx, backend, model)
+        yaw_result(loop, x0, dt=dt, duration=steps * dt, speed=np.zeros(len(idx)))
         best = min(best, time.perf_counter() - t0)
     return best
 
@@ -187,23 +205,22 @@ def run_bench(
         # per-vehicle loop baseline: the engine at B = 1 with the NumPy model, vehicle after vehicle
         say("per-vehicle loop")
         loop_batches = []
-        b = wl.batch(loop_vehicles)
-        for i in range(loop_vehicles):
-            one = one_vehicle(b, i)
-            loop_batches.append((one, compile_model(one.params)))
-        _time_run(loop_batches[0][0], 2, dt, "numpy", loop_batches[0][1], 1)  # warm-up, as for the batches
+        for i in wl.vehicles(loop_vehicles):
+            one = np.array([i])
+            loop_batches.append((one, compile_model(wl.params(one))))
+        _time_run(wl, loop_batches[0][0], 2, dt, "numpy", loop_batches[0][1], 1)  # warm-up, as for the batches
         t_loop = 0.0
         for one, m in loop_batches:  # best of `repeat` per vehicle: the same timing rule as the batches
-            t_loop += _time_run(one, steps, dt, "numpy", m, repeat)
+            t_loop += _time_run(wl, one, steps, dt, "numpy", m, repeat)
         loop_rate = loop_vehicles * steps / t_loop
         for B in bs:
-            batch = wl.batch(B)
-            model = compile_model(batch.params)
+            idx = wl.vehicles(B)
+            model = compile_model(wl.params(idx))
             row = {"batch": B}
             for name in names:
                 say(f"B = {B}, {name}")
-                _time_run(batch, 2, dt, name, model, 1)  # warm-up (numba compile, caches)
-                t = _time_run(batch, steps, dt, name, model, repeat)
+                _time_run(wl, idx, 2, dt, name, model, 1)  # warm-up (numba compile, caches)
+                t = _time_run(wl, idx, steps, dt, name, model, repeat)
                 row[f"{name}_steps_per_s"] = B * steps / t
                 row[f"{name}_s_per_step"] = t / steps
             rows.append(row)
@@ -269,23 +286,6 @@ def _best_interleaved(fns: dict[str, Callable[[], object]], repeat: int) -> dict
             fn()
             best[name] = min(best[name], time.perf_counter() - t0)
     return best
-
-
-def one_vehicle(b: ScenarioBatch, i: int) -> ScenarioBatch:
-    """Run ``i`` of the batch ``b`` alone (a batch of one vehicle: the per-vehicle loop's unit)."""
-    sel = [i]
-    return dataclasses.replace(
-        b, params=b.params.select(sel), speed=b.speed[sel], x0=b.x0[sel], trim_state=b.trim_state[sel],
-        u_trim=b.u_trim[sel], controller=_rows(b.controller, sel), course=_rows(b.course, sel),
-        disturbance=_rows(b.disturbance, sel),
-        current_ned=None if b.current_ned is None else b.current_ned[sel], labels=(b.labels[i],))
-
-
-def _rows(obj, sel):
-    """Rows ``sel`` of every array field of a batch dataclass (controller, course, disturbance)."""
-    changes = {f.name: getattr(obj, f.name)[sel] for f in dataclasses.fields(obj)
-               if isinstance(getattr(obj, f.name), np.ndarray) and np.ndim(getattr(obj, f.name)) >= 1}
-    return dataclasses.replace(obj, **changes)
 
 
 def markdown(res: dict) -> str:

@@ -11,7 +11,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from auvcli.benchmark.measure import WorkloadSpec, _best_interleaved, machine, one_vehicle, workload
+from auvcli.benchmark.measure import WorkloadSpec, _best_interleaved, machine, workload
 from auvcli.errors import UsageError
 from auvcli.vehicle.plant import numba_available, numba_threads
 
@@ -101,13 +101,12 @@ def run_ratios(spec: WorkloadSpec, *, batch: int = 4096, steps: int = 40, one_st
 
 def _loop_of(wl, B: int, backend: str, vehicle: int | None = None):
     """The closed loop of the workload's first ``B`` runs (``vehicle``: only that run) on ``backend``."""
-    from auvcli.simulate.engine import closed_loop
     from auvcli.vehicle.dynamics import compile_model
 
-    b = wl.batch(B)
+    idx = wl.vehicles(B)
     if vehicle is not None:
-        b = one_vehicle(b, vehicle)
-    return closed_loop(b, model=compile_model(b.params), backend=backend)
+        idx = idx[[vehicle]]
+    return wl.loop(idx, backend, compile_model(wl.params(idx)))
 
 
 def _time_one_vehicle(wl, dt: float, *, full_steps: int, one_steps: int, repeat: int,

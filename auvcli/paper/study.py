@@ -281,7 +281,7 @@ def run_backend() -> str:
 #: them as ``Kept(KEPT_RUNS)``, without a copy).
 KEPT_RUNS = "paper_runs"
 #: Modules :func:`simulate_paper_runs` needs (a worker imports them while the parent computes).
-SIMULATION_MODULES: tuple[str, ...] = ("auvcli.simulate.engine", "auvcli.simulate.pipeline",
+SIMULATION_MODULES: tuple[str, ...] = ("auvcli.simulate.yaw", "auvcli.simulate.pipeline",
                                        "auvcli.simulate.compiled", "auvcli.vehicle.dynamics")
 
 

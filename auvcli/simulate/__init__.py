@@ -6,7 +6,6 @@
 - :mod:`.build` — the one loop builder (:func:`~auvcli.simulate.build.coupled_loop`)
 - :mod:`.yaw` — the yaw autopilot alone on it (:func:`~auvcli.simulate.yaw.yaw_loop`) and
   :func:`~auvcli.simulate.yaw.yaw_result` (fly it to a :class:`SimResult`)
-- :mod:`.engine` — :func:`simulate` over a :class:`ScenarioBatch`: a compatibility wrapper over the builder
 - :mod:`.scenario` — course commands, disturbance profiles and their yaw-plane ||Delta f||
 - :mod:`.metrics` — streaming per-run metrics
 - :mod:`.result` — :class:`SimResult` (metrics, optional trace, ``to_pandas()``)
@@ -20,9 +19,8 @@ from __future__ import annotations
 
 import importlib
 
-_WHERE = {"SWITCHING_MODES": "auvcli.simulate.engine", "ControllerBatch": "auvcli.simulate.engine",
-          "ScenarioBatch": "auvcli.simulate.engine", "SimulationDiverged": "auvcli.simulate.engine",
-          "simulate": "auvcli.simulate.engine", "SimResult": "auvcli.simulate.result",
+_WHERE = {"SWITCHING_MODES": "auvcli.simulate.blocks.control", "SimulationDiverged": "auvcli.simulate.loop",
+          "SimResult": "auvcli.simulate.result",
           "Trace": "auvcli.simulate.result", "CourseProfile": "auvcli.simulate.scenario",
           "DisturbanceProfile": "auvcli.simulate.scenario", "LoopSetup": "auvcli.simulate.setup"}
 

@@ -1,4 +1,4 @@
-"""From specs to closed-loop runs: the design study (trim -> plane model -> the one design) -> batch.
+"""From specs to closed-loop runs: the design study (trim -> plane model -> the one design) -> the yaw loop -> result.
 
 The library side of ``auvcli simulate``: :func:`run_design_and_simulate` takes the vehicle,
 the :class:`~auvcli.control.spec.DesignSpec` and the ``[simulation]`` spec (never a config);
@@ -14,9 +14,8 @@ import numpy as np
 from auvcli.control import smc
 from auvcli.control.design_stage import DesignResult, design_at_speeds
 from auvcli.control.spec import DesignSpec
-from auvcli.simulate.engine import ControllerBatch, ScenarioBatch
 from auvcli.simulate.result import SimResult
-from auvcli.simulate.scenario import CourseProfile, DisturbanceProfile, course_batch, disturbance_batch
+from auvcli.simulate.scenario import course_batch
 from auvcli.simulate.yaw import law_rows, yaw_loop, yaw_result, yaw_setup
 from auvcli.trim import TrimPoint
 from auvcli.vehicle.dynamics import Model, compile_model
@@ -75,55 +74,6 @@ def fly_manoeuvre(
     loop, x0 = yaw_loop(params, trim, law_rows(law, idx), course=course_batch([sim.course] * B, psi0), setup=setup,
                         settling_band=sim.settling_band, reaching_band=sim.reaching_band, model=model, labels=labels)
     return yaw_result(loop, x0, dt=sim.dt, duration=sim.duration, speed=trim.speed, on_divergence=on_divergence)
-
-
-def build_batch(
-    params: VehicleParams, tp: TrimPoint, law: smc.SlidingModeLaw, switching: Sequence[str], *,
-    index: Sequence[int] | None = None, course: CourseProfile | Sequence[CourseProfile] | None = None,
-    disturbance: DisturbanceProfile | Sequence[DisturbanceProfile] | None = None,
-    current_ned=(0.0, 0.0, 0.0), initial_heading: float | np.ndarray = 0.0, ki: float | np.ndarray = 0.0,
-    labels: Sequence[str] | None = None,
-) -> ScenarioBatch:
-    """A :class:`ScenarioBatch` from trim points and laws (row ``index[j]`` for run j).
-
-    For the compatibility layer :func:`auvcli.simulate.engine.simulate` (its tests); the library
-    flies through :func:`fly_manoeuvre` / :mod:`auvcli.simulate.build`.
-
-    Parameters
-    ----------
-    params : VehicleParams
-        Single, or batched (B,).
-    tp, law : TrimPoint, SlidingModeLaw
-        Operating points and their laws (same length).
-    switching : sequence of str, length B
-        Switching function per run.
-    index : sequence of int, optional
-        Operating point of each run (default: run j uses point j).
-    course, disturbance : profile or sequence of profiles, optional
-        Default: a 30 deg step at 5 s; no disturbance.
-    current_ned : array_like, (3,) or (B, 3)
-    initial_heading : float or array_like (B,), rad
-    ki : float or array_like (B,)
-        Heading-integrator gain.
-    labels : sequence of str, optional
-    """
-    idx = np.arange(len(tp)) if index is None else np.asarray(index, int)
-    B = len(idx)
-    sw = list(switching) if not isinstance(switching, str) else [switching] * B
-    ctl = ControllerBatch.from_law(law, sw, idx, ki)
-    x0 = tp.state[idx].copy()
-    psi0 = np.broadcast_to(np.asarray(initial_heading, float), (B,)).copy()
-    x0[:, 11] = psi0
-    course = CourseProfile() if course is None else course
-    disturbance = DisturbanceProfile() if disturbance is None else disturbance
-    courses = [course] * B if isinstance(course, CourseProfile) else list(course)
-    dists = [disturbance] * B if isinstance(disturbance, DisturbanceProfile) else list(disturbance)
-    cur = np.broadcast_to(np.asarray(current_ned, float), (B, 3)).copy()
-    if labels is None:
-        labels = [f"u0={tp.speed[i]:g} {s}" for i, s in zip(idx, sw, strict=True)]
-    return ScenarioBatch(params, tp.speed[idx].copy(), x0, tp.state[idx].copy(), tp.inputs[idx].copy(), ctl,
-                         course_batch(courses, psi0), disturbance_batch(dists), cur if np.any(cur) else None,
-                         tuple(labels))
 
 
 def run_design_and_simulate(

@@ -1,6 +1,6 @@
 """The plant derivative of the closed-loop engine and its backend: NumPy reference or numba kernel.
 
-The engine (:func:`auvcli.simulate.engine.simulate`) integrates
+The loop (:func:`auvcli.simulate.loop.run`) integrates
 ``x_dot = f(x, u, current) + [M^-1 (0, Y_d, 0, 0, 0, N_d), 0]``: the 6-DOF derivative plus the
 acceleration of the sway/yaw disturbance. :func:`plant_derivative` returns that right-hand side
 for one of two backends, evaluating exactly the same equations:

@@ -57,7 +57,9 @@ def test_200_simulate_calls_bounded_memory_no_fd_leak(tmp_path):
     out = tmp_path / "run.mcap"
 
     def one_call() -> float:
-        res = fly(batch, **sim.engine_options(), plant="nonlinear", trace=True, model=model)
+        res = fly(batch, duration=sim.duration, dt=sim.dt, rudder_saturation=sim.rudder_saturation,
+                  actuator_lag=sim.actuator_lag, settling_band=sim.settling_band, reaching_band=sim.reaching_band,
+                  sway_reference=sim.sway_reference, trace=True, model=model)
         write_run(out, res, 0, force=True)
         return float(res.metrics["heading_error_final_deg"][0])
 

@@ -17,8 +17,8 @@ mutated NumPy derivative through the compiled kernel, every code mutant also pat
 
 These patches cannot reach the compiled loop (numba compiles it from the source files):
 tests/mutation/test_source_mutants.py mutates the source itself, the compiled loop and every study
-included (slow, opt-in). The RK4 mutants live there: patching ``auvcli.simulate.engine.rk4_step`` (a
-re-export the engine never calls) only mutated what its own killers imported.
+included (slow, opt-in). The RK4 mutants live there: patching a re-export of ``rk4_step`` that
+the loop never calls only mutated what its own killers imported.
 
 Survivors are listed in :data:`EXPECTED_SURVIVORS` with the reason each is harmless; the test
 fails if a mutant outside that list survives, or if a listed one is killed (the list is then stale).

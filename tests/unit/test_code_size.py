@@ -48,8 +48,6 @@ ALLOWED: frozenset[tuple[str, str | None, str]] = frozenset({
     ("auvcli/simulate/blocks/control.py", None, "module lines"),
     # the MCAP writer module (its topics and the writer in one file)
     ("auvcli/logs/mcap_log.py", None, "module lines"),
-    # issue 23 item 4, the yaw-only engine layer goes: 14 parameters
-    ("auvcli/simulate/engine.py", "simulate", "parameters"),
 })
 
 

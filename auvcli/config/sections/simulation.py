@@ -4,7 +4,7 @@ Layout (every key optional; SI unless the unit is in the name)::
 
     [simulation]
     duration_s = 200.0                 # simulated time
-    dt_s = 0.05                        # fixed RK4 step (see auvcli.simulate.engine)
+    dt_s = 0.05                        # fixed RK4 step (see auvcli.simulate.yaw)
     switching = "tanh"                 # tanh | sign
     initial_heading_deg = 0.0          # vehicle heading at t = 0 (also psi_d before the 1st entry)
     current_ned_mps = [0.0, 0.0, 0.0]  # constant ocean current, NED
@@ -67,12 +67,6 @@ class SimulationSection:
     def epoch_ns(self) -> int:
         """``log_epoch_utc`` (time of t = 0 in the MCAP logs) in integer ns since 1970."""
         return epoch_ns(self.log_epoch_utc)
-
-    def engine_options(self) -> dict:
-        """Keyword arguments of :func:`auvcli.simulate.engine.simulate` set by this section."""
-        return {"duration": self.duration, "dt": self.dt, "rudder_saturation": self.rudder_saturation,
-                "actuator_lag": self.actuator_lag, "settling_band": self.settling_band,
-                "reaching_band": self.reaching_band, "sway_reference": self.sway_reference}
 
 
 @register_section("simulation")
