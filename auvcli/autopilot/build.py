@@ -28,10 +28,10 @@ from auvcli.simulate.build import (
     PROPELLER,
     RUDDER,
     STERN_PLANE,
-    _rows,
     coupled_channels,
     coupled_loop,
     law_gains,
+    run_rows,
 )
 from auvcli.simulate.scenario import CourseBatch, wrap_angle
 
@@ -159,9 +159,9 @@ def heading_metrics(course: CourseReference, yaw_law: SlidingModeLaw, B: int, *,
     -------
     TrackingMetrics
     """
-    eta = _rows(yaw_law.eta, B, "eta")
+    eta = run_rows(yaw_law.eta, B, "eta")
     return TrackingMetrics(course.course.last_change, course.course.last_step, np.full(B, float(settling_band)),
-                           _rows(yaw_law.phi, B, "phi"), eta, np.linalg.norm(_rows(yaw_law.S, B, "S"), axis=1),
+                           run_rows(yaw_law.phi, B, "phi"), eta, np.linalg.norm(run_rows(yaw_law.S, B, "S"), axis=1),
                            "yaw", RUDDER)
 
 

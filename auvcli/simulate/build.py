@@ -49,13 +49,33 @@ from auvcli.trim import TrimPoint
 from auvcli.vehicle.dynamics import STATE_NAMES, Model, compile_model
 from auvcli.vehicle.params import VehicleParams
 
-__all__ = ["PROPELLER", "RUDDER", "STERN_PLANE", "LoopSetup", "coupled_channels", "coupled_loop", "law_gains"]
+__all__ = ["PROPELLER", "RUDDER", "STERN_PLANE", "LoopSetup", "coupled_channels", "coupled_loop", "run_rows",
+           "law_gains"]
 
 #: Input slots.
 RUDDER, STERN_PLANE, PROPELLER = 0, 1, 2
 
 
-def _rows(a: np.ndarray, B: int, what: str) -> np.ndarray:
+def run_rows(a: np.ndarray, B: int, what: str) -> np.ndarray:
+    """One row per run of a law's field ``a``: its B rows, or its one row repeated.
+
+    Parameters
+    ----------
+    a : ndarray (1, ...) or (B, ...)
+    B : int
+        Number of runs.
+    what : str
+        Field name (named in the error).
+
+    Returns
+    -------
+    ndarray (B, ...)
+
+    Raises
+    ------
+    UsageError
+        Neither 1 nor B rows.
+    """
     a = np.asarray(a, float)
     if len(a) == B:
         return a
@@ -88,8 +108,8 @@ def law_gains(law: SlidingModeLaw, tp: TrimPoint, slot: int, *, deviation: bool 
     for j, s in enumerate(law.states):
         if s in ("psi", "z", "x", "y"):
             trim_x[:, j] = 0.0  # tracked / position states: the reference is subtracted instead
-    return FixedGains(_rows(law.K, B, "K"), _rows(law.S, B, "S"), _rows(law.switching_gain, B, "gain"),
-                      _rows(law.phi, B, "phi"), np.asarray(tp.inputs, float)[:, slot].copy(), trim_x)
+    return FixedGains(run_rows(law.K, B, "K"), run_rows(law.S, B, "S"), run_rows(law.switching_gain, B, "gain"),
+                      run_rows(law.phi, B, "phi"), np.asarray(tp.inputs, float)[:, slot].copy(), trim_x)
 
 
 def coupled_channels(
@@ -142,7 +162,7 @@ def coupled_channels(
             continue
         gains = law_gains(law, trim, slot, deviation=deviation)
         ki_runs = np.broadcast_to(np.asarray(ki, float), (B,)).copy()
-        out.append(SlidingModeChannel(tuple(law.states), gains, mode, ki_runs, _rows(law.eta, B, "eta"), slot,
+        out.append(SlidingModeChannel(tuple(law.states), gains, mode, ki_runs, run_rows(law.eta, B, "eta"), slot,
                                       water_relative=water_relative, name=name))
     if propeller == "commanded":
         out.append(FeedForward(PROPELLER, "propeller", "propeller"))
@@ -218,7 +238,7 @@ def coupled_loop(
     u_trim = np.array(trim.inputs, float, copy=True)
     if linear:
         names = tuple(yaw_law.states)
-        pl = LinearPlant(_rows(yaw_law.A, B, "A"), _rows(yaw_law.b, B, "b"), u_trim[:, RUDDER].copy(), names,
+        pl = LinearPlant(run_rows(yaw_law.A, B, "A"), run_rows(yaw_law.b, B, "b"), u_trim[:, RUDDER].copy(), names,
                          RUDDER, model, s.disturbance)
         cols = [STATE_NAMES.index(n) for n in names]
         x0 = x0[:, cols] - np.where(np.isin(names, ("psi", "z", "x", "y")), 0.0, trim.state[:, cols])

@@ -37,7 +37,7 @@ from auvcli.control.smc import SlidingModeLaw
 from auvcli.errors import UsageError
 from auvcli.simulate.blocks import CourseReference, LinearPlant, TrackingMetrics
 from auvcli.simulate.blocks.control import SWITCHING_MODES
-from auvcli.simulate.build import RUDDER, _rows, coupled_loop
+from auvcli.simulate.build import RUDDER, coupled_loop, run_rows
 from auvcli.simulate.loop import ClosedLoop, run
 from auvcli.simulate.result import SimResult, Trace
 from auvcli.simulate.scenario import CourseBatch, disturbance_batch, yaw_block_inverse
@@ -175,13 +175,13 @@ def yaw_loop(
     """
     B = len(trim)
     model = model if model is not None else compile_model(params)
-    phi, eta = _rows(law.phi, B, "phi"), _rows(law.eta, B, "eta")
+    phi, eta = run_rows(law.phi, B, "phi"), run_rows(law.eta, B, "eta")
     rb = phi if reaching_band is None else np.broadcast_to(np.asarray(reaching_band, float), (B,))
     dist = setup.disturbance
     force_map = None if dist is None or dist.is_zero else yaw_block_inverse(model.M)
     metrics = TrackingMetrics(course.last_change, course.last_step,
                               np.broadcast_to(np.asarray(settling_band, float), (B,)), rb, eta,
-                              np.linalg.norm(_rows(law.S, B, "S"), axis=1), "yaw", RUDDER, force_map)
+                              np.linalg.norm(run_rows(law.S, B, "S"), axis=1), "yaw", RUDDER, force_map)
     return coupled_loop(params, trim, law, None, references=(CourseReference(course),), setup=setup, model=model,
                         observers=(metrics,), labels=labels)
 
