@@ -1,4 +1,4 @@
-"""From specs to closed-loop runs: the design study (trim -> plane model -> the one design) -> batch.
+"""From specs to closed-loop runs: the design study (trim -> plane model -> the one design) -> the yaw loop -> result.
 
 The library side of ``auvcli simulate``: :func:`run_design_and_simulate` takes the vehicle,
 the :class:`~auvcli.control.spec.DesignSpec` and the ``[simulation]`` spec (never a config);
@@ -14,27 +14,24 @@ import numpy as np
 from auvcli.control import smc
 from auvcli.control.design_stage import DesignResult, design_at_speeds
 from auvcli.control.spec import DesignSpec
-from auvcli.simulate.engine import ControllerBatch, ScenarioBatch, simulate
 from auvcli.simulate.result import SimResult
-from auvcli.simulate.scenario import (
-    CourseProfile,
-    DisturbanceProfile,
-    course_batch,
-    disturbance_batch,
-)
+from auvcli.simulate.scenario import course_batch
+from auvcli.simulate.yaw import law_rows, yaw_loop, yaw_result, yaw_setup
 from auvcli.trim import TrimPoint
-from auvcli.vehicle.dynamics import compile_model
+from auvcli.vehicle.dynamics import Model, compile_model
 from auvcli.vehicle.params import VehicleParams
 
 
-def build_batch(
-    params: VehicleParams, tp: TrimPoint, law: smc.SlidingModeLaw, switching: Sequence[str], *,
-    index: Sequence[int] | None = None, course: CourseProfile | Sequence[CourseProfile] | None = None,
-    disturbance: DisturbanceProfile | Sequence[DisturbanceProfile] | None = None,
-    current_ned=(0.0, 0.0, 0.0), initial_heading: float | np.ndarray = 0.0, ki: float | np.ndarray = 0.0,
-    labels: Sequence[str] | None = None,
-) -> ScenarioBatch:
-    """A :class:`ScenarioBatch` from trim points and laws (row ``index[j]`` for run j).
+def fly_manoeuvre(
+    params: VehicleParams, tp: TrimPoint, law: smc.SlidingModeLaw, sim, *, switching: str | Sequence[str],
+    index: Sequence[int] | None = None, trace_every: int = 0, plant: str = "nonlinear", model: Model | None = None,
+    backend: str = "auto", labels: Sequence[str] | None = None, on_divergence: str = "raise",
+) -> SimResult:
+    """Fly the ``[simulation]`` manoeuvre ``sim`` with the yaw autopilot, run j from trim point ``index[j]``.
+
+    Builds the loop with the one builder (:func:`auvcli.simulate.build.yaw_loop`) and flies it on
+    :func:`auvcli.simulate.loop.run`. Every run starts at its trim state with the manoeuvre's
+    initial heading and flies the manoeuvre's course, disturbance and current.
 
     Parameters
     ----------
@@ -42,35 +39,41 @@ def build_batch(
         Single, or batched (B,).
     tp, law : TrimPoint, SlidingModeLaw
         Operating points and their laws (same length).
-    switching : sequence of str, length B
-        Switching function per run.
+    sim : SimulationSection
+        Manoeuvre, disturbance, current, integration settings.
+    switching : str or sequence of str
+        Switching function, one or one per run.
     index : sequence of int, optional
         Operating point of each run (default: run j uses point j).
-    course, disturbance : profile or sequence of profiles, optional
-        Default: a 30 deg step at 5 s; no disturbance.
-    current_ned : array_like, (3,) or (B, 3)
-    initial_heading : float or array_like (B,), rad
-    ki : float or array_like (B,)
-        Heading-integrator gain.
+    trace_every : int
+        Keep every n-th sample in the trace (0: no trace).
+    plant : {"nonlinear", "linear"}
+        The 6-DOF model or the law's plane model.
+    model : Model, optional
+        Compiled model of ``params``.
+    backend : {"auto", "numpy", "numba"}
+        Plant derivative backend.
     labels : sequence of str, optional
+        Default ``"u0=<speed> <switching>"``.
+    on_divergence : {"raise", "flag"}
+        See :func:`auvcli.simulate.build.yaw_result`.
+
+    Returns
+    -------
+    SimResult
     """
     idx = np.arange(len(tp)) if index is None else np.asarray(index, int)
     B = len(idx)
-    sw = list(switching) if not isinstance(switching, str) else [switching] * B
-    ctl = ControllerBatch.from_law(law, sw, idx, ki)
-    x0 = tp.state[idx].copy()
-    psi0 = np.broadcast_to(np.asarray(initial_heading, float), (B,)).copy()
-    x0[:, 11] = psi0
-    course = CourseProfile() if course is None else course
-    disturbance = DisturbanceProfile() if disturbance is None else disturbance
-    courses = [course] * B if isinstance(course, CourseProfile) else list(course)
-    dists = [disturbance] * B if isinstance(disturbance, DisturbanceProfile) else list(disturbance)
-    cur = np.broadcast_to(np.asarray(current_ned, float), (B, 3)).copy()
+    sw = [switching] * B if isinstance(switching, str) else list(switching)
+    trim = tp.select(idx)
+    psi0 = np.full(B, float(sim.initial_heading))
+    setup = yaw_setup(sim, B, switching=sw, current_ned=sim.current_ned, initial_heading=psi0, backend=backend,
+                      trace_every=trace_every, plant=plant)
     if labels is None:
         labels = [f"u0={tp.speed[i]:g} {s}" for i, s in zip(idx, sw, strict=True)]
-    return ScenarioBatch(params, tp.speed[idx].copy(), x0, tp.state[idx].copy(), tp.inputs[idx].copy(), ctl,
-                         course_batch(courses, psi0), disturbance_batch(dists), cur if np.any(cur) else None,
-                         tuple(labels))
+    loop, x0 = yaw_loop(params, trim, law_rows(law, idx), course=course_batch([sim.course] * B, psi0), setup=setup,
+                        settling_band=sim.settling_band, reaching_band=sim.reaching_band, model=model, labels=labels)
+    return yaw_result(loop, x0, dt=sim.dt, duration=sim.duration, speed=trim.speed, on_divergence=on_divergence)
 
 
 def run_design_and_simulate(
@@ -102,10 +105,8 @@ def run_design_and_simulate(
     des = design_at_speeds(params, uniq, design)
     tp = des.trim if des.trim is not None else trim_for(params, uniq)
     index = [uniq.index(float(s)) for s in speeds]
-    batch = build_batch(params, tp, des.law, switching, index=index, course=sim.course, disturbance=sim.disturbance,
-                        current_ned=sim.current_ned, initial_heading=sim.initial_heading)
-    res = simulate(batch, **sim.engine_options(), plant=plant, trace=trace, trace_every=sim.log_every,
-                   model=compile_model(params))
+    res = fly_manoeuvre(params, tp, des.law, sim, switching=switching, index=index, plant=plant,
+                        trace_every=sim.log_every if trace else 0, model=compile_model(params))
     return res, des
 
 

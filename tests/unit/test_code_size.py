@@ -9,9 +9,8 @@ Rules (analytic: counted from the source, no tolerance):
   ``_cmd`` in ``auvcli/cli/cmd_*.py``, whose parameters are the command's options;
 * no module longer than :data:`MAX_MODULE_LINES` lines ("about 400").
 
-The allowlist :data:`ALLOWED` names what breaks a rule today because another helper is rewriting
-it; the coordinator shrinks it. It can only shrink: an entry that no longer breaks its rule fails
-the test, so that it is taken out.
+The allowlist :data:`ALLOWED` names known breaks (none today). It can only shrink: an entry that
+no longer breaks its rule fails the test, so that it is taken out.
 """
 
 from __future__ import annotations
@@ -32,11 +31,8 @@ MAX_PARAMETERS = 12
 MAX_MODULE_LINES = 440
 
 #: (module path relative to the repository, function name or None for the module, rule) of the
-#: known breaks, each with its owner. Rules: "lines", "parameters", "module lines".
-ALLOWED: frozenset[tuple[str, str | None, str]] = frozenset({
-    # issue 23 item 4, the yaw-only engine layer goes: 14 parameters
-    ("auvcli/simulate/engine.py", "simulate", "parameters"),
-})
+#: known breaks, each with the reason in a comment. Rules: "lines", "parameters", "module lines".
+ALLOWED: frozenset[tuple[str, str | None, str]] = frozenset()
 
 
 def _option_list(rel: str, name: str) -> bool:
