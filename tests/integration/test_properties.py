@@ -459,7 +459,9 @@ def test_sweep_and_montecarlo_invalid_mutations_are_named(data):
             isinstance(x[3], list) and x[3] and all(is_number(v) for v in x[3]))]
         base, path, dotted, value = data.draw(st.sampled_from(pool))
         if kind == "type":
-            bad = data.draw(st.sampled_from(wrong_types(value)))
+            # [sweep] speeds takes a grid string, one number or an array of numbers (README): only a
+            # boolean or a table is of a wrong type there
+            bad = data.draw(st.sampled_from([True, {"x": value}] if dotted == "sweep.speeds" else wrong_types(value)))
         else:
             nf = data.draw(st.sampled_from([math.nan, math.inf, -math.inf]))
             bad = [nf, *value[1:]] if isinstance(value, list) else nf
