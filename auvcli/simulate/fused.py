@@ -285,3 +285,46 @@ def pack(loop, x0: np.ndarray, dt: float, n_steps: int) -> tuple | str:
             ks.append(k)
         out.append(ks)
     return kctx, out[0][0], out[1], out[2], out[3][0], out[4]
+
+
+_ROWS = """\"\"\"One block's kernel over the rows of the NumPy loop (written by auvcli.simulate.fused).\"\"\"
+# kernel sources: {digest}
+from auvcli.vehicle.dynamics_numba import cached_njit
+from {module} import {name} as _k
+
+
+@cached_njit(fastmath=False)
+def fly(d, B, k, t, h, X, V, IO, U3, CW, F):
+{unpack}
+    for i in range(B):
+        _k({fields}{tail})
+"""
+
+#: The arguments of each place's kernel after its fields (see :mod:`auvcli.simulate.kernel`), with the
+#: NumPy loop's arrays: run i is row i of X, V, IO, CW and F, and U3 holds the three stage times' blocks
+#: of B rows.
+ROW_CALLS = {"reference": "i, t, X, i, V[i]", "channel": "i, t, X, i, V[i], IO[i], CW",
+             "actuator": "i, IO[i], U3, i, h", "advance": "i, U3, i", "observer": "i, k, t, X, i, V[i], IO[i], F"}
+
+
+def row_loop(place: str, fn, n_fields: int) -> object:
+    """The compiled loop over the rows that calls kernel ``fn`` (of place ``place``, see :data:`ROW_CALLS`)
+    for every run of the NumPy loop: ``fly(data, B, k, t, h, X, V, IO, U3, CW, F)``.
+
+    Parameters
+    ----------
+    place : str
+        Key of :data:`ROW_CALLS`.
+    fn : numba dispatcher
+        The block's kernel.
+    n_fields : int
+        Number of fields of its ``data`` tuple.
+    """
+    module, name = _where(fn)
+    locs = ", ".join(f"d_{q}" for q in range(n_fields))
+    unpack = f"    {locs}{',' if n_fields == 1 else ''} = d" if n_fields else "    pass"
+    file = _file_of(module)
+    digest = hashlib.sha256(file.encode() + _read(file)).hexdigest()[:16]
+    src = _ROWS.format(digest=digest, module=module, name=name, unpack=unpack,
+                       fields=locs + ", " if n_fields else "", tail=ROW_CALLS[place])
+    return compiled(src)

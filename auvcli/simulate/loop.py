@@ -29,6 +29,7 @@ import math
 import numpy as np
 
 from auvcli.errors import AuvcliError
+from auvcli.simulate import adapter
 
 
 def _numba_loop(loop: ClosedLoop) -> object:
@@ -202,10 +203,12 @@ def run(loop: ClosedLoop, x0: np.ndarray, *, dt: float, n_steps: int, on_diverge
     plant = loop.plant
     ctx = LoopContext(B, h, n_steps, tuple(plant.state_names), getattr(plant, "current_ned", None))
     stage = plant.start(ctx)
-    refs_st = [(b, b.start(ctx, x)) for b in loop.references]
-    chan_st = [(c, c.start(ctx, x)) for c in loop.channels]
-    act_st = loop.actuator.start(ctx, loop.u_hold)
-    obs_st = [(o, o.start(ctx)) for o in loop.observers]
+    board = adapter.Board(ctx, x, loop.u_hold, plant, stage)
+    refs_st = [(b, b.start(ctx, x)) for b in adapter.adapt(loop.references, "reference", board)]
+    chan_st = [(c, c.start(ctx, x)) for c in adapter.adapt(loop.channels, "channel", board)]
+    (actuator,) = adapter.adapt((loop.actuator,), "actuator", board)
+    act_st = actuator.start(ctx, loop.u_hold)
+    obs_st = [(o, o.start(ctx)) for o in adapter.adapt(loop.observers, "observer", board)]
     flag = on_divergence == "flag"
     diverged_t = np.full(B, np.nan)
     xs, x_prev = np.empty_like(x), (np.empty_like(x) if flag else None)
@@ -217,7 +220,7 @@ def run(loop: ClosedLoop, x0: np.ndarray, *, dt: float, n_steps: int, on_diverge
         cmd = np.array(loop.u_hold, dtype=float, copy=True)
         for ch, st in chan_st:
             ch.command(t, x, refs, st, cmd, signals)
-        u0, uh, u1, saturated = loop.actuator.stages(cmd, act_st)
+        u0, uh, u1, saturated = actuator.stages(cmd, act_st)
         view = StepView(k, t, x, refs, signals, cmd, u0, saturated, stage.force)
         for ob, st in obs_st:
             ob.observe(view, st)
@@ -229,7 +232,7 @@ def run(loop: ClosedLoop, x0: np.ndarray, *, dt: float, n_steps: int, on_diverge
                 rk4_step(stage.f, x, xs, u0, uh, u1, t, h, 0.5 * h)
         else:
             rk4_step(stage.f, x, xs, u0, uh, u1, t, h, 0.5 * h)
-        loop.actuator.advance(act_st, u1)
+        actuator.advance(act_st, u1)
         if not math.isfinite(float(x.sum())):
             _diverged(x, x_prev, diverged_t, t + h, k, loop.labels)
     outputs: dict = {}
