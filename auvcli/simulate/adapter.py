@@ -75,8 +75,8 @@ class Board:
     ctx : LoopContext
     x0 : ndarray, (B, nx)
     u_hold : ndarray, (B, 3)
-    plant : plant block
-    stage : its started stage (``force(t)``, ``current``, ``series``)
+    plant : plant block or None
+    stage : its started stage (``force(t)``, ``current``, ``series``), or None (still water, no force)
     """
 
     def __init__(self, ctx, x0: np.ndarray, u_hold, plant, stage) -> None:
@@ -84,7 +84,7 @@ class Board:
         self.kctx = _Context(B, float(ctx.dt), int(ctx.n_steps), tuple(ctx.state_names), ctx.current_ned,
                              np.array(x0, float), np.asarray(u_hold, float))
         self.kctx.series = getattr(plant, "current_series", None)
-        self.kctx.force = stage.force(0.0) is not None
+        self.kctx.force = stage is not None and stage.force(0.0) is not None
         self.stage = stage
         self.B = B
         self.V = np.zeros((B, 0))
@@ -93,6 +93,21 @@ class Board:
         self.CW = np.zeros((B, 3))
         self.F = np.zeros((B, 2))
         self.owned: set[str] = set()  # names written by adapted blocks (the others come from the dicts)
+
+    @classmethod
+    def alone(cls, ctx, x0: np.ndarray | None = None, u_hold=None) -> Board:
+        """A board without a plant (still water, no force), e.g. to drive one block in a test.
+
+        Parameters
+        ----------
+        ctx : LoopContext
+        x0 : ndarray (B, nx), optional
+            Zeros by default.
+        u_hold : ndarray (B, 3), optional
+            Zeros by default.
+        """
+        x0 = np.zeros((ctx.B, len(ctx.state_names))) if x0 is None else x0
+        return cls(ctx, x0, np.zeros((ctx.B, 3)) if u_hold is None else u_hold, None, None)
 
     def grow(self) -> None:
         """Widen ``V`` to the slots handed out so far."""
@@ -120,7 +135,7 @@ class Board:
 
     def force(self, t: float) -> np.ndarray:
         """The plant's disturbance force at t into ``F``."""
-        fd = self.stage.force(t)
+        fd = self.stage.force(t) if self.stage is not None else None
         self.F[...] = 0.0 if fd is None else fd
         return self.F
 

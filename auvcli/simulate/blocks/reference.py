@@ -2,7 +2,8 @@
 
 See :mod:`auvcli.simulate.blocks` for the protocol. These three depend on t only; a guidance
 law (LOS) is a reference block that reads the position from ``x`` and keeps its waypoint
-index in its state.
+index in its state. Their equations are their kernels (:mod:`.kernels.reference`), which both
+loops run (the NumPy loop through :mod:`auvcli.simulate.adapter`).
 """
 
 from __future__ import annotations
@@ -34,28 +35,6 @@ class CourseReference:
     def provides(self) -> tuple[str, ...]:
         """Names of the references written."""
         return (self.name,)
-
-    def start(self, ctx, x0: np.ndarray) -> None:
-        """No state.
-
-        Parameters
-        ----------
-        ctx : LoopContext
-        x0 : ndarray, (B, nx)
-        """
-        return None
-
-    def reference(self, t: float, x: np.ndarray, state, refs: dict) -> None:
-        """Write the commanded heading at ``t``.
-
-        Parameters
-        ----------
-        t : float
-        x : ndarray, (B, nx)
-        state : None
-        refs : dict
-        """
-        refs[self.name] = self.course.reference(t)
 
     def kernel(self, kctx) -> Kernel:
         """Compiled form (see :mod:`auvcli.simulate.kernel`): change times (B, K), headings (B, K + 1).
@@ -97,32 +76,6 @@ class RampReference:
         """Names of the references written."""
         return (self.name,)
 
-    def start(self, ctx, x0: np.ndarray) -> None:
-        """No state.
-
-        Parameters
-        ----------
-        ctx : LoopContext
-        x0 : ndarray, (B, nx)
-        """
-        return None
-
-    def reference(self, t: float, x: np.ndarray, state, refs: dict) -> None:
-        """Write the ramp value at ``t``.
-
-        Parameters
-        ----------
-        t : float
-        x : ndarray, (B, nx)
-        state : None
-        refs : dict
-        """
-        if self.duration <= 0:
-            frac = float(t >= self.t0)
-        else:
-            frac = min(max((t - self.t0) / self.duration, 0.0), 1.0)
-        refs[self.name] = self.start_value + frac * (self.end_value - self.start_value)
-
     def kernel(self, kctx) -> Kernel:
         """Compiled form (see :mod:`auvcli.simulate.kernel`): start and end values (B, 2), (t0, duration).
 
@@ -153,28 +106,6 @@ class ConstantReference:
     def provides(self) -> tuple[str, ...]:
         """Names of the references written."""
         return (self.name,)
-
-    def start(self, ctx, x0: np.ndarray) -> None:
-        """No state.
-
-        Parameters
-        ----------
-        ctx : LoopContext
-        x0 : ndarray, (B, nx)
-        """
-        return None
-
-    def reference(self, t: float, x: np.ndarray, state, refs: dict) -> None:
-        """Write the constant.
-
-        Parameters
-        ----------
-        t : float
-        x : ndarray, (B, nx)
-        state : None
-        refs : dict
-        """
-        refs[self.name] = self.value
 
     def kernel(self, kctx) -> Kernel:
         """Compiled form (see :mod:`auvcli.simulate.kernel`): the values (B,).
