@@ -107,20 +107,15 @@ MUTANTS: tuple[SourceMutant, ...] = (
                  ("montecarlo", "follow"), each_path=True),
     # --- the actuator (block and compiled copy: common-mode)
     SourceMutant("actuator: half-step stage at the full step (both paths)", "coupled",
-                 ((ACT, "self._position(a, c, 0.5 * h, st)", "self._position(a, c, h, st)"),
-                  (K_ACT, "position(aq, cq, 0.5 * h,", "position(aq, cq, h,"),
-                  (ACT, "uh = np.where(st.lagged, c + (a - c) * st.e_half, c)",
-                   "uh = np.where(st.lagged, c + (a - c) * st.e_full, c)"),
+                 ((K_ACT, "position(aq, cq, 0.5 * h,", "position(aq, cq, h,"),
                   (K_ACT, "U3[uhr, q] = cq + (aq - cq) * aex[i, 0, q]", "U3[uhr, q] = cq + (aq - cq) * aex[i, 1, q]")),
                  (*_paths(ACT_T, "-mixed"), ACT_T + "[numpy-loop-lag-only]"),
                  each_path=True),  # no shipped study has a lag or a rate limit: it reaches none
     SourceMutant("actuator: lag restarts at the rate-limit switch (both paths)", "coupled",
-                 ((ACT, "np.exp(-(s - s1) / tau)", "np.exp(-s / tau)"),
-                  (K_ACT, "np.exp(-(s - s1) / tau)", "np.exp(-s / tau)")),
+                 ((K_ACT, "np.exp(-(s - s1) / tau)", "np.exp(-s / tau)"),),
                  _paths(ACT_T, "-mixed"), each_path=True),
     SourceMutant("actuator: no saturation (both paths)", "coupled",
-                 ((ACT, "c = np.clip(cmd, self.lower, self.upper)", "c = np.array(cmd, copy=True)"),
-                  (K_ACT, "cq = npclip(cmd, alim[i, 0, q], alim[i, 1, q])", "cq = cmd")),
+                 ((K_ACT, "cq = npclip(cmd, alim[i, 0, q], alim[i, 1, q])", "cq = cmd"),),
                  _paths(ACT_T, "-mixed"),
                  ("montecarlo",), each_path=True),
     # --- RK4 (the engine's loop and the compiled loop; these replace the re-export mutants of test_mutants.py)

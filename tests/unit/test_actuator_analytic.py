@@ -174,10 +174,12 @@ def test_stage_inputs_and_saturation_flags_of_the_block(tp):
     d, r, tau, upper = (np.array(col, float) for col in zip(*CASES, strict=True))
     act = Actuator.ideal(B).with_slot(0, rate=r, tau=tau, upper=upper)
     ctx = LoopContext(B, 1.7, 1, tuple("x" * 12), None)  # h = 1.7 s: case 0 and 1 switch within this one step
-    st = act.start(ctx, np.array(tp.inputs, float))
+    from auvcli.simulate.adapter import Adapted, Board
+
+    blk = Adapted(act, "actuator", Board.alone(ctx, u_hold=np.array(tp.inputs, float)))  # as the NumPy loop runs it
     cmd = np.array(tp.inputs, float)
     cmd[:, 0] = a0 + d
-    u0, uh, u1, sat = act.stages(cmd, st)
+    u0, uh, u1, sat = blk.stages(cmd, None)
     np.testing.assert_allclose(u0[:, 0], a0, atol=0)
     np.testing.assert_allclose(uh[:, 0], _expected(tp, np.array(0.85), CASES), atol=1e-15)
     np.testing.assert_allclose(u1[:, 0], _expected(tp, np.array(1.7), CASES), atol=1e-15)

@@ -122,12 +122,22 @@ def _ctx(B, dt):
     return LoopContext(B, dt, 10, ("u",), None)
 
 
+def _actuator(act, ctx, u0):
+    """The actuator as the NumPy loop runs it (its kernel through the adapter), and its state (B, 3)."""
+    from auvcli.simulate.adapter import Adapted, Board
+
+    blk = Adapted(act, "actuator", Board.alone(ctx, u_hold=u0))
+    blk.start(ctx, u0)
+    return blk
+
+
 def test_rate_limit_without_lag_ramps_at_the_rate():
     """analytic: a rate limit r alone moves the actual position towards a held command at exactly
     r: a(s) = a_k + clip(c - a_k, -r s, r s) at the RK4 stage times; a 0.3 rad step at r = 1 rad/s
     is reached after 0.3 s = 6 steps of 0.05 s and never overshoots."""
     act = Actuator.ideal(1).with_slot(0, rate=1.0)
-    st = act.start(_ctx(1, 0.05), np.zeros((1, 3)))
+    act = _actuator(act, _ctx(1, 0.05), np.zeros((1, 3)))
+    st = None
     cmd = np.array([[0.3, 0.0, 0.0]])
     seen = []
     for _ in range(8):
@@ -147,7 +157,8 @@ def test_rate_limit_with_lag_is_the_exact_solution():
     small one (pure lag)."""
     tau, r, h = 0.1, 0.5, 0.05
     act = Actuator.ideal(2).with_slot(0, rate=r, tau=tau)
-    st = act.start(_ctx(2, h), np.zeros((2, 3)))
+    act = _actuator(act, _ctx(2, h), np.zeros((2, 3)))
+    st = None
     cmd = np.array([[0.4, 0, 0], [0.01, 0, 0]])
     a = np.zeros(2)
     for _ in range(6):
@@ -161,15 +172,15 @@ def test_rate_limit_with_lag_is_the_exact_solution():
         assert np.abs(uh[:, 0] - traj[m // 2]).max() < 1e-6
         assert np.abs(u1[:, 0] - traj[m]).max() < 1e-6
         act.advance(st, u1)
-    assert st.a[0, 0] < 0.4 - r * tau * 0.5, "the large step is still rate-limited after 0.3 s"
+    assert act.k.data[2][0, 0] < 0.4 - r * tau * 0.5, "the large step is still rate-limited after 0.3 s"
 
 
 def test_lag_without_rate_limit_is_bit_identical_to_the_formula():
     """analytic: without a rate limit the lag is c + (a_k - c) exp(-s / tau), exactly; slots
     without lag pass the clipped command through; saturation flags the clipped slot."""
     act = Actuator.ideal(1).with_slot(0, tau=0.2, lower=-0.1, upper=0.1)
-    st = act.start(_ctx(1, 0.05), np.array([[0.02, 0.0, 0.0]]))
-    u0, uh, u1, sat = act.stages(np.array([[0.5, -0.3, 7.0]]), st)
+    act = _actuator(act, _ctx(1, 0.05), np.array([[0.02, 0.0, 0.0]]))
+    u0, uh, u1, sat = act.stages(np.array([[0.5, -0.3, 7.0]]), None)
     assert u0[0, 0] == 0.02 and uh[0, 0] == 0.1 + (0.02 - 0.1) * math.exp(-0.025 / 0.2)
     assert u1[0, 0] == 0.1 + (0.02 - 0.1) * math.exp(-0.05 / 0.2)
     assert list(u1[0, 1:]) == [-0.3, 7.0] and sat.tolist() == [[True, False, False]]
