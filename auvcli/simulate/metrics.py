@@ -135,55 +135,6 @@ class StreamingMetrics:
         self.first = np.zeros(B)
         self.aerr_max = np.full(B, -np.inf)
 
-    def update(self, k: int, t: float, err: np.ndarray, sigma: np.ndarray, act: np.ndarray,
-               saturated: np.ndarray | None, dfn: np.ndarray | None) -> None:
-        """Fold in sample ``k`` at time ``t`` (heading error rad, sigma, actual rudder rad)."""
-        after = t >= self.t_c - 1e-12
-        aerr = np.abs(err)
-        np.copyto(self.last_out, t, where=after & (aerr > self.band))
-        # the error unwrapped in time from t_c, starting from the wrapped error there
-        d = np.remainder(err - self.prev_err + np.pi, 2 * np.pi) - np.pi
-        start = after & ~self.have_eu
-        self.eu = np.where(start, err, self.eu + d)
-        if start.any():
-            np.copyto(self.z_hi, err + np.remainder(-err, 2 * np.pi), where=start)
-            np.copyto(self.z_lo, err - np.remainder(err, 2 * np.pi), where=start)
-        self.have_eu |= after
-        np.copyto(self.prev_err, err)
-        eu = self.eu
-        np.maximum(self.eu_max, np.where(after, eu, -np.inf), out=self.eu_max)
-        np.minimum(self.eu_min, np.where(after, eu, np.inf), out=self.eu_min)
-        np.maximum(self.aerr_max, np.where(after, aerr, -np.inf), out=self.aerr_max)
-        up, down = eu >= self.z_hi, eu <= self.z_lo
-        # both at once only when on the command at t_c: then the step's direction
-        way = np.where(up & down, np.where(self.dirn != 0, self.dirn, 1.0),
-                       np.where(up, 1.0, np.where(down, -1.0, 0.0)))
-        np.copyto(self.first, way, where=after & (self.first == 0))
-        new = after & ~self.have_s0
-        if new.any():
-            np.copyto(self.sigma0, sigma, where=new)
-            self.have_s0 |= new
-        hit = after & ~self.reached & (np.abs(sigma) <= self.rband)
-        if hit.any():
-            np.copyto(self.reach_t, t, where=hit)
-            self.reached |= hit
-        if k > 0:
-            d = act - self.prev
-            ad = np.abs(d)
-            self.tv += ad
-            dk = np.sign(d) * (ad > REVERSAL_TOL_RAD)
-            self.rev += (dk * self.last_dir) < 0
-            np.copyto(self.last_dir, dk, where=dk != 0)
-        self.prev[:] = act
-        if k < self.n_steps:
-            self.energy += act * act * self.dt
-            if saturated is not None:
-                self.nsat += saturated
-        if dfn is not None:
-            np.maximum(self.dfmax, dfn, out=self.dfmax)
-        if k == self.n_steps:
-            self.err[:] = err
-
     def _overshoot(self) -> np.ndarray:
         """rad: past the command in the direction it was first reached (0 if never); ``max |e|`` for a zero step."""
         over = np.where(self.first > 0, self.eu_max - self.z_hi, np.where(self.first < 0, self.z_lo - self.eu_min, 0.0))

@@ -37,15 +37,21 @@ def _wrap(a):
 
 def _overshoot(psi: np.ndarray, step: float) -> float:
     """Overshoot (deg) of a heading history psi(t) after a course step of ``step`` rad at t = 0."""
-    from auvcli.simulate.metrics import StreamingMetrics
+    from auvcli.simulate.adapter import Adapted, Board
+    from auvcli.simulate.blocks import TrackingMetrics
+    from auvcli.simulate.loop import LoopContext, StepView
 
     n = len(psi) - 1
-    m = StreamingMetrics(1, 0.1, n, np.zeros(1), np.array([_wrap(step)]), np.full(1, math.radians(0.5)),
-                         np.full(1, 0.01), np.full(1, 0.002))
+    ctx = LoopContext(1, 0.1, n, tuple("x" * 12), None)
+    block = TrackingMetrics(np.zeros(1), np.array([_wrap(step)]), np.full(1, math.radians(0.5)), np.full(1, 0.01),
+                            np.full(1, 0.002))
+    m = Adapted(block, "observer", Board.alone(ctx))  # its kernel, as the NumPy loop runs it
+    z = np.zeros((1, 3))
     for k, p in enumerate(psi):
         err = np.array([_wrap(p - step)])
-        m.update(k, 0.1 * k, err, np.zeros(1), np.zeros(1), None, None)
-    return float(m.finish()["overshoot_deg"][0])
+        m.observe(StepView(k, 0.1 * k, np.zeros((1, 12)), {}, {"yaw.error": err, "yaw.sigma": np.zeros(1)}, z, z,
+                           z != 0, lambda t: None), None)
+    return float(m.finish(None)["overshoot_deg"][0])
 
 
 def test_overshoot_of_a_180_degree_step_still_short_is_zero():

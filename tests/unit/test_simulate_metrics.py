@@ -8,7 +8,6 @@ import math
 import numpy as np
 import pytest
 
-from auvcli.simulate.metrics import StreamingMetrics
 from auvcli.simulate.scenario import (
     CourseProfile,
     DisturbanceProfile,
@@ -17,6 +16,44 @@ from auvcli.simulate.scenario import (
     disturbance_batch,
     wrap_angle,
 )
+
+
+class StreamingMetrics:
+    """The metrics of :class:`auvcli.simulate.blocks.TrackingMetrics` fed sample by sample through its kernel,
+    as the NumPy loop runs it (:mod:`auvcli.simulate.adapter`); ``dfn`` is the force seen through an identity
+    force map (||Delta f|| = |dfn|)."""
+
+    def __init__(self, B, dt, n, t_c, step, band, rband, eta, s_norm=1.0):
+        from auvcli.simulate.blocks import TrackingMetrics
+        from auvcli.simulate.loop import LoopContext
+
+        self.ctx = LoopContext(B, dt, n, tuple("x" * 12), None)
+        self.block = TrackingMetrics(t_c, step, band, rband, eta, s_norm=s_norm, force_map=np.eye(2))
+        self.m = None
+        self.dfn = None
+
+    def update(self, k, t, err, sigma, act, saturated, dfn):
+        from auvcli.simulate.adapter import Adapted, Board
+        from auvcli.simulate.loop import StepView
+
+        B = self.ctx.B
+        self.dfn = dfn
+        if self.m is None:
+            stage = type("Stage", (), {"force": lambda _s, _t: None if self.dfn is None else
+                                       np.stack([self.dfn, np.zeros(B)], -1)})()
+            self.m = Adapted(self.block, "observer", Board(self.ctx, np.zeros((B, 12)), np.zeros((B, 3)), None,
+                                                           stage))
+        u = np.zeros((B, 3))
+        u[:, 0] = act
+        sat = np.zeros((B, 3), bool)
+        if saturated is not None:
+            sat[:, 0] = saturated
+        view = StepView(k, t, np.zeros((B, 12)), {}, {"yaw.error": err, "yaw.sigma": sigma}, u, u, sat,
+                        lambda _t: None if self.dfn is None else np.stack([self.dfn, np.zeros(B)], -1))
+        self.m.observe(view, None)
+
+    def finish(self):
+        return self.m.finish(None)
 
 
 def _feed(err, sigma, act, sat=None, dt=0.1, t_c=0.0, step=1.0, band=0.05, rband=0.01, eta=0.5):

@@ -94,7 +94,7 @@ class DepthMetrics:
     slot: int = 1
     name: str = "depth_metrics"
 
-    def start(self, ctx) -> _DepthState:
+    def _state(self, ctx) -> _DepthState:
         """Fresh accumulators.
 
         Parameters
@@ -109,37 +109,6 @@ class DepthMetrics:
                            np.zeros(B, np.int64), z.copy(), z.copy(), z.copy(), np.zeros(B, np.int64), z.copy(),
                            z.copy())
 
-    def observe(self, view, st: _DepthState) -> None:
-        """Fold in one sample.
-
-        Parameters
-        ----------
-        view : StepView
-        st : state from :meth:`start`
-        """
-        err = view.signals[self.channel + ".error"]
-        after = view.t >= st.t_c - 1e-12
-        aerr = np.abs(err)
-        np.copyto(st.last_out, view.t, where=after & (aerr > st.band))
-        np.maximum(st.emax, np.where(after, aerr, 0.0), out=st.emax)
-        val = np.where(st.dirn == 0, aerr, err * st.dirn)
-        np.maximum(st.over, np.where(after, val, -np.inf), out=st.over)
-        act = view.act[:, self.slot]
-        if view.k > 0:
-            d = act - st.prev
-            ad = np.abs(d)
-            st.tv += ad
-            dk = np.sign(d) * (ad > REVERSAL_TOL_RAD)
-            st.rev += (dk * st.last_dir) < 0
-            np.copyto(st.last_dir, dk, where=dk != 0)
-        st.prev[:] = act
-        if view.k < st.n_steps:
-            st.energy += act * act * st.dt
-            st.nsat += view.saturated[:, self.slot]
-        np.maximum(st.pmax, np.abs(view.x[:, st.theta]), out=st.pmax)
-        if view.k == st.n_steps:
-            st.err[:] = err
-
     def kernel(self, kctx) -> Kernel:
         """Compiled form (see :mod:`auvcli.simulate.kernel`): the slots, (B, 3) t_c, direction, band,
         the accumulators (B, 11) of :data:`ACCUMULATORS`.
@@ -151,7 +120,7 @@ class DepthMetrics:
         from auvcli.simulate.blocks.kernels.observe import depth_step
 
         B = kctx.B
-        ds = self.start(kctx.loop_context())
+        ds = self._state(kctx.loop_context())
         ix = np.array([kctx.read_signal(self.channel + ".error"), self.slot, ds.theta, kctx.n_steps], np.int64)
         dp = np.stack([rows(ds.t_c, B), rows(ds.dirn, B), rows(ds.band, B)], -1)
         acc = np.zeros((B, len(ACCUMULATORS)))
@@ -160,16 +129,16 @@ class DepthMetrics:
 
         def finish(d) -> dict:
             put_back(ds, ACCUMULATORS, d[3])
-            return self.finish(ds)
+            return self._result(ds)
 
         return Kernel((ix, np.array([float(kctx.dt), REVERSAL_TOL_RAD]), dp, acc), depth_step, finish=finish)
 
-    def finish(self, st: _DepthState) -> dict:
-        """The metrics, arrays (B,).
+    def _result(self, st: _DepthState) -> dict:
+        """The metrics, arrays (B,), from the accumulators of the kernel.
 
         Parameters
         ----------
-        st : state from :meth:`start`
+        st : state from :meth:`_state`
         """
         settled = np.abs(st.err) <= st.band
         settle = np.where(np.isfinite(st.last_out), st.last_out + st.dt - st.t_c, 0.0)

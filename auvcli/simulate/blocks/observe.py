@@ -10,6 +10,10 @@ per sample (k = 0 .. n_steps).
     Keeps every n-th sample of the state, references, signals, commands and actual inputs.
 :class:`FullRateProbe`
     Keeps every sample of a few named references and applied-input slots (preallocated).
+
+Their per-sample equations are their kernels (:mod:`.kernels.observe`), which both loops run (the
+NumPy loop through :mod:`auvcli.simulate.adapter`); the metrics' results are
+:meth:`auvcli.simulate.metrics.StreamingMetrics.finish`, from the kernel's accumulators.
 """
 
 from __future__ import annotations
@@ -55,7 +59,7 @@ class TrackingMetrics:
     force_map: np.ndarray | None = None
     name: str = "metrics"
 
-    def start(self, ctx) -> StreamingMetrics:
+    def _accumulators(self, ctx) -> StreamingMetrics:
         """Fresh accumulators for ``ctx.B`` runs over ``ctx.n_steps`` steps.
 
         Parameters
@@ -64,24 +68,6 @@ class TrackingMetrics:
         """
         return StreamingMetrics(ctx.B, ctx.dt, ctx.n_steps, self.last_change, self.last_step, self.settling_band,
                                 self.reaching_band, self.eta, s_norm=self.s_norm)
-
-    def observe(self, view, st: StreamingMetrics) -> None:
-        """Fold in one sample.
-
-        Parameters
-        ----------
-        view : StepView
-        st : StreamingMetrics
-        """
-        dfn = None
-        fd = view.force(view.t) if self.force_map is not None else None
-        if fd is not None:
-            Mi = self.force_map
-            acc = np.einsum("...ij,...j->...i", Mi, fd) if Mi.ndim == 3 else fd @ Mi.T
-            dfn = np.sqrt(acc[:, 0] ** 2 + acc[:, 1] ** 2)
-        c = self.channel
-        st.update(view.k, view.t, view.signals[c + ".error"], view.signals[c + ".sigma"],
-                  view.act[:, self.slot], view.saturated[:, self.slot], dfn)
 
     def kernel(self, kctx) -> Kernel:
         """Compiled form (see :mod:`auvcli.simulate.kernel`): the slots read, (B, 8) t_c, direction,
@@ -95,7 +81,7 @@ class TrackingMetrics:
         from auvcli.simulate.metrics import ACCUMULATORS, REVERSAL_TOL_RAD
 
         B = kctx.B
-        sm = self.start(kctx.loop_context())
+        sm = self._accumulators(kctx.loop_context())
         force = self.force_map is not None and kctx.force
         ix = np.array([kctx.read_signal(f"{self.channel}.error"), kctx.read_signal(f"{self.channel}.sigma"),
                        self.slot, int(force), kctx.n_steps], np.int64)
@@ -114,21 +100,6 @@ class TrackingMetrics:
 
         return Kernel((ix, np.array([float(kctx.dt), REVERSAL_TOL_RAD]), mp, acc), tracking_step, finish=finish)
 
-    def finish(self, st: StreamingMetrics) -> dict:
-        """The metrics, arrays (B,).
-
-        Parameters
-        ----------
-        st : StreamingMetrics
-        """
-        return st.finish()
-
-
-@dataclasses.dataclass
-class _Sum:
-    total: np.ndarray
-    n: int = 0
-
 
 @dataclasses.dataclass(frozen=True)
 class RmsError:
@@ -146,36 +117,6 @@ class RmsError:
     channel: str = "yaw"
     key: str = "rms_heading_error_deg"
     name: str = "metrics"
-
-    def start(self, ctx) -> _Sum:
-        """Zero sums.
-
-        Parameters
-        ----------
-        ctx : LoopContext
-        """
-        return _Sum(np.zeros(ctx.B))
-
-    def observe(self, view, st: _Sum) -> None:
-        """Add e^2 of the sample.
-
-        Parameters
-        ----------
-        view : StepView
-        st : accumulator
-        """
-        e = view.signals[self.channel + ".error"]
-        st.total = st.total + e**2
-        st.n += 1
-
-    def finish(self, st: _Sum) -> dict:
-        """``{key: sqrt(mean e^2) in degrees}``.
-
-        Parameters
-        ----------
-        st : accumulator
-        """
-        return {self.key: np.degrees(np.sqrt(st.total / st.n))}
 
     def kernel(self, kctx) -> Kernel:
         """Compiled form (see :mod:`auvcli.simulate.kernel`): the error's slot, the sums (B,).
@@ -212,33 +153,6 @@ class Recorder:
     every: int = 1
     name: str = "trace"
 
-    def start(self, ctx) -> dict:
-        """Empty lists.
-
-        Parameters
-        ----------
-        ctx : LoopContext
-        """
-        return {"t": [], "x": [], "cmd": [], "act": [], "refs": {}, "signals": {}}
-
-    def observe(self, view, st: dict) -> None:
-        """Keep the sample if k is a multiple of ``every``.
-
-        Parameters
-        ----------
-        view : StepView
-        st : dict
-        """
-        if view.k % self.every:
-            return
-        st["t"].append(view.t)
-        st["x"].append(view.x.copy())
-        st["cmd"].append(np.array(view.cmd, copy=True))
-        st["act"].append(np.array(view.act, copy=True))
-        for group, src in (("refs", view.refs), ("signals", view.signals)):
-            for key, val in src.items():
-                st[group].setdefault(key, []).append(np.array(val, copy=True))
-
     def kernel(self, kctx) -> Kernel:
         """Compiled form (see :mod:`auvcli.simulate.kernel`): the kept samples, preallocated (every
         reference and signal slot written by the blocks before it).
@@ -252,7 +166,8 @@ class Recorder:
         B, every = kctx.B, int(self.every)
         nrec = kctx.n_steps // every + 1
         names = list(kctx.names)
-        data = (every, np.zeros((nrec, B, 12)), np.zeros((nrec, B, 2, 3)), np.zeros((nrec, B, len(names))))
+        data = (every, np.zeros((nrec, B, len(kctx.state_names))), np.zeros((nrec, B, 2, 3)),
+                np.zeros((nrec, B, len(names))))
 
         def finish(d) -> dict:
             res = {"t": np.arange(nrec) * every * kctx.dt, "x": d[1], "cmd": np.ascontiguousarray(d[2][:, :, 0]),
@@ -262,26 +177,6 @@ class Recorder:
             return res
 
         return Kernel(data, recorder_step, finish=finish)
-
-    def finish(self, st: dict) -> dict:
-        """Stacked arrays.
-
-        Parameters
-        ----------
-        st : dict
-        """
-        out = {k: np.array(st[k]) for k in ("t", "x", "cmd", "act")}
-        for group in ("refs", "signals"):
-            for key, vals in st[group].items():
-                out[key] = np.array(vals)
-        return out
-
-
-@dataclasses.dataclass
-class _ProbeState:
-    k: int
-    refs: list
-    act: np.ndarray
 
 
 @dataclasses.dataclass(frozen=True)
@@ -308,44 +203,6 @@ class FullRateProbe:
     slots: tuple[int, ...] = ()
     slots_key: str = "act"
     name: str = "probe"
-
-    def start(self, ctx) -> _ProbeState:
-        """Allocate ``ctx.n_steps + 1`` samples.
-
-        Parameters
-        ----------
-        ctx : LoopContext
-        """
-        n, B = ctx.n_steps + 1, ctx.B
-        return _ProbeState(0, [np.empty((n, B)) for _ in self.refs], np.empty((n, B, len(self.slots))))
-
-    def observe(self, view, st: _ProbeState) -> None:
-        """Store sample k.
-
-        Parameters
-        ----------
-        view : StepView
-        st : _ProbeState
-        """
-        k = view.k
-        for (_, ref), arr in zip(self.refs, st.refs, strict=True):
-            arr[k] = view.refs[ref]
-        if self.slots:
-            st.act[k] = view.act[:, list(self.slots)]
-        st.k = k + 1
-
-    def finish(self, st: _ProbeState) -> dict:
-        """The stored samples.
-
-        Parameters
-        ----------
-        st : _ProbeState
-        """
-        k = st.k
-        out = {key: arr[:k] for (key, _), arr in zip(self.refs, st.refs, strict=True)}
-        if self.slots:
-            out[self.slots_key] = st.act[:k]
-        return out
 
     def kernel(self, kctx) -> Kernel:
         """Compiled form (see :mod:`auvcli.simulate.kernel`): the reference slots and input slots, the

@@ -75,7 +75,7 @@ def recorder_step(every, rec_x, rec_u, rec_v, i, k, t, S, ln, V, io, F):
     """Every ``every``-th sample of the state, commands and inputs at t, references and signals."""
     if k % every == 0:
         nrow = k // every
-        for q in range(12):
+        for q in range(rec_x.shape[2]):
             rec_x[nrow, i, q] = S[ln, q]
         for q in range(3):
             rec_u[nrow, i, 0, q] = io[0, q]
