@@ -65,9 +65,9 @@ Block interface (for a reference/guidance slot of the closed-loop engine)
 
 and a new :class:`LosState` (the input is not modified). ``step`` must be called once per
 sample t_k = k dt (not at the RK4 stage times): it advances the adaptive estimates from t_k
-to t_k + dt. :class:`LosReferenceBlock` wraps the law in the engine's reference-block protocol
-(``provides``, ``start(ctx, x0)``, ``reference(t, x, state, refs)``, writing ``psi_d``,
-``theta_d``, ``z_d`` and the diagnostics under ``los.<name>``).
+to t_k + dt. :class:`LosReferenceBlock` is the law as a reference block of the engine (``provides``
+and its kernel, which both loops run: it writes ``psi_d``, ``theta_d``, ``z_d`` and the
+diagnostics under ``los.<name>``).
 """
 
 from __future__ import annotations
@@ -261,7 +261,8 @@ class LosGuidance:
         return np.einsum("bij,bj->bi", self._rot[rows, leg], p - self._start[rows, leg])
 
     def step(self, t: float, x: np.ndarray, state: LosState, dt: float) -> tuple[dict, LosState]:
-        """References at sample time ``t`` and the state at ``t + dt`` (pure).
+        """References at sample time ``t`` and the state at ``t + dt`` (pure; the equations are the block's
+        kernel, :func:`auvcli.guidance.los_kernel.los_step`, run for every run).
 
         Parameters
         ----------
@@ -279,58 +280,9 @@ class LosGuidance:
             ``heading``, ``pitch``, ``depth`` and the diagnostics of the module docstring.
         state : LosState
         """
-        p = np.asarray(x, dtype=float)[:, 6:9]
-        rows = np.arange(p.shape[0])
-        leg = state.leg
-        g = self._pack[rows, leg]
-        rel = p - g[:, 0:3]
-        xe = g[:, 6] * rel[:, 0] + g[:, 7] * rel[:, 1] + g[:, 8] * rel[:, 2]
-        dn = p - g[:, 3:6]
-        to_next2 = dn[:, 0] * dn[:, 0] + dn[:, 1] * dn[:, 1] + dn[:, 2] * dn[:, 2]
-        switch = (leg < self.n_waypoints - 1) & (to_next2 < self.acceptance_radius ** 2)
-        arrival = state.arrival
-        if switch.any():
-            leg = np.where(switch, leg + 1, leg)
-            arrival = arrival.copy()
-            arrival[rows[switch], leg[switch]] = t
-            g = self._pack[rows, leg]
-            rel = p - g[:, 0:3]
-            xe = g[:, 6] * rel[:, 0] + g[:, 7] * rel[:, 1] + g[:, 8] * rel[:, 2]
-        ye = g[:, 9] * rel[:, 0] + g[:, 10] * rel[:, 1] + g[:, 11] * rel[:, 2]
-        ze = g[:, 12] * rel[:, 0] + g[:, 13] * rel[:, 1] + g[:, 14] * rel[:, 2]
-        dh, dv = self.lookahead_h, self.lookahead_v
-        psi_d = _wrap(g[:, 15] - state.beta_hat - np.arctan(ye / dh))
-        theta_d = g[:, 16] + state.alpha_hat + np.arctan(ze / dv)
-        z_d = g[:, 2] + (g[:, 5] - g[:, 2]) * np.clip(xe / g[:, 17], 0.0, 1.0)
-        if self._adaptive:
-            beta = _project_step(state.beta_hat, dt * self.gain_h * dh / np.hypot(dh, ye) * ye, self.crab_limit)
-            alpha = _project_step(state.alpha_hat, dt * self.gain_v * dv / np.hypot(dv, ze) * ze, self.crab_limit)
-        else:
-            beta, alpha = state.beta_hat, state.alpha_hat
-        finished = (leg >= self.n_waypoints - 1).astype(float)
-        refs = {"heading": psi_d, "pitch": theta_d, "depth": z_d, "cross_track": ye, "vertical_track": ze,
-                "along_track": xe, "leg": leg.astype(float), "beta_hat": state.beta_hat,
-                "alpha_hat": state.alpha_hat, "finished": finished, "path_elevation": g[:, 16]}
-        return refs, LosState(leg, beta, alpha, arrival)
+        from auvcli.guidance.los_kernel import law_step
 
-
-def _project_step(theta_hat: np.ndarray, delta: np.ndarray, bound: np.ndarray) -> np.ndarray:
-    """theta_hat + delta, with the update dropped when it pushes a bounded estimate outwards."""
-    outwards = (np.abs(theta_hat) >= bound) & (theta_hat * delta > 0.0)
-    return np.clip(theta_hat + np.where(outwards, 0.0, delta), -bound, bound)
-
-
-def _wrap(a: np.ndarray) -> np.ndarray:
-    """Angles wrapped to (-pi, pi]."""
-    return np.pi - np.mod(np.pi - a, 2.0 * np.pi)
-
-
-@dataclasses.dataclass
-class _BlockState:
-    """Mutable holder of a :class:`LosState` and the step, for :class:`LosReferenceBlock`."""
-
-    los: LosState
-    dt: float
+        return law_step(self, t, x, state, dt)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -353,38 +305,6 @@ class LosReferenceBlock:
     def provides(self) -> tuple[str, ...]:
         """Names of the references written (diagnostics are under ``los.<name>``)."""
         return (self.heading_name, self.pitch_name, self.depth_name)
-
-    def start(self, ctx, x0: np.ndarray) -> _BlockState:
-        """Initial state; the step is ``ctx.dt``.
-
-        Parameters
-        ----------
-        ctx : LoopContext
-            Needs ``dt``.
-        x0 : ndarray, (B, 12)
-
-        Returns
-        -------
-        _BlockState
-        """
-        return _BlockState(self.law.initial_state(x0), float(ctx.dt))
-
-    def reference(self, t: float, x: np.ndarray, state: _BlockState, refs: dict) -> None:
-        """Write the references at ``t`` and advance the guidance state in place.
-
-        Parameters
-        ----------
-        t : float
-        x : ndarray, (B, 12)
-        state : _BlockState
-        refs : dict
-        """
-        out, state.los = self.law.step(t, x, state.los, state.dt)
-        refs[self.heading_name] = out.pop("heading")
-        refs[self.pitch_name] = out.pop("pitch")
-        refs[self.depth_name] = out.pop("depth")
-        for k, v in out.items():
-            refs[f"los.{k}"] = v
 
     def kernel(self, kctx) -> object:
         """Compiled form (:func:`auvcli.guidance.los_kernel.pack`), None for a law of another class.

@@ -104,3 +104,46 @@ def pack(block, kctx) -> Kernel:
     names = (*block.provides, *(f"los.{k}" for k in DIAGNOSTICS))
     slots = np.array([kctx.write_ref(n) for n in names] + [int(law._adaptive)], np.int64)
     return Kernel((lpack, lpar, np.broadcast_to(law.n_waypoints, (B,)).astype(np.int64), state, slots), los_step)
+
+
+def law_step(law, t: float, x: np.ndarray, state, dt: float) -> tuple[dict, object]:
+    """:meth:`auvcli.guidance.los.LosGuidance.step`: the kernel :func:`los_step` for every run, from ``state``.
+
+    Parameters
+    ----------
+    law : LosGuidance
+    t : float
+    x : ndarray, (B, nx)
+    state : LosState
+    dt : float
+
+    Returns
+    -------
+    refs : dict
+    state : LosState
+        With the arrival time ``t`` of each leg switched to.
+    """
+    from auvcli.guidance.los import LosReferenceBlock, LosState
+    from auvcli.simulate import fused
+    from auvcli.simulate.kernel import KernelContext
+
+    x = np.ascontiguousarray(x, dtype=float)
+    B = x.shape[0]
+    kctx = KernelContext(B, float(dt), 1, tuple(f"x{q}" for q in range(x.shape[1])), None, x, np.zeros((B, 3)))
+    k = pack(LosReferenceBlock(law, "heading", "pitch", "depth"), kctx)
+    st = k.data[3]
+    st[:, 0] = state.leg
+    st[:, 1] = state.beta_hat
+    st[:, 2] = state.alpha_hat
+    V = np.zeros((B, len(kctx.names)))
+    fly = fused.row_loop("reference", los_step, len(k.data))
+    fly(k.data, B, 0, float(t), float(dt), x, V, np.zeros((B, 3, 3)), np.zeros((3 * B, 3)), np.zeros((B, 3)),
+        np.zeros((B, 2)))
+    refs = {name.removeprefix("los."): V[:, q].copy() for q, name in enumerate(kctx.names)}
+    leg = st[:, 0].astype(int)
+    switch = leg != state.leg
+    arrival = state.arrival
+    if switch.any():
+        arrival = arrival.copy()
+        arrival[np.flatnonzero(switch), leg[switch]] = t
+    return refs, LosState(leg, st[:, 1].copy(), st[:, 2].copy(), arrival)

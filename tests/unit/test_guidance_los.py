@@ -203,17 +203,17 @@ def test_path_frame_signs_follow_fossen():
 
 
 def test_reference_block_protocol_writes_named_references():
+    from auvcli.simulate.adapter import Adapted, Board
+    from auvcli.simulate.loop import LoopContext
+
     law = _law(NORTH, alos=True)
-
-    class Ctx:
-        dt = 0.1
-
-    blk = LosReferenceBlock(law)
     x = np.zeros((1, 12))
     x[0, 6:9] = [0.0, 5.0, 10.0]
-    st = blk.start(Ctx(), x)
+    ctx = LoopContext(1, 0.1, 1, tuple("x" * 12), None)
+    blk = Adapted(LosReferenceBlock(law), "reference", Board.alone(ctx, x))  # its kernel, as the NumPy loop runs it
+    blk.start(ctx, x)
     refs: dict = {}
-    blk.reference(0.0, x, st, refs)
+    blk.reference(0.0, x, None, refs)
     assert set(blk.provides) <= set(refs) and "los.cross_track" in refs
     assert refs["psi_d"][0] == pytest.approx(-math.atan(5.0 / 20.0))  # analytic: pi_h = 0
-    assert st.los.beta_hat[0] == pytest.approx(0.1 * 1e-3 * 20.0 / math.hypot(20.0, 5.0) * 5.0)  # analytic: Euler
+    assert blk.k.data[3][0, 1] == pytest.approx(0.1 * 1e-3 * 20.0 / math.hypot(20.0, 5.0) * 5.0)  # analytic: Euler
