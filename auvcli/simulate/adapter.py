@@ -11,7 +11,8 @@ NumPy loop's dicts (references and signals by name, the command and input arrays
 kernel's slots (:class:`Board`).
 
 A block packs its kernel at its first sample (k = 0, the state still ``x0``), so it finds the slots
-of every reference and signal written before it in that sample, also by a NumPy block.
+of every reference and signal written before it in that sample, also by a NumPy block. A channel
+with a ``current_series`` of its own (a water-relative channel) reads that current as ``CW``.
 """
 
 from __future__ import annotations
@@ -125,10 +126,10 @@ class Board:
                 self.grow()
                 self.V[:, slot] = val
 
-    def current(self, t: float) -> np.ndarray:
-        """The plant's current at t into ``CW``."""
+    def current(self, t: float, series=None) -> np.ndarray:
+        """The current at t into ``CW``: ``series(t)``, else the plant's."""
         st = self.stage
-        series = getattr(st, "series", None)
+        series = series if series is not None else getattr(st, "series", None)
         cur = series(t) if series is not None else getattr(st, "current", None)
         self.CW[...] = 0.0 if cur is None else cur
         return self.CW
@@ -156,6 +157,7 @@ class Adapted:
         self.block, self.place, self.board = block, place, board
         self.k = None
         self.native = None  # (state,) of the block's own NumPy form when its kernel declines this run
+        self.series = getattr(block, "current_series", None) if place == "channel" else None
         self._start: tuple = ()
 
     def __getattr__(self, attr: str):
@@ -166,10 +168,14 @@ class Adapted:
 
         kctx = self.board.kctx
         kctx.written = []
+        plant_series = kctx.series
+        if self.series is not None:  # a channel that corrects for a current of its own reads that one as CW
+            kctx.series = self.series
         k = self.block.kernel(kctx)
+        kctx.series = plant_series
         if k is None or k is NOT_COMPILED:  # e.g. gains of a user's class: the block's own NumPy form
             if not hasattr(self.block, NUMPY_METHODS[self.place]):
-                raise TypeError(f"block {type(self.block).__name__} has no kernel for this run")
+                raise TypeError(f"block {type(self.block).__name__} has no kernel for this run and no NumPy form")
             self.native = (self.block.start(*self._start),)
             return
         self.k = k
@@ -214,7 +220,7 @@ class Adapted:
             self.block.command(t, x, refs, self.native[0], cmd, signals)
             return
         b.IO[:, 0] = cmd
-        b.current(t)
+        b.current(t, self.series)
         self._call(self.fly, 0, t, x)
         cmd[...] = b.IO[:, 0]
         self._put(signals)

@@ -69,9 +69,8 @@ def _paths(nodeid: str, suffix: str = "") -> tuple[str, str]:
     """The NumPy-loop and the compiled-loop case of a test parametrized on ``compiled``."""
     return (f"{nodeid}[numpy-loop{suffix}]", f"{nodeid}[compiled-loop{suffix}]")
 
-CTRL, ACT, LOOP = "auvcli/simulate/blocks/control.py", "auvcli/simulate/blocks/actuator.py", "auvcli/simulate/loop.py"
+LOOP = "auvcli/simulate/loop.py"
 KIN = "auvcli/vehicle/kinematics.py"  # one source: the NumPy derivative, the channels and (inlined) the kernels
-LOS = "auvcli/guidance/los.py"
 #: The compiled forms: the blocks' kernels and the generator of the fused loop.
 K_CTRL, K_ACT = "auvcli/simulate/blocks/kernels/control.py", "auvcli/simulate/blocks/kernels/actuator.py"
 K_PLANT, K_LOS = "auvcli/simulate/blocks/kernels/plant.py", "auvcli/guidance/los_kernel.py"
@@ -95,14 +94,11 @@ MUTANTS: tuple[SourceMutant, ...] = (
                  (U + "test_water_relative.py",),
                  ("montecarlo", "follow")),
     SourceMutant("channel: boundary layer phi halved (both paths)", "coupled",
-                 ((CTRL, "sw = np.tanh(sigma * g.inv_phi if g.inv_phi is not None else sigma / g.phi)",
-                   "sw = np.tanh(2.0 * sigma * g.inv_phi if g.inv_phi is not None else sigma / g.phi)"),
-                  (K_CTRL, "arg = sigma * run[i, 0]", "arg = 2.0 * sigma * run[i, 0]")),
+                 ((K_CTRL, "arg = sigma * run[i, 0]", "arg = 2.0 * sigma * run[i, 0]"),),
                  _paths(SETTLE_T),
                  ("paper", "simulate", "sweep", "montecarlo", "study", "autopilot"), each_path=True),
     SourceMutant("channel: integrator sign (both paths)", "coupled",
-                 ((CTRL, "u -= self.ki * st.z", "u += self.ki * st.z"),
-                  (K_CTRL, "u -= run[i, 1] * run[i, 9]", "u += run[i, 1] * run[i, 9]")),
+                 ((K_CTRL, "u -= run[i, 1] * run[i, 9]", "u += run[i, 1] * run[i, 9]"),),
                  _paths(INTEG_T),
                  ("montecarlo", "follow"), each_path=True),
     # --- the actuator (block and compiled copy: common-mode)

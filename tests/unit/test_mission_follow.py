@@ -155,23 +155,27 @@ def test_conditional_integration_anti_windup():
     ch = state_feedback(("psi",), np.array([[-10.0], [-10.0]]), np.zeros(B), np.zeros((B, 1)), 0.5, slot=0,
                         u_lower=-0.3, u_upper=0.3)
     ctx = LoopContext(B, 0.1, 10, ("psi",), None)
-    st = ch.start(ctx, np.zeros((B, 1)))
     x = np.array([[0.2], [-0.2]])  # u = +10 psi: run 0 saturated high (2 rad), run 1 low (-2 rad)
-    cmd = np.zeros((B, 3))
-    ch.command(0.0, x, {"psi_d": np.zeros(B)}, st, cmd, {})
+
+    def integrator_after_one_sample(channel):
+        """The integrator z after the first sample of the channel's kernel (run as the NumPy loop runs it)."""
+        from auvcli.simulate.adapter import Adapted, Board
+
+        blk = Adapted(channel, "channel", Board.alone(ctx, np.zeros((B, 1))))
+        blk.start(ctx, np.zeros((B, 1)))
+        blk.command(0.0, x, {"psi_d": np.zeros(B)}, None, np.zeros((B, 3)), {})
+        return blk.k.data[2][:, 9]
+
     # push = -ki e: run 0 e = 0.2 -> push < 0 (unwinds) -> integrates; run 1 e = -0.2 -> push > 0 while
     # below the lower limit (unwinding too) -> integrates. Both unwind here:
-    np.testing.assert_allclose(st.z, [0.02, -0.02])
+    np.testing.assert_allclose(integrator_after_one_sample(ch), [0.02, -0.02])
     ch2 = state_feedback(("psi",), np.array([[10.0], [10.0]]), np.zeros(B), np.zeros((B, 1)), 0.5, slot=0,
                          u_lower=-0.3, u_upper=0.3)
-    st2 = ch2.start(ctx, np.zeros((B, 1)))
-    ch2.command(0.0, x, {"psi_d": np.zeros(B)}, st2, cmd, {})  # u = -10 psi: run 0 low, run 1 high
+    # u = -10 psi: run 0 low, run 1 high
     # run 0: u < lower, push = -0.5 * 0.2 < 0 (further down) -> held; run 1: u > upper, push > 0 -> held
-    np.testing.assert_array_equal(st2.z, [0.0, 0.0])
+    np.testing.assert_array_equal(integrator_after_one_sample(ch2), [0.0, 0.0])
     plain = state_feedback(("psi",), np.array([[10.0], [10.0]]), np.zeros(B), np.zeros((B, 1)), 0.5, slot=0)
-    st3 = plain.start(ctx, np.zeros((B, 1)))
-    plain.command(0.0, x, {"psi_d": np.zeros(B)}, st3, cmd, {})
-    np.testing.assert_allclose(st3.z, [0.02, -0.02])  # no limits: always integrates
+    np.testing.assert_allclose(integrator_after_one_sample(plain), [0.02, -0.02])  # no limits: always integrates
 
 
 def test_pid_without_anti_windup_would_wind_up(params):

@@ -15,7 +15,9 @@ channel reproduces the engine it replaced bit for bit; the scheduled gains keep 
 ``np.einsum`` contraction of the retired gain-scheduled loop (``sweep/closedloop.py``) for the
 same reason (the sweep's schedule outputs stay byte-identical).
 
-The gains are in :mod:`auvcli.simulate.blocks.gains` (re-exported here).
+The gains are in :mod:`auvcli.simulate.blocks.gains` (re-exported here). The law's equations are
+its kernel (:mod:`.kernels.control`), which both loops run (the NumPy loop through
+:mod:`auvcli.simulate.adapter`).
 
 :class:`FeedForward` copies a reference into a slot (e.g. the propeller speed of a ramp).
 """
@@ -38,13 +40,6 @@ ANGLE_STATES = frozenset({"phi", "theta", "psi"})
 #: Reference tracked by a state unless the channel says otherwise.
 DEFAULT_TRACKS = {"psi": "psi_d", "z": "z_d"}
 _TWO_PI = 2.0 * math.pi
-
-
-def _dot(cols: list, e: list) -> np.ndarray:
-    acc = cols[0] * e[0]
-    for j in range(1, len(e)):
-        acc = acc + cols[j] * e[j]
-    return acc
 
 
 def body_current(x: np.ndarray, current_ned: np.ndarray, axis: int) -> np.ndarray:
@@ -145,18 +140,9 @@ class SlidingModeChannel:
         """Reference name per state (None: regulated to trim)."""
         return self.tracks if self.tracks is not None else tuple(DEFAULT_TRACKS.get(s) for s in self.states)
 
-    def _winding(self, u: np.ndarray, e: np.ndarray) -> np.ndarray:
-        """Runs whose command is beyond a limit and whose error would push it further out."""
-        push = -self.ki * e  # sign of the integrator's effect on u over the step
-        out = np.zeros(len(u), dtype=bool)
-        if self.u_lower is not None:
-            out |= (u < self.u_lower) & (push < 0)
-        if self.u_upper is not None:
-            out |= (u > self.u_upper) & (push > 0)
-        return out
-
-    def start(self, ctx, x0: np.ndarray) -> _SmcState:
-        """Resolve the state names on the plant and set the integrator to 0.
+    def resolve(self, ctx, x0: np.ndarray) -> _SmcState:
+        """The state names resolved on the plant, the modes' weights and the integrator at 0 (packed into the
+        kernel's record by :func:`auvcli.simulate.blocks.kernels.control.pack_smc`).
 
         Parameters
         ----------
@@ -195,66 +181,6 @@ class SlidingModeChannel:
         if self.water_relative and self.current_series is not None and self.current_series is not kctx.series:
             return None
         return pack_smc(self, kctx, type(self.gains) is FixedGains)
-
-    def command(self, t: float, x: np.ndarray, refs: dict, st: _SmcState, cmd: np.ndarray,
-                signals: dict) -> None:
-        """Write the law's command into ``cmd[:, slot]`` and its signals.
-
-        Parameters
-        ----------
-        t : float
-        x : ndarray, (B, nx)
-        refs : dict
-        st : state from :meth:`start`
-        cmd : ndarray, (B, 3)
-        signals : dict
-        """
-        g = st.fixed if st.fixed is not None else self.gains.at(x[:, st.sched])
-        e = []
-        cur = st.current if st.series is None else st.series(t)
-        for j, i in enumerate(st.idx):
-            ej = x[:, i] - g.trim[j]
-            if st.water[j] is not None:
-                ej = ej - body_current(x, cur, st.water[j])
-            r = st.refs[j]
-            if r is not None:
-                ej = np.remainder(ej - refs[r] + math.pi, _TWO_PI) - math.pi if st.wrap[j] else ej - refs[r]
-            elif st.wrap[j]:
-                ej = np.remainder(ej + math.pi, _TWO_PI) - math.pi
-            e.append(ej)
-        if g.einsum:
-            E = np.stack(e, -1)
-            sigma = np.einsum("ri,ri->r", g.S, E)
-            u = g.u_trim - np.einsum("ri,ri->r", g.K, E)
-        else:
-            sigma = _dot(g.S, e)
-            u = g.u_trim - _dot(g.K, e)
-        has_tanh, has_sign, all_tanh, all_sign, has_ki = st.flags
-        if has_ki:
-            u -= self.ki * st.z
-        if all_tanh:
-            sw = np.tanh(sigma * g.inv_phi if g.inv_phi is not None else sigma / g.phi)
-        elif all_sign:
-            sw = np.sign(sigma)
-        else:
-            sw = np.zeros(len(sigma))
-            if has_tanh:
-                sw += st.w_tanh * np.tanh(sigma * g.inv_phi if g.inv_phi is not None else sigma / g.phi)
-            if has_sign:
-                sw += st.w_sign * np.sign(sigma)
-        u += g.gain * sw
-        if has_ki:
-            if self.u_lower is None and self.u_upper is None:
-                st.z = st.z + e[st.integ] * st.dt
-            else:
-                st.z = st.z + np.where(self._winding(u, e[st.integ]), 0.0, e[st.integ] * st.dt)
-        cmd[:, self.slot] = u
-        n = self.name
-        signals[n + ".error"] = e[st.integ] if st.integ is not None else e[-1]  # the order of SIGNALS
-        signals[n + ".sigma"] = sigma
-        signals[n + ".sw"] = sw
-        signals[n + ".gain"] = g.gain
-        signals[n + ".cmd"] = u
 
 
 def state_feedback(states: tuple[str, ...], K: np.ndarray, u_trim: np.ndarray, trim: np.ndarray,
@@ -316,30 +242,6 @@ class FeedForward:
     def slots(self) -> tuple[int, ...]:
         """Input slots commanded."""
         return (self.slot,)
-
-    def start(self, ctx, x0: np.ndarray) -> None:
-        """No state.
-
-        Parameters
-        ----------
-        ctx : LoopContext
-        x0 : ndarray, (B, nx)
-        """
-        return None
-
-    def command(self, t: float, x: np.ndarray, refs: dict, st, cmd: np.ndarray, signals: dict) -> None:
-        """``cmd[:, slot] = refs[reference]``.
-
-        Parameters
-        ----------
-        t : float
-        x : ndarray, (B, nx)
-        refs : dict
-        st : None
-        cmd : ndarray, (B, 3)
-        signals : dict
-        """
-        cmd[:, self.slot] = refs[self.reference]
 
     def kernel(self, kctx) -> Kernel:
         """Compiled form (see :mod:`auvcli.simulate.kernel`): the reference's slot and the input slot.

@@ -172,7 +172,7 @@ def pack_smc(ch, kctx, fixed: bool) -> Kernel:
 
     gains = ch.gains
     B = kctx.B
-    st = ch.start(kctx.loop_context(), kctx.x0)
+    st = ch.resolve(kctx.loop_context(), kctx.x0)
     n = len(ch.states)
     G = 1 if fixed else len(gains.grid)
     refs = [-1 if r is None else kctx.read_ref(r) for r in st.refs]
