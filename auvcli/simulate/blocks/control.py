@@ -71,10 +71,7 @@ class _SmcState:
     water: list
     integ: int | None
     sched: int | None
-    fixed: GainsNow | None
     current: np.ndarray | None
-    dt: float
-    z: np.ndarray
     series: object | None
     w_tanh: np.ndarray
     w_sign: np.ndarray
@@ -141,8 +138,8 @@ class SlidingModeChannel:
         return self.tracks if self.tracks is not None else tuple(DEFAULT_TRACKS.get(s) for s in self.states)
 
     def resolve(self, ctx, x0: np.ndarray) -> _SmcState:
-        """The state names resolved on the plant, the modes' weights and the integrator at 0 (packed into the
-        kernel's record by :func:`auvcli.simulate.blocks.kernels.control.pack_smc`).
+        """The state names resolved on the plant and the modes' weights (packed into the kernel's record by
+        :func:`auvcli.simulate.blocks.kernels.control.pack_smc`).
 
         Parameters
         ----------
@@ -158,13 +155,12 @@ class SlidingModeChannel:
         water = [("u", "v", "w").index(s) if (current is not None or series is not None) and s in ("u", "v", "w")
                  else None for s in self.states]
         sched = ctx.index(self.gains.on) if isinstance(self.gains, ScheduledGains) else None
-        fixed = self.gains.now() if isinstance(self.gains, FixedGains) else None
         w_tanh = (self.mode == 0).astype(float)
         w_sign = (self.mode == 1).astype(float)
         flags = (bool(w_tanh.any()), bool(w_sign.any()), bool(w_tanh.all()), bool(w_sign.all()),
                  bool(np.any(self.ki)))
-        return _SmcState(idx, list(tr), [s in ANGLE_STATES for s in self.states], water, integ, sched, fixed,
-                         current, ctx.dt, np.zeros(ctx.B), series, w_tanh, w_sign, flags)
+        return _SmcState(idx, list(tr), [s in ANGLE_STATES for s in self.states], water, integ, sched, current,
+                         series, w_tanh, w_sign, flags)
 
     def kernel(self, kctx) -> Kernel | None:
         """Compiled form (:func:`auvcli.simulate.blocks.kernels.control.pack_smc`); None for gains of

@@ -64,12 +64,6 @@ class FixedGains:
     u_trim: np.ndarray
     trim: np.ndarray
 
-    def now(self) -> GainsNow:
-        """The (constant) gains, columns split once."""
-        n = self.K.shape[1]
-        return GainsNow([self.K[:, j].copy() for j in range(n)], [self.S[:, j].copy() for j in range(n)],
-                        self.gain, self.phi, 1.0 / self.phi, self.u_trim,
-                        [self.trim[:, j].copy() for j in range(n)])
 
 
 @dataclasses.dataclass(frozen=True)
