@@ -1,11 +1,11 @@
 """Write your own block: a heading PD controller with a rudder rate limit, flown compiled.
 
 The block is defined here only. It has its data (gains per run), its state (the last rudder
-command of each run) and its per-sample equations once, in a numba kernel; the NumPy methods
-``start``/``command`` make it work in the NumPy loop too (``run(..., compiled=False)``). The
-closed loop's fused compiled loop is written from the block list, so nothing in auvcli knows
-this class. Flown on the 6-DOF model for the paper's course change (configs/paper.toml
-[simulation]: 30 deg at 5 s, disturbance), it prints the tracking metrics and the backend.
+command of each run) and its per-sample equations once, in a numba kernel, which both loops run:
+the fused compiled loop is written from the block list, and the NumPy loop
+(``run(..., compiled=False)``) runs the kernel over the rows; nothing in auvcli knows this class.
+Flown on the 6-DOF model for the paper's course change (configs/paper.toml [simulation]: 30 deg at
+5 s, disturbance), it prints the tracking metrics and the backend.
 
 Run: ``python examples/custom_controller.py``
 """
@@ -85,21 +85,6 @@ class HeadingPD:
         slots = np.array([kctx.read_ref("psi_d"), self.slot, kctx.write_signal(f"{self.name}.error"),
                           kctx.write_signal(f"{self.name}.sigma")], np.int64)
         return Kernel((self._gains(kctx.B, kctx.dt), rows(self.u_trim, kctx.B).copy(), slots), heading_pd_step)
-
-    def start(self, ctx, x0: np.ndarray) -> dict:
-        """NumPy loop: the gains and the last command of each run."""
-        return {"g": self._gains(ctx.B, ctx.dt), "last": rows(self.u_trim, ctx.B).copy()}
-
-    def command(self, t: float, x: np.ndarray, refs: dict, st: dict, cmd: np.ndarray, signals: dict) -> None:
-        """NumPy loop: the same equations on all runs at once."""
-        g, last = st["g"], st["last"]
-        e = np.remainder(x[:, 11] - refs["psi_d"] + math.pi, TWO_PI) - math.pi
-        u = g[:, 3] + g[:, 0] * e + g[:, 1] * x[:, 5]
-        u = last + np.clip(u - last, -g[:, 2], g[:, 2])
-        st["last"] = u
-        cmd[:, self.slot] = u
-        signals[self.name + ".error"] = e
-        signals[self.name + ".sigma"] = x[:, 5] + g[:, 4] * e
 
 
 def build(speed: float = 0.75, kp: float = 0.6, kd: float = 6.0, rate_deg_s: float = 5.0):

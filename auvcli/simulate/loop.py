@@ -11,7 +11,9 @@ together, one (B, nx) array, no per-run Python loop. Per sample k (t_k = k dt):
 4. observers (metrics, recorder) see the sample;
 5. one classical RK4 step of the plant (:func:`rk4_step`), then the divergence check.
 
-The loop knows no block type, so a new channel, guidance law or metric is a new block.
+The loop knows no block type, so a new channel, guidance law or metric is a new block. A block
+with a kernel (every shipped one but the plant) runs here through :mod:`auvcli.simulate.adapter`
+(its kernel over the rows), a user's plain-NumPy block through its own methods.
 
 A compiled step plugs in through :data:`COMPILED_LOOPS`: a factory ``factory(loop) -> runner |
 None`` returns a runner with the signature of :func:`run` when every block of ``loop`` has a

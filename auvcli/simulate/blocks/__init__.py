@@ -10,12 +10,16 @@ metric is a new block, not an edit of the loop.
 
 Every block is **data plus functions**: a frozen dataclass whose parameters are arrays with the
 batch axis first ((B, ...), so each of the B runs may differ), and whose mutable state lives in
-a separate object returned by ``start``. A block flies compiled when it also has
-``kernel(kctx)``: its typed parameter record and its per-sample numba kernels (see
-:mod:`auvcli.simulate.kernel`; the shipped ones are in :mod:`.kernels`); the fused loop is written
-from the block list. A block without one keeps the NumPy loop.
+a separate object. A block's per-sample equations are written once, in ``kernel(kctx)``: its typed
+parameter record and its per-sample numba kernels (see :mod:`auvcli.simulate.kernel`; the shipped
+ones are in :mod:`.kernels`). The fused compiled loop is written from the block list, and the NumPy
+loop runs each kernel over the rows (:mod:`auvcli.simulate.adapter`); every shipped block but the
+plants is a kernel only (the plants keep their NumPy derivative, which trim and linearisation use).
 
-Protocol (duck-typed; ``ctx`` is the :class:`~auvcli.simulate.loop.LoopContext` of the run)
+A user's block may instead bring the NumPy protocol below (then the whole loop flies NumPy, with a
+one-line notice).
+
+NumPy protocol (duck-typed; ``ctx`` is the :class:`~auvcli.simulate.loop.LoopContext` of the run)
 
 Reference block
     ``provides: tuple[str, ...]`` — names of the references it writes (:data:`REFERENCE_NAMES`

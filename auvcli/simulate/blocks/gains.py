@@ -65,7 +65,6 @@ class FixedGains:
     trim: np.ndarray
 
 
-
 @dataclasses.dataclass(frozen=True)
 class ScheduledGains:
     """Sliding-mode gains tabulated against a measured state (normally surge speed u).
