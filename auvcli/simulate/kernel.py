@@ -4,7 +4,9 @@ A block that flies compiled has a method ``kernel(kctx) -> Kernel | None`` (None
 configuration; the loop then runs in NumPy). It packs its typed parameter record ``data`` (a
 tuple of arrays with the run axis first, and scalars) and names numba functions (compiled with
 ``auvcli.simulate.blocks.kernels._jit.kernel``, numba's ``njit`` works too) that the loop of
-:mod:`auvcli.simulate.compiled` calls per run ``i`` and sample, in loop order. Per-run state
+:mod:`auvcli.simulate.compiled` calls per run ``i`` and sample, in loop order. The kernels are the
+block's only equations: the NumPy loop runs them too, over the rows (:mod:`auvcli.simulate.adapter`,
+with ``ln = i`` and ``L = B``). Per-run state
 (an integrator, a waypoint index, metric accumulators) is an array of ``data`` with row ``i``.
 The signatures by the block's place in the :class:`~auvcli.simulate.loop.ClosedLoop`
 (``S[ln]`` is run ``i``'s state (12,), ``refs`` and ``sig`` the reference and signal values by
