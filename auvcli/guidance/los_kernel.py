@@ -15,7 +15,8 @@ PI = math.pi
 
 @kernel
 def project(th, delta, bound):
-    """auvcli.guidance.los._project_step for one element."""
+    """The estimate ``th`` + ``delta``, the update dropped when it pushes a bounded estimate outwards, clipped to
+    [-bound, bound] (the ALOS projection)."""
     outwards = abs(th) >= bound and th * delta > 0.0
     return npclip(th + (0.0 if outwards else delta), -bound, bound)
 

@@ -134,7 +134,7 @@ def smc_step(ip, fp, run, tab, i, t, S, ln, V, io, CW):
     if ip[fl + 4]:
         ei = run[i, e0 + integ]
         dz = ei * fp[0]
-        if ip[fl + 6]:  # conditional integration (SlidingModeChannel._winding)
+        if ip[fl + 6]:  # conditional integration: held while beyond a limit and pushed further out
             push = -run[i, 1] * ei
             if (u < run[i, 4] and push < 0) or (u > run[i, 5] and push > 0):
                 dz = 0.0
