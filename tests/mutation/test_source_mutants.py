@@ -69,9 +69,8 @@ def _paths(nodeid: str, suffix: str = "") -> tuple[str, str]:
     """The NumPy-loop and the compiled-loop case of a test parametrized on ``compiled``."""
     return (f"{nodeid}[numpy-loop{suffix}]", f"{nodeid}[compiled-loop{suffix}]")
 
-CTRL, ACT, LOOP = "auvcli/simulate/blocks/control.py", "auvcli/simulate/blocks/actuator.py", "auvcli/simulate/loop.py"
+LOOP = "auvcli/simulate/loop.py"
 KIN = "auvcli/vehicle/kinematics.py"  # one source: the NumPy derivative, the channels and (inlined) the kernels
-LOS = "auvcli/guidance/los.py"
 #: The compiled forms: the blocks' kernels and the generator of the fused loop.
 K_CTRL, K_ACT = "auvcli/simulate/blocks/kernels/control.py", "auvcli/simulate/blocks/kernels/actuator.py"
 K_PLANT, K_LOS = "auvcli/simulate/blocks/kernels/plant.py", "auvcli/guidance/los_kernel.py"
@@ -95,32 +94,24 @@ MUTANTS: tuple[SourceMutant, ...] = (
                  (U + "test_water_relative.py",),
                  ("montecarlo", "follow")),
     SourceMutant("channel: boundary layer phi halved (both paths)", "coupled",
-                 ((CTRL, "sw = np.tanh(sigma * g.inv_phi if g.inv_phi is not None else sigma / g.phi)",
-                   "sw = np.tanh(2.0 * sigma * g.inv_phi if g.inv_phi is not None else sigma / g.phi)"),
-                  (K_CTRL, "arg = sigma * run[i, 0]", "arg = 2.0 * sigma * run[i, 0]")),
+                 ((K_CTRL, "arg = sigma * run[i, 0]", "arg = 2.0 * sigma * run[i, 0]"),),
                  _paths(SETTLE_T),
                  ("paper", "simulate", "sweep", "montecarlo", "study", "autopilot"), each_path=True),
     SourceMutant("channel: integrator sign (both paths)", "coupled",
-                 ((CTRL, "u -= self.ki * st.z", "u += self.ki * st.z"),
-                  (K_CTRL, "u -= run[i, 1] * run[i, 9]", "u += run[i, 1] * run[i, 9]")),
+                 ((K_CTRL, "u -= run[i, 1] * run[i, 9]", "u += run[i, 1] * run[i, 9]"),),
                  _paths(INTEG_T),
                  ("montecarlo", "follow"), each_path=True),
     # --- the actuator (block and compiled copy: common-mode)
     SourceMutant("actuator: half-step stage at the full step (both paths)", "coupled",
-                 ((ACT, "self._position(a, c, 0.5 * h, st)", "self._position(a, c, h, st)"),
-                  (K_ACT, "position(aq, cq, 0.5 * h,", "position(aq, cq, h,"),
-                  (ACT, "uh = np.where(st.lagged, c + (a - c) * st.e_half, c)",
-                   "uh = np.where(st.lagged, c + (a - c) * st.e_full, c)"),
+                 ((K_ACT, "position(aq, cq, 0.5 * h,", "position(aq, cq, h,"),
                   (K_ACT, "U3[uhr, q] = cq + (aq - cq) * aex[i, 0, q]", "U3[uhr, q] = cq + (aq - cq) * aex[i, 1, q]")),
                  (*_paths(ACT_T, "-mixed"), ACT_T + "[numpy-loop-lag-only]"),
                  each_path=True),  # no shipped study has a lag or a rate limit: it reaches none
     SourceMutant("actuator: lag restarts at the rate-limit switch (both paths)", "coupled",
-                 ((ACT, "np.exp(-(s - s1) / tau)", "np.exp(-s / tau)"),
-                  (K_ACT, "np.exp(-(s - s1) / tau)", "np.exp(-s / tau)")),
+                 ((K_ACT, "np.exp(-(s - s1) / tau)", "np.exp(-s / tau)"),),
                  _paths(ACT_T, "-mixed"), each_path=True),
     SourceMutant("actuator: no saturation (both paths)", "coupled",
-                 ((ACT, "c = np.clip(cmd, self.lower, self.upper)", "c = np.array(cmd, copy=True)"),
-                  (K_ACT, "cq = npclip(cmd, alim[i, 0, q], alim[i, 1, q])", "cq = cmd")),
+                 ((K_ACT, "cq = npclip(cmd, alim[i, 0, q], alim[i, 1, q])", "cq = cmd"),),
                  _paths(ACT_T, "-mixed"),
                  ("montecarlo",), each_path=True),
     # --- RK4 (the engine's loop and the compiled loop; these replace the re-export mutants of test_mutants.py)
@@ -151,17 +142,13 @@ MUTANTS: tuple[SourceMutant, ...] = (
                  ("autopilot",), each_path=True),
     # --- guidance (block and compiled copy: common-mode)
     SourceMutant("LOS: cross-track correction sign (both paths)", "yaw",
-                 ((LOS, "psi_d = _wrap(g[:, 15] - state.beta_hat - np.arctan(ye / dh))",
-                   "psi_d = _wrap(g[:, 15] - state.beta_hat + np.arctan(ye / dh))"),
-                  (K_LOS, "a = lpack[i, lg, 15] - bh - np.arctan(ye / dh)",
-                   "a = lpack[i, lg, 15] - bh + np.arctan(ye / dh)")),
+                 ((K_LOS, "a = lpack[i, lg, 15] - bh - np.arctan(ye / dh)",
+                   "a = lpack[i, lg, 15] - bh + np.arctan(ye / dh)"),),
                  (U + "test_guidance_los.py",),
                  ("follow",)),
     SourceMutant("LOS: vertical-track correction sign (both paths)", "depth",
-                 ((LOS, "theta_d = g[:, 16] + state.alpha_hat + np.arctan(ze / dv)",
-                   "theta_d = g[:, 16] + state.alpha_hat - np.arctan(ze / dv)"),
-                  (K_LOS, "theta_d = lpack[i, lg, 16] + ah + np.arctan(ze / dv)",
-                   "theta_d = lpack[i, lg, 16] + ah - np.arctan(ze / dv)")),
+                 ((K_LOS, "theta_d = lpack[i, lg, 16] + ah + np.arctan(ze / dv)",
+                   "theta_d = lpack[i, lg, 16] + ah - np.arctan(ze / dv)"),),
                  (U + "test_guidance_los.py",),
                  ("follow",)),
     # --- the time-varying current (block and compiled copy: common-mode)

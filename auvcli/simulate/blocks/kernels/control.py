@@ -134,7 +134,7 @@ def smc_step(ip, fp, run, tab, i, t, S, ln, V, io, CW):
     if ip[fl + 4]:
         ei = run[i, e0 + integ]
         dz = ei * fp[0]
-        if ip[fl + 6]:  # conditional integration (SlidingModeChannel._winding)
+        if ip[fl + 6]:  # conditional integration: held while beyond a limit and pushed further out
             push = -run[i, 1] * ei
             if (u < run[i, 4] and push < 0) or (u > run[i, 5] and push > 0):
                 dz = 0.0
@@ -172,7 +172,7 @@ def pack_smc(ch, kctx, fixed: bool) -> Kernel:
 
     gains = ch.gains
     B = kctx.B
-    st = ch.start(kctx.loop_context(), kctx.x0)
+    st = ch.resolve(kctx.loop_context(), kctx.x0)
     n = len(ch.states)
     G = 1 if fixed else len(gains.grid)
     refs = [-1 if r is None else kctx.read_ref(r) for r in st.refs]
