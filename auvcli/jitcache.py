@@ -92,11 +92,14 @@ def _imports(py_file: Path, root: Path) -> list[str]:
     return names
 
 
-def _module_file(name: str, roots: dict[str, Path]) -> Path | None:
+def _module_file(name: str, roots: dict[str, Path], local: Path | None = None) -> Path | None:
+    """The file of module ``name`` inside one of ``roots`` (top-level name -> folder holding it), else
+    a sibling of the first file in ``local`` (a standalone script's folder), else None."""
     top = name.split(".")[0]
-    if top not in roots:
+    base = roots.get(top, local)
+    if base is None:
         return None
-    stem = roots[top].joinpath(*name.split("."))
+    stem = base.joinpath(*name.split("."))
     for cand in (stem.with_suffix(".py"), stem / "__init__.py"):
         if cand.is_file():
             return cand
@@ -106,7 +109,7 @@ def _module_file(name: str, roots: dict[str, Path]) -> Path | None:
 @functools.cache
 def source_files(py_file: str) -> tuple[Path, ...]:
     """``py_file`` and the files of every module it imports, transitively, inside its own top-level
-    package and ``auvcli``, sorted.
+    package (or, for a standalone module, the modules beside it) and ``auvcli``, sorted.
 
     Parameters
     ----------
@@ -129,9 +132,9 @@ def source_files(py_file: str) -> tuple[Path, ...]:
             continue
         seen[path] = base
         for name in _imports(path, base):
-            dep = _module_file(name, roots)
+            dep = _module_file(name, roots, root)
             if dep is not None and dep.resolve() not in seen:
-                todo.append((dep.resolve(), roots[name.split(".")[0]]))
+                todo.append((dep.resolve(), roots.get(name.split(".")[0], root)))
     return tuple(sorted(seen))
 
 

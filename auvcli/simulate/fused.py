@@ -16,6 +16,7 @@ vehicle's arithmetic is the same as when flown alone.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import importlib.util
 import inspect
@@ -177,7 +178,8 @@ def source(loop_kernels) -> str:
                         a_step=alias(a_step), a_adv=alias(a_adv), **body)
     text = text.replace("(pd, ", f"({pd}, ").replace("(pv, ", f"({pv}, ").replace("(ad, ", f"({ad}, ")
     imports = "\n".join(f"from {m} import {n} as {a}" for (m, n), a in names.items())
-    files = sorted({_file_of(m) for (m, _n) in names})
+    # every source the kernels import (a user's kernel calling a helper in another of their files too)
+    files = sorted({str(f) for (m, _n) in names for f in _sources(_file_of(m))})
     digest = hashlib.sha256("\n".join(files).encode() + b"".join(_read(f) for f in files)).hexdigest()[:16]
     return text.replace("{digest}", digest).replace("{imports}", imports)
 
@@ -200,6 +202,15 @@ def _file_of(module: str) -> str:
         return str(Path(inspect.getsourcefile(mod)).resolve()) if mod is not None else module
     except TypeError:  # a module without a file
         return module
+
+
+@functools.cache
+def _sources(path: str) -> tuple:
+    """``path`` and every source it imports (:func:`auvcli.jitcache.source_files`; a module without a
+    file: its name alone)."""
+    from auvcli.jitcache import source_files
+
+    return source_files(path) if Path(path).is_file() else (path,)
 
 
 def _read(path: str) -> bytes:

@@ -83,3 +83,20 @@ def types_loop(act):
 
     course = course_batch([CourseProfile()], np.zeros(1))
     return ClosedLoop(SixDofPlant(None), (CourseReference(course),), (), act, (), np.zeros((1, 3)), ("a",))
+
+
+def test_the_loop_source_follows_what_a_user_kernel_imports(tmp_path):
+    """analytic (a stale-cache fault found by a user): a user's kernel that calls a helper of another
+    of their files — a module beside it — gets a new generated loop (a new name, so a fresh compile)
+    when that helper changes; numba's cache of the loop would otherwise keep the old helper inlined."""
+    helper = _module(tmp_path, "my_helper_h", "def bias():\n    return 0.0\n")
+    _module(tmp_path, "my_block_h", "from my_helper_h import bias\n\n\n"
+                                    "def step(a, i, t, S, ln, V, io, CW):\n    io[0, 0] = bias()\n")
+    pl = ("auvcli.simulate.blocks.kernels.plant", "sixdof_at"), ("auvcli.simulate.blocks.kernels.plant",
+                                                                 "sixdof_deriv")
+    act = ("auvcli.simulate.blocks.kernels.actuator", "actuator_step"), ("auvcli.simulate.blocks.kernels.actuator",
+                                                                         "actuator_advance")
+    spec = {"plant": (*pl, 5, 5), "act": (*act, 3, 0), "refs": [], "obs": [], "chans": [(("my_block_h", "step"), 1)]}
+    src = fused.source(spec)
+    helper.write_text("def bias():\n    return 0.02\n")
+    assert fused.source(spec) != src
