@@ -101,9 +101,19 @@ class KernelContext:
         return self._slot(name)
 
     def read_ref(self, name: str) -> int:
-        """Slot of reference ``name`` written by an earlier block (KeyError: none writes it)."""
+        """Slot of reference or signal ``name`` written by an earlier block.
+
+        Raises
+        ------
+        UsageError
+            No earlier block writes it (one line: the name and what is written).
+        """
         if name not in self.names:
-            raise KeyError(name)
+            from auvcli.errors import UsageError
+
+            raise UsageError(f"closed loop: a block reads {name!r}, which no earlier block writes "
+                             f"(written: {', '.join(self.names) or 'nothing'}; references come first, then "
+                             "the channels' signals <channel>.error and <channel>.sigma)")
         return self.names.index(name)
 
     def write_signal(self, name: str) -> int:
