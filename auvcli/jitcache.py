@@ -168,14 +168,17 @@ def _stamped(base: type) -> type:
         def from_function(cls, py_func, py_file):  # noqa: D102 - numba's protocol
             if py_func not in _TRACKED:
                 return None
-            return super().from_function(py_func, py_file)
+            loc = super().from_function(py_func, py_file)
+            if loc is not None:  # the cached code refers to its module by name: a file imported under
+                loc._auvcli_module = py_func.__module__  # another name (a script, then a package) misses
+            return loc
 
         def get_source_stamp(self):  # noqa: D102 - numba's protocol
             own = super().get_source_stamp()
             py_file = getattr(self, "_py_file", None)
             if not py_file or not os.path.isfile(py_file):  # a notebook cell, a file inside a zip
                 return own
-            return own, sources_digest(py_file)
+            return own, sources_digest(py_file), getattr(self, "_auvcli_module", "")
 
     Stamped.__name__ = Stamped.__qualname__ = "Sources" + base.__name__
     return Stamped

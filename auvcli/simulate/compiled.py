@@ -31,6 +31,11 @@ LANES = 8
 SHORT_RUN_STEPS = 100_000
 
 
+#: The compiled loop of each block combination flown in this process (the kernels loaded in a process
+#: stay what they are; a new process writes the loop's source again and so sees any edit).
+_FLY: dict[str, object] = {}
+
+
 def _notice(text: str) -> None:
     if text in _NOTICES:
         return
@@ -127,12 +132,15 @@ def run_compiled(loop, x0: np.ndarray, *, dt: float, n_steps: int, on_divergence
     kctx, plant, refs, chans, act, obs = packed
     w = fused._where
     pv = plant.advance_data if plant.advance_data is not None else plant.data
-    src = fused.source({"plant": (w(plant.step), w(plant.advance), len(plant.data), len(pv)),
-                        "act": (w(act.step), w(act.advance), len(act.data), 0),
-                        "refs": [(w(k.step), len(k.data)) for k in refs],
-                        "chans": [(w(k.step), len(k.data)) for k in chans],
-                        "obs": [(w(k.step), len(k.data)) for k in obs]})
-    fly = fused.compiled(src)
+    spec = {"plant": (w(plant.step), w(plant.advance), len(plant.data), len(pv)),
+            "act": (w(act.step), w(act.advance), len(act.data), 0),
+            "refs": [(w(k.step), len(k.data)) for k in refs],
+            "chans": [(w(k.step), len(k.data)) for k in chans],
+            "obs": [(w(k.step), len(k.data)) for k in obs]}
+    key = repr(spec)  # the kernels of this process do not change: one generated loop per combination
+    fly = _FLY.get(key)
+    if fly is None:
+        fly = _FLY[key] = fused.compiled(fused.source(spec))
     if not _NOTICES_COMPILE and has_disk_cache(fly) is False and _to_terminal():
         _NOTICES_COMPILE.append(True)
         _notice("compiling the closed loop for this machine (first run after installing or upgrading; "

@@ -180,7 +180,7 @@ def source(loop_kernels) -> str:
     imports = "\n".join(f"from {m} import {n} as {a}" for (m, n), a in names.items())
     # every source the kernels import (a user's kernel calling a helper in another of their files too)
     files = sorted({str(f) for (m, _n) in names for f in _sources(_file_of(m))})
-    digest = hashlib.sha256("\n".join(files).encode() + b"".join(_read(f) for f in files)).hexdigest()[:16]
+    digest = hashlib.sha256("\n".join(files).encode() + b"".join(_file_digest(f) for f in files)).hexdigest()[:16]
     return text.replace("{digest}", digest).replace("{imports}", imports)
 
 
@@ -196,12 +196,19 @@ def work(L: int, nval: int) -> tuple:
             np.zeros((3 * L, 3)), np.zeros(L, np.bool_), np.zeros(max(nval, 1)), np.zeros((3, 3)))
 
 
+_FILES: dict[tuple[str, int], str] = {}
+
+
 def _file_of(module: str) -> str:
+    """The resolved source file of the loaded module ``module`` (its name when it has none)."""
     mod = sys.modules.get(module)
-    try:
-        return str(Path(inspect.getsourcefile(mod)).resolve()) if mod is not None else module
-    except TypeError:  # a module without a file
-        return module
+    key = (module, id(mod))
+    if key not in _FILES:
+        try:
+            _FILES[key] = str(Path(inspect.getsourcefile(mod)).resolve()) if mod is not None else module
+        except TypeError:  # a module without a file
+            _FILES[key] = module
+    return _FILES[key]
 
 
 @functools.cache
@@ -211,6 +218,24 @@ def _sources(path: str) -> tuple:
     from auvcli.jitcache import source_files
 
     return source_files(path) if Path(path).is_file() else (path,)
+
+
+_DIGESTS: dict[str, tuple] = {}
+
+
+def _file_digest(path: str) -> bytes:
+    """SHA-256 of the file's bytes, read again only when its size or modification time changed (a
+    short run pays a stat per source, not a read)."""
+    try:
+        st = os.stat(path)
+        key = (st.st_mtime_ns, st.st_size, st.st_ino)
+    except OSError:
+        return b""
+    seen = _DIGESTS.get(path)
+    if seen is None or seen[0] != key:
+        seen = (key, hashlib.sha256(_read(path)).digest())
+        _DIGESTS[path] = seen
+    return seen[1]
 
 
 def _read(path: str) -> bytes:
