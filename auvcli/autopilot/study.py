@@ -70,6 +70,8 @@ def variants_of(spec: ManoeuvreSpec) -> tuple[tuple[str, bool, bool, bool, bool,
     """
     return VARIANTS + tuple((f"combined, current {k + 1}", True, True, True, True, k)
                             for k in range(len(spec.study_currents)))
+
+
 #: Trace decimation of the study (every sample: a decimated trace would alias the sign law's chattering).
 TRACE_EVERY = 1
 

@@ -68,6 +68,7 @@ app = typer.Typer(
     rich_markup_mode=None,
 )
 
+
 def _print_version(value: bool) -> None:
     """``--version``: the installed version (package metadata), exit 0; nothing heavy is imported."""
     if value:
@@ -171,8 +172,6 @@ def config_line(cfg: Config) -> str:
     from auvcli.config.scenario import ORIGINS
 
     return f"auvcli: config: {cfg.display_path} ({ORIGINS[cfg.origin]})"
-
-
 
 
 def _default(o: Any) -> Any:

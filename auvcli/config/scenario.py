@@ -20,7 +20,6 @@ from typing import Any
 
 from auvcli.config.reader import Table, _short, load_toml
 from auvcli.config.vehicle_file import load_vehicle
-from auvcli.errors import ConfigError
 from auvcli.resources import configs_dir, display_path
 from auvcli.vehicle.params import VehicleParams
 
@@ -183,10 +182,3 @@ def _import_section_readers() -> None:
         importlib.import_module(f"{pkg.__name__}.{info.name}")
 
 
-def require_positive_speed(value: float, name: str = "--speed") -> float:
-    """Validate a speed given on the command line (finite, > 0, m/s)."""
-    import math
-
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
-        raise ConfigError(None, name, f"value {value!r} not allowed: speed must be a finite number > 0 m/s")
-    return float(value)

@@ -117,8 +117,3 @@ def _check_mass_matrix(params: VehicleParams, file: str) -> None:
                                  "the added-mass derivatives (X_udot ... N_rdot, normally < 0)")
 
 
-def default_vehicle_path() -> Path:
-    """Path of the NPS AUV II data file shipped with the package."""
-    from auvcli.resources import configs_dir
-
-    return configs_dir() / "vehicles" / "nps_auv_ii.toml"

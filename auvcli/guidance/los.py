@@ -87,6 +87,7 @@ _EXTENSION_M = 1e7
 DIAGNOSTICS = ("cross_track", "vertical_track", "along_track", "leg", "beta_hat", "alpha_hat", "finished",
                "path_elevation")
 
+
 @dataclasses.dataclass(frozen=True)
 class LosState:
     """Guidance state of B missions (replaced, never modified, by :meth:`LosGuidance.step`).

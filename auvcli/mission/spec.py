@@ -51,11 +51,6 @@ class GaussMarkovSpec:
     lower: float = -np.inf
     upper: float = np.inf
 
-    @property
-    def stationary_std(self) -> float:
-        """Standard deviation of the unclamped stationary process, sigma sqrt(T/2)."""
-        return self.noise * float(np.sqrt(self.time_constant / 2.0))
-
 
 @dataclasses.dataclass(frozen=True)
 class CurrentSpec:
@@ -83,13 +78,6 @@ class CurrentSpec:
     vertical: GaussMarkovSpec = dataclasses.field(default_factory=lambda: GaussMarkovSpec(0.0))
     seed: int = 0
     sample_dt: float = 1.0
-
-    def mean_ned(self) -> np.ndarray:
-        """The current at the components' means, NED (3,), m/s (zero for ``none``)."""
-        if self.kind == "none":
-            return np.zeros(3)
-        v, d = self.speed.mean, self.direction.mean
-        return np.array([v * np.cos(d), v * np.sin(d), self.vertical.mean])
 
 
 @dataclasses.dataclass(frozen=True)

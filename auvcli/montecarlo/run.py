@@ -417,12 +417,6 @@ def fly_samples(samples: Samples, des: DesignResult, man, x_trim: np.ndarray, u_
     return {law: {k: v[laws == j] for k, v in flat.items()} for j, law in enumerate(LAWS)}
 
 
-def _with_heading(state: np.ndarray, psi0: np.ndarray) -> np.ndarray:
-    x0 = np.array(state, float, copy=True)
-    x0[:, 11] = psi0
-    return x0
-
-
 def success_of(metrics: dict, spec: MonteCarloSection) -> np.ndarray:
     """Success per run of a course change: the heading rule (:func:`auvcli.montecarlo.success.heading_success`)
     on the metrics of :mod:`auvcli.simulate.metrics` with the tolerances of ``spec``."""

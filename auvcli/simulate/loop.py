@@ -41,7 +41,6 @@ def _numba_loop(loop: ClosedLoop) -> object:
     return compiled_runner(loop)
 
 
-
 class SimulationDiverged(AuvcliError):
     """The simulated state became non-finite (exit status 3)."""
 

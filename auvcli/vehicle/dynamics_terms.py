@@ -15,6 +15,7 @@ from auvcli.vehicle.dynamics import U_MIN, UCF_MIN
 
 _inline = numba.njit(inline="always", fastmath=False)
 
+
 @_inline
 def _rigid_body(C, jr, u, v, w, p, q, r):
     # -C_RB(nu) nu (Fossen 2021, eq. 3.63): (X, Y, Z, K, M, N)
@@ -41,6 +42,7 @@ def _rigid_body(C, jr, u, v, w, p, q, r):
     g2 = r * h1 - p * h3
     g3 = p * h2 - q * h1
     return -m * (c1 + e1), -m * (c2 + e2), -m * (c3 + e3), -(m * f1 + g1), -(m * f2 + g2), -(m * f3 + g3)
+
 
 @_inline
 def _hydro(C, jr, ur, vr, wr, p, q, r):
@@ -69,6 +71,7 @@ def _hydro(C, jr, ur, vr, wr, p, q, r):
             (C[jr, 43] * uv + C[jr, 44] * vw + C[jr, 45] * ur * p + C[jr, 46] * ur * r + C[jr, 47] * vr * q
              + C[jr, 48] * wr * p + C[jr, 49] * wr * r + C[jr, 50] * pq + C[jr, 51] * qr))
 
+
 @_inline
 def _crossflow(C, XS, jr, nst, vr, wr, q, r):
     # strip theory over the hull: sums (Y, Z, M, N) of the station integrands (subtracted / added)
@@ -94,6 +97,7 @@ def _crossflow(C, XS, jr, nst, vr, wr, q, r):
         sn += dv * xx
     return sy, sz, sm, sn
 
+
 @_inline
 def _hydrostatics(C, jr, cf, sf, ct, st):
     # g(eta), the terms subtracted from X, added to Y, Z, subtracted from K, M, N
@@ -105,6 +109,7 @@ def _hydrostatics(C, jr, cf, sf, ct, st):
     gz = C[jr, 82] * W - C[jr, 93] * Bb
     return (wb * st, wb * ct * sf, wb * ct * cf, -gy * ct * cf + gz * ct * sf, gz * st + gx * ct * cf,
             -gx * ct * sf - gy * st)
+
 
 @_inline
 def _controls(C, jr, U, ur_, nu_in, ur, vr, wr, p, q, r):
@@ -134,6 +139,7 @@ def _controls(C, jr, U, ur_, nu_in, ur, vr, wr, p, q, r):
             (C[jr, 72] * ur * q + C[jr, 73] * ur * wr + C[jr, 74] * uu * ds) * eps + (
                 C[jr, 75] * ds + C[jr, 76] * db) * uu,
             C[jr, 77] * uu + C[jr, 78] * uu * dr)
+
 
 @_inline
 def _added_mass(MA, jr, p, q, r, ucb, vcb, wcb):

@@ -40,7 +40,7 @@ import dataclasses
 from auvcli.config.reader import Table
 from auvcli.control.smc import validate_poles
 from auvcli.control.spec import ETA_RULES, NUMERIC, PLANES, DesignSpec, EtaRule
-from auvcli.errors import AuvcliError, UsageError
+from auvcli.errors import AuvcliError
 
 #: The planes a depth channel can be designed on.
 DIVE_PLANES: tuple[str, ...] = ("dive", "dive-reduced")
@@ -166,13 +166,3 @@ def read_dive_table(t: Table) -> DiveDesignSection:
     return DiveDesignSection(plane, tuple(float(p) for p in poles), ref, rule, eta_ref, eta_speed, phi, bound, model)
 
 
-def check_dive_plane(plane: str) -> str:
-    """``plane`` if it is a diving plane, else a one-line usage error.
-
-    Parameters
-    ----------
-    plane : str
-    """
-    if plane not in DIVE_PLANES:
-        raise UsageError(f"plane: value {plane!r} not allowed: choose one of {', '.join(DIVE_PLANES)}")
-    return plane

@@ -7,7 +7,6 @@ import dataclasses
 import math
 
 import numpy as np
-import scipy.linalg
 
 VERDICTS = ("published-inconsistency", "holds-approximately", "holds", "fail")
 
@@ -144,6 +143,3 @@ def rank1_ratio(D: np.ndarray) -> float:
     return float(sv[1] / sv[0]) if sv[0] > 0 else 0.0
 
 
-def null_space_dim(A: np.ndarray, rcond: float = 1e-9) -> int:
-    """Dimension of the left null space of ``A`` (how many sliding surfaces S^T A = 0 exist)."""
-    return int(scipy.linalg.null_space(np.asarray(A, float).T, rcond=rcond).shape[1])
