@@ -14,11 +14,10 @@ poles scaled with the speed) at each speed; :func:`run_study` flies, in ONE batc
 ``combined, current k``
     the combined manoeuvre in the study's k-th constant current (``study_currents``).
 
-A channel "off" is the same channel with K = 0 and g = 0 for that run (its command is then
-exactly the trim input), so all variants share one loop. :func:`feasible_speeds` repeats the
-depth design and a depth step over a grid of speeds (where is the depth design feasible?).
-Everything returns result objects with ``to_pandas()``; rendering is in
-:mod:`auvcli.report.autopilot`.
+A channel "off" is the same channel with K = 0 and g = 0 for that run (its command is then exactly the
+trim input), so all variants share one loop. :func:`feasible_speeds` repeats the depth design and a
+depth step over a grid of speeds (where is the depth design feasible?). Everything returns result
+objects with ``to_pandas()``; rendering is in :mod:`auvcli.report.autopilot`.
 """
 
 from __future__ import annotations
@@ -50,6 +49,8 @@ from auvcli.trim import TrimPoint
 from auvcli.vehicle.dynamics import STATE_NAMES, compile_model
 from auvcli.vehicle.params import VehicleParams
 
+#: Trace decimation of the study (every sample: a decimated trace would alias the sign law's chattering).
+TRACE_EVERY = 1
 #: The variants of each (speed, switching): (name, course steps?, depth steps?, yaw on?, depth on?,
 #: index of the study current or -1); one ``combined, current k`` per study current is added.
 VARIANTS: tuple[tuple[str, bool, bool, bool, bool, int], ...] = (
@@ -70,10 +71,6 @@ def variants_of(spec: ManoeuvreSpec) -> tuple[tuple[str, bool, bool, bool, bool,
     """
     return VARIANTS + tuple((f"combined, current {k + 1}", True, True, True, True, k)
                             for k in range(len(spec.study_currents)))
-
-
-#: Trace decimation of the study (every sample: a decimated trace would alias the sign law's chattering).
-TRACE_EVERY = 1
 
 
 @dataclasses.dataclass(frozen=True)
