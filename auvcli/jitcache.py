@@ -124,6 +124,9 @@ def source_files(py_file: str) -> tuple[Path, ...]:
     top, root = _top_dir(start)
     pkg_top, pkg_root = _top_dir(Path(__file__).resolve())
     roots = {top: root, pkg_top: pkg_root}
+    # a standalone module (no package around it) imports the modules beside it; a module inside a
+    # package is followed only within its package and auvcli (never the rest of site-packages)
+    local = root if not (start.parent / "__init__.py").is_file() and start.parent != pkg_root else None
     seen: dict[Path, Path] = {}  # file -> the root its names are relative to
     todo = [(start, root)]
     while todo:
@@ -132,7 +135,7 @@ def source_files(py_file: str) -> tuple[Path, ...]:
             continue
         seen[path] = base
         for name in _imports(path, base):
-            dep = _module_file(name, roots, root)
+            dep = _module_file(name, roots, local)
             if dep is not None and dep.resolve() not in seen:
                 todo.append((dep.resolve(), roots.get(name.split(".")[0], root)))
     return tuple(sorted(seen))
