@@ -100,3 +100,17 @@ def test_the_loop_source_follows_what_a_user_kernel_imports(tmp_path):
     src = fused.source(spec)
     helper.write_text("def bias():\n    return 0.02\n")
     assert fused.source(spec) != src
+
+
+def test_reading_what_no_earlier_block_writes_is_one_line_naming_it():
+    """analytic: a block that reads a reference or signal no earlier block writes is refused with one
+    line naming it and what is written (was a bare KeyError from the metrics' kernel)."""
+    from auvcli.errors import UsageError
+    from auvcli.simulate.kernel import KernelContext
+
+    kctx = KernelContext(1, 0.05, 10, ("u",), None, np.zeros((1, 12)), np.zeros((1, 3)))
+    assert kctx.write_ref("psi_d") == 0 and kctx.read_ref("psi_d") == 0
+    with pytest.raises(UsageError) as exc:
+        kctx.read_signal("heading.sigma")
+    msg = str(exc.value)
+    assert "\n" not in msg and "'heading.sigma'" in msg and "written: psi_d" in msg
