@@ -39,7 +39,6 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-from mcap.reader import make_reader
 
 from auvcli.logs.foxglove import Topic, float_tokens
 from auvcli.logs.mcap_writer import write_interleaved
@@ -283,19 +282,11 @@ def read_run(path: str | os.PathLike[str]) -> McapRun:
     -------
     McapRun
     """
-    rows: dict[str, list[dict]] = {}
-    times: dict[str, list[int]] = {}
-    meta: dict[str, Any] = {}
-    with open(path, "rb") as fh:
-        reader = make_reader(fh)
-        for _, channel, message in reader.iter_messages(log_time_order=True):
-            rows.setdefault(channel.topic, []).append(json.loads(message.data))
-            times.setdefault(channel.topic, []).append(message.log_time)
-        for m in reader.iter_metadata():
-            meta[m.name] = json.loads(m.metadata["json"]) if "json" in m.metadata else dict(m.metadata)
+    from auvcli.logs.read import decoded_topics  # the one reader of the logs' messages
+
+    msgs, meta, _ = decoded_topics(path)
     topics = {}
-    for topic, r in rows.items():
-        ns = np.array(times[topic], dtype=np.int64)
+    for topic, (ns, r) in msgs.items():
         df = pd.DataFrame(r, index=pd.Index(ns / 1e9, name="t_s"))
         df.insert(0, "log_time_ns", ns)
         topics[topic] = df
