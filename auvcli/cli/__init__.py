@@ -39,6 +39,7 @@ from auvcli.cli import (  # noqa: E402,F401,E501
     cmd_init,
     cmd_linearize,
     cmd_montecarlo,
+    cmd_plot,
     cmd_reproduce,
     cmd_simulate,
     cmd_study,

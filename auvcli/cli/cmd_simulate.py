@@ -9,13 +9,59 @@ from pathlib import Path
 import typer
 
 from auvcli import guards
-from auvcli.cli.app import ConfigOpt, JsonOpt, app, check_choice, check_speed, emit_json, get_config
+from auvcli.cli.app import (
+    ConfigOpt,
+    JsonOpt,
+    app,
+    check_choice,
+    check_speed,
+    emit_json,
+    figure_options,
+    get_config,
+)
 from auvcli.config.sections.design import DEFAULTS_SOURCE, design_spec
+from auvcli.errors import UsageError
 from auvcli.output.paths import check_file_target
 from auvcli.simulate.metrics import BOUND_NOT_APPLICABLE
 
-OutOpt = typer.Option(None, "--out", help="Write the run as an MCAP log to this new file (written atomically).")
-FileForceOpt = typer.Option(False, "--force", help="Replace an existing file at --out (never a device or an input).")
+OutOpt = typer.Option(None, "--out", help="Where to write the run. A name ending in .mcap (or an existing file): the "
+                                          "MCAP log, written atomically. Any other name: a folder with run.mcap, "
+                                          "run.csv (the time series) and the figures (--format), built aside and "
+                                          "moved into place whole.")
+FileForceOpt = typer.Option(False, "--force", help="Replace an existing file at --out, or a folder auvcli did not "
+                                                   "write (never a device or an input).")
+SimFormatOpt = typer.Option(None, "--format", help="Figure formats of --out FOLDER, comma-separated: png, svg, pdf "
+                                                   "(default png).")
+SimDpiOpt = typer.Option(None, "--dpi", help="Resolution of the PNG figures of --out FOLDER, dots per inch "
+                                             "(default 100).")
+ShowOpt = typer.Option(False, "--plot", help="Show the run's figures in windows when a display exists (else one "
+                                             "note).")
+#: The log's name inside an ``--out`` folder (its table is ``run.csv``).
+RUN_STEM = "run"
+
+
+def out_is_folder(out: Path) -> bool:
+    """How ``simulate --out`` is read: a folder unless the name ends in ``.mcap`` or names an existing non-folder.
+
+    Parameters
+    ----------
+    out : Path
+        The ``--out`` value.
+
+    Returns
+    -------
+    bool
+        True: a folder (log, table, figures); False: the MCAP file itself (as before folders existed).
+    """
+    import os
+    import stat
+
+    if out.suffix.lower() == ".mcap":
+        return False
+    try:
+        return stat.S_ISDIR(os.lstat(out).st_mode)
+    except OSError:
+        return True  # a new name without .mcap
 
 _ROWS = (
     ("heading_error_final_deg", "final heading error", "deg", ".4f"),
@@ -86,24 +132,39 @@ def simulate_cmd(
     out: Path = OutOpt,
     force: bool = FileForceOpt,
     json_out: bool = JsonOpt,
+    formats: str = SimFormatOpt,
+    dpi: float = SimDpiOpt,
+    show: bool = ShowOpt,
 ) -> None:
     """Simulate the sliding-mode course controller at SPEED with the config's [simulation] scenario."""
     from auvcli.simulate.pipeline import run_design_and_simulate
 
     u0 = check_speed(speed)
     check_choice(plant, "--plant", ("nonlinear", "linear"))
+    folder = out is not None and out_is_folder(out)
+    fmts, dpi_v = figure_options("png" if formats is None else formats, dpi)
+    if not folder and (formats is not None or dpi is not None):
+        opt = "--format" if formats is not None else "--dpi"
+        raise UsageError(f"{opt}: applies to the figures of --out FOLDER (a name not ending in .mcap); "
+                         + ("--out FILE.mcap writes only the log" if out is not None else "no --out was given"))
     cfg = get_config(config)
-    if out is not None:
+    if folder:
+        from auvcli.output.folder import OutputDir
+
+        OutputDir(out, force=force, command="simulate").precheck()  # after the config: its files are inputs in use
+    elif out is not None:
         check_file_target(out, force=force, option="--out")  # after the config: its files are inputs in use
     sim = cfg.section("simulation")
-    guards.check(guards.simulation_estimate(sim, 1, trace=out is not None, logs=int(out is not None)),
+    est = guards.simulation_estimate(sim, 1, trace=out is not None or show, logs=int(out is not None) + folder)
+    guards.check(guards.with_report(est, figures=5, formats=fmts, dpi=dpi_v) if folder else est,
                  cfg.section("limits"), where=f"{cfg.display_path}: ",
                  lower="a larger dt_s, a shorter duration_s" + (" or a larger log_every" if out else "")
-                       + " in [simulation]")
+                       + " in [simulation]" + (", or fewer --format / a lower --dpi" if folder else ""))
     sw = sim.switching if switching is None else check_choice(switching, "--switching", ("tanh", "sign"))
     spec = design_spec(cfg, command="simulate")
-    res, des = run_design_and_simulate(cfg.vehicle.load(), spec, sim, [u0], [sw], plant=plant,
-                                       trace=out is not None)
+    params = cfg.vehicle.load()
+    res, des = run_design_and_simulate(params, spec, sim, [u0], [sw], plant=plant,
+                                       trace=out is not None or show)
     law = des.law
     rec = res.record(0)
     design = law.record(0)
@@ -117,15 +178,17 @@ def simulate_cmd(
         "actuator_lag": sim.actuator_lag, "rudder_saturation": sim.rudder_saturation,
         "sway_reference": sim.sway_reference,
     }
-    if out is not None:
-        from auvcli.logs.mcap_log import write_run  # mcap and pandas load only when a log is written
-
-        write_run(out, res, 0, force=force, epoch_ns=sim.epoch_ns,
-                  metadata={"config": cfg.raw, "config_file": cfg.display_path, "scenario": scenario,
-                            "design": design, "provenance": run_provenance(cfg, plant, 1)})
+    files: list[str] = []
+    if out is not None or show:
+        meta = {"config": cfg.raw, "config_file": cfg.display_path, "scenario": scenario, "design": design,
+                "provenance": run_provenance(cfg, plant, 1), **held_records(des, params, sim, plant)}
+        files = write_outputs(res, meta, out=out, folder=folder, force=force, epoch_ns=sim.epoch_ns,
+                              figures={"formats": fmts, "dpi": dpi_v, "show": show})
+    mcap = None if out is None else (out / f"{RUN_STEM}.mcap" if folder else out)
     if json_out:
         emit_json({**rec, "design": design, "scenario": scenario,
-                   **({"mcap": str(out)} if out is not None else {})})
+                   **({"mcap": str(mcap)} if mcap is not None else {}),
+                   **({"out": str(out), "files": files} if folder else {})})
         return
     typer.echo(f"closed loop at u0 = {u0:g} m/s, {sw} switching, {plant} plant, dt = {res.dt:g} s, "
                f"{res.duration:g} s")
@@ -155,5 +218,70 @@ def simulate_cmd(
         pct = 100 * rec["saturation_fraction"]
         typer.echo(f"reaching-time bounds not applicable: the rudder saturated ({pct:.3g} % of the run) and "
                    f"{BOUND_NOT_APPLICABLE}")
-    if out is not None:
+    if folder:
+        typer.echo(f"wrote {out}/: {', '.join(files)}")
+    elif out is not None:
         typer.echo(f"wrote {out}")
+
+
+def held_records(des, params, sim, plant: str) -> dict:
+    """The metadata records that let a log's plots show what the log's topics do not: the stern plane and the
+    propeller held at trim (6-DOF plant) and the fin limit (when the rudder saturates)."""
+    out = {}
+    if plant == "nonlinear" and des.trim is not None:
+        u = des.trim.inputs[0]
+        out["held_inputs"] = {"stern_plane_actual": float(u[1]), "propeller_actual": float(u[2])}
+    if sim.rudder_saturation:
+        out["actuator_limits"] = {"fin_limit_rad": float(params.fin_limit)}
+    return out
+
+
+def write_outputs(res, meta: dict, *, out: Path | None, folder: bool, force: bool, epoch_ns: int,
+                  figures: dict) -> list[str]:
+    """Write the run's log (``out`` a file), or its log, table and figures (``out`` a folder); show the figures.
+
+    Parameters
+    ----------
+    res : SimResult
+        One run, with a trace.
+    meta : dict
+        The log's metadata records.
+    out : Path or None
+        ``--out`` (None: only shown).
+    folder : bool
+        ``out`` is a folder (:func:`out_is_folder`).
+    force : bool
+        ``--force``.
+    epoch_ns : int
+        The log's epoch.
+    figures : dict
+        ``formats``, ``dpi`` (None: the default) and ``show`` (``--plot``).
+
+    Returns
+    -------
+    list of str
+        The files written into the folder (empty for a file or none).
+    """
+    from auvcli.logs.mcap_log import run_bytes, write_run  # mcap and pandas load only when a log is written
+    from auvcli.logs.read import read_log
+
+    files, log = [], None
+    if folder:
+        from auvcli.output.folder import OutputDir
+        from auvcli.report.run_figures import DPI, write_run_plots
+
+        with OutputDir(out, force=force, command="simulate") as od:
+            path = write_run(od.file(f"{RUN_STEM}.mcap"), res, 0, epoch_ns=epoch_ns, metadata=meta)
+            log = read_log(path, name=str(out / f"{RUN_STEM}.mcap"))  # the figures of the log, as `auvcli plot`
+            files = [f"{RUN_STEM}.mcap", *write_run_plots(od, log, RUN_STEM, formats=figures["formats"],
+                                                          dpi=figures["dpi"] or DPI)]
+    elif out is not None:
+        write_run(out, res, 0, force=force, epoch_ns=epoch_ns, metadata=meta)
+    if figures["show"]:
+        from auvcli.errors import note
+        from auvcli.report.run_figures import show_figures
+
+        reason = show_figures(log or read_log(run_bytes(res, 0, meta, epoch_ns=epoch_ns), name="the run"))
+        if reason:
+            note(reason)
+    return files
