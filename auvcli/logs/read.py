@@ -51,6 +51,8 @@ UNITS: dict[str, str] = {
                     "rad"),
     "propeller_actual": "radps",
 }
+#: The first bytes of every MCAP file.
+MCAP_MAGIC = b"\x89MCAP0\r\n"
 #: Metadata record of a ``simulate`` log naming the inputs held constant (field -> value, SI).
 HELD_INPUTS = "held_inputs"
 
@@ -184,14 +186,27 @@ def read_log(source: str | os.PathLike[str] | bytes, *, name: str | None = None)
                              "(simulate --out, follow, reproduce-paper)")
         if p.is_dir():
             raise UsageError(f"{shown}: is a folder; name an MCAP log file (e.g. {shown.rstrip('/')}/run.mcap)")
+    head = source[:8] if isinstance(source, bytes) else _head(source)
+    if head != MCAP_MAGIC:
+        raise UsageError(f"{shown}: not an MCAP file (it does not start with the MCAP magic bytes); name an MCAP "
+                         "log written by auvcli")
     try:
         msgs, meta, schemas = decoded_topics(source, (*TOPICS, PATH_TOPIC))
     except OSError as exc:
         raise UsageError(f"{shown}: cannot read it: {exc.strerror or exc}") from None
     except Exception as exc:  # noqa: BLE001 - the mcap package's errors have no common base worth naming
-        raise UsageError(f"{shown}: not a readable MCAP file ({type(exc).__name__}: {str(exc)[:80]}); "
-                         "name an MCAP log written by auvcli") from None
+        raise UsageError(f"{shown}: a damaged MCAP file ({type(exc).__name__}: {str(exc)[:80]}); "
+                         "name a complete MCAP log written by auvcli") from None
     return _run_log(shown, msgs, meta, schemas)
+
+
+def _head(path: str | os.PathLike[str]) -> bytes:
+    """The first 8 bytes of a file; a :class:`UsageError` naming it when it cannot be read."""
+    try:
+        with open(path, "rb") as fh:
+            return fh.read(8)
+    except OSError as exc:
+        raise UsageError(f"{path}: cannot read it: {exc.strerror or exc}") from None
 
 
 def _run_log(shown: str, msgs: dict, meta: dict, schemas: dict) -> RunLog:
