@@ -12,6 +12,8 @@ LogArg = typer.Argument(..., help="An auvcli MCAP log: simulate --out (FOLDER/ru
                                   "<law>.mcap, reproduce-paper's logs/*.mcap.", show_default=False)
 PlotFormatOpt = typer.Option("png", "--format", help="Figure formats, comma-separated: png, svg, pdf (e.g. png,svg).")
 OutOpt = out_folder_option("reports/plot")
+AnimationOpt = typer.Option(None, "--animation", help="Also write track3d.gif (or .mp4, with ffmpeg): the 3-D "
+                                                     "track, animated (a few seconds more).")
 ShowOpt = typer.Option(False, "--plot", help="Also show the figures in windows when a display exists (else one "
                                              "note; the files are written either way).")
 
@@ -23,6 +25,7 @@ def plot_cmd(
     formats: str = PlotFormatOpt,
     dpi: float = DpiOpt,
     show: bool = ShowOpt,
+    animation: str = AnimationOpt,
     force: bool = ForceOpt,
     json_out: bool = JsonOpt,
 ) -> None:
@@ -35,10 +38,21 @@ def plot_cmd(
     from auvcli.output.paths import note_input
     from auvcli.report.run_figures import DPI, show_figures, write_run_plots
 
+    anim = None
+    if animation is not None:
+        from auvcli.report.run_animation import check_animation, write_animation
+
+        anim = check_animation(animation)
     run = read_log(log)  # a missing file or a file that is no auvcli log: one line, before anything is written
+    if anim is not None and not run.has("x", "y", "z"):
+        from auvcli.errors import UsageError
+
+        raise UsageError(f"--animation: {log} has no positions (the linear yaw model); nothing to animate")
     note_input(log)  # the output never replaces the log (nor a folder holding it)
     with OutputDir(out, force=force, command="plot") as od:
         files = write_run_plots(od, run, log.stem, formats=fmts, dpi=DPI if dpi_v is None else dpi_v)
+        if anim is not None:
+            files.append(write_animation(od, run, "track3d", anim))
     note_file("log", log, f"a {run.kind} log")
     if show:
         reason = show_figures(run)

@@ -93,6 +93,7 @@ def test_mcap_file_out_is_unchanged_in_form(cli, short_config, tmp_path):
     (("plot", "{tmp}"), 2, ("is a folder",)),
     (("plot", "{tmp}/notes.txt"), 2, ("notes.txt", "not an MCAP file")),
     (("plot", "{log}", "--format", "gif"), 2, ("--format", "gif", "png, svg, pdf")),
+    (("plot", "{log}", "--animation", "avi"), 2, ("--animation", "avi", "gif, mp4")),
     (("simulate", "--speed", "1.5", "--out", "{tmp}/x.mcap", "--format", "svg"), 2, ("--format", "--out FOLDER")),
     (("simulate", "--speed", "1.5", "--format", "svg"), 2, ("--format", "no --out")),
 ])

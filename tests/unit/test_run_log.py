@@ -169,3 +169,29 @@ def test_decoded_topics_one_array_decode_equals_per_message_json(result):
     msgs, _, _ = decoded_topics(data, ["/control"])
     per = [json.loads(m.data) for _, _, m in make_reader(io.BytesIO(data)).iter_messages(topics=["/control"])]
     assert msgs["/control"][1] == per
+
+
+def test_track_animation_gif_has_the_frames(result, tmp_path, monkeypatch):
+    """analytic: FRAMES evenly spaced samples (fewer when the run has fewer) give that many GIF frames."""
+    from PIL import Image
+
+    from auvcli.report import run_animation as RA
+
+    monkeypatch.setattr(RA, "FRAMES", 4)
+    log = read_log(run_bytes(result, 0))
+    with OutputDir(tmp_path / "out", command="test") as od:
+        name = RA.write_animation(od, log, "track3d", RA.check_animation("GIF"), dpi=30)
+    with Image.open(tmp_path / "out" / name) as im:
+        assert name == "track3d.gif" and im.n_frames == 4
+
+
+def test_animation_bad_format_and_linear_log(params, model, trim_paper, yaw_numeric):
+    from auvcli.report import run_animation as RA
+
+    with pytest.raises(UsageError, match="--animation: format 'avi' not allowed: must be one of gif, mp4"):
+        RA.check_animation("avi")
+    law = smc.design(yaw_numeric, paper_design_spec())
+    b = yaw_runs(params, trim_paper, law, ["sign", "tanh"], course=CourseProfile.from_degrees([(1.0, 20.0)]))
+    lin = read_log(run_bytes(fly(b, duration=1.0, dt=0.05, trace=True, model=model, plant="linear"), 0))
+    with pytest.raises(UsageError, match="no positions"):
+        RA.track_animation(lin)
