@@ -195,3 +195,36 @@ def test_animation_bad_format_and_linear_log(params, model, trim_paper, yaw_nume
     lin = read_log(run_bytes(fly(b, duration=1.0, dt=0.05, trace=True, model=model, plant="linear"), 0))
     with pytest.raises(UsageError, match="no positions"):
         RA.track_animation(lin)
+
+
+def test_show_with_a_display_but_no_interactive_backend_says_so(result, monkeypatch):
+    import matplotlib.pyplot as plt
+
+    monkeypatch.setenv("DISPLAY", ":99")
+    monkeypatch.setattr(plt, "get_backend", lambda: "agg")
+    reason = RF.show_figures(read_log(run_bytes(result, 0)))
+    assert reason is not None and "no interactive backend" in reason and "'agg'" in reason
+
+
+def test_show_draws_the_figure_set_in_pyplot_windows(result, monkeypatch):
+    """With an interactive backend every figure of the set becomes a titled pyplot window, then plt.show()."""
+    import matplotlib.pyplot as plt
+
+    made, titles, shown = [], [], []
+
+    class _Manager:
+        def set_window_title(self, text):
+            titles.append(text)
+
+    def fake_figure(figsize, layout):
+        fig = RF.agg_figure(figsize)
+        fig.canvas.manager = _Manager()
+        made.append(fig)
+        return fig
+
+    monkeypatch.setenv("DISPLAY", ":99")
+    monkeypatch.setattr(plt, "get_backend", lambda: "TkAgg")
+    monkeypatch.setattr(plt, "figure", fake_figure)
+    monkeypatch.setattr(plt, "show", lambda: shown.append(True))
+    assert RF.show_figures(read_log(run_bytes(result, 0))) is None
+    assert titles == [f"auvcli: {s}" for s in RF.STEMS] and len(made) == len(RF.STEMS) and shown == [True]
