@@ -152,12 +152,12 @@ def actuators(log, new_figure: NewFigure = agg_figure) -> Figure:
             ax.plot(log.t, f[name] * _RPM, color="#2ca02c", lw=1.1, label="propeller" + note)
             ax.set_ylabel("propeller (rpm)")
             continue
-        label = {"rudder_actual": "rudder applied δr", "stern_plane_actual": "stern plane applied δs"}[name]
-        ax.plot(log.t, f[name] * _DEG, color=C_RUN if name == "rudder_actual" else "#ff7f0e", lw=1.1,
-                label=label + note)
-        if name == "rudder_actual" and "rudder_command" in f:
-            ax.plot(log.t, f["rudder_command"] * _DEG, "--", color=C_CMD, lw=0.8,
+        if name == "rudder_actual" and "rudder_command" in f:  # under the applied rudder: seen where it saturates
+            ax.plot(log.t, f["rudder_command"] * _DEG, color="#9a9a9a", lw=1.6,
                     label="rudder command (law output, before saturation)")
+        label = {"rudder_actual": "rudder applied δr", "stern_plane_actual": "stern plane applied δs"}[name]
+        ax.plot(log.t, f[name] * _DEG, color=C_RUN if name == "rudder_actual" else "#ff7f0e", lw=0.9,
+                label=label + note)
         if limit is not None:
             for sgn in (1.0, -1.0):
                 ax.axhline(sgn * limit * _DEG, color=C_LIM, ls=(0, (5, 3)), lw=0.9,
