@@ -1,0 +1,232 @@
+"""The equations of the REMUS 100 model, written once, for the NumPy and the numba executors.
+
+Source: Fossen (2021), *Handbook of Marine Craft Hydrodynamics and Motion Control*, 2nd ed.,
+sec. 8.4.2, as implemented in the MSS toolbox (``CRAFT/AUV/models/remus100.m``, revision of
+2026-10-07, with ``spheroid.m``, ``imlay61.m``, ``m2c.m``, ``Dmtrx.m``, ``forceLiftDrag.m``,
+``coeffLiftDrag.m``, ``crossFlowDrag.m``, ``gRvect.m``), parameters after Prestero (2001) and
+Allen et al. (2000). The equations, on the velocity relative to the water ``nu_r = nu - nu_c``::
+
+    M nu_r_dot = tau(nu_r, u) + tau_liftdrag + tau_crossflow - C(nu_r) nu_r - D nu_r - g(eta)
+    nu_dot = nu_r_dot + nu_c_dot,   nu_c_dot = [-(omega x v_c,body), 0]   (constant NED current)
+    eta_dot = diag(R_zyx, T_zyx) nu
+
+:func:`build` makes every function from one source: with ``jit`` the identity they run on NumPy
+arrays (row ``jr = Ellipsis``, coefficients ``C[..., k]`` broadcast against the states), with
+``jit = numba.njit(inline="always")`` they are inlined in the kernel of
+:mod:`auvcli.vehicle.remus100_numba` on one vehicle's scalars (``jr`` an int row). No Python
+``if`` on values; the only loop is over the fixed :data:`NSTRIP` strips.
+
+Coefficients are the columns :data:`COEFS` of the packed array ``C`` (built by
+:func:`auvcli.vehicle.remus100.compile_model`); a force group switched off has its
+coefficients zeroed there, so the equations carry no switches.
+"""
+
+from __future__ import annotations
+
+import math
+import types
+from collections.abc import Callable
+
+import numpy as np
+
+from auvcli.vehicle import kinematics
+
+#: Packed coefficient columns (SI): rigid body (inertia about the CG), added-mass diagonal, linear
+#: damping diagonal and the surge decay rate, weight/buoyancy and r_B, lift/drag, cross-flow,
+#: propeller, fins, then M^-1 row by row (36 columns).
+COEFS: tuple[str, ...] = (
+    "m", "xg", "yg", "zg", "Ixg", "Iyg", "Izg",
+    "A11", "A22", "A33", "A44", "A55", "A66",
+    "D11", "D22", "D33", "D44", "D55", "D66", "surge_decay",
+    "W", "B", "xb", "yb", "zb",
+    "qS", "CD0", "CLa", "kind",
+    "qcf", "L",
+    "rhoD4", "rhoD5", "Dp", "wake", "tdf", "KT0", "KTs", "KQ0", "KQs", "Kscale",
+    "qAr", "qAs", "xr", "xs",
+) + tuple(f"Minv{i}{j}" for i in range(6) for j in range(6))
+
+(I_M, I_XG, I_YG, I_ZG, I_IX, I_IY, I_IZ,
+ I_A11, I_A22, I_A33, I_A44, I_A55, I_A66,
+ I_D11, I_D22, I_D33, I_D44, I_D55, I_D66, I_DECAY,
+ I_W, I_B, I_XB, I_YB, I_ZB,
+ I_QS, I_CD0, I_CLA, I_KIND,
+ I_QCF, I_L,
+ I_RD4, I_RD5, I_DP, I_WAKE, I_TDF, I_KT0, I_KTS, I_KQ0, I_KQS, I_KSCALE,
+ I_QAR, I_QAS, I_XR, I_XS, I_MINV) = range(46)
+
+#: Number of cross-flow strips over [-L/2, L/2], evaluated at their midpoints (MSS crossFlowDrag.m).
+NSTRIP = 20
+#: Revolutions per radian: the propeller law is in rev/s, the input in rad/s.
+REV_PER_RAD = 1.0 / (2.0 * math.pi)
+
+
+def build(jit: Callable, safe_cos: Callable) -> types.SimpleNamespace:
+    """The term functions, compiled by ``jit`` (identity: NumPy; ``numba.njit(inline="always")``: numba).
+
+    Parameters
+    ----------
+    jit : callable
+        Decorator applied to every function (and to the shared kinematics).
+    safe_cos : callable
+        cos(theta) floored away from 0 keeping its sign: :func:`auvcli.vehicle.kinematics.safe_cos`
+        for arrays, :func:`auvcli.vehicle.kinematics.safe_cos_scalar` for numba.
+
+    Returns
+    -------
+    types.SimpleNamespace
+        ``coriolis``, ``damping``, ``restoring``, ``controls``, ``forces``, ``derivative_row``.
+    """
+    ned_from_body = jit(kinematics.ned_from_body)
+    body_from_ned = jit(kinematics.body_from_ned)
+    euler_rates = jit(kinematics.euler_rates)
+    cos_floor = jit(safe_cos)
+
+    @jit
+    def coriolis(C, jr, ur, vr, wr, p, q, r):
+        # -C(nu_r) nu_r. Rigid body in the linear-velocity-independent form about the CG moved to
+        # the CO (spheroid.m): f = m omega x (v_r + omega x r_G), moment r_G x f + omega x (I_g omega).
+        m = C[jr, I_M]
+        xg = C[jr, I_XG]
+        yg = C[jr, I_YG]
+        zg = C[jr, I_ZG]
+        ug = ur + q * zg - r * yg
+        vg = vr + r * xg - p * zg
+        wg = wr + p * yg - q * xg
+        fx = m * (q * wg - r * vg)
+        fy = m * (r * ug - p * wg)
+        fz = m * (p * vg - q * ug)
+        hx = C[jr, I_IX] * p
+        hy = C[jr, I_IY] * q
+        hz = C[jr, I_IZ] * r
+        kx = yg * fz - zg * fy + q * hz - r * hy
+        ky = zg * fx - xg * fz + r * hx - p * hz
+        kz = xg * fy - yg * fx + p * hy - q * hx
+        # Added mass: m2c(M_A, nu_r) with remus100.m's zeroed entries C_A(5,1), (5,3), (6,1), (6,2)
+        # and their transposes (heave-pitch and Munk couplings); the rest, row by row.
+        a2 = C[jr, I_A22] * vr
+        a3 = C[jr, I_A33] * wr
+        b1 = C[jr, I_A44] * p
+        b2 = C[jr, I_A55] * q
+        b3 = C[jr, I_A66] * r
+        return (-fx, -(fy - a3 * p), -(fz + a2 * p), -(kx + a3 * vr - a2 * wr + b3 * q - b2 * r),
+                -(ky - b3 * p + b1 * r), -(kz + b2 * p - b1 * q))
+
+    @jit
+    def damping(C, jr, Ur, ur, vr, wr, p, q, r):
+        # -D nu_r (Dmtrx.m; D11 decays as exp(-3 U_r)) + lift/drag of the hull (forceLiftDrag.m with
+        # coeffLiftDrag.m, sigma = 0) + cross-flow drag by strip theory (crossFlowDrag.m).
+        alpha = np.arctan2(wr, ur)
+        cl = C[jr, I_CLA] * alpha
+        cd = C[jr, I_CD0] + C[jr, I_KIND] * cl * cl
+        dyn = C[jr, I_QS] * Ur * Ur
+        ca = np.cos(alpha)
+        sa = np.sin(alpha)
+        X = -C[jr, I_D11] * np.exp(-C[jr, I_DECAY] * Ur) * ur - ca * dyn * cd + sa * dyn * cl
+        Z = -C[jr, I_D33] * wr - sa * dyn * cd - ca * dyn * cl
+        Y = -C[jr, I_D22] * vr
+        M = -C[jr, I_D55] * q
+        N = -C[jr, I_D66] * r
+        L = C[jr, I_L]
+        k = C[jr, I_QCF]
+        for i in range(NSTRIP):
+            xs = L * ((i + 0.5) / NSTRIP - 0.5)
+            vx = vr + xs * r          # local sway flow
+            wx = wr - xs * q          # local heave flow
+            dy = k * np.abs(vx) * vx
+            dz = k * np.abs(wx) * wx
+            Y = Y - dy
+            Z = Z - dz
+            M = M + xs * dz
+            N = N - xs * dy
+        return X, Y, Z, -C[jr, I_D44] * p, M, N
+
+    @jit
+    def restoring(C, jr, cf, sf, ct, st):
+        # -g(eta) (gRvect.m) with R31 = -sin(theta), R32 = cos(theta) sin(phi), R33 = cos(theta) cos(phi)
+        W = C[jr, I_W]
+        B = C[jr, I_B]
+        r31 = -st
+        r32 = ct * sf
+        r33 = ct * cf
+        gx = C[jr, I_XG] * W - C[jr, I_XB] * B
+        gy = C[jr, I_YG] * W - C[jr, I_YB] * B
+        gz = C[jr, I_ZG] * W - C[jr, I_ZB] * B
+        wb = W - B
+        return (wb * r31, wb * r32, wb * r33, gy * r33 - gz * r32, gz * r31 - gx * r33, gx * r32 - gy * r31)
+
+    @jit
+    def controls(C, jr, Ur, ur, vr, wr, dr, ds, n):
+        # tau of remus100.m: rudder and stern-plane lift and drag, propeller thrust and roll torque
+        # (linear K_T(J_a), K_Q(J_a) for forward thrust, the J_a = 0 values when braking).
+        urh2 = ur * ur + vr * vr
+        urv2 = ur * ur + wr * wr
+        yr = -C[jr, I_QAR] * urh2 * dr
+        zs = -C[jr, I_QAS] * urv2 * ds
+        nr = n * REV_PER_RAD
+        an = np.abs(nr)
+        fwd = np.maximum(np.sign(nr), 0.0)
+        va = C[jr, I_WAKE] * Ur / C[jr, I_DP]
+        xp = C[jr, I_RD4] * (C[jr, I_KT0] * an * nr + C[jr, I_KTS] * va * an * fwd)
+        kp = C[jr, I_RD5] * (C[jr, I_KQ0] * an * nr + C[jr, I_KQS] * va * an * fwd)
+        return (C[jr, I_TDF] * xp + yr * dr + zs * ds, yr, zs, C[jr, I_KSCALE] * kp,
+                -C[jr, I_XS] * zs, C[jr, I_XR] * yr)
+
+    @jit
+    def forces(C, jr, X, xr, U, ui, Cur, ci):
+        # tau (6) of M nu_r_dot = tau, the current in BODY (3) and the sines and cosines (6)
+        cf = np.cos(X[xr, 9])
+        sf = np.sin(X[xr, 9])
+        ct = np.cos(X[xr, 10])
+        st = np.sin(X[xr, 10])
+        cp = np.cos(X[xr, 11])
+        sp = np.sin(X[xr, 11])
+        uc, vc, wc = body_from_ned(cf, sf, ct, st, cp, sp, Cur[ci, 0], Cur[ci, 1], Cur[ci, 2])
+        ur = X[xr, 0] - uc
+        vr = X[xr, 1] - vc
+        wr = X[xr, 2] - wc
+        p = X[xr, 3]
+        q = X[xr, 4]
+        r = X[xr, 5]
+        Ur = np.sqrt(ur * ur + vr * vr + wr * wr)
+        c = coriolis(C, jr, ur, vr, wr, p, q, r)
+        d = damping(C, jr, Ur, ur, vr, wr, p, q, r)
+        g = restoring(C, jr, cf, sf, ct, st)
+        t = controls(C, jr, Ur, ur, vr, wr, U[ui, 0], U[ui, 1], U[ui, 2])
+        tau = (c[0] + d[0] + g[0] + t[0], c[1] + d[1] + g[1] + t[1], c[2] + d[2] + g[2] + t[2],
+               c[3] + d[3] + g[3] + t[3], c[4] + d[4] + g[4] + t[4], c[5] + d[5] + g[5] + t[5])
+        return tau, (uc, vc, wc), (cf, sf, ct, st, cp, sp)
+
+    @jit
+    def minv_row(C, jr, i, t):
+        k = I_MINV + 6 * i
+        return (C[jr, k] * t[0] + C[jr, k + 1] * t[1] + C[jr, k + 2] * t[2] + C[jr, k + 3] * t[3]
+                + C[jr, k + 4] * t[4] + C[jr, k + 5] * t[5])
+
+    @jit
+    def derivative_row(C, jr, X, xr, U, ui, Cur, ci):
+        # dx/dt (12): nu_dot = M^-1 tau + nu_c_dot, eta_dot = J(eta) nu
+        tau, cb, tr = forces(C, jr, X, xr, U, ui, Cur, ci)
+        p = X[xr, 3]
+        q = X[xr, 4]
+        r = X[xr, 5]
+        u = X[xr, 0]
+        v = X[xr, 1]
+        w = X[xr, 2]
+        xd, yd, zd = ned_from_body(tr[0], tr[1], tr[2], tr[3], tr[4], tr[5], u, v, w)
+        phid, thetad, psid = euler_rates(tr[0], tr[1], cos_floor(tr[2]), tr[3], p, q, r)
+        return (minv_row(C, jr, 0, tau) - (q * cb[2] - r * cb[1]),
+                minv_row(C, jr, 1, tau) - (r * cb[0] - p * cb[2]),
+                minv_row(C, jr, 2, tau) - (p * cb[1] - q * cb[0]),
+                minv_row(C, jr, 3, tau), minv_row(C, jr, 4, tau), minv_row(C, jr, 5, tau),
+                xd, yd, zd, phid, thetad, psid)
+
+    return types.SimpleNamespace(coriolis=coriolis, damping=damping, restoring=restoring,
+                                 controls=controls, forces=forces, derivative_row=derivative_row)
+
+
+def _identity(fn: Callable) -> Callable:
+    return fn
+
+
+#: The term functions on NumPy arrays (row ``Ellipsis``).
+NUMPY = build(_identity, kinematics.safe_cos)
