@@ -232,7 +232,8 @@ def compile_model(
     w5 = np.sqrt(W * (zg - zb) / M[..., 4, 4])
     T2 = f(params.sway_time_constant)
     d = [M[..., 0, 0] / f(params.surge_time_constant), M[..., 1, 1] / T2, M[..., 2, 2] / T2,
-         M[..., 3, 3] * 2.0 * f(params.roll_damping_ratio) * w4, M[..., 4, 4] * 2.0 * f(params.pitch_damping_ratio) * w5,
+         M[..., 3, 3] * 2.0 * f(params.roll_damping_ratio) * w4,
+         M[..., 4, 4] * 2.0 * f(params.pitch_damping_ratio) * w5,
          M[..., 5, 5] / f(params.yaw_time_constant)]
     D = np.zeros(P + (6, 6))
     for i in range(6):
