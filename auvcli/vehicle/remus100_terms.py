@@ -60,27 +60,11 @@ NSTRIP = 20
 REV_PER_RAD = 1.0 / (2.0 * math.pi)
 
 
-def build(jit: Callable, safe_cos: Callable) -> types.SimpleNamespace:
-    """The term functions, compiled by ``jit`` (identity: NumPy; ``numba.njit(inline="always")``: numba).
+def force_groups(jit: Callable) -> types.SimpleNamespace:
+    """The force groups ``coriolis``, ``damping``, ``restoring`` and ``controls``, compiled by ``jit``.
 
-    Parameters
-    ----------
-    jit : callable
-        Decorator applied to every function (and to the shared kinematics).
-    safe_cos : callable
-        cos(theta) floored away from 0 keeping its sign: :func:`auvcli.vehicle.kinematics.safe_cos`
-        for arrays, :func:`auvcli.vehicle.kinematics.safe_cos_scalar` for numba.
-
-    Returns
-    -------
-    types.SimpleNamespace
-        ``coriolis``, ``damping``, ``restoring``, ``controls``, ``forces``, ``derivative_row``.
+    Each returns its six contributions (X, Y, Z, K, M, N) to the right-hand side of M nu_r_dot = tau.
     """
-    ned_from_body = jit(kinematics.ned_from_body)
-    body_from_ned = jit(kinematics.body_from_ned)
-    euler_rates = jit(kinematics.euler_rates)
-    cos_floor = jit(safe_cos)
-
     @jit
     def coriolis(C, jr, ur, vr, wr, p, q, r):
         # -C(nu_r) nu_r. Rigid body in the linear-velocity-independent form about the CG moved to
@@ -170,6 +154,32 @@ def build(jit: Callable, safe_cos: Callable) -> types.SimpleNamespace:
         kp = C[jr, I_RD5] * (C[jr, I_KQ0] * an * nr + C[jr, I_KQS] * va * an * fwd)
         return (C[jr, I_TDF] * xp + yr * dr + zs * ds, yr, zs, C[jr, I_KSCALE] * kp,
                 -C[jr, I_XS] * zs, C[jr, I_XR] * yr)
+
+    return types.SimpleNamespace(coriolis=coriolis, damping=damping, restoring=restoring, controls=controls)
+
+
+def build(jit: Callable, safe_cos: Callable) -> types.SimpleNamespace:
+    """The term functions, compiled by ``jit`` (identity: NumPy; ``numba.njit(inline="always")``: numba).
+
+    Parameters
+    ----------
+    jit : callable
+        Decorator applied to every function (and to the shared kinematics).
+    safe_cos : callable
+        cos(theta) floored away from 0 keeping its sign: :func:`auvcli.vehicle.kinematics.safe_cos`
+        for arrays, :func:`auvcli.vehicle.kinematics.safe_cos_scalar` for numba.
+
+    Returns
+    -------
+    types.SimpleNamespace
+        The force groups of :func:`force_groups`, ``forces`` and ``derivative_row``.
+    """
+    ned_from_body = jit(kinematics.ned_from_body)
+    body_from_ned = jit(kinematics.body_from_ned)
+    euler_rates = jit(kinematics.euler_rates)
+    cos_floor = jit(safe_cos)
+    groups = force_groups(jit)
+    coriolis, damping, restoring, controls = groups.coriolis, groups.damping, groups.restoring, groups.controls
 
     @jit
     def forces(C, jr, X, xr, U, ui, Cur, ci):
