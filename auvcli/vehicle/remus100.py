@@ -142,19 +142,21 @@ class Remus100Model:
             Constant, irrotational ocean current in NED, m/s.
         """
         X, U, Cur = _arrays(x, u, current_ned)
-        d = terms.NUMPY.derivative_row(self.C, Ellipsis, X, Ellipsis, U, Ellipsis, Cur, Ellipsis)
+        d = terms.NUMPY.derivative_row(self.C, Ellipsis, X, Ellipsis, U, Ellipsis, *Cur)
         return np.stack(np.broadcast_arrays(*d), -1)
 
     def generalized_forces(self, x: np.ndarray, u: np.ndarray, current_ned: np.ndarray | None = None) -> np.ndarray:
         """Right-hand side tau of M nu_r_dot = tau (N, N m), shape (..., 6)."""
         X, U, Cur = _arrays(x, u, current_ned)
-        tau = terms.NUMPY.forces(self.C, Ellipsis, X, Ellipsis, U, Ellipsis, Cur, Ellipsis)[0]
+        tau = terms.NUMPY.forces(self.C, Ellipsis, X, Ellipsis, U, Ellipsis, *Cur)[0]
         return np.stack(np.broadcast_arrays(*tau), -1)
 
 
 def _arrays(x, u, current_ned):
-    cur = np.zeros(3) if current_ned is None else np.asarray(current_ned, dtype=float)
-    return np.asarray(x, dtype=float), np.asarray(u, dtype=float), cur
+    if current_ned is None:
+        return np.asarray(x, dtype=float), np.asarray(u, dtype=float), (0.0, 0.0, 0.0)
+    cur = np.asarray(current_ned, dtype=float)
+    return np.asarray(x, dtype=float), np.asarray(u, dtype=float), (cur[..., 0], cur[..., 1], cur[..., 2])
 
 
 def spheroid_mass(params: Remus100Params) -> dict[str, np.ndarray]:

@@ -182,15 +182,16 @@ def build(jit: Callable, safe_cos: Callable) -> types.SimpleNamespace:
     coriolis, damping, restoring, controls = groups.coriolis, groups.damping, groups.restoring, groups.controls
 
     @jit
-    def forces(C, jr, X, xr, U, ui, Cur, ci):
-        # tau (6) of M nu_r_dot = tau, the current in BODY (3) and the sines and cosines (6)
+    def forces(C, jr, X, xr, U, ui, cn, ce, cd):
+        # tau (6) of M nu_r_dot = tau, the current in BODY (3) and the sines and cosines (6); the
+        # state is X[xr], the inputs U[ui], the current (cn, ce, cd) in NED
         cf = np.cos(X[xr, 9])
         sf = np.sin(X[xr, 9])
         ct = np.cos(X[xr, 10])
         st = np.sin(X[xr, 10])
         cp = np.cos(X[xr, 11])
         sp = np.sin(X[xr, 11])
-        uc, vc, wc = body_from_ned(cf, sf, ct, st, cp, sp, Cur[ci, 0], Cur[ci, 1], Cur[ci, 2])
+        uc, vc, wc = body_from_ned(cf, sf, ct, st, cp, sp, cn, ce, cd)
         ur = X[xr, 0] - uc
         vr = X[xr, 1] - vc
         wr = X[xr, 2] - wc
@@ -213,9 +214,9 @@ def build(jit: Callable, safe_cos: Callable) -> types.SimpleNamespace:
                 + C[jr, k + 4] * t[4] + C[jr, k + 5] * t[5])
 
     @jit
-    def derivative_row(C, jr, X, xr, U, ui, Cur, ci):
+    def derivative_row(C, jr, X, xr, U, ui, cn, ce, cd):
         # dx/dt (12): nu_dot = M^-1 tau + nu_c_dot, eta_dot = J(eta) nu
-        tau, cb, tr = forces(C, jr, X, xr, U, ui, Cur, ci)
+        tau, cb, tr = forces(C, jr, X, xr, U, ui, cn, ce, cd)
         p = X[xr, 3]
         q = X[xr, 4]
         r = X[xr, 5]

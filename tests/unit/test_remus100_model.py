@@ -171,3 +171,27 @@ def test_numba_equals_numpy(model, params):
             want = m.derivative(x, uu, cc)
             got = k(x, uu, cc)
             np.testing.assert_allclose(got, want, rtol=0, atol=1e-12 * np.abs(want).max())
+
+
+def test_numba_row_addressing_as_nps_kernel(params):
+    # analytic: derivative_rows reads/writes the rows dynamics_numba.derivative_rows would (offsets,
+    # strides, 5-column inputs with the bow planes ignored), so a loop built for one can call the other
+    numba_mod = pytest.importorskip("auvcli.vehicle.remus100_numba")
+    m = compile_model(params.replace(cg=(0.0, 0.0, np.linspace(0.01, 0.05, 8))))
+    C, XS, Minv, MA = numba_mod.pack(m)
+    x, u, cur = _random_states(8, seed=17)
+    X = np.zeros((20, 12))
+    X[4:12] = x
+    U5 = np.zeros((16, 5))
+    U5[8:16, :3] = u
+    U5[8:16, 3:] = 0.3
+    CW = np.zeros((12, 3))
+    CW[3:11] = cur
+    out = np.full((30, 12), np.nan)
+    numba_mod.derivative_rows(X, (4, 1), U5, (8, 1, 5), CW, (3, 1), (C, 2, 1, XS, XS.shape[1], Minv, MA),
+                              (True, True, True, True), out, 10, 6)
+    # vehicle r (0..5) uses coefficient row 2 + r
+    sub = compile_model(params.replace(cg=(0.0, 0.0, np.linspace(0.01, 0.05, 8)[2:8])))
+    want = sub.derivative(x[:6], u[:6], cur[:6])
+    np.testing.assert_allclose(out[10:16], want, rtol=0, atol=1e-12 * np.abs(want).max())
+    assert np.isnan(out[:10]).all() and np.isnan(out[16:]).all()
