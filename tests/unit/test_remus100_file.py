@@ -51,11 +51,13 @@ def test_shipped_file_values():
 
 @pytest.mark.parametrize("sec,key", _keys())
 def test_every_key_required(tmp_path, sec, key):
+    # analytic: every key of the shipped file is read, so dropping any one is a one-line error naming it
     msg = _error(tmp_path, _without(sec, key))
     assert f"{sec}.{key}: missing required key" in msg
 
 
 def test_unknown_key_named(tmp_path):
+    # analytic: a misspelt key is refused, named, with the nearest allowed key
     msg = _error(tmp_path, TEXT.replace("[fins]\n", "[fins]\nrudder_aera_m2 = 1.0\n"))
     assert "fins.rudder_aera_m2: unknown key" in msg and "rudder_area_m2" in msg
 
@@ -73,12 +75,14 @@ def test_unknown_key_named(tmp_path):
      "rudder_limit_deg"),
 ])
 def test_bad_value_named(tmp_path, old, new, key, what):
+    # analytic: an out-of-range or mistyped value names its key and what is allowed
     assert old in TEXT
     msg = _error(tmp_path, TEXT.replace(old, new, 1))
     assert f"{key}:" in msg and what in msg
 
 
 def test_bad_water_density(tmp_path):
+    # analytic: the environment's density is checked too (named by its scenario key)
     p = tmp_path / "remus.toml"
     p.write_text(TEXT, encoding="utf-8")
     with pytest.raises(ConfigError, match="water_density_kg_m3"):
