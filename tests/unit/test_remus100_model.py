@@ -195,3 +195,10 @@ def test_numba_row_addressing_as_nps_kernel(params):
     want = sub.derivative(x[:6], u[:6], cur[:6])
     np.testing.assert_allclose(out[10:16], want, rtol=0, atol=1e-12 * np.abs(want).max())
     assert np.isnan(out[:10]).all() and np.isnan(out[16:]).all()
+
+
+def test_water_density_scales_added_mass_only(params, model):
+    # analytic: the rigid-body mass comes from the hull's own density; M_A (rho V k) scales with rho
+    m2 = compile_model(params.replace(water_density=1000.0))
+    np.testing.assert_array_equal(m2.M_RB, model.M_RB)
+    np.testing.assert_allclose(m2.M_A, model.M_A * 1000.0 / 1026.0, rtol=1e-14)
