@@ -202,3 +202,15 @@ def test_water_density_scales_added_mass_only(params, model):
     m2 = compile_model(params.replace(water_density=1000.0))
     np.testing.assert_array_equal(m2.M_RB, model.M_RB)
     np.testing.assert_allclose(m2.M_A, model.M_A * 1000.0 / 1026.0, rtol=1e-14)
+
+
+def test_states_broadcast_over_parameter_batch(params):
+    # analytic: states (..., *P, 12) against parameters P give each vehicle its own result
+    mb = compile_model(params.replace(cg=(0.0, 0.0, np.array([0.02, 0.04]))))
+    x, u, cur = _random_states(6, seed=19)
+    got = mb.derivative(x.reshape(3, 2, 12), u.reshape(3, 2, 3), cur.reshape(3, 2, 3))
+    assert got.shape == (3, 2, 12)
+    for j in range(2):
+        one = compile_model(params.replace(cg=(0.0, 0.0, [0.02, 0.04][j])))
+        np.testing.assert_allclose(got[:, j], one.derivative(x.reshape(3, 2, 12)[:, j], u.reshape(3, 2, 3)[:, j],
+                                                             cur.reshape(3, 2, 3)[:, j]), rtol=1e-14, atol=1e-14)
