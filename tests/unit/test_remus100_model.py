@@ -214,3 +214,18 @@ def test_states_broadcast_over_parameter_batch(params):
         one = compile_model(params.replace(cg=(0.0, 0.0, [0.02, 0.04][j])))
         np.testing.assert_allclose(got[:, j], one.derivative(x.reshape(3, 2, 12)[:, j], u.reshape(3, 2, 3)[:, j],
                                                              cur.reshape(3, 2, 3)[:, j]), rtol=1e-14, atol=1e-14)
+
+
+def test_off_centre_heavy_vehicle_matches_second_computation(params):
+    # analytic: with r_G and r_B off the z axis and W != B every term of g(eta) and of C_RB(nu_2) is
+    # non-zero (the shipped vehicle zeroes most of them); the two computations still agree to round-off
+    cg, cb, ratio = (0.012, -0.006, 0.025), (0.004, 0.003, 0.001), 0.97
+    model = compile_model(params.replace(cg=cg, cb=cb, buoyancy_ratio=ratio))
+    d = ref.data()
+    d["hull"].update(cg_m=list(cg), cb_m=list(cb), buoyancy_ratio=ratio)
+    other = ref.Reference(d)
+    x, u, cur = _random_states(20, seed=23)
+    got = model.derivative(x, u, cur)
+    for i in range(len(x)):
+        want = other.xdot(x[i], u[i], cur[i])
+        np.testing.assert_allclose(got[i], want, rtol=1e-10, atol=1e-10 * (1 + np.abs(want).max()))
