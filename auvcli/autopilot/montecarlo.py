@@ -34,6 +34,7 @@ from auvcli.montecarlo.sampling import Samples
 from auvcli.montecarlo.spec import MonteCarloSection
 from auvcli.montecarlo.success import depth_success, heading_success
 from auvcli.simulate import law_channels
+from auvcli.simulate.blocks.user_law import backend_of, with_user_law
 from auvcli.simulate.flown import setup_record
 from auvcli.simulate.loop import run
 from auvcli.trim import TrimPoint
@@ -135,12 +136,13 @@ class CoupledFlight:
     design: AutopilotDesign
     manoeuvre: ManoeuvreSpec
     speed: float
+    users: dict = dataclasses.field(default_factory=dict)  # name -> a user's law (auvcli.control.user_laws)
     batch = None
 
     @property
     def laws(self) -> tuple[str, ...]:
-        """The laws flown (:func:`coupled_laws`)."""
-        return coupled_laws(self.manoeuvre)
+        """The laws flown (:func:`coupled_laws`, then the users' laws)."""
+        return coupled_laws(self.manoeuvre) + tuple(self.users)
 
     @property
     def trim(self) -> TrimPoint:
@@ -179,6 +181,8 @@ class CoupledFlight:
                                 model=compile_model(p), observers=obs,
                                 labels=[f"sample {index0 + i} {names[j]}" for i, j in zip(sample, laws, strict=True)])
         loop = law_channels.wrap_loop(loop, mixed, p.fin_limit)
+        for name, law in self.users.items():  # its plane in its runs (tanh on the other)
+            loop, _ = with_user_law(loop, law, laws == names.index(name))
         res = run(loop, x0, dt=man.dt, n_steps=max(1, int(round(man.duration / man.dt))), on_divergence="flag")
         gone = np.isfinite(res.diverged_time)
         flat: dict = {}
@@ -216,6 +220,9 @@ class CoupledFlight:
         df["success"] = df["heading_success"] & df["depth_success"]
         diverged = int(np.isfinite(df["diverged_time_s"].to_numpy(float)).sum())
         loop = setup_record(samples.params, LoopSetup(**_fins_and_sensors(self.manoeuvre)))  # as flown by fly()
+        if self.users:  # each user's law and the loop that flies it
+            loop["user_laws"] = {n: {**u.record(), "backend": backend_of(u, len(getattr(
+                self.design, "yaw" if u.plane == "yaw" else "dive").states))} for n, u in self.users.items()}
         return CoupledMonteCarloResult(df, samples, spec, self.manoeuvre, diverged, loop=loop)
 
 
@@ -227,7 +234,7 @@ def _fins_and_sensors(man: ManoeuvreSpec) -> dict:
 
 def run_coupled_montecarlo(params: VehicleParams, yaw_spec: DesignSpec, dive_spec_at: Callable[[float], DesignSpec],
                            spec: MonteCarloSection, manoeuvre: ManoeuvreSpec, *, backend: str = "auto",
-                           executor: Executor | None = None) -> CoupledMonteCarloResult:
+                           executor: Executor | None = None, users: dict | None = None) -> CoupledMonteCarloResult:
     """Run the coupled-autopilot Monte Carlo (the one Monte Carlo, :mod:`auvcli.montecarlo.chunks`,
     over the coupled loop builder :class:`CoupledFlight`).
 
@@ -247,6 +254,8 @@ def run_coupled_montecarlo(params: VehicleParams, yaw_spec: DesignSpec, dive_spe
     executor : auvcli.distributed.Executor, optional
         Where the chunks of samples run and their size (default: in-process, chunks of
         :data:`auvcli.montecarlo.chunks.DEFAULT_CHUNK_SIZE` samples); the result does not depend on it.
+    users : dict, optional
+        Name -> :class:`~auvcli.control.user_laws.UserLaw`, flown after the shipped laws on the same samples.
 
     Returns
     -------
@@ -255,6 +264,7 @@ def run_coupled_montecarlo(params: VehicleParams, yaw_spec: DesignSpec, dive_spe
     from auvcli.montecarlo.chunks import plan_flight, run_plan
 
     des = design_autopilot(params, [spec.speed], yaw_spec, dive_spec_at)
-    plan = plan_flight(params, spec, CoupledFlight(des, manoeuvre, float(spec.speed)), backend=backend, threads=None)
+    plan = plan_flight(params, spec, CoupledFlight(des, manoeuvre, float(spec.speed), users or {}), backend=backend,
+                       threads=None)
     return run_plan(plan, executor=executor)
 

@@ -48,6 +48,7 @@ from auvcli.control.spec import DesignSpec
 from auvcli.errors import AuvcliError
 from auvcli.simulate import law_channels
 from auvcli.simulate.blocks import RampReference
+from auvcli.simulate.blocks.user_law import with_user_law
 from auvcli.simulate.flown import setup_record
 from auvcli.simulate.loop import run
 from auvcli.trim import TrimPoint
@@ -230,7 +231,7 @@ class AutopilotRuns:
 
 
 def run_study(params: VehicleParams, design: AutopilotDesign, spec: ManoeuvreSpec, *,
-              variants: Sequence[str] | None = None, backend: str = "auto") -> AutopilotRuns:
+              variants: Sequence[str] | None = None, backend: str = "auto", users: dict | None = None) -> AutopilotRuns:
     """Fly every (speed, switching, variant) of the study in one batched loop.
 
     Parameters
@@ -243,6 +244,9 @@ def run_study(params: VehicleParams, design: AutopilotDesign, spec: ManoeuvreSpe
         Names of :func:`variants_of` to fly (default all).
     backend : str
         Plant derivative backend.
+    users : dict, optional
+        Name in ``spec.switching`` -> :class:`~auvcli.control.user_laws.UserLaw`: a user's law flies its
+        plane in its runs (tanh on the other plane; trim where the variant turns the plane off).
 
     Returns
     -------
@@ -281,6 +285,13 @@ def run_study(params: VehicleParams, design: AutopilotDesign, spec: ManoeuvreSpe
     loop, x0 = coupled_loop(params, tp, yaw_law, dive_law, references=refs, setup=setup, model=model,
                             observers=obs, labels=labels)
     loop = law_channels.wrap_loop(loop, mixed, params.fin_limit)
+    flown, users = {}, users or {}
+    if any(":" in n and n not in users for n in names):  # a user's law must come loaded (config_laws)
+        raise AuvcliError(f"switching: {next(n for n in names if ':' in n and n not in users)} is not loaded")
+    for name, law in users.items():
+        off = yaw_off if law.plane == "yaw" else dive_off
+        loop, be = with_user_law(loop, law, (np.array(names) == name) & ~off)
+        flown[name] = {**law.record(), "backend": be}
     n_steps = max(1, int(round(spec.duration / spec.dt)))
     res = run(loop, x0, dt=spec.dt, n_steps=n_steps)
     tr = res.outputs["trace"]
@@ -300,7 +311,7 @@ def run_study(params: VehicleParams, design: AutopilotDesign, spec: ManoeuvreSpe
         rows.append(r)
     fin = float(np.asarray(params.fin_limit, float).ravel()[0])
     return AutopilotRuns(pd.DataFrame(rows), tr["t"], x, tr["act"], tr["psi_d"], tr["z_d"], fin, design, spec,
-                         loop=setup_record(params, setup))
+                         loop={**setup_record(params, setup), **({"user_laws": flown} if flown else {})})
 
 
 def feasible_speeds(params: VehicleParams, speeds: Sequence[float], yaw_spec: DesignSpec,

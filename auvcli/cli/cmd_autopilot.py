@@ -13,6 +13,14 @@ import auvcli.cli.app as cli
 OutOpt = cli.out_folder_option("reports/autopilot")
 
 
+def _shipped(laws: str) -> tuple[str, ...]:
+    """The shipped laws of ``--laws`` (those of ``[autopilot] switching``; ``all``: every one)."""
+    from auvcli.config.sections.autopilot import AUTOPILOT_LAWS
+    from auvcli.control.laws import check, expand
+
+    return tuple(check(x, "--laws", AUTOPILOT_LAWS) for x in expand(laws, AUTOPILOT_LAWS))
+
+
 @cli.app.command("autopilot")
 def autopilot_cmd(
     config: Path = cli.ConfigOpt,
@@ -24,6 +32,9 @@ def autopilot_cmd(
     self_contained: bool = cli.SelfContainedOpt,
     ideal_sensors: bool = typer.Option(False, "--ideal-sensors", help="Fly on the true state and current "
                                                                        "(default: the config's [sensors])."),
+    laws: str = typer.Option(None, "--laws", help="Laws flown, comma list of tanh, sign, ismc, sta (both planes) "
+                                                  "or all, and your own FILE.py:Name or module:Name (its plane; "
+                                                  "tanh on the other); default: [autopilot] switching."),
 ) -> None:
     """Fly the [autopilot] manoeuvres with the yaw ([design]) and depth ([design.dive]) sliding-mode
     laws together on the 6-DOF model: combined steps, cross-coupling, currents, feasible speeds.
@@ -49,6 +60,17 @@ def autopilot_cmd(
     from auvcli.config.sections.sensors import autopilot_with_sensors
 
     spec = autopilot_with_sensors(cfg, ideal_sensors)
+    users: dict = {}
+    if laws is not None:  # the runs' laws instead of [autopilot] switching
+        from auvcli.control.user_laws import split_laws
+
+        names, users = split_laws(laws, _shipped)
+        spec = dataclasses.replace(spec, switching=tuple(names))
+    else:  # [autopilot] switching may name your own laws
+        from auvcli.control.user_laws import config_laws
+
+        names, users = config_laws(spec.switching, getattr(cfg, "path", None), "autopilot.switching")
+        spec = dataclasses.replace(spec, switching=names)
     runs = len(spec.speeds) * len(spec.switching) * len(variants_of(spec)) + len(spec.feasibility_speeds)
     guards.check(guards.simulation_estimate(spec, runs, trace=True), cfg.section("limits"),
                  where=f"{cfg.display_path}: ",
@@ -63,7 +85,7 @@ def autopilot_cmd(
 
     design = design_autopilot(params, spec.speeds, yaw_spec, dive_at)
     with OutputDir(out, force=force, command="autopilot") as od:
-        study = run_study(params, design, spec)
+        study = run_study(params, design, spec, users=users)
         # a worker forked now holds the study (through the fork) and draws its figures while this
         # process flies the feasibility runs; serial (the same bytes) when no core is free
         with Worker(fork=spare_core(), initial={"study": study}, name="auvcli-figures") as worker:
@@ -78,13 +100,14 @@ def autopilot_cmd(
         typer.echo(f"coupled autopilot ({design.dive.plane} depth law, [design] yaw law) at "
                    f"{', '.join(f'{u:g}' for u in design.speed)} m/s")
         w = max(6, *(len(f"{u:g}") for u in design.speed))  # 0.75001 is wider than "speed"
-        typer.echo(f"{'speed':>{w}} {'law':<5} {'depth settle s':>14} {'depth err m':>12} {'heading settle s':>16} "
+        lw = max(5, *(len(sw) for sw in spec.switching))  # a user's law's name is longer
+        typer.echo(f"{'speed':>{w}} {'law':<{lw}} {'depth settle s':>14} {'depth err m':>12} {'heading settle s':>16} "
                    f"{'heading err deg':>15}")
         cols = (("depth_settling_time_s", 14, ".1f"), ("depth_error_final_m", 12, ".2e"),
                 ("heading_settling_time_s", 16, ".1f"), ("heading_error_final_deg", 15, ".2e"))
         for u in design.speed:
             for sw in spec.switching:  # "-": never settled (as the follow table's unfinished run)
-                typer.echo(f"{u:{w}g} {sw:<5} " + " ".join(cell(study.value(u, sw, "combined", k), n, f)
+                typer.echo(f"{u:{w}g} {sw:<{lw}} " + " ".join(cell(study.value(u, sw, "combined", k), n, f)
                                                           for k, n, f in cols))
         zb, hb = spec.bands if spec.sensors is not None else (spec.depth_band, spec.heading_band)
         typer.echo(f"settling bands: depth {zb:.3g} m, heading {math.degrees(hb):.3g} deg"

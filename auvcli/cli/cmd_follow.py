@@ -44,7 +44,8 @@ def follow_cmd(
     guidance: str = typer.Option(None, "--guidance", help="los, alos or both (default: the mission's)."),
     laws: str = typer.Option("smc,pid", "--laws",
                              help="Autopilots, comma list of smc, ismc, sta, pid (each once), or all; "
-                                  "yaw/depth (e.g. sta/ismc) flies one law per plane."),
+                                  "yaw/depth (e.g. sta/ismc) flies one law per plane; your own law: FILE.py:Name "
+                                  "or module:Name (its plane; smc on the other)."),
     ideal_sensors: bool = typer.Option(False, "--ideal-sensors", help="Fly on the true state and current "
                                                                        "(default: the config's [sensors])."),
     force: bool = ForceOpt,
@@ -69,7 +70,9 @@ def follow_cmd(
     from auvcli.simulate.loop import SimulationDiverged
 
     check_file_option(mission, "--mission")
-    law_list = check_laws(laws, LAWS)
+    from auvcli.control.user_laws import split_laws
+
+    law_list, users = split_laws(laws, lambda x: check_laws(x, LAWS))  # your own: FILE.py:Name, module:Name
     g = None if guidance is None else check_choice(guidance, "--guidance", ("los", "alos", "both"))
     seed_list = parse_seeds(seeds) if seeds is not None else None
     cfg = get_config(config)
@@ -95,7 +98,7 @@ def follow_cmd(
             raise InfeasibleError(f"{shown}: mission.{exc}") from None
     try:
         result = run_follow(params, missions, laws=law_list, on_divergence="raise",  # as simulate: exit 3
-                            sensors=None if ideal_sensors else cfg.section("sensors"))
+                            sensors=None if ideal_sensors else cfg.section("sensors"), users=users)
     except SimulationDiverged as exc:
         raise SimulationDiverged(f"{exc} (mission {shown})") from None
     with OutputDir(out, force=force, command="follow") as od:

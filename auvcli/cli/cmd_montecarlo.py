@@ -58,6 +58,9 @@ def montecarlo_cmd(
     self_contained: bool = SelfContainedOpt,
     ideal_sensors: bool = typer.Option(False, "--ideal-sensors", help="--autopilot coupled only: fly on the true "
                                                                        "state and current (default: [sensors])."),
+    laws: str = typer.Option(None, "--laws", help="--autopilot coupled only: your own laws, FILE.py:Name or "
+                                                  "module:Name (comma list; its plane, tanh on the other), flown "
+                                                  "after sign and tanh on the same samples."),
 ) -> None:
     """Draw random vehicles (derivatives, mass, inertia), currents and initial heading errors; fly the
     [simulation] manoeuvre with sign, tanh and a linear baseline; write the report to --out.
@@ -90,6 +93,7 @@ def montecarlo_cmd(
     check_executor(workers, scheduler, timeout_s)
     check_choice(autopilot, "--autopilot", ("yaw", "coupled"))
     check_mode(autopilot, switching=switching, ideal_sensors=ideal_sensors, name="--")
+    users = _user_laws(laws, autopilot)
     from auvcli import guards
 
     if autopilot == "coupled":
@@ -97,7 +101,7 @@ def montecarlo_cmd(
                      cfg.section("limits"), where=f"{cfg.display_path}: ",
                      lower="fewer --samples, or a larger dt_s / shorter duration_s in [autopilot]")
         _coupled(cfg, spec, out, force, json_out, Executor(chunk_size, workers, scheduler, timeout_s=timeout_s),
-                 ideal_sensors)
+                 ideal_sensors, users)
         return
     est = guards.with_report(guards.simulation_estimate(cfg.section("simulation"), len(LAWS) * spec.samples),
                              rows=len(LAWS) * spec.samples, figures=2, formats=fmts, dpi=dpi_v)
@@ -153,7 +157,25 @@ def _med(m: dict, key: str, fmt: str) -> str:
     return "-" if v is None else format(v, fmt)
 
 
-def _coupled(cfg, spec, out: Path, force: bool, json_out: bool, executor, ideal_sensors: bool = False) -> None:
+def _user_laws(laws: str | None, autopilot: str) -> dict:
+    """The users' laws of ``--laws`` (Name -> UserLaw); refused but for ``--autopilot coupled``."""
+    if laws is None:
+        return {}
+    from auvcli.control.user_laws import FORM, split_laws
+
+    if autopilot != "coupled":
+        raise UsageError("--laws: your own laws fly in montecarlo --autopilot coupled (the yaw Monte Carlo flies "
+                         "sign, tanh and linear)")
+
+    def shipped(x: str) -> list:
+        raise UsageError(f"--laws: value {x!r} not allowed: your own laws only, {FORM} (the shipped ones are "
+                         "[autopilot] switching's)")
+
+    return split_laws(laws, shipped)[1]
+
+
+def _coupled(cfg, spec, out: Path, force: bool, json_out: bool, executor, ideal_sensors: bool = False,
+             users: dict | None = None) -> None:
     """``--autopilot coupled``: the coupled-autopilot Monte Carlo (results.csv, summary.json, index.html)."""
     from auvcli.autopilot.montecarlo import run_coupled_montecarlo
     from auvcli.config.sections.dive import dive_design_spec
@@ -164,11 +186,16 @@ def _coupled(cfg, spec, out: Path, force: bool, json_out: bool, executor, ideal_
     from auvcli.report.autopilot_html import montecarlo_page
 
     with OutputDir(out, force=force, command="montecarlo") as od:
+        from auvcli.control.user_laws import config_laws
+
         man = dataclasses.replace(autopilot_with_sensors(cfg, ideal_sensors),
                                   law_tuning=cfg.section("design").tuning)  # ismc / sta
+        names, own = config_laws(man.switching, getattr(cfg, "path", None), "autopilot.switching")  # your own laws
+        man = dataclasses.replace(man, switching=names)
+        users = {**own, **(users or {})}
         result = run_coupled_montecarlo(cfg.vehicle.load(), design_spec(cfg, command="montecarlo"),
                                         lambda u: dive_design_spec(cfg, u),
-                                        spec, man, executor=executor)
+                                        spec, man, executor=executor, users=users)
         summary = result.summary()
         od.write_csv("results.csv", result.to_pandas())
         od.write_json("summary.json", json_safe(summary))
@@ -178,11 +205,12 @@ def _coupled(cfg, spec, out: Path, force: bool, json_out: bool, executor, ideal_
         emit_json(json_safe(summary))
         return
     typer.echo(f"Monte Carlo (coupled autopilot): {len(result)} samples at {spec.speed:g} m/s, seed {spec.seed}")
-    typer.echo(f"{'law':<6} {'heading ok':>10} {'depth ok':>9} {'both':>7} {'rudder TV':>10} {'stern TV':>9}")
+    lw = max(6, *(len(law) for law in summary["laws"]))  # a user's law's name is longer
+    typer.echo(f"{'law':<{lw}} {'heading ok':>10} {'depth ok':>9} {'both':>7} {'rudder TV':>10} {'stern TV':>9}")
     for law in summary["laws"]:
         s = summary["laws"][law]
         m = s["median"]
-        typer.echo(f"{law:<6} {100 * s['heading_success_rate']:9.1f}% {100 * s['depth_success_rate']:8.1f}% "
+        typer.echo(f"{law:<{lw}} {100 * s['heading_success_rate']:9.1f}% {100 * s['depth_success_rate']:8.1f}% "
                    f"{100 * s['success_rate']:6.1f}% {m['heading_rudder_total_variation_rad'] or 0:10.3g} "
                    f"{m['stern_plane_total_variation_rad'] or 0:9.3g}")
     typer.echo(f"wrote {out}/index.html, results.csv, summary.json")

@@ -77,11 +77,30 @@ def run_provenance(cfg, plant: str, batch_size: int) -> dict:
     return rec
 
 
+def user_law_option(laws: str | None, command: str, plane: str = "yaw"):
+    """The user law of ``--laws`` (None for ``smc`` or none); a shipped law other than smc is refused."""
+    if laws is None or laws.strip() == "smc":
+        return None
+    from auvcli.control.user_laws import FORM, is_user_law, load
+    from auvcli.errors import UsageError
+
+    if not is_user_law(laws):
+        raise UsageError(f"--laws: value {laws!r} not allowed for {command}: smc (the [design] law) or your own "
+                         f"law, {FORM}")
+    user = load(laws.strip())
+    if user.plane != plane:
+        raise UsageError(f"--laws: {user.spec} commands the {user.plane} plane; {command} flies the {plane} plane "
+                         f"only (set plane = {plane!r})")
+    return user
+
+
 @app.command("simulate")
 def simulate_cmd(
     speed: float = typer.Option(..., "--speed", help="Trim speed u0, m/s (> 0)."),
     switching: str = typer.Option(None, "--switching", help="tanh or sign (default: the config's)."),
     plant: str = typer.Option("nonlinear", "--plant", help="nonlinear (6-DOF) or linear (the law's yaw model)."),
+    laws: str = typer.Option(None, "--laws", help="The rudder's law: smc (the [design] law, default) or your own, "
+                                                  "FILE.py:Name or module:Name (README: Write your own controller)."),
     config: Path = ConfigOpt,
     out: Path = OutOpt,
     force: bool = FileForceOpt,
@@ -92,6 +111,7 @@ def simulate_cmd(
 
     u0 = check_speed(speed)
     check_choice(plant, "--plant", ("nonlinear", "linear"))
+    user = user_law_option(laws, "simulate")
     cfg = get_config(config)
     if out is not None:
         check_file_target(out, force=force, option="--out")  # after the config: its files are inputs in use
@@ -103,9 +123,11 @@ def simulate_cmd(
     sw = sim.switching if switching is None else check_choice(switching, "--switching", ("tanh", "sign"))
     spec = design_spec(cfg, command="simulate")
     res, des = run_design_and_simulate(cfg.vehicle.load(), spec, sim, [u0], [sw], plant=plant,
-                                       trace=out is not None)
+                                       trace=out is not None, user_law=user)
     law = des.law
     rec = res.record(0)
+    if user is not None:  # the law and the loop that flew it (the smc run's JSON is unchanged)
+        rec.update(law=user.name, backend=res.law_backend, user_law=user.record())
     design = law.record(0)
     design["source"] = design_source(spec)
     scenario = {
@@ -132,7 +154,11 @@ def simulate_cmd(
     notes = settings_notes(sim, cfg.vehicle.load())
     if notes:
         typer.echo("settings: " + "; ".join(notes))
-    typer.echo(f"law ({design['source']}): {law.law_text(0, sw)}")
+    if user is not None:
+        typer.echo(f"law {user.name} ({user.spec}, yours; flown by the {res.law_backend}); sigma and the bounds "
+                   f"below are of the [design] law's surface")
+    else:
+        typer.echo(f"law ({design['source']}): {law.law_text(0, sw)}")
     course = ", ".join(f"{t:g} s -> {d:g} deg" for t, d in scenario["course"]) or "none"
     typer.echo(f"course (assumed scenario): {course}; disturbance: {sim.disturbance.kind}; "
                f"eq. 22 eta = {rec['eta']:g} > max ‖Δf‖ = {res.metrics['delta_f_max'][0]:.3g} σ-units/s: "

@@ -68,6 +68,7 @@ from auvcli.simulate.blocks import Actuator, Recorder, SixDofPlant, state_feedba
 from auvcli.simulate.blocks.control import body_current
 from auvcli.simulate.blocks.observe import FullRateProbe
 from auvcli.simulate.blocks.sensors import SensorsSpec, navigation_sensors
+from auvcli.simulate.blocks.user_law import with_user_law
 from auvcli.simulate.law_channels import law_channel
 from auvcli.simulate.loop import ClosedLoop, run
 from auvcli.trim import trim
@@ -254,11 +255,12 @@ class FollowLoops:
     guidance: LosGuidance
     current: CurrentSeries
     designs: tuple
+    flown_by: dict = dataclasses.field(default_factory=dict)  # a user law's name -> its backend
 
 
 def follow_loops(params: VehicleParams, missions: Sequence[MissionSpec], *, laws: Sequence[str] = DEFAULT_LAWS,
                  offset: np.ndarray | None = None, heading_offset: float = 0.0,
-                 backend: str = "auto", sensors: SensorsSpec | None = None) -> FollowLoops:
+                 backend: str = "auto", sensors: SensorsSpec | None = None, users: dict | None = None) -> FollowLoops:
     """Build the closed loop of each law over B missions (what :func:`run_follow` flies).
 
     Parameters
@@ -270,7 +272,7 @@ def follow_loops(params: VehicleParams, missions: Sequence[MissionSpec], *, laws
     heading_offset : float
     backend : {"auto", "numpy", "numba"}
         See :func:`run_follow`.
-    sensors : SensorsSpec, optional
+    sensors, users : optional
         See :func:`run_follow`.
 
     Returns
@@ -284,8 +286,8 @@ def follow_loops(params: VehicleParams, missions: Sequence[MissionSpec], *, laws
     """
     missions = tuple(missions)
     ap = _check_batch(missions)
-    laws = control_laws.expand(laws)
-    bad = [x for x in laws if x not in LAWS and not all(p in control_laws.SLIDING for p in x.split("/"))]
+    laws, users = control_laws.expand(laws), users or {}
+    bad = [x for x in laws if x not in (*LAWS, *users) and not all(p in control_laws.SLIDING for p in x.split("/"))]
     if bad or not laws:
         raise UsageError(f"laws: value {bad[0] if bad else '[]'!r} not allowed: choose from {', '.join(LAWS)}")
     B = len(missions)
@@ -294,7 +296,8 @@ def follow_loops(params: VehicleParams, missions: Sequence[MissionSpec], *, laws
     n_steps = int(np.ceil(duration / dt - 1e-9))
     every = max(1, int(round(ap.record_every / dt)))
     speeds = np.array([cruise_speed(params, m) for m in missions])
-    cm, tp, yaw, dep, hp, pp, sliding, layers = _designs(params, speeds, ap, laws, sensors)
+    known = [x for x in laws if x not in users] + ["smc"] * bool(users)  # a user's law: smc on its other plane
+    cm, tp, yaw, dep, hp, pp, sliding, layers = _designs(params, speeds, ap, known, sensors)
     u_hold = tp.inputs.copy()
     for b, m in enumerate(missions):
         if m.propeller is not None:
@@ -315,21 +318,24 @@ def follow_loops(params: VehicleParams, missions: Sequence[MissionSpec], *, laws
     const = None if gm else cur.ned[0]
     act = Actuator.fins(B, fin, **fin_dynamics(params, ap))
     sensed = navigation_sensors(sensors, [m.current.seed for m in missions]) if sensors is not None else ()
-    loops = {}
-    for law in laws:
-        ych, dch = _channels(law, B, params, tp, (yaw, dep, hp, pp, sliding), fin, series,
+    loops, flown = {}, {}
+    for law in laws:  # a user's law flies its plane, the smc law the other
+        ych, dch = _channels("smc" if law in users else law, B, params, tp, (yaw, dep, hp, pp, sliding), fin, series,
                              ap.depth_pitch_feedforward)
         plant = SixDofPlant(cm, const, None, backend, STATE_NAMES, series)
         loops[law] = ClosedLoop(plant, (LosReferenceBlock(law_guid), *reference_filters(ap)), (ych, dch), act,
                                 (TrueTrackErrors(law_guid), MISSION_PROBE, Recorder(every)), u_hold,
                                 tuple(f"{law} mission {b}: {m.guidance.kind}, current seed {m.current.seed}"
                                       for b, m in enumerate(missions)), sensors=sensed)
-    return FollowLoops(loops, x0, dt, n_steps, law_guid, cur, (yaw, dep, hp, pp, sliding, layers))
+        if law in users:
+            loops[law], flown[law] = with_user_law(loops[law], users[law])
+    return FollowLoops(loops, x0, dt, n_steps, law_guid, cur, (yaw, dep, hp, pp, sliding, layers), flown)
 
 
 def run_follow(params: VehicleParams, missions: Sequence[MissionSpec], *, laws: Sequence[str] = DEFAULT_LAWS,
                offset: np.ndarray | None = None, heading_offset: float = 0.0, backend: str = "auto",
-               on_divergence: str = "flag", sensors: SensorsSpec | None = None) -> FollowResult:
+               on_divergence: str = "flag", sensors: SensorsSpec | None = None, users: dict | None = None
+               ) -> FollowResult:
     """Fly B missions with each law (one engine call per law over all missions).
 
     Parameters
@@ -354,6 +360,8 @@ def run_follow(params: VehicleParams, missions: Sequence[MissionSpec], *, laws: 
         The navigation sensors the guidance and the autopilots read (each mission's noise from its
         current seed, the same for every law); None: the true state and current (the CLI passes the
         config's ``[sensors]``, on by default).
+    users : dict, optional
+        Law name in ``laws`` -> :class:`~auvcli.control.user_laws.UserLaw` (a user's law on its plane).
 
     Returns
     -------
@@ -369,7 +377,7 @@ def run_follow(params: VehicleParams, missions: Sequence[MissionSpec], *, laws: 
     missions = tuple(missions)
     laws = control_laws.expand(laws)
     fl = follow_loops(params, missions, laws=laws, offset=offset, heading_offset=heading_offset, backend=backend,
-                      sensors=sensors)
+                      sensors=sensors, users=users)
     B = len(missions)
     dt = fl.dt
     law_guid, cur = fl.guidance, fl.current
@@ -417,6 +425,10 @@ def run_follow(params: VehicleParams, missions: Sequence[MissionSpec], *, laws: 
         if all(p in planes for p in law.split("/")):
             y, d = (law.split("/") * 2)[:2]
             designs[law] = {"yaw": planes[y]["yaw"], "depth": planes[d]["depth"]}
+    for law, flown in fl.flown_by.items():  # a user's law: its record and the loop that flew it
+        u = users[law]
+        designs[law] = {u.plane: {**u.record(), **dict(u.parameters), "backend": flown},
+                        **{k: v for k, v in planes["smc"].items() if k != u.plane}}
     if "pid" in laws:
         designs["pid"] = {"heading": hp.pid(0), "heading_poles": [[p.real, p.imag] for p in hp.poles],
                           "pitch": pp.pid(0), "pitch_poles": [[p.real, p.imag] for p in pp.poles],

@@ -287,27 +287,33 @@ def _folder() -> Path:
     raise OSError("no writable folder for the compiled loop")
 
 
-def compiled(src: str) -> object:
+def compiled(src: str, attr: str | None = "fly") -> object:
     """The compiled ``fly`` of source ``src`` (written once to the cache folder; numba caches it).
 
     Parameters
     ----------
     src : str
         From :func:`source`.
+    attr : str or None
+        What of the module to return (None: the module, e.g. a user law's kernel module).
     """
     key = hashlib.sha256(src.encode()).hexdigest()[:20]
-    fly = _LOADED.get(key)
+    fly = _LOADED.get(key) if attr == "fly" else None
     if fly is not None:
         return fly
-    path = _folder() / f"auvcli_fly_{key}.py"
-    if not path.is_file() or path.read_text(encoding="utf-8", errors="replace") != src:
-        tmp = path.with_suffix(f".{os.getpid()}.tmp")
-        tmp.write_text(src, encoding="utf-8")
-        os.replace(tmp, path)
-    spec = importlib.util.spec_from_file_location(f"auvcli_fly_{key}", path)
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = mod  # numba's cache finds the function's globals by the module name
-    spec.loader.exec_module(mod)
+    mod = sys.modules.get(f"auvcli_fly_{key}")
+    if mod is None:
+        path = _folder() / f"auvcli_fly_{key}.py"
+        if not path.is_file() or path.read_text(encoding="utf-8", errors="replace") != src:
+            tmp = path.with_suffix(f".{os.getpid()}.tmp")
+            tmp.write_text(src, encoding="utf-8")
+            os.replace(tmp, path)
+        spec = importlib.util.spec_from_file_location(f"auvcli_fly_{key}", path)
+        mod = importlib.util.module_from_spec(spec)
+        sys.modules[spec.name] = mod  # numba's cache finds the function's globals by the module name
+        spec.loader.exec_module(mod)
+    if attr != "fly":
+        return mod if attr is None else getattr(mod, attr)
     _LOADED[key] = mod.fly
     return mod.fly
 

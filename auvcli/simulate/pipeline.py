@@ -7,6 +7,7 @@ no printing, no argument parsing.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 
 import numpy as np
@@ -26,6 +27,7 @@ def fly_manoeuvre(
     params: VehicleParams, tp: TrimPoint, law: smc.SlidingModeLaw, sim, *, switching: str | Sequence[str],
     index: Sequence[int] | None = None, trace_every: int = 0, plant: str = "nonlinear", model: Model | None = None,
     backend: str = "auto", labels: Sequence[str] | None = None, on_divergence: str = "raise",
+    user_law=None,
 ) -> SimResult:
     """Fly the ``[simulation]`` manoeuvre ``sim`` with the yaw autopilot, run j from trim point ``index[j]``
     (the loop of :func:`manoeuvre_loop`, flown by :func:`auvcli.simulate.yaw.yaw_result`).
@@ -36,6 +38,9 @@ def fly_manoeuvre(
         See :func:`manoeuvre_loop`.
     on_divergence : {"raise", "flag"}
         See :func:`auvcli.simulate.yaw.yaw_result`.
+    user_law : UserLaw, optional
+        A user's yaw law (:mod:`auvcli.control.user_laws`) flies the rudder instead of ``law``
+        (:func:`auvcli.simulate.blocks.user_law.with_user_law`; the result's ``law_backend`` names what flew it).
 
     Returns
     -------
@@ -43,7 +48,13 @@ def fly_manoeuvre(
     """
     loop, x0, trim = manoeuvre_loop(params, tp, law, sim, switching=switching, index=index, trace_every=trace_every,
                                     plant=plant, model=model, backend=backend, labels=labels)
-    return yaw_result(loop, x0, dt=sim.dt, duration=sim.duration, speed=trim.speed, on_divergence=on_divergence)
+    if user_law is None:
+        return yaw_result(loop, x0, dt=sim.dt, duration=sim.duration, speed=trim.speed, on_divergence=on_divergence)
+    from auvcli.simulate.blocks.user_law import with_user_law
+
+    loop, flown = with_user_law(loop, user_law)
+    res = yaw_result(loop, x0, dt=sim.dt, duration=sim.duration, speed=trim.speed, on_divergence=on_divergence)
+    return dataclasses.replace(res, law_backend=flown)
 
 
 def manoeuvre_loop(
@@ -102,7 +113,7 @@ def manoeuvre_loop(
 
 def run_design_and_simulate(
     params: VehicleParams, design: DesignSpec, sim, speeds: Sequence[float], switching: Sequence[str], *,
-    plant: str = "nonlinear", trace: bool = False,
+    plant: str = "nonlinear", trace: bool = False, user_law=None,
 ) -> tuple[SimResult, DesignResult]:
     """Design at the distinct speeds, then simulate runs (speed_j, switching_j) with the ``sim`` scenario.
 
@@ -120,6 +131,8 @@ def run_design_and_simulate(
         The 6-DOF model or the law's plane model.
     trace : bool
         Keep the time traces.
+    user_law : UserLaw, optional
+        See :func:`fly_manoeuvre`.
 
     Returns
     -------
@@ -130,7 +143,7 @@ def run_design_and_simulate(
     tp = des.trim if des.trim is not None else trim_for(params, uniq)
     index = [uniq.index(float(s)) for s in speeds]
     res = fly_manoeuvre(params, tp, des.law, sim, switching=switching, index=index, plant=plant,
-                        trace_every=sim.log_every if trace else 0, model=compile_model(params))
+                        trace_every=sim.log_every if trace else 0, model=compile_model(params), user_law=user_law)
     return res, des
 
 

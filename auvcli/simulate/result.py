@@ -71,6 +71,8 @@ class SimResult:
         Reaching-law gain of each run.
     trace : Trace or None
         Time series when requested.
+    law_backend : str or None
+        A user's law flew the rudder: the loop that flew it (``numba-compiled-loop`` or ``numpy-loop``).
     """
 
     labels: tuple[str, ...]
@@ -82,6 +84,7 @@ class SimResult:
     metrics: dict
     eta: np.ndarray
     trace: Trace | None = None
+    law_backend: str | None = None
 
     def __len__(self) -> int:
         return len(self.labels)

@@ -51,3 +51,28 @@ def test_quickstart_notebook_executes(tmp_path, monkeypatch):
 def test_notebook_is_stored_without_outputs():
     nb = nbformat.read(NOTEBOOK, as_version=4)
     assert all(not c.get("outputs") and c.get("execution_count") is None for c in nb.cells if c.cell_type == "code")
+
+
+def test_your_controller_notebook_flies_and_refiles_the_example_law(tmp_path, monkeypatch):
+    """examples/your_controller.ipynb (issue 25 item 4), run where it sits beside heading_pd.py: it flies the
+    example law compiled, edits its copy (kd 6 -> 12) and flies the edited law, and plots; the edit changes
+    the numbers (the edited file is loaded again, not the first one's kernel)."""
+    _kernel_spec(tmp_path / "jupyter")
+    monkeypatch.setenv("JUPYTER_PATH", str(tmp_path / "jupyter"))
+    monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
+    work = tmp_path / "examples"
+    work.mkdir()
+    (work / "heading_pd.py").write_bytes((ROOT / "examples" / "heading_pd.py").read_bytes())
+    nb = nbformat.read(ROOT / "examples" / "your_controller.ipynb", as_version=4)
+    assert all(not c.get("outputs") and c.get("execution_count") is None for c in nb.cells if c.cell_type == "code")
+    client = nbclient.NotebookClient(nb, kernel_name="python3", timeout=300,
+                                     resources={"metadata": {"path": str(work)}})
+    client.execute()
+    outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])]
+    assert not [o for o in outputs if o.get("output_type") == "error"]
+    text = "\n".join(o.get("text", "") if "text" in o else o.get("data", {}).get("text/plain", "") for o in outputs)
+    assert text.count("flown by: numba-compiled-loop") == 2, text
+    assert '"kd": 12.0' in (work / "my_heading_pd.py").read_text()
+    rows = [ln.split() for ln in text.splitlines() if ln.startswith("HeadingPD kd")][:2]  # settling, overshoot ...
+    assert len(rows) == 2 and rows[0][3:] != rows[1][3:], rows  # the edited law flew
+    assert any("image/png" in o.get("data", {}) for o in outputs), "the plot cell produced a figure"

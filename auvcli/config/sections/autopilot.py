@@ -10,7 +10,7 @@ key optional; SI unless the unit is in the name; the values shown are the DEFAUL
     duration_s = 300.0
     dt_s = 0.05
     switching = ["sign", "tanh"]       # laws flown, each once (both channels): sign | tanh (the paper's) | ismc | sta;
-                                       # or "all"
+                                       # or "all"; your own: "FILE.py:Name" (relative to this file) or "module:Name"
     propeller = "trim"                 # trim (held) | commanded (propeller_rpm from propeller_time_s)
     propeller_rpm = 0.0                # commanded propeller speed (propeller = "commanded"), rpm
     propeller_time_s = 0.0
@@ -49,6 +49,7 @@ from pathlib import Path
 from auvcli.autopilot.spec import PROPELLER_MODES, DepthLimits, ManoeuvreSpec
 from auvcli.config.reader import Table, check_number
 from auvcli.config.scenario import register_section
+from auvcli.control.user_laws import is_user_law
 from auvcli.errors import UsageError
 
 RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
@@ -85,6 +86,14 @@ def _distinct_labels(t: Table, key: str, speeds) -> None:
 AUTOPILOT_LAWS = ("tanh", "sign", "ismc", "sta")
 
 
+def _user_law_path(spec: str, base: Path) -> str:
+    """A user law's ``FILE.py:Name`` with FILE relative to the config's folder (``module:Name`` unchanged)."""
+    where, _, name = spec.rpartition(":")
+    if where.endswith(".py") and not Path(where).expanduser().is_absolute():
+        return f"{Path(base) / where}:{name}"
+    return spec
+
+
 @register_section("autopilot")
 def read_autopilot(t: Table, base: Path) -> ManoeuvreSpec:
     """Read and validate ``[autopilot]`` (defaults for an empty table)."""
@@ -104,8 +113,11 @@ def read_autopilot(t: Table, base: Path) -> ManoeuvreSpec:
     else:
         raw = t.data.get("switching", list(d.switching))
         t._get("switching", None, False)
-        if not isinstance(raw, list) or not raw or any(s not in AUTOPILOT_LAWS for s in raw):
-            raise t.error("switching", f"value {raw!r} not allowed: {', '.join(AUTOPILOT_LAWS)}, or a list of them")
+        if isinstance(raw, list):  # a user's law (auvcli.control.user_laws): its file relative to this config
+            raw = [_user_law_path(s, base) if isinstance(s, str) and is_user_law(s) else s for s in raw]
+        if not isinstance(raw, list) or not raw or any(s not in AUTOPILOT_LAWS and not is_user_law(s) for s in raw):
+            raise t.error("switching", f"value {raw!r} not allowed: {', '.join(AUTOPILOT_LAWS)}, or a list of them "
+                          "(and your own laws, \"FILE.py:Name\" or \"module:Name\")")
         if len(set(raw)) != len(raw):
             raise t.error("switching", f"value {raw!r} not allowed: each of {', '.join(AUTOPILOT_LAWS)} at most once")
         sw = tuple(raw)

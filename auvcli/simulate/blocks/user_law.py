@@ -1,0 +1,280 @@
+"""A user's law (:mod:`auvcli.control.user_laws`) as the channel of its plane: compiled, or on the NumPy loop.
+
+:func:`with_user_law` replaces the channel of the law's plane (``yaw`` or ``depth``) of a
+:class:`~auvcli.simulate.loop.ClosedLoop` with the user's law around that channel's sliding-mode
+base (its states, trim, tracked reference, water-relative velocities: the law's ``e``, ``ref`` and
+``u_trim``). The law's equations are the user's function, once:
+
+- compiled (:class:`UserLawChannel`): a small module written from a template (as the fused loop, into
+  the cache folder, named by the law file's digest) compiles the law with numba and its channel kernel
+  ``step`` = :func:`~.kernels.user_law.user_begin`, the law on run i's scalars, :func:`~.kernels.user_law.user_end`;
+- on the NumPy loop when numba cannot compile it (one notice line): :class:`UserLawInputs` (a kernel:
+  the same inputs of every run, through the adapter) then :class:`UserLawNumpy`, which calls the law
+  once per sample on every run at once (``x`` (12, B), ``e`` (n, B), ``p`` (k, B), ``m`` (memory, B)).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from auvcli.control.user_laws import UserLaw, probe, probe_args
+from auvcli.errors import UsageError
+from auvcli.simulate.blocks.control import SlidingModeChannel
+from auvcli.simulate.kernel import NOT_COMPILED, Kernel
+
+#: Backend names in a run's JSON (``law_backend``).
+COMPILED, NUMPY = "numba-compiled-loop", "numpy-loop"
+
+_STEP = '''"""The channel kernel of the user law {spec} (written by auvcli.simulate.blocks.user_law; do not edit)."""
+# law file digest: {digest}
+from auvcli.simulate.blocks.kernels._jit import kernel
+from auvcli.simulate.blocks.kernels.user_law import user_begin, user_end
+from auvcli.vehicle.dynamics_numba import cached_njit
+from {base_module} import {base_name} as _base
+from {module} import {name} as _user
+
+law = cached_njit(fastmath=False)(getattr(_user, "law", _user))
+
+
+@kernel
+def step({fields}, E, UR, P, M, ON, i, t, S, ln, V, io, CW):
+    if ON[i] == 0.0:  # a run of the channel's own law
+        _base({fields}, i, t, S, ln, V, io, CW)
+        return
+    utr, ref = user_begin(d0, d1, d2, d3, E, UR, i, S, ln, V, CW)
+    user_end(d0, d2, UR, i, V, io, law(t, d1[0], S[ln], E[i], ref, utr, P[i], M[i]))
+'''
+
+_FORMS: dict[tuple, tuple] = {}
+_NOTICED: set = set()
+
+
+def compiled_form(law: UserLaw, n_errors: int, base_step=None, n_fields: int = 4) -> tuple[object | None, str]:
+    """The law's channel kernel ``step`` (numba), or ``(None, why)`` when numba cannot compile the law.
+
+    Parameters
+    ----------
+    law : UserLaw
+    n_errors : int
+        Length of ``e`` (the plane's states).
+    base_step : numba function, optional
+        The kernel of the channel the law replaces (its runs where the law is off; default the
+        sliding-mode channel's ``smc_step``), and the number of its fields ``n_fields`` (the first four
+        are the sliding-mode record).
+    """
+    from auvcli.simulate import fused
+    from auvcli.vehicle.plant import numba_available
+
+    if base_step is None:
+        from auvcli.simulate.blocks.kernels.control import smc_step as base_step
+    bm, bn = fused._where(base_step)
+    key = (law.module, law.name, law.digest, n_errors, bm, bn, n_fields)
+    if key in _FORMS:
+        return _FORMS[key]
+    if not numba_available():
+        return None, "numba is not installed"
+    src = _STEP.format(spec=law.spec.replace('"', "'"), digest=law.digest, module=law.module, name=law.name,
+                       base_module=bm, base_name=bn, fields=", ".join(f"d{q}" for q in range(n_fields)))
+    mod = fused.compiled(src, attr=None)
+    try:
+        mod.law(*probe_args(law, n_errors))
+    except Exception as exc:  # noqa: BLE001 - numba's typing errors run to pages: the first line
+        lines = [s.strip() for s in str(exc).splitlines() if s.strip() and not s.lstrip().startswith(("\x1b", "-"))
+                 and not s.startswith(("Failed in", "During:", "File "))]
+        _FORMS[key] = None, (lines[0] if lines else type(exc).__name__)[:160]
+    else:
+        _FORMS[key] = mod.step, ""
+    return _FORMS[key]
+
+
+def backend_of(law: UserLaw, n_errors: int) -> str:
+    """The loop that flies ``law`` on a plane of ``n_errors`` states: :data:`COMPILED` or :data:`NUMPY`."""
+    return COMPILED if compiled_form(law, n_errors)[0] is not None else NUMPY
+
+
+class _OnPlane:
+    """What the blocks of a user law tell of their plane: the base channel's name, modes and eta (the
+    metrics' bounds, the result's switching column)."""
+
+    base: SlidingModeChannel
+
+    @property
+    def name(self) -> str:
+        """Prefix of the signals (the base's)."""
+        return self.base.name
+
+    @property
+    def mode(self) -> np.ndarray:
+        """The base's switching function per run."""
+        return self.base.mode
+
+    @property
+    def eta(self) -> np.ndarray:
+        """The base's reaching-law gain per run."""
+        return self.base.eta
+
+
+@dataclasses.dataclass(frozen=True)
+class UserLawChannel(_OnPlane):
+    """A user's law on a plane, compiled (module docstring).
+
+    Attributes
+    ----------
+    channel : object
+        The plane's channel as built (a SlidingModeChannel or SlidingLawChannel): it flies the runs where
+        ``on`` is False.
+    base : SlidingModeChannel
+        Its sliding-mode channel: states, trim, tracked reference, water-relative velocities, slot, name.
+    law : UserLaw
+    on : ndarray of bool, (B,)
+        Runs flown by the law.
+    """
+
+    channel: object
+    base: SlidingModeChannel
+    law: UserLaw
+    on: np.ndarray
+
+    @property
+    def slots(self) -> tuple[int, ...]:
+        """Input slots commanded."""
+        return self.base.slots
+
+    def kernel(self, kctx) -> Kernel | None:
+        """The channel's record, the law's inputs ``E``, ``UR``, parameters ``P``, memory ``M``, ``ON`` and
+        the step written for the law around the channel's kernel."""
+        k = self.channel.kernel(kctx)
+        if k is None:
+            return None
+        step, _why = compiled_form(self.law, len(self.base.states), k.step, len(k.data))
+        return Kernel((*k.data, *_inputs(self.base, self.law, kctx.B), _on(self.on, kctx.B)), step)
+
+
+def _inputs(base: SlidingModeChannel, law: UserLaw, B: int) -> tuple:
+    """``E`` (B, n), ``UR`` (B, 3), ``P`` (B, k), ``M`` (B, memory) of a fresh run."""
+    P = np.ascontiguousarray(np.broadcast_to(law.values, (B, len(law.parameters))))
+    return np.zeros((B, len(base.states))), np.zeros((B, 3)), P, np.zeros((B, law.memory))
+
+
+def _on(on: np.ndarray, B: int) -> np.ndarray:
+    """The runs of the law as 1.0 / 0.0, (B,)."""
+    return np.ascontiguousarray(np.broadcast_to(np.asarray(on, bool), (B,)), float)
+
+
+@dataclasses.dataclass(frozen=True)
+class UserLawInputs(_OnPlane):
+    """The NumPy form's first half, after the plane's channel: a kernel that writes the law's inputs of
+    its runs into ``shared`` (module docstring)."""
+
+    base: SlidingModeChannel
+    law: UserLaw
+    on: np.ndarray
+    shared: dict
+
+    @property
+    def slots(self) -> tuple[int, ...]:
+        """Commands none (:class:`UserLawNumpy` writes the slot)."""
+        return ()
+
+    def kernel(self, kctx) -> Kernel | None:
+        """The base's record, ``E``, ``UR`` (kept in ``shared``), ``ON`` and :func:`prepare_step`."""
+        from auvcli.simulate.blocks.kernels.user_law import prepare_step
+
+        k = self.base.kernel(kctx)
+        if k is None:
+            return None
+        E, UR, P, M = _inputs(self.base, self.law, kctx.B)
+        self.shared.update(E=E, UR=UR, P=P, M=M, dt=float(kctx.dt), on=np.asarray(self.on, bool))
+        return Kernel((*k.data[:4], E, UR, _on(self.on, kctx.B)), prepare_step)
+
+
+@dataclasses.dataclass(frozen=True)
+class UserLawNumpy(_OnPlane):
+    """The NumPy form's second half: the law on every run at once, its command into the slot of its runs."""
+
+    base: SlidingModeChannel
+    law: UserLaw
+    shared: dict
+
+    @property
+    def slots(self) -> tuple[int, ...]:
+        """Input slots commanded (the base's)."""
+        return self.base.slots
+
+    def kernel(self, kctx) -> object:
+        """No compiled form by choice (the law is not numba-compatible; the notice was given)."""
+        return NOT_COMPILED
+
+    def start(self, ctx, x0) -> None:
+        """No state of its own (the memory is ``shared["M"]``)."""
+        return None
+
+    def command(self, t, x, refs, state, cmd, signals) -> None:
+        """u = law(t, dt, x^T, E^T, ref, u_trim, P^T, M^T) for every run, the command of the law's runs."""
+        sh = self.shared
+        UR, on = sh["UR"], sh["on"]
+        u = self.law.call(float(t), sh["dt"], np.asarray(x).T, sh["E"].T, UR[:, 1], UR[:, 0], sh["P"].T,
+                          sh["M"].T)
+        u = np.broadcast_to(np.asarray(u, float), (len(UR),))
+        cmd[on, self.base.slot] = u[on]
+
+
+def base_of(channel) -> SlidingModeChannel:
+    """The sliding-mode channel under ``channel`` (itself, or a SlidingLawChannel's base)."""
+    base = getattr(channel, "base", channel)
+    if not isinstance(base, SlidingModeChannel):
+        raise UsageError(f"channel {getattr(channel, 'name', '?')}: a user law replaces a sliding-mode or state-"
+                         f"feedback channel, not a {type(channel).__name__}")
+    return base
+
+
+def with_user_law(loop, law: UserLaw, on: np.ndarray | None = None, notice=None) -> tuple:
+    """``loop`` with the channel of ``law.plane`` flown by ``law`` on the runs ``on``, and the backend.
+
+    Parameters
+    ----------
+    loop : ClosedLoop
+    law : UserLaw
+    on : ndarray of bool (B,), optional
+        Runs flown by the law (default all; the others keep the channel's own law).
+    notice : callable, optional
+        Takes the one notice line when the law flies on the NumPy loop (default: :func:`auvcli.errors.note`).
+
+    Returns
+    -------
+    (ClosedLoop, str)
+        The loop and :data:`COMPILED` or :data:`NUMPY`.
+
+    Raises
+    ------
+    UsageError
+        The loop has no channel of the law's plane, or the law fails on a sample at trim.
+    """
+    names = [getattr(c, "name", None) for c in loop.channels]
+    if law.plane not in names:
+        raise UsageError(f"law {law.spec!r}: plane {law.plane!r} is not flown here (channels: "
+                         f"{', '.join(str(n) for n in names)})")
+    j = names.index(law.plane)
+    channel = loop.channels[j]
+    base = base_of(channel)
+    on = np.ones(len(loop.labels), bool) if on is None else np.asarray(on, bool)
+    probe(law, len(base.states))
+    step, why = compiled_form(law, len(base.states))
+    if step is not None:
+        new: tuple = (UserLawChannel(channel, base, law, on),)
+        backend = COMPILED
+    else:
+        from auvcli.errors import note
+
+        if (law.module, law.name, law.digest) not in _NOTICED:  # once per law and process (every chunk builds one)
+            _NOTICED.add((law.module, law.name, law.digest))
+            (notice or note)(f"law {law.spec}: numba cannot compile it ({why}): flying the NumPy loop")
+        shared: dict = {}
+        new = (channel, UserLawInputs(base, law, on, shared), UserLawNumpy(base, law, shared))
+        backend = NUMPY
+    return dataclasses.replace(loop, channels=(*loop.channels[:j], *new, *loop.channels[j + 1:])), backend
+
+
+__all__ = ["COMPILED", "NUMPY", "backend_of", "UserLawChannel", "UserLawInputs", "UserLawNumpy", "with_user_law"]

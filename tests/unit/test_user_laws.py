@@ -1,0 +1,195 @@
+"""Your own controller in a file (issue 25 item 4): examples/heading_pd.py flies compiled, a NumPy-only
+copy flies the NumPy loop with one notice and the same numbers, the law's command is its own equations,
+a user law in some runs of a batch leaves the others' law alone, and bad input is one line (exit 2).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from auvcli.control.user_laws import load
+from auvcli.vehicle.plant import numba_available
+
+pytestmark = pytest.mark.skipif(not numba_available(), reason="numba not installed")
+
+ROOT = Path(__file__).resolve().parents[2]
+EXAMPLE = ROOT / "examples" / "heading_pd.py"
+SPEC = f"{EXAMPLE}:HeadingPD"
+
+
+def numpy_only_copy(folder: Path, name: str = "HeadingPDNumpy") -> str:
+    """The example's law with one statement numba cannot type (a module attribute it does not know):
+    the same arithmetic, but only the NumPy loop can fly it."""
+    src = EXAMPLE.read_text().replace("class HeadingPD:", f"class {name}:").replace(
+        "import numpy as np\n", "import fractions\n\nimport numpy as np\n").replace(
+        "        m[1] = 1.0\n", "        m[1] = 1.0\n        fractions.Fraction(1, 2)\n")
+    path = folder / "numpy_only.py"
+    path.write_text(src)
+    return f"{path}:{name}"
+
+
+@pytest.fixture(scope="module")
+def manoeuvre():
+    """The paper's course change at 1.5 m/s (configs/paper.toml [simulation]) with a trace of every sample."""
+    import auvcli
+    from auvcli.config.sections.design import design_spec
+    from auvcli.control.design_stage import design_at_speeds
+    from auvcli.simulate.pipeline import manoeuvre_loop
+
+    cfg = auvcli.load_config()
+    params, sim = cfg.vehicle.load(), cfg.section("simulation")
+    des = design_at_speeds(params, [1.5], design_spec(cfg, command="simulate"))
+
+    def build(switching=("tanh",), n: int = 1):
+        loop, x0, trim = manoeuvre_loop(params, des.trim, des.law, sim, switching=list(switching),
+                                        index=[0] * n, trace_every=1)
+        return loop, x0, trim, sim
+
+    return build
+
+
+def fly(loop, x0, sim, n_steps=None):
+    from auvcli.simulate.loop import run
+
+    return run(loop, x0, dt=sim.dt, n_steps=n_steps or int(round(sim.duration / sim.dt)))
+
+
+def test_the_example_flies_compiled(manoeuvre, capsys):
+    """The example law (no Python if on values) compiles: the fused loop flies it, no notice."""
+    from auvcli.simulate.blocks.user_law import COMPILED, UserLawChannel, with_user_law
+
+    loop, x0, _trim, sim = manoeuvre()
+    capsys.readouterr()
+    flown, backend = with_user_law(loop, load(SPEC))
+    res = fly(flown, x0, sim, 400)
+    assert backend == COMPILED and res.backend == "numba-compiled-loop"
+    assert isinstance(flown.channels[0], UserLawChannel)
+    assert "NumPy" not in capsys.readouterr().err
+
+
+def test_the_law_commands_its_own_equations(manoeuvre):
+    """Analytic (examples/heading_pd.py): delta_r = u_trim + kp e_psi + kd (r - r_d) + kff r_d with e_psi the
+    wrapped psi - psi_d, r_d = clip(wrap(psi_d_k - psi_d_(k-1)) / dt, +-r_max) and 0 at the first sample;
+    at samples before, at and after the 30 deg course step at 5 s (r_d = +r_max there) and late in the turn;
+    tolerance 1e-12 rad (the same operations in another order)."""
+    from auvcli.simulate.blocks.user_law import with_user_law
+
+    loop, x0, trim, sim = manoeuvre()
+    flown, _ = with_user_law(loop, load(SPEC))
+    tr = fly(flown, x0, sim, 400).outputs["trace"]
+    kp, kd, kff, r_max = 0.6, 6.0, -4.5, 0.05
+    u_trim = float(trim.inputs[0, 0])
+    psi, r, psi_d = tr["x"][:, 0, 11], tr["x"][:, 0, 5], tr["psi_d"][:, 0]
+    k5 = int(round(5.0 / sim.dt))
+    for k in (0, 1, 50, k5, k5 + 1, k5 + 37, 399):
+        wrap = math.remainder  # IEEE remainder: wrap to [-pi, pi]
+        r_d = 0.0 if k == 0 else float(np.clip(wrap(psi_d[k] - psi_d[k - 1], 2 * math.pi) / sim.dt, -r_max, r_max))
+        e_psi = wrap(psi[k] - psi_d[k], 2 * math.pi)
+        want = u_trim + kp * e_psi + kd * (r[k] - r_d) + kff * r_d
+        assert abs(tr["cmd"][k, 0, 0] - want) < 1e-12, (k, tr["cmd"][k, 0, 0], want)
+    assert abs(np.clip(wrap(psi_d[k5] - psi_d[k5 - 1], 2 * math.pi) / sim.dt, -r_max, r_max) - r_max) < 1e-15
+
+
+def test_a_numpy_only_law_flies_the_numpy_loop_with_one_notice_and_the_same_numbers(manoeuvre, tmp_path, capsys):
+    """The same law numba cannot compile flies on the NumPy loop (the law on every run at once), one notice
+    line naming it; states within 1e-9 and metrics within 1e-9 relative of the compiled example's (analytic:
+    the same operations; NumPy's remainder vs libm may differ by an ulp)."""
+    from auvcli.simulate.blocks.user_law import NUMPY, with_user_law
+
+    loop, x0, _trim, sim = manoeuvre(("tanh", "tanh"), 2)
+    fast, _ = with_user_law(loop, load(SPEC))
+    spec = numpy_only_copy(tmp_path)
+    capsys.readouterr()
+    slow, backend = with_user_law(loop, load(spec))
+    a, b = fly(fast, x0, sim, 600), fly(slow, x0, sim, 600)
+    err = capsys.readouterr().err
+    assert backend == NUMPY and b.backend != "numba-compiled-loop"
+    assert err.count("\n") == 1 and "numpy_only.py:HeadingPDNumpy" in err and "NumPy loop" in err, err
+    np.testing.assert_allclose(b.x, a.x, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(b.outputs["trace"]["cmd"], a.outputs["trace"]["cmd"], rtol=0, atol=1e-9)
+    for key, val in a.outputs["metrics"].items():
+        np.testing.assert_allclose(b.outputs["metrics"][key], val, rtol=1e-9, atol=1e-12, err_msg=key)
+
+
+@pytest.mark.parametrize("numpy_form", [False, True])
+def test_runs_off_the_law_keep_the_channels_own_law(manoeuvre, tmp_path, numpy_form):
+    """A user law on run 0 only: run 1 flies the sliding-mode channel exactly as without the user law
+    (regression: bit for bit), compiled and on the NumPy loop."""
+    from auvcli.simulate.blocks.user_law import with_user_law
+
+    loop, x0, _trim, sim = manoeuvre(("tanh", "sign"), 2)
+    law = load(numpy_only_copy(tmp_path) if numpy_form else SPEC)
+    mixed, _ = with_user_law(loop, law, np.array([True, False]))
+    plain = fly(loop, x0, sim, 300)
+    both = fly(mixed, x0, sim, 300)
+    assert np.array_equal(both.x[1], plain.x[1])
+    assert not np.allclose(both.x[0], plain.x[0])
+
+
+def test_the_cli_names_the_law_and_its_backend_and_the_smc_run_is_unchanged(cli, tmp_path):
+    """simulate --laws FILE:Name --json names the law and the loop that flew it; without --laws the JSON
+    has neither key (the shipped output is unchanged: regression)."""
+    res = cli("simulate", "--speed", "1.5", "--laws", SPEC, "--json")
+    assert res.code == 0, res.stderr
+    rec = json.loads(res.stdout)
+    assert rec["law"] == "HeadingPD" and rec["backend"] == "numba-compiled-loop"
+    assert rec["user_law"]["parameters"] == {"kp": 0.6, "kd": 6.0, "kff": -4.5, "r_max": 0.05}
+    assert abs(rec["heading_error_final_deg"]) < 0.5  # published course change reached (2 deg band)
+    base = json.loads(cli("simulate", "--speed", "1.5", "--json").stdout)
+    assert "law" not in base and "backend" not in base
+
+
+BAD = {
+    "no_file": ("nosuch.py:X", ("nosuch.py", "not found", "FILE.py:Name")),
+    "no_module": ("nosuch_module_xyz:X", ("nosuch_module_xyz", "not found", "module:Name")),
+    "no_name": (f"{EXAMPLE}:Nope", ("Nope", "HeadingPD", "law(t, dt, x, e, ref, u_trim, p, m)")),
+    "no_colon": ("examples/heading_pd.py:", ("FILE.py:Name",)),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_law_names_are_one_line(cli, one_line_error, case):
+    spec, needles = BAD[case]
+    one_line_error(cli("simulate", "--speed", "1.5", "--laws", spec), 2, *needles)
+
+
+LAWS_OF = {
+    "signature": ("def law(t, x):\n    return 0.0\n", ("law", "(t, x)", "law(t, dt, x, e, ref, u_trim, p, m)")),
+    "raises": ("def law(t, dt, x, e, ref, u_trim, p, m):\n    return 1.0 / 0.0\n",
+               ("law", "ZeroDivisionError", "fin command")),
+    "not_finite": ("def law(t, dt, x, e, ref, u_trim, p, m):\n    return float('nan')\n", ("law", "finite")),
+    "plane": ("def law(t, dt, x, e, ref, u_trim, p, m):\n    return 0.0\n\nlaw.plane = 'roll'\n",
+              ("roll", "yaw, depth")),
+    "parameters": ("def law(t, dt, x, e, ref, u_trim, p, m):\n    return 0.0\n\nlaw.parameters = {'k': 'big'}\n",
+                   ("parameters", "finite number")),
+    "file_fails": ("import no_such_package_xyz\n", ("failed to load", "ModuleNotFoundError")),
+}
+
+
+@pytest.mark.parametrize("case", sorted(LAWS_OF))
+def test_bad_law_files_are_one_line(cli, one_line_error, tmp_path, case):
+    src, needles = LAWS_OF[case]
+    path = tmp_path / f"bad_{case}.py"
+    path.write_text(src)
+    one_line_error(cli("simulate", "--speed", "1.5", "--laws", f"{path}:law"), 2, f"bad_{case}.py:law", *needles)
+
+
+def test_a_depth_law_is_refused_by_simulate(cli, one_line_error, tmp_path):
+    path = tmp_path / "deep.py"
+    path.write_text("def law(t, dt, x, e, ref, u_trim, p, m):\n    return u_trim\n\n\nlaw.plane = 'depth'\n")
+    one_line_error(cli("simulate", "--speed", "1.5", "--laws", f"{path}:law"), 2, "depth", "yaw plane")
+
+
+def test_a_user_law_pickles_as_its_file_and_name():
+    """A Dask worker gets the law by its file and Name (loaded again there): the same law."""
+    import pickle
+
+    law = load(SPEC)
+    again = pickle.loads(pickle.dumps(law))
+    assert dataclasses.replace(again, spec=law.spec) == law
