@@ -77,7 +77,7 @@ def run_provenance(cfg, plant: str, batch_size: int) -> dict:
     return rec
 
 
-def user_law_option(laws: str | None, command: str, plane: str = "yaw"):
+def user_law_option(laws: str | None, command: str, plane: str = "yaw") -> object | None:
     """The user law of ``--laws`` (None for ``smc`` or none); a shipped law other than smc is refused."""
     if laws is None or laws.strip() == "smc":
         return None

@@ -123,7 +123,7 @@ class UserLaw:
         """Pickled as its file (or module) and Name: loaded again where it is unpickled (a Dask worker)."""
         return load, (f"{self.file}:{self.name}" if self.module.startswith("auvcli_user_") else self.spec,)
 
-    def call(self, *args):
+    def call(self, *args) -> object:
         """The law on ``args`` (a raise inside is one UsageError line naming the law)."""
         try:
             return self.fn(*args)

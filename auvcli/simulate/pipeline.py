@@ -27,7 +27,6 @@ def fly_manoeuvre(
     params: VehicleParams, tp: TrimPoint, law: smc.SlidingModeLaw, sim, *, switching: str | Sequence[str],
     index: Sequence[int] | None = None, trace_every: int = 0, plant: str = "nonlinear", model: Model | None = None,
     backend: str = "auto", labels: Sequence[str] | None = None, on_divergence: str = "raise",
-    user_law=None,
 ) -> SimResult:
     """Fly the ``[simulation]`` manoeuvre ``sim`` with the yaw autopilot, run j from trim point ``index[j]``
     (the loop of :func:`manoeuvre_loop`, flown by :func:`auvcli.simulate.yaw.yaw_result`).
@@ -38,9 +37,6 @@ def fly_manoeuvre(
         See :func:`manoeuvre_loop`.
     on_divergence : {"raise", "flag"}
         See :func:`auvcli.simulate.yaw.yaw_result`.
-    user_law : UserLaw, optional
-        A user's yaw law (:mod:`auvcli.control.user_laws`) flies the rudder instead of ``law``
-        (:func:`auvcli.simulate.blocks.user_law.with_user_law`; the result's ``law_backend`` names what flew it).
 
     Returns
     -------
@@ -48,13 +44,7 @@ def fly_manoeuvre(
     """
     loop, x0, trim = manoeuvre_loop(params, tp, law, sim, switching=switching, index=index, trace_every=trace_every,
                                     plant=plant, model=model, backend=backend, labels=labels)
-    if user_law is None:
-        return yaw_result(loop, x0, dt=sim.dt, duration=sim.duration, speed=trim.speed, on_divergence=on_divergence)
-    from auvcli.simulate.blocks.user_law import with_user_law
-
-    loop, flown = with_user_law(loop, user_law)
-    res = yaw_result(loop, x0, dt=sim.dt, duration=sim.duration, speed=trim.speed, on_divergence=on_divergence)
-    return dataclasses.replace(res, law_backend=flown)
+    return yaw_result(loop, x0, dt=sim.dt, duration=sim.duration, speed=trim.speed, on_divergence=on_divergence)
 
 
 def manoeuvre_loop(
@@ -132,7 +122,8 @@ def run_design_and_simulate(
     trace : bool
         Keep the time traces.
     user_law : UserLaw, optional
-        See :func:`fly_manoeuvre`.
+        A user's yaw law (:mod:`auvcli.control.user_laws`) flies the rudder instead of the designed one
+        (:func:`auvcli.simulate.blocks.user_law.with_user_law`; the result's ``law_backend`` names what flew it).
 
     Returns
     -------
@@ -142,9 +133,16 @@ def run_design_and_simulate(
     des = design_at_speeds(params, uniq, design)
     tp = des.trim if des.trim is not None else trim_for(params, uniq)
     index = [uniq.index(float(s)) for s in speeds]
-    res = fly_manoeuvre(params, tp, des.law, sim, switching=switching, index=index, plant=plant,
-                        trace_every=sim.log_every if trace else 0, model=compile_model(params), user_law=user_law)
-    return res, des
+    if user_law is None:
+        return fly_manoeuvre(params, tp, des.law, sim, switching=switching, index=index, plant=plant,
+                             trace_every=sim.log_every if trace else 0, model=compile_model(params)), des
+    from auvcli.simulate.blocks.user_law import with_user_law
+
+    loop, x0, trim = manoeuvre_loop(params, tp, des.law, sim, switching=switching, index=index, plant=plant,
+                                    trace_every=sim.log_every if trace else 0, model=compile_model(params))
+    loop, flown = with_user_law(loop, user_law)
+    res = yaw_result(loop, x0, dt=sim.dt, duration=sim.duration, speed=trim.speed)
+    return dataclasses.replace(res, law_backend=flown), des
 
 
 def trim_for(params: VehicleParams, speeds: Sequence[float]) -> TrimPoint:

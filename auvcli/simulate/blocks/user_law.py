@@ -39,11 +39,11 @@ law = cached_njit(fastmath=False)(getattr(_user, "law", _user))
 
 
 @kernel
-def step({fields}, E, UR, P, M, ON, i, t, S, ln, V, io, CW):
-    if ON[i] == 0.0:  # a run of the channel's own law
+def step({fields}, E, UR, P, M, i, t, S, ln, V, io, CW):
+    if UR[i, 3] == 0.0:  # a run of the channel's own law
         _base({fields}, i, t, S, ln, V, io, CW)
         return
-    utr, ref = user_begin(d0, d1, d2, d3, E, UR, i, S, ln, V, CW)
+    utr, ref = user_begin(d0, d1, d2, d3, E, 0, UR, i, S, ln, V, CW)
     user_end(d0, d2, UR, i, V, io, law(t, d1[0], S[ln], E[i], ref, utr, P[i], M[i]))
 '''
 
@@ -61,8 +61,9 @@ def compiled_form(law: UserLaw, n_errors: int, base_step=None, n_fields: int = 4
         Length of ``e`` (the plane's states).
     base_step : numba function, optional
         The kernel of the channel the law replaces (its runs where the law is off; default the
-        sliding-mode channel's ``smc_step``), and the number of its fields ``n_fields`` (the first four
-        are the sliding-mode record).
+        sliding-mode channel's ``smc_step``).
+    n_fields : int
+        The number of its fields (the first four are the sliding-mode record).
     """
     from auvcli.simulate import fused
     from auvcli.vehicle.plant import numba_available
@@ -143,24 +144,22 @@ class UserLawChannel(_OnPlane):
         return self.base.slots
 
     def kernel(self, kctx) -> Kernel | None:
-        """The channel's record, the law's inputs ``E``, ``UR``, parameters ``P``, memory ``M``, ``ON`` and
-        the step written for the law around the channel's kernel."""
+        """The channel's record, the law's inputs ``E``, ``UR`` (with the runs it flies), parameters ``P``,
+        memory ``M`` and the step written for the law around the channel's kernel."""
         k = self.channel.kernel(kctx)
         if k is None:
             return None
         step, _why = compiled_form(self.law, len(self.base.states), k.step, len(k.data))
-        return Kernel((*k.data, *_inputs(self.base, self.law, kctx.B), _on(self.on, kctx.B)), step)
+        return Kernel((*k.data, *_inputs(self.base, self.law, self.on, kctx.B)), step)
 
 
-def _inputs(base: SlidingModeChannel, law: UserLaw, B: int) -> tuple:
-    """``E`` (B, n), ``UR`` (B, 3), ``P`` (B, k), ``M`` (B, memory) of a fresh run."""
+def _inputs(base: SlidingModeChannel, law: UserLaw, on: np.ndarray, B: int) -> tuple:
+    """``E`` (B, n), ``UR`` (B, 4; column 3: the law flies the run, 1.0 / 0.0), ``P`` (B, k), ``M``
+    (B, memory) of a fresh run."""
     P = np.ascontiguousarray(np.broadcast_to(law.values, (B, len(law.parameters))))
-    return np.zeros((B, len(base.states))), np.zeros((B, 3)), P, np.zeros((B, law.memory))
-
-
-def _on(on: np.ndarray, B: int) -> np.ndarray:
-    """The runs of the law as 1.0 / 0.0, (B,)."""
-    return np.ascontiguousarray(np.broadcast_to(np.asarray(on, bool), (B,)), float)
+    UR = np.zeros((B, 4))
+    UR[:, 3] = np.broadcast_to(np.asarray(on, bool), (B,))
+    return np.zeros((B, len(base.states))), UR, P, np.zeros((B, law.memory))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -179,15 +178,16 @@ class UserLawInputs(_OnPlane):
         return ()
 
     def kernel(self, kctx) -> Kernel | None:
-        """The base's record, ``E``, ``UR`` (kept in ``shared``), ``ON`` and :func:`prepare_step`."""
+        """The base's record, ``UR`` with the errors (kept in ``shared``) and :func:`prepare_step`."""
         from auvcli.simulate.blocks.kernels.user_law import prepare_step
 
         k = self.base.kernel(kctx)
         if k is None:
             return None
-        E, UR, P, M = _inputs(self.base, self.law, kctx.B)
-        self.shared.update(E=E, UR=UR, P=P, M=M, dt=float(kctx.dt), on=np.asarray(self.on, bool))
-        return Kernel((*k.data[:4], E, UR, _on(self.on, kctx.B)), prepare_step)
+        _E, UR, P, M = _inputs(self.base, self.law, self.on, kctx.B)
+        UR = np.concatenate([UR, np.zeros((kctx.B, len(self.base.states)))], axis=1)  # the errors after
+        self.shared.update(UR=UR, P=P, M=M, dt=float(kctx.dt), on=UR[:, 3] != 0.0)
+        return Kernel((*k.data[:4], UR), prepare_step)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -212,10 +212,10 @@ class UserLawNumpy(_OnPlane):
         return None
 
     def command(self, t, x, refs, state, cmd, signals) -> None:
-        """u = law(t, dt, x^T, E^T, ref, u_trim, P^T, M^T) for every run, the command of the law's runs."""
+        """u = law(t, dt, x^T, e^T, ref, u_trim, P^T, M^T) for every run, the command of the law's runs."""
         sh = self.shared
         UR, on = sh["UR"], sh["on"]
-        u = self.law.call(float(t), sh["dt"], np.asarray(x).T, sh["E"].T, UR[:, 1], UR[:, 0], sh["P"].T,
+        u = self.law.call(float(t), sh["dt"], np.asarray(x).T, UR[:, 4:].T, UR[:, 1], UR[:, 0], sh["P"].T,
                           sh["M"].T)
         u = np.broadcast_to(np.asarray(u, float), (len(UR),))
         cmd[on, self.base.slot] = u[on]
