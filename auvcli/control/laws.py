@@ -26,6 +26,11 @@ Names (``[design] law``, ``follow --laws``, the ``law`` field of every run's JSO
 ``all`` expands to every name (:func:`expand`). The channel blocks of the laws and the per-run rows of a
 batch that mixes them are built by :mod:`auvcli.simulate.law_channels`.
 
+Your own law: a name ``FILE.py:Name`` or ``module:Name`` (:func:`auvcli.control.user_laws.is_user_law`) is a
+user's per-sample equations on one plane, loaded and checked by :mod:`auvcli.control.user_laws` and flown
+as that plane's channel by :mod:`auvcli.simulate.blocks.user_law` (``follow --laws``, ``autopilot --laws``
+and ``[autopilot] switching``, ``simulate --laws``, ``montecarlo --autopilot coupled --laws``).
+
 Super-twisting gains (Moreno & Osorio 2012, "Strict Lyapunov functions for the super-twisting
 algorithm", IEEE TAC 57(4)): with zeta = (|sigma|^(1/2) sign(sigma), x2) and their quadratic
 strict Lyapunov function V = zeta^T P zeta, P = 1/2 [[4 k2 + k1^2, -k1], [-k1, 2]],

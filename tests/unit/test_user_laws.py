@@ -193,3 +193,49 @@ def test_a_user_law_pickles_as_its_file_and_name():
     law = load(SPEC)
     again = pickle.loads(pickle.dumps(law))
     assert dataclasses.replace(again, spec=law.spec) == law
+
+
+def test_follow_flies_the_user_law_beside_smc(cli, tmp_path):
+    """follow --laws smc,FILE:Name: the user law flies the yaw plane (the smc law the depth plane), both
+    missions finish, and metrics.json names the law, its file and the loop that flew it."""
+    res = cli("follow", "--laws", f"smc,{SPEC}", "--seeds", "0:1", "--json", "--out", str(tmp_path / "f"),
+              "--format", "svg")
+    assert res.code == 0, res.stderr
+    rec = json.loads(res.stdout)
+    assert [r["law"] for r in rec["runs"]] == ["smc", "HeadingPD"] and all(r["finished"] for r in rec["runs"])
+    user = rec["designs"]["HeadingPD"]
+    assert user["yaw"]["backend"] == "numba-compiled-loop" and user["yaw"]["file"] == str(EXAMPLE)
+    assert user["depth"] == rec["designs"]["smc"]["depth"]
+    assert (tmp_path / "f" / "HeadingPD.mcap").is_file()
+
+
+def test_the_config_key_names_a_user_law_for_autopilot_and_montecarlo(cli, tmp_path):
+    """[autopilot] switching = ["tanh", "laws.py:HeadingPD"] (the file relative to the config) flies the
+    law in autopilot and in montecarlo --autopilot coupled; their JSON names it and its backend."""
+    (tmp_path / "laws.py").write_bytes(EXAMPLE.read_bytes())
+    cfg = tmp_path / "cfg.toml"
+    cfg.write_text('[autopilot]\nspeeds_mps = [1.5]\nduration_s = 60.0\nswitching = ["tanh", "laws.py:HeadingPD"]\n'
+                   'study_currents_ned_mps = []\nfeasibility_speeds_mps = [1.5]\n[montecarlo]\nsamples = 2\n'
+                   'speed_mps = 1.5\n')
+    ap = cli("autopilot", "--config", str(cfg), "--json", "--out", str(tmp_path / "ap"), "--format", "svg")
+    assert ap.code in (0, 1), ap.stderr  # 1: a check of the short manoeuvre failed; the report is written
+    loop = json.loads(ap.stdout)["loop"]
+    assert loop["user_laws"]["HeadingPD"]["backend"] == "numba-compiled-loop"
+    mc = cli("montecarlo", "--autopilot", "coupled", "--config", str(cfg), "--json", "--out", str(tmp_path / "mc"))
+    assert mc.code == 0, mc.stderr
+    summ = json.loads(mc.stdout)
+    assert list(summ["laws"]) == ["sign", "tanh", "HeadingPD"]
+    assert summ["loop"]["user_laws"]["HeadingPD"]["file"] == str(tmp_path / "laws.py")
+
+
+def test_a_missing_file_in_the_config_is_one_line_naming_the_key(cli, one_line_error, tmp_path):
+    cfg = tmp_path / "cfg.toml"
+    cfg.write_text('[autopilot]\nswitching = ["tanh", "nolaws.py:HeadingPD"]\n')
+    one_line_error(cli("autopilot", "--config", str(cfg), "--out", str(tmp_path / "ap")), 2, "cfg.toml",
+                   "autopilot.switching", "nolaws.py", "not found")
+    assert not (tmp_path / "ap").exists()
+
+
+def test_montecarlo_yaw_refuses_a_user_law(cli, one_line_error, tmp_path):
+    one_line_error(cli("montecarlo", "--samples", "2", "--laws", SPEC, "--out", str(tmp_path / "m")), 2,
+                   "--laws", "--autopilot coupled")
