@@ -204,7 +204,13 @@ def run(loop: ClosedLoop, x0: np.ndarray, *, dt: float, n_steps: int, on_diverge
     for factory in COMPILED_LOOPS if compiled else ():
         runner = factory(loop)
         if runner is not None:
-            return runner(loop, x0, dt=dt, n_steps=n_steps, on_divergence=on_divergence)
+            try:
+                return runner(loop, x0, dt=dt, n_steps=n_steps, on_divergence=on_divergence)
+            except Exception as exc:  # a block's own code raised (a user's law: one line naming it)
+                errs = [e for e in (getattr(c, "failed", lambda _e: None)(exc) for c in loop.channels) if e]
+                if errs:
+                    raise errs[0] from None
+                raise
     x = np.array(x0, dtype=float, copy=True)
     B, h = len(x), float(dt)
     plant = loop.plant

@@ -143,6 +143,15 @@ class UserLawChannel(_OnPlane):
         """Input slots commanded."""
         return self.base.slots
 
+    def failed(self, exc: BaseException) -> Exception | None:
+        """The one-line error when ``exc`` was raised in the law (its file in the traceback), else None."""
+        import traceback
+
+        if not any(f.filename == self.law.file for f in traceback.extract_tb(exc.__traceback__)):
+            return None
+        return UsageError(f"{self.law.spec}: the law raised {type(exc).__name__}: {exc} (it must return the fin "
+                          "command, rad, on every sample)")
+
     def kernel(self, kctx) -> Kernel | None:
         """The channel's record, the law's inputs ``E``, ``UR`` (with the runs it flies), parameters ``P``,
         memory ``M`` and the step written for the law around the channel's kernel."""
