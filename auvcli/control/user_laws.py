@@ -222,6 +222,7 @@ def _load_module(spec: str, where: str):
         return mod, str(path.resolve()), digest
     if "" not in sys.path and "." not in sys.path:
         sys.path.insert(0, "")  # a module in the current folder, as python -m finds it
+    importlib.invalidate_caches()  # a module written since the start (a notebook's cell)
     try:
         mod = importlib.import_module(where)
     except ModuleNotFoundError as exc:

@@ -248,3 +248,12 @@ def test_a_law_that_raises_in_flight_is_one_line(cli, one_line_error, tmp_path):
                     "    return u_trim + 0.6 * e[2] + 6.0 * x[5]\n")
     one_line_error(cli("simulate", "--speed", "1.5", "--laws", f"{path}:law"), 2, "late.py:law", "ValueError",
                    "too late")
+
+
+def test_a_module_in_the_working_folder_names_a_law(cli, tmp_path, monkeypatch):
+    """--laws module:Name finds the module in the current folder (as python -m does)."""
+    (tmp_path / "my_laws_mod.py").write_bytes(EXAMPLE.read_bytes())
+    monkeypatch.chdir(tmp_path)
+    res = cli("simulate", "--speed", "1.5", "--laws", "my_laws_mod:HeadingPD", "--json")
+    assert res.code == 0, res.stderr
+    assert json.loads(res.stdout)["user_law"]["file"] == str(tmp_path / "my_laws_mod.py")
