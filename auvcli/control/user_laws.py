@@ -115,10 +115,6 @@ class UserLaw:
         return {"law": self.name, "source": self.spec, "file": self.file, "plane": self.plane,
                 "parameters": dict(self.parameters), "memory": self.memory}
 
-    def where(self) -> str:
-        """``spec`` for messages."""
-        return self.spec
-
     def __reduce__(self):
         """Pickled as its file (or module) and Name: loaded again where it is unpickled (a Dask worker)."""
         return load, (f"{self.file}:{self.name}" if self.module.startswith("auvcli_user_") else self.spec,)
