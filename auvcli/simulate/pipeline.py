@@ -7,6 +7,7 @@ no printing, no argument parsing.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 
 import numpy as np
@@ -102,7 +103,7 @@ def manoeuvre_loop(
 
 def run_design_and_simulate(
     params: VehicleParams, design: DesignSpec, sim, speeds: Sequence[float], switching: Sequence[str], *,
-    plant: str = "nonlinear", trace: bool = False,
+    plant: str = "nonlinear", trace: bool = False, user_law=None,
 ) -> tuple[SimResult, DesignResult]:
     """Design at the distinct speeds, then simulate runs (speed_j, switching_j) with the ``sim`` scenario.
 
@@ -120,6 +121,9 @@ def run_design_and_simulate(
         The 6-DOF model or the law's plane model.
     trace : bool
         Keep the time traces.
+    user_law : UserLaw, optional
+        A user's yaw law (:mod:`auvcli.control.user_laws`) flies the rudder instead of the designed one
+        (:func:`auvcli.simulate.blocks.user_law.with_user_law`; the result's ``law_backend`` names what flew it).
 
     Returns
     -------
@@ -129,9 +133,16 @@ def run_design_and_simulate(
     des = design_at_speeds(params, uniq, design)
     tp = des.trim if des.trim is not None else trim_for(params, uniq)
     index = [uniq.index(float(s)) for s in speeds]
-    res = fly_manoeuvre(params, tp, des.law, sim, switching=switching, index=index, plant=plant,
-                        trace_every=sim.log_every if trace else 0, model=compile_model(params))
-    return res, des
+    if user_law is None:
+        return fly_manoeuvre(params, tp, des.law, sim, switching=switching, index=index, plant=plant,
+                             trace_every=sim.log_every if trace else 0, model=compile_model(params)), des
+    from auvcli.simulate.blocks.user_law import with_user_law
+
+    loop, x0, trim = manoeuvre_loop(params, tp, des.law, sim, switching=switching, index=index, plant=plant,
+                                    trace_every=sim.log_every if trace else 0, model=compile_model(params))
+    loop, flown = with_user_law(loop, user_law)
+    res = yaw_result(loop, x0, dt=sim.dt, duration=sim.duration, speed=trim.speed)
+    return dataclasses.replace(res, law_backend=flown), des
 
 
 def trim_for(params: VehicleParams, speeds: Sequence[float]) -> TrimPoint:
