@@ -23,6 +23,9 @@ so both ratios see the same load. ``--cold`` adds one run of each command with a
 ``--parallel on|off`` makes both checkouts use (or not use) their parallel paths whatever the
 load (the commands decide by the load average otherwise: ``auvcli.worker.spare_core``, or
 ``auvcli.sweep.outputs.spare_core`` in older checkouts, where reproduce-paper always forks).
+The forced commands run as the program (``sys.argv[0]`` is ``auvcli`` before the package loads),
+so they get its start-up, e.g. its garbage-collector thresholds (``auvcli._early.early_gc``); run as
+``python -c`` they would not (measured: ~0.5 s more of collections in reproduce-paper and sweep).
 
     python benchmarks/bench_e2e.py [--repeat 5] [--only reproduce|sweep] [--against DIR] [--cold]
                                    [--parallel auto|on|off]
@@ -46,6 +49,7 @@ TARGETS = {"reproduce-paper": 1.5, "sweep": 2.0}
 #: ``python -c`` program running the CLI with the parallel paths forced on or off (argv after it).
 FORCED = ("import importlib, sys\n"
           "value = sys.argv.pop(1) == 'on'\n"
+          "sys.argv[0] = 'auvcli'  # before auvcli loads: the program's start-up (auvcli._early: GC thresholds)\n"
           "for mod in ('auvcli.worker', 'auvcli.sweep.outputs'):\n"
           "    try:\n"
           "        m = importlib.import_module(mod)\n"
