@@ -40,9 +40,8 @@ def autopilot_cmd(
     from auvcli.errors import CheckFailed
     from auvcli.output.folder import OutputDir
     from auvcli.output.serialize import json_safe
-    from auvcli.report.autopilot import AutopilotFigures, write
+    from auvcli.report.autopilot import write
     from auvcli.report.names import cell
-    from auvcli.worker import Worker, spare_core
 
     cfg = cli.get_config(config)
     OutputDir(out, force=force, command="autopilot").precheck()  # refuse a bad --out before any work
@@ -64,14 +63,9 @@ def autopilot_cmd(
     design = design_autopilot(params, spec.speeds, yaw_spec, dive_at)
     with OutputDir(out, force=force, command="autopilot") as od:
         study = run_study(params, design, spec)
-        # a worker forked now holds the study (through the fork) and draws its figures while this
-        # process flies the feasibility runs; serial (the same bytes) when no core is free
-        with Worker(fork=spare_core(), initial={"study": study}, name="auvcli-figures") as worker:
-            figures = AutopilotFigures(worker, study, fmts, **dpi_kw)
-            feas = feasible_speeds(params, spec.feasibility_speeds, yaw_spec, dive_at, spec)
-            checks = study_checks(study)
-            summ = write(od, study, feas, checks, cfg, figures=figures, formats=fmts, self_contained=self_contained,
-                         **dpi_kw)
+        feas = feasible_speeds(params, spec.feasibility_speeds, yaw_spec, dive_at, spec)
+        checks = study_checks(study)
+        summ = write(od, study, feas, checks, cfg, formats=fmts, self_contained=self_contained, **dpi_kw)
     if json_out:
         cli.emit_json(json_safe(summ))
     else:

@@ -36,28 +36,13 @@ def reproduce_paper_cmd(
 
     OutputDir(out, force=force, command="reproduce-paper").precheck()  # refuse a bad --out before the minutes of work
     params, spec = cfg.vehicle.load(), design_spec(cfg, command="reproduce-paper")
-    from auvcli.paper.study import SIMULATION_MODULES, flown_in
-    from auvcli.report.figure_jobs import PaperFigures
-    from auvcli.worker import Worker, import_modules, spare_core, warm_numba
+    from auvcli.paper.study import run_paper_study
+    from auvcli.report.paper_report import write
 
-    # A worker forked now, while this process is small: it loads numba and matplotlib while this
-    # process loads SciPy and trims, flies the four runs, draws Figs. 4, 5 and 3 (one job each);
-    # this process checks, writes the logs and tables, draws the chattering figure, then takes
-    # back the figure jobs the worker has not started. Serial (the same bytes) when no core is free.
-    with Worker(fork=spare_core(), initial={"params": params}) as worker:
-        worker.submit(import_modules, SIMULATION_MODULES)
-        worker.submit(warm_numba)
-        # the figures are queued behind the runs (flown_in(then=...)): the study waits for the runs
-        figures = PaperFigures(fmts, dpi_v, worker=worker, start=False)
-        from auvcli.paper.study import run_paper_study
-        from auvcli.report.paper_report import write
-
-        report = run_paper_study(params, spec, cfg.section("simulation"), on_simulated=figures.simulated,
-                                 fly=flown_in(worker, then=figures.start), tuning=cfg.section("design").tuning)
-        cmd = " ".join(["auvcli", "reproduce-paper", *(["--config", str(config)] if config else []),
-                        "--out", str(out), *(["--force"] if force else [])])
-        files = write(report, cfg, out, force=force, command=cmd, formats=fmts, dpi=dpi_v,
-                      self_contained=self_contained, figure_jobs=figures)
+    report = run_paper_study(params, spec, cfg.section("simulation"), tuning=cfg.section("design").tuning)
+    cmd = " ".join(["auvcli", "reproduce-paper", *(["--config", str(config)] if config else []),
+                    "--out", str(out), *(["--force"] if force else [])])
+    files = write(report, cfg, out, force=force, command=cmd, formats=fmts, dpi=dpi_v, self_contained=self_contained)
     wall = time.perf_counter() - t0
     n = report.counts
     failed = [c for c in report.checks if c.status == "fail"]

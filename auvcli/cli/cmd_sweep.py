@@ -14,10 +14,6 @@ SpeedsOpt = typer.Option(None, "--speeds", help="START:STOP[:STEP] (default step
                                                  "grid: 0.5:2.0 ends at 2.0) or a comma list, m/s; "
                                                  "default: [sweep] speeds of the config.")
 OutOpt = cli.out_folder_option("reports/sweep")
-#: Modules the sweep's worker imports first (it flies the sweep and the gain schedule).
-WORKER_SIMULATION_MODULES: tuple[str, ...] = ("auvcli.sweep.run", "auvcli.sweep.schedule", "auvcli.simulate.compiled")
-#: Modules it imports next (it draws figures).
-WORKER_FIGURE_MODULES: tuple[str, ...] = ("pandas", "auvcli.report.sweep_figures", "auvcli.report.save")
 
 
 @cli.app.command("sweep")
@@ -51,7 +47,6 @@ def sweep_cmd(
     from auvcli.report.names import cell, count
     from auvcli.speedgrid import format_speed, parse_speed_grid
     from auvcli.vehicle.dynamics import compile_model
-    from auvcli.worker import Worker, import_modules, spare_core, warm_numba
 
     fmts, dpi_v = cli.figure_options(formats, dpi)
     if chunk_size is not None and not 1 <= chunk_size <= 100_000:
@@ -75,49 +70,36 @@ def sweep_cmd(
     params = cfg.vehicle.load()
     model = compile_model(params)
     design = design_spec(cfg, command="sweep")
-    # A worker forked now, while this process is small: it loads numba and matplotlib while this
-    # process loads SciPy and python-control, trims and designs; it flies the sweep and the gain
-    # schedule and draws CHILD_FIGURES, this process writes the tables and draws the rest.
-    # Serial (the same bytes) when no core is free.
-    with Worker(fork=spare_core(), initial={"params": params, "model": model}) as worker:
-        worker.submit(import_modules, WORKER_SIMULATION_MODULES)
-        worker.submit(warm_numba)
-        worker.submit(import_modules, WORKER_FIGURE_MODULES)
-        from auvcli.sweep.outputs import start_figures, write_report, write_tables
-        from auvcli.sweep.run import STAGES, run_sweep
-        from auvcli.sweep.schedule import schedule_skip_reason
-        from auvcli.sweep.validate import check_sweep
+    from auvcli.sweep.outputs import write_report, write_tables
+    from auvcli.sweep.run import STAGES, run_sweep
+    from auvcli.sweep.schedule import schedule_skip_reason
+    from auvcli.sweep.validate import check_sweep
 
-        cfile = None if cfg.path is None else str(cfg.path)
-        sched_trim = check_sweep(design, sec.schedule, grid, params, model, name=name, file=file,
-                                 config_file=cfile)  # before any work or output folder
-        steps = (*STAGES, "schedule", "report")
-        console = Console(stderr=True)
-        # Only on a terminal: a redirected stderr gets no bar (and no stray newline before an
-        # error line); transient, so the bar is gone before any error message is printed.
-        progress = Progress(TextColumn("[bold]sweep[/] {task.description:<10}"), BarColumn(),
-                            TextColumn("{task.completed}/{task.total}"), TimeElapsedColumn(),
-                            console=console, transient=True, disable=not console.is_terminal)
-        with OutputDir(out, force=force, command="sweep") as od, progress:
-            task = progress.add_task("trim", total=len(steps))
+    cfile = None if cfg.path is None else str(cfg.path)
+    sched_trim = check_sweep(design, sec.schedule, grid, params, model, name=name, file=file,
+                             config_file=cfile)  # before any work or output folder
+    steps = (*STAGES, "schedule", "report")
+    console = Console(stderr=True)
+    # Only on a terminal: a redirected stderr gets no bar (and no stray newline before an
+    # error line); transient, so the bar is gone before any error message is printed.
+    progress = Progress(TextColumn("[bold]sweep[/] {task.description:<10}"), BarColumn(),
+                        TextColumn("{task.completed}/{task.total}"), TimeElapsedColumn(),
+                        console=console, transient=True, disable=not console.is_terminal)
+    with OutputDir(out, force=force, command="sweep") as od, progress:
+        task = progress.add_task("trim", total=len(steps))
 
-            def stage_done(name: str) -> None:
-                i = steps.index(name)
-                progress.update(task, completed=i + 1, description=steps[min(i + 1, len(steps) - 1)])
+        def stage_done(name: str) -> None:
+            i = steps.index(name)
+            progress.update(task, completed=i + 1, description=steps[min(i + 1, len(steps) - 1)])
 
-            result = run_sweep(params, grid, design, cfg.section("simulation"), sec, model=model, on_stage=stage_done,
-                               executor=Executor(chunk_size, workers, scheduler, timeout_s=timeout_s),
-                               dive=lambda u: dive_design_spec(cfg, u), worker=worker)
-            dpi_kw = {} if dpi_v is None else {"dpi": dpi_v}
-            # the worker flies the gain schedule, then draws CHILD_FIGURES while this process writes
-            # the tables and draws the rest
-            sched = write_tables(od, cfg, result, params=params, model=model, schedule_trim=sched_trim,
-                                 worker=worker)
-            job = start_figures(od, result, formats=fmts, worker=worker, **dpi_kw)
-            stage_done("schedule")
-            write_report(od, cfg, result, sched, params=params, formats=fmts, self_contained=self_contained, job=job,
-                         **dpi_kw)
-            stage_done("report")
+        result = run_sweep(params, grid, design, cfg.section("simulation"), sec, model=model, on_stage=stage_done,
+                           executor=Executor(chunk_size, workers, scheduler, timeout_s=timeout_s),
+                           dive=lambda u: dive_design_spec(cfg, u))
+        dpi_kw = {} if dpi_v is None else {"dpi": dpi_v}
+        sched = write_tables(od, cfg, result, params=params, model=model, schedule_trim=sched_trim)
+        stage_done("schedule")
+        write_report(od, cfg, result, sched, params=params, formats=fmts, self_contained=self_contained, **dpi_kw)
+        stage_done("report")
     df = result.to_pandas()
     skip = schedule_skip_reason(result) if sched is None else ""
     if json_out:

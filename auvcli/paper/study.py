@@ -13,12 +13,11 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
 # Light at import (numpy and the design stage only): the CLI checks its limits with PAPER_RUNS
-# and a worker process flies simulate_paper_runs without loading SciPy's signal module, pandas
-# or the checks (imported where used).
+# before SciPy's signal module, pandas or the checks load (imported where used).
 from auvcli.control.design_stage import DesignResult, design_at_speeds, design_on
 from auvcli.control.spec import DesignSpec, LinearisedSource
 
@@ -277,8 +276,7 @@ def design_simulated_laws(rep: Reproduction, spec: DesignSpec) -> DesignResult:
 
 
 def run_paper_study(params: VehicleParams, design: DesignSpec, sim, *, simulate: bool = True,
-                    on_simulated: Callable[[PaperReport], None] | None = None,
-                    fly: Callable | None = None, tuning: object | None = None) -> PaperReport:
+                    tuning: object | None = None) -> PaperReport:
     """Run the pipeline and the checks for the paper's two operating points (each stage once).
 
     Parameters
@@ -292,12 +290,6 @@ def run_paper_study(params: VehicleParams, design: DesignSpec, sim, *, simulate:
         The manoeuvre of the four runs.
     simulate : bool
         Also run the four closed-loop simulations (Figs. 4-5).
-    on_simulated : callable, optional
-        Called with a preliminary report (runs and chattering table, no checks or findings yet)
-        as soon as the runs exist, e.g. to start drawing their figures while the checks run.
-    fly : callable, optional
-        ``fly(sim, design, params) -> SimResult`` in place of :func:`simulate_paper_runs` (the
-        same runs flown elsewhere, e.g. :func:`flown_in` a worker process).
     tuning : LawTuning, optional
         ``[design]``'s law parameters: the super-twisting runs of "Beyond the paper"
         (:func:`auvcli.paper.beyond.simulate_beyond_runs`; default :data:`auvcli.control.laws.DEFAULT_TUNING`).
@@ -323,8 +315,8 @@ def run_paper_study(params: VehicleParams, design: DesignSpec, sim, *, simulate:
     runs, ch, backend, beyond = None, pd.DataFrame(), None, ()
     if simulate:
         t1 = time.perf_counter()
-        runs = (fly or simulate_paper_runs)(sim, des, params)
-        backend = getattr(fly, "backend", None) or run_backend()
+        runs = simulate_paper_runs(sim, des, params)
+        backend = run_backend()
         ch = chattering_table(runs, des)
         if tuning is None:
             from auvcli.control.laws import DEFAULT_TUNING as tuning
@@ -332,8 +324,6 @@ def run_paper_study(params: VehicleParams, design: DesignSpec, sim, *, simulate:
 
         beyond = tuple(simulate_beyond_runs(sim, des, params, tuning))
         t["simulate_s"] = time.perf_counter() - t1
-        if on_simulated is not None:
-            on_simulated(PaperReport(rep, [], [], des, runs, ch, {}))
         # eq. 22 on the model: the paper runs flown with the [simulation] switching (the checks' law)
         idx = [next(k for k, (_, s, w) in enumerate(PAPER_RUNS) if s == float(sp) and w == sim.switching)
                for sp in rep.speeds]
@@ -352,59 +342,3 @@ def run_backend() -> str:
     from auvcli.vehicle.plant import resolve_backend
 
     return resolve_backend("auto", len(PAPER_RUNS))
-
-
-#: Name under which a worker keeps the runs it flew for :func:`flown_in` (its figure jobs take
-#: them as ``Kept(KEPT_RUNS)``, without a copy).
-KEPT_RUNS = "paper_runs"
-#: Modules :func:`simulate_paper_runs` needs (a worker imports them while the parent computes).
-SIMULATION_MODULES: tuple[str, ...] = ("auvcli.simulate.yaw", "auvcli.simulate.pipeline",
-                                       "auvcli.simulate.compiled", "auvcli.vehicle.dynamics")
-
-
-def flown_in(worker, then: Callable[[], None] | None = None) -> Callable:
-    """A ``fly`` for :func:`run_paper_study`: the runs flown in ``worker`` (kept there as :data:`KEPT_RUNS`).
-
-    The worker must hold the vehicle parameters as ``initial={"params": params}`` (they reach it
-    through the fork). When the worker fails the runs are flown here (the same runs, or the
-    same error, raised here).
-
-    Parameters
-    ----------
-    worker : auvcli.worker.Worker
-        The command's worker.
-    then : callable, optional
-        Called once the runs are back (or failed): work it queues on the worker runs after them
-        (e.g. :meth:`auvcli.report.figure_jobs.PaperFigures.start`, so that the runs the study
-        waits for are not queued behind figures; the worker answers only between jobs).
-
-    Returns
-    -------
-    callable
-        ``fly(sim, design, params) -> SimResult``.
-    """
-    return _FlownIn(worker, then)
-
-
-class _FlownIn:
-    """``fly`` of :func:`flown_in`; ``backend`` is the plant backend the runs were flown with (asked of
-    the process that flew them, so that this one need not load numba to know it)."""
-
-    def __init__(self, worker, then: Callable[[], None] | None = None) -> None:
-        self.worker, self.backend, self.then = worker, None, then
-
-    def __call__(self, sim, design, params):
-        from auvcli.worker import Kept, WorkerError
-
-        w = self.worker
-        ticket = w.submit(simulate_paper_runs, sim, design, Kept("params"), keep=KEPT_RUNS)
-        backend = w.submit(run_backend)
-        try:
-            runs = w.result(ticket)
-            self.backend = w.result(backend)
-        except WorkerError:
-            runs, self.backend = simulate_paper_runs(sim, design, params), None
-        finally:  # queued behind the runs: the worker answers a result only between jobs
-            if self.then is not None:
-                self.then()
-        return runs

@@ -203,8 +203,8 @@ def _draw(key: str, study: AutopilotRuns, feas: Feasibility | None) -> Figure:
 
 def figure_files(inputs: tuple, names: Sequence[str], formats: Sequence[str] = ("png",), dpi: float = 100,
                  ) -> dict[str, list[tuple[str, bytes]]]:
-    """Draw the figures ``names`` and return their files' bytes (nothing written): a render
-    function of :mod:`auvcli.report.figure_jobs` (the bytes :func:`auvcli.report.save.save_figure` writes).
+    """Draw the figures ``names`` and return their files' bytes (nothing written; the bytes
+    :func:`auvcli.report.save.save_figure` writes).
 
     Parameters
     ----------
@@ -232,45 +232,8 @@ def figure_files(inputs: tuple, names: Sequence[str], formats: Sequence[str] = (
     return out
 
 
-class AutopilotFigures:
-    """The study's figures (but the feasibility one) drawn on a worker while the parent works on.
-
-    One job per figure on ``worker`` (forked after the study, so the study reaches it through the
-    fork: ``worker`` holds it as ``Kept("study")``); :meth:`collect` takes back the jobs not
-    started yet and draws them here (work stealing), then waits for the others. The bytes are
-    the same whichever process drew a figure.
-
-    Parameters
-    ----------
-    worker : auvcli.worker.Worker
-        Created with ``initial={"study": study}``.
-    study : AutopilotRuns
-    formats : sequence of str
-    dpi : float
-    """
-
-    def __init__(self, worker, study: AutopilotRuns, formats: Sequence[str] = ("png",), dpi: float = 100) -> None:
-        from auvcli.worker import Kept, call
-
-        self.worker, self.study, self.formats, self.dpi = worker, study, tuple(formats), dpi
-        self.names = tuple(figure_plan(study))
-        self.jobs = [(worker.submit(call, _with_study, Kept("study"), (key,), self.formats, dpi), (key,),
-                      (study, None)) for key in self.names]
-
-    def collect(self) -> dict[str, list[tuple[str, bytes]]]:
-        """Every job's files (key -> [(file name, bytes)]); those not started are drawn here."""
-        from auvcli.report.figure_jobs import _collect
-
-        return _collect(self.worker, self.jobs, figure_files, self.formats, self.dpi, steal=True)
-
-
-def _with_study(study: AutopilotRuns, names: tuple, formats: tuple, dpi: float) -> dict:
-    return figure_files((study, None), names, formats, dpi)
-
-
 def write(od, study: AutopilotRuns, feas: Feasibility, checks: AutopilotChecks, config, *,
-          formats: Sequence[str] = ("png",), dpi: float = 100, figures: AutopilotFigures | None = None,
-          self_contained: bool = False) -> dict:
+          formats: Sequence[str] = ("png",), dpi: float = 100, self_contained: bool = False) -> dict:
     """Write runs.csv, design.csv, feasibility.csv, checks.csv, summary.json, the figures and index.html.
 
     Parameters
@@ -284,9 +247,6 @@ def write(od, study: AutopilotRuns, feas: Feasibility, checks: AutopilotChecks, 
         For the provenance record.
     formats : sequence of str
     dpi : float
-    figures : AutopilotFigures, optional
-        The figures of :func:`figure_plan` already being drawn (same formats and dpi); default:
-        drawn here.
     self_contained : bool
         Inline the images in index.html.
 
@@ -304,10 +264,7 @@ def write(od, study: AutopilotRuns, feas: Feasibility, checks: AutopilotChecks, 
 
     od.write_json("summary.json", json_safe(summ))
     keys = [*figure_plan(study), "feasibility"]
-    here = [k for k in keys if figures is None or k not in figures.names]
-    rendered = figure_files((study, feas), here, formats, dpi)
-    if figures is not None:
-        rendered.update(figures.collect())
+    rendered = figure_files((study, feas), keys, formats, dpi)
     images, alternates = {}, {}
     for key in keys:
         names = []

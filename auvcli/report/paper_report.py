@@ -88,12 +88,6 @@ def shown_figure(stem: str, formats: tuple[str, ...]) -> tuple[str, list[str]]:
     return shown_and_alternates([f"{stem}.{f}" for f in formats])
 
 
-#: Figures drawn in a forked child when :func:`write` is given no figure jobs (API use); the parent
-#: draws the rest after writing the MCAP logs. ``reproduce-paper`` starts its jobs earlier
-#: (:class:`auvcli.report.figure_jobs.PaperFigures`).
-CHILD_FIGURES: tuple[str, ...] = ("fig3", "fig4", "fig5")
-
-
 def _put_figures(od, rendered: dict) -> None:
     """Write rendered figure files (stem -> [(file name, bytes)]) into the folder being built."""
     for files in rendered.values():
@@ -122,7 +116,36 @@ def simulation_backend(report: PaperReport) -> str | None:
     return resolve_backend("auto", len(report.runs))
 
 
-def _write_files(report, cfg, od, prov, figs, written, jobs, command, formats=("png",), dpi=None,
+def figure_files(report: PaperReport, names, formats: tuple[str, ...] = ("png",),
+                 dpi: float | None = None) -> dict[str, list[tuple[str, bytes]]]:
+    """Draw the report's figures ``names`` and return their files' bytes (nothing written).
+
+    Parameters
+    ----------
+    report : PaperReport
+    names : iterable of str
+        Figure stems (see :func:`auvcli.report.figures.figures_of`).
+    formats : tuple of str
+        File formats.
+    dpi : float, optional
+        Raster resolution (default :data:`auvcli.report.figures.DPI`).
+
+    Returns
+    -------
+    dict
+        stem -> [(file name, bytes), ...] in the order of ``formats``.
+    """
+    from auvcli.report import figures as F
+    from auvcli.report.save import figure_bytes
+
+    out: dict[str, list[tuple[str, bytes]]] = {}
+    for name, fig in F.paper_figures(report, tuple(names)).items():
+        out[name] = [(f"{name}.{f}", figure_bytes(fig, f, dpi=F.DPI if dpi is None else dpi)) for f in formats]
+        F.close(fig)
+    return out
+
+
+def _write_files(report, cfg, od, prov, figs, written, command, formats=("png",), dpi=None,
                  self_contained=False) -> None:
     def put(rel, fn, *a, **k):
         fn(rel, *a, **k)
@@ -140,11 +163,8 @@ def _write_files(report, cfg, od, prov, figs, written, jobs, command, formats=("
             write_run(od.file(rel), report.sim, i, metadata=meta, epoch_ns=cfg.section("simulation").epoch_ns)
             written.append(rel)
             logs.append(rel)
-    from auvcli.report.figure_jobs import FigureInputs, figure_files
-
-    parent_figs = tuple(n for n in figs if jobs is None or n not in jobs.names)
-    if parent_figs:
-        _put_figures(od, figure_files(FigureInputs.of(report), parent_figs, formats, dpi))
+    if figs:
+        _put_figures(od, figure_files(report, tuple(figs), formats, dpi))
     tabs = equation_tables(report.checks)
     put("checks.json", od.write_json, [c.record() for c in report.checks])
     put("findings.json", od.write_json, [f.record() for f in report.findings])
@@ -159,8 +179,6 @@ def _write_files(report, cfg, od, prov, figs, written, jobs, command, formats=("
     from auvcli.report.html import render_index
 
     run = volatile_provenance(command)
-    if jobs is not None:  # the figures must be complete before the page (may inline them) and the folder swap
-        _put_figures(od, jobs.collect())
     shown = {n: shown_figure(n, formats) for n in figs}
     files = sorted({*written, "index.html", "summary.json", od_marker()},
                    key=lambda n: (n.count("/"), n.startswith("."), n))
@@ -182,7 +200,7 @@ def od_marker() -> str:
 
 def write(report: PaperReport, cfg, out: str | Path, *, force: bool = False, command: str | None = None,
           figures: bool = True, formats: tuple[str, ...] | str = ("png",), dpi: float | None = None,
-          self_contained: bool = False, figure_jobs=None, option: str = "--out") -> list[str]:
+          self_contained: bool = False, option: str = "--out") -> list[str]:
     """Write the report folder (atomically) and return the relative paths written.
 
     Parameters
@@ -204,11 +222,6 @@ def write(report: PaperReport, cfg, out: str | Path, *, force: bool = False, com
         Resolution of the raster figures (default :data:`auvcli.report.figures.DPI`).
     self_contained : bool
         Inline the images in index.html as data URIs (one file that stands alone).
-    figure_jobs : PaperFigures, optional
-        Figures already being drawn (:class:`auvcli.report.figure_jobs.PaperFigures`, started
-        before the study with the same formats and dpi); their files are written here, the parent
-        draws the others. Default: :data:`CHILD_FIGURES` are drawn in a forked child now.
-        Stopped when writing fails.
     option : str
         How ``out`` is named in error lines (``--out`` on the command line, ``out`` in the API).
     """
@@ -227,18 +240,7 @@ def write(report: PaperReport, cfg, out: str | Path, *, force: bool = False, com
             "simulation_backend": simulation_backend(report)})
         written.append("provenance.json")
         figs = {n: [f"{n}.{f}" for f in fmts] for n in figure_names(report)} if figures else {}
-        jobs = figure_jobs
-        if figures and jobs is None:
-            from auvcli.report.figure_jobs import FigureInputs, OwnFigures
-
-            jobs = OwnFigures(tuple(n for n in figs if n in CHILD_FIGURES), FigureInputs.of(report), fmts, dpi)
-        try:
-            written += [f for names in figs.values() for f in names]
-            _write_files(report, cfg, od, prov, figs, written, jobs if figures else None, command, fmts, dpi,
-                         self_contained)
-        except BaseException:
-            if jobs is not None:
-                jobs.cancel()
-            raise
+        written += [f for names in figs.values() for f in names]
+        _write_files(report, cfg, od, prov, figs, written, command, fmts, dpi, self_contained)
         report.timings["write_s"] = time.perf_counter() - t0
     return sorted(written)

@@ -256,8 +256,7 @@ def figure_files(inputs: SweepFigureInputs, names: tuple[str, ...], formats: tup
                  dpi: float | None = None) -> dict[str, list[tuple[str, bytes]]]:
     """Draw the sweep figures ``names`` and return their files' bytes (nothing written).
 
-    The render function of the sweep's :class:`auvcli.report.figure_jobs.FigureJob`: the same
-    bytes as :func:`auvcli.report.save.save_figure` writes, in whichever process it runs.
+    The same bytes as :func:`auvcli.report.save.save_figure` writes.
 
     Parameters
     ----------

@@ -12,7 +12,6 @@ from auvcli.output.folder import OutputDir
 from auvcli.output.serialize import json_safe
 from auvcli.provenance import deterministic_provenance
 from auvcli.report import sweep_figures, sweep_html
-from auvcli.report.figure_jobs import FigureJob
 from auvcli.report.layout import folder_files
 from auvcli.report.save import parse_formats, shown_and_alternates
 from auvcli.report.sweep_figures import SweepFigureInputs
@@ -21,7 +20,6 @@ from auvcli.sweep.schedule import ScheduleResult, run_schedule, schedule_skip_re
 from auvcli.trim import TrimPoint
 from auvcli.vehicle.dynamics import Model, compile_model
 from auvcli.vehicle.params import VehicleParams
-from auvcli.worker import spare_core
 
 FIGURES = (("gains.png", "gains_figure", "K, S, switching gain and eta against speed"),
            ("poles.png", "poles_figure", "Open-loop yaw poles, numeric and analytic models"),
@@ -30,8 +28,7 @@ FIGURES = (("gains.png", "gains_figure", "K, S, switching gain and eta against s
 
 
 def write_tables(od: OutputDir, config, result: SweepResult, *, params: VehicleParams,
-                 model: Model | None = None, schedule_trim: TrimPoint | None = None,
-                 worker=None) -> ScheduleResult | None:
+                 model: Model | None = None, schedule_trim: TrimPoint | None = None) -> ScheduleResult | None:
     """sweep.csv (one row per speed), sweep.json, provenance.json, and the gain-scheduling
     run (schedule.json, schedule_trace.csv).
 
@@ -50,9 +47,6 @@ def write_tables(od: OutputDir, config, result: SweepResult, *, params: VehicleP
     schedule_trim : TrimPoint, optional
         The trim of the ``[sweep.schedule]`` speeds from :func:`auvcli.sweep.validate.check_sweep`
         (solved again when not given).
-    worker : auvcli.worker.Worker, optional
-        Fly the gain-scheduling run there (designed here; the worker holds ``params`` and
-        ``model`` as ``initial``); flown here when the worker fails (the same run).
 
     Returns
     -------
@@ -68,10 +62,7 @@ def write_tables(od: OutputDir, config, result: SweepResult, *, params: VehicleP
         od.write_json("schedule.json", {"skipped": skip})
         return None
     model = model if model is not None else compile_model(params)
-    if worker is None:
-        sched = run_schedule(result, params, model, schedule_trim=schedule_trim)
-    else:
-        sched = _schedule_in(worker, result, params, model, schedule_trim)
+    sched = run_schedule(result, params, model, schedule_trim=schedule_trim)
     od.write_json("schedule.json", json_safe(sched.summary()))
     t, course, runs = sched.figure_data()
     tr = {"t_s": t, "course_deg": course}
@@ -83,62 +74,13 @@ def write_tables(od: OutputDir, config, result: SweepResult, *, params: VehicleP
     return sched
 
 
-def _schedule_in(worker, result: SweepResult, params, model, schedule_trim) -> ScheduleResult:
-    """:func:`~auvcli.sweep.schedule.run_schedule` designed here and flown in ``worker`` (here if that fails)."""
-    from auvcli.sweep.schedule import fly_planned, plan_schedule
-    from auvcli.worker import Kept, WorkerError
-
-    plan = plan_schedule(result.spec.schedule, result, params, model, schedule_trim=schedule_trim)
-    sim = result.manoeuvre
-    try:
-        return worker.result(worker.submit(fly_planned, plan, sim, Kept("params"), Kept("model")))
-    except WorkerError:
-        return fly_planned(plan, sim, params, model)
-
-
-#: Stems of :data:`FIGURES` drawn by the worker (:func:`start_figures`, one job each) while the
-#: parent draws the rest; the parent then takes back those the worker has not started. The split
-#: balances two cores (gains + poles + model vs metrics + schedule figure + the tables, about
-#: 3.5 s of CPU each; benchmarks/bench_e2e.py).
-CHILD_FIGURES: tuple[str, ...] = ("gains", "poles", "model")
-
-
 def _stem(fn: str) -> str:
     return fn.rsplit(".", 1)[0]
 
 
-def start_figures(od: OutputDir, result: SweepResult, *, formats: Sequence[str] = ("png",), dpi: float = 100,
-                  parallel: bool | None = None, worker=None) -> FigureJob:
-    """Start drawing the :data:`CHILD_FIGURES` of the sweep (a forked child; same bytes as serially).
-
-    The child returns the figures' bytes; :func:`write_report` writes them. Pass the job to
-    :func:`write_report`; on any failure before that, call its ``cancel()``.
-
-    Parameters
-    ----------
-    od : OutputDir
-        The open output folder (unused by the child, which writes nothing).
-    result : SweepResult
-        The sweep.
-    formats : sequence of str
-        Figure formats.
-    dpi : float
-        Resolution of the raster figures, dots per inch.
-    parallel : bool, optional
-        Fork a child; ``False``: the figures are drawn serially when :func:`write_report` collects
-        them; default: when there is a :func:`spare_core`.
-    worker : auvcli.worker.Worker, optional
-        Draw them on the command's worker instead (forked or serial as it is; ``parallel`` unused).
-    """
-    del od
-    fork = spare_core() if parallel is None else bool(parallel)
-    return FigureJob(CHILD_FIGURES, SweepFigureInputs(result.to_pandas()), tuple(parse_formats(formats)), dpi,
-                     render=sweep_figures.figure_files, fork=fork, worker=worker, steal=True)
-
-
 def write_report(od: OutputDir, config, result: SweepResult, sched: ScheduleResult | None, *,
                  params: VehicleParams, formats: Sequence[str] = ("png",), dpi: float = 100,
-                 self_contained: bool = False, job: FigureJob | None = None) -> None:
+                 self_contained: bool = False) -> None:
     """The figures and index.html (``sched=None``: the page says why there is no gain schedule).
 
     Parameters
@@ -159,9 +101,6 @@ def write_report(od: OutputDir, config, result: SweepResult, sched: ScheduleResu
         Resolution of the raster figures, dots per inch.
     self_contained : bool
         Inline the images in index.html as data URIs.
-    job : FigureJob, optional
-        The :func:`start_figures` job drawing :data:`CHILD_FIGURES` (same ``formats`` and ``dpi``);
-        without one, every figure is drawn here.
     """
     df = result.to_pandas()
     fmts = parse_formats(formats)
@@ -174,10 +113,7 @@ def write_report(od: OutputDir, config, result: SweepResult, sched: ScheduleResu
     stems = [_stem(fn) for fn, _, _ in FIGURES] + (["schedule"] if sched is not None else [])
     inputs = SweepFigureInputs(df, None if sched is None else sched.figure_data(),
                                0.0 if sched is None else float(params.fin_limit))
-    rendered = sweep_figures.figure_files(inputs, tuple(s for s in stems if job is None or s not in job.names),
-                                          fmts, dpi)
-    if job is not None:
-        rendered.update(job.result())  # the child's figures must be complete before the page lists (or inlines) them
+    rendered = sweep_figures.figure_files(inputs, tuple(stems), fmts, dpi)
     for stem in stems:
         for rel, data in rendered[stem]:
             od.write_bytes(rel, data)

@@ -238,7 +238,6 @@ def run_sweep(
     on_progress: Callable[[int, int], None] | None = None,
     dive: Callable[[float], DesignSpec] | None = None,
     executor: Executor | None = None,
-    worker=None,
 ) -> SweepResult:
     """Run the sweep over ``speeds`` (the simulation in chunks of speeds, in-process or on Dask).
 
@@ -266,10 +265,6 @@ def run_sweep(
     executor : auvcli.distributed.Executor, optional
         Where the simulation chunks run and their size (default: in-process, all speeds in one
         chunk; on a cluster 8 chunks); the result does not depend on it.
-    worker : auvcli.worker.Worker, optional
-        In-process only: fly the chunks in this worker (which holds ``params`` and ``model`` as
-        ``initial``, e.g. with numba's kernels already loaded) while the rest stays here; a
-        chunk is flown here when the worker fails (the same numbers).
 
     Returns
     -------
@@ -292,7 +287,7 @@ def run_sweep(
     if ex.local:
         parts = []
         for i, r in enumerate(ranges):  # in-process: reuse the compiled model
-            parts.append(sweep_chunk(r, plan, model) if worker is None else _chunk_in(worker, r, plan, model))
+            parts.append(sweep_chunk(r, plan, model))
             report(ranges[i][1], n)
     else:
         parts = list(ex.map(sweep_chunk, ranges, shared=plan, progress=lambda d, t: report(int(d), n),
@@ -307,33 +302,6 @@ def run_sweep(
     plane = dive(float(plan.speed[0])).plane
     dive_df = dive_columns(params, plan.trim, full.dive() if plane == "dive" else full.dive_reduced(), dive)
     return dataclasses.replace(result, dive=dive_df)
-
-
-def _chunk_in(worker, bounds: tuple[int, int], plan: SweepPlan, model: Model) -> SimResult:
-    """:func:`sweep_chunk` flown in ``worker`` (the plan without its parameters, which do not pickle:
-    the worker's own copy of ``params`` and ``model`` stands in); here when the worker fails."""
-    from auvcli.worker import Kept, WorkerError
-
-    try:
-        return worker.result(worker.submit(fly_chunk, bounds, dataclasses.replace(plan, params=None),
-                                           Kept("params"), Kept("model")))
-    except WorkerError:
-        return sweep_chunk(bounds, plan, model)
-
-
-def fly_chunk(bounds: tuple[int, int], plan: SweepPlan, params: VehicleParams, model: Model) -> SimResult:
-    """:func:`sweep_chunk` of ``plan`` with the vehicle ``params`` (a worker job: the plan came without them).
-
-    Parameters
-    ----------
-    bounds : (int, int)
-    plan : SweepPlan
-        Its ``params`` are replaced by ``params``.
-    params : VehicleParams
-    model : Model
-        Compiled model of ``params``.
-    """
-    return sweep_chunk(bounds, dataclasses.replace(plan, params=params), model)
 
 
 def _simulate_designed(params, model, law, dreason, tp, man) -> SimResult:

@@ -220,53 +220,6 @@ def fly_schedule(man, sim, sweep: SweepResult, params: VehicleParams, model: Mod
         :func:`auvcli.sweep.validate.check_schedule`); used when its speeds are those and all are
         feasible, else the trim is solved here (the same batch gives the same bits).
     """
-    plan = plan_schedule(man, sweep, params, model, schedule_trim=schedule_trim)
-    return fly_planned(plan, sim, params, model, backend)
-
-
-@dataclasses.dataclass(frozen=True)
-class SchedulePlan:
-    """The gain-scheduling run designed, not flown yet (:func:`plan_schedule`; picklable).
-
-    Attributes
-    ----------
-    manoeuvre : ScheduleManoeuvre
-    gains : ScheduledGains
-        Two rows: the scheduled law, the fixed design.
-    eta : ndarray, (2,)
-        Reaching gain of each run.
-    x0, u0 : ndarray, (2, 12), (2, 3)
-        Initial states and inputs (the start speed's trim).
-    n_start, n_end : float
-        Propeller speeds of the ramp, rad/s.
-    grid : ndarray
-        The schedulable sweep speeds, m/s.
-    """
-
-    manoeuvre: object
-    gains: ScheduledGains
-    eta: np.ndarray
-    x0: np.ndarray
-    u0: np.ndarray
-    n_start: float
-    n_end: float
-    grid: np.ndarray
-
-
-def plan_schedule(man, sweep: SweepResult, params: VehicleParams, model: Model, *,
-                  schedule_trim: TrimPoint | None = None) -> SchedulePlan:
-    """The laws, trims and initial state of the schedule demonstration (the design part of
-    :func:`fly_schedule`; :func:`fly_planned` flies it).
-
-    Parameters
-    ----------
-    man : ScheduleManoeuvre
-    sweep : SweepResult
-    params : VehicleParams
-    model : Model
-    schedule_trim : TrimPoint, optional
-        See :func:`fly_schedule`.
-    """
     ok = schedulable(sweep)
     if ok.sum() < 2:
         raise UsageError(schedule_skip_reason(sweep))
@@ -287,33 +240,18 @@ def plan_schedule(man, sweep: SweepResult, params: VehicleParams, model: Model, 
     fixed_law = fixed_law.index(2)
     fixed = ScheduledGains.fixed(fixed_law, tp.inputs[2:3, 0], _yaw_trim(tp.state[2:3]))
     eta = np.array([float(np.interp(man.start_speed, law.speed, law.eta)), fixed_law.eta[0]])
-    return SchedulePlan(man, ScheduledGains.concat([sched, fixed]), eta, np.repeat(tp.state[:1], 2, axis=0),
-                        np.repeat(tp.inputs[:1], 2, 0), tp.inputs[0, 2], tp.inputs[1, 2], law.speed.copy())
-
-
-def fly_planned(plan: SchedulePlan, sim, params: VehicleParams, model: Model, backend: str = "auto") -> ScheduleResult:
-    """Fly a :func:`plan_schedule` (the flight part of :func:`fly_schedule`; no design, no trim).
-
-    Parameters
-    ----------
-    plan : SchedulePlan
-    sim : SimulationSection
-    params : VehicleParams
-    model : Model
-    backend : {"auto", "numba", "numpy"}
-        See :func:`fly_schedule`.
-    """
-    man = plan.manoeuvre
-    loop = schedule_loop(man, sim, plan.gains, plan.eta, plan.x0, plan.u0, plan.n_start, plan.n_end, params, model,
-                         backend)
-    res = run(loop, plan.x0, dt=man.dt, n_steps=max(1, int(round(man.duration / man.dt))))
+    n1, n2 = tp.inputs[0, 2], tp.inputs[1, 2]
+    x0 = np.repeat(tp.state[:1], 2, axis=0)
+    loop = schedule_loop(man, sim, ScheduledGains.concat([sched, fixed]), eta, x0, np.repeat(tp.inputs[:1], 2, 0),
+                         n1, n2, params, model, backend)
+    res = run(loop, x0, dt=man.dt, n_steps=max(1, int(round(man.duration / man.dt))))
     tr = res.outputs["trace"]
     metrics = res.outputs["metrics"]
     metrics["diverged_time_s"] = res.diverged_time  # this run raises on divergence instead
     out = ScheduleRun(tr["t"], tr["x"], tr["psi_d"], np.ascontiguousarray(tr["act"][:, :, 0]), tr["yaw.gain"],
                       np.ascontiguousarray(tr["act"][:, :, 2]), metrics)
     labels = ("gain-scheduled", f"fixed {man.fixed_design_speed:g} m/s")
-    return ScheduleResult(labels, out, plan.grid, man, plan.n_start * RPM_PER_RAD_S, plan.n_end * RPM_PER_RAD_S,
+    return ScheduleResult(labels, out, law.speed.copy(), man, n1 * RPM_PER_RAD_S, n2 * RPM_PER_RAD_S,
                           _conditions(sim))
 
 

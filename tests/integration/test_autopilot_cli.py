@@ -108,63 +108,6 @@ def test_autopilot_half_turn_short_of_the_command_has_no_overshoot(cli, tmp_path
         assert r["heading_overshoot_deg"] == 0.0, r  # analytic (definition): never reached, never passed
 
 
-def test_autopilot_same_bytes_with_the_figures_forked_or_serial(cli, tmp_path, monkeypatch):
-    """analytic: every file of the report (but the run marker) has the same bytes whether a forked
-    worker draws the study's figures (the parent flies the feasibility runs meanwhile, then takes
-    back the figures not started) or everything runs in this process."""
-    import auvcli.worker as worker
-    from auvcli.output.ownership import MARKER
-
-    cfgp = tmp_path / "small.toml"
-    cfgp.write_text(SMALL, encoding="utf-8")
-    files = {}
-    for fork in (True, False):
-        monkeypatch.setattr(worker, "spare_core", lambda f=fork: f)
-        out = tmp_path / ("forked" if fork else "serial")
-        res = cli("autopilot", "--config", str(cfgp), "--out", str(out))
-        assert res.code == 0, res.stderr
-        files[fork] = {p.relative_to(out).as_posix(): p.read_bytes() for p in out.rglob("*")
-                       if p.is_file() and p.name != MARKER}
-    assert sorted(files[True]) == sorted(files[False])
-    assert {"coupling.png", "current.png", "feasibility.png", "combined_1p5mps.png"} <= set(files[True])
-    assert [f for f in files[True] if files[True][f] != files[False][f]] == []
-
-
-def test_autopilot_figures_collect_draws_unstarted_jobs_here(params, tmp_path):
-    """analytic: with the worker held in a job of its own, collect() takes every figure back and
-    draws it here (it returns while the worker is still held), the bytes figure_files draws."""
-    from auvcli.autopilot.study import ManoeuvreSpec, design_autopilot, run_study
-    from auvcli.config.sections.design import design_spec
-    from auvcli.config.sections.dive import dive_design_spec
-    from auvcli.report.autopilot import AutopilotFigures, figure_files, figure_plan
-    from auvcli.worker import Worker
-
-    cfg = load_config(None)
-    des = design_autopilot(params, [1.5], design_spec(cfg), lambda u: dive_design_spec(cfg, u))
-    study = run_study(params, des, ManoeuvreSpec(speeds=(1.5,), switching=("tanh",), duration=60.0,
-                                                 study_currents=()))
-    flag = tmp_path / "go"
-    with Worker(initial={"study": study}) as w:
-        held = w.submit(_hold, str(flag))
-        figs = AutopilotFigures(w, study)
-        out = figs.collect()
-        assert not flag.exists()
-        flag.write_text("go")
-        assert w.result(held) is True
-    assert list(out) == list(figure_plan(study)) == ["combined_0", "coupling"]
-    assert out == figure_files((study, None), list(out))
-
-
-def _hold(flag: str) -> bool:
-    import os
-    import time
-
-    deadline = time.monotonic() + 60
-    while not os.path.exists(flag) and time.monotonic() < deadline:
-        time.sleep(0.01)
-    return os.path.exists(flag)
-
-
 def test_autopilot_bad_depth_exit_2(cli, one_line_error, tmp_path):
     cfgp = tmp_path / "bad.toml"
     cfgp.write_text(SMALL + "max_depth_m = 30.0\n[[autopilot.depth]]\ntime_s = 5.0\ndepth_m = 45.0\n",

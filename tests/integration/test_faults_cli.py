@@ -330,8 +330,8 @@ def test_a_real_import_error_is_not_an_interrupt(cli, monkeypatch):
         cli("simulate", "--speed", "0.75")
 
 
-def test_ctrl_c_in_figure_phase_one_line_from_parent(tmp_path):
-    """Ctrl-C to the process group while reproduce-paper's figure child runs: one line, from the parent."""
+def test_ctrl_c_in_figure_phase_one_line(tmp_path):
+    """Ctrl-C to the process group while reproduce-paper writes its report (logs, figures): one line."""
     import time
 
     p = subprocess.Popen([sys.executable, "-m", "auvcli", "reproduce-paper", "--out", "rp"], cwd=tmp_path,
@@ -340,7 +340,7 @@ def test_ctrl_c_in_figure_phase_one_line_from_parent(tmp_path):
     try:
         while p.poll() is None and not list(tmp_path.glob(".rp.tmp-*/provenance.json")):
             time.sleep(0.02)  # polling for a state, not a timed assertion
-        time.sleep(0.3)  # the figure jobs (forked before the study) are drawing by then
+        time.sleep(0.3)  # the report is being written by then
         if p.poll() is None:
             os.killpg(p.pid, signal.SIGINT)
         out, err = p.communicate(timeout=600)

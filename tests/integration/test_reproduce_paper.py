@@ -252,9 +252,9 @@ def test_page_byte_identical_and_formats(tmp_path, cli):
     assert bad.code == 2 and bad.stderr.count("\n") == 1 and "gif" in bad.stderr and not (tmp_path / "d").exists()
 
 
-def test_figures_from_the_jobs_equal_serial_drawing(report_dir, tmp_path):
-    """Regression: the figures reproduce-paper draws in forked jobs (to bytes, written by the parent) are
-    byte for byte those save_figure writes when the same report is drawn serially in one process."""
+def test_figures_written_equal_save_figure(report_dir, tmp_path):
+    """Regression: the figures reproduce-paper writes (drawn to bytes, written into the folder being
+    built) are byte for byte those save_figure writes for the same report."""
     from auvcli.config.scenario import load_config
     from auvcli.config.sections.design import design_spec
     from auvcli.paper.study import run_paper_study
@@ -271,16 +271,11 @@ def test_figures_from_the_jobs_equal_serial_drawing(report_dir, tmp_path):
         assert (tmp_path / f"{name}.png").read_bytes() == (out / f"{name}.png").read_bytes(), name
 
 
-@pytest.mark.parametrize("fork", [True, False], ids=["worker-forked", "serial"])
-def test_write_fault_on_a_figure_exit_1_and_no_child_left(cli, one_line_error, tmp_path, monkeypatch, fork):
-    """A full disk while the parent writes a figure drawn by the worker: one line, exit 1, nothing left, no child."""
+def test_write_fault_on_a_figure_exit_1(cli, one_line_error, tmp_path, monkeypatch):
+    """A full disk while a figure is written: one line, exit 1, nothing left."""
     import errno
-    import multiprocessing as mp
 
-    import auvcli.worker as worker
     from auvcli.output.folder import OutputDir
-
-    monkeypatch.setattr(worker, "spare_core", lambda: fork)
 
     real = OutputDir.write_bytes
 
@@ -292,19 +287,12 @@ def test_write_fault_on_a_figure_exit_1_and_no_child_left(cli, one_line_error, t
     monkeypatch.setattr(OutputDir, "write_bytes", full)
     one_line_error(cli("reproduce-paper", "--out", str(tmp_path / "rp")), 1, "No space left on device", "fig5.png")
     assert list(tmp_path.iterdir()) == [], "nothing half-written"
-    assert mp.active_children() == [], "a figure job outlived the command"
 
 
-@pytest.mark.parametrize("fork", [True, False], ids=["worker-forked", "serial"])
-def test_failure_in_the_study_stops_the_early_figure_job(cli, one_line_error, tmp_path, monkeypatch, fork):
-    """An error after the worker was forked (here: infeasible design) ends it; exit 3, one line."""
-    import multiprocessing as mp
-
+def test_failure_in_the_study_exit_3(cli, one_line_error, tmp_path, monkeypatch):
+    """An error in the study (here: infeasible design): exit 3, one line, nothing written."""
     import auvcli.paper.study as study
-    import auvcli.worker as worker
     from auvcli.errors import InfeasibleError
-
-    monkeypatch.setattr(worker, "spare_core", lambda: fork)
 
     def boom(*a, **k):
         raise InfeasibleError("pole placement at 0.75 m/s impossible: test")
@@ -312,45 +300,3 @@ def test_failure_in_the_study_stops_the_early_figure_job(cli, one_line_error, tm
     monkeypatch.setattr(study, "run_paper_study", boom)
     one_line_error(cli("reproduce-paper", "--out", str(tmp_path / "rp")), 3, "pole placement")
     assert list(tmp_path.iterdir()) == []
-    assert mp.active_children() == [], "the figure job outlived the command"
-
-
-def test_same_bytes_with_the_worker_forked_or_serial(tmp_path, cli, monkeypatch):
-    """analytic: every file of the report (but the run marker) has the same bytes whether a forked
-    worker flies the four runs and draws Figs. 3-5 (the parent checks, writes the logs and draws
-    the chattering figure) or everything runs in this process."""
-    import auvcli.worker as worker
-    from auvcli.output.ownership import MARKER
-
-    files = {}
-    for fork in (True, False):
-        monkeypatch.setattr(worker, "spare_core", lambda f=fork: f)
-        out = tmp_path / ("forked" if fork else "serial") / "paper"
-        res = cli("reproduce-paper", "--out", str(out))
-        assert res.code == 0, res.stderr
-        files[fork] = {p.relative_to(out).as_posix(): p.read_bytes() for p in out.rglob("*")
-                       if p.is_file() and p.name != MARKER}
-    assert sorted(files[True]) == sorted(files[False]) and len(files[True]) > 20
-    assert [f for f in files[True] if files[True][f] != files[False][f]] == []
-
-
-def test_runs_flown_in_the_worker_equal_runs_flown_here_and_a_failing_worker_falls_back():
-    """analytic: the four runs flown in a forked worker are bit for bit those flown here; when the
-    worker cannot fly them (here: it holds no vehicle parameters) they are flown here instead."""
-    import numpy as np
-
-    from auvcli.config.scenario import load_config
-    from auvcli.config.sections.design import design_spec
-    from auvcli.paper.checks.reproduction import reproduce
-    from auvcli.paper.study import design_simulated_laws, flown_in, simulate_paper_runs
-    from auvcli.worker import Worker
-
-    cfg = load_config()
-    params, spec, sim = cfg.vehicle.load(), design_spec(cfg), cfg.section("simulation")
-    des = design_simulated_laws(reproduce(params, spec=spec), spec)
-    here = simulate_paper_runs(sim, des, params)
-    for initial in ({"params": params}, {}):
-        with Worker(initial=initial) as w:
-            runs = flown_in(w)(sim, des, params)
-        assert np.array_equal(runs.trace.state, here.trace.state)
-        assert all(np.array_equal(runs.metrics[k], here.metrics[k], equal_nan=True) for k in here.metrics)

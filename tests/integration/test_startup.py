@@ -71,9 +71,8 @@ print(json.dumps(sorted(sys.modules)))
 @pytest.mark.parametrize("config", [None, "configs/paper.toml", "configs/autopilot.toml", "configs/study.toml",
                                     "configs/sweep.toml", "configs/missions/example.toml"])
 def test_reading_a_config_loads_no_heavy_library(config) -> None:
-    """analytic: a command reads its config and --format before it forks its worker
-    (auvcli.worker), so neither may load pandas, matplotlib or SciPy: what they load is loaded
-    serially, before the two processes share the work."""
+    """analytic: a command reads its config and --format before its work, so neither may load
+    pandas, matplotlib or SciPy: a bad config or option is refused before the heavy imports."""
     env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
     args = [] if config is None else [str(ROOT / config)]
     proc = subprocess.run([sys.executable, "-c", _CONFIG_WRAPPER, *args], capture_output=True, text=True, env=env,

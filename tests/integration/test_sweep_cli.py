@@ -131,16 +131,10 @@ def _siblings(tmp_path):
     return sorted(p.name for p in tmp_path.iterdir() if p.name.startswith("."))
 
 
-@pytest.mark.parametrize("fork", [True, False], ids=["worker-forked", "serial"])
-def test_ctrl_c_in_the_middle_leaves_nothing(cli, one_line_error, tmp_path, monkeypatch, fast_config, fork):
+def test_ctrl_c_in_the_middle_leaves_nothing(cli, one_line_error, tmp_path, monkeypatch, fast_config):
     """Ctrl-C after sweep.csv was written (in the schedule stage): exit 130, one line, no target
-    folder, no hidden temporary sibling and no worker process left."""
+    folder and no hidden temporary sibling."""
     import importlib
-    import multiprocessing as mp
-
-    import auvcli.worker as worker
-
-    monkeypatch.setattr(worker, "spare_core", lambda: fork)
 
     seen = []
 
@@ -148,14 +142,12 @@ def test_ctrl_c_in_the_middle_leaves_nothing(cli, one_line_error, tmp_path, monk
         seen.append(sorted(p.name for p in tmp_path.glob(".sw.tmp-*/*")))
         raise KeyboardInterrupt
 
-    # the schedule's design, in this process whether the worker flies it or not
-    monkeypatch.setattr(importlib.import_module("auvcli.sweep.schedule"), "plan_schedule", interrupted)
+    monkeypatch.setattr(importlib.import_module("auvcli.sweep.schedule"), "fly_schedule", interrupted)
     out = tmp_path / "sw"
     res = cli("sweep", "--config", str(fast_config), "--speeds", "0.75,1.5", "--out", str(out))
     assert seen and "sweep.csv" in seen[0], f"the interrupt should come after sweep.csv was written: {seen}"
     one_line_error(res, 130, "interrupted")
     assert not out.exists() and _siblings(tmp_path) == [], _siblings(tmp_path)
-    assert mp.active_children() == [], "the worker outlived the command"
 
 
 def test_error_after_progress_started_is_one_line(cli, one_line_error, tmp_path, monkeypatch):
@@ -309,23 +301,3 @@ def test_all_infeasible_grid_skips_the_schedule(cli, tmp_path, fast_config, unre
     assert "gain scheduling skipped" in res.stdout
     df = pd.read_csv(out / "sweep.csv")
     assert (~df.feasible).all() and df.reason.str.contains("propeller").all(), df.reason.tolist()
-
-
-def test_same_bytes_with_the_worker_forked_or_serial(cli, tmp_path, fast_config, monkeypatch):
-    """analytic: every file of a sweep (but the run marker) has the same bytes whether a forked
-    worker flies the sweep and the gain schedule and draws three figures (the parent writes the
-    tables and draws the other two) or everything runs in this process."""
-    import auvcli.worker as worker
-    from auvcli.output.ownership import MARKER
-
-    files = {}
-    for fork in (True, False):
-        monkeypatch.setattr(worker, "spare_core", lambda f=fork: f)
-        out = tmp_path / ("forked" if fork else "serial")
-        res = cli("sweep", "--config", str(fast_config), "--speeds", "0.75,1.5,1.9", "--out", str(out))
-        assert res.code == 0, res.stderr
-        files[fork] = {p.relative_to(out).as_posix(): p.read_bytes() for p in out.rglob("*")
-                       if p.is_file() and p.name != MARKER}
-    assert {"gains.png", "metrics.png", "schedule.png", "sweep.csv", "schedule_trace.csv"} <= set(files[True])
-    assert sorted(files[True]) == sorted(files[False])
-    assert [f for f in files[True] if files[True][f] != files[False][f]] == []

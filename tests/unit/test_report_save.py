@@ -72,8 +72,8 @@ def test_parse_formats():
 
 
 def test_figure_bytes_are_the_saved_files(tmp_path):
-    """Regression: figure_bytes gives exactly the bytes save_figure writes, in every format (the forked
-    figure jobs of reproduce-paper return these bytes and the parent writes them)."""
+    """Regression: figure_bytes gives exactly the bytes save_figure writes, in every format (the
+    reports draw their figures to these bytes and write them into the folder being built)."""
     from auvcli.report.save import FORMATS, figure_bytes
 
     save_figure(_fig(), tmp_path, "f", formats=FORMATS, dpi=70)

@@ -8,7 +8,6 @@ import pytest
 
 from auvcli.config.scenario import load_config
 from auvcli.control.design_stage import design_at_speeds
-from auvcli.distributed import Executor
 from auvcli.paper.published import PAPER_ETA, PAPER_SPEEDS
 from auvcli.speedgrid import parse_speed_grid
 from auvcli.sweep.run import run_sweep
@@ -122,20 +121,3 @@ def test_every_speed_has_closed_loop_metrics(frame):
     ok = frame[frame.feasible]
     worst = float(np.abs(ok.heading_error_final_deg).max())
     assert worst <= 0.5, f"feasible speeds: worst final heading error {worst:.3g} deg > 0.5"
-
-
-@pytest.mark.parametrize("holds_params", [True, False], ids=["worker", "worker-fails-fallback"])
-def test_chunks_flown_in_a_worker_equal_the_in_process_sweep(sweep, holds_params):
-    """analytic: the sweep's chunks flown in a forked worker give the same table bit for bit as in
-    this process; a worker that cannot fly them (no vehicle parameters) leaves them to this process."""
-    import pandas as pd
-
-    from auvcli.vehicle.dynamics import compile_model
-    from auvcli.worker import Worker
-
-    cfg = load_config()
-    params = cfg.vehicle.load()
-    model = compile_model(params)
-    with Worker(initial={"params": params, "model": model} if holds_params else {}) as w:
-        got = _sweep(cfg, parse_speed_grid("0.5:2.0"), params=params, model=model, executor=Executor(5), worker=w)
-    pd.testing.assert_frame_equal(got.to_pandas(), sweep.to_pandas(), check_exact=True)
