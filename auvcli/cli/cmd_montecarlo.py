@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from pathlib import Path
 
@@ -71,6 +72,7 @@ def montecarlo_cmd(
     from auvcli.distributed import Executor, check_executor
     from auvcli.montecarlo.chunks import MAX_CHUNK_SIZE, run_montecarlo_chunked
     from auvcli.montecarlo.run import LAWS
+    from auvcli.montecarlo.stream import ResultsTable, reduce_streamed
     from auvcli.output.folder import OutputDir
     from auvcli.output.serialize import json_safe
     from auvcli.report.montecarlo_report import write
@@ -115,13 +117,16 @@ def montecarlo_cmd(
         def on_progress(stage: str, done: int, total: int) -> None:
             progress.update(task, completed=done, total=total, description=stage)
 
+        # results.csv written chunk by chunk as the chunks come; only the summary's columns are kept
+        table = ResultsTable(od.file("results.csv"))
         result = run_montecarlo_chunked(cfg.vehicle.load(), design_spec(cfg, command="montecarlo"), spec,
                                         cfg.section("simulation"),
                                         on_progress=on_progress, threads=threads,
-                                        executor=Executor(chunk_size, workers, scheduler, timeout_s=timeout_s))
+                                        executor=Executor(chunk_size, workers, scheduler, timeout_s=timeout_s),
+                                        reduce=functools.partial(reduce_streamed, table=table))
         summary = result.summary()
         progress.update(task, description="report")
-        write(od, result, summary, cfg, formats=fmts, self_contained=self_contained,
+        write(od, result, summary, cfg, formats=fmts, self_contained=self_contained, results_written=True,
               **({} if dpi_v is None else {"dpi": dpi_v}))
     if json_out:
         emit_json(json_safe(summary))

@@ -24,8 +24,9 @@ backend, the result is byte-identical for any chunk size and any number of worke
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
-from collections.abc import Callable
+from collections.abc import Callable, Iterable, Iterator
 from typing import Any, Protocol
 
 import numpy as np
@@ -189,6 +190,7 @@ def run_chunk(bounds: tuple[int, int], plan: Plan) -> ChunkResult:
     -------
     ChunkResult
     """
+    from auvcli.simulate.blocks.plant import release_packed
     from auvcli.vehicle.dynamics import compile_model
     from auvcli.vehicle.plant import numba_threads
 
@@ -196,30 +198,39 @@ def run_chunk(bounds: tuple[int, int], plan: Plan) -> ChunkResult:
     samples = draw(plan.nominal, plan.spec, n=stop - start, start=start)
     model = compile_model(samples.params)
     x_trim, u_trim, trimmed, residual = trim_samples(samples, plan.flight.trim, plan.spec.speed, model)
-    with numba_threads(plan.threads):
-        metrics = plan.flight.fly(samples, x_trim, u_trim, backend=plan.backend, index0=start)
+    try:
+        with numba_threads(plan.threads):
+            metrics = plan.flight.fly(samples, x_trim, u_trim, backend=plan.backend, index0=start)
+    finally:
+        release_packed()  # the chunk's models (and their packed parameter rows) go with the chunk
     return ChunkResult(start, samples.factors, metrics, trimmed, residual)
 
 
-def reduce_chunks(plan: Plan, parts: list[ChunkResult]) -> Any:
-    """Concatenate chunk results (in sample order) into the flight's result.
+def in_order(parts: Iterable[ChunkResult], who: str) -> Iterator[ChunkResult]:
+    """``parts`` checked to be consecutive chunks from sample 0 (``ValueError`` naming ``who`` if not)."""
+    expect = 0
+    for p in parts:
+        if p.start != expect:
+            raise ValueError(f"{who}: chunk starting at {p.start} where {expect} was expected")
+        expect += len(p.factors)
+        yield p
+
+
+def reduce_chunks(plan: Plan, parts: Iterable[ChunkResult]) -> Any:
+    """Concatenate chunk results (in sample order) into the flight's result (every sample's factors kept).
 
     Parameters
     ----------
     plan : Plan
         The plan the chunks were computed with.
-    parts : list of ChunkResult
+    parts : iterable of ChunkResult
         Consecutive chunks covering samples ``0 .. n - 1``, in order.
 
     Returns
     -------
     MonteCarloResult or the flight's result type
     """
-    expect = 0
-    for p in parts:
-        if p.start != expect:
-            raise ValueError(f"reduce_chunks: chunk starting at {p.start} where {expect} was expected")
-        expect += len(p.factors)
+    parts = list(in_order(parts, "reduce_chunks"))
     factors = pd.concat([p.factors for p in parts], ignore_index=True)
     samples = from_factors(plan.nominal, factors, plan.spec.seed)
     metrics = {law: {k: np.concatenate([p.metrics[law][k] for p in parts]) for k in parts[0].metrics[law]}
@@ -230,7 +241,8 @@ def reduce_chunks(plan: Plan, parts: list[ChunkResult]) -> Any:
 
 
 def run_plan(plan: Plan, *, executor: Executor | None = None,
-             on_progress: Callable[[str, int, int], None] | None = None) -> Any:
+             on_progress: Callable[[str, int, int], None] | None = None,
+             reduce: Callable[[Plan, Iterable[ChunkResult]], Any] = reduce_chunks) -> Any:
     """Fly a planned Monte Carlo in chunks of samples (in-process or on a Dask cluster) and reduce it.
 
     Parameters
@@ -242,6 +254,10 @@ def run_plan(plan: Plan, *, executor: Executor | None = None,
         samples per chunk); the result does not depend on it.
     on_progress : callable, optional
         ``on_progress("simulate", done, total)``: simulated runs so far.
+    reduce : callable
+        ``reduce(plan, parts)`` of the chunk results as they come, in sample order:
+        :func:`reduce_chunks` (keeps every sample) or
+        :func:`auvcli.montecarlo.stream.reduce_streamed` (writes the per-sample table as it comes).
 
     Returns
     -------
@@ -253,14 +269,16 @@ def run_plan(plan: Plan, *, executor: Executor | None = None,
     total = laws * plan.spec.samples
     ranges = ex.ranges(plan.spec.samples, DEFAULT_CHUNK_SIZE)
     report("simulate", 0, total)
-    parts = list(ex.map(run_chunk, ranges, shared=plan, progress=lambda done, tot: report("simulate", int(done), total),
-                        weights=[laws * (b - a) for a, b in ranges]))
-    return reduce_chunks(plan, parts)
+    parts = ex.map(run_chunk, ranges, shared=plan, progress=lambda done, tot: report("simulate", int(done), total),
+                   weights=[laws * (b - a) for a, b in ranges])
+    with contextlib.closing(parts):  # stopped early (an error, Ctrl-C): outstanding chunks are cancelled
+        return reduce(plan, parts)
 
 
 def run_montecarlo_chunked(
     params, design: DesignSpec, spec: MonteCarloSection, manoeuvre, *, executor: Executor | None = None,
     on_progress: Callable[[str, int, int], None] | None = None, backend: str = "auto", threads: int | None = 1,
+    reduce: Callable[[Plan, Iterable[ChunkResult]], Any] = reduce_chunks,
 ) -> MonteCarloResult:
     """Run the yaw autopilot's Monte Carlo in chunks of samples, in-process or on a Dask cluster.
 
@@ -283,6 +301,8 @@ def run_montecarlo_chunked(
         Plant derivative (see :mod:`auvcli.vehicle.plant`).
     threads : int or None
         numba threads per chunk (None: numba's default).
+    reduce : callable
+        How the chunk results are reduced (see :func:`run_plan`).
 
     Returns
     -------
@@ -291,8 +311,8 @@ def run_montecarlo_chunked(
     report = on_progress or (lambda stage, done, total: None)
     report("design", 0, len(LAWS) * spec.samples)
     plan = make_plan(params, design, spec, manoeuvre, backend=backend, threads=threads)
-    return run_plan(plan, executor=executor, on_progress=report)
+    return run_plan(plan, executor=executor, on_progress=report, reduce=reduce)
 
 
-__all__ = ["CHUNK", "DEFAULT_CHUNK_SIZE", "MAX_CHUNK_SIZE", "ChunkResult", "Flight", "Plan", "make_plan",
-           "plan_flight", "reduce_chunks", "run_chunk", "run_montecarlo_chunked", "run_plan"]
+__all__ = ["CHUNK", "DEFAULT_CHUNK_SIZE", "MAX_CHUNK_SIZE", "ChunkResult", "Flight", "Plan", "in_order",
+           "make_plan", "plan_flight", "reduce_chunks", "run_chunk", "run_montecarlo_chunked", "run_plan"]

@@ -58,6 +58,9 @@ TRIM_RESIDUAL_TOL = 1e-9
 #: Metrics summarised (and plotted) per law.
 SUMMARY_KEYS = ("settling_time_s", "overshoot_deg", "rudder_total_variation_rad", "control_energy",
                 "heading_error_final_deg", "saturation_fraction", "rudder_reversals")
+#: Metrics of :meth:`MonteCarloResult.worst` (after sample and success; then the factors).
+WORST_KEYS = ("heading_error_final_deg", "settling_time_s", "overshoot_deg", "saturation_fraction",
+              "rudder_total_variation_rad")
 #: Runs per engine call (progress granularity; the result does not depend on it).
 CHUNK = 1536
 
@@ -107,15 +110,17 @@ class MonteCarloResult:
         return float(np.mean(self.success[law]))
 
     def to_pandas(self) -> pd.DataFrame:
-        """Per-sample results, one row per (sample, law): factors, current, metrics, success."""
-        frames = []
-        f = self.samples.factors.reset_index(drop=True)
-        for law in LAWS:
-            df = pd.DataFrame({"sample": np.arange(len(self)), "law": law, "success": self.success[law]})
-            for k in METRIC_KEYS:
-                df[k] = self.metrics[law][k]
-            frames.append(pd.concat([df, f], axis=1))
-        return pd.concat(frames, ignore_index=True)
+        """Per-sample results, one row per (sample, law): factors, current, metrics, success (:func:`table_rows`).
+
+        Only for a result that holds its samples' factor table (:func:`run_montecarlo`); a streamed
+        result (:func:`auvcli.montecarlo.stream.reduce_streamed`) wrote these rows as they came.
+        """
+        factors = getattr(self.samples, "factors", None)
+        if factors is None:
+            raise ValueError("MonteCarloResult.to_pandas: a streamed result keeps no per-sample table "
+                             "(it was written chunk by chunk: results.csv)")
+        return pd.concat([table_rows(law, 0, factors, self.metrics[law], self.success[law]) for law in LAWS],
+                         ignore_index=True)
 
     def worst(self, law: str | None = None, count: int = 10) -> pd.DataFrame:
         """The ``count`` worst samples of ``law`` (default: the law under test), with their factors.
@@ -129,10 +134,9 @@ class MonteCarloResult:
         st = np.where(np.isfinite(m["settling_time_s"]), m["settling_time_s"], np.inf)
         order = np.lexsort((-st, -err, self.success[law]))[:count]
         df = pd.DataFrame({"sample": order, "success": self.success[law][order]})
-        for k in ("heading_error_final_deg", "settling_time_s", "overshoot_deg", "saturation_fraction",
-                  "rudder_total_variation_rad"):
+        for k in WORST_KEYS:
             df[k] = m[k][order]
-        return pd.concat([df, self.samples.factors.iloc[order].reset_index(drop=True)], axis=1)
+        return pd.concat([df, self.samples.factor_rows(order)], axis=1)
 
     def summary(self) -> dict:
         """JSON-ready results (no timings, dates or paths: identical for the same inputs)."""
@@ -188,7 +192,7 @@ class MonteCarloResult:
 
     def by_current_speed(self, bins: int = 4) -> dict:
         """Success rate per law in equal-width bins of the ocean current's speed."""
-        cs = np.asarray(self.samples.factors["current_speed_mps"], float)
+        cs = np.asarray(self.samples.current_speed_mps, float)
         hi = max(float(self.spec.current_speed_max), float(cs.max()) if cs.size else 0.0)
         edges = np.linspace(0.0, hi, bins + 1) if hi > 0 else np.array([0.0, 0.0])
         which = np.clip(np.searchsorted(edges, cs, side="right") - 1, 0, len(edges) - 2)
@@ -198,6 +202,27 @@ class MonteCarloResult:
             out[law] = [finite_or_none(ok[which == i].mean()) if np.any(which == i) else None
                         for i in range(len(edges) - 1)]
         return out
+
+
+def table_rows(law: str, start: int, factors: pd.DataFrame, metrics: dict, success: np.ndarray) -> pd.DataFrame:
+    """The rows of results.csv of ``law`` for samples ``start .. start + m - 1`` (row order: law, then sample).
+
+    Parameters
+    ----------
+    law : str
+    start : int
+        Index of the first sample.
+    factors : pandas.DataFrame
+        The samples' draws (m rows).
+    metrics : dict
+        ``metrics[key]`` -> ndarray (m,) of ``law``, keys of :data:`METRIC_KEYS`.
+    success : ndarray of bool, (m,)
+    """
+    m = len(factors)
+    df = pd.DataFrame({"sample": start + np.arange(m), "law": law, "success": success})
+    for k in METRIC_KEYS:
+        df[k] = metrics[k]
+    return pd.concat([df, factors.reset_index(drop=True)], axis=1)
 
 
 def _q(v: np.ndarray, p: float) -> float | None:
@@ -318,9 +343,9 @@ def run_montecarlo(
 ) -> MonteCarloResult:
     """Run the Monte Carlo study (in this process; what ``auvcli montecarlo`` computes).
 
-    The same computation as :func:`auvcli.montecarlo.chunks.run_montecarlo_chunked` with all
-    samples in one chunk (the result does not depend on the chunking); the parameters are its
-    own, without ``executor``.
+    :func:`auvcli.montecarlo.chunks.run_montecarlo_chunked` in this process, in chunks of its
+    default size (the result does not depend on the chunking); the parameters are its own,
+    without ``executor``.
 
     Returns
     -------
@@ -329,8 +354,8 @@ def run_montecarlo(
     from auvcli.distributed import Executor
     from auvcli.montecarlo.chunks import run_montecarlo_chunked
 
-    # one path for the API and the CLI: the chunked study in-process, all samples in one chunk
-    return run_montecarlo_chunked(params, design, spec, manoeuvre, executor=Executor(chunk_size=max(1, spec.samples)),
+    # one path for the API and the CLI: the chunked study in-process (a chunk's models are released after it)
+    return run_montecarlo_chunked(params, design, spec, manoeuvre, executor=Executor(),
                                   on_progress=on_progress, backend=backend, threads=threads)
 
 

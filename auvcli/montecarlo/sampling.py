@@ -70,6 +70,15 @@ class Samples:
     def __len__(self) -> int:
         return len(self.heading_error0)
 
+    @property
+    def current_speed_mps(self) -> np.ndarray:
+        """Speed of each sample's ocean current, m/s (n,)."""
+        return self.factors["current_speed_mps"].to_numpy(float)
+
+    def factor_rows(self, index: np.ndarray) -> pd.DataFrame:
+        """The factor rows of samples ``index`` (0-based, in this batch), index reset."""
+        return self.factors.iloc[np.asarray(index, int)].reset_index(drop=True)
+
 
 #: Second key word of the per-sample Philox streams (fixed: names this use of the seed).
 KEY_DOMAIN = 0x6D6F6E7465636172  # "montecar"
@@ -176,8 +185,32 @@ def draw(nominal: VehicleParams, spec: MonteCarloSection, n: int | None = None,
     seed = spec.seed if seed is None else int(seed)
     if n < 0 or start < 0:
         raise ValueError(f"draw: n ({n}) and start ({start}) must be >= 0")
+    return from_factors(nominal, draw_factors(spec, np.arange(start, start + n), seed), seed)
+
+
+def draw_factors(spec: MonteCarloSection, index: np.ndarray, seed: int | None = None) -> pd.DataFrame:
+    """The factor table of :func:`draw` for the samples ``index`` (any indices, any order).
+
+    Row ``j`` depends only on ``seed`` and ``index[j]`` (elementwise arithmetic on the sample's
+    own stream), so it equals row ``index[j]`` of any draw that contains that sample.
+
+    Parameters
+    ----------
+    spec : MonteCarloSection
+        Spreads, distribution, current and heading-error ranges.
+    index : array of int
+        Sample indices (>= 0).
+    seed : int, optional
+        Seed (default ``spec.seed``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per index: the multiplicative factors, current speed/direction and initial heading error.
+    """
+    seed = spec.seed if seed is None else int(seed)
     names = quantities()
-    words = philox_words(seed, np.arange(start, start + n), len(names))
+    words = philox_words(seed, np.asarray(index, np.int64), len(names))
     col = {name: words[:, j] for j, name in enumerate(names)}
     factors = pd.DataFrame({name: np.maximum(1.0 + spec.spread_of(g) * _xi(col[name], spec.distribution), 0.05)
                             for g in AXIS_GROUPS for name in DERIVATIVE_GROUPS[g]})
@@ -188,7 +221,7 @@ def draw(nominal: VehicleParams, spec: MonteCarloSection, n: int | None = None,
     factors["current_direction_rad"] = -np.pi + 2.0 * np.pi * uniform01(col["current_direction"])
     e = spec.initial_heading_error
     factors["heading_error0_rad"] = -e + 2.0 * e * uniform01(col["heading_error0"])
-    return from_factors(nominal, factors, seed)
+    return factors
 
 
 def from_factors(nominal: VehicleParams, factors: pd.DataFrame, seed: int) -> Samples:

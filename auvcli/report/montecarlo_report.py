@@ -21,7 +21,7 @@ import math
 import os
 from collections.abc import Mapping, Sequence
 
-from auvcli.montecarlo.run import LAWS, MonteCarloResult
+from auvcli.montecarlo.run import LAWS, WORST_KEYS, MonteCarloResult
 from auvcli.output.folder import OutputDir
 from auvcli.output.serialize import json_safe
 from auvcli.report import layout as L
@@ -40,7 +40,7 @@ _n = functools.partial(L.num, inf="&ndash;")  # a number; an infinite one is a d
 
 
 def write(od: OutputDir, result: MonteCarloResult, summary: dict, config, *, formats: Sequence[str] = ("png",),
-          dpi: float = 100, self_contained: bool = False) -> None:
+          dpi: float = 100, self_contained: bool = False, results_written: bool = False) -> None:
     """Write every file of :data:`FILES` into the open output folder ``od`` (figures in each of ``formats``).
 
     Parameters
@@ -60,17 +60,21 @@ def write(od: OutputDir, result: MonteCarloResult, summary: dict, config, *, for
         Resolution of the raster figures, dots per inch.
     self_contained : bool
         Inline the images in index.html as data URIs.
+    results_written : bool
+        results.csv is in ``od`` already (streamed chunk by chunk: :mod:`auvcli.montecarlo.stream`).
     """
     import matplotlib.pyplot as plt
 
-    od.write_csv("results.csv", result.to_pandas())
+    if not results_written:
+        od.write_csv("results.csv", result.to_pandas())
     od.write_csv("worst.csv", result.worst(count=20))
     od.write_json("summary.json", json_safe(summary))
     title = (f"Monte Carlo: {len(result)} samples at {result.spec.speed:g} m/s, seed {result.samples.seed} "
              f"(same samples for every law)")
     images, alternates = {}, {}
+    current = {"current_speed_mps": result.samples.current_speed_mps}  # all the failure map reads of the samples
     for stem, fig in (("histograms", histograms(result.metrics, result.success, LAWS, title)),
-                      ("failures", failure_map(result.samples.factors, result.metrics, result.success, LAWS,
+                      ("failures", failure_map(current, result.metrics, result.success, LAWS,
                                                math.degrees(result.spec.heading_tolerance)))):
         names = save_figure(fig, od, stem, formats=formats, dpi=dpi)
         plt.close(fig)
@@ -103,9 +107,9 @@ def _law_table(summary: dict) -> str:
 
 def _worst_table(result: MonteCarloResult, count: int = 10) -> str:
     df = result.worst(count=count)
-    f = result.samples.factors
     # show the factors that deviate most from 1 across these samples, plus current and heading error
-    fac_cols = [c for c in f.columns if c not in ("current_speed_mps", "current_direction_rad", "heading_error0_rad")]
+    fac_cols = [c for c in df.columns if c not in ("sample", "success", *WORST_KEYS, "current_speed_mps",
+                                                   "current_direction_rad", "heading_error0_rad")]
     dev = (df[fac_cols] - 1.0).abs().max().sort_values(ascending=False)
     show = list(dev.index[:6])
     cols = [("sample", "sample", "d"), ("heading_error_final_deg", "final heading error (deg)", ".3g"),

@@ -78,6 +78,11 @@ def _packed(model: Model) -> tuple:
     return packed
 
 
+def release_packed() -> None:
+    """Forget the remembered packed models (a batch study calls it after each chunk: the chunk's models go)."""
+    _PACKED.clear()
+
+
 def _grid(series, B: int):
     """``(ned (K, B, 3), dt)`` of a current series on a time grid (``interpolation == "linear"``: linear
     in time on t_j = j dt between its ``ned`` values, clamped to the grid), None for any other series."""
