@@ -106,7 +106,7 @@ def mc_reference():
     return cfg, spec, run_montecarlo(cfg.vehicle.load(), design_spec(cfg), spec, TINY)
 
 
-@pytest.mark.parametrize("chunk_size", [7, 50, 1000])
+@pytest.mark.parametrize("chunk_size", [7, 13, 50, 1000])
 def test_chunked_montecarlo_equals_one_batch(mc_reference, chunk_size):
     # analytic: per-sample streams + independent runs -> byte-identical table and summary for any chunk size.
     cfg, spec, ref = mc_reference

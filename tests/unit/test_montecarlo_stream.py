@@ -1,0 +1,87 @@
+"""The streamed Monte Carlo (auvcli.montecarlo.stream): results.csv written chunk by chunk is the
+in-memory table's bytes for any chunk size, the summary and the worst samples are the same, the
+worst samples' factors redrawn from their streams equal the drawn ones, and a chunk's packed
+models are released after it."""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import pytest
+
+from auvcli.config.scenario import load_config
+from auvcli.config.sections.design import design_spec
+from auvcli.config.sections.montecarlo import MonteCarloSection
+from auvcli.config.sections.simulation import SimulationSection
+from auvcli.distributed import Executor
+from auvcli.montecarlo import chunks as C
+from auvcli.montecarlo.run import LAWS, SUMMARY_KEYS, run_montecarlo
+from auvcli.montecarlo.sampling import draw, draw_factors
+from auvcli.montecarlo.stream import ResultsTable, SampleIndex, reduce_streamed
+from auvcli.output.serialize import csv_text
+from auvcli.simulate import CourseProfile, DisturbanceProfile
+from auvcli.simulate.blocks import plant
+
+# A very short manoeuvre (8 s at dt 0.1 s, 10 deg step at 1 s), as in test_distributed.py.
+TINY = SimulationSection(duration=8.0, dt=0.1, course=CourseProfile.from_degrees([(1.0, 10.0)]),
+                         disturbance=DisturbanceProfile("sinusoid", 4.0, 10.0, period_s=20.0))
+
+
+@pytest.fixture(scope="module")
+def reference():
+    cfg = load_config(None)
+    spec = MonteCarloSection(samples=40, seed=3)
+    return cfg, spec, run_montecarlo(cfg.vehicle.load(), design_spec(cfg), spec, TINY)
+
+
+def _streamed(cfg, spec, path, chunk_size):
+    table = ResultsTable(path)
+    return C.run_montecarlo_chunked(cfg.vehicle.load(), design_spec(cfg), spec, TINY,
+                                    executor=Executor(chunk_size),
+                                    reduce=functools.partial(reduce_streamed, table=table))
+
+
+@pytest.mark.parametrize("chunk_size", [1, 13, 40])
+def test_streamed_table_and_summary_equal_in_memory(reference, tmp_path, chunk_size):
+    # analytic: a CSV row's text depends only on its row, rows are joined in (law, sample) order
+    # -> the same bytes as the whole table written at once; the summary reads the same arrays.
+    cfg, spec, ref = reference
+    got = _streamed(cfg, spec, tmp_path / "results.csv", chunk_size)
+    assert (tmp_path / "results.csv").read_text(encoding="utf-8") == csv_text(ref.to_pandas())
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["results.csv"]  # the part files are gone
+    assert got.summary() == ref.summary()
+    assert got.worst(count=20).equals(ref.worst(count=20))
+    assert got.by_current_speed() == ref.by_current_speed()
+    for law in LAWS:
+        np.testing.assert_array_equal(got.success[law], ref.success[law])
+        assert set(got.metrics[law]) == set(SUMMARY_KEYS)  # only the summary's columns are kept
+    with pytest.raises(ValueError, match="streamed"):
+        got.to_pandas()
+
+
+def test_redrawn_factor_rows_equal_the_draw(params):
+    # analytic: sample i's factors depend only on (seed, i): any indices, any order, equal the rows of a draw.
+    spec = MonteCarloSection(samples=50, seed=11, distribution="normal")
+    whole = draw(params, spec)
+    idx = np.array([49, 0, 17, 17, 3])
+    assert draw_factors(spec, idx).equals(whole.factor_rows(idx))
+    assert SampleIndex(spec, whole.current_speed_mps, spec.seed).factor_rows(idx).equals(whole.factor_rows(idx))
+
+
+def test_chunk_releases_its_packed_models(reference):
+    # analytic: after a chunk, the plant's remembered packed models (the chunk's) are gone.
+    cfg, spec, _ = reference
+    p = C.make_plan(cfg.vehicle.load(), design_spec(cfg), spec, TINY, backend="numba")
+    C.run_chunk((0, 5), p)
+    assert plant._PACKED == []
+
+
+def test_results_table_refuses_other_columns(tmp_path):
+    # analytic: a chunk with other columns than the first would make a table that does not parse.
+    import pandas as pd
+
+    t = ResultsTable(tmp_path / "r.csv", laws=("a",))
+    t.add({"a": pd.DataFrame({"x": [1.0]})})
+    with pytest.raises(ValueError, match="differ"):
+        t.add({"a": pd.DataFrame({"y": [1.0]})})
