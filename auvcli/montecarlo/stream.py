@@ -127,23 +127,27 @@ def reduce_streamed(plan: Plan, parts: Iterable[ChunkResult], *, table: ResultsT
         Its ``metrics`` hold the :data:`SUMMARY_KEYS` of each law, its ``samples`` a
         :class:`SampleIndex` (``to_pandas`` refuses: the rows are in ``table``).
     """
-    kept: dict = {law: {k: [] for k in SUMMARY_KEYS} for law in LAWS}
-    speeds: list[np.ndarray] = []
-    trimmed, residuals = 0, []
+    n = int(plan.spec.samples)
+    kept: dict = {law: {} for law in LAWS}  # filled in place: one (n,) array per law and key, no copies
+    speeds = np.empty(n)
+    trimmed, residuals, sl = 0, [0.0], slice(0, 0)
     for p in in_order(parts, "reduce_streamed"):
         table.add({law: table_rows(law, p.start, p.factors, p.metrics[law], success_of(p.metrics[law], plan.spec))
                    for law in LAWS})
+        sl = slice(p.start, p.start + len(p.factors))
         for law in LAWS:
             for k in SUMMARY_KEYS:
-                kept[law][k].append(p.metrics[law][k])
-        speeds.append(p.factors["current_speed_mps"].to_numpy(float))
+                v = np.asarray(p.metrics[law][k])
+                kept[law].setdefault(k, np.empty(n, v.dtype))[sl] = v
+        speeds[sl] = p.factors["current_speed_mps"].to_numpy(float)
         trimmed += p.trimmed
-        residuals.append(p.residual)
+        residuals.append(p.residual)  # (the first entry: max of no chunk, as an empty study's residual)
     table.close()
-    metrics = {law: {k: np.concatenate(v) for k, v in m.items()} for law, m in kept.items()}
-    samples = SampleIndex(plan.spec, np.concatenate(speeds), int(plan.spec.seed))
-    return plan.flight.result(plan, samples, metrics, "per-sample" if trimmed else "nominal",
-                              max(residuals))
+    if sl.stop != n:
+        raise ValueError(f"reduce_streamed: the chunks cover {sl.stop} of {n} samples")
+    samples = SampleIndex(plan.spec, speeds, int(plan.spec.seed))
+    return plan.flight.result(plan, samples, kept, "per-sample" if trimmed else "nominal",
+                              max(residuals[1:] or residuals))
 
 
 __all__ = ["ResultsTable", "SampleIndex", "reduce_streamed"]
