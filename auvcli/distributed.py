@@ -14,8 +14,9 @@ Executors
 - ``scheduler="tcp://host:port"``: an existing cluster (``distributed.Client(address)``).
 - ``client=``: an already connected ``distributed.Client`` (kept open; tests reuse one).
 
-On a cluster the chunks are submitted as futures and collected with
-``distributed.as_completed``; results that arrive early wait in a buffer until their
+On a cluster the chunks are submitted as futures, at most :data:`IN_FLIGHT_PER_WORKER` per worker
+ahead of the next chunk to yield (so the memory held does not grow with the number of chunks), and
+collected with ``distributed.as_completed``; results that arrive early wait in a buffer until their
 predecessors are in.
 
 Faults
@@ -50,6 +51,9 @@ from auvcli.errors import AuvcliError, UsageError
 
 #: Seconds to wait for a scheduler to answer / workers to appear (default of ``timeout_s``).
 DEFAULT_TIMEOUT_S = 10.0
+#: Chunks submitted ahead per worker on a cluster (the rest wait on the client): results not yet
+#: yielded, on the workers or in the client's buffer, are at most this many per worker.
+IN_FLIGHT_PER_WORKER = 3
 #: The optional dependency and how to get it.
 INSTALL_HINT = "install auvcli[dask] (pip install 'auvcli[dask]')"
 
@@ -383,15 +387,24 @@ def _run_on_cluster(fn, chunks, shared, w, total, report, workers, scheduler, cl
         own_client = client
     futures: list = []
     try:
-        check_workers(client, timeout_s)
+        window = IN_FLIGHT_PER_WORKER * check_workers(client, timeout_s)
         shared_f = client.scatter([shared], broadcast=True, hash=False)[0]
         tag = uuid.uuid4().hex[:8]
-        futures = [client.submit(_call, fn, c, shared_f, chunk_delay_s, key=f"auvcli-chunk-{tag}-{i}", pure=False)
-                   for i, c in enumerate(chunks)]
-        index = {f.key: i for i, f in enumerate(futures)}
+        index: dict = {}
+        flying = distributed.as_completed([], loop=client.loop)
+
+        def submit_upto(stop: int) -> None:  # chunks nxt .. nxt + window - 1 at most: flat memory for any count
+            for i in range(len(futures), min(stop, len(chunks))):
+                f = client.submit(_call, fn, chunks[i], shared_f, chunk_delay_s, key=f"auvcli-chunk-{tag}-{i}",
+                                  pure=False)
+                futures.append(f)
+                index[f.key] = i
+                flying.add(f)
+
         ready: dict[int, Any] = {}
         nxt, done = 0, 0.0
-        for fut in distributed.as_completed(futures, loop=client.loop):
+        submit_upto(window)
+        for fut in flying:
             i = index[fut.key]
             try:
                 ready[i] = fut.result()
@@ -407,6 +420,7 @@ def _run_on_cluster(fn, chunks, shared, w, total, report, workers, scheduler, cl
             while nxt in ready:
                 yield _raise_if_failed(ready.pop(nxt), nxt)
                 nxt += 1
+            submit_upto(nxt + window)  # chunk nxt is in flight until it is yielded: the loop goes on
     finally:
         pending = [f for f in futures if not f.done()]
         if pending:

@@ -52,6 +52,32 @@ def test_cluster_equals_in_process(client, reference, chunk_size):
     _same(got, ref)
 
 
+def test_cluster_streamed_equals_in_process(client, reference, tmp_path):
+    # analytic: 9 chunks of 7 (more than the 3 per worker in flight at once) reduced as they come, rows
+    # written chunk by chunk -> results.csv and the summary byte-identical to the in-process run.
+    import functools
+
+    from auvcli.montecarlo.stream import ResultsTable, reduce_streamed
+    from auvcli.output.serialize import csv_text
+
+    cfg, spec, ref = reference
+    table = ResultsTable(tmp_path / "results.csv")
+    got = run_montecarlo_chunked(cfg.vehicle.load(), design_spec(cfg), spec, TINY,
+                                 executor=Executor(7, client=client),
+                                 reduce=functools.partial(reduce_streamed, table=table))
+    assert (tmp_path / "results.csv").read_text(encoding="utf-8") == csv_text(ref.to_pandas())
+    assert got.summary() == ref.summary()
+
+
+def _cube(chunk, shared):
+    return shared * chunk ** 3
+
+
+def test_more_chunks_than_in_flight_come_back_in_order(client):
+    # analytic: 40 chunks, more than are submitted at once (IN_FLIGHT_PER_WORKER per worker), all come back, in order.
+    assert list(run_chunks(_cube, list(range(40)), shared=2, client=client)) == [2 * i ** 3 for i in range(40)]
+
+
 def test_killed_worker_chunks_recomputed(client, reference):
     # analytic: a worker killed mid-run loses its chunk; the scheduler recomputes it -> same output.
     cfg, spec, ref = reference
