@@ -42,6 +42,13 @@ from auvcli.vehicle.params import VehicleParams
 
 #: Laws flown on the same samples (and the ``ismc`` / ``sta`` entries of ``[autopilot] switching``).
 COUPLED_LAWS = ("sign", "tanh")
+#: Metrics whose medians the summary gives per law.
+MEDIAN_KEYS = ("heading_settling_time_s", "heading_error_final_deg", "heading_rudder_total_variation_rad",
+               "heading_rudder_reversals", "heading_control_energy", "depth_settling_time_s", "depth_error_final_m",
+               "depth_error_max_m", "stern_plane_total_variation_rad", "stern_plane_reversals",
+               "stern_plane_energy", "pitch_max_deg")
+#: The columns of the per-run table a streamed study keeps (all that :meth:`CoupledMonteCarloResult.summary` reads).
+KEPT_COLUMNS = ("law", "heading_success", "depth_success", "success", *MEDIAN_KEYS, "diverged_time_s")
 
 
 def coupled_laws(manoeuvre: ManoeuvreSpec) -> tuple[str, ...]:
@@ -66,6 +73,9 @@ class CoupledMonteCarloResult:
     loop : dict
         What the loops flew besides the plant and the laws: sensors (None: the true signals), navigation
         filter, fins (:func:`auvcli.simulate.flown.setup_record`; empty: not recorded).
+    streamed : bool
+        The study was reduced as it came (:func:`auvcli.montecarlo.stream.reduce_streamed`): ``table``
+        holds only :data:`KEPT_COLUMNS` and ``samples`` is a :class:`auvcli.montecarlo.stream.SampleIndex`.
     """
 
     table: pd.DataFrame
@@ -74,12 +84,16 @@ class CoupledMonteCarloResult:
     manoeuvre: ManoeuvreSpec
     diverged: int
     loop: dict = dataclasses.field(default_factory=dict)
+    streamed: bool = False
 
     def __len__(self) -> int:
         return len(self.samples)
 
     def to_pandas(self) -> pd.DataFrame:
-        """The per-run table."""
+        """The per-run table (not of a streamed result: its rows were written as they came, results.csv)."""
+        if self.streamed:
+            raise ValueError("CoupledMonteCarloResult.to_pandas: a streamed result keeps no per-run table "
+                             "(it was written chunk by chunk: results.csv)")
         return self.table
 
     def _nav(self) -> tuple[float, float]:
@@ -96,14 +110,10 @@ class CoupledMonteCarloResult:
                      "depth_tolerance_m": self.manoeuvre.depth_band + self._nav()[0],
                      "sensor_bias_allowance": {"depth_m": self._nav()[0], "heading_deg": math.degrees(self._nav()[1])},
                      "max_saturation_fraction": self.spec.max_saturation_fraction, "loop": self.loop, "laws": {}}
-        keys = ("heading_settling_time_s", "heading_error_final_deg", "heading_rudder_total_variation_rad",
-                "heading_rudder_reversals", "heading_control_energy", "depth_settling_time_s", "depth_error_final_m",
-                "depth_error_max_m", "stern_plane_total_variation_rad", "stern_plane_reversals",
-                "stern_plane_energy", "pitch_max_deg")
         for law in dict.fromkeys(self.table["law"]):
             t = self.table[self.table["law"] == law]
             med = {}
-            for k in keys:
+            for k in MEDIAN_KEYS:
                 v = t[k].to_numpy(float)
                 v = v[np.isfinite(v)]
                 med[k] = float(np.median(v)) if v.size else None
@@ -189,14 +199,13 @@ class CoupledFlight:
         flat["diverged_time_s"] = res.diverged_time
         return {law: {k: v[laws == j] for k, v in flat.items()} for j, law in enumerate(names)}
 
-    def result(self, plan, samples: Samples, metrics: dict, trim_source: str,
-               residual: float) -> CoupledMonteCarloResult:
-        """The per-(sample, law) table with the heading and depth success of each run."""
+    def table(self, plan, samples: Samples, metrics: dict, start: int = 0) -> pd.DataFrame:
+        """The per-(sample, law) rows of samples ``start ..`` with the heading and depth success of each run."""
         spec = plan.spec
         names = self.laws
         n, L = len(samples), len(names)
         sample = np.tile(np.arange(n), L)
-        cols: dict = {"sample": sample, "law": [law for law in names for _ in range(n)]}
+        cols: dict = {"sample": start + sample, "law": [law for law in names for _ in range(n)]}
         fac = samples.factors.iloc[sample].reset_index(drop=True)
         for c in fac.columns:
             cols[c] = fac[c].to_numpy()
@@ -214,9 +223,60 @@ class CoupledFlight:
         df["depth_success"] = depth_success(df["depth_error_final_m"], df["stern_plane_saturation_fraction"],
                                             man.depth_band + nz, spec)
         df["success"] = df["heading_success"] & df["depth_success"]
+        return df
+
+    def result(self, plan, samples: Samples, metrics: dict, trim_source: str,
+               residual: float) -> CoupledMonteCarloResult:
+        """The per-(sample, law) table (:meth:`table`) and what the loops flew."""
+        df = self.table(plan, samples, metrics)
         diverged = int(np.isfinite(df["diverged_time_s"].to_numpy(float)).sum())
         loop = setup_record(samples.params, LoopSetup(**_fins_and_sensors(self.manoeuvre)))  # as flown by fly()
-        return CoupledMonteCarloResult(df, samples, spec, self.manoeuvre, diverged, loop=loop)
+        return CoupledMonteCarloResult(df, samples, plan.spec, self.manoeuvre, diverged, loop=loop)
+
+    def digest(self, plan) -> CoupledDigest:
+        """What a streamed Monte Carlo keeps (:class:`CoupledDigest`)."""
+        return CoupledDigest(plan)
+
+
+class CoupledDigest:
+    """The coupled Monte Carlo's digest (:class:`auvcli.montecarlo.stream.Digest`): the :data:`KEPT_COLUMNS`
+    of each chunk's rows, the loop record of the first chunk.
+
+    Parameters
+    ----------
+    plan : Plan
+        The plan of a coupled Monte Carlo (its flight a :class:`CoupledFlight`).
+    """
+
+    def __init__(self, plan) -> None:
+        self.plan = plan
+        self.kept: list[pd.DataFrame] = []
+        self.speeds: list[np.ndarray] = []
+        self.loop: dict | None = None
+
+    def add(self, part) -> dict[str, pd.DataFrame]:
+        """Keep the chunk's summary columns; return its rows of results.csv per law (:meth:`CoupledFlight.table`)."""
+        from auvcli.montecarlo.sampling import from_factors
+
+        plan, flight = self.plan, self.plan.flight
+        samples = from_factors(plan.nominal, part.factors, plan.spec.seed)
+        df = flight.table(plan, samples, part.metrics, part.start)
+        if self.loop is None:  # the first sample's fins, as result() reads them
+            self.loop = setup_record(samples.params, LoopSetup(**_fins_and_sensors(flight.manoeuvre)))
+        self.kept.append(df[list(KEPT_COLUMNS)])
+        self.speeds.append(samples.current_speed_mps)
+        return {law: df[df["law"] == law] for law in flight.laws}
+
+    def result(self, trim_source: str, residual: float) -> CoupledMonteCarloResult:
+        """The result from the kept columns (rows in the in-memory table's order: law, then sample)."""
+        from auvcli.montecarlo.stream import SampleIndex
+
+        spec, flight = self.plan.spec, self.plan.flight
+        table = pd.concat([k[k["law"] == law] for law in flight.laws for k in self.kept], ignore_index=True)
+        diverged = int(np.isfinite(table["diverged_time_s"].to_numpy(float)).sum())
+        samples = SampleIndex(spec, np.concatenate(self.speeds), int(spec.seed))
+        return CoupledMonteCarloResult(table, samples, spec, flight.manoeuvre, diverged, loop=self.loop or {},
+                                       streamed=True)
 
 
 def _fins_and_sensors(man: ManoeuvreSpec) -> dict:
@@ -227,7 +287,7 @@ def _fins_and_sensors(man: ManoeuvreSpec) -> dict:
 
 def run_coupled_montecarlo(params: VehicleParams, yaw_spec: DesignSpec, dive_spec_at: Callable[[float], DesignSpec],
                            spec: MonteCarloSection, manoeuvre: ManoeuvreSpec, *, backend: str = "auto",
-                           executor: Executor | None = None) -> CoupledMonteCarloResult:
+                           executor: Executor | None = None, reduce: Callable | None = None) -> CoupledMonteCarloResult:
     """Run the coupled-autopilot Monte Carlo (the one Monte Carlo, :mod:`auvcli.montecarlo.chunks`,
     over the coupled loop builder :class:`CoupledFlight`).
 
@@ -247,14 +307,17 @@ def run_coupled_montecarlo(params: VehicleParams, yaw_spec: DesignSpec, dive_spe
     executor : auvcli.distributed.Executor, optional
         Where the chunks of samples run and their size (default: in-process, chunks of
         :data:`auvcli.montecarlo.chunks.DEFAULT_CHUNK_SIZE` samples); the result does not depend on it.
+    reduce : callable, optional
+        How the chunk results are reduced (:func:`auvcli.montecarlo.chunks.run_plan`; default: every
+        sample kept, :func:`auvcli.montecarlo.chunks.reduce_chunks`).
 
     Returns
     -------
     CoupledMonteCarloResult
     """
-    from auvcli.montecarlo.chunks import plan_flight, run_plan
+    from auvcli.montecarlo.chunks import plan_flight, reduce_chunks, run_plan
 
     des = design_autopilot(params, [spec.speed], yaw_spec, dive_spec_at)
     plan = plan_flight(params, spec, CoupledFlight(des, manoeuvre, float(spec.speed)), backend=backend, threads=None)
-    return run_plan(plan, executor=executor)
+    return run_plan(plan, executor=executor, reduce=reduce or reduce_chunks)
 

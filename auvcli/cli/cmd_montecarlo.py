@@ -163,6 +163,7 @@ def _coupled(cfg, spec, out: Path, force: bool, json_out: bool, executor, ideal_
     from auvcli.autopilot.montecarlo import run_coupled_montecarlo
     from auvcli.config.sections.dive import dive_design_spec
     from auvcli.config.sections.sensors import autopilot_with_sensors
+    from auvcli.montecarlo.stream import ResultsTable, reduce_streamed
     from auvcli.output.folder import OutputDir
     from auvcli.output.serialize import json_safe
     from auvcli.report import layout as L
@@ -171,11 +172,12 @@ def _coupled(cfg, spec, out: Path, force: bool, json_out: bool, executor, ideal_
     with OutputDir(out, force=force, command="montecarlo") as od:
         man = dataclasses.replace(autopilot_with_sensors(cfg, ideal_sensors),
                                   law_tuning=cfg.section("design").tuning)  # ismc / sta
+        table = ResultsTable(od.file("results.csv"))  # written chunk by chunk as the chunks come
         result = run_coupled_montecarlo(cfg.vehicle.load(), design_spec(cfg, command="montecarlo"),
                                         lambda u: dive_design_spec(cfg, u),
-                                        spec, man, executor=executor)
+                                        spec, man, executor=executor,
+                                        reduce=functools.partial(reduce_streamed, table=table))
         summary = result.summary()
-        od.write_csv("results.csv", result.to_pandas())
         od.write_json("summary.json", json_safe(summary))
         od.write_provenance(cfg, seed=result.samples.seed, extra={"autopilot": "coupled", "loop": summary["loop"]})
         od.write_text("index.html", montecarlo_page(result, files=L.folder_files(od.tmp), out=od.path))

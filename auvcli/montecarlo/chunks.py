@@ -72,6 +72,9 @@ class Flight(Protocol):
     def result(self, plan: Plan, samples: Samples, metrics: dict, trim_source: str, residual: float) -> Any:
         """The study's result from every sample's metrics (with the success of each run)."""
 
+    def digest(self, plan: Plan) -> Any:
+        """What a streamed reduction keeps (an :class:`auvcli.montecarlo.stream.Digest`)."""
+
 
 @dataclasses.dataclass(frozen=True)
 class Plan:

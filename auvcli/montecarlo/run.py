@@ -310,6 +310,12 @@ class YawFlight:
         return fly_samples(samples, self.design, self.manoeuvre, x_trim, u_trim, self.baseline, backend=backend,
                            index0=index0)
 
+    def digest(self, plan):
+        """What a streamed Monte Carlo keeps (:class:`auvcli.montecarlo.stream.YawDigest`)."""
+        from auvcli.montecarlo.stream import YawDigest
+
+        return YawDigest(plan)
+
     def result(self, plan, samples: Samples, metrics: dict, trim_source: str, residual: float) -> MonteCarloResult:
         """The :class:`MonteCarloResult` (success per law by the heading rule)."""
         success = {law: success_of(metrics[law], plan.spec) for law in LAWS}

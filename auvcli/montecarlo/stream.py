@@ -1,16 +1,18 @@
-"""The streamed reduction of the yaw Monte Carlo: flat memory for any number of samples.
+"""The streamed reduction of a Monte Carlo: flat memory for any number of samples.
 
 :func:`reduce_streamed` is a ``reduce`` of :func:`auvcli.montecarlo.chunks.run_plan`: it takes the
-chunk results as they come (in sample order, in-process or from a Dask cluster) and
+chunk results as they come (in sample order, in-process or from a Dask cluster), hands each to the
+flight's *digest* (``flight.digest(plan)``: :class:`YawDigest` for the yaw autopilot,
+:class:`auvcli.autopilot.montecarlo.CoupledDigest` for the coupled one), and
 
-- writes each chunk's rows of the per-sample table (``results.csv``: one row per (sample, law),
-  :func:`auvcli.montecarlo.run.table_rows`) at once, as CSV text appended to one part file per law,
-  joined in law order at the end (:class:`ResultsTable`): the same bytes as writing the whole table
-  in one go, for any chunking, because a CSV row's text depends only on that row;
-- keeps of every sample only what the summary, the worst-sample list and the figures read (the
+- writes the chunk's rows of the per-sample table (``results.csv``: one row per (sample, law), the
+  rows of the in-memory result's ``to_pandas``) at once, as CSV text appended to one part file per
+  law, joined in law order at the end (:class:`ResultsTable`): the same bytes as writing the whole
+  table in one go, for any chunking, because a CSV row's text depends only on that row;
+- lets the digest keep of every sample only what the summary reads (yaw: the
   :data:`auvcli.montecarlo.run.SUMMARY_KEYS` metrics of each law and the current speed, ~180 bytes a
-  sample); the factor rows of the worst samples are drawn again from their streams
-  (:class:`SampleIndex`, exact: a sample's draw depends only on seed and index).
+  sample, filled in place; the factor rows of the worst samples are drawn again from their streams,
+  :class:`SampleIndex`, exact: a sample's draw depends only on seed and index).
 
 The chunk's models and packed parameter rows are released in
 :func:`auvcli.montecarlo.chunks.run_chunk`. The summary is computed once, at the end, from the
@@ -27,6 +29,7 @@ import dataclasses
 import shutil
 from collections.abc import Iterable
 from pathlib import Path
+from typing import Any, Protocol
 
 import numpy as np
 import pandas as pd
@@ -66,6 +69,16 @@ class SampleIndex:
         return draw_factors(self.spec, np.asarray(index, int), self.seed)
 
 
+class Digest(Protocol):
+    """What a flight keeps of a streamed Monte Carlo (``flight.digest(plan)`` makes one per study)."""
+
+    def add(self, part: ChunkResult) -> dict[str, pd.DataFrame]:
+        """Keep what the summary needs of ``part``; return its rows of the per-sample table, per law."""
+
+    def result(self, trim_source: str, residual: float) -> Any:
+        """The study's result from what was kept."""
+
+
 class ResultsTable:
     """``results.csv`` written chunk by chunk: rows of each law appended to its part file, joined at the end.
 
@@ -73,81 +86,102 @@ class ResultsTable:
     ----------
     path : Path
         The table's final file (its folder holds the part files meanwhile).
-    laws : tuple of str
-        Row order of the table (all rows of ``laws[0]`` first).
+
+    The laws and their order (all rows of the first law first) are those of the first chunk's rows.
     """
 
-    def __init__(self, path: Path, laws: tuple[str, ...] = LAWS) -> None:
+    def __init__(self, path: Path) -> None:
         self.path = Path(path)
-        self.laws = laws
         self.header: str | None = None
-        self._parts = {law: self.path.with_name(f".{self.path.name}.{law}.part") for law in laws}
-        for p in self._parts.values():
-            p.write_bytes(b"")
+        self._parts: dict[str, Path] = {}
 
     def add(self, rows: dict[str, pd.DataFrame]) -> None:
         """Append ``rows[law]`` (a chunk's rows of each law) as CSV text (the header is kept once)."""
-        for law in self.laws:
+        if not self._parts:
+            self._parts = {law: self.path.with_name(f".{self.path.name}.{i}.part") for i, law in enumerate(rows)}
+        if list(rows) != list(self._parts):
+            raise ValueError(f"ResultsTable: laws of a chunk {list(rows)} differ from the first chunk's")
+        for law, part in self._parts.items():
             text = csv_text(rows[law])
             head, _, body = text.partition("\n")
             if self.header is None:
                 self.header = head + "\n"
             elif head + "\n" != self.header:
                 raise ValueError(f"ResultsTable: columns of a chunk ({head!r}) differ from the first chunk's")
-            with self._parts[law].open("a", encoding="utf-8", newline="\n") as fh:
+            with part.open("a", encoding="utf-8", newline="\n") as fh:
                 fh.write(body)
 
     def close(self) -> Path:
         """Join the parts into :attr:`path` (header, then each law's rows) and delete them."""
         with self.path.open("w", encoding="utf-8", newline="\n") as out:
             out.write(self.header or "")
-            for law in self.laws:
-                with self._parts[law].open(encoding="utf-8", newline="\n") as fh:
+            for part in self._parts.values():
+                with part.open(encoding="utf-8", newline="\n") as fh:
                     shutil.copyfileobj(fh, out, 1 << 20)
-        for p in self._parts.values():
-            p.unlink()
+        for part in self._parts.values():
+            part.unlink()
         return self.path
 
 
-def reduce_streamed(plan: Plan, parts: Iterable[ChunkResult], *, table: ResultsTable) -> MonteCarloResult:
-    """Reduce the yaw Monte Carlo's chunks as they come: rows to ``table``, the summary's columns kept.
+class YawDigest:
+    """The yaw Monte Carlo's digest: the :data:`SUMMARY_KEYS` of each law and the current speed, in place.
 
     Parameters
     ----------
     plan : Plan
         The plan of a yaw Monte Carlo (:func:`auvcli.montecarlo.chunks.make_plan`).
+    """
+
+    def __init__(self, plan: Plan) -> None:
+        self.plan = plan
+        n = int(plan.spec.samples)
+        self.kept: dict = {law: {} for law in LAWS}  # one (n,) array per law and key, filled in place
+        self.speeds = np.empty(n)
+
+    def add(self, part: ChunkResult) -> dict[str, pd.DataFrame]:
+        """Keep the chunk's summary columns; its rows of results.csv (:func:`auvcli.montecarlo.run.table_rows`)."""
+        n, sl = len(self.speeds), slice(part.start, part.start + len(part.factors))
+        for law in LAWS:
+            for k in SUMMARY_KEYS:
+                v = np.asarray(part.metrics[law][k])
+                self.kept[law].setdefault(k, np.empty(n, v.dtype))[sl] = v
+        self.speeds[sl] = part.factors["current_speed_mps"].to_numpy(float)
+        return {law: table_rows(law, part.start, part.factors, part.metrics[law],
+                                success_of(part.metrics[law], self.plan.spec)) for law in LAWS}
+
+    def result(self, trim_source: str, residual: float) -> MonteCarloResult:
+        """The :class:`MonteCarloResult` (its ``samples`` a :class:`SampleIndex`; ``to_pandas`` refuses)."""
+        samples = SampleIndex(self.plan.spec, self.speeds, int(self.plan.spec.seed))
+        return self.plan.flight.result(self.plan, samples, self.kept, trim_source, residual)
+
+
+def reduce_streamed(plan: Plan, parts: Iterable[ChunkResult], *, table: ResultsTable) -> Any:
+    """Reduce a Monte Carlo's chunks as they come: rows to ``table``, what the summary needs kept.
+
+    Parameters
+    ----------
+    plan : Plan
+        The plan (its flight makes the digest: ``plan.flight.digest(plan)``).
     parts : iterable of ChunkResult
-        Consecutive chunks from sample 0, in order (consumed one at a time).
+        Consecutive chunks covering samples ``0 .. n - 1``, in order (consumed one at a time).
     table : ResultsTable
         Receives every (sample, law) row; closed here.
 
     Returns
     -------
-    MonteCarloResult
-        Its ``metrics`` hold the :data:`SUMMARY_KEYS` of each law, its ``samples`` a
-        :class:`SampleIndex` (``to_pandas`` refuses: the rows are in ``table``).
+    The flight's result (:class:`MonteCarloResult` for the yaw flight), without a per-sample table.
     """
-    n = int(plan.spec.samples)
-    kept: dict = {law: {} for law in LAWS}  # filled in place: one (n,) array per law and key, no copies
-    speeds = np.empty(n)
-    trimmed, residuals, sl = 0, [0.0], slice(0, 0)
+    digest: Digest = plan.flight.digest(plan)
+    trimmed, residuals, done = 0, [], 0
     for p in in_order(parts, "reduce_streamed"):
-        table.add({law: table_rows(law, p.start, p.factors, p.metrics[law], success_of(p.metrics[law], plan.spec))
-                   for law in LAWS})
-        sl = slice(p.start, p.start + len(p.factors))
-        for law in LAWS:
-            for k in SUMMARY_KEYS:
-                v = np.asarray(p.metrics[law][k])
-                kept[law].setdefault(k, np.empty(n, v.dtype))[sl] = v
-        speeds[sl] = p.factors["current_speed_mps"].to_numpy(float)
+        table.add(digest.add(p))
         trimmed += p.trimmed
-        residuals.append(p.residual)  # (the first entry: max of no chunk, as an empty study's residual)
+        residuals.append(p.residual)
+        done += len(p.factors)
     table.close()
-    if sl.stop != n:
-        raise ValueError(f"reduce_streamed: the chunks cover {sl.stop} of {n} samples")
-    samples = SampleIndex(plan.spec, speeds, int(plan.spec.seed))
-    return plan.flight.result(plan, samples, kept, "per-sample" if trimmed else "nominal",
-                              max(residuals[1:] or residuals))
+    if done != plan.spec.samples:
+        raise ValueError(f"reduce_streamed: the chunks cover {done} of {plan.spec.samples} samples")
+    return digest.result("per-sample" if trimmed else "nominal", max(residuals))
 
 
-__all__ = ["ResultsTable", "SampleIndex", "reduce_streamed"]
+__all__ = ["Digest", "ResultsTable", "SampleIndex", "YawDigest", "reduce_streamed"]

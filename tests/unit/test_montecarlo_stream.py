@@ -81,7 +81,31 @@ def test_results_table_refuses_other_columns(tmp_path):
     # analytic: a chunk with other columns than the first would make a table that does not parse.
     import pandas as pd
 
-    t = ResultsTable(tmp_path / "r.csv", laws=("a",))
+    t = ResultsTable(tmp_path / "r.csv")
     t.add({"a": pd.DataFrame({"x": [1.0]})})
     with pytest.raises(ValueError, match="differ"):
         t.add({"a": pd.DataFrame({"y": [1.0]})})
+
+
+def test_coupled_streamed_equals_in_memory(tmp_path):
+    # analytic: the coupled Monte Carlo's streamed rows (chunks of 2 of 5 samples: sign, tanh, ismc) are the
+    # in-memory table's bytes; its summary, read from the kept columns, is the in-memory summary.
+    import math
+
+    from auvcli.autopilot.montecarlo import run_coupled_montecarlo
+    from auvcli.autopilot.spec import ManoeuvreSpec
+    from auvcli.config.sections.dive import dive_design_spec
+
+    cfg = load_config(None)
+    args = (cfg.vehicle.load(), design_spec(cfg), lambda u: dive_design_spec(cfg, u),
+            MonteCarloSection(samples=5, seed=5),
+            ManoeuvreSpec(duration=12.0, depth_steps=((2.0, 16.0),), course_steps=((2.0, math.radians(30.0)),),
+                          switching=("tanh", "ismc"), law_tuning=cfg.section("design").tuning))
+    ref = run_coupled_montecarlo(*args)
+    table = ResultsTable(tmp_path / "results.csv")
+    got = run_coupled_montecarlo(*args, executor=Executor(chunk_size=2),
+                                 reduce=functools.partial(reduce_streamed, table=table))
+    assert (tmp_path / "results.csv").read_text(encoding="utf-8") == csv_text(ref.to_pandas())
+    assert got.summary() == ref.summary() and len(got.summary()["laws"]) == 3
+    with pytest.raises(ValueError, match="streamed"):
+        got.to_pandas()
