@@ -13,7 +13,11 @@ builds and flies the closed loops of a chunk of samples (:class:`auvcli.montecar
    (``flight.fly``), return the factor table and per-sample metric arrays.
 3. :func:`reduce_chunks`: concatenate in sample order and rebuild the samples from the factors
    (the same arithmetic as the draw); ``flight.result`` applies the success rule of its
-   manoeuvre kind (:mod:`auvcli.montecarlo.success`) and builds the result.
+   manoeuvre kind (:mod:`auvcli.montecarlo.success`) and builds the result. Or, for any number
+   of samples in flat memory, :func:`auvcli.montecarlo.stream.reduce_streamed` (what the CLI
+   uses): each chunk's per-sample rows written as it comes, only what the summary reads kept
+   (``flight.digest``). A chunk's models are released when it ends; the chunks are consumed
+   one at a time as they come (on a cluster, a few per worker in flight).
 
 The chunks are mapped by :func:`auvcli.distributed.run_chunks` (an
 :class:`auvcli.distributed.Executor`: in-process or on a Dask cluster). Because a sample's draws
