@@ -18,9 +18,10 @@ The chunk's models and packed parameter rows are released in
 :func:`auvcli.montecarlo.chunks.run_chunk`. The summary is computed once, at the end, from the
 kept arrays (exact percentiles: the same numbers as the in-memory result).
 
-Why CSV chunks and not Parquet: ``results.csv`` stays byte-identical to the in-memory table
-(the report's link, users' scripts), appending text needs nothing beyond pandas, and pyarrow
-(~100 MB installed) would be a new dependency for a file format nobody asked for here.
+Why CSV chunks and not Parquet: ``results.csv`` stays byte-identical to the in-memory table and
+to earlier versions (the report links it, users' scripts read it), appending text needs only
+pandas, and pyarrow is a large compiled dependency that auvcli does not have. The price is size:
+about 1.5 kB per (sample, law) row, 4.6 GB at 10^6 samples of the yaw study.
 """
 
 from __future__ import annotations
