@@ -73,7 +73,8 @@ class MonteCarloResult:
     ----------
     spec : MonteCarloSection
         The settings (with the command-line overrides applied).
-    samples : Samples
+    samples : Samples or auvcli.montecarlo.stream.SampleIndex
+        The samples (streamed: a :class:`SampleIndex`, no factor table; rows drawn again on demand).
     design : DesignResult
         The nominal design (one speed).
     trim_source : str
@@ -81,7 +82,7 @@ class MonteCarloResult:
     trim_residual_max : float
         Largest |x_dot| of the nominal trim over the samples.
     metrics : dict
-        ``metrics[law][key]`` -> ndarray (n,), keys of :data:`METRIC_KEYS`.
+        ``metrics[law][key]`` -> ndarray (n,), keys of :data:`METRIC_KEYS` (streamed: :data:`SUMMARY_KEYS`).
     success : dict
         ``success[law]`` -> bool ndarray (n,).
     manoeuvre : SimulationSection
