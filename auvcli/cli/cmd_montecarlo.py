@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from pathlib import Path
 
@@ -74,6 +75,7 @@ def montecarlo_cmd(
     from auvcli.distributed import Executor, check_executor
     from auvcli.montecarlo.chunks import MAX_CHUNK_SIZE, run_montecarlo_chunked
     from auvcli.montecarlo.run import LAWS
+    from auvcli.montecarlo.stream import ResultsTable, reduce_streamed
     from auvcli.output.folder import OutputDir
     from auvcli.output.serialize import json_safe
     from auvcli.report.montecarlo_report import write
@@ -119,13 +121,16 @@ def montecarlo_cmd(
         def on_progress(stage: str, done: int, total: int) -> None:
             progress.update(task, completed=done, total=total, description=stage)
 
+        # results.csv written chunk by chunk as the chunks come; only the summary's columns are kept
+        table = ResultsTable(od.file("results.csv"))
         result = run_montecarlo_chunked(cfg.vehicle.load(), design_spec(cfg, command="montecarlo"), spec,
                                         cfg.section("simulation"),
                                         on_progress=on_progress, threads=threads,
-                                        executor=Executor(chunk_size, workers, scheduler, timeout_s=timeout_s))
+                                        executor=Executor(chunk_size, workers, scheduler, timeout_s=timeout_s),
+                                        reduce=functools.partial(reduce_streamed, table=table))
         summary = result.summary()
         progress.update(task, description="report")
-        write(od, result, summary, cfg, formats=fmts, self_contained=self_contained,
+        write(od, result, summary, cfg, formats=fmts, self_contained=self_contained, results_written=True,
               **({} if dpi_v is None else {"dpi": dpi_v}))
     if json_out:
         emit_json(json_safe(summary))
@@ -180,6 +185,7 @@ def _coupled(cfg, spec, out: Path, force: bool, json_out: bool, executor, ideal_
     from auvcli.autopilot.montecarlo import run_coupled_montecarlo
     from auvcli.config.sections.dive import dive_design_spec
     from auvcli.config.sections.sensors import autopilot_with_sensors
+    from auvcli.montecarlo.stream import ResultsTable, reduce_streamed
     from auvcli.output.folder import OutputDir
     from auvcli.output.serialize import json_safe
     from auvcli.report import layout as L
@@ -193,11 +199,12 @@ def _coupled(cfg, spec, out: Path, force: bool, json_out: bool, executor, ideal_
         names, own = config_laws(man.switching, getattr(cfg, "path", None), "autopilot.switching")  # your own laws
         man = dataclasses.replace(man, switching=names)
         users = {**own, **(users or {})}
+        table = ResultsTable(od.file("results.csv"))  # written chunk by chunk as the chunks come
         result = run_coupled_montecarlo(cfg.vehicle.load(), design_spec(cfg, command="montecarlo"),
                                         lambda u: dive_design_spec(cfg, u),
-                                        spec, man, executor=executor, users=users)
+                                        spec, man, executor=executor, users=users,
+                                        reduce=functools.partial(reduce_streamed, table=table))
         summary = result.summary()
-        od.write_csv("results.csv", result.to_pandas())
         od.write_json("summary.json", json_safe(summary))
         od.write_provenance(cfg, seed=result.samples.seed, extra={"autopilot": "coupled", "loop": summary["loop"]})
         od.write_text("index.html", montecarlo_page(result, files=L.folder_files(od.tmp), out=od.path))
