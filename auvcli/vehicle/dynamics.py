@@ -56,7 +56,8 @@ import dataclasses
 
 import numpy as np
 
-from auvcli.vehicle import kinematics
+from auvcli.vehicle import dynamics_terms as terms
+from auvcli.vehicle.dynamics_terms import COEFS, PROP_K, U_MIN, UCF_MIN
 from auvcli.vehicle.params import VehicleParams
 
 STATE_NAMES: tuple[str, ...] = ("u", "v", "w", "p", "q", "r", "x", "y", "z", "phi", "theta", "psi")
@@ -65,12 +66,9 @@ INPUT_NAMES: tuple[str, ...] = ("rudder", "stern_plane", "propeller")
 INPUT_UNITS: tuple[str, ...] = ("rad", "rad", "rad/s")
 BOW_INPUT_NAMES: tuple[str, ...] = ("bow_port", "bow_starboard")
 
-#: Floor of u_r in the propeller wake factor epsilon (m/s).
-U_MIN = 1e-3
-#: Floor of the local cross-flow speed in the strip integrals (m/s).
-UCF_MIN = 1e-12
-#: Propeller advance coefficient of the model: prop = 0.012 n / u (n in rad/s).
-PROP_K = 0.012
+__all__ = ["BOW_INPUT_NAMES", "COEFS", "CT_K", "INPUT_NAMES", "INPUT_UNITS", "PROP_K", "STATE_NAMES",
+           "STATE_UNITS", "UCF_MIN", "U_MIN", "Model", "compile_model", "kinetic_energy", "state_derivative"]
+
 #: Thrust coefficient factor of the wake model: Ct = 0.008 L^2 |prop| prop / 2.
 CT_K = 0.008
 
@@ -93,6 +91,15 @@ class Model:
         Its inverse (computed once), shape ``(*P, 6, 6)``.
     M_A : ndarray
         Added-mass matrix, shape ``(*P, 6, 6)``.
+    M_RB : ndarray
+        Rigid-body mass matrix, shape ``(*P, 6, 6)``.
+    k : dict
+        The dimensional coefficients by name (arrays of shape ``P``) and the station positions ``xs``.
+    C : ndarray
+        The same coefficients packed, shape ``(*P, n_coef)``, columns
+        :data:`~auvcli.vehicle.dynamics_terms.COEFS` (what the equations read).
+    XS : ndarray
+        Cross-flow station positions along the hull (m), shape ``(*P, n_st)``.
     hydrodynamics, hydrostatics, controls : bool
         Which force groups are switched on (all on for the real vehicle).
     """
@@ -103,6 +110,8 @@ class Model:
     M_A: np.ndarray
     M_RB: np.ndarray
     k: dict
+    C: np.ndarray
+    XS: np.ndarray
     hydrodynamics: bool = True
     hydrostatics: bool = True
     controls: bool = True
@@ -135,8 +144,13 @@ class Model:
     def generalized_forces(
         self, x: np.ndarray, u: np.ndarray, current_ned: np.ndarray | None = None
     ) -> np.ndarray:
-        """Right-hand side of M nu_dot = tau (all forces and moments, N and N m)."""
-        return _forces(self, np.asarray(x, float), np.asarray(u, float), current_ned)[0]
+        """Right-hand side of M nu_dot = tau (all forces and moments, N and N m), shape ``(..., 6)``.
+
+        Parameters and broadcasting as :meth:`derivative`.
+        """
+        x, u, cur, _ = _inputs(self, x, u, current_ned)
+        tau, _ = terms.generalized_forces(x, ..., u, (..., u.shape[-1]), cur, ..., _par(self), ..., _flags(self, cur))
+        return np.stack(np.broadcast_arrays(*tau), -1)
 
 
 def compile_model(
@@ -241,7 +255,10 @@ def compile_model(
         cfz=0.5 * rho * f(params.crossflow_drag_z) * f(params.section_width) * dx * hydro_on,
         zero=Z,
     )
-    return Model(params=params, M=M, M_inv=M_inv, M_A=MA, M_RB=MRB, k=k,
+    C = np.empty(P + (len(COEFS),))
+    for j, name in enumerate(COEFS):
+        C[..., j] = k[name]
+    return Model(params=params, M=M, M_inv=M_inv, M_A=MA, M_RB=MRB, k=k, C=C, XS=np.ascontiguousarray(xs),
                  hydrodynamics=hydrodynamics, hydrostatics=hydrostatics, controls=controls)
 
 
@@ -251,144 +268,43 @@ def _skew(a, b, c):
                      np.stack([-b, a, z], -1)], -2)
 
 
-def _forces(model: Model, x: np.ndarray, uin: np.ndarray, current_ned):
-    """Generalised forces tau (..., 6) and the trig values reused by the kinematics."""
-    k = model.k
-    u, v, w, p, q, r = (x[..., i] for i in range(6))
-    phi, theta, psi = x[..., 9], x[..., 10], x[..., 11]
-    cf, sf = np.cos(phi), np.sin(phi)
-    ct, st = np.cos(theta), np.sin(theta)
-    cp, sp = np.cos(psi), np.sin(psi)
+def _inputs(model: Model, x, u, current_ned) -> tuple:
+    """States, inputs, current (the states when there is none: never read) as float arrays, and the
+    broadcast batch shape of the result."""
+    x = np.asarray(x, dtype=float)
+    u = np.asarray(u, dtype=float)
+    cur = x if current_ned is None else np.asarray(current_ned, dtype=float)
+    shape = np.broadcast_shapes(x.shape[:-1], u.shape[:-1], cur.shape[:-1], model.batch_shape)
+    return x, u, (None if current_ned is None else cur), shape
 
-    # Velocity relative to the water (current given in NED, rotated into the body).
-    if current_ned is not None:
-        c = np.asarray(current_ned, dtype=float)
-        cN, cE, cD = c[..., 0], c[..., 1], c[..., 2]
-        ucb, vcb, wcb = kinematics.body_from_ned(cf, sf, ct, st, cp, sp, cN, cE, cD)
-        ur, vr, wr = u - ucb, v - vcb, w - wcb
-    else:
-        ucb = vcb = wcb = None
-        ur, vr, wr = u, v, w
 
-    m, xg, yg, zg = k["m"], k["xg"], k["yg"], k["zg"]
-    # --- rigid body: -C_RB(nu) nu --------------------------------------------------
-    c1, c2, c3 = q * w - r * v, r * u - p * w, p * v - q * u          # omega x nu1
-    d1, d2, d3 = q * zg - r * yg, r * xg - p * zg, p * yg - q * xg    # omega x r_G
-    e1, e2, e3 = q * d3 - r * d2, r * d1 - p * d3, p * d2 - q * d1    # omega x (omega x r_G)
-    f1, f2, f3 = yg * c3 - zg * c2, zg * c1 - xg * c3, xg * c2 - yg * c1  # r_G x (omega x nu1)
-    h1 = k["Ix"] * p - k["Ixy"] * q - k["Ixz"] * r                    # I_g omega
-    h2 = -k["Ixy"] * p + k["Iy"] * q - k["Iyz"] * r
-    h3 = -k["Ixz"] * p - k["Iyz"] * q + k["Iz"] * r
-    g1, g2, g3 = q * h3 - r * h2, r * h1 - p * h3, p * h2 - q * h1    # omega x (I_g omega)
-    X = -m * (c1 + e1)
-    Y = -m * (c2 + e2)
-    Zf = -m * (c3 + e3)
-    K = -(m * f1 + g1)
-    Mm = -(m * f2 + g2)
-    N = -(m * f3 + g3)
+def _par(model: Model) -> tuple:
+    return model.C, model.XS, model.XS.shape[-1], model.M_inv, model.M_A
 
-    if model.hydrodynamics:
-        pp, qq, rr, pq, pr, qr = p * p, q * q, r * r, p * q, p * r, q * r
-        vv, ww, uv, uw, vw = vr * vr, wr * wr, ur * vr, ur * wr, vr * wr
-        X = X + (k["Xvv"] * vv + k["Xww"] * ww + k["Xvr"] * vr * r + k["Xwq"] * wr * q
-                 + k["Xvp"] * vr * p + k["Xqq"] * qq + k["Xrr"] * rr + k["Xpr"] * pr + k["Xpp"] * pp)
-        Y = Y + (k["Yv"] * uv + k["Yvw"] * vw + k["Yp"] * ur * p + k["Yr"] * ur * r
-                 + k["Yvq"] * vr * q + k["Ywp"] * wr * p + k["Ywr"] * wr * r + k["Ypq"] * pq
-                 + k["Yqr"] * qr)
-        Zf = Zf + (k["Zw"] * uw + k["Zvv"] * vv + k["Zq"] * ur * q + k["Zvp"] * vr * p
-                   + k["Zvr"] * vr * r + k["Zpp"] * pp + k["Zpr"] * pr + k["Zrr"] * rr)
-        K = K + (k["Kv"] * uv + k["Kvw"] * vw + k["Kp"] * ur * p + k["Kr"] * ur * r
-                 + k["Kvq"] * vr * q + k["Kwp"] * wr * p + k["Kwr"] * wr * r + k["Kpq"] * pq
-                 + k["Kqr"] * qr)
-        Mm = Mm + (k["Muw"] * uw + k["Mvv"] * vv + k["Muq"] * ur * q + k["Mvp"] * vr * p
-                   + k["Mvr"] * vr * r + k["Mpp"] * pp + k["Mpr"] * pr + k["Mrr"] * rr)
-        N = N + (k["Nv"] * uv + k["Nvw"] * vw + k["Np"] * ur * p + k["Nr"] * ur * r
-                 + k["Nvq"] * vr * q + k["Nwp"] * wr * p + k["Nwr"] * wr * r + k["Npq"] * pq
-                 + k["Nqr"] * qr)
-        # --- cross-flow drag, strip theory over the hull --------------------------
-        xs = k["xs"]                                   # (*P, n)
-        vx = vr[..., None] + xs * r[..., None]          # local sway flow
-        wx = wr[..., None] - xs * q[..., None]          # local heave flow
-        vx2, wx2 = vx * vx, wx * wx
-        ucf = np.maximum(np.sqrt(vx2 + wx2), UCF_MIN)
-        dd = (k["cfy"][..., None] * vx2 + k["cfz"][..., None] * wx2) / ucf
-        dv, dw = dd * vx, dd * wx
-        Y = Y - dv.sum(-1)
-        Zf = Zf - dw.sum(-1)
-        Mm = Mm + (dw * xs).sum(-1)
-        N = N - (dv * xs).sum(-1)
 
-    if model.hydrostatics:
-        W, B = k["W"], k["B"]
-        wb = W - B
-        gx, gy, gz = xg * W - k["xb"] * B, yg * W - k["yb"] * B, zg * W - k["zb"] * B
-        X = X - wb * st
-        Y = Y + wb * ct * sf
-        Zf = Zf + wb * ct * cf
-        K = K - (-gy * ct * cf + gz * ct * sf)
-        Mm = Mm - (gz * st + gx * ct * cf)
-        N = N - (-gx * ct * sf - gy * st)
+def _flags(model: Model, cur) -> tuple:
+    return cur is not None, model.hydrodynamics, model.hydrostatics, model.controls
 
-    if model.controls:
-        dr, ds, n = uin[..., 0], uin[..., 1], uin[..., 2]
-        if uin.shape[-1] >= 5:
-            db = uin[..., 3] + uin[..., 4]
-        else:
-            db = 0.0
-        uu = ur * ur
-        a = PROP_K * n
-        us = np.maximum(ur, U_MIN)
-        prop = a / us
-        ct_ = k["Ct1"] * np.abs(prop) * prop
-        eps = -1.0 + np.sign(n) * (np.sqrt(np.abs(ct_) + 1.0) - 1.0) / (np.sqrt(k["Ct1"] + 1.0) - 1.0)
-        X = X + (k["Xrdr"] * ur * r * dr + (k["Xqds"] * ds + k["Xqdb2"] * db) * ur * q
-                 + k["Xvdr"] * ur * vr * dr + (k["Xwds"] * ds + k["Xwdb2"] * db) * ur * wr
-                 + (k["Xdsds"] * ds * ds + k["Xdrdr"] * dr * dr) * uu
-                 + (k["Xqdsn"] * ur * q * ds + k["Xwdsn"] * ur * wr * ds
-                    + k["Xdsdsn"] * uu * ds * ds) * eps
-                 + k["thrust"] * (a * np.abs(a) - ur * np.abs(ur)))
-        Y = Y + k["Ydr"] * uu * dr
-        Zf = Zf + (k["Zds"] * ds + k["Zdb2"] * db) * uu + (k["Zqn"] * ur * q + k["Zwn"] * ur * wr
-                                                         + k["Zdsn"] * uu * ds) * eps
-        K = K + k["Kpn"] * ur * p * eps + k["Kprop"] * uu + k["Kdb2"] * uu * db
-        Mm = Mm + (k["Mqn"] * ur * q + k["Mwn"] * ur * wr + k["Mdsn"] * uu * ds) * eps + (
-            k["Mds"] * ds + k["Mdb2"] * db) * uu
-        N = N + k["Nprop"] * uu + k["Ndr"] * uu * dr
 
-    tau = np.stack(np.broadcast_arrays(X, Y, Zf, K, Mm, N), -1)
-    if current_ned is not None and model.hydrodynamics:
-        # Added mass acts on the relative acceleration: + M_A nu_c_dot, nu_c_dot = -omega x v_c.
-        acc = np.stack(np.broadcast_arrays(-(q * wcb - r * vcb), -(r * ucb - p * wcb),
-                                           -(p * vcb - q * ucb)), -1)
-        tau = tau + _matvec(model.M_A[..., :, :3], acc)
-    trig = (cf, sf, ct, st, cp, sp)
-    return tau, trig
+def state_derivative(
+    model: Model, x: np.ndarray, u: np.ndarray, current_ned: np.ndarray | None = None
+) -> np.ndarray:
+    """dx/dt of the 6-DOF model; see :meth:`Model.derivative`.
+
+    One call of :func:`auvcli.vehicle.dynamics_terms.derivative` on whole arrays (the rows are
+    ``Ellipsis``): the equations the compiled kernel runs per vehicle.
+    """
+    x, u, cur, shape = _inputs(model, x, u, current_ned)
+    out = np.empty(shape + (12,))
+    terms.derivative(x, ..., u, (..., u.shape[-1]), x if cur is None else cur, ..., _par(model), ...,
+                     _flags(model, cur), out, ...)
+    return out
 
 
 def _matvec(Mx: np.ndarray, vec: np.ndarray) -> np.ndarray:
     if Mx.ndim == 2:
         return vec @ Mx.T
     return np.einsum("...ij,...j->...i", Mx, vec)
-
-
-def state_derivative(
-    model: Model, x: np.ndarray, u: np.ndarray, current_ned: np.ndarray | None = None
-) -> np.ndarray:
-    """dx/dt of the 6-DOF model; see :meth:`Model.derivative`."""
-    x = np.asarray(x, dtype=float)
-    u = np.asarray(u, dtype=float)
-    tau, (cf, sf, ct, st, cp, sp) = _forces(model, x, u, current_ned)
-    nu_dot = _matvec(model.M_inv, tau)
-    uu, v, w, p, q, r = (x[..., i] for i in range(6))
-    # Kinematics: position rates R_zyx nu1, Euler rates T_zyx nu2 (Fossen 2021, eqs. 2.18, 2.29)
-    xd, yd, zd = kinematics.ned_from_body(cf, sf, ct, st, cp, sp, uu, v, w)
-    phid, thetad, psid = kinematics.euler_rates(cf, sf, kinematics.safe_cos(ct), st, p, q, r)
-    eta_dot = np.stack(np.broadcast_arrays(xd, yd, zd, phid, thetad, psid), -1)
-    shape = np.broadcast_shapes(nu_dot.shape[:-1], eta_dot.shape[:-1]) + (12,)
-    out = np.empty(shape)
-    out[..., :6] = nu_dot
-    out[..., 6:] = eta_dot
-    return out
 
 
 def kinetic_energy(model: Model, x: np.ndarray, rigid_only: bool = True) -> np.ndarray:

@@ -1,11 +1,11 @@
-"""Optional compiled (numba) kernel of the 6-DOF state derivative.
+"""Compiled (numba) kernel of the 6-DOF state derivative.
 
-The NumPy implementation in :mod:`auvcli.vehicle.dynamics` is the reference; this kernel
-evaluates exactly the same equations, one vehicle per loop iteration, and the tests check it
-against the reference. With more than one numba thread in force (``numba.set_num_threads``),
-large batches are split into one contiguous chunk per thread (``_kernel_parallel``); the
-result does not depend on the thread count. It is used for large
-batches (Monte Carlo, benchmarks) when numba is installed; everything works without it.
+The equations are those of :mod:`auvcli.vehicle.dynamics_terms`, the one source that
+:meth:`auvcli.vehicle.dynamics.Model.derivative` runs as plain NumPy: here they are registered with
+numba (inlined) and evaluated one vehicle per loop iteration on scalars (:func:`derivative_rows`).
+With more than one numba thread in force (``numba.set_num_threads``), large batches are split into
+one contiguous chunk per thread (``_kernel_parallel``); the result does not depend on the thread
+count. It is used for large batches (Monte Carlo, benchmarks) and inlined into the compiled loop.
 
 Supported shapes: states ``(N, 12)``, inputs ``(N, 3|5)`` or ``(3|5,)``, current
 ``(N, 3)``, ``(3,)`` or ``None``, parameters single or batched with batch ``(N,)``.
@@ -20,6 +20,7 @@ import numpy as np
 
 from auvcli.vehicle import kinematics
 from auvcli.vehicle.dynamics import Model
+from auvcli.vehicle.dynamics_terms import COEFS  # noqa: F401 - the columns of pack()'s C (re-export)
 
 try:  # pragma: no cover - exercised when numba is installed
     import numba
@@ -93,36 +94,19 @@ def has_disk_cache(dispatcher: Any) -> bool | None:
         return None
 
 
-#: Coefficients packed into one array, in this order (rows of ``pack(model)``).
-COEFS = (
-    "Xvv", "Xww", "Xvr", "Xwq", "Xvp", "Xqq", "Xrr", "Xpr", "Xpp",
-    "Yv", "Yvw", "Yp", "Yr", "Yvq", "Ywp", "Ywr", "Ypq", "Yqr",
-    "Zw", "Zvv", "Zq", "Zvp", "Zvr", "Zpp", "Zpr", "Zrr",
-    "Kv", "Kvw", "Kp", "Kr", "Kvq", "Kwp", "Kwr", "Kpq", "Kqr",
-    "Muw", "Mvv", "Muq", "Mvp", "Mvr", "Mpp", "Mpr", "Mrr",
-    "Nv", "Nvw", "Np", "Nr", "Nvq", "Nwp", "Nwr", "Npq", "Nqr",
-    "Xrdr", "Xqds", "Xqdb2", "Xvdr", "Xwds", "Xwdb2", "Xdsds", "Xdrdr", "Xqdsn", "Xwdsn",
-    "Xdsdsn", "Ydr", "Zds", "Zdb2", "Zqn", "Zwn", "Zdsn", "Kpn", "Kprop", "Kdb2",
-    "Mqn", "Mwn", "Mdsn", "Mds", "Mdb2", "Nprop", "Ndr",
-    "m", "xg", "yg", "zg", "Ix", "Iy", "Iz", "Ixy", "Iyz", "Ixz", "W", "B", "xb", "yb", "zb",
-    "thrust", "Ct1", "cfy", "cfz",
-)
-
-
 def pack(model: Model) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Coefficients ``(Pb, n_coef)``, stations ``(Pb, n_st)``, M^-1 and M_A ``(Pb, 6, 6)``."""
+    """The model's packed arrays with one batch axis: coefficients ``(Pb, n_coef)`` (columns
+    :data:`~auvcli.vehicle.dynamics_terms.COEFS`), stations ``(Pb, n_st)``, M^-1 and M_A ``(Pb, 6, 6)``.
+
+    Views of :attr:`Model.C <auvcli.vehicle.dynamics.Model>`, ``XS``, ``M_inv`` and ``M_A`` (the
+    arrays the NumPy derivative reads), ``Pb`` = 1 for one vehicle.
+    """
     P = model.batch_shape
     if len(P) > 1:
         raise ValueError("the compiled kernel supports at most one parameter batch axis")
     Pb = P[0] if P else 1
-    k = model.k
-    C = np.empty((Pb, len(COEFS)))
-    for j, name in enumerate(COEFS):
-        C[:, j] = np.broadcast_to(k[name], P).reshape(-1) if P else float(k[name])
-    xs = np.ascontiguousarray(np.asarray(k["xs"]).reshape(Pb, -1))
-    Minv = np.ascontiguousarray(model.M_inv.reshape(Pb, 6, 6))
-    MA = np.ascontiguousarray(model.M_A.reshape(Pb, 6, 6))
-    return np.ascontiguousarray(C), xs, Minv, MA
+    return (np.ascontiguousarray(model.C.reshape(Pb, -1)), np.ascontiguousarray(model.XS.reshape(Pb, -1)),
+            np.ascontiguousarray(model.M_inv.reshape(Pb, 6, 6)), np.ascontiguousarray(model.M_A.reshape(Pb, 6, 6)))
 
 
 if HAVE_NUMBA:  # pragma: no branch
@@ -130,8 +114,16 @@ if HAVE_NUMBA:  # pragma: no branch
     ned_from_body = numba.njit(inline="always")(kinematics.ned_from_body)
     body_from_ned = numba.njit(inline="always")(kinematics.body_from_ned)
     euler_rates = numba.njit(inline="always")(kinematics.euler_rates)
-    safe_cos = numba.njit(inline="always")(kinematics.safe_cos_scalar)
-    from auvcli.vehicle.dynamics_terms import _added_mass, _controls, _crossflow, _hydro, _hydrostatics, _rigid_body
+    from numba.extending import register_jitable
+
+    from auvcli.vehicle import dynamics_terms
+
+    # the one source of the equations (plain Python, run as NumPy by Model.derivative), inlined here
+    for _name in dynamics_terms.TERMS:
+        register_jitable(inline="always")(getattr(dynamics_terms, _name))
+    register_jitable(inline="always")(kinematics.safe_cos)
+    for _fn in (kinematics.ned_from_body, kinematics.body_from_ned, kinematics.euler_rates):
+        register_jitable(inline="always")(_fn)
 
     @cached_njit(fastmath=False)
     def derivative_rows(X, xs_, U, us_, Cur, cs_, model, flags, out, io, nrows):
@@ -142,88 +134,17 @@ if HAVE_NUMBA:  # pragma: no branch
         # model = (C, j, sj, XS, nst, Minv, MA), flags = (has_cur, hydro, hstat, ctrl). Rows are
         # addressed by index, never sliced: a slice or a call per vehicle costs as much as a third of
         # the derivative. The batch kernel calls it once for all rows; the plant kernel of the
-        # compiled closed loop once per RK4 stage for a group of runs.
+        # compiled closed loop once per RK4 stage for a group of runs. Each row is
+        # dynamics_terms.derivative, the function Model.derivative runs once on arrays.
         ix, sx = xs_
         iu, su, nu_in = us_
         ic, sc = cs_
         C, j, sj, XS, nst, Minv, MA = model
-        has_cur, hydro, hstat, ctrl = flags
+        par = (C, XS, nst, Minv, MA)
         for r0 in range(nrows):
             rr_ = np.int64(r0)
-            xr = ix + rr_ * sx
-            ur_ = iu + rr_ * su
-            cr = ic + rr_ * sc
-            jr = j + rr_ * sj
-            orow = io + rr_
-            u = X[xr, 0]
-            v = X[xr, 1]
-            w = X[xr, 2]
-            p = X[xr, 3]
-            q = X[xr, 4]
-            r = X[xr, 5]
-            cf = np.cos(X[xr, 9])
-            sf = np.sin(X[xr, 9])
-            ct = np.cos(X[xr, 10])
-            st = np.sin(X[xr, 10])
-            cp = np.cos(X[xr, 11])
-            sp = np.sin(X[xr, 11])
-            ucb = 0.0
-            vcb = 0.0
-            wcb = 0.0
-            if has_cur:
-                ucb, vcb, wcb = body_from_ned(cf, sf, ct, st, cp, sp, Cur[cr, 0], Cur[cr, 1], Cur[cr, 2])
-            ur = u - ucb
-            vr = v - vcb
-            wr = w - wcb
-            FX, FY, FZ, FK, FM, FN = _rigid_body(C, jr, u, v, w, p, q, r)
-            if hydro:
-                hx, hy, hz, hk, hm, hn = _hydro(C, jr, ur, vr, wr, p, q, r)
-                FX += hx
-                FY += hy
-                FZ += hz
-                FK += hk
-                FM += hm
-                FN += hn
-                sy, sz, sm, sn = _crossflow(C, XS, jr, nst, vr, wr, q, r)
-                FY -= sy
-                FZ -= sz
-                FM += sm
-                FN -= sn
-            if hstat:
-                gx_, gy_, gz_, gk, gm, gn = _hydrostatics(C, jr, cf, sf, ct, st)
-                FX -= gx_
-                FY += gy_
-                FZ += gz_
-                FK -= gk
-                FM -= gm
-                FN -= gn
-            if ctrl:
-                tx, ty, tz, tk, tm, tn = _controls(C, jr, U, ur_, nu_in, ur, vr, wr, p, q, r)
-                FX += tx
-                FY += ty
-                FZ += tz
-                FK += tk
-                FM += tm
-                FN += tn
-            if has_cur and hydro:
-                ax, ay, az, ak, am, an = _added_mass(MA, jr, p, q, r, ucb, vcb, wcb)
-                FX += ax
-                FY += ay
-                FZ += az
-                FK += ak
-                FM += am
-                FN += an
-            for k in range(6):
-                out[orow, k] = (Minv[jr, k, 0] * FX + Minv[jr, k, 1] * FY + Minv[jr, k, 2] * FZ
-                                + Minv[jr, k, 3] * FK + Minv[jr, k, 4] * FM + Minv[jr, k, 5] * FN)
-            xd, yd, zd = ned_from_body(cf, sf, ct, st, cp, sp, u, v, w)
-            out[orow, 6] = xd
-            out[orow, 7] = yd
-            out[orow, 8] = zd
-            phid, thetad, psid = euler_rates(cf, sf, safe_cos(ct), st, p, q, r)
-            out[orow, 9] = phid
-            out[orow, 10] = thetad
-            out[orow, 11] = psid
+            dynamics_terms.derivative(X, ix + rr_ * sx, U, (iu + rr_ * su, nu_in), Cur, ic + rr_ * sc, par,
+                                      j + rr_ * sj, flags, out, io + rr_)
 
     @cached_njit(fastmath=False)
     def _kernel(X, U, Cur, C, XS, Minv, MA, hydro, hstat, ctrl, out):

@@ -141,13 +141,9 @@ def _safe_cos(theta: np.ndarray) -> np.ndarray:
     return safe_cos(np.cos(theta))
 
 
-def safe_cos(ct: np.ndarray) -> np.ndarray:
-    """``ct`` = cos(theta) with |ct| clipped to at least :data:`COS_THETA_MIN`, keeping its sign (arrays)."""
-    return np.where(np.abs(ct) < COS_THETA_MIN, np.where(ct < 0, -COS_THETA_MIN, COS_THETA_MIN), ct)
+def safe_cos(ct):
+    """``ct`` = cos(theta) with |ct| clipped to at least :data:`COS_THETA_MIN`, keeping its sign.
 
-
-def safe_cos_scalar(ct: float) -> float:
-    """:func:`safe_cos` of one value (the numba kernels' form)."""
-    if abs(ct) < COS_THETA_MIN:
-        return -COS_THETA_MIN if ct < 0 else COS_THETA_MIN
-    return ct
+    Branch-free (arrays and, inlined in the numba kernels, scalars: one source).
+    """
+    return np.copysign(np.maximum(np.abs(ct), COS_THETA_MIN), ct)
