@@ -53,6 +53,7 @@ Singular points, guarded explicitly:
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
@@ -295,13 +296,13 @@ def state_derivative(
     ``Ellipsis``): the equations the compiled kernel runs per vehicle.
     """
     x, u, cur, shape = _inputs(model, x, u, current_ned)
-    if not shape:  # one vehicle: int rows as in the kernel (NumPy scalars, ~4x faster than 0-d arrays)
+    if math.prod(shape) == 1:  # one vehicle: int rows as in the kernel (NumPy scalars, ~4x faster than 0-d arrays)
         out = np.empty((1, 12))
         C, XS, nst, Minv, MA = _par(model)
         par = (C.reshape(1, -1), XS.reshape(1, -1), nst, Minv.reshape(1, 6, 6), MA.reshape(1, 6, 6))
         terms.derivative(x.reshape(1, 12), 0, u.reshape(1, -1), (0, u.shape[-1]), None if cur is None else
                          cur.reshape(1, 3), 0, par, 0, _flags(model, cur), out, 0)
-        return out[0]
+        return out.reshape(shape + (12,))
     out = np.empty(shape + (12,))
     terms.derivative(x, ..., u, (..., u.shape[-1]), cur, ..., _par(model), ..., _flags(model, cur), out, ...)
     return out

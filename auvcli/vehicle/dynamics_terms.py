@@ -47,7 +47,7 @@ COEFS = (
 )
 
 
-def generalized_forces(X, xr, U, us_, Cur, cr, par, jr, flags):
+def generalized_forces(X, xr, U, us_, Cur, cr, par, jr, flags) -> tuple:
     """tau = the right-hand side of M nu_dot = tau of one vehicle (or an array of them), and the trig.
 
     Parameters
@@ -134,7 +134,7 @@ def generalized_forces(X, xr, U, us_, Cur, cr, par, jr, flags):
     return (FX, FY, FZ, FK, FM, FN), (cf, sf, ct, st, cp, sp)
 
 
-def derivative(X, xr, U, us_, Cur, cr, par, jr, flags, out, orow):
+def derivative(X, xr, U, us_, Cur, cr, par, jr, flags, out, orow) -> None:
     """dx/dt = [M^-1 tau, R_zyx nu_1, T_zyx nu_2] of one vehicle (or an array of them) into ``out[orow]``.
 
     Parameters as :func:`generalized_forces`, and ``out``, ``orow``: the 12 rates are written to

@@ -141,7 +141,7 @@ def _safe_cos(theta: np.ndarray) -> np.ndarray:
     return safe_cos(np.cos(theta))
 
 
-def safe_cos(ct):
+def safe_cos(ct: float | np.ndarray) -> float | np.ndarray:
     """``ct`` = cos(theta) with |ct| clipped to at least :data:`COS_THETA_MIN`, keeping its sign.
 
     Branch-free (arrays and, inlined in the numba kernels, scalars: one source).

@@ -1,7 +1,10 @@
-"""The compiled (numba) backend against the NumPy reference: derivative, closed loop, batch = loop.
+"""The compiled (numba) backend against the NumPy one: derivative executors, closed loop, batch = loop.
 
-The NumPy derivative is the reference; every expected value here is *analytic* (the two backends
-evaluate the same equations, so they must agree to round-off) or a backend-selection rule.
+The 6-DOF derivative has one source (:mod:`auvcli.vehicle.dynamics_terms`), run as NumPy on arrays and
+inlined in numba on scalars, so the derivative test here checks the two *executors* (packing, row
+addressing, broadcasting, parameter batches), not the equations: those are checked against their own
+derivations in test_dynamics_terms.py. Every expected value here is *analytic* (the same operations in the
+same order: they agree to round-off) or a backend-selection rule.
 """
 
 from __future__ import annotations
@@ -49,7 +52,9 @@ def _random_states(rng, n):
 @pytest.mark.parametrize("batched", [False, True], ids=["single-params", "batched-params"])
 @pytest.mark.parametrize("with_current", [False, True], ids=["no-current", "current"])
 def test_compiled_derivative_equals_numpy(params, samples, batched, with_current):
-    # analytic: same equations, so the two agree to round-off (measured ~1e-16 relative).
+    # analytic: one source, two executors (numba on scalar rows, NumPy on arrays): the same operations in the
+    # same order, so they agree up to the trig of NumPy vs libm (measured bit-identical on 1e4 states); this is the
+    # one derivative-level equality test kept (the equations: test_dynamics_terms.py).
     from auvcli.vehicle.dynamics_numba import CompiledDerivative
 
     n = len(samples)
@@ -150,7 +155,7 @@ def test_result_independent_of_thread_count(samples, trim_paper, law):
 
 def test_parallel_chunks_equal_serial_kernel(params):
     # analytic: the parallel wrapper gives each thread a contiguous chunk done by the serial
-    # kernel, so 1 and 2 threads give the same bits; both equal the NumPy reference.
+    # kernel, so 1 and 2 threads give the same bits (the serial kernel against NumPy: above).
     import numba
 
     from auvcli.vehicle.dynamics import compile_model
@@ -175,7 +180,5 @@ def test_parallel_chunks_equal_serial_kernel(params):
         two = f(x, u, s.current_ned).copy()
     finally:
         numba.set_num_threads(old)
-    ref = model.derivative(x, u, s.current_ned)
     assert np.array_equal(one, two), f"threads changed the result: max |diff| {np.abs(one - two).max():.3g}"
-    rel = np.abs(two - ref).max() / np.abs(ref).max()
-    assert rel < 1e-12, f"parallel kernel vs NumPy reference: rel err {rel:.3g}"
+    assert np.abs(one[:, :6]).max() > 1e-3, "the states must produce non-trivial accelerations"

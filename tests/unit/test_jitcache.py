@@ -67,7 +67,7 @@ def test_source_files_follow_the_imports_of_the_compiled_loop():
     plant = pkg / "simulate" / "blocks" / "kernels" / "plant.py"
     loop = {p.relative_to(pkg).as_posix() for p in jitcache.source_files(str(plant))}
     assert {"simulate/blocks/kernels/plant.py", "vehicle/dynamics_numba.py", "vehicle/dynamics.py",
-            "vehicle/kinematics.py", "vehicle/params.py", "jitcache.py"} <= loop
+            "vehicle/dynamics_terms.py", "vehicle/kinematics.py", "vehicle/params.py", "jitcache.py"} <= loop
     engine = {p.relative_to(pkg).as_posix() for p in jitcache.source_files(str(pkg / "simulate" / "compiled.py"))}
     assert not any(p.startswith(("guidance/", "mission/")) for p in engine), sorted(engine)
     kernel = {p.relative_to(pkg).as_posix()
@@ -104,9 +104,9 @@ print(json.dumps({"psi": float(sim.trace_frame(0)["psi"].iloc[-1])}))
 
 def test_an_edit_to_the_kernel_changes_what_the_compiled_loop_flies(tmp_path):
     """On a copy of the package with a warm cache: halve the yaw-rate row of the kernel
-    (dynamics_numba.py, which the plant kernel inlines, which the fused loop written from the blocks
-    calls) and the final heading of the paper's course change must move (it stayed bit-identical
-    with numba's own cache)."""
+    (dynamics_terms.py, the one source of the equations: imported by dynamics_numba.py, whose derivative_rows
+    the plant kernel inlines, which the fused loop written from the blocks calls) and the final heading of
+    the paper's course change must move (it stayed bit-identical with numba's own cache)."""
     src = Path(auvcli.__file__).resolve().parent
     root = tmp_path / "copy"
     shutil.copytree(src, root / "auvcli", ignore=shutil.ignore_patterns("__pycache__"))
@@ -117,12 +117,16 @@ def test_an_edit_to_the_kernel_changes_what_the_compiled_loop_flies(tmp_path):
     before = _run(_FLY, cache, root)
     loops = sorted(p.name for p in cache.rglob("auvcli_fly_*.fly-*.nbi"))
     assert loops, sorted(p.name for p in cache.rglob("*.nbi"))  # the compiled loop flew it (and is cached)
-    kernel = root / "auvcli" / "vehicle" / "dynamics_numba.py"
+    kernel = root / "auvcli" / "vehicle" / "dynamics_terms.py"
     text = kernel.read_text()
     row = "out[orow, 11] = psid"
     assert text.count(row) == 1
     kernel.write_text(text.replace(row, "out[orow, 11] = 0.5 * psid"))
     after = _run(_FLY, cache, root)
-    # the closed loop compensates much of the change, but not to 1e-3 rad (0.523 -> 0.499 rad when
-    # written); numba's own cache returned the old value to the last bit
-    assert abs(after["psi"] - before["psi"]) > 1e-3, (before, after)
+    fresh = _run(_FLY, tmp_path / "fresh_cache", root)
+    # the row is the one source of the NumPy model too, so the design sees the edit and compensates most of
+    # it (0.52289 -> 0.52334 rad; 0.499 when only the kernel's copy was edited): the warm cache must fly
+    # exactly what a fresh compile of the edited source flies (a stale loop flies the old kernel with the
+    # new design); numba's own cache returned the old value to the last bit
+    assert after == fresh, (before, after, fresh)
+    assert abs(after["psi"] - before["psi"]) > 1e-4, (before, after)
