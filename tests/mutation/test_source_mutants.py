@@ -78,6 +78,9 @@ FUSED = "auvcli/simulate/fused.py"
 K_SENS, K_NAV = "auvcli/simulate/blocks/kernels/sensors.py", "auvcli/simulate/blocks/kernels/nav_filter.py"
 K_REF, K_LAWS = "auvcli/simulate/blocks/kernels/ref_filter.py", "auvcli/simulate/blocks/kernels/laws.py"
 KIN_T = U + "test_dynamics.py::test_kinematic_rows_match_rotation_and_euler_rate_map_at_random_states"
+#: The 6-DOF derivative's terms: one source for Model.derivative (NumPy) and, inlined, the compiled loop.
+TERMS = "auvcli/vehicle/dynamics_terms.py"
+HSTAT_T = U + "test_dynamics_terms.py::test_hydrostatics_is_minus_g_eta_of_weight_and_buoyancy"
 
 MUTANTS: tuple[SourceMutant, ...] = (
     # --- the kinematics (one source for the NumPy derivative and the kernels: common-mode)
@@ -89,6 +92,11 @@ MUTANTS: tuple[SourceMutant, ...] = (
                  ((KIN, "-st * u + ct * sf * v + ct * cf * w)", "st * u + ct * sf * v + ct * cf * w)"),),
                  (KIN_T,),
                  ("autopilot", "follow")),
+    # --- the 6-DOF derivative's terms (one source, two executors: common-mode)
+    SourceMutant("dynamics: pitch restoring moment sign (both executors)", "depth",
+                 ((TERMS, "gz * st + gx * ct * cf", "-gz * st + gx * ct * cf"),),
+                 _paths(HSTAT_T),
+                 ("autopilot", "follow"), each_path=True),
     # --- the yaw / depth channel (block and compiled copy: common-mode)
     SourceMutant("channel: water-relative sway sign (both paths)", "yaw",
                  ((KIN, "(-sp * cf + cp * st * sf) * n + (cp * cf + sf * st * sp) * e + ct * sf * d,",
