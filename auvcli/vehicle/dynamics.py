@@ -23,6 +23,11 @@ Input ``u`` (shape ``(..., 3)`` or ``(..., 5)``): rudder delta_r (rad), stern pl
 delta_s (rad), propeller speed n (rad/s; rpm only at the CLI/config boundary), and
 optionally the port and starboard bow planes (rad, default 0).
 
+The equations are written once, in :mod:`auvcli.vehicle.dynamics_terms`: :meth:`Model.derivative` runs
+them as plain NumPy on whole arrays, the compiled kernel
+(:func:`auvcli.vehicle.dynamics_numba.derivative_rows`, inlined into the compiled loop) on scalars, one
+vehicle per row. This module holds the coefficients (:func:`compile_model`) and the state tables.
+
 Equations (Healey & Lienard 1993; Fossen 2021 ch. 3 and 6; shared/reference/nps-auv-ii.md)::
 
     (M_RB + M_A) nu_dot = -C_RB(nu) nu + tau_hydro(nu_r) + tau_ctrl(nu_r, u)
@@ -149,9 +154,9 @@ class Model:
 
         Parameters and broadcasting as :meth:`derivative`.
         """
-        x, u, cur, _ = _inputs(self, x, u, current_ned)
-        tau, _ = terms.generalized_forces(x, ..., u, (..., u.shape[-1]), cur, ..., _par(self), ..., _flags(self, cur))
-        return np.stack(np.broadcast_arrays(*tau), -1)
+        args, shape = _rows(self, x, u, current_ned)
+        tau, _ = terms.generalized_forces(*args)
+        return np.stack(np.broadcast_arrays(*tau), -1).reshape(shape + (6,))
 
 
 def compile_model(
@@ -269,22 +274,25 @@ def _skew(a, b, c):
                      np.stack([-b, a, z], -1)], -2)
 
 
-def _inputs(model: Model, x, u, current_ned) -> tuple:
-    """States, inputs, current (the states when there is none: never read) as float arrays, and the
-    broadcast batch shape of the result."""
+def _rows(model: Model, x, u, current_ned) -> tuple:
+    """The arguments of :func:`auvcli.vehicle.dynamics_terms.generalized_forces` / ``derivative`` but ``out``,
+    and the broadcast batch shape of the result.
+
+    A batch: the whole arrays, every row ``Ellipsis``. One vehicle (a batch of size 1): rows of length 1
+    addressed by the int row 0, as in the compiled kernel (NumPy scalars: ~4x faster than 0-d arrays).
+    """
     x = np.asarray(x, dtype=float)
     u = np.asarray(u, dtype=float)
-    cur = x if current_ned is None else np.asarray(current_ned, dtype=float)
-    shape = np.broadcast_shapes(x.shape[:-1], u.shape[:-1], cur.shape[:-1], model.batch_shape)
-    return x, u, (None if current_ned is None else cur), shape
-
-
-def _par(model: Model) -> tuple:
-    return model.C, model.XS, model.XS.shape[-1], model.M_inv, model.M_A
-
-
-def _flags(model: Model, cur) -> tuple:
-    return cur is not None, model.hydrodynamics, model.hydrostatics, model.controls
+    cur = None if current_ned is None else np.asarray(current_ned, dtype=float)
+    shape = np.broadcast_shapes(x.shape[:-1], u.shape[:-1], () if cur is None else cur.shape[:-1],
+                                model.batch_shape)
+    flags = (cur is not None, model.hydrodynamics, model.hydrostatics, model.controls)
+    C, XS, Minv, MA = model.C, model.XS, model.M_inv, model.M_A
+    if math.prod(shape) != 1:
+        return (x, ..., u, (..., u.shape[-1]), cur, ..., (C, XS, XS.shape[-1], Minv, MA), ..., flags), shape
+    par = (C.reshape(1, -1), XS.reshape(1, -1), XS.shape[-1], Minv.reshape(1, 6, 6), MA.reshape(1, 6, 6))
+    return (x.reshape(1, 12), 0, u.reshape(1, -1), (0, u.shape[-1]), None if cur is None else cur.reshape(1, 3),
+            0, par, 0, flags), shape
 
 
 def state_derivative(
@@ -292,20 +300,17 @@ def state_derivative(
 ) -> np.ndarray:
     """dx/dt of the 6-DOF model; see :meth:`Model.derivative`.
 
-    One call of :func:`auvcli.vehicle.dynamics_terms.derivative` on whole arrays (the rows are
-    ``Ellipsis``): the equations the compiled kernel runs per vehicle.
+    One call of :func:`auvcli.vehicle.dynamics_terms.derivative`, the function the compiled kernel runs per
+    vehicle, on whole arrays (the rows are ``Ellipsis``; one vehicle: int rows).
     """
-    x, u, cur, shape = _inputs(model, x, u, current_ned)
-    if math.prod(shape) == 1:  # one vehicle: int rows as in the kernel (NumPy scalars, ~4x faster than 0-d arrays)
-        out = np.empty((1, 12))
-        C, XS, nst, Minv, MA = _par(model)
-        par = (C.reshape(1, -1), XS.reshape(1, -1), nst, Minv.reshape(1, 6, 6), MA.reshape(1, 6, 6))
-        terms.derivative(x.reshape(1, 12), 0, u.reshape(1, -1), (0, u.shape[-1]), None if cur is None else
-                         cur.reshape(1, 3), 0, par, 0, _flags(model, cur), out, 0)
-        return out.reshape(shape + (12,))
-    out = np.empty(shape + (12,))
-    terms.derivative(x, ..., u, (..., u.shape[-1]), cur, ..., _par(model), ..., _flags(model, cur), out, ...)
-    return out
+    args, shape = _rows(model, x, u, current_ned)
+    if args[1] is ...:
+        out = np.empty(shape + (12,))
+        terms.derivative(*args, out, ...)
+        return out
+    out = np.empty((1, 12))
+    terms.derivative(*args, out, 0)
+    return out.reshape(shape + (12,))
 
 
 def _matvec(Mx: np.ndarray, vec: np.ndarray) -> np.ndarray:

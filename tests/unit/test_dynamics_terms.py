@@ -217,3 +217,5 @@ def test_one_vehicle_and_the_batch_run_the_same_source_bit_for_bit(model):
     for k in range(len(x)):
         np.testing.assert_array_equal(model.derivative(x[k], u[k], cur[k]), batch[k])
         np.testing.assert_array_equal(model.derivative(x[k:k + 1], u[k], cur[k:k + 1]), batch[k:k + 1])
+        np.testing.assert_array_equal(model.generalized_forces(x[k], u[k], cur[k]),
+                                      model.generalized_forces(x, u, cur)[k])
