@@ -13,6 +13,7 @@ Supported shapes: states ``(N, 12)``, inputs ``(N, 3|5)`` or ``(3|5,)``, current
 
 from __future__ import annotations
 
+import types
 from collections.abc import Callable
 from typing import Any
 
@@ -114,16 +115,25 @@ if HAVE_NUMBA:  # pragma: no branch
     ned_from_body = numba.njit(inline="always")(kinematics.ned_from_body)
     body_from_ned = numba.njit(inline="always")(kinematics.body_from_ned)
     euler_rates = numba.njit(inline="always")(kinematics.euler_rates)
-    from numba.extending import register_jitable
-
     from auvcli.vehicle import dynamics_terms
 
-    # the one source of the equations (plain Python, run as NumPy by Model.derivative), inlined here
-    for _name in dynamics_terms.TERMS:
-        register_jitable(inline="always")(getattr(dynamics_terms, _name))
-    register_jitable(inline="always")(kinematics.safe_cos)
-    for _fn in (kinematics.ned_from_body, kinematics.body_from_ned, kinematics.euler_rates):
-        register_jitable(inline="always")(_fn)
+    def _jitted_terms() -> dict:
+        """The functions of dynamics_terms compiled by numba (inlined into their callers), calling each other.
+
+        Each is the module's own code object run in a copy of its namespace in which the names of the
+        other functions (and of the kinematics) are their numba forms: one source, and NumPy keeps calling
+        the plain functions (``numba.extending.register_jitable`` would do the same but compiles the
+        derivative in ~19 s of CPU instead of ~1.4 s).
+        """
+        ns = dict(vars(dynamics_terms))
+        for name in dynamics_terms.KINEMATICS:
+            ns[name] = numba.njit(inline="always")(getattr(kinematics, name))
+        for name in dynamics_terms.TERMS:
+            fn = getattr(dynamics_terms, name)
+            ns[name] = numba.njit(inline="always")(types.FunctionType(fn.__code__, ns, name, fn.__defaults__))
+        return ns
+
+    _derivative = _jitted_terms()["derivative"]
 
     @cached_njit(fastmath=False)
     def derivative_rows(X, xs_, U, us_, Cur, cs_, model, flags, out, io, nrows):
@@ -143,8 +153,8 @@ if HAVE_NUMBA:  # pragma: no branch
         par = (C, XS, nst, Minv, MA)
         for r0 in range(nrows):
             rr_ = np.int64(r0)
-            dynamics_terms.derivative(X, ix + rr_ * sx, U, (iu + rr_ * su, nu_in), Cur, ic + rr_ * sc, par,
-                                      j + rr_ * sj, flags, out, io + rr_)
+            _derivative(X, ix + rr_ * sx, U, (iu + rr_ * su, nu_in), Cur, ic + rr_ * sc, par, j + rr_ * sj,
+                        flags, out, io + rr_)
 
     @cached_njit(fastmath=False)
     def _kernel(X, U, Cur, C, XS, Minv, MA, hydro, hstat, ctrl, out):

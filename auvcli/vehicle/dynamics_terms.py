@@ -4,9 +4,9 @@ Every function here is plain Python arithmetic on NumPy-compatible values, with 
 (``np.maximum`` / ``np.sign`` / ``abs`` instead) and loops only over fixed small counts (the rows of
 ``M^-1``, the strip stations), so the same source runs
 
-- compiled (:mod:`auvcli.vehicle.dynamics_numba` registers each function with numba, inlined into
-  the kernels, :func:`~auvcli.vehicle.dynamics_numba.derivative_rows`, on scalars: ``jr``, ``xr``,
-  ``ur_``, ``cr`` and ``orow`` are int rows of the packed arrays), and
+- compiled (:mod:`auvcli.vehicle.dynamics_numba` compiles each function, inlined, into
+  :func:`~auvcli.vehicle.dynamics_numba.derivative_rows`, on scalars: ``jr``, ``xr``, ``ur_``, ``cr``
+  and ``orow`` are int rows of the packed arrays), and
 - as plain NumPy on arrays (:meth:`auvcli.vehicle.dynamics.Model.derivative`, the reference the
   trim, the linearisation and the NumPy loop call): the rows are ``Ellipsis``, the coefficient array
   ``C`` is shaped ``(*P, n_coef)``, the stations ``XS`` ``(*P, n_st)``, ``Minv`` / ``MA``
@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from auvcli.vehicle import kinematics
+from auvcli.vehicle.kinematics import body_from_ned, euler_rates, ned_from_body, safe_cos
 
 #: Floor of u_r in the propeller wake factor epsilon (m/s).
 U_MIN = 1e-3
@@ -89,7 +89,7 @@ def generalized_forces(X, xr, U, us_, Cur, cr, par, jr, flags) -> tuple:
     vcb = 0.0
     wcb = 0.0
     if has_cur:  # the velocity relative to the water: the current in NED rotated into the body
-        ucb, vcb, wcb = kinematics.body_from_ned(cf, sf, ct, st, cp, sp, Cur[cr, 0], Cur[cr, 1], Cur[cr, 2])
+        ucb, vcb, wcb = body_from_ned(cf, sf, ct, st, cp, sp, Cur[cr, 0], Cur[cr, 1], Cur[cr, 2])
     ur = u - ucb
     vr = v - vcb
     wr = w - wcb
@@ -147,19 +147,21 @@ def derivative(X, xr, U, us_, Cur, cr, par, jr, flags, out, orow) -> None:
     for k in range(6):
         out[orow, k] = (Minv[jr, k, 0] * FX + Minv[jr, k, 1] * FY + Minv[jr, k, 2] * FZ
                         + Minv[jr, k, 3] * FK + Minv[jr, k, 4] * FM + Minv[jr, k, 5] * FN)
-    xd, yd, zd = kinematics.ned_from_body(cf, sf, ct, st, cp, sp, X[xr, 0], X[xr, 1], X[xr, 2])
+    xd, yd, zd = ned_from_body(cf, sf, ct, st, cp, sp, X[xr, 0], X[xr, 1], X[xr, 2])
     out[orow, 6] = xd
     out[orow, 7] = yd
     out[orow, 8] = zd
-    phid, thetad, psid = kinematics.euler_rates(cf, sf, kinematics.safe_cos(ct), st, X[xr, 3], X[xr, 4], X[xr, 5])
+    phid, thetad, psid = euler_rates(cf, sf, safe_cos(ct), st, X[xr, 3], X[xr, 4], X[xr, 5])
     out[orow, 9] = phid
     out[orow, 10] = thetad
     out[orow, 11] = psid
 
 
-#: The term functions, inlined into the compiled kernels (:mod:`auvcli.vehicle.dynamics_numba`).
+#: The functions of this module, inlined into the compiled kernels (:mod:`auvcli.vehicle.dynamics_numba`),
+#: and the kinematics they call (:mod:`auvcli.vehicle.kinematics`).
 TERMS = ("_rigid_body", "_hydro", "_crossflow", "_hydrostatics", "_controls", "_added_mass",
          "generalized_forces", "derivative")
+KINEMATICS = ("body_from_ned", "ned_from_body", "euler_rates", "safe_cos")
 
 
 def _rigid_body(C, jr, u, v, w, p, q, r):
