@@ -25,7 +25,7 @@ if HAVE_NUMBA:  # pragma: no branch
     import numba
 
     #: The term functions inlined in numba IR (the same source as the NumPy model's).
-    TERMS = remus100_terms.build(numba.njit(inline="always"), kinematics.safe_cos_scalar)
+    TERMS = remus100_terms.build(numba.njit(inline="always"), kinematics.safe_cos)
     _derivative_row = TERMS.derivative_row
 
     @cached_njit(fastmath=False)

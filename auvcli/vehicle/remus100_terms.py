@@ -167,7 +167,7 @@ def build(jit: Callable, safe_cos: Callable) -> types.SimpleNamespace:
         Decorator applied to every function (and to the shared kinematics).
     safe_cos : callable
         cos(theta) floored away from 0 keeping its sign: :func:`auvcli.vehicle.kinematics.safe_cos`
-        for arrays, :func:`auvcli.vehicle.kinematics.safe_cos_scalar` for numba.
+        (branch-free: arrays and, jitted, scalars).
 
     Returns
     -------
