@@ -135,6 +135,12 @@ def montecarlo_cmd(
     if json_out:
         emit_json(json_safe(summary))
         return
+    _print_yaw(result, summary, spec, out)
+
+
+def _print_yaw(result, summary: dict, spec, out: Path) -> None:
+    """The yaw Monte Carlo's text summary: success and median metrics per law."""
+    from auvcli.montecarlo.run import LAWS
     from auvcli.report import names as N
 
     laws = ", ".join(LAWS)

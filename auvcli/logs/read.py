@@ -24,6 +24,11 @@ The Foxglove topics (``/tf``, ``/vehicle/pose``) are not decoded.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    import pandas as pd
+
 import dataclasses
 import io
 import json
@@ -104,7 +109,7 @@ class RunLog:
         u = self.unit(name)
         return f"{name}_{u}" if u else name
 
-    def table(self):
+    def table(self) -> pd.DataFrame:
         """The run as a :class:`pandas.DataFrame`: ``t_s`` then one column per field with its unit in the name."""
         import pandas as pd
 

@@ -6,21 +6,18 @@
 3. Trim of each sample (:func:`trim_samples`, the one per-sample trim of every Monte Carlo):
    the nominal trim state and inputs are checked against every sample's 6-DOF derivative
    (vectorised). The perturbed groups leave the straight-flight equilibrium unchanged (the
-   forces at trim do not involve them and weight and buoyancy are scaled together), so the
-   residual is ~1e-20 and the nominal trim is used; a sample whose residual exceeds
-   :data:`TRIM_RESIDUAL_TOL` is trimmed on its own.
+   forces at trim do not involve them and weight and buoyancy are scaled together), so the residual
+   is ~1e-20 and the nominal trim is used; a sample above :data:`TRIM_RESIDUAL_TOL` is trimmed alone.
 4. Fly the ``[simulation]`` manoeuvre (course command, disturbance, saturation, lag) with each
    sample's current and initial heading error (added to the vehicle heading, not to the
-   command), under ``sign``, ``tanh`` and the linear baseline — the same samples for all three, in
-   ONE batch of 3n runs (chunked only to report progress; runs do not interact), streaming
-   metrics (no trace).
+   command), under ``sign``, ``tanh`` and the linear baseline on the same samples, in chunks of runs
+   that do not interact, streaming metrics (no trace).
 5. The baseline is linear state feedback with a heading integrator,
    ``delta = delta_trim - K_lin x_err - k_i int e_psi dt``, placed on the same nominal yaw model
    augmented with z = int e_psi: poles = the design's two nonzero poles plus
-   ``baseline_heading_poles``. (The sliding-mode design's own K has K_psi = 0 — its zero pole
-   IS the heading mode — so ``-K x`` alone has no heading feedback; an integrator on top of it
-   can be made stable, e.g. k_i = -0.88 gives poles -0.589, -0.210, -0.0155 +- 0.153j, but only
-   poorly damped (best zeta ~ 0.1), so the baseline places its own gains instead.)
+   ``baseline_heading_poles``. (The sliding-mode K has K_psi = 0, its zero pole IS the heading
+   mode; an integrator on top of it is only poorly damped (k_i = -0.88: poles -0.589, -0.210,
+   -0.0155 +- 0.153j, best zeta ~ 0.1), so the baseline places its own gains.)
 6. Success of a run: the heading rule of :mod:`auvcli.montecarlo.success` (|final heading
    error| <= the tolerance and rudder saturated for less than ``max_saturation_fraction`` of
    the run).
@@ -37,6 +34,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
@@ -50,6 +48,9 @@ from auvcli.simulate.metrics import METRIC_KEYS, finite_or_none
 from auvcli.simulate.scenario import course_batch
 from auvcli.simulate.yaw import law_rows, trim_rows, yaw_loop, yaw_result, yaw_setup
 from auvcli.trim import TrimPoint, trim
+
+if TYPE_CHECKING:  # stream imports this module
+    from auvcli.montecarlo.stream import YawDigest
 
 #: The laws compared on the same samples, in report order.
 LAWS = ("sign", "tanh", "linear")
@@ -311,7 +312,7 @@ class YawFlight:
         return fly_samples(samples, self.design, self.manoeuvre, x_trim, u_trim, self.baseline, backend=backend,
                            index0=index0)
 
-    def digest(self, plan):
+    def digest(self, plan) -> YawDigest:
         """What a streamed Monte Carlo keeps (:class:`auvcli.montecarlo.stream.YawDigest`)."""
         from auvcli.montecarlo.stream import YawDigest
 

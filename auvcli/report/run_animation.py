@@ -35,7 +35,7 @@ def check_animation(fmt: str) -> str:
     return f
 
 
-def track_animation(log, frames: int | None = None):
+def track_animation(log, frames: int | None = None) -> tuple:
     """The figure and :class:`matplotlib.animation.FuncAnimation` of the run's 3-D track.
 
     Parameters
