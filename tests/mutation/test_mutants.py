@@ -100,12 +100,16 @@ def _flip_group(group: str):
 
     names = [n for n in DERIVATIVE_GROUPS[group] if not n.endswith("dot")]
 
-    def edit(kw):
-        k = dict(kw["k"])
+    def edit(kw):  # the packed coefficients C are what the equations read (k mirrors them)
+        from auvcli.vehicle.dynamics import COEFS
+
+        k, C = dict(kw["k"]), np.array(kw["C"], copy=True)
         for n in names:
             if n in k:
                 k[n] = -k[n]
-        kw["k"] = k
+            if n in COEFS:
+                C[..., COEFS.index(n)] *= -1.0
+        kw["k"], kw["C"] = k, C
     return _model_factory(edit)
 
 
