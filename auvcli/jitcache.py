@@ -16,6 +16,12 @@ libraries keep numba's own locators.
 The locations are numba's (its locator classes in force when the first function is tracked:
 ``NUMBA_CACHE_DIR``, next to the source, the user cache folder, in that order); only the stamp
 changes.
+
+A tracked function (and any other jitted function of ``auvcli``) is also compiled (or loaded from
+the cache) on a deep CPython data stack
+(:func:`auvcli._stack.with_deep_stack`): numba's deep recursion otherwise maps and unmaps a frame
+chunk ~500 000 times on a first run (3.3 s of system CPU of ``simulate``), in whichever thread the
+first call happens.
 """
 
 from __future__ import annotations
@@ -213,3 +219,33 @@ def _install() -> None:
     impl = getattr(caching, "CacheImpl", None) or caching._CacheImpl
     numba_own = list(impl._locator_classes)  # each in numba's order, stamped for the tracked functions
     impl._locator_classes = [_stamped(b) for b in numba_own] + numba_own
+    _deep_compiles()
+
+
+def _deep_compiles() -> None:
+    """Compile auvcli's functions on a deep data stack (:mod:`auvcli._stack`); others' as numba does.
+
+    numba's dispatcher (its C call path) looks up ``_compile_for_args`` on the dispatcher when a call
+    has no compiled form yet; the wrapper runs numba's own method through
+    :func:`~auvcli._stack.with_deep_stack` for the functions of :func:`track` and the other jitted
+    functions of the ``auvcli`` package (e.g. the parallel derivative kernel, not cached).
+    """
+    from auvcli import _stack
+
+    if not _stack.DEEP:  # another interpreter (or a benchmark's run without): numba's own
+        return
+    from numba.core.dispatcher import Dispatcher
+
+    own = Dispatcher._compile_for_args
+    if getattr(own, "_auvcli_deep", False):
+        return
+
+    @functools.wraps(own)
+    def compile_for_args(self, *args, **kws):
+        fn = getattr(self, "py_func", None)
+        if fn in _TRACKED or str(getattr(fn, "__module__", "")).startswith("auvcli."):
+            return _stack.with_deep_stack(own, self, *args, **kws)
+        return own(self, *args, **kws)
+
+    compile_for_args._auvcli_deep = True
+    Dispatcher._compile_for_args = compile_for_args

@@ -9,8 +9,17 @@ with :class:`InfeasibleError` unless ``require_feasible=False``.
 For each commanded surge speed u0 the unknowns are the inputs (rudder, stern plane,
 propeller) and the free attitude and velocities (phi, theta, v, w); p = q = r = 0. The
 residual is nu_dot = 0 (six equations) plus level flight (z_dot = 0) and no sideslip
-(y_dot = 0 at psi = 0). All speeds are solved in one bounded least-squares problem
-(``scipy.optimize.least_squares``, TRF, block-diagonal Jacobian sparsity).
+(y_dot = 0 at psi = 0).
+
+Solver (``method``): ``"newton"`` (default), a bounded damped Gauss-Newton iteration batched over
+the speeds (each speed its own 8 x 7 problem; NumPy only, ~50 ms for 12 speeds), which converges
+to the rounding of the equations (residual ~1e-17); when it leaves a speed at a residual >=
+:data:`RESIDUAL_TOL` (a bound holds the least-squares minimum: no trim), the call is solved by the
+reference instead, so its flagged values and messages are the reference's. ``"least_squares"``: the reference, all
+speeds in one bounded ``scipy.optimize.least_squares`` problem (TRF, block-diagonal Jacobian
+sparsity), which stops at its tolerances (residual 1e-11 .. 1e-14 at the paper's speeds, worse
+with many speeds in one problem) and loads SciPy (~0.3 s). The two agree within the reference's
+own error (``tests/unit/test_trim_newton.py``).
 """
 
 from __future__ import annotations
@@ -145,20 +154,115 @@ def _assemble(z: np.ndarray, speeds: np.ndarray):
     return x, uin
 
 
-def _solve(model: Model, speeds: np.ndarray, lo: np.ndarray, hi: np.ndarray, nmax: float):
+#: Damped Gauss-Newton iterations of :func:`_newton` (it converges in 4-8 from the neutral guess).
+NEWTON_MAX_ITER = 40
+#: Step halvings of its line search.
+NEWTON_MAX_HALVINGS = 30
+#: A speed whose accepted step changes no unknown by more than this fraction of it plus
+#: :data:`NEWTON_STEP_FLOOR` of its search box has converged: the next step would be below its rounding.
+NEWTON_STEP_TOL = 4 * 2.0 ** -52
+#: The absolute part of that test, as a fraction of the search box (an unknown that is zero in exact
+#: arithmetic, e.g. the rudder of a symmetric vehicle, shrinks towards 0 by a factor ~10 per step forever).
+NEWTON_STEP_FLOOR = 1e-18
+#: Singular values of the box-scaled Jacobian below this fraction of the largest count as zero
+#: (central differences resolve it to ~1e-10 relative).
+NEWTON_RCOND = 1e-9
+
+
+def _residual(model: Model, speeds: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """The trim residual (..., B, 8): nu_dot, z_dot and y_dot at the unknowns ``z`` (..., B, 7)."""
+    x = np.zeros(z.shape[:-1] + (12,))
+    x[..., 0] = speeds
+    x[..., [1, 2, 9, 10]] = z[..., [5, 6, 3, 4]]
+    xd = model.derivative(x, z[..., :3])
+    return np.concatenate([xd[..., :6], xd[..., 7:9]], axis=-1)
+
+
+def _newton(model: Model, speeds: np.ndarray, lo: np.ndarray, hi: np.ndarray, z0: np.ndarray):
+    """Bounded damped Gauss-Newton, each speed its own 8 x 7 problem, all speeds in one batch.
+
+    Each iteration: the Jacobian by central differences (14 residuals per speed in one model
+    call), the Gauss-Newton step from the minimum-norm least-squares solution in the box-scaled
+    unknowns (SVD, :data:`NEWTON_RCOND`), the iterate
+    projected into the bounds, the step halved until the residual norm decreases. A speed stops
+    when its residual is zero, its accepted step is within the rounding of the unknowns
+    (:data:`NEWTON_STEP_TOL`), or no halving decreases the residual (a bound holds the minimum).
+
+    Returns
+    -------
+    z : ndarray, (B, 7)
+    norm : ndarray, (B,)
+        Residual norm at ``z``.
+    """
+    B, n = z0.shape
+    z = z0.copy()
+    r = _residual(model, speeds, z)
+    f = np.linalg.norm(r, axis=1)
+    scale = np.maximum(np.abs(hi - lo), 1e-3)  # the search box: angles, rad/s, m/s
+    eye = np.eye(n)
+    going = np.isfinite(f)
+    for _ in range(NEWTON_MAX_ITER):
+        if not going.any():
+            break
+        h = 6e-6 * np.maximum(np.abs(z), 1e-2 * scale)  # ~ eps^(1/3) relative steps
+        zz = z[None] + np.concatenate([eye, -eye])[:, None, :] * h[None]  # (14, B, 7)
+        rr = _residual(model, speeds, zz)
+        J = np.moveaxis((rr[:n] - rr[n:]) / (2 * h.T[:, :, None]), 0, -1)  # (B, 8, 7)
+        # the unknowns in units of the search box; directions the residual does not see (e.g. the roll
+        # angle of a vehicle without roll stiffness) get no step: a free unknown stays at its guess
+        step = -(np.linalg.pinv(J * scale[:, None, :], rcond=NEWTON_RCOND) @ r[:, :, None])[..., 0] * scale
+        t = np.ones(B)
+        todo = going & (f > 0)
+        moved = np.zeros(B, bool)  # the accepted step still changed z beyond its rounding
+        for _ in range(NEWTON_MAX_HALVINGS):
+            trial = np.clip(z + t[:, None] * step, lo, hi)
+            big = np.any(np.abs(trial - z) > NEWTON_STEP_TOL * np.abs(z) + NEWTON_STEP_FLOOR * scale, axis=1)
+            rt = _residual(model, speeds, trial)
+            ft = np.linalg.norm(rt, axis=1)
+            ok = todo & (ft < f)
+            moved[ok] = big[ok]
+            todo &= big  # a step within the rounding that does not decrease the residual: converged
+            z[ok], r[ok], f[ok] = trial[ok], rt[ok], ft[ok]
+            todo &= ~ok
+            if not todo.any():
+                break
+            t[todo] *= 0.5
+        # done: a zero residual, a step within the rounding of z (converged), or no halving decreased it
+        going &= moved
+    return z, f
+
+
+#: The solvers of :func:`trim` (``method``).
+METHODS = ("newton", "least_squares")
+
+
+def _solve(model: Model, speeds: np.ndarray, lo: np.ndarray, hi: np.ndarray, nmax: float, method: str):
+    """The trim unknowns (B, 7) and residual norms (B,): :func:`_newton`; when it leaves a speed at a
+    residual >= :data:`RESIDUAL_TOL` (a bound holds it: no trim), the reference :func:`_least_squares`
+    for the whole call, so a call with such a speed gives the reference's values and messages (as
+    before the Newton iteration); ``method`` ``"least_squares"``: the reference always."""
+    # A neutral initial guess: half the propeller limit, everything else zero.
+    z0 = np.zeros((len(speeds), len(_UNKNOWNS)))
+    z0[:, 2] = 0.5 * nmax
+    z0 = np.clip(z0, lo, hi)
+    if method == "least_squares":
+        return _least_squares(model, speeds, lo, hi, z0)
+    z, res = _newton(model, speeds, lo, hi, z0)
+    if not np.all(res < RESIDUAL_TOL):
+        return _least_squares(model, speeds, lo, hi, z0)
+    return z, res
+
+
+def _least_squares(model: Model, speeds: np.ndarray, lo: np.ndarray, hi: np.ndarray, z0: np.ndarray):
+    """The reference solver: all speeds in one bounded ``scipy.optimize.least_squares`` problem (TRF,
+    block-diagonal Jacobian sparsity); stops at its tolerances (residual ~1e-11 .. 1e-14 at the
+    paper's speeds). Returns (z (B, 7), residual norms (B,))."""
     B = len(speeds)
 
     def resid(zf: np.ndarray) -> np.ndarray:
-        z = zf.reshape(B, len(_UNKNOWNS))
-        x, uin = _assemble(z, speeds)
-        xd = model.derivative(x, uin)
-        return np.concatenate([xd[:, :6], xd[:, 7:9]], axis=1).ravel()
+        return _residual(model, speeds, zf.reshape(B, len(_UNKNOWNS))).ravel()
 
-    # A neutral initial guess: half the propeller limit, everything else zero.
-    z0 = np.zeros((B, len(_UNKNOWNS)))
-    z0[:, 2] = 0.5 * nmax
-    z0 = np.clip(z0, lo, hi)
-    from scipy.optimize import least_squares  # lazy: the CLI's start-up must not load scipy
+    from scipy.optimize import least_squares  # lazy: only an infeasible trim (and the tests) load scipy
     from scipy.sparse import block_diag, csr_matrix
 
     sparsity = block_diag([csr_matrix(np.ones((_N_RES, len(_UNKNOWNS))))] * B, format="csr")
@@ -204,6 +308,7 @@ def trim(
     model: Model | None = None,
     require_feasible: bool = True,
     alone: bool = False,
+    method: str = "newton",
 ) -> TrimPoint:
     """Trim the vehicle for straight, level flight at each speed (paper eq. 6).
 
@@ -220,10 +325,13 @@ def trim(
         actuator limits; otherwise return all points with ``feasible`` flags.
     alone : bool
         Solve each distinct speed in a problem of its own, so that its trim is a function of that
-        speed alone: the same bytes in any batch, order or split (the joint problem's trust region and
-        scaling couple the speeds: a speed's trim then differs in the last bits, ~1e-21, with the
-        other speeds of the call). Single vehicle only. Default: one joint problem (the paper's
-        outputs are pinned to it).
+        speed alone: the same bytes in any batch, order or split. The Newton iteration treats every
+        speed on its own anyway; this matters for the speeds the reference solves (``least_squares``,
+        or a speed without a trim), whose joint problem's trust region and scaling couple the speeds
+        (a speed's trim then differs with the other speeds of the call). Single vehicle only.
+    method : {"newton", "least_squares"}
+        The solver (module docstring): the batched Newton iteration, or the reference
+        ``scipy.optimize.least_squares`` for every speed.
 
     Returns
     -------
@@ -237,6 +345,8 @@ def trim(
         bad = sp[~ok][0]
         raise UsageError(f"speed {bad} m/s is not allowed: must be a finite number > 0")
     check_speed_range(sp)
+    if method not in METHODS:
+        raise UsageError(f"trim: method {method!r} not allowed: one of {', '.join(METHODS)}")
     model = model or compile_model(params)
     B = len(sp)
     fin, nmax = params.fin_limit, params.propeller_limit
@@ -252,12 +362,12 @@ def trim(
         if params.batch_shape:
             raise UsageError("trim: alone=True needs a single vehicle")
         uniq, inv = np.unique(sp, return_inverse=True)
-        parts = [_solve(model, sp[j:j + 1], lo[j:j + 1], hi[j:j + 1], nmax)
+        parts = [_solve(model, sp[j:j + 1], lo[j:j + 1], hi[j:j + 1], nmax, method)
                  for j in (int(np.flatnonzero(sp == u)[0]) for u in uniq)]
         z = np.concatenate([p[0] for p in parts])[inv]
         res = np.concatenate([p[1] for p in parts])[inv]
     else:
-        z, res = _solve(model, sp, lo, hi, nmax)
+        z, res = _solve(model, sp, lo, hi, nmax, method)
     required = z[:, 2].copy()
     reasons = []
     for i in range(B):

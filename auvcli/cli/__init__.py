@@ -29,6 +29,8 @@ _early_signals()
 
 import typer  # noqa: E402
 
+from auvcli._stack import with_deep_stack  # noqa: E402
+
 # Command modules register themselves on ``app`` when imported.
 from auvcli.cli import (  # noqa: E402,F401,E501
     cmd_autopilot,
@@ -169,7 +171,7 @@ def main(argv: list[str] | None = None) -> None:
     try:
         with warnings.catch_warnings(record=True) as caught:
             _end_early_signals()
-            code, message = _run(args)
+            code, message = with_deep_stack(_run, args)  # numba's first compile: see auvcli._stack
         if _PROGRAM:
             # the command has finished (its output is complete or it has failed cleanly): a Ctrl-C
             # or SIGTERM from here on must not turn the status into a death by signal, nor a

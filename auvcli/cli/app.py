@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 import typer
 
+from auvcli.cli import fastparams
 from auvcli.config.scenario import Config, load_config
 from auvcli.errors import UsageError
 from auvcli.guards import check_choice, check_speed  # noqa: F401  (the commands' option checks, shared with the API)
@@ -58,6 +59,8 @@ def announce_config() -> None:
         sys.stderr.write(line + "\n")
     _USED.clear()
 
+
+fastparams.install()  # plain option values without loading pydantic (~50 ms of every command)
 
 app = typer.Typer(
     name="auvcli",

@@ -38,6 +38,9 @@ def bench_cmd(
     ratios: bool = typer.Option(True, "--ratios/--no-ratios",
                                 help="Also measure the speed ratios of the compiled closed loop (B = 1 over the "
                                      "whole [simulation] manoeuvre, B = max(4096, largest batch); needs numba)."),
+    startup: bool = typer.Option(False, "--startup", help="Instead: whole commands (simulate, trim, design, check "
+                                 "--quick) in fresh processes against the floor each needs (e.g. python + NumPy + "
+                                 "numba + one cached njit call), timed in turn, --repeat rounds (at least 3)."),
     config: Path = ConfigOpt,
     json_out: bool = JsonOpt,
 ) -> None:
@@ -52,6 +55,9 @@ def bench_cmd(
         raise UsageError(f"--steps: value {steps} not allowed: must be >= 1")
     if repeat < 1:
         raise UsageError(f"--repeat: value {repeat} not allowed: must be >= 1")
+    if startup:
+        _startup(max(3, repeat), json_out)
+        return
     if not 1 <= loop_vehicles <= 1000:
         raise UsageError(f"--loop-vehicles: value {loop_vehicles} not allowed: must be 1 .. 1000")
     cfg = get_config(config)
@@ -70,3 +76,17 @@ def bench_cmd(
         emit_json(res)
         return
     typer.echo(markdown(res), nl=False)
+
+
+def _startup(repeat: int, json_out: bool) -> None:
+    """``bench --startup``: :func:`auvcli.benchmark.startup.run_startup`, as JSON or a markdown table."""
+    from rich.console import Console
+
+    from auvcli.benchmark.startup import run_startup, startup_markdown
+
+    with Console(stderr=True).status("bench --startup") as status:
+        res = run_startup(repeat=repeat, on_progress=lambda s: status.update(f"bench --startup: {s}"))
+    if json_out:
+        emit_json(res)
+        return
+    typer.echo(startup_markdown(res), nl=False)

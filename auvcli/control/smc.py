@@ -228,11 +228,16 @@ def _place(A: np.ndarray, b: np.ndarray, p: np.ndarray, eta_a: np.ndarray, phi_a
     return SlidingModeLaw(sp, p, A, b, K, Ac, S, Sb, eta_a, phi_a, g, states, plane, input_name)
 
 
+def _null_space(M: np.ndarray, rcond: float) -> np.ndarray:
+    """Orthonormal basis (columns) of the null space of ``M``: ``scipy.linalg.null_space(M, rcond)``
+    computed as it does (one gesdd SVD: the same bits) without loading SciPy (~0.1 s of ``simulate``)."""
+    _, sv, vh = np.linalg.svd(M)
+    return vh[int(np.sum(sv > np.amax(sv, initial=0.0) * rcond)):].T
+
+
 def _surface(Ac: np.ndarray) -> np.ndarray:
     """Unit left null vector of ``Ac`` (S^T A_c = 0), S[0] > 0 (S[1] > 0 when S[0] = 0)."""
-    import scipy.linalg  # lazy: the CLI's start-up must not load scipy
-
-    ns = scipy.linalg.null_space(Ac.T, rcond=1e-9)
+    ns = _null_space(Ac.T, 1e-9)
     if ns.shape[1] != 1:
         w, V = np.linalg.eig(Ac.T)
         ns = np.real(V[:, [int(np.argmin(np.abs(w)))]])

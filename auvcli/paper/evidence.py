@@ -12,7 +12,7 @@ of them calls the code path it checks:
   arithmetic). The report uses the first and :func:`closed_loop_poles` (the defining property,
   eig(A - b K), by LAPACK); place_poles is the unit tests' third algorithm;
 - :func:`left_null_by_eig`: the left null vector of A_c as the eigenvector of A_c^T for the
-  eigenvalue nearest 0; the design uses ``scipy.linalg.null_space`` (an SVD);
+  eigenvalue nearest 0; the design uses the null space by an SVD (``scipy.linalg.null_space``'s computation);
 - :func:`euler_rate_from_rotation` and :func:`euler_rate_trajectory_error`: the Euler-rate map
   T(phi, theta) from its defining identity R^T dR/dt = [omega]x with central differences of the
   rotation matrix, and along a trajectory (integrating Theta_dot = T(Theta) omega for a constant

@@ -252,7 +252,7 @@ MUTANTS: list[Mutant] = (
               extra=(("auvcli.paper.checks.reproduction", "design", _law_edit(_s_sign)),)),
        Mutant("S not normalised (2 S)", "null vector", "auvcli.control.smc", "design", _law_edit(_s_norm),
               extra=(("auvcli.paper.checks.reproduction", "design", _law_edit(_s_norm)),)),
-       Mutant("null_space returns -2 x", "null vector", "scipy.linalg", "null_space", _null_space_sign)]
+       Mutant("null_space returns -2 x", "null vector", "auvcli.control.smc", "_null_space", _null_space_sign)]
     # the eta rule
     + [Mutant("eta rule constant", "eta rule", "auvcli.control.spec", "EtaRule.__call__", _eta_constant),
        Mutant("eta rule x 0.5", "eta rule", "auvcli.control.spec", "EtaRule.__call__", _eta_half)]
@@ -286,7 +286,8 @@ MUTANTS: list[Mutant] = (
 #: Mutants that survive, with the reason each is harmless.
 EXPECTED_SURVIVORS = {
     "null_space returns -2 x": "harmless: the design rescales the null-space vector to unit length and fixes the "
-                               "sign S_1 > 0 right after scipy.linalg.null_space, so S is unchanged",
+                               "sign S_1 > 0 right after its null-space basis (auvcli.control.smc._null_space), so S "
+                               "is unchanged",
 }
 
 

@@ -80,7 +80,7 @@ def eq24_checks(rep: Reproduction) -> list[Check]:
 def eq25_checks(rep: Reproduction) -> list[Check]:
     """Eq. 25: S, the unit left null vector of A_c (from the printed eqs. 10 and 23).
 
-    Reproduced: the design's S (``scipy.linalg.null_space`` of A - b K_acker); independent: the
+    Reproduced: the design's S (null space by SVD, as ``scipy.linalg.null_space``, of A - b K_acker); independent: the
     eigenvector of A_c^T for lambda = 0 with K from the characteristic polynomial.
     """
     S = rep.law_printed10.S[0]

@@ -1,0 +1,136 @@
+"""Start-up of whole commands against the floor of what each needs, timed in turn in one run.
+
+Each command runs as a fresh process (the ``auvcli`` program beside this interpreter, else
+``python -m auvcli``) after one warm-up run of each (numba's disk cache and the page cache warm),
+and so does its *floor*: a Python process that does only what the command cannot avoid.
+
+- ``simulate --speed 0.75 --json``: python + NumPy + numba + one call of a cached njit function
+  (numba's import and its first dispatch, paid by every compiled run);
+- ``trim --speed 0.75`` and ``design --speed 0.75``: python + NumPy (their computation is NumPy only);
+- ``check --quick``: python + NumPy + ``scipy.linalg`` + pandas (the paper checks read the
+  published table with pandas and compute their independent opinions with SciPy's linalg).
+
+One round times every floor and command once, in turn; the ratio of a command is the median over
+the rounds of its CPU time (user + system) over its floor's CPU time in the same round (the wall
+time is printed too: on a shared machine a process gets about one core, and CPU time is what a
+start-up costs). Nothing is asserted anywhere.
+"""
+
+from __future__ import annotations
+
+import os
+import resource
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+#: Target of the issue: each command's CPU time at most this multiple of its floor's.
+TARGET_RATIO = 1.2
+
+#: Floor programs (``{name}.py`` in a scratch folder, so numba can cache the njit function).
+FLOORS = {
+    "numpy + numba + one cached njit call": (
+        "import numpy as np\nimport numba\n\n\n@numba.njit(cache=True)\ndef f(x):\n    return x + 1.0\n\n\n"
+        "f(np.float64(1.0))\n"),
+    "numpy": "import numpy\n",
+    "numpy + scipy.linalg + pandas": "import numpy\nimport scipy.linalg\nimport pandas\n",
+}
+#: The commands timed and the floor each is compared with.
+COMMANDS = {
+    "simulate --speed 0.75 --json": "numpy + numba + one cached njit call",
+    "trim --speed 0.75": "numpy",
+    "design --speed 0.75": "numpy",
+    "check --quick": "numpy + scipy.linalg + pandas",
+}
+
+
+def program() -> list[str]:
+    """The ``auvcli`` program of this interpreter: its console script, else ``python -m auvcli``."""
+    script = Path(sys.executable).with_name("auvcli")
+    return [str(script)] if script.is_file() else [sys.executable, "-m", "auvcli"]
+
+
+def _once(cmd: list[str], env: dict, cwd: str) -> tuple[float, float]:
+    """(wall s, CPU s: user + system) of one run of ``cmd``; a failing run ends the benchmark."""
+    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    proc = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=cwd)
+    wall = time.perf_counter() - t0
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if proc.returncode != 0:
+        raise RuntimeError(f"{' '.join(cmd)}: exit {proc.returncode}: {proc.stderr.strip()[-400:]}")
+    return wall, (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
+
+
+def run_startup(*, repeat: int = 5, commands: dict[str, str] | None = None,
+                on_progress: Callable[[str], None] | None = None) -> dict:
+    """Time each command and its floor in turn, ``repeat`` rounds after a warm-up; return a JSON-ready dict.
+
+    Parameters
+    ----------
+    repeat : int
+        Rounds (>= 1); the medians count.
+    commands : dict, optional
+        Command line (after ``auvcli``) -> floor name (a key of :data:`FLOORS`); default :data:`COMMANDS`.
+    on_progress : callable, optional
+        Called with a short description before each round.
+
+    Returns
+    -------
+    dict
+        ``commands``: per command its floor, the median CPU and wall times of both, the ratio (median
+        of the per-round CPU ratios) and whether it meets :data:`TARGET_RATIO`; ``load_average``.
+    """
+    from auvcli.benchmark.measure import machine
+
+    cmds = dict(COMMANDS if commands is None else commands)
+    say = on_progress or (lambda s: None)
+    work = tempfile.mkdtemp(prefix="auvcli-bench-startup-")
+    try:
+        env = dict(os.environ)  # the commands: the user's numba cache; the floors: a private one (no litter)
+        floor_env = dict(env, NUMBA_CACHE_DIR=os.path.join(work, "numba-cache"))
+        runs: dict[str, tuple[list[str], dict]] = {}
+        for name in dict.fromkeys(cmds.values()):
+            path = Path(work) / f"floor_{len(runs)}.py"
+            path.write_text(FLOORS[name], encoding="utf-8")
+            runs["floor: " + name] = ([sys.executable, str(path)], floor_env)
+        for line in cmds:
+            runs[line] = ([*program(), *line.split()], env)
+        for cmd, e in runs.values():  # warm-up: numba compiles into the cache once
+            _once(cmd, e, work)
+        times: dict[str, list[tuple[float, float]]] = {k: [] for k in runs}
+        for i in range(max(1, int(repeat))):
+            say(f"round {i + 1} of {repeat}")
+            for k, (cmd, e) in runs.items():
+                times[k].append(_once(cmd, e, work))
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    out = {}
+    for line, floor in cmds.items():
+        mine, base = times[line], times["floor: " + floor]
+        ratio = statistics.median(c / b for (_, c), (_, b) in zip(mine, base, strict=True))
+        out[line] = {"floor": floor, "cpu_s": statistics.median(c for _, c in mine),
+                     "wall_s": statistics.median(w for w, _ in mine),
+                     "floor_cpu_s": statistics.median(c for _, c in base),
+                     "floor_wall_s": statistics.median(w for w, _ in base),
+                     "ratio_cpu": ratio, "target": TARGET_RATIO, "met": bool(ratio <= TARGET_RATIO)}
+    return {"repeat": int(repeat), "commands": out, "machine": machine()}
+
+
+def startup_markdown(res: dict) -> str:
+    """The result of :func:`run_startup` as a markdown table (with the machine and load)."""
+    lines = ["| command | floor | CPU s | floor CPU s | ratio (CPU) | target | met | wall s | floor wall s |",
+             "|---|---|---:|---:|---:|---:|---|---:|---:|"]
+    for line, r in res["commands"].items():
+        lines.append(f"| auvcli {line} | {r['floor']} | {r['cpu_s']:.3f} | {r['floor_cpu_s']:.3f} | "
+                     f"{r['ratio_cpu']:.2f} | {r['target']:g} | {'yes' if r['met'] else 'NO'} | {r['wall_s']:.3f} | "
+                     f"{r['floor_wall_s']:.3f} |")
+    m = res["machine"]
+    lines += ["", f"Fresh processes, warm numba cache, median of {res['repeat']} rounds (each command and its floor "
+              f"timed in turn); machine: {m['nproc']} cores, {m['cpu']}, load average {m['load_average']}."]
+    return "\n".join(lines) + "\n"
