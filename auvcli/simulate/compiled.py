@@ -146,7 +146,7 @@ def run_compiled(loop, x0: np.ndarray, *, dt: float, n_steps: int, on_divergence
     if not _NOTICES_COMPILE and has_disk_cache(fly) is False and _to_terminal():
         _NOTICES_COMPILE.append(True)
         _notice("compiling the closed loop for this machine (first run after installing or upgrading; "
-                "about half a minute, cached for later runs)")
+                "a few seconds, cached for later runs)")
     divt = np.full(B, np.nan)
     divk = np.full(B, -1, np.int64)
     stop = np.zeros(1, np.int64)
