@@ -25,7 +25,8 @@ if TYPE_CHECKING:
     import pandas as pd
 
 from auvcli.errors import InfeasibleError, UsageError
-from auvcli.vehicle.dynamics import Model, compile_model
+from auvcli.vehicle.dynamics import Model
+from auvcli.vehicle.models import compile_model
 from auvcli.vehicle.params import VehicleParams
 
 RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)

@@ -52,7 +52,7 @@ def sweep(speeds: str | Sequence[float] | np.ndarray | None = None,
     from auvcli.speedgrid import parse_speed_grid
     from auvcli.sweep.run import run_sweep
     from auvcli.sweep.validate import check_sweep
-    from auvcli.vehicle.dynamics import compile_model
+    from auvcli.vehicle.models import compile_model
 
     cfg = load_config(config)
     sec = cfg.section("sweep")

@@ -37,7 +37,7 @@ from auvcli.simulate import law_channels
 from auvcli.simulate.flown import setup_record
 from auvcli.simulate.loop import run
 from auvcli.trim import TrimPoint
-from auvcli.vehicle.dynamics import compile_model
+from auvcli.vehicle.models import compile_model
 from auvcli.vehicle.params import VehicleParams
 
 #: Laws flown on the same samples (and the ``ismc`` / ``sta`` entries of ``[autopilot] switching``).

@@ -51,7 +51,8 @@ from auvcli.simulate.blocks import RampReference
 from auvcli.simulate.flown import setup_record
 from auvcli.simulate.loop import run
 from auvcli.trim import TrimPoint
-from auvcli.vehicle.dynamics import STATE_NAMES, compile_model
+from auvcli.vehicle.dynamics import STATE_NAMES
+from auvcli.vehicle.models import compile_model
 from auvcli.vehicle.params import VehicleParams
 
 #: Trace decimation of the study (every sample: a decimated trace would alias the sign law's chattering).

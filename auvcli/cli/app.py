@@ -27,6 +27,8 @@ CONFIG_RULE = ("Config: --config FILE if given, else auvcli.toml in the current 
 #: The stderr lines naming the input files the running command read (announced when it succeeds;
 #: cleared when a command starts).
 _USED: list[str] = []
+#: The registered name of the vehicle the running command flies (the ``vehicle`` field of its JSON).
+_VEHICLE: list[str] = []
 
 
 def note_file(role: str, path: str | Path | None, why: str = "") -> None:
@@ -83,11 +85,14 @@ def _start(version: bool = typer.Option(False, "--version", is_eager=True, callb
                                         help="Print the version and exit.")) -> None:
     # runs before every command: forget the configs of an earlier (failed) run in this process
     _USED.clear()
+    _VEHICLE.clear()
 
 
 ConfigOpt = typer.Option(None, "--config", help="Scenario config (TOML). Default: auvcli.toml in the current "
                                                  "folder if it exists, else the shipped paper config.")
 JsonOpt = typer.Option(False, "--json", help="Print the result as JSON on stdout.")
+VehicleOpt = typer.Option(None, "--vehicle", help="Vehicle model: a registered name (auvcli vehicles: nps_auv_ii, "
+                                                   "remus100) or a vehicle file; replaces the config's [vehicle].")
 ForceOpt = typer.Option(False, "--force", help="Replace an output folder that auvcli did not write.")
 
 
@@ -143,28 +148,52 @@ def check_file_option(path: Path | None, name: str) -> Path | None:
     return path
 
 
-def get_config(path: Path | None) -> Config:
+def get_config(path: Path | None, vehicle: str | None = None) -> Config:
     """Load the scenario config: ``--config FILE``, else ./auvcli.toml, else the shipped paper config.
 
-    The config and the vehicle file it names are announced on stderr when the command succeeds.
+    The config and the vehicle file it names are announced on stderr when the command succeeds
+    (with the vehicle's name when it is not the default model); the JSON output names the vehicle.
 
     Parameters
     ----------
     path : Path or None
         The ``--config`` value.
+    vehicle : str or None
+        The ``--vehicle NAME|FILE`` value (replaces the config's vehicle).
     """
     from auvcli.resources import find_file
+    from auvcli.vehicle.models import DEFAULT, MODELS
 
-    cfg = load_config(check_file_option(path, "--config"))
+    cfg = load_config(check_file_option(path, "--config")).with_vehicle(vehicle)
     line = config_line(cfg)
     if line not in _USED:
         _USED.append(line)
-    written = str((cfg.raw.get("vehicle") or {}).get("file", "vehicles/nps_auv_ii.toml"))
+    v = cfg.vehicle
+    _VEHICLE[:] = [v.model]
+    title = "" if v.model == DEFAULT else f"{MODELS[v.model].title}, "
+    if v.chosen_by:
+        note_file("vehicle", v.file, f"{MODELS[v.model].title}, {v.chosen_by}; water {v.water_density:g} kg/m^3")
+        return cfg
+    written = str((cfg.raw.get("vehicle") or {}).get("file", MODELS[v.model].file))
     base = Path(cfg.path).resolve().parent
     shipped = find_file(written, base)[0] is None  # not next to the config: the shipped copy
-    note_file("vehicle", cfg.vehicle.file, f"[vehicle] file of {cfg.display_path}"
-                                           + (", the shipped copy" if shipped else ""))
+    note_file("vehicle", v.file, f"{title}[vehicle] file of {cfg.display_path}"
+                                 + (", the shipped copy" if shipped else ""))
     return cfg
+
+
+def paper_vehicle_only(cfg: Config, command: str) -> None:
+    """Refuse (one line, exit 2) a vehicle other than the NPS AUV II for a command that checks the paper.
+
+    The paper's printed numbers are the NPS AUV II's; flying them on another vehicle would check nothing.
+    """
+    from auvcli.vehicle.models import DEFAULT, MODELS
+
+    v = cfg.vehicle
+    if v.model != DEFAULT:
+        how = v.chosen_by or f"[vehicle] of {cfg.display_path}"
+        raise UsageError(f"{command}: the paper's checks apply to the {MODELS[DEFAULT].title} only, not the "
+                         f"{MODELS[v.model].title} ({how}): run trim, linearize, design or simulate for it")
 
 
 def config_line(cfg: Config) -> str:
@@ -192,7 +221,9 @@ def dumps(obj: Any) -> str:
 
 
 def emit_json(obj: Any) -> None:
-    """Write ``obj`` as JSON to stdout."""
+    """Write ``obj`` as JSON to stdout; a record of a command that read a vehicle ends with its ``vehicle`` name."""
+    if _VEHICLE and isinstance(obj, dict) and "vehicle" not in obj:
+        obj = {**obj, "vehicle": _VEHICLE[0]}
     sys.stdout.write(dumps(obj) + "\n")
 
 

@@ -16,6 +16,7 @@ OutOpt = cli.out_folder_option("reports/autopilot")
 @cli.app.command("autopilot")
 def autopilot_cmd(
     config: Path = cli.ConfigOpt,
+    vehicle: str | None = cli.VehicleOpt,
     out: Path = OutOpt,
     force: bool = cli.ForceOpt,
     json_out: bool = cli.JsonOpt,
@@ -44,7 +45,7 @@ def autopilot_cmd(
     from auvcli.report.names import cell
     from auvcli.worker import Worker, spare_core
 
-    cfg = cli.get_config(config)
+    cfg = cli.get_config(config, vehicle)
     OutputDir(out, force=force, command="autopilot").precheck()  # refuse a bad --out before any work
     from auvcli.config.sections.sensors import autopilot_with_sensors
 

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from auvcli.cli.app import ConfigOpt, JsonOpt, app, emit_json, get_config
+from auvcli.cli.app import ConfigOpt, JsonOpt, VehicleOpt, app, emit_json, get_config
 from auvcli.config.sections.design import design_spec
 from auvcli.errors import UsageError
 
@@ -39,6 +39,7 @@ def bench_cmd(
                                 help="Also measure the speed ratios of the compiled closed loop (B = 1 over the "
                                      "whole [simulation] manoeuvre, B = max(4096, largest batch); needs numba)."),
     config: Path = ConfigOpt,
+    vehicle: str | None = VehicleOpt,
     json_out: bool = JsonOpt,
 ) -> None:
     """Vehicle-steps per second of the closed-loop engine (NumPy and numba backends) for each batch size,
@@ -54,7 +55,7 @@ def bench_cmd(
         raise UsageError(f"--repeat: value {repeat} not allowed: must be >= 1")
     if not 1 <= loop_vehicles <= 1000:
         raise UsageError(f"--loop-vehicles: value {loop_vehicles} not allowed: must be 1 .. 1000")
-    cfg = get_config(config)
+    cfg = get_config(config, vehicle)
     from auvcli import guards
 
     runs = 2 * repeat * sum(bs) + repeat * loop_vehicles  # both backends, the loop baseline

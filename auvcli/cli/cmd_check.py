@@ -16,7 +16,7 @@ from pathlib import Path
 
 import typer
 
-from auvcli.cli.app import ConfigOpt, JsonOpt, app, emit_json, get_config
+from auvcli.cli.app import ConfigOpt, JsonOpt, VehicleOpt, app, emit_json, get_config, paper_vehicle_only
 from auvcli.errors import CheckFailed
 
 _MARK = {"pass": "pass", "fail": "FAIL", "published-inconsistency": "INCONSISTENT"}
@@ -31,16 +31,21 @@ def _g(x) -> str:
 @app.command("check")
 def check_cmd(
     config: Path = ConfigOpt, json_out: bool = JsonOpt,
+    vehicle: str | None = VehicleOpt,
     quick: bool = typer.Option(False, "--quick", help="Skip the closed-loop evaluation of eq. 22 on the model "
                                "(the [simulation] manoeuvre at both speeds); its checks are then not run."),
     verbose: bool = typer.Option(False, "--verbose", "-v", help="Print every check row (default: the summary and "
                                  "the rows that fail)."),
 ) -> None:
-    """Check every printed number of the paper against the model (summary and failures; exit 1 on a fail)."""
+    """Check every printed number of the paper against the model (summary and failures; exit 1 on a fail).
+
+    The paper's checks apply to its vehicle, the NPS AUV II, only (another --vehicle is refused).
+    """
     from auvcli.paper.checks import run_checks
     from auvcli.paper.checks.record import KIND_TEXT, counts, counts_by_kind, summary_line
 
-    cfg = get_config(config)
+    cfg = get_config(config, vehicle)
+    paper_vehicle_only(cfg, "check")
     from auvcli.config.sections.design import design_spec
 
     if not quick:  # eq. 22 on the model: the [simulation] manoeuvre at each paper speed, traced every step

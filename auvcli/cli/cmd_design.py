@@ -8,7 +8,17 @@ from pathlib import Path
 
 import typer
 
-from auvcli.cli.app import ConfigOpt, JsonOpt, app, check_choice, check_speed, emit_json, fmt_matrix, get_config
+from auvcli.cli.app import (
+    ConfigOpt,
+    JsonOpt,
+    VehicleOpt,
+    app,
+    check_choice,
+    check_speed,
+    emit_json,
+    fmt_matrix,
+    get_config,
+)
 from auvcli.config.sections.design import DESIGN_MODELS, design_spec, model_source
 from auvcli.config.sections.dive import DIVE_MODELS, DIVE_PLANES, RECOMMENDED_POLES, dive_design_spec
 from auvcli.control.design_stage import design_at_speeds
@@ -53,6 +63,7 @@ def design_cmd(
     plane: str = typer.Option("yaw", "--plane", help="Control plane: yaw (rudder; [design]) | dive | dive-reduced "
                               "(stern plane; [design.dive])."),
     config: Path = ConfigOpt,
+    vehicle: str | None = VehicleOpt,
     json_out: bool = JsonOpt,
 ) -> None:
     """Sliding-mode law at SPEED: K (Ackermann), A_c, S, S'b, gain, eq. 22 check.
@@ -70,7 +81,7 @@ def design_cmd(
     if model is not None:
         check_choice(model, "--model", DESIGN_MODELS if plane == "yaw" else DIVE_MODELS)
     check_choice(switching, "--switching", SWITCHING)
-    cfg = get_config(config)
+    cfg = get_config(config, vehicle)
     if plane == "yaw":
         spec = design_spec(cfg).replace(eta=eta_v, phi=phi_v, poles=poles_v,
                                         model=None if model is None else model_source(model))

@@ -18,6 +18,7 @@ from auvcli.cli.app import (
     FormatOpt,
     JsonOpt,
     SelfContainedOpt,
+    VehicleOpt,
     app,
     check_choice,
     emit_json,
@@ -37,6 +38,7 @@ MissionOpt = typer.Option(None, "--mission", help="Mission file (TOML with [miss
 def follow_cmd(
     mission: Path = MissionOpt,
     config: Path = ConfigOpt,
+    vehicle: str | None = VehicleOpt,
     out: Path = OutOpt,
     seeds: str = typer.Option(None, "--seeds", help=f"Current seeds to fly in one batch: A:B (A, A+1, ..., B-1; "
                                                     f"B excluded) or a,b,c; at most {MAX_SEEDS} (default: the "
@@ -72,7 +74,7 @@ def follow_cmd(
     law_list = check_laws(laws, LAWS)
     g = None if guidance is None else check_choice(guidance, "--guidance", ("los", "alos", "both"))
     seed_list = parse_seeds(seeds) if seeds is not None else None
-    cfg = get_config(config)
+    cfg = get_config(config, vehicle)
     spec, path, why = resolve_mission(cfg, mission)
     shown = display_path(path)
     note_file("mission", path, why)  # announced when the command succeeds

@@ -7,6 +7,7 @@ Writes into ``DIR`` (default: the current folder)::
     study.toml                the design-study config (auvcli study)
     autopilot.toml            the steering-and-diving config (auvcli autopilot)
     vehicles/nps_auv_ii.toml  the vehicle data both name (``[vehicle] file``, relative to the config)
+    vehicles/remus100.toml    the REMUS 100 vehicle file (``--vehicle remus100``, ``[vehicle] model = "remus100"``)
     missions/example.toml     the example waypoint mission
 
 All or nothing (:func:`auvcli.output.fileset.write_file_set`): nothing is overwritten without ``--force``
@@ -22,7 +23,7 @@ from pathlib import Path
 
 import typer
 
-from auvcli.cli.app import app
+from auvcli.cli.app import JsonOpt, app, emit_json
 from auvcli.errors import UsageError
 
 #: (file in the shipped configs folder, name written in DIR, what it is).
@@ -32,6 +33,7 @@ FILES: tuple[tuple[str, str, str], ...] = (
     ("study.toml", "study.toml", "the design-study config (auvcli study --config study.toml)"),
     ("autopilot.toml", "autopilot.toml", "the steering-and-diving config (auvcli autopilot --config autopilot.toml)"),
     ("vehicles/nps_auv_ii.toml", "vehicles/nps_auv_ii.toml", "the vehicle data the configs name"),
+    ("vehicles/remus100.toml", "vehicles/remus100.toml", "the REMUS 100 vehicle file (--vehicle remus100)"),
     ("missions/example.toml", "missions/example.toml", "an example waypoint mission"),
 )
 
@@ -89,3 +91,22 @@ def init_cmd(
     written = init_files(Path(folder), force=force)
     for (_, _, what), path in zip(FILES, written, strict=True):
         typer.echo(f"wrote {display_path(path)}  ({what})")
+
+
+@app.command("vehicles")
+def vehicles_cmd(json_out: bool = JsonOpt) -> None:
+    """List the registered vehicle models: name (for --vehicle and [vehicle] model), vehicle file, citation."""
+    from auvcli.resources import configs_dir, display_path
+    from auvcli.vehicle.models import DEFAULT, MODELS
+
+    rows = [{"name": m.name, "title": m.title, "file": display_path(configs_dir() / m.file),
+             "citation": m.citation, "default": m.name == DEFAULT, "water_density_kg_m3": m.water_density,
+             "analytic_planes": list(m.analytic_planes)} for m in MODELS.values()]
+    if json_out:
+        emit_json({"vehicles": rows})
+        return
+    for r in rows:
+        lin = "analytic and numeric" if r["analytic_planes"] else "numeric"
+        typer.echo(f"{r['name']:<12} {r['title']}{' (default)' if r['default'] else ''}: {r['file']}; "
+                   f"water {r['water_density_kg_m3']:g} kg/m^3 unless the config sets it; {lin} linearisation")
+        typer.echo(f"{'':<12} {r['citation']}")

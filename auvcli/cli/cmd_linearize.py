@@ -9,6 +9,7 @@ import typer
 from auvcli.cli.app import (
     ConfigOpt,
     JsonOpt,
+    VehicleOpt,
     app,
     check_choice,
     check_speed,
@@ -19,6 +20,7 @@ from auvcli.cli.app import (
 from auvcli.linearize import analytic_yaw, numeric
 from auvcli.linearize.dive import analytic_dive, analytic_dive_reduced
 from auvcli.trim import trim
+from auvcli.vehicle.models import for_params
 
 #: Allowed values of --plane.
 PLANES: tuple[str, ...] = ("yaw", "dive", "dive-reduced", "full")
@@ -32,6 +34,7 @@ def linearize_cmd(
         "yaw (v, r, psi; rudder), dive (w, q, theta, z; stern plane), dive-reduced "
         "(q, theta, z; w neglected, Healey-Lienard) or full (12 states, 3 inputs).")),
     config: Path = ConfigOpt,
+    vehicle: str | None = VehicleOpt,
     json_out: bool = JsonOpt,
 ) -> None:
     """Linear model at the straight, level trim at SPEED."""
@@ -40,8 +43,9 @@ def linearize_cmd(
     check_choice(plane, "--plane", PLANES)
     if method == "analytic" and plane == "full":
         raise_usage("--plane full needs --method numeric (the analytic models are yaw, dive, dive-reduced)")
-    params = get_config(config).vehicle.load()
+    params = get_config(config, vehicle).vehicle.load()
     if method == "analytic":
+        for_params(params).check_analytic(plane)
         lm = {"yaw": analytic_yaw, "dive": analytic_dive, "dive-reduced": analytic_dive_reduced}[plane](params, u0)
     else:
         lm = numeric(params, trim(params, u0))

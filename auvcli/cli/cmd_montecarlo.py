@@ -15,6 +15,7 @@ from auvcli.cli.app import (
     FormatOpt,
     JsonOpt,
     SelfContainedOpt,
+    VehicleOpt,
     app,
     check_choice,
     check_speed,
@@ -38,6 +39,7 @@ def montecarlo_cmd(
     switching: str = typer.Option(None, "--switching", help="--autopilot yaw: the law whose worst samples worst.csv "
                                   "lists, tanh or sign (default: the config's)."),
     config: Path = ConfigOpt,
+    vehicle: str | None = VehicleOpt,
     out: Path = OutOpt,
     force: bool = ForceOpt,
     threads: int = typer.Option(1, "--threads", help="Threads of the compiled kernel (1 is fastest on a busy "
@@ -76,7 +78,7 @@ def montecarlo_cmd(
     from auvcli.report.montecarlo_report import write
 
     fmts, dpi_v = figure_options(formats, dpi)
-    cfg = get_config(config)
+    cfg = get_config(config, vehicle)
     OutputDir(out, force=force, command="montecarlo").precheck()  # refuse a bad --out before any work
     spec = cfg.section("montecarlo")
     changes = check_overrides(samples=samples, seed=seed, name="--")

@@ -17,6 +17,7 @@ OutOpt = cli.out_folder_option("reports/paper")
 @cli.app.command("reproduce-paper")
 def reproduce_paper_cmd(
     config: Path = cli.ConfigOpt,
+    vehicle: str | None = cli.VehicleOpt,
     out: Path = OutOpt,
     force: bool = cli.ForceOpt,
     json_out: bool = cli.JsonOpt,
@@ -26,11 +27,13 @@ def reproduce_paper_cmd(
 ) -> None:
     """Run trim, linearise, design and simulate at 0.75 and 1.5 m/s and write the checked report.
 
-    Exit status 0 when no check fails, 1 when any does (the report is written either way).
+    Exit status 0 when no check fails, 1 when any does (the report is written either way). The paper's
+    checks apply to its vehicle, the NPS AUV II, only (another --vehicle is refused).
     """
     t0 = time.perf_counter()
     fmts, dpi_v = cli.figure_options(formats, dpi)
-    cfg = cli.get_config(config)
+    cfg = cli.get_config(config, vehicle)
+    cli.paper_vehicle_only(cfg, "reproduce-paper")
     _guard(cfg)
     from auvcli.output.folder import OutputDir
 

@@ -12,6 +12,7 @@ from auvcli import guards
 from auvcli.cli.app import (
     ConfigOpt,
     JsonOpt,
+    VehicleOpt,
     app,
     check_choice,
     check_speed,
@@ -91,7 +92,7 @@ def settings_notes(sim, params) -> list[str]:
     if any(c != 0.0 for c in sim.current_ned):
         notes.append("ocean current [" + ", ".join(f"{c:g}" for c in sim.current_ned) + "] m/s NED")
     if sim.actuator_lag:
-        notes.append(f"actuator lag on (time constant {float(params.actuator_time_constant):g} s)")
+        notes.append(f"actuator lag on (time constant {float(params.fin_time_constant):g} s)")
     if not sim.rudder_saturation:
         notes.append(f"rudder saturation OFF (fin limit +-{math.degrees(float(params.fin_limit)):g} deg ignored)")
     if sim.sway_reference == "ground":
@@ -129,6 +130,7 @@ def simulate_cmd(
     switching: str = typer.Option(None, "--switching", help="tanh or sign (default: the config's)."),
     plant: str = typer.Option("nonlinear", "--plant", help="nonlinear (6-DOF) or linear (the law's yaw model)."),
     config: Path = ConfigOpt,
+    vehicle: str | None = VehicleOpt,
     out: Path = OutOpt,
     force: bool = FileForceOpt,
     json_out: bool = JsonOpt,
@@ -147,7 +149,7 @@ def simulate_cmd(
         opt = "--format" if formats is not None else "--dpi"
         raise UsageError(f"{opt}: applies to the figures of --out FOLDER (a name not ending in .mcap); "
                          + ("--out FILE.mcap writes only the log" if out is not None else "no --out was given"))
-    cfg = get_config(config)
+    cfg = get_config(config, vehicle)
     if folder:
         from auvcli.output.folder import OutputDir
 

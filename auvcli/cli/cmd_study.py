@@ -19,6 +19,7 @@ MAX_CHUNK_SIZE = 100_000
 @cli.app.command("study")
 def study_cmd(
     config: Path = cli.ConfigOpt,
+    vehicle: str | None = cli.VehicleOpt,
     out: Path = OutOpt,
     force: bool = cli.ForceOpt,
     workers: int = typer.Option(None, "--workers", help="Run on a local Dask cluster of N worker processes "
@@ -50,7 +51,7 @@ def study_cmd(
     if chunk_size is not None and not 1 <= chunk_size <= MAX_CHUNK_SIZE:
         raise UsageError(f"--chunk-size: value {chunk_size} not allowed: must be 1 .. {MAX_CHUNK_SIZE}")
     check_executor(workers, scheduler, timeout_s)
-    cfg = cli.get_config(config)
+    cfg = cli.get_config(config, vehicle)
     cfile = None if cfg.path is None else str(cfg.path)
     study = study_section(cfg)  # refused without a [study] (the paper config: a one-point study)
     OutputDir(out, force=force, command="study").precheck()  # refuse a bad --out before any work

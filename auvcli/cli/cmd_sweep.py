@@ -24,6 +24,7 @@ WORKER_FIGURE_MODULES: tuple[str, ...] = ("pandas", "auvcli.report.sweep_figures
 def sweep_cmd(
     speeds: str = SpeedsOpt,
     config: Path = cli.ConfigOpt,
+    vehicle: str | None = cli.VehicleOpt,
     out: Path = OutOpt,
     json_out: bool = cli.JsonOpt,
     force: bool = cli.ForceOpt,
@@ -50,7 +51,7 @@ def sweep_cmd(
     from auvcli.output.serialize import json_safe
     from auvcli.report.names import cell, count
     from auvcli.speedgrid import format_speed, parse_speed_grid
-    from auvcli.vehicle.dynamics import compile_model
+    from auvcli.vehicle.models import compile_model
     from auvcli.worker import Worker, import_modules, spare_core, warm_numba
 
     fmts, dpi_v = cli.figure_options(formats, dpi)
@@ -58,7 +59,7 @@ def sweep_cmd(
         raise UsageError(f"--chunk-size: value {chunk_size} not allowed: must be 1 .. 100000")
     check_executor(workers, scheduler, timeout_s)
     grid = parse_speed_grid(speeds) if speeds is not None else None
-    cfg = cli.get_config(config)
+    cfg = cli.get_config(config, vehicle)
     OutputDir(out, force=force, command="sweep").precheck()  # refuse a bad --out before any work
     sec = cfg.section("sweep")
     name, file = "--speeds", None

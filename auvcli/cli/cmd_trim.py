@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from auvcli.cli.app import ConfigOpt, JsonOpt, app, check_speed, emit_json, get_config
+from auvcli.cli.app import ConfigOpt, JsonOpt, VehicleOpt, app, check_speed, emit_json, get_config
 from auvcli.trim import trim
 
 
@@ -14,11 +14,12 @@ from auvcli.trim import trim
 def trim_cmd(
     speed: float = typer.Option(..., "--speed", help="Surge speed u0, m/s (> 0)."),
     config: Path = ConfigOpt,
+    vehicle: str | None = VehicleOpt,
     json_out: bool = JsonOpt,
 ) -> None:
     """Trim inputs for straight, level flight at SPEED (exit 3 if beyond the actuator limits)."""
     u0 = check_speed(speed)
-    cfg = get_config(config)
+    cfg = get_config(config, vehicle)
     params = cfg.vehicle.load()
     rec = trim(params, u0).record(0)
     if json_out:

@@ -3,8 +3,9 @@
 Layout (every section optional unless stated; unknown sections and keys are errors)::
 
     [vehicle]
-    file = "vehicles/nps_auv_ii.toml"   # relative to the config file
-    water_density_kg_m3 = 1000.0        # rho; 1000 reproduces the paper
+    model = "nps_auv_ii"                # a registered model (auvcli vehicles); default: the file's
+    file = "vehicles/nps_auv_ii.toml"   # relative to the config file; default: the model's file
+    water_density_kg_m3 = 1000.0        # rho; 1000 reproduces the paper; default: the model's (REMUS 100: 1026)
 
 Further sections (design, simulation, ...) are parsed by the readers registered in
 ``SECTION_READERS``; each reads its own table and returns a frozen dataclass.
@@ -18,22 +19,25 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from auvcli.config import vehicles
 from auvcli.config.reader import Table, _short, load_toml
-from auvcli.config.vehicle_file import load_vehicle
 from auvcli.resources import configs_dir, display_path
+from auvcli.vehicle.models import DEFAULT, MODELS
 from auvcli.vehicle.params import VehicleParams
 
 
 @dataclasses.dataclass(frozen=True)
 class VehicleSection:
-    """The ``[vehicle]`` section: which data file, and the water it swims in."""
+    """The ``[vehicle]`` section: which data file of which registered model, and the water it swims in."""
 
     file: Path
     water_density: float = 1000.0
+    model: str = DEFAULT
+    chosen_by: str = ""  # "--vehicle SPEC" when the command line replaced the config's vehicle
 
     def load(self) -> VehicleParams:
-        """Load and validate the vehicle data file."""
-        return load_vehicle(self.file, water_density=self.water_density)
+        """Load and validate the vehicle data file (its model's parameters)."""
+        return vehicles.load(self.model, self.file, self.water_density)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -65,6 +69,21 @@ class Config:
         """The config file as shown to the user: relative to the working folder where possible."""
         return display_path(self.path)
 
+    def with_vehicle(self, spec: str | None) -> Config:
+        """This config with its vehicle replaced by ``--vehicle NAME|FILE`` (``None``: unchanged).
+
+        The config's water density stays when the model is the config's own; another model swims in
+        its default water (:attr:`auvcli.vehicle.models.VehicleModel.water_density`).
+        """
+        if spec is None:
+            return self
+        base = Path(self.path).resolve().parent if self.path is not None else Path.cwd()
+        model, file = vehicles.resolve(spec, base)
+        rho = self.vehicle.water_density if model == self.vehicle.model else MODELS[model].water_density
+        section = VehicleSection(file=file, water_density=rho, model=model, chosen_by=f"--vehicle {spec}")
+        section.load()
+        return dataclasses.replace(self, vehicle=section)
+
     def section(self, name: str) -> Any:
         """The parsed section ``name`` (its defaults when the file did not have it)."""
         return self.sections[name]
@@ -73,10 +92,14 @@ class Config:
 def _read_vehicle(t: Table, base: Path) -> VehicleSection:
     # Relative to the config file's folder; a relative path not found there is looked up
     # in the shipped configs folder, so a user config can name "vehicles/nps_auv_ii.toml".
-    p = t.path("file", base, "vehicles/nps_auv_ii.toml", fallback=configs_dir())
-    rho = t.number("water_density_kg_m3", 1000.0, gt=0.0, le=2000.0)
+    named = t.string("model", choices=tuple(MODELS)) if t.has("model") else None
+    p = t.path("file", base, MODELS[named or DEFAULT].file, fallback=configs_dir())
+    model = vehicles.model_of_file(p)
+    if named is not None and model != named:
+        raise t.error("file", f"{display_path(p)} is a {model} vehicle file, not a {named} one ([vehicle] model)")
+    rho = t.number("water_density_kg_m3", MODELS[model].water_density, gt=0.0, le=2000.0)
     t.finish()
-    section = VehicleSection(file=p, water_density=rho)
+    section = VehicleSection(file=p, water_density=rho, model=model)
     section.load()  # validate the vehicle file now, before any work starts (< 1 ms)
     return section
 

@@ -154,11 +154,13 @@ class LinearisedSource(ModelSource):
         trim_points : TrimPoint, optional
             The trim at ``speeds`` already solved (see :meth:`ModelSource.build`).
         """
-        from auvcli.vehicle.dynamics import compile_model
+        from auvcli.vehicle.models import compile_model, for_params
 
         if params is None:
             raise UsageError(f"model {self.name}: needs vehicle parameters")
         states, inputs = plane_signals(plane)
+        if self.name == "analytic":
+            for_params(params).check_analytic(plane, "model analytic")
         if self.name == "analytic" and plane != "yaw":
             raise UsageError(f"model analytic: only the yaw plane has an analytic model, not {plane!r}")
         cm = compile_model(params)

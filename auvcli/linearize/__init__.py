@@ -28,7 +28,8 @@ if TYPE_CHECKING:
 
 from auvcli.errors import UsageError
 from auvcli.trim import TrimPoint, check_speed_range
-from auvcli.vehicle.dynamics import INPUT_NAMES, INPUT_UNITS, STATE_NAMES, STATE_UNITS, Model, compile_model
+from auvcli.vehicle.dynamics import INPUT_NAMES, INPUT_UNITS, STATE_NAMES, STATE_UNITS, Model
+from auvcli.vehicle.models import compile_model
 from auvcli.vehicle.params import VehicleParams
 
 #: Unit of every signal name (SI; the propeller input is in rad/s).

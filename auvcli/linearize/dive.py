@@ -25,7 +25,8 @@ from auvcli.linearize import (
     numeric,
     plane_model,
 )
-from auvcli.vehicle.dynamics import Model, compile_model
+from auvcli.vehicle.dynamics import Model
+from auvcli.vehicle.models import compile_model
 from auvcli.vehicle.params import VehicleParams
 
 

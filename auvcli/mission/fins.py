@@ -34,7 +34,7 @@ def fin_dynamics(params: VehicleParams, ap: AutopilotSpec) -> dict:
     """
     if not ap.actuator_lag:
         return {"tau": 0.0, "rate": np.inf}
-    tau = ap.fin_time_constant if ap.fin_time_constant is not None else float(params.actuator_time_constant)
+    tau = ap.fin_time_constant if ap.fin_time_constant is not None else float(params.fin_time_constant)
     rate = ap.fin_rate_limit if ap.fin_rate_limit is not None else float(params.fin_rate_limit)
     return {"tau": float(tau), "rate": float(rate)}
 

@@ -71,7 +71,8 @@ from auvcli.simulate.blocks.sensors import SensorsSpec, navigation_sensors
 from auvcli.simulate.law_channels import law_channel
 from auvcli.simulate.loop import ClosedLoop, run
 from auvcli.trim import trim
-from auvcli.vehicle.dynamics import STATE_NAMES, compile_model
+from auvcli.vehicle.dynamics import STATE_NAMES
+from auvcli.vehicle.models import compile_model
 from auvcli.vehicle.params import VehicleParams
 
 #: Autopilots flown by :func:`run_follow` (the registry :data:`auvcli.control.laws.LAWS`).
@@ -179,7 +180,7 @@ def _designs(params: VehicleParams, speeds: np.ndarray, ap: AutopilotSpec, laws:
                           "dive-reduced", "[mission.autopilot]")
     var = {**measured_variances(sensors, float(ap.dt)), "measured": sensors is not None and sensors.enabled}
     lag = ((sensors.filter_rate_tau if sensors is not None and sensors.enabled and sensors.filter else 0.0)
-           + (float(ap.fin_time_constant if ap.fin_time_constant is not None else params.actuator_time_constant)
+           + (float(ap.fin_time_constant if ap.fin_time_constant is not None else params.fin_time_constant)
               if ap.actuator_lag else 0.0))
     planes = {"yaw": (lm.yaw(), yaw_spec), "depth": (lm.dive_reduced(), dep_spec)}
     layers: dict = {}

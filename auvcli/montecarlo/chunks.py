@@ -189,7 +189,7 @@ def run_chunk(bounds: tuple[int, int], plan: Plan) -> ChunkResult:
     -------
     ChunkResult
     """
-    from auvcli.vehicle.dynamics import compile_model
+    from auvcli.vehicle.models import compile_model
     from auvcli.vehicle.plant import numba_threads
 
     start, stop = int(bounds[0]), int(bounds[1])

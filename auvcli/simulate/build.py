@@ -47,7 +47,8 @@ from auvcli.simulate.blocks.sensors import navigation_sensors
 from auvcli.simulate.loop import ClosedLoop
 from auvcli.simulate.setup import PROPELLER_MODES, LoopSetup
 from auvcli.trim import TrimPoint
-from auvcli.vehicle.dynamics import STATE_NAMES, Model, compile_model
+from auvcli.vehicle.dynamics import STATE_NAMES, Model
+from auvcli.vehicle.models import compile_model
 from auvcli.vehicle.params import VehicleParams
 
 __all__ = ["PROPELLER", "RUDDER", "STERN_PLANE", "LoopSetup", "coupled_channels", "coupled_loop", "run_rows",
@@ -225,7 +226,7 @@ def coupled_loop(
         for slot in s.fin_slots:
             act = act.with_slot(slot, lower=-fin, upper=fin)
     if s.actuator_lag:
-        tau = _per_run(params.actuator_time_constant, B)
+        tau = _per_run(params.fin_time_constant, B)
         for slot in s.fin_slots:
             act = act.with_slot(slot, tau=tau)
     if s.fin_rate_limit:

@@ -70,5 +70,5 @@ def setup_record(params, setup) -> dict:
         return float(np.asarray(v, float).ravel()[0])
 
     return loop_record(sensors=setup.sensors,
-                       fin_time_constant=first(params.actuator_time_constant) if setup.actuator_lag else 0.0,
+                       fin_time_constant=first(params.fin_time_constant) if setup.actuator_lag else 0.0,
                        fin_rate_limit=first(params.fin_rate_limit) if setup.fin_rate_limit else math.inf)

@@ -18,7 +18,8 @@ from auvcli.simulate.result import SimResult
 from auvcli.simulate.scenario import course_batch
 from auvcli.simulate.yaw import law_rows, yaw_loop, yaw_result, yaw_setup
 from auvcli.trim import TrimPoint
-from auvcli.vehicle.dynamics import Model, compile_model
+from auvcli.vehicle.dynamics import Model
+from auvcli.vehicle.models import compile_model
 from auvcli.vehicle.params import VehicleParams
 
 

@@ -43,7 +43,8 @@ from auvcli.simulate.result import SimResult, Trace
 from auvcli.simulate.scenario import CourseBatch, disturbance_batch, yaw_block_inverse
 from auvcli.simulate.setup import LoopSetup
 from auvcli.trim import TrimPoint
-from auvcli.vehicle.dynamics import Model, compile_model
+from auvcli.vehicle.dynamics import Model
+from auvcli.vehicle.models import compile_model
 from auvcli.vehicle.params import VehicleParams
 
 __all__ = ["DEFAULT_DT", "DEFAULT_SETTLING_BAND", "law_rows", "trim_rows", "yaw_loop", "yaw_result", "yaw_setup"]

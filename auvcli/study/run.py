@@ -148,7 +148,7 @@ def make_plan(params: VehicleParams, study: StudySection, design: DesignSpec, ma
     -------
     StudyPlan
     """
-    from auvcli.vehicle.dynamics import compile_model
+    from auvcli.vehicle.models import compile_model
     from auvcli.vehicle.plant import resolve_backend
 
     if design.model.not_sweepable:
@@ -205,7 +205,7 @@ def _fly(plan: StudyPlan, laws: list[SlidingModeLaw], speed_rows: np.ndarray, ld
     from auvcli.montecarlo.run import trim_samples
     from auvcli.simulate.scenario import course_batch
     from auvcli.simulate.yaw import law_rows, trim_rows, yaw_loop, yaw_result, yaw_setup
-    from auvcli.vehicle.dynamics import compile_model
+    from auvcli.vehicle.models import compile_model
     from auvcli.vehicle.plant import numba_threads
 
     man = plan.manoeuvre

@@ -19,7 +19,8 @@ from auvcli.report.sweep_figures import SweepFigureInputs
 from auvcli.sweep.run import SweepResult
 from auvcli.sweep.schedule import ScheduleResult, run_schedule, schedule_skip_reason
 from auvcli.trim import TrimPoint
-from auvcli.vehicle.dynamics import Model, compile_model
+from auvcli.vehicle.dynamics import Model
+from auvcli.vehicle.models import compile_model
 from auvcli.vehicle.params import VehicleParams
 from auvcli.worker import spare_core
 

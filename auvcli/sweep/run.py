@@ -34,7 +34,8 @@ from auvcli.sweep.result import SweepResult
 from auvcli.sweep.spec import SweepSection
 from auvcli.sweep.validate import check_grid
 from auvcli.trim import RPM_PER_RAD_S, TrimPoint, trim
-from auvcli.vehicle.dynamics import Model, compile_model
+from auvcli.vehicle.dynamics import Model
+from auvcli.vehicle.models import compile_model
 from auvcli.vehicle.params import VehicleParams
 
 STAGES = ("trim", "linearise", "design", "simulate")

@@ -382,7 +382,7 @@ def schedule_loop(man, sim, gains: ScheduledGains, eta: np.ndarray, x0: np.ndarr
     if sim.rudder_saturation:
         act = act.with_slot(0, lower=-float(params.fin_limit), upper=float(params.fin_limit))
     if sim.actuator_lag:
-        act = act.with_slot(0, tau=float(params.actuator_time_constant))
+        act = act.with_slot(0, tau=float(params.fin_time_constant))
     phi0 = gains.at(x0[:, STATE_NAMES.index(gains.on)]).phi
     metrics = TrackingMetrics(cb.last_change, cb.last_step, np.full(R, sim.settling_band), phi0, eta,
                               force_map=None if dist.is_zero else yaw_block_inverse(model.M))

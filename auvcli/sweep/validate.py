@@ -21,7 +21,8 @@ from auvcli.control.spec import DesignSpec
 from auvcli.errors import ConfigError
 from auvcli.speedgrid import check_speed_range
 from auvcli.trim import MAX_SPEED, MIN_SPEED, TrimPoint, trim
-from auvcli.vehicle.dynamics import Model, compile_model
+from auvcli.vehicle.dynamics import Model
+from auvcli.vehicle.models import compile_model
 from auvcli.vehicle.params import VehicleParams
 
 #: ``[sweep.schedule]`` keys whose speeds need a trim within the actuator limits.

@@ -122,6 +122,11 @@ class VehicleParams:
         return self.weight / self.gravity
 
     @property
+    def fin_time_constant(self) -> float:
+        """The fins' first-order lag, s (:attr:`actuator_time_constant`; the name every vehicle model shares)."""
+        return self.actuator_time_constant
+
+    @property
     def batch_shape(self) -> tuple[int, ...]:
         """Broadcast shape of all numeric fields (``()`` for a single vehicle)."""
         shapes = [np.shape(v) for v in self._numeric_values()]

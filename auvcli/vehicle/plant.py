@@ -118,9 +118,9 @@ class _NumbaPlant:
     name = "numba"
 
     def __init__(self, model: Model, Mc: np.ndarray | None) -> None:
-        from auvcli.vehicle.dynamics_numba import CompiledDerivative
+        from auvcli.vehicle.models import for_model
 
-        self._kernel = CompiledDerivative(model)
+        self._kernel = for_model(model).compiled(model)  # the model's kernel (CompiledDerivative for the NPS AUV II)
         rows = 1 if Mc is None or np.ndim(Mc) == 2 else np.shape(Mc)[0]
         self._m0 = None if Mc is None else _force_map(Mc, 0, rows)
         self._m1 = None if Mc is None else _force_map(Mc, 1, rows)

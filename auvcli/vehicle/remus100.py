@@ -129,6 +129,11 @@ class Remus100Model:
         """Parameter batch shape P."""
         return self.M.shape[:-2]
 
+    @property
+    def hydrodynamics(self) -> bool:
+        """The damping group, under the NPS AUV II's name for its hydrodynamic forces (the loops' flag)."""
+        return self.damping
+
     def derivative(self, x: np.ndarray, u: np.ndarray, current_ned: np.ndarray | None = None) -> np.ndarray:
         """State derivative dx/dt, shape broadcast(x, u)[..., 12].
 

@@ -66,13 +66,14 @@ _PACKED: list = []  # (model, packed arrays), the few most recent (packing is mo
 
 
 def _packed(model: Model) -> tuple:
-    """:func:`auvcli.vehicle.dynamics_numba.pack` of ``model``, remembered for the last few models."""
-    from auvcli.vehicle.dynamics_numba import pack
+    """The model's ``pack`` (:func:`auvcli.vehicle.dynamics_numba.pack` for the NPS AUV II), remembered for
+    the last few models."""
+    from auvcli.vehicle.models import for_model
 
     for m, packed in _PACKED:
         if m is model:
             return packed
-    packed = pack(model)
+    packed = for_model(model).pack(model)
     _PACKED.insert(0, (model, packed))
     del _PACKED[4:]
     return packed
@@ -168,7 +169,8 @@ class SixDofPlant:
             return NOT_COMPILED
         if len(self.model.batch_shape) > 1:
             return None
-        from auvcli.simulate.blocks.kernels.plant import sixdof_at, sixdof_deriv
+        from auvcli.simulate.blocks.kernels import plant as kp
+        from auvcli.vehicle.models import for_model
 
         B = kctx.B
         grid = _grid(self.current_series, B)
@@ -192,7 +194,8 @@ class SixDofPlant:
                           grid is not None, dist is not None, dist is not None and bool(np.any(dist.amp))], np.bool_)
         kctx.force = dist is not None
         kctx.series = self.current_series
-        return Kernel((flags, pcur, ser, float(ser_dt), dpar), sixdof_at, sixdof_deriv,
+        deriv = getattr(kp, for_model(m).loop_kernel)  # the model's rows, inlined (kp.sixdof_deriv: the NPS AUV II)
+        return Kernel((flags, pcur, ser, float(ser_dt), dpar), kp.sixdof_at, deriv,
                       advance_data=(C, XS, Minv, MA, flags))
 
 

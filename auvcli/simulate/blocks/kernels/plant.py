@@ -1,12 +1,20 @@
 """Kernels of :mod:`auvcli.simulate.blocks.plant`: the 6-DOF derivative of
-:func:`auvcli.vehicle.dynamics_numba.derivative_rows` (inlined), the current and the disturbance."""
+:func:`auvcli.vehicle.dynamics_numba.derivative_rows` (inlined), the current and the disturbance.
+
+One RK4-stage kernel per registered vehicle model (:attr:`auvcli.vehicle.models.VehicleModel.loop_kernel`):
+:func:`sixdof_deriv` is written once; :func:`remus100_deriv` is the same code object bound to the
+REMUS 100 rows (:func:`auvcli.vehicle.remus100_numba.derivative_rows`, same signature) instead.
+"""
 
 from __future__ import annotations
+
+import types
 
 import numpy as np
 
 from auvcli.simulate.blocks.kernels._jit import inline, kernel
 from auvcli.vehicle import dynamics_numba as _dn
+from auvcli.vehicle import remus100_numba as _remus
 
 # inlined into the loop (numba IR; the batch kernel's function, not a copy): a call costs as much as
 # a third of the derivative
@@ -75,3 +83,18 @@ def sixdof_deriv(C, XS, Minv, MA, flags, g0, nl, S, sg, U3, CW, F):
             f1 = F[bu * L + ln, 1]
             for kq in range(6):
                 S[io + ln, kq] += f0 * Minv[j, kq, 1] + f1 * Minv[j, kq, 5]
+
+
+def _with_rows(fn, rows, name: str):
+    """``fn`` (a kernel) compiled again with its global ``_rows`` bound to ``rows``: the same code object,
+    named ``name`` in this module (its own disk-cache entry)."""
+    py = fn.py_func
+    code = py.__code__.replace(co_name=name, co_qualname=name)
+    f = types.FunctionType(code, {**py.__globals__, "_rows": rows}, name, py.__defaults__)
+    f.__qualname__, f.__module__ = name, __name__
+    f.__doc__ = py.__doc__
+    return kernel(f)
+
+
+#: :func:`sixdof_deriv` on the REMUS 100 rows (inlined).
+remus100_deriv = _with_rows(sixdof_deriv, inline(_remus.derivative_rows.py_func), "remus100_deriv")

@@ -1,0 +1,155 @@
+"""The registry of vehicle models: which equations, compiled rows and linearisations a vehicle has.
+
+Every model shares the state layout of :mod:`auvcli.vehicle.dynamics` (12 states u v w p q r x y z
+phi theta psi, SI, NED, zyx Euler) and the input layout (rudder rad, stern plane rad, propeller
+rad/s). A model is one :class:`VehicleModel` entry of :data:`MODELS`, named in a scenario config
+(``[vehicle] model = "remus100"``), by its vehicle file, or by ``--vehicle NAME|FILE``; the code that
+needs the equations asks :func:`for_params` (or :func:`for_model`) for the entry of the parameters
+(or compiled model) it holds, so trim, linearisation, design and the loops have no per-vehicle case.
+
+Reading a vehicle file is the config layer's job (:mod:`auvcli.config.vehicles` maps each name to
+its loader); this module imports nothing heavy at import time (the entries name their functions as
+``"module:attribute"`` strings, imported on first use).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib
+from typing import Any
+
+from auvcli.errors import UsageError
+
+
+def _attr(ref: str) -> Any:
+    module, _, name = ref.partition(":")
+    return getattr(importlib.import_module(module), name)
+
+
+def _type_key(obj: Any) -> str:
+    cls = type(obj)
+    return f"{cls.__module__}:{cls.__qualname__}"
+
+
+@dataclasses.dataclass(frozen=True)
+class VehicleModel:
+    """One registered vehicle model.
+
+    Attributes
+    ----------
+    name : str
+        Registry name (``--vehicle NAME``, ``[vehicle] model``).
+    title : str
+        The vehicle as printed (``"NPS AUV II"``).
+    file : str
+        Its shipped vehicle file, relative to the configs folder.
+    citation : str
+        Where the equations and data come from.
+    water_density : float
+        Default rho, kg/m^3, when the scenario does not set one (the density the data assume).
+    params_type, model_type : str
+        ``"module:Class"`` of its parameters and of its compiled model.
+    compile_ref : str
+        ``"module:function"``: parameters -> compiled model (NumPy derivative, mass matrix).
+    rows_module : str
+        Module of its numba kernel: ``derivative_rows``, ``pack`` and the per-call class
+        ``compiled_class`` (the signatures of :mod:`auvcli.vehicle.dynamics_numba`).
+    compiled_class : str
+        Name of the callable kernel class in ``rows_module``.
+    analytic_planes : tuple of str
+        Planes with a closed-form linearisation (``linearize --method analytic``); the numeric
+        one (``linmod``) exists for every model.
+    loop_kernel : str
+        Name of the fused loop's plant-derivative kernel in :mod:`auvcli.simulate.blocks.kernels.plant`.
+    """
+
+    name: str
+    title: str
+    file: str
+    citation: str
+    water_density: float
+    params_type: str
+    model_type: str
+    compile_ref: str
+    rows_module: str
+    compiled_class: str
+    analytic_planes: tuple[str, ...]
+    loop_kernel: str
+
+    def compile(self, params: Any, **flags: bool) -> Any:
+        """The compiled model of ``params`` (``flags``: the model's force-group switches)."""
+        return _attr(self.compile_ref)(params, **flags)
+
+    def pack(self, model: Any) -> tuple:
+        """The four arrays its ``derivative_rows`` reads (coefficients, stations, M^-1, M_A)."""
+        return importlib.import_module(self.rows_module).pack(model)
+
+    def compiled(self, model: Any) -> Any:
+        """The numba kernel ``f(x (N, 12), u, current) -> x_dot`` of a compiled model."""
+        return getattr(importlib.import_module(self.rows_module), self.compiled_class)(model)
+
+    def check_analytic(self, plane: str, what: str = "--method analytic") -> None:
+        """Refuse a closed-form linearisation this model does not have (one line starting with ``what``, exit 2)."""
+        if plane not in self.analytic_planes:
+            raise UsageError(f"{what}: the {self.title} has no closed-form {plane}-plane model (the analytic "
+                             f"models are the NPS AUV II's, paper eqs. 7-9): use --method numeric")
+
+
+#: The registered models; the first is the default.
+MODELS: dict[str, VehicleModel] = {
+    "nps_auv_ii": VehicleModel(
+        name="nps_auv_ii", title="NPS AUV II", file="vehicles/nps_auv_ii.toml",
+        citation="Healey & Lienard (1993), IEEE J. Oceanic Eng. 18(3):327-339; MSS npsauv.m",
+        water_density=1000.0, params_type="auvcli.vehicle.params:VehicleParams",
+        model_type="auvcli.vehicle.dynamics:Model", compile_ref="auvcli.vehicle.dynamics:compile_model",
+        rows_module="auvcli.vehicle.dynamics_numba", compiled_class="CompiledDerivative",
+        analytic_planes=("yaw", "dive", "dive-reduced"), loop_kernel="sixdof_deriv"),
+    "remus100": VehicleModel(
+        name="remus100", title="REMUS 100", file="vehicles/remus100.toml",
+        citation="Fossen (2021), Handbook of Marine Craft Hydrodynamics and Motion Control, 2nd ed., sec. 8.4.2; "
+                 "MSS remus100.m; after Prestero (2001)",
+        water_density=1026.0, params_type="auvcli.vehicle.remus100:Remus100Params",
+        model_type="auvcli.vehicle.remus100:Remus100Model", compile_ref="auvcli.vehicle.remus100:compile_model",
+        rows_module="auvcli.vehicle.remus100_numba", compiled_class="CompiledRemus100",
+        analytic_planes=(), loop_kernel="remus100_deriv"),
+}
+#: The default model (the paper's vehicle).
+DEFAULT = "nps_auv_ii"
+
+
+def get(name: str) -> VehicleModel:
+    """The entry called ``name`` (one-line usage error naming the registered ones otherwise)."""
+    try:
+        return MODELS[name]
+    except KeyError:
+        raise UsageError(f"vehicle model {name!r} is not registered: choose one of {', '.join(MODELS)}") from None
+
+
+def for_params(params: Any) -> VehicleModel:
+    """The entry whose parameter type ``params`` is."""
+    key = _type_key(params)
+    for m in MODELS.values():
+        if m.params_type == key:
+            return m
+    raise TypeError(f"no registered vehicle model has parameters of type {key}")
+
+
+def for_model(model: Any) -> VehicleModel:
+    """The entry whose compiled-model type ``model`` is."""
+    key = _type_key(model)
+    for m in MODELS.values():
+        if m.model_type == key:
+            return m
+    raise TypeError(f"no registered vehicle model compiles to type {key}")
+
+
+def compile_model(params: Any, **flags: bool) -> Any:
+    """The compiled model of ``params``, by the registered model of their type.
+
+    Parameters
+    ----------
+    params : VehicleParams or Remus100Params (any registered parameter type)
+    **flags : bool
+        The model's force-group switches (e.g. ``hydrodynamics`` for the NPS AUV II).
+    """
+    return for_params(params).compile(params, **flags)

@@ -1,0 +1,90 @@
+"""Choosing the vehicle model on the command line and in a config (issue 25 items 1-2), in-process.
+
+``auvcli vehicles`` lists the registered models; ``--vehicle NAME|FILE`` and ``[vehicle] model``
+choose one; every command's JSON ends with the vehicle's name and its stderr line names the file;
+``check`` keeps the paper's vehicle. Exit statuses are the project's contract (*analytic*).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from auvcli.resources import configs_dir
+
+
+def test_vehicles_lists_the_two_models(cli):
+    r = cli("vehicles", "--json")
+    assert r.code == 0, r.stderr
+    rows = json.loads(r.stdout)["vehicles"]
+    assert [v["name"] for v in rows] == ["nps_auv_ii", "remus100"]
+    assert "Healey" in rows[0]["citation"] and "Fossen" in rows[1]["citation"]
+    assert [v["default"] for v in rows] == [True, False]
+    text = cli("vehicles")
+    assert text.code == 0 and "remus100" in text.stdout and "vehicles/remus100.toml" in text.stdout
+
+
+def test_remus_trim_design_simulate_finish(cli):
+    t = cli("trim", "--speed", "1.5", "--vehicle", "remus100", "--json")
+    assert t.code == 0, t.stderr
+    rec = json.loads(t.stdout)
+    assert rec["vehicle"] == "remus100" and rec["feasible"]
+    # regression (this model, 1026 kg/m^3): 901.0 rpm at 1.5 m/s, below the 1525 rpm limit
+    assert abs(rec["propeller_rpm"] - 901.0) < 0.5
+    assert "REMUS 100, --vehicle remus100" in t.stderr.splitlines()[-1]
+    d = cli("design", "--speed", "1.5", "--vehicle", "remus100", "--json")
+    assert d.code == 0 and json.loads(d.stdout)["vehicle"] == "remus100", d.stderr
+    s = cli("simulate", "--speed", "1.5", "--vehicle", "remus100", "--json")
+    assert s.code == 0, s.stderr
+    sim = json.loads(s.stdout)
+    assert sim["vehicle"] == "remus100" and sim["diverged_time_s"] is None
+
+
+def test_nps_json_names_its_vehicle_last(cli):
+    r = cli("trim", "--speed", "1.5", "--json")
+    assert r.code == 0, r.stderr
+    rec = json.loads(r.stdout)
+    assert list(rec)[-1] == "vehicle" and rec["vehicle"] == "nps_auv_ii"
+
+
+def test_vehicle_by_file(cli):
+    f = str(configs_dir() / "vehicles" / "remus100.toml")
+    r = cli("trim", "--speed", "1.0", "--vehicle", f, "--json")
+    assert r.code == 0 and json.loads(r.stdout)["vehicle"] == "remus100", r.stderr
+
+
+def test_bad_vehicle_is_one_line(cli, one_line_error):
+    one_line_error(cli("trim", "--speed", "1.5", "--vehicle", "orca"), 2, "--vehicle", "orca", "remus100")
+    one_line_error(cli("simulate", "--speed", "1.5", "--vehicle", ""), 2, "--vehicle")
+
+
+def test_analytic_refused_for_remus(cli, one_line_error):
+    one_line_error(cli("linearize", "--speed", "1.5", "--vehicle", "remus100", "--method", "analytic"), 2,
+                   "--method analytic", "REMUS 100", "numeric")
+
+
+def test_check_keeps_the_paper_vehicle(cli, one_line_error):
+    one_line_error(cli("check", "--quick", "--vehicle", "remus100"), 2, "NPS AUV II only", "REMUS 100")
+
+
+def test_config_model_key(cli, one_line_error, tmp_path: Path):
+    cfg = tmp_path / "remus.toml"
+    cfg.write_text('[vehicle]\nmodel = "remus100"\n')
+    r = cli("trim", "--speed", "1.5", "--config", str(cfg), "--json")
+    assert r.code == 0, r.stderr
+    assert json.loads(r.stdout)["vehicle"] == "remus100"
+    assert "(REMUS 100, [vehicle] file of" in r.stderr
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[vehicle]\nmodel = "remus100"\nfile = "vehicles/nps_auv_ii.toml"\n')
+    one_line_error(cli("trim", "--speed", "1.5", "--config", str(bad)), 2, "vehicle.file", "not a remus100")
+    unknown = tmp_path / "unknown.toml"
+    unknown.write_text('[vehicle]\nmodel = "orca"\n')
+    one_line_error(cli("trim", "--speed", "1.5", "--config", str(unknown)), 2, "vehicle.model", "remus100")
+
+
+def test_init_writes_both_vehicle_files(cli, tmp_path: Path):
+    r = cli("init", str(tmp_path / "w"))
+    assert r.code == 0, r.stderr
+    for name in ("nps_auv_ii", "remus100"):
+        written = tmp_path / "w" / "vehicles" / f"{name}.toml"
+        assert written.read_bytes() == (configs_dir() / "vehicles" / f"{name}.toml").read_bytes()
