@@ -1,6 +1,8 @@
 """Random vehicles and environments for Monte Carlo runs.
 
-Each sample perturbs, relative to the nominal vehicle:
+Each sample perturbs, relative to the nominal vehicle, the quantities of its model's own spread
+(``nominal.spread_quantities()``, each by a factor ``1 + spread[group] * xi``; the REMUS 100's are
+:data:`auvcli.vehicle.remus100.SPREAD`). For the NPS AUV II (:data:`auvcli.vehicle.params.SPREAD`):
 
 - every nondimensional hydrodynamic derivative of a group (surge X..., sway Y..., heave Z...,
   roll K..., pitch M..., yaw N...) by an independent factor ``1 + spread * xi``;
@@ -39,7 +41,7 @@ import numpy as np
 import pandas as pd
 
 from auvcli.montecarlo.spec import MonteCarloSection
-from auvcli.vehicle.params import DERIVATIVE_GROUPS, VehicleParams
+from auvcli.vehicle.params import VehicleParams
 
 AXIS_GROUPS = ("surge", "sway", "heave", "roll", "pitch", "yaw")
 
@@ -142,10 +144,11 @@ def _xi(words: np.ndarray, dist: str) -> np.ndarray:
     return ndtri(((words >> np.uint64(11)).astype(np.float64) + 0.5) * (1.0 / 9007199254740992.0))
 
 
-def quantities() -> tuple[str, ...]:
-    """The per-sample random quantities, in the order of their stream words."""
-    derivs = tuple(name for g in AXIS_GROUPS for name in DERIVATIVE_GROUPS[g])
-    return (*derivs, "mass", "Ix", "Iy", "Iz", "current_speed", "current_direction", "heading_error0")
+def quantities(nominal: VehicleParams | None = None) -> tuple[str, ...]:
+    """The per-sample random quantities, in the order of their stream words: the vehicle model's own
+    spread (``nominal.spread_quantities()``; default the NPS AUV II's), then the environment."""
+    spread = (nominal or VehicleParams).spread_quantities()
+    return (*(name for name, _ in spread), "current_speed", "current_direction", "heading_error0")
 
 
 def draw(nominal: VehicleParams, spec: MonteCarloSection, n: int | None = None,
@@ -176,14 +179,11 @@ def draw(nominal: VehicleParams, spec: MonteCarloSection, n: int | None = None,
     seed = spec.seed if seed is None else int(seed)
     if n < 0 or start < 0:
         raise ValueError(f"draw: n ({n}) and start ({start}) must be >= 0")
-    names = quantities()
+    names = quantities(nominal)
     words = philox_words(seed, np.arange(start, start + n), len(names))
     col = {name: words[:, j] for j, name in enumerate(names)}
     factors = pd.DataFrame({name: np.maximum(1.0 + spec.spread_of(g) * _xi(col[name], spec.distribution), 0.05)
-                            for g in AXIS_GROUPS for name in DERIVATIVE_GROUPS[g]})
-    factors["mass"] = np.maximum(1.0 + spec.spread_of("mass") * _xi(col["mass"], spec.distribution), 0.05)
-    for a in "xyz":
-        factors[f"I{a}"] = np.maximum(1.0 + spec.spread_of("inertia") * _xi(col[f"I{a}"], spec.distribution), 0.05)
+                            for name, g in nominal.spread_quantities()})
     factors["current_speed_mps"] = spec.current_speed_max * uniform01(col["current_speed"])
     factors["current_direction_rad"] = -np.pi + 2.0 * np.pi * uniform01(col["current_direction"])
     e = spec.initial_heading_error
@@ -211,12 +211,7 @@ def from_factors(nominal: VehicleParams, factors: pd.DataFrame, seed: int) -> Sa
     factors = factors.reset_index(drop=True)
     n = len(factors)
     f = {k: factors[k].to_numpy(float) for k in factors.columns}
-    derivs = {name: nominal.derivatives[name] * f[name] for g in AXIS_GROUPS for name in DERIVATIVE_GROUPS[g]}
     speed, direction = f["current_speed_mps"], f["current_direction_rad"]
     current = np.stack([speed * np.cos(direction), speed * np.sin(direction), np.zeros(n)], -1)
-    params = nominal.broadcast(n).replace(
-        derivatives=derivs,
-        weight=nominal.weight * f["mass"], buoyancy=nominal.buoyancy * f["mass"],
-        inertia=tuple(nominal.inertia[i] * f[f"I{a}"] for i, a in enumerate("xyz")),
-    )
+    params = nominal.spread(f, n)  # the vehicle model's own spread
     return Samples(params, factors, current, f["heading_error0_rad"].copy(), int(seed))

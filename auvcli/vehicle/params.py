@@ -38,6 +38,12 @@ DERIVATIVE_GROUPS: dict[str, tuple[str, ...]] = {
 DERIVATIVE_NAMES: tuple[str, ...] = tuple(n for g in DERIVATIVE_GROUPS.values() for n in g)
 #: Added-mass derivatives (the ones that enter the mass matrix).
 ADDED_MASS_NAMES: tuple[str, ...] = tuple(n for n in DERIVATIVE_NAMES if n.endswith("dot"))
+#: The Monte Carlo spread of the NPS AUV II: (quantity, spread group), in the order of the random
+#: stream words (:func:`auvcli.montecarlo.sampling.draw`): every derivative by axis, the mass (weight and
+#: buoyancy together), the three moments of inertia.
+SPREAD: tuple[tuple[str, str], ...] = (
+    tuple((n, g) for g, names in DERIVATIVE_GROUPS.items() for n in names)
+    + (("mass", "mass"), ("Ix", "inertia"), ("Iy", "inertia"), ("Iz", "inertia")))
 
 Number = float | np.ndarray
 
@@ -150,6 +156,22 @@ class VehicleParams:
             d.update(changes["derivatives"])
             changes["derivatives"] = d
         return dataclasses.replace(self, **changes)
+
+    def spread(self, f: Mapping[str, np.ndarray], n: int) -> VehicleParams:
+        """``n`` vehicles around this one: each quantity of :data:`SPREAD` times its factor ``f[name]`` (n,).
+
+        The mass factor scales weight and buoyancy together (the vehicle stays neutrally buoyant).
+        """
+        derivs = {name: self.derivatives[name] * f[name] for name, g in SPREAD if g not in ("mass", "inertia")}
+        return self.broadcast(n).replace(
+            derivatives=derivs, weight=self.weight * f["mass"], buoyancy=self.buoyancy * f["mass"],
+            inertia=tuple(self.inertia[i] * f[f"I{a}"] for i, a in enumerate("xyz")),
+        )
+
+    @staticmethod
+    def spread_quantities() -> tuple[tuple[str, str], ...]:
+        """(quantity, spread group) of the Monte Carlo spread (:data:`SPREAD`)."""
+        return SPREAD
 
     def without_products_of_inertia(self, which: tuple[str, ...] = ("xy", "yz")) -> VehicleParams:
         """A copy with the named products of inertia (``"xy"``, ``"yz"``, ``"xz"``) set to 0."""

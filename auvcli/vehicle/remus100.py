@@ -31,6 +31,21 @@ INPUT_UNITS: tuple[str, ...] = ("rad", "rad", "rad/s")
 
 Number = float | np.ndarray
 
+#: The Monte Carlo spread of the REMUS 100: (parameter, spread group of ``[montecarlo.spread]``), in the
+#: order of the random stream words. Each axis group scales that axis's damping and lift figures;
+#: ``mass`` scales the density of the spheroid (mass and inertia together; B = W x buoyancy_ratio
+#: follows, so the vehicle stays neutrally buoyant); the inertia follows from the spheroid, so the
+#: ``inertia`` group has no parameter of this model.
+SPREAD: tuple[tuple[str, str], ...] = (
+    ("surge_time_constant", "surge"), ("hull_drag_coefficient", "surge"), ("surge_damping_decay", "surge"),
+    ("sway_time_constant", "sway"), ("crossflow_drag_coefficient", "sway"),
+    ("planform_fraction", "heave"), ("oswald_efficiency", "heave"),
+    ("roll_damping_ratio", "roll"), ("roll_added_inertia_ratio", "roll"),
+    ("pitch_damping_ratio", "pitch"), ("stern_plane_lift_coefficient", "pitch"),
+    ("yaw_time_constant", "yaw"), ("rudder_lift_coefficient", "yaw"),
+    ("mass_density", "mass"),
+)
+
 
 @dataclasses.dataclass(frozen=True)
 class Remus100Params:
@@ -94,6 +109,39 @@ class Remus100Params:
     def replace(self, **changes) -> Remus100Params:
         """A copy with some fields changed (e.g. arrays for a batch)."""
         return dataclasses.replace(self, **changes)
+
+    def map_numeric(self, fn) -> Remus100Params:
+        """A copy with ``fn`` applied to every numeric field of the equations (not the actuator limits)."""
+        ch = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name in _NUMERIC}
+        ch = {k: tuple(fn(c) for c in v) if k in ("cg", "cb") else fn(v) for k, v in ch.items()}
+        return dataclasses.replace(self, **ch)
+
+    def broadcast(self, batch: int) -> Remus100Params:
+        """A batched copy of a single-vehicle set, repeated ``batch`` times."""
+        return self.map_numeric(lambda v: np.full(batch, float(v)) if np.ndim(v) == 0 else v)
+
+    def index(self, i: int) -> Remus100Params:
+        """Vehicle ``i`` of a batched set, as a single-vehicle set."""
+        return self.map_numeric(lambda v: float(np.asarray(v)[i]) if np.ndim(v) else v)
+
+    def select(self, idx) -> Remus100Params:
+        """The vehicles at indices (or boolean mask) ``idx`` of a batched set."""
+        return self.map_numeric(lambda v: np.asarray(v)[idx] if np.ndim(v) else v)
+
+    def spread(self, f, n: int) -> Remus100Params:
+        """``n`` vehicles around this one: each parameter of :data:`SPREAD` times its factor ``f[name]`` (n,)."""
+        return self.broadcast(n).replace(**{name: getattr(self, name) * np.asarray(f[name], float)
+                                            for name, _ in SPREAD})
+
+    @staticmethod
+    def spread_quantities() -> tuple[tuple[str, str], ...]:
+        """(parameter, spread group) of the Monte Carlo spread (:data:`SPREAD`)."""
+        return SPREAD
+
+
+#: Fields of :class:`Remus100Params` that the equations read (batchable); the rest are names and actuator limits.
+_NUMERIC = frozenset(f.name for f in dataclasses.fields(Remus100Params)) - {
+    "name", "source", "fin_limit", "propeller_limit", "fin_time_constant", "propeller_time_constant", "fin_rate_limit"}
 
 
 @dataclasses.dataclass(frozen=True, eq=False)

@@ -88,3 +88,9 @@ def test_init_writes_both_vehicle_files(cli, tmp_path: Path):
     for name in ("nps_auv_ii", "remus100"):
         written = tmp_path / "w" / "vehicles" / f"{name}.toml"
         assert written.read_bytes() == (configs_dir() / "vehicles" / f"{name}.toml").read_bytes()
+
+
+def test_remus_montecarlo_finishes(cli, tmp_path: Path):
+    r = cli("montecarlo", "--vehicle", "remus100", "--samples", "4", "--out", str(tmp_path / "mc"), "--json")
+    assert r.code == 0, r.stderr
+    assert json.loads(r.stdout)["vehicle"] == "remus100"

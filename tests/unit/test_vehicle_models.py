@@ -118,3 +118,25 @@ def test_remus_compiled_loop_flies_the_remus_rows(remus_runs):
     psi = fast.x[0, 11]
     # regression-free sanity: the vehicle turned towards the 10 deg course (not the NPS AUV II's equations)
     assert 0.5 * np.radians(10.0) < psi < 1.5 * np.radians(10.0)
+
+
+def test_remus_montecarlo_spread_is_its_own():
+    from auvcli.montecarlo.sampling import draw
+    from auvcli.vehicle.remus100 import SPREAD
+
+    p = _params("remus100")
+    spec = load_config(None).section("montecarlo")
+    s = draw(p, spec, n=6, seed=4)
+    assert s.params.batch_shape == (6,)
+    for name, group in SPREAD:  # analytic: each parameter is its nominal times its drawn factor
+        f = s.factors[name].to_numpy()
+        np.testing.assert_array_equal(getattr(s.params, name), getattr(p, name) * f)
+        assert np.all(np.abs(f - 1.0) <= spec.spread_of(group) + 1e-15)  # uniform +-spread
+    assert p.buoyancy_ratio == 1.0 and np.all(s.params.buoyancy_ratio == 1.0)  # analytic: stays neutral
+    # analytic: sample i depends on (seed, i) only
+    tail = draw(p, spec, n=2, seed=4, start=4)
+    np.testing.assert_array_equal(tail.factors.to_numpy(), s.factors.to_numpy()[4:])
+    cm = models.compile_model(s.params)  # the batch compiles; the mass follows the density factor
+    m = cm.M_RB[:, 0, 0]
+    np.testing.assert_allclose(m / models.compile_model(p).M_RB[0, 0], s.factors["mass_density"].to_numpy(),
+                               rtol=1e-12)
