@@ -213,8 +213,8 @@ def resolved_config(config: Any) -> dict[str, Any]:
         else ``configs/...`` for a shipped file, else absolute), ``origin`` (how it was chosen:
         ``--config``, ``auvcli.toml`` found in the working folder, or ``shipped``),
         ``sha256`` (of its bytes), ``vehicle``
-        (``file``, ``sha256``, ``water_density_kg_m3``), ``scenario`` (the parsed TOML as
-        written) and ``sections`` (every section reader's result, defaults applied).
+        (``file``, ``sha256``, ``water_density_kg_m3``, ``model``: the registered vehicle model),
+        ``scenario`` (the parsed TOML as written) and ``sections`` (every section reader's result, defaults applied).
     """
     path = getattr(config, "path", None)
     vehicle = getattr(config, "vehicle", None)
@@ -228,6 +228,7 @@ def resolved_config(config: Any) -> dict[str, Any]:
             "file": _shown(vfile),
             "sha256": file_sha256(vfile),
             "water_density_kg_m3": _plain(getattr(vehicle, "water_density", None)),
+            "model": getattr(vehicle, "model", None),
         },
         "scenario": _plain(getattr(config, "raw", {})),
         "sections": {name: _plain(sections[name]) for name in sorted(sections)},

@@ -94,7 +94,8 @@ def gains_figure(df: pd.DataFrame) -> Figure:
     d = df.sort_values("speed_mps")
     ax2.plot(d.speed_mps, d.eta, "--", color="tab:gray", label=label("eta") + ", right axis")
     ax2.set_ylabel(label("eta"))
-    ax[2].set_yscale("log")
+    if (d.switching_gain.dropna() > 0).all():  # a vehicle whose rudder turns the other way has g < 0: linear axis
+        ax[2].set_yscale("log")
     ax[2].set_ylabel(label("switching_gain", symbol=False))
     ax[2].set_title("switching gain g and reaching rate η")
     h1, l1 = ax[2].get_legend_handles_labels()

@@ -81,7 +81,12 @@ class SweepResult:
     def open_loop_poles(self, which: str = "numeric") -> np.ndarray:
         """Eigenvalues of the yaw-plane A, sorted by real part (descending), (N, 3) complex."""
         A = (self.numeric if which == "numeric" else self.analytic).A
-        ev = np.linalg.eigvals(A)
+        ok = np.isfinite(A).all(axis=(-2, -1))  # a vehicle model without this model: NaN rows
+        if ok.all():
+            ev = np.linalg.eigvals(A)
+        else:
+            ev = np.full(A.shape[:-1], np.nan + 0j)
+            ev[ok] = np.linalg.eigvals(A[ok])
         key = np.lexsort((ev.imag, -ev.real), axis=-1)
         return np.take_along_axis(ev, key, axis=-1)
 

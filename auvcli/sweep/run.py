@@ -35,7 +35,7 @@ from auvcli.sweep.spec import SweepSection
 from auvcli.sweep.validate import check_grid
 from auvcli.trim import RPM_PER_RAD_S, TrimPoint, trim
 from auvcli.vehicle.dynamics import Model
-from auvcli.vehicle.models import compile_model
+from auvcli.vehicle.models import compile_model, for_params
 from auvcli.vehicle.params import VehicleParams
 
 STAGES = ("trim", "linearise", "design", "simulate")
@@ -147,15 +147,22 @@ def plan_sweep(params: VehicleParams, speeds: np.ndarray, design: DesignSpec, ma
     done = on_stage or (lambda s: None)
     sp = np.asarray(speeds, float)
     check_grid(design, sp)
+    if design.model.name == "analytic":
+        for_params(params).check_analytic("yaw", "[design] model analytic")
     model = model or compile_model(params)
     tp = trim(params, sp, model=model, require_feasible=False)
     done("trim")
     num = numeric(params, tp, model=model).yaw()
-    ana = analytic_yaw(params, sp)
+    ana = analytic_yaw(params, sp) if "yaw" in for_params(params).analytic_planes else _not_available(num)
     done("linearise")
     law, dreason = _design_all(ana if design.model.name == "analytic" else num, design)
     done("design")
     return SweepPlan(params, sp, tp, num, ana, law, dreason, manoeuvre)
+
+
+def _not_available(num: LinearModel) -> LinearModel:
+    """The analytic columns of a vehicle model without a closed-form yaw model: NaN, shaped as ``num``."""
+    return dataclasses.replace(num, A=np.full_like(num.A, np.nan), B=np.full_like(num.B, np.nan), method="analytic")
 
 
 def _law_rows(law: SlidingModeLaw, lo: int, hi: int) -> SlidingModeLaw:

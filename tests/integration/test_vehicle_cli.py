@@ -94,3 +94,17 @@ def test_remus_montecarlo_finishes(cli, tmp_path: Path):
     r = cli("montecarlo", "--vehicle", "remus100", "--samples", "4", "--out", str(tmp_path / "mc"), "--json")
     assert r.code == 0, r.stderr
     assert json.loads(r.stdout)["vehicle"] == "remus100"
+
+
+def test_remus_sweep_has_no_analytic_columns(cli, tmp_path: Path):
+    import pandas as pd
+
+    out = tmp_path / "sw"
+    r = cli("sweep", "--config", str(configs_dir() / "sweep.toml"), "--vehicle", "remus100", "--out", str(out),
+            "--json")
+    assert r.code == 0, r.stderr
+    assert json.loads(r.stdout)["vehicle"] == "remus100"
+    df = pd.read_csv(out / "sweep.csv")
+    # analytic: the REMUS 100 has no closed-form yaw model; its columns are empty, the numeric ones are not
+    assert df["A_rr_analytic"].isna().all() and df["A_rr_numeric"].notna().all()
+    assert df["feasible"].any()
