@@ -7,8 +7,9 @@ Writes into ``DIR`` (default: the current folder)::
     study.toml                the design-study config (auvcli study)
     autopilot.toml            the steering-and-diving config (auvcli autopilot)
     vehicles/nps_auv_ii.toml  the vehicle data both name (``[vehicle] file``, relative to the config)
-    vehicles/remus100.toml    the REMUS 100 vehicle file (``--vehicle remus100``, ``[vehicle] model = "remus100"``)
     missions/example.toml     the example waypoint mission
+    vehicles/remus100.toml    the REMUS 100 vehicle file (``--vehicle remus100``, ``[vehicle] model = "remus100"``)
+    remus100_scenario.toml    the paper's manoeuvre flown by the REMUS 100 (``[vehicle] model = "remus100"``)
 
 All or nothing (:func:`auvcli.output.fileset.write_file_set`): nothing is overwritten without ``--force``
 (an existing file is a usage error, exit 2, one line naming it, and then no file is written at
@@ -33,8 +34,10 @@ FILES: tuple[tuple[str, str, str], ...] = (
     ("study.toml", "study.toml", "the design-study config (auvcli study --config study.toml)"),
     ("autopilot.toml", "autopilot.toml", "the steering-and-diving config (auvcli autopilot --config autopilot.toml)"),
     ("vehicles/nps_auv_ii.toml", "vehicles/nps_auv_ii.toml", "the vehicle data the configs name"),
-    ("vehicles/remus100.toml", "vehicles/remus100.toml", "the REMUS 100 vehicle file (--vehicle remus100)"),
     ("missions/example.toml", "missions/example.toml", "an example waypoint mission"),
+    ("vehicles/remus100.toml", "vehicles/remus100.toml", "the REMUS 100 vehicle file (--vehicle remus100)"),
+    ("remus100_scenario.toml", "remus100_scenario.toml",
+     "the paper's manoeuvre flown by the REMUS 100 (auvcli simulate --config remus100_scenario.toml)"),
 )
 
 

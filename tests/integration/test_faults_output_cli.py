@@ -24,7 +24,7 @@ from auvcli.resources import configs_dir
 
 #: What ``auvcli init`` writes (relative paths).
 INIT_FILES = ("auvcli.toml", "sweep.toml", "study.toml", "autopilot.toml", "vehicles/nps_auv_ii.toml",
-              "missions/example.toml")
+              "missions/example.toml", "vehicles/remus100.toml", "remus100_scenario.toml")
 
 EDITED = b"# my edited config\n"
 
@@ -102,7 +102,8 @@ def test_init_refused_target_writes_nothing(initialised, cli, one_line_error, bl
         p.unlink()
         p.mkdir()
     else:
-        (p / "nps_auv_ii.toml").unlink()
+        for name in ("nps_auv_ii.toml", "remus100.toml"):
+            (p / name).unlink()
         p.rmdir()
         p.write_text("a file named vehicles\n")
     before = snapshot(initialised)
@@ -178,8 +179,8 @@ def test_init_temporaries_never_touch_a_users_file(initialised, cli):
     assert not stale.exists(), "the stale staging folder auvcli provably made is removed"
     assert (initialised / "auvcli.toml").read_bytes() == (configs_dir() / "paper.toml").read_bytes()
     names = sorted(p.name for p in initialised.iterdir())
-    assert names == sorted(["auvcli.toml", "sweep.toml", "study.toml", "autopilot.toml", "vehicles", "missions",
-                            user.name, lookalike.name]), names
+    assert names == sorted(["auvcli.toml", "sweep.toml", "study.toml", "autopilot.toml", "remus100_scenario.toml",
+                            "vehicles", "missions", user.name, lookalike.name]), names
 
 
 # ------------------------------------------------------------------ T4: symlinked sub-folders

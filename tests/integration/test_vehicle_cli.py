@@ -88,6 +88,19 @@ def test_init_writes_both_vehicle_files(cli, tmp_path: Path):
     for name in ("nps_auv_ii", "remus100"):
         written = tmp_path / "w" / "vehicles" / f"{name}.toml"
         assert written.read_bytes() == (configs_dir() / "vehicles" / f"{name}.toml").read_bytes()
+    # the REMUS scenario copy names the copied vehicle file (next to it), not the shipped one
+    s = cli("trim", "--speed", "1.5", "--config", str(tmp_path / "w" / "remus100_scenario.toml"), "--json")
+    assert s.code == 0 and json.loads(s.stdout)["vehicle"] == "remus100", s.stderr
+    assert "the shipped copy" not in s.stderr
+
+
+def test_remus_scenario_manoeuvre_settles(cli):
+    r = cli("simulate", "--speed", "1.5", "--config", str(configs_dir() / "remus100_scenario.toml"), "--json")
+    assert r.code == 0, r.stderr
+    rec = json.loads(r.stdout)
+    # regression (this model, the scaled paper manoeuvre): eq. 22 holds and the 30 deg step settles
+    assert rec["vehicle"] == "remus100" and rec["eq22_holds"]
+    assert abs(rec["heading_error_final_deg"]) < 0.5 and rec["settling_time_s"] is not None
 
 
 def test_remus_montecarlo_finishes(cli, tmp_path: Path):
@@ -108,3 +121,13 @@ def test_remus_sweep_has_no_analytic_columns(cli, tmp_path: Path):
     # analytic: the REMUS 100 has no closed-form yaw model; its columns are empty, the numeric ones are not
     assert df["A_rr_analytic"].isna().all() and df["A_rr_numeric"].notna().all()
     assert df["feasible"].any()
+
+
+def test_remus_follows_the_example_mission_with_smc(cli, tmp_path: Path):
+    r = cli("follow", "--vehicle", "remus100", "--seeds", "0:1", "--laws", "smc", "--ideal-sensors",
+            "--out", str(tmp_path / "f"), "--json")
+    assert r.code == 0, r.stderr
+    rec = json.loads(r.stdout)
+    assert rec["vehicle"] == "remus100"
+    # regression (this model and mission, true state): the SMC finishes all six legs
+    assert [run["finished"] for run in rec["runs"]] == [True], rec["runs"]
