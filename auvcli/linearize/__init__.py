@@ -29,7 +29,7 @@ if TYPE_CHECKING:
 from auvcli.errors import UsageError
 from auvcli.trim import TrimPoint, check_speed_range
 from auvcli.vehicle.dynamics import INPUT_NAMES, INPUT_UNITS, STATE_NAMES, STATE_UNITS, Model
-from auvcli.vehicle.models import compile_model
+from auvcli.vehicle.models import compile_model, for_params
 from auvcli.vehicle.params import VehicleParams
 
 #: Unit of every signal name (SI; the propeller input is in rad/s).
@@ -243,6 +243,7 @@ def eq8_coefficients(params: VehicleParams, speed: float | np.ndarray) -> dict[s
         ``Yvdot, Yrdot, Yv, Yr, Xudot, Ydr, Nvdot, Nrdot, Nv, Nr, Ndr`` (the barred
         quantities; Ydr and Ndr include the u0^2 factor as eq. 8 prints them).
     """
+    for_params(params).check_analytic("yaw", "analytic linearisation")  # the NPS AUV II's derivatives only
     u0 = np.asarray(speed, float)
     rho, L, d = params.water_density, params.length, params.derivatives
     h = 0.5 * rho

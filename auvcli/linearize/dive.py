@@ -26,7 +26,7 @@ from auvcli.linearize import (
     plane_model,
 )
 from auvcli.vehicle.dynamics import Model
-from auvcli.vehicle.models import compile_model
+from auvcli.vehicle.models import compile_model, for_params
 from auvcli.vehicle.params import VehicleParams
 
 
@@ -54,6 +54,7 @@ def dive_coefficients(params: VehicleParams, speed: float | np.ndarray) -> dict[
         ``Mtheta`` (pitch moment per rad of theta, -(z_G W - z_B B), N m; < 0 restoring)
         and ``Ztheta`` (heave force per rad, -(W - B) sin 0 = 0).
     """
+    for_params(params).check_analytic("dive", "analytic linearisation")  # the NPS AUV II's derivatives only
     u0 = np.asarray(speed, float)
     rho, L, d = params.water_density, params.length, params.derivatives
     h = 0.5 * rho
