@@ -189,7 +189,7 @@ def run_bench(
         B = 1 runs of 10 x ``steps`` steps, best of max(3, ``repeat``)) when numba is installed;
         key ``ratios``.
     """
-    from auvcli.vehicle.dynamics import compile_model
+    from auvcli.vehicle.models import compile_model
 
     bs = sorted({int(b) for b in batches})
     if not bs or bs[0] < 1 or bs[-1] > 1_000_000:

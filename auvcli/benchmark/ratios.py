@@ -101,7 +101,7 @@ def run_ratios(spec: WorkloadSpec, *, batch: int = 4096, steps: int = 40, one_st
 
 def _loop_of(wl, B: int, backend: str, vehicle: int | None = None):
     """The closed loop of the workload's first ``B`` runs (``vehicle``: only that run) on ``backend``."""
-    from auvcli.vehicle.dynamics import compile_model
+    from auvcli.vehicle.models import compile_model
 
     idx = wl.vehicles(B)
     if vehicle is not None:
@@ -139,12 +139,12 @@ def _time_batch(wl, dt: float, *, batch: int, steps: int, loop_vehicles: int, re
     """The batch timings of :func:`run_ratios`: 1 and 2 threads, the kernel-only ceiling, the per-vehicle loop."""
     from auvcli.simulate.compiled import run_compiled
     from auvcli.simulate.loop import run
-    from auvcli.vehicle.dynamics_numba import CompiledDerivative
+    from auvcli.vehicle.models import for_model
 
     t: dict[str, float] = {}
     say(f"B = {batch}: compiled loop on 1 and 2 threads, kernel-only ceiling")
     clb, xb = _loop_of(wl, batch, "numba")
-    kern = CompiledDerivative(clb.plant.model)
+    kern = for_model(clb.plant.model).compiled(clb.plant.model)
     xk = np.array(xb, float)
     uk = np.ascontiguousarray(clb.u_hold)
     cur = clb.plant.current_ned

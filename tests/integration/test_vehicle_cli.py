@@ -131,3 +131,12 @@ def test_remus_follows_the_example_mission_with_smc(cli, tmp_path: Path):
     assert rec["vehicle"] == "remus100"
     # regression (this model and mission, true state): the SMC finishes all six legs
     assert [run["finished"] for run in rec["runs"]] == [True], rec["runs"]
+
+
+def test_remus_autopilot_runs_its_checks(cli, tmp_path: Path):
+    r = cli("autopilot", "--config", str(configs_dir() / "autopilot.toml"), "--vehicle", "remus100",
+            "--out", str(tmp_path / "ap"), "--json")
+    # the paper-derived autopilot.toml checks may fail on this vehicle (exit 1), but the study runs and is written
+    assert r.code in (0, 1), r.stderr
+    assert json.loads(r.stdout)["vehicle"] == "remus100"
+    assert (tmp_path / "ap" / "index.html").is_file()
