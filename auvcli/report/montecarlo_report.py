@@ -28,6 +28,7 @@ from auvcli.report import layout as L
 from auvcli.report.layout import escape
 from auvcli.report.montecarlo_figures import LABELS, failure_map, histograms
 from auvcli.report.save import save_figure, shown_and_alternates
+from auvcli.vehicle.models import title_of
 
 FILES = ("results.csv", "worst.csv", "summary.json", "histograms.png", "failures.png", "provenance.json",
          "index.html")
@@ -218,7 +219,7 @@ def render(result: MonteCarloResult, summary: dict, provenance: dict, *, files: 
     fig_f = L.figure(img["failures"], "Final heading error against the ocean current's speed.",
                      alternates=alts.get(img["failures"], ()), alt="failures against current")
     body = f"""<h1>Monte Carlo robustness of the sliding-mode yaw law</h1>
-<p class="sub">{s['samples']} random vehicles and environments around the nominal NPS AUV II at
+<p class="sub">{s['samples']} random vehicles and environments around the nominal {_e(title_of(cfg))} at
 {_n(s['speed_mps'], 'g', 'm/s')};
 the controller is designed once, on the nominal model. Every law flies the same samples.</p>
 <div class="badges">{rates}</div>

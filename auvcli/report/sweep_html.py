@@ -16,6 +16,7 @@ import pandas as pd
 
 from auvcli.report import layout as L
 from auvcli.report.names import count
+from auvcli.vehicle.models import title_of
 
 TABLE_COLS = [("speed_mps", "u0 (m/s)", "speed"), ("propeller_rpm", "propeller (rpm)", "{:.0f}"),
               ("K_v", "K_v (rad s/m)", "{:.4f}"), ("K_r", "K_r (s)", "{:.4f}"), ("S_v", "S_v", "{:.4f}"),
@@ -157,7 +158,7 @@ def render(df: pd.DataFrame, summary: dict, figures: list[tuple[str, str]], prov
                 "feasibility": f"saturated &gt; {L.num(100 * f['max_saturation_fraction'], 'g', '%')} of the run, "
                                f"or final heading error &gt; {L.num(f['course_tolerance_deg'], 'g', 'deg')}, "
                                f"or no trim within limits"}
-    body = f"""<h1>Speed sweep of the NPS AUV II sliding-mode yaw law</h1>
+    body = f"""<h1>Speed sweep of the {html.escape(title_of(cfg))} sliding-mode yaw law</h1>
 <p>{count(summary['n_speeds'], 'speed')} from {L.num(min(summary['speeds']), 'g', 'm/s')} to
 {L.num(max(summary['speeds']), 'g', 'm/s')}; <b>{summary['n_feasible']}</b> feasible. For every speed: trim (eq. 6),
 numeric (full 6-DOF) and analytic (eq. 9) yaw-plane models, the sliding-mode design (eqs. 23-28) and the

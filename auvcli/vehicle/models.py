@@ -126,6 +126,12 @@ def get(name: str) -> VehicleModel:
         raise UsageError(f"vehicle model {name!r} is not registered: choose one of {', '.join(MODELS)}") from None
 
 
+def title_of(provenance_config: dict | None) -> str:
+    """The vehicle's printed name from a provenance config record (``vehicle.model``; default the NPS AUV II)."""
+    name = ((provenance_config or {}).get("vehicle") or {}).get("model") or DEFAULT
+    return MODELS[name].title if name in MODELS else str(name)
+
+
 def for_params(params: Any) -> VehicleModel:
     """The entry whose parameter type ``params`` is."""
     key = _type_key(params)
