@@ -65,7 +65,9 @@ def test_autopilot_command_writes_the_report(cli, tmp_path, broken_links_of):
     from auvcli.output.serialize import json_safe
 
     api = auvcli.autopilot(cfgp)
-    assert json.loads(dumps(json_safe(api.summary()))) == s and api.checks.all_passed
+    cli_rec = {k: v for k, v in s.items() if k != "vehicle"}  # the CLI's JSON ends with the vehicle's name
+    assert s["vehicle"] == "nps_auv_ii"
+    assert json.loads(dumps(json_safe(api.summary()))) == cli_rec and api.checks.all_passed
     assert list(api.to_pandas()["variant"]) == list(runs["variant"])
 
 
@@ -205,7 +207,8 @@ def test_montecarlo_coupled(cli, tmp_path, broken_links_of):
     from auvcli.output.serialize import json_safe
 
     api = auvcli.montecarlo(samples=3, autopilot="coupled", ideal_sensors=True)
-    assert json.loads(dumps(json_safe(api.summary()))) == s
+    assert s["vehicle"] == "nps_auv_ii"  # the CLI's JSON ends with the vehicle's name
+    assert json.loads(dumps(json_safe(api.summary()))) == {k: v for k, v in s.items() if k != "vehicle"}
 
 
 def test_montecarlo_bad_autopilot_exit_2(cli, one_line_error, tmp_path):

@@ -114,7 +114,9 @@ def test_api_follow_gives_the_cli_result(report, tiny):
 
     res, _ = report
     result = auvcli.follow(tiny, seeds=range(0, 2))
-    assert json.loads(dumps(json_safe(result.summary()))) == json.loads(res.stdout)
+    cli_rec = json.loads(res.stdout)
+    assert cli_rec.pop("vehicle") == "nps_auv_ii"  # the CLI's JSON ends with the vehicle's name
+    assert json.loads(dumps(json_safe(result.summary()))) == cli_rec
     assert list(result.to_pandas()["law"]) == ["smc", "smc", "pid", "pid"]
 
 

@@ -140,3 +140,19 @@ def test_remus_autopilot_runs_its_checks(cli, tmp_path: Path):
     assert r.code in (0, 1), r.stderr
     assert json.loads(r.stdout)["vehicle"] == "remus100"
     assert (tmp_path / "ap" / "index.html").is_file()
+
+
+def test_remus_study_runs(cli, tmp_path: Path):
+    text = (configs_dir() / "study.toml").read_text()
+    text = text.replace('file = "vehicles/nps_auv_ii.toml"', 'model = "remus100"')
+    text = text.replace("mc_samples = 20", "mc_samples = 2")
+    text = text.replace("poles = [[0.0, -0.41, -0.42], [0.0, -0.25, -0.3], [0.0, -0.7, -0.8]]",
+                        "poles = [[0.0, -0.41, -0.42]]")
+    text = text.replace("phi = [0.005, 0.02] ", "phi = [0.02] ")
+    cfg = tmp_path / "study.toml"
+    cfg.write_text(text)
+    r = cli("study", "--config", str(cfg), "--out", str(tmp_path / "st"), "--json")
+    assert r.code == 0, r.stderr
+    rec = json.loads(r.stdout)
+    assert rec["vehicle"] == "remus100"
+    assert "(REMUS 100, [vehicle] file of" in r.stderr
