@@ -142,3 +142,19 @@ def test_remus_montecarlo_spread_is_its_own():
     m = cm.M_RB[:, 0, 0]
     np.testing.assert_allclose(m / models.compile_model(p).M_RB[0, 0], s.factors["mass_density"].to_numpy(),
                                rtol=1e-12)
+
+
+def test_water_density_rule(tmp_path):
+    # analytic (the rule of Config.with_vehicle / [vehicle]): the config's rho for the config's own model,
+    # else the model's default (the density its data assume)
+    paper = load_config(None)
+    assert paper.vehicle.water_density == 1000.0
+    assert paper.with_vehicle("remus100").vehicle.water_density == 1026.0
+    assert paper.with_vehicle("nps_auv_ii").vehicle.water_density == 1000.0
+    cfg = tmp_path / "r.toml"
+    cfg.write_text('[vehicle]\nmodel = "remus100"\n')
+    own = load_config(cfg)
+    assert own.vehicle.model == "remus100" and own.vehicle.water_density == 1026.0
+    assert own.with_vehicle("nps_auv_ii").vehicle.water_density == 1000.0
+    cfg.write_text('[vehicle]\nmodel = "remus100"\nwater_density_kg_m3 = 1020.0\n')
+    assert load_config(cfg).vehicle.load().water_density == 1020.0
