@@ -38,7 +38,7 @@ from auvcli.simulate.blocks.user_law import backend_of, with_user_law
 from auvcli.simulate.flown import setup_record
 from auvcli.simulate.loop import run
 from auvcli.trim import TrimPoint
-from auvcli.vehicle.dynamics import compile_model
+from auvcli.vehicle.models import compile_model
 from auvcli.vehicle.params import VehicleParams
 
 #: Laws flown on the same samples (and the ``ismc`` / ``sta`` entries of ``[autopilot] switching``).
@@ -285,7 +285,7 @@ class CoupledDigest:
         spec, flight = self.plan.spec, self.plan.flight
         table = pd.concat([k[k["law"] == law] for law in flight.laws for k in self.kept], ignore_index=True)
         diverged = int(np.isfinite(table["diverged_time_s"].to_numpy(float)).sum())
-        samples = SampleIndex(spec, np.concatenate(self.speeds), int(spec.seed))
+        samples = SampleIndex(spec, np.concatenate(self.speeds), int(spec.seed), self.plan.nominal.spread_quantities())
         return CoupledMonteCarloResult(table, samples, spec, flight.manoeuvre, diverged,
                                        loop=flight.with_users(self.loop or {}), streamed=True)
 

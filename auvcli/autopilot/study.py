@@ -52,7 +52,8 @@ from auvcli.simulate.blocks.user_law import with_user_law
 from auvcli.simulate.flown import setup_record
 from auvcli.simulate.loop import run
 from auvcli.trim import TrimPoint
-from auvcli.vehicle.dynamics import STATE_NAMES, compile_model
+from auvcli.vehicle.dynamics import STATE_NAMES
+from auvcli.vehicle.models import compile_model
 from auvcli.vehicle.params import VehicleParams
 
 #: Trace decimation of the study (every sample: a decimated trace would alias the sign law's chattering).

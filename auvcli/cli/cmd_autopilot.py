@@ -24,6 +24,7 @@ def _shipped(laws: str) -> tuple[str, ...]:
 @cli.app.command("autopilot")
 def autopilot_cmd(
     config: Path = cli.ConfigOpt,
+    vehicle: str | None = cli.VehicleOpt,
     out: Path = OutOpt,
     force: bool = cli.ForceOpt,
     json_out: bool = cli.JsonOpt,
@@ -54,7 +55,7 @@ def autopilot_cmd(
     from auvcli.report.autopilot import write
     from auvcli.report.names import cell
 
-    cfg = cli.get_config(config)
+    cfg = cli.get_config(config, vehicle)
     OutputDir(out, force=force, command="autopilot").precheck()  # refuse a bad --out before any work
     from auvcli.config.sections.sensors import autopilot_with_sensors
 

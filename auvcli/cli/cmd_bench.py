@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from auvcli.cli.app import ConfigOpt, JsonOpt, app, emit_json, get_config
+from auvcli.cli.app import ConfigOpt, JsonOpt, VehicleOpt, app, emit_json, get_config
 from auvcli.config.sections.design import design_spec
 from auvcli.errors import UsageError
 
@@ -42,6 +42,7 @@ def bench_cmd(
                                  "--quick) in fresh processes against the floor each needs (e.g. python + NumPy + "
                                  "numba + one cached njit call), timed in turn, --repeat rounds (at least 3)."),
     config: Path = ConfigOpt,
+    vehicle: str | None = VehicleOpt,
     json_out: bool = JsonOpt,
 ) -> None:
     """Vehicle-steps per second of the closed-loop engine (NumPy and numba backends) for each batch size,
@@ -60,7 +61,7 @@ def bench_cmd(
         return
     if not 1 <= loop_vehicles <= 1000:
         raise UsageError(f"--loop-vehicles: value {loop_vehicles} not allowed: must be 1 .. 1000")
-    cfg = get_config(config)
+    cfg = get_config(config, vehicle)
     from auvcli import guards
 
     runs = 2 * repeat * sum(bs) + repeat * loop_vehicles  # both backends, the loop baseline

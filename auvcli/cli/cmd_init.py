@@ -8,6 +8,8 @@ Writes into ``DIR`` (default: the current folder)::
     autopilot.toml            the steering-and-diving config (auvcli autopilot)
     vehicles/nps_auv_ii.toml  the vehicle data both name (``[vehicle] file``, relative to the config)
     missions/example.toml     the example waypoint mission
+    vehicles/remus100.toml    the REMUS 100 vehicle file (``--vehicle remus100``, ``[vehicle] model = "remus100"``)
+    remus100_scenario.toml    the paper's manoeuvre flown by the REMUS 100 (``[vehicle] model = "remus100"``)
 
 All or nothing (:func:`auvcli.output.fileset.write_file_set`): nothing is overwritten without ``--force``
 (an existing file is a usage error, exit 2, one line naming it, and then no file is written at
@@ -22,7 +24,7 @@ from pathlib import Path
 
 import typer
 
-from auvcli.cli.app import app
+from auvcli.cli.app import JsonOpt, app, emit_json
 from auvcli.errors import UsageError
 
 #: (file in the shipped configs folder, name written in DIR, what it is).
@@ -33,6 +35,9 @@ FILES: tuple[tuple[str, str, str], ...] = (
     ("autopilot.toml", "autopilot.toml", "the steering-and-diving config (auvcli autopilot --config autopilot.toml)"),
     ("vehicles/nps_auv_ii.toml", "vehicles/nps_auv_ii.toml", "the vehicle data the configs name"),
     ("missions/example.toml", "missions/example.toml", "an example waypoint mission"),
+    ("vehicles/remus100.toml", "vehicles/remus100.toml", "the REMUS 100 vehicle file (--vehicle remus100)"),
+    ("remus100_scenario.toml", "remus100_scenario.toml",
+     "the paper's manoeuvre flown by the REMUS 100 (auvcli simulate --config remus100_scenario.toml)"),
 )
 
 
@@ -89,3 +94,22 @@ def init_cmd(
     written = init_files(Path(folder), force=force)
     for (_, _, what), path in zip(FILES, written, strict=True):
         typer.echo(f"wrote {display_path(path)}  ({what})")
+
+
+@app.command("vehicles")
+def vehicles_cmd(json_out: bool = JsonOpt) -> None:
+    """List the registered vehicle models: name (for --vehicle and [vehicle] model), vehicle file, citation."""
+    from auvcli.resources import configs_dir, display_path
+    from auvcli.vehicle.models import DEFAULT, MODELS
+
+    rows = [{"name": m.name, "title": m.title, "file": display_path(configs_dir() / m.file),
+             "citation": m.citation, "default": m.name == DEFAULT, "water_density_kg_m3": m.water_density,
+             "analytic_planes": list(m.analytic_planes)} for m in MODELS.values()]
+    if json_out:
+        emit_json({"vehicles": rows})
+        return
+    for r in rows:
+        lin = "analytic and numeric" if r["analytic_planes"] else "numeric"
+        typer.echo(f"{r['name']:<12} {r['title']}{' (default)' if r['default'] else ''}: {r['file']}; "
+                   f"water {r['water_density_kg_m3']:g} kg/m^3 unless the config sets it; {lin} linearisation")
+        typer.echo(f"{'':<12} {r['citation']}")

@@ -20,6 +20,7 @@ OutOpt = cli.out_folder_option("reports/sweep")
 def sweep_cmd(
     speeds: str = SpeedsOpt,
     config: Path = cli.ConfigOpt,
+    vehicle: str | None = cli.VehicleOpt,
     out: Path = OutOpt,
     json_out: bool = cli.JsonOpt,
     force: bool = cli.ForceOpt,
@@ -46,14 +47,14 @@ def sweep_cmd(
     from auvcli.output.serialize import json_safe
     from auvcli.report.names import cell, count
     from auvcli.speedgrid import format_speed, parse_speed_grid
-    from auvcli.vehicle.dynamics import compile_model
+    from auvcli.vehicle.models import compile_model
 
     fmts, dpi_v = cli.figure_options(formats, dpi)
     if chunk_size is not None and not 1 <= chunk_size <= 100_000:
         raise UsageError(f"--chunk-size: value {chunk_size} not allowed: must be 1 .. 100000")
     check_executor(workers, scheduler, timeout_s)
     grid = parse_speed_grid(speeds) if speeds is not None else None
-    cfg = cli.get_config(config)
+    cfg = cli.get_config(config, vehicle)
     OutputDir(out, force=force, command="sweep").precheck()  # refuse a bad --out before any work
     sec = cfg.section("sweep")
     name, file = "--speeds", None

@@ -72,7 +72,8 @@ from auvcli.simulate.blocks.user_law import with_user_law
 from auvcli.simulate.law_channels import law_channel
 from auvcli.simulate.loop import ClosedLoop, run
 from auvcli.trim import trim
-from auvcli.vehicle.dynamics import STATE_NAMES, compile_model
+from auvcli.vehicle.dynamics import STATE_NAMES
+from auvcli.vehicle.models import compile_model
 from auvcli.vehicle.params import VehicleParams
 
 #: Autopilots flown by :func:`run_follow` (the registry :data:`auvcli.control.laws.LAWS`).
@@ -157,8 +158,7 @@ def _layer(ap: AutopilotSpec, plane: str, spec: DesignSpec, linear, tp, law: str
     rule = ap.boundary_layer if variances.get("measured") else "fixed"  # true signals: the configured phi
     poles = (*spec.poles, tuning.integral_pole) if law == "ismc" else tuple(spec.poles)
     pre = control_laws.design_law(law, linear, tp, spec, tuning).design.law
-    bl = boundary_layer(rule, spec.phi, float(pre.eta[0]), poles, pre.S[0], pre.states, variances,
-                        lag)
+    bl = boundary_layer(rule, spec.phi, float(pre.eta[0]), poles, pre.S[0], pre.states, variances, lag)
     return dataclasses.replace(spec, phi=bl.phi), bl
 
 
@@ -180,7 +180,7 @@ def _designs(params: VehicleParams, speeds: np.ndarray, ap: AutopilotSpec, laws:
                           "dive-reduced", "[mission.autopilot]")
     var = {**measured_variances(sensors, float(ap.dt)), "measured": sensors is not None and sensors.enabled}
     lag = ((sensors.filter_rate_tau if sensors is not None and sensors.enabled and sensors.filter else 0.0)
-           + (float(ap.fin_time_constant if ap.fin_time_constant is not None else params.actuator_time_constant)
+           + (float(ap.fin_time_constant if ap.fin_time_constant is not None else params.fin_time_constant)
               if ap.actuator_lag else 0.0))
     planes = {"yaw": (lm.yaw(), yaw_spec), "depth": (lm.dive_reduced(), dep_spec)}
     layers: dict = {}

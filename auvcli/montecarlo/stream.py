@@ -61,13 +61,14 @@ class SampleIndex:
     spec: MonteCarloSection
     current_speed_mps: np.ndarray
     seed: int
+    spread: tuple | None = None  # the vehicle model's spread (None: the NPS AUV II's)
 
     def __len__(self) -> int:
         return len(self.current_speed_mps)
 
     def factor_rows(self, index: np.ndarray) -> pd.DataFrame:
         """The factor rows of samples ``index`` (as :meth:`auvcli.montecarlo.sampling.Samples.factor_rows`)."""
-        return draw_factors(self.spec, np.asarray(index, int), self.seed)
+        return draw_factors(self.spec, np.asarray(index, int), self.seed, spread=self.spread)
 
 
 class Digest(Protocol):
@@ -152,7 +153,8 @@ class YawDigest:
 
     def result(self, trim_source: str, residual: float) -> MonteCarloResult:
         """The :class:`MonteCarloResult` (its ``samples`` a :class:`SampleIndex`; ``to_pandas`` refuses)."""
-        samples = SampleIndex(self.plan.spec, self.speeds, int(self.plan.spec.seed))
+        samples = SampleIndex(self.plan.spec, self.speeds, int(self.plan.spec.seed),
+                              self.plan.nominal.spread_quantities())
         return self.plan.flight.result(self.plan, samples, self.kept, trim_source, residual)
 
 
