@@ -5,11 +5,11 @@ from __future__ import annotations
 import math
 import tomllib
 
+import _remus100_reference as ref  # tests/unit is on sys.path (pytest rootdir-relative import)
 import pytest
 
 from auvcli.config.remus_file import load_remus100
 from auvcli.errors import ConfigError
-from tests.unit import _remus100_reference as ref
 
 TEXT = ref.FILE.read_text(encoding="utf-8")
 

@@ -9,12 +9,12 @@ from __future__ import annotations
 
 import math
 
+import _remus100_reference as ref  # tests/unit is on sys.path (pytest rootdir-relative import)
 import numpy as np
 import pytest
 
 from auvcli.config.remus_file import load_remus100
 from auvcli.vehicle.remus100 import compile_model, kinetic_energy
-from tests.unit import _remus100_reference as ref
 
 RPM = math.pi / 30.0
 

@@ -20,13 +20,13 @@ from __future__ import annotations
 
 import math
 
+import _remus100_reference as ref  # tests/unit is on sys.path (pytest rootdir-relative import)
 import numpy as np
 import pytest
 from scipy.optimize import fsolve
 
 from auvcli.config.remus_file import load_remus100
 from auvcli.vehicle.remus100 import compile_model
-from tests.unit import _remus100_reference as ref
 
 RPM = math.pi / 30.0
 RES = [0, 1, 2, 3, 4, 5, 8]   # u_dot v_dot w_dot p_dot q_dot r_dot z_dot
