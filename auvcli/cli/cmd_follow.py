@@ -7,7 +7,9 @@ the file used is named on stderr, on stdout, on the page, in the provenance and 
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
+from typing import Any
 
 import typer
 
@@ -34,6 +36,22 @@ MissionOpt = typer.Option(None, "--mission", help="Mission file (TOML with [miss
                                                   "missions/example.toml next to the config, else the shipped one.")
 
 
+@dataclasses.dataclass(frozen=True)
+class _Options:
+    """The command's options other than the vehicle, its folder and the output mode (one per vehicle)."""
+
+    mission: Any
+    config: Any
+    seeds: Any
+    guidance: Any
+    laws: Any
+    ideal_sensors: Any
+    force: Any
+    fmts: Any
+    dpi_v: Any
+    self_contained: Any
+
+
 @app.command("follow")
 def follow_cmd(
     mission: Path = MissionOpt,
@@ -58,8 +76,58 @@ def follow_cmd(
 ) -> None:
     """Fly the mission with the sliding-mode and the PID autopilots on the 6-DOF model in its current;
     write metrics, figures and Foxglove MCAP logs to --out. A run that does not finish within
-    duration_limit_s is reported (finish_reason, one warning line), exit 0; a diverging run exits 3."""
+    duration_limit_s is reported (finish_reason, one warning line), exit 0; a diverging run exits 3.
+    --vehicle A,B flies each vehicle into --out/A, --out/B and prints them side by side."""
     fmts, dpi_v = figure_options(formats, dpi)
+    from auvcli.cli.per_vehicle import run_each, vehicle_list
+
+    names = vehicle_list(vehicle)
+    opts = _Options(mission=mission, config=config, seeds=seeds, guidance=guidance, laws=laws,
+                    ideal_sensors=ideal_sensors, force=force, fmts=fmts, dpi_v=dpi_v, self_contained=self_contained)
+    if len(names) == 1:
+        _follow_one(vehicle=vehicle, out=out, json_out=json_out, emit=True, opts=opts)
+        return
+    done = run_each(names, out, lambda v, o: _follow_one(vehicle=v, out=o, json_out=json_out, emit=not json_out,
+                                                        opts=opts))
+    _side_by_side(done, json_out)
+
+
+#: The metrics of the side-by-side table (means over each law's runs).
+_SIDE = ("finish_time_s", "cross_track_rms_m", "vertical_track_rms_m", "rudder_total_variation_rad",
+         "stern_plane_total_variation_rad")
+
+
+def _side_by_side(done: dict, json_out: bool) -> None:
+    """The laws of every vehicle side by side (stdout), or the JSON of every vehicle."""
+    from auvcli.cli.per_vehicle import table
+    from auvcli.output.serialize import json_safe
+    from auvcli.vehicle.models import MODELS
+
+    rows = []
+    for name, result in done.items():
+        for law, r in result.law_summary().iterrows():
+            rows.append({"vehicle": MODELS[name].title if name in MODELS else name, "law": law,
+                         "finished": f"{int(r.finished)}/{int(r.runs)}",
+                         **{k: r.get(f"{k}_mean") for k in _SIDE}})
+    if json_out:
+        emit_json(json_safe({"vehicles": {n: r.summary() for n, r in done.items()}, "side_by_side": rows,
+                             "vehicle": list(done)}))
+        return
+    for r in rows:
+        r["run"] = f"{r['vehicle']} · {r['law'].upper()}"
+    typer.echo("vehicles side by side (mean over each law's runs)")
+    for line in table(rows, (("run", "vehicle · law", ""), ("finished", "finished", ""),
+                             ("finish_time_s", "finish s", ".1f"),
+                             ("cross_track_rms_m", "y_e RMS m", ".3g"), ("vertical_track_rms_m", "z_e RMS m", ".3g"),
+                             ("rudder_total_variation_rad", "rudder TV", ".3g"),
+                             ("stern_plane_total_variation_rad", "stern TV", ".3g"))):
+        typer.echo(line)
+
+
+def _follow_one(*, vehicle, out, json_out, emit, opts: _Options) -> tuple:
+    """One vehicle's ``follow`` (the single-vehicle command): ``(model name, FollowResult)``; prints when ``emit``."""
+    (mission, config, seeds, guidance, laws,
+     ideal_sensors, force, fmts, dpi_v, self_contained) = dataclasses.astuple(opts)
     from auvcli.cli.app import check_file_option, note_file
     from auvcli.config.sections.mission import resolve_mission
     from auvcli.errors import InfeasibleError
@@ -108,9 +176,10 @@ def follow_cmd(
                       self_contained=self_contained, **({} if dpi_v is None else {"dpi": dpi_v}))
     for line in notices(result, shown):  # an unfinished mission is a result (exit 0), said on stderr
         od.notice(line)
-    if json_out:
-        emit_json(json_safe(result.summary()))
-        return
+    if json_out or not emit:
+        if emit:
+            emit_json(json_safe(result.summary()))
+        return cfg.vehicle.model, result
     met = result.metrics
     typer.echo(f"mission {shown}: {len(spec.waypoints) - 1} legs, {spec.leg_lengths.sum() / 1000:.3g} km, "
                f"{len(missions)} mission(s) x {len(law_list)} law(s); metrics after {spec.transient:g} s")
@@ -132,3 +201,4 @@ def follow_cmd(
     for line in design_lines(result.designs):  # phi of each sliding-mode plane and its rule's terms
         typer.echo(line)
     typer.echo(f"wrote {out}/index.html, metrics.csv, laws.csv, metrics.json, {', '.join(mcaps)}")
+    return cfg.vehicle.model, result

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
+from typing import Any
 
 import typer
 
@@ -14,6 +16,22 @@ SpeedsOpt = typer.Option(None, "--speeds", help="START:STOP[:STEP] (default step
                                                  "grid: 0.5:2.0 ends at 2.0) or a comma list, m/s; "
                                                  "default: [sweep] speeds of the config.")
 OutOpt = cli.out_folder_option("reports/sweep")
+
+
+@dataclasses.dataclass(frozen=True)
+class _Options:
+    """The command's options other than the vehicle, its folder and the output mode (one per vehicle)."""
+
+    speeds: Any
+    config: Any
+    force: Any
+    formats: Any
+    dpi: Any
+    self_contained: Any
+    workers: Any
+    scheduler: Any
+    chunk_size: Any
+    timeout_s: Any
 
 
 @cli.app.command("sweep")
@@ -36,7 +54,53 @@ def sweep_cmd(
     timeout_s: float = typer.Option(10.0, "--timeout-s", help="Seconds to wait for the Dask scheduler and a "
                                                               "first worker."),
 ) -> None:
-    """Sweep the operating envelope: one row per speed in sweep.csv, plots and index.html."""
+    """Sweep the operating envelope: one row per speed in sweep.csv, plots and index.html.
+    --vehicle A,B sweeps each vehicle into --out/A, --out/B and prints their feasible speed ranges."""
+    from auvcli.cli.per_vehicle import run_each, vehicle_list
+
+    names = vehicle_list(vehicle)
+    opts = _Options(speeds=speeds, config=config, force=force, formats=formats, dpi=dpi,
+                    self_contained=self_contained,
+                    workers=workers, scheduler=scheduler, chunk_size=chunk_size, timeout_s=timeout_s)
+    if len(names) == 1:
+        _sweep_one(vehicle=vehicle, out=out, json_out=json_out, emit=True, opts=opts)
+        return
+    done = run_each(names, out, lambda v, o: _sweep_one(vehicle=v, out=o, json_out=json_out, emit=not json_out,
+                                                        opts=opts))
+    _side_by_side(done, json_out)
+
+
+def feasible_range(result) -> dict:
+    """The vehicle's feasible speeds of a sweep: ``{"feasible_min_mps", "feasible_max_mps", "feasible", "speeds"}``
+    (the extremes of the feasible grid speeds; None when none is feasible)."""
+    ok = result.speed[result.feasible]
+    return {"feasible_min_mps": float(ok.min()) if len(ok) else None,
+            "feasible_max_mps": float(ok.max()) if len(ok) else None,
+            "feasible": int(result.feasible.sum()), "speeds": len(result)}
+
+
+def _side_by_side(done: dict, json_out: bool) -> None:
+    """The feasible speed range of every vehicle side by side (stdout), or the JSON of every vehicle."""
+    from auvcli.cli.per_vehicle import table
+    from auvcli.output.serialize import json_safe
+    from auvcli.vehicle.models import MODELS
+
+    rows = [{"vehicle": MODELS[n].title if n in MODELS else n, **feasible_range(r)} for n, r in done.items()]
+    if json_out:
+        cli.emit_json(json_safe({"vehicles": {n: r.summary() for n, r in done.items()}, "side_by_side": rows,
+                                 "vehicle": list(done)}))
+        return
+    typer.echo("vehicles side by side: feasible speed range on the grid")
+    for line in table(rows, (("vehicle", "vehicle", ""), ("feasible_min_mps", "from m/s", ".2f"),
+                             ("feasible_max_mps", "to m/s", ".2f"), ("feasible", "feasible", "d"),
+                             ("speeds", "of speeds", "d"))):
+        typer.echo(line)
+
+
+def _sweep_one(*, vehicle, out, json_out, emit, opts: _Options) -> tuple:
+    """One vehicle's ``sweep`` (the single-vehicle command): ``(model name, SweepResult)``; prints when ``emit``."""
+    (speeds, config, force, formats, dpi,
+     self_contained, workers, scheduler, chunk_size, timeout_s) = dataclasses.astuple(opts)
     from rich.console import Console
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
@@ -103,11 +167,13 @@ def sweep_cmd(
         stage_done("report")
     df = result.to_pandas()
     skip = schedule_skip_reason(result) if sched is None else ""
-    if json_out:
+    if json_out or not emit:
+        if not emit:
+            return cfg.vehicle.model, result
         cli.emit_json(json_safe({**result.summary(), "out": str(out),
                                  "schedule": {"skipped": skip} if sched is None else sched.summary(),
                                  "rows": df.to_dict(orient="records")}))
-        return
+        return cfg.vehicle.model, result
     typer.echo(f"sweep over {count(len(result), 'speed')} ({format_speed(result.speed.min())} .. "
                f"{format_speed(result.speed.max())} m/s), "
                f"{int(result.feasible.sum())} feasible; manoeuvre: the config's [simulation] section")
@@ -119,3 +185,4 @@ def sweep_cmd(
                    f"{cell(r.K_r, 9, '.4f')} {cell(r.switching_gain, 8, '.4f')} {st:>8}  {flag}")
     typer.echo(sched.text() if sched is not None else skip)
     typer.echo(f"wrote {out}/sweep.csv, {out}/index.html and the figures")
+    return cfg.vehicle.model, result

@@ -54,6 +54,7 @@ import numpy as np
 from auvcli.autopilot.build import coupled_channels
 from auvcli.control import laws as control_laws
 from auvcli.control.design_stage import design_on
+from auvcli.control.pace import pace_autopilot
 from auvcli.control.pid import heading_pid, pitch_pid
 from auvcli.control.spec import NUMERIC, DesignSpec, EtaRule
 from auvcli.errors import InfeasibleError, UsageError
@@ -174,6 +175,7 @@ def _designs(params: VehicleParams, speeds: np.ndarray, ap: AutopilotSpec, laws:
     cm = compile_model(params)
     tp = trim(params, speeds, model=cm, alone=True)  # each mission's trim from its own speed, in any batch
     lm = numeric(params, tp, model=cm, alone=True)
+    ap = pace_autopilot(ap, lm)[0]  # poles never slower than the vehicle's own modes (auvcli.control.pace)
     yaw_spec = DesignSpec(tuple(ap.yaw_poles), EtaRule("constant", ap.yaw_eta), ap.yaw_phi, 0.0, NUMERIC, "yaw",
                           "[mission.autopilot]")
     dep_spec = DesignSpec(tuple(ap.depth_poles), EtaRule("constant", ap.depth_eta), ap.depth_phi, 0.0, NUMERIC,
@@ -391,8 +393,7 @@ def run_follow(params: VehicleParams, missions: Sequence[MissionSpec], *, laws: 
         x_end.append(res.x)
         diverged.append(res.diverged_time)
     L = len(laws)
-    probe = {k: np.concatenate([o["probe"][k] for o in outs], axis=1) for k in ("cross_track", "vertical_track",
-                                                                               "leg")}
+    probe = {k: np.concatenate([o["probe"][k] for o in outs], axis=1) for k in ("cross_track", "vertical_track", "leg")}
     fins = np.concatenate([o["probe"]["fins"] for o in outs], axis=1)
     t_full = np.arange(probe["leg"].shape[0]) * dt
     n_wp = np.tile(law_guid.n_waypoints, L)
@@ -434,7 +435,6 @@ def run_follow(params: VehicleParams, missions: Sequence[MissionSpec], *, laws: 
                           "pitch": pp.pid(0), "pitch_poles": [[p.real, p.imag] for p in pp.poles],
                           "pitch_reference": "guidance theta_d (vertical LOS = depth outer loop)"}
     return FollowResult(missions, tuple(laws), tuple(x for x in laws for _ in range(B)),
-                        np.tile(np.arange(B), L), met, arrival, t_rec,
-                        x_rec, act_rec,
+                        np.tile(np.arange(B), L), met, arrival, t_rec, x_rec, act_rec,
                         refs, np.tile(cur_rec, (1, L, 1)), dt, designs, backend_name, fl.n_steps * dt,
                         loop=follow_loop_record(params, missions[0].autopilot, sensors))

@@ -1,8 +1,10 @@
 """The registry of vehicle models: which equations, compiled rows and linearisations a vehicle has.
 
 Every model shares the state layout of :mod:`auvcli.vehicle.dynamics` (12 states u v w p q r x y z
-phi theta psi, SI, NED, zyx Euler) and the input layout (rudder rad, stern plane rad, propeller
-rad/s). A model is one :class:`VehicleModel` entry of :data:`MODELS`, named in a scenario config
+phi theta psi, SI, NED, zyx Euler), the input layout (rudder rad, stern plane rad, propeller
+rad/s) and the input signs (the NPS AUV II's: +rudder turns to port, +stern plane pitches the nose
+down; a model whose source differs maps its inputs once, where its equations read them, and says
+so in ``input_map``). A model is one :class:`VehicleModel` entry of :data:`MODELS`, named in a scenario config
 (``[vehicle] model = "remus100"``), by its vehicle file, or by ``--vehicle NAME|FILE``; the code that
 needs the equations asks :func:`for_params` (or :func:`for_model`) for the entry of the parameters
 (or compiled model) it holds, so trim, linearisation, design and the loops have no per-vehicle case.
@@ -61,6 +63,9 @@ class VehicleModel:
         one (``linmod``) exists for every model.
     loop_kernel : str
         Name of the fused loop's plant-derivative kernel in :mod:`auvcli.simulate.blocks.kernels.plant`.
+    input_map : str
+        How auvcli's inputs map to the source's (auvcli's convention, every model: +rudder turns to
+        port, r_dot < 0; +stern plane pitches the nose down, q_dot < 0).
     """
 
     name: str
@@ -75,6 +80,7 @@ class VehicleModel:
     compiled_class: str
     analytic_planes: tuple[str, ...]
     loop_kernel: str
+    input_map: str
 
     def compile(self, params: Any, **flags: bool) -> Any:
         """The compiled model of ``params`` (``flags``: the model's force-group switches)."""
@@ -104,7 +110,8 @@ MODELS: dict[str, VehicleModel] = {
         water_density=1000.0, params_type="auvcli.vehicle.params:VehicleParams",
         model_type="auvcli.vehicle.dynamics:Model", compile_ref="auvcli.vehicle.dynamics:compile_model",
         rows_module="auvcli.vehicle.dynamics_numba", compiled_class="CompiledDerivative",
-        analytic_planes=("yaw", "dive", "dive-reduced"), loop_kernel="sixdof_deriv"),
+        analytic_planes=("yaw", "dive", "dive-reduced"), loop_kernel="sixdof_deriv",
+        input_map="as Healey & Lienard (1993): the convention itself"),
     "remus100": VehicleModel(
         name="remus100", title="REMUS 100", file="vehicles/remus100.toml",
         citation="Fossen (2021), Handbook of Marine Craft Hydrodynamics and Motion Control, 2nd ed., sec. 8.4.2; "
@@ -112,7 +119,8 @@ MODELS: dict[str, VehicleModel] = {
         water_density=1026.0, params_type="auvcli.vehicle.remus100:Remus100Params",
         model_type="auvcli.vehicle.remus100:Remus100Model", compile_ref="auvcli.vehicle.remus100:compile_model",
         rows_module="auvcli.vehicle.remus100_numba", compiled_class="CompiledRemus100",
-        analytic_planes=(), loop_kernel="remus100_deriv"),
+        analytic_planes=(), loop_kernel="remus100_deriv",
+        input_map="rudder negated (remus100.m: +delta_r turns to starboard); stern plane and propeller as remus100.m"),
 }
 #: The default model (the paper's vehicle).
 DEFAULT = "nps_auv_ii"

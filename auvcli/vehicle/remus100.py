@@ -7,6 +7,9 @@ equations are :mod:`auvcli.vehicle.remus100_terms` (one source, also the numba k
 
 What differs from MSS ``remus100.m`` (2026-10-07), on purpose:
 
+- the rudder sign is auvcli's (the NPS AUV II's, every model): +rudder turns to port; the
+  equations read ``delta_r,MSS = -delta_r`` (remus100.m: +rudder turns to starboard). The stern
+  plane and propeller signs already agree (+stern plane pitches the nose down);
 - inputs are not saturated inside the model (limits belong to the actuators, as for the NPS AUV II);
 - the time derivative of the current is the full ``-(omega x v_c,body)`` for a constant NED current
   (remus100.m keeps only the yaw-rate part; they agree for p = q = 0 and no vertical current);

@@ -16,6 +16,12 @@ arrays (row ``jr = Ellipsis``, coefficients ``C[..., k]`` broadcast against the 
 :mod:`auvcli.vehicle.remus100_numba` on one vehicle's scalars (``jr`` an int row). No Python
 ``if`` on values; the only loop is over the fixed :data:`NSTRIP` strips.
 
+Inputs are in auvcli's convention, the NPS AUV II's, shared by every model: a positive rudder
+turns the vehicle to port (negative yaw acceleration), a positive stern plane pitches the nose
+down. MSS ``remus100.m`` has the opposite rudder sign (``delta_r > 0`` turns to starboard), so
+:func:`build`'s ``forces`` reads the rudder as ``delta_r,MSS = -delta_r`` (once, where the inputs
+are read); the stern plane and the propeller are passed through.
+
 Coefficients are the columns :data:`COEFS` of the packed array ``C`` (built by
 :func:`auvcli.vehicle.remus100.compile_model`); a force group switched off has its
 coefficients zeroed there, so the equations carry no switches.
@@ -202,7 +208,10 @@ def build(jit: Callable, safe_cos: Callable) -> types.SimpleNamespace:
         c = coriolis(C, jr, ur, vr, wr, p, q, r)
         d = damping(C, jr, Ur, ur, vr, wr, p, q, r)
         g = restoring(C, jr, cf, sf, ct, st)
-        t = controls(C, jr, Ur, ur, vr, wr, U[ui, 0], U[ui, 1], U[ui, 2])
+        # auvcli's input convention (the NPS AUV II's, every model): +rudder turns to port (r_dot < 0);
+        # remus100.m's +rudder turns to starboard, so the rudder is read negated, here only. The stern
+        # plane's conventions agree (+delta_s pitches the nose down, q_dot < 0, in both).
+        t = controls(C, jr, Ur, ur, vr, wr, -U[ui, 0], U[ui, 1], U[ui, 2])
         tau = (c[0] + d[0] + g[0] + t[0], c[1] + d[1] + g[1] + t[1], c[2] + d[2] + g[2] + t[2],
                c[3] + d[3] + g[3] + t[3], c[4] + d[4] + g[4] + t[4], c[5] + d[5] + g[5] + t[5])
         return tau, (uc, vc, wc), (cf, sf, ct, st, cp, sp)

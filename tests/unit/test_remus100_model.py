@@ -34,6 +34,11 @@ def reference():
     return ref.Reference(ref.data())
 
 
+def _mss(u: np.ndarray) -> np.ndarray:
+    """auvcli's inputs in remus100.m's convention: the documented map delta_r,MSS = -delta_r (models.py input_map)."""
+    return np.asarray(u, float) * np.array([-1.0, 1.0, 1.0])
+
+
 def _random_states(n: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     rng = np.random.default_rng(seed)
     x = np.zeros((n, 12))
@@ -70,7 +75,7 @@ def test_xdot_matches_second_computation(model, reference, with_current):
     x, u, cur = _random_states(40, seed=7)
     got = model.derivative(x, u, cur if with_current else None)
     for i in range(len(x)):
-        want = reference.xdot(x[i], u[i], cur[i] if with_current else (0.0, 0.0, 0.0))
+        want = reference.xdot(x[i], _mss(u[i]), cur[i] if with_current else (0.0, 0.0, 0.0))
         np.testing.assert_allclose(got[i], want, rtol=1e-10, atol=1e-10 * (1 + np.abs(want).max()))
 
 
@@ -81,7 +86,7 @@ def test_force_groups_off_match_second_computation(params, reference, flags):
     x, u, cur = _random_states(10, seed=3)
     got = model.derivative(x, u, cur)
     for i in range(len(x)):
-        want = reference.xdot(x[i], u[i], cur[i], **flags)
+        want = reference.xdot(x[i], _mss(u[i]), cur[i], **flags)
         np.testing.assert_allclose(got[i], want, rtol=1e-10, atol=1e-10 * (1 + np.abs(want).max()))
 
 
@@ -227,5 +232,5 @@ def test_off_centre_heavy_vehicle_matches_second_computation(params):
     x, u, cur = _random_states(20, seed=23)
     got = model.derivative(x, u, cur)
     for i in range(len(x)):
-        want = other.xdot(x[i], u[i], cur[i])
+        want = other.xdot(x[i], _mss(u[i]), cur[i])
         np.testing.assert_allclose(got[i], want, rtol=1e-10, atol=1e-10 * (1 + np.abs(want).max()))

@@ -90,9 +90,9 @@ def test_remus_trim_and_numeric_linearisation(speed):
     lm = numeric(p, tp).yaw()
     # analytic: psi is the integral of r (row psi = [0, cos(phi)/cos(theta), 0] ~ [0, 1, 0])
     np.testing.assert_allclose(lm.A[0, 2], [0.0, 1.0, 0.0], atol=1e-3)
-    # analytic (MSS remus100.m's sign): positive rudder turns to starboard, r_dot > 0 (the NPS AUV II's
-    # Healey-Lienard rudder turns to port: its b_r < 0; the designs take the sign from the model)
-    assert lm.B[0, 1, 0] > 0
+    # analytic (auvcli's convention, the NPS AUV II's, for every model: remus100.m's rudder is read
+    # negated): positive rudder turns to port, r_dot < 0 (tests/unit/test_input_convention.py)
+    assert lm.B[0, 1, 0] < 0
 
 
 @pytest.fixture(scope="module")
