@@ -61,9 +61,9 @@ def montecarlo_cmd(
     self_contained: bool = SelfContainedOpt,
     ideal_sensors: bool = typer.Option(False, "--ideal-sensors", help="--autopilot coupled only: fly on the true "
                                                                        "state and current (default: [sensors])."),
-    laws: str = typer.Option(None, "--laws", help="--autopilot coupled only: your own laws, FILE.py:Name or "
-                                                  "module:Name (comma list; its plane, tanh on the other), flown "
-                                                  "after sign and tanh on the same samples."),
+    laws: str = typer.Option(None, "--laws", help="Your own laws, FILE.py:Name or module:Name (comma list), flown "
+                                                  "after the shipped ones on the same samples (yaw: yaw-plane "
+                                                  "laws; coupled: its plane, tanh on the other)."),
 ) -> None:
     """Draw random vehicles (derivatives, mass, inertia), currents and initial heading errors; fly the
     [simulation] manoeuvre with sign, tanh and a linear baseline; write the report to --out.
@@ -107,8 +107,9 @@ def montecarlo_cmd(
         _coupled(cfg, spec, out, force, json_out, Executor(chunk_size, workers, scheduler, timeout_s=timeout_s),
                  ideal_sensors, users)
         return
-    est = guards.with_report(guards.simulation_estimate(cfg.section("simulation"), len(LAWS) * spec.samples),
-                             rows=len(LAWS) * spec.samples, figures=2, formats=fmts, dpi=dpi_v)
+    runs = (len(LAWS) + len(users)) * spec.samples
+    est = guards.with_report(guards.simulation_estimate(cfg.section("simulation"), runs),
+                             rows=runs, figures=2, formats=fmts, dpi=dpi_v)
     guards.check(est, cfg.section("limits"), where=f"{cfg.display_path}: ",
                  lower="fewer --samples, fewer --format / a lower --dpi, or a larger dt_s / shorter "
                        "duration_s in [simulation]")
@@ -118,7 +119,7 @@ def montecarlo_cmd(
                         TextColumn("{task.completed}/{task.total} runs"), TimeElapsedColumn(),
                         console=console, transient=True, disable=not console.is_terminal)
     with OutputDir(out, force=force, command="montecarlo") as od, progress:
-        task = progress.add_task("design", total=3 * spec.samples)
+        task = progress.add_task("design", total=runs)
 
         def on_progress(stage: str, done: int, total: int) -> None:
             progress.update(task, completed=done, total=total, description=stage)
@@ -129,7 +130,7 @@ def montecarlo_cmd(
                                         cfg.section("simulation"),
                                         on_progress=on_progress, threads=threads,
                                         executor=Executor(chunk_size, workers, scheduler, timeout_s=timeout_s),
-                                        reduce=functools.partial(reduce_streamed, table=table))
+                                        reduce=functools.partial(reduce_streamed, table=table), users=users)
         summary = result.summary()
         progress.update(task, description="report")
         write(od, result, summary, cfg, formats=fmts, self_contained=self_contained, results_written=True,
@@ -142,10 +143,9 @@ def montecarlo_cmd(
 
 def _print_yaw(result, summary: dict, spec, out: Path) -> None:
     """The yaw Monte Carlo's text summary: success and median metrics per law."""
-    from auvcli.montecarlo.run import LAWS
     from auvcli.report import names as N
 
-    laws = ", ".join(LAWS)
+    laws = ", ".join(summary["laws"])
     typer.echo(f"Monte Carlo: {len(result)} samples at {spec.speed:g} m/s, seed {spec.seed}; laws {laws} on the "
                f"same samples, designed on the nominal model; worst.csv lists the worst samples of "
                f"{spec.switching} (--switching)")
@@ -155,11 +155,12 @@ def _print_yaw(result, summary: dict, spec, out: Path) -> None:
             ("overshoot_deg", "overshoot", "overshoot", ".3g"),
             ("rudder_total_variation_rad", "rudder TV", "rudder_tv", ".3g"),
             ("control_energy", "energy", "control_energy", ".3g"))
-    typer.echo(f"{'law':<8} {'success':>8} " + " ".join(f"{h:>10}" for _, h, _, _ in cols))
-    for law in LAWS:
+    lw = max(8, *(len(law) + 1 for law in summary["laws"]))  # a user's law's name is longer
+    typer.echo(f"{'law':<{lw}} {'success':>8} " + " ".join(f"{h:>10}" for _, h, _, _ in cols))
+    for law in summary["laws"]:
         s = summary["laws"][law]
         m = s["metrics"]
-        typer.echo(f"{law:<8} {100 * s['success_rate']:7.1f}% "
+        typer.echo(f"{law:<{lw}} {100 * s['success_rate']:7.1f}% "
                    + " ".join(f"{_med(m, k, f):>10}" for k, _, _, f in cols))
     typer.echo("medians over the samples; " + ", ".join(f"{h} = {N.text(q)}" for _, h, q, _ in cols))
     typer.echo(f"wrote {out}/index.html (it links every file of the folder: results.csv, worst.csv, the figures)")
@@ -171,20 +172,22 @@ def _med(m: dict, key: str, fmt: str) -> str:
 
 
 def _user_laws(laws: str | None, autopilot: str) -> dict:
-    """The users' laws of ``--laws`` (Name -> UserLaw); refused but for ``--autopilot coupled``."""
+    """The users' laws of ``--laws`` (Name -> UserLaw); the yaw Monte Carlo refuses a depth-plane one."""
     if laws is None:
         return {}
     from auvcli.control.user_laws import FORM, split_laws
 
-    if autopilot != "coupled":
-        raise UsageError("--laws: your own laws fly in montecarlo --autopilot coupled (the yaw Monte Carlo flies "
-                         "sign, tanh and linear)")
-
     def shipped(x: str) -> list:
         raise UsageError(f"--laws: value {x!r} not allowed: your own laws only, {FORM} (the shipped ones are "
-                         "[autopilot] switching's)")
+                         + ("[autopilot] switching's)" if autopilot == "coupled" else "sign, tanh, linear, always "
+                            "flown)"))
 
-    return split_laws(laws, shipped)[1]
+    users = split_laws(laws, shipped)[1]
+    if autopilot == "coupled":
+        return users
+    from auvcli.montecarlo.users import yaw_users
+
+    return yaw_users(users)
 
 
 def _coupled(cfg, spec, out: Path, force: bool, json_out: bool, executor, ideal_sensors: bool = False,

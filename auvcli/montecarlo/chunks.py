@@ -155,7 +155,7 @@ def plan_flight(params: VehicleParams, spec: MonteCarloSection, flight: Flight, 
 
 
 def make_plan(params, design: DesignSpec, spec: MonteCarloSection, manoeuvre, *, backend: str = "auto",
-              threads: int | None = 1) -> Plan:
+              threads: int | None = 1, users: dict | None = None) -> Plan:
     """The plan of the yaw autopilot's Monte Carlo: the design on the nominal model and the baseline.
 
     Parameters
@@ -172,6 +172,8 @@ def make_plan(params, design: DesignSpec, spec: MonteCarloSection, manoeuvre, *,
         Plant derivative; resolved here once.
     threads : int or None
         numba threads per worker.
+    users : dict, optional
+        Name -> a user's yaw law, flown after the three laws on the same samples (:mod:`auvcli.montecarlo.users`).
 
     Returns
     -------
@@ -180,7 +182,8 @@ def make_plan(params, design: DesignSpec, spec: MonteCarloSection, manoeuvre, *,
     des = design_at_speeds(params, [spec.speed], design)
     p_design = [p for p in des.law.poles.tolist() if abs(p) > 1e-12]
     baseline = baseline_gains(des.law.A[0], des.law.b[0], (*p_design, *spec.baseline_heading_poles))
-    return plan_flight(params, spec, YawFlight(des, manoeuvre, baseline), backend=backend, threads=threads)
+    return plan_flight(params, spec, YawFlight(des, manoeuvre, baseline, users or {}), backend=backend,
+                       threads=threads)
 
 
 def run_chunk(bounds: tuple[int, int], plan: Plan) -> ChunkResult:
@@ -285,7 +288,7 @@ def run_plan(plan: Plan, *, executor: Executor | None = None,
 def run_montecarlo_chunked(
     params, design: DesignSpec, spec: MonteCarloSection, manoeuvre, *, executor: Executor | None = None,
     on_progress: Callable[[str, int, int], None] | None = None, backend: str = "auto", threads: int | None = 1,
-    reduce: Callable[[Plan, Iterable[ChunkResult]], Any] = reduce_chunks,
+    reduce: Callable[[Plan, Iterable[ChunkResult]], Any] = reduce_chunks, users: dict | None = None,
 ) -> MonteCarloResult:
     """Run the yaw autopilot's Monte Carlo in chunks of samples, in-process or on a Dask cluster.
 
@@ -310,6 +313,8 @@ def run_montecarlo_chunked(
         numba threads per chunk (None: numba's default).
     reduce : callable
         How the chunk results are reduced (see :func:`run_plan`).
+    users : dict, optional
+        Name -> a user's yaw law (:class:`~auvcli.control.user_laws.UserLaw`), flown after sign, tanh and linear.
 
     Returns
     -------
@@ -317,7 +322,7 @@ def run_montecarlo_chunked(
     """
     report = on_progress or (lambda stage, done, total: None)
     report("design", 0, len(LAWS) * spec.samples)
-    plan = make_plan(params, design, spec, manoeuvre, backend=backend, threads=threads)
+    plan = make_plan(params, design, spec, manoeuvre, backend=backend, threads=threads, users=users)
     return run_plan(plan, executor=executor, on_progress=report, reduce=reduce)
 
 

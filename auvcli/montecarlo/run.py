@@ -41,9 +41,11 @@ import pandas as pd
 
 from auvcli.control.design_stage import DesignResult
 from auvcli.control.spec import DesignSpec
+from auvcli.montecarlo.baseline import baseline_gains  # noqa: F401 - its home was here
 from auvcli.montecarlo.sampling import Samples
 from auvcli.montecarlo.spec import MonteCarloSection
 from auvcli.montecarlo.success import heading_success
+from auvcli.montecarlo.users import BASE, fly_users, user_loop
 from auvcli.simulate.metrics import METRIC_KEYS, finite_or_none
 from auvcli.simulate.scenario import course_batch
 from auvcli.simulate.yaw import law_rows, trim_rows, yaw_loop, yaw_result, yaw_setup
@@ -91,6 +93,8 @@ class MonteCarloResult:
         Plant derivative used (numpy or numba).
     baseline : (ndarray (3,), float)
         Gains K_lin and k_i of the linear baseline.
+    users : dict
+        Name -> the users' yaw laws (:class:`~auvcli.control.user_laws.UserLaw`) flown after :data:`LAWS`.
     """
 
     spec: MonteCarloSection
@@ -103,9 +107,15 @@ class MonteCarloResult:
     manoeuvre: object
     backend: str
     baseline: tuple
+    users: dict = dataclasses.field(default_factory=dict)
 
     def __len__(self) -> int:
         return len(self.samples)
+
+    @property
+    def laws(self) -> tuple[str, ...]:
+        """The laws flown on the same samples, in report order: :data:`LAWS`, then the users'."""
+        return LAWS + tuple(self.users)
 
     def success_rate(self, law: str) -> float:
         """Fraction of samples that succeed under ``law``."""
@@ -121,7 +131,7 @@ class MonteCarloResult:
         if factors is None:
             raise ValueError("MonteCarloResult.to_pandas: a streamed result keeps no per-sample table "
                              "(it was written chunk by chunk: results.csv)")
-        return pd.concat([table_rows(law, 0, factors, self.metrics[law], self.success[law]) for law in LAWS],
+        return pd.concat([table_rows(law, 0, factors, self.metrics[law], self.success[law]) for law in self.laws],
                          ignore_index=True)
 
     def worst(self, law: str | None = None, count: int = 10) -> pd.DataFrame:
@@ -144,7 +154,7 @@ class MonteCarloResult:
         """JSON-ready results (no timings, dates or paths: identical for the same inputs)."""
         s = self.spec
         laws = {}
-        for law in LAWS:
+        for law in self.laws:
             m = self.metrics[law]
             ok = self.success[law]
             fails_err = np.abs(np.radians(m["heading_error_final_deg"])) > s.heading_tolerance
@@ -181,6 +191,7 @@ class MonteCarloResult:
             "design": {k: d[k] for k in ("speed_mps", "model", "K", "S", "switching_gain", "eta", "phi",
                                          "poles", "eq22_status")},
             "trim": {"source": self.trim_source, "nominal_residual_max": self.trim_residual_max},
+            **({"loop": user_loop(self.users)} if self.users else {}),
             "manoeuvre": {"duration_s": man.duration, "dt_s": man.dt,
                           "course_times_s": list(man.course.times_s),
                           "course_deg": [round(math.degrees(h), 9) for h in man.course.headings_rad],
@@ -199,7 +210,7 @@ class MonteCarloResult:
         edges = np.linspace(0.0, hi, bins + 1) if hi > 0 else np.array([0.0, 0.0])
         which = np.clip(np.searchsorted(edges, cs, side="right") - 1, 0, len(edges) - 2)
         out: dict = {"edges_mps": edges.tolist(), "count": [int(np.sum(which == i)) for i in range(len(edges) - 1)]}
-        for law in LAWS:
+        for law in self.laws:
             ok = self.success[law]
             out[law] = [finite_or_none(ok[which == i].mean()) if np.any(which == i) else None
                         for i in range(len(edges) - 1)]
@@ -299,8 +310,9 @@ class YawFlight:
     design: DesignResult
     manoeuvre: object
     baseline: tuple
-    laws = LAWS
+    users: dict = dataclasses.field(default_factory=dict)  # name -> a user's yaw law, flown after LAWS
     batch = CHUNK
+    laws = MonteCarloResult.laws  # LAWS, then the users'
 
     @property
     def trim(self) -> TrimPoint:
@@ -310,7 +322,7 @@ class YawFlight:
     def fly(self, samples: Samples, x_trim: np.ndarray, u_trim: np.ndarray, *, backend: str, index0: int) -> dict:
         """``metrics[law][key]`` of every sample (:func:`fly_samples`)."""
         return fly_samples(samples, self.design, self.manoeuvre, x_trim, u_trim, self.baseline, backend=backend,
-                           index0=index0)
+                           index0=index0, users=self.users)
 
     def digest(self, plan) -> YawDigest:
         """What a streamed Monte Carlo keeps (:class:`auvcli.montecarlo.stream.YawDigest`)."""
@@ -320,29 +332,9 @@ class YawFlight:
 
     def result(self, plan, samples: Samples, metrics: dict, trim_source: str, residual: float) -> MonteCarloResult:
         """The :class:`MonteCarloResult` (success per law by the heading rule)."""
-        success = {law: success_of(metrics[law], plan.spec) for law in LAWS}
+        success = {law: success_of(metrics[law], plan.spec) for law in self.laws}
         return MonteCarloResult(plan.spec, samples, self.design, trim_source, residual, metrics, success,
-                                self.manoeuvre, plan.backend, self.baseline)
-
-
-def baseline_gains(A: np.ndarray, b: np.ndarray, poles: tuple[float, ...]) -> tuple[np.ndarray, float]:
-    """Gains (K_lin (3,), k_i) of the linear baseline placing the 4 poles of the augmented yaw model.
-
-    Parameters
-    ----------
-    A, b : ndarray, (3, 3) and (3,)
-        Yaw-plane model (v, r, psi; rudder).
-    poles : 4 floats
-        Closed-loop poles of ``[[A - b K, -b k_i], [e_psi, 0]]``, 1/s.
-    """
-    from scipy.signal import place_poles
-
-    Aa = np.zeros((4, 4))
-    Aa[:3, :3] = A
-    Aa[3, 2] = 1.0
-    ba = np.concatenate([b, [0.0]])[:, None]
-    g = place_poles(Aa, ba, np.asarray(poles, float)).gain_matrix[0]
-    return g[:3].copy(), float(g[3])
+                                self.manoeuvre, plan.backend, self.baseline, self.users)
 
 
 def run_montecarlo(
@@ -369,8 +361,8 @@ def run_montecarlo(
 
 def fly_samples(samples: Samples, des: DesignResult, man, x_trim: np.ndarray, u_trim: np.ndarray,
                 baseline: tuple, *, backend: str = "auto", index0: int = 0,
-                on_runs: Callable[[int], None] | None = None) -> dict:
-    """Fly every sample under every law of :data:`LAWS` (engine calls of :data:`CHUNK` runs).
+                on_runs: Callable[[int], None] | None = None, users: dict | None = None) -> dict:
+    """Fly every sample under every law of :data:`LAWS`, then ``users`` (engine calls of :data:`CHUNK` runs).
 
     Runs do not interact, so the metrics of a sample do not depend on which other samples
     share its batch (this is what lets :mod:`auvcli.montecarlo.chunks` split the work).
@@ -393,21 +385,25 @@ def fly_samples(samples: Samples, des: DesignResult, man, x_trim: np.ndarray, u_
         Index of the first sample (run labels only).
     on_runs : callable, optional
         ``on_runs(done)``: runs flown so far.
+    users : dict, optional
+        Name -> a user's yaw law, flown after :data:`LAWS` (:mod:`auvcli.montecarlo.users`).
 
     Returns
     -------
     dict
         ``metrics[law][key]`` -> ndarray (n,).
     """
-    n = len(samples)
-    total = len(LAWS) * n
+    n, users = len(samples), users or {}
+    names = LAWS + tuple(users)
+    total = len(names) * n
     K_lin, ki_lin = baseline
-    laws = np.repeat(np.arange(len(LAWS)), n)
-    sample = np.tile(np.arange(n), len(LAWS))
+    laws = np.repeat(np.arange(len(names)), n)
+    sample = np.tile(np.arange(n), len(names))
     psi_ref0 = float(man.initial_heading)
     psi0 = psi_ref0 + samples.heading_error0
     is_lin = laws == LAWS.index("linear")
     ki = np.where(is_lin, ki_lin, 0.0)
+    switch = [names[j] if j < len(LAWS) else BASE for j in laws]
     metrics: dict[str, list] = {}
     done = 0
     for lo in range(0, total, CHUNK):
@@ -418,12 +414,13 @@ def fly_samples(samples: Samples, des: DesignResult, man, x_trim: np.ndarray, u_
         law = law_rows(des.law, np.zeros(m, int))
         law = dataclasses.replace(law, K=np.where(is_lin[sl, None], K_lin, law.K))
         speed = np.full(m, float(des.trim.speed[0]))
-        setup = yaw_setup(man, m, switching=[LAWS[j] for j in laws[sl]], current_ned=samples.current_ned[idx],
+        setup = yaw_setup(man, m, switching=switch[sl], current_ned=samples.current_ned[idx],
                           initial_heading=psi0[idx], yaw_ki=ki[sl], backend=backend)
         loop, x0 = yaw_loop(samples.params.select(idx), trim_rows(speed, x_trim[idx], u_trim[idx]), law,
                             course=course_batch([man.course] * m, np.full(m, psi_ref0)), setup=setup,
                             settling_band=man.settling_band, reaching_band=man.reaching_band,
-                            labels=[f"sample {index0 + i} {LAWS[j]}" for i, j in zip(idx, laws[sl], strict=True)])
+                            labels=[f"sample {index0 + i} {names[j]}" for i, j in zip(idx, laws[sl], strict=True)])
+        loop = fly_users(loop, users, laws[sl], len(LAWS))  # their runs: the users' laws (tanh beneath)
         res = yaw_result(loop, x0, dt=man.dt, duration=man.duration, speed=speed, on_divergence="flag")
         for k, v in res.metrics.items():
             metrics.setdefault(k, []).append(v)
@@ -431,7 +428,7 @@ def fly_samples(samples: Samples, des: DesignResult, man, x_trim: np.ndarray, u_
         if on_runs is not None:
             on_runs(done)
     flat = {k: np.concatenate(v) for k, v in metrics.items()}
-    return {law: {k: v[laws == j] for k, v in flat.items()} for j, law in enumerate(LAWS)}
+    return {law: {k: v[laws == j] for k, v in flat.items()} for j, law in enumerate(names)}
 
 
 def success_of(metrics: dict, spec: MonteCarloSection) -> np.ndarray:

@@ -36,7 +36,7 @@ import numpy as np
 import pandas as pd
 
 from auvcli.montecarlo.chunks import ChunkResult, Plan, in_order
-from auvcli.montecarlo.run import LAWS, SUMMARY_KEYS, MonteCarloResult, success_of, table_rows
+from auvcli.montecarlo.run import SUMMARY_KEYS, MonteCarloResult, success_of, table_rows
 from auvcli.montecarlo.sampling import draw_factors
 from auvcli.montecarlo.spec import MonteCarloSection
 from auvcli.output.serialize import csv_text
@@ -137,19 +137,19 @@ class YawDigest:
     def __init__(self, plan: Plan) -> None:
         self.plan = plan
         n = int(plan.spec.samples)
-        self.kept: dict = {law: {} for law in LAWS}  # one (n,) array per law and key, filled in place
+        self.kept: dict = {law: {} for law in plan.flight.laws}  # one (n,) array per law and key, filled in place
         self.speeds = np.empty(n)
 
     def add(self, part: ChunkResult) -> dict[str, pd.DataFrame]:
         """Keep the chunk's summary columns; its rows of results.csv (:func:`auvcli.montecarlo.run.table_rows`)."""
         n, sl = len(self.speeds), slice(part.start, part.start + len(part.factors))
-        for law in LAWS:
+        for law in self.plan.flight.laws:
             for k in SUMMARY_KEYS:
                 v = np.asarray(part.metrics[law][k])
                 self.kept[law].setdefault(k, np.empty(n, v.dtype))[sl] = v
         self.speeds[sl] = part.factors["current_speed_mps"].to_numpy(float)
         return {law: table_rows(law, part.start, part.factors, part.metrics[law],
-                                success_of(part.metrics[law], self.plan.spec)) for law in LAWS}
+                                success_of(part.metrics[law], self.plan.spec)) for law in self.plan.flight.laws}
 
     def result(self, trim_source: str, residual: float) -> MonteCarloResult:
         """The :class:`MonteCarloResult` (its ``samples`` a :class:`SampleIndex`; ``to_pandas`` refuses)."""

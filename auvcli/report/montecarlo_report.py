@@ -21,7 +21,7 @@ import math
 import os
 from collections.abc import Mapping, Sequence
 
-from auvcli.montecarlo.run import LAWS, WORST_KEYS, MonteCarloResult
+from auvcli.montecarlo.run import WORST_KEYS, MonteCarloResult
 from auvcli.output.folder import OutputDir
 from auvcli.output.serialize import json_safe
 from auvcli.report import layout as L
@@ -74,8 +74,8 @@ def write(od: OutputDir, result: MonteCarloResult, summary: dict, config, *, for
              f"(same samples for every law)")
     images, alternates = {}, {}
     current = {"current_speed_mps": result.samples.current_speed_mps}  # all the failure map reads of the samples
-    for stem, fig in (("histograms", histograms(result.metrics, result.success, LAWS, title)),
-                      ("failures", failure_map(current, result.metrics, result.success, LAWS,
+    for stem, fig in (("histograms", histograms(result.metrics, result.success, result.laws, title)),
+                      ("failures", failure_map(current, result.metrics, result.success, result.laws,
                                                math.degrees(result.spec.heading_tolerance)))):
         names = save_figure(fig, od, stem, formats=formats, dpi=dpi)
         plt.close(fig)
@@ -94,12 +94,12 @@ def _law_table(summary: dict) -> str:
     head = ("<tr><th class='l'>law</th><th>success</th><th>course not reached</th><th>saturated runs</th>"
             + "".join(f"<th>{h}<br>median [p5, p95]</th>" for _, h, _ in keys) + "</tr>")
     rows = []
-    for law in LAWS:
+    for law in summary["laws"]:
         s = summary["laws"][law]
         cells = "".join(
             f"<td class='num'>{_n(s['metrics'][k]['median'], f)} [{_n(s['metrics'][k]['p5'], f)}, "
             f"{_n(s['metrics'][k]['p95'], f)}]</td>" for k, _, f in keys)
-        rows.append(f"<tr><td class='l'>{_e(LABELS[law])}</td>"
+        rows.append(f"<tr><td class='l'>{_e(LABELS.get(law, law))}</td>"
                     f"<td class='num'><b>{100 * s['success_rate']:.1f}&nbsp;%</b>"
                     f" ({s['n_success']})</td><td class='num'>{s['n_course_not_reached']}</td>"
                     f"<td class='num'>{s['n_saturated']}</td>{cells}</tr>")
@@ -132,13 +132,18 @@ def _worst_table(result: MonteCarloResult, count: int = 10) -> str:
     return f"<div class='tablewrap'><table><thead><tr>{head}</tr></thead><tbody>{''.join(rows)}</tbody></table></div>"
 
 
+def _count(n: int) -> str:
+    """``three`` (the shipped laws), else the number."""
+    return "three" if n == 3 else str(n)
+
+
 def _current_table(bc: dict) -> str:
     e = bc["edges_mps"]
     head = "<th class='l'>ocean current speed (m/s)</th>" + "".join(
         f"<th>{e[i]:.3g} &ndash; {e[i + 1]:.3g}<br>({bc['count'][i]} samples)</th>" for i in range(len(e) - 1))
-    rows = "".join(f"<tr><td class='l'>{_e(LABELS[law])}</td>" + "".join(
+    rows = "".join(f"<tr><td class='l'>{_e(LABELS.get(law, law))}</td>" + "".join(
         f"<td class='num'>{'&ndash;' if v is None else f'{100 * v:.0f}&nbsp;%'}</td>" for v in bc[law]) + "</tr>"
-        for law in LAWS)
+        for law in bc if law not in ("edges_mps", "count"))
     return f"<div class='tablewrap'><table><thead><tr>{head}</tr></thead><tbody>{rows}</tbody></table></div>"
 
 
@@ -185,12 +190,14 @@ def render(result: MonteCarloResult, summary: dict, provenance: dict, *, files: 
         f"{dist['kind']}: sway {dist['sway_force_N']:g} N, yaw {dist['yaw_moment_Nm']:g} N m"
         + (f", period {dist['period_s']:g} s" if dist["kind"] == "sinusoid" else ""))
     rates = " ".join(f"<span class='{'pass' if s['laws'][law]['success_rate'] >= 0.95 else 'fail'}'>"
-                     f"{_e(LABELS[law])}: {100 * s['laws'][law]['success_rate']:.1f}&nbsp;%</span>" for law in LAWS)
+                     f"{_e(LABELS.get(law, law))}: {100 * s['laws'][law]['success_rate']:.1f}&nbsp;%</span>"
+                     for law in s["laws"])
     cfg = provenance.get("config") or {}
     versions = ", ".join(f"{k} {v}" for k, v in (provenance.get("versions") or {}).items())
     settings = [
         ("samples, seed", f"{s['samples']}, {s['seed']} (same seed &rarr; identical numbers)"),
-        ("speed", f"{_n(s['speed_mps'], 'g', 'm/s')}; all three laws fly every sample; worst samples listed for "
+        ("speed", f"{_n(s['speed_mps'], 'g', 'm/s')}; all {_count(len(s['laws']))} laws fly every sample; worst "
+                  "samples listed for "
                   f"{_e(sw)}"),
         ("design (nominal model)", f"{_e(d['model'])} model, poles {_e(d['poles'])}, "
                                    f"K = {_e([round(k, 4) for k in d['K']])}, S = {_e([round(k, 4) for k in d['S']])}, "
@@ -209,7 +216,8 @@ def render(result: MonteCarloResult, summary: dict, provenance: dict, *, files: 
                      f"{_e([round(k, 4) for k in base['K']])}, k_i = {base['integrator_gain']:.4g}"),
         ("trim", f"{_e(s['trim']['source'])} (nominal trim residual under the samples' parameters: "
                  f"max |x_dot| = {s['trim']['nominal_residual_max']:.2g})"),
-        ("engine", f"one batch of {3 * s['samples']} runs ({_e(result.backend)} plant derivative), streaming metrics"),
+        ("engine", f"one batch of {len(s['laws']) * s['samples']} runs ({_e(result.backend)} plant derivative), "
+                   "streaming metrics"),
     ]
     dl = "".join(f"<dt>{_e(k)}</dt><dd>{v}</dd>" for k, v in settings)
     git = provenance.get("git") or {}
