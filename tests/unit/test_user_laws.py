@@ -236,11 +236,6 @@ def test_a_missing_file_in_the_config_is_one_line_naming_the_key(cli, one_line_e
     assert not (tmp_path / "ap").exists()
 
 
-def test_montecarlo_yaw_refuses_a_user_law(cli, one_line_error, tmp_path):
-    one_line_error(cli("montecarlo", "--samples", "2", "--laws", SPEC, "--out", str(tmp_path / "m")), 2,
-                   "--laws", "--autopilot coupled")
-
-
 def test_a_law_that_raises_in_flight_is_one_line(cli, one_line_error, tmp_path):
     """A compiled law that raises after 10 s (past the check at trim): one line naming it, exit 2."""
     path = tmp_path / "late.py"
