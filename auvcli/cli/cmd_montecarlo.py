@@ -66,7 +66,8 @@ def montecarlo_cmd(
                                                   "laws; coupled: its plane, tanh on the other)."),
 ) -> None:
     """Draw random vehicles (derivatives, mass, inertia), currents and initial heading errors; fly the
-    [simulation] manoeuvre with sign, tanh and a linear baseline; write the report to --out.
+    [simulation] manoeuvre with sign, tanh and a linear baseline (then your own yaw laws of --laws); write
+    the report to --out.
 
     With --autopilot coupled: fly the [autopilot] combined manoeuvre with the yaw and depth laws
     together (the laws of [autopilot] switching: sign, tanh, ismc, sta) on the [sensors] (the true

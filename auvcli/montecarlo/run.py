@@ -10,8 +10,9 @@
    is ~1e-20 and the nominal trim is used; a sample above :data:`TRIM_RESIDUAL_TOL` is trimmed alone.
 4. Fly the ``[simulation]`` manoeuvre (course command, disturbance, saturation, lag) with each
    sample's current and initial heading error (added to the vehicle heading, not to the
-   command), under ``sign``, ``tanh`` and the linear baseline on the same samples, in chunks of runs
-   that do not interact, streaming metrics (no trace).
+   command), under ``sign``, ``tanh`` and the linear baseline on the same samples (then the users' yaw
+   laws, ``--laws``: :mod:`auvcli.montecarlo.users`), in chunks of runs that do not interact, streaming
+   metrics (no trace).
 5. The baseline is linear state feedback with a heading integrator,
    ``delta = delta_trim - K_lin x_err - k_i int e_psi dt``, placed on the same nominal yaw model
    augmented with z = int e_psi: poles = the design's two nonzero poles plus
