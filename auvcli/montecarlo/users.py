@@ -14,6 +14,7 @@ import numpy as np
 
 from auvcli.errors import UsageError
 from auvcli.simulate.blocks.user_law import backend_of, with_user_law
+from auvcli.simulate.loop import ClosedLoop
 
 #: Base switching function of a user law's runs (the channel under the law: its modes and eta).
 BASE = "tanh"
@@ -31,7 +32,7 @@ def yaw_users(users: dict, option: str = "--laws") -> dict:
     return users
 
 
-def fly_users(loop, users: dict, law_of_run: np.ndarray, first: int):
+def fly_users(loop: ClosedLoop, users: dict, law_of_run: np.ndarray, first: int) -> ClosedLoop:
     """``loop`` with user law ``k`` (in ``users``' order) flying the runs where ``law_of_run == first + k``."""
     for k, law in enumerate(users.values(), first):
         if np.any(law_of_run == k):
