@@ -223,7 +223,7 @@ def design(speeds: float | Sequence[float] | np.ndarray, config: str | os.PathLi
 def simulate(speeds: float | Sequence[float] | np.ndarray, config: str | os.PathLike[str] | Config | None = None,
              *, switching: str | Sequence[str] | None = None, plant: str = "nonlinear", trace: bool = True,
              eta: float | None = None, phi: float | None = None, poles: Sequence[float] | None = None,
-             model: str | None = None, laws: str | None = None) -> SimResult:
+             model: str | None = None, laws: str | object | None = None) -> SimResult:
     """Design, then fly the config's ``[simulation]`` manoeuvre in closed loop (paper Figs. 4-5).
 
     One run per element of ``speeds`` x ``switching`` (broadcast: a single speed with two
@@ -250,9 +250,10 @@ def simulate(speeds: float | Sequence[float] | np.ndarray, config: str | os.Path
         Design override, see :func:`design`.
     model : str, optional
         Design override, see :func:`design`.
-    laws : str, optional
-        Your own rudder law, ``FILE.py:Name`` or ``module:Name`` (:mod:`auvcli.control.user_laws`), flown
-        instead of the designed one (``law_backend`` of the result: the loop that flew it).
+    laws : str, class or function, optional
+        ``"smc"`` (the designed law, as the default) or your own rudder law: ``FILE.py:Name``, ``module:Name``
+        or the class or function itself (:mod:`auvcli.control.user_laws`), flown instead of the designed one
+        (``law_backend`` of the result: the loop that flew it).
 
     Returns
     -------
@@ -278,10 +279,10 @@ def simulate(speeds: float | Sequence[float] | np.ndarray, config: str | os.Path
     check_choice(plant, "plant", ("nonlinear", "linear"))
     spec = _design_spec(cfg, eta, phi, poles, model)
     user = None
-    if laws is not None:
+    if laws is not None and not (isinstance(laws, str) and laws.strip() == "smc"):  # smc: the designed law
         from auvcli.control.user_laws import load
 
-        user = load(laws)
+        user = load(laws.strip() if isinstance(laws, str) else laws)
     res, _ = run_design_and_simulate(cfg.vehicle.load(), spec, sim, list(sp), sw, plant=plant, trace=trace,
                                      user_law=user)
     return res

@@ -51,6 +51,13 @@ def note_file(role: str, path: str | Path | None, why: str = "") -> None:
         _USED.append(line)
 
 
+def note_laws(users) -> None:
+    """Record the files of users' laws (:class:`~auvcli.control.user_laws.UserLaw`, one or a Name -> law map)
+    read by the running command: ``auvcli: law: FILE (Name, your PLANE law)`` on success."""
+    for law in (users.values() if isinstance(users, dict) else [users] if users is not None else []):
+        note_file("law", law.file, f"{law.name}, your {law.plane} law")
+
+
 def announce_config() -> None:
     """After a command succeeded (and its output was written): one stderr line per input file it read.
 

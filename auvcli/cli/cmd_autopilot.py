@@ -56,7 +56,6 @@ def autopilot_cmd(
     from auvcli.report.names import cell
 
     cfg = cli.get_config(config, vehicle)
-    OutputDir(out, force=force, command="autopilot").precheck()  # refuse a bad --out before any work
     from auvcli.config.sections.sensors import autopilot_with_sensors
 
     spec = autopilot_with_sensors(cfg, ideal_sensors)
@@ -71,6 +70,8 @@ def autopilot_cmd(
 
         names, users = config_laws(spec.switching, getattr(cfg, "path", None), "autopilot.switching")
         spec = dataclasses.replace(spec, switching=names)
+    cli.note_laws(users)  # the laws' files are inputs in use: checked by the --out check, named on success
+    OutputDir(out, force=force, command="autopilot").precheck()  # refuse a bad --out before any work
     runs = len(spec.speeds) * len(spec.switching) * len(variants_of(spec)) + len(spec.feasibility_speeds)
     guards.check(guards.simulation_estimate(spec, runs, trace=True), cfg.section("limits"),
                  where=f"{cfg.display_path}: ",

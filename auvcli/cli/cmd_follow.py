@@ -60,7 +60,7 @@ def follow_cmd(
     write metrics, figures and Foxglove MCAP logs to --out. A run that does not finish within
     duration_limit_s is reported (finish_reason, one warning line), exit 0; a diverging run exits 3."""
     fmts, dpi_v = figure_options(formats, dpi)
-    from auvcli.cli.app import check_file_option, note_file
+    from auvcli.cli.app import check_file_option, note_file, note_laws
     from auvcli.config.sections.mission import resolve_mission
     from auvcli.errors import InfeasibleError
     from auvcli.mission.run import LAWS, cruise_speed, run_follow
@@ -75,6 +75,7 @@ def follow_cmd(
     from auvcli.control.user_laws import split_laws
 
     law_list, users = split_laws(laws, lambda x: check_laws(x, LAWS))  # your own: FILE.py:Name, module:Name
+    note_laws(users)  # inputs in use, named on success
     g = None if guidance is None else check_choice(guidance, "--guidance", ("los", "alos", "both"))
     seed_list = parse_seeds(seeds) if seeds is not None else None
     cfg = get_config(config, vehicle)

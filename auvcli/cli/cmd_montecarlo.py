@@ -191,22 +191,23 @@ def _coupled(cfg, spec, out: Path, force: bool, json_out: bool, executor, ideal_
              users: dict | None = None) -> None:
     """``--autopilot coupled``: the coupled-autopilot Monte Carlo (results.csv, summary.json, index.html)."""
     from auvcli.autopilot.montecarlo import run_coupled_montecarlo
+    from auvcli.cli.app import note_laws
     from auvcli.config.sections.dive import dive_design_spec
     from auvcli.config.sections.sensors import autopilot_with_sensors
+    from auvcli.control.user_laws import config_laws
     from auvcli.montecarlo.stream import ResultsTable, reduce_streamed
     from auvcli.output.folder import OutputDir
     from auvcli.output.serialize import json_safe
     from auvcli.report import layout as L
     from auvcli.report.autopilot_html import montecarlo_page
 
+    man = dataclasses.replace(autopilot_with_sensors(cfg, ideal_sensors),
+                              law_tuning=cfg.section("design").tuning)  # ismc / sta
+    names, own = config_laws(man.switching, getattr(cfg, "path", None), "autopilot.switching")  # your own laws
+    man = dataclasses.replace(man, switching=names)
+    users = {**own, **(users or {})}
+    note_laws(users)  # before the folder: the laws' files are inputs in use, named on success
     with OutputDir(out, force=force, command="montecarlo") as od:
-        from auvcli.control.user_laws import config_laws
-
-        man = dataclasses.replace(autopilot_with_sensors(cfg, ideal_sensors),
-                                  law_tuning=cfg.section("design").tuning)  # ismc / sta
-        names, own = config_laws(man.switching, getattr(cfg, "path", None), "autopilot.switching")  # your own laws
-        man = dataclasses.replace(man, switching=names)
-        users = {**own, **(users or {})}
         table = ResultsTable(od.file("results.csv"))  # written chunk by chunk as the chunks come
         result = run_coupled_montecarlo(cfg.vehicle.load(), design_spec(cfg, command="montecarlo"),
                                         lambda u: dive_design_spec(cfg, u),

@@ -135,6 +135,9 @@ def user_law_option(laws: str | None, command: str, plane: str = "yaw") -> objec
         raise UsageError(f"--laws: value {laws!r} not allowed for {command}: smc (the [design] law) or your own "
                          f"law, {FORM}")
     user = load(laws.strip())
+    from auvcli.cli.app import note_laws
+
+    note_laws(user)
     if user.plane != plane:
         raise UsageError(f"--laws: {user.spec} commands the {user.plane} plane; {command} flies the {plane} plane "
                          f"only (set plane = {plane!r})")

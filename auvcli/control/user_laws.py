@@ -40,6 +40,7 @@ module, a missing Name, a wrong signature or attributes, and a law that raises o
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import hashlib
 import importlib
@@ -111,8 +112,11 @@ class UserLaw:
         return np.array([v for _, v in self.parameters], float)
 
     def record(self) -> dict:
-        """JSON-ready description (the law's name, where it is, its plane and parameters)."""
-        return {"law": self.name, "source": self.spec, "file": self.file, "plane": self.plane,
+        """JSON-ready description (the law's name, where it is (shown relative, as every path), its plane
+        and parameters)."""
+        from auvcli.resources import display_path
+
+        return {"law": self.name, "source": self.spec, "file": display_path(self.file), "plane": self.plane,
                 "parameters": dict(self.parameters), "memory": self.memory}
 
     def __reduce__(self):
@@ -122,7 +126,8 @@ class UserLaw:
     def call(self, *args) -> object:
         """The law on ``args`` (a raise inside is one UsageError line naming the law)."""
         try:
-            return self.fn(*args)
+            with _quiet():  # a print in the law goes to stderr: stdout is the command's (its JSON)
+                return self.fn(*args)
         except Exception as exc:  # noqa: BLE001 - the user's code: one line, no traceback
             raise UsageError(f"{self.spec}: the law raised {type(exc).__name__}: {exc} (it must return the fin "
                              f"command, rad, from {SIGNATURE_TEXT}, with NumPy on scalars or arrays)") from None
@@ -147,7 +152,7 @@ def split_laws(laws: str, check, option: str = "--laws") -> tuple[list[str], dic
     users: dict = {}
     for spec in (x for x in items if is_user_law(x)):
         law = load(spec)
-        if law.name in names or law.name in users or law.name == "all":
+        if _taken(law.name, [*names, *users, "all"]) or _shipped(law.name, check):
             raise UsageError(f"{option}: {spec}: the name {law.name} is taken (a shipped law or another of "
                              f"--laws): rename the class or function")
         users[law.name] = law
@@ -179,12 +184,33 @@ def config_laws(entries, file: str | None, key: str) -> tuple[tuple[str, ...], d
             law = load(x)
         except UsageError as exc:
             raise ConfigError(file, key, str(exc)) from None
-        if law.name in names or law.name in users:
+        if _taken(law.name, [*names, *users]):
             raise ConfigError(file, key, f"{x}: the name {law.name} is taken (a shipped law or another entry): "
                                          "rename the class or function")
         users[law.name] = law
         names.append(law.name)
     return tuple(names), users
+
+
+def _taken(name: str, others) -> bool:
+    """True when ``name`` equals one of ``others`` but for case (the shipped names, the other laws): tables and
+    a case-insensitive file system (``smc.mcap``, ``Smc.mcap``) would not tell them apart."""
+    return name.casefold() in {str(o).casefold() for o in others}
+
+
+def _shipped(name: str, check) -> bool:
+    """True when ``check`` (a command's check of its shipped names) accepts ``name`` in lower case."""
+    try:
+        check(name.casefold())
+    except UsageError:
+        return False
+    return True
+
+
+def _quiet():
+    """Standard output sent to standard error while the user's code runs (its prints must not mix with
+    the command's output, e.g. ``--json``)."""
+    return contextlib.redirect_stdout(sys.stderr)
 
 
 def split(spec: str) -> tuple[str, str]:
@@ -211,7 +237,8 @@ def _load_module(spec: str, where: str):
             mod = importlib.util.module_from_spec(ms)
             sys.modules[modname] = mod
             try:
-                ms.loader.exec_module(mod)
+                with _quiet():
+                    ms.loader.exec_module(mod)
             except Exception as exc:  # noqa: BLE001 - the user's file: one line
                 del sys.modules[modname]
                 raise UsageError(f"law {spec!r}: {where} failed to load: {type(exc).__name__}: {exc}") from None
@@ -220,7 +247,8 @@ def _load_module(spec: str, where: str):
         sys.path.insert(0, "")  # a module in the current folder, as python -m finds it
     importlib.invalidate_caches()  # a module written since the start (a notebook's cell)
     try:
-        mod = importlib.import_module(where)
+        with _quiet():
+            mod = importlib.import_module(where)
     except ModuleNotFoundError as exc:
         raise UsageError(f"law {spec!r}: module {where} not found ({exc}; write {FORM})") from None
     except Exception as exc:  # noqa: BLE001 - the user's module: one line
@@ -230,12 +258,15 @@ def _load_module(spec: str, where: str):
     return mod, str(file), hashlib.sha256(data).hexdigest()[:12]
 
 
-def load(spec: str) -> UserLaw:
+def load(spec) -> UserLaw:
     """Load and check the law ``spec`` (``FILE.py:Name`` or ``module:Name``; module docstring).
+
+    The law's file is an input in use (:func:`auvcli.output.paths.note_input`): no output replaces it.
 
     Parameters
     ----------
-    spec : str
+    spec : str, or a class or function
+        A law in a file or module, or the law itself (defined at the top level of a module).
 
     Returns
     -------
@@ -248,8 +279,33 @@ def load(spec: str) -> UserLaw:
         class or function, a wrong signature, ``plane`` / ``parameters`` / ``memory`` not allowed, or a
         law that raises or returns no finite number on a sample at trim.
     """
+    if not isinstance(spec, str):  # a class or function object (Python callers)
+        return _from_object(spec)
     where, name = split(spec)
     mod, file, digest = _load_module(spec, where)
+    if Path(file).is_file():
+        from auvcli.output.paths import note_input
+
+        note_input(file)  # an input in use: no output of the run may replace it (or a folder holding it)
+    return _checked(spec, where, name, mod, file, digest)
+
+
+def _from_object(obj) -> UserLaw:
+    """The :class:`UserLaw` of a class or function object, named ``module:Name`` by where it is defined."""
+    name, modname = getattr(obj, "__name__", None), getattr(obj, "__module__", None)
+    mod = sys.modules.get(str(modname))
+    if not (inspect.isclass(obj) or inspect.isfunction(obj)) or mod is None or getattr(mod, str(name), None) is not obj:
+        raise UsageError(f"law {obj!r}: not allowed: name a law {FORM}, or pass a class or function defined at "
+                         "the top level of a module")
+    try:
+        src, file = inspect.getsource(obj).encode(), inspect.getsourcefile(obj) or str(modname)
+    except (OSError, TypeError):
+        src, file = repr(obj).encode(), str(modname)
+    return _checked(f"{modname}:{name}", str(modname), str(name), mod, file, hashlib.sha256(src).hexdigest()[:12])
+
+
+def _checked(spec: str, where: str, name: str, mod, file: str, digest: str) -> UserLaw:
+    """The law ``name`` of module ``mod``, checked (:func:`load`)."""
     obj = getattr(mod, name, None)
     if obj is None:
         found = [k for k, v in vars(mod).items() if not k.startswith("_") and (inspect.isclass(v) or callable(v))

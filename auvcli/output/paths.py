@@ -134,7 +134,7 @@ def _protected_reason(path: Path) -> str | None:
     for what, item in held:
         q = Path(item)
         if q == real or real in q.parents:
-            return f"{what} {item!r}" if q != real else f"{what} {item!r} itself"
+            return f"{what} {_shown(item)}" if q != real else f"{what} {_shown(item)} itself"
     return None
 
 

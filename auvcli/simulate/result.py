@@ -73,6 +73,8 @@ class SimResult:
         Time series when requested.
     law_backend : str or None
         A user's law flew the rudder: the loop that flew it (``numba-compiled-loop`` or ``numpy-loop``).
+    law : str or None
+        A user's law flew the rudder: its Name (in :meth:`record`, the log's ``run`` record).
     """
 
     labels: tuple[str, ...]
@@ -85,6 +87,7 @@ class SimResult:
     eta: np.ndarray
     trace: Trace | None = None
     law_backend: str | None = None
+    law: str | None = None
 
     def __len__(self) -> int:
         return len(self.labels)
@@ -97,6 +100,8 @@ class SimResult:
         """JSON-ready metrics of run ``i`` (NaN -> null)."""
         out = {"label": self.labels[i], "plant": self.plant, "speed_mps": float(self.speed[i]),
                "switching": self.switching[i], "dt_s": self.dt, "duration_s": self.duration}
+        if self.law is not None:  # a user's law flew the rudder (the switching is its sigma's, of the design)
+            out = {**out, "law": self.law}
         for k in METRIC_KEYS:
             v = self.metrics[k][i]
             out[k] = int(v) if k == "rudder_reversals" else finite_or_none(v)

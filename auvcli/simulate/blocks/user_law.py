@@ -35,7 +35,7 @@ from auvcli.vehicle.dynamics_numba import cached_njit
 from {base_module} import {base_name} as _base
 from {module} import {name} as _user
 
-law = cached_njit(fastmath=False)(getattr(_user, "law", _user))
+law = cached_njit(fastmath=False, boundscheck=True)(getattr(_user, "law", _user))  # m[k] out of range raises
 
 
 @kernel
@@ -93,6 +93,15 @@ def compiled_form(law: UserLaw, n_errors: int, base_step=None, n_fields: int = 4
 def backend_of(law: UserLaw, n_errors: int) -> str:
     """The loop that flies ``law`` on a plane of ``n_errors`` states: :data:`COMPILED` or :data:`NUMPY`."""
     return COMPILED if compiled_form(law, n_errors)[0] is not None else NUMPY
+
+
+def loop_backend(loop, flown: str) -> str:
+    """The loop that flies ``loop`` with a user's law ``flown`` (:func:`with_user_law`): :data:`NUMPY` also
+    for a compiled law when another block (e.g. the linear plant) keeps the whole loop on the NumPy loop."""
+    from auvcli.simulate.fused import without_kernel
+    from auvcli.vehicle.plant import numba_available
+
+    return flown if flown == NUMPY or (numba_available() and without_kernel(loop) is None) else NUMPY
 
 
 class _OnPlane:
@@ -286,4 +295,5 @@ def with_user_law(loop, law: UserLaw, on: np.ndarray | None = None, notice=None)
     return dataclasses.replace(loop, channels=(*loop.channels[:j], *new, *loop.channels[j + 1:])), backend
 
 
-__all__ = ["COMPILED", "NUMPY", "backend_of", "UserLawChannel", "UserLawInputs", "UserLawNumpy", "with_user_law"]
+__all__ = ["COMPILED", "NUMPY", "backend_of", "loop_backend", "UserLawChannel", "UserLawInputs", "UserLawNumpy",
+           "with_user_law"]
