@@ -126,7 +126,7 @@ class UserLaw:
     def call(self, *args) -> object:
         """The law on ``args`` (a raise inside is one UsageError line naming the law)."""
         try:
-            with _quiet():  # a print in the law goes to stderr: stdout is the command's (its JSON)
+            with quiet_stdout():  # a print in the law goes to stderr: stdout is the command's (its JSON)
                 return self.fn(*args)
         except Exception as exc:  # noqa: BLE001 - the user's code: one line, no traceback
             raise UsageError(f"{self.spec}: the law raised {type(exc).__name__}: {exc} (it must return the fin "
@@ -207,7 +207,7 @@ def _shipped(name: str, check) -> bool:
     return True
 
 
-def _quiet():
+def quiet_stdout():
     """Standard output sent to standard error while the user's code runs (its prints must not mix with
     the command's output, e.g. ``--json``)."""
     return contextlib.redirect_stdout(sys.stderr)
@@ -237,7 +237,7 @@ def _load_module(spec: str, where: str):
             mod = importlib.util.module_from_spec(ms)
             sys.modules[modname] = mod
             try:
-                with _quiet():
+                with quiet_stdout():
                     ms.loader.exec_module(mod)
             except Exception as exc:  # noqa: BLE001 - the user's file: one line
                 del sys.modules[modname]
@@ -247,7 +247,7 @@ def _load_module(spec: str, where: str):
         sys.path.insert(0, "")  # a module in the current folder, as python -m finds it
     importlib.invalidate_caches()  # a module written since the start (a notebook's cell)
     try:
-        with _quiet():
+        with quiet_stdout():
             mod = importlib.import_module(where)
     except ModuleNotFoundError as exc:
         raise UsageError(f"law {spec!r}: module {where} not found ({exc}; write {FORM})") from None

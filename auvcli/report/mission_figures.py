@@ -14,6 +14,7 @@ from matplotlib.figure import Figure
 
 from auvcli.report.figures import figure_legend, limit_lines
 from auvcli.report.names import LEGEND_FONTSIZE as LFS
+from auvcli.report.names import law_title
 
 COLORS = {"smc": "#2471a3", "pid": "#c0392b"}
 LABELS = {"smc": "SMC (yaw + depth sliding mode)", "pid": "PID (heading + pitch, anti-windup)"}
@@ -46,7 +47,7 @@ def run_label(result, i: int) -> str:
     -------
     str
     """
-    return f"{result.law[i].upper()} · {mission_label(result, int(result.mission_index[i]))}"
+    return f"{law_title(result.law[i])} · {mission_label(result, int(result.mission_index[i]))}"
 
 
 def mission_label(result, m: int, sep: str = ", ") -> str:
@@ -100,13 +101,13 @@ def law_marker(law: str, laws: Sequence[str]) -> str:
 
 
 def law_label(law: str) -> str:
-    """Legend text of a law (:data:`LABELS`, else its name in capitals).
+    """Legend text of a law (:data:`LABELS`, else :func:`~auvcli.report.names.law_title`).
 
     Parameters
     ----------
     law : str
     """
-    return LABELS.get(law, law.upper())
+    return LABELS.get(law, law_title(law))
 
 
 def _style(result, i: int, runs: Sequence[int]) -> dict:

@@ -41,6 +41,7 @@ from auvcli.report import mission_figures as F
 from auvcli.report.law_text import design_text as _design_text
 from auvcli.report.law_text import pid_gains
 from auvcli.report.layout import escape as _e
+from auvcli.report.names import law_title
 from auvcli.report.save import save_figure, shown_and_alternates
 from auvcli.vehicle.dynamics import STATE_NAMES
 
@@ -169,7 +170,7 @@ def law_lines(result) -> list[str]:
     over = f"mean of {len(result.missions)} missions" if len(result.missions) > 1 else "one mission"
     out = [f"{'law (' + over + ')':<28} {'finished':>9}" + "".join(f" {h:>10}" for _, h, _ in cols)]
     for law, r in ls.iterrows():
-        out.append(f"{law.upper():<28} {f'{int(r.finished)}/{int(r.runs)}':>9}"
+        out.append(f"{law_title(law):<28} {f'{int(r.finished)}/{int(r.runs)}':>9}"
                    + "".join(f" {r[f'{c}_mean']:10{f}}" for c, _, f in cols))
     return out
 
@@ -244,7 +245,8 @@ def _metrics_table(result) -> str:
         for c, _, f in cols:
             v = r[c]
             if f is None:
-                text = str(v).upper() if c != "finished" else ("yes" if v else f"no: {_unfinished(r)}")
+                text = (law_title(v) if c == "law" else str(v).upper()) if c != "finished" else \
+                    ("yes" if v else f"no: {_unfinished(r)}")
                 cells.append(f"<td class='l'>{_e(text)}</td>")
             elif f == "d":
                 cells.append(f"<td class='num'>{int(v)}</td>")
@@ -272,7 +274,7 @@ def _laws_table(result) -> str:
     its mean over the law's runs, ± the sample std and [min, max] when the law flew two or more missions."""
     ls = result.law_summary()
     cols = [c for c in _LAW_COLS if f"{c[0]}_mean" in ls]
-    head = "<th class='l'>metric</th>" + "".join(f"<th>{_e(law.upper())}</th>" for law in ls.index)
+    head = "<th class='l'>metric</th>" + "".join(f"<th>{_e(law_title(law))}</th>" for law in ls.index)
     rows = ["<tr><th class='l'>finished</th>" + "".join(
         f"<td class='num'>{int(r['finished'])} of {int(r['runs'])}</td>" for _, r in ls.iterrows()) + "</tr>"]
     for c, h, f in cols:
@@ -407,7 +409,7 @@ def render(result, rec: dict, provenance: dict, images: dict, mcaps: Sequence[st
     at = next(k for k, r in enumerate(rows) if r[0] == FL.HEADING)  # the laws' rows together
     rows[at:at] = [(F.law_label(law), _design_text(d.get(law))) for law in result.laws if law not in law_rows]
     settings = "".join(f"<tr><th class='l'>{k}</th><td class='l'>{v}</td></tr>" for k, v in rows)
-    flown = " vs ".join(law.upper() for law in result.laws)  # the laws flown: "SMC vs PID", or "PID" alone
+    flown = " vs ".join(law_title(law) for law in result.laws)  # the laws flown: "SMC vs PID", or "PID" alone
     body = (f"<h1>Path following: {len(wp) - 1}-leg mission, {_e(flown)}</h1>"
             f"<div class='tablewrap'><table><tbody>{settings}</tbody></table></div>"
             f"<h2>Laws side by side</h2>{_laws_table(result)}"

@@ -151,6 +151,14 @@ def count(n: int, noun: str, plural: str | None = None) -> str:
     return f"{n} {noun if n == 1 else (plural or noun + 's')}"
 
 
+def law_title(law: str) -> str:
+    """A law's name in tables and legends: a shipped law in capitals (``SMC``), a user's law as its Name
+    (``HeadingPD``; names differ from the shipped ones but for case, :mod:`auvcli.control.user_laws`)."""
+    from auvcli.control.laws import LAWS
+
+    return str(law).upper() if str(law) in LAWS else str(law)
+
+
 def cell(x: float, width: int, fmt: str, missing: str = "-") -> str:
     """A number as a right-aligned plain-text table cell of ``width`` characters: ``fmt`` when it fits, else
     fewer significant digits (``637155.6058`` in a 9-wide ``.4f`` column -> ``6.372e+05``); ``missing`` for

@@ -27,6 +27,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from auvcli.report.figures import C_CMD, C_LIM, figure_legend
+from auvcli.report.names import law_title
 
 #: Resolution of the saved PNGs, dots per inch.
 DPI = 100
@@ -54,7 +55,7 @@ def title(log) -> str:
     run = log.metadata.get("run") or {}
     metrics = log.metadata.get("metrics") or {}
     if log.kind == "mission":
-        what = f"{str(metrics.get('law', '?')).upper()} on {log.metadata.get('mission_file', 'a mission')}"
+        what = f"{law_title(metrics.get('law', '?'))} on {log.metadata.get('mission_file', 'a mission')}"
     else:
         what = f"{run.get('label', 'run')}, {run.get('plant', '?')} plant"
     return f"{Path(log.source).name}: {what}"

@@ -19,7 +19,7 @@ import dataclasses
 
 import numpy as np
 
-from auvcli.control.user_laws import UserLaw, probe, probe_args
+from auvcli.control.user_laws import UserLaw, probe, probe_args, quiet_stdout
 from auvcli.errors import UsageError
 from auvcli.simulate.blocks.control import SlidingModeChannel
 from auvcli.simulate.kernel import NOT_COMPILED, Kernel
@@ -80,7 +80,8 @@ def compiled_form(law: UserLaw, n_errors: int, base_step=None, n_fields: int = 4
                        base_module=bm, base_name=bn, fields=", ".join(f"d{q}" for q in range(n_fields)))
     mod = fused.compiled(src, attr=None)
     try:
-        mod.law(*probe_args(law, n_errors))
+        with quiet_stdout():  # numba's print writes to sys.stdout: to stderr, as the law's other prints
+            mod.law(*probe_args(law, n_errors))
     except Exception as exc:  # noqa: BLE001 - numba's typing errors run to pages: the first line
         lines = [s.strip() for s in str(exc).splitlines() if s.strip() and not s.lstrip().startswith(("\x1b", "-"))
                  and not s.startswith(("Failed in", "During:", "File "))]
@@ -156,6 +157,10 @@ class UserLawChannel(_OnPlane):
         """The one-line error when ``exc`` was raised in the law (its file in the traceback), else None."""
         import traceback
 
+        if isinstance(exc, IndexError) and "out of bounds" in str(exc):  # only the user's law is bounds-checked
+            return UsageError(f"{self.law.spec}: the law indexed out of range in flight (IndexError: {exc}); "
+                              f"allowed: indices below len(x) = 12, len(e) = {len(self.base.states)}, len(p) = "
+                              f"{len(self.law.parameters)}, len(m) = memory = {self.law.memory}")
         if not any(f.filename == self.law.file for f in traceback.extract_tb(exc.__traceback__)):
             return None
         return UsageError(f"{self.law.spec}: the law raised {type(exc).__name__}: {exc} (it must return the fin "
