@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from auvcli.control.user_laws import load
+from auvcli.resources import display_path
 from auvcli.vehicle.plant import numba_available
 
 pytestmark = pytest.mark.skipif(not numba_available(), reason="numba not installed")
@@ -204,7 +205,7 @@ def test_follow_flies_the_user_law_beside_smc(cli, tmp_path):
     rec = json.loads(res.stdout)
     assert [r["law"] for r in rec["runs"]] == ["smc", "HeadingPD"] and all(r["finished"] for r in rec["runs"])
     user = rec["designs"]["HeadingPD"]
-    assert user["yaw"]["backend"] == "numba-compiled-loop" and user["yaw"]["file"] == str(EXAMPLE)
+    assert user["yaw"]["backend"] == "numba-compiled-loop" and user["yaw"]["file"] == display_path(EXAMPLE)
     assert user["depth"] == rec["designs"]["smc"]["depth"]
     assert (tmp_path / "f" / "HeadingPD.mcap").is_file()
 
@@ -256,4 +257,4 @@ def test_a_module_in_the_working_folder_names_a_law(cli, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     res = cli("simulate", "--speed", "1.5", "--laws", "my_laws_mod:HeadingPD", "--json")
     assert res.code == 0, res.stderr
-    assert json.loads(res.stdout)["user_law"]["file"] == str(tmp_path / "my_laws_mod.py")
+    assert json.loads(res.stdout)["user_law"]["file"] == "my_laws_mod.py"  # shown relative, as every path
