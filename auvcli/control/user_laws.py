@@ -121,7 +121,8 @@ class UserLaw:
 
     def __reduce__(self):
         """Pickled as its file (or module) and Name: loaded again where it is unpickled (a Dask worker)."""
-        return load, (f"{self.file}:{self.name}" if self.module.startswith("auvcli_user_") else self.spec,)
+        where = f"{self.file}:{self.name}" if self.module.startswith("auvcli_user_") else self.spec
+        return _reloaded, (where, self.spec)
 
     def call(self, *args) -> object:
         """The law on ``args`` (a raise inside is one UsageError line naming the law)."""
@@ -131,6 +132,12 @@ class UserLaw:
         except Exception as exc:  # noqa: BLE001 - the user's code: one line, no traceback
             raise UsageError(f"{self.spec}: the law raised {type(exc).__name__}: {exc} (it must return the fin "
                              f"command, rad, from {SIGNATURE_TEXT}, with NumPy on scalars or arrays)") from None
+
+
+def _reloaded(where: str, spec: str) -> UserLaw:
+    """The law loaded from ``where`` (its absolute file: a worker's folder may differ), named ``spec`` as the user
+    wrote it (its messages show the path as given)."""
+    return dataclasses.replace(load(where), spec=spec)
 
 
 def split_laws(laws: str, check, option: str = "--laws") -> tuple[list[str], dict]:

@@ -5,7 +5,6 @@ a user law in some runs of a batch leaves the others' law alone, and bad input i
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import math
 from pathlib import Path
@@ -193,7 +192,7 @@ def test_a_user_law_pickles_as_its_file_and_name():
 
     law = load(SPEC)
     again = pickle.loads(pickle.dumps(law))
-    assert dataclasses.replace(again, spec=law.spec) == law
+    assert again == law  # the spec as written too: its messages show the path as given
 
 
 def test_follow_flies_the_user_law_beside_smc(cli, tmp_path):

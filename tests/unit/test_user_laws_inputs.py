@@ -152,3 +152,14 @@ def test_the_api_takes_smc_and_a_class(lawdir):
     assert by_class.law == by_file.law == "HeadingPD"
     # analytic: the same law's equations fly the same run, whichever way it was named
     assert np.array_equal(by_class.metrics["heading_error_final_deg"], by_file.metrics["heading_error_final_deg"])
+
+
+def test_a_pickled_law_keeps_the_spec_as_written(lawdir):
+    """A Dask worker loads the law by its absolute file, but its messages name it as the user wrote it."""
+    import pickle
+
+    from auvcli.control.user_laws import load
+
+    law = load(SPEC)
+    again = pickle.loads(pickle.dumps(law))
+    assert again.spec == SPEC and again.file == law.file and again.record() == law.record()
