@@ -27,6 +27,7 @@ says so in a one-line notice). Registered: :func:`auvcli.simulate.compiled.compi
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 
@@ -204,8 +205,10 @@ def run(loop: ClosedLoop, x0: np.ndarray, *, dt: float, n_steps: int, on_diverge
     for factory in COMPILED_LOOPS if compiled else ():
         runner = factory(loop)
         if runner is not None:
+            quiet = [c.quiet for c in loop.channels if hasattr(c, "quiet")]  # a user's law: its prints to stderr
             try:
-                return runner(loop, x0, dt=dt, n_steps=n_steps, on_divergence=on_divergence)
+                with quiet[0]() if quiet else contextlib.nullcontext():
+                    return runner(loop, x0, dt=dt, n_steps=n_steps, on_divergence=on_divergence)
             except Exception as exc:  # a block's own code raised (a user's law: one line naming it)
                 errs = [e for e in (getattr(c, "failed", lambda _e: None)(exc) for c in loop.channels) if e]
                 if errs:

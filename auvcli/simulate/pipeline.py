@@ -137,15 +137,13 @@ def run_design_and_simulate(
     if user_law is None:
         return fly_manoeuvre(params, tp, des.law, sim, switching=switching, index=index, plant=plant,
                              trace_every=sim.log_every if trace else 0, model=compile_model(params)), des
-    from auvcli.control.user_laws import quiet_stdout
     from auvcli.simulate.blocks.user_law import loop_backend, with_user_law
 
     loop, x0, trim = manoeuvre_loop(params, tp, des.law, sim, switching=switching, index=index, plant=plant,
                                     trace_every=sim.log_every if trace else 0, model=compile_model(params),
                                     labels=[f"u0={float(s):g} {user_law.name}" for s in speeds])
     loop, flown = with_user_law(loop, user_law)
-    with quiet_stdout():  # the law's prints (also compiled: numba prints to sys.stdout) go to stderr
-        res = yaw_result(loop, x0, dt=sim.dt, duration=sim.duration, speed=trim.speed)
+    res = yaw_result(loop, x0, dt=sim.dt, duration=sim.duration, speed=trim.speed)
     return dataclasses.replace(res, law_backend=loop_backend(loop, flown), law=user_law.name), des
 
 

@@ -76,14 +76,28 @@ def test_the_log_and_its_figures_name_the_law(cli, lawdir):
     assert "HeadingPD" in title(log) and "tanh" not in title(log)
 
 
-def test_the_linear_plant_names_the_numpy_loop(cli, lawdir):
-    """LinearPlant has no compiled form: the whole loop, the law's too, is the NumPy loop, and so it is named."""
-    res = cli(*COMMANDS["simulate"], "--plant", "linear", "--json")
-    assert res.code == 0, res.stderr
-    rec = json.loads(res.stdout)
-    assert rec["backend"] == "numpy-loop" and rec["plant"] == "linear"
-    text = cli(*COMMANDS["simulate"], "--plant", "linear")
-    assert "flown by the numpy-loop" in text.stdout
+def test_the_linear_plant_is_refused_for_a_users_law(cli, one_line_error, lawdir):
+    """The law reads the 12-state x; the linear yaw model has 3 states (v r psi): x[5] would index past them (the
+    compiled law read beyond the array, bounds-checked it raised a traceback). One line, exit 2."""
+    one_line_error(cli(*COMMANDS["simulate"], "--plant", "linear", "--json"), 2, "lawdir/heading_pd.py:HeadingPD",
+                   "12-state", "--plant linear", "--plant nonlinear")
+
+
+def test_a_loop_with_a_block_on_the_numpy_loop_names_the_numpy_loop():
+    """A compiled law in a loop of which a block has no compiled form (the linear plant) flies the NumPy loop."""
+    import auvcli
+    from auvcli.config.sections.design import design_spec
+    from auvcli.control.design_stage import design_at_speeds
+    from auvcli.simulate.blocks.user_law import COMPILED, NUMPY, loop_backend
+    from auvcli.simulate.pipeline import manoeuvre_loop
+
+    cfg = auvcli.load_config()
+    params, sim = cfg.vehicle.load(), cfg.section("simulation")
+    des = design_at_speeds(params, [1.5], design_spec(cfg, command="simulate"))
+    loops = {p: manoeuvre_loop(params, des.trim, des.law, sim, switching=["tanh"], plant=p)[0]
+             for p in ("linear", "nonlinear")}
+    assert loop_backend(loops["linear"], COMPILED) == NUMPY
+    assert loop_backend(loops["nonlinear"], COMPILED) == COMPILED and loop_backend(loops["nonlinear"], NUMPY) == NUMPY
 
 
 def test_an_index_out_of_range_in_flight_is_one_line(cli, one_line_error, lawdir):
@@ -119,13 +133,20 @@ def test_tables_capitalise_the_shipped_laws_only():
 
 
 def test_a_print_in_the_law_leaves_the_json_valid(cli, lawdir):
-    """print at import, at the check at trim and in flight (compiled: numba prints to sys.stdout) go to stderr."""
+    """print at import, at the check at trim and in flight (compiled: numba prints to sys.stdout; follow's compiled
+    loop too) go to stderr."""
     (lawdir / "noisy.py").write_text("print('loading')\n\n\ndef law(t, dt, x, e, ref, u_trim, p, m):\n"
                                      "    print('called')\n    return u_trim + 0.6 * e[2] + 6.0 * x[5]\n")
     res = cli("simulate", "--speed", "1.5", "--laws", "lawdir/noisy.py:law", "--json")
     assert res.code == 0, res.stderr
     assert json.loads(res.stdout)["law"] == "law"
     assert "loading\n" in res.stderr and "called\n" in res.stderr
+    src = (lawdir / "heading_pd.py").read_text().replace("class HeadingPD:", "class NoisyPD:")
+    src = src.replace("        m[1] = 1.0\n", "        m[1] = 1.0\n        print('flying')\n")
+    (lawdir / "noisy_pd.py").write_text(src)
+    fol = cli("follow", "--laws", "smc,lawdir/noisy_pd.py:NoisyPD", "--json", "--out", "f", "--format", "svg")
+    assert fol.code == 0, fol.stderr
+    assert [r["law"] for r in json.loads(fol.stdout)["runs"]] == ["smc", "NoisyPD"] and "flying\n" in fol.stderr
 
 
 def test_the_api_takes_smc_and_a_class(lawdir):

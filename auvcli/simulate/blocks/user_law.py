@@ -153,6 +153,11 @@ class UserLawChannel(_OnPlane):
         """Input slots commanded."""
         return self.base.slots
 
+    @staticmethod
+    def quiet():
+        """The context the loop flies in: the law's prints (numba's print writes to ``sys.stdout``) to stderr."""
+        return quiet_stdout()
+
     def failed(self, exc: BaseException) -> Exception | None:
         """The one-line error when ``exc`` was raised in the law (its file in the traceback), else None."""
         import traceback
@@ -273,12 +278,19 @@ def with_user_law(loop, law: UserLaw, on: np.ndarray | None = None, notice=None)
     Raises
     ------
     UsageError
-        The loop has no channel of the law's plane, or the law fails on a sample at trim.
+        The loop has no channel of the law's plane, its plant has not the 12 states of ``x``, or the law fails
+        on a sample at trim.
     """
     names = [getattr(c, "name", None) for c in loop.channels]
     if law.plane not in names:
         raise UsageError(f"law {law.spec!r}: plane {law.plane!r} is not flown here (channels: "
                          f"{', '.join(str(n) for n in names)})")
+    from auvcli.vehicle.dynamics import STATE_NAMES
+
+    states = tuple(getattr(loop.plant, "state_names", STATE_NAMES))
+    if states != tuple(STATE_NAMES):  # the law reads x[0..11]: on fewer states it would index past them
+        raise UsageError(f"law {law.spec!r}: reads the 12-state x ({' '.join(STATE_NAMES)}); this plant has the "
+                         f"states {' '.join(states)} (--plant linear): fly it on the 6-DOF plant (--plant nonlinear)")
     j = names.index(law.plane)
     channel = loop.channels[j]
     base = base_of(channel)
