@@ -184,3 +184,12 @@ def test_a_pickled_law_keeps_the_spec_as_written(lawdir):
     law = load(SPEC)
     again = pickle.loads(pickle.dumps(law))
     assert again.spec == SPEC and again.file == law.file and again.record() == law.record()
+
+
+def test_a_config_named_law_is_shown_relative(cli, one_line_error, lawdir):
+    """[autopilot] switching names laws relative to the config: its error lines show that path as every path is
+    shown (relative to the working folder), not the absolute one."""
+    (lawdir / "cfg.toml").write_text('[autopilot]\nswitching = ["tanh", "nolaws.py:HeadingPD"]\n')
+    res = cli("autopilot", "--config", "lawdir/cfg.toml", "--out", "ap")
+    one_line_error(res, 2, "lawdir/cfg.toml", "autopilot.switching", "'lawdir/nolaws.py:HeadingPD'", "not found")
+    assert str(lawdir) not in res.stderr

@@ -43,6 +43,7 @@ surface (< 0) or beyond the limit is refused (exit 2, one line naming the key).
 
 from __future__ import annotations
 
+import contextlib
 import math
 from pathlib import Path
 
@@ -90,7 +91,10 @@ def _user_law_path(spec: str, base: Path) -> str:
     """A user law's ``FILE.py:Name`` with FILE relative to the config's folder (``module:Name`` unchanged)."""
     where, _, name = spec.rpartition(":")
     if where.endswith(".py") and not Path(where).expanduser().is_absolute():
-        return f"{Path(base) / where}:{name}"
+        path = Path(base) / where
+        with contextlib.suppress(OSError, ValueError):  # shown relative to the working folder when inside it
+            path = path.resolve().relative_to(Path.cwd().resolve())
+        return f"{path}:{name}"
     return spec
 
 
