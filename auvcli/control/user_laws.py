@@ -36,6 +36,12 @@ law is compiled by numba on scalars (``x[5]`` is r of one run) and runs as NumPy
 (``x[5]`` is r of all runs): the simulation flies it compiled when numba compiles it, else on the NumPy
 loop with one notice. :func:`load` refuses, in one line naming the file and Name, a missing file or
 module, a missing Name, a wrong signature or attributes, and a law that raises on a sample.
+
+The law's file is an input in use (no output replaces it or a folder holding it, even with ``--force``) and
+is named on stderr with the other files read. Compiled, the law is bounds-checked: an index past ``x``,
+``e``, ``p`` or ``m`` stops the run with one line. Its prints (at import, at the check at trim, in flight)
+go to stderr, so that ``--json`` stays valid. Names differ from the shipped laws' and each other in more
+than case (``Smc`` beside ``smc`` is refused).
 """
 
 from __future__ import annotations
