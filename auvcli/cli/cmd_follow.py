@@ -113,8 +113,10 @@ def _side_by_side(done: dict, json_out: bool) -> None:
         emit_json(json_safe({"vehicles": {n: r.summary() for n, r in done.items()}, "side_by_side": rows,
                              "vehicle": list(done)}))
         return
+    from auvcli.report.names import law_title
+
     for r in rows:
-        r["run"] = f"{r['vehicle']} · {r['law'].upper()}"
+        r["run"] = f"{r['vehicle']} · {law_title(r['law'])}"
     typer.echo("vehicles side by side (mean over each law's runs)")
     for line in table(rows, (("run", "vehicle · law", ""), ("finished", "finished", ""),
                              ("finish_time_s", "finish s", ".1f"),
@@ -128,7 +130,7 @@ def _follow_one(*, vehicle, out, json_out, emit, opts: _Options) -> tuple:
     """One vehicle's ``follow`` (the single-vehicle command): ``(model name, FollowResult)``; prints when ``emit``."""
     (mission, config, seeds, guidance, laws,
      ideal_sensors, force, fmts, dpi_v, self_contained) = dataclasses.astuple(opts)
-    from auvcli.cli.app import check_file_option, note_file
+    from auvcli.cli.app import check_file_option, note_file, note_laws
     from auvcli.config.sections.mission import resolve_mission
     from auvcli.errors import InfeasibleError
     from auvcli.mission.run import LAWS, cruise_speed, run_follow
@@ -143,6 +145,7 @@ def _follow_one(*, vehicle, out, json_out, emit, opts: _Options) -> tuple:
     from auvcli.control.user_laws import split_laws
 
     law_list, users = split_laws(laws, lambda x: check_laws(x, LAWS))  # your own: FILE.py:Name, module:Name
+    note_laws(users)  # inputs in use, named on success
     g = None if guidance is None else check_choice(guidance, "--guidance", ("los", "alos", "both"))
     seed_list = parse_seeds(seeds) if seeds is not None else None
     cfg = get_config(config, vehicle)

@@ -19,7 +19,7 @@ import dataclasses
 
 import numpy as np
 
-from auvcli.control.user_laws import UserLaw, probe, probe_args
+from auvcli.control.user_laws import UserLaw, probe, probe_args, quiet_stdout
 from auvcli.errors import UsageError
 from auvcli.simulate.blocks.control import SlidingModeChannel
 from auvcli.simulate.kernel import NOT_COMPILED, Kernel
@@ -35,7 +35,7 @@ from auvcli.vehicle.dynamics_numba import cached_njit
 from {base_module} import {base_name} as _base
 from {module} import {name} as _user
 
-law = cached_njit(fastmath=False)(getattr(_user, "law", _user))
+law = cached_njit(fastmath=False, boundscheck=True)(getattr(_user, "law", _user))  # m[k] out of range raises
 
 
 @kernel
@@ -80,7 +80,8 @@ def compiled_form(law: UserLaw, n_errors: int, base_step=None, n_fields: int = 4
                        base_module=bm, base_name=bn, fields=", ".join(f"d{q}" for q in range(n_fields)))
     mod = fused.compiled(src, attr=None)
     try:
-        mod.law(*probe_args(law, n_errors))
+        with quiet_stdout():  # numba's print writes to sys.stdout: to stderr, as the law's other prints
+            mod.law(*probe_args(law, n_errors))
     except Exception as exc:  # noqa: BLE001 - numba's typing errors run to pages: the first line
         lines = [s.strip() for s in str(exc).splitlines() if s.strip() and not s.lstrip().startswith(("\x1b", "-"))
                  and not s.startswith(("Failed in", "During:", "File "))]
@@ -93,6 +94,15 @@ def compiled_form(law: UserLaw, n_errors: int, base_step=None, n_fields: int = 4
 def backend_of(law: UserLaw, n_errors: int) -> str:
     """The loop that flies ``law`` on a plane of ``n_errors`` states: :data:`COMPILED` or :data:`NUMPY`."""
     return COMPILED if compiled_form(law, n_errors)[0] is not None else NUMPY
+
+
+def loop_backend(loop, flown: str) -> str:
+    """The loop that flies ``loop`` with a user's law ``flown`` (:func:`with_user_law`): :data:`NUMPY` also
+    for a compiled law when another block (e.g. the linear plant) keeps the whole loop on the NumPy loop."""
+    from auvcli.simulate.fused import without_kernel
+    from auvcli.vehicle.plant import numba_available
+
+    return flown if flown == NUMPY or (numba_available() and without_kernel(loop) is None) else NUMPY
 
 
 class _OnPlane:
@@ -143,10 +153,19 @@ class UserLawChannel(_OnPlane):
         """Input slots commanded."""
         return self.base.slots
 
+    @staticmethod
+    def quiet():
+        """The context the loop flies in: the law's prints (numba's print writes to ``sys.stdout``) to stderr."""
+        return quiet_stdout()
+
     def failed(self, exc: BaseException) -> Exception | None:
         """The one-line error when ``exc`` was raised in the law (its file in the traceback), else None."""
         import traceback
 
+        if isinstance(exc, IndexError) and "out of bounds" in str(exc):  # only the user's law is bounds-checked
+            return UsageError(f"{self.law.spec}: the law indexed out of range in flight (IndexError: {exc}); "
+                              f"allowed: indices below len(x) = 12, len(e) = {len(self.base.states)}, len(p) = "
+                              f"{len(self.law.parameters)}, len(m) = memory = {self.law.memory}")
         if not any(f.filename == self.law.file for f in traceback.extract_tb(exc.__traceback__)):
             return None
         return UsageError(f"{self.law.spec}: the law raised {type(exc).__name__}: {exc} (it must return the fin "
@@ -259,12 +278,19 @@ def with_user_law(loop, law: UserLaw, on: np.ndarray | None = None, notice=None)
     Raises
     ------
     UsageError
-        The loop has no channel of the law's plane, or the law fails on a sample at trim.
+        The loop has no channel of the law's plane, its plant has not the 12 states of ``x``, or the law fails
+        on a sample at trim.
     """
     names = [getattr(c, "name", None) for c in loop.channels]
     if law.plane not in names:
         raise UsageError(f"law {law.spec!r}: plane {law.plane!r} is not flown here (channels: "
                          f"{', '.join(str(n) for n in names)})")
+    from auvcli.vehicle.dynamics import STATE_NAMES
+
+    states = tuple(getattr(loop.plant, "state_names", STATE_NAMES))
+    if states != tuple(STATE_NAMES):  # the law reads x[0..11]: on fewer states it would index past them
+        raise UsageError(f"law {law.spec!r}: reads the 12-state x ({' '.join(STATE_NAMES)}); this plant has the "
+                         f"states {' '.join(states)} (--plant linear): fly it on the 6-DOF plant (--plant nonlinear)")
     j = names.index(law.plane)
     channel = loop.channels[j]
     base = base_of(channel)
@@ -286,4 +312,5 @@ def with_user_law(loop, law: UserLaw, on: np.ndarray | None = None, notice=None)
     return dataclasses.replace(loop, channels=(*loop.channels[:j], *new, *loop.channels[j + 1:])), backend
 
 
-__all__ = ["COMPILED", "NUMPY", "backend_of", "UserLawChannel", "UserLawInputs", "UserLawNumpy", "with_user_law"]
+__all__ = ["COMPILED", "NUMPY", "backend_of", "loop_backend", "UserLawChannel", "UserLawInputs", "UserLawNumpy",
+           "with_user_law"]
