@@ -220,7 +220,7 @@ def _shipped(name: str, check) -> bool:
     return True
 
 
-def quiet_stdout():
+def quiet_stdout() -> contextlib.redirect_stdout:
     """Standard output sent to standard error while the user's code runs (its prints must not mix with
     the command's output, e.g. ``--json``)."""
     return contextlib.redirect_stdout(sys.stderr)
