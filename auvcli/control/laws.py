@@ -219,6 +219,9 @@ class LawDesign:
         ``sta``: bound on |Delta_dot| in sigma units, |S^T b| L_u.
     k1, k2 : ndarray, (N,)
         ``sta`` gains (zeros otherwise).
+    asked_pole : float or None
+        ``ismc``: the requested integral pole (``tuning.integral_pole`` is the one placed, re-placed when the
+        requested one fails the held-surface condition of :mod:`auvcli.control.integral`).
     """
 
     name: str
@@ -227,11 +230,17 @@ class LawDesign:
     L: np.ndarray
     k1: np.ndarray
     k2: np.ndarray
+    asked_pole: float | None = None
 
     @property
     def n(self) -> int:
         """States of the plane (without the integral)."""
         return len(self.design.law.states) - (1 if self.name == "ismc" else 0)
+
+    @property
+    def replaced(self) -> bool:
+        """``ismc``: the integral pole was re-placed (:mod:`auvcli.control.integral`)."""
+        return self.asked_pole is not None and self.asked_pole != self.tuning.integral_pole
 
     def plane_law(self) -> SlidingModeLaw:
         """The :class:`~auvcli.control.smc.SlidingModeLaw` on the plane's states (ismc: K, S of e)."""
@@ -264,6 +273,8 @@ class LawDesign:
         if self.name == "ismc":
             rec.update(integral_pole=self.tuning.integral_pole, k_z=float(self.design.law.K[i, -1]),
                        s_z=float(self.design.law.S[i, -1]))
+            if self.replaced:
+                rec["integral_pole_asked"] = self.asked_pole
         if self.name == "sta":
             m = sta_margins(self.k1[i], self.k2[i], self.L[i])
             rec.update(disturbance_rate_bound_radps=self.tuning.rate_bound, L=float(self.L[i]),
@@ -280,7 +291,9 @@ class LawDesign:
             return [f"law ismc: integral of the {law.states[-1][4:]} error in the surface, extra pole "
                     f"{self.tuning.integral_pole:g} 1/s: k_z = {law.K[i, -1]:.6g}, s_z = {law.S[i, -1]:.6g}",
                     f"  on [{row}]: K = [{_vec(law.K[i])}], S = [{_vec(law.S[i])}], "
-                    f"switching gain {law.switching_gain[i]:.6g}"]
+                    f"switching gain {law.switching_gain[i]:.6g}"] + ([
+                    f"  integral pole re-placed from {self.asked_pole:g} 1/s: with the integral held the surface "
+                    "had a zero slower than it (auvcli.control.integral)"] if self.replaced else [])
         if self.name == "sta":
             m = sta_margins(self.k1[i], self.k2[i], self.L[i])
             ok = "holds" if m["mo"] > 0 else "FAILS"
@@ -345,8 +358,13 @@ def design_law(name: str, linear, trim, spec, tuning: LawTuning = DEFAULT_TUNING
         tracked = [s for s in linear.states if s in ("psi", "z")]
         if not tracked:
             raise UsageError(f"law ismc: the plane {list(linear.states)} has no tracked state (psi or z)")
-        aspec = dataclasses.replace(spec, poles=(*spec.poles, float(tuning.integral_pole)))
-        return LawDesign(name, design_on(augmented(linear, tracked[-1]), trim, aspec), tuning, zeros, zeros, zeros)
+        from auvcli.control.integral import integral_pole
+
+        aug = augmented(linear, tracked[-1])
+        pole, d = integral_pole(lambda p: design_on(aug, trim, dataclasses.replace(spec, poles=(*spec.poles, p))),
+                                float(tuning.integral_pole), len(linear.states))
+        used = tuning if pole == tuning.integral_pole else dataclasses.replace(tuning, integral_pole=pole)
+        return LawDesign(name, d, used, zeros, zeros, zeros, asked_pole=float(tuning.integral_pole))
     d = design_on(linear, trim, spec)
     if name == "smc":
         return LawDesign(name, d, tuning, zeros, zeros, zeros)

@@ -157,8 +157,8 @@ def _layer(ap: AutopilotSpec, plane: str, spec: DesignSpec, linear, tp, law: str
 
     tuning = ap.yaw_laws if plane == "yaw" else ap.depth_laws
     rule = ap.boundary_layer if variances.get("measured") else "fixed"  # true signals: the configured phi
-    poles = (*spec.poles, tuning.integral_pole) if law == "ismc" else tuple(spec.poles)
     pre = control_laws.design_law(law, linear, tp, spec, tuning).design.law
+    poles = tuple(pre.poles) if law == "ismc" else tuple(spec.poles)  # ismc: with the integral pole it placed
     bl = boundary_layer(rule, spec.phi, float(pre.eta[0]), poles, pre.S[0], pre.states, variances, lag)
     return dataclasses.replace(spec, phi=bl.phi), bl
 
