@@ -109,3 +109,43 @@ def test_no_pole_satisfies_the_condition_is_infeasible():
 
     with pytest.raises(InfeasibleError, match="no integral pole"):
         integral_pole(fake, -0.1, 2)
+
+
+@pytest.fixture(scope="module")
+def remus_params():
+    from auvcli.config import vehicles
+    from auvcli.config.scenario import configs_dir
+    from auvcli.vehicle import models
+
+    entry = models.get("remus100")
+    return vehicles.load("remus100", configs_dir() / entry.file, entry.water_density)
+
+
+def test_remus_follow_design_re_places_the_yaw_integral_pole_and_its_boundary_layer(remus_params):
+    # analytic: the REMUS 100's yaw plane has A[r, v] ~ 0, so the re-placed pole is its own sway mode
+    # A[v, v] (-0.052 1/s), and the balance rule's phi = eta / lambda uses that pole (the slowest asked)
+    from auvcli.mission.run import _designs
+    from auvcli.mission.spec import AutopilotSpec
+
+    ap = AutopilotSpec()
+    out = _designs(remus_params, np.array([1.5]), ap, ("smc", "ismc"), None)
+    ld, layers = out[6]["ismc"][0], out[-1]
+    a_v = float(ld.design.law.A[0, 0, 0])
+    assert abs(ld.design.law.A[0, 1, 0]) < 1e-12 and a_v == pytest.approx(-0.052, abs=1e-3)
+    assert ld.asked_pole == ap.yaw_laws.integral_pole == -0.17
+    assert ld.tuning.integral_pole == pytest.approx(a_v, rel=1e-9)
+    assert layers["ismc", "yaw"].lam == pytest.approx(abs(a_v), rel=1e-9)
+    assert not out[6]["ismc"][1].replaced  # depth (paced): held zeros -1.04 +- 0.47j <= -0.28, kept
+
+
+def test_remus_example_mission_finishes_with_ismc():
+    # regression (2026-12-24, this branch): before the rule ismc ran out of time (cross-track RMS 8.49 m,
+    # rudder TV 72 rad, at the limit 41 % of the time); measured now 2569 s, 2.22 m, z_e 0.032 m, 3.49 rad.
+    # Bounds: about 2x the measured values
+    from auvcli.api.studies import follow
+    from auvcli.config.scenario import load_config
+
+    m = follow(None, load_config(None).with_vehicle("remus100"), laws=("ismc",)).to_pandas()
+    assert m["finished"].all()
+    assert (m["cross_track_rms_m"] < 4.5).all() and (m["vertical_track_rms_m"] < 0.07).all()
+    assert (m["rudder_total_variation_rad"] < 7.0).all()
