@@ -39,7 +39,8 @@ the fastest pole between 0 and the requested one that satisfies it (bisection: a
 tends to the ``smc`` one, whose zeros are the requested poles). On a plane with a_rv = 0 the boundary is
 p_I = a_v: the surface then drops v (S_v = 0, the sway mode left where it is, itself a held zero); the
 REMUS 100's yaw integral pole becomes -0.0521 1/s (its example mission then finishes). The NPS AUV II's
-planes satisfy it at the example mission's poles (yaw: -0.28 <= -0.17, depth: -0.38 <= -0.1), so their designs are unchanged, bit for bit.
+planes satisfy it at the example mission's poles (yaw: -0.28 <= -0.17, depth: -0.38 <= -0.1), so their
+designs are unchanged, bit for bit.
 """
 
 from __future__ import annotations
