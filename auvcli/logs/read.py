@@ -181,7 +181,7 @@ def read_log(source: str | os.PathLike[str] | bytes, *, name: str | None = None)
     Raises
     ------
     UsageError
-        One line naming the file: missing, a folder, unreadable, not an MCAP file, or not an auvcli run log.
+        One line naming the file: missing, a folder, not a regular file (a FIFO), unreadable, not an MCAP file, or not an auvcli run log.
     """
     shown = name or (str(source) if not isinstance(source, bytes) else "the log")
     if not isinstance(source, bytes):
@@ -191,6 +191,9 @@ def read_log(source: str | os.PathLike[str] | bytes, *, name: str | None = None)
                              "(simulate --out, follow, reproduce-paper)")
         if p.is_dir():
             raise UsageError(f"{shown}: is a folder; name an MCAP log file (e.g. {shown.rstrip('/')}/run.mcap)")
+        if not p.is_file():  # a FIFO, a socket or a device: reading it would block or never end
+            raise UsageError(f"{shown}: not a regular file (a FIFO, socket or device); name an MCAP log file "
+                             "written by auvcli")
     head = source[:8] if isinstance(source, bytes) else _head(source)
     if head != MCAP_MAGIC:
         raise UsageError(f"{shown}: not an MCAP file (it does not start with the MCAP magic bytes); name an MCAP "

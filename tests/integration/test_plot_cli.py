@@ -106,6 +106,38 @@ def test_bad_input_one_line_nothing_written(cli, one_line_error, sim_folder, tmp
     assert _files(tmp_path) == before, "nothing written"
 
 
+def test_plot_of_a_fifo_is_refused_not_read(cli, one_line_error, tmp_path):
+    """A FIFO as LOG is refused at once (one line), as --out FIFO is: reading it would block until a writer
+    comes. Without the check the reader would wait; a writer thread (non-blocking, retried) ends that wait
+    so that the old behaviour shows as a wrong message, not as a hung test."""
+    import errno
+    import os
+    import threading
+
+    fifo = tmp_path / "log.mcap"
+    os.mkfifo(fifo)
+    stop = threading.Event()
+
+    def writer():
+        while not stop.is_set():
+            try:
+                os.close(os.open(fifo, os.O_WRONLY | os.O_NONBLOCK))  # a reader waits: give it EOF
+            except OSError as exc:
+                if exc.errno != errno.ENXIO:  # ENXIO: no reader yet
+                    return
+            stop.wait(0.05)
+
+    th = threading.Thread(target=writer, daemon=True)
+    th.start()
+    try:
+        res = cli("plot", str(fifo), "--out", str(tmp_path / "figs"))
+    finally:
+        stop.set()
+        th.join()
+    one_line_error(res, 2, "log.mcap", "not a regular file")
+    assert _files(tmp_path) == ["log.mcap"], "nothing written"
+
+
 def test_plot_never_replaces_the_folder_holding_its_log(cli, one_line_error, sim_folder):
     out, _ = sim_folder
     before = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
