@@ -34,6 +34,7 @@ OutOpt = out_folder_option("reports/montecarlo")
 
 @app.command("montecarlo")
 def montecarlo_cmd(
+    ctx: typer.Context,
     samples: int = typer.Option(None, "--samples", help="Number of random samples (default: [montecarlo] samples)."),
     seed: int = typer.Option(None, "--seed", help="Random seed (default: [montecarlo] seed)."),
     speed: float = typer.Option(None, "--speed", help="Design and trim speed, m/s (default: [montecarlo] speed_mps)."),
@@ -97,6 +98,12 @@ def montecarlo_cmd(
     check_executor(workers, scheduler, timeout_s)
     check_choice(autopilot, "--autopilot", ("yaw", "coupled"))
     check_mode(autopilot, switching=switching, ideal_sensors=ideal_sensors, name="--")
+    _yaw_only_options(ctx, autopilot)
+    if autopilot == "yaw":
+        from auvcli.vehicle.plant import numba_threads
+
+        with numba_threads(threads):  # --threads checked before any work (not inside the first chunk)
+            pass
     users = _user_laws(laws, autopilot)
     from auvcli import guards
 
@@ -168,6 +175,21 @@ def _print_yaw(result, summary: dict, spec, out: Path) -> None:
 def _med(m: dict, key: str, fmt: str) -> str:
     v = m[key]["median"]
     return "-" if v is None else format(v, fmt)
+
+
+def _yaw_only_options(ctx: typer.Context, autopilot: str) -> None:
+    """Refuse --format, --dpi, --self-contained and --threads given with --autopilot coupled: its report has no
+    figures and its loop sets no thread count, so they would be ignored silently (one line, exit 2)."""
+    if autopilot != "coupled":
+        return
+    given_by_user = {"COMMANDLINE", "ENVIRONMENT", "PROMPT"}  # ParameterSource names other than the defaults
+    given = [opt for name, opt in (("formats", "--format"), ("dpi", "--dpi"), ("self_contained", "--self-contained"),
+                                   ("threads", "--threads"))
+             if getattr(ctx.get_parameter_source(name), "name", None) in given_by_user]
+    if given:
+        raise UsageError(f"{', '.join(given)}: not allowed with --autopilot coupled (its report is index.html, "
+                         "results.csv and summary.json, without figures, and its loop sets no thread count); "
+                         f"drop {'it' if len(given) == 1 else 'them'}")
 
 
 def _user_laws(laws: str | None, autopilot: str) -> dict:

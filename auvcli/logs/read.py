@@ -181,7 +181,8 @@ def read_log(source: str | os.PathLike[str] | bytes, *, name: str | None = None)
     Raises
     ------
     UsageError
-        One line naming the file: missing, a folder, not a regular file (a FIFO), unreadable, not an MCAP file, or not an auvcli run log.
+        One line naming the file: missing, a folder, not a regular file (a FIFO), unreadable, not an MCAP file,
+        or not an auvcli run log.
     """
     shown = name or (str(source) if not isinstance(source, bytes) else "the log")
     if not isinstance(source, bytes):

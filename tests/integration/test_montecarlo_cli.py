@@ -85,12 +85,27 @@ def test_report_folder(cli, short_config, tmp_path, broken_links_of):
     (["--threads", "99"], "threads"),
     (["--ideal-sensors"], "--ideal-sensors: allowed only with --autopilot coupled"),  # was silently ignored
     (["--autopilot", "coupled", "--switching", "sign"], "--switching: not allowed with --autopilot coupled"),
+    # trial #13: the coupled report has no figures and its loop sets no threads (these were silently ignored)
+    (["--autopilot", "coupled", "--format", "svg", "--dpi", "300"], "--format, --dpi: not allowed with --autopilot "
+                                                                    "coupled"),
+    (["--autopilot", "coupled", "--self-contained"], "--self-contained: not allowed with --autopilot coupled"),
+    (["--autopilot", "coupled", "--threads", "1"], "--threads: not allowed with --autopilot coupled"),
 ])
 def test_bad_input_exit_2(cli, one_line_error, short_config, tmp_path, args, needle):
     """Bad options: one-line usage error, exit 2, nothing written."""
     out = tmp_path / "bad"
     res = cli("montecarlo", "--config", str(short_config), "--out", str(out), *args)
     one_line_error(res, 2, needle)
+    assert not out.exists()
+
+
+def test_threads_checked_before_any_work(cli, one_line_error, short_config, tmp_path):
+    """--threads 0: refused up front, named as the option (regression, trial #16: "chunk 0: --threads: ..." came
+    from inside the first chunk of work)."""
+    out = tmp_path / "bad"
+    res = cli("montecarlo", "--config", str(short_config), "--out", str(out), "--threads", "0")
+    one_line_error(res, 2, "--threads: value 0 not allowed")
+    assert res.stderr.startswith("auvcli: error: --threads:"), res.stderr
     assert not out.exists()
 
 
