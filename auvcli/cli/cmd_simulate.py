@@ -255,13 +255,10 @@ def simulate_cmd(
 def held_records(des, params, sim, plant: str) -> dict:
     """The metadata records that let a log's plots show what the log's topics do not: the stern plane and the
     propeller held at trim (6-DOF plant) and the fin limit (when the rudder saturates)."""
-    out = {}
-    if plant == "nonlinear" and des.trim is not None:
-        u = des.trim.inputs[0]
-        out["held_inputs"] = {"stern_plane_actual": float(u[1]), "propeller_actual": float(u[2])}
-    if sim.rudder_saturation:
-        out["actuator_limits"] = {"fin_limit_rad": float(params.fin_limit)}
-    return out
+    from auvcli.logs.read import plot_records
+
+    return plot_records(held=des.trim.inputs[0] if plant == "nonlinear" and des.trim is not None else None,
+                        fin_limit=params.fin_limit if sim.rudder_saturation else None)
 
 
 def write_outputs(res, meta: dict, *, out: Path | None, folder: bool, force: bool, epoch_ns: int,

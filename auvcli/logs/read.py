@@ -60,6 +60,33 @@ UNITS: dict[str, str] = {
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 #: Metadata record of a ``simulate`` log naming the inputs held constant (field -> value, SI).
 HELD_INPUTS = "held_inputs"
+#: Metadata record of a log whose fins are clipped: ``{"fin_limit_rad": limit}`` (the actuator figure's lines).
+ACTUATOR_LIMITS = "actuator_limits"
+
+
+def plot_records(*, held: Iterable[float] | None = None, fin_limit: float | None = None) -> dict:
+    """The metadata records that let a log's plots show what its topics do not (every writer uses these).
+
+    Parameters
+    ----------
+    held : sequence of 3 float, optional
+        The inputs (rudder rad, stern plane rad, propeller rad/s) of a 6-DOF yaw run: its stern plane and
+        propeller are held there (at trim) and are not in its topics.
+    fin_limit : float, optional
+        The fin saturation, rad, when the run clips its fins.
+
+    Returns
+    -------
+    dict
+        ``{HELD_INPUTS: {...}}`` and/or ``{ACTUATOR_LIMITS: {"fin_limit_rad": ...}}`` (empty: neither).
+    """
+    out: dict[str, dict[str, float]] = {}
+    if held is not None:
+        u = [float(x) for x in held]
+        out[HELD_INPUTS] = {"stern_plane_actual": u[1], "propeller_actual": u[2]}
+    if fin_limit is not None:
+        out[ACTUATOR_LIMITS] = {"fin_limit_rad": float(fin_limit)}
+    return out
 
 
 @dataclasses.dataclass(frozen=True)

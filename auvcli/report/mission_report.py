@@ -33,6 +33,7 @@ import numpy as np
 
 from auvcli.logs.foxglove import foxglove_topics, write_topics
 from auvcli.logs.mcap_log import json_topic
+from auvcli.logs.read import plot_records
 from auvcli.output.folder import OutputDir
 from auvcli.output.serialize import json_safe
 from auvcli.report import flown as FL
@@ -137,7 +138,7 @@ def write(od: OutputDir, result, config, *, fin_limit: float, mission_file: str 
         name = f"{law.replace('/', '-')}.mcap"  # a per-plane pair yaw/depth: yaw-depth.mcap
         write_topics(od.file(name), mcap_topics(result, i),
                      metadata={"metrics": rec["runs"][i], "design": rec["designs"].get(law, {}),
-                               "mission_file": mission_file})
+                               "mission_file": mission_file, **plot_records(fin_limit=fin_limit)})
         mcaps.append(name)
     prov = od.write_provenance(config, extra={"mission_file": mission_file, "backend": result.backend,
                                               "loop": rec.get("loop")})  # what was flown, not the config

@@ -154,13 +154,19 @@ def _write_files(report, cfg, od, prov, figs, written, command, formats=("png",)
     logs: list[str] = []
     if report.sim is not None:
         from auvcli.logs.mcap_log import write_run
+        from auvcli.logs.read import plot_records
 
         # the deterministic provenance: "config" (resolved, with file hashes) and "provenance"
         # (versions, git revision, seed, extra incl. the simulation backend)
         meta = {"config": prov.get("config"), "provenance": {k: v for k, v in prov.items() if k != "config"}}
+        sim = cfg.section("simulation")
+        fin = cfg.vehicle.load().fin_limit if sim.rudder_saturation else None  # plot's fin-limit lines
+        speeds = [float(v) for v in report.design.speed]
         for i, (fig, s, sw) in enumerate(report.runs):
             rel = f"logs/{fig}_u{s:g}_{sw}.mcap"
-            write_run(od.file(rel), report.sim, i, metadata=meta, epoch_ns=cfg.section("simulation").epoch_ns)
+            held = report.design.trim.inputs[speeds.index(float(s))]  # the 6-DOF runs hold these at trim
+            write_run(od.file(rel), report.sim, i, metadata={**meta, **plot_records(held=held, fin_limit=fin)},
+                      epoch_ns=sim.epoch_ns)
             written.append(rel)
             logs.append(rel)
     if figs:

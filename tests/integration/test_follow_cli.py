@@ -80,6 +80,23 @@ def test_follow_writes_report_json_and_mcap(report):
     assert "SMC vs PID" in html and "smc.mcap" in html
 
 
+def test_plot_of_a_follow_log_draws_the_fin_limit(report, cli, tmp_path):
+    """trial #11: a follow log records its fin limit, so `plot` draws the limit lines on both fins."""
+    import math
+
+    from auvcli.logs.read import read_log
+    from auvcli.report.run_figures import actuators
+
+    _, out = report
+    run = read_log(out / "smc.mcap")
+    assert run.metadata["actuator_limits"] == {"fin_limit_rad": math.radians(20.0)}  # published: +-20 deg fins
+    fig = actuators(run)
+    limits = [[ln for ln in ax.get_lines() if ln.get_linestyle() == "--"] for ax in fig.axes]
+    assert [len(x) for x in limits] == [2, 2, 0]  # rudder, stern plane: +-limit; propeller: none
+    res = cli("plot", str(out / "smc.mcap"), "--out", str(tmp_path / "p"))
+    assert res.code == 0, res.stderr
+
+
 def test_every_link_of_the_page_resolves(report, broken_links_of):
     # analytic: every href/src is a file of the folder, an anchor of the page or a header link (issue 22 row 2)
     res, out = report

@@ -84,6 +84,29 @@ def test_mcap_logs_read_back(report_dir):
     assert run["/state"]["log_time_ns"].iloc[0] == 1_767_225_600 * 10**9
 
 
+def test_plot_of_a_paper_log_shows_the_held_inputs_and_fin_limit(report_dir, cli, tmp_path):
+    """trial #11: the paper's logs record what `plot` cannot read from their topics, as simulate's do: the stern
+    plane and propeller held at trim (6-DOF runs) and the fin limit (rudder saturation on)."""
+    import math
+
+    from auvcli.logs.read import read_log
+    from auvcli.report.run_figures import actuators
+
+    out, _ = report_dir
+    log = out / "logs" / "fig4_u0.75_sign.mcap"
+    run = read_log(log)
+    assert run.metadata["actuator_limits"] == {"fin_limit_rad": math.radians(20.0)}  # published: +-20 deg fins
+    assert set(run.metadata["held_inputs"]) == {"stern_plane_actual", "propeller_actual"}
+    assert run.metadata["held_inputs"]["propeller_actual"] > 0  # analytic: forward thrust holds u0 = 0.75 m/s
+    fig = actuators(run)
+    labels = [ln.get_label() for ax in fig.axes for ln in ax.get_lines()]
+    assert len(fig.axes) == 3 and "fin limit ±20 deg" in labels  # rudder, stern plane, propeller; limit lines
+    res = cli("plot", str(log), "--out", str(tmp_path / "p"))
+    assert res.code == 0, res.stderr
+    cols = (tmp_path / "p" / "fig4_u0.75_sign.csv").read_text().splitlines()[0].split(",")
+    assert {"stern_plane_actual_rad", "propeller_actual_radps"} <= set(cols)
+
+
 def test_check_json(cli):
     """`auvcli check --json`: the same checks, no files; >= 20, no fail (issue 4)."""
     res = cli("check", "--json")
