@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.patches import Patch
 from matplotlib.ticker import MaxNLocator, NullFormatter
 
 from auvcli.report.names import LEGEND_FONTSIZE as LFS
@@ -16,12 +17,12 @@ from auvcli.report.names import label
 
 COLORS = {"sign": "#c0392b", "tanh": "#2471a3", "linear": "#7d8c2e"}
 LABELS = {"sign": "SMC sign", "tanh": "SMC tanh", "linear": "linear -Kx + integrator"}
-#: (metric key, axis label, log-scale x)
+#: (metric key, quantity of :mod:`auvcli.report.names`, words after it, log-scale x, floor where 0 is shown)
 HISTOGRAMS = (
-    ("settling_time_s", label("settling_time", suffix=" after the last course change, settled runs only"), False),
-    ("overshoot_deg", label("overshoot", suffix=", 0 shown at $10^{-3}$"), True),
-    ("rudder_total_variation_rad", label("rudder_tv"), True),
-    ("control_energy", label("control_energy"), True),
+    ("settling_time_s", "settling_time", " after the last course change, settled runs only", False, None),
+    ("overshoot_deg", "overshoot", ", 0 shown at $10^{-3}$", True, 1e-3),
+    ("rudder_total_variation_rad", "rudder_tv", "", True, 1e-6),
+    ("control_energy", "control_energy", "", True, 1e-6),
 )
 
 
@@ -63,31 +64,46 @@ def histograms(metrics: dict, success: dict, laws: tuple[str, ...], title: str) 
     title : str
     """
     fig, axes = _subplots(2, 2, (12, 8.6))
-    for ax, (key, xlabel, log) in zip(axes.ravel(), HISTOGRAMS, strict=True):
+    for ax, (key, quantity, suffix, log, floor) in zip(axes.ravel(), HISTOGRAMS, strict=True):
         vals = [np.asarray(metrics[law][key], float) for law in laws]
-        if log:
-            floor = 1e-3 if key == "overshoot_deg" else 1e-6
+        if log and floor is not None:
+            if key != "overshoot_deg" and any(np.any(v < floor) for v in vals):  # say where a 0 is drawn
+                suffix = rf", values below $10^{{{np.log10(floor):.0f}}}$ (e.g. 0) shown there"
             vals = [np.maximum(v, floor) for v in vals]
         bins = _bins(vals, log)
         for law, v in zip(laws, vals, strict=True):
             fin = v[np.isfinite(v)]
-            ax.hist(fin, bins=bins, histtype="step", lw=1.8, color=COLORS.get(law),
-                    label=f"{LABELS.get(law, law)} ({100 * np.mean(success[law]):.0f} % success, "
-                          f"{fin.size} finite)")
+            if fin.size:  # an empty set is not drawn (a step histogram of nothing is a flat line at 0)
+                ax.hist(fin, bins=bins, histtype="step", lw=1.8, color=COLORS.get(law))
+        _not_shown(ax, laws, vals)
         if log:
             ax.set_xscale("log")
             ax.xaxis.set_minor_formatter(NullFormatter())  # decades only: minor labels collide
         else:
             ax.xaxis.set_major_locator(MaxNLocator(nbins=8))
         ax.yaxis.set_major_locator(MaxNLocator(integer=True))  # counts
-        ax.set_xlabel(xlabel)
+        ax.set_xlabel(label(quantity, suffix=suffix))
         ax.set_ylabel(label("samples", symbol=False, suffix=" per bin"))
         ax.grid(alpha=0.3)
-    # one legend for the four panels, below them (never over a bar)
-    h, lab = axes[0, 0].get_legend_handles_labels()
+    # one legend for the four panels, below them (never over a bar); each panel says what it leaves out
+    h = [Patch(fill=False, edgecolor=COLORS.get(law), lw=1.8) for law in laws]
+    lab = [f"{LABELS.get(law, law)} ({100 * np.mean(success[law]):.0f} % success)" for law in laws]
     fig.legend(h, lab, loc="outside lower center", ncols=len(laws), fontsize=LFS, frameon=False)
     fig.suptitle(title, fontsize=11)
     return fig
+
+
+def _not_shown(ax, laws: tuple[str, ...], vals: list[np.ndarray]) -> None:
+    """Above the panel, per law, the runs without a finite value (not in the histogram); over an empty panel,
+    that it has nothing to show."""
+    missing = [(law, int(np.sum(~np.isfinite(v))), v.size) for law, v in zip(laws, vals, strict=True)]
+    if not any(m for _, m, _ in missing):
+        return
+    if all(m == n for _, m, n in missing):
+        ax.text(0.5, 0.5, "no run has a finite value: nothing to show", transform=ax.transAxes, ha="center",
+                va="center", fontsize=LFS, color="0.35")
+    lines = ", ".join(f"{law} {m} of {n}" for law, m, n in missing if m)
+    ax.set_title(f"not shown (no finite value): {lines}", loc="left", fontsize=LFS, color="0.35")
 
 
 def failure_map(factors, metrics: dict, success: dict, laws: tuple[str, ...], tolerance_deg: float) -> Figure:

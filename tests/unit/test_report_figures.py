@@ -226,3 +226,27 @@ def test_close_releases_axes_and_raster():
     assert first.axes == []  # analytic: every axes removed
     assert not isinstance(first.canvas, FigureCanvasAgg)  # analytic: the Agg canvas and its renderer dropped
     assert figure_bytes(draw(), "png", dpi=60) == png  # regression: closing one figure changes no other
+
+
+def test_montecarlo_histograms_say_what_they_leave_out():
+    """trial #12 (a 2 s manoeuvre: no run settles; some rudders never move): the legend gives each law's success
+    rate only (no "0 finite" read off the settling panel), an empty panel is not drawn as a flat line but says
+    so, each panel names its runs without a finite value, and a 0 drawn at the log floor is noted on the axis."""
+    n = 10
+    laws = ("sign", "tanh", "linear")
+    tv = np.linspace(0.0, 1.0, n)  # analytic: the first run's rudder total variation is exactly 0
+    metrics = {law: {"settling_time_s": np.full(n, np.nan), "overshoot_deg": np.full(n, 0.5),
+                     "rudder_total_variation_rad": tv, "control_energy": np.full(n, 0.2)} for law in laws}
+    metrics["tanh"]["control_energy"] = np.r_[np.inf, np.full(n - 1, 0.2)]
+    success = {law: np.zeros(n, bool) for law in laws}
+    fig = MF.histograms(metrics, success, laws, "t")
+    settle, _, rtv, energy = fig.axes
+    assert [t.get_text() for t in fig.legends[0].get_texts()] == [
+        "SMC sign (0 % success)", "SMC tanh (0 % success)", "linear -Kx + integrator (0 % success)"]
+    assert not settle.patches and not settle.lines, "nothing drawn on the empty panel"
+    assert "nothing to show" in " ".join(t.get_text() for t in settle.texts)
+    assert settle.get_title(loc="left") == "not shown (no finite value): sign 10 of 10, tanh 10 of 10, linear 10 of 10"
+    assert energy.get_title(loc="left") == "not shown (no finite value): tanh 1 of 10"
+    assert rtv.get_title(loc="left") == ""
+    assert "values below $10^{-6}$ (e.g. 0) shown there" in rtv.get_xlabel()
+    assert "below" not in energy.get_xlabel()  # no value at the floor: no note
