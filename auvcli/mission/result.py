@@ -10,6 +10,11 @@ import pandas as pd
 from auvcli.mission.metrics import MissionMetrics
 from auvcli.mission.spec import MissionSpec
 
+#: A run "lost its track" (:meth:`FollowResult.lost_track`) when its track error exceeds this many acceptance
+#: radii and this many times its mission's longest leg: a near miss of a waypoint, or a leg steeper than the
+#: vehicle can dive, leaves it within about a leg of its track (e.g. 154 m off a 90 m leg at 89 deg); a law
+#: that drives it away goes farther (a wrong-signed depth law: 4-5 legs). The warnings then blame the law.
+LOST_TRACK_RADII, LOST_TRACK_LEGS = 10.0, 2.0
 #: Per-fin metrics summarised per law (suffixes of the ``<fin>_...`` columns of ``to_pandas``).
 FIN_SUMMARY = ("total_variation_rad", "energy_rad2s", "time_at_limit_s", "limit_fraction", "reversals")
 #: Tracking metrics summarised per law.
@@ -112,6 +117,27 @@ class FollowResult:
         """
         ft = float(self.metrics.finish_time[i])
         return ft if np.isfinite(ft) else float(self.duration)
+
+    def lost_track(self, i: int) -> str:
+        """Whether run ``i`` left its track by more than :data:`LOST_TRACK_RADII` acceptance radii and
+        :data:`LOST_TRACK_LEGS` times the longest leg (no near miss, no infeasible leg: its law does not hold it).
+
+        Parameters
+        ----------
+        i : int
+
+        Returns
+        -------
+        str
+            ``"vertical-track error up to N m (depth law)"`` (or cross-track, yaw), else ``""`` (also for a
+            diverged run's NaN).
+        """
+        met, m = self.metrics, self.missions[int(self.mission_index[i])]
+        leg = float(np.max(m.leg_lengths))
+        err, which, plane = max((float(met.vertical_track_max[i]), "vertical", "depth"),
+                                (float(met.cross_track_max[i]), "cross", "yaw"))
+        lost = err > max(LOST_TRACK_RADII * m.acceptance_radius, LOST_TRACK_LEGS * leg)
+        return f"{which}-track error up to {err:.3g} m ({plane} law)" if lost else ""
 
     def samples(self, i: int) -> int:
         """Recorded samples of run ``i`` up to its end (:meth:`end_time`; the first sample at or after it).

@@ -200,24 +200,33 @@ def notices(result, mission_file: str = "") -> list[str]:
     met = result.metrics
     where = f" ({mission_file})" if mission_file else ""
     out = []
+    lost = {i: why for i in range(len(result)) if (why := result.lost_track(i))}
     late = [i for i in range(len(result)) if met.finish_reason[i] in ("duration limit", "missed waypoint")]
     if late:
         k = [int(met.end_leg[i]) for i in late]
-        missed = [met.finish_reason[i] == "missed waypoint" for i in late]
+        missed = [met.finish_reason[i] == "missed waypoint" and i not in lost for i in late]
         runs = [f"{F.run_label(result, i)} on leg {j} (p{j}->p{j + 1}), {met.distance_left[i]:.0f} m left"
                 + (f", p{j + 1} passed outside its sphere of acceptance" if x else "")
+                + (f", {lost[i]}" if i in lost else "")
                 for i, j, x in zip(late, k, missed, strict=True)]
-        hint = ("raise [mission] acceptance_radius_m or ease the leg (a waypoint counts only inside its sphere)"
-                if any(missed) else "raise [mission] duration_limit_s")
+        hints = ([LOST_HINT] if any(i in lost for i in late) else []) + (
+            ["raise [mission] acceptance_radius_m or ease the leg (a waypoint counts only inside its sphere)"]
+            if any(missed) else ["raise [mission] duration_limit_s"] if any(i not in lost for i in late) else [])
         out.append(f"warning: {len(late)} of {len(result)} runs did not finish: duration limit "
-                   f"{result.duration:g} s reached{where}: {_listed(runs)}; {hint}")
+                   f"{result.duration:g} s reached{where}: {_listed(runs)}; {'; '.join(hints)}")
     high = [i for i in range(len(result)) if met.min_depth is not None and met.min_depth[i] < 0.0]
     if high:
         runs = [f"{F.run_label(result, i)} to depth {met.min_depth[i]:.3g} m" for i in high]
+        hint = (LOST_HINT if all(i in lost for i in high) else
+                "the model has no free surface there (no waves, no loss of lift): keep waypoints deeper "
+                "(min_depth_m in metrics.json)")
         out.append(f"warning: {len(high)} of {len(result)} runs rose above the surface{where}: {_listed(runs)}; "
-                   "the model has no free surface there (no waves, no loss of lift): keep waypoints deeper "
-                   "(min_depth_m in metrics.json)")
+                   f"{hint}")
     return out
+
+
+#: The hint for a run that left its track (:meth:`FollowResult.lost_track`): its law, not the mission's keys.
+LOST_HINT = "a run that far off its track is its law's doing: check that law's signs and gains (errors.png)"
 
 
 def _n(v, fmt: str = ".3g", unit: str | None = None) -> str:

@@ -361,3 +361,36 @@ def test_pid_alone_titles_the_page_and_an_empty_finish_panel_says_why(tiny, tmp_
     finish = drawn[0].axes[1]
     assert [t.get_text() for t in finish.texts] == ["no run finished"]
     assert list(finish.get_yticks()) == []  # analytic: no axis values for no data
+
+
+WRONG_DEPTH = '''class WrongDepth:
+    """A depth law that has lost the plot: the stern plane held 0.3 rad up from trim whatever the depth."""
+
+    plane = "depth"
+    parameters = {"up": 0.3}
+    memory = 0
+
+    @staticmethod
+    def law(t, dt, x, e, ref, u_trim, p, m):
+        return u_trim - p[0] + 0.0 * x[8]
+'''
+
+
+def test_a_law_that_loses_its_track_is_blamed_not_the_mission(tmp_path, cli):
+    """trial #14: a wrong depth law climbs far above the track and the surface. The warnings name the
+    track error and the law, not "raise acceptance_radius_m" / "keep waypoints deeper" (which do not fit)."""
+    (tmp_path / "wrong_depth.py").write_text(WRONG_DEPTH)
+    p = tmp_path / "tiny.toml"
+    p.write_text(TINY.replace("duration_limit_s = 80.0", "duration_limit_s = 300.0"))
+    res = cli("follow", "--mission", str(p), "--out", str(tmp_path / "o"), "--json",
+              "--laws", f"{tmp_path / 'wrong_depth.py'}:WrongDepth")
+    assert res.code == 0, res.stderr
+    (r,) = json.loads(res.stdout)["runs"]
+    # regression: ~271 m off the track (> 10 acceptance radii, 80 m; > 2 legs, 120 m), ~266 m above the surface
+    assert r["vertical_track_max_m"] > 200.0 and r["min_depth_m"] < -200.0
+    warns = [x for x in res.stderr.splitlines() if "warning:" in x]
+    assert len(warns) == 2, res.stderr
+    for w in warns:
+        assert "check that law's signs and gains" in w, w
+        assert "acceptance_radius_m" not in w and "keep waypoints deeper" not in w, w
+    assert "vertical-track error up to" in warns[0] and "(depth law)" in warns[0]
