@@ -7,8 +7,9 @@ limit the request is refused (:class:`~auvcli.errors.UsageError`, exit 2) with t
 above 5 % of a limit the estimate is printed on stderr and the work starts.
 
 The per-sample sizes below are upper bounds of the recorded trace (state, controls,
-reference and time, float64, with the engine's working copies) and of an MCAP log
-(JSON text of five messages per sample plus record headers, before compression).
+reference and time, float64, with the engine's working copies), and measured sizes (with ~10 % to
+spare) of what auvcli writes: an MCAP log per recorded sample (compressed chunks), a run's CSV
+table per row, a Monte Carlo results.csv row.
 """
 
 from __future__ import annotations
@@ -21,14 +22,16 @@ from auvcli.errors import UsageError
 
 #: Bytes of trace memory per recorded sample and run (24 float64 values).
 TRACE_BYTES_PER_SAMPLE = 24 * 8
-#: Bytes of MCAP log per recorded sample (five JSON messages with headers: /state, /control,
-#: /reference, /tf, /vehicle/pose; ~1240 measured on the paper scenario), and the same
-#: again while its messages are formatted in memory.
-LOG_BYTES_PER_SAMPLE = 1500
+#: Bytes of a run's MCAP log per recorded sample (five JSON messages in compressed chunks: /state, /control,
+#: /reference, /tf, /vehicle/pose; measured 301 B on a 20000 s 6-DOF simulate log, 354-362 B on the
+#: paper's 200 s logs with their metadata).
+LOG_BYTES_PER_SAMPLE = 400
+#: Bytes of a run's CSV table (simulate --out FOLDER: run.csv) per row (measured 422 B, 6-DOF, 23 columns).
+CSV_BYTES_PER_ROW = 470
 #: Bytes per step and run of a mission's full-rate probe (5 float64), held twice while joined.
 MISSION_PROBE_BYTES = 2 * 5 * 8
-#: Bytes of a mission's MCAP log per recorded sample (the same topics as a run log; the path once).
-MISSION_LOG_BYTES_PER_SAMPLE = LOG_BYTES_PER_SAMPLE
+#: Bytes of a mission's MCAP log per recorded sample (more topics' fields; measured 496 B on the example mission).
+MISSION_LOG_BYTES_PER_SAMPLE = 550
 #: Bytes per sample and mission of a current series with its working arrays (12 float64).
 CURRENT_BYTES_PER_SAMPLE = 12 * 8
 #: A request above this share of a limit is printed before the work starts.
@@ -49,12 +52,15 @@ class Estimate:
         Size of the logs / files written (0 when nothing is written).
     detail : str
         How the numbers arise, e.g. ``"200 s / dt 0.05 s = 4000 steps x 4 runs"``.
+    figure_bytes : float
+        The figures' part of ``output_bytes`` (a hint names --format / --dpi only where they matter).
     """
 
     steps: float
     trace_bytes: float = 0.0
     output_bytes: float = 0.0
     detail: str = ""
+    figure_bytes: float = 0.0
 
     def text(self) -> str:
         """One phrase: ``"4e+03 vehicle-steps (...), trace 1.2 MB, output 3 MB"``."""
@@ -77,7 +83,7 @@ def steps_per_run(duration: float, dt: float) -> float:
 
 def run_estimate(duration: float, dt: float, runs: int, *, every: float = 1, trace: bool = False, logs: int = 0,
                  log_bytes_per_sample: float = LOG_BYTES_PER_SAMPLE, full_rate_bytes: float = 0.0,
-                 extra_bytes: float = 0.0, dt_key: str = "dt_s") -> Estimate:
+                 extra_bytes: float = 0.0, dt_key: str = "dt_s", tables: int = 0) -> Estimate:
     """The size of ``runs`` closed-loop runs of ``duration`` s at step ``dt`` s (every command's estimate).
 
     Parameters
@@ -100,6 +106,8 @@ def run_estimate(duration: float, dt: float, runs: int, *, every: float = 1, tra
         Further memory of the request (e.g. a current series), bytes.
     dt_key : str
         Name of the step's config key in the detail.
+    tables : int
+        Per-sample CSV tables written (one run each, :data:`CSV_BYTES_PER_ROW` a row).
 
     Returns
     -------
@@ -109,14 +117,14 @@ def run_estimate(duration: float, dt: float, runs: int, *, every: float = 1, tra
     samples = n / max(1.0, float(every)) + 1
     detail = f"{duration:g} s / {dt_key} {dt:g} = {n:.6g} steps x {runs} run{'s' if runs != 1 else ''}"
     mem = (samples * TRACE_BYTES_PER_SAMPLE if trace else 0.0) * runs + (n + 1) * runs * full_rate_bytes
-    return Estimate(steps=n * runs, trace_bytes=mem + extra_bytes, output_bytes=samples * logs * log_bytes_per_sample,
-                    detail=detail)
+    out = samples * (logs * log_bytes_per_sample + tables * CSV_BYTES_PER_ROW)
+    return Estimate(steps=n * runs, trace_bytes=mem + extra_bytes, output_bytes=out, detail=detail)
 
 
 #: Bytes of one figure per format at 100 dpi (measured on the shipped reports: PNG 45-135 kB);
 #: a PNG grows with the square of the dpi, vector formats do not.
 FIGURE_BYTES = {"png": 150e3, "svg": 400e3, "pdf": 150e3}
-#: Bytes of one row of a per-run table (Monte Carlo results.csv: ~1.6 kB a row).
+#: Bytes of one row of a per-run table (Monte Carlo results.csv: measured 1.55-1.6 kB a row, 115 columns).
 TABLE_ROW_BYTES = 1700.0
 
 
@@ -143,10 +151,11 @@ def with_report(est: Estimate, *, rows: int = 0, figures: int = 0, formats: tupl
     """
     scale = (float(dpi or 100.0) / 100.0) ** 2
     per_figure = sum(FIGURE_BYTES.get(f, 400e3) * (scale if f == "png" else 1.0) for f in formats)
-    return dataclasses.replace(est, output_bytes=est.output_bytes + rows * TABLE_ROW_BYTES + figures * per_figure)
+    return dataclasses.replace(est, output_bytes=est.output_bytes + rows * TABLE_ROW_BYTES + figures * per_figure,
+                               figure_bytes=est.figure_bytes + figures * per_figure)
 
 
-def simulation_estimate(sim, runs: int, *, trace: bool = False, logs: int = 0) -> Estimate:
+def simulation_estimate(sim, runs: int, *, trace: bool = False, logs: int = 0, tables: int = 0) -> Estimate:
     """The size of ``runs`` closed-loop runs of a ``[simulation]`` section.
 
     Parameters
@@ -159,12 +168,15 @@ def simulation_estimate(sim, runs: int, *, trace: bool = False, logs: int = 0) -
         Whether a trace is recorded (every ``log_every``-th sample of every run).
     logs : int
         MCAP logs written (one run each).
+    tables : int
+        CSV tables of the logged samples written (one run each).
 
     Returns
     -------
     Estimate
     """
-    return run_estimate(sim.duration, sim.dt, runs, every=int(getattr(sim, "log_every", 1)), trace=trace, logs=logs)
+    return run_estimate(sim.duration, sim.dt, runs, every=int(getattr(sim, "log_every", 1)), trace=trace, logs=logs,
+                        tables=tables)
 
 
 def mission_estimate(missions, laws: int) -> Estimate:
@@ -214,16 +226,19 @@ def check(est: Estimate, limits, *, lower: str, where: str = "") -> None:
     UsageError
         When an estimate is above its limit.
     """
-    over = []
+    over, keys = [], []
     if est.steps > limits.max_steps:
         over.append(f"{est.steps:.3g} vehicle-steps > [limits] max_steps = {limits.max_steps:.3g}")
+        keys.append(f"max_steps = {_above(est.steps):g}")
     if est.trace_bytes > limits.max_trace_bytes:
         over.append(f"trace {_mb(est.trace_bytes)} > [limits] max_trace_mb = {limits.max_trace_bytes / 1e6:g}")
+        keys.append(f"max_trace_mb = {_above(est.trace_bytes / 1e6):g}")
     if est.output_bytes > limits.max_output_bytes:
         over.append(f"output {_mb(est.output_bytes)} > [limits] max_output_mb = {limits.max_output_bytes / 1e6:g}")
+        keys.append(f"max_output_mb = {_above(est.output_bytes / 1e6):g}")
     if over:
         raise UsageError(f"{where}request too large: {'; '.join(over)} (estimate: {est.text()}); lower it with "
-                         f"{lower}, or raise the limit in a [limits] section of the config")
+                         f"{lower}, or raise the limit: {', '.join(keys)} in a [limits] section of the config")
     big = (est.steps > NOTICE_FRACTION * limits.max_steps
            or est.trace_bytes > NOTICE_FRACTION * limits.max_trace_bytes
            or est.output_bytes > NOTICE_FRACTION * limits.max_output_bytes)
@@ -233,6 +248,17 @@ def check(est: Estimate, limits, *, lower: str, where: str = "") -> None:
             sys.stderr.flush()
         except (OSError, ValueError, AttributeError):
             pass
+
+
+def figures_matter(est: Estimate) -> bool:
+    """Whether the figures are a tenth or more of ``est``'s output (else --format / --dpi change little)."""
+    return est.figure_bytes >= 0.1 * est.output_bytes > 0
+
+
+def _above(x: float) -> float:
+    """``x`` rounded up to 3 significant digits (a limit that lets the estimate through)."""
+    e = 10.0 ** (math.floor(math.log10(x)) - 2) if x > 0 else 1.0
+    return math.ceil(x / e) * e
 
 
 # --- argument checks shared by the CLI options and the Python API (one message for both) ---

@@ -116,9 +116,11 @@ def montecarlo_cmd(
         return
     est = guards.with_report(guards.simulation_estimate(cfg.section("simulation"), len(LAWS) * spec.samples),
                              rows=len(LAWS) * spec.samples, figures=2, formats=fmts, dpi=dpi_v)
-    guards.check(est, cfg.section("limits"), where=f"{cfg.display_path}: ",
-                 lower="fewer --samples, fewer --format / a lower --dpi, or a larger dt_s / shorter "
-                       "duration_s in [simulation]")
+    limits = cfg.section("limits")  # the hint names what lowers the estimate past its limit (results.csv: 3 rows
+    guards.check(est, limits, where=f"{cfg.display_path}: ",  # of ~1.7 kB per sample, whatever dt_s and duration_s)
+                 lower="fewer --samples" + (", fewer --format / a lower --dpi" if guards.figures_matter(est) else "")
+                       + (", or a larger dt_s / shorter duration_s in [simulation]" if est.steps > limits.max_steps
+                          else ""))
 
     console = Console(stderr=True)
     progress = Progress(TextColumn("[bold]montecarlo[/] {task.description:<9}"), BarColumn(),

@@ -177,11 +177,13 @@ def simulate_cmd(
     elif out is not None:
         check_file_target(out, force=force, option="--out")  # after the config: its files are inputs in use
     sim = cfg.section("simulation")
-    est = guards.simulation_estimate(sim, 1, trace=out is not None or show, logs=int(out is not None) + folder)
-    guards.check(guards.with_report(est, figures=5, formats=fmts, dpi=dpi_v) if folder else est,
-                 cfg.section("limits"), where=f"{cfg.display_path}: ",
+    est = guards.simulation_estimate(sim, 1, trace=out is not None or show, logs=int(out is not None),
+                                     tables=int(folder))  # FOLDER: run.mcap and run.csv
+    est = guards.with_report(est, figures=5, formats=fmts, dpi=dpi_v) if folder else est
+    guards.check(est, cfg.section("limits"), where=f"{cfg.display_path}: ",
                  lower="a larger dt_s, a shorter duration_s" + (" or a larger log_every" if out else "")
-                       + " in [simulation]" + (", or fewer --format / a lower --dpi" if folder else ""))
+                       + " in [simulation]" + (", or fewer --format / a lower --dpi" if guards.figures_matter(est)
+                                               else ""))
     sw = sim.switching if switching is None else check_choice(switching, "--switching", ("tanh", "sign"))
     spec = design_spec(cfg, command="simulate")
     params = cfg.vehicle.load()

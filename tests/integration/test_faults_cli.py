@@ -464,22 +464,25 @@ def test_follow_runaway_mission_refused_with_estimate(cli, one_line_error, tmp_p
     assert not out.exists()
 
 
-@pytest.mark.parametrize("cmd, args, mb", [
-    # analytic: 1000 samples x 3 laws x 1.7 kB a results row ~ 5.1 MB, + 2 figures at 100 dpi 0.3 MB
-    ("montecarlo", ["--samples", "1000"], "5.4 MB"),
+@pytest.mark.parametrize("cmd, args, mb, hint", [
+    # analytic: 1000 samples x 3 laws x 1.7 kB a results row ~ 5.1 MB, + 2 figures at 100 dpi 0.3 MB; the figures
+    # are < 10 % of it: the hint names --samples, not --format / --dpi (trial #19: they made no difference)
+    ("montecarlo", ["--samples", "1000"], "5.4 MB", "fewer --samples, or raise"),
     # analytic: 2 figures as PNG at 1000 dpi: 2 x 150 kB x 10^2 = 30 MB, + 3000 rows 5.1 MB
-    ("montecarlo", ["--samples", "1000", "--dpi", "1000"], "35.1 MB"),
-    ("sweep", [], "MB"),
-    ("follow", ["--format", "png,svg,pdf", "--dpi", "1200"], "MB"),
+    ("montecarlo", ["--samples", "1000", "--dpi", "1000"], "35.1 MB", "--dpi"),
+    ("sweep", [], "MB", "--dpi"),
+    ("follow", ["--format", "png,svg,pdf", "--dpi", "1200"], "MB", "--dpi"),
 ])
-def test_report_commands_honour_max_output_mb(cli, one_line_error, tmp_path, cmd, args, mb):
+def test_report_commands_honour_max_output_mb(cli, one_line_error, tmp_path, cmd, args, mb, hint):
     """issue 22 T10 (found again by a new-user trial): montecarlo and sweep wrote 4.9 / 1 MB past
     `max_output_mb = 0.01` (only the logs were estimated), and follow's estimate left out its
-    figures (9 MB estimated, 15 MB written at 1200 dpi): the tables and figures count too."""
+    figures (9 MB estimated, 15 MB written at 1200 dpi): the tables and figures count too. The line names the
+    key and the value that would let the request through (trial #19)."""
     cfg = _config(tmp_path, extra="\n[limits]\nmax_output_mb = 0.01\n")
     out = tmp_path / "o"
-    one_line_error(cli(cmd, "--config", str(cfg), "--out", str(out), *args), 2, "max_output_mb = 0.01",
-                   f"output {mb}" if mb != "MB" else "output", "--dpi")
+    res = cli(cmd, "--config", str(cfg), "--out", str(out), *args)
+    one_line_error(res, 2, "max_output_mb = 0.01", f"output {mb}" if mb != "MB" else "output", hint,
+                   "or raise the limit: max_output_mb = ")
     assert not out.exists(), "refused before anything is written"
 
 

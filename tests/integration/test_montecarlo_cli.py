@@ -68,6 +68,10 @@ def test_report_folder(cli, short_config, tmp_path, broken_links_of):
         assert (out / f).exists(), f"missing {f}"
     df = pd.read_csv(out / "results.csv")
     assert len(df) == 60 and sorted(df.law.unique()) == ["linear", "sign", "tanh"]
+    from auvcli.guards import TABLE_ROW_BYTES
+
+    per_row = (out / "results.csv").stat().st_size / len(df)  # regression: measured 1.55-1.6 kB (115 columns)
+    assert 0.8 * TABLE_ROW_BYTES <= per_row <= TABLE_ROW_BYTES, per_row  # the guard's estimate: honest, not low
     summary = json.loads((out / "summary.json").read_text())
     assert summary["switching"] == "sign" and summary["success_rate"] == summary["laws"]["sign"]["success_rate"]
     page = (out / "index.html").read_text()

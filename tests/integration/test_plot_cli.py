@@ -68,6 +68,19 @@ def test_csv_equals_the_mcap_series(sim_folder):
     assert (csv["propeller_actual_radps"] == held["propeller_actual"]).all()
 
 
+def test_output_estimate_of_a_folder_is_honest(sim_folder, short_config):
+    """trial #19: the guard's estimate of run.mcap + run.csv is an upper bound within 1.5 x of the bytes written
+    (it was 2 x 1500 B a sample: 4 x the 300 B of the compressed MCAP plus the 420 B CSV row)."""
+    from auvcli import guards
+    from auvcli.config.scenario import load_config
+
+    out, _ = sim_folder
+    est = guards.simulation_estimate(load_config(short_config).section("simulation"), 1, trace=True, logs=1,
+                                     tables=1)
+    written = (out / "run.mcap").stat().st_size + (out / "run.csv").stat().st_size
+    assert written <= est.output_bytes <= 1.5 * written, (written, est.output_bytes)
+
+
 def test_plot_of_the_simulate_log_writes_the_same_files(cli, sim_folder, tmp_path):
     """regression: `plot` re-draws from the log what simulate drew from the same log: the same bytes."""
     out, _ = sim_folder
