@@ -55,8 +55,8 @@ def test_notebook_is_stored_without_outputs():
 
 def test_your_controller_notebook_flies_and_refiles_the_example_law(tmp_path, monkeypatch):
     """examples/your_controller.ipynb (issue 25 item 4), run where it sits beside heading_pd.py: it flies the
-    example law compiled, edits its copy (kd 6 -> 12) and flies the edited law, and plots; the edit changes
-    the numbers (the edited file is loaded again, not the first one's kernel)."""
+    example law compiled, edits its copy (kd 6 -> 12, in a temporary folder) and flies the edited law, and plots;
+    the edit changes the numbers (the edited file is loaded again, not the first one's kernel)."""
     _kernel_spec(tmp_path / "jupyter")
     monkeypatch.setenv("JUPYTER_PATH", str(tmp_path / "jupyter"))
     monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
@@ -72,7 +72,8 @@ def test_your_controller_notebook_flies_and_refiles_the_example_law(tmp_path, mo
     assert not [o for o in outputs if o.get("output_type") == "error"]
     text = "\n".join(o.get("text", "") if "text" in o else o.get("data", {}).get("text/plain", "") for o in outputs)
     assert text.count("flown by: numba-compiled-loop") == 2, text
-    assert '"kd": 12.0' in (work / "my_heading_pd.py").read_text()
+    # trial #20: the edited copy lives in a temporary folder; nothing is left beside the notebook (untracked in a clone)
+    assert sorted(p.name for p in work.iterdir()) == ["heading_pd.py"]
     rows = [ln.split() for ln in text.splitlines() if ln.startswith("HeadingPD kd")][:2]  # settling, overshoot ...
     assert len(rows) == 2 and rows[0][3:] != rows[1][3:], rows  # the edited law flew
     assert any("image/png" in o.get("data", {}) for o in outputs), "the plot cell produced a figure"
