@@ -29,8 +29,9 @@ def plot_cmd(
     force: bool = ForceOpt,
     json_out: bool = JsonOpt,
 ) -> None:
-    """Write LOG's time series as <name>.csv (units in the column names) and its figures (positions, attitude,
-    velocities, actuators, references) to --out, as simulate --out FOLDER does for a new run."""
+    """Write LOG's time series as <name>.csv (units in the column names; sigma is in the sliding surface's
+    units, sat and leg are dimensionless) and its figures (positions, attitude, velocities, actuators,
+    references) to --out, as simulate --out FOLDER does for a new run."""
     fmts, dpi_v = figure_options(formats, dpi)
     from auvcli.errors import note
     from auvcli.logs.read import read_log

@@ -45,8 +45,10 @@ from auvcli.errors import UsageError
 TOPICS = ("/state", "/control", "/reference")
 #: The waypoint topic of a mission log.
 PATH_TOPIC = "/mission/path"
-#: Unit suffix of each known field in the table's column names (``u`` -> ``u_mps``); a field not
-#: listed (``sigma``, ``sat``, ``leg``) is dimensionless and keeps its name.
+#: Unit suffix of each known field in the table's column names (``u`` -> ``u_mps``). A field not listed
+#: keeps its name: ``sat`` = sat(sigma/phi) and ``leg`` (an index) are dimensionless; ``sigma`` = S^T e is in
+#: the surface's own units ("sigma-units": S, of norm 1, weighs errors in m/s, rad/s and rad; the design
+#: record gives S), so no single SI suffix fits it.
 UNITS: dict[str, str] = {
     **dict.fromkeys(("u", "v", "w", "current_north", "current_east", "current_down"), "mps"),
     **dict.fromkeys(("p", "q", "r"), "radps"),

@@ -178,3 +178,12 @@ def test_linear_plant_folder_has_no_plan_view(cli, short_config, tmp_path):
     assert res.code == 0, res.stderr
     assert _files(out) == sorted(["run.mcap", "run.csv", *(f"{s}.png" for s in STEMS if s != "positions")])
     assert list(pd.read_csv(out / "run.csv").columns)[:4] == ["t_s", "v_mps", "r_radps", "psi_rad"]
+
+
+def test_help_says_the_units_of_the_columns_without_a_suffix(cli):
+    """trial #18: sigma and sat carry no SI suffix; the help says why (sigma in the surface's units, sat and leg
+    dimensionless) instead of leaving "units in the column names" unexplained for them."""
+    res = cli("plot", "--help")
+    assert res.code == 0
+    text = " ".join(res.stdout.split())
+    assert "sigma is in the sliding surface's units, sat and leg are dimensionless" in text, text
