@@ -34,6 +34,7 @@ OutOpt = out_folder_option("reports/montecarlo")
 
 @app.command("montecarlo")
 def montecarlo_cmd(
+    ctx: typer.Context,
     samples: int = typer.Option(None, "--samples", help="Number of random samples (default: [montecarlo] samples)."),
     seed: int = typer.Option(None, "--seed", help="Random seed (default: [montecarlo] seed)."),
     speed: float = typer.Option(None, "--speed", help="Design and trim speed, m/s (default: [montecarlo] speed_mps)."),
@@ -98,6 +99,12 @@ def montecarlo_cmd(
     check_executor(workers, scheduler, timeout_s)
     check_choice(autopilot, "--autopilot", ("yaw", "coupled"))
     check_mode(autopilot, switching=switching, ideal_sensors=ideal_sensors, name="--")
+    _yaw_only_options(ctx, autopilot)
+    if autopilot == "yaw":
+        from auvcli.vehicle.plant import numba_threads
+
+        with numba_threads(threads):  # --threads checked before any work (not inside the first chunk)
+            pass
     users = _user_laws(laws, autopilot)
     from auvcli import guards
 
@@ -111,9 +118,11 @@ def montecarlo_cmd(
     runs = (len(LAWS) + len(users)) * spec.samples
     est = guards.with_report(guards.simulation_estimate(cfg.section("simulation"), runs),
                              rows=runs, figures=2, formats=fmts, dpi=dpi_v)
-    guards.check(est, cfg.section("limits"), where=f"{cfg.display_path}: ",
-                 lower="fewer --samples, fewer --format / a lower --dpi, or a larger dt_s / shorter "
-                       "duration_s in [simulation]")
+    limits = cfg.section("limits")  # the hint names what lowers the estimate past its limit (results.csv: rows
+    guards.check(est, limits, where=f"{cfg.display_path}: ",  # of ~1.7 kB per sample and law, whatever dt_s)
+                 lower="fewer --samples" + (", fewer --format / a lower --dpi" if guards.figures_matter(est) else "")
+                       + (", or a larger dt_s / shorter duration_s in [simulation]" if est.steps > limits.max_steps
+                          else ""))
 
     console = Console(stderr=True)
     progress = Progress(TextColumn("[bold]montecarlo[/] {task.description:<9}"), BarColumn(),
@@ -170,6 +179,21 @@ def _print_yaw(result, summary: dict, spec, out: Path) -> None:
 def _med(m: dict, key: str, fmt: str) -> str:
     v = m[key]["median"]
     return "-" if v is None else format(v, fmt)
+
+
+def _yaw_only_options(ctx: typer.Context, autopilot: str) -> None:
+    """Refuse --format, --dpi, --self-contained and --threads given with --autopilot coupled: its report has no
+    figures and its loop sets no thread count, so they would be ignored silently (one line, exit 2)."""
+    if autopilot != "coupled":
+        return
+    given_by_user = {"COMMANDLINE", "ENVIRONMENT", "PROMPT"}  # ParameterSource names other than the defaults
+    given = [opt for name, opt in (("formats", "--format"), ("dpi", "--dpi"), ("self_contained", "--self-contained"),
+                                   ("threads", "--threads"))
+             if getattr(ctx.get_parameter_source(name), "name", None) in given_by_user]
+    if given:
+        raise UsageError(f"{', '.join(given)}: not allowed with --autopilot coupled (its report is index.html, "
+                         "results.csv and summary.json, without figures, and its loop sets no thread count); "
+                         f"drop {'it' if len(given) == 1 else 'them'}")
 
 
 def _user_laws(laws: str | None, autopilot: str) -> dict:

@@ -180,11 +180,13 @@ def simulate_cmd(
     elif out is not None:
         check_file_target(out, force=force, option="--out")  # after the config: its files are inputs in use
     sim = cfg.section("simulation")
-    est = guards.simulation_estimate(sim, 1, trace=out is not None or show, logs=int(out is not None) + folder)
-    guards.check(guards.with_report(est, figures=5, formats=fmts, dpi=dpi_v) if folder else est,
-                 cfg.section("limits"), where=f"{cfg.display_path}: ",
+    est = guards.simulation_estimate(sim, 1, trace=out is not None or show, logs=int(out is not None),
+                                     tables=int(folder))  # FOLDER: run.mcap and run.csv
+    est = guards.with_report(est, figures=5, formats=fmts, dpi=dpi_v) if folder else est
+    guards.check(est, cfg.section("limits"), where=f"{cfg.display_path}: ",
                  lower="a larger dt_s, a shorter duration_s" + (" or a larger log_every" if out else "")
-                       + " in [simulation]" + (", or fewer --format / a lower --dpi" if folder else ""))
+                       + " in [simulation]" + (", or fewer --format / a lower --dpi" if guards.figures_matter(est)
+                                               else ""))
     sw = sim.switching if switching is None else check_choice(switching, "--switching", ("tanh", "sign"))
     spec = design_spec(cfg, command="simulate")
     params = cfg.vehicle.load()
@@ -258,13 +260,10 @@ def simulate_cmd(
 def held_records(des, params, sim, plant: str) -> dict:
     """The metadata records that let a log's plots show what the log's topics do not: the stern plane and the
     propeller held at trim (6-DOF plant) and the fin limit (when the rudder saturates)."""
-    out = {}
-    if plant == "nonlinear" and des.trim is not None:
-        u = des.trim.inputs[0]
-        out["held_inputs"] = {"stern_plane_actual": float(u[1]), "propeller_actual": float(u[2])}
-    if sim.rudder_saturation:
-        out["actuator_limits"] = {"fin_limit_rad": float(params.fin_limit)}
-    return out
+    from auvcli.logs.read import plot_records
+
+    return plot_records(held=des.trim.inputs[0] if plant == "nonlinear" and des.trim is not None else None,
+                        fin_limit=params.fin_limit if sim.rudder_saturation else None)
 
 
 def write_outputs(res, meta: dict, *, out: Path | None, folder: bool, force: bool, epoch_ns: int,

@@ -45,8 +45,10 @@ from auvcli.errors import UsageError
 TOPICS = ("/state", "/control", "/reference")
 #: The waypoint topic of a mission log.
 PATH_TOPIC = "/mission/path"
-#: Unit suffix of each known field in the table's column names (``u`` -> ``u_mps``); a field not
-#: listed (``sigma``, ``sat``, ``leg``) is dimensionless and keeps its name.
+#: Unit suffix of each known field in the table's column names (``u`` -> ``u_mps``). A field not listed
+#: keeps its name: ``sat`` = sat(sigma/phi) and ``leg`` (an index) are dimensionless; ``sigma`` = S^T e is in
+#: the surface's own units ("sigma-units": S, of norm 1, weighs errors in m/s, rad/s and rad; the design
+#: record gives S), so no single SI suffix fits it.
 UNITS: dict[str, str] = {
     **dict.fromkeys(("u", "v", "w", "current_north", "current_east", "current_down"), "mps"),
     **dict.fromkeys(("p", "q", "r"), "radps"),
@@ -60,6 +62,33 @@ UNITS: dict[str, str] = {
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 #: Metadata record of a ``simulate`` log naming the inputs held constant (field -> value, SI).
 HELD_INPUTS = "held_inputs"
+#: Metadata record of a log whose fins are clipped: ``{"fin_limit_rad": limit}`` (the actuator figure's lines).
+ACTUATOR_LIMITS = "actuator_limits"
+
+
+def plot_records(*, held: Iterable[float] | None = None, fin_limit: float | None = None) -> dict:
+    """The metadata records that let a log's plots show what its topics do not (every writer uses these).
+
+    Parameters
+    ----------
+    held : sequence of 3 float, optional
+        The inputs (rudder rad, stern plane rad, propeller rad/s) of a 6-DOF yaw run: its stern plane and
+        propeller are held there (at trim) and are not in its topics.
+    fin_limit : float, optional
+        The fin saturation, rad, when the run clips its fins.
+
+    Returns
+    -------
+    dict
+        ``{HELD_INPUTS: {...}}`` and/or ``{ACTUATOR_LIMITS: {"fin_limit_rad": ...}}`` (empty: neither).
+    """
+    out: dict[str, dict[str, float]] = {}
+    if held is not None:
+        u = [float(x) for x in held]
+        out[HELD_INPUTS] = {"stern_plane_actual": u[1], "propeller_actual": u[2]}
+    if fin_limit is not None:
+        out[ACTUATOR_LIMITS] = {"fin_limit_rad": float(fin_limit)}
+    return out
 
 
 @dataclasses.dataclass(frozen=True)
@@ -181,7 +210,8 @@ def read_log(source: str | os.PathLike[str] | bytes, *, name: str | None = None)
     Raises
     ------
     UsageError
-        One line naming the file: missing, a folder, unreadable, not an MCAP file, or not an auvcli run log.
+        One line naming the file: missing, a folder, not a regular file (a FIFO), unreadable, not an MCAP file,
+        or not an auvcli run log.
     """
     shown = name or (str(source) if not isinstance(source, bytes) else "the log")
     if not isinstance(source, bytes):
@@ -191,6 +221,9 @@ def read_log(source: str | os.PathLike[str] | bytes, *, name: str | None = None)
                              "(simulate --out, follow, reproduce-paper)")
         if p.is_dir():
             raise UsageError(f"{shown}: is a folder; name an MCAP log file (e.g. {shown.rstrip('/')}/run.mcap)")
+        if not p.is_file():  # a FIFO, a socket or a device: reading it would block or never end
+            raise UsageError(f"{shown}: not a regular file (a FIFO, socket or device); name an MCAP log file "
+                             "written by auvcli")
     head = source[:8] if isinstance(source, bytes) else _head(source)
     if head != MCAP_MAGIC:
         raise UsageError(f"{shown}: not an MCAP file (it does not start with the MCAP magic bytes); name an MCAP "

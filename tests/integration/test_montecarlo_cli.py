@@ -68,6 +68,10 @@ def test_report_folder(cli, short_config, tmp_path, broken_links_of):
         assert (out / f).exists(), f"missing {f}"
     df = pd.read_csv(out / "results.csv")
     assert len(df) == 60 and sorted(df.law.unique()) == ["linear", "sign", "tanh"]
+    from auvcli.guards import TABLE_ROW_BYTES
+
+    per_row = (out / "results.csv").stat().st_size / len(df)  # regression: measured 1.55-1.6 kB (115 columns)
+    assert 0.8 * TABLE_ROW_BYTES <= per_row <= TABLE_ROW_BYTES, per_row  # the guard's estimate: honest, not low
     summary = json.loads((out / "summary.json").read_text())
     assert summary["switching"] == "sign" and summary["success_rate"] == summary["laws"]["sign"]["success_rate"]
     page = (out / "index.html").read_text()
@@ -85,12 +89,27 @@ def test_report_folder(cli, short_config, tmp_path, broken_links_of):
     (["--threads", "99"], "threads"),
     (["--ideal-sensors"], "--ideal-sensors: allowed only with --autopilot coupled"),  # was silently ignored
     (["--autopilot", "coupled", "--switching", "sign"], "--switching: not allowed with --autopilot coupled"),
+    # trial #13: the coupled report has no figures and its loop sets no threads (these were silently ignored)
+    (["--autopilot", "coupled", "--format", "svg", "--dpi", "300"], "--format, --dpi: not allowed with --autopilot "
+                                                                    "coupled"),
+    (["--autopilot", "coupled", "--self-contained"], "--self-contained: not allowed with --autopilot coupled"),
+    (["--autopilot", "coupled", "--threads", "1"], "--threads: not allowed with --autopilot coupled"),
 ])
 def test_bad_input_exit_2(cli, one_line_error, short_config, tmp_path, args, needle):
     """Bad options: one-line usage error, exit 2, nothing written."""
     out = tmp_path / "bad"
     res = cli("montecarlo", "--config", str(short_config), "--out", str(out), *args)
     one_line_error(res, 2, needle)
+    assert not out.exists()
+
+
+def test_threads_checked_before_any_work(cli, one_line_error, short_config, tmp_path):
+    """--threads 0: refused up front, named as the option (regression, trial #16: "chunk 0: --threads: ..." came
+    from inside the first chunk of work)."""
+    out = tmp_path / "bad"
+    res = cli("montecarlo", "--config", str(short_config), "--out", str(out), "--threads", "0")
+    one_line_error(res, 2, "--threads: value 0 not allowed")
+    assert res.stderr.startswith("auvcli: error: --threads:"), res.stderr
     assert not out.exists()
 
 

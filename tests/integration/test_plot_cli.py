@@ -68,6 +68,19 @@ def test_csv_equals_the_mcap_series(sim_folder):
     assert (csv["propeller_actual_radps"] == held["propeller_actual"]).all()
 
 
+def test_output_estimate_of_a_folder_is_honest(sim_folder, short_config):
+    """trial #19: the guard's estimate of run.mcap + run.csv is an upper bound within 1.5 x of the bytes written
+    (it was 2 x 1500 B a sample: 4 x the 300 B of the compressed MCAP plus the 420 B CSV row)."""
+    from auvcli import guards
+    from auvcli.config.scenario import load_config
+
+    out, _ = sim_folder
+    est = guards.simulation_estimate(load_config(short_config).section("simulation"), 1, trace=True, logs=1,
+                                     tables=1)
+    written = (out / "run.mcap").stat().st_size + (out / "run.csv").stat().st_size
+    assert written <= est.output_bytes <= 1.5 * written, (written, est.output_bytes)
+
+
 def test_plot_of_the_simulate_log_writes_the_same_files(cli, sim_folder, tmp_path):
     """regression: `plot` re-draws from the log what simulate drew from the same log: the same bytes."""
     out, _ = sim_folder
@@ -106,6 +119,38 @@ def test_bad_input_one_line_nothing_written(cli, one_line_error, sim_folder, tmp
     assert _files(tmp_path) == before, "nothing written"
 
 
+def test_plot_of_a_fifo_is_refused_not_read(cli, one_line_error, tmp_path):
+    """A FIFO as LOG is refused at once (one line), as --out FIFO is: reading it would block until a writer
+    comes. Without the check the reader would wait; a writer thread (non-blocking, retried) ends that wait
+    so that the old behaviour shows as a wrong message, not as a hung test."""
+    import errno
+    import os
+    import threading
+
+    fifo = tmp_path / "log.mcap"
+    os.mkfifo(fifo)
+    stop = threading.Event()
+
+    def writer():
+        while not stop.is_set():
+            try:
+                os.close(os.open(fifo, os.O_WRONLY | os.O_NONBLOCK))  # a reader waits: give it EOF
+            except OSError as exc:
+                if exc.errno != errno.ENXIO:  # ENXIO: no reader yet
+                    return
+            stop.wait(0.05)
+
+    th = threading.Thread(target=writer, daemon=True)
+    th.start()
+    try:
+        res = cli("plot", str(fifo), "--out", str(tmp_path / "figs"))
+    finally:
+        stop.set()
+        th.join()
+    one_line_error(res, 2, "log.mcap", "not a regular file")
+    assert _files(tmp_path) == ["log.mcap"], "nothing written"
+
+
 def test_plot_never_replaces_the_folder_holding_its_log(cli, one_line_error, sim_folder):
     out, _ = sim_folder
     before = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
@@ -133,3 +178,12 @@ def test_linear_plant_folder_has_no_plan_view(cli, short_config, tmp_path):
     assert res.code == 0, res.stderr
     assert _files(out) == sorted(["run.mcap", "run.csv", *(f"{s}.png" for s in STEMS if s != "positions")])
     assert list(pd.read_csv(out / "run.csv").columns)[:4] == ["t_s", "v_mps", "r_radps", "psi_rad"]
+
+
+def test_help_says_the_units_of_the_columns_without_a_suffix(cli):
+    """trial #18: sigma and sat carry no SI suffix; the help says why (sigma in the surface's units, sat and leg
+    dimensionless) instead of leaving "units in the column names" unexplained for them."""
+    res = cli("plot", "--help")
+    assert res.code == 0
+    text = " ".join(res.stdout.split())
+    assert "sigma is in the sliding surface's units, sat and leg are dimensionless" in text, text
