@@ -13,11 +13,9 @@ Folder layout (written atomically through :class:`auvcli.output.folder.OutputDir
     actuators.png     rudder, stern plane, propeller
     current.png       the ocean current of the shown missions
     batch.png         (batches of two or more missions) RMS and finish time per mission
-    <law>.mcap        the first mission of the batch flown by <law> (the page names it), from t = 0
-                      to its finish (the first recorded sample at or after it; an unfinished run: to
-                      the duration limit): /state, /control, /reference (auvcli schemas) and /tf,
-                      /vehicle/pose, /mission/path (Foxglove schemas, 3D panel), stamped from
-                      [mission] log_epoch_utc
+    <law>.mcap        the batch's first mission flown by <law> (the page names it), from t = 0 to its
+                      finish (or the duration limit): /state, /control, /reference (auvcli schemas),
+                      /tf, /vehicle/pose, /mission/path (Foxglove, 3D panel), from [mission] log_epoch_utc
     provenance.json   config, versions, git revision (byte-identical for the same inputs); ``extra.loop``:
                       what was flown (``--ideal-sensors``: sensors null, whatever the config's [sensors])
     index.html        the page (shared layout)
