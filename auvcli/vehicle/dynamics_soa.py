@@ -1,0 +1,185 @@
+"""The 6-DOF derivative across vehicles in structure-of-arrays form, vectorised by the compiler.
+
+The same term functions as everywhere (:mod:`auvcli.vehicle.dynamics_terms`, the one source that
+:meth:`auvcli.vehicle.dynamics.Model.derivative` runs as NumPy and
+:func:`auvcli.vehicle.dynamics_numba.derivative_rows` inlines on scalars), inlined here into one loop over
+vehicles that LLVM vectorises (AVX2 / AVX-512 lanes across vehicles). What differs is only how they are
+compiled:
+
+- **layout**: every per-vehicle array is Fortran-ordered, ``X[i, k]`` contiguous along the vehicle ``i``
+  (states ``(N, 12)``, inputs ``(N, 3|5)``, current ``(N, 3)``, batched parameters ``(N, n_coef)``,
+  ``(N, n_st)``, ``(N, 6, 6)``), so the term functions' ``X[xr, k]`` reads lane-contiguous memory;
+- **rows** are unsigned (no negative-index wrap-around, so the addresses are affine in ``i``); the
+  station count and the broadcast strides (0 or 1) are compile-time constants (lengths of tuples in the
+  signature), so the strip-theory loop is unrolled and a single parameter set is a broadcast;
+- **sin / cos** are :func:`auvcli.vehicle.sincos.sincos` (branch-free polynomial, <= 1 ulp): the C
+  library's ``sin`` / ``cos`` calls would stop the vectoriser (numba here has no SVML). This is the one
+  numerical difference from the scalar kernel and the NumPy reference;
+- **no fastmath** (no 'contract': no FMA, no 'reassoc', 'nnan', 'ninf'): each lane performs the scalar
+  kernel's IEEE operations in its order, so results differ from the scalar kernel only through the
+  trig; ``error_model="numpy"`` (division by zero gives inf / NaN as in NumPy, not an exception: the
+  divisors are floored, ``U_MIN`` / ``UCF_MIN`` / ``COS_THETA_MIN``, and never zero), and no reference
+  counting (``_nrt=False``: a call per vehicle would stop the vectoriser).
+"""
+
+from __future__ import annotations
+
+import types
+
+import numpy as np
+
+from auvcli.vehicle import dynamics_terms, kinematics, sincos
+from auvcli.vehicle.dynamics_numba import HAVE_NUMBA, cached_njit, numba
+
+#: The options of the SoA kernels (see the module docstring).
+OPTIONS = {"fastmath": False, "_nrt": False, "error_model": "numpy"}
+
+
+def _numpy_with_sincos() -> types.ModuleType:
+    """numpy's namespace with ``sin`` / ``cos`` those of :mod:`auvcli.vehicle.sincos` (compiled)."""
+    ns = dict(vars(sincos))
+    for name in ("_reduce", "_ksin", "_kcos", "sincos", "sin", "cos"):
+        fn = getattr(sincos, name)
+        ns[name] = numba.njit(inline="always", **OPTIONS)(types.FunctionType(fn.__code__, ns, name))
+    mod = types.ModuleType("auvcli_numpy_simd")
+    mod.__dict__.update({k: getattr(np, k) for k in dir(np) if not k.startswith("__")})
+    mod.sin = ns["sin"]
+    mod.cos = ns["cos"]
+    return mod
+
+
+def _terms() -> dict:
+    """The functions of dynamics_terms (and the kinematics) compiled for the SoA loop, calling each other."""
+    npx = _numpy_with_sincos()
+
+    def jit(mod, names, ns):
+        for name in names:
+            fn = getattr(mod, name)
+            ns[name] = numba.njit(inline="always", **OPTIONS)(types.FunctionType(fn.__code__, ns, name,
+                                                                                  fn.__defaults__))
+        return ns
+
+    kns = jit(kinematics, dynamics_terms.KINEMATICS, {**vars(kinematics), "np": npx})
+    return jit(dynamics_terms, dynamics_terms.TERMS,
+               {**vars(dynamics_terms), "np": npx, **{k: kns[k] for k in dynamics_terms.KINEMATICS}})
+
+
+def static(nst: int, sj: int, su: int, sc: int) -> tuple:
+    """The compile-time constants of :func:`derivative_rows_soa` as lengths of tuples (part of the type).
+
+    Parameters
+    ----------
+    nst : int
+        Number of strip-theory stations.
+    sj, su, sc : int
+        0 (one set shared by all vehicles) or 1 (one per vehicle): parameters, inputs, current.
+
+    Returns
+    -------
+    tuple
+        ``((0,) * nst, (0,) * sj, (0,) * su, (0,) * sc)``.
+    """
+    return ((0,) * nst, (0,) * sj, (0,) * su, (0,) * sc)
+
+
+if HAVE_NUMBA:  # pragma: no branch
+    _derivative = _terms()["derivative"]
+
+    @cached_njit(inline="always", **OPTIONS)
+    def derivative_rows_soa(X, U, Cur, model, flags, cfg, out, lo, nrows):
+        # dx/dt of vehicles lo .. lo + nrows - 1, structure of arrays: vehicle i has state X[i, :],
+        # inputs U[i su, :], current Cur[i sc, :] (read only when flags[0]), parameters C, XS, Minv,
+        # MA[i sj], and writes out[i, :]; model = (C, XS, Minv, MA), flags = (has_cur, hydro, hstat,
+        # ctrl), cfg = static(nst, sj, su, sc). Each row is dynamics_terms.derivative.
+        C, XS, Minv, MA = model
+        nst = len(cfg[0])
+        sj = np.uint64(len(cfg[1]))
+        su = np.uint64(len(cfg[2]))
+        sc = np.uint64(len(cfg[3]))
+        par = (C, XS, nst, Minv, MA)
+        nu_in = U.shape[1]
+        for r0 in range(nrows):
+            i = np.uint64(lo + r0)
+            _derivative(X, i, U, (i * su, nu_in), Cur, i * sc, par, i * sj, flags, out, i)
+
+    class _NoAliasCompiler(numba.core.compiler.Compiler):
+        """numba's compiler with the array arguments marked ``noalias`` (they never overlap here):
+        without it LLVM needs a run-time overlap check per pair of arrays and gives up vectorising."""
+
+        def define_pipelines(self):
+            self.state.flags.noalias = True
+            return super().define_pipelines()
+
+    @cached_njit(pipeline_class=_NoAliasCompiler, **OPTIONS)
+    def kernel_soa(X, U, Cur, model, flags, cfg, out):
+        derivative_rows_soa(X, U, Cur, model, flags, cfg, out, 0, X.shape[0])
+
+
+def pack_soa(C: np.ndarray, XS: np.ndarray, Minv: np.ndarray, MA: np.ndarray) -> tuple:
+    """The packed parameter arrays of :func:`auvcli.vehicle.dynamics_numba.pack` in vehicle-contiguous order.
+
+    Parameters
+    ----------
+    C, XS, Minv, MA : ndarray
+        ``(Pb, n_coef)``, ``(Pb, n_st)``, ``(Pb, 6, 6)``, ``(Pb, 6, 6)``.
+
+    Returns
+    -------
+    tuple
+        The same arrays Fortran-ordered (``Pb`` the fastest axis).
+    """
+    return tuple(np.asfortranarray(a) for a in (C, XS, Minv, MA))
+
+
+class SoADerivative:
+    """The state derivative of many vehicles by the vectorised SoA kernel (pack once, call many times).
+
+    Same call as :class:`auvcli.vehicle.dynamics_numba.CompiledDerivative`; states, inputs and currents
+    already Fortran-ordered (``np.asfortranarray``) are read in place, others are copied once per call,
+    and the result is Fortran-ordered unless ``out`` is given.
+
+    Parameters
+    ----------
+    model : Model
+        Compiled NumPy model (:func:`auvcli.vehicle.dynamics.compile_model`), at most one batch axis.
+
+    Raises
+    ------
+    RuntimeError
+        If numba is not installed.
+    """
+
+    def __init__(self, model) -> None:
+        if not HAVE_NUMBA:
+            raise RuntimeError("numba is not installed (pip install numba)")
+        from auvcli.vehicle.dynamics_numba import pack
+
+        self.model = model
+        self.par = pack_soa(*pack(model))
+        self._flags = (model.hydrodynamics, model.hydrostatics, model.controls)
+        self._nocur = np.zeros((0, 3), order="F")
+
+    def __call__(self, x: np.ndarray, u: np.ndarray, current_ned: np.ndarray | None = None,
+                 out: np.ndarray | None = None) -> np.ndarray:
+        """dx/dt for states ``x`` (N, 12); see :meth:`auvcli.vehicle.dynamics.Model.derivative`."""
+        X = np.asfortranarray(x, dtype=float)
+        if X.ndim != 2 or X.shape[1] != 12:
+            raise ValueError("SoA kernel: states must have shape (N, 12)")
+        n = X.shape[0]
+        U = np.asfortranarray(np.atleast_2d(np.asarray(u, dtype=float)))
+        cur = self._nocur if current_ned is None else np.asfortranarray(
+            np.atleast_2d(np.asarray(current_ned, dtype=float)))
+        pb = self.par[0].shape[0]
+        for what, rows in (("parameter", pb), ("input", U.shape[0]), ("current", max(cur.shape[0], 1))):
+            if rows not in (1, n):
+                raise ValueError(f"SoA kernel: the {what} batch must be 1 or equal the state batch")
+        free = out is not None and out.flags.f_contiguous and not any(np.shares_memory(out, a) for a in (X, U, cur))
+        res = out if free else None  # noalias: out must not overlap an input
+        if res is None:
+            res = np.empty((n, 12), order="F")
+        cfg = static(self.par[1].shape[1], int(pb > 1), int(U.shape[0] > 1), int(cur.shape[0] > 1))
+        kernel_soa(X, U, cur, self.par, (cur.shape[0] > 0, *self._flags), cfg, res)
+        if out is not None and res is not out:
+            out[...] = res
+            return out
+        return res
