@@ -60,12 +60,12 @@ def main(argv: list[str] | None = None) -> int:
     out = np.empty_like(x)
     XF, UF, KF, outF = (np.asfortranarray(v) for v in (x, u, cur, out))
     par = ds.pack_soa(C, XS, Minv, MA)
-    cfg = ds.static(XS.shape[1], 0, 1, 1)
+    cfg = ds.static(XS.shape[1], (0, 1, 1), (True, *fl))
     wrapped = ds.SoADerivative(m)
     outC = np.empty_like(x)
     cases = {
         "scalar": lambda: dn._kernel(x, u, cur, C, XS, Minv, MA, *fl, out),
-        "soa": lambda: ds.kernel_soa(XF, UF, KF, par, (True, *fl), cfg, outF),
+        "soa": lambda: ds.kernel_soa(XF, UF, KF, par, cfg, outF),
         "soa_C_order_copies": lambda: wrapped(x, u, cur, out=outC),
     }
     for f in cases.values():  # compile (or load from the cache) outside the timing

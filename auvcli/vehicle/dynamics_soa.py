@@ -64,38 +64,46 @@ def _terms() -> dict:
                {**vars(dynamics_terms), "np": npx, **{k: kns[k] for k in dynamics_terms.KINEMATICS}})
 
 
-def static(nst: int, sj: int, su: int, sc: int) -> tuple:
+def static(nst: int, strides: tuple[int, int, int], flags: tuple[bool, bool, bool, bool]) -> tuple:
     """The compile-time constants of :func:`derivative_rows_soa` as lengths of tuples (part of the type).
+
+    Constants, not values: the strip-theory loop is unrolled, a shared parameter set is a broadcast and
+    the force groups switched off are not compiled (a run-time flag would make every load in its
+    branch a masked gather, which the cost model of AVX2 refuses to vectorise).
 
     Parameters
     ----------
     nst : int
         Number of strip-theory stations.
-    sj, su, sc : int
-        0 (one set shared by all vehicles) or 1 (one per vehicle): parameters, inputs, current.
+    strides : tuple of 3 int
+        ``(sj, su, sc)``: 0 (one set shared by all vehicles) or 1 (one per vehicle) for the parameters,
+        the inputs and the current.
+    flags : tuple of 4 bool
+        ``(has_current, hydrodynamics, hydrostatics, controls)``.
 
     Returns
     -------
     tuple
-        ``((0,) * nst, (0,) * sj, (0,) * su, (0,) * sc)``.
+        ``(0,) * n`` for each of ``nst``, ``sj``, ``su``, ``sc`` and the four flags.
     """
-    return ((0,) * nst, (0,) * sj, (0,) * su, (0,) * sc)
+    return tuple((0,) * int(n) for n in (nst, *strides, *flags))
 
 
 if HAVE_NUMBA:  # pragma: no branch
     _derivative = _terms()["derivative"]
 
     @cached_njit(inline="always", **OPTIONS)
-    def derivative_rows_soa(X, U, Cur, model, flags, cfg, out, lo, nrows):
+    def derivative_rows_soa(X, U, Cur, model, cfg, out, lo, nrows):
         # dx/dt of vehicles lo .. lo + nrows - 1, structure of arrays: vehicle i has state X[i, :],
         # inputs U[i su, :], current Cur[i sc, :] (read only when flags[0]), parameters C, XS, Minv,
-        # MA[i sj], and writes out[i, :]; model = (C, XS, Minv, MA), flags = (has_cur, hydro, hstat,
-        # ctrl), cfg = static(nst, sj, su, sc). Each row is dynamics_terms.derivative.
+        # MA[i sj], and writes out[i, :]; model = (C, XS, Minv, MA), cfg = static(nst, (sj, su, sc),
+        # (has_cur, hydro, hstat, ctrl)). Each row is dynamics_terms.derivative.
         C, XS, Minv, MA = model
         nst = len(cfg[0])
         sj = np.uint64(len(cfg[1]))
         su = np.uint64(len(cfg[2]))
         sc = np.uint64(len(cfg[3]))
+        flags = (len(cfg[4]) > 0, len(cfg[5]) > 0, len(cfg[6]) > 0, len(cfg[7]) > 0)
         par = (C, XS, nst, Minv, MA)
         nu_in = U.shape[1]
         for r0 in range(nrows):
@@ -111,8 +119,8 @@ if HAVE_NUMBA:  # pragma: no branch
             return super().define_pipelines()
 
     @cached_njit(pipeline_class=_NoAliasCompiler, **OPTIONS)
-    def kernel_soa(X, U, Cur, model, flags, cfg, out):
-        derivative_rows_soa(X, U, Cur, model, flags, cfg, out, 0, X.shape[0])
+    def kernel_soa(X, U, Cur, model, cfg, out):
+        derivative_rows_soa(X, U, Cur, model, cfg, out, 0, X.shape[0])
 
 
 def pack_soa(C: np.ndarray, XS: np.ndarray, Minv: np.ndarray, MA: np.ndarray) -> tuple:
@@ -177,8 +185,9 @@ class SoADerivative:
         res = out if free else None  # noalias: out must not overlap an input
         if res is None:
             res = np.empty((n, 12), order="F")
-        cfg = static(self.par[1].shape[1], int(pb > 1), int(U.shape[0] > 1), int(cur.shape[0] > 1))
-        kernel_soa(X, U, cur, self.par, (cur.shape[0] > 0, *self._flags), cfg, res)
+        cfg = static(self.par[1].shape[1], (int(pb > 1), int(U.shape[0] > 1), int(cur.shape[0] > 1)),
+                     (cur.shape[0] > 0, *self._flags))
+        kernel_soa(X, U, cur, self.par, cfg, res)
         if out is not None and res is not out:
             out[...] = res
             return out
