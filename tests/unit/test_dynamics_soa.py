@@ -36,14 +36,14 @@ def batched_model(params):
     return compile_model(draw(params, MonteCarloSection(current_speed_max=0.3), n=64, seed=5).params)
 
 
-@pytest.mark.parametrize("case", ["single-params", "batched-params", "shared-current", "no-current", "one-input"])
+@pytest.mark.parametrize("case", ["single-params", "batched-params", "shared-current", "no-current", "one-input", "five-inputs"])
 def test_soa_equals_scalar_kernel(params, batched_model, case):
     from auvcli.vehicle.dynamics_numba import CompiledDerivative
     from auvcli.vehicle.dynamics_soa import SoADerivative
 
     n = 64 if case == "batched-params" else 10_000
     rng = np.random.default_rng(11)
-    x, u = _states(rng, n)
+    x, u = _states(rng, n, 5 if case == "five-inputs" else 3)
     cur = {"no-current": None, "shared-current": np.array([0.2, -0.1, 0.05])}.get(case, rng.uniform(-0.4, 0.4, (n, 3)))
     if case == "one-input":
         u = u[0]
