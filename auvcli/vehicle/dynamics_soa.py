@@ -93,11 +93,13 @@ if HAVE_NUMBA:  # pragma: no branch
     _derivative = _terms()["derivative"]
 
     @cached_njit(inline="always", **OPTIONS)
-    def derivative_rows_soa(X, U, Cur, model, cfg, out, lo, nrows):
-        # dx/dt of vehicles lo .. lo + nrows - 1, structure of arrays: vehicle i has state X[i, :],
-        # inputs U[i su, :], current Cur[i sc, :] (read only when flags[0]), parameters C, XS, Minv,
-        # MA[i sj], and writes out[i, :]; model = (C, XS, Minv, MA), cfg = static(nst, (sj, su, sc),
-        # (has_cur, hydro, hstat, ctrl)). Each row is dynamics_terms.derivative.
+    def derivative_rows_soa(X, ix, U, iu, Cur, ic, model, j0, cfg, out, io, nrows):
+        # dx/dt of nrows vehicles, structure of arrays: vehicle r (0 <= r < nrows) has state X[ix + r, :],
+        # inputs U[iu + r su, :], current Cur[ic + r sc, :] (read only when has_cur), parameters C, XS,
+        # Minv, MA[j0 + r sj], and writes out[io + r, :]; the offsets are np.uint64, model = (C, XS,
+        # Minv, MA), cfg = static(nst, (sj, su, sc), (has_cur, hydro, hstat, ctrl)). Each row is
+        # dynamics_terms.derivative. The batch kernel calls it once for all rows; the plant kernel of the
+        # compiled closed loop once per RK4 stage for a group of runs.
         C, XS, Minv, MA = model
         nst = len(cfg[0])
         sj = np.uint64(len(cfg[1]))
@@ -107,8 +109,9 @@ if HAVE_NUMBA:  # pragma: no branch
         par = (C, XS, nst, Minv, MA)
         nu_in = U.shape[1]
         for r0 in range(nrows):
-            i = np.uint64(lo + r0)
-            _derivative(X, i, U, (i * su, nu_in), Cur, i * sc, par, i * sj, flags, out, i)
+            i = np.uint64(r0)
+            _derivative(X, ix + i, U, (iu + i * su, nu_in), Cur, ic + i * sc, par, j0 + i * sj, flags, out,
+                        io + i)
 
     class _NoAliasCompiler(numba.core.compiler.Compiler):
         """numba's compiler with the array arguments marked ``noalias`` (they never overlap here):
@@ -120,7 +123,8 @@ if HAVE_NUMBA:  # pragma: no branch
 
     @cached_njit(pipeline_class=_NoAliasCompiler, **OPTIONS)
     def kernel_soa(X, U, Cur, model, cfg, out):
-        derivative_rows_soa(X, U, Cur, model, cfg, out, 0, X.shape[0])
+        z = np.uint64(0)
+        derivative_rows_soa(X, z, U, z, Cur, z, model, z, cfg, out, z, X.shape[0])
 
 
 def pack_soa(C: np.ndarray, XS: np.ndarray, Minv: np.ndarray, MA: np.ndarray) -> tuple:
