@@ -98,8 +98,7 @@ if HAVE_NUMBA:  # pragma: no branch
         # inputs U[iu + r su, :], current Cur[ic + r sc, :] (read only when has_cur), parameters C, XS,
         # Minv, MA[j0 + r sj], and writes out[io + r, :]; the offsets are np.uint64, model = (C, XS,
         # Minv, MA), cfg = static(nst, (sj, su, sc), (has_cur, hydro, hstat, ctrl)). Each row is
-        # dynamics_terms.derivative. The batch kernel calls it once for all rows; the plant kernel of the
-        # compiled closed loop once per RK4 stage for a group of runs.
+        # dynamics_terms.derivative. The batch kernel calls it once for all rows.
         C, XS, Minv, MA = model
         nst = len(cfg[0])
         sj = np.uint64(len(cfg[1]))
@@ -113,7 +112,7 @@ if HAVE_NUMBA:  # pragma: no branch
             _derivative(X, ix + i, U, (iu + i * su, nu_in), Cur, ic + i * sc, par, j0 + i * sj, flags, out,
                         io + i)
 
-    class NoAliasCompiler(numba.core.compiler.Compiler):
+    class _NoAliasCompiler(numba.core.compiler.Compiler):
         """numba's compiler with the array arguments marked ``noalias`` (they never overlap here):
         without it LLVM needs a run-time overlap check per pair of arrays and gives up vectorising."""
 
@@ -121,15 +120,7 @@ if HAVE_NUMBA:  # pragma: no branch
             self.state.flags.noalias = True
             return super().define_pipelines()
 
-    @cached_njit(pipeline_class=NoAliasCompiler, **OPTIONS)
-    def rows_soa(X, ix, U, iu, Cur, ic, model, j0, cfg, out, io, nrows):
-        # derivative_rows_soa as a function of its own (not inlined): its arguments are noalias, so a
-        # caller that cannot promise that of its own arrays (the compiled loop: the stage state and
-        # the stage rates are blocks of one work array) calls this one. X and out may be the same
-        # array only when the rows read (ix ..) and written (io ..) do not overlap.
-        derivative_rows_soa(X, ix, U, iu, Cur, ic, model, j0, cfg, out, io, nrows)
-
-    @cached_njit(pipeline_class=NoAliasCompiler, **OPTIONS)
+    @cached_njit(pipeline_class=_NoAliasCompiler, **OPTIONS)
     def kernel_soa(X, U, Cur, model, cfg, out):
         z = np.uint64(0)
         derivative_rows_soa(X, z, U, z, Cur, z, model, z, cfg, out, z, X.shape[0])

@@ -36,7 +36,8 @@ def batched_model(params):
     return compile_model(draw(params, MonteCarloSection(current_speed_max=0.3), n=64, seed=5).params)
 
 
-@pytest.mark.parametrize("case", ["single-params", "batched-params", "shared-current", "no-current", "one-input", "five-inputs"])
+@pytest.mark.parametrize("case", ["single-params", "batched-params", "shared-current", "no-current", "one-input",
+                                  "five-inputs"])
 def test_soa_equals_scalar_kernel(params, batched_model, case):
     from auvcli.vehicle.dynamics_numba import CompiledDerivative
     from auvcli.vehicle.dynamics_soa import SoADerivative
