@@ -217,8 +217,10 @@ def work(L: int, nval: int, sensed: bool = False) -> tuple:
     """The loop's work arrays for groups of ``L`` runs and ``nval`` reference and signal slots (one set
     per thread; the compiled loop allocates nothing, so it runs without numba's reference counting);
     ``sensed``: also the measured state M (L, 12) and current MC (L, 3) of the sensor stage."""
-    base = (np.empty((6 * L, 12)), np.empty((L, 12)), np.empty((3 * L, 3)), np.zeros((3 * L, 2)),
-            np.zeros((3 * L, 3)), np.zeros(L, np.bool_), np.zeros(max(nval, 1)), np.zeros((3, 3)))
+    # S, U3, CW Fortran-ordered: the lanes of a block contiguous, for the plant's SoA stage
+    base = (np.empty((6 * L, 12), order="F"), np.empty((L, 12)), np.empty((3 * L, 3), order="F"),
+            np.zeros((3 * L, 2)), np.zeros((3 * L, 3), order="F"), np.zeros(L, np.bool_), np.zeros(max(nval, 1)),
+            np.zeros((3, 3)))
     return (*base, np.zeros((L, 12)), np.zeros((L, 3))) if sensed else base
 
 

@@ -121,6 +121,15 @@ if HAVE_NUMBA:  # pragma: no branch
             return super().define_pipelines()
 
     @cached_njit(pipeline_class=_NoAliasCompiler, **OPTIONS)
+    def rows_soa(X, ix, U, iu, Cur, ic, model, j0, cfg, out, io, nrows):
+        # derivative_rows_soa as a function of its own (not inlined): its arguments are noalias, so a
+        # caller that cannot promise that of its own arrays (the compiled loop: the stage state and
+        # the stage rates are blocks of one work array) calls this one. X and out may be the same
+        # array only when the rows read (ix ..) and written (io ..) do not overlap. nrows must be a
+        # run-time value (a constant would be unrolled instead of vectorised).
+        derivative_rows_soa(X, ix, U, iu, Cur, ic, model, j0, cfg, out, io, nrows)
+
+    @cached_njit(pipeline_class=_NoAliasCompiler, **OPTIONS)
     def kernel_soa(X, U, Cur, model, cfg, out):
         z = np.uint64(0)
         derivative_rows_soa(X, z, U, z, Cur, z, model, z, cfg, out, z, X.shape[0])

@@ -197,8 +197,11 @@ class SixDofPlant:
                           grid is not None, dist is not None, dist is not None and bool(np.any(dist.amp))], np.bool_)
         kctx.force = dist is not None
         kctx.series = self.current_series
+        from auvcli.vehicle.dynamics_soa import pack_soa, static
+
+        cfg = static(XS.shape[1], (int(C.shape[0] > 1), 1, 1), (flags[3], flags[0], flags[1], flags[2]))
         return Kernel((flags, pcur, ser, float(ser_dt), dpar), sixdof_at, sixdof_deriv,
-                      advance_data=(C, XS, Minv, MA, flags))
+                      advance_data=(pack_soa(C, XS, Minv, MA), flags, cfg))
 
 
 @dataclasses.dataclass

@@ -1,16 +1,16 @@
-"""Kernels of :mod:`auvcli.simulate.blocks.plant`: the 6-DOF derivative of
-:func:`auvcli.vehicle.dynamics_numba.derivative_rows` (inlined), the current and the disturbance."""
+"""Kernels of :mod:`auvcli.simulate.blocks.plant`: the 6-DOF derivative of a lockstep group by
+:func:`auvcli.vehicle.dynamics_soa.rows_soa` (the SoA kernel, vectorised across the group), the current
+and the disturbance."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from auvcli.simulate.blocks.kernels._jit import inline, kernel
-from auvcli.vehicle import dynamics_numba as _dn
+from auvcli.simulate.blocks.kernels._jit import kernel
+from auvcli.vehicle import dynamics_soa as _ds
 
-# inlined into the loop (numba IR; the batch kernel's function, not a copy): a call costs as much as
-# a third of the derivative
-_rows = inline(_dn.derivative_rows.py_func)
+# called once per RK4 stage for the group, not inlined: its arguments are noalias (the loop's are not)
+_rows_soa = _ds.rows_soa
 
 
 @kernel
@@ -56,18 +56,22 @@ def sixdof_at(flags, pcur, ser, ser_dt, dpar, i, t, CW, F, row):
 
 
 @kernel
-def sixdof_deriv(C, XS, Minv, MA, flags, g0, nl, S, sg, U3, CW, F):
+def sixdof_deriv(model, flags, cfg, g0, nl, S, sg, U3, CW, F):
     """RK4 stage ``sg`` (0 .. 3) of runs g0 .. g0 + nl - 1: the derivative at the stage state (S block 0
     for stage 0, else 1), inputs, current and force at the stage time (U3, CW, F block 0, 1, 1, 2)
-    into S block sg + 2; the disturbance force enters through M^-1."""
+    into S block sg + 2 by the SoA kernel (S, U3, CW Fortran-ordered: the lanes of a block contiguous;
+    model = (C, XS, Minv, MA) of dynamics_soa.pack_soa, cfg = dynamics_soa.static of the plant); the
+    disturbance force enters through M^-1."""
+    C = model[0]
+    Minv = model[2]
     L = S.shape[0] // 6
     bx = 0 if sg == 0 else 1
     bu = 0 if sg == 0 else (2 if sg == 3 else 1)
     io = (sg + 2) * L
     sj = 1 if C.shape[0] > 1 else 0
     j0 = g0 * sj
-    _rows(S, (bx * L, 1), U3, (bu * L, 1, 3), CW, (bu * L, 1), (C, j0, sj, XS, XS.shape[1], Minv, MA),
-          (flags[3], flags[0], flags[1], flags[2]), S, io, nl)
+    _rows_soa(S, np.uint64(bx * L), U3, np.uint64(bu * L), CW, np.uint64(bu * L), model, np.uint64(j0),
+              cfg, S, np.uint64(io), nl)
     if flags[5]:
         for ln in range(nl):
             j = j0 + ln * sj
