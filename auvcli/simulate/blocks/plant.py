@@ -199,9 +199,16 @@ class SixDofPlant:
                           grid is not None, dist is not None, dist is not None and bool(np.any(dist.amp))], np.bool_)
         kctx.force = dist is not None
         kctx.series = self.current_series
-        deriv = getattr(kp, for_model(m).loop_kernel)  # the model's rows, inlined (kp.sixdof_deriv: the NPS AUV II)
+        deriv = getattr(kp, for_model(m).loop_kernel)  # the model's RK4-stage kernel
+        if deriv is kp.sixdof_deriv:  # the NPS AUV II: the SoA kernel across the lockstep group
+            from auvcli.vehicle.dynamics_soa import pack_soa, static
+
+            cfg = static(XS.shape[1], (int(C.shape[0] > 1), 1, 1), (flags[3], flags[0], flags[1], flags[2]))
+            model = pack_soa(C, XS, Minv, MA)
+        else:  # another model's rows, inlined one vehicle at a time (kp.rows_deriv's code)
+            cfg, model = np.zeros(1, np.int64), (C, XS, Minv, MA)
         return Kernel((flags, pcur, ser, float(ser_dt), dpar), kp.sixdof_at, deriv,
-                      advance_data=(C, XS, Minv, MA, flags))
+                      advance_data=(model, flags, cfg))
 
 
 @dataclasses.dataclass

@@ -1,9 +1,12 @@
-"""Kernels of :mod:`auvcli.simulate.blocks.plant`: the 6-DOF derivative of
-:func:`auvcli.vehicle.dynamics_numba.derivative_rows` (inlined), the current and the disturbance.
+"""Kernels of :mod:`auvcli.simulate.blocks.plant`: the RK4-stage derivative of a lockstep group, the current
+and the disturbance.
 
 One RK4-stage kernel per registered vehicle model (:attr:`auvcli.vehicle.models.VehicleModel.loop_kernel`):
-:func:`sixdof_deriv` is written once; :func:`remus100_deriv` is the same code object bound to the
-REMUS 100 rows (:func:`auvcli.vehicle.remus100_numba.derivative_rows`, same signature) instead.
+:func:`sixdof_deriv` (the NPS AUV II) calls :func:`auvcli.vehicle.dynamics_soa.rows_soa`, the SoA kernel
+vectorised across the group; :func:`rows_deriv` runs a model's scalar rows one vehicle at a time
+(:func:`auvcli.vehicle.dynamics_numba.derivative_rows`, inlined: the NPS AUV II's scalar form, kept for
+comparison), and :func:`remus100_deriv` is its code object bound to the REMUS 100 rows
+(:func:`auvcli.vehicle.remus100_numba.derivative_rows`, same signature).
 """
 
 from __future__ import annotations
@@ -14,11 +17,11 @@ import numpy as np
 
 from auvcli.simulate.blocks.kernels._jit import inline, kernel
 from auvcli.vehicle import dynamics_numba as _dn
+from auvcli.vehicle import dynamics_soa as _ds
 from auvcli.vehicle import remus100_numba as _remus
 
-# inlined into the loop (numba IR; the batch kernel's function, not a copy): a call costs as much as
-# a third of the derivative
-_rows = inline(_dn.derivative_rows.py_func)
+# called once per RK4 stage for the group, not inlined: its arguments are noalias (the loop's are not)
+_rows_soa = _ds.rows_soa
 
 
 @kernel
@@ -64,10 +67,39 @@ def sixdof_at(flags, pcur, ser, ser_dt, dpar, i, t, CW, F, row):
 
 
 @kernel
-def sixdof_deriv(C, XS, Minv, MA, flags, g0, nl, S, sg, U3, CW, F):
+def sixdof_deriv(model, flags, cfg, g0, nl, S, sg, U3, CW, F):
     """RK4 stage ``sg`` (0 .. 3) of runs g0 .. g0 + nl - 1: the derivative at the stage state (S block 0
     for stage 0, else 1), inputs, current and force at the stage time (U3, CW, F block 0, 1, 1, 2)
-    into S block sg + 2; the disturbance force enters through M^-1."""
+    into S block sg + 2 by the SoA kernel (S, U3, CW Fortran-ordered: the lanes of a block contiguous;
+    model = (C, XS, Minv, MA) of dynamics_soa.pack_soa, cfg = dynamics_soa.static of the plant); the
+    disturbance force enters through M^-1."""
+    C = model[0]
+    Minv = model[2]
+    L = S.shape[0] // 6
+    bx = 0 if sg == 0 else 1
+    bu = 0 if sg == 0 else (2 if sg == 3 else 1)
+    io = (sg + 2) * L
+    sj = 1 if C.shape[0] > 1 else 0
+    j0 = g0 * sj
+    _rows_soa(S, np.uint64(bx * L), U3, np.uint64(bu * L), CW, np.uint64(bu * L), model, np.uint64(j0),
+              cfg, S, np.uint64(io), nl)
+    if flags[5]:
+        for ln in range(nl):
+            j = j0 + ln * sj
+            f0 = F[bu * L + ln, 0]
+            f1 = F[bu * L + ln, 1]
+            for kq in range(6):
+                S[io + ln, kq] += f0 * Minv[j, kq, 1] + f1 * Minv[j, kq, 5]
+
+
+_rows = inline(_dn.derivative_rows.py_func)
+
+
+@kernel
+def rows_deriv(model, flags, cfg, g0, nl, S, sg, U3, CW, F):
+    """:func:`sixdof_deriv` by a model's scalar rows (``_rows``, one vehicle at a time; model = (C, XS, Minv,
+    MA) of the model's ``pack``, cfg unused)."""
+    C, XS, Minv, MA = model
     L = S.shape[0] // 6
     bx = 0 if sg == 0 else 1
     bu = 0 if sg == 0 else (2 if sg == 3 else 1)
@@ -96,5 +128,5 @@ def _with_rows(fn, rows, name: str):
     return kernel(f)
 
 
-#: :func:`sixdof_deriv` on the REMUS 100 rows (inlined).
-remus100_deriv = _with_rows(sixdof_deriv, inline(_remus.derivative_rows.py_func), "remus100_deriv")
+#: :func:`rows_deriv` on the REMUS 100 rows (inlined).
+remus100_deriv = _with_rows(rows_deriv, inline(_remus.derivative_rows.py_func), "remus100_deriv")
