@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from auvcli.vehicle import kinematics
+from auvcli.vehicle import kinematics, sincos
 from auvcli.vehicle.dynamics import Model
 from auvcli.vehicle.dynamics_terms import COEFS  # noqa: F401 - the columns of pack()'s C (re-export)
 
@@ -117,6 +117,20 @@ if HAVE_NUMBA:  # pragma: no branch
     euler_rates = numba.njit(inline="always")(kinematics.euler_rates)
     from auvcli.vehicle import dynamics_terms
 
+    def numpy_with_sincos(**options: Any) -> types.ModuleType:
+        """numpy's namespace with ``sin`` / ``cos`` those of :mod:`auvcli.vehicle.sincos` (branch-free, <= 1 ulp
+        of NumPy's), compiled with ``options``: the compiled kernels, scalar and SoA, evaluate the same trig, so
+        they give the same bits (the NumPy derivative keeps NumPy's sin / cos)."""
+        ns = dict(vars(sincos))
+        for name in ("_reduce", "_ksin", "_kcos", "sincos", "sin", "cos"):
+            fn = getattr(sincos, name)
+            ns[name] = numba.njit(inline="always", **options)(types.FunctionType(fn.__code__, ns, name))
+        mod = types.ModuleType("auvcli_numpy_sincos")
+        mod.__dict__.update({k: getattr(np, k) for k in dir(np) if not k.startswith("__")})
+        mod.sin = ns["sin"]
+        mod.cos = ns["cos"]
+        return mod
+
     def _jitted_terms() -> dict:
         """The functions of dynamics_terms compiled by numba (inlined into their callers), calling each other.
 
@@ -125,7 +139,7 @@ if HAVE_NUMBA:  # pragma: no branch
         the plain functions (``numba.extending.register_jitable`` would do the same but compiles the
         derivative in ~19 s of CPU instead of ~1.4 s).
         """
-        ns = dict(vars(dynamics_terms))
+        ns = {**vars(dynamics_terms), "np": numpy_with_sincos()}
         for name in dynamics_terms.KINEMATICS:
             ns[name] = numba.njit(inline="always")(getattr(kinematics, name))
         for name in dynamics_terms.TERMS:

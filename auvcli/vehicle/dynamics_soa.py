@@ -28,29 +28,16 @@ import types
 
 import numpy as np
 
-from auvcli.vehicle import dynamics_terms, kinematics, sincos
-from auvcli.vehicle.dynamics_numba import HAVE_NUMBA, cached_njit, numba
+from auvcli.vehicle import dynamics_terms, kinematics
+from auvcli.vehicle.dynamics_numba import HAVE_NUMBA, cached_njit, numba, numpy_with_sincos
 
 #: The options of the SoA kernels (see the module docstring).
 OPTIONS = {"fastmath": False, "_nrt": False, "error_model": "numpy"}
 
 
-def _numpy_with_sincos() -> types.ModuleType:
-    """numpy's namespace with ``sin`` / ``cos`` those of :mod:`auvcli.vehicle.sincos` (compiled)."""
-    ns = dict(vars(sincos))
-    for name in ("_reduce", "_ksin", "_kcos", "sincos", "sin", "cos"):
-        fn = getattr(sincos, name)
-        ns[name] = numba.njit(inline="always", **OPTIONS)(types.FunctionType(fn.__code__, ns, name))
-    mod = types.ModuleType("auvcli_numpy_simd")
-    mod.__dict__.update({k: getattr(np, k) for k in dir(np) if not k.startswith("__")})
-    mod.sin = ns["sin"]
-    mod.cos = ns["cos"]
-    return mod
-
-
 def _terms() -> dict:
     """The functions of dynamics_terms (and the kinematics) compiled for the SoA loop, calling each other."""
-    npx = _numpy_with_sincos()
+    npx = numpy_with_sincos(**OPTIONS)
 
     def jit(mod, names, ns):
         for name in names:

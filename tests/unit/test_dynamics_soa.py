@@ -51,9 +51,9 @@ def test_soa_equals_scalar_kernel(params, batched_model, case):
     m = batched_model if case == "batched-params" else compile_model(params)
     ref = CompiledDerivative(m)(x, u, cur)
     got = SoADerivative(m)(x, u, cur)
-    scale = np.abs(ref).max(axis=0)
-    err = float(np.max(np.abs(got - ref) / scale))
-    assert err < 1e-13, f"SoA vs scalar kernel: max error {err:.3g} of the rate's scale"
+    # analytic: both kernels run the same IEEE operations in the same order with the same sin / cos
+    # (auvcli.vehicle.sincos, no fastmath): bit for bit, so a loop's bits do not depend on which one its batch takes
+    np.testing.assert_array_equal(got, ref)
     assert np.abs(ref[:, :6]).max() > 1e-3, "test states must produce non-trivial accelerations"
 
 
