@@ -117,14 +117,14 @@ if HAVE_NUMBA:  # pragma: no branch
     euler_rates = numba.njit(inline="always")(kinematics.euler_rates)
     from auvcli.vehicle import dynamics_terms
 
-    def numpy_with_sincos(**options: Any) -> types.ModuleType:
+    def numpy_with_sincos(inline: str = "always", **options: Any) -> types.ModuleType:
         """numpy's namespace with ``sin`` / ``cos`` those of :mod:`auvcli.vehicle.sincos` (branch-free, <= 1 ulp
         of NumPy's), compiled with ``options``: the compiled kernels, scalar and SoA, evaluate the same trig, so
         they give the same bits (the NumPy derivative keeps NumPy's sin / cos)."""
         ns = dict(vars(sincos))
         for name in ("_reduce", "_ksin", "_kcos", "sincos", "sin", "cos"):
             fn = getattr(sincos, name)
-            ns[name] = numba.njit(inline="always", **options)(types.FunctionType(fn.__code__, ns, name))
+            ns[name] = numba.njit(inline=inline, **options)(types.FunctionType(fn.__code__, ns, name))
         mod = types.ModuleType("auvcli_numpy_sincos")
         mod.__dict__.update({k: getattr(np, k) for k in dir(np) if not k.startswith("__")})
         mod.sin = ns["sin"]
@@ -139,7 +139,7 @@ if HAVE_NUMBA:  # pragma: no branch
         the plain functions (``numba.extending.register_jitable`` would do the same but compiles the
         derivative in ~19 s of CPU instead of ~1.4 s).
         """
-        ns = {**vars(dynamics_terms), "np": numpy_with_sincos()}
+        ns = {**vars(dynamics_terms), "np": numpy_with_sincos("never")}  # called, not inlined: compiles in 1/4
         for name in dynamics_terms.KINEMATICS:
             ns[name] = numba.njit(inline="always")(getattr(kinematics, name))
         for name in dynamics_terms.TERMS:
