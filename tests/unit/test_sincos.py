@@ -10,9 +10,9 @@ numba = pytest.importorskip("numba")
 
 @pytest.fixture(scope="module")
 def sincos_many():
-    from auvcli.vehicle.dynamics_soa import _numpy_with_sincos
+    from auvcli.vehicle.dynamics_numba import numpy_with_sincos
 
-    npx = _numpy_with_sincos()
+    npx = numpy_with_sincos()  # as the SoA rows inline it (the scalar rows call it: the same operations)
 
     @numba.njit
     def run(x, s, c):
