@@ -67,6 +67,28 @@ def sixdof_at(flags, pcur, ser, ser_dt, dpar, i, t, CW, F, row):
 
 
 @kernel
+def stage_blocks(S, sg, C, g0):
+    """RK4 stage ``sg``'s blocks of the work arrays: (lanes L, state block, input block, output row, parameter
+    stride, first parameter row of run g0)."""
+    L = S.shape[0] // 6
+    bx = 0 if sg == 0 else 1
+    bu = 0 if sg == 0 else (2 if sg == 3 else 1)
+    sj = 1 if C.shape[0] > 1 else 0
+    return L, bx, bu, (sg + 2) * L, sj, g0 * sj
+
+
+@kernel
+def add_force(S, io, F, fo, Minv, j0, sj, nl):
+    """The disturbance force (Y_d, N_d) of rows F[fo ..] through M^-1 into the derivative rows S[io ..]."""
+    for ln in range(nl):
+        j = j0 + ln * sj
+        f0 = F[fo + ln, 0]
+        f1 = F[fo + ln, 1]
+        for kq in range(6):
+            S[io + ln, kq] += f0 * Minv[j, kq, 1] + f1 * Minv[j, kq, 5]
+
+
+@kernel
 def sixdof_deriv(model, flags, cfg, g0, nl, S, sg, U3, CW, F):
     """RK4 stage ``sg`` (0 .. 3) of runs g0 .. g0 + nl - 1: the derivative at the stage state (S block 0
     for stage 0, else 1), inputs, current and force at the stage time (U3, CW, F block 0, 1, 1, 2)
@@ -75,21 +97,11 @@ def sixdof_deriv(model, flags, cfg, g0, nl, S, sg, U3, CW, F):
     disturbance force enters through M^-1."""
     C = model[0]
     Minv = model[2]
-    L = S.shape[0] // 6
-    bx = 0 if sg == 0 else 1
-    bu = 0 if sg == 0 else (2 if sg == 3 else 1)
-    io = (sg + 2) * L
-    sj = 1 if C.shape[0] > 1 else 0
-    j0 = g0 * sj
+    L, bx, bu, io, sj, j0 = stage_blocks(S, sg, C, g0)
     _rows_soa(S, np.uint64(bx * L), U3, np.uint64(bu * L), CW, np.uint64(bu * L), model, np.uint64(j0),
               cfg, S, np.uint64(io), nl)
     if flags[5]:
-        for ln in range(nl):
-            j = j0 + ln * sj
-            f0 = F[bu * L + ln, 0]
-            f1 = F[bu * L + ln, 1]
-            for kq in range(6):
-                S[io + ln, kq] += f0 * Minv[j, kq, 1] + f1 * Minv[j, kq, 5]
+        add_force(S, io, F, bu * L, Minv, j0, sj, nl)
 
 
 _rows = inline(_dn.derivative_rows.py_func)
@@ -100,21 +112,11 @@ def rows_deriv(model, flags, cfg, g0, nl, S, sg, U3, CW, F):
     """:func:`sixdof_deriv` by a model's scalar rows (``_rows``, one vehicle at a time; model = (C, XS, Minv,
     MA) of the model's ``pack``, cfg unused)."""
     C, XS, Minv, MA = model
-    L = S.shape[0] // 6
-    bx = 0 if sg == 0 else 1
-    bu = 0 if sg == 0 else (2 if sg == 3 else 1)
-    io = (sg + 2) * L
-    sj = 1 if C.shape[0] > 1 else 0
-    j0 = g0 * sj
+    L, bx, bu, io, sj, j0 = stage_blocks(S, sg, C, g0)
     _rows(S, (bx * L, 1), U3, (bu * L, 1, 3), CW, (bu * L, 1), (C, j0, sj, XS, XS.shape[1], Minv, MA),
           (flags[3], flags[0], flags[1], flags[2]), S, io, nl)
     if flags[5]:
-        for ln in range(nl):
-            j = j0 + ln * sj
-            f0 = F[bu * L + ln, 0]
-            f1 = F[bu * L + ln, 1]
-            for kq in range(6):
-                S[io + ln, kq] += f0 * Minv[j, kq, 1] + f1 * Minv[j, kq, 5]
+        add_force(S, io, F, bu * L, Minv, j0, sj, nl)
 
 
 def _with_rows(fn, rows, name: str):
