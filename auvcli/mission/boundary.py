@@ -170,11 +170,14 @@ def design_lines(designs: dict) -> list[str]:
         for plane, rec in planes.items() if isinstance(planes, dict) else ():
             bl = rec.get("boundary_layer") if isinstance(rec, dict) else None
             if bl is not None:
+                own = [r for r in planes.values() if isinstance(r, dict) and "source" in r]  # a user's law
+                name, where = (law, plane) if not own else (  # the shipped smc flies this plane beside it
+                    "smc", f"{plane} (beside your {own[0]['plane']} law {own[0]['law']})")
                 b = BoundaryLayer(bl["phi"], bl["rule"], bl["phi_spec"], bl["eta_over_lambda"], bl["lambda_per_s"],
                                   bl["noise_sigma"], bl["noise_floor"],
                                   math.inf if bl["lag_bandwidth_per_s"] is None else bl["lag_bandwidth_per_s"],
                                   bl["layer_pole_per_s"] * bl["phi"])
-                out.append("boundary layer " + b.line(plane, law))
+                out.append("boundary layer " + b.line(where, name))
     return out
 
 
