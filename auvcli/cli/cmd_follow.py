@@ -77,9 +77,10 @@ def follow_cmd(
     """Fly the mission with the sliding-mode and the PID autopilots on the 6-DOF model in its current;
     write metrics, figures and Foxglove MCAP logs to --out. A run that does not finish within
     duration_limit_s is reported (finish_reason, one warning line), exit 0; a diverging run exits 3.
-    --vehicle A,B flies each vehicle into --out/A, --out/B and prints them side by side."""
+    --vehicle A,B flies each vehicle into --out/A, --out/B, prints them side by side and writes --out/index.html
+    with them side by side."""
     fmts, dpi_v = figure_options(formats, dpi)
-    from auvcli.cli.per_vehicle import run_each, vehicle_list
+    from auvcli.cli.per_vehicle import folder_name, run_each, vehicle_list
 
     names = vehicle_list(vehicle)
     opts = _Options(mission=mission, config=config, seeds=seeds, guidance=guidance, laws=laws,
@@ -87,47 +88,39 @@ def follow_cmd(
     if len(names) == 1:
         _follow_one(vehicle=vehicle, out=out, json_out=json_out, emit=True, opts=opts)
         return
-    done = run_each(names, out, lambda v, o: _follow_one(vehicle=v, out=o, json_out=json_out, emit=not json_out,
-                                                        opts=opts))
-    _side_by_side(done, json_out)
+    from auvcli.report import vehicles_report as VR
+
+    items = [(folder_name(v), lambda o, v=v: _follow_one(vehicle=v, out=o, json_out=json_out, emit=not json_out,
+                                                         opts=opts, folder_shown=out / folder_name(v))) for v in names]
+    done = run_each(items, out, force=force, command="follow", page=lambda od, vs: VR.write(
+        od, "follow", vs, formats=fmts, self_contained=self_contained, **({} if dpi_v is None else {"dpi": dpi_v})))
+    _side_by_side(done, json_out, out)
 
 
-#: The metrics of the side-by-side table (means over each law's runs).
-_SIDE = ("finish_time_s", "cross_track_rms_m", "vertical_track_rms_m", "rudder_total_variation_rad",
-         "stern_plane_total_variation_rad")
-
-
-def _side_by_side(done: dict, json_out: bool) -> None:
+def _side_by_side(done: list, json_out: bool, out: Path) -> None:
     """The laws of every vehicle side by side (stdout), or the JSON of every vehicle."""
     from auvcli.cli.per_vehicle import table
     from auvcli.output.serialize import json_safe
-    from auvcli.vehicle.models import MODELS
+    from auvcli.report import vehicles_report as VR
 
-    rows = []
-    for name, result in done.items():
-        for law, r in result.law_summary().iterrows():
-            rows.append({"vehicle": MODELS[name].title if name in MODELS else name, "law": law,
-                         "finished": f"{int(r.finished)}/{int(r.runs)}",
-                         **{k: r.get(f"{k}_mean") for k in _SIDE}})
+    rows = VR.rows("follow", done)
     if json_out:
-        emit_json(json_safe({"vehicles": {n: r.summary() for n, r in done.items()}, "side_by_side": rows,
-                             "vehicle": list(done)}))
+        emit_json(json_safe({"vehicles": {v.model: v.result.summary() for v in done}, "side_by_side": rows,
+                             "vehicle": [v.model for v in done], "index_html": str(out / "index.html")}))
         return
     from auvcli.report.names import law_title
 
     for r in rows:
         r["run"] = f"{r['vehicle']} · {law_title(r['law'])}"
     typer.echo("vehicles side by side (mean over each law's runs)")
-    for line in table(rows, (("run", "vehicle · law", ""), ("finished", "finished", ""),
-                             ("finish_time_s", "finish s", ".1f"),
-                             ("cross_track_rms_m", "y_e RMS m", ".3g"), ("vertical_track_rms_m", "z_e RMS m", ".3g"),
-                             ("rudder_total_variation_rad", "rudder TV", ".3g"),
-                             ("stern_plane_total_variation_rad", "stern TV", ".3g"))):
+    for line in table(rows, (("run", "vehicle · law", ""), *((k, h, f) for k, h, _, f in VR.COLUMNS["follow"]))):
         typer.echo(line)
+    typer.echo(f"wrote {out}/index.html (the vehicles side by side), tracks, errors, side_by_side.csv")
 
 
-def _follow_one(*, vehicle, out, json_out, emit, opts: _Options) -> tuple:
-    """One vehicle's ``follow`` (the single-vehicle command): ``(model name, FollowResult)``; prints when ``emit``."""
+def _follow_one(*, vehicle, out, json_out, emit, opts: _Options, folder_shown: Path | None = None) -> tuple:
+    """One vehicle's ``follow`` (the single-vehicle command): ``(model name, FollowResult, config shown)``; prints when ``emit``
+    (naming its folder ``folder_shown``, default ``out``)."""
     (mission, config, seeds, guidance, laws,
      ideal_sensors, force, fmts, dpi_v, self_contained) = dataclasses.astuple(opts)
     from auvcli.cli.app import check_file_option, note_file, note_laws
@@ -182,7 +175,7 @@ def _follow_one(*, vehicle, out, json_out, emit, opts: _Options) -> tuple:
     if json_out or not emit:
         if emit:
             emit_json(json_safe(result.summary()))
-        return cfg.vehicle.model, result
+        return cfg.vehicle.model, result, str(cfg.display_path)
     met = result.metrics
     typer.echo(f"mission {shown}: {len(spec.waypoints) - 1} legs, {spec.leg_lengths.sum() / 1000:.3g} km, "
                f"{len(missions)} mission(s) x {len(law_list)} law(s); metrics after {spec.transient:g} s")
@@ -203,5 +196,5 @@ def _follow_one(*, vehicle, out, json_out, emit, opts: _Options) -> tuple:
 
     for line in design_lines(result.designs):  # phi of each sliding-mode plane and its rule's terms
         typer.echo(line)
-    typer.echo(f"wrote {out}/index.html, metrics.csv, laws.csv, metrics.json, {', '.join(mcaps)}")
-    return cfg.vehicle.model, result
+    typer.echo(f"wrote {folder_shown or out}/index.html, metrics.csv, laws.csv, metrics.json, {', '.join(mcaps)}")
+    return cfg.vehicle.model, result, str(cfg.display_path)

@@ -16,6 +16,10 @@ SpeedsOpt = typer.Option(None, "--speeds", help="START:STOP[:STEP] (default step
                                                  "grid: 0.5:2.0 ends at 2.0) or a comma list, m/s; "
                                                  "default: [sweep] speeds of the config.")
 OutOpt = cli.out_folder_option("reports/sweep")
+ConfigsOpt = typer.Option(None, "--config", help="Scenario config (TOML). Default: auvcli.toml in the current folder "
+                                                  "if it exists, else the shipped paper config. Repeat it to sweep "
+                                                  "several vehicles, each on its own scenario: each config names its "
+                                                  "vehicle ([vehicle] model or file).")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -37,7 +41,7 @@ class _Options:
 @cli.app.command("sweep")
 def sweep_cmd(
     speeds: str = SpeedsOpt,
-    config: Path = cli.ConfigOpt,
+    config: list[Path] | None = ConfigsOpt,
     vehicle: str | None = cli.VehicleOpt,
     out: Path = OutOpt,
     json_out: bool = cli.JsonOpt,
@@ -55,50 +59,81 @@ def sweep_cmd(
                                                               "first worker."),
 ) -> None:
     """Sweep the operating envelope: one row per speed in sweep.csv, plots and index.html.
-    --vehicle A,B sweeps each vehicle into --out/A, --out/B and prints their feasible speed ranges."""
-    from auvcli.cli.per_vehicle import run_each, vehicle_list
+    --vehicle A,B sweeps each vehicle into --out/A, --out/B on the config; --config A.toml --config B.toml each
+    vehicle on its own config; both print the feasible speed ranges and write --out/index.html with them side
+    by side."""
+    from auvcli.cli.per_vehicle import folder_name, run_each, vehicle_list
 
-    names = vehicle_list(vehicle)
-    opts = _Options(speeds=speeds, config=config, force=force, formats=formats, dpi=dpi,
+    configs = list(config or [])
+    opts = _Options(speeds=speeds, config=configs[0] if configs else None, force=force, formats=formats, dpi=dpi,
                     self_contained=self_contained,
                     workers=workers, scheduler=scheduler, chunk_size=chunk_size, timeout_s=timeout_s)
-    if len(names) == 1:
-        _sweep_one(vehicle=vehicle, out=out, json_out=json_out, emit=True, opts=opts)
-        return
-    done = run_each(names, out, lambda v, o: _sweep_one(vehicle=v, out=o, json_out=json_out, emit=not json_out,
-                                                        opts=opts))
-    _side_by_side(done, json_out)
+    if len(configs) > 1:
+        items = [(folder, lambda o, c=c, f=folder: _sweep_one(vehicle=None, out=o, json_out=json_out, emit=not json_out,
+                                                    opts=dataclasses.replace(opts, config=c),
+                                                    folder_shown=out / f))
+                 for folder, c in _per_vehicle_configs(configs, vehicle)]
+    else:
+        names = vehicle_list(vehicle)
+        if len(names) == 1:
+            _sweep_one(vehicle=vehicle, out=out, json_out=json_out, emit=True, opts=opts)
+            return
+        items = [(folder_name(v), lambda o, v=v: _sweep_one(vehicle=v, out=o, json_out=json_out, emit=not json_out,
+                                                            opts=opts, folder_shown=out / folder_name(v)))
+                 for v in names]
+    fmts, dpi_v = cli.figure_options(formats, dpi)
+    from auvcli.report import vehicles_report as VR
+
+    done = run_each(items, out, force=force, command="sweep", option="--config" if len(configs) > 1 else "--vehicle",
+                    page=lambda od, vs: VR.write(od, "sweep", vs, formats=fmts, self_contained=self_contained,
+                                                 **({} if dpi_v is None else {"dpi": dpi_v})))
+    _side_by_side(done, json_out, out)
 
 
-def feasible_range(result) -> dict:
-    """The vehicle's feasible speeds of a sweep: ``{"feasible_min_mps", "feasible_max_mps", "feasible", "speeds"}``
-    (the extremes of the feasible grid speeds; None when none is feasible)."""
-    ok = result.speed[result.feasible]
-    return {"feasible_min_mps": float(ok.min()) if len(ok) else None,
-            "feasible_max_mps": float(ok.max()) if len(ok) else None,
-            "feasible": int(result.feasible.sum()), "speeds": len(result)}
+def _per_vehicle_configs(configs: list[Path], vehicle: str | None) -> list[tuple[str, Path]]:
+    """``--config A --config B``: (report folder = the vehicle's registered name, config) per config, checked
+    before any work: each config names its vehicle, each vehicle once, no ``--vehicle``."""
+    from auvcli.errors import UsageError
+    from auvcli.vehicle.models import MODELS
+
+    if vehicle is not None:
+        raise UsageError("--vehicle: not allowed with two or more --config: each config names its vehicle "
+                         "([vehicle] model or file)")
+    seen: dict[str, str] = {}
+    for c in configs:
+        cfg = cli.get_config(c)
+        table = cfg.raw.get("vehicle") or {}
+        if "model" not in table and "file" not in table:
+            raise UsageError(f"--config: {cfg.display_path} names no vehicle: with two or more --config each config "
+                             'names its vehicle in [vehicle] (model = "remus100", or file = "vehicles/...toml")')
+        model = cfg.vehicle.model
+        if model in seen:
+            raise UsageError(f"--config: {seen[model]} and {cfg.display_path} both fly the {MODELS[model].title}: "
+                             "one config per vehicle")
+        seen[model] = str(cfg.display_path)
+    return [(m, c) for m, c in zip(seen, configs, strict=True)]
 
 
-def _side_by_side(done: dict, json_out: bool) -> None:
+def _side_by_side(done: list, json_out: bool, out: Path) -> None:
     """The feasible speed range of every vehicle side by side (stdout), or the JSON of every vehicle."""
     from auvcli.cli.per_vehicle import table
     from auvcli.output.serialize import json_safe
-    from auvcli.vehicle.models import MODELS
+    from auvcli.report import vehicles_report as VR
 
-    rows = [{"vehicle": MODELS[n].title if n in MODELS else n, **feasible_range(r)} for n, r in done.items()]
+    rows = VR.rows("sweep", done)
     if json_out:
-        cli.emit_json(json_safe({"vehicles": {n: r.summary() for n, r in done.items()}, "side_by_side": rows,
-                                 "vehicle": list(done)}))
+        cli.emit_json(json_safe({"vehicles": {v.model: v.result.summary() for v in done}, "side_by_side": rows,
+                                 "vehicle": [v.model for v in done], "index_html": str(out / "index.html")}))
         return
     typer.echo("vehicles side by side: feasible speed range on the grid")
-    for line in table(rows, (("vehicle", "vehicle", ""), ("feasible_min_mps", "from m/s", ".2f"),
-                             ("feasible_max_mps", "to m/s", ".2f"), ("feasible", "feasible", "d"),
-                             ("speeds", "of speeds", "d"))):
+    for line in table(rows, (("vehicle", "vehicle", ""), *((k, h, f) for k, h, _, f in VR.COLUMNS["sweep"]))):
         typer.echo(line)
+    typer.echo(f"wrote {out}/index.html (the vehicles side by side), feasible, side_by_side.csv")
 
 
-def _sweep_one(*, vehicle, out, json_out, emit, opts: _Options) -> tuple:
-    """One vehicle's ``sweep`` (the single-vehicle command): ``(model name, SweepResult)``; prints when ``emit``."""
+def _sweep_one(*, vehicle, out, json_out, emit, opts: _Options, folder_shown: Path | None = None) -> tuple:
+    """One vehicle's ``sweep`` (the single-vehicle command): ``(model name, SweepResult, config shown)``; prints when ``emit``
+    (naming its folder ``folder_shown``, default ``out``)."""
     (speeds, config, force, formats, dpi,
      self_contained, workers, scheduler, chunk_size, timeout_s) = dataclasses.astuple(opts)
     from rich.console import Console
@@ -169,11 +204,11 @@ def _sweep_one(*, vehicle, out, json_out, emit, opts: _Options) -> tuple:
     skip = schedule_skip_reason(result) if sched is None else ""
     if json_out or not emit:
         if not emit:
-            return cfg.vehicle.model, result
+            return cfg.vehicle.model, result, str(cfg.display_path)
         cli.emit_json(json_safe({**result.summary(), "out": str(out),
                                  "schedule": {"skipped": skip} if sched is None else sched.summary(),
                                  "rows": df.to_dict(orient="records")}))
-        return cfg.vehicle.model, result
+        return cfg.vehicle.model, result, str(cfg.display_path)
     typer.echo(f"sweep over {count(len(result), 'speed')} ({format_speed(result.speed.min())} .. "
                f"{format_speed(result.speed.max())} m/s), "
                f"{int(result.feasible.sum())} feasible; manoeuvre: the config's [simulation] section")
@@ -184,5 +219,6 @@ def _sweep_one(*, vehicle, out, json_out, emit, opts: _Options) -> tuple:
         typer.echo(f"{format_speed(r.speed_mps):>7} {cell(r.propeller_rpm, 6, '.0f')} {cell(r.K_v, 9, '.4f')} "
                    f"{cell(r.K_r, 9, '.4f')} {cell(r.switching_gain, 8, '.4f')} {st:>8}  {flag}")
     typer.echo(sched.text() if sched is not None else skip)
-    typer.echo(f"wrote {out}/sweep.csv, {out}/index.html and the figures")
-    return cfg.vehicle.model, result
+    shown = folder_shown or out
+    typer.echo(f"wrote {shown}/sweep.csv, {shown}/index.html and the figures")
+    return cfg.vehicle.model, result, str(cfg.display_path)

@@ -1,15 +1,19 @@
-"""Several vehicles in one command: ``--vehicle nps_auv_ii,remus100`` (``follow``, ``sweep``).
+"""Several vehicles in one command: ``--vehicle nps_auv_ii,remus100`` (``follow``, ``sweep``), ``sweep --config A
+--config B`` (each vehicle on its own scenario).
 
 Each vehicle is flown by the command exactly as alone (its own trim, designs, time base and
-report), its report written to ``OUT/<vehicle>/`` (each folder complete or not at all); the command
-then prints the vehicles side by side (``follow``: the laws' metrics; ``sweep``: the feasible speed
-range) and ``--json`` prints ``{"vehicles": {name: record, ...}, "side_by_side": [...], "vehicle": [...]}``.
-One vehicle (no comma) is the single-vehicle command, unchanged.
+report), its report written to ``OUT/<vehicle>/``; then ``OUT/index.html`` puts them side by side
+(:mod:`auvcli.report.vehicles_report`: the table, figures with every vehicle, links to each report).
+``OUT`` is one output folder (:class:`~auvcli.output.folder.OutputDir`, the single-vehicle command's
+rules for a folder that exists): the vehicles' folders are written inside its temporary folder, the
+page last, and it appears complete or not at all. The command prints the vehicles side by side
+(``follow``: the laws' metrics; ``sweep``: the feasible speed range) and ``--json`` prints
+``{"vehicles": {name: record, ...}, "side_by_side": [...], "vehicle": [...], "index_html": ...}``.
+One vehicle (no comma, one ``--config``) is the single-vehicle command, unchanged.
 
 Why not one merged result: the vehicles have different trims, designs and finish times (the
-follow trace ends at each vehicle's last finish), so a merged report would need a vehicle axis in
-every figure and log; the per-vehicle reports are the single-vehicle ones, and the side-by-side
-table is what compares them.
+follow trace ends at each vehicle's last finish), so a merged result would need a vehicle axis in
+every figure and log; the per-vehicle reports are the single-vehicle ones, and the page compares them.
 """
 
 from __future__ import annotations
@@ -32,9 +36,9 @@ def vehicle_list(vehicle: str | None) -> list[str | None]:
     if vehicle is None or "," not in vehicle:
         return [vehicle]
     names = [v.strip() for v in vehicle.split(",")]
-    if any(not v for v in names) or len(set(names)) != len(names):
+    if any(not v for v in names) or len({folder_name(v) for v in names}) != len(names):
         raise UsageError(f"--vehicle: value {vehicle!r} not allowed: a comma list of distinct vehicle names or "
-                         "files, e.g. nps_auv_ii,remus100")
+                         "files (distinct file stems: each names its report folder), e.g. nps_auv_ii,remus100")
     return names
 
 
@@ -43,23 +47,43 @@ def folder_name(vehicle: str) -> str:
     return Path(vehicle).stem if vehicle.endswith(".toml") else vehicle
 
 
-def run_each(vehicles: Sequence[str], out: Path, one: Callable[[str, Path], tuple[str, Any]]) -> dict[str, Any]:
-    """``one(vehicle, out / folder)`` for every vehicle, in order: ``{model name: what it returned}``.
+def run_each(items: Sequence[tuple[str, Callable[[Path], tuple[str, Any, str]]]], out: Path, *, force: bool,
+             command: str, page: Callable[[Any, list], Any], option: str = "--vehicle") -> list:
+    """Fly every item into ``out/<folder>`` inside the one output folder ``out``, then write its page.
 
     Parameters
     ----------
-    vehicles : sequence of str
+    items : sequence of (folder, fly)
+        ``fly(folder path)`` flies one vehicle into that folder; returns ``(registered model name, result,
+        the config shown)``.
     out : Path
-        The parent folder of the per-vehicle reports.
-    one : callable
-        Flies one vehicle into its folder; returns ``(registered model name, record)``.
+        The page's folder (``--out``); refused before any work as the single-vehicle command refuses it.
+    force : bool
+        ``--force``.
+    command : str
+        The command (the folder's marker).
+    page : callable
+        ``page(od, vehicles)`` writes the page into the open :class:`~auvcli.output.folder.OutputDir`.
+    option : str
+        The option that named the vehicles (messages).
+
+    Returns
+    -------
+    list of :class:`~auvcli.report.vehicles_report.Vehicle`
+        In the order flown.
     """
-    done: dict[str, Any] = {}
-    for v in vehicles:
-        name, rec = one(v, out / folder_name(v))
-        if name in done:
-            raise UsageError(f"--vehicle: {v!r} is the model {name!r} again: name each vehicle once")
-        done[name] = rec
+    from auvcli.output.folder import OutputDir
+    from auvcli.report.vehicles_report import Vehicle
+
+    OutputDir(out, force=force, command=command).precheck()  # refuse a bad --out before any work
+    done: list = []
+    with OutputDir(out, force=force, command=command) as od:
+        for folder, fly in items:
+            name, rec, shown = fly(od.tmp / folder)
+            if name in {v.model for v in done}:
+                raise UsageError(f"{option}: {folder!r} is the model {name!r} again: name each vehicle once")
+            done.append(Vehicle(model=name, folder=folder, result=rec, config=shown))
+        page(od, done)
     return done
 
 
