@@ -88,8 +88,10 @@ def follow_cmd(
     if len(names) == 1:
         _follow_one(vehicle=vehicle, out=out, json_out=json_out, emit=True, opts=opts)
         return
+    from auvcli.cli.per_vehicle import check_distinct
     from auvcli.report import vehicles_report as VR
 
+    check_distinct([(v, get_config(config, v).vehicle.model) for v in names])  # before any work
     items = [(folder_name(v), lambda o, v=v: _follow_one(vehicle=v, out=o, json_out=json_out, emit=not json_out,
                                                          opts=opts, folder_shown=out / folder_name(v))) for v in names]
     done = run_each(items, out, force=force, command="follow", page=lambda od, vs: VR.write(
@@ -119,8 +121,8 @@ def _side_by_side(done: list, json_out: bool, out: Path) -> None:
 
 
 def _follow_one(*, vehicle, out, json_out, emit, opts: _Options, folder_shown: Path | None = None) -> tuple:
-    """One vehicle's ``follow`` (the single-vehicle command): ``(model name, FollowResult, config shown)``; prints when ``emit``
-    (naming its folder ``folder_shown``, default ``out``)."""
+    """One vehicle's ``follow`` (the single-vehicle command): ``(model name, FollowResult, config shown)``;
+    prints when ``emit`` (naming its folder ``folder_shown``, default ``out``)."""
     (mission, config, seeds, guidance, laws,
      ideal_sensors, force, fmts, dpi_v, self_contained) = dataclasses.astuple(opts)
     from auvcli.cli.app import check_file_option, note_file, note_laws

@@ -62,7 +62,7 @@ def sweep_cmd(
     --vehicle A,B sweeps each vehicle into --out/A, --out/B on the config; --config A.toml --config B.toml each
     vehicle on its own config; both print the feasible speed ranges and write --out/index.html with them side
     by side."""
-    from auvcli.cli.per_vehicle import folder_name, run_each, vehicle_list
+    from auvcli.cli.per_vehicle import check_distinct, folder_name, run_each, vehicle_list
 
     configs = list(config or [])
     opts = _Options(speeds=speeds, config=configs[0] if configs else None, force=force, formats=formats, dpi=dpi,
@@ -78,6 +78,7 @@ def sweep_cmd(
         if len(names) == 1:
             _sweep_one(vehicle=vehicle, out=out, json_out=json_out, emit=True, opts=opts)
             return
+        check_distinct([(v, cli.get_config(configs[0] if configs else None, v).vehicle.model) for v in names])
         items = [(folder_name(v), lambda o, v=v: _sweep_one(vehicle=v, out=o, json_out=json_out, emit=not json_out,
                                                             opts=opts, folder_shown=out / folder_name(v)))
                  for v in names]
@@ -94,24 +95,22 @@ def _per_vehicle_configs(configs: list[Path], vehicle: str | None) -> list[tuple
     """``--config A --config B``: (report folder = the vehicle's registered name, config) per config, checked
     before any work: each config names its vehicle, each vehicle once, no ``--vehicle``."""
     from auvcli.errors import UsageError
-    from auvcli.vehicle.models import MODELS
 
     if vehicle is not None:
         raise UsageError("--vehicle: not allowed with two or more --config: each config names its vehicle "
                          "([vehicle] model or file)")
-    seen: dict[str, str] = {}
+    from auvcli.cli.per_vehicle import check_distinct
+
+    models = []
     for c in configs:
         cfg = cli.get_config(c)
         table = cfg.raw.get("vehicle") or {}
         if "model" not in table and "file" not in table:
             raise UsageError(f"--config: {cfg.display_path} names no vehicle: with two or more --config each config "
                              'names its vehicle in [vehicle] (model = "remus100", or file = "vehicles/...toml")')
-        model = cfg.vehicle.model
-        if model in seen:
-            raise UsageError(f"--config: {seen[model]} and {cfg.display_path} both fly the {MODELS[model].title}: "
-                             "one config per vehicle")
-        seen[model] = str(cfg.display_path)
-    return [(m, c) for m, c in zip(seen, configs, strict=True)]
+        models.append((str(cfg.display_path), cfg.vehicle.model))
+    check_distinct(models, "--config")
+    return [(m, c) for (_, m), c in zip(models, configs, strict=True)]
 
 
 def _side_by_side(done: list, json_out: bool, out: Path) -> None:
@@ -132,8 +131,8 @@ def _side_by_side(done: list, json_out: bool, out: Path) -> None:
 
 
 def _sweep_one(*, vehicle, out, json_out, emit, opts: _Options, folder_shown: Path | None = None) -> tuple:
-    """One vehicle's ``sweep`` (the single-vehicle command): ``(model name, SweepResult, config shown)``; prints when ``emit``
-    (naming its folder ``folder_shown``, default ``out``)."""
+    """One vehicle's ``sweep`` (the single-vehicle command): ``(model name, SweepResult, config shown)``;
+    prints when ``emit`` (naming its folder ``folder_shown``, default ``out``)."""
     (speeds, config, force, formats, dpi,
      self_contained, workers, scheduler, chunk_size, timeout_s) = dataclasses.astuple(opts)
     from rich.console import Console

@@ -42,6 +42,24 @@ def vehicle_list(vehicle: str | None) -> list[str | None]:
     return names
 
 
+def check_distinct(models: Sequence[tuple[str, str]], option: str = "--vehicle") -> None:
+    """Refuse (one line, exit 2, before any work) a model named twice: ``models`` = (as named, registered name).
+
+    Parameters
+    ----------
+    models : sequence of (str, str)
+        Each vehicle as the user named it (a name, a file, a config) and its registered model.
+    option : str
+        The option that named them.
+    """
+    seen: dict[str, str] = {}
+    for named, model in models:
+        if model in seen:
+            raise UsageError(f"{option}: {seen[model]} and {named} are both the model {model!r}: name each "
+                             "vehicle once")
+        seen[model] = named
+
+
 def folder_name(vehicle: str) -> str:
     """The sub-folder of a vehicle's report: its registered name, or its file's stem."""
     return Path(vehicle).stem if vehicle.endswith(".toml") else vehicle
@@ -80,8 +98,7 @@ def run_each(items: Sequence[tuple[str, Callable[[Path], tuple[str, Any, str]]]]
     with OutputDir(out, force=force, command=command) as od:
         for folder, fly in items:
             name, rec, shown = fly(od.tmp / folder)
-            if name in {v.model for v in done}:
-                raise UsageError(f"{option}: {folder!r} is the model {name!r} again: name each vehicle once")
+            check_distinct([(v.folder, v.model) for v in done] + [(folder, name)], option)  # checked before, too
             done.append(Vehicle(model=name, folder=folder, result=rec, config=shown))
         page(od, done)
     return done

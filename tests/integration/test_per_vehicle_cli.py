@@ -29,9 +29,10 @@ def test_follow_two_vehicles_text_table(cli, tmp_path: Path):
     r = cli("follow", "--vehicle", "nps_auv_ii,remus100", "--laws", "smc", "--ideal-sensors",
             "--out", str(tmp_path / "f"))
     assert r.code == 0, r.stderr
-    tail = r.stdout.splitlines()[-3:]
+    tail = r.stdout.splitlines()[-4:]
     assert tail[0].startswith("vehicle · law") and tail[1].startswith("NPS AUV II · SMC")
     assert tail[2].startswith("REMUS 100 · SMC")
+    assert tail[3].startswith(f"wrote {tmp_path / 'f'}/index.html")  # the page with both vehicles
 
 
 def test_sweep_two_vehicles_feasible_range(cli, tmp_path: Path):
