@@ -74,8 +74,8 @@ def sweep(speeds: str | Sequence[float] | np.ndarray | None = None,
 
 def montecarlo(config: str | os.PathLike[str] | Config | None = None, *, samples: int | None = None,
                seed: int | None = None, speed: float | None = None, switching: str | None = None,
-               threads: int | None = 1, autopilot: str = "yaw",
-               ideal_sensors: bool = False) -> MonteCarloResult | CoupledMonteCarloResult:
+               threads: int | None = 1, autopilot: str = "yaw", ideal_sensors: bool = False,
+               laws: str | Sequence[str] | None = None) -> MonteCarloResult | CoupledMonteCarloResult:
     """Robustness over random vehicles, currents and initial headings (``auvcli montecarlo``).
 
     Every sample flies the ``[simulation]`` manoeuvre with each law (sign, tanh, a linear
@@ -95,12 +95,17 @@ def montecarlo(config: str | os.PathLike[str] | Config | None = None, *, samples
     switching : {"tanh", "sign"}, optional
         ``yaw``: the law whose worst samples are listed (default the config's).
     threads : int or None
-        Threads of the compiled kernel (the numbers do not depend on it).
+        Threads of the compiled plant kernel, both autopilots (the numbers do not depend on it; None:
+        numba's default).
     autopilot : {"yaw", "coupled"}
         ``yaw``: the yaw law alone on the ``[simulation]`` manoeuvre; ``coupled``: the yaw and
         depth laws together on the ``[autopilot]`` combined manoeuvre (``--autopilot coupled``).
     ideal_sensors : bool
         ``coupled`` only: fly on the true state and current (default: the config's ``[sensors]``).
+    laws : str or sequence of str, optional
+        Your own laws, as ``montecarlo --laws``: ``"FILE.py:Name"`` / ``"module:Name"`` (a comma list or a
+        sequence), flown after the shipped ones on the same samples (``yaw``: yaw-plane laws; ``coupled``:
+        its plane, the configured law on the other; beside the users' laws ``[autopilot] switching`` names).
 
     Returns
     -------
@@ -112,7 +117,7 @@ def montecarlo(config: str | os.PathLike[str] | Config | None = None, *, samples
     auvcli.errors.UsageError
         An argument that is not allowed (e.g. ``samples=0``, ``samples=2.5``, ``seed=-1``,
         ``switching="bogus"``, ``ideal_sensors=True`` with ``autopilot="yaw"``, ``switching`` with
-        ``autopilot="coupled"``), before any work.
+        ``autopilot="coupled"``, a shipped name or a depth law in ``laws`` of the yaw study), before any work.
     """
     from auvcli.config.sections.design import design_spec
     from auvcli.guards import check_choice, check_speed
@@ -126,20 +131,27 @@ def montecarlo(config: str | os.PathLike[str] | Config | None = None, *, samples
         changes["switching"] = check_choice(switching, "switching", SWITCHING)
     check_choice(autopilot, "autopilot", ("yaw", "coupled"))
     check_mode(autopilot, switching=switching, ideal_sensors=ideal_sensors)
+    from auvcli.montecarlo.users import montecarlo_users
+    from auvcli.vehicle.plant import numba_threads
+
+    with numba_threads(threads):  # threads checked before any work
+        pass
+    users = montecarlo_users(laws, autopilot, "laws")
     cfg = load_config(config)
     spec = dataclasses.replace(cfg.section("montecarlo"), **changes)
     if autopilot == "coupled":
-        from auvcli.autopilot.montecarlo import run_coupled_montecarlo
+        from auvcli.autopilot.montecarlo import run_coupled_montecarlo, with_user_laws
         from auvcli.config.sections.dive import dive_design_spec
         from auvcli.config.sections.sensors import autopilot_with_sensors
 
         man = dataclasses.replace(autopilot_with_sensors(cfg, ideal_sensors),
                                   law_tuning=cfg.section("design").tuning)  # ismc / sta
+        man, users = with_user_laws(man, None if cfg.path is None else str(cfg.path), users)
         return run_coupled_montecarlo(cfg.vehicle.load(), design_spec(cfg, command="montecarlo"),
                                       lambda u: dive_design_spec(cfg, u),
-                                      spec, man)
+                                      spec, man, users=users, threads=threads)
     return run_montecarlo_chunked(cfg.vehicle.load(), design_spec(cfg, command="montecarlo"), spec,
-                                  cfg.section("simulation"), threads=threads)
+                                  cfg.section("simulation"), threads=threads, users=users)
 
 
 def follow(mission: str | os.PathLike[str] | MissionSpec | None = None,

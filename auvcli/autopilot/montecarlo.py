@@ -299,7 +299,7 @@ def _fins_and_sensors(man: ManoeuvreSpec) -> dict:
 def run_coupled_montecarlo(params: VehicleParams, yaw_spec: DesignSpec, dive_spec_at: Callable[[float], DesignSpec],
                            spec: MonteCarloSection, manoeuvre: ManoeuvreSpec, *, backend: str = "auto",
                            executor: Executor | None = None, users: dict | None = None,
-                           reduce: Callable | None = None) -> CoupledMonteCarloResult:
+                           reduce: Callable | None = None, threads: int | None = None) -> CoupledMonteCarloResult:
     """Run the coupled-autopilot Monte Carlo (the one Monte Carlo, :mod:`auvcli.montecarlo.chunks`,
     over the coupled loop builder :class:`CoupledFlight`).
 
@@ -324,6 +324,8 @@ def run_coupled_montecarlo(params: VehicleParams, yaw_spec: DesignSpec, dive_spe
     reduce : callable, optional
         How the chunk results are reduced (:func:`auvcli.montecarlo.chunks.run_plan`; default: every
         sample kept, :func:`auvcli.montecarlo.chunks.reduce_chunks`).
+    threads : int or None
+        numba threads of the plant kernel per chunk (None: numba's default); the numbers do not depend on it.
 
     Returns
     -------
@@ -333,6 +335,30 @@ def run_coupled_montecarlo(params: VehicleParams, yaw_spec: DesignSpec, dive_spe
 
     des = design_autopilot(params, [spec.speed], yaw_spec, dive_spec_at)
     plan = plan_flight(params, spec, CoupledFlight(des, manoeuvre, float(spec.speed), users or {}), backend=backend,
-                       threads=None)
+                       threads=threads)
     return run_plan(plan, executor=executor, reduce=reduce or reduce_chunks)
 
+
+def with_user_laws(manoeuvre: ManoeuvreSpec, config_file: str | None, users: dict | None = None
+                   ) -> tuple[ManoeuvreSpec, dict]:
+    """The coupled study's laws: the users' laws among ``[autopilot] switching`` (loaded, their Name in
+    their place) and the users' laws given beside them (``--laws`` / ``laws=``), flown after them.
+
+    Parameters
+    ----------
+    manoeuvre : ManoeuvreSpec
+        With the config's ``switching`` entries.
+    config_file : str or None
+        The config (named in a bad entry's message).
+    users : dict, optional
+        Name -> UserLaw given beside the config.
+
+    Returns
+    -------
+    (ManoeuvreSpec, dict)
+        The manoeuvre with the names flown, and every user law (Name -> UserLaw).
+    """
+    from auvcli.control.user_laws import config_laws
+
+    names, own = config_laws(manoeuvre.switching, config_file, "autopilot.switching")
+    return dataclasses.replace(manoeuvre, switching=names), {**own, **(users or {})}

@@ -198,31 +198,18 @@ def _yaw_only_options(ctx: typer.Context, autopilot: str) -> None:
 
 def _user_laws(laws: str | None, autopilot: str) -> dict:
     """The users' laws of ``--laws`` (Name -> UserLaw); the yaw Monte Carlo refuses a depth-plane one."""
-    if laws is None:
-        return {}
-    from auvcli.control.user_laws import FORM, split_laws
+    from auvcli.montecarlo.users import montecarlo_users
 
-    def shipped(x: str) -> list:
-        raise UsageError(f"--laws: value {x!r} not allowed: your own laws only, {FORM} (the shipped ones are "
-                         + ("[autopilot] switching's)" if autopilot == "coupled" else "sign, tanh, linear, always "
-                            "flown)"))
-
-    users = split_laws(laws, shipped)[1]
-    if autopilot == "coupled":
-        return users
-    from auvcli.montecarlo.users import yaw_users
-
-    return yaw_users(users)
+    return montecarlo_users(laws, autopilot)
 
 
 def _coupled(cfg, spec, out: Path, force: bool, json_out: bool, executor, ideal_sensors: bool = False,
              users: dict | None = None) -> None:
     """``--autopilot coupled``: the coupled-autopilot Monte Carlo (results.csv, summary.json, index.html)."""
-    from auvcli.autopilot.montecarlo import run_coupled_montecarlo
+    from auvcli.autopilot.montecarlo import run_coupled_montecarlo, with_user_laws
     from auvcli.cli.app import note_laws
     from auvcli.config.sections.dive import dive_design_spec
     from auvcli.config.sections.sensors import autopilot_with_sensors
-    from auvcli.control.user_laws import config_laws
     from auvcli.montecarlo.stream import ResultsTable, reduce_streamed
     from auvcli.output.folder import OutputDir
     from auvcli.output.serialize import json_safe
@@ -231,9 +218,7 @@ def _coupled(cfg, spec, out: Path, force: bool, json_out: bool, executor, ideal_
 
     man = dataclasses.replace(autopilot_with_sensors(cfg, ideal_sensors),
                               law_tuning=cfg.section("design").tuning)  # ismc / sta
-    names, own = config_laws(man.switching, getattr(cfg, "path", None), "autopilot.switching")  # your own laws
-    man = dataclasses.replace(man, switching=names)
-    users = {**own, **(users or {})}
+    man, users = with_user_laws(man, getattr(cfg, "path", None), users)  # your own laws: the config's, --laws
     note_laws(users)  # before the folder: the laws' files are inputs in use, named on success
     with OutputDir(out, force=force, command="montecarlo") as od:
         table = ResultsTable(od.file("results.csv"))  # written chunk by chunk as the chunks come

@@ -43,3 +43,30 @@ def fly_users(loop: ClosedLoop, users: dict, law_of_run: np.ndarray, first: int)
 def user_loop(users: dict) -> dict:
     """The loop record of summary.json: each user's law and the loop that flies it (as the coupled study's)."""
     return {"user_laws": {n: {**u.record(), "backend": backend_of(u, 3)} for n, u in users.items()}}
+
+
+def montecarlo_users(laws, autopilot: str, option: str = "--laws") -> dict:
+    """The users' laws of ``montecarlo --laws`` / ``auvcli.montecarlo(laws=...)``: Name -> UserLaw.
+
+    Only users' laws (``FILE.py:Name``, ``module:Name``): the shipped ones are always flown (yaw: sign,
+    tanh, linear; coupled: ``[autopilot] switching``'s). The yaw Monte Carlo refuses a depth-plane law.
+
+    Parameters
+    ----------
+    laws : str, sequence of str or None
+        A comma list or a sequence of entries; None: none.
+    autopilot : {"yaw", "coupled"}
+    option : str
+        How the option is named in messages.
+    """
+    if laws is None:
+        return {}
+    from auvcli.control.user_laws import FORM, split_laws
+
+    def shipped(x: str) -> list:
+        raise UsageError(f"{option}: value {x!r} not allowed: your own laws only, {FORM} (the shipped ones are "
+                         + ("[autopilot] switching's)" if autopilot == "coupled" else "sign, tanh, linear, always "
+                            "flown)"))
+
+    users = split_laws(laws if isinstance(laws, str) else ",".join(laws), shipped, option)[1]
+    return users if autopilot == "coupled" else yaw_users(users, option)
