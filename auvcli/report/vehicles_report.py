@@ -143,8 +143,8 @@ _KINDS = {
                                       "each vehicle on its own time base, up to its finish)"))),
     "sweep": ("Speed sweep", "sweep",
               "Each vehicle swept as alone, on its config named below (its design, manoeuvre and [sweep] speeds, "
-              "unless --speeds); a speed is feasible when the vehicle trims, the design exists and the manoeuvre meets the "
-              "config's [sweep] criteria (the reasons: the vehicle's sweep.csv).",
+              "unless --speeds); a speed is feasible when the vehicle trims, the design exists and the manoeuvre "
+              "meets the config's [sweep] criteria (the reasons: the vehicle's sweep.csv).",
               (("feasible", VF.feasible, "Feasible speeds of every vehicle, and the settling time at each"),)),
 }
 
