@@ -216,7 +216,7 @@ def design(speeds: float | Sequence[float] | np.ndarray, config: str | os.PathLi
 
     cfg = load_config(config)
     spec = _design_spec(cfg, eta, phi, poles, model)
-    params = cfg.vehicle.load() if spec.model.needs_vehicle else None
+    params = cfg.vehicle.load()  # printed-eq10 checks it is the paper's vehicle
     return design_at_speeds(params, _speeds(speeds), spec)
 
 

@@ -87,7 +87,7 @@ def design_cmd(
                                         model=None if model is None else model_source(model))
     else:
         spec = _dive_spec(cfg, u0, plane, eta_v, phi_v, poles_v, model)
-    params = cfg.vehicle.load() if spec.model.needs_vehicle else None
+    params = cfg.vehicle.load()  # printed-eq10 checks it is the paper's vehicle
     res = design_at_speeds(params, [u0], spec)
     rec = res.record(0, switching)
     law_lines = []

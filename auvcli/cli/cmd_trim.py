@@ -29,6 +29,7 @@ def trim_cmd(
     typer.echo(f"  rudder       {_rad(rec['rudder_rad'])} rad")
     typer.echo(f"  stern plane  {_rad(rec['stern_plane_rad'])} rad")
     typer.echo(f"  propeller    {rec['propeller_rpm']:.2f} rpm")
+    typer.echo(f"  roll phi     {_rad(rec['phi_rad'])} rad")
     typer.echo(f"  pitch theta  {_rad(rec['theta_rad'])} rad")
     typer.echo(f"  residual     {rec['residual_norm']:.2e}")
 

@@ -107,8 +107,6 @@ class ModelSource:
 
     name: str
 
-    #: Whether :meth:`build` needs vehicle parameters.
-    needs_vehicle = True
     #: Why the source cannot be swept over a speed grid (empty: it can).
     not_sweepable = ""
 

@@ -156,7 +156,6 @@ class PrintedEq10Source(ModelSource):
     """
 
     name: str = "printed-eq10"
-    needs_vehicle = False
     not_sweepable = f"the printed eq. 10 is only valid at {PRINTED_EQ10_SPEED:g} m/s"
 
     def build(self, params, speeds, plane: str = "yaw", *, trim_points=None) -> tuple[LinearModel, None]:
@@ -165,7 +164,7 @@ class PrintedEq10Source(ModelSource):
         Parameters
         ----------
         params : VehicleParams or None
-            Unused.
+            Only checked to be the NPS AUV II (the paper's vehicle); ``None`` is allowed.
         speeds : ndarray (N,)
             Must all be :data:`PRINTED_EQ10_SPEED`.
         plane : str
@@ -175,6 +174,14 @@ class PrintedEq10Source(ModelSource):
         """
         if plane != "yaw":
             raise UsageError(f"model printed-eq10: the printed eq. 10 is the yaw plane, not {plane!r}")
+        if params is not None:
+            from auvcli.vehicle.models import for_params
+
+            vm = for_params(params)
+            if vm.name != "nps_auv_ii":
+                raise UsageError(f"model printed-eq10: the printed eq. 10 is the paper's NPS AUV II model, not the "
+                                 f"{vm.title}'s: use the numeric one ([design] model = \"numeric\"; design --model "
+                                 f"numeric)")
         return printed_eq10_model(speeds), None
 
 

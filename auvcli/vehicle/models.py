@@ -98,8 +98,8 @@ class VehicleModel:
         """Refuse a closed-form linearisation this model does not have (one line starting with ``what``, exit 2)."""
         if plane not in self.analytic_planes:
             raise UsageError(f"{what}: the {self.title} has no closed-form {plane}-plane model (the analytic "
-                             f"models are the NPS AUV II's, paper eqs. 7-9): use the numeric one (--method numeric, "
-                             f"[design] model = \"numeric\")")
+                             f"models are the NPS AUV II's, paper eqs. 7-9): use the numeric one ([design] model = "
+                             f"\"numeric\"; design --model numeric, linearize --method numeric)")
 
 
 #: The registered models; the first is the default.

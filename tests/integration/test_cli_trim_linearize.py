@@ -48,8 +48,18 @@ def test_trim_prints_numerically_zero_angles_as_zero(cli):
     rudder = next(ln for ln in res.stdout.splitlines() if ln.strip().startswith("rudder"))
     assert rudder.split()[1] == "0.000000", rudder
     for ln in res.stdout.splitlines():
-        if ln.strip().startswith(("rudder", "stern plane", "pitch theta")):
+        if ln.strip().startswith(("rudder", "stern plane", "roll phi", "pitch theta")):
             assert "e-" not in ln and "-0.000000" not in ln, ln
+
+
+def test_trim_prints_the_remus_roll_that_holds_the_propeller_torque(cli):
+    # analytic: the REMUS 100's propeller torque K_prop / 10 is held by a small roll (r_G below the CO), so
+    # its trim roll is not zero; the text prints it beside the pitch as the JSON does (phi_rad)
+    res = cli("trim", "--speed", "1.5", "--vehicle", "remus100")
+    assert res.code == 0, res.stderr
+    roll = next(ln for ln in res.stdout.splitlines() if ln.strip().startswith("roll phi"))
+    js = _json(cli("trim", "--speed", "1.5", "--vehicle", "remus100", "--json"))
+    assert abs(js["phi_rad"]) > 1e-4 and float(roll.split()[2]) == pytest.approx(js["phi_rad"], abs=1e-6)
 
 
 @pytest.mark.parametrize(("method", "plane", "n"), [("numeric", "yaw", 3), ("analytic", "yaw", 3),

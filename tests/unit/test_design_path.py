@@ -74,12 +74,27 @@ def test_zero_sliding_gain_is_infeasible():
 def test_printed_eq10_is_a_model_source():
     """published (eq. 10): the source serves the printed A and b unchanged, at 0.75 m/s only."""
     src = published.PrintedEq10Source()
-    assert isinstance(src, ModelSource) and not src.needs_vehicle and src.not_sweepable
+    assert isinstance(src, ModelSource) and src.not_sweepable
     lm, tp = src.build(None, np.array([0.75]))
     assert tp is None and lm.states == ("v", "r", "psi") and lm.method == "printed-eq10"
     assert lm.A[0, 0, 1] == published.get("eq10.A.v.r").value
     with pytest.raises(UsageError, match="0.75 m/s only"):
         src.build(None, np.array([1.5]))
+
+
+def test_printed_eq10_refuses_another_vehicle(params):
+    """The printed eq. 10 is the NPS AUV II's: with the REMUS 100's parameters it refuses (exit 2), with the
+    NPS AUV II's it serves the same matrices as with none."""
+    from auvcli.config import vehicles
+    from auvcli.config.scenario import configs_dir
+    from auvcli.vehicle import models
+
+    entry = models.get("remus100")
+    remus = vehicles.load("remus100", configs_dir() / entry.file, entry.water_density)
+    src = published.PrintedEq10Source()
+    with pytest.raises(UsageError, match="NPS AUV II model, not the REMUS 100's"):
+        src.build(remus, np.array([0.75]))
+    np.testing.assert_array_equal(src.build(params, np.array([0.75]))[0].A, src.build(None, np.array([0.75]))[0].A)
 
 
 def test_design_at_speeds_is_design_on_its_models(params):

@@ -57,7 +57,7 @@ def test_unknown_model_is_one_usage_line():
 
 def test_remus_has_no_analytic_linearisation():
     models.get("nps_auv_ii").check_analytic("yaw")  # analytic: the paper's eqs. 7-9
-    with pytest.raises(UsageError, match="REMUS 100.*--method numeric"):
+    with pytest.raises(UsageError, match="REMUS 100.*linearize --method numeric"):
         models.get("remus100").check_analytic("yaw")
 
 
