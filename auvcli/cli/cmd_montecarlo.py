@@ -100,11 +100,10 @@ def montecarlo_cmd(
     check_choice(autopilot, "--autopilot", ("yaw", "coupled"))
     check_mode(autopilot, switching=switching, ideal_sensors=ideal_sensors, name="--")
     _yaw_only_options(ctx, autopilot)
-    if autopilot == "yaw":
-        from auvcli.vehicle.plant import numba_threads
+    from auvcli.vehicle.plant import numba_threads
 
-        with numba_threads(threads):  # --threads checked before any work (not inside the first chunk)
-            pass
+    with numba_threads(threads):  # --threads checked before any work (not inside the first chunk)
+        pass
     users = _user_laws(laws, autopilot)
     from auvcli import guards
 
@@ -113,7 +112,7 @@ def montecarlo_cmd(
                      cfg.section("limits"), where=f"{cfg.display_path}: ",
                      lower="fewer --samples, or a larger dt_s / shorter duration_s in [autopilot]")
         _coupled(cfg, spec, out, force, json_out, Executor(chunk_size, workers, scheduler, timeout_s=timeout_s),
-                 ideal_sensors, users)
+                 ideal_sensors, users, threads)
         return
     runs = (len(LAWS) + len(users)) * spec.samples
     est = guards.with_report(guards.simulation_estimate(cfg.section("simulation"), runs),
@@ -182,17 +181,16 @@ def _med(m: dict, key: str, fmt: str) -> str:
 
 
 def _yaw_only_options(ctx: typer.Context, autopilot: str) -> None:
-    """Refuse --format, --dpi, --self-contained and --threads given with --autopilot coupled: its report has no
-    figures and its loop sets no thread count, so they would be ignored silently (one line, exit 2)."""
+    """Refuse --format, --dpi and --self-contained given with --autopilot coupled: its report has no
+    figures, so they would be ignored silently (one line, exit 2)."""
     if autopilot != "coupled":
         return
     given_by_user = {"COMMANDLINE", "ENVIRONMENT", "PROMPT"}  # ParameterSource names other than the defaults
-    given = [opt for name, opt in (("formats", "--format"), ("dpi", "--dpi"), ("self_contained", "--self-contained"),
-                                   ("threads", "--threads"))
+    given = [opt for name, opt in (("formats", "--format"), ("dpi", "--dpi"), ("self_contained", "--self-contained"))
              if getattr(ctx.get_parameter_source(name), "name", None) in given_by_user]
     if given:
         raise UsageError(f"{', '.join(given)}: not allowed with --autopilot coupled (its report is index.html, "
-                         "results.csv and summary.json, without figures, and its loop sets no thread count); "
+                         "results.csv and summary.json, without figures); "
                          f"drop {'it' if len(given) == 1 else 'them'}")
 
 
@@ -204,7 +202,7 @@ def _user_laws(laws: str | None, autopilot: str) -> dict:
 
 
 def _coupled(cfg, spec, out: Path, force: bool, json_out: bool, executor, ideal_sensors: bool = False,
-             users: dict | None = None) -> None:
+             users: dict | None = None, threads: int = 1) -> None:
     """``--autopilot coupled``: the coupled-autopilot Monte Carlo (results.csv, summary.json, index.html)."""
     from auvcli.autopilot.montecarlo import run_coupled_montecarlo, with_user_laws
     from auvcli.cli.app import note_laws
@@ -224,7 +222,7 @@ def _coupled(cfg, spec, out: Path, force: bool, json_out: bool, executor, ideal_
         table = ResultsTable(od.file("results.csv"))  # written chunk by chunk as the chunks come
         result = run_coupled_montecarlo(cfg.vehicle.load(), design_spec(cfg, command="montecarlo"),
                                         lambda u: dive_design_spec(cfg, u),
-                                        spec, man, executor=executor, users=users,
+                                        spec, man, executor=executor, users=users, threads=threads,
                                         reduce=functools.partial(reduce_streamed, table=table))
         summary = result.summary()
         od.write_json("summary.json", json_safe(summary))

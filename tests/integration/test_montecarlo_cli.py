@@ -89,11 +89,11 @@ def test_report_folder(cli, short_config, tmp_path, broken_links_of):
     (["--threads", "99"], "threads"),
     (["--ideal-sensors"], "--ideal-sensors: allowed only with --autopilot coupled"),  # was silently ignored
     (["--autopilot", "coupled", "--switching", "sign"], "--switching: not allowed with --autopilot coupled"),
-    # trial #13: the coupled report has no figures and its loop sets no threads (these were silently ignored)
+    # trial #13: the coupled report has no figures (these were silently ignored)
     (["--autopilot", "coupled", "--format", "svg", "--dpi", "300"], "--format, --dpi: not allowed with --autopilot "
                                                                     "coupled"),
     (["--autopilot", "coupled", "--self-contained"], "--self-contained: not allowed with --autopilot coupled"),
-    (["--autopilot", "coupled", "--threads", "1"], "--threads: not allowed with --autopilot coupled"),
+    (["--autopilot", "coupled", "--threads", "0"], "--threads: value 0 not allowed"),  # coupled honours --threads
 ])
 def test_bad_input_exit_2(cli, one_line_error, short_config, tmp_path, args, needle):
     """Bad options: one-line usage error, exit 2, nothing written."""
