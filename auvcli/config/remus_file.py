@@ -32,6 +32,7 @@ _NUMBERS: tuple[tuple[str, str, str, dict], ...] = (
     ("damping", "roll_damping_ratio", "roll_damping_ratio", dict(ge=0.0)),
     ("damping", "pitch_damping_ratio", "pitch_damping_ratio", dict(ge=0.0)),
     ("damping", "surge_damping_decay_s_m", "surge_damping_decay", dict(ge=0.0)),
+    ("damping", "sway_damping_decay_s_m", "sway_damping_decay", dict(ge=0.0)),
     ("lift_drag", "planform_fraction", "planform_fraction", dict(gt=0.0, le=1.0)),
     ("lift_drag", "hull_drag_coefficient", "hull_drag_coefficient", dict(ge=0.0)),
     ("lift_drag", "oswald_efficiency", "oswald_efficiency", dict(gt=0.0, le=1.0)),

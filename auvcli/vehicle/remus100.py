@@ -41,7 +41,7 @@ Number = float | np.ndarray
 #: ``inertia`` group has no parameter of this model.
 SPREAD: tuple[tuple[str, str], ...] = (
     ("surge_time_constant", "surge"), ("hull_drag_coefficient", "surge"), ("surge_damping_decay", "surge"),
-    ("sway_time_constant", "sway"), ("crossflow_drag_coefficient", "sway"),
+    ("sway_time_constant", "sway"), ("crossflow_drag_coefficient", "sway"), ("sway_damping_decay", "sway"),
     ("planform_fraction", "heave"), ("oswald_efficiency", "heave"),
     ("roll_damping_ratio", "roll"), ("roll_added_inertia_ratio", "roll"),
     ("pitch_damping_ratio", "pitch"), ("stern_plane_lift_coefficient", "pitch"),
@@ -76,6 +76,7 @@ class Remus100Params:
     roll_damping_ratio: Number          # zeta4
     pitch_damping_ratio: Number         # zeta5
     surge_damping_decay: Number         # s/m: D11 exp(-k U_r)
+    sway_damping_decay: Number          # s/m: D22 exp(-k U_r)
     planform_fraction: Number           # S = fraction L D
     hull_drag_coefficient: Number       # Cd on the frontal area pi b^2
     oswald_efficiency: Number           # e of the induced drag
@@ -305,7 +306,7 @@ def compile_model(
         m=m, xg=xg, yg=yg, zg=zg, Ixg=Ig[0], Iyg=Ig[1], Izg=Ig[2],
         **{f"A{i + 1}{i + 1}": MA[..., i, i] for i in range(6)},
         **{f"D{i + 1}{i + 1}": d[i] * on_d for i in range(6)},
-        surge_decay=f(params.surge_damping_decay),
+        surge_decay=f(params.surge_damping_decay), sway_decay=f(params.sway_damping_decay),
         W=W * on_h, B=W * f(params.buoyancy_ratio) * on_h, xb=xb, yb=yb, zb=zb,
         qS=0.5 * rho * area * on_d, CD0=f(params.hull_drag_coefficient) * math.pi * f(s["b"]) ** 2 / area,
         CLa=math.pi * ar / (1.0 + np.sqrt(1.0 + (ar / 2.0) ** 2)),

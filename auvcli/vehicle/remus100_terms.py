@@ -38,12 +38,12 @@ import numpy as np
 from auvcli.vehicle import kinematics
 
 #: Packed coefficient columns (SI): rigid body (inertia about the CG), added-mass diagonal, linear
-#: damping diagonal and the surge decay rate, weight/buoyancy and r_B, lift/drag, cross-flow,
+#: damping diagonal and the surge and sway decay rates, weight/buoyancy and r_B, lift/drag, cross-flow,
 #: propeller, fins, then M^-1 row by row (36 columns).
 COEFS: tuple[str, ...] = (
     "m", "xg", "yg", "zg", "Ixg", "Iyg", "Izg",
     "A11", "A22", "A33", "A44", "A55", "A66",
-    "D11", "D22", "D33", "D44", "D55", "D66", "surge_decay",
+    "D11", "D22", "D33", "D44", "D55", "D66", "surge_decay", "sway_decay",
     "W", "B", "xb", "yb", "zb",
     "qS", "CD0", "CLa", "kind",
     "qcf", "L",
@@ -53,12 +53,12 @@ COEFS: tuple[str, ...] = (
 
 (I_M, I_XG, I_YG, I_ZG, I_IX, I_IY, I_IZ,
  I_A11, I_A22, I_A33, I_A44, I_A55, I_A66,
- I_D11, I_D22, I_D33, I_D44, I_D55, I_D66, I_DECAY,
+ I_D11, I_D22, I_D33, I_D44, I_D55, I_D66, I_DECAY, I_SDECAY,
  I_W, I_B, I_XB, I_YB, I_ZB,
  I_QS, I_CD0, I_CLA, I_KIND,
  I_QCF, I_L,
  I_RD4, I_RD5, I_DP, I_WAKE, I_TDF, I_KT0, I_KTS, I_KQ0, I_KQS, I_KSCALE,
- I_QAR, I_QAS, I_XR, I_XS, I_MINV) = range(46)
+ I_QAR, I_QAS, I_XR, I_XS, I_MINV) = range(47)
 
 #: Number of cross-flow strips over [-L/2, L/2], evaluated at their midpoints (MSS crossFlowDrag.m).
 NSTRIP = 20
@@ -103,7 +103,7 @@ def force_groups(jit: Callable) -> types.SimpleNamespace:
 
     @jit
     def damping(C, jr, Ur, ur, vr, wr, p, q, r):
-        # -D nu_r (Dmtrx.m; D11 decays as exp(-3 U_r)) + lift/drag of the hull (forceLiftDrag.m with
+        # -D nu_r (Dmtrx.m; D11 and D22 decay as exp(-3 U_r), remus100.m) + lift/drag of the hull (forceLiftDrag.m with
         # coeffLiftDrag.m, sigma = 0) + cross-flow drag by strip theory (crossFlowDrag.m).
         alpha = np.arctan2(wr, ur)
         cl = C[jr, I_CLA] * alpha
@@ -113,7 +113,7 @@ def force_groups(jit: Callable) -> types.SimpleNamespace:
         sa = np.sin(alpha)
         X = -C[jr, I_D11] * np.exp(-C[jr, I_DECAY] * Ur) * ur - ca * dyn * cd + sa * dyn * cl
         Z = -C[jr, I_D33] * wr - sa * dyn * cd - ca * dyn * cl
-        Y = -C[jr, I_D22] * vr
+        Y = -C[jr, I_D22] * np.exp(-C[jr, I_SDECAY] * Ur) * vr
         M = -C[jr, I_D55] * q
         N = -C[jr, I_D66] * r
         L = C[jr, I_L]

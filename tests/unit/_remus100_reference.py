@@ -109,6 +109,7 @@ class Reference:
                            M[3, 3] * 2 * dm["roll_damping_ratio"] * w4, M[4, 4] * 2 * dm["pitch_damping_ratio"] * w5,
                            M[5, 5] / dm["yaw_time_constant_s"]])
         self.decay = dm["surge_damping_decay_s_m"]
+        self.sway_decay = dm["sway_damping_decay_s_m"]
         self.S = ld["planform_fraction"] * self.L * self.D
         self.CD_0 = ld["hull_drag_coefficient"] * math.pi * b**2 / self.S
         self.e_osw = ld["oswald_efficiency"]
@@ -191,6 +192,7 @@ class Reference:
         if damping:
             Dm = self.D0.copy()
             Dm[0, 0] *= math.exp(-self.decay * U_r)
+            Dm[1, 1] *= math.exp(-self.sway_decay * U_r)
             f += self.liftdrag(math.atan2(nu_r[2], nu_r[0]), U_r) + self.crossflow(nu_r) - Dm @ nu_r
         if hydrostatics:
             f -= self.g(R)
