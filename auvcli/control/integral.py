@@ -13,22 +13,25 @@ i.e. the eigenvalues of the equivalent-control matrix A_eq = (I - b S_p^T / (S_p
 S_p^T x = 0 (:func:`held_zeros`; S_p^T b = S^T b_a != 0, so sigma_p has relative degree one). With z free
 the zero dynamics are the requested poles; with z held they are not, and they can be unstable.
 
-Why (derivation): on a yaw plane (v, r, psi) whose yaw moment does not depend on sway (a_rv = 0: the
-REMUS 100, A[r, v] = 2e-21) the sway mode a_v = A[v, v] is unobservable from r and psi, and with
-G_r = b_r / (s - a_rr), G_psi = G_r / s, the numerators of sigma (denominators s^2 (s - a_v)(s - a_rr)
-and s (s - a_v)(s - a_rr)) obey N_a(s) = s N_p(s) + s_z b_r (s - a_v). With N_a(s) = (S^T b) prod_i (s - p_i)
-over the three non-zero poles (p_I one of them), P = prod_i |p_i|:
+Why a plane's passengers are left out (derivation): on a yaw plane (v, r, psi) whose yaw moment does not
+depend on sway (a_rv = 0: the REMUS 100, A[r, v] = 2e-21) the sway mode a_v = A[v, v] is unobservable from
+r and psi. Designed on all of (v, r, psi, z), with G_r = b_r / (s - a_rr), G_psi = G_r / s, the numerators
+of sigma (denominators s^2 (s - a_v)(s - a_rr) and s (s - a_v)(s - a_rr)) obey
+N_a(s) = s N_p(s) + s_z b_r (s - a_v). With N_a(s) = (S^T b) prod_i (s - p_i) over the three non-zero poles
+(p_I one of them), P = prod_i |p_i|:
 
     N_p(0) = N_a'(0) + N_a(0) / a_v = (S^T b) P (sum_i 1 / |p_i| - 1 / |a_v|),
 
 and N_p is quadratic with leading coefficient S^T b, so the product of the held zeros is
 P (sum_i 1 / |p_i| - 1 / |a_v|): one zero is real and positive when 1 / |a_v| > sum_i 1 / |p_i|, a sway
-mode slower than the harmonic sum of the poles asked. The REMUS 100 at 1.5 m/s (a_v = -0.052 1/s, poles
--0.41, -0.42, p_I = -0.17: sum 10.7 s < 19.2 s) has held zeros -1.21 and +0.21 1/s. Equivalently
-S_psi b_r / (S^T b) = -N_p(0) / (a_v S^T b) = -4.8 (the plain ``smc`` surface: +3.3): the surface's heading
-weight opposes the rudder's yaw moment, S^T b > 0 comes from the fin's direct side force b_v, and with z held
-the switching term turns the heading away; the law sits at the rudder limit or where -K^T e balances the
-saturated switching term (41 deg of heading error on true states).
+mode slower than the harmonic sum of the poles asked (a_v = -0.052 1/s, poles -0.41, -0.42, p_I = -0.17:
+held zeros -1.21 and +0.21 1/s; the surface's heading weight opposes the rudder's yaw moment and with z held
+the switching term turns the heading away). Such a plane is therefore designed on its feeding states only
+(:mod:`auvcli.control.passenger`: K and S are 0 at v, the sway mode left where it is); a passenger's mode
+is then a held zero of the surface (S_P = 0 leaves it free) that the law neither moves nor sees, so
+:func:`held_margin` takes the held zeros on the states the law acts on. Counted, it would re-place p_I at
+the passenger mode (the corrected REMUS 100: -0.0006 1/s, and the balance boundary layer
+eta / |p_I| = 84.6, a law that never switches).
 
 The rule (:func:`integral_pole`): keep the requested p_I when every held zero z_j satisfies
 
@@ -36,11 +39,9 @@ The rule (:func:`integral_pole`): keep the requested p_I when every held zero z_
 
 (with the integral held the plane settles no slower than the integral asks); otherwise re-place p_I at
 the fastest pole between 0 and the requested one that satisfies it (bisection: as p_I -> 0 the surface
-tends to the ``smc`` one, whose zeros are the requested poles). On a plane with a_rv = 0 the boundary is
-p_I = a_v: the surface then drops v (S_v = 0, the sway mode left where it is, itself a held zero); the
-REMUS 100's yaw integral pole becomes -0.0521 1/s (its example mission then finishes). The NPS AUV II's
-planes satisfy it at the example mission's poles (yaw: -0.28 <= -0.17, depth: -0.38 <= -0.1), so their
-designs are unchanged, bit for bit.
+tends to the ``smc`` one, whose zeros are the requested poles). The NPS AUV II's planes satisfy it at the
+example mission's poles (yaw: -0.28 <= -0.17, depth: -0.38 <= -0.1), so their designs are unchanged, bit
+for bit; so does the REMUS 100's yaw plane on (r, psi) (held zero -S_psi / S_r = -1.38 <= -0.40 paced).
 """
 
 from __future__ import annotations
@@ -85,9 +86,11 @@ def held_margin(law, n: int) -> float:
     law : SlidingModeLaw
         The design on the augmented model (its last pole the integral pole p_I).
     n : int
-        States of the plane (without the integral).
+        States of the plane (without the integral); its passengers (``law.passengers``) are left out.
     """
-    z = held_zeros(law.A[:, :n, :n], law.b[:, :n], law.S[:, :n])
+    pas = getattr(law, "passengers", ())  # a passenger's mode is a held zero the law leaves as it is: not counted
+    f = [i for i in range(n) if not pas or law.states[i] not in pas]
+    z = held_zeros(law.A[:, f][:, :, f], law.b[:, f], law.S[:, f])
     return float(np.max(z.real) - float(law.poles[-1]))
 
 

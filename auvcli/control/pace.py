@@ -16,12 +16,16 @@ around it diverges.
     s = max(1, omega_open / omega_asked),
 
 omega_open the geometric mean of the magnitudes of the plane's non-zero open-loop eigenvalues
-(k of them) and omega_asked that of the k fastest non-zero requested poles. :func:`paced` scales
-the requested poles by s (the same shape, a faster time scale); the design spec's eta (1/s) and
-the integral pole scale with them, so the boundary layer eta / lambda and the reaching time
-relative to the poles stay as asked. s = 1 (the NPS AUV II's planes on the example mission, and
-the REMUS 100's yaw plane, whose slow sway mode -0.05 1/s keeps its mean below the asked poles)
-leaves every value untouched, bit for bit.
+(k of them) and omega_asked that of the k fastest non-zero requested poles. The plane's modes are
+those the laws act on (:func:`acted_on`): a passenger's mode (:mod:`auvcli.control.passenger`, the
+REMUS 100's sway, -0.0006 1/s at 1.5 m/s) is left where it is by every design, so it is no stiffness
+the gain could remove and does not count (counted, it pulled the REMUS 100's yaw mean to
+(1.0 * 0.0006)^(1/2) = 0.024 1/s, s = 1, and the heading laws removed 58 % of its yaw damping
+a_rr = -1.0 1/s to place -0.42). :func:`paced` scales the requested poles by s (the same shape, a
+faster time scale); the design spec's eta (1/s) and the integral pole scale with them, so the
+boundary layer eta / lambda and the reaching time relative to the poles stay as asked. s = 1 (the
+NPS AUV II's planes on the example mission) leaves every value untouched, bit for bit; the REMUS 100's
+yaw plane (r, psi) gets s = |a_rr| / 0.42 = 2.38 (sliding modes) and |a_rr| / 0.5 = 2.0 (heading PID).
 """
 
 from __future__ import annotations
@@ -63,6 +67,26 @@ def pace_factor(A: np.ndarray, poles: Sequence[complex]) -> float:
     return s
 
 
+def acted_on(plane) -> np.ndarray:
+    """The plane's A on the states the laws act on: without its passengers (:mod:`auvcli.control.passenger`),
+    whose modes every design leaves as they are (the REMUS 100's sway: its yaw plane counts r alone).
+
+    Parameters
+    ----------
+    plane : LinearModel
+        A plane model (its tracked state psi or z).
+
+    Returns
+    -------
+    ndarray, (N, n_F, n_F)
+    """
+    from auvcli.control import passenger
+
+    A = np.asarray(plane.A, float)
+    cut = passenger.split(A, passenger.tracked_of(plane.states))
+    return A if cut is None else A[:, list(cut.feed)][:, :, list(cut.feed)]
+
+
 def paced(values: Sequence[complex], s: float) -> tuple:
     """``values`` times ``s`` (poles, 1/s); the same tuple when s == 1 (bit for bit)."""
     return tuple(values) if s == 1.0 else tuple(v * s for v in values)
@@ -86,9 +110,9 @@ def pace_autopilot(ap, lm) -> tuple:
     """
     import dataclasses
 
-    red = lm.dive_reduced()
-    s = {"yaw": pace_factor(lm.yaw().A, ap.yaw_poles), "depth": pace_factor(red.A, ap.depth_poles),
-         "heading_pid": pace_factor(lm.yaw().A, ap.heading_pid_poles),
+    red, yaw = lm.dive_reduced(), acted_on(lm.yaw())
+    s = {"yaw": pace_factor(yaw, ap.yaw_poles), "depth": pace_factor(acted_on(red), ap.depth_poles),
+         "heading_pid": pace_factor(yaw, ap.heading_pid_poles),
          "pitch_pid": pace_factor(red.subsystem(("q", "theta"), red.inputs).A, ap.pitch_pid_poles)}
     if all(v == 1.0 for v in s.values()):
         return ap, s

@@ -8,7 +8,9 @@ arithmetic) on the integrator-augmented linear model
     d/dt [x; xi] = [[A, 0], [c^T, 0]] [x; xi] + [b; 0] u,    u = -K x - k_i xi,   xi' = c^T x
 
 (x the error from trim / reference, c selects the tracked state), so the closed-loop matrix
-[[A - b K, -b k_i], [c^T, 0]] has exactly the requested poles. On the yaw model [v, r, psi]
+[[A - b K, -b k_i], [c^T, 0]] has exactly the requested poles. States the tracked one does not see (the
+REMUS 100's sway: :mod:`auvcli.control.passenger`) get gain 0 and keep their own modes, which stand in for
+the fastest requested poles; the others are placed on the remaining states. On the yaw model [v, r, psi]
 this is a PID on the heading error (P = K_psi, D through the yaw rate K_r, I = k_i) with a
 sway feedback K_v that pole placement on the 3-state model needs; on the diving model [q,
 theta] (the reduced Healey-Lienard form with z dropped, :meth:`LinearModel.dive_reduced`) a PID
@@ -32,6 +34,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from auvcli.control import passenger
 from auvcli.errors import InfeasibleError, UsageError
 
 
@@ -55,6 +58,9 @@ class IntegralStateFeedback:
         Closed-loop matrix of the augmented model.
     speed : ndarray, (S,)
         Trim speed of each model, m/s (NaN when unknown).
+    passengers : tuple of str
+        States the tracked one does not see (gain 0, their modes left as they are;
+        :mod:`auvcli.control.passenger`).
     """
 
     states: tuple[str, ...]
@@ -64,6 +70,7 @@ class IntegralStateFeedback:
     poles: np.ndarray
     A_cl: np.ndarray
     speed: np.ndarray
+    passengers: tuple[str, ...] = ()
 
     def pid(self, i: int = 0) -> dict[str, float]:
         """The gains of model ``i`` by name: ``k_<state>`` for every state and ``k_i``.
@@ -140,15 +147,22 @@ def place_with_integrator(A: np.ndarray, b: np.ndarray, poles: Sequence[complex]
     ba = np.concatenate([b, np.zeros((S, 1))], axis=1)
     from auvcli.control.placement import acker, ctrb  # python-control's arithmetic without its ~2 s import
 
-    Ka = np.empty((S, n + 1))
+    cut = passenger.split(Aa, (n,))  # states the integral (hence the tracked state) does not see
+    kept = None if cut is None else passenger.placed_poles(p, len(cut.passengers))
+    f = list(range(n + 1)) if kept is None else list(cut.feed)
+    Af, bf, pf = Aa[:, f][:, :, f], ba[:, f], (p if kept is None else kept)
+    Ka = np.empty((S, len(f)))
     for i in range(S):  # one tiny placement per operating point (not a hot path)
-        rank = np.linalg.matrix_rank(ctrb(Aa[i], ba[i]))
-        if rank < n + 1:
+        rank = np.linalg.matrix_rank(ctrb(Af[i], bf[i]))
+        if rank < len(f):
             raise InfeasibleError(f"PID placement at {sp[i]:g} m/s impossible: the integrator-augmented model "
-                                  f"is not controllable (rank {rank} < {n + 1})")
-        Ka[i] = acker(Aa[i], ba[i], p)
+                                  f"is not controllable (rank {rank} < {len(f)})")
+        Ka[i] = acker(Af[i], bf[i], pf)
+    if kept is not None:  # passengers: gain 0 there (auvcli.control.passenger), their modes left as they are
+        Ka = passenger.embed(Ka, f, n + 1)
     A_cl = Aa - ba[:, :, None] * Ka[:, None, :]
-    return IntegralStateFeedback(names, names[j], Ka[:, :n].copy(), Ka[:, n].copy(), p, A_cl, sp)
+    pas = () if kept is None else tuple(names[i] for i in cut.passengers)
+    return IntegralStateFeedback(names, names[j], Ka[:, :n].copy(), Ka[:, n].copy(), p, A_cl, sp, pas)
 
 
 def heading_pid(lm, poles: Sequence[complex]) -> IntegralStateFeedback:

@@ -25,6 +25,7 @@ import dataclasses
 
 import numpy as np
 
+from auvcli.control import passenger
 from auvcli.control.spec import DesignSpec
 from auvcli.errors import InfeasibleError, UsageError
 from auvcli.linearize import LinearModel
@@ -66,6 +67,9 @@ class SlidingModeLaw:
         Control plane (``"yaw"``).
     input_name : str
         The plane's input (``"rudder"``).
+    passengers : tuple of str
+        States the tracked one does not see, designed around (K and S 0 there, their modes left as they are;
+        :mod:`auvcli.control.passenger`); empty when every state was designed on.
     """
 
     speed: np.ndarray
@@ -82,6 +86,7 @@ class SlidingModeLaw:
     states: tuple[str, ...] = ("v", "r", "psi")
     plane: str = "yaw"
     input_name: str = "rudder"
+    passengers: tuple[str, ...] = ()
 
     def __len__(self) -> int:
         return len(self.speed)
@@ -102,7 +107,7 @@ class SlidingModeLaw:
         return SlidingModeLaw(self.speed[sl], self.poles, self.A[sl], self.b[sl], self.K[sl],
                               self.Ac[sl], self.S[sl], self.S_dot_b[sl], self.eta[sl],
                               self.phi[sl], self.switching_gain[sl], self.states, self.plane,
-                              self.input_name)
+                              self.input_name, self.passengers)
 
     def closed_loop_eigenvalues(self) -> np.ndarray:
         """Eigenvalues of A_c, sorted by real part (descending), shape (N, n)."""
@@ -123,8 +128,9 @@ class SlidingModeLaw:
 
     def record(self, i: int = 0) -> dict:
         """JSON-ready dict of law ``i``."""
+        extra = {"passengers": list(self.passengers)} if self.passengers else {}
         return {
-            "speed_mps": float(self.speed[i]), "poles": self.poles.tolist(),
+            "speed_mps": float(self.speed[i]), "poles": self.poles.tolist(), **extra,
             "states": list(self.states), "A": self.A[i].tolist(), "b": self.b[i].tolist(),
             "K": self.K[i].tolist(), "Ac": self.Ac[i].tolist(), "S": self.S[i].tolist(),
             "S_dot_b": float(self.S_dot_b[i]), "switching_gain": float(self.switching_gain[i]),
@@ -162,7 +168,9 @@ def design(linear_model: LinearModel, spec: DesignSpec) -> SlidingModeLaw:
     (:func:`auvcli.control.placement.acker`) placing ``spec.poles``, A_c = A - b K, S the left null vector of A_c
     (unit length, sign fixed by S[0] > 0, or S[1] > 0 when S[0] = 0), and the switching gain
     g = -eta / (S^T b) with eta from ``spec.eta`` at the model's speeds. Nothing assumes the
-    yaw plane: the states and the input name come from the model.
+    yaw plane: the states and the input name come from the model. States the tracked one (psi, z,
+    ``int_*``) does not see, with stable modes, are passengers (:mod:`auvcli.control.passenger`): the
+    design is made on the others with the fastest requested poles dropped, and K, S are 0 at the passengers.
 
     Parameters
     ----------
@@ -192,8 +200,19 @@ def design(linear_model: LinearModel, spec: DesignSpec) -> SlidingModeLaw:
     n = A.shape[-1]
     p = validate_poles(spec.poles, n)
     eta = np.broadcast_to(np.asarray(spec.eta(sp), float), sp.shape).copy()
-    return _place(A, B[..., 0], p, eta, np.full(sp.shape, float(spec.phi)), sp,
-                  tuple(linear_model.states), str(linear_model.inputs[0]), spec.plane)
+    states, b = tuple(linear_model.states), B[..., 0]
+    cut = passenger.split(A, passenger.tracked_of(states))
+    kept = None if cut is None else passenger.placed_poles(p, len(cut.passengers))
+    if kept is None:  # every state designed on (the NPS AUV II): the design as it always was
+        return _place(A, b, p, eta, np.full(sp.shape, float(spec.phi)), sp, states, str(linear_model.inputs[0]),
+                      spec.plane)
+    f = list(cut.feed)
+    red = _place(A[:, f][:, :, f], b[:, f], kept, eta, np.full(sp.shape, float(spec.phi)), sp,
+                 tuple(states[i] for i in f), str(linear_model.inputs[0]), spec.plane)
+    K, S = passenger.embed(red.K, f, n), passenger.embed(red.S, f, n)
+    return SlidingModeLaw(sp, p, A, b, K, A - b[:, :, None] * K[:, None, :], S, red.S_dot_b, red.eta, red.phi,
+                          red.switching_gain, states, spec.plane, red.input_name,
+                          tuple(states[i] for i in cut.passengers))
 
 
 def _place(A: np.ndarray, b: np.ndarray, p: np.ndarray, eta_a: np.ndarray, phi_a: np.ndarray,

@@ -62,7 +62,11 @@ def test_remus_depth_plane_is_paced_and_pitch_feedback_keeps_its_sign():
     lm = _lm("remus100")
     ap = AutopilotSpec()
     out, s = pace_autopilot(ap, lm)
-    assert s["yaw"] == 1.0 and s["heading_pid"] == 1.0        # analytic: the slow sway mode keeps the yaw pace 1
+    # analytic: the sway is a passenger (A[r, v] = 0): the yaw plane's one acted-on mode is a_rr, so
+    # s = |a_rr| / 0.42 (the fastest asked sliding pole) and |a_rr| / 0.5 (the fastest asked PID pole)
+    a_rr = abs(float(lm.yaw().A[0, 1, 1]))
+    assert s["yaw"] == pytest.approx(a_rr / 0.42, rel=1e-12)
+    assert s["heading_pid"] == pytest.approx(a_rr / 0.5, rel=1e-12)
     assert s["depth"] > 2.0 and s["pitch_pid"] > 1.5
     red = lm.dive_reduced()
     b_q = float(red.B[0, 0, 0])
@@ -73,7 +77,8 @@ def test_remus_depth_plane_is_paced_and_pitch_feedback_keeps_its_sign():
     assert out.depth_eta / out.depth_poles[1] == pytest.approx(ap.depth_eta / ap.depth_poles[1], rel=1e-12)
     assert out.depth_laws.integral_pole == pytest.approx(ap.depth_laws.integral_pole * s["depth"], rel=1e-12)
     assert dataclasses.replace(out, depth_poles=ap.depth_poles, depth_eta=ap.depth_eta, depth_laws=ap.depth_laws,
-                               pitch_pid_poles=ap.pitch_pid_poles) == ap    # nothing else changed
+                               pitch_pid_poles=ap.pitch_pid_poles, yaw_poles=ap.yaw_poles, yaw_eta=ap.yaw_eta,
+                               yaw_laws=ap.yaw_laws, heading_pid_poles=ap.heading_pid_poles) == ap  # nothing else
 
 
 @pytest.fixture(scope="module")
@@ -86,9 +91,14 @@ def remus_mission():
 
 
 def test_remus_example_mission_finishes_with_smc_sta_pid(remus_mission):
-    # regression (2026-12-24, this branch): every law finishes; before the pace the smc depth loop
-    # diverged (z_e RMS 945 m) and the pid missed by 39 m RMS. Bounds: 2x the measured RMS
-    m = remus_mission.to_pandas()
+    # regression (2026-12-24, this branch, after the sway-decay correction a185fed): every law finishes, no
+    # rudder chattering. Measured smc / sta / pid: cross-track RMS 1.24 / 0.777 / 0.842 m, z_e RMS 0.0458 /
+    # 0.0329 / 0.0759 m, rudder TV 5.77 / 429 / 4.90 rad, at the limit 0 / 24.2 / 7.5 s (before the passenger
+    # rule: smc TV 1000 rad, 354 s at the limit; sta 1010 rad; pid cross-track 3.7 km). Bounds: 2x measured
+    m = remus_mission.to_pandas().set_index("law")
     assert m["finished"].all()
-    assert (m["vertical_track_rms_m"] < 0.2).all()     # measured 0.046 / 0.033 / 0.076 m
-    assert (m["cross_track_rms_m"] < 2.0).all()        # measured 0.76 / 0.70 / 0.83 m
+    assert (m["vertical_track_rms_m"] < 0.2).all()
+    assert (m["cross_track_rms_m"] < 2.5).all()
+    tv = m["rudder_total_variation_rad"]
+    assert tv["smc"] < 12.0 and tv["pid"] < 10.0 and tv["sta"] < 900.0
+    assert (m["rudder_time_at_limit_s"] < 50.0).all()
