@@ -155,6 +155,8 @@ def force_groups(jit: Callable) -> types.SimpleNamespace:
         nr = n * REV_PER_RAD
         an = np.abs(nr)
         fwd = np.maximum(np.sign(nr), 0.0)
+        # advance speed from the through-water speed U_r (the propeller sees the water); remus100.m takes
+        # Va = 0.944 U with U over ground: the same in zero current (README "Deliberate differences")
         va = C[jr, I_WAKE] * Ur / C[jr, I_DP]
         xp = C[jr, I_RD4] * (C[jr, I_KT0] * an * nr + C[jr, I_KTS] * va * an * fwd)
         kp = C[jr, I_RD5] * (C[jr, I_KQ0] * an * nr + C[jr, I_KQS] * va * an * fwd)
