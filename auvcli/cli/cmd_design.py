@@ -114,6 +114,8 @@ def design_cmd(
         typer.echo(f"  {rec['law']}")
     typer.echo(f"  poles   {', '.join(f'{p:g}' for p in law.poles)}   eta {law.eta[0]:g} ({res.eta_rule})   "
                f"phi {law.phi[0]:g}")
+    if law.passengers:
+        typer.echo(f"  {law.passenger_text(0)}")
     typer.echo("K =")
     typer.echo(fmt_matrix(law.K[0][None], ("K",), st))
     typer.echo("A_c = A - b K =")

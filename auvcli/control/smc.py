@@ -126,6 +126,15 @@ class SlidingModeLaw:
         g = round(float(self.switching_gain[i]), 4) + 0.0
         return f"u_{self.input_name} = -[{_row(K)}]x {'-' if g < 0 else '+'} {abs(g):.4f} * {f}({arg})"
 
+    def passenger_text(self, i: int = 0) -> str:
+        """One line on the passenger states of law ``i`` (empty when there are none)."""
+        if not self.passengers:
+            return ""
+        j = [self.states.index(s) for s in self.passengers]
+        modes = ", ".join(f"{complex(z).real:.3g}" for z in np.linalg.eigvals(self.A[i][np.ix_(j, j)]))
+        return (f"passenger {', '.join(self.passengers)} (the tracked state does not see it): K, S = 0 there, "
+                f"its mode {modes} 1/s kept in place of the fastest pole asked")
+
     def record(self, i: int = 0) -> dict:
         """JSON-ready dict of law ``i``."""
         extra = {"passengers": list(self.passengers)} if self.passengers else {}

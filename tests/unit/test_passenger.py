@@ -65,6 +65,7 @@ def test_sliding_design_on_r_psi_leaves_the_sway_mode():
     assert np.allclose(np.sort(np.linalg.eigvals(law.Ac[0]).real), [-0.41, A_V, 0.0], atol=1e-9)
     assert np.abs(law.S[0] @ law.Ac[0]).max() < 1e-12           # the surface of the full plane
     assert law.record()["passengers"] == ["v"]
+    assert law.passenger_text().startswith("passenger v ") and "-0.0006 1/s" in law.passenger_text()
 
 
 def test_the_full_design_it_replaces_loses_its_switching_authority():
@@ -84,7 +85,7 @@ def test_a_coupled_plane_is_designed_as_before_bit_for_bit():
     full = smc._place(lm.A, lm.B[..., 0], np.array(POLES), np.array([0.05]), np.array([0.01]), lm.speed,
                       lm.states, "rudder", "yaw")
     assert law.passengers == () and np.array_equal(law.K, full.K) and np.array_equal(law.S, full.S)
-    assert "passengers" not in law.record()
+    assert "passengers" not in law.record() and law.passenger_text() == ""
 
 
 def test_heading_pid_on_r_psi_leaves_the_sway_mode():
