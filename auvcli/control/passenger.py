@@ -31,8 +31,15 @@ S_F^T A_FP = 0): the law is the same law on the full states, with zeros at the p
 the n states, so n_F of the n requested poles are placed: :func:`placed_poles` keeps the pole at 0 (the
 sliding direction) and drops the n_P *fastest* others (conjugate pairs together), so the passenger modes
 stand in for them. Dropping the fastest gives the smallest gains: every coefficient of prod (s - p_i)
-grows with each |p_i|, and the gains on F are the differences between these coefficients and the open
-loop's. A passenger mode that is unstable, or a drop that would split a conjugate pair, keeps the full design.
+grows with each |p_i|, and the gains on F are linear in the differences between these coefficients and
+the open loop's (Ackermann), which are positive when the request is no slower than the plane (the pace,
+:mod:`auvcli.control.pace`). A passenger mode that is unstable, or a drop that would split a conjugate
+pair, keeps the full design.
+
+The split rests on the structure, not on the passenger's value: the REMUS 100's A[r, v] is 0 at every
+sway (its linearisation at v = 0.3 m/s too), while its a_v = -0.0006 1/s is the small-signal value at v = 0
+only (the quadratic cross-flow drag gives a_v = -4.2 |v| 1/s in flight: -0.42 1/s at v = 0.1 m/s), so a
+gain that hinges on a_v (the full design's g ~ 1 / a_v) is as fragile as that value.
 Where no state is a passenger (the NPS AUV II, every diving plane) nothing changes, bit for bit.
 """
 
