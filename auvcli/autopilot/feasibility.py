@@ -45,3 +45,16 @@ class Feasibility:
             else:
                 cur = []
         return (float(best[0]), float(best[-1])) if best else None
+
+    def range_text(self, dash: str = "-") -> str:
+        """The feasible range as text, ``none`` or ``"a - b m/s"``; an end that is the scan grid's own end is
+        named as such (the design works there and the grid looks no further, so it is not a limit found)."""
+        fr = self.feasible_range
+        if fr is None:
+            return "none"
+        sp = self.table["speed_mps"].to_numpy()
+        ends = [f"{v:g} is the scan grid's {w} speed" for v, w, e in ((fr[0], "first", sp.min()),
+                                                                      (fr[1], "last", sp.max())) if v == e]
+        note = "" if not ends or len(sp) == 1 else (
+            f" ({' and '.join(ends)} ([autopilot] feasibility_speeds_mps): feasible there, the limit lies beyond)")
+        return f"{fr[0]:g} {dash} {fr[1]:g} m/s{note}"

@@ -109,9 +109,7 @@ def autopilot_cmd(
         typer.echo(f"settling bands: depth {zb:.3g} m, heading {math.degrees(hb):.3g} deg"
                    + (" (configured + 3 x the sensors' bias std: the true error includes the navigation error)"
                       if spec.sensors is not None else " (true signals)"))
-        fr = feas.feasible_range
-        typer.echo(f"feasible depth-design speeds ({feas.sensors} sensors): "
-                   + ("none" if fr is None else f"{fr[0]:g} - {fr[1]:g} m/s"))
+        typer.echo(f"feasible depth-design speeds ({feas.sensors} sensors): {feas.range_text()}")
         typer.echo(f"checks: {'all pass' if checks.all_passed else 'FAIL'}; wrote {out}/index.html")
     if not checks.all_passed:
         bad = checks.table[~checks.table["passed"]].iloc[0]

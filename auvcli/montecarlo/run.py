@@ -183,6 +183,7 @@ class MonteCarloResult:
             "criteria": {"heading_tolerance_deg": math.degrees(s.heading_tolerance),
                          "max_saturation_fraction": s.max_saturation_fraction},
             "uncertainty": {"distribution": s.distribution, "spread": dict(s.spread),
+                            **_not_applied(s, self.samples),
                             "current_speed_max_mps": s.current_speed_max,
                             "initial_heading_error_deg": math.degrees(s.initial_heading_error)},
             "baseline": {"law": "linear", "description": "delta_trim - K_lin x_err - k_i * integral(heading error) dt, "
@@ -253,6 +254,21 @@ def _json_row(r: dict) -> dict:
         else:
             out[k] = finite_or_none(v)
     return out
+
+
+def _not_applied(spec, samples) -> dict:
+    """``{"spread_not_applied": [...]}``: the ``[montecarlo.spread]`` groups given a spread that the vehicle
+    model has no quantity in (the REMUS 100's ``inertia``: its inertia follows the spheroid's mass density,
+    spread by ``mass``), so the report does not claim an uncertainty that was not flown; ``{}`` when none."""
+    quantities = getattr(samples, "spread", None)
+    if quantities is None:
+        params = getattr(samples, "params", None)
+        from auvcli.vehicle.params import VehicleParams
+
+        quantities = (params if params is not None else VehicleParams).spread_quantities()
+    groups = {g for _, g in quantities}
+    missing = [g for g, v in spec.spread if v > 0 and g not in groups]
+    return {"spread_not_applied": missing} if missing else {}
 
 
 def trim_samples(samples: Samples, nominal: TrimPoint, speed: float,

@@ -145,8 +145,7 @@ def render(study: AutopilotRuns, feas: Feasibility, checks: AutopilotChecks, *, 
                                                           ("dive_poles_achieved", "eig(A − bK) (1/s)", "s")]
     runs = study.runs
     comb = runs[runs["variant"] == "combined"]
-    fr = feas.feasible_range
-    frange = "none" if fr is None else f"{fr[0]:g} – {fr[1]:g} m/s"
+    frange = feas.range_text("–")
     zsteps = ", ".join(f"{z:g} m at {t:g} s" for t, z in sp.depth_steps) or "none"
     csteps = ", ".join(f"{math.degrees(h):g}° at {t:g} s" for t, h in sp.course_steps) or "none"
     ds = d.dive_specs[0]

@@ -182,7 +182,10 @@ def render(result: MonteCarloResult, summary: dict, provenance: dict, *, files: 
     man = s["manoeuvre"]
     unc = s["uncertainty"]
     base = s["baseline"]
-    spread = ", ".join(f"{g} &plusmn;{100 * v:g} %" for g, v in unc["spread"].items())
+    off = unc.get("spread_not_applied", ())
+    spread = ", ".join(f"{g} &plusmn;{100 * v:g} %" + (" (not applied: this vehicle model has no parameter in the "
+                                                         "group)" if g in off else "")
+                       for g, v in unc["spread"].items())
     course = ", ".join(f"{_n(h, 'g', 'deg')} at {_n(t, 'g', 's')}"
                        for t, h in zip(man["course_times_s"], man["course_deg"], strict=True))
     dist = man["disturbance"]

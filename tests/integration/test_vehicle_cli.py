@@ -106,7 +106,14 @@ def test_remus_scenario_manoeuvre_settles(cli):
 def test_remus_montecarlo_finishes(cli, tmp_path: Path):
     r = cli("montecarlo", "--vehicle", "remus100", "--samples", "4", "--out", str(tmp_path / "mc"), "--json")
     assert r.code == 0, r.stderr
-    assert json.loads(r.stdout)["vehicle"] == "remus100"
+    rec = json.loads(r.stdout)
+    assert rec["vehicle"] == "remus100"
+    # analytic: the REMUS 100's spread has no inertia quantity (its inertia follows the mass density), so the
+    # configured inertia spread is reported as not applied, in the JSON and on the page; the NPS AUV II's is
+    assert rec["uncertainty"]["spread_not_applied"] == ["inertia"]
+    assert "inertia &plusmn;10 % (not applied" in (tmp_path / "mc" / "index.html").read_text()
+    nps = json.loads(cli("montecarlo", "--samples", "2", "--out", str(tmp_path / "mc2"), "--json").stdout)
+    assert "spread_not_applied" not in nps["uncertainty"]
 
 
 def test_remus_sweep_has_no_analytic_columns(cli, tmp_path: Path):

@@ -209,6 +209,23 @@ def test_feasible_speed_range(params, cfg, dive_at):
     assert df["feasible"].tolist() == [False, True, True]
     assert "saturated" in df["reason"][0] or "not settled" in df["reason"][0]
     assert f.feasible_range == (0.75, 1.5)
+    # analytic: 1.5 is the grid's last speed and feasible, so it is no limit: the text says ">=" and why
+    assert f.range_text() == ("0.75 - 1.5 m/s (1.5 is the scan grid's last speed ([autopilot] "
+                              "feasibility_speeds_mps): feasible there, the limit lies beyond)")
+
+
+def test_feasible_range_text_marks_only_the_grid_ends_it_reaches():
+    """analytic: an end of the feasible block that is not the grid's end is a found limit (no mark)."""
+    import pandas as pd
+
+    from auvcli.autopilot.feasibility import Feasibility
+
+    def text(ok):
+        return Feasibility(pd.DataFrame({"speed_mps": [0.5, 1.0, 1.5, 2.0], "feasible": ok}), 10.0).range_text()
+
+    assert text([False, True, True, False]) == "1 - 1.5 m/s"
+    assert text([True, True, False, False]).startswith("0.5 - 1 m/s (0.5 is the scan grid's first speed")
+    assert text([False, False, False, False]) == "none"
 
 
 def test_both_planes_are_designed_at_one_trim_solved_once(params, cfg, dive_at, monkeypatch):
