@@ -68,6 +68,11 @@ def _plot(ax, df: pd.DataFrame, col: str, label: str | None = None, **kw) -> Non
     ax.plot(d.speed_mps, d[col], marker="o", ms=3, label=label or col, **kw)
 
 
+def _has(df: pd.DataFrame, col: str) -> bool:
+    """Whether the column has a value (a vehicle without a closed-form model leaves the analytic ones empty)."""
+    return col in df and bool(df[col].notna().any())
+
+
 def _entry(c: str) -> str:
     return f"{c} ({ENTRY_UNITS[c]})" if c in ENTRY_UNITS else c
 
@@ -116,7 +121,8 @@ def poles_figure(df: pd.DataFrame) -> Figure:
         ``sweep.csv`` contents.
     """
     fig, ax = _subplots(1, 2, (12, 4.2))
-    for c, m in (("tab:blue", "numeric"), ("tab:orange", "analytic")):
+    analytic = _has(df, "ol_pole2_re_analytic")
+    for c, m in (("tab:blue", "numeric"), ("tab:orange", "analytic"))[:2 if analytic else 1]:
         for p in (2, 3):
             _plot(ax[0], df, f"ol_pole{p}_re_{m}", f"pole {p} ({m})", color=c,
                   ls="-" if p == 2 else ":")
@@ -124,12 +130,18 @@ def poles_figure(df: pd.DataFrame) -> Figure:
     ax[0].set_title("open-loop yaw poles (pole 1, the heading integrator, is at 0)")
     ax[0].legend(fontsize=LFS)
     d = df.sort_values("speed_mps")
-    for p in (2, 3):
+    for p in (2, 3) if analytic else ():
         r = d[f"ol_pole{p}_re_numeric"] / d[f"ol_pole{p}_re_analytic"] - 1
         ax[1].plot(d.speed_mps, 100 * r, marker="o", ms=3, label=f"pole {p}: numeric / analytic − 1")
     ax[1].set_ylabel(label("pole_mismatch"))
     ax[1].set_title("numeric (full 6-DOF) vs analytic (eq. 9) poles")
-    ax[1].legend(fontsize=LFS)
+    if analytic:
+        ax[1].legend(fontsize=LFS)
+    else:
+        ax[1].text(0.5, 0.5, "this vehicle has no analytic (eq. 9) model", transform=ax[1].transAxes,
+                   ha="center", va="center")
+        ax[1].set_xticks([])
+        ax[1].set_yticks([])
     return _finish(fig, ax, df, "Open-loop yaw dynamics across speed")
 
 
@@ -146,13 +158,15 @@ def model_figure(df: pd.DataFrame) -> Figure:
     u = d.speed_mps
     for c in ("A_vv", "A_vr", "A_rv", "A_rr"):
         line, = ax[0].plot(u, d[f"{c}_numeric"] / u, marker="o", ms=3, label=f"{_entry(c)} numeric")
-        ax[0].plot(u, d[f"{c}_analytic"] / u, ls="--", color=line.get_color(), label=f"{c} analytic")
+        if _has(d, f"{c}_analytic"):
+            ax[0].plot(u, d[f"{c}_analytic"] / u, ls="--", color=line.get_color(), label=f"{c} analytic")
     ax[0].set_title("A / u0 (constant if A scales with u0)")
     ax[0].set_ylabel("A entry / u0 (unit per entry, see legend)")
     ax[0].legend(fontsize=LFS, ncols=2, loc="center left")
     for c in ("b_v", "b_r"):
         line, = ax[1].plot(u, d[f"{c}_numeric"] / u**2, marker="o", ms=3, label=f"{_entry(c)} numeric")
-        ax[1].plot(u, d[f"{c}_analytic"] / u**2, ls="--", color=line.get_color(), label=f"{c} analytic")
+        if _has(d, f"{c}_analytic"):
+            ax[1].plot(u, d[f"{c}_analytic"] / u**2, ls="--", color=line.get_color(), label=f"{c} analytic")
     ax[1].set_title("b / u0² (constant if b scales with u0²)")
     ax[1].set_ylabel("b entry / u0² (unit per entry, see legend)")
     ax[1].legend(fontsize=LFS, loc="center left")
