@@ -391,9 +391,9 @@ def render(result, rec: dict, provenance: dict, images: dict, mcaps: Sequence[st
                f"{_n(m.guidance.lookahead_vertical, 'g', 'm')} (vertical); ALOS gains "
                f"{m.guidance.gain_horizontal:g}, {m.guidance.gain_vertical:g}"),
             ("ocean current", ctext),
-            ("SMC ([mission.autopilot])", f"yaw on [v, r, &psi;]: poles {list(ap.yaw_poles)}, &eta; {ap.yaw_eta:g}, "
+            ("SMC ([mission.autopilot])", f"yaw on [v, r, &psi;]: {_flown_design(d, 'yaw', ap.yaw_poles, ap.yaw_eta)}, "
                                           f"&phi; {_flown_phi(d, 'yaw', ap.yaw_phi)}; depth on [q, &theta;, z] "
-                                          f"tracking z_d: poles {list(ap.depth_poles)}, &eta; {ap.depth_eta:g}, "
+                                          f"tracking z_d: {_flown_design(d, 'depth', ap.depth_poles, ap.depth_eta)}, "
                                           f"&phi; {_flown_phi(d, 'depth', ap.depth_phi)}"
                                           f"{ff} "
                                           "(not the paper's &eta; = 0.004: it turns too slowly for LOS)"),
@@ -431,6 +431,18 @@ def render(result, rec: dict, provenance: dict, images: dict, mcaps: Sequence[st
                 ("batch", f"Every mission of the batch ({len(result.missions)}), each flown by every law")
             ) if stem in images))
     return L.page("Mission", body, "mission", files, out=out, folder=folder, self_contained=self_contained)
+
+
+def _flown_design(designs: dict, plane: str, poles, eta: float) -> str:
+    """The smc plane's poles and eta as flown; when the pace (:mod:`auvcli.control.pace`) scaled them, the
+    flown values and then the configured ones (a vehicle faster than the asked poles flies faster ones)."""
+    rec = designs.get("smc", {}).get(plane) or {}
+    flown_p, flown_eta = rec.get("poles", list(poles)), rec.get("eta", eta)
+    text = f"poles {list(poles)}, &eta; {eta:g}"
+    if list(flown_p) == list(poles) and flown_eta == eta:
+        return text
+    return (f"poles [{', '.join(f'{p:.3g}' for p in flown_p)}], &eta; {flown_eta:.3g} (paced to the vehicle's own "
+            f"modes; configured {text})")
 
 
 def _flown_phi(designs: dict, plane: str, configured: float) -> str:
