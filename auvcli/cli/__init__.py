@@ -30,28 +30,48 @@ _early_signals()
 import typer  # noqa: E402
 
 from auvcli._stack import with_deep_stack  # noqa: E402
-
-# Command modules register themselves on ``app`` when imported.
-from auvcli.cli import (  # noqa: E402,F401,E501
-    cmd_autopilot,
-    cmd_bench,
-    cmd_check,
-    cmd_design,
-    cmd_follow,
-    cmd_init,
-    cmd_linearize,
-    cmd_montecarlo,
-    cmd_plot,
-    cmd_reproduce,
-    cmd_simulate,
-    cmd_study,
-    cmd_sweep,
-    cmd_trim,
-)
-from auvcli.cli.app import announce_config, app  # noqa: E402
+from auvcli.cli import app as _app_module  # noqa: E402  (the Typer object and the shared options)
 from auvcli.errors import AuvcliError, hold_notes, note  # noqa: E402
 
-__all__ = ["app", "main", "normalize_arg"]
+#: Every command -> the module that defines it, in the order ``auvcli --help`` lists them. A run imports
+#: the module of the command it names only (each module registers its command on the app when imported);
+#: the help of the program, an unknown command or no command load them all (:func:`load_commands`).
+COMMANDS: dict[str, str] = {
+    "autopilot": "cmd_autopilot", "bench": "cmd_bench", "check": "cmd_check", "design": "cmd_design",
+    "follow": "cmd_follow", "init": "cmd_init", "vehicles": "cmd_init", "linearize": "cmd_linearize",
+    "montecarlo": "cmd_montecarlo", "plot": "cmd_plot", "reproduce-paper": "cmd_reproduce",
+    "simulate": "cmd_simulate", "study": "cmd_study", "sweep": "cmd_sweep", "trim": "cmd_trim",
+}
+
+__all__ = ["COMMANDS", "load_commands", "main", "normalize_arg"]
+
+
+def load_commands(args: list[str] | None = None) -> typer.Typer:
+    """Register the commands a run needs on the Typer app (:data:`auvcli.cli.app.app`) and return the app.
+
+    With ``args`` whose first word is a command (``["trim", "--speed", "0.75"]``) only that command's
+    module is imported; with ``None``, no command, an unknown one or options before the command
+    (``--help``, ``--version``) every command is registered, so the program's help and its "No such
+    command" message are the whole program's. The commands stay in the order of :data:`COMMANDS`
+    whichever were loaded first.
+
+    Parameters
+    ----------
+    args : list of str, optional
+        The command line after ``auvcli``.
+
+    Returns
+    -------
+    typer.Typer
+    """
+    import importlib
+
+    name = args[0] if args else None
+    for mod in [COMMANDS[name]] if name in COMMANDS else dict.fromkeys(COMMANDS.values()):
+        importlib.import_module(f"{__name__}.{mod}")
+    order = {n: i for i, n in enumerate(COMMANDS)}
+    _app_module.app.registered_commands.sort(key=lambda c: order.get(c.name, len(order)))
+    return _app_module.app
 
 #: After NFKC, an argument made only of these characters is a number or a number list.
 _NUMERIC = re.compile(r"[0-9eE+\-.,:_ ]+|[+-]?(inf|nan|infinity)", re.IGNORECASE)
@@ -204,14 +224,14 @@ def main(argv: list[str] | None = None) -> None:
     if message is not None:
         _fail(message, code)
     if code == 0:
-        announce_config()  # issue 16: the config used, one stderr line, only when the command succeeded
+        _app_module.announce_config()  # issue 16: the config used, one stderr line, only when the command succeeded
     sys.exit(code)
 
 
 def _run(args: list[str]) -> tuple[int, str | None]:
     """Run the Typer app; return (exit status, one-line message or None)."""
     try:
-        rv = app(args=args, standalone_mode=False, prog_name="auvcli")
+        rv = load_commands(args)(args=args, standalone_mode=False, prog_name="auvcli")
     except AuvcliError as exc:
         return exc.exit_code, str(exc)
     except typer.Exit as exc:

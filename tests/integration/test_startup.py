@@ -126,9 +126,9 @@ def test_no_help_text_refers_to_the_issue_tracker() -> None:
     import click
     import typer.main
 
-    from auvcli.cli import app
+    from auvcli.cli import load_commands
 
-    root = typer.main.get_command(app)
+    root = typer.main.get_command(load_commands())
     ctx = click.Context(root, info_name="auvcli")
     pages = {"auvcli": root.get_help(ctx)}
     for name, sub in root.commands.items():
@@ -137,3 +137,85 @@ def test_no_help_text_refers_to_the_issue_tracker() -> None:
     bad = {name: [ln for ln in text.splitlines() if re.search(r"\bissues?\b", ln, re.I)]
            for name, text in pages.items()}
     assert {k: v for k, v in bad.items() if v} == {}
+
+
+# ------------------------------------------------------------------ issue 26: only the named command's module
+
+_HELP_ALL = """
+import json, sys
+import click, typer.main
+from auvcli.cli import COMMANDS, load_commands
+root = typer.main.get_command(load_commands())
+ctx = click.Context(root, info_name="auvcli")
+pages = {"": root.get_help(ctx) + "\\n"}
+for name in COMMANDS:
+    sub = root.commands[name]
+    pages[name] = sub.get_help(click.Context(sub, info_name=name, parent=ctx)) + "\\n"
+print(json.dumps(pages))
+"""
+
+
+def _help_of_every_command_loaded() -> dict:
+    env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    proc = subprocess.run([sys.executable, "-c", _HELP_ALL], capture_output=True, text=True, env=env, timeout=300,
+                          check=False)
+    assert proc.returncode == 0, proc.stderr
+    return json.loads(proc.stdout)
+
+
+def test_every_help_page_is_the_one_of_the_whole_program() -> None:
+    """analytic: a run imports the module of the command it names only; the program's help (which
+    lists every command) and each command's help, each printed by a fresh process, are byte-identical
+    to the pages of the app with every command registered (the program as it was before the lazy
+    loading), and the fresh ``trim --help`` loaded no other command's module."""
+    from auvcli.cli import COMMANDS
+
+    want = _help_of_every_command_loaded()
+    for name in ["", *COMMANDS]:
+        res = _loaded([name, "--help"] if name else ["--help"])
+        assert res["code"] == 0
+        assert res["help"] == want[name], name
+        if name == "trim":
+            assert [m for m in res["modules"] if m.startswith("auvcli.cli.cmd_")] == ["auvcli.cli.cmd_trim"]
+
+
+def test_help_after_a_command_in_the_same_process_lists_the_commands_in_order(cli) -> None:
+    """analytic: a command run first (registered first) does not move in the program's help."""
+    from auvcli.cli import COMMANDS
+
+    assert cli("vehicles").code == 0
+    text = cli("--help").stdout
+    assert text == _help_of_every_command_loaded()[""]
+    listed = [ln.split()[0] for ln in text.split("Commands:")[1].splitlines() if ln.startswith("  ")]
+    assert listed == list(COMMANDS)  # regression: the order of COMMANDS (the modules' order before)
+
+
+@pytest.mark.parametrize("word, message", [
+    ("nosuch", "auvcli: error: No such command 'nosuch'.\n"),
+    ("trm", "auvcli: error: No such command 'trm'. Did you mean 'trim'?\n"),
+])
+def test_unknown_command_message_names_the_close_command(cli, word, message) -> None:
+    """regression (the messages before the lazy loading): an unknown command is looked up among all."""
+    res = cli(word)
+    assert (res.code, res.stdout, res.stderr) == (2, "", message)
+
+
+#: What ``trim`` and ``design`` must not load: other commands' modules, the heavy libraries, pydantic
+#: (typer's coercion, replaced by auvcli.cli.fastparams), the report, log and study code.
+_NOT_FOR_TRIM_DESIGN = ("scipy", "pandas", "matplotlib", "control", "numba", "pydantic", "mcap", "auvcli.report",
+                        "auvcli.logs.mcap_log", "auvcli.simulate.fused", "auvcli.montecarlo.run")
+
+
+@pytest.mark.parametrize("args, own", [(["trim", "--speed", "0.75"], "cmd_trim"),
+                                       (["design", "--speed", "0.75"], "cmd_design")])
+def test_trim_and_design_load_only_what_they_use(args, own) -> None:
+    """analytic: ``trim`` and ``design`` (NumPy computations) import neither the other commands nor
+    SciPy, pandas, Matplotlib, python-control, numba or pydantic; the same probe sees
+    ``check --quick`` load SciPy's linalg, so it would see these modules were they loaded."""
+    res = _loaded(args)
+    assert res["code"] == 0, res
+    mods = res["modules"]
+    assert [m for m in mods if m.startswith("auvcli.cli.cmd_")] == [f"auvcli.cli.{own}"]
+    bad = sorted(m for m in mods if any(m == h or m.startswith(h + ".") for h in _NOT_FOR_TRIM_DESIGN))
+    assert bad == [], f"`auvcli {' '.join(args)}` imported {bad}"
+    assert "scipy.linalg" in _loaded(["check", "--quick"])["modules"]

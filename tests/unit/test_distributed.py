@@ -141,7 +141,7 @@ def test_workers_without_dask_says_install(monkeypatch):
 
 def test_cli_help_does_not_import_dask():
     # analytic: the default path never imports Dask (it is optional).
-    code = ("import sys; from auvcli.cli import app; import auvcli.montecarlo.chunks; "
+    code = ("import sys; from auvcli.cli import load_commands; load_commands(); import auvcli.montecarlo.chunks; "
             "print(any(m.split('.')[0] in ('dask', 'distributed') for m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False", out

@@ -73,10 +73,10 @@ def test_every_option_of_the_cli_is_read_as_typer_reads_it():
     """analytic: for every option of every command, a sample value converts to typer's own result."""
     import typer.main
 
-    from auvcli.cli import app
+    from auvcli.cli import load_commands
 
     assert fastparams.install()  # the typer installed is the one whose internals are known
-    root = typer.main.get_command(app)
+    root = typer.main.get_command(load_commands())
     sample = {float: "0.75", int: "7", str: "tanh", bool: True, Path: "configs/paper.toml"}
     plain = 0
     for cmd in root.commands.values():
