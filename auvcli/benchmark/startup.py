@@ -32,21 +32,43 @@ from pathlib import Path
 #: Target of the issue: each command's CPU time at most this multiple of its floor's.
 TARGET_RATIO = 1.2
 
+#: A Typer command line as the commands have it: ``auvcli trim --speed 0.75`` parsed into one float option,
+#: read as auvcli reads it (:mod:`auvcli.cli.fastparams`, loaded alone from its file: without it typer
+#: builds a pydantic adapter, ~50 ms that no auvcli command pays).
+_TYPER = (
+    "import importlib.util\nimport sys\n\nimport typer\n\n"
+    "_spec = importlib.util.spec_from_file_location('fastparams', {fastparams!r})\n"
+    "_fp = sys.modules['fastparams'] = importlib.util.module_from_spec(_spec)\n_spec.loader.exec_module(_fp)\n"
+    "assert _fp.install()\n"
+    "app = typer.Typer(add_completion=False, pretty_exceptions_enable=False, rich_markup_mode=None)\n\n\n"
+    "@app.callback()\ndef _start() -> None:\n    pass\n\n\n"
+    "@app.command('trim')\ndef trim(speed: float = typer.Option(..., '--speed', help='Surge speed, m/s.')) -> None:\n"
+    "    typer.echo(f'{{speed:g}}')\n\n\n"
+    "app(args=['trim', '--speed', '0.75'], standalone_mode=False, prog_name='auvcli')\n")
 #: Floor programs (``{name}.py`` in a scratch folder, so numba can cache the njit function).
 FLOORS = {
     "numpy + numba + one cached njit call": (
         "import numpy as np\nimport numba\n\n\n@numba.njit(cache=True)\ndef f(x):\n    return x + 1.0\n\n\n"
         "f(np.float64(1.0))\n"),
     "numpy": "import numpy\n",
-    "numpy + scipy.linalg + pandas": "import numpy\nimport scipy.linalg\nimport pandas\n",
+    "numpy + typer parsing one command": "import numpy\n" + _TYPER,
+    "numpy + scipy.linalg + pandas + typer parsing one command": "import numpy\nimport scipy.linalg\nimport pandas\n"
+                                                                 + _TYPER,
 }
 #: The commands timed and the floor each is compared with.
 COMMANDS = {
     "simulate --speed 0.75 --json": "numpy + numba + one cached njit call",
-    "trim --speed 0.75": "numpy",
-    "design --speed 0.75": "numpy",
-    "check --quick": "numpy + scipy.linalg + pandas",
+    "trim --speed 0.75": "numpy + typer parsing one command",
+    "design --speed 0.75": "numpy + typer parsing one command",
+    "check --quick": "numpy + scipy.linalg + pandas + typer parsing one command",
 }
+
+
+def floor_program(name: str) -> str:
+    """The Python source of the floor ``name`` (a key of :data:`FLOORS`)."""
+    from auvcli.cli import fastparams
+
+    return FLOORS[name].format(fastparams=str(Path(fastparams.__file__).resolve()))
 
 
 def program() -> list[str]:
@@ -97,7 +119,7 @@ def run_startup(*, repeat: int = 5, commands: dict[str, str] | None = None,
         runs: dict[str, tuple[list[str], dict]] = {}
         for name in dict.fromkeys(cmds.values()):
             path = Path(work) / f"floor_{len(runs)}.py"
-            path.write_text(FLOORS[name], encoding="utf-8")
+            path.write_text(floor_program(name), encoding="utf-8")
             runs["floor: " + name] = ([sys.executable, str(path)], floor_env)
         for line in cmds:
             runs[line] = ([*program(), *line.split()], env)

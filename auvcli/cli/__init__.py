@@ -17,7 +17,6 @@ import re
 import signal
 import sys
 import threading
-import unicodedata
 import warnings
 from typing import Any
 
@@ -95,6 +94,8 @@ def normalize_arg(arg: str) -> str:
     """
     if arg.isascii():
         return arg
+    import unicodedata
+
     norm = unicodedata.normalize("NFKC", arg).replace("\u2212", "-")
     return norm if _NUMERIC.fullmatch(norm) else arg
 

@@ -7,7 +7,6 @@ on stderr with the exit status of :mod:`auvcli.errors`.
 
 from __future__ import annotations
 
-import json
 import math
 import sys
 from pathlib import Path
@@ -227,6 +226,8 @@ def _default(o: Any) -> Any:
 
 def dumps(obj: Any) -> str:
     """Deterministic JSON text (sorted keys are not used: key order is part of the schema)."""
+    import json
+
     return json.dumps(obj, indent=2, default=_default, allow_nan=False)
 
 

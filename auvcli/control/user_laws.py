@@ -48,7 +48,6 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-import hashlib
 import importlib
 import importlib.util
 import inspect
@@ -237,6 +236,8 @@ def split(spec: str) -> tuple[str, str]:
 def _load_module(spec: str, where: str):
     """The module of ``where`` (a ``.py`` path, loaded fresh under a name with its digest; or an importable
     module, the current folder first)."""
+    import hashlib  # here, not at the top: reading a config must not load OpenSSL (~3 ms of every command)
+
     if where.endswith(".py") or "/" in where or "\\" in where:
         path = Path(where).expanduser()
         if not path.is_file():
@@ -305,6 +306,8 @@ def load(spec) -> UserLaw:
 
 def _from_object(obj) -> UserLaw:
     """The :class:`UserLaw` of a class or function object, named ``module:Name`` by where it is defined."""
+    import hashlib
+
     name, modname = getattr(obj, "__name__", None), getattr(obj, "__module__", None)
     mod = sys.modules.get(str(modname))
     if not (inspect.isclass(obj) or inspect.isfunction(obj)) or mod is None or getattr(mod, str(name), None) is not obj:
