@@ -5,10 +5,20 @@ Each command runs as a fresh process (the ``auvcli`` program beside this interpr
 and so does its *floor*: a Python process that does only what the command cannot avoid.
 
 - ``simulate --speed 0.75 --json``: python + NumPy + numba + one call of a cached njit function
-  (numba's import and its first dispatch, paid by every compiled run);
-- ``trim --speed 0.75`` and ``design --speed 0.75``: python + NumPy (their computation is NumPy only);
-- ``check --quick``: python + NumPy + ``scipy.linalg`` + pandas (the paper checks read the
-  published table with pandas and compute their independent opinions with SciPy's linalg).
+  (numba's import and its first dispatch, paid by every compiled run; the issue's floor);
+- ``trim --speed 0.75`` and ``design --speed 0.75``: python + NumPy + typer parsing one command
+  (``trim --speed 0.75``: a one-command Typer app, its float option read by
+  :mod:`auvcli.cli.fastparams` as the program reads it). Their computation is NumPy only, and a
+  Typer program cannot avoid importing typer (~25-35 ms here) and parsing its command line; without
+  fastparams typer would also build a pydantic adapter (~50 ms), which no auvcli command pays, so
+  the floor does not either. The plain ``numpy`` floor stays in :data:`FLOORS` for comparison;
+- ``check --quick``: python + NumPy + ``scipy.linalg`` + pandas + typer parsing one command (the
+  paper checks read the published table with pandas and compute their independent opinions with
+  SciPy's linalg).
+
+What a command does beyond its floor is its own: the auvcli modules it imports, reading and
+checking the whole config (every section's reader, which every command does before its work:
+``tests/integration/test_properties.py``), the vehicle file and the computation.
 
 One round times every floor and command once, in turn; the ratio of a command is the median over
 the rounds of its CPU time (user + system) over its floor's CPU time in the same round (the wall

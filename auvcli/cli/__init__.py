@@ -30,6 +30,7 @@ import typer  # noqa: E402
 
 from auvcli._stack import with_deep_stack  # noqa: E402
 from auvcli.cli import app as _app_module  # noqa: E402  (the Typer object and the shared options)
+from auvcli.cli.app import announce_config  # noqa: E402
 from auvcli.errors import AuvcliError, hold_notes, note  # noqa: E402
 
 #: Every command -> the module that defines it, in the order ``auvcli --help`` lists them. A run imports
@@ -225,7 +226,7 @@ def main(argv: list[str] | None = None) -> None:
     if message is not None:
         _fail(message, code)
     if code == 0:
-        _app_module.announce_config()  # issue 16: the config used, one stderr line, only when the command succeeded
+        announce_config()  # issue 16: the config used, one stderr line, only when the command succeeded
     sys.exit(code)
 
 
