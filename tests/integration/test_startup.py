@@ -179,12 +179,32 @@ def test_every_help_page_is_the_one_of_the_whole_program() -> None:
             assert [m for m in res["modules"] if m.startswith("auvcli.cli.cmd_")] == ["auvcli.cli.cmd_trim"]
 
 
-def test_help_after_a_command_in_the_same_process_lists_the_commands_in_order(cli) -> None:
-    """analytic: a command run first (registered first) does not move in the program's help."""
+_TWO_RUNS = """
+import contextlib, io, json
+from auvcli.cli import main
+pages = []
+for args in (["trim", "--speed", "0.75"], ["--help"]):
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(io.StringIO()):
+        try:
+            main(args)
+        except SystemExit:
+            pass
+    pages.append(out.getvalue())
+print(json.dumps(pages[1]))
+"""
+
+
+def test_help_after_a_command_in_the_same_process_lists_the_commands_in_order() -> None:
+    """analytic: a command run first in a fresh process (its module registered first) does not move
+    in the program's help printed next by the same process."""
     from auvcli.cli import COMMANDS
 
-    assert cli("vehicles").code == 0
-    text = cli("--help").stdout
+    env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    proc = subprocess.run([sys.executable, "-c", _TWO_RUNS], capture_output=True, text=True, env=env, timeout=300,
+                          check=False)
+    assert proc.returncode == 0, proc.stderr
+    text = json.loads(proc.stdout)
     assert text == _help_of_every_command_loaded()[""]
     listed = [ln.split()[0] for ln in text.split("Commands:")[1].splitlines() if ln.startswith("  ")]
     assert listed == list(COMMANDS)  # regression: the order of COMMANDS (the modules' order before)
