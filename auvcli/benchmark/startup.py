@@ -76,9 +76,8 @@ COMMANDS = {
 
 def floor_program(name: str) -> str:
     """The Python source of the floor ``name`` (a key of :data:`FLOORS`)."""
-    from auvcli.cli import fastparams
-
-    return FLOORS[name].format(fastparams=str(Path(fastparams.__file__).resolve()))
+    fastparams = Path(__file__).resolve().parents[1] / "cli" / "fastparams.py"  # the file, not the CLI package
+    return FLOORS[name].format(fastparams=str(fastparams))
 
 
 def program() -> list[str]:
