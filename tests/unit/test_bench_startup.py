@@ -26,3 +26,24 @@ def test_every_command_has_a_floor():
 def test_a_failing_command_ends_the_benchmark_with_its_message():
     with pytest.raises(RuntimeError, match="no-such-command"):
         startup.run_startup(repeat=1, commands={"no-such-command": "numpy"})
+
+
+def test_the_typer_floor_parses_its_option_without_pydantic(tmp_path):
+    """analytic: the typer floors parse ``trim --speed 0.75`` (they print 0.75) the way the program
+    does, through auvcli.cli.fastparams, so pydantic is not loaded (it would add ~50 ms no command
+    pays); the same probe shows pydantic loaded when the floor skips fastparams."""
+    import subprocess
+    import sys
+
+    probe = "\nimport sys\nprint('pydantic' in sys.modules)\n"
+    for name in startup.FLOORS:
+        if "typer" not in name:
+            continue
+        src = startup.floor_program(name)
+        path = tmp_path / "floor.py"
+        path.write_text(src + probe)
+        out = subprocess.run([sys.executable, str(path)], capture_output=True, text=True, check=True).stdout
+        assert out.split() == ["0.75", "False"], (name, out)
+    path.write_text(src.replace("assert _fp.install()", "pass") + probe)
+    out = subprocess.run([sys.executable, str(path)], capture_output=True, text=True, check=True).stdout
+    assert out.split() == ["0.75", "True"], out
