@@ -148,14 +148,23 @@ def design_autopilot(params: VehicleParams, speeds: Sequence[float], yaw_spec: D
     InfeasibleError
         No trim or no sliding mode at a speed.
     """
+    from auvcli.control.design_stage import design_on
+    from auvcli.control.pace import pace_spec
+
     sp = np.asarray(speeds, float)
     yaw = design_at_speeds(params, sp, yaw_spec)
-    specs = tuple(dive_spec_at(float(u)) for u in sp)
+    yaw_spec, s = pace_spec(yaw_spec, yaw.linear)  # never slower than the vehicle's own modes (control.pace)
+    if s != 1.0:
+        yaw = design_on(yaw.linear, yaw.trim, yaw_spec)
     # both planes linearise the same straight-and-level trim: the yaw design's, not solved again
     tps = [None if yaw.trim is None else yaw.trim.select(np.array([k])) for k in range(len(sp))]
-    dives = [design_at_speeds(params, [float(u)], s, trim_points=tp).law
-             for u, s, tp in zip(sp, specs, tps, strict=True)]
-    return AutopilotDesign(sp, yaw.law, stack_laws(dives), yaw.trim, yaw_spec, specs)
+    dives, specs = [], []
+    for u, tp in zip(sp, tps, strict=True):
+        d = design_at_speeds(params, [float(u)], dive_spec_at(float(u)), trim_points=tp)
+        spec_u, s = pace_spec(dive_spec_at(float(u)), d.linear)
+        dives.append((d if s == 1.0 else design_on(d.linear, d.trim, spec_u)).law)
+        specs.append(spec_u)
+    return AutopilotDesign(sp, yaw.law, stack_laws(dives), yaw.trim, yaw_spec, tuple(specs))
 
 
 @dataclasses.dataclass(frozen=True)

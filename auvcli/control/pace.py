@@ -92,6 +92,31 @@ def paced(values: Sequence[complex], s: float) -> tuple:
     return tuple(values) if s == 1.0 else tuple(v * s for v in values)
 
 
+def pace_spec(spec, plane) -> tuple:
+    """A sliding-mode design spec with its poles and eta paced on the plane model it is designed on.
+
+    Parameters
+    ----------
+    spec : DesignSpec
+        The asked design (:class:`auvcli.control.spec.DesignSpec`).
+    plane : LinearModel
+        The plane model at the design's speeds (the largest factor over them counts).
+
+    Returns
+    -------
+    tuple
+        ``(spec, s)``: ``spec`` itself when s == 1 (bit for bit), else the poles times s and the eta rule's
+        reference times s (the boundary layer eta / lambda as asked).
+    """
+    import dataclasses
+
+    s = pace_factor(acted_on(plane), spec.poles)
+    if s == 1.0:
+        return spec, s
+    eta = dataclasses.replace(spec.eta, ref=spec.eta.ref * s)
+    return dataclasses.replace(spec, poles=paced(spec.poles, s), eta=eta), s
+
+
 def pace_autopilot(ap, lm) -> tuple:
     """The follow autopilot's spec with each plane's poles paced on the vehicle's own linearisation.
 

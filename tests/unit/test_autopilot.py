@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import types
 
 import numpy as np
 import pytest
@@ -54,11 +55,18 @@ def long_tanh(params, ap_design):
 # --- linear depth design ------------------------------------------------------------------------
 
 def test_depth_design_places_the_poles_and_s_is_the_left_null_vector(ap_design):
-    """Analytic: Ackermann places the poles exactly (to rounding); S^T A_c = 0, |S| = 1, S[0] = S_w > 0."""
+    """Analytic: Ackermann places the poles exactly (to rounding); S^T A_c = 0, |S| = 1, S[0] = S_w > 0. The
+    placed poles are the asked ones paced on the plane (auvcli.control.pace: never slower than the vehicle's
+    own modes); the NPS AUV II's diving plane is as fast as asked to 0.2 % (regression: s = 1.0018)."""
+    from auvcli.control.pace import acted_on, pace_factor
+
     d = ap_design
     for i, u in enumerate(d.speed):
         placed = np.sort(np.array(d.dive_specs[i].poles))
-        np.testing.assert_allclose(placed, np.sort([0.0, -0.15, -0.2, -0.3]) * u / 0.75, rtol=1e-14)
+        asked = np.sort([0.0, -0.15, -0.2, -0.3]) * u / 0.75
+        s = pace_factor(acted_on(types.SimpleNamespace(A=d.dive.A[i:i + 1], states=d.dive.states)), asked)
+        assert 1.0 <= s < 1.005
+        np.testing.assert_allclose(placed, asked * s, rtol=1e-14)
         ev = np.linalg.eigvals(d.dive.Ac[i])
         np.testing.assert_allclose(np.sort(ev.real), placed, atol=1e-9)
         np.testing.assert_allclose(ev.imag, 0.0, atol=1e-9)
@@ -248,8 +256,11 @@ def test_both_planes_are_designed_at_one_trim_solved_once(params, cfg, dive_at, 
     des = design_autopilot(params, speeds, design_spec(cfg), dive_at)
     assert calls == [speeds]
     monkeypatch.setattr(spec_mod, "trim", real)
+    from auvcli.control.pace import pace_spec
+
     for k, u in enumerate(speeds):
-        alone = design_at_speeds(params, [u], dive_at(u)).law
+        first = design_at_speeds(params, [u], dive_at(u))
+        alone = design_at_speeds(params, [u], pace_spec(dive_at(u), first.linear)[0]).law  # paced as the autopilot
         np.testing.assert_allclose(des.dive.K[k], alone.K[0], rtol=1e-9, atol=1e-12)
         np.testing.assert_allclose(des.dive.S[k], alone.S[0], rtol=1e-9, atol=1e-12)
 
