@@ -39,7 +39,10 @@ from auvcli.montecarlo.chunks import ChunkResult, Plan, in_order
 from auvcli.montecarlo.run import SUMMARY_KEYS, MonteCarloResult, success_of, table_rows
 from auvcli.montecarlo.sampling import draw_factors
 from auvcli.montecarlo.spec import MonteCarloSection
-from auvcli.output.serialize import csv_text
+from auvcli.output.serialize import DEFAULT_FLOAT_FORMAT, csv_text
+
+#: Characters that make the csv module quote a cell (the fast path leaves such a table to pandas).
+_QUOTED = frozenset(',"\r\n')
 
 
 @dataclasses.dataclass(frozen=True)
@@ -104,8 +107,7 @@ class ResultsTable:
         if list(rows) != list(self._parts):
             raise ValueError(f"ResultsTable: laws of a chunk {list(rows)} differ from the first chunk's")
         for law, part in self._parts.items():
-            text = csv_text(rows[law])
-            head, _, body = text.partition("\n")
+            head, body = table_text(rows[law])
             if self.header is None:
                 self.header = head + "\n"
             elif head + "\n" != self.header:
@@ -115,14 +117,64 @@ class ResultsTable:
 
     def close(self) -> Path:
         """Join the parts into :attr:`path` (header, then each law's rows) and delete them."""
-        with self.path.open("w", encoding="utf-8", newline="\n") as out:
-            out.write(self.header or "")
+        with self.path.open("wb") as out:  # the parts' bytes copied as they are (no decoding of GBs of text)
+            out.write((self.header or "").encode("utf-8"))
             for part in self._parts.values():
-                with part.open(encoding="utf-8", newline="\n") as fh:
-                    shutil.copyfileobj(fh, out, 1 << 20)
+                with part.open("rb") as fh:
+                    shutil.copyfileobj(fh, out, 1 << 22)
         for part in self._parts.values():
             part.unlink()
         return self.path
+
+
+def table_text(df: pd.DataFrame, float_format: str = DEFAULT_FLOAT_FORMAT) -> tuple[str, str]:
+    """``(header, body)`` of :func:`auvcli.output.serialize.csv_text` of ``df``: the same bytes, about 3x faster.
+
+    A cell's text is csv_text's rule written out (``float_format % x`` for a float, an empty cell for
+    NaN, ``str`` of an integer, ``True``/``False``, a string as it is), formatted column by column
+    instead of through pandas' per-cell formatter objects. A table that needs anything else (a
+    dtype other than float64, integer, bool or string; a string that the csv module would quote or
+    that is empty; a missing string) is written by :func:`csv_text` itself.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        The rows (their index is not written).
+    float_format : str
+        printf-style format of a float cell.
+
+    Returns
+    -------
+    (str, str)
+        The header line (without its newline) and the rows, each ``\\n``-terminated.
+    """
+    cols = [_cells(df[c].to_numpy(), float_format) for c in df.columns]
+    if not cols or any(c is None for c in cols) or not all(isinstance(c, str) and _plain(c) for c in df.columns):
+        head, _, body = csv_text(df, float_format=float_format).partition("\n")
+        return head, body
+    return ",".join(df.columns), "".join([",".join(r) + "\n" for r in zip(*cols, strict=True)])
+
+
+def _plain(text: str) -> bool:
+    """Whether the csv module writes ``text`` unquoted (non-empty, no delimiter, quote or line break)."""
+    return bool(text) and _QUOTED.isdisjoint(text)
+
+
+def _cells(v: np.ndarray, float_format: str) -> list[str] | None:
+    """The CSV text of each value of one column (None: a column :func:`table_text` leaves to pandas)."""
+    if v.dtype == np.float64:
+        out = [float_format % x for x in v.tolist()]
+        for i in np.flatnonzero(np.isnan(v)).tolist():
+            out[i] = ""
+        return out
+    if v.dtype.kind in "iu":
+        return [str(x) for x in v.tolist()]
+    if v.dtype.kind == "b":
+        return ["True" if x else "False" for x in v.tolist()]
+    if v.dtype.kind == "O":
+        out = v.tolist()
+        return out if all(isinstance(x, str) and _plain(x) for x in out) else None
+    return None
 
 
 class YawDigest:
@@ -187,4 +239,4 @@ def reduce_streamed(plan: Plan, parts: Iterable[ChunkResult], *, table: ResultsT
     return digest.result("per-sample" if trimmed else "nominal", max(residuals))
 
 
-__all__ = ["Digest", "ResultsTable", "SampleIndex", "YawDigest", "reduce_streamed"]
+__all__ = ["Digest", "ResultsTable", "SampleIndex", "YawDigest", "reduce_streamed", "table_text"]

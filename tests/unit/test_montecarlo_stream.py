@@ -109,3 +109,49 @@ def test_coupled_streamed_equals_in_memory(tmp_path):
     assert got.summary() == ref.summary() and len(got.summary()["laws"]) == 3
     with pytest.raises(ValueError, match="streamed"):
         got.to_pandas()
+
+
+def _edge_table():
+    import pandas as pd
+
+    f = np.array([0.1, -0.0, np.nan, np.inf, -np.inf, 1e-300, 123456789012345.0, 2.0 / 3.0])
+    return pd.DataFrame({"sample": np.arange(8), "law": ["sign", "tanh", "nan", "linear", "my_law", "x", "y", "z"],
+                         "success": [True, False] * 4, "metric": f, "all_nan": np.full(8, np.nan),
+                         "reversals": np.arange(8, dtype=np.int32) - 3})
+
+
+def test_table_text_is_csv_text(monkeypatch):
+    # analytic: table_text writes csv_text's cell rule directly (float_format % x, NaN empty, ints, True/False,
+    # strings as they are): the same header and rows, on finite, signed-zero, NaN, infinite and tiny floats.
+    from auvcli.montecarlo import stream
+    from auvcli.montecarlo.stream import table_text
+
+    df = _edge_table()
+    with monkeypatch.context() as mp:  # this table takes the fast path (pandas is not asked)
+        mp.setattr(stream, "csv_text", None)
+        table_text(df)
+    head, body = table_text(df)
+    assert head + "\n" + body == csv_text(df)
+    head, body = table_text(df, "%.3e")
+    assert head + "\n" + body == csv_text(df, float_format="%.3e")
+    head, body = table_text(df.iloc[:0])
+    assert head + "\n" + body == csv_text(df.iloc[:0])
+
+
+@pytest.mark.parametrize("change", ["quoted string", "missing string", "float32", "quoted column"])
+def test_table_text_leaves_other_tables_to_pandas(change):
+    # analytic: a cell or column name the csv module would quote, a missing string or another dtype goes
+    # through csv_text itself: still the same bytes.
+    from auvcli.montecarlo.stream import table_text
+
+    df = _edge_table()
+    if change == "quoted string":
+        df["law"] = ["a,b", 'say "x"', "line\nbreak", "", "e", "f", "g", "h"]
+    elif change == "missing string":
+        df["law"] = ["a", None, "c", "d", "e", "f", "g", "h"]
+    elif change == "float32":
+        df["metric"] = df["metric"].astype(np.float32)
+    else:
+        df = df.rename(columns={"metric": "a,b"})
+    head, body = table_text(df)
+    assert head + "\n" + body == csv_text(df)
