@@ -101,29 +101,33 @@ class ResultsTable:
         self._parts: dict[str, Path] = {}
 
     def add(self, rows: dict[str, pd.DataFrame]) -> None:
-        """Append ``rows[law]`` (a chunk's rows of each law) as CSV text (the header is kept once)."""
+        """Append ``rows[law]`` (a chunk's rows of each law) as CSV text (the header once, atop the first part)."""
         if not self._parts:
             self._parts = {law: self.path.with_name(f".{self.path.name}.{i}.part") for i, law in enumerate(rows)}
         if list(rows) != list(self._parts):
             raise ValueError(f"ResultsTable: laws of a chunk {list(rows)} differ from the first chunk's")
         for law, part in self._parts.items():
             head, body = table_text(rows[law])
-            if self.header is None:
+            first = self.header is None
+            if first:
                 self.header = head + "\n"
             elif head + "\n" != self.header:
                 raise ValueError(f"ResultsTable: columns of a chunk ({head!r}) differ from the first chunk's")
             with part.open("a", encoding="utf-8", newline="\n") as fh:
-                fh.write(body)
+                fh.write(self.header + body if first else body)
 
     def close(self) -> Path:
-        """Join the parts into :attr:`path` (header, then each law's rows) and delete them."""
-        with self.path.open("wb") as out:  # the parts' bytes copied as they are (no decoding of GBs of text)
-            out.write((self.header or "").encode("utf-8"))
-            for part in self._parts.values():
+        """Append the other laws' parts to the first one's (header and rows) as bytes; it becomes :attr:`path`."""
+        parts = list(self._parts.values())
+        if not parts:
+            self.path.write_bytes(b"")
+            return self.path
+        with parts[0].open("ab") as out:  # the first law's rows are not copied again (a third of 10^6 samples' GBs)
+            for part in parts[1:]:
                 with part.open("rb") as fh:
                     shutil.copyfileobj(fh, out, 1 << 22)
-        for part in self._parts.values():
-            part.unlink()
+                part.unlink()
+        parts[0].replace(self.path)
         return self.path
 
 
