@@ -45,7 +45,7 @@ from auvcli.montecarlo.spec import MonteCarloSection
 from auvcli.trim import TrimPoint
 from auvcli.vehicle.params import VehicleParams
 
-#: Default samples per chunk (3 runs each: about two engine calls of ``CHUNK`` runs).
+#: Default samples per chunk (3 runs each: eight engine calls of ``CHUNK`` runs).
 DEFAULT_CHUNK_SIZE = 1024
 #: Largest accepted chunk size.
 MAX_CHUNK_SIZE = 1_000_000

@@ -65,8 +65,9 @@ SUMMARY_KEYS = ("settling_time_s", "overshoot_deg", "rudder_total_variation_rad"
 #: Metrics of :meth:`MonteCarloResult.worst` (after sample and success; then the factors).
 WORST_KEYS = ("heading_error_final_deg", "settling_time_s", "overshoot_deg", "saturation_fraction",
               "rudder_total_variation_rad")
-#: Runs per engine call (progress granularity; the result does not depend on it).
-CHUNK = 1536
+#: Runs per engine call (the result does not depend on it). 384 runs' loop state stays in a core's L2 cache
+#: (1 MiB here): ~18 % less CPU per sample than 1536 on the paper manoeuvre (benchmarks/bench_montecarlo_million.py).
+CHUNK = 384
 
 
 @dataclasses.dataclass(frozen=True)
