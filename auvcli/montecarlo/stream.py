@@ -21,7 +21,7 @@ kept arrays (exact percentiles: the same numbers as the in-memory result).
 Why CSV chunks and not Parquet: ``results.csv`` stays byte-identical to the in-memory table and
 to earlier versions (the report links it, users' scripts read it), appending text needs only
 pandas, and pyarrow is a large compiled dependency that auvcli does not have. The price is size:
-about 1.5 kB per (sample, law) row, 4.6 GB at 10^6 samples of the yaw study.
+about 1.6 kB per (sample, law) row, 4.8 GB at 10^6 samples of the yaw study.
 """
 
 from __future__ import annotations
