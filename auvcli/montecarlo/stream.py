@@ -21,7 +21,7 @@ kept arrays (exact percentiles: the same numbers as the in-memory result).
 Why CSV chunks and not Parquet: ``results.csv`` stays byte-identical to the in-memory table and
 to earlier versions (the report links it, users' scripts read it), appending text needs only
 pandas, and pyarrow is a large compiled dependency that auvcli does not have. The price is size:
-about 1.5 kB per (sample, law) row, 4.6 GB at 10^6 samples of the yaw study.
+about 1.6 kB per (sample, law) row, 4.8 GB at 10^6 samples of the yaw study.
 """
 
 from __future__ import annotations
@@ -39,7 +39,10 @@ from auvcli.montecarlo.chunks import ChunkResult, Plan, in_order
 from auvcli.montecarlo.run import SUMMARY_KEYS, MonteCarloResult, success_of, table_rows
 from auvcli.montecarlo.sampling import draw_factors
 from auvcli.montecarlo.spec import MonteCarloSection
-from auvcli.output.serialize import csv_text
+from auvcli.output.serialize import DEFAULT_FLOAT_FORMAT, csv_text
+
+#: Characters that make the csv module quote a cell (the fast path leaves such a table to pandas).
+_QUOTED = frozenset(',"\r\n')
 
 
 @dataclasses.dataclass(frozen=True)
@@ -98,31 +101,84 @@ class ResultsTable:
         self._parts: dict[str, Path] = {}
 
     def add(self, rows: dict[str, pd.DataFrame]) -> None:
-        """Append ``rows[law]`` (a chunk's rows of each law) as CSV text (the header is kept once)."""
+        """Append ``rows[law]`` (a chunk's rows of each law) as CSV text (the header once, atop the first part)."""
         if not self._parts:
             self._parts = {law: self.path.with_name(f".{self.path.name}.{i}.part") for i, law in enumerate(rows)}
         if list(rows) != list(self._parts):
             raise ValueError(f"ResultsTable: laws of a chunk {list(rows)} differ from the first chunk's")
         for law, part in self._parts.items():
-            text = csv_text(rows[law])
-            head, _, body = text.partition("\n")
-            if self.header is None:
+            head, body = table_text(rows[law])
+            first = self.header is None
+            if first:
                 self.header = head + "\n"
             elif head + "\n" != self.header:
                 raise ValueError(f"ResultsTable: columns of a chunk ({head!r}) differ from the first chunk's")
             with part.open("a", encoding="utf-8", newline="\n") as fh:
-                fh.write(body)
+                fh.write(self.header + body if first else body)
 
     def close(self) -> Path:
-        """Join the parts into :attr:`path` (header, then each law's rows) and delete them."""
-        with self.path.open("w", encoding="utf-8", newline="\n") as out:
-            out.write(self.header or "")
-            for part in self._parts.values():
-                with part.open(encoding="utf-8", newline="\n") as fh:
-                    shutil.copyfileobj(fh, out, 1 << 20)
-        for part in self._parts.values():
-            part.unlink()
+        """Append the other laws' parts to the first one's (header and rows) as bytes; it becomes :attr:`path`."""
+        parts = list(self._parts.values())
+        if not parts:
+            self.path.write_bytes(b"")
+            return self.path
+        with parts[0].open("ab") as out:  # the first law's rows are not copied again (a third of 10^6 samples' GBs)
+            for part in parts[1:]:
+                with part.open("rb") as fh:
+                    shutil.copyfileobj(fh, out, 1 << 22)
+                part.unlink()
+        parts[0].replace(self.path)
         return self.path
+
+
+def table_text(df: pd.DataFrame, float_format: str = DEFAULT_FLOAT_FORMAT) -> tuple[str, str]:
+    """``(header, body)`` of :func:`auvcli.output.serialize.csv_text` of ``df``: the same bytes, about 3x faster.
+
+    A cell's text is csv_text's rule written out (``float_format % x`` for a float, an empty cell for
+    NaN, ``str`` of an integer, ``True``/``False``, a string as it is), formatted column by column
+    instead of through pandas' per-cell formatter objects. A table that needs anything else (a
+    dtype other than float64, integer, bool or string; a string that the csv module would quote or
+    that is empty; a missing string) is written by :func:`csv_text` itself.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        The rows (their index is not written).
+    float_format : str
+        printf-style format of a float cell.
+
+    Returns
+    -------
+    (str, str)
+        The header line (without its newline) and the rows, each ``\\n``-terminated.
+    """
+    cols = [_cells(df[c].to_numpy(), float_format) for c in df.columns]
+    if not cols or any(c is None for c in cols) or not all(isinstance(c, str) and _plain(c) for c in df.columns):
+        head, _, body = csv_text(df, float_format=float_format).partition("\n")
+        return head, body
+    return ",".join(df.columns), "".join([",".join(r) + "\n" for r in zip(*cols, strict=True)])
+
+
+def _plain(text: str) -> bool:
+    """Whether the csv module writes ``text`` unquoted (non-empty, no delimiter, quote or line break)."""
+    return bool(text) and _QUOTED.isdisjoint(text)
+
+
+def _cells(v: np.ndarray, float_format: str) -> list[str] | None:
+    """The CSV text of each value of one column (None: a column :func:`table_text` leaves to pandas)."""
+    if v.dtype == np.float64:
+        out = [float_format % x for x in v.tolist()]
+        for i in np.flatnonzero(np.isnan(v)).tolist():
+            out[i] = ""
+        return out
+    if v.dtype.kind in "iu":
+        return [str(x) for x in v.tolist()]
+    if v.dtype.kind == "b":
+        return ["True" if x else "False" for x in v.tolist()]
+    if v.dtype.kind == "O":
+        out = v.tolist()
+        return out if all(isinstance(x, str) and _plain(x) for x in out) else None
+    return None
 
 
 class YawDigest:
@@ -187,4 +243,4 @@ def reduce_streamed(plan: Plan, parts: Iterable[ChunkResult], *, table: ResultsT
     return digest.result("per-sample" if trimmed else "nominal", max(residuals))
 
 
-__all__ = ["Digest", "ResultsTable", "SampleIndex", "YawDigest", "reduce_streamed"]
+__all__ = ["Digest", "ResultsTable", "SampleIndex", "YawDigest", "reduce_streamed", "table_text"]
