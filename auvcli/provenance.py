@@ -213,7 +213,8 @@ def resolved_config(config: Any) -> dict[str, Any]:
         else ``configs/...`` for a shipped file, else absolute), ``origin`` (how it was chosen:
         ``--config``, ``auvcli.toml`` found in the working folder, or ``shipped``),
         ``sha256`` (of its bytes), ``vehicle``
-        (``file``, ``sha256``, ``water_density_kg_m3``, ``model``: the registered vehicle model),
+        (``file``, ``sha256``, ``water_density_kg_m3``, ``model``: the registered vehicle model,
+        ``title``: its file's ``[source] name``),
         ``scenario`` (the parsed TOML as written) and ``sections`` (every section reader's result, defaults applied).
     """
     path = getattr(config, "path", None)
@@ -229,6 +230,7 @@ def resolved_config(config: Any) -> dict[str, Any]:
             "sha256": file_sha256(vfile),
             "water_density_kg_m3": _plain(getattr(vehicle, "water_density", None)),
             "model": getattr(vehicle, "model", None),
+            "title": getattr(vehicle, "title", None),
         },
         "scenario": _plain(getattr(config, "raw", {})),
         "sections": {name: _plain(sections[name]) for name in sorted(sections)},

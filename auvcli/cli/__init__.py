@@ -213,7 +213,10 @@ def _run(args: list[str]) -> tuple[int, str | None]:
     try:
         rv = app(args=args, standalone_mode=False, prog_name="auvcli")
     except AuvcliError as exc:
-        return exc.exit_code, str(exc)
+        from auvcli.cli.app import _VEHICLE
+
+        infeasible = exc.exit_code == 3 and _VEHICLE and not str(exc).startswith(_VEHICLE[1])
+        return exc.exit_code, f"{_VEHICLE[1]}: {exc}" if infeasible else str(exc)  # the vehicle it is infeasible for
     except typer.Exit as exc:
         if isinstance(exc.__cause__, KeyboardInterrupt):  # Typer turns Ctrl-C into Exit(130)
             return 130, "interrupted"

@@ -28,7 +28,8 @@ CONFIG_RULE = ("Config: --config FILE if given, else auvcli.toml in the current 
 #: The stderr lines naming the input files the running command read (announced when it succeeds;
 #: cleared when a command starts).
 _USED: list[str] = []
-#: The registered name of the vehicle the running command flies (the ``vehicle`` field of its JSON).
+#: The registered name and the title of the vehicle the running command flies (the ``vehicle`` and
+#: ``vehicle_title`` fields of its JSON).
 _VEHICLE: list[str] = []
 
 
@@ -162,7 +163,7 @@ def get_config(path: Path | None, vehicle: str | None = None) -> Config:
     """Load the scenario config: ``--config FILE``, else ./auvcli.toml, else the shipped paper config.
 
     The config and the vehicle file it names are announced on stderr when the command succeeds
-    (with the vehicle's name when it is not the default model); the JSON output names the vehicle.
+    (with the vehicle's title, how it was chosen and its water); the JSON output names the vehicle.
 
     Parameters
     ----------
@@ -172,23 +173,24 @@ def get_config(path: Path | None, vehicle: str | None = None) -> Config:
         The ``--vehicle NAME|FILE`` value (replaces the config's vehicle).
     """
     from auvcli.resources import find_file
-    from auvcli.vehicle.models import DEFAULT, MODELS
+    from auvcli.vehicle.models import MODELS
 
     cfg = load_config(check_file_option(path, "--config")).with_vehicle(vehicle)
     line = config_line(cfg)
     if line not in _USED:
         _USED.append(line)
     v = cfg.vehicle
-    _VEHICLE[:] = [v.model]
-    title = "" if v.model == DEFAULT else f"{MODELS[v.model].title}, "
+    _VEHICLE[:] = [v.model, v.title]
+    water = f"; water {v.water_density:g} kg/m^3"
     if v.chosen_by:
-        note_file("vehicle", v.file, f"{MODELS[v.model].title}, {v.chosen_by}; water {v.water_density:g} kg/m^3")
+        note_file("vehicle", v.file, f"{v.title}, {v.chosen_by}{water}")
         return cfg
-    written = str((cfg.raw.get("vehicle") or {}).get("file", MODELS[v.model].file))
-    base = Path(cfg.path).resolve().parent
-    shipped = find_file(written, base)[0] is None  # not next to the config: the shipped copy
-    note_file("vehicle", v.file, f"{title}[vehicle] file of {cfg.display_path}"
-                                 + (", the shipped copy" if shipped else ""))
+    table = cfg.raw.get("vehicle") or {}
+    key = "file" if "file" in table or "model" not in table else "model"
+    written = str(table.get("file", MODELS[v.model].file))
+    shipped = find_file(written, Path(cfg.path).resolve().parent)[0] is None  # not next to the config
+    note_file("vehicle", v.file, f"{v.title}, [vehicle] {key} of {cfg.display_path}"
+                                 + (", the shipped copy" if shipped else "") + water)
     return cfg
 
 
@@ -231,9 +233,10 @@ def dumps(obj: Any) -> str:
 
 
 def emit_json(obj: Any) -> None:
-    """Write ``obj`` as JSON to stdout; a record of a command that read a vehicle ends with its ``vehicle`` name."""
+    """Write ``obj`` as JSON to stdout; a record of a command that read a vehicle ends with its ``vehicle`` name
+    and ``vehicle_title``."""
     if _VEHICLE and isinstance(obj, dict) and "vehicle" not in obj:
-        obj = {**obj, "vehicle": _VEHICLE[0]}
+        obj = {**obj, "vehicle": _VEHICLE[0], "vehicle_title": _VEHICLE[1]}
     sys.stdout.write(dumps(obj) + "\n")
 
 

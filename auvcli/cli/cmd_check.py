@@ -64,6 +64,8 @@ def check_cmd(
                    "reproduction_passes": by["model-vs-paper"]["pass"], "eq22_on_model": not quick,
                    "ok": n["fail"] == 0, "checks": [c.record() for c in checks]})
     else:
+        typer.echo(f"The paper's checks on the {cfg.vehicle.title} (they apply to that vehicle only: its printed "
+                   "numbers are this vehicle's)")
         shown = checks if verbose else [c for c in checks if c.status == "fail"]
         w = max([len(c.id) for c in shown] or [2])
         if shown:

@@ -107,10 +107,11 @@ def design_cmd(
     if law_lines:
         from auvcli.control.laws import DESCRIPTION
 
-        typer.echo(f"{sec.law} {law.plane} law at u0 = {u0:g} m/s ({res.model} model): {DESCRIPTION[sec.law]}")
+        typer.echo(f"{cfg.vehicle.title}: {sec.law} {law.plane} law at u0 = {u0:g} m/s ({res.model} model): "
+                   f"{DESCRIPTION[sec.law]}")
         typer.echo(f"  the paper's law (eq. 28) on this model, for comparison: {rec['smc_law']}")
     else:
-        typer.echo(f"sliding-mode {law.plane} law at u0 = {u0:g} m/s ({res.model} model)")
+        typer.echo(f"{cfg.vehicle.title}: sliding-mode {law.plane} law at u0 = {u0:g} m/s ({res.model} model)")
         typer.echo(f"  {rec['law']}")
     typer.echo(f"  poles   {', '.join(f'{p:g}' for p in law.poles)}   eta {law.eta[0]:g} ({res.eta_rule})   "
                f"phi {law.phi[0]:g}")

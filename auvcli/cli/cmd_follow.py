@@ -179,7 +179,8 @@ def _follow_one(*, vehicle, out, json_out, emit, opts: _Options, folder_shown: P
             emit_json(json_safe(result.summary()))
         return cfg.vehicle.model, result, str(cfg.display_path)
     met = result.metrics
-    typer.echo(f"mission {shown}: {len(spec.waypoints) - 1} legs, {spec.leg_lengths.sum() / 1000:.3g} km, "
+    typer.echo(f"{cfg.vehicle.title}: mission {shown}: {len(spec.waypoints) - 1} legs, "
+               f"{spec.leg_lengths.sum() / 1000:.3g} km, "
                f"{len(missions)} mission(s) x {len(law_list)} law(s); metrics after {spec.transient:g} s")
     typer.echo(f"{'run':<28} {'finish s':>9} {'y_e RMS m':>10} {'y_e max m':>10} {'z_e RMS m':>10} "
                f"{'rudder TV':>10} {'stern TV':>9}")

@@ -58,7 +58,7 @@ def linearize_cmd(
     if json_out:
         emit_json(lm.record(0))
         return
-    typer.echo(f"{method} {plane}-plane model at u0 = {u0:g} m/s")
+    typer.echo(f"{params.name}: {method} {plane}-plane model at u0 = {u0:g} m/s")
     rec = lm.record(0)
     typer.echo("units: states " + ", ".join(f"{n} [{u}]" for n, u in zip(lm.states, rec["state_units"], strict=True))
                + "; inputs " + ", ".join(f"{n} [{u}]" for n, u in zip(lm.inputs, rec["input_units"], strict=True)))

@@ -147,15 +147,15 @@ def montecarlo_cmd(
     if json_out:
         emit_json(json_safe(summary))
         return
-    _print_yaw(result, summary, spec, out)
+    _print_yaw(result, summary, spec, out, cfg.vehicle.title)
 
 
-def _print_yaw(result, summary: dict, spec, out: Path) -> None:
+def _print_yaw(result, summary: dict, spec, out: Path, vehicle: str) -> None:
     """The yaw Monte Carlo's text summary: success and median metrics per law."""
     from auvcli.report import names as N
 
     laws = ", ".join(summary["laws"])
-    typer.echo(f"Monte Carlo: {len(result)} samples at {spec.speed:g} m/s, seed {spec.seed}; laws {laws} on the "
+    typer.echo(f"{vehicle}: Monte Carlo: {len(result)} samples at {spec.speed:g} m/s, seed {spec.seed}; laws {laws} on the "
                f"same samples, designed on the nominal model; worst.csv lists the worst samples of "
                f"{spec.switching} (--switching)")
     typer.echo(f"success: |final heading error| <= {math.degrees(spec.heading_tolerance):g} deg and saturated "
@@ -213,6 +213,7 @@ def _coupled(cfg, spec, out: Path, force: bool, json_out: bool, executor, ideal_
     from auvcli.output.serialize import json_safe
     from auvcli.report import layout as L
     from auvcli.report.autopilot_html import montecarlo_page
+    from auvcli.report.names import vehicle_fields
 
     man = dataclasses.replace(autopilot_with_sensors(cfg, ideal_sensors),
                               law_tuning=cfg.section("design").tuning)  # ismc / sta
@@ -224,14 +225,15 @@ def _coupled(cfg, spec, out: Path, force: bool, json_out: bool, executor, ideal_
                                         lambda u: dive_design_spec(cfg, u),
                                         spec, man, executor=executor, users=users, threads=threads,
                                         reduce=functools.partial(reduce_streamed, table=table))
-        summary = result.summary()
+        summary = {**result.summary(), **vehicle_fields(cfg)}
         od.write_json("summary.json", json_safe(summary))
         od.write_provenance(cfg, seed=result.samples.seed, extra={"autopilot": "coupled", "loop": summary["loop"]})
-        od.write_text("index.html", montecarlo_page(result, files=L.folder_files(od.tmp), out=od.path))
+        od.write_text("index.html", montecarlo_page(result, files=L.folder_files(od.tmp), out=od.path,
+                                                      vehicle=cfg.vehicle.title))
     if json_out:
         emit_json(json_safe(summary))
         return
-    typer.echo(f"Monte Carlo (coupled autopilot): {len(result)} samples at {spec.speed:g} m/s, seed {spec.seed}")
+    typer.echo(f"{cfg.vehicle.title}: Monte Carlo (coupled autopilot): {len(result)} samples at {spec.speed:g} m/s, seed {spec.seed}")
     lw = max(6, *(len(law) for law in summary["laws"]))  # a user's law's name is longer
     typer.echo(f"{'law':<{lw}} {'heading ok':>10} {'depth ok':>9} {'both':>7} {'rudder TV':>10} {'stern TV':>9}")
     for law in summary["laws"]:

@@ -219,7 +219,8 @@ def simulate_cmd(
                    **({"mcap": str(mcap)} if mcap is not None else {}),
                    **({"out": str(out), "files": files} if folder else {})})
         return
-    typer.echo(f"closed loop at u0 = {u0:g} m/s, {sw} switching, {plant} plant, dt = {res.dt:g} s, "
+    typer.echo(f"{cfg.vehicle.title}: closed loop at u0 = {u0:g} m/s, {sw} switching, {plant} plant, "
+               f"dt = {res.dt:g} s, "
                f"{res.duration:g} s")
     notes = settings_notes(sim, cfg.vehicle.load())
     if notes:
@@ -263,7 +264,7 @@ def held_records(des, params, sim, plant: str) -> dict:
     from auvcli.logs.read import plot_records
 
     return plot_records(held=des.trim.inputs[0] if plant == "nonlinear" and des.trim is not None else None,
-                        fin_limit=params.fin_limit if sim.rudder_saturation else None)
+                        fin_limit=params.fin_limit if sim.rudder_saturation else None, vehicle=params.name)
 
 
 def write_outputs(res, meta: dict, *, out: Path | None, folder: bool, force: bool, epoch_ns: int,

@@ -82,7 +82,8 @@ def study_cmd(
         return
     from auvcli.report.names import count
 
-    typer.echo(f"design study ({study.mode}): {count(len(result), 'point')}, {summary['n_feasible']} feasible "
+    typer.echo(f"{cfg.vehicle.title}: design study ({study.mode}): {count(len(result), 'point')}, "
+               f"{summary['n_feasible']} feasible "
                f"(designed, flown and settled), {summary['n_front']} on the Pareto front; Monte Carlo "
                f"{count(study.mc_samples, 'sample')} per point")
     typer.echo(f"{'point':>5} {'poles 1/s':>16} {'eta':>7} {'phi':>6} {'u0 m/s':>6} {'settle s':>8} "

@@ -208,7 +208,8 @@ def _sweep_one(*, vehicle, out, json_out, emit, opts: _Options, folder_shown: Pa
                                  "schedule": {"skipped": skip} if sched is None else sched.summary(),
                                  "rows": df.to_dict(orient="records")}))
         return cfg.vehicle.model, result, str(cfg.display_path)
-    typer.echo(f"sweep over {count(len(result), 'speed')} ({format_speed(result.speed.min())} .. "
+    typer.echo(f"{cfg.vehicle.title}: sweep over {count(len(result), 'speed')} "
+               f"({format_speed(result.speed.min())} .. "
                f"{format_speed(result.speed.max())} m/s), "
                f"{int(result.feasible.sum())} feasible; manoeuvre: the config's [simulation] section")
     typer.echo(f"{'u0 m/s':>7} {'rpm':>6} {'K_v':>9} {'K_r':>9} {'gain':>8} {'settle s':>8}  feasible / reason")

@@ -25,7 +25,7 @@ def trim_cmd(
     if json_out:
         emit_json(rec)
         return
-    typer.echo(f"trim at u0 = {rec['speed_mps']:g} m/s (rho = {params.water_density:g} kg/m^3)")
+    typer.echo(f"{params.name}: trim at u0 = {rec['speed_mps']:g} m/s (rho = {params.water_density:g} kg/m^3)")
     typer.echo(f"  rudder       {_rad(rec['rudder_rad'])} rad")
     typer.echo(f"  stern plane  {_rad(rec['stern_plane_rad'])} rad")
     typer.echo(f"  propeller    {rec['propeller_rpm']:.2f} rpm")

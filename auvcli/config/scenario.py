@@ -39,6 +39,11 @@ class VehicleSection:
         """Load and validate the vehicle data file (its model's parameters)."""
         return vehicles.load(self.model, self.file, self.water_density)
 
+    @property
+    def title(self) -> str:
+        """The vehicle as printed in every output: its file's ``[source] name`` (``"REMUS 100"``)."""
+        return self.load().name
+
 
 @dataclasses.dataclass(frozen=True)
 class Config:

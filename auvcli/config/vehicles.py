@@ -74,7 +74,24 @@ def resolve(spec: str, base: Path) -> tuple[str, Path]:
             raise UsageError(f"--vehicle: the vehicle file {MODELS[spec].file} of {spec} is missing")
         return spec, found.resolve()
     p = Path(spec).expanduser()
+    if "," in spec and not p.is_file():
+        raise UsageError(f"--vehicle: value {spec!r} is a comma list: only follow and sweep take a comma list of "
+                         "vehicles; this command flies one (a registered model or a vehicle file)")
     if not spec.strip() or not p.is_file():
         raise UsageError(f"--vehicle: value {spec!r} is neither a registered model ({', '.join(MODELS)}) "
                          f"nor a vehicle file")
+    _not_a_scenario(p)
     return model_of_file(p), p.resolve()
+
+
+def _not_a_scenario(path: Path) -> None:
+    """Refuse (one line) a scenario config named as a vehicle file (it has none of the vehicle files' sections)."""
+    from auvcli.config.scenario import SECTION_READERS
+
+    raw = load_toml(path)
+    if any(marker in raw for _, marker in LOADERS.values()) or "source" in raw:
+        return
+    if set(raw) & {"vehicle", *SECTION_READERS}:
+        marks = " or ".join(f"[{m}] ({MODELS[n].title})" for n, (_, m) in LOADERS.items())
+        raise UsageError(f"--vehicle: {path} is a scenario config (--config), not a vehicle file: a vehicle file "
+                         f"has [source] and {marks}")

@@ -64,9 +64,12 @@ MCAP_MAGIC = b"\x89MCAP0\r\n"
 HELD_INPUTS = "held_inputs"
 #: Metadata record of a log whose fins are clipped: ``{"fin_limit_rad": limit}`` (the actuator figure's lines).
 ACTUATOR_LIMITS = "actuator_limits"
+#: Metadata record naming the vehicle flown: ``{"title": its file's [source] name}`` (the plots' titles).
+VEHICLE = "vehicle"
 
 
-def plot_records(*, held: Iterable[float] | None = None, fin_limit: float | None = None) -> dict:
+def plot_records(*, held: Iterable[float] | None = None, fin_limit: float | None = None,
+                 vehicle: str | None = None) -> dict:
     """The metadata records that let a log's plots show what its topics do not (every writer uses these).
 
     Parameters
@@ -76,13 +79,18 @@ def plot_records(*, held: Iterable[float] | None = None, fin_limit: float | None
         propeller are held there (at trim) and are not in its topics.
     fin_limit : float, optional
         The fin saturation, rad, when the run clips its fins.
+    vehicle : str, optional
+        The vehicle flown: its title (its file's ``[source] name``), named in the plots' titles.
 
     Returns
     -------
     dict
-        ``{HELD_INPUTS: {...}}`` and/or ``{ACTUATOR_LIMITS: {"fin_limit_rad": ...}}`` (empty: neither).
+        ``{HELD_INPUTS: {...}}``, ``{ACTUATOR_LIMITS: {"fin_limit_rad": ...}}`` and/or ``{VEHICLE: {...}}``
+        (empty: none).
     """
-    out: dict[str, dict[str, float]] = {}
+    out: dict[str, dict[str, Any]] = {}
+    if vehicle:
+        out[VEHICLE] = {"title": str(vehicle)}
     if held is not None:
         u = [float(x) for x in held]
         out[HELD_INPUTS] = {"stern_plane_actual": u[1], "propeller_actual": u[2]}

@@ -19,6 +19,7 @@ from auvcli.autopilot.study import AutopilotRuns, Feasibility
 from auvcli.report import layout as L
 from auvcli.report.autopilot_html import render
 from auvcli.report.figures import C_CMD, C_LIM, C_SIGN, C_TANH, figure_legend, legend_outside, limit_lines
+from auvcli.report.names import vehicle_fields, vehicle_title
 from auvcli.report.save import shown_and_alternates
 from auvcli.vehicle.dynamics import STATE_NAMES
 
@@ -202,7 +203,7 @@ def _draw(key: str, study: AutopilotRuns, feas: Feasibility | None) -> Figure:
 
 
 def figure_files(inputs: tuple, names: Sequence[str], formats: Sequence[str] = ("png",), dpi: float = 100,
-                 ) -> dict[str, list[tuple[str, bytes]]]:
+                 vehicle: str = "") -> dict[str, list[tuple[str, bytes]]]:
     """Draw the figures ``names`` and return their files' bytes (nothing written; the bytes
     :func:`auvcli.report.save.save_figure` writes).
 
@@ -214,19 +215,21 @@ def figure_files(inputs: tuple, names: Sequence[str], formats: Sequence[str] = (
         Keys of :func:`figure_plan`, or ``"feasibility"``.
     formats : sequence of str
     dpi : float
+    vehicle : str
+        The vehicle's title, named in each figure's title (:func:`auvcli.report.save.name_vehicle`).
 
     Returns
     -------
     dict
         key -> [(file name, bytes), ...] in the order of ``formats``.
     """
-    from auvcli.report.save import figure_bytes
+    from auvcli.report.save import figure_bytes, name_vehicle
 
     study, feas = inputs
     stems = {**figure_plan(study), "feasibility": "feasibility"}
     out = {}
     for key in names:
-        fig = _draw(key, study, feas)
+        fig = name_vehicle(_draw(key, study, feas), vehicle)
         out[key] = [(f"{stems[key]}.{f}", figure_bytes(fig, f, dpi=dpi)) for f in formats]
         fig.clear()
     return out
@@ -262,9 +265,10 @@ def write(od, study: AutopilotRuns, feas: Feasibility, checks: AutopilotChecks, 
     summ = summary(study, feas, checks)
     from auvcli.output.serialize import json_safe
 
-    od.write_json("summary.json", json_safe(summ))
+    od.write_json("summary.json", json_safe({**summ, **vehicle_fields(config)}))
     keys = [*figure_plan(study), "feasibility"]
-    rendered = figure_files((study, feas), keys, formats, dpi)
+    vt = vehicle_title(config)
+    rendered = figure_files((study, feas), keys, formats, dpi, vehicle=vt)
     images, alternates = {}, {}
     for key in keys:
         names = []
@@ -274,5 +278,5 @@ def write(od, study: AutopilotRuns, feas: Feasibility, checks: AutopilotChecks, 
         images[key], alternates[key] = shown_and_alternates(names)
     od.write_provenance(config, extra={"loop": summ["loop"]})  # what was flown (--ideal-sensors: sensors null)
     od.write_text("index.html", render(study, feas, checks, images=images, files=L.folder_files(od.tmp), out=od.path,
-                                       alternates=alternates, folder=od.tmp, self_contained=self_contained))
+                                       alternates=alternates, folder=od.tmp, self_contained=self_contained, vehicle=vt))
     return summ

@@ -109,8 +109,9 @@ def _table(df: pd.DataFrame, cols: Sequence[tuple[str, str, str]]) -> str:
 
 
 def render(study: AutopilotRuns, feas: Feasibility, checks: AutopilotChecks, *, images: dict, files: Sequence[str],
-           out=None, alternates: dict | None = None, folder=None, self_contained: bool = False) -> str:
-    """The HTML page of the study.
+           out=None, alternates: dict | None = None, folder=None, self_contained: bool = False,
+           vehicle: str = "") -> str:
+    """The HTML page of the study (``vehicle``: the vehicle's title, named in the header).
 
     Parameters
     ----------
@@ -151,7 +152,7 @@ def render(study: AutopilotRuns, feas: Feasibility, checks: AutopilotChecks, *, 
     csteps = ", ".join(f"{math.degrees(h):g}° at {t:g} s" for t, h in sp.course_steps) or "none"
     ds = d.dive_specs[0]
     body = f"""
-<h1>Coupled autopilot: steering and diving together (beyond the paper)</h1>
+<h1>Coupled autopilot of the {L.escape(vehicle)}: steering and diving together (beyond the paper)</h1>
 <p class="sub">The paper designs the yaw plane only and names the limitation itself (section 3). Here the
 yaw sliding-mode law (rudder, [design]) and a depth sliding-mode law (stern plane, [design.dive], the
 same design method: Ackermann with one pole at 0, S the left null vector, g = −η/(Sᵀb), boundary layer φ)
@@ -194,11 +195,12 @@ sensor draws). Feasible range:
 {_table(feas.table, _FEAS_COLS)}
 {fig('feasibility', 'Depth step against speed')}
 """
-    return L.page("Coupled autopilot", body, "autopilot", files, out=out, folder=folder, self_contained=self_contained)
+    return L.page(f"Coupled autopilot ({vehicle})", body, "autopilot", files, out=out, folder=folder,
+                  self_contained=self_contained)
 
 
-def montecarlo_page(result: CoupledMonteCarloResult, *, files, out=None) -> str:
-    """A short HTML page of the coupled Monte Carlo (success rates and medians per law).
+def montecarlo_page(result: CoupledMonteCarloResult, *, files, out=None, vehicle: str = "") -> str:
+    """A short HTML page of the coupled Monte Carlo (success rates and medians per law; ``vehicle``: its title).
 
     Parameters
     ----------
@@ -217,7 +219,8 @@ def montecarlo_page(result: CoupledMonteCarloResult, *, files, out=None) -> str:
                     f"<td>{L.num(m['stern_plane_total_variation_rad'], '.4g')}</td>"
                     f"<td>{L.num(m['heading_control_energy'], '.4g')}</td><td>{L.num(m['stern_plane_energy'], '.4g')}"
                     f"</td><td>{L.num(m['depth_settling_time_s'], '.4g')}</td></tr>")
-    body = (f"<h1>Monte Carlo: coupled autopilot, {len(result)} samples at {result.spec.speed:g} m/s, seed "
+    body = (f"<h1>Monte Carlo: coupled autopilot of the {L.escape(vehicle)}, {len(result)} samples at "
+            f"{result.spec.speed:g} m/s, seed "
             f"{result.samples.seed}</h1><p class='sub'>Yaw and depth laws designed on the nominal model; each sample "
             "flies the [autopilot] combined manoeuvre with its current and initial heading error. Success: "
             f"|final heading error| &le; {s['heading_tolerance_deg']:g}&deg; and |final depth error| &le; "
@@ -227,7 +230,7 @@ def montecarlo_page(result: CoupledMonteCarloResult, *, files, out=None) -> str:
             "<table><tr><th class='l'>law</th><th>heading success</th><th>depth success</th><th>both</th>"
             "<th>rudder TV (rad, median)</th><th>stern TV (rad, median)</th><th>rudder energy (median)</th>"
             "<th>stern energy (median)</th><th>depth settling (s, median)</th></tr>" + "".join(rows) + "</table>")
-    return L.page("Monte Carlo (coupled autopilot)", body, "montecarlo", files, out=out)
+    return L.page(f"Monte Carlo (coupled autopilot, {vehicle})", body, "montecarlo", files, out=out)
 
 
 def _allowance(s: dict) -> str:

@@ -40,9 +40,10 @@ from auvcli.report import mission_figures as F
 from auvcli.report.law_text import design_text as _design_text
 from auvcli.report.law_text import pid_gains
 from auvcli.report.layout import escape as _e
-from auvcli.report.names import law_title
-from auvcli.report.save import save_figure, shown_and_alternates
+from auvcli.report.names import law_title, vehicle_fields, vehicle_title
+from auvcli.report.save import name_vehicle, save_figure, shown_and_alternates
 from auvcli.vehicle.dynamics import STATE_NAMES
+from auvcli.vehicle.models import title_of
 
 CONTROL = ("rudder_actual", "stern_plane_actual", "propeller_actual", "yaw_error", "depth_error")
 REFERENCE = ("heading_command", "pitch_command", "depth_command", "cross_track", "vertical_track",
@@ -122,7 +123,7 @@ def write(od: OutputDir, result, config, *, fin_limit: float, mission_file: str 
     od.write_csv("metrics.csv", result.to_pandas())
     od.write_csv("laws.csv", result.law_summary().reset_index())
     rec = json_safe(result.summary())
-    od.write_json("metrics.json", rec)
+    od.write_json("metrics.json", {**rec, **vehicle_fields(config)})
     runs = shown_runs(result)
     figs = [("track", F.track(result, runs)), ("errors", F.errors(result, runs)),
             ("actuators", F.actuators(result, runs, fin_limit)), ("current", F.current(result, runs))]
@@ -130,6 +131,7 @@ def write(od: OutputDir, result, config, *, fin_limit: float, mission_file: str 
         figs.append(("batch", F.batch_metrics(result)))
     images, alternates = {}, {}
     for stem, fig in figs:
+        name_vehicle(fig, vehicle_title(config))
         images[stem], alternates[stem] = shown_and_alternates(save_figure(fig, od, stem, formats=formats, dpi=dpi))
     mcaps = []
     for law in result.laws:
@@ -137,7 +139,8 @@ def write(od: OutputDir, result, config, *, fin_limit: float, mission_file: str 
         name = f"{law.replace('/', '-')}.mcap"  # a per-plane pair yaw/depth: yaw-depth.mcap
         write_topics(od.file(name), mcap_topics(result, i),
                      metadata={"metrics": rec["runs"][i], "design": rec["designs"].get(law, {}),
-                               "mission_file": mission_file, **plot_records(fin_limit=fin_limit)})
+                               "mission_file": mission_file,
+                               **plot_records(fin_limit=fin_limit, vehicle=vehicle_title(config))})
         mcaps.append(name)
     prov = od.write_provenance(config, extra={"mission_file": mission_file, "backend": result.backend,
                                               "loop": rec.get("loop")})  # what was flown, not the config
@@ -418,7 +421,8 @@ def render(result, rec: dict, provenance: dict, images: dict, mcaps: Sequence[st
     rows[at:at] = [(F.law_label(law), _design_text(d.get(law))) for law in result.laws if law not in law_rows]
     settings = "".join(f"<tr><th class='l'>{k}</th><td class='l'>{v}</td></tr>" for k, v in rows)
     flown = " vs ".join(law_title(law) for law in result.laws)  # the laws flown: "SMC vs PID", or "PID" alone
-    body = (f"<h1>Path following: {len(wp) - 1}-leg mission, {_e(flown)}</h1>"
+    vt = title_of(provenance.get("config"))
+    body = (f"<h1>Path following of the {_e(vt)}: {len(wp) - 1}-leg mission, {_e(flown)}</h1>"
             f"<div class='tablewrap'><table><tbody>{settings}</tbody></table></div>"
             f"<h2>Laws side by side</h2>{_laws_table(result)}"
             f"<h2>Metrics per run</h2>{_metrics_table(result)}<h2>Time per leg</h2>{_legs_table(result)}"
@@ -430,7 +434,7 @@ def render(result, rec: dict, provenance: dict, images: dict, mcaps: Sequence[st
                 ("current", "Ocean current" + drawn),
                 ("batch", f"Every mission of the batch ({len(result.missions)}), each flown by every law")
             ) if stem in images))
-    return L.page("Mission", body, "mission", files, out=out, folder=folder, self_contained=self_contained)
+    return L.page(f"Mission ({vt})", body, "mission", files, out=out, folder=folder, self_contained=self_contained)
 
 
 def _flown_phi(designs: dict, plane: str, configured: float) -> str:

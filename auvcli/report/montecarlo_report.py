@@ -27,7 +27,8 @@ from auvcli.output.serialize import json_safe
 from auvcli.report import layout as L
 from auvcli.report.layout import escape
 from auvcli.report.montecarlo_figures import LABELS, failure_map, histograms
-from auvcli.report.save import save_figure, shown_and_alternates
+from auvcli.report.names import vehicle_fields, vehicle_title
+from auvcli.report.save import name_vehicle, save_figure, shown_and_alternates
 from auvcli.vehicle.models import title_of
 
 FILES = ("results.csv", "worst.csv", "summary.json", "histograms.png", "failures.png", "provenance.json",
@@ -69,7 +70,7 @@ def write(od: OutputDir, result: MonteCarloResult, summary: dict, config, *, for
     if not results_written:
         od.write_csv("results.csv", result.to_pandas())
     od.write_csv("worst.csv", result.worst(count=20))
-    od.write_json("summary.json", json_safe(summary))
+    od.write_json("summary.json", json_safe({**summary, **vehicle_fields(config)}))
     title = (f"Monte Carlo: {len(result)} samples at {result.spec.speed:g} m/s, seed {result.samples.seed} "
              f"(same samples for every law)")
     images, alternates = {}, {}
@@ -77,7 +78,7 @@ def write(od: OutputDir, result: MonteCarloResult, summary: dict, config, *, for
     for stem, fig in (("histograms", histograms(result.metrics, result.success, result.laws, title)),
                       ("failures", failure_map(current, result.metrics, result.success, result.laws,
                                                math.degrees(result.spec.heading_tolerance)))):
-        names = save_figure(fig, od, stem, formats=formats, dpi=dpi)
+        names = save_figure(name_vehicle(fig, vehicle_title(config)), od, stem, formats=formats, dpi=dpi)
         plt.close(fig)
         images[stem], alternates[images[stem]] = shown_and_alternates(names)
     prov = od.write_provenance(config, seed=result.samples.seed, extra={"backend": result.backend})

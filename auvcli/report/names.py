@@ -187,3 +187,16 @@ def cell(x: float, width: int, fmt: str, missing: str = "-") -> str:
             break
         s = format(x, f".{p}g")
     return f"{s:>{width}}"
+
+
+def vehicle_fields(config) -> dict:
+    """The fields naming the vehicle in a written JSON (as in the command's ``--json``): ``vehicle`` (the
+    registered model) and ``vehicle_title`` (its file's ``[source] name``); none without a config."""
+    v = getattr(config, "vehicle", None)
+    return {} if v is None else {"vehicle": v.model, "vehicle_title": v.title}
+
+
+def vehicle_title(config) -> str:
+    """The vehicle's title (its file's ``[source] name``) of a loaded config, ``""`` without one."""
+    v = getattr(config, "vehicle", None)
+    return "" if v is None else v.title

@@ -165,7 +165,8 @@ def _write_files(report, cfg, od, prov, figs, written, command, formats=("png",)
         for i, (fig, s, sw) in enumerate(report.runs):
             rel = f"logs/{fig}_u{s:g}_{sw}.mcap"
             held = report.design.trim.inputs[speeds.index(float(s))]  # the 6-DOF runs hold these at trim
-            write_run(od.file(rel), report.sim, i, metadata={**meta, **plot_records(held=held, fin_limit=fin)},
+            records = plot_records(held=held, fin_limit=fin, vehicle=cfg.vehicle.title)
+            write_run(od.file(rel), report.sim, i, metadata={**meta, **records},
                       epoch_ns=sim.epoch_ns)
             written.append(rel)
             logs.append(rel)

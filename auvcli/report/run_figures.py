@@ -51,14 +51,16 @@ def agg_figure(size: tuple[float, float]) -> Figure:
 
 
 def title(log) -> str:
-    """The run a figure shows, in words: the log's name and its label (``simulate``) or law (mission)."""
+    """The run a figure shows, in words: the log's name, the vehicle flown and its label (``simulate``) or law
+    (mission)."""
     run = log.metadata.get("run") or {}
     metrics = log.metadata.get("metrics") or {}
     if log.kind == "mission":
         what = f"{law_title(metrics.get('law', '?'))} on {log.metadata.get('mission_file', 'a mission')}"
     else:
         what = f"{run.get('label', 'run')}, {run.get('plant', '?')} plant"
-    return f"{Path(log.source).name}: {what}"
+    vehicle = (log.metadata.get("vehicle") or {}).get("title")  # a log written before it was recorded: none
+    return f"{Path(log.source).name}: " + (f"{vehicle}, " if vehicle else "") + what
 
 
 def _axes(new_figure: NewFigure, rows: int, log, height: float = 2.0):

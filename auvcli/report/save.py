@@ -114,6 +114,26 @@ def shown_and_alternates(names: Sequence[str]) -> tuple[str, list[str]]:
     return shown, [n for n in names if n != shown]
 
 
+def name_vehicle(fig: Any, title: str) -> Any:
+    """Name the vehicle in ``fig``'s title: ``"TITLE: "`` before its suptitle, else a suptitle ``TITLE``.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure (changed in place and returned).
+    title : str
+        The vehicle's title (its file's ``[source] name``); empty: ``fig`` unchanged.
+    """
+    if not title:
+        return fig
+    sup = getattr(fig, "_suptitle", None)  # matplotlib's suptitle Text (None until one is set)
+    if sup is not None and sup.get_text():
+        sup.set_text(f"{title}: {sup.get_text()}")
+    else:
+        fig.suptitle(title, fontsize=10)
+    return fig
+
+
 def save_figure(fig: Any, target: Any, stem: str, formats: Sequence[str] = ("png",), dpi: float = 150) -> list[str]:
     """Write ``fig`` as ``<stem>.<format>`` for each format; return the file names written.
 

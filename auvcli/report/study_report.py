@@ -20,10 +20,11 @@ from auvcli.output.folder import OutputDir
 from auvcli.output.serialize import json_safe
 from auvcli.report import layout as L
 from auvcli.report.layout import escape as _e
-from auvcli.report.names import count
+from auvcli.report.names import count, vehicle_fields, vehicle_title
 from auvcli.report.save import save_figure, shown_and_alternates
 from auvcli.report.study_figures import pareto_figure
 from auvcli.study.result import StudyResult
+from auvcli.vehicle.models import title_of
 
 FILES = ("study.csv", "pareto.csv", "study.json", "pareto.png", "provenance.json", "index.html")
 DESCRIPTIONS = {"study.csv": "one row per design point: inputs, gains, nominal metrics, Monte Carlo success, reason",
@@ -43,10 +44,11 @@ def write(od: OutputDir, result: StudyResult, summary: dict, config, *, formats:
     """
     od.write_csv("study.csv", result.to_pandas())
     od.write_csv("pareto.csv", result.front())
-    od.write_json("study.json", json_safe(summary))
+    od.write_json("study.json", json_safe({**summary, **vehicle_fields(config)}))
     man = result.plan.manoeuvre
     fig = pareto_figure(result.table, duration_s=float(man.duration), with_mc=result.plan.study.mc_samples > 0,
-                        title=f"Design study: {count(len(result), 'point')}, {summary['n_front']} on the front")
+                        title=f"{vehicle_title(config)}: design study: {count(len(result), 'point')}, "
+                              f"{summary['n_front']} on the front")
     shown, alternates = shown_and_alternates(save_figure(fig, od, "pareto", formats=formats, dpi=dpi))
     s = result.plan.study
     prov = od.write_provenance(config, seed=s.mc_seed,
@@ -161,7 +163,8 @@ def render(result: StudyResult, summary: dict, provenance: dict, *, files: Seque
     sta_note = ("<p class='note'>The super-twisting law's gains k<sub>1</sub>, k<sub>2</sub> come from <code>[design] "
                 "disturbance_rate_bound_radps</code>, not from &eta; or &phi;: points that differ only in &eta; "
                 "or &phi; fly the same law.</p>" if law == "sta" else "")
-    body = f"""<h1>Design study of {title}</h1>{sta_note}
+    vt = title_of(cfg)
+    body = f"""<h1>Design study of {title} on the {_e(vt)}</h1>{sta_note}
 <p class="sub">{count(s['n_points'], 'design point')}, {s['n_feasible']} feasible (designed, flown and settled),
 <b>{s['n_front']} on the Pareto front</b>
 of settling time, rudder total variation and Monte Carlo success.</p>
@@ -182,5 +185,6 @@ have no settling time: they are infeasible (reason &ldquo;not settled&rdquo;) an
 <dl>{dl}</dl>
 <h2>Provenance</h2>
 <dl>{pdl}</dl>"""
-    return L.page("auvcli design study", body, "study", files, out=out, descriptions=DESCRIPTIONS, folder=folder,
+    return L.page(f"auvcli design study ({vt})", body, "study", files, out=out, descriptions=DESCRIPTIONS,
+                  folder=folder,
                   self_contained=self_contained)

@@ -246,11 +246,14 @@ class SweepFigureInputs:
         (:meth:`auvcli.sweep.schedule.ScheduleResult.figure_data`); ``None``: no schedule figure.
     fin_limit : float
         Rudder (fin) limit, rad (schedule figure).
+    vehicle : str
+        The vehicle's title, named in each figure's title.
     """
 
     df: Any
     schedule: Any = None
     fin_limit: float = 0.0
+    vehicle: str = ""
 
 
 def figure_files(inputs: SweepFigureInputs, names: tuple[str, ...], formats: tuple[str, ...] = ("png",),
@@ -276,7 +279,7 @@ def figure_files(inputs: SweepFigureInputs, names: tuple[str, ...], formats: tup
         stem -> [(file name, bytes), ...] in the order of ``formats``.
     """
     from auvcli.report.figures import close
-    from auvcli.report.save import figure_bytes
+    from auvcli.report.save import figure_bytes, name_vehicle
 
     out: dict[str, list[tuple[str, bytes]]] = {}
     for name in names:
@@ -286,6 +289,7 @@ def figure_files(inputs: SweepFigureInputs, names: tuple[str, ...], formats: tup
             fig = globals()[f"{name}_figure"](inputs.df)
         else:
             raise ValueError(f"unknown sweep figure {name!r}: must be one of {', '.join((*TABLE_FIGURES, 'schedule'))}")
+        name_vehicle(fig, inputs.vehicle)
         out[name] = [(f"{name}.{f}", figure_bytes(fig, f, dpi=100 if dpi is None else dpi)) for f in formats]
         close(fig)
     return out

@@ -13,6 +13,7 @@ from auvcli.output.serialize import json_safe
 from auvcli.provenance import deterministic_provenance
 from auvcli.report import sweep_figures, sweep_html
 from auvcli.report.layout import folder_files
+from auvcli.report.names import vehicle_fields
 from auvcli.report.save import parse_formats, shown_and_alternates
 from auvcli.report.sweep_figures import SweepFigureInputs
 from auvcli.sweep.run import SweepResult
@@ -56,7 +57,7 @@ def write_tables(od: OutputDir, config, result: SweepResult, *, params: VehicleP
         holds ``{"skipped": <reason>}`` and there is no trace (see :func:`schedule_note`).
     """
     od.write_csv("sweep.csv", result.to_pandas())
-    od.write_json("sweep.json", json_safe(result.summary()))
+    od.write_json("sweep.json", json_safe({**result.summary(), **vehicle_fields(config)}))
     od.write_provenance(config, extra={"speeds_mps": result.speed.tolist()})
     skip = schedule_skip_reason(result)
     if skip:
@@ -113,7 +114,7 @@ def write_report(od: OutputDir, config, result: SweepResult, sched: ScheduleResu
 
     stems = [_stem(fn) for fn, _, _ in FIGURES] + (["schedule"] if sched is not None else [])
     inputs = SweepFigureInputs(df, None if sched is None else sched.figure_data(),
-                               0.0 if sched is None else float(params.fin_limit))
+                               0.0 if sched is None else float(params.fin_limit), vehicle=params.name)
     rendered = sweep_figures.figure_files(inputs, tuple(stems), fmts, dpi)
     for stem in stems:
         for rel, data in rendered[stem]:

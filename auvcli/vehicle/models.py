@@ -135,8 +135,12 @@ def get(name: str) -> VehicleModel:
 
 
 def title_of(provenance_config: dict | None) -> str:
-    """The vehicle's printed name from a provenance config record (``vehicle.model``; default the NPS AUV II)."""
-    name = ((provenance_config or {}).get("vehicle") or {}).get("model") or DEFAULT
+    """The vehicle's printed name from a provenance config record: ``vehicle.title`` (its file's ``[source]
+    name``), else the title of ``vehicle.model`` (default the NPS AUV II)."""
+    v = (provenance_config or {}).get("vehicle") or {}
+    if v.get("title"):
+        return str(v["title"])
+    name = v.get("model") or DEFAULT
     return MODELS[name].title if name in MODELS else str(name)
 
 
