@@ -155,7 +155,8 @@ def _print_yaw(result, summary: dict, spec, out: Path, vehicle: str) -> None:
     from auvcli.report import names as N
 
     laws = ", ".join(summary["laws"])
-    typer.echo(f"{vehicle}: Monte Carlo: {len(result)} samples at {spec.speed:g} m/s, seed {spec.seed}; laws {laws} on the "
+    typer.echo(f"{vehicle}: Monte Carlo: {len(result)} samples at {spec.speed:g} m/s, seed {spec.seed}; "
+               f"laws {laws} on the "
                f"same samples, designed on the nominal model; worst.csv lists the worst samples of "
                f"{spec.switching} (--switching)")
     typer.echo(f"success: |final heading error| <= {math.degrees(spec.heading_tolerance):g} deg and saturated "
@@ -233,7 +234,8 @@ def _coupled(cfg, spec, out: Path, force: bool, json_out: bool, executor, ideal_
     if json_out:
         emit_json(json_safe(summary))
         return
-    typer.echo(f"{cfg.vehicle.title}: Monte Carlo (coupled autopilot): {len(result)} samples at {spec.speed:g} m/s, seed {spec.seed}")
+    typer.echo(f"{cfg.vehicle.title}: Monte Carlo (coupled autopilot): {len(result)} samples at {spec.speed:g} m/s, "
+               f"seed {spec.seed}")
     lw = max(6, *(len(law) for law in summary["laws"]))  # a user's law's name is longer
     typer.echo(f"{'law':<{lw}} {'heading ok':>10} {'depth ok':>9} {'both':>7} {'rudder TV':>10} {'stern TV':>9}")
     for law in summary["laws"]:
