@@ -91,7 +91,7 @@ def follow_cmd(
     from auvcli.cli.per_vehicle import check_distinct
     from auvcli.report import vehicles_report as VR
 
-    check_distinct([(v, get_config(config, v).vehicle.model) for v in names])  # before any work
+    check_distinct([(v, get_config(config, v).vehicle.file) for v in names])  # before any work
     items = [(folder_name(v), lambda o, v=v: _follow_one(vehicle=v, out=o, json_out=json_out, emit=not json_out,
                                                          opts=opts, folder_shown=out / folder_name(v))) for v in names]
     done = run_each(items, out, force=force, command="follow", page=lambda od, vs: VR.write(
@@ -107,7 +107,7 @@ def _side_by_side(done: list, json_out: bool, out: Path) -> None:
 
     rows = VR.rows("follow", done)
     if json_out:
-        emit_json(json_safe({"vehicles": {v.model: v.result.summary() for v in done}, "side_by_side": rows,
+        emit_json(json_safe({"vehicles": {v.folder: v.result.summary() for v in done}, "side_by_side": rows,
                              "vehicle": [v.model for v in done], "index_html": str(out / "index.html")}))
         return
     from auvcli.report.names import law_title
@@ -121,7 +121,7 @@ def _side_by_side(done: list, json_out: bool, out: Path) -> None:
 
 
 def _follow_one(*, vehicle, out, json_out, emit, opts: _Options, folder_shown: Path | None = None) -> tuple:
-    """One vehicle's ``follow`` (the single-vehicle command): ``(model name, FollowResult, config shown)``;
+    """One vehicle's ``follow`` (the single-vehicle command): ``(vehicle section, FollowResult, config shown)``;
     prints when ``emit`` (naming its folder ``folder_shown``, default ``out``)."""
     (mission, config, seeds, guidance, laws,
      ideal_sensors, force, fmts, dpi_v, self_contained) = dataclasses.astuple(opts)
@@ -177,7 +177,7 @@ def _follow_one(*, vehicle, out, json_out, emit, opts: _Options, folder_shown: P
     if json_out or not emit:
         if emit:
             emit_json(json_safe(result.summary()))
-        return cfg.vehicle.model, result, str(cfg.display_path)
+        return cfg.vehicle, result, str(cfg.display_path)
     met = result.metrics
     typer.echo(f"{cfg.vehicle.title}: mission {shown}: {len(spec.waypoints) - 1} legs, "
                f"{spec.leg_lengths.sum() / 1000:.3g} km, "
@@ -200,4 +200,4 @@ def _follow_one(*, vehicle, out, json_out, emit, opts: _Options, folder_shown: P
     for line in design_lines(result.designs):  # phi of each sliding-mode plane and its rule's terms
         typer.echo(line)
     typer.echo(f"wrote {folder_shown or out}/index.html, metrics.csv, laws.csv, metrics.json, {', '.join(mcaps)}")
-    return cfg.vehicle.model, result, str(cfg.display_path)
+    return cfg.vehicle, result, str(cfg.display_path)

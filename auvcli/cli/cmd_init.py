@@ -98,11 +98,20 @@ def init_cmd(
 
 @app.command("vehicles")
 def vehicles_cmd(json_out: bool = JsonOpt) -> None:
-    """List the registered vehicle models: name (for --vehicle and [vehicle] model), vehicle file, citation."""
-    from auvcli.resources import configs_dir, display_path
+    """List the registered vehicle models: name (for --vehicle and [vehicle] model), vehicle file, citation.
+
+    The file is the one ``--vehicle NAME`` flies from the current folder: next to the config the commands
+    use there (``auvcli init``'s copies in an init folder), else the shipped one."""
+    from auvcli.config.scenario import resolve_config_path
+    from auvcli.resources import configs_dir, display_path, find_file
     from auvcli.vehicle.models import DEFAULT, MODELS
 
-    rows = [{"name": m.name, "title": m.title, "file": display_path(configs_dir() / m.file),
+    base = resolve_config_path()[0].resolve().parent  # --vehicle NAME's folder: the config's
+
+    def file_of(m) -> str:
+        return display_path(find_file(m.file, base, configs_dir())[0] or configs_dir() / m.file)
+
+    rows = [{"name": m.name, "title": m.title, "file": file_of(m),
              "citation": m.citation, "default": m.name == DEFAULT, "water_density_kg_m3": m.water_density,
              "analytic_planes": list(m.analytic_planes)} for m in MODELS.values()]
     if json_out:

@@ -78,7 +78,7 @@ def sweep_cmd(
         if len(names) == 1:
             _sweep_one(vehicle=vehicle, out=out, json_out=json_out, emit=True, opts=opts)
             return
-        check_distinct([(v, cli.get_config(configs[0] if configs else None, v).vehicle.model) for v in names])
+        check_distinct([(v, cli.get_config(configs[0] if configs else None, v).vehicle.file) for v in names])
         items = [(folder_name(v), lambda o, v=v: _sweep_one(vehicle=v, out=o, json_out=json_out, emit=not json_out,
                                                             opts=opts, folder_shown=out / folder_name(v)))
                  for v in names]
@@ -108,9 +108,14 @@ def _per_vehicle_configs(configs: list[Path], vehicle: str | None) -> list[tuple
         if "model" not in table and "file" not in table:
             raise UsageError(f"--config: {cfg.display_path} names no vehicle: with two or more --config each config "
                              'names its vehicle in [vehicle] (model = "remus100", or file = "vehicles/...toml")')
-        models.append((str(cfg.display_path), cfg.vehicle.model))
-    check_distinct(models, "--config")
-    return [(m, c) for (_, m), c in zip(models, configs, strict=True)]
+        models.append((str(cfg.display_path), cfg.vehicle))
+    check_distinct([(shown, v.file) for shown, v in models], "--config")
+    names = [v.model for _, v in models]  # the folder: the model's name, or its file's stem where two share a model
+    folders = [v.model if names.count(v.model) == 1 else v.file.stem for _, v in models]
+    if len(set(folders)) != len(folders):
+        raise UsageError("--config: the configs' vehicle files of one model need distinct file names (each names "
+                         "its report folder): " + ", ".join(str(v.file.name) for _, v in models))
+    return list(zip(folders, configs, strict=True))
 
 
 def _side_by_side(done: list, json_out: bool, out: Path) -> None:
@@ -121,7 +126,7 @@ def _side_by_side(done: list, json_out: bool, out: Path) -> None:
 
     rows = VR.rows("sweep", done)
     if json_out:
-        cli.emit_json(json_safe({"vehicles": {v.model: v.result.summary() for v in done}, "side_by_side": rows,
+        cli.emit_json(json_safe({"vehicles": {v.folder: v.result.summary() for v in done}, "side_by_side": rows,
                                  "vehicle": [v.model for v in done], "index_html": str(out / "index.html")}))
         return
     typer.echo("vehicles side by side: feasible speed range on the grid")
@@ -131,7 +136,7 @@ def _side_by_side(done: list, json_out: bool, out: Path) -> None:
 
 
 def _sweep_one(*, vehicle, out, json_out, emit, opts: _Options, folder_shown: Path | None = None) -> tuple:
-    """One vehicle's ``sweep`` (the single-vehicle command): ``(model name, SweepResult, config shown)``;
+    """One vehicle's ``sweep`` (the single-vehicle command): ``(vehicle section, SweepResult, config shown)``;
     prints when ``emit`` (naming its folder ``folder_shown``, default ``out``)."""
     (speeds, config, force, formats, dpi,
      self_contained, workers, scheduler, chunk_size, timeout_s) = dataclasses.astuple(opts)
@@ -203,11 +208,11 @@ def _sweep_one(*, vehicle, out, json_out, emit, opts: _Options, folder_shown: Pa
     skip = schedule_skip_reason(result) if sched is None else ""
     if json_out or not emit:
         if not emit:
-            return cfg.vehicle.model, result, str(cfg.display_path)
+            return cfg.vehicle, result, str(cfg.display_path)
         cli.emit_json(json_safe({**result.summary(), "out": str(out),
                                  "schedule": {"skipped": skip} if sched is None else sched.summary(),
                                  "rows": df.to_dict(orient="records")}))
-        return cfg.vehicle.model, result, str(cfg.display_path)
+        return cfg.vehicle, result, str(cfg.display_path)
     typer.echo(f"{cfg.vehicle.title}: sweep over {count(len(result), 'speed')} "
                f"({format_speed(result.speed.min())} .. "
                f"{format_speed(result.speed.max())} m/s), "
@@ -221,4 +226,4 @@ def _sweep_one(*, vehicle, out, json_out, emit, opts: _Options, folder_shown: Pa
     typer.echo(sched.text() if sched is not None else skip)
     shown = folder_shown or out
     typer.echo(f"wrote {shown}/sweep.csv, {shown}/index.html and the figures")
-    return cfg.vehicle.model, result, str(cfg.display_path)
+    return cfg.vehicle, result, str(cfg.display_path)

@@ -18,6 +18,7 @@ every figure and log; the per-vehicle reports are the single-vehicle ones, and t
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -42,22 +43,28 @@ def vehicle_list(vehicle: str | None) -> list[str | None]:
     return names
 
 
-def check_distinct(models: Sequence[tuple[str, str]], option: str = "--vehicle") -> None:
-    """Refuse (one line, exit 2, before any work) a model named twice: ``models`` = (as named, registered name).
+def check_distinct(vehicles: Sequence[tuple[str, str | Path]], option: str = "--vehicle") -> None:
+    """Refuse (one line, exit 2, before any work) a vehicle named twice: ``vehicles`` = (as named, its vehicle file).
+
+    Two different files of one model (a stock REMUS 100 and a user's edited copy) are two vehicles;
+    the same file twice (by its registered name and its path, or by two configs) is one.
 
     Parameters
     ----------
-    models : sequence of (str, str)
-        Each vehicle as the user named it (a name, a file, a config) and its registered model.
+    vehicles : sequence of (str, path)
+        Each vehicle as the user named it (a name, a file, a config) and the vehicle file it resolves to.
     option : str
         The option that named them.
     """
-    seen: dict[str, str] = {}
-    for named, model in models:
-        if model in seen:
-            raise UsageError(f"{option}: {seen[model]} and {named} are both the model {model!r}: name each "
-                             "vehicle once")
-        seen[model] = named
+    from auvcli.resources import display_path
+
+    seen: dict[Path, str] = {}
+    for named, file in vehicles:
+        key = Path(file).resolve()
+        if key in seen:
+            raise UsageError(f"{option}: {seen[key]} and {named} are both the vehicle file {display_path(key)}: "
+                             "name each vehicle once")
+        seen[key] = named
 
 
 def folder_name(vehicle: str) -> str:
@@ -72,8 +79,8 @@ def run_each(items: Sequence[tuple[str, Callable[[Path], tuple[str, Any, str]]]]
     Parameters
     ----------
     items : sequence of (folder, fly)
-        ``fly(folder path)`` flies one vehicle into that folder; returns ``(registered model name, result,
-        the config shown)``.
+        ``fly(folder path)`` flies one vehicle into that folder; returns ``(its config's vehicle section
+        (:class:`~auvcli.config.scenario.VehicleSection`), result, the config shown)``.
     out : Path
         The page's folder (``--out``); refused before any work as the single-vehicle command refuses it.
     force : bool
@@ -88,7 +95,7 @@ def run_each(items: Sequence[tuple[str, Callable[[Path], tuple[str, Any, str]]]]
     Returns
     -------
     list of :class:`~auvcli.report.vehicles_report.Vehicle`
-        In the order flown.
+        In the order flown, each named by its file's ``[source] name`` (by its folder where two share one).
     """
     from auvcli.output.folder import OutputDir
     from auvcli.report.vehicles_report import Vehicle
@@ -96,10 +103,14 @@ def run_each(items: Sequence[tuple[str, Callable[[Path], tuple[str, Any, str]]]]
     OutputDir(out, force=force, command=command).precheck()  # refuse a bad --out before any work
     done: list = []
     with OutputDir(out, force=force, command=command) as od:
+        files = []
         for folder, fly in items:
-            name, rec, shown = fly(od.tmp / folder)
-            check_distinct([(v.folder, v.model) for v in done] + [(folder, name)], option)  # checked before, too
-            done.append(Vehicle(model=name, folder=folder, result=rec, config=shown))
+            section, rec, shown = fly(od.tmp / folder)
+            files.append((folder, section.file))
+            check_distinct(files, option)  # checked before any work, too
+            done.append(Vehicle(model=section.model, folder=folder, result=rec, config=shown, name=section.title))
+        titles = [v.title for v in done]
+        done = [v if titles.count(v.title) == 1 else dataclasses.replace(v, name=v.folder) for v in done]
         page(od, done)
     return done
 

@@ -42,19 +42,23 @@ class Vehicle:
     result : FollowResult or SweepResult
     config : str
         The config it flew (shown), or empty.
+    name : str
+        The vehicle as shown on the page: its file's ``[source] name`` (its folder where two vehicles share
+        one); empty: the model's title.
     """
 
     model: str
     folder: str
     result: Any
     config: str = ""
+    name: str = ""
 
     @property
     def title(self) -> str:
-        """The model's title (``REMUS 100``), else its name."""
+        """The vehicle as shown: :attr:`name`, else the model's title (``REMUS 100``), else its name."""
         from auvcli.vehicle.models import MODELS
 
-        return MODELS[self.model].title if self.model in MODELS else self.model
+        return self.name or (MODELS[self.model].title if self.model in MODELS else self.model)
 
 
 #: The columns of each command's table: (row key, short header (stdout), header (page), format).
