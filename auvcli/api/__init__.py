@@ -53,7 +53,7 @@ PLANES: tuple[str, ...] = ("yaw", "dive", "dive-reduced", "full")
 SWITCHING: tuple[str, ...] = ("tanh", "sign")
 
 
-def load_config(config: str | os.PathLike[str] | Config | None = None) -> Config:
+def load_config(config: str | os.PathLike[str] | Config | None = None, *, vehicle: str | None = None) -> Config:
     """Load and validate a scenario config.
 
     Parameters
@@ -61,6 +61,9 @@ def load_config(config: str | os.PathLike[str] | Config | None = None) -> Config
     config : path, Config or None
         A TOML file; a :class:`Config` is returned as it is; ``None``: ``auvcli.toml`` in the
         current working folder if there is one, else the shipped paper config (the CLI's rule).
+    vehicle : str, optional
+        A registered model (``"remus100"``) or a vehicle file, replacing the config's ``[vehicle]`` as
+        ``--vehicle`` does (another model swims in its own default water).
 
     Returns
     -------
@@ -72,24 +75,26 @@ def load_config(config: str | os.PathLike[str] | Config | None = None) -> Config
     auvcli.errors.ConfigError
         Syntax, unknown key, bad type or range (naming the file and key).
     """
-    if isinstance(config, Config):
-        return config
-    return _load_config(config)
+    cfg = config if isinstance(config, Config) else _load_config(config)
+    return cfg.with_vehicle(vehicle)
 
 
-def load_vehicle(config: str | os.PathLike[str] | Config | None = None) -> VehicleParams:
+def load_vehicle(config: str | os.PathLike[str] | Config | None = None, *, vehicle: str | None = None) -> VehicleParams:
     """The vehicle of a config (``[vehicle] file`` and water density), validated.
 
     Parameters
     ----------
     config : path, Config or None
         See :func:`load_config`.
+    vehicle : str, optional
+        A registered model (``"remus100"``) or a vehicle file, replacing the config's ``[vehicle]`` as
+        ``--vehicle`` does (another model swims in its own default water).
 
     Returns
     -------
     VehicleParams
     """
-    return load_config(config).vehicle.load()
+    return load_config(config, vehicle=vehicle).vehicle.load()
 
 
 def _speeds(speeds: float | Sequence[float] | np.ndarray, name: str = "speeds") -> np.ndarray:
@@ -114,7 +119,7 @@ def _speeds(speeds: float | Sequence[float] | np.ndarray, name: str = "speeds") 
 
 
 def trim(speeds: float | Sequence[float] | np.ndarray, config: str | os.PathLike[str] | Config | None = None,
-         *, require_feasible: bool = True) -> TrimPoint:
+         *, require_feasible: bool = True, vehicle: str | None = None) -> TrimPoint:
     """Straight, level-flight trim at each speed (paper eq. 6).
 
     Parameters
@@ -123,6 +128,9 @@ def trim(speeds: float | Sequence[float] | np.ndarray, config: str | os.PathLike
         Surge speeds u0, m/s (> 0).
     config : path, Config or None
         See :func:`load_config`.
+    vehicle : str, optional
+        A registered model (``"remus100"``) or a vehicle file, replacing the config's ``[vehicle]`` as
+        ``--vehicle`` does (another model swims in its own default water).
     require_feasible : bool
         Raise :class:`~auvcli.errors.InfeasibleError` when a speed needs more than the actuator
         limits (else the row is marked infeasible with its reason).
@@ -134,11 +142,11 @@ def trim(speeds: float | Sequence[float] | np.ndarray, config: str | os.PathLike
     """
     from auvcli.trim import trim as _trim
 
-    return _trim(load_vehicle(config), _speeds(speeds), require_feasible=require_feasible)
+    return _trim(load_vehicle(config, vehicle=vehicle), _speeds(speeds), require_feasible=require_feasible)
 
 
 def linearize(speeds: float | Sequence[float] | np.ndarray, config: str | os.PathLike[str] | Config | None = None,
-              *, method: str = "numeric", plane: str = "yaw") -> LinearModel:
+              *, method: str = "numeric", plane: str = "yaw", vehicle: str | None = None) -> LinearModel:
     """The linear model at the straight, level trim of each speed (paper eqs. 7-10).
 
     Parameters
@@ -147,6 +155,9 @@ def linearize(speeds: float | Sequence[float] | np.ndarray, config: str | os.Pat
         Trim speeds, m/s.
     config : path, Config or None
         See :func:`load_config`.
+    vehicle : str, optional
+        A registered model (``"remus100"``) or a vehicle file, replacing the config's ``[vehicle]`` as
+        ``--vehicle`` does (another model swims in its own default water).
     method : {"numeric", "analytic"}
         ``numeric``: central differences of the full 6-DOF model (linmod; eq. 10);
         ``analytic``: the paper's closed-form derivative model (eqs. 7-9; not for ``full``).
@@ -168,7 +179,7 @@ def linearize(speeds: float | Sequence[float] | np.ndarray, config: str | os.Pat
 
     check_choice(method, "method", METHODS)
     check_choice(plane, "plane", PLANES)
-    params = load_vehicle(config)
+    params = load_vehicle(config, vehicle=vehicle)
     sp = _speeds(speeds)
     if method == "analytic":
         if plane == "full":
@@ -188,7 +199,7 @@ def _design_spec(cfg: Config, eta: float | None, phi: float | None, poles: Seque
 
 def design(speeds: float | Sequence[float] | np.ndarray, config: str | os.PathLike[str] | Config | None = None,
            *, eta: float | None = None, phi: float | None = None, poles: Sequence[float] | None = None,
-           model: str | None = None) -> DesignResult:
+           model: str | None = None, vehicle: str | None = None) -> DesignResult:
     """The sliding-mode yaw law at each speed (paper eqs. 16-29), from the config's ``[design]``.
 
     Parameters
@@ -197,6 +208,9 @@ def design(speeds: float | Sequence[float] | np.ndarray, config: str | os.PathLi
         Design speeds, m/s.
     config : path, Config or None
         See :func:`load_config`.
+    vehicle : str, optional
+        A registered model (``"remus100"``) or a vehicle file, replacing the config's ``[vehicle]`` as
+        ``--vehicle`` does (another model swims in its own default water).
     eta : float, optional
         Reaching-law gain (constant at every speed); default: the ``[design]`` eta rule.
     phi : float, optional
@@ -214,7 +228,7 @@ def design(speeds: float | Sequence[float] | np.ndarray, config: str | os.PathLi
     """
     from auvcli.control.design_stage import design_at_speeds
 
-    cfg = load_config(config)
+    cfg = load_config(config, vehicle=vehicle)
     spec = _design_spec(cfg, eta, phi, poles, model)
     params = cfg.vehicle.load()  # printed-eq10 checks it is the paper's vehicle
     return design_at_speeds(params, _speeds(speeds), spec)
@@ -223,7 +237,7 @@ def design(speeds: float | Sequence[float] | np.ndarray, config: str | os.PathLi
 def simulate(speeds: float | Sequence[float] | np.ndarray, config: str | os.PathLike[str] | Config | None = None,
              *, switching: str | Sequence[str] | None = None, plant: str = "nonlinear", trace: bool = True,
              eta: float | None = None, phi: float | None = None, poles: Sequence[float] | None = None,
-             model: str | None = None, laws: str | object | None = None) -> SimResult:
+             model: str | None = None, laws: str | object | None = None, vehicle: str | None = None) -> SimResult:
     """Design, then fly the config's ``[simulation]`` manoeuvre in closed loop (paper Figs. 4-5).
 
     One run per element of ``speeds`` x ``switching`` (broadcast: a single speed with two
@@ -235,6 +249,9 @@ def simulate(speeds: float | Sequence[float] | np.ndarray, config: str | os.Path
         Trim speeds, m/s.
     config : path, Config or None
         See :func:`load_config`.
+    vehicle : str, optional
+        A registered model (``"remus100"``) or a vehicle file, replacing the config's ``[vehicle]`` as
+        ``--vehicle`` does (another model swims in its own default water).
     switching : str or sequence of str, optional
         ``tanh`` or ``sign`` per run (a single value applies to every speed); default the
         ``[simulation] switching`` of the config.
@@ -264,7 +281,7 @@ def simulate(speeds: float | Sequence[float] | np.ndarray, config: str | os.Path
     from auvcli.guards import check_choice
     from auvcli.simulate.pipeline import run_design_and_simulate
 
-    cfg = load_config(config)
+    cfg = load_config(config, vehicle=vehicle)
     sim = cfg.section("simulation")
     sp = _speeds(speeds)
     sw = [sim.switching] if switching is None else ([switching] if isinstance(switching, str) else list(switching))

@@ -32,7 +32,7 @@ __all__ = ["sweep", "montecarlo", "follow", "autopilot", "study", "reproduce_pap
 
 
 def sweep(speeds: str | Sequence[float] | np.ndarray | None = None,
-          config: str | os.PathLike[str] | Config | None = None) -> SweepResult:
+          config: str | os.PathLike[str] | Config | None = None, *, vehicle: str | None = None) -> SweepResult:
     """Trim, models, design and closed-loop metrics across a grid of speeds (``auvcli sweep``).
 
     Parameters
@@ -42,6 +42,9 @@ def sweep(speeds: str | Sequence[float] | np.ndarray | None = None,
         config's ``[sweep] speeds``.
     config : path, Config or None
         See :func:`load_config`.
+    vehicle : str, optional
+        A registered model (``"remus100"``) or a vehicle file, replacing the config's ``[vehicle]`` as
+        ``--vehicle`` does (another model swims in its own default water).
 
     Returns
     -------
@@ -54,7 +57,7 @@ def sweep(speeds: str | Sequence[float] | np.ndarray | None = None,
     from auvcli.sweep.validate import check_sweep
     from auvcli.vehicle.models import compile_model
 
-    cfg = load_config(config)
+    cfg = load_config(config, vehicle=vehicle)
     sec = cfg.section("sweep")
     name, file = "speeds", None
     if speeds is None:
@@ -75,7 +78,8 @@ def sweep(speeds: str | Sequence[float] | np.ndarray | None = None,
 def montecarlo(config: str | os.PathLike[str] | Config | None = None, *, samples: int | None = None,
                seed: int | None = None, speed: float | None = None, switching: str | None = None,
                threads: int | None = 1, autopilot: str = "yaw", ideal_sensors: bool = False,
-               laws: str | Sequence[str] | None = None) -> MonteCarloResult | CoupledMonteCarloResult:
+               laws: str | Sequence[str] | None = None, vehicle: str | None = None,
+               ) -> MonteCarloResult | CoupledMonteCarloResult:
     """Robustness over random vehicles, currents and initial headings (``auvcli montecarlo``).
 
     Every sample flies the ``[simulation]`` manoeuvre with each law (sign, tanh, a linear
@@ -86,6 +90,9 @@ def montecarlo(config: str | os.PathLike[str] | Config | None = None, *, samples
     ----------
     config : path, Config or None
         See :func:`load_config`.
+    vehicle : str, optional
+        A registered model (``"remus100"``) or a vehicle file, replacing the config's ``[vehicle]`` as
+        ``--vehicle`` does (another model swims in its own default water).
     samples : int, optional
         Number of samples, 1 .. 1000000 (default ``[montecarlo] samples``).
     seed : int, optional
@@ -137,7 +144,7 @@ def montecarlo(config: str | os.PathLike[str] | Config | None = None, *, samples
     with numba_threads(threads):  # threads checked before any work
         pass
     users = montecarlo_users(laws, autopilot, "laws")
-    cfg = load_config(config)
+    cfg = load_config(config, vehicle=vehicle)
     spec = dataclasses.replace(cfg.section("montecarlo"), **changes)
     if autopilot == "coupled":
         from auvcli.autopilot.montecarlo import run_coupled_montecarlo, with_user_laws
@@ -157,7 +164,8 @@ def montecarlo(config: str | os.PathLike[str] | Config | None = None, *, samples
 def follow(mission: str | os.PathLike[str] | MissionSpec | None = None,
            config: str | os.PathLike[str] | Config | None = None, *,
            seeds: int | Sequence[int] | str | None = None, guidance: str | None = None,
-           laws: str | Sequence[str] = ("smc", "pid"), ideal_sensors: bool = False) -> FollowResult:
+           laws: str | Sequence[str] = ("smc", "pid"), ideal_sensors: bool = False,
+           vehicle: str | None = None) -> FollowResult:
     """Fly a 3-D waypoint mission with LOS/ALOS guidance, the sliding-mode and PID autopilots (``auvcli follow``).
 
     Parameters
@@ -168,6 +176,9 @@ def follow(mission: str | os.PathLike[str] | MissionSpec | None = None,
         the shipped ``configs/missions/example.toml``).
     config : path, Config or None
         The vehicle's config, see :func:`load_config`.
+    vehicle : str, optional
+        A registered model (``"remus100"``) or a vehicle file, replacing the config's ``[vehicle]`` as
+        ``--vehicle`` does (another model swims in its own default water).
     seeds : int, sequence of int or str, optional
         Current seeds flown in one batch (1 to 64 seeds, each >= 0); default the mission's. A
         string is read as ``follow --seeds`` reads it: ``"0:4"`` (0, 1, 2, 3; 4 excluded) or ``"1,5,9"``.
@@ -203,7 +214,7 @@ def follow(mission: str | os.PathLike[str] | MissionSpec | None = None,
         if many and (not hasattr(seeds, "__len__") or not 1 <= len(seeds) <= MAX_SEEDS):
             raise UsageError(f"seeds: value {seeds!r} not allowed: 1 to {MAX_SEEDS} seeds, each >= 0")
         seed_list = [check_int(s, "seeds", 0, 2**63 - 1, hi_text="2**63 - 1") for s in (seeds if many else [seeds])]
-    cfg = load_config(config)
+    cfg = load_config(config, vehicle=vehicle)
     spec = mission if isinstance(mission, MissionSpec) else resolve_mission(cfg, mission)[0]
     kinds = [spec.guidance.kind] if guidance is None else (["alos", "los"] if guidance == "both" else [guidance])
     missions = mission_batch(spec, kinds, [spec.current.seed] if seed_list is None else seed_list)
@@ -211,7 +222,8 @@ def follow(mission: str | os.PathLike[str] | MissionSpec | None = None,
                       sensors=None if ideal_sensors else cfg.section("sensors"))
 
 
-def autopilot(config: str | os.PathLike[str] | Config | None = None, *, ideal_sensors: bool = False) -> AutopilotResult:
+def autopilot(config: str | os.PathLike[str] | Config | None = None, *, ideal_sensors: bool = False,
+              vehicle: str | None = None) -> AutopilotResult:
     """The coupled yaw + depth autopilot study (``auvcli autopilot``) of the config's ``[autopilot]``.
 
     Designs the yaw ([design]) and depth ([design.dive]) laws at ``speeds_mps``, flies every
@@ -223,6 +235,9 @@ def autopilot(config: str | os.PathLike[str] | Config | None = None, *, ideal_se
     ----------
     config : path, Config or None
         See :func:`load_config`.
+    vehicle : str, optional
+        A registered model (``"remus100"``) or a vehicle file, replacing the config's ``[vehicle]`` as
+        ``--vehicle`` does (another model swims in its own default water).
     ideal_sensors : bool
         Fly on the true state and current (``--ideal-sensors``; default: the config's ``[sensors]``).
 
@@ -238,7 +253,7 @@ def autopilot(config: str | os.PathLike[str] | Config | None = None, *, ideal_se
     from auvcli.config.sections.dive import dive_design_spec
     from auvcli.config.sections.sensors import autopilot_with_sensors
 
-    cfg = load_config(config)
+    cfg = load_config(config, vehicle=vehicle)
     spec = dataclasses.replace(autopilot_with_sensors(cfg, ideal_sensors),
                                law_tuning=cfg.section("design").tuning)  # ismc / sta entries of switching
     params = cfg.vehicle.load()
@@ -253,7 +268,7 @@ def autopilot(config: str | os.PathLike[str] | Config | None = None, *, ideal_se
     return AutopilotResult(design, flown, feas, study_checks(flown))
 
 
-def study(config: str | os.PathLike[str] | Config | None = None) -> StudyResult:
+def study(config: str | os.PathLike[str] | Config | None = None, *, vehicle: str | None = None) -> StudyResult:
     """A grid or random search over design inputs with its Pareto front (``auvcli study``), from ``[study]``.
 
     Every point (poles, eta, phi, speed) is designed and flies the ``[simulation]`` manoeuvre
@@ -265,6 +280,9 @@ def study(config: str | os.PathLike[str] | Config | None = None) -> StudyResult:
         See :func:`load_config` (the shipped ``configs/study.toml`` or the one ``auvcli init``
         writes has a ``[study]``; a config without one, such as the paper config, is refused
         with :class:`auvcli.errors.ConfigError`).
+    vehicle : str, optional
+        A registered model (``"remus100"``) or a vehicle file, replacing the config's ``[vehicle]`` as
+        ``--vehicle`` does (another model swims in its own default water).
 
     Returns
     -------
@@ -276,7 +294,7 @@ def study(config: str | os.PathLike[str] | Config | None = None) -> StudyResult:
     from auvcli.config.sections.study import study_section
     from auvcli.study.run import run_study
 
-    cfg = load_config(config)
+    cfg = load_config(config, vehicle=vehicle)
     sec = cfg.section("design")  # its law (smc: the paper's) flies every point
     return run_study(cfg.vehicle.load(), study_section(cfg), design_spec(cfg), cfg.section("simulation"),
                      cfg.section("montecarlo"), law=sec.law, tuning=sec.tuning)
