@@ -111,7 +111,7 @@ def _table(df: pd.DataFrame, cols: Sequence[tuple[str, str, str]]) -> str:
 def render(study: AutopilotRuns, feas: Feasibility, checks: AutopilotChecks, *, images: dict, files: Sequence[str],
            out=None, alternates: dict | None = None, folder=None, self_contained: bool = False,
            vehicle: str = "") -> str:
-    """The HTML page of the study (``vehicle``: the vehicle's title, named in the header).
+    """The HTML page of the study.
 
     Parameters
     ----------
@@ -130,6 +130,8 @@ def render(study: AutopilotRuns, feas: Feasibility, checks: AutopilotChecks, *, 
         Folder holding the images now (for ``self_contained``).
     self_contained : bool
         Inline the images as data URIs.
+    vehicle : str
+        The vehicle's title (its file's ``[source] name``), named in the header.
     """
     alts = alternates or {}
 
@@ -200,13 +202,15 @@ sensor draws). Feasible range:
 
 
 def montecarlo_page(result: CoupledMonteCarloResult, *, files, out=None, vehicle: str = "") -> str:
-    """A short HTML page of the coupled Monte Carlo (success rates and medians per law; ``vehicle``: its title).
+    """A short HTML page of the coupled Monte Carlo (success rates and medians per law).
 
     Parameters
     ----------
     result : CoupledMonteCarloResult
     files : sequence of str
     out : path, optional
+    vehicle : str
+        The vehicle's title, named in the header.
     """
     s = result.summary()
     rows = []

@@ -41,9 +41,8 @@ from auvcli.report.law_text import design_text as _design_text
 from auvcli.report.law_text import pid_gains
 from auvcli.report.layout import escape as _e
 from auvcli.report.names import law_title, vehicle_fields, vehicle_title
-from auvcli.report.save import name_vehicle, save_figure, shown_and_alternates
+from auvcli.report.save import save_named
 from auvcli.vehicle.dynamics import STATE_NAMES
-from auvcli.vehicle.models import title_of
 
 CONTROL = ("rudder_actual", "stern_plane_actual", "propeller_actual", "yaw_error", "depth_error")
 REFERENCE = ("heading_command", "pitch_command", "depth_command", "cross_track", "vertical_track",
@@ -129,18 +128,15 @@ def write(od: OutputDir, result, config, *, fin_limit: float, mission_file: str 
             ("actuators", F.actuators(result, runs, fin_limit)), ("current", F.current(result, runs))]
     if len(result.missions) >= 2:
         figs.append(("batch", F.batch_metrics(result)))
-    images, alternates = {}, {}
-    for stem, fig in figs:
-        name_vehicle(fig, vehicle_title(config))
-        images[stem], alternates[stem] = shown_and_alternates(save_figure(fig, od, stem, formats=formats, dpi=dpi))
+    vt = vehicle_title(config)
+    images, alternates = save_named(figs, od, vehicle=vt, formats=formats, dpi=dpi)
     mcaps = []
     for law in result.laws:
         i = result.run_index(law, 0)
         name = f"{law.replace('/', '-')}.mcap"  # a per-plane pair yaw/depth: yaw-depth.mcap
         write_topics(od.file(name), mcap_topics(result, i),
                      metadata={"metrics": rec["runs"][i], "design": rec["designs"].get(law, {}),
-                               "mission_file": mission_file,
-                               **plot_records(fin_limit=fin_limit, vehicle=vehicle_title(config))})
+                               "mission_file": mission_file, **plot_records(fin_limit=fin_limit, vehicle=vt)})
         mcaps.append(name)
     prov = od.write_provenance(config, extra={"mission_file": mission_file, "backend": result.backend,
                                               "loop": rec.get("loop")})  # what was flown, not the config
@@ -421,7 +417,7 @@ def render(result, rec: dict, provenance: dict, images: dict, mcaps: Sequence[st
     rows[at:at] = [(F.law_label(law), _design_text(d.get(law))) for law in result.laws if law not in law_rows]
     settings = "".join(f"<tr><th class='l'>{k}</th><td class='l'>{v}</td></tr>" for k, v in rows)
     flown = " vs ".join(law_title(law) for law in result.laws)  # the laws flown: "SMC vs PID", or "PID" alone
-    vt = title_of(provenance.get("config"))
+    vt = vehicle_title(provenance.get("config") or {})  # the vehicle flown, as recorded
     body = (f"<h1>Path following of the {_e(vt)}: {len(wp) - 1}-leg mission, {_e(flown)}</h1>"
             f"<div class='tablewrap'><table><tbody>{settings}</tbody></table></div>"
             f"<h2>Laws side by side</h2>{_laws_table(result)}"

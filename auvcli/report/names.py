@@ -197,6 +197,11 @@ def vehicle_fields(config) -> dict:
 
 
 def vehicle_title(config) -> str:
-    """The vehicle's title (its file's ``[source] name``) of a loaded config, ``""`` without one."""
+    """The vehicle's title (its file's ``[source] name``) of a loaded config or of a provenance record's
+    ``config`` (:func:`auvcli.vehicle.models.title_of`); ``""`` without a config."""
+    if isinstance(config, dict):
+        from auvcli.vehicle.models import title_of
+
+        return title_of(config)
     v = getattr(config, "vehicle", None)
     return "" if v is None else v.title

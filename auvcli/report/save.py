@@ -173,6 +173,22 @@ def save_figure(fig: Any, target: Any, stem: str, formats: Sequence[str] = ("png
     return names
 
 
+def save_named(figs: Sequence[tuple[str, Any]], target: Any, *, vehicle: str, formats: Sequence[str] = ("png",),
+               dpi: float = 150) -> tuple[dict[str, str], dict[str, list[str]]]:
+    """Save each ``(stem, figure)`` of a report, its title naming the vehicle (:func:`name_vehicle`).
+
+    Returns
+    -------
+    (dict, dict)
+        stem -> the file shown, stem -> the same figure in the other formats (:func:`shown_and_alternates`).
+    """
+    images, alternates = {}, {}
+    for stem, fig in figs:
+        images[stem], alternates[stem] = shown_and_alternates(save_figure(name_vehicle(fig, vehicle), target, stem,
+                                                                          formats=formats, dpi=dpi))
+    return images, alternates
+
+
 def figure_bytes(fig: Any, fmt: str = "png", dpi: float = 150) -> bytes:
     """The bytes :func:`save_figure` writes for ``fig`` in format ``fmt`` (nothing written).
 
