@@ -231,7 +231,7 @@ def render(result: MonteCarloResult, summary: dict, provenance: dict, *, files: 
                      "of magnitude).", alternates=alts.get(img["histograms"], ()), alt="histograms")
     fig_f = L.figure(img["failures"], "Final heading error against the ocean current's speed.",
                      alternates=alts.get(img["failures"], ()), alt="failures against current")
-    body = f"""<h1>Monte Carlo robustness of the sliding-mode yaw law</h1>
+    body = f"""<h1>Monte Carlo robustness of the sliding-mode yaw law on the {_e(title_of(cfg))}</h1>
 <p class="sub">{s['samples']} random vehicles and environments around the nominal {_e(title_of(cfg))} at
 {_n(s['speed_mps'], 'g', 'm/s')};
 the controller is designed once, on the nominal model. Every law flies the same samples.</p>
@@ -256,6 +256,6 @@ from nominal among these samples (all factors: <a href="worst.csv"><code>worst.c
 <dl>{pdl}</dl>
 <p class="note">Full record: <a href="provenance.json"><code>provenance.json</code></a>; date, host and command
 line: <code>.auvcli-output.json</code>.</p>"""
-    return L.page("auvcli Monte Carlo", body, "montecarlo", files, out=out, folder=folder,
+    return L.page(f"auvcli Monte Carlo ({title_of(cfg)})", body, "montecarlo", files, out=out, folder=folder,
                   self_contained=self_contained,
                   descriptions={"histograms.png": "distributions per law", "failures.png": "error against current"})

@@ -182,5 +182,5 @@ keep their (flagged) trim and design; they are simulated with the propeller at i
 <p>Full record: <a href="provenance.json"><code>provenance.json</code></a>; date, host and command line:
 <code>.auvcli-output.json</code>.</p>"""
     notes = {f"{k}.{x}": v for k, v in FILE_NOTES.items() for x in ("png", "svg", "pdf")}
-    return L.page("auvcli sweep", body, "sweep", files, out=out, folder=folder, self_contained=self_contained,
-                  descriptions=notes)
+    return L.page(f"auvcli sweep ({title_of(cfg)})", body, "sweep", files, out=out, folder=folder,
+                  self_contained=self_contained, descriptions=notes)
