@@ -50,7 +50,8 @@ def test_init_then_edit_takes_effect(tmp_path):
     r = _run(["trim", "--speed", "1.5"], tmp_path)
     assert r.returncode == 0, r.stderr
     assert r.stderr.splitlines() == ["auvcli: config: auvcli.toml (found in the working folder)",
-                                     "auvcli: vehicle: vehicles/nps_auv_ii.toml ([vehicle] file of auvcli.toml)"], (
+                                     "auvcli: vehicle: vehicles/nps_auv_ii.toml (NPS AUV II, [vehicle] file of "
+                                     "auvcli.toml; water 1025 kg/m^3)"], (
         r.stderr)
     # the edit is used (the trim header echoes the density read from the edited file)
     assert "rho = 1025 kg/m^3" in r.stdout, r.stdout
@@ -152,10 +153,11 @@ def test_init_folder_mission_edit_is_flown_and_named_relative(tmp_path, monkeypa
     res = cli("follow", "--out", "o")
     assert res.code == 0, res.stderr
     # analytic: the edited mission has 2 legs (the shipped one 6)
-    assert res.stdout.startswith("mission missions/example.toml: 2 legs"), res.stdout
+    assert res.stdout.startswith("NPS AUV II: mission missions/example.toml: 2 legs"), res.stdout
     # (the tiny mission is cut by its 60 s limit: a warning line comes first)
     assert res.stderr.splitlines()[-3:] == ["auvcli: config: auvcli.toml (found in the working folder)",
-                                       "auvcli: vehicle: vehicles/nps_auv_ii.toml ([vehicle] file of auvcli.toml)",
+                                       "auvcli: vehicle: vehicles/nps_auv_ii.toml (NPS AUV II, [vehicle] file of "
+                                       "auvcli.toml; water 1000 kg/m^3)",
                                        "auvcli: mission: missions/example.toml (next to auvcli.toml)"], res.stderr
     prov = json.loads((tmp_path / "o" / "provenance.json").read_text())
     assert prov["extra"]["mission_file"] == "missions/example.toml" and prov["config"]["file"] == "auvcli.toml"
@@ -180,7 +182,7 @@ def test_config_mission_section_is_flown(tmp_path, monkeypatch, cli):
     monkeypatch.chdir(tmp_path)
     res = cli("follow", "--config", "x.toml", "--out", "o")
     assert res.code == 0, res.stderr
-    assert res.stdout.startswith("mission x.toml: 2 legs"), res.stdout  # analytic: the [mission] of x.toml
+    assert res.stdout.startswith("NPS AUV II: mission x.toml: 2 legs"), res.stdout  # analytic: the [mission] of x.toml
     assert res.stderr.splitlines()[-1] == "auvcli: mission: x.toml (the [mission] section of x.toml)", res.stderr
 
 
@@ -192,12 +194,12 @@ def test_config_mission_file_key_is_relative_to_the_config(tmp_path, monkeypatch
     monkeypatch.chdir(tmp_path)
     res = cli("follow", "--config", "cfgs/x.toml", "--out", "o")
     assert res.code == 0, res.stderr
-    assert res.stdout.startswith("mission cfgs/m/t.toml: 2 legs"), res.stdout  # analytic: the file named
+    assert res.stdout.startswith("NPS AUV II: mission cfgs/m/t.toml: 2 legs"), res.stdout  # analytic: the file named
     assert res.stderr.splitlines()[-1] == "auvcli: mission: cfgs/m/t.toml ([mission] file of cfgs/x.toml)"
     # --mission overrides the config's mission
     (tmp_path / "other.toml").write_text(TINY_MISSION.replace("[60, 60, 8]]", "[60, 60, 8], [0, 60, 8]]"))
     res = cli("follow", "--config", "cfgs/x.toml", "--mission", "other.toml", "--out", "o2")
-    assert res.code == 0 and res.stdout.startswith("mission other.toml: 3 legs"), res.stdout
+    assert res.code == 0 and res.stdout.startswith("NPS AUV II: mission other.toml: 3 legs"), res.stdout
     assert res.stderr.splitlines()[-1] == "auvcli: mission: other.toml (named with --mission)"
     # refused at load: a missing file, and file next to mission keys (one line naming the key)
     bad = _paper_with(tmp_path, '[mission]\nfile = "m/none.toml"\n')
@@ -213,13 +215,14 @@ def test_shipped_files_are_shown_relative(tmp_path):
     assert r.returncode == 0, r.stderr
     assert r.stderr.splitlines() == [
         "auvcli: config: configs/paper.toml (the shipped paper config)",
-        "auvcli: vehicle: configs/vehicles/nps_auv_ii.toml ([vehicle] file of configs/paper.toml)"], r.stderr
+        "auvcli: vehicle: configs/vehicles/nps_auv_ii.toml (NPS AUV II, [vehicle] file of configs/paper.toml; "
+        "water 1000 kg/m^3)"], r.stderr
     # a vehicle file not next to the config comes from the shipped folder, and the line says so
     (tmp_path / "c.toml").write_text('[vehicle]\nfile = "vehicles/nps_auv_ii.toml"\n')
     r = _run(["trim", "--speed", "1.5", "--config", "c.toml"], tmp_path)
     assert r.returncode == 0, r.stderr
-    assert r.stderr.splitlines()[-1] == ("auvcli: vehicle: configs/vehicles/nps_auv_ii.toml ([vehicle] file of "
-                                         "c.toml, the shipped copy)"), r.stderr
+    assert r.stderr.splitlines()[-1] == ("auvcli: vehicle: configs/vehicles/nps_auv_ii.toml (NPS AUV II, [vehicle] "
+                                         "file of c.toml, the shipped copy; water 1000 kg/m^3)"), r.stderr
 
 
 def test_limit_refusal_names_the_config_relative(tmp_path, monkeypatch, cli, one_line_error):
@@ -250,7 +253,8 @@ def test_shipped_files_are_configs_when_the_working_folder_holds_the_installatio
     assert res.code == 0, res.stderr
     assert res.stderr.splitlines() == [
         "auvcli: config: configs/paper.toml (the shipped paper config)",
-        "auvcli: vehicle: configs/vehicles/nps_auv_ii.toml ([vehicle] file of configs/paper.toml)"], res.stderr
+        "auvcli: vehicle: configs/vehicles/nps_auv_ii.toml (NPS AUV II, [vehicle] file of configs/paper.toml; "
+        "water 1000 kg/m^3)"], res.stderr
     cfg = load_config()
     rec = deterministic_provenance(cfg)
     assert rec["config"]["file"] == "configs/paper.toml"

@@ -44,7 +44,8 @@ def test_nps_json_names_its_vehicle_last(cli):
     r = cli("trim", "--speed", "1.5", "--json")
     assert r.code == 0, r.stderr
     rec = json.loads(r.stdout)
-    assert list(rec)[-1] == "vehicle" and rec["vehicle"] == "nps_auv_ii"
+    assert list(rec)[-2:] == ["vehicle", "vehicle_title"] and rec["vehicle"] == "nps_auv_ii"
+    assert rec["vehicle_title"] == "NPS AUV II"
 
 
 def test_vehicle_by_file(cli):
@@ -73,7 +74,7 @@ def test_config_model_key(cli, one_line_error, tmp_path: Path):
     r = cli("trim", "--speed", "1.5", "--config", str(cfg), "--json")
     assert r.code == 0, r.stderr
     assert json.loads(r.stdout)["vehicle"] == "remus100"
-    assert "(REMUS 100, [vehicle] file of" in r.stderr
+    assert "(REMUS 100, [vehicle] model of" in r.stderr
     bad = tmp_path / "bad.toml"
     bad.write_text('[vehicle]\nmodel = "remus100"\nfile = "vehicles/nps_auv_ii.toml"\n')
     one_line_error(cli("trim", "--speed", "1.5", "--config", str(bad)), 2, "vehicle.file", "not a remus100")
@@ -155,4 +156,4 @@ def test_remus_study_runs(cli, tmp_path: Path):
     assert r.code == 0, r.stderr
     rec = json.loads(r.stdout)
     assert rec["vehicle"] == "remus100"
-    assert "(REMUS 100, [vehicle] file of" in r.stderr
+    assert "(REMUS 100, [vehicle] model of" in r.stderr

@@ -81,12 +81,12 @@ def test_follow_into_a_foreign_folder_is_refused_before_any_work(cli, one_line_e
 
 
 def test_a_vehicle_twice_leaves_nothing_half_written(cli, one_line_error, tiny, tmp_path: Path):
-    twin = tmp_path / "my_remus.toml"  # another file of the same model: found once the first has flown
-    twin.write_text((configs_dir() / "vehicles" / "remus100.toml").read_text())
+    alias = tmp_path / "my_remus.toml"  # the same vehicle file by another name: refused before any work
+    alias.symlink_to(configs_dir() / "vehicles" / "remus100.toml")
     out = tmp_path / "f"
-    r = cli("follow", "--vehicle", f"remus100,{twin}", "--mission", str(tiny), "--laws", "smc", "--out", str(out),
+    r = cli("follow", "--vehicle", f"remus100,{alias}", "--mission", str(tiny), "--laws", "smc", "--out", str(out),
             "--json")
-    one_line_error(r, 2, "--vehicle", "remus100")
+    one_line_error(r, 2, "--vehicle", "remus100", "both the vehicle file")
     assert not out.exists() and not list(tmp_path.glob(".f.*"))  # analytic: no folder, no temporary left
 
 
