@@ -65,7 +65,7 @@ def test_autopilot_command_writes_the_report(cli, tmp_path, broken_links_of):
     from auvcli.output.serialize import json_safe
 
     api = auvcli.autopilot(cfgp)
-    cli_rec = {k: v for k, v in s.items() if k != "vehicle"}  # the CLI's JSON ends with the vehicle's name
+    cli_rec = {k: v for k, v in s.items() if k not in ("vehicle", "vehicle_title")}  # the CLI's JSON ends with them
     assert s["vehicle"] == "nps_auv_ii"
     assert json.loads(dumps(json_safe(api.summary()))) == cli_rec and api.checks.all_passed
     assert list(api.to_pandas()["variant"]) == list(runs["variant"])
@@ -151,7 +151,8 @@ def test_montecarlo_coupled(cli, tmp_path, broken_links_of):
 
     api = auvcli.montecarlo(samples=3, autopilot="coupled", ideal_sensors=True)
     assert s["vehicle"] == "nps_auv_ii"  # the CLI's JSON ends with the vehicle's name
-    assert json.loads(dumps(json_safe(api.summary()))) == {k: v for k, v in s.items() if k != "vehicle"}
+    assert json.loads(dumps(json_safe(api.summary()))) == {k: v for k, v in s.items()
+                                                           if k not in ("vehicle", "vehicle_title")}
 
 
 def test_montecarlo_bad_autopilot_exit_2(cli, one_line_error, tmp_path):

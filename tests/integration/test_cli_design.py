@@ -138,7 +138,7 @@ def test_design_names_the_law_flown(cli, tmp_path, law):
     text = cli("design", "--speed", "1.5", "--config", str(p))
     assert text.code == 0, text.stderr
     head, second = text.stdout.splitlines()[:2]
-    assert head.startswith(f"{law} yaw law at u0 = 1.5 m/s"), head
+    assert head.startswith(f"NPS AUV II: {law} yaw law at u0 = 1.5 m/s"), head
     assert "the paper's law (eq. 28)" in second and d["smc_law"] in second, second
     plain = _json(cli("design", "--speed", "1.5", "--json"))  # the paper's law: "law" stays its formula
     assert plain["law"].startswith("u_rudder = ") and "smc_law" not in plain

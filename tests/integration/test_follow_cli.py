@@ -132,7 +132,8 @@ def test_api_follow_gives_the_cli_result(report, tiny):
     res, _ = report
     result = auvcli.follow(tiny, seeds=range(0, 2))
     cli_rec = json.loads(res.stdout)
-    assert cli_rec.pop("vehicle") == "nps_auv_ii"  # the CLI's JSON ends with the vehicle's name
+    assert cli_rec.pop("vehicle") == "nps_auv_ii"  # the CLI's JSON ends with the vehicle's name and title
+    assert cli_rec.pop("vehicle_title") == "NPS AUV II"
     assert json.loads(dumps(json_safe(result.summary()))) == cli_rec
     assert list(result.to_pandas()["law"]) == ["smc", "smc", "pid", "pid"]
 
@@ -355,7 +356,7 @@ def test_pid_alone_titles_the_page_and_an_empty_finish_panel_says_why(tiny, tmp_
     res = cli("follow", "--mission", str(tiny), "--out", str(out), "--seeds", "0:2", "--laws", "pid")
     assert res.code == 0, res.stderr
     html = (out / "index.html").read_text(encoding="utf-8")
-    assert "<h1>Path following: 2-leg mission, PID</h1>" in html and "SMC vs PID" not in html
+    assert "<h1>Path following of the NPS AUV II: 2-leg mission, PID</h1>" in html and "SMC vs PID" not in html
     # issue 22 (new-user trial): the settings listed the SMC law that was not flown
     assert "PID baseline</th>" in html and "SMC ([mission.autopilot])" not in html
     finish = drawn[0].axes[1]

@@ -281,7 +281,7 @@ def test_large_gains_keep_the_table_aligned_and_one_speed_is_singular(cli, tmp_p
     res = cli("sweep", "--speeds", "0.75", "--out", str(out), "--config", str(cfg))
     assert res.code == 0, res.stderr
     lines = res.stdout.splitlines()
-    assert lines[0].startswith("sweep over 1 speed (") and "speeds" not in lines[0], lines[0]
+    assert lines[0].startswith("NPS AUV II: sweep over 1 speed (") and "speeds" not in lines[0], lines[0]
     head, row = lines[1], lines[2]
     ends = [m.end() for m in re.finditer(r"u0 m/s|settle s|\S+", head[:head.index("feasible")])]  # right-aligned
     for e in ends:  # each column's last character, and a space after it
