@@ -120,7 +120,8 @@ def test_check_text_table(cli):
     res = cli("check", "--quick")
     assert res.code == 0, res.stderr
     lines = res.stdout.splitlines()
-    assert "0 fail" in lines[0] and "No check fails." in res.stdout and len(lines) <= 4, res.stdout
+    assert lines[0].startswith("The paper's checks on the NPS AUV II (they apply to that vehicle only")  # issue 25
+    assert "0 fail" in lines[1] and "No check fails." in res.stdout and len(lines) <= 5, res.stdout
     assert "eq24.Ac.v.v" in res.stdout  # named in the list of published inconsistencies
     assert "INCONSISTENT" not in res.stdout, "no per-row table by default"
     res = cli("check", "--quick", "--verbose")
