@@ -114,6 +114,26 @@ def shown_and_alternates(names: Sequence[str]) -> tuple[str, list[str]]:
     return shown, [n for n in names if n != shown]
 
 
+def name_vehicle(fig: Any, title: str) -> Any:
+    """Name the vehicle in ``fig``'s title: ``"TITLE: "`` before its suptitle, else a suptitle ``TITLE``.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure (changed in place and returned).
+    title : str
+        The vehicle's title (its file's ``[source] name``); empty: ``fig`` unchanged.
+    """
+    if not title:
+        return fig
+    sup = getattr(fig, "_suptitle", None)  # matplotlib's suptitle Text (None until one is set)
+    if sup is not None and sup.get_text():
+        sup.set_text(f"{title}: {sup.get_text()}")
+    else:
+        fig.suptitle(title, fontsize=10)
+    return fig
+
+
 def save_figure(fig: Any, target: Any, stem: str, formats: Sequence[str] = ("png",), dpi: float = 150) -> list[str]:
     """Write ``fig`` as ``<stem>.<format>`` for each format; return the file names written.
 
@@ -151,6 +171,22 @@ def save_figure(fig: Any, target: Any, stem: str, formats: Sequence[str] = ("png
             fig.savefig(path, format=f, dpi=dpi, metadata=dict(METADATA[f]))
             names.append(rel)
     return names
+
+
+def save_named(figs: Sequence[tuple[str, Any]], target: Any, *, vehicle: str, formats: Sequence[str] = ("png",),
+               dpi: float = 150) -> tuple[dict[str, str], dict[str, list[str]]]:
+    """Save each ``(stem, figure)`` of a report, its title naming the vehicle (:func:`name_vehicle`).
+
+    Returns
+    -------
+    (dict, dict)
+        stem -> the file shown, stem -> the same figure in the other formats (:func:`shown_and_alternates`).
+    """
+    images, alternates = {}, {}
+    for stem, fig in figs:
+        images[stem], alternates[stem] = shown_and_alternates(save_figure(name_vehicle(fig, vehicle), target, stem,
+                                                                          formats=formats, dpi=dpi))
+    return images, alternates
 
 
 def figure_bytes(fig: Any, fmt: str = "png", dpi: float = 150) -> bytes:
