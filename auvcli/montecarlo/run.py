@@ -43,9 +43,9 @@ import pandas as pd
 from auvcli.control.design_stage import DesignResult
 from auvcli.control.spec import DesignSpec
 from auvcli.montecarlo.baseline import baseline_gains  # noqa: F401 - its home was here
-from auvcli.montecarlo.sampling import Samples
+from auvcli.montecarlo.sampling import Samples, spread_quantities_of
 from auvcli.montecarlo.spec import MonteCarloSection
-from auvcli.montecarlo.success import heading_success
+from auvcli.montecarlo.success import success_of
 from auvcli.montecarlo.users import BASE, fly_users, user_loop
 from auvcli.simulate.metrics import METRIC_KEYS, finite_or_none
 from auvcli.simulate.scenario import course_batch
@@ -184,7 +184,7 @@ class MonteCarloResult:
             "criteria": {"heading_tolerance_deg": math.degrees(s.heading_tolerance),
                          "max_saturation_fraction": s.max_saturation_fraction},
             "uncertainty": {"distribution": s.distribution, "spread": dict(s.spread),
-                            **_not_applied(s, self.samples),
+                            **s.not_applied(spread_quantities_of(self.samples)),
                             "current_speed_max_mps": s.current_speed_max,
                             "initial_heading_error_deg": math.degrees(s.initial_heading_error)},
             "baseline": {"law": "linear", "description": "delta_trim - K_lin x_err - k_i * integral(heading error) dt, "
@@ -257,19 +257,6 @@ def _json_row(r: dict) -> dict:
     return out
 
 
-def _not_applied(spec, samples) -> dict:
-    """``{"spread_not_applied": [...]}``: the ``[montecarlo.spread]`` groups given a spread that the vehicle
-    model has no quantity in (the REMUS 100's ``inertia``: its inertia follows the spheroid's mass density,
-    spread by ``mass``), so the report does not claim an uncertainty that was not flown; ``{}`` when none."""
-    quantities = getattr(samples, "spread", None)
-    if quantities is None:
-        params = getattr(samples, "params", None)
-        from auvcli.vehicle.params import VehicleParams
-
-        quantities = (params if params is not None else VehicleParams).spread_quantities()
-    groups = {g for _, g in quantities}
-    missing = [g for g, v in spec.spread if v > 0 and g not in groups]
-    return {"spread_not_applied": missing} if missing else {}
 
 
 def trim_samples(samples: Samples, nominal: TrimPoint, speed: float,
@@ -448,8 +435,3 @@ def fly_samples(samples: Samples, des: DesignResult, man, x_trim: np.ndarray, u_
     flat = {k: np.concatenate(v) for k, v in metrics.items()}
     return {law: {k: v[laws == j] for k, v in flat.items()} for j, law in enumerate(names)}
 
-
-def success_of(metrics: dict, spec: MonteCarloSection) -> np.ndarray:
-    """Success per run of a course change: the heading rule (:func:`auvcli.montecarlo.success.heading_success`)
-    on the metrics of :mod:`auvcli.simulate.metrics` with the tolerances of ``spec``."""
-    return heading_success(metrics["heading_error_final_deg"], metrics["saturation_fraction"], spec)

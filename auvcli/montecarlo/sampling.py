@@ -253,3 +253,9 @@ def from_factors(nominal: VehicleParams, factors: pd.DataFrame, seed: int) -> Sa
     current = np.stack([speed * np.cos(direction), speed * np.sin(direction), np.zeros(n)], -1)
     params = nominal.spread(f, n)  # the vehicle model's own spread
     return Samples(params, factors, current, f["heading_error0_rad"].copy(), int(seed))
+
+
+def spread_quantities_of(samples) -> tuple:
+    """The vehicle model's spread quantities of ``samples`` (streamed: its index's; else its parameters')."""
+    q = getattr(samples, "spread", None)
+    return q if q is not None else samples.params.spread_quantities()

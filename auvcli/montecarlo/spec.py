@@ -35,6 +35,15 @@ class MonteCarloSection:
         """Relative spread of a parameter group."""
         return dict(self.spread)[group]
 
+    def not_applied(self, quantities: tuple[tuple[str, str], ...]) -> dict:
+        """``{"spread_not_applied": [...]}``: the groups given a spread that the vehicle model has no quantity
+        in (``quantities``: its (quantity, group) spread; the REMUS 100 has no ``inertia`` quantity, its inertia
+        follows the spheroid's mass density), so a report does not claim an uncertainty that was not flown;
+        ``{}`` when there is none."""
+        groups = {g for _, g in quantities}
+        missing = [g for g, v in self.spread if v > 0 and g not in groups]
+        return {"spread_not_applied": missing} if missing else {}
+
 
 def check_overrides(*, samples: object = None, seed: object = None, name: str = "") -> dict:
     """``samples`` and ``seed`` overrides checked (``None``: not given): the changes of the section.

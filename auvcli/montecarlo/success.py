@@ -64,3 +64,9 @@ def depth_success(error_final_m, saturation_fraction, depth_tolerance: float, sp
     sat = np.asarray(saturation_fraction, float)
     with np.errstate(invalid="ignore"):
         return (err <= depth_tolerance) & (sat < spec.max_saturation_fraction)
+
+
+def success_of(metrics: dict, spec) -> np.ndarray:
+    """Success per run of a course change: the heading rule (:func:`heading_success`)
+    on the metrics of :mod:`auvcli.simulate.metrics` with the tolerances of ``spec``."""
+    return heading_success(metrics["heading_error_final_deg"], metrics["saturation_fraction"], spec)

@@ -37,6 +37,7 @@ from auvcli.output.serialize import json_safe
 from auvcli.report import flown as FL
 from auvcli.report import layout as L
 from auvcli.report import mission_figures as F
+from auvcli.report.flown_design import flown_design, flown_phi
 from auvcli.report.law_text import design_text as _design_text
 from auvcli.report.law_text import pid_gains
 from auvcli.report.layout import escape as _e
@@ -390,10 +391,10 @@ def render(result, rec: dict, provenance: dict, images: dict, mcaps: Sequence[st
                f"{_n(m.guidance.lookahead_vertical, 'g', 'm')} (vertical); ALOS gains "
                f"{m.guidance.gain_horizontal:g}, {m.guidance.gain_vertical:g}"),
             ("ocean current", ctext),
-            ("SMC ([mission.autopilot])", f"yaw on [v, r, &psi;]: {_flown_design(d, 'yaw', ap.yaw_poles, ap.yaw_eta)}, "
-                                          f"&phi; {_flown_phi(d, 'yaw', ap.yaw_phi)}; depth on [q, &theta;, z] "
-                                          f"tracking z_d: {_flown_design(d, 'depth', ap.depth_poles, ap.depth_eta)}, "
-                                          f"&phi; {_flown_phi(d, 'depth', ap.depth_phi)}"
+            ("SMC ([mission.autopilot])", f"yaw on [v, r, &psi;]: {flown_design(d, 'yaw', ap.yaw_poles, ap.yaw_eta)}, "
+                                          f"&phi; {flown_phi(d, 'yaw', ap.yaw_phi)}; depth on [q, &theta;, z] "
+                                          f"tracking z_d: {flown_design(d, 'depth', ap.depth_poles, ap.depth_eta)}, "
+                                          f"&phi; {flown_phi(d, 'depth', ap.depth_phi)}"
                                           f"{ff} "
                                           "(not the paper's &eta; = 0.004: it turns too slowly for LOS)"),
             ("PID baseline", "heading PID on [v, r, &psi;] + pitch PID on [q, &theta;] tracking the guidance's "
@@ -431,22 +432,3 @@ def render(result, rec: dict, provenance: dict, images: dict, mcaps: Sequence[st
                 ("batch", f"Every mission of the batch ({len(result.missions)}), each flown by every law")
             ) if stem in images))
     return L.page(f"Mission ({vt})", body, "mission", files, out=out, folder=folder, self_contained=self_contained)
-
-
-def _flown_design(designs: dict, plane: str, poles, eta: float) -> str:
-    """The smc plane's poles and eta as flown; when the pace (:mod:`auvcli.control.pace`) scaled them, the
-    flown values and then the configured ones (a vehicle faster than the asked poles flies faster ones)."""
-    rec = designs.get("smc", {}).get(plane) or {}
-    flown_p, flown_eta = rec.get("poles", list(poles)), rec.get("eta", eta)
-    text = f"poles {list(poles)}, &eta; {eta:g}"
-    if list(flown_p) == list(poles) and flown_eta == eta:
-        return text
-    return (f"poles [{', '.join(f'{p:.3g}' for p in flown_p)}], &eta; {flown_eta:.3g} (paced to the vehicle's own "
-            f"modes; configured {text})")
-
-
-def _flown_phi(designs: dict, plane: str, configured: float) -> str:
-    """The smc plane's boundary layer as flown (the rule's phi, and the configured one when they differ)."""
-    bl = (designs.get("smc", {}).get(plane) or {}).get("boundary_layer") or {}
-    phi = bl.get("phi", configured)
-    return f"{phi:.3g}" + (f" ({bl.get('rule')} rule; configured {configured:g})" if phi != configured else "")
