@@ -93,7 +93,8 @@ def autopilot_cmd(
     if json_out:
         cli.emit_json(json_safe(summ))
     else:
-        typer.echo(f"coupled autopilot ({design.dive.plane} depth law, [design] yaw law) at "
+        mine = "".join(f"; {n}: your {u.plane} law in its runs" for n, u in users.items())
+        typer.echo(f"coupled autopilot ({design.dive.plane} depth law, [design] yaw law{mine}) at "
                    f"{', '.join(f'{u:g}' for u in design.speed)} m/s")
         w = max(6, *(len(f"{u:g}") for u in design.speed))  # 0.75001 is wider than "speed"
         lw = max(5, *(len(sw) for sw in spec.switching))  # a user's law's name is longer

@@ -105,6 +105,10 @@ def montecarlo_cmd(
     with numba_threads(threads):  # --threads checked before any work (not inside the first chunk)
         pass
     users = _user_laws(laws, autopilot)
+    if autopilot == "yaw":  # (coupled: after the config's own laws are added)
+        from auvcli.cli.app import note_laws
+
+        note_laws(users)  # the laws' files are inputs in use, named on success
     from auvcli import guards
 
     if autopilot == "coupled":

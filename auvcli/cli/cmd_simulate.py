@@ -219,7 +219,8 @@ def simulate_cmd(
                    **({"mcap": str(mcap)} if mcap is not None else {}),
                    **({"out": str(out), "files": files} if folder else {})})
         return
-    typer.echo(f"closed loop at u0 = {u0:g} m/s, {sw} switching, {plant} plant, dt = {res.dt:g} s, "
+    flown = f"{sw} switching" if user is None else f"your law {user.name} on the rudder"
+    typer.echo(f"closed loop at u0 = {u0:g} m/s, {flown}, {plant} plant, dt = {res.dt:g} s, "
                f"{res.duration:g} s")
     notes = settings_notes(sim, cfg.vehicle.load())
     if notes:

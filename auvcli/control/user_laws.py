@@ -130,14 +130,25 @@ class UserLaw:
         where = f"{self.file}:{self.name}" if self.module.startswith("auvcli_user_") else self.spec
         return _reloaded, (where, self.spec)
 
-    def call(self, *args) -> object:
-        """The law on ``args`` (a raise inside is one UsageError line naming the law)."""
+    def call(self, *args, flying: bool = False) -> object:
+        """The law on ``args`` (a raise inside is one UsageError line naming the law; ``flying``: a sample of
+        the run, named by its time ``args[0]``, :meth:`in_flight`)."""
         try:
             with quiet_stdout():  # a print in the law goes to stderr: stdout is the command's (its JSON)
                 return self.fn(*args)
         except Exception as exc:  # noqa: BLE001 - the user's code: one line, no traceback
+            if flying:
+                raise self.in_flight(f"raised {type(exc).__name__}: {exc}", float(args[0])) from None
             raise UsageError(f"{self.spec}: the law raised {type(exc).__name__}: {exc} (it must return the fin "
                              f"command, rad, from {SIGNATURE_TEXT}, with NumPy on scalars or arrays)") from None
+
+    def in_flight(self, what: str, t: float) -> UsageError:
+        """The one line of the law failing on the sample at ``t`` s: ``what`` it did (``raised ...``,
+        ``returned nan``), its name and file (compiled and on the NumPy loop alike)."""
+        from auvcli.resources import display_path
+
+        return UsageError(f"law {self.name} ({display_path(self.file)}) {what} at t = {t:.6g} s; allowed: a "
+                          f"finite fin command, rad, on every sample ({SIGNATURE_TEXT})")
 
 
 def _reloaded(where: str, spec: str) -> UserLaw:

@@ -237,12 +237,13 @@ def test_a_missing_file_in_the_config_is_one_line_naming_the_key(cli, one_line_e
 
 
 def test_a_law_that_raises_in_flight_is_one_line(cli, one_line_error, tmp_path):
-    """A compiled law that raises after 10 s (past the check at trim): one line naming it, exit 2."""
+    """A compiled law that raises after 10 s (past the check at trim): one line naming it, its file and the
+    sample's time (analytic: the first sample after 10 s, 10.05 s at dt = 0.05 s), exit 2."""
     path = tmp_path / "late.py"
     path.write_text("def law(t, dt, x, e, ref, u_trim, p, m):\n    if t > 10.0:\n        raise ValueError('too late')\n"
                     "    return u_trim + 0.6 * e[2] + 6.0 * x[5]\n")
-    one_line_error(cli("simulate", "--speed", "1.5", "--laws", f"{path}:law"), 2, "late.py:law", "ValueError",
-                   "too late")
+    one_line_error(cli("simulate", "--speed", "1.5", "--laws", f"{path}:law"), 2, "law law (", "late.py)", "ValueError",
+                   "too late", "at t = 10.05 s")
 
 
 def test_a_module_in_the_working_folder_names_a_law(cli, tmp_path, monkeypatch):

@@ -29,22 +29,41 @@ COMPILED, NUMPY = "numba-compiled-loop", "numpy-loop"
 
 _STEP = '''"""The channel kernel of the user law {spec} (written by auvcli.simulate.blocks.user_law; do not edit)."""
 # law file digest: {digest}
+import math
+
+import numba
+
 from auvcli.simulate.blocks.kernels._jit import kernel
-from auvcli.simulate.blocks.kernels.user_law import user_begin, user_end
-from auvcli.vehicle.dynamics_numba import cached_njit
+from auvcli.simulate.blocks.kernels.user_law import CALL, VALUE, LawNotFinite, state_row, user_begin, user_end
 from {base_module} import {base_name} as _base
 from {module} import {name} as _user
 
-law = cached_njit(fastmath=False, boundscheck=True)(getattr(_user, "law", _user))  # m[k] out of range raises
+# m[k] out of range raises; compiled as the fused loop compiles its callees (no reference counting: numba's
+# scalar np.where, a dict allocate, and fail here, in the probe, as they would in the loop); not cached on its
+# own (its cache, named by the law's file, would outlive these flags): step and probe are, with its code
+law = numba.njit(fastmath=False, boundscheck=True, _nrt=False)(getattr(_user, "law", _user))
 
 
 @kernel
-def step({fields}, E, UR, P, M, i, t, S, ln, V, io, CW):
+def step({fields}, E, UR, P, M, X, i, t, S, ln, V, io, CW):
     if UR[i, 3] == 0.0:  # a run of the channel's own law
         _base({fields}, i, t, S, ln, V, io, CW)
         return
     utr, ref = user_begin(d0, d1, d2, d3, E, 0, UR, i, S, ln, V, CW)
-    user_end(d0, d2, UR, i, V, io, law(t, d1[0], S[ln], E[i], ref, utr, P[i], M[i]))
+    UR[i, CALL] = t  # the sample in progress: a raise in the law names it
+    state_row(X, i, S, ln)  # x: a C-contiguous row in every loop (the probe's types)
+    u = law(t, d1[0], X[i], E[i], ref, utr, P[i], M[i])
+    if not math.isfinite(u):
+        UR[i, VALUE] = u
+        raise LawNotFinite()
+    UR[i, CALL] = -1.0
+    user_end(d0, d2, UR, i, V, io, u)
+
+
+@kernel
+def probe(t, dt, x, e, ref, utr, p, m, out):
+    """The law compiled as ``step`` compiles it (the kernel's flags, the loop's argument types)."""
+    out[0] = law(t, dt, x, e, ref, utr, p, m)
 '''
 
 _FORMS: dict[tuple, tuple] = {}
@@ -81,10 +100,12 @@ def compiled_form(law: UserLaw, n_errors: int, base_step=None, n_fields: int = 4
     mod = fused.compiled(src, attr=None)
     try:
         with quiet_stdout():  # numba's print writes to sys.stdout: to stderr, as the law's other prints
-            mod.law(*probe_args(law, n_errors))
+            mod.probe(*probe_args(law, n_errors), np.zeros(1))
     except Exception as exc:  # noqa: BLE001 - numba's typing errors run to pages: the first line
         lines = [s.strip() for s in str(exc).splitlines() if s.strip() and not s.lstrip().startswith(("\x1b", "-"))
                  and not s.startswith(("Failed in", "During:", "File "))]
+        if len(lines) > 1 and lines[0].endswith(":"):  # "No implementation of ... for signature:" and it
+            lines[0] = f"{lines[0]} {lines[1].lstrip('> ')}"
         _FORMS[key] = None, (lines[0] if lines else type(exc).__name__)[:160]
     else:
         _FORMS[key] = mod.step, ""
@@ -147,6 +168,7 @@ class UserLawChannel(_OnPlane):
     base: SlidingModeChannel
     law: UserLaw
     on: np.ndarray
+    shared: dict = dataclasses.field(default_factory=dict, compare=False, hash=False, repr=False)
 
     @property
     def slots(self) -> tuple[int, ...]:
@@ -162,10 +184,19 @@ class UserLawChannel(_OnPlane):
         """The one-line error when ``exc`` was raised in the law (its file in the traceback), else None."""
         import traceback
 
+        from auvcli.simulate.blocks.kernels.user_law import CALL, VALUE, LawNotFinite
+
         if isinstance(exc, IndexError) and "out of bounds" in str(exc):  # only the user's law is bounds-checked
             return UsageError(f"{self.law.spec}: the law indexed out of range in flight (IndexError: {exc}); "
                               f"allowed: indices below len(x) = 12, len(e) = {len(self.base.states)}, len(p) = "
                               f"{len(self.law.parameters)}, len(m) = memory = {self.law.memory}")
+        UR = self.shared.get("UR")
+        busy = np.flatnonzero(UR[:, CALL] >= 0.0) if UR is not None else ()
+        if len(busy):  # the step marks the law's sample in progress: the raise came from the law
+            i = int(busy[np.argmin(UR[busy, CALL])])
+            what = (f"returned {UR[i, VALUE]}" if isinstance(exc, LawNotFinite)
+                    else f"raised {type(exc).__name__}: {exc}")
+            return self.law.in_flight(what, float(UR[i, CALL]))
         if not any(f.filename == self.law.file for f in traceback.extract_tb(exc.__traceback__)):
             return None
         return UsageError(f"{self.law.spec}: the law raised {type(exc).__name__}: {exc} (it must return the fin "
@@ -178,16 +209,21 @@ class UserLawChannel(_OnPlane):
         if k is None:
             return None
         step, _why = compiled_form(self.law, len(self.base.states), k.step, len(k.data))
-        return Kernel((*k.data, *_inputs(self.base, self.law, self.on, kctx.B)), step)
+        inputs = _inputs(self.base, self.law, self.on, kctx.B)
+        self.shared["UR"] = inputs[1]  # read by :meth:`failed`
+        return Kernel((*k.data, *inputs), step)
 
 
 def _inputs(base: SlidingModeChannel, law: UserLaw, on: np.ndarray, B: int) -> tuple:
-    """``E`` (B, n), ``UR`` (B, 4; column 3: the law flies the run, 1.0 / 0.0), ``P`` (B, k), ``M``
-    (B, memory) of a fresh run."""
+    """``E`` (B, n), ``UR`` (B, NCOL; column 3: the law flies the run, 1.0 / 0.0; CALL: -1), ``P`` (B, k),
+    ``M`` (B, memory) and ``X`` (B, 12) of a fresh run (:mod:`.kernels.user_law`)."""
+    from auvcli.simulate.blocks.kernels.user_law import CALL, NCOL
+
     P = np.ascontiguousarray(np.broadcast_to(law.values, (B, len(law.parameters))))
-    UR = np.zeros((B, 4))
+    UR = np.zeros((B, NCOL))
     UR[:, 3] = np.broadcast_to(np.asarray(on, bool), (B,))
-    return np.zeros((B, len(base.states))), UR, P, np.zeros((B, law.memory))
+    UR[:, CALL] = -1.0
+    return np.zeros((B, len(base.states))), UR, P, np.zeros((B, law.memory)), np.zeros((B, 12))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -212,7 +248,7 @@ class UserLawInputs(_OnPlane):
         k = self.base.kernel(kctx)
         if k is None:
             return None
-        _E, UR, P, M = _inputs(self.base, self.law, self.on, kctx.B)
+        _E, UR, P, M, _X = _inputs(self.base, self.law, self.on, kctx.B)
         UR = np.concatenate([UR, np.zeros((kctx.B, len(self.base.states)))], axis=1)  # the errors after
         self.shared.update(UR=UR, P=P, M=M, dt=float(kctx.dt), on=UR[:, 3] != 0.0)
         return Kernel((*k.data[:4], UR), prepare_step)
@@ -241,11 +277,17 @@ class UserLawNumpy(_OnPlane):
 
     def command(self, t, x, refs, state, cmd, signals) -> None:
         """u = law(t, dt, x^T, e^T, ref, u_trim, P^T, M^T) for every run, the command of the law's runs."""
+        from auvcli.simulate.blocks.kernels.user_law import NCOL
+
         sh = self.shared
         UR, on = sh["UR"], sh["on"]
-        u = self.law.call(float(t), sh["dt"], np.asarray(x).T, UR[:, 4:].T, UR[:, 1], UR[:, 0], sh["P"].T,
-                          sh["M"].T)
+        with np.errstate(all="ignore"):  # a nan or inf command is the one line below, not NumPy's warnings
+            u = self.law.call(float(t), sh["dt"], np.asarray(x).T, UR[:, NCOL:].T, UR[:, 1], UR[:, 0], sh["P"].T,
+                              sh["M"].T, flying=True)
         u = np.broadcast_to(np.asarray(u, float), (len(UR),))
+        bad = on & ~np.isfinite(u)
+        if bad.any():  # at the sample it happens, as the compiled step
+            raise self.law.in_flight(f"returned {u[bad][0]}", float(t))
         cmd[on, self.base.slot] = u[on]
 
 
