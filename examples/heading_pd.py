@@ -12,12 +12,23 @@ reference's change over one sample, wrapped, limited to +-r_max; 0 at the first 
 
     delta_r = u_trim + kp e_psi + kd (r - r_d) + kff r_d
 
-kff r_d is the steady rudder of a turn at r_d (the yaw model's -a_rr / b_r of r_dot = a_rr r + b_r delta_r:
-about -4.5 rad per rad/s at 1.5 m/s). A positive rudder turns the NPS AUV II to port (negative r_dot),
-so the signs of kp and kd are positive. The memory keeps the last reference m[0] and "started" m[1].
+What the feed-forward does depends on the reference it is given. The law sees psi_d only (no reference
+filter's rate), so r_d is the reference's own rate: on a course that changes smoothly (``follow``'s
+line-of-sight guidance, a heading that ramps) kff r_d is the rudder of the turn the reference asks for and
+kd damps r - r_d, the turn-rate error; on a course *step* (``simulate``, ``autopilot``, ``montecarlo``) the
+reference jumps in one sample, so r_d = +-r_max for that one sample and 0 after: a one-sample kick, and the
+law is then a heading PD (kp e_psi + kd r), which is what flies the turn.
 
-Only indexing and NumPy functions (no ``if`` on values): numba compiles it on one run's scalars and
-the NumPy loop runs it on every run at once.
+kff is the steady rudder of a turn at r_d, -a_rr / b_r of the vehicle's linear yaw model r_dot = a_rr r +
+b_r delta_r: -4.5 rad per rad/s is the NPS AUV II's at 1.5 m/s; for another vehicle or speed take
+-A[r, r] / B[r, rudder] of ``auvcli linearize --vehicle NAME --speed U`` (the REMUS 100 at 1.5 m/s: about
+-1.3) and set ``parameters["kff"]``. A positive rudder turns the NPS AUV II to port (negative r_dot), so the
+signs of kp and kd are positive. The memory keeps the last reference m[0] and "started" m[1].
+
+Only indexing and NumPy functions on scalars (no ``if`` on values: np.minimum / np.maximum, abs, np.sign,
+math.copysign, np.remainder): numba compiles it on one run's scalars and the NumPy loop runs it on every
+run at once. (np.where, a dict or a list allocate: numba cannot fly them in the compiled loop, so such a law
+flies the NumPy loop, with one notice.)
 """
 
 import math

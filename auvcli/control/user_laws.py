@@ -31,10 +31,12 @@ default ``"yaw"``, none, 0). Every sample, for each run:
     the parameters in the order of ``parameters`` and the memory, which the law may write.
 
 It returns the fin command, rad (the actuator applies the fin limits). Written with indexing and
-NumPy functions only (no Python ``if`` on values: ``np.where``, ``np.minimum``, ``np.sign``), the same
-law is compiled by numba on scalars (``x[5]`` is r of one run) and runs as NumPy on every run at once
-(``x[5]`` is r of all runs): the simulation flies it compiled when numba compiles it, else on the NumPy
-loop with one notice. :func:`load` refuses, in one line naming the file and Name, a missing file or
+scalar functions only (no Python ``if`` on values: ``np.minimum``, ``np.maximum``, ``abs``, ``np.sign``,
+``math.copysign``), the same law is compiled by numba on scalars (``x[5]`` is r of one run) and runs as
+NumPy on every run at once (``x[5]`` is r of all runs): the simulation flies it compiled when numba compiles
+it as the compiled loop does (without allocation: no ``np.where``, dict or list), else on the NumPy loop
+with one notice. A raise or a non-finite command in flight is one line naming the law and the time.
+:func:`load` refuses, in one line naming the file and Name, a missing file or
 module, a missing Name, a wrong signature or attributes, and a law that raises on a sample.
 
 The law's file is an input in use (no output replaces it or a folder holding it, even with ``--force``) and
