@@ -162,3 +162,20 @@ def test_the_headers_name_the_users_law(cli, laws, tmp_path):
     res = cli("autopilot", "--laws", f"tanh,{laws('Clipped')}", "--out", str(tmp_path / "a"))
     assert res.code == 0, res.stderr
     assert "Clipped: your yaw law" in res.stdout.splitlines()[0], res.stdout
+
+
+@pytest.mark.parametrize("vehicle, kff", [("nps_auv_ii", -2.99), ("remus100", -1.26)])
+def test_the_examples_kff_is_the_steady_turn_rudder_of_the_linear_model(cli, vehicle, kff):
+    """Analytic (examples/heading_pd.py): v_dot = r_dot = 0 in the linear sway-yaw model of ``linearize`` gives
+    delta_r / r = -(a_rr - a_rv a_vr / a_vv) / (b_r - a_rv b_v / a_vv), the values its docstring states (to
+    0.01); the example's kff is the NPS AUV II's, rounded."""
+    from pathlib import Path
+
+    rec = _json(cli("linearize", "--vehicle", vehicle, "--speed", "1.5", "--json"))
+    (avv, avr, _), (arv, arr, _), _ = rec["A"]
+    bv, br = rec["B"][0][0], rec["B"][1][0]
+    assert (arr - arv * avr / avv) / -(br - arv * bv / avv) == pytest.approx(kff, abs=0.01)
+    src = (Path(__file__).resolve().parents[2] / "examples" / "heading_pd.py").read_text()
+    assert f"{kff:.2f}" in src
+    if vehicle == "nps_auv_ii":
+        assert '"kff": -3.0' in src

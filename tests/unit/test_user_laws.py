@@ -74,26 +74,32 @@ def test_the_example_flies_compiled(manoeuvre, capsys):
 
 
 def test_the_law_commands_its_own_equations(manoeuvre):
-    """Analytic (examples/heading_pd.py): delta_r = u_trim + kp e_psi + kd (r - r_d) + kff r_d with e_psi the
-    wrapped psi - psi_d, r_d = clip(wrap(psi_d_k - psi_d_(k-1)) / dt, +-r_max) and 0 at the first sample;
-    at samples before, at and after the 30 deg course step at 5 s (r_d = +r_max there) and late in the turn;
-    tolerance 1e-12 rad (the same operations in another order)."""
+    """Analytic (examples/heading_pd.py): delta_r = u_trim + kp wrap(psi - psi_f) + kd (r - r_d) + kff r_d with
+    the shaped heading psi_f following psi_d at r_d = clip(wrap(psi_d - psi_f) / dt, +-r_max) (psi_f = psi_d at
+    the first sample), computed here from the trace's psi_d; at samples before, at and after the 30 deg course
+    step at 5 s, in the shaped turn (r_d = +r_max for 0.5236 / 0.0025 = 209 samples: the feed-forward acts for
+    the whole turn, not one sample) and after it; tolerance 1e-12 rad (the same operations in another order)."""
     from auvcli.simulate.blocks.user_law import with_user_law
 
     loop, x0, trim, sim = manoeuvre()
     flown, _ = with_user_law(loop, load(SPEC))
     tr = fly(flown, x0, sim, 400).outputs["trace"]
-    kp, kd, kff, r_max = 0.6, 6.0, -4.5, 0.05
+    kp, kd, kff, r_max = 0.6, 6.0, -3.0, 0.05
     u_trim = float(trim.inputs[0, 0])
     psi, r, psi_d = tr["x"][:, 0, 11], tr["x"][:, 0, 5], tr["psi_d"][:, 0]
     k5 = int(round(5.0 / sim.dt))
-    for k in (0, 1, 50, k5, k5 + 1, k5 + 37, 399):
-        wrap = math.remainder  # IEEE remainder: wrap to [-pi, pi]
-        r_d = 0.0 if k == 0 else float(np.clip(wrap(psi_d[k] - psi_d[k - 1], 2 * math.pi) / sim.dt, -r_max, r_max))
-        e_psi = wrap(psi[k] - psi_d[k], 2 * math.pi)
-        want = u_trim + kp * e_psi + kd * (r[k] - r_d) + kff * r_d
-        assert abs(tr["cmd"][k, 0, 0] - want) < 1e-12, (k, tr["cmd"][k, 0, 0], want)
-    assert abs(np.clip(wrap(psi_d[k5] - psi_d[k5 - 1], 2 * math.pi) / sim.dt, -r_max, r_max) - r_max) < 1e-15
+    wrap = math.remainder  # IEEE remainder: wrap to [-pi, pi]
+    psi_f, rates = float(psi_d[0]), []
+    for k in range(400):
+        r_d = float(np.clip(wrap(psi_d[k] - psi_f, 2 * math.pi) / sim.dt, -r_max, r_max))
+        psi_f += r_d * sim.dt
+        rates.append(r_d)
+        if k in (0, 1, 50, k5 - 1, k5, k5 + 1, k5 + 37, k5 + 150, k5 + 208, k5 + 209, k5 + 210, 399):
+            want = u_trim + kp * wrap(psi[k] - psi_f, 2 * math.pi) + kd * (r[k] - r_d) + kff * r_d
+            assert abs(tr["cmd"][k, 0, 0] - want) < 1e-12, (k, tr["cmd"][k, 0, 0], want)
+    rates = np.array(rates)
+    assert np.all(rates[:k5] == 0.0) and np.all(rates[k5:k5 + 209] == r_max)  # the 30 deg turn at r_max
+    assert 0.0 < rates[k5 + 209] < r_max and np.all(rates[k5 + 210:] == 0.0)  # the last part-step, then none
 
 
 def test_a_numpy_only_law_flies_the_numpy_loop_with_one_notice_and_the_same_numbers(manoeuvre, tmp_path, capsys):
@@ -139,7 +145,7 @@ def test_the_cli_names_the_law_and_its_backend_and_the_smc_run_is_unchanged(cli,
     assert res.code == 0, res.stderr
     rec = json.loads(res.stdout)
     assert rec["law"] == "HeadingPD" and rec["backend"] == "numba-compiled-loop"
-    assert rec["user_law"]["parameters"] == {"kp": 0.6, "kd": 6.0, "kff": -4.5, "r_max": 0.05}
+    assert rec["user_law"]["parameters"] == {"kp": 0.6, "kd": 6.0, "kff": -3.0, "r_max": 0.05}
     assert abs(rec["heading_error_final_deg"]) < 0.5  # published course change reached (2 deg band)
     base = json.loads(cli("simulate", "--speed", "1.5", "--json").stdout)
     assert "law" not in base and "backend" not in base
