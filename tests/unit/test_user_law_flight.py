@@ -179,3 +179,50 @@ def test_the_examples_kff_is_the_steady_turn_rudder_of_the_linear_model(cli, veh
     assert f"{kff:.2f}" in src
     if vehicle == "nps_auv_ii":
         assert '"kff": -3.0' in src
+
+
+def test_the_np_where_law_flies_the_same_numbers_in_the_montecarlo_and_simulate(laws):
+    """Analytic: no spread, no current, no initial heading error -> each Monte Carlo sample is the nominal
+    vehicle, so the np.where law's runs (the NumPy loop, 3 runs at once) equal one ``simulate --laws`` run
+    (1 run) to 1e-12 relative (the same arithmetic per element)."""
+    import dataclasses
+
+    import numpy as np
+
+    import auvcli
+    from auvcli.config.sections.design import design_spec
+    from auvcli.control.user_laws import load
+    from auvcli.montecarlo.chunks import run_montecarlo_chunked
+    from auvcli.simulate.pipeline import run_design_and_simulate
+
+    cfg = auvcli.load_config()
+    params, design = cfg.vehicle.load(), design_spec(cfg, command="montecarlo")
+    spec, sim = cfg.section("montecarlo"), cfg.section("simulation")
+    spec = dataclasses.replace(spec, samples=3, current_speed_max=0.0, initial_heading_error=0.0,
+                               spread=tuple((g, 0.0) for g, _ in spec.spread))
+    law = load(laws("WhereOnly"))
+    mc = run_montecarlo_chunked(params, design, spec, sim, users={"WhereOnly": law})
+    one, _ = run_design_and_simulate(params, design, sim, [spec.speed], ["tanh"], user_law=law)
+    assert one.law_backend == "numpy-loop"
+    for k, v in one.metrics.items():
+        np.testing.assert_allclose(mc.metrics["WhereOnly"][k], np.repeat(v[0], 3), rtol=1e-12, atol=0, err_msg=k)
+
+
+def test_a_fused_loop_typing_error_in_the_law_is_one_line(laws):
+    """Should the fused loop's compile ever disagree with the probe, numba's typing error that names the law's
+    file is the one line (naming the law and numba's reason), not a page of traceback; another error is not
+    the law's (None: raised as it is)."""
+    import numpy as np
+    from numba.core.errors import TypingError
+
+    from auvcli.control.user_laws import load
+    from auvcli.simulate.blocks.user_law import UserLawChannel
+
+    law = load(laws("Clipped"))
+    ch = UserLawChannel(None, None, law, np.ones(1, bool))
+    exc = TypingError(f"Failed in nopython mode pipeline\nNo implementation of function where(bool)\n"
+                      f'File "{law.file}", line 9:')
+    err = ch.failed(exc)
+    assert err is not None and "\n" not in str(err)
+    assert "law Clipped (mylaws.py)" in str(err) and "No implementation of function where(bool)" in str(err)
+    assert ch.failed(TypingError("No implementation of function f\nFile \"elsewhere.py\"")) is None

@@ -184,6 +184,7 @@ class UserLawChannel(_OnPlane):
         """The one-line error when ``exc`` was raised in the law (its file in the traceback), else None."""
         import traceback
 
+        from auvcli.resources import display_path
         from auvcli.simulate.blocks.kernels.user_law import CALL, VALUE, LawNotFinite
 
         if isinstance(exc, IndexError) and "out of bounds" in str(exc):  # only the user's law is bounds-checked
@@ -197,6 +198,12 @@ class UserLawChannel(_OnPlane):
             what = (f"returned {UR[i, VALUE]}" if isinstance(exc, LawNotFinite)
                     else f"raised {type(exc).__name__}: {exc}")
             return self.law.in_flight(what, float(UR[i, CALL]))
+        if type(exc).__module__.startswith("numba") and self.law.file in str(exc):  # a typing error the probe
+            first = next((s.strip() for s in str(exc).splitlines() if s.strip().startswith("No implementation")),
+                         str(exc).splitlines()[0] if str(exc) else type(exc).__name__)  # did not meet: one line
+            return UsageError(f"law {self.law.name} ({display_path(self.law.file)}): numba cannot compile it in the "
+                              f"closed loop ({first[:160]}); allowed: indexing and scalar functions (np.minimum, "
+                              "np.maximum, abs, np.sign, math.copysign), no np.where, dict or list")
         if not any(f.filename == self.law.file for f in traceback.extract_tb(exc.__traceback__)):
             return None
         return UsageError(f"{self.law.spec}: the law raised {type(exc).__name__}: {exc} (it must return the fin "
