@@ -31,10 +31,12 @@ default ``"yaw"``, none, 0). Every sample, for each run:
     the parameters in the order of ``parameters`` and the memory, which the law may write.
 
 It returns the fin command, rad (the actuator applies the fin limits). Written with indexing and
-NumPy functions only (no Python ``if`` on values: ``np.where``, ``np.minimum``, ``np.sign``), the same
-law is compiled by numba on scalars (``x[5]`` is r of one run) and runs as NumPy on every run at once
-(``x[5]`` is r of all runs): the simulation flies it compiled when numba compiles it, else on the NumPy
-loop with one notice. :func:`load` refuses, in one line naming the file and Name, a missing file or
+scalar functions only (no Python ``if`` on values: ``np.minimum``, ``np.maximum``, ``abs``, ``np.sign``,
+``math.copysign``), the same law is compiled by numba on scalars (``x[5]`` is r of one run) and runs as
+NumPy on every run at once (``x[5]`` is r of all runs): the simulation flies it compiled when numba compiles
+it as the compiled loop does (without allocation: no ``np.where``, dict or list), else on the NumPy loop
+with one notice. A raise or a non-finite command in flight is one line naming the law and the time.
+:func:`load` refuses, in one line naming the file and Name, a missing file or
 module, a missing Name, a wrong signature or attributes, and a law that raises on a sample.
 
 The law's file is an input in use (no output replaces it or a folder holding it, even with ``--force``) and
@@ -129,14 +131,25 @@ class UserLaw:
         where = f"{self.file}:{self.name}" if self.module.startswith("auvcli_user_") else self.spec
         return _reloaded, (where, self.spec)
 
-    def call(self, *args) -> object:
-        """The law on ``args`` (a raise inside is one UsageError line naming the law)."""
+    def call(self, *args, flying: bool = False) -> object:
+        """The law on ``args`` (a raise inside is one UsageError line naming the law; ``flying``: a sample of
+        the run, named by its time ``args[0]``, :meth:`in_flight`)."""
         try:
             with quiet_stdout():  # a print in the law goes to stderr: stdout is the command's (its JSON)
                 return self.fn(*args)
         except Exception as exc:  # noqa: BLE001 - the user's code: one line, no traceback
+            if flying:
+                raise self.in_flight(f"raised {type(exc).__name__}: {exc}", float(args[0])) from None
             raise UsageError(f"{self.spec}: the law raised {type(exc).__name__}: {exc} (it must return the fin "
                              f"command, rad, from {SIGNATURE_TEXT}, with NumPy on scalars or arrays)") from None
+
+    def in_flight(self, what: str, t: float) -> UsageError:
+        """The one line of the law failing on the sample at ``t`` s: ``what`` it did (``raised ...``,
+        ``returned nan``), its name and file (compiled and on the NumPy loop alike)."""
+        from auvcli.resources import display_path
+
+        return UsageError(f"law {self.name} ({display_path(self.file)}) {what} at t = {t:.6g} s; allowed: a "
+                          f"finite fin command, rad, on every sample ({SIGNATURE_TEXT})")
 
 
 def _reloaded(where: str, spec: str) -> UserLaw:
