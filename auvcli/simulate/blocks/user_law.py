@@ -51,7 +51,7 @@ _FORMS: dict[tuple, tuple] = {}
 _NOTICED: set = set()
 
 
-def compiled_form(law: UserLaw, n_errors: int, base_step=None, n_fields: int = 4) -> tuple[object | None, str]:
+def compiled_form(law: UserLaw, n_errors: int, base_step=None, n_fields: int = 5) -> tuple[object | None, str]:
     """The law's channel kernel ``step`` (numba), or ``(None, why)`` when numba cannot compile the law.
 
     Parameters
@@ -61,7 +61,7 @@ def compiled_form(law: UserLaw, n_errors: int, base_step=None, n_fields: int = 4
         Length of ``e`` (the plane's states).
     base_step : numba function, optional
         The kernel of the channel the law replaces (its runs where the law is off; default the
-        sliding-mode channel's ``smc_step``).
+        sliding-mode channel's ``law_step``).
     n_fields : int
         The number of its fields (the first four are the sliding-mode record).
     """
@@ -69,7 +69,7 @@ def compiled_form(law: UserLaw, n_errors: int, base_step=None, n_fields: int = 4
     from auvcli.vehicle.plant import numba_available
 
     if base_step is None:
-        from auvcli.simulate.blocks.kernels.control import smc_step as base_step
+        from auvcli.simulate.blocks.kernels.laws import law_step as base_step
     bm, bn = fused._where(base_step)
     key = (law.module, law.name, law.digest, n_errors, bm, bn, n_fields)
     if key in _FORMS:

@@ -1,4 +1,9 @@
-"""Kernels of :mod:`auvcli.simulate.blocks.control`: the sliding-mode channel."""
+"""Kernels of :mod:`auvcli.simulate.blocks.control`: the sliding-mode channel.
+
+The channel flies :func:`auvcli.simulate.blocks.kernels.laws.law_step` in its ``smc`` mode (u = u_trim - K e -
+k_i z + gain sw(sigma), sigma = S e): one kernel for the sliding-mode laws, so a study that flies the
+channel and the laws of :mod:`auvcli.simulate.blocks.laws` compiles one loop.
+"""
 
 from __future__ import annotations
 
@@ -176,17 +181,6 @@ def smc_begin(ip, fp, run, tab, i, S, ln, V, CW):
 
 
 @kernel
-def smc_step(ip, fp, run, tab, i, t, S, ln, V, io, CW):
-    """SlidingModeChannel.command of run i: u = u_trim - K e - k_i z + gain sw(sigma), sigma = S e."""
-    gain, phi, sigma, u = smc_begin(ip, fp, run, tab, i, S, ln, V, CW)
-    sw = smc_switch(ip, run, i, sigma, phi)
-    u += gain * sw
-    smc_integrate(ip, fp, run, i, u)
-    io[0, ip[5]] = u
-    smc_signals(ip, run, i, V, sigma, sw, gain, u)
-
-
-@kernel
 def feedforward_step(src, slot, i, t, S, ln, V, io, CW):
     """FeedForward: the reference in slot ``src`` is the command of input ``slot``."""
     io[0, slot] = V[src]
@@ -240,4 +234,8 @@ def pack_smc(ch, kctx, fixed: bool) -> Kernel:
     if fixed:
         run[:, 0] = 1.0 / gains.phi
     fp = np.concatenate([[float(kctx.dt)], np.zeros(1) if fixed else np.asarray(gains.grid, float)])
-    return Kernel((ip, fp, run, tab), smc_step)
+    from auvcli.simulate.blocks.kernels.laws import SMC, law_step
+
+    lw = np.zeros((B, 6))
+    lw[:, 0] = SMC  # the channel's own sign / tanh law: the one kernel of the sliding-mode laws
+    return Kernel((ip, fp, run, tab, lw), law_step)

@@ -104,7 +104,8 @@ def sixdof_deriv(model, flags, cfg, g0, nl, S, sg, U3, CW, F):
         add_force(S, io, F, bu * L, Minv, j0, sj, nl)
 
 
-_rows = inline(_dn.derivative_rows.py_func)
+# called, not inlined in numba IR: compiles in ~3/4 of the CPU, LLVM still inlines it (same speed)
+_rows = _dn.derivative_rows
 
 
 @kernel
