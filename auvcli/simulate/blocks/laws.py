@@ -125,4 +125,4 @@ class SlidingLawChannel:
         lw[:, 2] = rows(self.k1, B)
         lw[:, 3] = rows(self.k2, B)
         lw[:, 4] = rows(self.inv_sb, B)
-        return Kernel((*k.data[:4], lw), law_step)
+        return Kernel((*k.data[:4], lw), law_step)  # the base's record, its smc ``lw`` replaced by the law's

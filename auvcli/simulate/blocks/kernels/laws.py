@@ -1,7 +1,8 @@
-"""Kernel of :mod:`auvcli.simulate.blocks.laws`: the integral and super-twisting sliding-mode laws.
+"""Kernel of the sliding-mode laws: the channel's own (:mod:`auvcli.simulate.blocks.control`), integral and
+super-twisting (:mod:`auvcli.simulate.blocks.laws`).
 
 The record is the sliding-mode channel's (:func:`auvcli.simulate.blocks.kernels.control.pack_smc`:
-``ip``, ``fp``, ``run``, ``tab``) plus ``lw`` (B, 6): law per run (0 integral, 1 super-twisting, 2 the
+``ip``, ``fp``, ``run``, ``tab``, then ``lw``) with ``lw`` (B, 6): law per run (0 integral, 1 super-twisting, 2 the
 base channel's sign / tanh law), the
 weight s_z of the integral z in sigma, k1, k2, 1 / (S^T b), and the super-twisting state v.
 The surface, the errors, the equivalent control and the integrator are the channel's own helpers.

@@ -4,8 +4,8 @@ and the disturbance.
 One RK4-stage kernel per registered vehicle model (:attr:`auvcli.vehicle.models.VehicleModel.loop_kernel`):
 :func:`sixdof_deriv` (the NPS AUV II) calls :func:`auvcli.vehicle.dynamics_soa.rows_soa`, the SoA kernel
 vectorised across the group; :func:`rows_deriv` runs a model's scalar rows one vehicle at a time
-(:func:`auvcli.vehicle.dynamics_numba.derivative_rows`, inlined: the NPS AUV II's scalar form, kept for
-comparison), and :func:`remus100_deriv` is its code object bound to the REMUS 100 rows
+(:func:`auvcli.vehicle.dynamics_numba.derivative_rows`, called: the NPS AUV II's scalar form, for batches
+below ``SOA_MIN_BATCH``), and :func:`remus100_deriv` is its code object bound to the REMUS 100 rows
 (:func:`auvcli.vehicle.remus100_numba.derivative_rows`, same signature).
 """
 
@@ -104,7 +104,8 @@ def sixdof_deriv(model, flags, cfg, g0, nl, S, sg, U3, CW, F):
         add_force(S, io, F, bu * L, Minv, j0, sj, nl)
 
 
-# called, not inlined in numba IR: compiles in ~3/4 of the CPU, LLVM still inlines it (same speed)
+# called, not inlined in numba IR (LLVM inlines it): 1.25-1.56x the vehicle-steps/s of the inlined form at B = 1 .. 4
+# (benchmarks/bench_simd_loop.py, loaded machine), the same bits
 _rows = _dn.derivative_rows
 
 
