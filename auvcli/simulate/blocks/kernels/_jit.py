@@ -65,3 +65,10 @@ def variation(acc, j, ac, first, rev_tol):
 
 #: The fused loop (:mod:`auvcli.simulate.fused`): releases the GIL (threads fly chunks of runs).
 loop_kernel = cached_njit(fastmath=False, nogil=True, _nrt=False)
+#: A block kernel the fused loop calls every vehicle-step on the Monte Carlo path (the course reference, the
+#: sliding-mode channel and laws, the actuator, the tracking metrics, the plant's current and force): inlined into
+#: the loop (numba IR), so no call per vehicle and block passes ~60 array fields and spills the loop's registers
+#: (measured ~25 % of the loop's CPU at B = 256). Same operations, same bits; ~1-3 s more CPU to compile a fresh
+#: loop (the other kernels stay calls: they compile once, not into every loop).
+loop_inline = cached_njit(fastmath=False, _nrt=False, inline="always")
+

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from auvcli.simulate.blocks.kernels._jit import kernel, npclip, npmax, npsign
+from auvcli.simulate.blocks.kernels._jit import kernel, loop_inline, npclip, npmax, npsign
 
 
 @kernel
@@ -30,7 +30,7 @@ def position(a, c, s, lagged, ratel, tau_raw, rate_raw):
     return c
 
 
-@kernel
+@loop_inline
 def actuator_step(alim, aex, a, i, io, U3, ln, h):
     """Positions at t, t + h/2, t + h into ``U3`` rows ln, L + ln, 2 L + ln (and ``io[1]``) from the
     command ``io[0]``; clipped commands in ``io[2]`` (limits (B, 4, 3) lower, upper, rate, tau; lag
@@ -61,7 +61,7 @@ def actuator_step(alim, aex, a, i, io, U3, ln, h):
         io[1, q] = U3[u0r, q]
 
 
-@kernel
+@loop_inline
 def actuator_advance(alim, aex, a, i, U3, ln):
     """The positions at t + h become the state."""
     L = U3.shape[0] // 3

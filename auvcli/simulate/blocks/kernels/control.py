@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from auvcli.simulate.blocks.kernels._jit import inline, kernel, npclip, npsign
+from auvcli.simulate.blocks.kernels._jit import inline, kernel, loop_inline, npclip, npsign
 from auvcli.simulate.kernel import Kernel, rows
 from auvcli.vehicle.dynamics_numba import body_from_ned
 
@@ -26,7 +26,7 @@ COLS = 13
 RUN = 10
 
 
-@kernel
+@loop_inline
 def smc_gains(ip, fp, run, tab, i, S, ln):
     """The gains now: K, S, trim into the run's scratch; returns (gain, phi, u_trim)."""
     n = ip[0]
@@ -66,7 +66,7 @@ def smc_gains(ip, fp, run, tab, i, S, ln):
     return gain, phi, utr
 
 
-@kernel
+@loop_inline
 def smc_errors(ip, run, i, S, ln, V, CW):
     """The errors of the n states into the run's scratch (water-relative, reference, wrapped)."""
     n = ip[0]
@@ -162,7 +162,7 @@ def smc_signals(ip, run, i, V, sigma, sw, gain, u):
     V[ip[sl + 4]] = u
 
 
-@kernel
+@loop_inline
 def smc_begin(ip, fp, run, tab, i, S, ln, V, CW):
     """What every sliding-mode law of run i starts from: the gains now, the errors, sigma = S e and
     u = u_trim - K e - k_i z; returns (gain, phi, sigma, u)."""
@@ -175,7 +175,7 @@ def smc_begin(ip, fp, run, tab, i, S, ln, V, CW):
     return gain, phi, sigma, u
 
 
-@kernel
+@loop_inline
 def smc_step(ip, fp, run, tab, i, t, S, ln, V, io, CW):
     """SlidingModeChannel.command of run i: u = u_trim - K e - k_i z + gain sw(sigma), sigma = S e."""
     gain, phi, sigma, u = smc_begin(ip, fp, run, tab, i, S, ln, V, CW)

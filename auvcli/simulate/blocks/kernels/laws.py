@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from auvcli.simulate.blocks.kernels._jit import kernel, npsign
+from auvcli.simulate.blocks.kernels._jit import loop_inline, npsign
 from auvcli.simulate.blocks.kernels.control import (
     RUN,
     smc_begin,
@@ -26,7 +26,7 @@ LAW, SZ, K1, K2, INV_SB, V_STA = 0, 1, 2, 3, 4, 5
 ISMC, STA, SMC = 0.0, 1.0, 2.0
 
 
-@kernel
+@loop_inline
 def law_step(ip, fp, run, tab, lw, i, t, S, ln, V, io, CW):
     """SlidingLawChannel.command of run i (equations: :class:`auvcli.simulate.blocks.laws.SlidingLawChannel`)."""
     gain, phi, sigma, u = smc_begin(ip, fp, run, tab, i, S, ln, V, CW)

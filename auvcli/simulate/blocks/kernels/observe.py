@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from auvcli.simulate.blocks.kernels._jit import inline, kernel, npmax, variation
+from auvcli.simulate.blocks.kernels._jit import inline, kernel, loop_inline, npmax, variation
 
 TWO_PI = 2.0 * math.pi
 PI = math.pi
@@ -29,7 +29,7 @@ def true_error(col, ref, wrap, S, ln, V):
     return S[ln, col] - V[ref]
 
 
-@kernel
+@loop_inline
 def tracking_step(ix, fp, mp, acc, i, k, t, S, ln, V, io, F):
     """StreamingMetrics.update of run i (columns of ``acc``: :data:`auvcli.simulate.metrics.ACCUMULATORS`;
     ix: sigma slot, input slot, force map on, n_steps, state column, reference slot, wrap; fp: h,

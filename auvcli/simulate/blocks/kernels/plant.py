@@ -15,7 +15,7 @@ import types
 
 import numpy as np
 
-from auvcli.simulate.blocks.kernels._jit import inline, kernel
+from auvcli.simulate.blocks.kernels._jit import inline, kernel, loop_inline
 from auvcli.vehicle import dynamics_numba as _dn
 from auvcli.vehicle import dynamics_soa as _ds
 from auvcli.vehicle import remus100_numba as _remus
@@ -53,7 +53,7 @@ def cur_at(ser, sdt, t, i, out, row):
             out[row, q] = lo_ + w * (ser[j + 1, i, q] - lo_)
 
 
-@kernel
+@loop_inline
 def sixdof_at(flags, pcur, ser, ser_dt, dpar, i, t, CW, F, row):
     """The current and the disturbance force at t into CW[row], F[row] (flags: hydrodynamics,
     hydrostatics, controls, current, current series, disturbance, sinusoidal disturbance)."""

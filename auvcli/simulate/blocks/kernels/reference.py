@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-from auvcli.simulate.blocks.kernels._jit import kernel
+from auvcli.simulate.blocks.kernels._jit import kernel, loop_inline
 
 
-@kernel
+@loop_inline
 def course_step(times, heads, slot, i, t, S, ln, V):
     """CourseReference: the heading of the last change at or before t (times (B, K) padded with inf)."""
     n = 0
