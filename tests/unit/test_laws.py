@@ -397,7 +397,7 @@ def test_study_flies_the_design_law_at_every_point(tmp_path, law):
     from auvcli.report.study_report import render
 
     page = render(got, got.summary(), {})
-    assert f"({law})</h1>" in page
+    assert f"({law}) on the " in page.split("</h1>")[0]  # the law in the header, then the vehicle
     assert ("come from <code>[design] disturbance_rate_bound_radps" in page) == (law == "sta")
 
 
