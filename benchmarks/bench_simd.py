@@ -4,12 +4,12 @@ Usage::
 
     python benchmarks/bench_simd.py [--batch 4096] [--pairs 9] [--calls 50] [--config FILE]
 
-The scalar kernel (:func:`auvcli.vehicle.dynamics_numba._kernel`, one vehicle per iteration on ``(N, 12)``
+The scalar kernel (:func:`auvcli.vehicle.dynamics_numba._kernel`, bound to the model by ``rows_of``, one vehicle per iteration on ``(N, 12)``
 rows: today's kernel, kept as the baseline) and the SoA kernel
 (:func:`auvcli.vehicle.dynamics_soa.kernel_soa`, Fortran-ordered arrays, vectorised across vehicles) on
 the same random states, inputs and currents of the configured vehicle, one thread; timed in pairs in
 turn, ``--calls`` calls each, the median over ``--pairs`` pairs. Also the SoA kernel through
-:class:`~auvcli.vehicle.dynamics_soa.SoADerivative` on C-ordered arrays (the layout copies included),
+:class:`~auvcli.vehicle.dynamics_numba.CompiledDerivative` (``soa=True``) on C-ordered arrays (the layout copies included),
 and the largest difference of the rates (of each rate's scale). Not a test: nothing here asserts a speed.
 """
 
@@ -49,6 +49,7 @@ def main(argv: list[str] | None = None) -> int:
     from auvcli.config.scenario import load_config
     from auvcli.vehicle import dynamics_numba as dn
     from auvcli.vehicle import dynamics_soa as ds
+    from auvcli.vehicle import models
     from auvcli.vehicle.dynamics import compile_model
 
     numba.set_num_threads(1)
@@ -61,11 +62,12 @@ def main(argv: list[str] | None = None) -> int:
     XF, UF, KF, outF = (np.asfortranarray(v) for v in (x, u, cur, out))
     par = ds.pack_soa(C, XS, Minv, MA)
     cfg = ds.static(XS.shape[1], (0, 1, 1), (True, *fl))
-    wrapped = ds.SoADerivative(m)
+    wrapped = dn.CompiledDerivative(m, soa=True)
+    rows = models.for_model(m).rows()
     outC = np.empty_like(x)
     cases = {
-        "scalar": lambda: dn._kernel(x, u, cur, C, XS, Minv, MA, *fl, out),
-        "soa": lambda: ds.kernel_soa(XF, UF, KF, par, cfg, outF),
+        "scalar": lambda: rows.kernel(x, u, cur, C, XS, Minv, MA, *fl, out),
+        "soa": lambda: rows.kernel_soa(XF, UF, KF, par, cfg, outF),
         "soa_C_order_copies": lambda: wrapped(x, u, cur, out=outC),
     }
     for f in cases.values():  # compile (or load from the cache) outside the timing

@@ -24,9 +24,9 @@ delta_s (rad), propeller speed n (rad/s; rpm only at the CLI/config boundary), a
 optionally the port and starboard bow planes (rad, default 0).
 
 The equations are written once, in :mod:`auvcli.vehicle.dynamics_terms`: :meth:`Model.derivative` runs
-them as plain NumPy on whole arrays, the compiled kernel
-(:func:`auvcli.vehicle.dynamics_numba.derivative_rows`, inlined into the compiled loop) on scalars, one
-vehicle per row. This module holds the coefficients (:func:`compile_model`) and the state tables.
+them as plain NumPy on whole arrays, the compiled rows (:func:`auvcli.vehicle.dynamics_numba.rows_of`,
+inlined into the compiled loop) on scalars, one vehicle per row. This module holds the coefficients
+(:func:`compile_model`) and the state tables.
 
 Equations (Healey & Lienard 1993; Fossen 2021 ch. 3 and 6; shared/reference/nps-auv-ii.md)::
 
@@ -99,10 +99,8 @@ class Model:
         Added-mass matrix, shape ``(*P, 6, 6)``.
     M_RB : ndarray
         Rigid-body mass matrix, shape ``(*P, 6, 6)``.
-    k : dict
-        The dimensional coefficients by name (arrays of shape ``P``) and the station positions ``xs``.
     C : ndarray
-        The same coefficients packed, shape ``(*P, n_coef)``, columns
+        The dimensional coefficients packed, shape ``(*P, n_coef)``, columns
         :data:`~auvcli.vehicle.dynamics_terms.COEFS` (what the equations read).
     XS : ndarray
         Cross-flow station positions along the hull (m), shape ``(*P, n_st)``.
@@ -115,7 +113,6 @@ class Model:
     M_inv: np.ndarray
     M_A: np.ndarray
     M_RB: np.ndarray
-    k: dict
     C: np.ndarray
     XS: np.ndarray
     hydrodynamics: bool = True
@@ -191,7 +188,6 @@ def compile_model(
     Ixy, Iyz, Ixz = (f(c) for c in params.products_of_inertia)
 
     # Rigid-body mass matrix (Fossen 2021, eq. 3.44).
-    Z = np.zeros(P)
     S_rg = _skew(xg, yg, zg)
     MRB = np.zeros(P + (6, 6))
     MRB[..., 0, 0] = MRB[..., 1, 1] = MRB[..., 2, 2] = m
@@ -252,19 +248,17 @@ def compile_model(
     k.update(
         m=m, xg=xg, yg=yg, zg=zg, Ix=Ix, Iy=Iy, Iz=Iz, Ixy=Ixy, Iyz=Iyz, Ixz=Ixz,
         W=f(params.weight), B=f(params.buoyancy), xb=f(params.cb[0]), yb=f(params.cb[1]),
-        zb=f(params.cb[2]), r2=r2, r3=r3,
+        zb=f(params.cb[2]),
         thrust=r2 * f(params.hull_drag_coefficient),
         Ct1=CT_K * L**2 / 2.0,
-        # cross-flow: station positions (*P, n) and the constant factors rho/2 * C * h * dx
-        xs=xs,
+        # cross-flow: the constant factors rho/2 * C * h * dx
         cfy=0.5 * rho * f(params.crossflow_drag_y) * f(params.section_height) * dx * hydro_on,
         cfz=0.5 * rho * f(params.crossflow_drag_z) * f(params.section_width) * dx * hydro_on,
-        zero=Z,
     )
     C = np.empty(P + (len(COEFS),))
     for j, name in enumerate(COEFS):
         C[..., j] = k[name]
-    return Model(params=params, M=M, M_inv=M_inv, M_A=MA, M_RB=MRB, k=k, C=C, XS=np.ascontiguousarray(xs),
+    return Model(params=params, M=M, M_inv=M_inv, M_A=MA, M_RB=MRB, C=C, XS=np.ascontiguousarray(xs),
                  hydrodynamics=hydrodynamics, hydrostatics=hydrostatics, controls=controls)
 
 

@@ -1,10 +1,11 @@
-"""The 6-DOF derivative across vehicles in structure-of-arrays form, vectorised by the compiler.
+"""The state derivative across vehicles in structure-of-arrays form, vectorised by the compiler.
 
-The same term functions as everywhere (:mod:`auvcli.vehicle.dynamics_terms`, the one source that
-:meth:`auvcli.vehicle.dynamics.Model.derivative` runs as NumPy and
-:func:`auvcli.vehicle.dynamics_numba.derivative_rows` inlines on scalars), inlined here into one loop over
-vehicles that LLVM vectorises (AVX2 / AVX-512 lanes across vehicles). What differs is only how they are
-compiled:
+The row kernels here are templates that :func:`auvcli.vehicle.dynamics_numba.rows_of` binds to each registered
+model's term functions (for the NPS AUV II :mod:`auvcli.vehicle.dynamics_terms`, the one source that
+:meth:`auvcli.vehicle.dynamics.Model.derivative` runs as NumPy and the scalar rows inline), inlined into one
+loop over vehicles that LLVM vectorises (AVX2 / AVX-512 lanes across vehicles) where the terms allow (a call
+of the C library, e.g. the REMUS 100's ``arctan2`` / ``exp``, stays one per vehicle). What differs from the
+scalar rows is only how they are compiled:
 
 - **layout**: every per-vehicle array is Fortran-ordered, ``X[i, k]`` contiguous along the vehicle ``i``
   (states ``(N, 12)``, inputs ``(N, 3|5)``, current ``(N, 3)``, batched parameters ``(N, n_coef)``,
@@ -12,43 +13,24 @@ compiled:
 - **rows** are unsigned (no negative-index wrap-around, so the addresses are affine in ``i``); the
   station count and the broadcast strides (0 or 1) are compile-time constants (lengths of tuples in the
   signature), so the strip-theory loop is unrolled and a single parameter set is a broadcast;
-- **sin / cos** are :func:`auvcli.vehicle.sincos.sincos` (branch-free polynomial, <= 1 ulp): the C
-  library's ``sin`` / ``cos`` calls would stop the vectoriser (numba here has no SVML). This is the one
-  numerical difference from the scalar kernel and the NumPy reference;
+- **sin / cos** are :func:`auvcli.vehicle.sincos.sincos` inlined (branch-free polynomial, <= 1 ulp): the C
+  library's ``sin`` / ``cos`` calls would stop the vectoriser (numba here has no SVML). The scalar rows call
+  the same functions; this is the one numerical difference from the NumPy reference;
 - **no fastmath** (no 'contract': no FMA, no 'reassoc', 'nnan', 'ninf'): each lane performs the scalar
-  kernel's IEEE operations in its order, so results differ from the scalar kernel only through the
-  trig; ``error_model="numpy"`` (division by zero gives inf / NaN as in NumPy, not an exception: the
-  divisors are floored, ``U_MIN`` / ``UCF_MIN`` / ``COS_THETA_MIN``, and never zero), and no reference
-  counting (``_nrt=False``: a call per vehicle would stop the vectoriser).
+  kernel's IEEE operations in its order, so the results are the scalar kernel's bit for bit;
+  ``error_model="numpy"`` (division by zero gives inf / NaN as in NumPy, not an exception: the divisors are
+  floored, ``U_MIN`` / ``UCF_MIN`` / ``COS_THETA_MIN``, and never zero), and no reference counting
+  (``_nrt=False``: a call per vehicle would stop the vectoriser).
 """
 
 from __future__ import annotations
 
-import types
-
 import numpy as np
 
-from auvcli.vehicle import dynamics_terms, kinematics
-from auvcli.vehicle.dynamics_numba import HAVE_NUMBA, cached_njit, numba, numpy_with_sincos
+from auvcli.vehicle.dynamics_numba import HAVE_NUMBA, cached_njit, numba
 
 #: The options of the SoA kernels (see the module docstring).
 OPTIONS = {"fastmath": False, "_nrt": False, "error_model": "numpy"}
-
-
-def _terms() -> dict:
-    """The functions of dynamics_terms (and the kinematics) compiled for the SoA loop, calling each other."""
-    npx = numpy_with_sincos(**OPTIONS)
-
-    def jit(mod, names, ns):
-        for name in names:
-            fn = getattr(mod, name)
-            ns[name] = numba.njit(inline="always", **OPTIONS)(types.FunctionType(fn.__code__, ns, name,
-                                                                                  fn.__defaults__))
-        return ns
-
-    kns = jit(kinematics, dynamics_terms.KINEMATICS, {**vars(kinematics), "np": npx})
-    return jit(dynamics_terms, dynamics_terms.TERMS,
-               {**vars(dynamics_terms), "np": npx, **{k: kns[k] for k in dynamics_terms.KINEMATICS}})
 
 
 def static(nst: int, strides: tuple[int, int, int], flags: tuple[bool, bool, bool, bool]) -> tuple:
@@ -76,28 +58,42 @@ def static(nst: int, strides: tuple[int, int, int], flags: tuple[bool, bool, boo
     return tuple((0,) * int(n) for n in (nst, *strides, *flags))
 
 
-if HAVE_NUMBA:  # pragma: no branch
-    _derivative = _terms()["derivative"]
+def derivative_rows_soa(X, ix, U, iu, Cur, ic, model, j0, cfg, out, io, nrows):
+    # dx/dt of nrows vehicles, structure of arrays: vehicle r (0 <= r < nrows) has state X[ix + r, :],
+    # inputs U[iu + r su, :], current Cur[ic + r sc, :] (read only when has_cur), parameters C, XS,
+    # Minv, MA[j0 + r sj], and writes out[io + r, :]; the offsets are np.uint64, model = (C, XS,
+    # Minv, MA), cfg = static(nst, (sj, su, sc), (has_cur, hydro, hstat, ctrl)). Each row is the
+    # model's terms.derivative. The batch kernel calls it once for all rows.
+    C, XS, Minv, MA = model
+    nst = len(cfg[0])
+    sj = np.uint64(len(cfg[1]))
+    su = np.uint64(len(cfg[2]))
+    sc = np.uint64(len(cfg[3]))
+    flags = (len(cfg[4]) > 0, len(cfg[5]) > 0, len(cfg[6]) > 0, len(cfg[7]) > 0)
+    par = (C, XS, nst, Minv, MA)
+    nu_in = U.shape[1]
+    for r0 in range(nrows):
+        i = np.uint64(r0)
+        # _derivative: the model's terms.derivative, a global of each binding (dynamics_numba.rows_of)
+        _derivative(X, ix + i, U, (iu + i * su, nu_in), Cur, ic + i * sc, par, j0 + i * sj, flags, out,  # noqa: F821
+                    io + i)
 
-    @cached_njit(inline="always", **OPTIONS)
-    def derivative_rows_soa(X, ix, U, iu, Cur, ic, model, j0, cfg, out, io, nrows):
-        # dx/dt of nrows vehicles, structure of arrays: vehicle r (0 <= r < nrows) has state X[ix + r, :],
-        # inputs U[iu + r su, :], current Cur[ic + r sc, :] (read only when has_cur), parameters C, XS,
-        # Minv, MA[j0 + r sj], and writes out[io + r, :]; the offsets are np.uint64, model = (C, XS,
-        # Minv, MA), cfg = static(nst, (sj, su, sc), (has_cur, hydro, hstat, ctrl)). Each row is
-        # dynamics_terms.derivative. The batch kernel calls it once for all rows.
-        C, XS, Minv, MA = model
-        nst = len(cfg[0])
-        sj = np.uint64(len(cfg[1]))
-        su = np.uint64(len(cfg[2]))
-        sc = np.uint64(len(cfg[3]))
-        flags = (len(cfg[4]) > 0, len(cfg[5]) > 0, len(cfg[6]) > 0, len(cfg[7]) > 0)
-        par = (C, XS, nst, Minv, MA)
-        nu_in = U.shape[1]
-        for r0 in range(nrows):
-            i = np.uint64(r0)
-            _derivative(X, ix + i, U, (iu + i * su, nu_in), Cur, ic + i * sc, par, j0 + i * sj, flags, out,
-                        io + i)
+
+def rows_soa(X, ix, U, iu, Cur, ic, model, j0, cfg, out, io, nrows):
+    # derivative_rows_soa as a function of its own (not inlined): its arguments are noalias, so a
+    # caller that cannot promise that of its own arrays (the compiled loop: the stage state and
+    # the stage rates are blocks of one work array) calls this one. X and out may be the same
+    # array only when the rows read (ix ..) and written (io ..) do not overlap. nrows must be a
+    # run-time value (a constant would be unrolled instead of vectorised).
+    derivative_rows_soa(X, ix, U, iu, Cur, ic, model, j0, cfg, out, io, nrows)
+
+
+def kernel_soa(X, U, Cur, model, cfg, out):
+    z = np.uint64(0)
+    derivative_rows_soa(X, z, U, z, Cur, z, model, z, cfg, out, z, X.shape[0])
+
+
+if HAVE_NUMBA:  # pragma: no branch
 
     class _NoAliasCompiler(numba.core.compiler.Compiler):
         """numba's compiler with the array arguments marked ``noalias`` (they never overlap here):
@@ -107,19 +103,10 @@ if HAVE_NUMBA:  # pragma: no branch
             self.state.flags.noalias = True
             return super().define_pipelines()
 
-    @cached_njit(pipeline_class=_NoAliasCompiler, **OPTIONS)
-    def rows_soa(X, ix, U, iu, Cur, ic, model, j0, cfg, out, io, nrows):
-        # derivative_rows_soa as a function of its own (not inlined): its arguments are noalias, so a
-        # caller that cannot promise that of its own arrays (the compiled loop: the stage state and
-        # the stage rates are blocks of one work array) calls this one. X and out may be the same
-        # array only when the rows read (ix ..) and written (io ..) do not overlap. nrows must be a
-        # run-time value (a constant would be unrolled instead of vectorised).
-        derivative_rows_soa(X, ix, U, iu, Cur, ic, model, j0, cfg, out, io, nrows)
-
-    @cached_njit(pipeline_class=_NoAliasCompiler, **OPTIONS)
-    def kernel_soa(X, U, Cur, model, cfg, out):
-        z = np.uint64(0)
-        derivative_rows_soa(X, z, U, z, Cur, z, model, z, cfg, out, z, X.shape[0])
+    #: The SoA row kernels (templates bound to each model's terms by :func:`auvcli.vehicle.dynamics_numba.rows_of`).
+    ROW_KERNELS = ((derivative_rows_soa, cached_njit(inline="always", **OPTIONS)),
+                   (rows_soa, cached_njit(pipeline_class=_NoAliasCompiler, **OPTIONS)),
+                   (kernel_soa, cached_njit(pipeline_class=_NoAliasCompiler, **OPTIONS)))
 
 
 def pack_soa(C: np.ndarray, XS: np.ndarray, Minv: np.ndarray, MA: np.ndarray) -> tuple:
@@ -136,58 +123,3 @@ def pack_soa(C: np.ndarray, XS: np.ndarray, Minv: np.ndarray, MA: np.ndarray) ->
         The same arrays Fortran-ordered (``Pb`` the fastest axis).
     """
     return tuple(np.asfortranarray(a) for a in (C, XS, Minv, MA))
-
-
-class SoADerivative:
-    """The state derivative of many vehicles by the vectorised SoA kernel (pack once, call many times).
-
-    Same call as :class:`auvcli.vehicle.dynamics_numba.CompiledDerivative`; states, inputs and currents
-    already Fortran-ordered (``np.asfortranarray``) are read in place, others are copied once per call,
-    and the result is Fortran-ordered unless ``out`` is given.
-
-    Parameters
-    ----------
-    model : Model
-        Compiled NumPy model (:func:`auvcli.vehicle.dynamics.compile_model`), at most one batch axis.
-
-    Raises
-    ------
-    RuntimeError
-        If numba is not installed.
-    """
-
-    def __init__(self, model) -> None:
-        if not HAVE_NUMBA:
-            raise RuntimeError("numba is not installed (pip install numba)")
-        from auvcli.vehicle.dynamics_numba import pack
-
-        self.model = model
-        self.par = pack_soa(*pack(model))
-        self._flags = (model.hydrodynamics, model.hydrostatics, model.controls)
-        self._nocur = np.zeros((0, 3), order="F")
-
-    def __call__(self, x: np.ndarray, u: np.ndarray, current_ned: np.ndarray | None = None,
-                 out: np.ndarray | None = None) -> np.ndarray:
-        """dx/dt for states ``x`` (N, 12); see :meth:`auvcli.vehicle.dynamics.Model.derivative`."""
-        X = np.asfortranarray(x, dtype=float)
-        if X.ndim != 2 or X.shape[1] != 12:
-            raise ValueError("SoA kernel: states must have shape (N, 12)")
-        n = X.shape[0]
-        U = np.asfortranarray(np.atleast_2d(np.asarray(u, dtype=float)))
-        cur = self._nocur if current_ned is None else np.asfortranarray(
-            np.atleast_2d(np.asarray(current_ned, dtype=float)))
-        pb = self.par[0].shape[0]
-        for what, rows in (("parameter", pb), ("input", U.shape[0]), ("current", max(cur.shape[0], 1))):
-            if rows not in (1, n):
-                raise ValueError(f"SoA kernel: the {what} batch must be 1 or equal the state batch")
-        free = out is not None and out.flags.f_contiguous and not any(np.shares_memory(out, a) for a in (X, U, cur))
-        res = out if free else None  # noalias: out must not overlap an input
-        if res is None:
-            res = np.empty((n, 12), order="F")
-        cfg = static(self.par[1].shape[1], (int(pb > 1), int(U.shape[0] > 1), int(cur.shape[0] > 1)),
-                     (cur.shape[0] > 0, *self._flags))
-        kernel_soa(X, U, cur, self.par, cfg, res)
-        if out is not None and res is not out:
-            out[...] = res
-            return out
-        return res

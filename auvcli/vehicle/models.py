@@ -53,16 +53,17 @@ class VehicleModel:
         ``"module:Class"`` of its parameters and of its compiled model.
     compile_ref : str
         ``"module:function"``: parameters -> compiled model (NumPy derivative, mass matrix).
-    rows_module : str
-        Module of its numba kernel: ``derivative_rows``, ``pack`` and the per-call class
-        ``compiled_class`` (the signatures of :mod:`auvcli.vehicle.dynamics_numba`).
-    compiled_class : str
-        Name of the callable kernel class in ``rows_module``.
+    terms : str
+        Module of its term functions (``TERMS``, ``KINEMATICS``, ``derivative`` in the row signature of
+        :func:`auvcli.vehicle.dynamics_terms.derivative`): the one source its NumPy derivative runs and
+        :func:`auvcli.vehicle.dynamics_numba.rows_of` compiles, as for every model.
     analytic_planes : tuple of str
         Planes with a closed-form linearisation (``linearize --method analytic``); the numeric
         one (``linmod``) exists for every model.
-    loop_kernel : str
-        Name of the fused loop's plant-derivative kernel in :mod:`auvcli.simulate.blocks.kernels.plant`.
+    loop_kernels : tuple of 2 str
+        Names of the fused loop's RK4-stage kernels in :mod:`auvcli.simulate.blocks.kernels.plant`: the SoA
+        rows across a group (batches of at least :data:`auvcli.simulate.blocks.plant.SOA_MIN_BATCH`) and the
+        scalar rows one vehicle at a time (the same bits).
     input_map : str
         How auvcli's inputs map to the source's (auvcli's convention, every model: +rudder turns to
         port, r_dot < 0; +stern plane pitches the nose down, q_dot < 0).
@@ -76,10 +77,9 @@ class VehicleModel:
     params_type: str
     model_type: str
     compile_ref: str
-    rows_module: str
-    compiled_class: str
+    terms: str
     analytic_planes: tuple[str, ...]
-    loop_kernel: str
+    loop_kernels: tuple[str, str]
     input_map: str
 
     def compile(self, params: Any, **flags: bool) -> Any:
@@ -87,12 +87,17 @@ class VehicleModel:
         return _attr(self.compile_ref)(params, **flags)
 
     def pack(self, model: Any) -> tuple:
-        """The four arrays its ``derivative_rows`` reads (coefficients, stations, M^-1, M_A)."""
-        return importlib.import_module(self.rows_module).pack(model)
+        """The four arrays its compiled rows read (coefficients, stations, M^-1, M_A)."""
+        return importlib.import_module("auvcli.vehicle.dynamics_numba").pack(model)
 
-    def compiled(self, model: Any) -> Any:
-        """The numba kernel ``f(x (N, 12), u, current) -> x_dot`` of a compiled model."""
-        return getattr(importlib.import_module(self.rows_module), self.compiled_class)(model)
+    def rows(self) -> Any:
+        """Its compiled rows, scalar and SoA (:func:`auvcli.vehicle.dynamics_numba.rows_of`)."""
+        return importlib.import_module("auvcli.vehicle.dynamics_numba").rows_of(self)
+
+    def compiled(self, model: Any, soa: bool = False) -> Any:
+        """The numba kernel ``f(x (N, 12), u, current) -> x_dot`` of a compiled model
+        (:class:`auvcli.vehicle.dynamics_numba.CompiledDerivative`; ``soa``: by the SoA rows)."""
+        return importlib.import_module("auvcli.vehicle.dynamics_numba").CompiledDerivative(model, soa=soa)
 
     def check_analytic(self, plane: str, what: str = "--method analytic") -> None:
         """Refuse a closed-form linearisation this model does not have (one line starting with ``what``, exit 2)."""
@@ -109,8 +114,8 @@ MODELS: dict[str, VehicleModel] = {
         citation="Healey & Lienard (1993), IEEE J. Oceanic Eng. 18(3):327-339; MSS npsauv.m",
         water_density=1000.0, params_type="auvcli.vehicle.params:VehicleParams",
         model_type="auvcli.vehicle.dynamics:Model", compile_ref="auvcli.vehicle.dynamics:compile_model",
-        rows_module="auvcli.vehicle.dynamics_numba", compiled_class="CompiledDerivative",
-        analytic_planes=("yaw", "dive", "dive-reduced"), loop_kernel="sixdof_deriv",
+        terms="auvcli.vehicle.dynamics_terms", analytic_planes=("yaw", "dive", "dive-reduced"),
+        loop_kernels=("sixdof_deriv", "rows_deriv"),
         input_map="as Healey & Lienard (1993): the convention itself"),
     "remus100": VehicleModel(
         name="remus100", title="REMUS 100", file="vehicles/remus100.toml",
@@ -118,8 +123,8 @@ MODELS: dict[str, VehicleModel] = {
                  "MSS remus100.m; after Prestero (2001)",
         water_density=1026.0, params_type="auvcli.vehicle.remus100:Remus100Params",
         model_type="auvcli.vehicle.remus100:Remus100Model", compile_ref="auvcli.vehicle.remus100:compile_model",
-        rows_module="auvcli.vehicle.remus100_numba", compiled_class="CompiledRemus100",
-        analytic_planes=(), loop_kernel="remus100_deriv",
+        terms="auvcli.vehicle.remus100_terms", analytic_planes=(),
+        loop_kernels=("remus100_soa_deriv", "remus100_deriv"),
         input_map="rudder negated (remus100.m: +delta_r turns to starboard); stern plane and propeller as remus100.m"),
 }
 #: The default model (the paper's vehicle).

@@ -181,6 +181,11 @@ class Remus100Model:
         return self.M.shape[:-2]
 
     @property
+    def XS(self) -> np.ndarray:
+        """No strip stations (the compiled rows' station array, ``(*P, 1)``, unread: the strips are fixed)."""
+        return np.zeros(self.batch_shape + (1,))
+
+    @property
     def hydrodynamics(self) -> bool:
         """The damping group, under the NPS AUV II's name for its hydrodynamic forces (the loops' flag)."""
         return self.damping
@@ -198,13 +203,13 @@ class Remus100Model:
             Constant, irrotational ocean current in NED, m/s.
         """
         X, U, Cur = _arrays(x, u, current_ned)
-        d = terms.NUMPY.derivative_row(self.C, Ellipsis, X, Ellipsis, U, Ellipsis, *Cur)
+        d = terms.derivative_row(self.C, Ellipsis, X, Ellipsis, U, Ellipsis, *Cur)
         return np.stack(np.broadcast_arrays(*d), -1)
 
     def generalized_forces(self, x: np.ndarray, u: np.ndarray, current_ned: np.ndarray | None = None) -> np.ndarray:
         """Right-hand side tau of M nu_r_dot = tau (N, N m), shape (..., 6)."""
         X, U, Cur = _arrays(x, u, current_ned)
-        tau = terms.NUMPY.forces(self.C, Ellipsis, X, Ellipsis, U, Ellipsis, *Cur)[0]
+        tau = terms.forces(self.C, Ellipsis, X, Ellipsis, U, Ellipsis, *Cur)[0]
         return np.stack(np.broadcast_arrays(*tau), -1)
 
 

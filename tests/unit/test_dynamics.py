@@ -186,7 +186,7 @@ def test_zero_surge_speed_is_finite_and_continuous(model):
 def test_zero_crossflow_is_finite(model):
     """Zero cross-flow: v = w = q = r = 0 everywhere, and a local zero at one strip station
     (v + x_k r = 0 exactly). Both finite; the drag force vanishes at the uniform zero."""
-    xs = np.asarray(model.k["xs"])
+    xs = np.asarray(model.XS)
     x = np.zeros((2, 12))
     x[:, 0] = 1.0
     x[1, IX["r"]] = 0.2

@@ -168,10 +168,12 @@ def test_batch_of_parameters(params):
 
 def test_numba_equals_numpy(model, params):
     # analytic: the same term functions on two executors; equal to 1e-12 (relative to the largest term)
-    numba_mod = pytest.importorskip("auvcli.vehicle.remus100_numba")
+    pytest.importorskip("numba")
+    from auvcli.vehicle.dynamics_numba import CompiledDerivative
+
     x, u, cur = _random_states(64, seed=13)
     for m in (model, compile_model(params.replace(cg=(0.0, 0.0, np.linspace(0.01, 0.05, 64))))):
-        k = numba_mod.CompiledRemus100(m)
+        k = CompiledDerivative(m)
         for uu, cc in ((u, cur), (u[0], None), (u, cur[0])):
             want = m.derivative(x, uu, cc)
             got = k(x, uu, cc)
@@ -179,11 +181,14 @@ def test_numba_equals_numpy(model, params):
 
 
 def test_numba_row_addressing_as_nps_kernel(params):
-    # analytic: derivative_rows reads/writes the rows dynamics_numba.derivative_rows would (offsets,
-    # strides, 5-column inputs with the bow planes ignored), so a loop built for one can call the other
-    numba_mod = pytest.importorskip("auvcli.vehicle.remus100_numba")
+    # analytic: its derivative_rows reads/writes the rows the NPS AUV II's would (offsets, strides,
+    # 5-column inputs with the bow planes ignored): one row template for every model
+    pytest.importorskip("numba")
+    from auvcli.vehicle import models
+
     m = compile_model(params.replace(cg=(0.0, 0.0, np.linspace(0.01, 0.05, 8))))
-    C, XS, Minv, MA = numba_mod.pack(m)
+    entry = models.for_model(m)
+    C, XS, Minv, MA = entry.pack(m)
     x, u, cur = _random_states(8, seed=17)
     X = np.zeros((20, 12))
     X[4:12] = x
@@ -193,7 +198,7 @@ def test_numba_row_addressing_as_nps_kernel(params):
     CW = np.zeros((12, 3))
     CW[3:11] = cur
     out = np.full((30, 12), np.nan)
-    numba_mod.derivative_rows(X, (4, 1), U5, (8, 1, 5), CW, (3, 1), (C, 2, 1, XS, XS.shape[1], Minv, MA),
+    entry.rows().derivative_rows(X, (4, 1), U5, (8, 1, 5), CW, (3, 1), (C, 2, 1, XS, XS.shape[1], Minv, MA),
                               (True, True, True, True), out, 10, 6)
     # vehicle r (0..5) uses coefficient row 2 + r
     sub = compile_model(params.replace(cg=(0.0, 0.0, np.linspace(0.01, 0.05, 8)[2:8])))

@@ -80,6 +80,25 @@ def test_registry_kernel_is_the_models_derivative(name):
     assert C.ndim == 2 and Minv.shape[-2:] == (6, 6)
 
 
+def test_every_models_terms_stamp_its_compiled_rows():
+    """analytic (auvcli.jitcache): the compiled rows of every model are cached under the sources that
+    dynamics_numba.py imports, transitively; each registered model's terms must be among them, or an edit
+    to its equations would fly stale machine code. And the plant kernels the loop calls exist under the
+    registry's names (no per-vehicle case in the plant block)."""
+    import importlib
+    from pathlib import Path
+
+    from auvcli import jitcache
+    from auvcli.simulate.blocks.kernels import plant as kp
+    from auvcli.vehicle import dynamics_numba
+
+    files = set(jitcache.source_files(str(Path(dynamics_numba.__file__).resolve())))
+    for m in models.MODELS.values():
+        assert Path(importlib.import_module(m.terms).__file__).resolve() in files, m.terms
+        soa, scalar = (getattr(kp, name) for name in m.loop_kernels)
+        assert {soa.py_func.__name__, scalar.py_func.__name__} == set(m.loop_kernels)
+
+
 @pytest.mark.parametrize("speed", [1.0, 1.5, 2.0])
 def test_remus_trim_and_numeric_linearisation(speed):
     p = _params("remus100")
@@ -120,6 +139,26 @@ def test_remus_compiled_loop_flies_the_remus_rows(remus_runs):
     psi = fast.x[0, 11]
     # regression-free sanity: the vehicle turned towards the 10 deg course (not the NPS AUV II's equations)
     assert 0.5 * np.radians(10.0) < psi < 1.5 * np.radians(10.0)
+
+
+@pytest.mark.skipif(not numba_available(), reason="numba not installed")
+def test_remus_batch_flies_the_soa_rows_with_the_scalar_bits(remus_runs, monkeypatch):
+    """analytic: at B >= SOA_MIN_BATCH the REMUS 100's loop runs its SoA rows (the same templates and terms as
+    the NPS AUV II's); they repeat the scalar rows' IEEE operations, so the states are bit for bit those of
+    the scalar rows (forced by a threshold above the batch)."""
+    from auvcli.simulate.blocks import plant as bp
+
+    B = bp.SOA_MIN_BATCH
+    runs = yaw_runs(remus_runs.params, remus_runs.des.trim, remus_runs.des.law, ["tanh"] * B,
+                    index=np.zeros(B, int), initial_heading=np.linspace(0.0, 0.3, B),
+                    course=CourseProfile((2.0,), (np.radians(10.0),)))
+    loop, x0 = loop_of(runs, backend="auto")
+    soa = engine_loop.run(loop, x0, dt=0.05, n_steps=200)
+    monkeypatch.setattr(bp, "SOA_MIN_BATCH", B + 1)
+    scalar = engine_loop.run(loop, x0, dt=0.05, n_steps=200)
+    assert soa.backend == scalar.backend == "numba-compiled-loop"
+    np.testing.assert_array_equal(soa.x, scalar.x)
+    assert np.ptp(soa.x[:, 11]) > 0.1  # the runs differ (their initial headings): a batch, not one run
 
 
 def test_remus_montecarlo_spread_is_its_own():

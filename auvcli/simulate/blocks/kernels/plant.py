@@ -1,27 +1,24 @@
 """Kernels of :mod:`auvcli.simulate.blocks.plant`: the RK4-stage derivative of a lockstep group, the current
 and the disturbance.
 
-One RK4-stage kernel per registered vehicle model (:attr:`auvcli.vehicle.models.VehicleModel.loop_kernel`):
-:func:`sixdof_deriv` (the NPS AUV II) calls :func:`auvcli.vehicle.dynamics_soa.rows_soa`, the SoA kernel
-vectorised across the group; :func:`rows_deriv` runs a model's scalar rows one vehicle at a time
-(:func:`auvcli.vehicle.dynamics_numba.derivative_rows`, inlined: the NPS AUV II's scalar form, kept for
-comparison), and :func:`remus100_deriv` is its code object bound to the REMUS 100 rows
-(:func:`auvcli.vehicle.remus100_numba.derivative_rows`, same signature).
+Two RK4-stage kernels per registered vehicle model (:attr:`auvcli.vehicle.models.VehicleModel.loop_kernels`),
+both on the model's compiled rows (:meth:`auvcli.vehicle.models.VehicleModel.rows`): :func:`sixdof_deriv` calls
+the SoA rows (``rows_soa``, vectorised across the group), :func:`rows_deriv` the scalar rows one vehicle at a
+time (``derivative_rows``, inlined; small batches). Written for the NPS AUV II (the default model); every other
+model's two are their code objects bound to its rows, under the names the registry gives.
 """
 
 from __future__ import annotations
-
-import types
 
 import numpy as np
 
 from auvcli.simulate.blocks.kernels._jit import inline, kernel
 from auvcli.vehicle import dynamics_numba as _dn
-from auvcli.vehicle import dynamics_soa as _ds
-from auvcli.vehicle import remus100_numba as _remus
+from auvcli.vehicle import models as _models
 
+_NPS = _models.MODELS[_models.DEFAULT].rows()
 # called once per RK4 stage for the group, not inlined: its arguments are noalias (the loop's are not)
-_rows_soa = _ds.rows_soa
+_rows_soa = _NPS.rows_soa
 
 
 @kernel
@@ -104,7 +101,7 @@ def sixdof_deriv(model, flags, cfg, g0, nl, S, sg, U3, CW, F):
         add_force(S, io, F, bu * L, Minv, j0, sj, nl)
 
 
-_rows = inline(_dn.derivative_rows.py_func)
+_rows = inline(_NPS.derivative_rows.py_func)
 
 
 @kernel
@@ -119,16 +116,15 @@ def rows_deriv(model, flags, cfg, g0, nl, S, sg, U3, CW, F):
         add_force(S, io, F, bu * L, Minv, j0, sj, nl)
 
 
-def _with_rows(fn, rows, name: str):
-    """``fn`` (a kernel) compiled again with its global ``_rows`` bound to ``rows``: the same code object,
-    named ``name`` in this module (its own disk-cache entry)."""
-    py = fn.py_func
-    code = py.__code__.replace(co_name=name, co_qualname=name)
-    f = types.FunctionType(code, {**py.__globals__, "_rows": rows}, name, py.__defaults__)
-    f.__qualname__, f.__module__ = name, __name__
-    f.__doc__ = py.__doc__
-    return kernel(f)
+def _bound(fn, name: str, **names):
+    """``fn`` (a kernel) compiled again with its globals ``names`` bound to another model's rows: the same
+    code object, named ``name`` in this module (its own disk-cache entry)."""
+    return _dn.rebind(fn.py_func, name, {**fn.py_func.__globals__, **names}, kernel)
 
 
-#: :func:`rows_deriv` on the REMUS 100 rows (inlined).
-remus100_deriv = _with_rows(rows_deriv, inline(_remus.derivative_rows.py_func), "remus100_deriv")
+for _m in _models.MODELS.values():  # every other model: the two kernels on its own rows
+    if _m.name != _models.DEFAULT:
+        _r = _m.rows()
+        globals()[_m.loop_kernels[0]] = _bound(sixdof_deriv, _m.loop_kernels[0], _rows_soa=_r.rows_soa)
+        globals()[_m.loop_kernels[1]] = _bound(rows_deriv, _m.loop_kernels[1],
+                                               _rows=inline(_r.derivative_rows.py_func))
