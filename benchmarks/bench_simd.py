@@ -4,13 +4,14 @@ Usage::
 
     python benchmarks/bench_simd.py [--batch 4096] [--pairs 9] [--calls 50] [--config FILE]
 
-The scalar kernel (:func:`auvcli.vehicle.dynamics_numba._kernel`, bound to the model by ``rows_of``, one vehicle per iteration on ``(N, 12)``
-rows: today's kernel, kept as the baseline) and the SoA kernel
+The scalar kernel (:func:`auvcli.vehicle.dynamics_numba._kernel` bound to the model by ``rows_of``, one vehicle
+per iteration on ``(N, 12)`` rows: today's kernel, kept as the baseline) and the SoA kernel
 (:func:`auvcli.vehicle.dynamics_soa.kernel_soa`, Fortran-ordered arrays, vectorised across vehicles) on
 the same random states, inputs and currents of the configured vehicle, one thread; timed in pairs in
 turn, ``--calls`` calls each, the median over ``--pairs`` pairs. Also the SoA kernel through
-:class:`~auvcli.vehicle.dynamics_numba.CompiledDerivative` (``soa=True``) on C-ordered arrays (the layout copies included),
-and the largest difference of the rates (of each rate's scale). Not a test: nothing here asserts a speed.
+:class:`~auvcli.vehicle.dynamics_numba.CompiledDerivative` (``soa=True``) on C-ordered arrays (the layout
+copies included), and the largest difference of the rates (of each rate's scale). Not a test: nothing here
+asserts a speed.
 """
 
 from __future__ import annotations

@@ -64,6 +64,7 @@ import numpy as np
 
 from auvcli.vehicle import dynamics_terms as terms
 from auvcli.vehicle.dynamics_terms import COEFS, PROP_K, U_MIN, UCF_MIN
+from auvcli.vehicle.models import CompiledModel
 from auvcli.vehicle.params import VehicleParams
 
 STATE_NAMES: tuple[str, ...] = ("u", "v", "w", "p", "q", "r", "x", "y", "z", "phi", "theta", "psi")
@@ -80,7 +81,7 @@ CT_K = 0.008
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
-class Model:
+class Model(CompiledModel):
     """Compiled model: dimensional coefficients and the factored mass matrix.
 
     Build with :func:`compile_model`; evaluate with :meth:`derivative`. Arrays carry the
@@ -109,20 +110,10 @@ class Model:
     """
 
     params: VehicleParams
-    M: np.ndarray
-    M_inv: np.ndarray
-    M_A: np.ndarray
-    M_RB: np.ndarray
-    C: np.ndarray
     XS: np.ndarray
     hydrodynamics: bool = True
     hydrostatics: bool = True
     controls: bool = True
-
-    @property
-    def batch_shape(self) -> tuple[int, ...]:
-        """Parameter batch shape P."""
-        return self.M.shape[:-2]
 
     def derivative(
         self, x: np.ndarray, u: np.ndarray, current_ned: np.ndarray | None = None

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from auvcli.vehicle.kinematics import body_from_ned, euler_rates, ned_from_body, safe_cos
+from auvcli.vehicle.kinematics import body_from_ned, euler_rates, euler_trig, ned_from_body, safe_cos
 
 #: Floor of u_r in the propeller wake factor epsilon (m/s).
 U_MIN = 1e-3
@@ -79,12 +79,7 @@ def generalized_forces(X, xr, U, us_, Cur, cr, par, jr, flags) -> tuple:
     p = X[xr, 3]
     q = X[xr, 4]
     r = X[xr, 5]
-    cf = np.cos(X[xr, 9])
-    sf = np.sin(X[xr, 9])
-    ct = np.cos(X[xr, 10])
-    st = np.sin(X[xr, 10])
-    cp = np.cos(X[xr, 11])
-    sp = np.sin(X[xr, 11])
+    cf, sf, ct, st, cp, sp = euler_trig(X, xr)
     ucb = 0.0
     vcb = 0.0
     wcb = 0.0
@@ -161,7 +156,7 @@ def derivative(X, xr, U, us_, Cur, cr, par, jr, flags, out, orow) -> None:
 #: and the kinematics they call (:mod:`auvcli.vehicle.kinematics`).
 TERMS = ("_rigid_body", "_hydro", "_crossflow", "_hydrostatics", "_controls", "_added_mass",
          "generalized_forces", "derivative")
-KINEMATICS = ("body_from_ned", "ned_from_body", "euler_rates", "safe_cos")
+KINEMATICS = ("euler_trig", "body_from_ned", "ned_from_body", "euler_rates", "safe_cos")
 
 
 def _rigid_body(C, jr, u, v, w, p, q, r):

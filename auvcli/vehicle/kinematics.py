@@ -24,6 +24,15 @@ import numpy as np
 COS_THETA_MIN = 1e-9
 
 
+def euler_trig(X, xr) -> tuple:
+    """``(cf, sf, ct, st, cp, sp)``: cos and sin of phi, theta, psi of the state ``X[xr]`` (12 columns).
+
+    ``X[xr, 9:12]`` are the angles; ``xr`` an int row (scalars) or ``Ellipsis`` (arrays).
+    """
+    return (np.cos(X[xr, 9]), np.sin(X[xr, 9]), np.cos(X[xr, 10]), np.sin(X[xr, 10]), np.cos(X[xr, 11]),
+            np.sin(X[xr, 11]))
+
+
 def ned_from_body(cf, sf, ct, st, cp, sp, u, v, w) -> tuple:
     """R_zyx v: the NED components of the body-frame vector (u, v, w) (Fossen 2021, eq. 2.18).
 

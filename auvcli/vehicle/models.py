@@ -18,9 +18,12 @@ from __future__ import annotations
 
 import dataclasses
 import importlib
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from auvcli.errors import UsageError
+
+if TYPE_CHECKING:
+    import numpy as np
 
 
 def _attr(ref: str) -> Any:
@@ -31,6 +34,33 @@ def _attr(ref: str) -> Any:
 def _type_key(obj: Any) -> str:
     cls = type(obj)
     return f"{cls.__module__}:{cls.__qualname__}"
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class CompiledModel:
+    """What a compiled model of every registered vehicle holds (each model's class adds its own).
+
+    Attributes
+    ----------
+    params : Any
+        The parameters it was compiled from (the model's ``params_type``).
+    M, M_inv, M_A, M_RB : ndarray, shape (*P, 6, 6)
+        Mass matrix M_RB + M_A, its inverse (computed once), the added and the rigid-body mass.
+    C : ndarray, shape (*P, n_coef)
+        The coefficients packed, the columns of its terms' ``COEFS`` (what the equations read).
+    """
+
+    params: Any
+    M: np.ndarray
+    M_inv: np.ndarray
+    M_A: np.ndarray
+    M_RB: np.ndarray
+    C: np.ndarray
+
+    @property
+    def batch_shape(self) -> tuple[int, ...]:
+        """Parameter batch shape P."""
+        return self.M.shape[:-2]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -145,22 +175,22 @@ def title_of(provenance_config: dict | None) -> str:
     return MODELS[name].title if name in MODELS else str(name)
 
 
+def _entry(field: str, obj: Any, what: str) -> VehicleModel:
+    key = _type_key(obj)
+    for m in MODELS.values():
+        if getattr(m, field) == key:
+            return m
+    raise TypeError(f"no registered vehicle model {what} of type {key}")
+
+
 def for_params(params: Any) -> VehicleModel:
     """The entry whose parameter type ``params`` is."""
-    key = _type_key(params)
-    for m in MODELS.values():
-        if m.params_type == key:
-            return m
-    raise TypeError(f"no registered vehicle model has parameters of type {key}")
+    return _entry("params_type", params, "has parameters")
 
 
 def for_model(model: Any) -> VehicleModel:
     """The entry whose compiled-model type ``model`` is."""
-    key = _type_key(model)
-    for m in MODELS.values():
-        if m.model_type == key:
-            return m
-    raise TypeError(f"no registered vehicle model compiles to type {key}")
+    return _entry("model_type", model, "compiles to")
 
 
 def compile_model(params: Any, **flags: bool) -> Any:

@@ -27,6 +27,7 @@ import math
 import numpy as np
 
 from auvcli.vehicle import remus100_terms as terms
+from auvcli.vehicle.models import CompiledModel
 
 #: Input names and units (the same layout as the NPS AUV II's).
 INPUT_NAMES: tuple[str, ...] = ("rudder", "stern_plane", "propeller")
@@ -148,7 +149,7 @@ _NUMERIC = frozenset(f.name for f in dataclasses.fields(Remus100Params)) - {
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
-class Remus100Model:
+class Remus100Model(CompiledModel):
     """Compiled REMUS 100 model: packed coefficients and the factored mass matrix.
 
     Attributes
@@ -165,20 +166,10 @@ class Remus100Model:
     """
 
     params: Remus100Params
-    M: np.ndarray
-    M_inv: np.ndarray
-    M_A: np.ndarray
-    M_RB: np.ndarray
     D: np.ndarray
-    C: np.ndarray
     damping: bool = True
     hydrostatics: bool = True
     controls: bool = True
-
-    @property
-    def batch_shape(self) -> tuple[int, ...]:
-        """Parameter batch shape P."""
-        return self.M.shape[:-2]
 
     @property
     def XS(self) -> np.ndarray:

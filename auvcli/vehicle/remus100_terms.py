@@ -33,7 +33,7 @@ import math
 
 import numpy as np
 
-from auvcli.vehicle.kinematics import body_from_ned, euler_rates, ned_from_body, safe_cos
+from auvcli.vehicle.kinematics import body_from_ned, euler_rates, euler_trig, ned_from_body, safe_cos
 
 #: Packed coefficient columns (SI): rigid body (inertia about the CG), added-mass diagonal, linear
 #: damping diagonal and the surge decay rate, weight/buoyancy and r_B, lift/drag, cross-flow,
@@ -157,12 +157,7 @@ def controls(C, jr, Ur, ur, vr, wr, dr, ds, n):
 def forces(C, jr, X, xr, U, ui, cn, ce, cd):
     # tau (6) of M nu_r_dot = tau, the current in BODY (3) and the sines and cosines (6); the
     # state is X[xr], the inputs U[ui], the current (cn, ce, cd) in NED
-    cf = np.cos(X[xr, 9])
-    sf = np.sin(X[xr, 9])
-    ct = np.cos(X[xr, 10])
-    st = np.sin(X[xr, 10])
-    cp = np.cos(X[xr, 11])
-    sp = np.sin(X[xr, 11])
+    cf, sf, ct, st, cp, sp = euler_trig(X, xr)
     uc, vc, wc = body_from_ned(cf, sf, ct, st, cp, sp, cn, ce, cd)
     ur = X[xr, 0] - uc
     vr = X[xr, 1] - vc
@@ -229,4 +224,4 @@ def derivative(X, xr, U, us_, Cur, cr, par, jr, flags, out, orow) -> None:
 #: The functions compiled into the rows (:func:`auvcli.vehicle.dynamics_numba.jit_terms`), and the kinematics
 #: they call (:mod:`auvcli.vehicle.kinematics`).
 TERMS = ("coriolis", "damping", "restoring", "controls", "forces", "minv_row", "derivative_row", "derivative")
-KINEMATICS = ("body_from_ned", "ned_from_body", "euler_rates", "safe_cos")
+KINEMATICS = ("euler_trig", "body_from_ned", "ned_from_body", "euler_rates", "safe_cos")
