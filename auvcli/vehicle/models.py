@@ -94,6 +94,11 @@ class VehicleModel:
         Names of the fused loop's RK4-stage kernels in :mod:`auvcli.simulate.blocks.kernels.plant`: the SoA
         rows across a group (batches of at least :data:`auvcli.simulate.blocks.plant.SOA_MIN_BATCH`) and the
         scalar rows one vehicle at a time (the same bits).
+    loop_soa : bool
+        Whether the loop runs the SoA kernel at those batches (else the scalar one at every batch): where it
+        pays. The NPS AUV II's SoA rows vectorise (~10x per derivative); the REMUS 100's call the C library's
+        ``arctan2`` / ``exp`` per vehicle, which stops the vectoriser: +6 % loop vehicle-steps/s for twice
+        the first-run compile CPU of a batch command (measured), so it flies its scalar rows.
     input_map : str
         How auvcli's inputs map to the source's (auvcli's convention, every model: +rudder turns to
         port, r_dot < 0; +stern plane pitches the nose down, q_dot < 0).
@@ -110,6 +115,7 @@ class VehicleModel:
     terms: str
     analytic_planes: tuple[str, ...]
     loop_kernels: tuple[str, str]
+    loop_soa: bool
     input_map: str
 
     def compile(self, params: Any, **flags: bool) -> Any:
@@ -145,7 +151,7 @@ MODELS: dict[str, VehicleModel] = {
         water_density=1000.0, params_type="auvcli.vehicle.params:VehicleParams",
         model_type="auvcli.vehicle.dynamics:Model", compile_ref="auvcli.vehicle.dynamics:compile_model",
         terms="auvcli.vehicle.dynamics_terms", analytic_planes=("yaw", "dive", "dive-reduced"),
-        loop_kernels=("sixdof_deriv", "rows_deriv"),
+        loop_kernels=("sixdof_deriv", "rows_deriv"), loop_soa=True,
         input_map="as Healey & Lienard (1993): the convention itself"),
     "remus100": VehicleModel(
         name="remus100", title="REMUS 100", file="vehicles/remus100.toml",
@@ -154,7 +160,7 @@ MODELS: dict[str, VehicleModel] = {
         water_density=1026.0, params_type="auvcli.vehicle.remus100:Remus100Params",
         model_type="auvcli.vehicle.remus100:Remus100Model", compile_ref="auvcli.vehicle.remus100:compile_model",
         terms="auvcli.vehicle.remus100_terms", analytic_planes=(),
-        loop_kernels=("remus100_soa_deriv", "remus100_deriv"),
+        loop_kernels=("remus100_soa_deriv", "remus100_deriv"), loop_soa=False,
         input_map="rudder negated (remus100.m: +delta_r turns to starboard); stern plane and propeller as remus100.m"),
 }
 #: The default model (the paper's vehicle).

@@ -142,10 +142,12 @@ def test_remus_compiled_loop_flies_the_remus_rows(remus_runs):
 
 
 @pytest.mark.skipif(not numba_available(), reason="numba not installed")
-def test_remus_batch_flies_the_soa_rows_with_the_scalar_bits(remus_runs, monkeypatch):
-    """analytic: at B >= SOA_MIN_BATCH the REMUS 100's loop runs its SoA rows (the same templates and terms as
-    the NPS AUV II's); they repeat the scalar rows' IEEE operations, so the states are bit for bit those of
-    the scalar rows (forced by a threshold above the batch)."""
+def test_remus_batch_can_fly_the_soa_rows_with_the_scalar_bits(remus_runs, monkeypatch):
+    """analytic: with its registry entry's loop_soa on, at B >= SOA_MIN_BATCH the REMUS 100's loop runs its SoA
+    rows (the same templates and terms as the NPS AUV II's); they repeat the scalar rows' IEEE operations, so
+    the states are bit for bit those of its scalar rows (the shipped entry's choice)."""
+    import dataclasses
+
     from auvcli.simulate.blocks import plant as bp
 
     B = bp.SOA_MIN_BATCH
@@ -153,9 +155,10 @@ def test_remus_batch_flies_the_soa_rows_with_the_scalar_bits(remus_runs, monkeyp
                     index=np.zeros(B, int), initial_heading=np.linspace(0.0, 0.3, B),
                     course=CourseProfile((2.0,), (np.radians(10.0),)))
     loop, x0 = loop_of(runs, backend="auto")
-    soa = engine_loop.run(loop, x0, dt=0.05, n_steps=200)
-    monkeypatch.setattr(bp, "SOA_MIN_BATCH", B + 1)
+    assert not models.get("remus100").loop_soa
     scalar = engine_loop.run(loop, x0, dt=0.05, n_steps=200)
+    monkeypatch.setitem(models.MODELS, "remus100", dataclasses.replace(models.get("remus100"), loop_soa=True))
+    soa = engine_loop.run(loop, x0, dt=0.05, n_steps=200)
     assert soa.backend == scalar.backend == "numba-compiled-loop"
     np.testing.assert_array_equal(soa.x, scalar.x)
     assert np.ptp(soa.x[:, 11]) > 0.1  # the runs differ (their initial headings): a batch, not one run

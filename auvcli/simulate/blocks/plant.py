@@ -96,7 +96,7 @@ def _grid(series, B: int):
     return np.ascontiguousarray(np.broadcast_to(ned, (ned.shape[0], B, 3))), dt
 
 
-#: Smallest batch whose loop runs the model's SoA derivative (a group of 8 lanes,
+#: Smallest batch whose loop runs the model's SoA derivative (if its entry's ``loop_soa``; a group of 8 lanes,
 #: :data:`auvcli.simulate.compiled.LANES`): a smaller one (``simulate``: one vehicle) runs the scalar rows and
 #: compiles nothing more on a first run. Both evaluate the same operations and trig, so the bits do not depend on
 #: the batch (tested).
@@ -206,13 +206,14 @@ class SixDofPlant:
                           grid is not None, dist is not None, dist is not None and bool(np.any(dist.amp))], np.bool_)
         kctx.force = dist is not None
         kctx.series = self.current_series
-        soa, scalar = (getattr(kp, name) for name in for_model(m).loop_kernels)  # the model's RK4-stage kernels
-        if B >= SOA_MIN_BATCH:  # the SoA rows across the group
+        entry = for_model(m)
+        soa, scalar = (getattr(kp, name) for name in entry.loop_kernels)  # the model's RK4-stage kernels
+        if B >= SOA_MIN_BATCH and entry.loop_soa:  # the SoA rows across the group
             from auvcli.vehicle.dynamics_soa import pack_soa, static
 
             cfg = static(XS.shape[1], (int(C.shape[0] > 1), 1, 1), (flags[3], flags[0], flags[1], flags[2]))
             deriv, model = soa, pack_soa(C, XS, Minv, MA)
-        else:  # a small batch: the scalar rows one vehicle at a time (the same bits)
+        else:  # a small batch (or a model whose SoA rows do not pay): the scalar rows, one vehicle at a time
             deriv, cfg, model = scalar, np.zeros(1, np.int64), (C, XS, Minv, MA)
         return Kernel((flags, pcur, ser, float(ser_dt), dpar), kp.sixdof_at, deriv,
                       advance_data=(model, flags, cfg))
