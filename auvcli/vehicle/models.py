@@ -18,9 +18,12 @@ from __future__ import annotations
 
 import dataclasses
 import importlib
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from auvcli.errors import UsageError
+
+if TYPE_CHECKING:
+    import numpy as np
 
 
 def _attr(ref: str) -> Any:
@@ -31,6 +34,33 @@ def _attr(ref: str) -> Any:
 def _type_key(obj: Any) -> str:
     cls = type(obj)
     return f"{cls.__module__}:{cls.__qualname__}"
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class CompiledModel:
+    """What a compiled model of every registered vehicle holds (each model's class adds its own).
+
+    Attributes
+    ----------
+    params : Any
+        The parameters it was compiled from (the model's ``params_type``).
+    M, M_inv, M_A, M_RB : ndarray, shape (*P, 6, 6)
+        Mass matrix M_RB + M_A, its inverse (computed once), the added and the rigid-body mass.
+    C : ndarray, shape (*P, n_coef)
+        The coefficients packed, the columns of its terms' ``COEFS`` (what the equations read).
+    """
+
+    params: Any
+    M: np.ndarray
+    M_inv: np.ndarray
+    M_A: np.ndarray
+    M_RB: np.ndarray
+    C: np.ndarray
+
+    @property
+    def batch_shape(self) -> tuple[int, ...]:
+        """Parameter batch shape P."""
+        return self.M.shape[:-2]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -53,16 +83,22 @@ class VehicleModel:
         ``"module:Class"`` of its parameters and of its compiled model.
     compile_ref : str
         ``"module:function"``: parameters -> compiled model (NumPy derivative, mass matrix).
-    rows_module : str
-        Module of its numba kernel: ``derivative_rows``, ``pack`` and the per-call class
-        ``compiled_class`` (the signatures of :mod:`auvcli.vehicle.dynamics_numba`).
-    compiled_class : str
-        Name of the callable kernel class in ``rows_module``.
+    terms : str
+        Module of its term functions (``TERMS``, ``KINEMATICS``, ``derivative`` in the row signature of
+        :func:`auvcli.vehicle.dynamics_terms.derivative`): the one source its NumPy derivative runs and
+        :func:`auvcli.vehicle.dynamics_numba.rows_of` compiles, as for every model.
     analytic_planes : tuple of str
         Planes with a closed-form linearisation (``linearize --method analytic``); the numeric
         one (``linmod``) exists for every model.
-    loop_kernel : str
-        Name of the fused loop's plant-derivative kernel in :mod:`auvcli.simulate.blocks.kernels.plant`.
+    loop_kernels : tuple of 2 str
+        Names of the fused loop's RK4-stage kernels in :mod:`auvcli.simulate.blocks.kernels.plant`: the SoA
+        rows across a group (batches of at least :data:`auvcli.simulate.blocks.plant.SOA_MIN_BATCH`) and the
+        scalar rows one vehicle at a time (the same bits).
+    loop_soa : bool
+        Whether the loop runs the SoA kernel at those batches (else the scalar one at every batch): where it
+        pays. The NPS AUV II's SoA rows vectorise (~10x per derivative); the REMUS 100's call the C library's
+        ``arctan2`` / ``exp`` per vehicle, which stops the vectoriser: +6 % loop vehicle-steps/s for twice
+        the first-run compile CPU of a batch command (measured), so it flies its scalar rows.
     input_map : str
         How auvcli's inputs map to the source's (auvcli's convention, every model: +rudder turns to
         port, r_dot < 0; +stern plane pitches the nose down, q_dot < 0).
@@ -76,10 +112,10 @@ class VehicleModel:
     params_type: str
     model_type: str
     compile_ref: str
-    rows_module: str
-    compiled_class: str
+    terms: str
     analytic_planes: tuple[str, ...]
-    loop_kernel: str
+    loop_kernels: tuple[str, str]
+    loop_soa: bool
     input_map: str
 
     def compile(self, params: Any, **flags: bool) -> Any:
@@ -87,12 +123,17 @@ class VehicleModel:
         return _attr(self.compile_ref)(params, **flags)
 
     def pack(self, model: Any) -> tuple:
-        """The four arrays its ``derivative_rows`` reads (coefficients, stations, M^-1, M_A)."""
-        return importlib.import_module(self.rows_module).pack(model)
+        """The four arrays its compiled rows read (coefficients, stations, M^-1, M_A)."""
+        return importlib.import_module("auvcli.vehicle.dynamics_numba").pack(model)
 
-    def compiled(self, model: Any) -> Any:
-        """The numba kernel ``f(x (N, 12), u, current) -> x_dot`` of a compiled model."""
-        return getattr(importlib.import_module(self.rows_module), self.compiled_class)(model)
+    def rows(self) -> Any:
+        """Its compiled rows, scalar and SoA (:func:`auvcli.vehicle.dynamics_numba.rows_of`)."""
+        return importlib.import_module("auvcli.vehicle.dynamics_numba").rows_of(self)
+
+    def compiled(self, model: Any, soa: bool = False) -> Any:
+        """The numba kernel ``f(x (N, 12), u, current) -> x_dot`` of a compiled model
+        (:class:`auvcli.vehicle.dynamics_numba.CompiledDerivative`; ``soa``: by the SoA rows)."""
+        return importlib.import_module("auvcli.vehicle.dynamics_numba").CompiledDerivative(model, soa=soa)
 
     def check_analytic(self, plane: str, what: str = "--method analytic") -> None:
         """Refuse a closed-form linearisation this model does not have (one line starting with ``what``, exit 2)."""
@@ -109,8 +150,8 @@ MODELS: dict[str, VehicleModel] = {
         citation="Healey & Lienard (1993), IEEE J. Oceanic Eng. 18(3):327-339; MSS npsauv.m",
         water_density=1000.0, params_type="auvcli.vehicle.params:VehicleParams",
         model_type="auvcli.vehicle.dynamics:Model", compile_ref="auvcli.vehicle.dynamics:compile_model",
-        rows_module="auvcli.vehicle.dynamics_numba", compiled_class="CompiledDerivative",
-        analytic_planes=("yaw", "dive", "dive-reduced"), loop_kernel="sixdof_deriv",
+        terms="auvcli.vehicle.dynamics_terms", analytic_planes=("yaw", "dive", "dive-reduced"),
+        loop_kernels=("sixdof_deriv", "rows_deriv"), loop_soa=True,
         input_map="as Healey & Lienard (1993): the convention itself"),
     "remus100": VehicleModel(
         name="remus100", title="REMUS 100", file="vehicles/remus100.toml",
@@ -118,8 +159,8 @@ MODELS: dict[str, VehicleModel] = {
                  "MSS remus100.m; after Prestero (2001)",
         water_density=1026.0, params_type="auvcli.vehicle.remus100:Remus100Params",
         model_type="auvcli.vehicle.remus100:Remus100Model", compile_ref="auvcli.vehicle.remus100:compile_model",
-        rows_module="auvcli.vehicle.remus100_numba", compiled_class="CompiledRemus100",
-        analytic_planes=(), loop_kernel="remus100_deriv",
+        terms="auvcli.vehicle.remus100_terms", analytic_planes=(),
+        loop_kernels=("remus100_soa_deriv", "remus100_deriv"), loop_soa=False,
         input_map="rudder negated (remus100.m: +delta_r turns to starboard); stern plane and propeller as remus100.m"),
 }
 #: The default model (the paper's vehicle).
@@ -144,22 +185,22 @@ def title_of(provenance_config: dict | None) -> str:
     return MODELS[name].title if name in MODELS else str(name)
 
 
+def _entry(field: str, obj: Any, what: str) -> VehicleModel:
+    key = _type_key(obj)
+    for m in MODELS.values():
+        if getattr(m, field) == key:
+            return m
+    raise TypeError(f"no registered vehicle model {what} of type {key}")
+
+
 def for_params(params: Any) -> VehicleModel:
     """The entry whose parameter type ``params`` is."""
-    key = _type_key(params)
-    for m in MODELS.values():
-        if m.params_type == key:
-            return m
-    raise TypeError(f"no registered vehicle model has parameters of type {key}")
+    return _entry("params_type", params, "has parameters")
 
 
 def for_model(model: Any) -> VehicleModel:
     """The entry whose compiled-model type ``model`` is."""
-    key = _type_key(model)
-    for m in MODELS.values():
-        if m.model_type == key:
-            return m
-    raise TypeError(f"no registered vehicle model compiles to type {key}")
+    return _entry("model_type", model, "compiles to")
 
 
 def compile_model(params: Any, **flags: bool) -> Any:

@@ -27,6 +27,7 @@ import math
 import numpy as np
 
 from auvcli.vehicle import remus100_terms as terms
+from auvcli.vehicle.models import CompiledModel
 
 #: Input names and units (the same layout as the NPS AUV II's).
 INPUT_NAMES: tuple[str, ...] = ("rudder", "stern_plane", "propeller")
@@ -149,7 +150,7 @@ _NUMERIC = frozenset(f.name for f in dataclasses.fields(Remus100Params)) - {
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
-class Remus100Model:
+class Remus100Model(CompiledModel):
     """Compiled REMUS 100 model: packed coefficients and the factored mass matrix.
 
     Attributes
@@ -166,20 +167,15 @@ class Remus100Model:
     """
 
     params: Remus100Params
-    M: np.ndarray
-    M_inv: np.ndarray
-    M_A: np.ndarray
-    M_RB: np.ndarray
     D: np.ndarray
-    C: np.ndarray
     damping: bool = True
     hydrostatics: bool = True
     controls: bool = True
 
     @property
-    def batch_shape(self) -> tuple[int, ...]:
-        """Parameter batch shape P."""
-        return self.M.shape[:-2]
+    def XS(self) -> np.ndarray:
+        """No strip stations (the compiled rows' station array, ``(*P, 1)``, unread: the strips are fixed)."""
+        return np.zeros(self.batch_shape + (1,))
 
     @property
     def hydrodynamics(self) -> bool:
@@ -199,13 +195,13 @@ class Remus100Model:
             Constant, irrotational ocean current in NED, m/s.
         """
         X, U, Cur = _arrays(x, u, current_ned)
-        d = terms.NUMPY.derivative_row(self.C, Ellipsis, X, Ellipsis, U, Ellipsis, *Cur)
+        d = terms.derivative_row(self.C, Ellipsis, X, Ellipsis, U, Ellipsis, *Cur)
         return np.stack(np.broadcast_arrays(*d), -1)
 
     def generalized_forces(self, x: np.ndarray, u: np.ndarray, current_ned: np.ndarray | None = None) -> np.ndarray:
         """Right-hand side tau of M nu_r_dot = tau (N, N m), shape (..., 6)."""
         X, U, Cur = _arrays(x, u, current_ned)
-        tau = terms.NUMPY.forces(self.C, Ellipsis, X, Ellipsis, U, Ellipsis, *Cur)[0]
+        tau = terms.forces(self.C, Ellipsis, X, Ellipsis, U, Ellipsis, *Cur)[0]
         return np.stack(np.broadcast_arrays(*tau), -1)
 
 
