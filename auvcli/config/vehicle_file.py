@@ -14,6 +14,22 @@ from auvcli.errors import ConfigError
 from auvcli.vehicle.params import DERIVATIVE_GROUPS, VehicleParams
 
 
+def _check_inertia(c, inertia, poi) -> None:
+    """Refuse a rigid-body inertia tensor no body has: I_g = [[I_x, -I_xy, -I_xz], [-I_xy, I_y, -I_yz],
+    [-I_xz, -I_yz, I_z]] must be positive definite and its principal moments must satisfy the triangle
+    inequality lambda_i <= lambda_j + lambda_k (each is an integral of the squared distances to two axes;
+    Fossen 2021, sec. 3.3). The added mass can hide such an error from the mass-matrix check."""
+    import numpy as np
+
+    (ix, iy, iz), (ixy, iyz, ixz) = inertia, poi
+    lam = np.linalg.eigvalsh(np.array([[ix, -ixy, -ixz], [-ixy, iy, -iyz], [-ixz, -iyz, iz]], float))
+    tol = 1e-9 * float(np.abs(lam).max())
+    if lam.min() <= 0 or lam.max() > lam.sum() - lam.max() + tol:
+        raise c.error("products_of_inertia_kg_m2",
+                      f"with inertia_kg_m2 {list(inertia)} no rigid body has these products (I_xy, I_yz, I_xz): the "
+                      f"principal moments {', '.join(f'{v:.4g}' for v in lam)} kg m^2 must be > 0 and each at most the "
+                      "sum of the other two")
+
 def load_vehicle(path: str | Path, water_density: float = 1000.0) -> VehicleParams:
     """Load and validate a vehicle data file.
 
@@ -48,6 +64,7 @@ def load_vehicle(path: str | Path, water_density: float = 1000.0) -> VehiclePara
     if min(inertia) <= 0:
         raise c.error("inertia_kg_m2", "moments of inertia must be > 0")
     poi = c.numbers("products_of_inertia_kg_m2", required=True, length=3)
+    _check_inertia(c, inertia, poi)
     cdy = c.number("crossflow_drag_y", required=True, ge=0.0)
     cdz = c.number("crossflow_drag_z", required=True, ge=0.0)
     hh = c.number("section_height_m", required=True, ge=0.0)

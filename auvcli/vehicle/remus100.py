@@ -5,7 +5,7 @@ psi), SI, NED, zyx Euler angles; ``u`` = (rudder rad, stern plane rad, propeller
 come from ``configs/vehicles/remus100.toml`` (read by :mod:`auvcli.config.remus_file`); the
 equations are :mod:`auvcli.vehicle.remus100_terms` (one source, also the numba kernel's).
 
-What differs from MSS ``remus100.m`` (2026-10-07), on purpose:
+What differs from MSS ``remus100.m`` (last revision entry 2025-04-25), on purpose:
 
 - the rudder sign is auvcli's (the NPS AUV II's, every model): +rudder turns to port; the
   equations read ``delta_r,MSS = -delta_r`` (remus100.m: +rudder turns to starboard). The stern

@@ -1,8 +1,8 @@
 """The equations of the REMUS 100 model, written once, for the NumPy and the numba executors.
 
 Source: Fossen (2021), *Handbook of Marine Craft Hydrodynamics and Motion Control*, 2nd ed.,
-sec. 8.4.2, as implemented in the MSS toolbox (``CRAFT/AUV/models/remus100.m``, revision of
-2026-10-07, with ``spheroid.m``, ``imlay61.m``, ``m2c.m``, ``Dmtrx.m``, ``forceLiftDrag.m``,
+sec. 8.4.2, as implemented in the MSS toolbox (``CRAFT/AUV/models/remus100.m``, the version whose
+last revision entry is 2025-04-25, with ``spheroid.m``, ``imlay61.m``, ``m2c.m``, ``Dmtrx.m``, ``forceLiftDrag.m``,
 ``coeffLiftDrag.m``, ``crossFlowDrag.m``, ``gRvect.m``), parameters after Prestero (2001) and
 Allen et al. (2000). The equations, on the velocity relative to the water ``nu_r = nu - nu_c``::
 

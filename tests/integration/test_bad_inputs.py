@@ -261,6 +261,28 @@ def test_vehicle_with_a_mass_matrix_that_is_not_positive_definite_is_refused(tmp
     one_line_error(res, 2, "v.toml", named, "not positive definite")
 
 
+@pytest.mark.parametrize("poi", ["[-13.58, -13.58, -8000.0]", "[0.0, 0.0, 0.0]"])
+def test_vehicle_with_an_impossible_rigid_body_inertia_is_refused(tmp_path, cli, one_line_error, poi):
+    """analytic: I_xz = -8000 kg m^2 beside I_x = 2038, I_z = 13587 makes I_g indefinite (I_x I_z = 2.8e7 <
+    I_xz^2 = 6.4e7),
+    which the added mass hid from the mass-matrix check (trial: exit 0); with products 0 the principal
+    moments are the diagonal, and I_z = I_x + I_y + 1 breaks the triangle inequality."""
+    from auvcli.resources import configs_dir
+
+    text = (configs_dir() / "vehicles/nps_auv_ii.toml").read_text()
+    out = []
+    for ln in text.splitlines():
+        key = ln.split("=")[0].strip()
+        if key == "products_of_inertia_kg_m2":
+            ln = f"products_of_inertia_kg_m2 = {poi}"
+        elif key == "inertia_kg_m2" and poi.startswith("[0.0"):
+            ln = "inertia_kg_m2 = [1000.0, 2000.0, 3001.0]"
+        out.append(ln)
+    (tmp_path / "v.toml").write_text("\n".join(out) + "\n")
+    res = cli("trim", "--speed", "0.75", "--vehicle", str(tmp_path / "v.toml"))
+    one_line_error(res, 2, "v.toml", "products_of_inertia_kg_m2", "principal moments")
+
+
 def test_shipped_vehicle_mass_matrix_is_positive_definite():
     """analytic: the NPS AUV II's M = M_RB + M_A has a positive definite symmetric part (the check
     above refuses nothing the paper uses)."""
