@@ -174,7 +174,8 @@ def get_config(path: Path | None, vehicle: str | None = None) -> Config:
     from auvcli.resources import find_file
     from auvcli.vehicle.models import MODELS
 
-    cfg = load_config(check_file_option(path, "--config")).with_vehicle(vehicle)
+    base = load_config(check_file_option(path, "--config"))
+    cfg = base.with_vehicle(vehicle)
     line = config_line(cfg)
     if line not in _USED:
         _USED.append(line)
@@ -183,6 +184,8 @@ def get_config(path: Path | None, vehicle: str | None = None) -> Config:
     water = f"; water {v.water_density:g} kg/m^3"
     if v.chosen_by:
         note_file("vehicle", v.file, f"{v.title}, {v.chosen_by}{water}")
+        if base.vehicle.model != v.model:
+            _USED.append(other_vehicle_note(cfg, base.vehicle.title))
         return cfg
     table = cfg.raw.get("vehicle") or {}
     key = "file" if "file" in table or "model" not in table else "model"
@@ -191,6 +194,20 @@ def get_config(path: Path | None, vehicle: str | None = None) -> Config:
     note_file("vehicle", v.file, f"{v.title}, [vehicle] {key} of {cfg.display_path}"
                                  + (", the shipped copy" if shipped else "") + water)
     return cfg
+
+
+def other_vehicle_note(cfg: Config, written_for: str) -> str:
+    """The stderr note when ``--vehicle`` flies another model than the config's: the scenario (disturbance,
+    design, spreads) was sized for that vehicle, and the model's own scenario file is named when one ships
+    (``configs/<model>_scenario.toml``, also written by ``auvcli init``)."""
+    from auvcli.resources import configs_dir, display_path
+
+    v = cfg.vehicle
+    own = configs_dir() / f"{v.model}_scenario.toml"
+    hint = (f"; the {v.title}'s own scenario is {display_path(own)} (auvcli init writes a copy)"
+            if own.is_file() else "")
+    return (f"auvcli: note: {cfg.display_path} was written for the {written_for} (its disturbance, designs and "
+            f"spreads are sized for it), now flown by the {v.title}{hint}")
 
 
 def paper_vehicle_only(cfg: Config, command: str) -> None:

@@ -31,7 +31,7 @@ def test_remus_trim_design_simulate_finish(cli):
     assert rec["vehicle"] == "remus100" and rec["feasible"]
     # regression (this model, 1026 kg/m^3): 901.0 rpm at 1.5 m/s, below the 1525 rpm limit
     assert abs(rec["propeller_rpm"] - 901.0) < 0.5
-    assert "REMUS 100, --vehicle remus100" in t.stderr.splitlines()[-1]
+    assert any("REMUS 100, --vehicle remus100" in ln for ln in t.stderr.splitlines())
     d = cli("design", "--speed", "1.5", "--vehicle", "remus100", "--json")
     assert d.code == 0 and json.loads(d.stdout)["vehicle"] == "remus100", d.stderr
     s = cli("simulate", "--speed", "1.5", "--vehicle", "remus100", "--json")
@@ -164,3 +164,15 @@ def test_remus_study_runs(cli, tmp_path: Path):
     rec = json.loads(r.stdout)
     assert rec["vehicle"] == "remus100"
     assert "(REMUS 100, [vehicle] model of" in r.stderr
+
+
+def test_another_vehicle_on_a_config_written_for_one_is_noted(cli):
+    # trial #22: --vehicle remus100 on the paper config flew a disturbance sized for the NPS AUV II with no hint;
+    # the note names the config's vehicle and the REMUS 100's own scenario; the config's own vehicle gets none
+    res = cli("trim", "--speed", "1.5", "--vehicle", "remus100")
+    assert res.code == 0, res.stderr
+    note = [ln for ln in res.stderr.splitlines() if ln.startswith("auvcli: note:")]
+    assert len(note) == 1 and "written for the NPS AUV II" in note[0] and "remus100_scenario.toml" in note[0]
+    same = cli("trim", "--speed", "1.5", "--vehicle", "nps_auv_ii")
+    assert same.code == 0 and "auvcli: note:" not in same.stderr
+
