@@ -138,16 +138,14 @@ def bind_rows(templates: tuple, base: dict, suffix: str, **names: Any) -> dict:
     return ns
 
 
-def derivative_rows(X, xs_, U, us_, Cur, cs_, model, flags, out, io, nrows):
-    # dx/dt of nrows vehicles: vehicle r (0 <= r < nrows) has state X[ix + r sx] (12,), inputs
-    # U[iu + r su] (nu_in,), current Cur[ic + r sc] (3,) (read only when has_cur), coefficients
-    # C[j + r sj], stations XS[j + r sj] (nst,), M^-1 and M_A Minv, MA[j + r sj] (6, 6), and
-    # writes out[io + r] (12,); xs_ = (ix, sx), us_ = (iu, su, nu_in), cs_ = (ic, sc),
-    # model = (C, j, sj, XS, nst, Minv, MA), flags = (has_cur, hydro, hstat, ctrl). Rows are
-    # addressed by index, never sliced: a slice or a call per vehicle costs as much as a third of
-    # the derivative. The batch kernel calls it once for all rows; the plant kernel of the
-    # compiled closed loop once per RK4 stage for a group of runs. Each row is the model's
-    # terms.derivative, the function its NumPy derivative runs once on arrays.
+def derivative_rows(X, xs_, U, us_, Cur, cs_, model, flags, out, io, nrows) -> None:
+    """dx/dt of nrows vehicles: vehicle r (0 <= r < nrows) has state X[ix + r sx] (12,), inputs U[iu + r su]
+    (nu_in,), current Cur[ic + r sc] (3,) (read only when has_cur), coefficients C[j + r sj], stations XS[j + r sj]
+    (nst,), M^-1 and M_A Minv, MA[j + r sj] (6, 6), and writes out[io + r] (12,); xs_ = (ix, sx), us_ = (iu, su,
+    nu_in), cs_ = (ic, sc), model = (C, j, sj, XS, nst, Minv, MA), flags = (has_cur, hydro, hstat, ctrl). Rows are
+    addressed by index, never sliced: a slice or a call per vehicle costs as much as a third of the derivative. The
+    batch kernel calls it once for all rows; the plant kernel of the compiled closed loop once per RK4 stage for a
+    group of runs. Each row is the model's terms.derivative, the function its NumPy derivative runs once on arrays."""
     ix, sx = xs_
     iu, su, nu_in = us_
     ic, sc = cs_

@@ -58,12 +58,12 @@ def static(nst: int, strides: tuple[int, int, int], flags: tuple[bool, bool, boo
     return tuple((0,) * int(n) for n in (nst, *strides, *flags))
 
 
-def derivative_rows_soa(X, ix, U, iu, Cur, ic, model, j0, cfg, out, io, nrows):
-    # dx/dt of nrows vehicles, structure of arrays: vehicle r (0 <= r < nrows) has state X[ix + r, :],
-    # inputs U[iu + r su, :], current Cur[ic + r sc, :] (read only when has_cur), parameters C, XS,
-    # Minv, MA[j0 + r sj], and writes out[io + r, :]; the offsets are np.uint64, model = (C, XS,
-    # Minv, MA), cfg = static(nst, (sj, su, sc), (has_cur, hydro, hstat, ctrl)). Each row is the
-    # model's terms.derivative. The batch kernel calls it once for all rows.
+def derivative_rows_soa(X, ix, U, iu, Cur, ic, model, j0, cfg, out, io, nrows) -> None:
+    """dx/dt of nrows vehicles, structure of arrays: vehicle r (0 <= r < nrows) has state X[ix + r, :], inputs U[iu
+    + r su, :], current Cur[ic + r sc, :] (read only when has_cur), parameters C, XS, Minv, MA[j0 + r sj], and
+    writes out[io + r, :]; the offsets are np.uint64, model = (C, XS, Minv, MA), cfg = static(nst, (sj, su, sc),
+    (has_cur, hydro, hstat, ctrl)). Each row is the model's terms.derivative. The batch kernel calls it once for all
+    rows."""
     C, XS, Minv, MA = model
     nst = len(cfg[0])
     sj = np.uint64(len(cfg[1]))
@@ -79,16 +79,16 @@ def derivative_rows_soa(X, ix, U, iu, Cur, ic, model, j0, cfg, out, io, nrows):
                     io + i)
 
 
-def rows_soa(X, ix, U, iu, Cur, ic, model, j0, cfg, out, io, nrows):
-    # derivative_rows_soa as a function of its own (not inlined): its arguments are noalias, so a
-    # caller that cannot promise that of its own arrays (the compiled loop: the stage state and
-    # the stage rates are blocks of one work array) calls this one. X and out may be the same
-    # array only when the rows read (ix ..) and written (io ..) do not overlap. nrows must be a
-    # run-time value (a constant would be unrolled instead of vectorised).
+def rows_soa(X, ix, U, iu, Cur, ic, model, j0, cfg, out, io, nrows) -> None:
+    """derivative_rows_soa as a function of its own (not inlined): its arguments are noalias, so a caller that
+    cannot promise that of its own arrays (the compiled loop: the stage state and the stage rates are blocks of one
+    work array) calls this one. X and out may be the same array only when the rows read (ix ..) and written (io ..)
+    do not overlap. nrows must be a run-time value (a constant would be unrolled instead of vectorised)."""
     derivative_rows_soa(X, ix, U, iu, Cur, ic, model, j0, cfg, out, io, nrows)
 
 
-def kernel_soa(X, U, Cur, model, cfg, out):
+def kernel_soa(X, U, Cur, model, cfg, out) -> None:
+    """The kernel_soa row kernel (see the module docstring)."""
     z = np.uint64(0)
     derivative_rows_soa(X, z, U, z, Cur, z, model, z, cfg, out, z, X.shape[0])
 

@@ -64,9 +64,9 @@ NSTRIP = 20
 REV_PER_RAD = 1.0 / (2.0 * math.pi)
 
 
-def coriolis(C, jr, ur, vr, wr, p, q, r):
-    # -C(nu_r) nu_r. Rigid body in the linear-velocity-independent form about the CG moved to
-    # the CO (spheroid.m): f = m omega x (v_r + omega x r_G), moment r_G x f + omega x (I_g omega).
+def coriolis(C, jr, ur, vr, wr, p, q, r) -> tuple:
+    """-C(nu_r) nu_r. Rigid body in the linear-velocity-independent form about the CG moved to the CO (spheroid.m):
+    f = m omega x (v_r + omega x r_G), moment r_G x f + omega x (I_g omega)."""
     m = C[jr, I_M]
     xg = C[jr, I_XG]
     yg = C[jr, I_YG]
@@ -94,9 +94,9 @@ def coriolis(C, jr, ur, vr, wr, p, q, r):
             -(ky - b3 * p + b1 * r), -(kz + b2 * p - b1 * q))
 
 
-def damping(C, jr, Ur, ur, vr, wr, p, q, r):
-    # -D nu_r (Dmtrx.m; D11 and D22 decay as exp(-3 U_r), remus100.m) + lift/drag of the hull (forceLiftDrag.m with
-    # coeffLiftDrag.m, sigma = 0) + cross-flow drag by strip theory (crossFlowDrag.m).
+def damping(C, jr, Ur, ur, vr, wr, p, q, r) -> tuple:
+    """-D nu_r (Dmtrx.m; D11 and D22 decay as exp(-3 U_r), remus100.m) + lift/drag of the hull (forceLiftDrag.m with
+    coeffLiftDrag.m, sigma = 0) + cross-flow drag by strip theory (crossFlowDrag.m)."""
     alpha = np.arctan2(wr, ur)
     cl = C[jr, I_CLA] * alpha
     cd = C[jr, I_CD0] + C[jr, I_KIND] * cl * cl
@@ -123,8 +123,8 @@ def damping(C, jr, Ur, ur, vr, wr, p, q, r):
     return X, Y, Z, -C[jr, I_D44] * p, M, N
 
 
-def restoring(C, jr, cf, sf, ct, st):
-    # -g(eta) (gRvect.m) with R31 = -sin(theta), R32 = cos(theta) sin(phi), R33 = cos(theta) cos(phi)
+def restoring(C, jr, cf, sf, ct, st) -> tuple:
+    """-g(eta) (gRvect.m) with R31 = -sin(theta), R32 = cos(theta) sin(phi), R33 = cos(theta) cos(phi)"""
     W = C[jr, I_W]
     B = C[jr, I_B]
     r31 = -st
@@ -137,9 +137,9 @@ def restoring(C, jr, cf, sf, ct, st):
     return (wb * r31, wb * r32, wb * r33, gy * r33 - gz * r32, gz * r31 - gx * r33, gx * r32 - gy * r31)
 
 
-def controls(C, jr, Ur, ur, vr, wr, dr, ds, n):
-    # tau of remus100.m: rudder and stern-plane lift and drag, propeller thrust and roll torque
-    # (linear K_T(J_a), K_Q(J_a) for forward thrust, the J_a = 0 values when braking).
+def controls(C, jr, Ur, ur, vr, wr, dr, ds, n) -> tuple:
+    """tau of remus100.m: rudder and stern-plane lift and drag, propeller thrust and roll torque (linear K_T(J_a),
+    K_Q(J_a) for forward thrust, the J_a = 0 values when braking)."""
     urh2 = ur * ur + vr * vr
     urv2 = ur * ur + wr * wr
     yr = -C[jr, I_QAR] * urh2 * dr
@@ -156,9 +156,9 @@ def controls(C, jr, Ur, ur, vr, wr, dr, ds, n):
             -C[jr, I_XS] * zs, C[jr, I_XR] * yr)
 
 
-def forces(C, jr, X, xr, U, ui, cn, ce, cd):
-    # tau (6) of M nu_r_dot = tau, the current in BODY (3) and the sines and cosines (6); the
-    # state is X[xr], the inputs U[ui], the current (cn, ce, cd) in NED
+def forces(C, jr, X, xr, U, ui, cn, ce, cd) -> tuple:
+    """tau (6) of M nu_r_dot = tau, the current in BODY (3) and the sines and cosines (6); the state is X[xr], the
+    inputs U[ui], the current (cn, ce, cd) in NED"""
     cf, sf, ct, st, cp, sp = euler_trig(X, xr)
     uc, vc, wc = body_from_ned(cf, sf, ct, st, cp, sp, cn, ce, cd)
     ur = X[xr, 0] - uc
@@ -180,14 +180,15 @@ def forces(C, jr, X, xr, U, ui, cn, ce, cd):
     return tau, (uc, vc, wc), (cf, sf, ct, st, cp, sp)
 
 
-def minv_row(C, jr, i, t):
+def minv_row(C, jr, i, t) -> float:
+    """The minv_row row kernel (see the module docstring)."""
     k = I_MINV + 6 * i
     return (C[jr, k] * t[0] + C[jr, k + 1] * t[1] + C[jr, k + 2] * t[2] + C[jr, k + 3] * t[3]
             + C[jr, k + 4] * t[4] + C[jr, k + 5] * t[5])
 
 
-def derivative_row(C, jr, X, xr, U, ui, cn, ce, cd):
-    # dx/dt (12): nu_dot = M^-1 tau + nu_c_dot, eta_dot = J(eta) nu
+def derivative_row(C, jr, X, xr, U, ui, cn, ce, cd) -> tuple:
+    """dx/dt (12): nu_dot = M^-1 tau + nu_c_dot, eta_dot = J(eta) nu"""
     tau, cb, tr = forces(C, jr, X, xr, U, ui, cn, ce, cd)
     p = X[xr, 3]
     q = X[xr, 4]
