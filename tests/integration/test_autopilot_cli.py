@@ -7,6 +7,7 @@ import re
 
 import numpy as np
 import pandas as pd
+import pytest
 
 from auvcli.config.scenario import load_config
 from auvcli.resources import configs_dir
@@ -95,6 +96,7 @@ def test_autopilot_pdf_only_page_links_the_pdfs(cli, tmp_path, pdf_figures_check
     pdf_figures_checked(out, ["combined_1p5mps", "coupling", "current", "feasibility"])
 
 
+@pytest.mark.slow
 def test_autopilot_half_turn_short_of_the_command_has_no_overshoot(cli, tmp_path):
     # issue 22 T22: 10 deg -> -170 deg; in 200 s the vehicle is still ~120 deg short (main said 179.99 deg)
     cfgp = tmp_path / "half_turn.toml"
@@ -120,6 +122,7 @@ def test_autopilot_bad_depth_exit_2(cli, one_line_error, tmp_path):
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_montecarlo_coupled(cli, tmp_path, broken_links_of):
     out = tmp_path / "mc"
     # the true signals (--ideal-sensors): with the default sensors the paper's depth law, which has no

@@ -295,6 +295,7 @@ def test_shipped_vehicle_mass_matrix_is_positive_definite():
     assert np.linalg.eigvalsh(0.5 * (M + M.T)).min() > 0
 
 
+@pytest.mark.slow
 def test_sweep_speeds_as_a_toml_array(tmp_path, cli):
     """A TOML array of speeds is the comma list (`expected a string, got array` before); analytic: the
     sweep then has exactly those two rows."""

@@ -142,6 +142,7 @@ def _mcap_mission_file(path: Path) -> str:
     raise AssertionError("no mission_file metadata")
 
 
+@pytest.mark.slow
 def test_init_folder_mission_edit_is_flown_and_named_relative(tmp_path, monkeypatch, cli):
     """Issue 22 row 1: after `init`, an edited missions/example.toml is the mission `follow` flies, named
     (relative) on stderr, stdout, the page, the provenance and the MCAP metadata."""

@@ -153,6 +153,7 @@ def test_leaving_early_cancels_futures(client):
     assert not any(client.processing().values()), client.processing()
 
 
+@pytest.mark.slow
 def test_cli_on_cluster_byte_identical(cli, tmp_path, client):
     # analytic: on a 2-worker cluster (--scheduler: the session's cluster, no second cluster start) the
     # CLI writes the same results.csv and --json as the in-process run.

@@ -176,6 +176,7 @@ def test_check_to_dev_full_subprocess():
 # ------------------------------------------------------------------ row 7: numba without a cache
 
 
+@pytest.mark.slow
 def test_numba_without_cache_location_compiles_in_memory(tmp_path):
     pytest.importorskip("numba")
     code = ("import numba.core.caching as c; c.CacheImpl._locator_classes = []\n"

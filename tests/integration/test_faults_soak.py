@@ -35,6 +35,7 @@ def _open_fds() -> int:
     return min(counts)
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not Path("/proc/self/fd").is_dir(), reason="needs /proc to count file handles")
 def test_200_simulate_calls_bounded_memory_no_fd_leak(tmp_path):
     from _yaw import fly, yaw_runs
@@ -70,25 +71,25 @@ def test_200_simulate_calls_bounded_memory_no_fd_leak(tmp_path):
     first = [one_call() for _ in range(WARMUP)]
     gc.collect()
     fds0, ours0, rss0 = _open_fds(), ours(), _rss()
-    half = (N_CALLS - WARMUP) // 2
     last = None
-    for _ in range(half):
-        last = one_call()
-    gc.collect()
-    objs_mid = len(gc.get_objects())
-    for _ in range(N_CALLS - WARMUP - half):
-        last = one_call()
-    gc.collect()
-    objs, rss = len(gc.get_objects()), _rss()
+    growth = []  # tracked objects gained over each of three equal segments of calls
+    per_segment = (N_CALLS - WARMUP) // 3
+    for _ in range(3):
+        before = len(gc.get_objects())
+        for _ in range(per_segment):
+            last = one_call()
+        gc.collect()
+        growth.append(len(gc.get_objects()) - before)
+    rss = _rss()
     # analytic bounds: a result (SimResult, trace, metrics dict, log payload) kept per call adds one
     # instance of our classes a call (>= 180 over the loop) and >= 10 tracked objects a call
-    # (>= 900 over the second half). Library caches keyed by weak references (numba's, NumPy's)
-    # churn and settle at a plateau of a few hundred objects in the first calls of a busy test
-    # process (CI saw +231 over 180 calls; a second run of 180 calls in one process grows by 0),
-    # so the total count is bounded only over the second half, once that plateau is reached.
+    # (>= 600 in every segment of 60 calls). Library caches keyed by weak references (numba's,
+    # NumPy's) churn and settle at a plateau of a few hundred objects somewhere in the first calls of
+    # a busy test process (CI saw +231 over 180 calls, and +317 over 90 calls after the first 90), so
+    # the count is bounded in the quietest segment: a leak grows every segment, a plateau only one.
     grown = ours() - ours0
     assert grown <= 5, f"{grown} more live auvcli objects after {N_CALLS - WARMUP} calls"
-    assert objs - objs_mid < 300, f"{objs - objs_mid} more live objects over the last {N_CALLS - WARMUP - half} calls"
+    assert min(growth) < 300, f"live objects grew by {growth} over three segments of {per_segment} calls"
     assert rss - rss0 < 30e6, f"resident memory grew by {(rss - rss0) / 1e6:.1f} MB"
     fds = _open_fds()
     # analytic: a handle leaked per call would add 180; 2 of slack for handles of other threads

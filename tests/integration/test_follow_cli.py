@@ -138,6 +138,7 @@ def test_api_follow_gives_the_cli_result(report, tiny):
     assert list(result.to_pandas()["law"]) == ["smc", "smc", "pid", "pid"]
 
 
+@pytest.mark.slow
 def test_outputs_record_the_sensors_fins_and_filter_flown(report, tiny, tmp_path, cli_runner):
     """metrics.json, the page and provenance.json say what was flown: the default run its [sensors] (the
     config's values, e.g. attitude_noise_deg = 0.05), navigation filter, fin lag (vehicle file: 0.1 s) and rate
@@ -377,6 +378,7 @@ WRONG_DEPTH = '''class WrongDepth:
 '''
 
 
+@pytest.mark.slow
 def test_a_law_that_loses_its_track_is_blamed_not_the_mission(tmp_path, cli):
     """trial #14: a wrong depth law climbs far above the track and the surface. The warnings name the
     track error and the law, not "raise acceptance_radius_m" / "keep waypoints deeper" (which do not fit)."""

@@ -53,6 +53,7 @@ def test_notebook_is_stored_without_outputs():
     assert all(not c.get("outputs") and c.get("execution_count") is None for c in nb.cells if c.cell_type == "code")
 
 
+@pytest.mark.slow
 def test_your_controller_notebook_flies_and_refiles_the_example_law(tmp_path, monkeypatch):
     """examples/your_controller.ipynb (issue 25 item 4), run where it sits beside heading_pd.py: it flies the
     example law compiled, edits its copy (kd 6 -> 12, in a temporary folder) and flies the edited law, and plots;

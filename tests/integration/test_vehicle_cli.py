@@ -10,6 +10,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import pytest
+
 from auvcli.resources import configs_dir
 
 
@@ -117,6 +119,7 @@ def test_remus_montecarlo_finishes(cli, tmp_path: Path):
     assert "spread_not_applied" not in nps["uncertainty"]
 
 
+@pytest.mark.slow
 def test_remus_sweep_has_no_analytic_columns(cli, tmp_path: Path):
     import pandas as pd
 
@@ -131,6 +134,7 @@ def test_remus_sweep_has_no_analytic_columns(cli, tmp_path: Path):
     assert df["feasible"].any()
 
 
+@pytest.mark.slow
 def test_remus_follows_the_example_mission_with_smc(cli, tmp_path: Path):
     r = cli("follow", "--vehicle", "remus100", "--seeds", "0:1", "--laws", "smc", "--ideal-sensors",
             "--out", str(tmp_path / "f"), "--json")
@@ -141,6 +145,7 @@ def test_remus_follows_the_example_mission_with_smc(cli, tmp_path: Path):
     assert [run["finished"] for run in rec["runs"]] == [True], rec["runs"]
 
 
+@pytest.mark.slow
 def test_remus_autopilot_runs_its_checks(cli, tmp_path: Path):
     r = cli("autopilot", "--config", str(configs_dir() / "autopilot.toml"), "--vehicle", "remus100",
             "--out", str(tmp_path / "ap"), "--json")

@@ -92,6 +92,7 @@ def _files(args: list[str], tmp_path: Path) -> list[str]:
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("command", [*CASES, "plot"])
 def test_report_names_the_vehicle(cli, tmp_path: Path, figure_titles: list[str], command: str):
     from auvcli.logs.read import read_log

@@ -40,6 +40,7 @@ def _links(html: str) -> set[str]:
     return set(re.findall(r"href=['\"]([^'\"]+)['\"]", html))
 
 
+@pytest.mark.slow
 def test_follow_two_vehicles_one_page(cli, tiny, tmp_path: Path):
     out = tmp_path / "f"
     r = cli("follow", "--vehicle", "nps_auv_ii,remus100", "--mission", str(tiny), "--laws", "smc,pid",

@@ -110,7 +110,7 @@ def main(argv: list[str]) -> int:
 
         for nodeid in killers:
             t0 = time.perf_counter()
-            code = pytest.main(["-q", "-x", "-n", "0", "-p", "no:cacheprovider", "-p", "no:randomly", nodeid])
+            code = pytest.main(["-q", "-x", "-n", "0", "-p", "no:cacheprovider", "-p", "no:randomly", "-m", "", nodeid])
             # only "tests failed" (1) is a kill: a node id not found (4), nothing collected (5) or an internal
             # error (3) is the suite's fault, reported, never counted as a kill
             rec["killers"][nodeid] = int(code) == 1

@@ -61,6 +61,7 @@ def test_laws_refused_before_any_work(laws, needle, depth_law):
         auvcli.montecarlo(samples=2, laws=depth_law if laws == "depth" else laws)
 
 
+@pytest.mark.slow
 def test_coupled_flies_a_users_law_and_honours_threads(monkeypatch, depth_law):
     import auvcli.vehicle.plant as P
 

@@ -108,6 +108,7 @@ def test_channels_by_name_and_off_channel_commands_trim(params, ap_design):
                                   np.broadcast_to(d.trim.inputs[:, :2], (21, 2, 2)))
 
 
+@pytest.mark.slow
 def test_propeller_commanded_and_bad_modes(params, ap_design):
     from auvcli.errors import UsageError
     from auvcli.simulate.blocks import RampReference
@@ -127,6 +128,7 @@ def test_propeller_commanded_and_bad_modes(params, ap_design):
         coupled_channels(params, d.trim, d.yaw, d.dive, switching="smooth")
 
 
+@pytest.mark.slow
 def test_depth_metrics_match_the_trace(params, ap_design):
     """The streaming depth metrics equal the same definitions evaluated on the recorded trace."""
     d = ap_design

@@ -30,6 +30,7 @@ KI = np.array([0.01, 0.03])
 PSI_D = np.radians([5.0, -8.0])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("compiled", [False, True], ids=["numpy-loop", "compiled-loop"])
 def test_command_is_trim_minus_feedback_minus_the_integrated_error(params, model, compiled):
     """Analytic (module docstring), every sample of two runs with different gains and headings."""

@@ -149,6 +149,7 @@ def _spy(monkeypatch) -> list:
     return seen
 
 
+@pytest.mark.slow
 def test_run_study_on_the_compiled_loop_equals_the_numpy_loop(params, ap_design, monkeypatch):
     """The study's own builder (run_study: every variant incl. channels off and the study
     currents, sign and tanh, both speeds) with a commanded propeller ramp: the per-run metrics

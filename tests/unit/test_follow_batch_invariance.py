@@ -76,6 +76,7 @@ def test_the_trim_and_the_designs_of_a_speed_are_the_same_bytes_in_any_batch(par
     assert all(r == rec[0] for r in rec)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sensors", [DEFAULTS, SensorsSpec(filter=False)], ids=["filtered", "raw"])
 @pytest.mark.parametrize("compiled", [True, False], ids=["compiled", "numpy-loop"])
 def test_a_sta_run_is_the_same_bytes_alone_in_a_batch_and_in_another_order(params, sensors, compiled):
@@ -115,6 +116,7 @@ def test_the_follow_metrics_and_trace_of_a_sta_run_do_not_depend_on_the_batch(pa
         assert state[:n].tobytes() == got[0][1].tobytes() and act[:n].tobytes() == got[0][2].tobytes()
 
 
+@pytest.mark.slow
 def test_a_sta_run_is_the_same_bytes_in_another_lane_group_and_on_threads(params):
     # regression (bitwise): the compiled loop's lanes, lane groups and thread chunks; the seed-7 mission alone,
     # then last of 9 (the second group of LANES = 8, lane 0) on 1 and 2 threads, then in the middle of 5 on 3

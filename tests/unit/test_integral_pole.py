@@ -185,6 +185,7 @@ def test_remus_follow_design_keeps_the_paced_yaw_integral_pole_on_r_psi(remus_pa
     assert not out[6]["ismc"][1].replaced  # depth (paced): held zeros -1.04 +- 0.47j <= -0.28, kept
 
 
+@pytest.mark.slow
 def test_remus_example_mission_finishes_with_ismc():
     # regression (2026-12-24, this branch): with the corrected sway decay and the sway designed as a
     # passenger, measured 2547.8 s, cross-track RMS 0.761 m, z_e 0.0324 m, rudder TV 6.97 rad, 8.6 s at the

@@ -102,6 +102,7 @@ print(json.dumps({"psi": float(sim.trace_frame(0)["psi"].iloc[-1])}))
 """
 
 
+@pytest.mark.slow
 def test_an_edit_to_the_kernel_changes_what_the_compiled_loop_flies(tmp_path):
     """On a copy of the package with a warm cache: halve the yaw-rate row of the kernel
     (dynamics_terms.py, the one source of the equations: imported by dynamics_numba.py, whose derivative_rows

@@ -235,6 +235,7 @@ def test_all_expands_to_every_law_and_unknown_names_are_one_line():
         SlidingLawChannel(None, "nope", *([np.zeros(1)] * 4))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("law", ["ismc", "sta"])
 def test_follow_compiled_loop_equals_numpy_loop(params, law):
     # regression (1e-12): the law's kernel flown by the fused compiled loop and by the NumPy loop's
@@ -342,6 +343,7 @@ def test_ismc_depth_has_no_offset_in_a_vertical_current_where_smc_keeps_one(para
     assert r.designs["ismc"]["depth"]["law"] == "ismc"  # the run's JSON names its law
 
 
+@pytest.mark.slow
 def test_autopilot_study_flies_the_new_laws_beside_the_paper_law(params):
     # One batch mixes laws per run (one SlidingLawChannel per plane). regression (1e-12): its tanh runs are
     # the runs of a tanh-only batch; analytic: with a 0.1 m/s vertical current (a constant disturbance on the

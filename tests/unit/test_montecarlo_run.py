@@ -81,6 +81,7 @@ def test_sample_equals_its_single_run(cfg, result):
         assert abs(got - ref) <= 1e-9 * max(1.0, abs(ref)), f"{k}: batch {got!r} vs single {ref!r}"
 
 
+@pytest.mark.slow
 def test_initial_heading_error_is_the_vehicles(cfg):
     # analytic: the command starts at the nominal heading and the error is the vehicle's, so at the
     # course step (10 deg at 1 s) sigma_0 ~ S_psi (e0 - 10 deg): the bound |sigma_0| / eta must fall

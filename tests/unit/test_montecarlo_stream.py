@@ -87,6 +87,7 @@ def test_results_table_refuses_other_columns(tmp_path):
         t.add({"a": pd.DataFrame({"y": [1.0]})})
 
 
+@pytest.mark.slow
 def test_coupled_streamed_equals_in_memory(tmp_path):
     # analytic: the coupled Monte Carlo's streamed rows (chunks of 2 of 5 samples: sign, tanh, ismc) are the
     # in-memory table's bytes; its summary, read from the kept columns, is the in-memory summary.

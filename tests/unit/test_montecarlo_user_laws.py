@@ -36,6 +36,7 @@ def study():
         cfg.section("simulation")
 
 
+@pytest.mark.slow
 def test_a_user_law_flies_after_the_three_laws(cli, tmp_path):
     """CLI: the law's rows, summary entry, text-table row and its compiled backend in the loop record."""
     out = tmp_path / "m"
@@ -80,6 +81,7 @@ def test_each_run_equals_simulate_of_the_same_vehicle(study):
     assert not np.allclose(mc.metrics["HeadingPD"]["control_energy"], mc.metrics["tanh"]["control_energy"])
 
 
+@pytest.mark.slow
 def test_chunking_and_a_pickled_plan_give_the_same_bytes(cli, tmp_path, study):
     """Regression (invariance): results.csv and summary.json are the same bytes for --chunk-size 1, 2 and
     the default; a plan pickled with its user law (as sent to a Dask worker: the law by file and Name)

@@ -192,6 +192,7 @@ def _probed(params, missions, spec=DEFAULTS, laws=("smc",), extra=()):
     return fl, out
 
 
+@pytest.mark.slow
 def test_both_loops_see_the_measured_signals_and_fly_the_same_bytes(params):
     # regression (the two loops run the same kernels): identical bytes; analytic: what the references see is
     # the measured state (x + noise: heading error std ~ the AHRS's 0.05 deg noise around a 1 deg-class bias)
@@ -212,6 +213,7 @@ def test_both_loops_see_the_measured_signals_and_fly_the_same_bytes(params):
     assert np.abs(seen_c - true_c[:len(seen_c), 0]).max() < 5 * math.hypot(DEFAULTS.dvl_noise, DEFAULTS.dvl_water_noise)
 
 
+@pytest.mark.slow
 def test_the_same_run_alone_or_in_a_batch_of_8_sees_the_same_measurements(params):
     # regression: the noise is a function of (the run's seed, channel, sample), not of the run's place in the
     # batch, the lane or the thread. The sensor stage alone: the same bytes for run 5 alone and in a batch of 8;
@@ -240,6 +242,7 @@ def test_the_same_run_alone_or_in_a_batch_of_8_sees_the_same_measurements(params
     assert not np.array_equal(rb["seen.psi"][:, 4] - rb["x"][:, 4, 11], rb["seen.psi"][:, 5] - rb["x"][:, 5, 11])
 
 
+@pytest.mark.slow
 def test_no_controller_or_guidance_reads_the_true_state_or_current(params):
     # analytic: a first sensor makes every measured column and the measured current NaN; the navigation
     # sensors then overwrite them. If any reference or channel read a column or a current the sensors do not
@@ -350,6 +353,7 @@ def test_a_bad_sensors_key_is_one_line_naming_file_and_key(cli, one_line_error, 
                    "scenario.toml", *needles)
 
 
+@pytest.mark.slow
 def test_the_coupled_autopilot_flies_its_sensors(params):
     # analytic: with LoopSetup.sensors the coupled loop has the four navigation sensors (one seed per run) and
     # flies; the linear yaw model keeps the true signals (its states are not the 12 the sensors measure)
@@ -371,6 +375,7 @@ def test_the_coupled_autopilot_flies_its_sensors(params):
     assert 0 < dz.max() < 0.5  # the same manoeuvre, flown on measured depth (bias 0.03 m class)
 
 
+@pytest.mark.slow
 def test_the_mission_metrics_are_on_the_true_track_and_the_guidance_on_the_measured_one(params):
     # analytic: the guidance sees the measured position p_m = p + b (a constant per-run bias b, no jitter), so on
     # one leg its cross-track y_e(p_m) and the true one y_e(p) (TrueTrackErrors) differ by the constant

@@ -82,6 +82,7 @@ def test_reaching_time_within_theoretical_bound(paper_runs, i):
     assert t_r >= 0.8 * bound, f"{res.labels[i]}: reaching {t_r:.2f} s implausibly fast vs bound {bound:.2f} s"
 
 
+@pytest.mark.slow
 def test_linear_model_reaching_time_matches_ideal_law(cfg):
     # analytic: on the law's own linear model without disturbance, S^T A_c = 0 gives
     # sigma_dot = -eta sign(sigma_k) + S^T A (x(t) - x_k) over a held step (the second term is the

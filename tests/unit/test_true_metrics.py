@@ -70,6 +70,7 @@ def _biased_sensors(B: int) -> tuple:
             StateSensor(("z",), (0.0,), (0.0,), 1000.0, seeds, STREAMS["depth"], bias=(D_DEPTH,), name="depth"))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("compiled", [True, False], ids=["fused loop", "numpy loop"])
 def test_reported_final_errors_are_the_true_ones_under_a_constant_bias(params, ap_design, compiled):
     loop, x0 = _hold_loop(params, ap_design, _biased_sensors(len(SPEEDS)))
@@ -128,6 +129,7 @@ def test_feasibility_scan_flies_ideal_sensors(params, cfg, dive_at):
     assert seen.table.equals(ideal.table)
 
 
+@pytest.mark.slow
 def test_coupled_montecarlo_scores_the_true_errors_with_biased_sensors(cfg, dive_at):
     # analytic: with noise-free sensors whose only error is each run's constant heading bias b_i and depth
     # bias d_i (unfiltered), the channels settle the MEASURED errors where the ideal-sensor runs settle the

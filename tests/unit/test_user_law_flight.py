@@ -95,6 +95,7 @@ def _json(res) -> dict:
     return json.loads(res.stdout)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name, why", [("WhereOnly", "where(bool, float64, float64)"),
                                        ("DictGains", "hash(unicode_type)")])
 def test_a_law_numba_cannot_fly_in_the_loop_takes_the_numpy_loop_with_the_numbers_of_numbas(cli, laws, name, why):
@@ -115,6 +116,7 @@ def test_a_law_numba_cannot_fly_in_the_loop_takes_the_numpy_loop_with_the_number
             assert rec[key] == pytest.approx(ref[key], rel=1e-9, abs=1e-12), key
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("command", ["follow", "autopilot", "montecarlo", "coupled"])
 def test_the_np_where_law_flies_in_every_command(cli, laws, tmp_path, command):
     """follow, autopilot, montecarlo (yaw and coupled) fly the np.where law (exit 0, the one notice, no
@@ -136,6 +138,7 @@ def test_the_np_where_law_flies_in_every_command(cli, laws, tmp_path, command):
     ("LateNaN", ("law LateNaN (mylaws.py)", "returned nan", "at t = 10.05 s")),
     ("LateNaNNumpy", ("law LateNaNNumpy (mylaws.py)", "returned nan", "at t = 10.05 s")),
 ])
+@pytest.mark.slow
 def test_a_law_failing_mid_run_is_one_line_naming_it_and_the_time(cli, one_line_error, laws, name, needles):
     """Compiled (ZeroDiv, LateNaN) and on the NumPy loop (LateNaNNumpy): one line, exit 2, the law, its file,
     what it did and the sample's time (analytic: t = 10 s is sample 200 of dt = 0.05 s; sqrt(10 - t) is nan
@@ -145,6 +148,7 @@ def test_a_law_failing_mid_run_is_one_line_naming_it_and_the_time(cli, one_line_
     one_line_error(type(res)(res.code, res.stdout, err), 2, *needles)
 
 
+@pytest.mark.slow
 def test_a_law_failing_mid_run_in_the_montecarlo_is_one_line(cli, one_line_error, laws, tmp_path):
     """The yaw Monte Carlo (flag mode for diverging runs): a law's nan is still the one line, exit 2."""
     one_line_error(cli("montecarlo", "--samples", "2", "--laws", laws("LateNaN"), "--out", str(tmp_path / "m")),
@@ -152,6 +156,7 @@ def test_a_law_failing_mid_run_in_the_montecarlo_is_one_line(cli, one_line_error
     assert not (tmp_path / "m").exists()
 
 
+@pytest.mark.slow
 def test_the_headers_name_the_users_law(cli, laws, tmp_path):
     """simulate's header names the user's law, not the switching function; autopilot's names it beside the
     [design] yaw law."""

@@ -102,6 +102,7 @@ def test_the_law_commands_its_own_equations(manoeuvre):
     assert 0.0 < rates[k5 + 209] < r_max and np.all(rates[k5 + 210:] == 0.0)  # the last part-step, then none
 
 
+@pytest.mark.slow
 def test_a_numpy_only_law_flies_the_numpy_loop_with_one_notice_and_the_same_numbers(manoeuvre, tmp_path, capsys):
     """The same law numba cannot compile flies on the NumPy loop (the law on every run at once), one notice
     line naming it; states within 1e-9 and metrics within 1e-9 relative of the compiled example's (analytic:
@@ -201,6 +202,7 @@ def test_a_user_law_pickles_as_its_file_and_name():
     assert again == law  # the spec as written too: its messages show the path as given
 
 
+@pytest.mark.slow
 def test_follow_flies_the_user_law_beside_smc(cli, tmp_path):
     """follow --laws smc,FILE:Name: the user law flies the yaw plane (the smc law the depth plane), both
     missions finish, and metrics.json names the law, its file and the loop that flew it."""
@@ -215,6 +217,7 @@ def test_follow_flies_the_user_law_beside_smc(cli, tmp_path):
     assert (tmp_path / "f" / "HeadingPD.mcap").is_file()
 
 
+@pytest.mark.slow
 def test_the_config_key_names_a_user_law_for_autopilot_and_montecarlo(cli, tmp_path):
     """[autopilot] switching = ["tanh", "laws.py:HeadingPD"] (the file relative to the config) flies the
     law in autopilot and in montecarlo --autopilot coupled; their JSON names it and its backend."""

@@ -55,6 +55,7 @@ def test_the_law_file_is_refused_as_the_out_file_even_with_force(cli, one_line_e
     assert (lawdir / "heading_pd.py").read_bytes() == before
 
 
+@pytest.mark.slow
 def test_the_law_file_is_named_on_stderr_and_in_the_json_relative(cli, lawdir):
     res = cli(*COMMANDS["simulate"], "--json")
     assert res.code == 0, res.stderr
@@ -132,6 +133,7 @@ def test_tables_capitalise_the_shipped_laws_only():
     assert [law_title(x) for x in ("smc", "pid", "HeadingPD", "my_law")] == ["SMC", "PID", "HeadingPD", "my_law"]
 
 
+@pytest.mark.slow
 def test_a_print_in_the_law_leaves_the_json_valid(cli, lawdir):
     """print at import, at the check at trim and in flight (compiled: numba prints to sys.stdout; follow's compiled
     loop too) go to stderr."""
@@ -149,6 +151,7 @@ def test_a_print_in_the_law_leaves_the_json_valid(cli, lawdir):
     assert [r["law"] for r in json.loads(fol.stdout)["runs"]] == ["smc", "NoisyPD"] and "flying\n" in fol.stderr
 
 
+@pytest.mark.slow
 def test_the_api_takes_smc_and_a_class(lawdir):
     """auvcli.simulate(laws="smc") is the designed law (as --laws smc); a class object flies as its file would."""
     import importlib.util
