@@ -59,25 +59,6 @@ class AnalyticDiveSource(LinearisedSource):
 ANALYTIC_DIVE = AnalyticDiveSource("analytic")
 
 
-def stack_laws(laws: Sequence[SlidingModeLaw]) -> SlidingModeLaw:
-    """One law with the rows of ``laws`` (same plane and size; poles of the first).
-
-    Parameters
-    ----------
-    laws : sequence of SlidingModeLaw
-
-    Returns
-    -------
-    SlidingModeLaw
-    """
-    f = laws[0]
-    cat = {k: np.concatenate([getattr(w, k) for w in laws]) for k in
-           ("speed", "A", "b", "K", "Ac", "S", "S_dot_b", "eta", "phi", "switching_gain")}
-    return SlidingModeLaw(cat["speed"], f.poles, cat["A"], cat["b"], cat["K"], cat["Ac"], cat["S"],
-                          cat["S_dot_b"], cat["eta"], cat["phi"], cat["switching_gain"], f.states, f.plane,
-                          f.input_name)
-
-
 def design_per_speed(params: VehicleParams, speeds: Sequence[float], spec_at: Callable[[float], DesignSpec],
                      ) -> list[DesignResult]:
     """The design at each speed with its own spec (e.g. speed-scaled depth poles).

@@ -39,11 +39,10 @@ from auvcli.autopilot.build import (
     heading_metrics,
     step_reference,
 )
-from auvcli.autopilot.design import stack_laws
 from auvcli.autopilot.feasibility import Feasibility  # noqa: F401 - re-exported
 from auvcli.autopilot.spec import LoopSetup, ManoeuvreSpec
 from auvcli.control.design_stage import design_at_speeds
-from auvcli.control.smc import SlidingModeLaw
+from auvcli.control.smc import SlidingModeLaw, stack_laws
 from auvcli.control.spec import DesignSpec
 from auvcli.errors import AuvcliError
 from auvcli.simulate import law_channels

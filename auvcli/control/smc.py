@@ -22,6 +22,7 @@ any batch shape.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -33,6 +34,10 @@ from auvcli.linearize import LinearModel
 SWITCHING = ("tanh", "sign")
 #: |S^T b| below this (relative to |S| |b|) is treated as zero (no sliding mode possible).
 SB_RTOL = 1e-9
+
+
+#: The fields of :class:`SlidingModeLaw` with one row per law (the rest is shared by the batch).
+ROW_FIELDS = ("speed", "A", "b", "K", "Ac", "S", "S_dot_b", "eta", "phi", "switching_gain")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -103,11 +108,11 @@ class SlidingModeLaw:
 
     def index(self, i: int) -> SlidingModeLaw:
         """Law ``i`` alone (batch of one)."""
-        sl = slice(i, i + 1)
-        return SlidingModeLaw(self.speed[sl], self.poles, self.A[sl], self.b[sl], self.K[sl],
-                              self.Ac[sl], self.S[sl], self.S_dot_b[sl], self.eta[sl],
-                              self.phi[sl], self.switching_gain[sl], self.states, self.plane,
-                              self.input_name, self.passengers)
+        return self.rows(slice(i, i + 1))
+
+    def rows(self, sl: slice) -> SlidingModeLaw:
+        """The laws of rows ``sl`` (the poles, names and passengers kept)."""
+        return dataclasses.replace(self, **{k: getattr(self, k)[sl] for k in ROW_FIELDS})
 
     def closed_loop_eigenvalues(self) -> np.ndarray:
         """Eigenvalues of A_c, sorted by real part (descending), shape (N, n)."""
@@ -271,3 +276,17 @@ def _surface(Ac: np.ndarray) -> np.ndarray:
         ns = np.real(V[:, [int(np.argmin(np.abs(w)))]])
     s = ns[:, 0] / np.linalg.norm(ns[:, 0])
     return s if s[0] > 0 or (s[0] == 0 and s[1] > 0) else -s
+
+
+def stack_laws(laws: Sequence[SlidingModeLaw]) -> SlidingModeLaw:
+    """One law with the rows of ``laws`` (same plane and size; the poles, names and passengers of the first).
+
+    Parameters
+    ----------
+    laws : sequence of SlidingModeLaw
+
+    Returns
+    -------
+    SlidingModeLaw
+    """
+    return dataclasses.replace(laws[0], **{k: np.concatenate([getattr(w, k) for w in laws]) for k in ROW_FIELDS})

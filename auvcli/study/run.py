@@ -38,7 +38,7 @@ import numpy as np
 import pandas as pd
 
 from auvcli.control.laws import DEFAULT_TUNING, LawDesign, LawTuning, check, design_law
-from auvcli.control.smc import SlidingModeLaw
+from auvcli.control.smc import SlidingModeLaw, stack_laws
 from auvcli.control.spec import DesignSpec, EtaRule
 from auvcli.distributed import Executor
 from auvcli.errors import InfeasibleError, UsageError
@@ -171,17 +171,6 @@ def _rows(lm: LinearModel, k: int) -> LinearModel:
     return dataclasses.replace(lm, A=lm.A[k:k + 1], B=lm.B[k:k + 1], speed=lm.speed[k:k + 1])
 
 
-def _stack_laws(laws: list[SlidingModeLaw]) -> SlidingModeLaw:
-    """One batch of single-row laws (their poles differ; the engine does not use them)."""
-    f = laws[0]
-
-    def cat(name):
-        return np.concatenate([getattr(x, name) for x in laws])
-
-    return SlidingModeLaw(cat("speed"), f.poles, cat("A"), cat("b"), cat("K"), cat("Ac"), cat("S"), cat("S_dot_b"),
-                          cat("eta"), cat("phi"), cat("switching_gain"), f.states, f.plane, f.input_name)
-
-
 def _design_point(plan: StudyPlan, i: int) -> tuple[SlidingModeLaw | None, str, LawDesign | None]:
     """The design of point ``i`` (or None and why not), and the law's (``plan.law`` other than smc)."""
     r = plan.points.iloc[i]
@@ -212,7 +201,7 @@ def _fly(plan: StudyPlan, laws: list[SlidingModeLaw], speed_rows: np.ndarray, ld
     samples = from_factors(plan.params, plan.factors, plan.mc.seed)
     S = len(samples)
     P = len(laws)
-    law = _stack_laws(laws)
+    law = stack_laws(laws)
     tp = plan.trim.select(speed_rows)
     point = np.repeat(np.arange(P), S)
     sample = np.tile(np.arange(S), P)

@@ -81,7 +81,8 @@ def _with_nan_rows(lm: LinearModel, spec: DesignSpec, law: SlidingModeLaw | None
         return SlidingModeLaw(sp, np.asarray(spec.poles, float), A, b, fill((n,)), fill((n, n)), fill((n,)),
                               fill(()), eta, phi, fill(()), **names)
     return SlidingModeLaw(sp, law.poles, A, b, fill((n,), law.K), fill((n, n), law.Ac), fill((n,), law.S),
-                          fill((), law.S_dot_b), eta, phi, fill((), law.switching_gain), **names)
+                          fill((), law.S_dot_b), eta, phi, fill((), law.switching_gain), **names,
+                          passengers=law.passengers)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -165,13 +166,6 @@ def _not_available(num: LinearModel) -> LinearModel:
     return dataclasses.replace(num, A=np.full_like(num.A, np.nan), B=np.full_like(num.B, np.nan), method="analytic")
 
 
-def _law_rows(law: SlidingModeLaw, lo: int, hi: int) -> SlidingModeLaw:
-    sl = slice(lo, hi)
-    return SlidingModeLaw(law.speed[sl], law.poles, law.A[sl], law.b[sl], law.K[sl], law.Ac[sl], law.S[sl],
-                          law.S_dot_b[sl], law.eta[sl], law.phi[sl], law.switching_gain[sl], law.states,
-                          law.plane, law.input_name)
-
-
 def sweep_chunk(bounds: tuple[int, int], plan: SweepPlan, model: Model | None = None) -> SimResult:
     """Fly speeds ``bounds[0] .. bounds[1] - 1`` of the plan (one engine batch; pure).
 
@@ -191,7 +185,7 @@ def sweep_chunk(bounds: tuple[int, int], plan: SweepPlan, model: Model | None = 
     """
     lo, hi = int(bounds[0]), int(bounds[1])
     model = model or compile_model(plan.params)
-    return _simulate_designed(plan.params, model, _law_rows(plan.law, lo, hi), plan.design_reason[lo:hi],
+    return _simulate_designed(plan.params, model, plan.law.rows(slice(lo, hi)), plan.design_reason[lo:hi],
                               plan.trim.select(np.arange(lo, hi)), plan.manoeuvre)
 
 

@@ -268,3 +268,26 @@ def test_eq22_check_against_the_declared_bound(params):
     for k in ("speed_mps", "poles", "K", "Ac", "S", "S_dot_b", "switching_gain", "eta", "phi",
               "eq22_holds", "delta_f_bound", "model"):
         assert k in rec, k
+
+
+def test_rows_and_stacks_of_a_remus_law_keep_its_passengers():
+    """The REMUS 100's yaw law has the passenger v (A[r, v] = A[psi, v] = 0): a slice of its rows
+    (``rows``: the sweep's chunks) and a stack of single-speed laws (``stack_laws``: the study's and the
+    autopilot's per-speed designs) keep the passenger and the shared poles and names, and each row field is
+    the rows of the originals (analytic: slicing and concatenating rows)."""
+    from auvcli.config.scenario import load_config
+    from auvcli.config.sections.design import design_spec
+
+    cfg = load_config(None).with_vehicle("remus100")
+    law = design_at_speeds(cfg.vehicle.load(), [1.0, 1.5, 2.0], design_spec(cfg)).law
+    assert law.passengers == ("v",)
+    part = law.rows(slice(1, 3))
+    back = smc.stack_laws([law.index(0), part])
+    for got in (part, back, law.index(2)):
+        assert (got.passengers, got.states, got.plane, got.input_name) == \
+            (law.passengers, law.states, law.plane, law.input_name)
+        np.testing.assert_array_equal(got.poles, law.poles)
+    for k in smc.ROW_FIELDS:
+        np.testing.assert_array_equal(getattr(part, k), getattr(law, k)[1:3], err_msg=k)
+        np.testing.assert_array_equal(getattr(back, k), getattr(law, k), err_msg=k)
+    assert "passengers" in back.record(1) and back.passenger_text(1)
