@@ -149,9 +149,17 @@ class Table:
         self._used.add(name)
         if name not in self.data:
             if required:
-                raise self.error(name, f"missing required key{f' (expected {expect})' if expect else ''}")
+                raise self.error(name, f"missing required key{f' (expected {expect})' if expect else ''}"
+                                       f"{self._instead(name)}")
             return default
         return self.data[name]
+
+    def _instead(self, name: str) -> str:
+        """A key of the table not read yet and spelt like ``name`` (``rudder_limit_rad`` for ``rudder_limit_deg``)."""
+        import difflib
+
+        close = difflib.get_close_matches(name, [k for k in self.data if k not in self._used], n=1, cutoff=0.8)
+        return f"; the table has {close[0]!r} instead (misspelt, or another unit?)" if close else ""
 
     def table(self, name: str, required: bool = False) -> Table:
         """Sub-table ``name`` (an empty one when absent and not required)."""

@@ -62,6 +62,22 @@ def test_missing_required_says_what_is_expected():
     one_line(ei.value, "design.eta", "missing required key", "finite number > 0")
 
 
+def test_missing_required_names_the_key_spelt_like_it_that_is_there_instead():
+    """New-user trial: a unit key renamed (rudder_limit_deg -> rudder_limit_rad) was only "missing"; the line
+    now names the key the table has instead. A key far from the name (or one read already) is not offered."""
+    with pytest.raises(ConfigError) as ei:
+        T(rudder_limit_rad=0.35).number("rudder_limit_deg", required=True, gt=0.0)
+    one_line(ei.value, "design.rudder_limit_deg", "missing required key", "'rudder_limit_rad' instead")
+    with pytest.raises(ConfigError) as ei:
+        T(stern_plane_limit_deg=20.0).number("rudder_limit_deg", required=True, gt=0.0)
+    assert "instead" not in str(ei.value)
+    t = T(rudder_limit_rad=0.35)
+    t.number("rudder_limit_rad", gt=0.0)
+    with pytest.raises(ConfigError) as ei:
+        t.number("rudder_limit_deg", required=True, gt=0.0)
+    assert "instead" not in str(ei.value)
+
+
 def test_default_used_when_absent():
     t = T()
     assert t.number("eta", 0.25, gt=0) == 0.25
