@@ -4,19 +4,17 @@
   diving models of :mod:`auvcli.linearize` (:func:`~auvcli.linearize.dive.analytic_dive`,
   :func:`~auvcli.linearize.dive.analytic_dive_reduced`; the trim is still solved, so a speed
   beyond the actuator limits is refused the same way as the numeric source).
-- :func:`design_per_speed`: the one design function at each speed with that speed's spec
-  (the depth poles scale with u0), stacked into one :class:`~auvcli.control.smc.SlidingModeLaw`.
+- :func:`glide`: the constant-rate glide of a depth law's reaching phase.
 """
 
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 
 import numpy as np
 import pandas as pd
 
-from auvcli.control.design_stage import DesignResult, design_at_speeds
 from auvcli.control.smc import SlidingModeLaw
 from auvcli.control.spec import DesignSpec, LinearisedSource, given_trim, plane_signals
 from auvcli.errors import AuvcliError, UsageError
@@ -57,26 +55,6 @@ class AnalyticDiveSource(LinearisedSource):
 
 #: The analytic source of the diving planes.
 ANALYTIC_DIVE = AnalyticDiveSource("analytic")
-
-
-def design_per_speed(params: VehicleParams, speeds: Sequence[float], spec_at: Callable[[float], DesignSpec],
-                     ) -> list[DesignResult]:
-    """The design at each speed with its own spec (e.g. speed-scaled depth poles).
-
-    Parameters
-    ----------
-    params : VehicleParams
-    speeds : sequence of float
-        m/s.
-    spec_at : callable
-        ``spec_at(speed) -> DesignSpec``.
-
-    Returns
-    -------
-    list of DesignResult
-        One per speed.
-    """
-    return [design_at_speeds(params, [float(u)], spec_at(float(u))) for u in speeds]
 
 
 def glide(law: SlidingModeLaw, i: int = 0, direction: float = 1.0) -> tuple[float, float, np.ndarray]:

@@ -33,7 +33,7 @@ from auvcli.sweep.feasibility import assess
 from auvcli.sweep.result import SweepResult
 from auvcli.sweep.spec import SweepSection
 from auvcli.sweep.validate import check_grid
-from auvcli.trim import RPM_PER_RAD_S, TrimPoint, trim
+from auvcli.trim import TrimPoint, trim
 from auvcli.vehicle.dynamics import Model
 from auvcli.vehicle.models import compile_model, for_params
 from auvcli.vehicle.params import VehicleParams
@@ -317,8 +317,3 @@ def _simulate_designed(params, model, law, dreason, tp, man) -> SimResult:
     if not good.all():  # a speed without a design has no closed loop: no metrics
         sim = dataclasses.replace(sim, metrics={k: np.where(good, v, np.nan) for k, v in sim.metrics.items()})
     return sim
-
-
-def propeller_limit_rpm(params: VehicleParams) -> float:
-    """The vehicle's propeller limit, rpm (for display)."""
-    return float(params.propeller_limit) * RPM_PER_RAD_S
