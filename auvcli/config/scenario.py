@@ -7,7 +7,7 @@ Layout (every section optional unless stated; unknown sections and keys are erro
     file = "vehicles/nps_auv_ii.toml"   # relative to the config file; default: the model's file
     water_density_kg_m3 = 1000.0        # rho; 1000 reproduces the paper; default: the model's (REMUS 100: 1026)
 
-Further sections (design, simulation, ...) are parsed by the readers registered in
+Further sections (design, simulation, ...) are parsed by the readers named in
 ``SECTION_READERS``; each reads its own table and returns a frozen dataclass.
 """
 
@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -36,8 +36,20 @@ class VehicleSection:
     chosen_by: str = ""  # "--vehicle SPEC" when the command line replaced the config's vehicle
 
     def load(self) -> VehicleParams:
-        """Load and validate the vehicle data file (its model's parameters)."""
-        return vehicles.load(self.model, self.file, self.water_density)
+        """Load and validate the vehicle data file (its model's parameters), read once per section.
+
+        The section reads its file when the config is loaded (to check it before any work); the title,
+        the announcement and the command's work then use those parameters (immutable) again.
+        """
+        params = self.__dict__.get("_params")
+        if params is None:
+            params = vehicles.load(self.model, self.file, self.water_density)
+            object.__setattr__(self, "_params", params)
+        return params
+
+    def __getstate__(self) -> dict:
+        """Pickled without the parameters read (read again where it is unpickled, e.g. a Dask worker)."""
+        return {k: v for k, v in self.__dict__.items() if k != "_params"}
 
     @property
     def title(self) -> str:
@@ -56,8 +68,9 @@ class Config:
     raw : dict
         The parsed TOML, kept for provenance records.
     vehicle : VehicleSection
-    sections : dict
-        Other sections by name, each a frozen dataclass from its reader.
+    sections : Mapping
+        Other sections by name, each a frozen dataclass from its reader (:class:`Sections`: every
+        section, its defaults when the file does not have it).
     origin : str
         How the file was chosen (:data:`ORIGINS`): ``"--config"`` (named explicitly),
         ``"auvcli.toml"`` (found in the working folder) or ``"shipped"`` (the packaged paper config).
@@ -66,7 +79,7 @@ class Config:
     path: Path | None
     raw: dict
     vehicle: VehicleSection
-    sections: dict = dataclasses.field(default_factory=dict)
+    sections: Mapping = dataclasses.field(default_factory=dict)
     origin: str = "--config"
 
     @property
@@ -109,16 +122,64 @@ def _read_vehicle(t: Table, base: Path) -> VehicleSection:
     return section
 
 
-#: name -> reader(table, base_dir) for the sections other than [vehicle].
-SECTION_READERS: dict[str, Callable[[Table, Path], Any]] = {}
+#: Every section other than [vehicle] -> its reader ``module:function`` in :mod:`auvcli.config.sections`, in
+#: the order they are read (the first bad section is the one named). A reader's module is imported only when
+#: the config has the section, or when its defaults are first asked for (:class:`Sections`): a command loads
+#: the spec modules of the sections its config has, not of every section it could have.
+SECTION_READERS: dict[str, str] = {
+    "autopilot": "autopilot:read_autopilot", "design": "design:read_design",
+    "operating_points": "design:read_operating_points", "limits": "limits:read_limits",
+    "mission": "mission:read_mission", "montecarlo": "montecarlo:read_montecarlo", "sensors": "sensors:read_sensors",
+    "simulation": "simulation:read_simulation", "study": "study:read_study", "sweep": "sweep:read_sweep",
+}
 
 
-def register_section(name: str) -> Callable[[Callable], Callable]:
-    """Decorator registering a reader for config section ``name``."""
-    def deco(fn):
-        SECTION_READERS[name] = fn
-        return fn
-    return deco
+def section_reader(name: str) -> Callable[[Table, Path], Any]:
+    """The reader ``reader(table, base_dir)`` of section ``name`` (a key of :data:`SECTION_READERS`), imported."""
+    import importlib
+
+    module, function = SECTION_READERS[name].split(":")
+    return getattr(importlib.import_module(f"auvcli.config.sections.{module}"), function)
+
+
+class Sections(Mapping):
+    """Every section of a config by name (:data:`SECTION_READERS` order), each its reader's frozen result.
+
+    The sections the file has are read (and checked) when the config is loaded; the others are their
+    readers' defaults, read from an empty table when first asked for (a reader returns its defaults for an
+    empty table and cannot fail on one), so a command does not import the spec modules of sections neither
+    its config nor its work has.
+
+    Parameters
+    ----------
+    read : dict
+        The sections read so far, by name.
+    file : str
+        The config file, as its messages name it.
+    base : Path
+        The config file's folder (the readers' base for relative paths).
+    """
+
+    def __init__(self, read: dict[str, Any], file: str, base: Path) -> None:
+        self._read = dict(read)
+        self._file = file
+        self._base = base
+
+    def __getitem__(self, name: str) -> Any:
+        if name not in self._read:
+            if name not in SECTION_READERS:
+                raise KeyError(name)
+            self._read[name] = section_reader(name)(Table({}, self._file, name), self._base)
+        return self._read[name]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(SECTION_READERS)
+
+    def __len__(self) -> int:
+        return len(SECTION_READERS)
+
+    def __repr__(self) -> str:
+        return repr(dict(self.items()))
 
 
 #: Name of the config file looked up in the working folder when no ``--config`` is given.
@@ -175,7 +236,6 @@ def load_config(path: str | Path | None = None) -> Config:
     ConfigError
         On any syntax, key, type or range problem, naming the file and key.
     """
-    _import_section_readers()
     p, origin = resolve_config_path(path)
     raw = load_toml(p)
     root = Table(raw, str(p))
@@ -187,9 +247,9 @@ def load_config(path: str | Path | None = None) -> Config:
             what = f"section [{name}]" if isinstance(value, dict) else f"top-level key {name!r} = {_short(value)}"
             raise root.error(name, f"unknown {what}{hint}; allowed sections: {', '.join(allowed)}")
     vehicle = _read_vehicle(root.table("vehicle"), base)
-    sections = {name: reader(root.table(name), base) for name, reader in SECTION_READERS.items()}
+    read = {name: section_reader(name)(root.table(name), base) for name in SECTION_READERS if name in raw}
     root.finish()
-    return Config(path=p, raw=raw, vehicle=vehicle, sections=sections, origin=origin)
+    return Config(path=p, raw=raw, vehicle=vehicle, sections=Sections(read, str(p), base), origin=origin)
 
 
 def _close(word: str, options: list[str]) -> str:
@@ -200,13 +260,6 @@ def _close(word: str, options: list[str]) -> str:
 
 
 def _import_section_readers() -> None:
-    """Import every module of :mod:`auvcli.config.sections` (each registers its readers)."""
-    import importlib
-    import pkgutil
-
-    import auvcli.config.sections as pkg
-
-    for info in sorted(pkgutil.iter_modules(pkg.__path__), key=lambda m: m.name):
-        importlib.import_module(f"{pkg.__name__}.{info.name}")
-
-
+    """Import every reader of :data:`SECTION_READERS` (each section's module and the spec modules it reads into)."""
+    for name in SECTION_READERS:
+        section_reader(name)

@@ -49,7 +49,6 @@ from pathlib import Path
 
 from auvcli.autopilot.spec import PROPELLER_MODES, DepthLimits, ManoeuvreSpec
 from auvcli.config.reader import Table, check_number
-from auvcli.config.scenario import register_section
 from auvcli.control.user_laws import is_user_law
 from auvcli.errors import UsageError
 
@@ -98,7 +97,6 @@ def _user_law_path(spec: str, base: Path) -> str:
     return spec
 
 
-@register_section("autopilot")
 def read_autopilot(t: Table, base: Path) -> ManoeuvreSpec:
     """Read and validate ``[autopilot]`` (defaults for an empty table)."""
     d = ManoeuvreSpec()

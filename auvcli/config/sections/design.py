@@ -41,7 +41,6 @@ import dataclasses
 from pathlib import Path
 
 from auvcli.config.reader import Table
-from auvcli.config.scenario import register_section
 from auvcli.config.sections.dive import DiveDesignSection, read_dive_table
 from auvcli.control.laws import SLIDING, LawTuning
 from auvcli.control.smc import validate_poles
@@ -178,7 +177,6 @@ class OperatingPointsSection:
     speeds: tuple[float, ...] = DEFAULT_OPERATING_SPEEDS
 
 
-@register_section("design")
 def read_design(t: Table, base: Path) -> DesignSection:
     """Read and validate ``[design]`` (the defaults of this module for an empty table)."""
     d = DesignSection()
@@ -206,7 +204,6 @@ def read_design(t: Table, base: Path) -> DesignSection:
                          law, tuning)
 
 
-@register_section("operating_points")
 def read_operating_points(t: Table, base: Path) -> OperatingPointsSection:
     """Read and validate ``[operating_points]`` (:data:`DEFAULT_OPERATING_SPEEDS` for an empty table)."""
     d = OperatingPointsSection()

@@ -18,7 +18,6 @@ import dataclasses
 from pathlib import Path
 
 from auvcli.config.reader import Table
-from auvcli.config.scenario import register_section
 
 
 @dataclasses.dataclass(frozen=True)
@@ -40,7 +39,6 @@ class LimitsSection:
     max_output_bytes: float = 2000e6
 
 
-@register_section("limits")
 def read_limits(t: Table, base: Path) -> LimitsSection:
     """Read and validate ``[limits]`` (defaults for an empty table).
 

@@ -93,7 +93,7 @@ from pathlib import Path
 
 from auvcli.config.epoch import read_epoch
 from auvcli.config.reader import Table, check_number, load_toml
-from auvcli.config.scenario import Config, register_section
+from auvcli.config.scenario import Config
 from auvcli.control.laws import LawTuning
 from auvcli.errors import ConfigError
 from auvcli.mission.boundary import RULES
@@ -118,7 +118,6 @@ MAX_DISTANCE_M = 1e6
 _RPM = 2.0 * math.pi / 60.0
 
 
-@register_section("mission")
 def read_mission(t: Table, base: Path) -> MissionSpec | None:
     """Read and validate ``[mission]``; ``None`` when the table is empty (no mission).
 

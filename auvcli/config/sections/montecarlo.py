@@ -31,7 +31,6 @@ import math
 from pathlib import Path
 
 from auvcli.config.reader import Table
-from auvcli.config.scenario import register_section
 
 # The spec type lives with the library (auvcli.montecarlo.spec); this module parses into it.
 from auvcli.montecarlo.spec import GROUPS, MonteCarloSection
@@ -46,7 +45,6 @@ def _heading_poles(t: Table, default: tuple[float, float]) -> tuple[float, float
     return (float(p[0]), float(p[1]))
 
 
-@register_section("montecarlo")
 def read_montecarlo(t: Table, base: Path) -> MonteCarloSection:
     """Read ``[montecarlo]``; defaults for absent keys, errors for unknown ones."""
     d = MonteCarloSection()

@@ -47,14 +47,12 @@ from __future__ import annotations
 from pathlib import Path
 
 from auvcli.config.reader import Table
-from auvcli.config.scenario import register_section
 from auvcli.simulate.sensor_spec import DEFAULTS, FILTER_KEYS, KEYS, SensorsSpec
 
 #: Largest noise / bias accepted, per unit (beyond: a typo, not a sensor).
 _LIMITS = {"deg": 90.0, "dps": 100.0, "m": 1000.0, "mps": 10.0, "hz": 1e6}
 
 
-@register_section("sensors")
 def read_sensors(t: Table, base: Path) -> SensorsSpec:
     """Read and validate ``[sensors]`` (the defaults for an empty or absent table) into a
     :class:`SensorsSpec`; the parameters of every section reader (:func:`auvcli.config.sections.limits.read_limits`)."""

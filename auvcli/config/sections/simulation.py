@@ -39,7 +39,6 @@ from pathlib import Path
 
 from auvcli.config.epoch import read_epoch
 from auvcli.config.reader import Table
-from auvcli.config.scenario import register_section
 from auvcli.logs.epoch import DEFAULT_LOG_EPOCH_UTC, epoch_ns
 from auvcli.simulate.scenario import DISTURBANCE_KINDS, CourseProfile, DisturbanceProfile
 
@@ -69,7 +68,6 @@ class SimulationSection:
         return epoch_ns(self.log_epoch_utc)
 
 
-@register_section("simulation")
 def read_simulation(t: Table, base: Path) -> SimulationSection:
     """Read and validate ``[simulation]`` (defaults for an empty table)."""
     d = SimulationSection()

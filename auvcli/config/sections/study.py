@@ -32,7 +32,6 @@ from __future__ import annotations
 from pathlib import Path
 
 from auvcli.config.reader import Table, check_number
-from auvcli.config.scenario import register_section
 from auvcli.errors import AuvcliError
 from auvcli.study.spec import MODES, StudySection
 
@@ -80,7 +79,6 @@ def _values(t: Table, name: str, default: tuple[float, ...], **rng) -> tuple[flo
     return tuple(float(x) for x in v)
 
 
-@register_section("study")
 def read_study(t: Table, base: Path) -> StudySection:
     """Read and validate ``[study]`` (defaults for an empty table)."""
     from auvcli.trim import MAX_SPEED, MIN_SPEED

@@ -28,7 +28,6 @@ import math
 from pathlib import Path
 
 from auvcli.config.reader import Table
-from auvcli.config.scenario import register_section
 from auvcli.sweep.spec import ScheduleManoeuvre, SweepSection
 
 __all__ = ["ScheduleManoeuvre", "SweepSection", "read_sweep"]
@@ -64,7 +63,6 @@ def _read_schedule(t: Table) -> ScheduleManoeuvre:
                              tuple(math.radians(c) for c in course), fixed)
 
 
-@register_section("sweep")
 def read_sweep(t: Table, base: Path) -> SweepSection:
     """Read and validate ``[sweep]`` (defaults for an empty table)."""
     from auvcli.speedgrid import parse_speed_grid
