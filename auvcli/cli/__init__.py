@@ -380,7 +380,10 @@ def _writable_config_dirs() -> None:
 
     home = os.path.expanduser("~")
     xdg = os.environ.get("XDG_CONFIG_HOME") or os.path.join(home, ".config")
-    if writable_dir(os.path.join(xdg, "matplotlib")) is not None:
+    mpl = os.path.join(xdg, "matplotlib")
+    if not os.path.islink(mpl) and os.path.isdir(mpl) and os.access(mpl, os.W_OK | os.X_OK):
+        return  # the usual case, decided without writing a probe file (nor loading tempfile)
+    if writable_dir(mpl) is not None:
         return
     import tempfile
 

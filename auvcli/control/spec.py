@@ -48,6 +48,23 @@ PLANES: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
 }
 
 
+def validate_poles(poles, n: int = 3) -> np.ndarray:
+    """``n`` real poles, exactly one (numerically) at zero, the others < 0, distinct."""
+    p = np.asarray(poles, dtype=float).ravel()
+    if p.size != n or not np.all(np.isfinite(p)):
+        raise UsageError(f"poles: need {n} finite real numbers, got {[float(v) for v in np.atleast_1d(p)]}")
+    zero = np.abs(p) < 1e-12
+    if zero.sum() != 1:
+        raise UsageError(f"poles: exactly one pole must be 0 (for the sliding surface), got {p.tolist()}")
+    if np.any(p[~zero] >= 0):
+        raise UsageError(f"poles: the non-zero poles must be < 0, got {p.tolist()}")
+    # relative, overflow-free: -1e308 and -1.5e308 are distinct (np.round(p, 12) overflowed to inf)
+    q = [float(v) for v in p]
+    if any(abs(a - b) <= 1e-12 * max(abs(a), abs(b), 1.0) for i, a in enumerate(q) for b in q[i + 1:]):
+        raise UsageError(f"poles: must be distinct, got {p.tolist()}")
+    return p
+
+
 @dataclasses.dataclass(frozen=True)
 class EtaRule:
     """The reaching-law gain eta (eq. 16) as a function of the design speed.

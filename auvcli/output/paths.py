@@ -8,7 +8,6 @@ from __future__ import annotations
 import contextlib
 import os
 import stat
-import tempfile
 from pathlib import Path
 
 from auvcli.errors import UsageError
@@ -96,6 +95,8 @@ def writable_dir(path: str | os.PathLike[str]) -> str | None:
         p.mkdir(mode=0o700, exist_ok=True)
         if p.is_symlink() or not p.is_dir():
             return None
+        import tempfile  # here: reading a config (every command) loads this module, few probe a folder
+
         fd, probe = tempfile.mkstemp(prefix=".auvcli-probe-", dir=p)
         os.close(fd)
         os.unlink(probe)

@@ -43,8 +43,7 @@ from pathlib import Path
 from auvcli.config.reader import Table
 from auvcli.config.sections.dive import DiveDesignSection, read_dive_table
 from auvcli.control.laws import SLIDING, LawTuning
-from auvcli.control.smc import validate_poles
-from auvcli.control.spec import ANALYTIC, ETA_RULES, NUMERIC, DesignSpec, EtaRule, ModelSource
+from auvcli.control.spec import ANALYTIC, ETA_RULES, NUMERIC, DesignSpec, EtaRule, ModelSource, validate_poles
 from auvcli.errors import AuvcliError, ConfigError, UsageError
 
 #: Design models the ``model`` key accepts.

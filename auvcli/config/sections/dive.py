@@ -38,8 +38,7 @@ from __future__ import annotations
 import dataclasses
 
 from auvcli.config.reader import Table
-from auvcli.control.smc import validate_poles
-from auvcli.control.spec import ETA_RULES, NUMERIC, PLANES, DesignSpec, EtaRule
+from auvcli.control.spec import ETA_RULES, NUMERIC, PLANES, DesignSpec, EtaRule, validate_poles
 from auvcli.errors import AuvcliError
 
 #: The planes a depth channel can be designed on.
