@@ -82,6 +82,31 @@ def test_reading_a_config_loads_no_heavy_library(config) -> None:
     assert heavy == [], f"reading {config or 'the default config'} imported {heavy}"
 
 
+#: Spec modules of the sections the shipped paper config does not have ([mission], [sensors], [study],
+#: [sweep], [autopilot], [limits]), the sliding-mode design (trim reads [design] but designs nothing) and
+#: tempfile (only probing a folder loads it).
+_NOT_FOR_THE_PAPER_CONFIG = ("auvcli.config.sections.mission", "auvcli.mission.spec", "auvcli.config.sections.sensors",
+                             "auvcli.simulate.sensor_spec", "auvcli.config.sections.study", "auvcli.study.spec",
+                             "auvcli.config.sections.sweep", "auvcli.sweep.spec", "auvcli.config.sections.autopilot",
+                             "auvcli.autopilot.spec", "auvcli.config.sections.limits", "auvcli.control.smc",
+                             "tempfile")
+
+
+def test_trim_loads_the_readers_of_its_config_sections_only() -> None:
+    """analytic: ``trim`` with the shipped paper config (sections vehicle, operating_points, design, simulation,
+    montecarlo) imports the readers of those sections and none of the others' spec modules (their defaults are
+    read when first asked for); the same probe sees a config with [mission] load the mission reader."""
+    res = _loaded(["trim", "--speed", "0.75"])
+    assert res["code"] == 0, res
+    mods = set(res["modules"])
+    assert {"auvcli.config.sections.design", "auvcli.config.sections.simulation",
+            "auvcli.config.sections.montecarlo"} <= mods
+    assert sorted(mods & set(_NOT_FOR_THE_PAPER_CONFIG)) == []
+    with_mission = _loaded(["trim", "--speed", "0.75", "--config", str(ROOT / "configs/missions/example.toml")])
+    assert with_mission["code"] == 0, with_mission
+    assert {"auvcli.config.sections.mission", "auvcli.mission.spec"} <= set(with_mission["modules"])
+
+
 def test_paper_checks_load_no_scipy_signal() -> None:
     """analytic: the paper checks' independent computations use NumPy/LAPACK and SciPy's linalg
     only (``scipy.signal`` takes ~1.5 s to import: loading it for a third opinion on eq. 23

@@ -279,3 +279,37 @@ def test_speed_grid_config_error_names_file():
     with pytest.raises(ConfigError) as ei:
         parse_speed_grid("2:1", name="sweep.speeds", file="s.toml")
     assert str(ei.value).startswith("s.toml: sweep.speeds: "), str(ei.value)
+
+
+def test_sections_the_file_lacks_are_their_readers_defaults_read_on_first_use():
+    """analytic: every section is listed (SECTION_READERS order); one the file lacks is its reader's result for an
+    empty table, read when first asked for (then the same object); an unknown name is a KeyError; a pickled
+    config equals the original."""
+    import pickle
+
+    from auvcli.config.scenario import SECTION_READERS, section_reader
+
+    cfg = load_config(None)
+    assert list(cfg.sections) == list(SECTION_READERS) and len(cfg.sections) == len(SECTION_READERS)
+    absent = [name for name in SECTION_READERS if name not in cfg.raw]
+    assert "limits" in absent and "design" not in absent  # regression: the shipped paper config's sections
+    for name in absent:
+        want = section_reader(name)(Table({}, str(cfg.path), name), cfg.path.resolve().parent)
+        assert cfg.section(name) == want, name
+        assert cfg.section(name) is cfg.section(name), name
+    with pytest.raises(KeyError):
+        cfg.sections["no_such_section"]
+    assert pickle.loads(pickle.dumps(cfg)) == cfg
+
+
+def test_the_vehicle_file_is_read_once_per_section():
+    """analytic: the [vehicle] section reads its file when the config is loaded; the title and the command's
+    work get those (immutable) parameters again; a pickled section carries none and reads its file again."""
+    import pickle
+
+    cfg = load_config(None)
+    v = cfg.vehicle
+    assert v.load() is v.load() and v.title == v.load().name
+    back = pickle.loads(pickle.dumps(v))
+    assert "_params" not in back.__dict__ and back == v
+    assert back.load() == v.load() and back.load() is not v.load()
