@@ -24,6 +24,15 @@ One round times every floor and command once, in turn; the ratio of a command is
 the rounds of its CPU time (user + system) over its floor's CPU time in the same round (the wall
 time is printed too: on a shared machine a process gets about one core, and CPU time is what a
 start-up costs). Nothing is asserted anywhere.
+
+What the CPU time holds besides the main thread: NumPy's OpenBLAS starts a worker thread per core
+at import, which busy-waits for work a while. Both a floor and its command pay it, so the floors
+stay as they are, but it is a large part of them: on the 2-core machine (loaded, 9 pairs,
+2026-12-24) the ``numpy + typer`` floor took 163 ms of CPU and 88 ms with ``OPENBLAS_NUM_THREADS=1``,
+``trim --speed 0.75`` 196 and 122 ms: the same ~34 ms beyond the floor, a ratio of 1.21 over the
+default floor and 1.38 over the one-thread floor. ``check --quick`` beyond its floor: 137 ms by
+default, 33 ms with one BLAS thread (its small linear algebra keeps the worker spinning longer).
+A program that set one BLAS thread would make its floors need the same setting.
 """
 
 from __future__ import annotations
