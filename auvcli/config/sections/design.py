@@ -41,11 +41,9 @@ import dataclasses
 from pathlib import Path
 
 from auvcli.config.reader import Table
-from auvcli.config.scenario import register_section
 from auvcli.config.sections.dive import DiveDesignSection, read_dive_table
 from auvcli.control.laws import SLIDING, LawTuning
-from auvcli.control.smc import validate_poles
-from auvcli.control.spec import ANALYTIC, ETA_RULES, NUMERIC, DesignSpec, EtaRule, ModelSource
+from auvcli.control.spec import ANALYTIC, ETA_RULES, NUMERIC, DesignSpec, EtaRule, ModelSource, validate_poles
 from auvcli.errors import AuvcliError, ConfigError, UsageError
 
 #: Design models the ``model`` key accepts.
@@ -178,7 +176,6 @@ class OperatingPointsSection:
     speeds: tuple[float, ...] = DEFAULT_OPERATING_SPEEDS
 
 
-@register_section("design")
 def read_design(t: Table, base: Path) -> DesignSection:
     """Read and validate ``[design]`` (the defaults of this module for an empty table)."""
     d = DesignSection()
@@ -206,7 +203,6 @@ def read_design(t: Table, base: Path) -> DesignSection:
                          law, tuning)
 
 
-@register_section("operating_points")
 def read_operating_points(t: Table, base: Path) -> OperatingPointsSection:
     """Read and validate ``[operating_points]`` (:data:`DEFAULT_OPERATING_SPEEDS` for an empty table)."""
     d = OperatingPointsSection()
