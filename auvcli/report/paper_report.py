@@ -160,12 +160,13 @@ def _write_files(report, cfg, od, prov, figs, written, command, formats=("png",)
         # (versions, git revision, seed, extra incl. the simulation backend)
         meta = {"config": prov.get("config"), "provenance": {k: v for k, v in prov.items() if k != "config"}}
         sim = cfg.section("simulation")
-        fin = cfg.vehicle.load().fin_limit if sim.rudder_saturation else None  # plot's fin-limit lines
+        vehicle = cfg.vehicle.load()  # once: each load reads and checks the vehicle file (~5 ms)
+        fin = vehicle.fin_limit if sim.rudder_saturation else None  # plot's fin-limit lines
         speeds = [float(v) for v in report.design.speed]
         for i, (fig, s, sw) in enumerate(report.runs):
             rel = f"logs/{fig}_u{s:g}_{sw}.mcap"
             held = report.design.trim.inputs[speeds.index(float(s))]  # the 6-DOF runs hold these at trim
-            records = plot_records(held=held, fin_limit=fin, vehicle=cfg.vehicle.title)
+            records = plot_records(held=held, fin_limit=fin, vehicle=vehicle.name)
             write_run(od.file(rel), report.sim, i, metadata={**meta, **records},
                       epoch_ns=sim.epoch_ns)
             written.append(rel)

@@ -40,7 +40,7 @@ def paper_checks(rep: Reproduction) -> list[Check]:
     -------
     list of Check
     """
-    groups = ((input_checks, (rep,)), (eq5_checks, ()), (eq6_checks, (rep,)), (eq8_checks, (rep,)),
+    groups = ((input_checks, (rep,)), (eq5_checks, (rep,)), (eq6_checks, (rep,)), (eq8_checks, (rep,)),
               (eq9_checks, (rep,)), (eq10_checks, (rep,)), (eq23_checks, (rep,)), (eq24_checks, (rep,)),
               (eq25_checks, (rep,)), (eq22_checks, (rep,)), (law_checks, (rep, "eq28", 0.75)),
               (cross_checks, (rep,)), (law_checks, (rep, "eq29", 1.5)))

@@ -29,13 +29,17 @@ from auvcli.paper.checks.reproduction import Reproduction, _speed_index
 from auvcli.vehicle import kinematics
 
 
-def eq5_checks() -> list[Check]:
-    """Eq. 5: our Euler-rate map T verified against the rotation matrix, then the printed J2 against T."""
+def eq5_checks(rep: Reproduction | None = None) -> list[Check]:
+    """Eq. 5: our Euler-rate map T verified against the rotation matrix, then the printed J2 against T.
+
+    ``rep``: the reproduction whose :attr:`~Reproduction.eq5_evidence` to use (shared with the eq. 5
+    finding); ``None``: computed here.
+    """
     phi, th = EQ5_ANGLES
     J2 = kinematics.paper_eq5_j2(np.array(phi), np.array(th))
     T = kinematics.euler_rate_matrix(np.array(phi), np.array(th))
     T_fd = E.euler_rate_from_rotation(phi, th)
-    evd = euler_rate_evidence(phi, th)
+    evd = euler_rate_evidence(phi, th) if rep is None else rep.eq5_evidence
     at = f"at (phi, theta) = ({math.degrees(phi):g}, {math.degrees(th):g}) deg"
     d_T = float(np.abs(J2 - T).max())
     d_fd = float(np.abs(J2 - T_fd).max())

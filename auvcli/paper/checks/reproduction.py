@@ -5,6 +5,7 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import numpy as np
 
@@ -101,6 +102,15 @@ class Reproduction:
     law_printed10: SlidingModeLaw
     design: object = None
     eq22: Eq22Evaluation | None = None
+
+    @functools.cached_property
+    def eq5_evidence(self) -> dict[str, float]:
+        """Our Euler-rate map T against its definition at the eq. 5 angles
+        (:func:`auvcli.paper.checks.references.euler_rate_evidence` at ``EQ5_ANGLES``): computed once per
+        reproduction, read by the eq. 5 check and the eq. 5 finding (~20 ms of RK4 steps each time)."""
+        from auvcli.paper.checks.references import EQ5_ANGLES, euler_rate_evidence
+
+        return euler_rate_evidence(*EQ5_ANGLES)
 
 
 def reproduce(params: VehicleParams, speeds=P.PAPER_SPEEDS, spec: DesignSpec | None = None,

@@ -27,5 +27,5 @@ from auvcli.paper.consistency.record import Finding
 
 def findings(rep: Reproduction) -> list[Finding]:
     """All findings, in equation order."""
-    return [finding_eq5(), finding_eq6(rep), finding_eq9_eq10(rep), finding_eq22(rep), finding_eq23(rep),
+    return [finding_eq5(rep), finding_eq6(rep), finding_eq9_eq10(rep), finding_eq22(rep), finding_eq23(rep),
             finding_eq24(rep), finding_eq25(rep), finding_eq28(rep)]

@@ -21,8 +21,12 @@ from auvcli.trim import trim
 from auvcli.vehicle import kinematics
 
 
-def finding_eq5(grid_deg: float = 60.0, n: int = 13) -> Finding:
-    """Eq. 5: the printed J2 is T^-1 (Euler rates -> body rates), not T (body rates -> Euler rates)."""
+def finding_eq5(rep: Reproduction | None = None, grid_deg: float = 60.0, n: int = 13) -> Finding:
+    """Eq. 5: the printed J2 is T^-1 (Euler rates -> body rates), not T (body rates -> Euler rates).
+
+    ``rep``: the reproduction whose :attr:`~auvcli.paper.checks.reproduction.Reproduction.eq5_evidence`
+    to use (shared with the eq. 5 check); ``None``: computed here.
+    """
     ang = np.radians(np.linspace(-grid_deg, grid_deg, n))
     phi, th = np.meshgrid(ang, ang, indexing="ij")
     J2 = kinematics.paper_eq5_j2(phi, th)
@@ -37,7 +41,7 @@ def finding_eq5(grid_deg: float = 60.0, n: int = 13) -> Finding:
     d0 = float(np.abs(kinematics.paper_eq5_j2(np.array(0.0), np.array(0.0)) - np.eye(3)).max())
     t0 = float(np.abs(kinematics.euler_rate_matrix(np.array(0.0), np.array(0.0)) - np.eye(3)).max())
     off = d_T > FD_FLOOR
-    evd = euler_rate_evidence(i30, i20)
+    evd = euler_rate_evidence(i30, i20) if rep is None else rep.eq5_evidence
     t_err = max(evd["T_vs_fd"] / T_FD_AGREEMENT, evd["TJ_minus_I"] / T_FD_AGREEMENT,
                 evd["trajectory"] / T_TRAJ_AGREEMENT)
     verdict = finding_verdict(float(d_T.max()), FD_FLOOR, t_err, 1.0)
