@@ -32,8 +32,36 @@ FIG3_PHI = (0.1, 0.5, 1.0)
 
 
 def _figure(w: float, h: float) -> Figure:
-    fig = Figure(figsize=(w, h), layout="constrained")
+    """A ``w`` x ``h`` inch figure on an Agg canvas, without a layout engine (its axes are placed by :func:`place`)."""
+    fig = Figure(figsize=(w, h))
     FigureCanvasAgg(fig)
+    return fig
+
+
+def place(fig: Figure, *rects: tuple[float, float, float, float]) -> Figure:
+    """Put the axes of ``fig``, in order, at fixed rectangles ``(left, bottom, width, height)`` in inches.
+
+    The paper figures have a fixed layout: the rectangles are the constrained layout's for the shipped
+    paper config, with room for one more digit in the tick labels. A layout engine measures every
+    text of a figure once more before it is drawn (~20 % of drawing the paper's four figures; issue
+    26); these figures' texts (labels, titles, legends) do not change with the data but for the tick
+    values, so the fixed rectangles fit them (``tests/unit/test_report_figures.py`` checks that no
+    text leaves the figure or covers another axes).
+
+    Parameters
+    ----------
+    fig : Figure
+    *rects : 4-tuples of float
+        One rectangle per axes of ``fig``, inches from the lower left corner.
+
+    Returns
+    -------
+    Figure
+        ``fig``.
+    """
+    W, H = fig.get_size_inches()
+    for ax, (left, bottom, width, height) in zip(fig.axes, rects, strict=True):
+        ax.set_position((left / W, bottom / H, width / W, height / H))
     return fig
 
 
@@ -131,7 +159,7 @@ def fig3_switching_functions(phis=FIG3_PHI, sigma_max: float = 3.0) -> Figure:
     ax.set_ylim(-1.2, 1.2)
     ax.grid(alpha=0.3)
     ax.legend(loc="lower right", fontsize=LFS)
-    return fig
+    return place(fig, (0.72, 0.48, 5.64, 3.07))
 
 
 def _sliding_window(t: np.ndarray, reach: float, span: float = 10.0) -> tuple[float, float]:
@@ -206,7 +234,8 @@ def course_figure(sim, runs: dict[str, int], speed: float, number: int, reaching
         ax.grid(alpha=0.3)
         ax.xaxis.set_major_locator(MaxNLocator(nbins=9, steps=[1, 2, 2.5, 5, 10]))
     ax2.set_xlim(ax1.get_xlim())
-    return fig
+    # the legends of ax2 and ax3 to their right: 1.77 in for them
+    return place(fig, (0.70, 5.30, 5.13, 2.25), (0.70, 2.83, 5.13, 1.955), (0.70, 0.47, 5.13, 1.665))
 
 
 #: Panels of :func:`chattering_figure`: (column pattern, quantity key of :data:`QUANTITIES`).
@@ -253,7 +282,7 @@ def chattering_figure(ch) -> Figure:
     fig.legend(h, lab, loc="outside upper right", ncols=2, fontsize=LFS)
     fig.suptitle("Chattering: sign vs tanh at both speeds (log axes; ratio sign/tanh beside each pair)",
                  fontsize=10, x=0.01, ha="left")
-    return fig
+    return place(fig, (0.70, 0.47, 2.06, 3.08), (3.42, 0.47, 2.06, 3.08), (6.28, 0.47, 2.06, 3.08))
 
 
 def paper_figures(report, names=None) -> dict[str, Figure]:

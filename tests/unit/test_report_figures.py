@@ -250,3 +250,31 @@ def test_montecarlo_histograms_say_what_they_leave_out():
     assert rtv.get_title(loc="left") == ""
     assert "values below $10^{-6}$ (e.g. 0) shown there" in rtv.get_xlabel()
     assert "below" not in energy.get_xlabel()  # no value at the floor: no note
+
+
+def _layout_problems(fig) -> list[str]:
+    """What of a drawn figure leaves it (1 px slack) or covers another axes: each axes with everything it draws
+    (tick labels, labels, title, legend, annotations: its tight bbox), the figure's legends and suptitle."""
+    fig.canvas.draw()
+    r = fig.canvas.get_renderer()
+    inside = fig.bbox.padded(1.0)
+    parts = [(f"axes {ax.get_ylabel()!r}", ax, ax.get_tightbbox(r)) for ax in fig.axes]
+    extra = list(fig.legends) + ([fig._suptitle] if fig._suptitle is not None else [])
+    parts += [(type(a).__name__, None, a.get_window_extent(r)) for a in extra]
+    bad = []
+    for what, owner, bb in parts:
+        if not (inside.contains(bb.x0, bb.y0) and inside.contains(bb.x1, bb.y1)):
+            bad.append(f"{what} leaves the figure ({bb.bounds})")
+        bad += [f"{what} covers axes {ax.get_ylabel()!r}" for ax in fig.axes
+                if ax is not owner and bb.overlaps(ax.bbox)]
+    return bad
+
+
+@pytest.mark.parametrize("name", ["fig3", "fig4", "chattering"])
+def test_paper_figures_fixed_layout_keeps_texts_inside_and_off_other_axes(figs, name):
+    """Regression (the fixed layout of :func:`auvcli.report.figures.place`): drawn, every label, tick label,
+    title and legend text of a paper figure lies inside the figure and off the other axes; with the axes of
+    Fig. 3 moved to the left edge the y label leaves the figure (the check can fail)."""
+    assert _layout_problems(figs[name]) == []
+    moved = F.place(F.fig3_switching_functions(), (0.05, 0.48, 6.3, 3.07))
+    assert any("leaves the figure" in p for p in _layout_problems(moved))
