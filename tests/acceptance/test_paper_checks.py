@@ -219,3 +219,19 @@ def test_a_sign_error_in_our_gain_is_a_fail_not_an_inconsistency(rep, monkeypatc
     cs = {c.id: c for c in paper_checks(bad)}
     assert cs["eq23.K.v"].status == "fail", _msg(cs["eq23.K.v"])
     assert cs["eq28.K.v.from_eq10"].status == "fail", _msg(cs["eq28.K.v.from_eq10"])
+
+
+def test_eq5_check_and_finding_share_one_evidence(rep):
+    """Regression: the eq. 5 check and the eq. 5 finding read the reproduction's one Euler-rate evidence
+    (:attr:`Reproduction.eq5_evidence`, computed once), equal to computing it afresh, and the finding records
+    the same numbers the check judges."""
+    from auvcli.paper.checks.model import eq5_checks
+    from auvcli.paper.checks.references import EQ5_ANGLES, euler_rate_evidence
+    from auvcli.paper.consistency.model import finding_eq5
+
+    assert rep.eq5_evidence is rep.eq5_evidence  # cached on the reproduction
+    assert rep.eq5_evidence == euler_rate_evidence(*EQ5_ANGLES)
+    assert finding_eq5(rep).numbers["T_check"] == finding_eq5().numbers["T_check"] == rep.eq5_evidence
+    shared, fresh = eq5_checks(rep), eq5_checks()
+    assert [c.record() for c in shared] == [c.record() for c in fresh]
+    assert shared[0].reproduced == max(rep.eq5_evidence["T_vs_fd"], rep.eq5_evidence["TJ_minus_I"])
