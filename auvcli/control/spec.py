@@ -21,22 +21,17 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from auvcli.errors import UsageError
-from auvcli.linearize import (
-    DIVE_INPUTS,
-    DIVE_REDUCED_STATES,
-    DIVE_STATES,
-    YAW_INPUTS,
-    YAW_STATES,
-    LinearModel,
-    analytic_yaw,
-    numeric,
-)
 from auvcli.trim import TrimPoint, trim
+from auvcli.vehicle.dynamics import DIVE_INPUTS, DIVE_REDUCED_STATES, DIVE_STATES, YAW_INPUTS, YAW_STATES
 from auvcli.vehicle.params import VehicleParams
+
+if TYPE_CHECKING:
+    from auvcli.linearize import LinearModel
 
 #: Kinds of :class:`EtaRule`.
 ETA_RULES: tuple[str, ...] = ("proportional", "constant")
@@ -169,6 +164,7 @@ class LinearisedSource(ModelSource):
         trim_points : TrimPoint, optional
             The trim at ``speeds`` already solved (see :meth:`ModelSource.build`).
         """
+        from auvcli.linearize import analytic_yaw, numeric  # lazy: reading a [design] section needs no linearisation
         from auvcli.vehicle.models import compile_model, for_params
 
         if params is None:

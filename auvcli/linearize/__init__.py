@@ -28,19 +28,23 @@ if TYPE_CHECKING:
 
 from auvcli.errors import UsageError
 from auvcli.trim import TrimPoint, check_speed_range
-from auvcli.vehicle.dynamics import INPUT_NAMES, INPUT_UNITS, STATE_NAMES, STATE_UNITS, Model
+from auvcli.vehicle.dynamics import (  # the planes' signals are the state layout's (re-exported here)
+    DIVE_INPUTS,
+    DIVE_REDUCED_STATES,
+    DIVE_STATES,
+    INPUT_NAMES,
+    INPUT_UNITS,
+    STATE_NAMES,
+    STATE_UNITS,
+    YAW_INPUTS,
+    YAW_STATES,
+    Model,
+)
 from auvcli.vehicle.models import compile_model, for_params
 from auvcli.vehicle.params import VehicleParams
 
 #: Unit of every signal name (SI; the propeller input is in rad/s).
 UNITS: dict[str, str] = dict(zip(STATE_NAMES + INPUT_NAMES, STATE_UNITS + INPUT_UNITS, strict=True))
-YAW_STATES: tuple[str, ...] = ("v", "r", "psi")
-YAW_INPUTS: tuple[str, ...] = ("rudder",)
-#: Diving plane (heave velocity, pitch rate, pitch, depth; stern plane).
-DIVE_STATES: tuple[str, ...] = ("w", "q", "theta", "z")
-DIVE_INPUTS: tuple[str, ...] = ("stern_plane",)
-#: The reduced Healey-Lienard diving model (w neglected: w = 0).
-DIVE_REDUCED_STATES: tuple[str, ...] = ("q", "theta", "z")
 #: Relative step of the central differences (~ cube root of machine epsilon).
 REL_STEP = 6e-6
 #: Typical magnitude of each state / input; the step is REL_STEP * max(|value|, scale).

@@ -72,9 +72,18 @@ STATE_UNITS: tuple[str, ...] = ("m/s",) * 3 + ("rad/s",) * 3 + ("m",) * 3 + ("ra
 INPUT_NAMES: tuple[str, ...] = ("rudder", "stern_plane", "propeller")
 INPUT_UNITS: tuple[str, ...] = ("rad", "rad", "rad/s")
 BOW_INPUT_NAMES: tuple[str, ...] = ("bow_port", "bow_starboard")
+#: The control planes' subsystems of this layout (linearised in :mod:`auvcli.linearize`, designed for in
+#: :mod:`auvcli.control.spec`): yaw (sway velocity, yaw rate, heading; rudder), diving (heave velocity,
+#: pitch rate, pitch, depth; stern plane) and the reduced Healey-Lienard diving model (w neglected: w = 0).
+YAW_STATES: tuple[str, ...] = ("v", "r", "psi")
+YAW_INPUTS: tuple[str, ...] = ("rudder",)
+DIVE_STATES: tuple[str, ...] = ("w", "q", "theta", "z")
+DIVE_INPUTS: tuple[str, ...] = ("stern_plane",)
+DIVE_REDUCED_STATES: tuple[str, ...] = ("q", "theta", "z")
 
-__all__ = ["BOW_INPUT_NAMES", "COEFS", "CT_K", "INPUT_NAMES", "INPUT_UNITS", "PROP_K", "STATE_NAMES",
-           "STATE_UNITS", "UCF_MIN", "U_MIN", "Model", "compile_model", "kinetic_energy", "state_derivative"]
+__all__ = ["BOW_INPUT_NAMES", "COEFS", "CT_K", "DIVE_INPUTS", "DIVE_REDUCED_STATES", "DIVE_STATES", "INPUT_NAMES",
+           "INPUT_UNITS", "PROP_K", "STATE_NAMES", "STATE_UNITS", "UCF_MIN", "U_MIN", "YAW_INPUTS", "YAW_STATES",
+           "Model", "compile_model", "kinetic_energy", "state_derivative"]
 
 #: Thrust coefficient factor of the wake model: Ct = 0.008 L^2 |prop| prop / 2.
 CT_K = 0.008

@@ -40,7 +40,7 @@ from pathlib import Path
 from auvcli.config.epoch import read_epoch
 from auvcli.config.reader import Table
 from auvcli.logs.epoch import DEFAULT_LOG_EPOCH_UTC, epoch_ns
-from auvcli.simulate.scenario import DISTURBANCE_KINDS, CourseProfile, DisturbanceProfile
+from auvcli.simulate.profiles import DISTURBANCE_KINDS, CourseProfile, DisturbanceProfile
 
 
 @dataclasses.dataclass(frozen=True)
