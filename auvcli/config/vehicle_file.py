@@ -124,9 +124,9 @@ def _check_mass_matrix(params: VehicleParams, file: str) -> None:
     """
     import numpy as np
 
-    from auvcli.vehicle.dynamics import compile_model
+    from auvcli.vehicle.dynamics import mass_matrices
 
-    M = np.asarray(compile_model(params).M, dtype=float)
+    M = np.add(*mass_matrices(params))  # M of the compiled model (the check compiles no model)
     least = float(np.linalg.eigvalsh(0.5 * (M + M.T)).min())
     if least > 0 and np.isfinite(M).all():
         return

@@ -83,7 +83,7 @@ DIVE_REDUCED_STATES: tuple[str, ...] = ("q", "theta", "z")
 
 __all__ = ["BOW_INPUT_NAMES", "COEFS", "CT_K", "DIVE_INPUTS", "DIVE_REDUCED_STATES", "DIVE_STATES", "INPUT_NAMES",
            "INPUT_UNITS", "PROP_K", "STATE_NAMES", "STATE_UNITS", "UCF_MIN", "U_MIN", "YAW_INPUTS", "YAW_STATES",
-           "Model", "compile_model", "kinetic_energy", "state_derivative"]
+           "Model", "compile_model", "kinetic_energy", "mass_matrices", "state_derivative"]
 
 #: Thrust coefficient factor of the wake model: Ct = 0.008 L^2 |prop| prop / 2.
 CT_K = 0.008
@@ -187,33 +187,7 @@ def compile_model(
     Ix, Iy, Iz = (f(c) for c in params.inertia)
     Ixy, Iyz, Ixz = (f(c) for c in params.products_of_inertia)
 
-    # Rigid-body mass matrix (Fossen 2021, eq. 3.44).
-    S_rg = _skew(xg, yg, zg)
-    MRB = np.zeros(P + (6, 6))
-    MRB[..., 0, 0] = MRB[..., 1, 1] = MRB[..., 2, 2] = m
-    MRB[..., :3, 3:] = -m[..., None, None] * S_rg
-    MRB[..., 3:, :3] = m[..., None, None] * S_rg
-    MRB[..., 3:, 3:] = np.stack(
-        [np.stack([Ix, -Ixy, -Ixz], -1), np.stack([-Ixy, Iy, -Iyz], -1),
-         np.stack([-Ixz, -Iyz, Iz], -1)], -2)
-
-    # Added mass (reference page: r3 / r4 / r5 scaling of the acceleration derivatives).
-    MA = np.zeros(P + (6, 6))
-    if hydrodynamics:
-        MA[..., 0, 0] = -r3 * d["Xudot"]
-        MA[..., 1, 1] = -r3 * d["Yvdot"]
-        MA[..., 1, 3] = -r4 * d["Ypdot"]
-        MA[..., 1, 5] = -r4 * d["Yrdot"]
-        MA[..., 2, 2] = -r3 * d["Zwdot"]
-        MA[..., 2, 4] = -r4 * d["Zqdot"]
-        MA[..., 3, 1] = -r4 * d["Kvdot"]
-        MA[..., 3, 3] = -r5 * d["Kpdot"]
-        MA[..., 3, 5] = -r5 * d["Krdot"]
-        MA[..., 4, 2] = -r4 * d["Mwdot"]
-        MA[..., 4, 4] = -r5 * d["Mqdot"]
-        MA[..., 5, 1] = -r4 * d["Nvdot"]
-        MA[..., 5, 3] = -r5 * d["Npdot"]
-        MA[..., 5, 5] = -r5 * d["Nrdot"]
+    MRB, MA = mass_matrices(params, hydrodynamics=hydrodynamics)
     M = MRB + MA
     M_inv = np.linalg.inv(M)
 
@@ -260,6 +234,60 @@ def compile_model(
         C[..., j] = k[name]
     return Model(params=params, M=M, M_inv=M_inv, M_A=MA, M_RB=MRB, C=C, XS=np.ascontiguousarray(xs),
                  hydrodynamics=hydrodynamics, hydrostatics=hydrostatics, controls=controls)
+
+
+def mass_matrices(params: VehicleParams, *, hydrodynamics: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """The rigid-body and added mass matrices M_RB, M_A of ``params`` (M = M_RB + M_A), shape ``(*P, 6, 6)``.
+
+    Parameters
+    ----------
+    params : VehicleParams
+        Single or batched parameter set.
+    hydrodynamics : bool
+        Include the added mass (else M_A = 0).
+
+    Returns
+    -------
+    M_RB, M_A : ndarray
+    """
+    P = params.batch_shape
+    f = lambda v: np.broadcast_to(np.asarray(v, dtype=float), P).copy()  # noqa: E731
+    L, rho = f(params.length), f(params.water_density)
+    r3, r4, r5 = (0.5 * rho * L**n for n in (3, 4, 5))
+    d = {k: f(v) for k, v in params.derivatives.items()}
+    m = f(params.mass)
+    xg, yg, zg = (f(c) for c in params.cg)
+    Ix, Iy, Iz = (f(c) for c in params.inertia)
+    Ixy, Iyz, Ixz = (f(c) for c in params.products_of_inertia)
+
+    # Rigid-body mass matrix (Fossen 2021, eq. 3.44).
+    S_rg = _skew(xg, yg, zg)
+    MRB = np.zeros(P + (6, 6))
+    MRB[..., 0, 0] = MRB[..., 1, 1] = MRB[..., 2, 2] = m
+    MRB[..., :3, 3:] = -m[..., None, None] * S_rg
+    MRB[..., 3:, :3] = m[..., None, None] * S_rg
+    MRB[..., 3:, 3:] = np.stack(
+        [np.stack([Ix, -Ixy, -Ixz], -1), np.stack([-Ixy, Iy, -Iyz], -1),
+         np.stack([-Ixz, -Iyz, Iz], -1)], -2)
+
+    # Added mass (reference page: r3 / r4 / r5 scaling of the acceleration derivatives).
+    MA = np.zeros(P + (6, 6))
+    if hydrodynamics:
+        MA[..., 0, 0] = -r3 * d["Xudot"]
+        MA[..., 1, 1] = -r3 * d["Yvdot"]
+        MA[..., 1, 3] = -r4 * d["Ypdot"]
+        MA[..., 1, 5] = -r4 * d["Yrdot"]
+        MA[..., 2, 2] = -r3 * d["Zwdot"]
+        MA[..., 2, 4] = -r4 * d["Zqdot"]
+        MA[..., 3, 1] = -r4 * d["Kvdot"]
+        MA[..., 3, 3] = -r5 * d["Kpdot"]
+        MA[..., 3, 5] = -r5 * d["Krdot"]
+        MA[..., 4, 2] = -r4 * d["Mwdot"]
+        MA[..., 4, 4] = -r5 * d["Mqdot"]
+        MA[..., 5, 1] = -r4 * d["Nvdot"]
+        MA[..., 5, 3] = -r5 * d["Npdot"]
+        MA[..., 5, 5] = -r5 * d["Nrdot"]
+    return MRB, MA
 
 
 def _skew(a, b, c):
