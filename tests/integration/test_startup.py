@@ -83,13 +83,14 @@ def test_reading_a_config_loads_no_heavy_library(config) -> None:
 
 
 #: Spec modules of the sections the shipped paper config does not have ([mission], [sensors], [study],
-#: [sweep], [autopilot], [limits]), the sliding-mode design (trim reads [design] but designs nothing) and
-#: tempfile (only probing a folder loads it).
+#: [sweep], [autopilot], [limits]), the sliding-mode design and the linearisation (trim reads [design] but
+#: designs nothing), the scenario batches (reading [simulation] needs only the profiles of simulate.profiles)
+#: and tempfile (only probing a folder loads it).
 _NOT_FOR_THE_PAPER_CONFIG = ("auvcli.config.sections.mission", "auvcli.mission.spec", "auvcli.config.sections.sensors",
                              "auvcli.simulate.sensor_spec", "auvcli.config.sections.study", "auvcli.study.spec",
                              "auvcli.config.sections.sweep", "auvcli.sweep.spec", "auvcli.config.sections.autopilot",
                              "auvcli.autopilot.spec", "auvcli.config.sections.limits", "auvcli.control.smc",
-                             "tempfile")
+                             "auvcli.linearize", "auvcli.simulate.scenario", "tempfile")
 
 
 def test_trim_loads_the_readers_of_its_config_sections_only() -> None:

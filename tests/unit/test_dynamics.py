@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from auvcli.vehicle.dynamics import INPUT_NAMES, STATE_NAMES, compile_model, kinetic_energy
+from auvcli.vehicle.dynamics import INPUT_NAMES, STATE_NAMES, compile_model, kinetic_energy, mass_matrices
 from auvcli.vehicle.kinematics import rotation_matrix
 from auvcli.vehicle.params import VehicleParams
 
@@ -48,6 +48,20 @@ def test_mass_matrix_symmetric_positive_definite(model):
     assert np.abs(M - M.T).max() < 1e-9 * np.abs(M).max(), "M must be symmetric"
     assert np.linalg.eigvalsh(M).min() > 0
     np.testing.assert_allclose(model.M_inv @ M, np.eye(6), atol=1e-12)
+
+
+def test_mass_matrices_are_the_rigid_body_and_added_mass_the_model_uses(params):
+    """Analytic: M_RB (Fossen 2021, eq. 3.44) has m on its translational diagonal and the inertia tensor
+    below; M_A's surge term is -rho/2 L^3 X_udot (the r3 scaling); without hydrodynamics M_A = 0; and
+    M_RB + M_A is the compiled model's M (the vehicle file's mass check and the model build the same M)."""
+    MRB, MA = mass_matrices(params)
+    np.testing.assert_array_equal(np.diag(MRB)[:3], [params.mass] * 3)
+    np.testing.assert_array_equal(np.diag(MRB)[3:], params.inertia)
+    assert MA[0, 0] == -0.5 * params.water_density * params.length**3 * params.derivatives["Xudot"]
+    assert not mass_matrices(params, hydrodynamics=False)[1].any()
+    m = compile_model(params)
+    np.testing.assert_array_equal(MRB + MA, m.M)
+    np.testing.assert_array_equal(MA, m.M_A)
 
 
 def test_kinematics_position_rate_is_rotated_body_velocity(model):
