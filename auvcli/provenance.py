@@ -75,20 +75,28 @@ def file_sha256(path: str | os.PathLike[str] | None) -> str | None:
     return h.hexdigest()
 
 
-@functools.lru_cache(maxsize=1)
-def _versions() -> tuple[tuple[str, str | None], ...]:
-    out: list[tuple[str, str | None]] = [("python", platform.python_version())]
-    for name in PACKAGES:
-        try:
-            v: str | None = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            v = None
-        if name == "auvcli" and v is None:
+def _version(name: str) -> str | None:
+    """Installed version of distribution ``name`` (``None`` when not installed).
+
+    An imported module's ``__version__`` (the same string as its distribution's metadata, tested:
+    reading the metadata searches ``sys.path``, a few ms a package), else the metadata.
+    """
+    v = getattr(sys.modules.get(name), "__version__", None) if name != "auvcli" else None
+    if isinstance(v, str):
+        return v
+    try:
+        return metadata.version(name)
+    except metadata.PackageNotFoundError:
+        if name == "auvcli":
             from auvcli import __version__
 
-            v = __version__
-        out.append((name, v))
-    return tuple(out)
+            return __version__
+        return None
+
+
+@functools.lru_cache(maxsize=1)
+def _versions() -> tuple[tuple[str, str | None], ...]:
+    return (("python", platform.python_version()), *((name, _version(name)) for name in PACKAGES))
 
 
 def package_versions() -> dict[str, str | None]:
@@ -97,11 +105,11 @@ def package_versions() -> dict[str, str | None]:
 
 
 def _git(args: Sequence[str], cwd: Path) -> str | None:
+    env = {k: v for k, v in os.environ.items() if k not in ("GIT_DIR", "GIT_WORK_TREE")}
+    # Only ``cwd`` itself may be the work tree: git does not look for a repository above it.
+    env.update(GIT_OPTIONAL_LOCKS="0", LC_ALL="C", GIT_CEILING_DIRECTORIES=os.fspath(cwd.parent))
     try:
-        res = subprocess.run(
-            ["git", *args], cwd=cwd, capture_output=True, text=True, timeout=5,
-            env={**os.environ, "GIT_OPTIONAL_LOCKS": "0", "LC_ALL": "C"},
-        )
+        res = subprocess.run(["git", *args], cwd=cwd, capture_output=True, text=True, timeout=5, env=env)
     except (OSError, subprocess.SubprocessError, ValueError):
         return None
     return res.stdout.strip() if res.returncode == 0 else None
@@ -109,17 +117,20 @@ def _git(args: Sequence[str], cwd: Path) -> str | None:
 
 @functools.lru_cache(maxsize=1)
 def _git_info() -> tuple[str | None, bool | None]:
-    pkg = Path(__file__).resolve().parent
-    top = _git(["rev-parse", "--show-toplevel"], pkg.parent)
+    root = Path(__file__).resolve().parent.parent
     # Only a source checkout of auvcli counts (not an installed copy that happens to sit
-    # inside some other repository).
-    if not top or Path(top).resolve() != pkg.parent:
+    # inside some other repository): ``root`` must hold the repository (``.git``), and git
+    # is kept from looking above it. One process gives the commit and the changed tracked files.
+    if not (root / ".git").exists():
         return None, None
-    rev = _git(["rev-parse", "HEAD"], pkg.parent)
-    if not rev:
+    status = _git(["status", "--porcelain=v2", "--branch", "--untracked-files=no"], root)
+    if status is None:
         return None, None
-    status = _git(["status", "--porcelain", "--untracked-files=no"], pkg.parent)
-    return rev, (None if status is None else bool(status))
+    lines = status.splitlines()
+    rev = next((ln.split()[2] for ln in lines if ln.startswith("# branch.oid ")), None)
+    if rev is None or rev == "(initial)":
+        return None, None
+    return rev, any(not ln.startswith("#") for ln in lines)
 
 
 def git_revision() -> dict[str, Any]:
@@ -270,6 +281,19 @@ def deterministic_provenance(
     return rec
 
 
+def _platform_text() -> str:
+    """:func:`platform.platform` without its ``uname -p`` process on Linux.
+
+    On Linux that string is ``<system>-<release>-<machine>-with-<libc><version>``: the processor
+    field, which GNU ``uname -p`` prints as ``unknown`` or as the machine, is dropped either way.
+    """
+    u, join = os.uname(), getattr(platform, "_platform", None)  # the joining and cleaning of platform()
+    if u.sysname != "Linux" or join is None:
+        return platform.platform()
+    lib, version = platform.libc_ver()
+    return join(u.sysname, u.release, u.machine, "", "with", lib + version)
+
+
 def volatile_provenance(command: str | Sequence[str] | None = None) -> dict[str, Any]:
     """The part that changes from run to run: date, host, platform, command line.
 
@@ -297,7 +321,7 @@ def volatile_provenance(command: str | Sequence[str] | None = None) -> dict[str,
     return {
         "date": _dt.datetime.now(_dt.UTC).replace(microsecond=0).isoformat(),
         "hostname": host,
-        "platform": platform.platform(),
+        "platform": _platform_text(),
         "command": cmd,
     }
 

@@ -68,6 +68,35 @@ def test_versions():
     assert v["numpy"] == numpy.__version__
 
 
+def test_versions_equal_the_distributions_metadata():
+    """*analytic*: an imported module's ``__version__`` and its distribution's metadata are the same version."""
+    from importlib import metadata
+
+    import matplotlib  # noqa: F401 - imported, so that its __version__ is the one read
+
+    for name, v in prov.package_versions().items():
+        if name != "python":
+            try:
+                assert v == metadata.version(name), name
+            except metadata.PackageNotFoundError:
+                assert v is None or name == "auvcli", name
+
+
+def test_platform_text_is_platform_platform():
+    """*analytic*: the same string as :func:`platform.platform` (GNU ``uname -p``: ``unknown`` or the machine)."""
+    assert prov._platform_text() == platform.platform()
+
+
+def test_git_dirty_flag_matches_git_status():
+    """*analytic*: ``dirty`` is whether ``git status --porcelain`` lists a tracked file."""
+    g = prov.git_revision()
+    if g["revision"] is None:
+        pytest.skip("not running from a git checkout")
+    out = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+                         cwd=prov.Path(prov.__file__).parent.parent, capture_output=True, text=True, timeout=5).stdout
+    assert g["dirty"] == bool(out.strip())
+
+
 def test_git_revision_matches_checkout_or_none():
     g = prov.git_revision()
     assert set(g) == {"revision", "dirty"}
