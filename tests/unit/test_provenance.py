@@ -97,6 +97,42 @@ def test_git_dirty_flag_matches_git_status():
     assert g["dirty"] == bool(out.strip())
 
 
+def _copy_info(folder):
+    """``_git_info`` of a copy of the provenance module at ``folder/auvcli/provenance.py`` (copied if missing)."""
+    import importlib.util
+    import shutil
+
+    target = folder / "auvcli" / "provenance.py"
+    if not target.exists():
+        target.parent.mkdir(parents=True)
+        shutil.copy(prov.__file__, target)
+    spec = importlib.util.spec_from_file_location("_prov_copy", target)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod._git_info()
+
+
+def test_git_revision_only_of_the_packages_own_checkout(tmp_path):
+    """*analytic*: a copy in another repository's sub-folder has no revision; at a checkout's top, its HEAD and
+    whether a tracked file changed."""
+    def git(*args):
+        return subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", *args], cwd=tmp_path,
+                              capture_output=True, text=True, timeout=10, check=True).stdout
+
+    try:
+        git("init", "-q")
+    except (OSError, subprocess.CalledProcessError):
+        pytest.skip("git not available")
+    (tmp_path / "a.txt").write_text("a\n")
+    git("add", "a.txt")
+    git("commit", "-q", "-m", "x")
+    head = git("rev-parse", "HEAD").strip()
+    assert _copy_info(tmp_path / "sub") == (None, None), "an installed copy inside some other repository"
+    assert _copy_info(tmp_path) == (head, False), "untracked files do not make it dirty"
+    (tmp_path / "a.txt").write_text("b\n")
+    assert _copy_info(tmp_path) == (head, True), "a changed tracked file does"
+
+
 def test_git_revision_matches_checkout_or_none():
     g = prov.git_revision()
     assert set(g) == {"revision", "dirty"}
