@@ -153,7 +153,7 @@ def _write_files(report, cfg, od, prov, figs, written, command, formats=("png",)
 
     logs: list[str] = []
     if report.sim is not None:
-        from auvcli.logs.mcap_log import write_run
+        from auvcli.logs.mcap_log import run_bytes
         from auvcli.logs.read import plot_records
 
         # the deterministic provenance: "config" (resolved, with file hashes) and "provenance"
@@ -167,8 +167,9 @@ def _write_files(report, cfg, od, prov, figs, written, command, formats=("png",)
             rel = f"logs/{fig}_u{s:g}_{sw}.mcap"
             held = report.design.trim.inputs[speeds.index(float(s))]  # the 6-DOF runs hold these at trim
             records = plot_records(held=held, fin_limit=fin, vehicle=vehicle.name)
-            write_run(od.file(rel), report.sim, i, metadata={**meta, **records},
-                      epoch_ns=sim.epoch_ns)
+            # the bytes write_run writes (tested), written plainly like every file of the folder, which is
+            # swapped in whole at the end: no temporary sibling and fsync per log
+            od.write_bytes(rel, run_bytes(report.sim, i, metadata={**meta, **records}, epoch_ns=sim.epoch_ns))
             written.append(rel)
             logs.append(rel)
     if figs:
