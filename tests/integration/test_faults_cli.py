@@ -13,6 +13,7 @@ import signal
 import stat
 import subprocess
 import sys
+import threading
 from pathlib import Path
 
 import pytest
@@ -35,6 +36,21 @@ def _config(tmp_path: Path, name: str = "c.toml", *, replace: dict[str, str] | N
     p = tmp_path / name
     p.write_text(text)
     return p
+
+
+@pytest.fixture(autouse=True)
+def _ctrl_c_reaches_the_commands():
+    """A test process started with Ctrl-C ignored (a background job of a shell, ``pytest &``) passes the
+    ignore on to every command it starts, and a command keeps an inherited ignore by design
+    (:mod:`auvcli._early`). These tests send Ctrl-C as a terminal does, so their commands start with the
+    default disposition: a handler here is reset to the default in every child at exec."""
+    ignored = threading.current_thread() is threading.main_thread() and \
+        signal.getsignal(signal.SIGINT) == signal.SIG_IGN
+    if ignored:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    if ignored:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _env() -> dict[str, str]:
