@@ -12,9 +12,9 @@ and so does its *floor*: a Python process that does only what the command cannot
   Typer program cannot avoid importing typer (~25-35 ms here) and parsing its command line; without
   fastparams typer would also build a pydantic adapter (~50 ms), which no auvcli command pays, so
   the floor does not either. The plain ``numpy`` floor stays in :data:`FLOORS` for comparison;
-- ``check --quick``: python + NumPy + ``scipy.linalg`` + pandas + typer parsing one command (the
-  paper checks read the published table with pandas and compute their independent opinions with
-  SciPy's linalg).
+- ``check --quick``: python + NumPy + pandas + typer parsing one command (the paper checks read the
+  published table with pandas and compute their independent opinions with NumPy's LAPACK; SciPy is
+  not loaded).
 
 What a command does beyond its floor is its own: the auvcli modules it imports, reading and
 checking the whole config (every section's reader, which every command does before its work:
@@ -30,9 +30,11 @@ at import, which busy-waits for work a while. Both a floor and its command pay i
 stay as they are, but it is a large part of them: on the 2-core machine (loaded, 9 pairs,
 2026-12-24) the ``numpy + typer`` floor took 163 ms of CPU and 88 ms with ``OPENBLAS_NUM_THREADS=1``,
 ``trim --speed 0.75`` 196 and 122 ms: the same ~34 ms beyond the floor, a ratio of 1.21 over the
-default floor and 1.38 over the one-thread floor. ``check --quick`` beyond its floor: 137 ms by
-default, 33 ms with one BLAS thread (its small linear algebra keeps the worker spinning longer).
-A program that set one BLAS thread would make its floors need the same setting.
+default floor and 1.38 over the one-thread floor. A program that set one BLAS thread would make its
+floors need the same setting. SciPy bundles its own OpenBLAS with its own threads: one
+``scipy.linalg.solve`` or ``expm``, even on a 6 x 6 matrix, wakes them to spin ~0.1 s of CPU (NumPy's
+``solve``, ``eigvals``, ``svd``, ``inv`` and small products wake none), which is why ``check --quick``
+does its linear algebra with NumPy only.
 """
 
 from __future__ import annotations
@@ -71,15 +73,14 @@ FLOORS = {
         "f(np.float64(1.0))\n"),
     "numpy": "import numpy\n",
     "numpy + typer parsing one command": "import numpy\n" + _TYPER,
-    "numpy + scipy.linalg + pandas + typer parsing one command": "import numpy\nimport scipy.linalg\nimport pandas\n"
-                                                                 + _TYPER,
+    "numpy + pandas + typer parsing one command": "import numpy\nimport pandas\n" + _TYPER,
 }
 #: The commands timed and the floor each is compared with.
 COMMANDS = {
     "simulate --speed 0.75 --json": "numpy + numba + one cached njit call",
     "trim --speed 0.75": "numpy + typer parsing one command",
     "design --speed 0.75": "numpy + typer parsing one command",
-    "check --quick": "numpy + scipy.linalg + pandas + typer parsing one command",
+    "check --quick": "numpy + pandas + typer parsing one command",
 }
 
 

@@ -58,7 +58,8 @@ def load_toml(path: str | Path) -> dict[str, Any]:
         raise ConfigError(str(p), "", f"not UTF-8 text (byte {exc.start}): TOML files must be UTF-8") from None
     except OSError as exc:
         raise ConfigError(str(p), "", f"cannot read file: {exc.strerror or exc}") from None
-    depth, line = _max_depth(text)
+    # the nesting cannot exceed the number of openers: scan only a text that has more than allowed
+    depth, line = _max_depth(text) if text.count("[") + text.count("{") > MAX_DEPTH else (0, 0)
     if depth > MAX_DEPTH:
         raise ConfigError(str(p), "", f"arrays or inline tables nested {depth} deep (line {line}); "
                                       f"at most {MAX_DEPTH} levels are allowed")

@@ -26,7 +26,6 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
-import scipy.linalg
 
 
 def gain_by_charpoly(A: np.ndarray, b: np.ndarray, poles) -> np.ndarray:
@@ -194,6 +193,17 @@ def euler_rate_from_rotation(phi: float, theta: float, psi: float = 0.3) -> np.n
     return np.linalg.inv(body_rate_map_fd(phi, theta, psi))
 
 
+def _expm_skew(v: np.ndarray) -> np.ndarray:
+    """expm([v]x) of a rotation vector ``v`` (rad) by Rodrigues' formula: with the angle b = |v| and the
+    unit axis l = v / b, I + sin(b) [l]x + (1 - cos(b)) [l]x^2 (the rotation by b about l)."""
+    b = float(np.linalg.norm(v))
+    if b == 0.0:
+        return np.eye(3)
+    x, y, z = v / b
+    L = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    return np.eye(3) + np.sin(b) * L + (1.0 - np.cos(b)) * (L @ L)
+
+
 def euler_rate_trajectory_error(T_of: Callable[[np.ndarray, np.ndarray], np.ndarray],
                                 angles0=(0.4, -0.3, 0.2), omega=(0.3, -0.2, 0.5),
                                 duration: float = 2.0, steps: int = 100) -> float:
@@ -220,14 +230,13 @@ def euler_rate_trajectory_error(T_of: Callable[[np.ndarray, np.ndarray], np.ndar
     float
     """
     w = np.asarray(omega, float)
-    W = np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
 
     def f(a):
         return np.asarray(T_of(np.array(a[0]), np.array(a[1])), float) @ w
 
     a = np.asarray(angles0, float)
     h = duration / steps
-    Eh = scipy.linalg.expm(h * W)  # exact attitude: R(t + h) = R(t) expm(h [omega]x)
+    Eh = _expm_skew(h * w)  # exact attitude: R(t + h) = R(t) expm(h [omega]x)
     R = rotation_zyx(*a)
     err = 0.0
     for _ in range(steps):

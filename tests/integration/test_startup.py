@@ -108,14 +108,16 @@ def test_trim_loads_the_readers_of_its_config_sections_only() -> None:
     assert {"auvcli.config.sections.mission", "auvcli.mission.spec"} <= set(with_mission["modules"])
 
 
-def test_paper_checks_load_no_scipy_signal() -> None:
-    """analytic: the paper checks' independent computations use NumPy/LAPACK and SciPy's linalg
-    only (``scipy.signal`` takes ~1.5 s to import: loading it for a third opinion on eq. 23
-    would cost every `auvcli check` and `reproduce-paper` that much); the tests keep
-    ``place_poles`` as that third opinion (tests/unit/test_consistency.py)."""
+def test_paper_checks_load_no_scipy() -> None:
+    """analytic: the paper checks' independent computations use NumPy/LAPACK only: no ``scipy.signal``
+    (~1.5 s to import: loading it for a third opinion on eq. 23 would cost every `auvcli check` and
+    `reproduce-paper` that much; the tests keep ``place_poles`` as that third opinion,
+    tests/unit/test_consistency.py), and no SciPy at all in ``check --quick``: the eq. 5 evidence's
+    exact attitude is Rodrigues' formula, not ``scipy.linalg.expm``, so neither SciPy's import nor
+    its own BLAS threads (one LAPACK call wakes them to spin ~0.1 s of CPU) are paid."""
     res = _loaded(["check", "--quick"])
     assert res["code"] == 0, res
-    assert "scipy.signal" not in res["modules"]
+    assert [m for m in res["modules"] if m == "scipy" or m.startswith("scipy.")] == []
     assert "control" not in res["modules"]
 
 
@@ -257,11 +259,12 @@ _NOT_FOR_TRIM_DESIGN = ("scipy", "pandas", "matplotlib", "control", "numba", "py
 def test_trim_and_design_load_only_what_they_use(args, own) -> None:
     """analytic: ``trim`` and ``design`` (NumPy computations) import neither the other commands nor
     SciPy, pandas, Matplotlib, python-control, numba or pydantic; the same probe sees
-    ``check --quick`` load SciPy's linalg, so it would see these modules were they loaded."""
+    ``check --quick`` load pandas, so it would see these modules were they loaded."""
     res = _loaded(args)
     assert res["code"] == 0, res
     mods = res["modules"]
     assert [m for m in mods if m.startswith("auvcli.cli.cmd_")] == [f"auvcli.cli.{own}"]
     bad = sorted(m for m in mods if any(m == h or m.startswith(h + ".") for h in _NOT_FOR_TRIM_DESIGN))
     assert bad == [], f"`auvcli {' '.join(args)}` imported {bad}"
-    assert "scipy.linalg" in _loaded(["check", "--quick"])["modules"]
+    assert "pandas" in _loaded(["check", "--quick"])["modules"]
+

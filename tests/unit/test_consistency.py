@@ -157,6 +157,19 @@ def test_euler_rate_map_from_rotation_catches_a_sign_error():
     assert E.euler_rate_trajectory_error(flipped) > 1e-2
 
 
+@pytest.mark.parametrize("v", [(0.0, 0.0, 0.0), (0.006, -0.004, 0.01), (0.3, -0.2, 0.5), (2.5, 1.0, -3.0)])
+def test_expm_skew_is_the_matrix_exponential(v):
+    """Analytic: Rodrigues' formula (the exact attitude of the eq. 5 trajectory evidence) equals the
+    matrix exponential of [v]x (``scipy.linalg.expm``, Pade) to its round-off, and is a rotation."""
+    import scipy.linalg
+
+    x, y, z = v
+    S = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    R = E._expm_skew(np.array(v))
+    assert np.abs(R - scipy.linalg.expm(S)).max() < 1e-13  # expm: scaling and squaring, ~1e-14 at |v| = 4
+    assert np.abs(R @ R.T - np.eye(3)).max() < 1e-15 and abs(np.linalg.det(R) - 1.0) < 1e-14
+
+
 def test_printed_ac_is_not_a_minus_bk_but_has_requested_poles():
     """Published (24) vs (10), (23): mismatch >> print precision; printed A_c's spectrum ~ {0, -0.41, -0.42}."""
     Acp = P.matrix("eq24.Ac")
