@@ -10,11 +10,13 @@ from auvcli.vehicle.dynamics_numba import cached_njit
 #: Without numba's reference counting (``_nrt=False``): a kernel allocates nothing, and the counts
 #: on its array arguments would cost as much as the equations (it cannot create arrays).
 kernel = cached_njit(fastmath=False, _nrt=False)
-#: A helper inlined into its caller (numba IR).
-inline = cached_njit(fastmath=False, inline="always")
+#: A scalar helper of the kernels: compiled once and called (LLVM inlines the call where it pays). Inlined in
+#: numba IR instead, every call site of every loop re-ran its front end: ~1 s more CPU to compile a fresh
+#: ``simulate`` loop (7.6 -> 6.7 s), the same bits and vehicle-steps/s (B = 1, 256: 0.99x, within noise).
+helper = cached_njit(fastmath=False, _nrt=False)
 
 
-@inline
+@helper
 def npsign(v):
     """np.sign of one value (NaN stays NaN)."""
     if v > 0.0:
@@ -26,7 +28,7 @@ def npsign(v):
     return np.nan
 
 
-@inline
+@helper
 def npmax(a, b):
     """np.maximum of two values (NaN propagating)."""
     if a != a or b != b:
@@ -34,7 +36,7 @@ def npmax(a, b):
     return a if a >= b else b
 
 
-@inline
+@helper
 def npclip(v, lo, hi):
     """np.clip = minimum(maximum(v, lo), hi) of one value, NaN propagating."""
     if v != v or lo != lo:
@@ -46,7 +48,7 @@ def npclip(v, lo, hi):
     return w if w <= hi else hi
 
 
-@inline
+@helper
 def variation(acc, j, ac, first, rev_tol):
     """One sample ``ac`` of an actuator signal into its streaming total variation ``acc[j]``, rate
     reversals ``acc[j + 1]`` (increments <= rev_tol ignored), last rate direction ``acc[j + 2]`` and

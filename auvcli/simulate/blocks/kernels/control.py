@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from auvcli.simulate.blocks.kernels._jit import inline, kernel, loop_inline, npclip, npsign
+from auvcli.simulate.blocks.kernels._jit import helper, kernel, loop_inline, npclip, npsign
 from auvcli.simulate.kernel import Kernel, rows
 from auvcli.vehicle.dynamics_numba import body_from_ned
 
@@ -103,7 +103,7 @@ def smc_errors(ip, run, i, S, ln, V, CW):
         run[i, w0 + 3 * n + jj] = ej
 
 
-@inline
+@helper
 def smc_sums(ip, run, i):
     """sigma = S e and K e of the errors in the run's scratch, summed left to right."""
     n = ip[0]
@@ -118,7 +118,7 @@ def smc_sums(ip, run, i):
     return sigma, ke
 
 
-@inline
+@helper
 def smc_switch(ip, run, i, sigma, phi):
     """The switching function sw(sigma) of run i: tanh(sigma / phi), sign(sigma) or 0 (linear)."""
     fl = FLAGS
@@ -139,7 +139,7 @@ def smc_switch(ip, run, i, sigma, phi):
     return sw
 
 
-@inline
+@helper
 def smc_integrate(ip, fp, run, i, u):
     """z += e_tracked h, held while u is beyond a limit and the integrator pushes it further out."""
     fl = FLAGS
@@ -153,7 +153,7 @@ def smc_integrate(ip, fp, run, i, u):
         run[i, 9] = run[i, 9] + dz
 
 
-@inline
+@helper
 def smc_signals(ip, run, i, V, sigma, sw, gain, u):
     """The channel's signals error, sigma, sw, gain, cmd into their slots."""
     n = ip[0]

@@ -14,13 +14,13 @@ import math
 
 import numpy as np
 
-from auvcli.simulate.blocks.kernels._jit import inline, kernel, loop_inline, npmax, variation
+from auvcli.simulate.blocks.kernels._jit import helper, kernel, loop_inline, npmax, variation
 
 TWO_PI = 2.0 * math.pi
 PI = math.pi
 
 
-@inline
+@helper
 def true_error(col, ref, wrap, S, ln, V):
     """x - x_d of state column ``col`` of the true state and the reference in slot ``ref``
     (``wrap`` != 0: wrapped to [-pi, pi), as the channel wraps an angle's error)."""

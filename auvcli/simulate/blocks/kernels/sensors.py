@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from auvcli.simulate.blocks.kernels._jit import inline, kernel
+from auvcli.simulate.blocks.kernels._jit import helper, kernel
 from auvcli.vehicle.dynamics_numba import body_from_ned, ned_from_body
 
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
@@ -28,7 +28,7 @@ _INV53 = 1.0 / 9007199254740992.0  # 2**-53
 TWO_PI = 2.0 * math.pi
 
 
-@inline
+@helper
 def mix64(z):
     """The splitmix64 finalizer (Steele, Lea & Flood 2014) of one uint64: a bijective avalanche hash."""
     z = (z ^ (z >> _S30)) * _M1
@@ -36,7 +36,7 @@ def mix64(z):
     return z ^ (z >> _S31)
 
 
-@inline
+@helper
 def uniform(seed, channel, n, half):
     """Uniform in (0, 1) of (seed, channel, sample n, half 0/1): 53 bits of a chained splitmix64 hash."""
     z = mix64(np.uint64(seed) + _GOLDEN)
@@ -45,7 +45,7 @@ def uniform(seed, channel, n, half):
     return (float(z >> _S11) + 0.5) * _INV53
 
 
-@inline
+@helper
 def normal(seed, channel, n):
     """Standard normal of (run seed, channel, sample index ``n``) by Box-Muller (cosine branch).
 
@@ -68,7 +68,7 @@ def normals(seeds, channel, n0, out):
             out[r, m] = normal(seeds[r], channel, n0 + m)
 
 
-@inline
+@helper
 def sample_index(rate, t):
     """Index of the sensor's latest sample at time t (samples at j / rate, j = 0, 1, ...)."""
     return int(math.floor(t * rate + 1e-9))
