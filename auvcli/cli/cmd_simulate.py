@@ -248,6 +248,11 @@ def simulate_cmd(
     w = max(14, *(len(txt) for _, txt, _ in table))
     for label, txt, unit in table:
         typer.echo(f"  {label:<{lw}} {txt:>{w}} {unit}".rstrip())
+    if rec["reaching_time_within_bound"] is False:
+        typer.echo(f"reaching time {rec['reaching_time_s']:.2f} s is later than the disturbed bound "
+                   f"{rec['reaching_time_bound_disturbed_s']:.2f} s: the bounds are those of the linear design model "
+                   f"with the disturbance as Delta f (eq. 22); this plant's own departure from that model is not in "
+                   f"Delta f, so they are no guarantee for it")
     if not bound_ok:
         pct = 100 * rec["saturation_fraction"]
         typer.echo(f"reaching-time bounds not applicable: the rudder saturated ({pct:.3g} % of the run) and "

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -108,7 +109,23 @@ class SimResult:
         out["eta"] = float(self.eta[i])
         out["eq22_holds"] = bool(self.eq22_holds()[i])
         out["reaching_time_bound_applies"] = bool(bound_applies(self.metrics["saturation_fraction"][i]))
+        out["reaching_time_within_bound"] = self.within_bound(i)
         return out
+
+    def within_bound(self, i: int = 0) -> bool | None:
+        """Whether run ``i`` reached the band no later than its disturbed bound (one step of slack: the
+        reaching time is sampled at the steps), ``None`` where that bound says nothing: saturated rudder,
+        no finite bound (eta <= ||S|| max ||Delta f||) or the band not reached.
+
+        The bound is that of the linear design model with the run's disturbance as Delta f (eq. 22); a
+        nonlinear plant's own departure from that model is not in Delta f, so ``False`` is possible and
+        means the guarantee does not carry over to the plant flown.
+        """
+        t_r = float(self.metrics["reaching_time_s"][i])
+        bound = float(self.metrics["reaching_time_bound_disturbed_s"][i])
+        if not bound_applies(self.metrics["saturation_fraction"][i]) or not math.isfinite(bound):
+            return None
+        return bool(t_r <= bound + self.dt) if math.isfinite(t_r) else None
 
     def to_pandas(self) -> pd.DataFrame:
         """Metrics, one row per run."""

@@ -181,6 +181,7 @@ def test_reaching_bound_not_applicable_when_the_rudder_saturated(cli, saturating
     # regression: this design saturates the rudder and reaches later than the (unsaturated) bound says
     assert d["saturation_fraction"] > 0 and d["reaching_time_s"] > d["reaching_time_bound_disturbed_s"], d
     assert d["reaching_time_bound_applies"] is False  # analytic: saturated -> the bound's assumption fails
+    assert d["reaching_time_within_bound"] is None  # analytic: a bound that does not apply says nothing
     res = cli("simulate", "--speed", "0.75", "--config", str(saturating_config))
     assert res.code == 0, res.stderr
     rows = [ln for ln in res.stdout.splitlines() if "|sigma0|" in ln]
@@ -198,6 +199,7 @@ def test_reaching_bound_applies_without_saturation(cli, short_config):
     d = json.loads(res.stdout)
     # regression: the paper's design does not saturate the rudder; the bound is shown as a number
     assert d["saturation_fraction"] == 0.0 and d["reaching_time_bound_applies"] is True, d
+    assert d["reaching_time_within_bound"] is True, d  # regression: the NPS AUV II reaches within it
     res = cli("simulate", "--speed", "1.5", "--config", str(short_config))
     assert "n/a (saturated)" not in res.stdout and "not applicable" not in res.stdout, res.stdout
 

@@ -104,6 +104,17 @@ def test_remus_scenario_manoeuvre_settles(cli):
     # regression (this model, the scaled paper manoeuvre): eq. 22 holds and the 30 deg step settles
     assert rec["vehicle"] == "remus100" and rec["eq22_holds"]
     assert abs(rec["heading_error_final_deg"]) < 0.5 and rec["settling_time_s"] is not None
+    # new-user finding (HIGH): the 6-DOF REMUS 100 reaches the band later than the disturbed bound of its
+    # linear design model (regression: 84.1 s vs 58.7 s, unsaturated), which the JSON and the text said applies.
+    # The bound is the design model's (on --plant linear it reaches at 47.1 s <= 49.5 s): the run now says
+    # the bound is no guarantee for this plant instead of presenting it as one
+    assert rec["reaching_time_bound_applies"] and rec["reaching_time_s"] > rec["reaching_time_bound_disturbed_s"]
+    assert rec["reaching_time_within_bound"] is False
+    text = cli("simulate", "--speed", "1.5", "--config", str(configs_dir() / "remus100_scenario.toml")).stdout
+    assert "is later than the disturbed bound" in text and "no guarantee for it" in text, text
+    lin = json.loads(cli("simulate", "--speed", "1.5", "--config", str(configs_dir() / "remus100_scenario.toml"),
+                         "--plant", "linear", "--json").stdout)
+    assert lin["reaching_time_within_bound"] is True  # analytic: eq. 22 holds on the design model itself
 
 
 def test_remus_montecarlo_finishes(cli, tmp_path: Path):
