@@ -74,7 +74,9 @@ def check_cmd(
         for c in shown:
             rel = "-" if c.rel_error is None else f"{100 * c.rel_error:.3g}%"
             if c.comparison == "condition":  # printed input vs the bound it must exceed; reproduced = margin
-                tgt, rep, tol = f"{_g(c.published)} > {_g(c.reference)}?", f"margin {_g(c.reproduced)}", "> 0"
+                # the margin must exceed its equality tolerance (e.g. the print precision of S): shown as such
+                tol = f"> {c.tolerance:.3g}" if c.tolerance else "> 0"
+                tgt, rep = f"{_g(c.published)} > {_g(c.reference)}?", f"margin {_g(c.reproduced)}"
             else:
                 tgt = _g(c.published) if c.comparison == "published" else "model " + _g(c.reference)
                 rep, tol = _g(c.reproduced), f"{c.tolerance:.3g}"

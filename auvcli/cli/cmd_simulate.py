@@ -232,7 +232,8 @@ def simulate_cmd(
         typer.echo(f"law ({design['source']}): {law.law_text(0, sw)}")
     course = ", ".join(f"{t:g} s -> {d:g} deg" for t, d in scenario["course"]) or "none"
     typer.echo(f"course (assumed scenario): {course}; disturbance: {sim.disturbance.kind}; "
-               f"eq. 22 eta = {rec['eta']:g} > max ‖Δf‖ = {res.metrics['delta_f_max'][0]:.3g} σ-units/s: "
+               f"eq. 22 with the disturbance alone as Δf: eta = {rec['eta']:g} > max ‖Δf‖ = "
+               f"{res.metrics['delta_f_max'][0]:.3g} σ-units/s: "
                f"{'holds' if rec['eq22_holds'] else 'VIOLATED'}")
     bound_ok = rec["reaching_time_bound_applies"]
     table = []  # (label, value text, unit): no unit after a word such as "n/a (saturated)"

@@ -129,6 +129,10 @@ def test_check_text_table(cli):
     rows = [x for x in res.stdout.splitlines() if x.endswith(("pass", "FAIL", "INCONSISTENT"))]
     n = json.loads(cli("check", "--quick", "--json").stdout)["n_checks"]
     assert len(rows) == n and "eq24.Ac.v.v" in res.stdout and "INCONSISTENT" in res.stdout, res.stdout[-500:]
+    # new-user finding: a positive margin shown against "> 0" read as a pass; the row shows the tolerance the
+    # margin must exceed (analytic: sqrt(3) x 1e-4 x 0.002 / 2, the 4-decimal print precision of S)
+    eta = next(x for x in rows if x.startswith("eq22.eta.0.75 "))
+    assert "> 1.73e-07  INCONSISTENT" in eta, eta
 
 
 def test_check_exits_1_on_a_failing_model(cli, tmp_path):
