@@ -132,10 +132,12 @@ class ScheduleResult:
         m = self.manoeuvre
         lines = [f"gain scheduling (speed change {m.start_speed:g} -> {m.end_speed:g} m/s):"]
         for r in self.summary()["runs"]:
-            st = "-" if r["settling_time_s"] is None else f"{r['settling_time_s']:.1f} s"
+            st = "not settled" if r["settling_time_s"] is None else f"settling {r['settling_time_s']:.1f} s"
             lines.append(f"  {r['label']:<18} rms heading error {r['rms_heading_error_deg']:.3f} deg, "
-                         f"overshoot {r['overshoot_deg']:.3f} deg, settling {st}, rudder TV "
-                         f"{r['rudder_total_variation_rad']:.3f} rad, saturation {r['saturation_fraction']:.3f}")
+                         f"overshoot {r['overshoot_deg']:.3f} deg, {st}, rudder TV "
+                         f"{r['rudder_total_variation_rad']:.3f} rad, saturation {r['saturation_fraction']:.3f}"
+                         + (" (it turned more than half a circle past the command: it does not hold the course)"
+                            if (r["overshoot_deg"] or 0.0) > 180.0 else ""))
         return "\n".join(lines)
 
     def figure_data(self) -> tuple[np.ndarray, np.ndarray, dict]:

@@ -224,3 +224,20 @@ def test_schedule_flies_the_same_on_the_compiled_and_the_numpy_loop(params, mode
         assert np.array_equal(np.isnan(a), np.isnan(b)), f"{k}: {a} vs {b}"
         ok = ~np.isnan(a)
         assert np.allclose(b[ok], a[ok], rtol=1e-12, atol=0), f"{k}: compiled {b} vs NumPy {a}"
+
+
+def test_schedule_text_says_when_a_law_does_not_hold_the_course(monkeypatch):
+    """analytic (new-user finding): an overshoot beyond 180 deg is a turn past the command by more than half a
+    circle (the REMUS 100 on the 0.75 m/s gains: 337 deg), said in words; an unsettled run says so, not "-"."""
+    from auvcli.sweep.schedule import ScheduleResult
+
+    man = type("M", (), {"start_speed": 0.75, "end_speed": 1.5})()
+    res = ScheduleResult(labels=("a", "b"), run=None, grid=np.array([0.75, 1.5]), manoeuvre=man, start_rpm=0.0,
+                         end_rpm=0.0)
+    base = {"rms_heading_error_deg": 1.0, "rudder_total_variation_rad": 0.1, "saturation_fraction": 0.0}
+    runs = [{**base, "label": "gain-scheduled", "overshoot_deg": 2.0, "settling_time_s": 40.0},
+            {**base, "label": "fixed 0.75 m/s", "overshoot_deg": 337.25, "settling_time_s": None}]
+    monkeypatch.setattr(ScheduleResult, "summary", lambda self: {"runs": runs})
+    held, spun = res.text().splitlines()[1:]
+    assert "settling 40.0 s" in held and "half a circle" not in held, held
+    assert "deg, not settled, rudder" in spun and "more than half a circle past the command" in spun, spun
