@@ -128,5 +128,5 @@ def failure_map(factors, metrics: dict, success: dict, laws: tuple[str, ...], to
     lo, hi = min(lo, tolerance_deg / 10.0), max(hi, tolerance_deg * 10.0)  # >= 2 decades around the tolerance
     ax0.set_ylim(lo, hi)  # shared by the panels
     h, lab = ax0.get_legend_handles_labels()
-    fig.legend(h, lab, loc="outside upper center", ncols=3, fontsize=LFS, frameon=False)
+    fig.legend(h, lab, loc="outside lower center", ncols=3, fontsize=LFS, frameon=False)
     return fig

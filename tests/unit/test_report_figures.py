@@ -278,3 +278,19 @@ def test_paper_figures_fixed_layout_keeps_texts_inside_and_off_other_axes(figs, 
     assert _layout_problems(figs[name]) == []
     moved = F.place(F.fig3_switching_functions(), (0.05, 0.48, 6.3, 3.07))
     assert any("leaves the figure" in p for p in _layout_problems(moved))
+
+
+@pytest.mark.parametrize("name", ["histograms", "failures"])
+def test_montecarlo_figures_vehicle_title_clears_the_legend(name):
+    """Regression (new-user finding): the vehicle's suptitle that the report adds (``name_vehicle``) covered the
+    failure map's legend above the panels; drawn, the title overlaps no legend and nothing covers an axes."""
+    from auvcli.report.save import name_vehicle
+
+    metrics, success, factors, laws = _mc()
+    fig = (MF.histograms(metrics, success, laws, "t") if name == "histograms"
+           else MF.failure_map(factors, metrics, success, laws, 0.5))
+    name_vehicle(fig, "NPS AUV II")
+    assert [p for p in _layout_problems(fig) if "covers" in p] == []
+    r = fig.canvas.get_renderer()
+    title = fig._suptitle.get_window_extent(r)
+    assert not any(title.overlaps(leg.get_window_extent(r)) for leg in fig.legends)
