@@ -117,7 +117,7 @@ def _side_by_side(done: list, json_out: bool, out: Path) -> None:
     typer.echo("vehicles side by side (mean over each law's runs)")
     for line in table(rows, (("run", "vehicle · law", ""), *((k, h, f) for k, h, _, f in VR.COLUMNS["follow"]))):
         typer.echo(line)
-    typer.echo(f"wrote {out}/index.html (the vehicles side by side), tracks, errors, side_by_side.csv")
+    typer.echo(f"wrote {out}/index.html (the vehicles side by side), the track and error figures, side_by_side.csv")
 
 
 def _follow_one(*, vehicle, out, json_out, emit, opts: _Options, folder_shown: Path | None = None) -> tuple:
@@ -199,5 +199,6 @@ def _follow_one(*, vehicle, out, json_out, emit, opts: _Options, folder_shown: P
 
     for line in design_lines(result.designs):  # phi of each sliding-mode plane and its rule's terms
         typer.echo(line)
-    typer.echo(f"wrote {folder_shown or out}/index.html, metrics.csv, laws.csv, metrics.json, {', '.join(mcaps)}")
+    typer.echo(f"wrote {folder_shown or out}/index.html, metrics.csv, laws.csv, metrics.json, {', '.join(mcaps)}, "
+               "the figures and provenance.json")
     return cfg.vehicle, result, str(cfg.display_path)

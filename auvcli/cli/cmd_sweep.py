@@ -132,7 +132,7 @@ def _side_by_side(done: list, json_out: bool, out: Path) -> None:
     typer.echo("vehicles side by side: feasible speed range on the grid")
     for line in table(rows, (("vehicle", "vehicle", ""), *((k, h, f) for k, h, _, f in VR.COLUMNS["sweep"]))):
         typer.echo(line)
-    typer.echo(f"wrote {out}/index.html (the vehicles side by side), feasible, side_by_side.csv")
+    typer.echo(f"wrote {out}/index.html (the vehicles side by side), the feasible-speeds figure, side_by_side.csv")
 
 
 def _sweep_one(*, vehicle, out, json_out, emit, opts: _Options, folder_shown: Path | None = None) -> tuple:
