@@ -208,8 +208,9 @@ def input_checks(rep: Reproduction) -> list[Check]:
                          verdict(pub.value, got, pub.tolerance(), kind="config-vs-paper"), ev, pub.unit, "inputs",
                          "config-vs-paper", tolerance_reason=pub.tolerance_reason))
     got = float(DESIGN_MODELS.index(sec.model.name)) if sec.model.name in DESIGN_MODELS else float(len(DESIGN_MODELS))
-    out.append(Check("input.design_model", "(28)", "design model index (0 = numeric linmod, the paper's; "
-                     + ", ".join(f"{i} = {m}" for i, m in enumerate(DESIGN_MODELS)) + ")", 0.0, got, 0.0,
+    out.append(Check("input.design_model", "(28)", "design model index ("
+                     + ", ".join(f"{i} = {m}" for i, m in enumerate(DESIGN_MODELS)) + "; the paper's is 0, the linmod)",
+                     0.0, got, 0.0,
                      verdict(0.0, got, 0.0, kind="config-vs-paper"),
                      f"The paper designs (28)/(29) on the linmod of the full model (section 5); the config's [design] "
                      f"model is {sec.model.name!r}. The model-vs-paper checks design on the numeric linmod.", "-",
