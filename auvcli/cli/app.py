@@ -73,7 +73,8 @@ fastparams.install()  # plain option values without loading pydantic (~50 ms of 
 
 app = typer.Typer(
     name="auvcli",
-    help="Sliding-mode yaw control of the NPS AUV II: trim, linearise, design, simulate, report.\n\n" + CONFIG_RULE,
+    help="Sliding-mode autopilots of AUVs (the NPS AUV II of the paper, the REMUS 100): trim, linearise, design, "
+         "simulate, fly missions, report.\n\n" + CONFIG_RULE,
     add_completion=False,
     no_args_is_help=True,
     pretty_exceptions_enable=False,
