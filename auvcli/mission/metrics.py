@@ -148,8 +148,12 @@ class MissionMetrics:
         -------
         dict
         """
-        row = self.to_pandas().iloc[i].to_dict()
-        return {k: _json_value(v) for k, v in row.items()}
+        df = self.to_pandas()
+        out = {k: _json_value(df[k].iloc[i]) for k in df.columns}
+        for k, v in out.items():  # the reversals are counts (accumulated as floats): integers, as in metrics.csv
+            if k.endswith("_reversals") and isinstance(v, float) and v.is_integer():
+                out[k] = int(v)
+        return out
 
 
 def _json_value(v):
