@@ -204,9 +204,12 @@ def other_vehicle_note(cfg: Config, written_for: str) -> str:
     from auvcli.resources import configs_dir, display_path
 
     v = cfg.vehicle
-    own = configs_dir() / f"{v.model}_scenario.toml"
-    hint = (f"; the {v.title}'s own scenario is {display_path(own)} (auvcli init writes a copy)"
-            if own.is_file() else "")
+    name = f"{v.model}_scenario.toml"
+    local = Path(cfg.path).resolve().parent / name  # the copy auvcli init wrote next to the config, if there
+    own = local if local.is_file() else configs_dir() / name
+    shipped = own.parent.resolve() == configs_dir().resolve()
+    copy = " (auvcli init writes a copy)" if shipped else ""
+    hint = f"; the {v.title}'s own scenario is {display_path(own)}{copy}" if own.is_file() else ""
     return (f"auvcli: note: {cfg.display_path} was written for the {written_for} (its disturbance, designs and "
             f"spreads are sized for it), now flown by the {v.title}{hint}")
 

@@ -191,4 +191,16 @@ def test_another_vehicle_on_a_config_written_for_one_is_noted(cli):
     assert len(note) == 1 and "written for the NPS AUV II" in note[0] and "remus100_scenario.toml" in note[0]
     same = cli("trim", "--speed", "1.5", "--vehicle", "nps_auv_ii")
     assert same.code == 0 and "auvcli: note:" not in same.stderr
+    assert "(auvcli init writes a copy)" in note[0]  # the shipped scenario: a copy is one command away
+
+
+def test_another_vehicle_note_names_the_scenario_next_to_the_config(cli, tmp_path: Path, monkeypatch):
+    """new-user finding: in a folder `auvcli init` wrote, the note pointed at the shipped REMUS scenario, not at
+    the copy beside the user's config."""
+    monkeypatch.chdir(tmp_path)
+    assert cli("init").code == 0
+    res = cli("trim", "--speed", "1.5", "--vehicle", "remus100")
+    assert res.code == 0, res.stderr
+    note = [ln for ln in res.stderr.splitlines() if ln.startswith("auvcli: note:")]
+    assert len(note) == 1 and note[0].endswith("own scenario is remus100_scenario.toml"), note
 
