@@ -217,7 +217,9 @@ def _sweep_one(*, vehicle, out, json_out, emit, opts: _Options, folder_shown: Pa
                f"({format_speed(result.speed.min())} .. "
                f"{format_speed(result.speed.max())} m/s), "
                f"{int(result.feasible.sum())} feasible; manoeuvre: the config's [simulation] section")
-    typer.echo(f"{'u0 m/s':>7} {'rpm':>6} {'K_v':>9} {'K_r':>9} {'gain':>8} {'settle s':>8}  feasible / reason")
+    # gains of u = -K x in rad per state unit: K_v rad per m/s, K_r rad per rad/s; the switching gain in rad
+    typer.echo(f"{'u0 m/s':>7} {'rpm':>6} {'K_v s/m':>9} {'K_r s':>9} {'gain rad':>8} {'settle s':>8}  "
+               "feasible / reason")
     for r in df.itertuples(index=False):
         st = "-" if not math.isfinite(r.settling_time_s) else f"{r.settling_time_s:.1f}"
         flag = "yes" if r.feasible else f"NO: {r.reason}"
