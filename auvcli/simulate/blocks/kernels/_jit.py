@@ -10,10 +10,10 @@ from auvcli.vehicle.dynamics_numba import cached_njit
 #: Without numba's reference counting (``_nrt=False``): a kernel allocates nothing, and the counts
 #: on its array arguments would cost as much as the equations (it cannot create arrays).
 kernel = cached_njit(fastmath=False, _nrt=False)
-#: A scalar helper of the kernels: compiled once and called (LLVM inlines the call where it pays). Inlined in
-#: numba IR instead, every call site of every loop re-ran its front end: ~1 s more CPU to compile a fresh
-#: ``simulate`` loop (7.6 -> 6.7 s), the same bits and vehicle-steps/s (B = 1, 256: 0.99x, within noise).
-helper = cached_njit(fastmath=False, _nrt=False)
+#: A scalar helper of the kernels: a kernel, compiled once and called (LLVM inlines the call where it pays).
+#: Inlined in numba IR instead, every call site of every loop re-ran its front end: ~1 s more CPU to compile a
+#: fresh ``simulate`` loop (7.6 -> 6.7 s), the same bits and vehicle-steps/s (B = 1, 256: 0.99x, within noise).
+helper = kernel
 
 
 @helper
