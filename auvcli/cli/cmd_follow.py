@@ -183,14 +183,14 @@ def _follow_one(*, vehicle, out, json_out, emit, opts: _Options, folder_shown: P
                f"{spec.leg_lengths.sum() / 1000:.3g} km, "
                f"{len(missions)} mission(s) x {len(law_list)} law(s); metrics after {spec.transient:g} s")
     typer.echo(f"{'run':<28} {'finish s':>9} {'y_e RMS m':>10} {'y_e max m':>10} {'z_e RMS m':>10} "
-               f"{'rudder TV':>10} {'stern TV':>9}")
+               f"{'rud TV rad':>10} {'stn TV rad':>10}")
     from auvcli.report.mission_figures import run_label
 
     for i in range(len(result)):
         ft = met.finish_time[i]
         typer.echo(f"{run_label(result, i):<28} {('-' if ft != ft else f'{ft:.1f}'):>9} "
                    f"{met.cross_track_rms[i]:10.3g} {met.cross_track_max[i]:10.3g} {met.vertical_track_rms[i]:10.3g} "
-                   f"{met.fin_total_variation[i, 0]:10.3g} {met.fin_total_variation[i, 1]:9.3g}")
+                   f"{met.fin_total_variation[i, 0]:10.3g} {met.fin_total_variation[i, 1]:10.3g}")
     from auvcli.report.mission_report import law_lines
 
     for line in law_lines(result):  # the laws side by side

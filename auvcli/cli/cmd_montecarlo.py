@@ -241,11 +241,11 @@ def _coupled(cfg, spec, out: Path, force: bool, json_out: bool, executor, ideal_
     typer.echo(f"{cfg.vehicle.title}: Monte Carlo (coupled autopilot): {len(result)} samples at {spec.speed:g} m/s, "
                f"seed {spec.seed}")
     lw = max(6, *(len(law) for law in summary["laws"]))  # a user's law's name is longer
-    typer.echo(f"{'law':<{lw}} {'heading ok':>10} {'depth ok':>9} {'both':>7} {'rudder TV':>10} {'stern TV':>9}")
+    typer.echo(f"{'law':<{lw}} {'heading ok':>10} {'depth ok':>9} {'both':>7} {'rud TV rad':>10} {'stn TV rad':>10}")
     for law in summary["laws"]:
         s = summary["laws"][law]
         m = s["median"]
         typer.echo(f"{law:<{lw}} {100 * s['heading_success_rate']:9.1f}% {100 * s['depth_success_rate']:8.1f}% "
                    f"{100 * s['success_rate']:6.1f}% {m['heading_rudder_total_variation_rad'] or 0:10.3g} "
-                   f"{m['stern_plane_total_variation_rad'] or 0:9.3g}")
+                   f"{m['stern_plane_total_variation_rad'] or 0:10.3g}")
     typer.echo(f"wrote {out}/index.html, results.csv, summary.json")

@@ -87,9 +87,9 @@ def study_cmd(
                f"(designed, flown and settled), {summary['n_front']} on the Pareto front; Monte Carlo "
                f"{count(study.mc_samples, 'sample')} per point")
     typer.echo(f"{'point':>5} {'poles 1/s':>16} {'eta':>7} {'phi':>6} {'u0 m/s':>6} {'settle s':>8} "
-               f"{'rudder TV':>9} {'MC ok':>6}")
+               f"{'rud TV rad':>10} {'MC ok':>6}")
     for r in result.front().itertuples(index=False):
         mc = "-" if not math.isfinite(r.mc_success_rate) else f"{100 * r.mc_success_rate:.0f}%"
         typer.echo(f"{r.point:>5} {f'{r.pole2:.3g}, {r.pole3:.3g}':>16} {r.eta:7.3g} {r.phi:6.3g} "
-                   f"{r.speed_mps:6.3g} {r.settling_time_s:8.1f} {r.rudder_total_variation_rad:9.3g} {mc:>6}")
+                   f"{r.speed_mps:6.3g} {r.settling_time_s:8.1f} {r.rudder_total_variation_rad:10.3g} {mc:>6}")
     typer.echo(f"wrote {out}/study.csv, pareto.csv, study.json, pareto.png and index.html")

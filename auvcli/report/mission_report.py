@@ -162,9 +162,10 @@ def law_lines(result) -> list[str]:
     """
     ls = result.law_summary()
     cols = (("cross_track_rms_m", "y_e RMS m", ".3g"), ("vertical_track_rms_m", "z_e RMS m", ".3g"),
-            ("rudder_total_variation_rad", "rudder TV", ".3g"), ("stern_plane_total_variation_rad", "stern TV", ".3g"),
+            ("rudder_total_variation_rad", "rud TV rad", ".3g"),
+            ("stern_plane_total_variation_rad", "stn TV rad", ".3g"),
             ("rudder_time_at_limit_s", "rud@lim s", ".3g"), ("stern_plane_time_at_limit_s", "stn@lim s", ".3g"),
-            ("rudder_reversals", "rud rev", ".0f"), ("stern_plane_reversals", "stn rev", ".0f"))
+            ("rudder_reversals", "rud rev #", ".0f"), ("stern_plane_reversals", "stn rev #", ".0f"))
     cols = tuple(c for c in cols if f"{c[0]}_mean" in ls)
     over = f"mean of {len(result.missions)} missions" if len(result.missions) > 1 else "one mission"
     out = [f"{'law (' + over + ')':<28} {'finished':>9}" + "".join(f" {h:>10}" for _, h, _ in cols)]
