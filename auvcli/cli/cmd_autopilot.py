@@ -100,8 +100,8 @@ def autopilot_cmd(
         lw = max(5, *(len(sw) for sw in spec.switching))  # a user's law's name is longer
         typer.echo(f"{'speed':>{w}} {'law':<{lw}} {'depth settle s':>14} {'depth err m':>12} {'heading settle s':>16} "
                    f"{'heading err deg':>15}")
-        cols = (("depth_settling_time_s", 14, ".1f"), ("depth_error_final_m", 12, ".2e"),
-                ("heading_settling_time_s", 16, ".1f"), ("heading_error_final_deg", 15, ".2e"))
+        cols = (("depth_settling_time_s", 14, ".1f"), ("depth_error_final_m", 12, ".3g"),
+                ("heading_settling_time_s", 16, ".1f"), ("heading_error_final_deg", 15, ".3g"))
         for u in design.speed:
             for sw in spec.switching:  # "-": never settled (as the follow table's unfinished run)
                 typer.echo(f"{u:{w}g} {sw:<{lw}} " + " ".join(cell(study.value(u, sw, "combined", k), n, f)
