@@ -200,7 +200,9 @@ def simulate_cmd(
     design["source"] = design_source(spec)
     scenario = {
         "assumption": "the paper does not state its course command or disturbance; this scenario is assumed",
-        "course": [[t, math.degrees(h)] for t, h in zip(sim.course.times_s, sim.course.headings_rad, strict=True)],
+        # the config's degrees back from radians, to 12 decimals (30, not 29.999999999999996)
+        "course": [{"time_s": t, "heading_deg": round(math.degrees(h), 12)}
+                   for t, h in zip(sim.course.times_s, sim.course.headings_rad, strict=True)],
         "initial_heading_deg": math.degrees(sim.initial_heading),
         "disturbance": dataclasses.asdict(sim.disturbance),
         "current_ned_mps": list(sim.current_ned),
@@ -230,7 +232,7 @@ def simulate_cmd(
                    f"below are of the [design] law's surface")
     else:
         typer.echo(f"law ({design['source']}): {law.law_text(0, sw)}")
-    course = ", ".join(f"{t:g} s -> {d:g} deg" for t, d in scenario["course"]) or "none"
+    course = ", ".join(f"{c['time_s']:g} s -> {c['heading_deg']:g} deg" for c in scenario["course"]) or "none"
     typer.echo(f"course (assumed scenario): {course}; disturbance: {sim.disturbance.kind}; "
                f"eq. 22 with the disturbance alone as Δf: eta = {rec['eta']:g} > max ‖Δf‖ = "
                f"{res.metrics['delta_f_max'][0]:.3g} σ-units/s: "
