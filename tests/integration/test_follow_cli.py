@@ -72,7 +72,7 @@ def test_follow_writes_report_json_and_mcap(report):
     for r in rec["runs"]:
         assert {"cross_track_rms_m", "vertical_track_max_m", "rudder_total_variation_rad", "stern_plane_energy_rad2s",
                 "leg0_time_s", "finish_time_s"} <= set(r)
-        # new-user finding: the reversals are counts, integers in the JSON as in metrics.csv (were 12534.0)
+        # analytic (new-user finding): the reversals are counts, integers in the JSON as in metrics.csv (were 12534.0)
         assert type(r["rudder_reversals"]) is int and type(r["stern_plane_reversals"]) is int, r
     for name in ("index.html", "metrics.csv", "metrics.json", "track.png", "errors.png", "actuators.png",
                  "current.png", "batch.png", "smc.mcap", "pid.mcap", "provenance.json"):

@@ -38,7 +38,7 @@ def test_json_metrics_and_mcap(cli, short_config, tmp_path):
     # regression/claim: the 10 deg step is reached at 1.5 m/s within 60 s
     assert abs(d["heading_error_final_deg"]) < 0.5, d["heading_error_final_deg"]
     assert "assum" in d["scenario"]["assumption"]
-    # new-user finding: the course as named values in the config's unit (was [[5.0, 9.999999999999998]]-like pairs)
+    # regression (new-user finding): the course as named values in the config's unit (was [t, 9.999999999999998] pairs)
     assert d["scenario"]["course"] == [{"time_s": 5.0, "heading_deg": 10.0}], d["scenario"]["course"]
     run = read_run(out)
     assert len(run["/state"]) == round(d["duration_s"] / d["dt_s"]) + 1

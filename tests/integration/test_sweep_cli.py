@@ -283,7 +283,7 @@ def test_large_gains_keep_the_table_aligned_and_one_speed_is_singular(cli, tmp_p
     lines = res.stdout.splitlines()
     assert lines[0].startswith("NPS AUV II: sweep over 1 speed (") and "speeds" not in lines[0], lines[0]
     head, row = lines[1], lines[2]
-    # right-aligned; each header names its unit (new-user finding: the gains had none)
+    # regression: right-aligned; each header names its unit (new-user finding: the gains had none)
     ends = [m.end() for m in re.finditer(r"u0 m/s|K_v s/m|K_r s|gain rad|settle s|\S+", head[:head.index("feasible")])]
     for e in ends:  # each column's last character, and a space after it
         assert row[e - 1] != " " and row[e] == " ", (e, head, row)

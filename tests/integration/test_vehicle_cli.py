@@ -195,8 +195,8 @@ def test_another_vehicle_on_a_config_written_for_one_is_noted(cli):
 
 
 def test_another_vehicle_note_names_the_scenario_next_to_the_config(cli, tmp_path: Path, monkeypatch):
-    """new-user finding: in a folder `auvcli init` wrote, the note pointed at the shipped REMUS scenario, not at
-    the copy beside the user's config."""
+    """regression (new-user finding): in a folder `auvcli init` wrote, the note pointed at the shipped REMUS
+    scenario, not at the copy beside the user's config."""
     monkeypatch.chdir(tmp_path)
     assert cli("init").code == 0
     res = cli("trim", "--speed", "1.5", "--vehicle", "remus100")
