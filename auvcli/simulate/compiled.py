@@ -158,7 +158,8 @@ def run_compiled(loop, x0: np.ndarray, *, dt: float, n_steps: int, on_divergence
     nth = min(max(1, int(threads if threads is not None else _threads())), B)
 
     def fly_chunk(lo: int, hi: int) -> None:
-        fly(lo, hi, X, run_t, fused.work(max(1, min(int(LANES), hi - lo)), len(kctx.names), bool(sens)), *data)
+        fly(lo, hi, X, run_t, fused.work(max(1, min(int(LANES), hi - lo)), len(kctx.names), bool(sens),
+                                         kctx.lanes_contiguous), *data)
 
     def fly_all() -> None:
         if nth == 1:

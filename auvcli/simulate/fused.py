@@ -213,13 +213,19 @@ def loaded() -> list:
     return list(_LOADED.values())
 
 
-def work(L: int, nval: int, sensed: bool = False) -> tuple:
+def work(L: int, nval: int, sensed: bool = False, lanes_contiguous: bool = False) -> tuple:
     """The loop's work arrays for groups of ``L`` runs and ``nval`` reference and signal slots (one set
     per thread; the compiled loop allocates nothing, so it runs without numba's reference counting);
-    ``sensed``: also the measured state M (L, 12) and current MC (L, 3) of the sensor stage."""
-    # S, U3, CW Fortran-ordered: the lanes of a block contiguous, for the plant's SoA stage
-    base = (np.empty((6 * L, 12), order="F"), np.empty((L, 12)), np.empty((3 * L, 3), order="F"),
-            np.zeros((3 * L, 2)), np.zeros((3 * L, 3), order="F"), np.zeros(L, np.bool_), np.zeros(max(nval, 1)),
+    ``sensed``: also the measured state M (L, 12) and current MC (L, 3) of the sensor stage.
+
+    ``lanes_contiguous`` (the plant's SoA stage, :attr:`KernelContext.lanes_contiguous
+    <auvcli.simulate.kernel.KernelContext.lanes_contiguous>`): S, U3 and CW Fortran-ordered, the lanes of a
+    block contiguous; else C-ordered, each vehicle's 12 states contiguous, so the loop's per-vehicle sums
+    over them vectorise (one vehicle, scalar rows: 1.45x the vehicle-steps/s of the Fortran order; the same
+    operations, the same bits)."""
+    order = "F" if lanes_contiguous else "C"
+    base = (np.empty((6 * L, 12), order=order), np.empty((L, 12)), np.empty((3 * L, 3), order=order),
+            np.zeros((3 * L, 2)), np.zeros((3 * L, 3), order=order), np.zeros(L, np.bool_), np.zeros(max(nval, 1)),
             np.zeros((3, 3)))
     return (*base, np.zeros((L, 12)), np.zeros((L, 3))) if sensed else base
 

@@ -82,6 +82,10 @@ class KernelContext:
         The plant's time-varying current (``CW`` follows it).
     measured : bool
         A sensor stage runs: channels and references receive the measured state and current.
+    lanes_contiguous : bool
+        The plant's stage runs the SoA rows across the group: the work arrays of the states, inputs
+        and currents (``S``, ``U3``, ``CW``) are Fortran-ordered, the lanes of a block contiguous; else
+        C-ordered, each vehicle's row contiguous (what the per-vehicle blocks and the RK4 sums read).
     """
 
     B: int
@@ -95,6 +99,7 @@ class KernelContext:
     force: bool = False
     series: object | None = None
     measured: bool = False
+    lanes_contiguous: bool = False
 
     def index(self, name: str) -> int:
         """Column of state ``name`` (KeyError: the plant has no such state)."""

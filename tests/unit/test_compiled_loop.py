@@ -271,6 +271,40 @@ def test_lockstep_lanes_do_not_change_the_result(setup, monkeypatch, on_divergen
                 np.testing.assert_array_equal(np.asarray(r.outputs[name][k]), np.asarray(v), err_msg=f"{key} {k}")
 
 
+def test_work_layout_follows_the_plant_stage_with_the_same_bits(setup, monkeypatch):
+    """The work arrays are Fortran-ordered (lanes contiguous) exactly when the plant's stage runs the SoA rows
+    (B >= SOA_MIN_BATCH), else C-ordered (each vehicle's row contiguous); analytic: the layout changes no
+    operation, so a batch (SoA rows, F) and each of its runs flown alone (scalar rows, C) give the same bits."""
+    from auvcli.simulate import compiled, fused
+    from auvcli.simulate.blocks import plant as bp
+
+    s = setup
+    seen = []
+    real = fused.work
+
+    def spy(*a, **k):
+        w = real(*a, **k)
+        seen.append((w[0].flags.f_contiguous and not w[0].flags.c_contiguous, w[2].flags.f_contiguous,
+                     w[4].flags.f_contiguous))
+        return w
+
+    monkeypatch.setattr(fused, "work", spy)
+    B = bp.SOA_MIN_BATCH
+    b = _batch(s, (RUNS * 2)[:B])
+    x0 = b.x0.copy()
+    x0[:, 11] += np.linspace(0.0, 0.3, B)
+    cl, _ = loop_of(b, model=s.model)
+    batch = compiled.run_compiled(cl, x0, dt=s.sim.dt, n_steps=200, threads=1)
+    assert seen == [(True, True, True)]
+    for i in range(B):
+        one = _batch(s, [(RUNS * 2)[i]])
+        cl1, _ = loop_of(one, model=s.model)
+        seen.clear()
+        r = compiled.run_compiled(cl1, x0[i:i + 1], dt=s.sim.dt, n_steps=200, threads=1)
+        assert seen == [(False, False, False)], i
+        np.testing.assert_array_equal(r.x[0], batch.x[i], err_msg=f"run {i}")
+
+
 @pytest.mark.parametrize("terminal", [True, False])
 def test_first_compile_is_announced_on_a_terminal_only(setup, monkeypatch, capsys, terminal):
     """With no compiled form cached, one note says the run is compiling (a terminal only: logs and

@@ -213,6 +213,7 @@ class SixDofPlant:
 
             cfg = static(XS.shape[1], (int(C.shape[0] > 1), 1, 1), (flags[3], flags[0], flags[1], flags[2]))
             deriv, model = soa, pack_soa(C, XS, Minv, MA)
+            kctx.lanes_contiguous = True
         else:  # a small batch (or a model whose SoA rows do not pay): the scalar rows, one vehicle at a time
             deriv, cfg, model = scalar, np.zeros(1, np.int64), (C, XS, Minv, MA)
         return Kernel((flags, pcur, ser, float(ser_dt), dpar), kp.sixdof_at, deriv,
